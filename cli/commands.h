@@ -1,0 +1,19 @@
+#pragma once
+// Each sub-command registers its options on the application and returns the action to run.
+
+#include <functional>
+
+#include <CLI/CLI.hpp>
+
+namespace evovox::cli {
+
+// Exit codes shared by every command.
+inline constexpr int kExitSuccess = 0;
+inline constexpr int kExitComputationFailed = 1;
+inline constexpr int kExitBadUsage = 2;
+
+using Action = std::function<int()>;
+
+Action register_modes_command(CLI::App& app);
+
+}  // namespace evovox::cli

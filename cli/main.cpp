@@ -1,0 +1,32 @@
+// evovox: evolutionary design of multi-material voxel structures.
+
+#include <iostream>
+
+#include "commands.h"
+#include "evovox/materials/input_error.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"evovox: design multi-material voxel structures by evolution (modal FEM, CPPN-NEAT)"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "evovox 0.1.0");
+  const evovox::cli::Action modes = evovox::cli::register_modes_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return evovox::cli::kExitBadUsage;
+  }
+  try {
+    if (app.got_subcommand("modes")) return modes();
+  } catch (const evovox::InputError& e) {
+    std::cerr << "evovox: error: " << e.what() << "\n";
+    return evovox::cli::kExitBadUsage;
+  }
+  return evovox::cli::kExitBadUsage;
+}

@@ -1,0 +1,152 @@
+// evovox modes: the lowest natural frequencies of a voxel layout.
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "commands.h"
+#include "evovox/fem/modal_model.h"
+#include "evovox/materials/input_error.h"
+#include "evovox/materials/material_library.h"
+#include "evovox/materials/voxel_layout.h"
+
+namespace evovox::cli {
+namespace {
+
+struct ModesSettings {
+  std::string layout_file;
+  std::string shape = "40x10";
+  std::string fill;
+  std::string materials = "paper-two";
+  int modes = 10;
+  double voxel_size_m = 1e-3;
+  std::vector<std::string> clamp{"x-min"};
+  std::string order = "quadratic";
+  int refinement = 1;
+  bool plane_strain = false;
+  bool skip_rigid = false;
+  bool verify = false;
+  double tolerance = 1e-8;
+  bool json = false;
+};
+
+int run_modes(const ModesSettings& s, const CLI::App& command) {
+  const MaterialLibrary library = MaterialLibrary::load(s.materials);
+  VoxelLayout layout;
+  if (!s.layout_file.empty()) {
+    layout = VoxelLayout::load_file(s.layout_file);
+    if (command.count("--voxel-size") > 0) layout = VoxelLayout(layout.size(), s.voxel_size_m, layout.materials());
+    if (layout.max_material_index() > library.size()) {
+      throw InputError(s.layout_file + ": material index " + std::to_string(layout.max_material_index()) +
+                       " is outside the library '" + library.name() + "' (allowed 1.." + std::to_string(library.size()) + ")");
+    }
+  } else {
+    const GridSize size = parse_grid_size(s.shape, "--shape");
+    std::size_t fill = library.indices_by_stiffness().back();
+    if (!s.fill.empty()) {
+      const auto found = library.find(s.fill);
+      if (!found) {
+        std::string names;
+        for (const auto& m : library.materials()) names += (names.empty() ? "" : ", ") + m.name;
+        throw InputError("--fill = '" + s.fill + "' is not a material of library '" + library.name() + "' (" + names + ")");
+      }
+      fill = *found;
+    }
+    layout = VoxelLayout(size, s.voxel_size_m, static_cast<MaterialIndex>(fill));
+  }
+
+  fem::MeshOptions mesh_options;
+  mesh_options.order = s.order == "linear" ? fem::ElementOrder::kLinear : fem::ElementOrder::kQuadratic;
+  mesh_options.refinement = s.refinement;
+  mesh_options.plane_model = s.plane_strain ? fem::PlaneModel::kPlaneStrain : fem::PlaneModel::kPlaneStress;
+  fem::BoundaryConditions conditions = fem::BoundaryConditions::free_free();
+  for (const std::string& face : s.clamp) {
+    if (face != "none") conditions.clamped_faces.push_back(fem::parse_grid_face(face, "--clamp"));
+  }
+  fem::ModalOptions options;
+  options.mode_count = s.modes;
+  options.residual_tolerance = s.tolerance;
+  options.skip_rigid_body_modes = s.skip_rigid;
+  options.verify_with_sturm_count = s.verify;
+
+  const auto start = std::chrono::steady_clock::now();
+  fem::ModalModel model(layout, library, mesh_options, conditions, options);
+  const auto built = std::chrono::steady_clock::now();
+  const fem::ModalResult result = model.solve(layout);
+  const auto solved = std::chrono::steady_clock::now();
+  const double setup_ms = std::chrono::duration<double, std::milli>(built - start).count();
+  const double solve_ms = std::chrono::duration<double, std::milli>(solved - built).count();
+  const fem::Mesh& mesh = model.mesh();
+
+  if (s.json) {
+    nlohmann::json out;
+    out["status"] = std::string(fem::to_string(result.status));
+    out["message"] = result.message;
+    out["grid"] = {layout.size().nx, layout.size().ny, layout.size().nz};
+    out["voxel_size_m"] = layout.voxel_size_m();
+    out["material_library"] = library.name();
+    out["element_type"] = std::string(fem::to_string(mesh.element_type));
+    out["elements"] = mesh.element_count();
+    out["nodes"] = mesh.node_count();
+    out["free_dofs"] = model.free_dof_count();
+    out["frequencies_hz"] = result.frequencies_hz;
+    out["eigenvalues_rad2_per_s2"] = result.eigenvalues;
+    out["relative_residuals"] = result.relative_residuals;
+    out["rigid_body"] = result.rigid_body;
+    if (result.sturm_count) out["sturm_count"] = *result.sturm_count;
+    out["setup_ms"] = setup_ms;
+    out["solve_ms"] = solve_ms;
+    std::cout << out.dump(2) << "\n";
+  } else {
+    std::printf("%dx%dx%d voxels of %g m, library '%s': %zu %s elements, %zu nodes, %zu free dofs\n",
+                layout.size().nx, layout.size().ny, layout.size().nz, layout.voxel_size_m(), library.name().c_str(),
+                mesh.element_count(), std::string(fem::to_string(mesh.element_type)).c_str(), mesh.node_count(),
+                model.free_dof_count());
+    std::printf("%4s  %16s  %12s\n", "mode", "frequency (Hz)", "residual");
+    for (std::size_t i = 0; i < result.frequencies_hz.size(); ++i) {
+      std::printf("%4zu  %16.6f  %12.2e%s\n", i + 1, result.frequencies_hz[i], result.relative_residuals[i],
+                  result.rigid_body[i] ? "  (rigid-body mode)" : "");
+    }
+    std::printf("status: %s (%s); setup %.2f ms, solve %.2f ms\n", std::string(fem::to_string(result.status)).c_str(),
+                result.message.c_str(), setup_ms, solve_ms);
+    if (result.sturm_count) std::printf("Sturm count below the check shift: %d\n", *result.sturm_count);
+  }
+  return result.ok() ? kExitSuccess : kExitComputationFailed;
+}
+
+}  // namespace
+
+Action register_modes_command(CLI::App& app) {
+  auto settings = std::make_shared<ModesSettings>();
+  CLI::App* cmd = app.add_subcommand("modes", "Print the lowest natural frequencies of a voxel layout");
+  cmd->add_option("--layout", settings->layout_file, "Layout JSON file (default: a filled --shape)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--shape", settings->shape, "Built-in shape NXxNY (2-D) or NXxNYxNZ (3-D)")->capture_default_str();
+  cmd->add_option("--fill", settings->fill, "Material filling --shape (default: the stiffest of the library)");
+  cmd->add_option("--materials", settings->materials, "Material library: built-in name or JSON file")
+      ->capture_default_str();
+  cmd->add_option("--modes", settings->modes, "Number of modes")->check(CLI::Range(1, 1000))->capture_default_str();
+  cmd->add_option("--voxel-size", settings->voxel_size_m, "Voxel edge length in metres")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--clamp", settings->clamp, "Clamped grid face(s): x-min, x-max, y-min, y-max, z-min, z-max, or none")
+      ->capture_default_str();
+  cmd->add_option("--order", settings->order, "Element order: quadratic (Q8/H20) or linear (Q4/H8)")
+      ->check(CLI::IsMember({"quadratic", "linear"}))
+      ->capture_default_str();
+  cmd->add_option("--refine", settings->refinement, "Elements per voxel edge")->check(CLI::Range(1, 16))->capture_default_str();
+  cmd->add_flag("--plane-strain", settings->plane_strain, "2-D plane strain instead of plane stress");
+  cmd->add_flag("--skip-rigid", settings->skip_rigid, "Skip zero-frequency rigid-body modes of free structures");
+  cmd->add_flag("--verify", settings->verify, "Check with a Sturm count that no eigenvalue was missed");
+  cmd->add_option("--tolerance", settings->tolerance, "Relative residual every mode must reach")
+      ->check(CLI::Range(1e-14, 1e-2))
+      ->capture_default_str();
+  cmd->add_flag("--json", settings->json, "Machine-readable output");
+  return [settings, cmd]() { return run_modes(*settings, *cmd); };
+}
+
+}  // namespace evovox::cli

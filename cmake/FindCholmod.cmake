@@ -1,0 +1,28 @@
+# SuiteSparse 5 on Debian has no CMake config: find CHOLMOD and the libraries it needs.
+find_path(Cholmod_INCLUDE_DIR NAMES cholmod.h PATH_SUFFIXES suitesparse)
+find_library(Cholmod_LIBRARY NAMES cholmod)
+find_library(Cholmod_AMD_LIBRARY NAMES amd)
+find_library(Cholmod_CAMD_LIBRARY NAMES camd)
+find_library(Cholmod_COLAMD_LIBRARY NAMES colamd)
+find_library(Cholmod_CCOLAMD_LIBRARY NAMES ccolamd)
+find_library(Cholmod_SUITESPARSECONFIG_LIBRARY NAMES suitesparseconfig)
+find_package(BLAS REQUIRED)
+find_package(LAPACK REQUIRED)
+include(FindPackageHandleStandardArgs)
+find_package_handle_standard_args(Cholmod REQUIRED_VARS
+  Cholmod_LIBRARY Cholmod_INCLUDE_DIR Cholmod_AMD_LIBRARY Cholmod_COLAMD_LIBRARY
+  Cholmod_SUITESPARSECONFIG_LIBRARY)
+if(Cholmod_FOUND AND NOT TARGET Cholmod::Cholmod)
+  add_library(Cholmod::Cholmod INTERFACE IMPORTED)
+  set_target_properties(Cholmod::Cholmod PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${Cholmod_INCLUDE_DIR}")
+  set(_cholmod_libs ${Cholmod_LIBRARY} ${Cholmod_AMD_LIBRARY} ${Cholmod_COLAMD_LIBRARY})
+  foreach(_lib Cholmod_CAMD_LIBRARY Cholmod_CCOLAMD_LIBRARY)
+    if(${_lib})
+      list(APPEND _cholmod_libs ${${_lib}})
+    endif()
+  endforeach()
+  list(APPEND _cholmod_libs ${Cholmod_SUITESPARSECONFIG_LIBRARY} ${LAPACK_LIBRARIES} ${BLAS_LIBRARIES})
+  target_link_libraries(Cholmod::Cholmod INTERFACE ${_cholmod_libs})
+endif()
+mark_as_advanced(Cholmod_INCLUDE_DIR Cholmod_LIBRARY Cholmod_AMD_LIBRARY Cholmod_CAMD_LIBRARY
+  Cholmod_COLAMD_LIBRARY Cholmod_CCOLAMD_LIBRARY Cholmod_SUITESPARSECONFIG_LIBRARY)

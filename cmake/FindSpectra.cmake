@@ -1,0 +1,10 @@
+# Spectra is header-only and Debian's libspectra-dev ships no CMake config: find its headers.
+find_path(Spectra_INCLUDE_DIR NAMES Spectra/SymGEigsShiftSolver.h)
+include(FindPackageHandleStandardArgs)
+find_package_handle_standard_args(Spectra REQUIRED_VARS Spectra_INCLUDE_DIR)
+if(Spectra_FOUND AND NOT TARGET Spectra::Spectra)
+  add_library(Spectra::Spectra INTERFACE IMPORTED)
+  set_target_properties(Spectra::Spectra PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${Spectra_INCLUDE_DIR}")
+  target_link_libraries(Spectra::Spectra INTERFACE Eigen3::Eigen)
+endif()
+mark_as_advanced(Spectra_INCLUDE_DIR)

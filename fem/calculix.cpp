@@ -1,0 +1,100 @@
+#include "evovox/fem/calculix.h"
+
+#include <cstdio>
+#include <sstream>
+
+#include "evovox/materials/input_error.h"
+
+namespace evovox::fem {
+
+std::string calculix_element_name(const Mesh& mesh) {
+  const bool stress = mesh.plane_model == PlaneModel::kPlaneStress;
+  switch (mesh.element_type) {
+    case ElementType::kQ4: return stress ? "CPS4" : "CPE4";
+    case ElementType::kQ8: return stress ? "CPS8" : "CPE8";
+    case ElementType::kH8: return "C3D8";
+    case ElementType::kH20: return "C3D20";
+  }
+  return "?";
+}
+
+std::string write_calculix_frequency_deck(const Mesh& mesh, const std::vector<char>& clamped_nodes,
+                                          const MaterialLibrary& library,
+                                          std::span<const MaterialIndex> voxel_materials, int modes) {
+  std::ostringstream out;
+  out.precision(17);
+  out << "** evovox: " << mesh.element_count() << " " << calculix_element_name(mesh) << " elements, SI units\n";
+  out << "*NODE, NSET=NALL\n";
+  for (std::size_t n = 0; n < mesh.node_count(); ++n) {
+    const auto& p = mesh.node_positions_m[n];
+    out << n + 1 << ", " << p[0] << ", " << p[1] << ", " << p[2] << "\n";
+  }
+  const int npe = mesh.nodes_per_element();
+  std::vector<std::vector<std::size_t>> elements_of(library.size() + 1);
+  for (std::size_t e = 0; e < mesh.element_count(); ++e) {
+    const MaterialIndex m = voxel_materials[mesh.element_voxel[e]];
+    if (m == kEmptyVoxel || m > library.size()) throw InputError("calculix deck: an envelope voxel has no valid material");
+    elements_of[m].push_back(e);
+  }
+  for (std::size_t m = 1; m <= library.size(); ++m) {
+    if (elements_of[m].empty()) continue;
+    out << "*ELEMENT, TYPE=" << calculix_element_name(mesh) << ", ELSET=M" << m << "\n";
+    for (std::size_t e : elements_of[m]) {
+      const int* nodes = mesh.element_nodes(e);
+      // An element line holds at most 16 entries (id + 15 nodes); a trailing comma continues it.
+      out << e + 1;
+      for (int a = 0; a < npe; ++a) {
+        out << (a == 15 ? "\n" : ", ") << nodes[a] + 1;
+        if (a == 14 && npe > 15) out << ",";
+      }
+      out << "\n";
+    }
+  }
+  for (std::size_t m = 1; m <= library.size(); ++m) {
+    if (elements_of[m].empty()) continue;
+    const Material& material = library.at(m);
+    out << "*MATERIAL, NAME=MAT" << m << "\n*ELASTIC\n" << material.youngs_modulus_pa << ", " << material.poisson_ratio
+        << "\n*DENSITY\n" << material.density_kg_per_m3 << "\n";
+    out << "*SOLID SECTION, ELSET=M" << m << ", MATERIAL=MAT" << m << "\n";
+    if (mesh.dimension == 2) out << mesh.thickness_m << "\n";
+  }
+  out << "*NSET, NSET=FIXED\n";
+  int on_line = 0;
+  bool any = false;
+  for (std::size_t n = 0; n < mesh.node_count(); ++n) {
+    if (!clamped_nodes[n]) continue;
+    out << n + 1 << ",";
+    any = true;
+    if (++on_line == 10) {
+      out << "\n";
+      on_line = 0;
+    }
+  }
+  if (on_line != 0) out << "\n";
+  if (any) out << "*BOUNDARY\nFIXED, 1, " << (mesh.dimension == 2 ? 2 : 3) << "\n";
+  out << "*STEP\n*FREQUENCY\n" << modes << "\n*END STEP\n";
+  return out.str();
+}
+
+std::vector<double> parse_calculix_frequencies(const std::string& dat_text) {
+  const std::size_t header = dat_text.find("E I G E N V A L U E   O U T P U T");
+  if (header == std::string::npos) throw InputError("ccx output: no eigenvalue table found");
+  std::istringstream in(dat_text.substr(header));
+  std::string line;
+  std::vector<double> frequencies;
+  bool in_table = false;
+  while (std::getline(in, line)) {
+    int mode = 0;
+    double eigenvalue = 0, omega = 0, cycles = 0, imaginary = 0;
+    if (std::sscanf(line.c_str(), "%d %lf %lf %lf %lf", &mode, &eigenvalue, &omega, &cycles, &imaginary) == 5) {
+      in_table = true;
+      frequencies.push_back(cycles);
+    } else if (in_table) {
+      break;
+    }
+  }
+  if (frequencies.empty()) throw InputError("ccx output: eigenvalue table is empty");
+  return frequencies;
+}
+
+}  // namespace evovox::fem

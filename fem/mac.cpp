@@ -1,0 +1,21 @@
+#include "evovox/fem/mac.h"
+
+#include <cassert>
+
+namespace evovox::fem {
+
+Eigen::MatrixXd modal_assurance_criterion(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  assert(a.rows() == b.rows() && "mode sets must live on the same degrees of freedom");
+  const Eigen::MatrixXd cross = a.transpose() * b;
+  const Eigen::VectorXd norm_a = a.colwise().squaredNorm().transpose();
+  const Eigen::VectorXd norm_b = b.colwise().squaredNorm().transpose();
+  Eigen::MatrixXd mac(a.cols(), b.cols());
+  for (Eigen::Index i = 0; i < a.cols(); ++i)
+    for (Eigen::Index j = 0; j < b.cols(); ++j) {
+      const double denominator = norm_a[i] * norm_b[j];
+      mac(i, j) = denominator > 0.0 ? cross(i, j) * cross(i, j) / denominator : 0.0;
+    }
+  return mac;
+}
+
+}  // namespace evovox::fem

@@ -1,0 +1,473 @@
+#include "evovox/fem/modal_model.h"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <numbers>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/SparseCore>
+#include <Spectra/SymGEigsShiftSolver.h>
+
+#include "evovox/fem/element_matrices.h"
+#include "evovox/materials/input_error.h"
+
+namespace evovox::fem {
+
+bool ModalOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (mode_count < 1 || mode_count > 1000) return fail("mode_count = " + std::to_string(mode_count) + " is outside 1..1000");
+  if (!(residual_tolerance > 0.0 && residual_tolerance < 1.0)) return fail("residual_tolerance must lie in (0, 1)");
+  if (guard_modes < 0 || guard_modes > 100) return fail("guard_modes must lie in 0..100");
+  if (lanczos_vectors < 0) return fail("lanczos_vectors must be >= 0 (0 = automatic)");
+  if (max_restarts < 1) return fail("max_restarts must be >= 1");
+  if (!(lanczos_tolerance > 0.0 && lanczos_tolerance < 1.0)) return fail("lanczos_tolerance must lie in (0, 1)");
+  if (max_refinement_steps < 0) return fail("max_refinement_steps must be >= 0");
+  if (!(rigid_body_fraction > 0.0 && rigid_body_fraction < 1e-3)) return fail("rigid_body_fraction must lie in (0, 1e-3)");
+  if (verify_with_sturm_count && guard_modes < 1) return fail("verify_with_sturm_count needs guard_modes >= 1");
+  return true;
+}
+
+std::string_view to_string(ModalStatus status) {
+  switch (status) {
+    case ModalStatus::kConverged: return "converged";
+    case ModalStatus::kNotConverged: return "not converged";
+    case ModalStatus::kFactorizationFailed: return "factorization failed";
+    case ModalStatus::kMissedEigenvalue: return "missed eigenvalue";
+    case ModalStatus::kInvalidMaterials: return "invalid materials";
+  }
+  return "?";
+}
+
+namespace {
+
+using SparseMap = Eigen::Map<const Eigen::SparseMatrix<double, Eigen::ColMajor, int>>;
+
+// (K - sigma M)^{-1}, as Spectra's shift-invert operator; the factorization is done beforehand.
+struct InverseOperator {
+  using Scalar = double;
+  SparseCholesky* factor;
+  int* applications;
+  Eigen::Index rows() const { return factor->size(); }
+  Eigen::Index cols() const { return factor->size(); }
+  void set_shift(double) {}
+  void perform_op(const double* x, double* y) {
+    factor->solve(x, y);
+    ++*applications;
+  }
+};
+
+// y = M x with M's upper triangle stored.
+struct MassOperator {
+  using Scalar = double;
+  const SparseMap* mass;
+  Eigen::Index rows() const { return mass->rows(); }
+  Eigen::Index cols() const { return mass->cols(); }
+  void perform_op(const double* x, double* y) const {
+    Eigen::Map<const Eigen::VectorXd> in(x, mass->cols());
+    Eigen::Map<Eigen::VectorXd> out(y, mass->rows());
+    out.noalias() = mass->selfadjointView<Eigen::Upper>() * in;
+  }
+};
+
+}  // namespace
+
+struct ModalModel::Impl {
+  MaterialLibrary library;
+  Mesh mesh;
+  ModalOptions options;
+  std::vector<char> clamped;
+  int free_dofs = 0;
+  int components = 1;
+  std::vector<int> free_dof_of;  // mesh dof -> free index or -1
+
+  // Upper-triangular CSC pattern of K and M over the free dofs.
+  std::vector<int> column_starts;
+  std::vector<int> row_indices;
+  int nonzeros = 0;
+  // Per element, the matrix slot of each packed upper-triangle local entry; entries that touch
+  // a clamped dof go to the dummy slot `nonzeros`, which is never read.
+  int packed_entries = 0;
+  std::vector<int> slots;
+  // Packed element matrices of each library material (index - 1).
+  std::vector<std::vector<double>> element_stiffness;
+  std::vector<std::vector<double>> element_mass;
+
+  std::vector<double> stiffness_values;  // nonzeros + 1
+  std::vector<double> mass_values;       // nonzeros + 1
+  std::vector<double> shifted_values;    // K - sigma M
+  std::unique_ptr<SparseCholesky> factor;
+  std::unique_ptr<SparseCholesky> sturm_factor;
+  std::vector<MaterialIndex> element_materials;
+
+  SparseMap stiffness_map() const {
+    return SparseMap(free_dofs, free_dofs, nonzeros, column_starts.data(), row_indices.data(), stiffness_values.data());
+  }
+  SparseMap mass_map() const {
+    return SparseMap(free_dofs, free_dofs, nonzeros, column_starts.data(), row_indices.data(), mass_values.data());
+  }
+
+  void build_pattern();
+  bool scatter(std::span<const MaterialIndex> voxel_materials, std::string* error);
+};
+
+void ModalModel::Impl::build_pattern() {
+  const int d = mesh.dimension;
+  const int npe = mesh.nodes_per_element();
+  const int local_dofs = npe * d;
+  packed_entries = local_dofs * (local_dofs + 1) / 2;
+
+  // Column -> rows (upper triangle) from every element.
+  std::vector<std::vector<int>> rows_of(static_cast<std::size_t>(free_dofs));
+  std::vector<int> dofs(static_cast<std::size_t>(local_dofs));
+  for (std::size_t e = 0; e < mesh.element_count(); ++e) {
+    const int* nodes = mesh.element_nodes(e);
+    for (int a = 0; a < npe; ++a)
+      for (int c = 0; c < d; ++c) dofs[static_cast<std::size_t>(a * d + c)] = free_dof_of[static_cast<std::size_t>(nodes[a] * d + c)];
+    for (int p = 0; p < local_dofs; ++p) {
+      for (int q = 0; q < local_dofs; ++q) {
+        const int gp = dofs[static_cast<std::size_t>(p)], gq = dofs[static_cast<std::size_t>(q)];
+        if (gp < 0 || gq < 0 || gp > gq) continue;
+        rows_of[static_cast<std::size_t>(gq)].push_back(gp);
+      }
+    }
+  }
+  column_starts.assign(static_cast<std::size_t>(free_dofs) + 1, 0);
+  row_indices.clear();
+  for (int j = 0; j < free_dofs; ++j) {
+    auto& rows = rows_of[static_cast<std::size_t>(j)];
+    std::sort(rows.begin(), rows.end());
+    rows.erase(std::unique(rows.begin(), rows.end()), rows.end());
+    row_indices.insert(row_indices.end(), rows.begin(), rows.end());
+    column_starts[static_cast<std::size_t>(j) + 1] = static_cast<int>(row_indices.size());
+    rows.clear();
+    rows.shrink_to_fit();
+  }
+  nonzeros = static_cast<int>(row_indices.size());
+
+  slots.assign(mesh.element_count() * static_cast<std::size_t>(packed_entries), nonzeros);
+  for (std::size_t e = 0; e < mesh.element_count(); ++e) {
+    const int* nodes = mesh.element_nodes(e);
+    for (int a = 0; a < npe; ++a)
+      for (int c = 0; c < d; ++c) dofs[static_cast<std::size_t>(a * d + c)] = free_dof_of[static_cast<std::size_t>(nodes[a] * d + c)];
+    int k = 0;
+    int* element_slots = slots.data() + e * static_cast<std::size_t>(packed_entries);
+    for (int p = 0; p < local_dofs; ++p) {
+      for (int q = p; q < local_dofs; ++q, ++k) {
+        int gp = dofs[static_cast<std::size_t>(p)], gq = dofs[static_cast<std::size_t>(q)];
+        if (gp < 0 || gq < 0) continue;
+        if (gp > gq) std::swap(gp, gq);
+        const int* begin = row_indices.data() + column_starts[static_cast<std::size_t>(gq)];
+        const int* end = row_indices.data() + column_starts[static_cast<std::size_t>(gq) + 1];
+        const int* found = std::lower_bound(begin, end, gp);
+        assert(found != end && *found == gp);
+        element_slots[k] = static_cast<int>(found - row_indices.data());
+      }
+    }
+  }
+}
+
+bool ModalModel::Impl::scatter(std::span<const MaterialIndex> voxel_materials, std::string* error) {
+  const std::size_t materials = library.size();
+  if (voxel_materials.size() != mesh.voxel_grid.count()) {
+    *error = "material assignment has " + std::to_string(voxel_materials.size()) + " voxels, the envelope grid " +
+             std::to_string(mesh.voxel_grid.count());
+    return false;
+  }
+  for (std::size_t e = 0; e < mesh.element_count(); ++e) {
+    const MaterialIndex m = voxel_materials[mesh.element_voxel[e]];
+    if (m == kEmptyVoxel || m > materials) {
+      *error = "voxel " + std::to_string(mesh.element_voxel[e]) + " of the envelope has material index " +
+               std::to_string(m) + ", allowed 1.." + std::to_string(materials);
+      return false;
+    }
+    element_materials[e] = m;
+  }
+  std::fill(stiffness_values.begin(), stiffness_values.end(), 0.0);
+  std::fill(mass_values.begin(), mass_values.end(), 0.0);
+  double* k_values = stiffness_values.data();
+  double* m_values = mass_values.data();
+  const int entries = packed_entries;
+  for (std::size_t e = 0; e < mesh.element_count(); ++e) {
+    const std::size_t m = element_materials[e] - 1u;
+    const double* ke = element_stiffness[m].data();
+    const double* me = element_mass[m].data();
+    const int* s = slots.data() + e * static_cast<std::size_t>(entries);
+    for (int k = 0; k < entries; ++k) {
+      k_values[s[k]] += ke[k];
+      m_values[s[k]] += me[k];
+    }
+  }
+  return true;
+}
+
+ModalModel::ModalModel(const VoxelLayout& envelope, const MaterialLibrary& library, const MeshOptions& mesh_options,
+                       const BoundaryConditions& conditions, const ModalOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  std::string error;
+  if (!options.IsValid(&error)) throw InputError("modal options: " + error);
+  Impl& m = *impl_;
+  m.library = library;
+  m.options = options;
+  m.components = envelope.face_connected_components();
+  if (m.components > 1 && !options.allow_disconnected) {
+    throw InputError("layout: the occupied voxels form " + std::to_string(m.components) +
+                     " face-disconnected pieces; pieces joined only at edges or corners, or not at all, give "
+                     "spurious near-zero modes (allow them explicitly if this is intended)");
+  }
+  m.mesh = build_mesh(envelope, mesh_options);
+  m.clamped = clamped_nodes(m.mesh, conditions);
+  const int d = m.mesh.dimension;
+  m.free_dof_of.assign(m.mesh.dof_count(), -1);
+  for (std::size_t n = 0; n < m.mesh.node_count(); ++n) {
+    if (m.clamped[n]) continue;
+    for (int c = 0; c < d; ++c) m.free_dof_of[n * static_cast<std::size_t>(d) + static_cast<std::size_t>(c)] = m.free_dofs++;
+  }
+  if (m.free_dofs == 0) throw InputError("boundary conditions clamp every node: nothing can vibrate");
+
+  for (const Material& material : library.materials()) {
+    const ElementMatrices em = cube_element_matrices(m.mesh.element_type, m.mesh.plane_model, m.mesh.element_size_m,
+                                                     m.mesh.thickness_m, material);
+    std::vector<double> kp, mp;
+    const Eigen::Index n = em.stiffness.rows();
+    for (Eigen::Index p = 0; p < n; ++p)
+      for (Eigen::Index q = p; q < n; ++q) {
+        kp.push_back(em.stiffness(p, q));
+        mp.push_back(em.mass(p, q));
+      }
+    m.element_stiffness.push_back(std::move(kp));
+    m.element_mass.push_back(std::move(mp));
+  }
+  m.build_pattern();
+  m.stiffness_values.assign(static_cast<std::size_t>(m.nonzeros) + 1, 0.0);
+  m.mass_values.assign(static_cast<std::size_t>(m.nonzeros) + 1, 0.0);
+  m.shifted_values.assign(static_cast<std::size_t>(m.nonzeros), 0.0);
+  m.element_materials.assign(m.mesh.element_count(), kEmptyVoxel);
+  const CscPattern pattern{m.free_dofs, m.column_starts.data(), m.row_indices.data()};
+  m.factor = std::make_unique<SparseCholesky>(pattern, SparseCholesky::Options{options.factorization, false});
+}
+
+ModalModel::~ModalModel() = default;
+
+const Mesh& ModalModel::mesh() const { return impl_->mesh; }
+const ModalOptions& ModalModel::options() const { return impl_->options; }
+const MaterialLibrary& ModalModel::library() const { return impl_->library; }
+const std::vector<char>& ModalModel::clamped_node_flags() const { return impl_->clamped; }
+std::size_t ModalModel::free_dof_count() const { return static_cast<std::size_t>(impl_->free_dofs); }
+long ModalModel::factor_nonzeros() const { return impl_->factor->factor_nonzeros(); }
+
+ModalModel::Matrices ModalModel::assemble(std::span<const MaterialIndex> voxel_materials) const {
+  std::string error;
+  if (!impl_->scatter(voxel_materials, &error)) throw InputError(error);
+  Matrices result;
+  result.stiffness = impl_->stiffness_map();
+  result.mass = impl_->mass_map();
+  result.free_dof_of = impl_->free_dof_of;
+  return result;
+}
+
+ModalResult ModalModel::solve(const VoxelLayout& layout, const ModalResult* warm_start) {
+  if (!(layout.size() == impl_->mesh.voxel_grid)) {
+    ModalResult result;
+    result.status = ModalStatus::kInvalidMaterials;
+    result.message = "layout grid differs from the envelope grid";
+    return result;
+  }
+  return solve(layout.materials(), warm_start);
+}
+
+ModalResult ModalModel::solve(std::span<const MaterialIndex> voxel_materials, const ModalResult* warm_start) {
+  Impl& m = *impl_;
+  const ModalOptions& o = m.options;
+  ModalResult result;
+  if (!m.scatter(voxel_materials, &result.message)) {
+    result.status = ModalStatus::kInvalidMaterials;
+    return result;
+  }
+  const int n = m.free_dofs;
+  const SparseMap K = m.stiffness_map();
+  const SparseMap M = m.mass_map();
+
+  // A bound on the spectrum (Gershgorin-like, from the diagonal), used to scale the shift and
+  // the rigid-body threshold independently of units and materials.
+  double spectrum_scale = 0.0;
+  for (int j = 0; j < n; ++j) {
+    const int diag = m.column_starts[static_cast<std::size_t>(j) + 1] - 1;  // last row of a column is j
+    spectrum_scale = std::max(spectrum_scale, m.stiffness_values[static_cast<std::size_t>(diag)] /
+                                                  m.mass_values[static_cast<std::size_t>(diag)]);
+  }
+  const double rigid_threshold = o.rigid_body_fraction * spectrum_scale;
+  // A shift slightly below zero keeps K - sigma M positive definite even when K is singular
+  // (free structures, floating pieces) without hurting convergence for clamped ones.
+  const double sigma = -rigid_threshold;
+  for (int i = 0; i < m.nonzeros; ++i) {
+    m.shifted_values[static_cast<std::size_t>(i)] =
+        m.stiffness_values[static_cast<std::size_t>(i)] - sigma * m.mass_values[static_cast<std::size_t>(i)];
+  }
+  if (m.factor->factorize(m.shifted_values.data()) != FactorizationStatus::kSuccess) {
+    result.status = ModalStatus::kFactorizationFailed;
+    result.message = "K - sigma M is not positive definite or could not be factorized";
+    return result;
+  }
+
+  const bool clamped_somewhere = std::any_of(m.clamped.begin(), m.clamped.end(), [](char c) { return c != 0; });
+  const int rigid_possible = (o.skip_rigid_body_modes && !clamped_somewhere)
+                                 ? m.components * (m.mesh.dimension == 2 ? 3 : 6)
+                                 : 0;
+  const int wanted = std::min(n, o.mode_count + rigid_possible);
+  const int nev = std::min(n - 1, wanted + o.guard_modes);
+  if (nev < 1 || wanted < 1) {
+    result.status = ModalStatus::kNotConverged;
+    result.message = "the model has too few free degrees of freedom for the requested modes";
+    return result;
+  }
+  const int ncv = std::min(n, o.lanczos_vectors > 0 ? std::max(o.lanczos_vectors, nev + 1) : std::max(2 * nev + 1, nev + 8));
+
+  InverseOperator inverse{m.factor.get(), &result.operator_applications};
+  MassOperator mass{&M};
+  Spectra::SymGEigsShiftSolver<InverseOperator, MassOperator, Spectra::GEigsMode::ShiftInvert> eigs(inverse, mass, nev,
+                                                                                                      ncv, sigma);
+  if (warm_start != nullptr && warm_start->mode_shapes.rows() == static_cast<Eigen::Index>(m.mesh.dof_count()) &&
+      warm_start->mode_shapes.cols() > 0) {
+    // The sum of the previous modes, restricted to the free dofs: rich in the wanted directions.
+    Eigen::VectorXd start = Eigen::VectorXd::Constant(n, 1e-3);
+    for (std::size_t dof = 0; dof < m.free_dof_of.size(); ++dof) {
+      const int f = m.free_dof_of[dof];
+      if (f >= 0) start[f] += warm_start->mode_shapes.row(static_cast<Eigen::Index>(dof)).sum();
+    }
+    eigs.init(start.data());
+  } else {
+    eigs.init();
+  }
+  eigs.compute(Spectra::SortRule::LargestMagn, o.max_restarts, o.lanczos_tolerance, Spectra::SortRule::SmallestAlge);
+  result.lanczos_restarts = static_cast<int>(eigs.num_iterations());
+  const bool lanczos_ok = eigs.info() == Spectra::CompInfo::Successful;
+
+  Eigen::VectorXd lambda = eigs.eigenvalues();
+  Eigen::MatrixXd X = eigs.eigenvectors();
+  if (X.cols() < wanted) {
+    result.status = ModalStatus::kNotConverged;
+    result.message = "Lanczos iteration converged on " + std::to_string(X.cols()) + " of " + std::to_string(nev) +
+                     " modes within " + std::to_string(o.max_restarts) + " restarts";
+    return result;
+  }
+  // Ascending order (Spectra's sorting of transformed values is not relied on).
+  {
+    std::vector<int> order(static_cast<std::size_t>(lambda.size()));
+    for (int i = 0; i < lambda.size(); ++i) order[static_cast<std::size_t>(i)] = i;
+    std::sort(order.begin(), order.end(), [&](int a, int b) { return lambda[a] < lambda[b]; });
+    Eigen::VectorXd sorted_lambda(lambda.size());
+    Eigen::MatrixXd sorted_x(X.rows(), X.cols());
+    for (int i = 0; i < lambda.size(); ++i) {
+      sorted_lambda[i] = lambda[order[static_cast<std::size_t>(i)]];
+      sorted_x.col(i) = X.col(order[static_cast<std::size_t>(i)]);
+    }
+    lambda = sorted_lambda;
+    X = sorted_x;
+  }
+
+  // True residuals; refine with Rayleigh-Ritz on (K - sigma M)^{-1} M X until they pass.
+  Eigen::MatrixXd KX, MX;
+  std::vector<double> residuals(static_cast<std::size_t>(wanted));
+  auto compute_residuals = [&]() {
+    KX.noalias() = K.selfadjointView<Eigen::Upper>() * X;
+    MX.noalias() = M.selfadjointView<Eigen::Upper>() * X;
+    double worst = 0.0;
+    for (int i = 0; i < wanted; ++i) {
+      const double scale = std::max(std::abs(lambda[i]), rigid_threshold);
+      const double r = (KX.col(i) - lambda[i] * MX.col(i)).norm() / (scale * MX.col(i).norm());
+      residuals[static_cast<std::size_t>(i)] = r;
+      worst = std::max(worst, r);
+    }
+    return worst;
+  };
+  double worst = compute_residuals();
+  Eigen::MatrixXd Z(n, X.cols());
+  while (worst > o.residual_tolerance && result.refinement_steps < o.max_refinement_steps) {
+    for (Eigen::Index c = 0; c < X.cols(); ++c) {
+      m.factor->solve(MX.col(c).data(), Z.col(c).data());
+      ++result.operator_applications;
+    }
+    const Eigen::MatrixXd reduced_k = Z.transpose() * (K.selfadjointView<Eigen::Upper>() * Z);
+    const Eigen::MatrixXd reduced_m = Z.transpose() * (M.selfadjointView<Eigen::Upper>() * Z);
+    Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> small(reduced_k, reduced_m);
+    if (small.info() != Eigen::Success) break;
+    lambda = small.eigenvalues();
+    X.noalias() = Z * small.eigenvectors();
+    ++result.refinement_steps;
+    worst = compute_residuals();
+  }
+
+  // Optional Sturm check: eigenvalues below a shift between the last wanted and the next mode.
+  if (o.verify_with_sturm_count && lambda.size() > wanted) {
+    const double check_shift = 0.5 * (lambda[wanted - 1] + lambda[wanted]);
+    if (!m.sturm_factor) {
+      const CscPattern pattern{n, m.column_starts.data(), m.row_indices.data()};
+      m.sturm_factor = std::make_unique<SparseCholesky>(pattern, SparseCholesky::Options{
+                                                                     SparseCholesky::Options::Method::kSimplicial, true});
+    }
+    std::vector<double> values(static_cast<std::size_t>(m.nonzeros));
+    for (int i = 0; i < m.nonzeros; ++i) {
+      values[static_cast<std::size_t>(i)] =
+          m.stiffness_values[static_cast<std::size_t>(i)] - check_shift * m.mass_values[static_cast<std::size_t>(i)];
+    }
+    if (m.sturm_factor->factorize(values.data()) != FactorizationStatus::kFailure) {
+      result.sturm_count = m.sturm_factor->negative_pivots();
+    }
+  }
+
+  // Output: skip rigid-body modes if asked, expand to all mesh dofs, fix signs.
+  std::vector<int> keep;
+  for (int i = 0; i < wanted && static_cast<int>(keep.size()) < o.mode_count; ++i) {
+    const bool rigid = std::abs(lambda[i]) < rigid_threshold;
+    if (rigid && o.skip_rigid_body_modes) {
+      ++result.rigid_body_modes_skipped;
+      continue;
+    }
+    keep.push_back(i);
+  }
+  const int out = static_cast<int>(keep.size());
+  result.mode_shapes = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(m.mesh.dof_count()), out);
+  double worst_kept = 0.0;
+  for (int k = 0; k < out; ++k) {
+    const int i = keep[static_cast<std::size_t>(k)];
+    const bool rigid = std::abs(lambda[i]) < rigid_threshold;
+    const double value = rigid ? 0.0 : lambda[i];
+    Eigen::VectorXd phi = X.col(i) / std::sqrt(X.col(i).dot(MX.col(i)));
+    Eigen::Index arg = 0;
+    phi.cwiseAbs().maxCoeff(&arg);
+    if (phi[arg] < 0.0) phi = -phi;
+    for (std::size_t dof = 0; dof < m.free_dof_of.size(); ++dof) {
+      const int f = m.free_dof_of[dof];
+      if (f >= 0) result.mode_shapes(static_cast<Eigen::Index>(dof), k) = phi[f];
+    }
+    result.eigenvalues.push_back(value);
+    result.frequencies_hz.push_back(std::sqrt(std::max(value, 0.0)) / (2.0 * std::numbers::pi));
+    result.relative_residuals.push_back(residuals[static_cast<std::size_t>(i)]);
+    result.rigid_body.push_back(rigid);
+    worst_kept = std::max(worst_kept, residuals[static_cast<std::size_t>(i)]);
+  }
+
+  if (result.sturm_count && *result.sturm_count != wanted) {
+    result.status = ModalStatus::kMissedEigenvalue;
+    result.message = "Sturm count found " + std::to_string(*result.sturm_count) + " eigenvalues below the check shift, " +
+                     "the iteration " + std::to_string(wanted);
+  } else if (worst_kept <= o.residual_tolerance) {
+    result.status = ModalStatus::kConverged;
+    result.message = lanczos_ok ? "converged" : "converged after refinement of an unfinished Lanczos run";
+  } else {
+    result.status = ModalStatus::kNotConverged;
+    result.message = "largest relative residual " + std::to_string(worst_kept) + " above tolerance after " +
+                     std::to_string(result.refinement_steps) + " refinement steps";
+  }
+  if (out < o.mode_count) {
+    result.status = ModalStatus::kNotConverged;
+    result.message = "only " + std::to_string(out) + " modes available for " + std::to_string(o.mode_count) + " requested";
+  }
+  return result;
+}
+
+}  // namespace evovox::fem

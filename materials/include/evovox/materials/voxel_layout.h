@@ -1,0 +1,74 @@
+#pragma once
+// A regular grid of cubic voxels, each holding a material index (0 = empty).
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace evovox {
+
+using MaterialIndex = std::uint8_t;
+// Index 0 in a layout means "no material here"; materials are numbered from 1.
+inline constexpr MaterialIndex kEmptyVoxel = 0;
+
+struct GridSize {
+  int nx = 0;
+  int ny = 0;
+  int nz = 0;
+  std::size_t count() const {
+    return static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny) * static_cast<std::size_t>(nz);
+  }
+  bool operator==(const GridSize&) const = default;
+};
+
+class VoxelLayout {
+ public:
+  VoxelLayout() = default;
+  // Every voxel of the grid set to `fill`. Throws InputError on non-positive sizes.
+  VoxelLayout(GridSize size, double voxel_size_m, MaterialIndex fill = kEmptyVoxel);
+  // Throws InputError when `materials.size()` does not match the grid.
+  VoxelLayout(GridSize size, double voxel_size_m, std::vector<MaterialIndex> materials);
+
+  const GridSize& size() const { return size_; }
+  double voxel_size_m() const { return voxel_size_m_; }
+  bool is_2d() const { return size_.nz == 1; }
+
+  // Voxel (x, y, z) lives at x + nx * (y + ny * z).
+  std::size_t linear_index(int x, int y, int z) const {
+    return static_cast<std::size_t>(x) +
+           static_cast<std::size_t>(size_.nx) *
+               (static_cast<std::size_t>(y) + static_cast<std::size_t>(size_.ny) * static_cast<std::size_t>(z));
+  }
+  MaterialIndex at(int x, int y, int z) const { return materials_[linear_index(x, y, z)]; }
+  void set(int x, int y, int z, MaterialIndex m) { materials_[linear_index(x, y, z)] = m; }
+  bool contains(int x, int y, int z) const {
+    return x >= 0 && y >= 0 && z >= 0 && x < size_.nx && y < size_.ny && z < size_.nz;
+  }
+
+  const std::vector<MaterialIndex>& materials() const { return materials_; }
+  std::vector<MaterialIndex>& materials() { return materials_; }
+  std::size_t occupied_count() const;
+  MaterialIndex max_material_index() const;
+
+  // Number of pieces of face-connected occupied voxels (0 for an empty layout).
+  int face_connected_components() const;
+
+  // JSON layout format, see docs/file-formats.md. `origin` names the source in errors.
+  static VoxelLayout from_json_text(const std::string& text, const std::string& origin);
+  static VoxelLayout load_file(const std::filesystem::path& path);
+  std::string to_json_text() const;
+  void save_file(const std::filesystem::path& path) const;
+
+ private:
+  GridSize size_;
+  double voxel_size_m_ = 0.0;
+  std::vector<MaterialIndex> materials_;
+};
+
+// Parses "40x10" or "40x10x4" into a grid size; throws InputError naming `field` otherwise.
+GridSize parse_grid_size(const std::string& text, const std::string& field);
+
+}  // namespace evovox
