@@ -1,1 +1,3 @@
-
+find_package(benchmark REQUIRED)
+add_executable(bench_modal bench_modal.cpp)
+target_link_libraries(bench_modal PRIVATE evovox::fem evovox::materials benchmark::benchmark evovox_warnings)

@@ -96,6 +96,7 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
     out["frequencies_hz"] = result.frequencies_hz;
     out["eigenvalues_rad2_per_s2"] = result.eigenvalues;
     out["relative_residuals"] = result.relative_residuals;
+    out["backward_errors"] = result.backward_errors;
     out["rigid_body"] = result.rigid_body;
     if (result.sturm_count) out["sturm_count"] = *result.sturm_count;
     out["setup_ms"] = setup_ms;
@@ -106,9 +107,10 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
                 layout.size().nx, layout.size().ny, layout.size().nz, layout.voxel_size_m(), library.name().c_str(),
                 mesh.element_count(), std::string(fem::to_string(mesh.element_type)).c_str(), mesh.node_count(),
                 model.free_dof_count());
-    std::printf("%4s  %16s  %12s\n", "mode", "frequency (Hz)", "residual");
+    std::printf("%4s  %16s  %12s  %14s\n", "mode", "frequency (Hz)", "residual", "backward error");
     for (std::size_t i = 0; i < result.frequencies_hz.size(); ++i) {
-      std::printf("%4zu  %16.6f  %12.2e%s\n", i + 1, result.frequencies_hz[i], result.relative_residuals[i],
+      std::printf("%4zu  %16.6f  %12.2e  %14.2e%s\n", i + 1, result.frequencies_hz[i], result.relative_residuals[i],
+                  result.backward_errors[i],
                   result.rigid_body[i] ? "  (rigid-body mode)" : "");
     }
     std::printf("status: %s (%s); setup %.2f ms, solve %.2f ms\n", std::string(fem::to_string(result.status)).c_str(),

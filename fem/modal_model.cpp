@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include <Eigen/Eigenvalues>
@@ -21,6 +22,9 @@ bool ModalOptions::IsValid(std::string* error) const {
   };
   if (mode_count < 1 || mode_count > 1000) return fail("mode_count = " + std::to_string(mode_count) + " is outside 1..1000");
   if (!(residual_tolerance > 0.0 && residual_tolerance < 1.0)) return fail("residual_tolerance must lie in (0, 1)");
+  if (!(backward_error_tolerance > 0.0 && backward_error_tolerance < 1.0)) {
+    return fail("backward_error_tolerance must lie in (0, 1)");
+  }
   if (guard_modes < 0 || guard_modes > 100) return fail("guard_modes must lie in 0..100");
   if (lanczos_vectors < 0) return fail("lanczos_vectors must be >= 0 (0 = automatic)");
   if (max_restarts < 1) return fail("max_restarts must be >= 1");
@@ -43,6 +47,20 @@ std::string_view to_string(ModalStatus status) {
 }
 
 namespace {
+
+// max_j sum_i |A_ij| of a symmetric matrix stored as its upper triangle.
+double one_norm(const std::vector<int>& starts, const std::vector<int>& rows, const std::vector<double>& values, int n) {
+  std::vector<double> column_sums(static_cast<std::size_t>(n), 0.0);
+  for (int j = 0; j < n; ++j) {
+    for (int p = starts[static_cast<std::size_t>(j)]; p < starts[static_cast<std::size_t>(j) + 1]; ++p) {
+      const int i = rows[static_cast<std::size_t>(p)];
+      const double a = std::abs(values[static_cast<std::size_t>(p)]);
+      column_sums[static_cast<std::size_t>(j)] += a;
+      if (i != j) column_sums[static_cast<std::size_t>(i)] += a;
+    }
+  }
+  return *std::max_element(column_sums.begin(), column_sums.end());
+}
 
 using SparseMap = Eigen::Map<const Eigen::SparseMatrix<double, Eigen::ColMajor, int>>;
 
@@ -370,23 +388,29 @@ ModalResult ModalModel::solve(std::span<const MaterialIndex> voxel_materials, co
   }
 
   // True residuals; refine with Rayleigh-Ritz on (K - sigma M)^{-1} M X until they pass.
+  const double k_norm = one_norm(m.column_starts, m.row_indices, m.stiffness_values, n);
+  const double m_norm = one_norm(m.column_starts, m.row_indices, m.mass_values, n);
   Eigen::MatrixXd KX, MX;
   std::vector<double> residuals(static_cast<std::size_t>(wanted));
+  std::vector<double> backward(static_cast<std::size_t>(wanted));
   auto compute_residuals = [&]() {
     KX.noalias() = K.selfadjointView<Eigen::Upper>() * X;
     MX.noalias() = M.selfadjointView<Eigen::Upper>() * X;
-    double worst = 0.0;
+    bool all_pass = true;
     for (int i = 0; i < wanted; ++i) {
-      const double scale = std::max(std::abs(lambda[i]), rigid_threshold);
-      const double r = (KX.col(i) - lambda[i] * MX.col(i)).norm() / (scale * MX.col(i).norm());
+      const double scale = std::abs(lambda[i]) < rigid_threshold ? spectrum_scale : std::abs(lambda[i]);
+      const double r_norm = (KX.col(i) - lambda[i] * MX.col(i)).norm();
+      const double r = r_norm / (scale * MX.col(i).norm());
+      const double b = r_norm / ((k_norm + std::abs(lambda[i]) * m_norm) * X.col(i).norm());
       residuals[static_cast<std::size_t>(i)] = r;
-      worst = std::max(worst, r);
+      backward[static_cast<std::size_t>(i)] = b;
+      if (r > o.residual_tolerance && b > o.backward_error_tolerance) all_pass = false;
     }
-    return worst;
+    return all_pass;
   };
-  double worst = compute_residuals();
+  bool all_pass = compute_residuals();
   Eigen::MatrixXd Z(n, X.cols());
-  while (worst > o.residual_tolerance && result.refinement_steps < o.max_refinement_steps) {
+  while (!all_pass && result.refinement_steps < o.max_refinement_steps) {
     for (Eigen::Index c = 0; c < X.cols(); ++c) {
       m.factor->solve(MX.col(c).data(), Z.col(c).data());
       ++result.operator_applications;
@@ -398,7 +422,7 @@ ModalResult ModalModel::solve(std::span<const MaterialIndex> voxel_materials, co
     lambda = small.eigenvalues();
     X.noalias() = Z * small.eigenvectors();
     ++result.refinement_steps;
-    worst = compute_residuals();
+    all_pass = compute_residuals();
   }
 
   // Optional Sturm check: eigenvalues below a shift between the last wanted and the next mode.
@@ -431,6 +455,7 @@ ModalResult ModalModel::solve(std::span<const MaterialIndex> voxel_materials, co
   }
   const int out = static_cast<int>(keep.size());
   result.mode_shapes = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(m.mesh.dof_count()), out);
+  bool kept_pass = true;
   double worst_kept = 0.0;
   for (int k = 0; k < out; ++k) {
     const int i = keep[static_cast<std::size_t>(k)];
@@ -447,6 +472,11 @@ ModalResult ModalModel::solve(std::span<const MaterialIndex> voxel_materials, co
     result.eigenvalues.push_back(value);
     result.frequencies_hz.push_back(std::sqrt(std::max(value, 0.0)) / (2.0 * std::numbers::pi));
     result.relative_residuals.push_back(residuals[static_cast<std::size_t>(i)]);
+    result.backward_errors.push_back(backward[static_cast<std::size_t>(i)]);
+    if (residuals[static_cast<std::size_t>(i)] > o.residual_tolerance &&
+        backward[static_cast<std::size_t>(i)] > o.backward_error_tolerance) {
+      kept_pass = false;
+    }
     result.rigid_body.push_back(rigid);
     worst_kept = std::max(worst_kept, residuals[static_cast<std::size_t>(i)]);
   }
@@ -455,12 +485,14 @@ ModalResult ModalModel::solve(std::span<const MaterialIndex> voxel_materials, co
     result.status = ModalStatus::kMissedEigenvalue;
     result.message = "Sturm count found " + std::to_string(*result.sturm_count) + " eigenvalues below the check shift, " +
                      "the iteration " + std::to_string(wanted);
-  } else if (worst_kept <= o.residual_tolerance) {
+  } else if (kept_pass) {
     result.status = ModalStatus::kConverged;
     result.message = lanczos_ok ? "converged" : "converged after refinement of an unfinished Lanczos run";
   } else {
     result.status = ModalStatus::kNotConverged;
-    result.message = "largest relative residual " + std::to_string(worst_kept) + " above tolerance after " +
+    char worst_text[32];
+    std::snprintf(worst_text, sizeof worst_text, "%.3g", worst_kept);
+    result.message = std::string("largest relative residual ") + worst_text + " above tolerance after " +
                      std::to_string(result.refinement_steps) + " refinement steps";
   }
   if (out < o.mode_count) {

@@ -1,1 +1,19 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
 
+function(evovox_test name)
+  add_executable(${name} ${name}.cpp ${ARGN})
+  target_link_libraries(${name} PRIVATE evovox::fem evovox::materials GTest::gtest GTest::gtest_main
+                                        nlohmann_json::nlohmann_json evovox_warnings)
+  target_compile_definitions(${name} PRIVATE
+    EVOVOX_CLI_PATH="$<TARGET_FILE:evovox>"
+    EVOVOX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+evovox_test(test_materials)
+evovox_test(test_elements)
+evovox_test(test_modal)
+evovox_test(test_calculix)
+evovox_test(test_cli)
+add_dependencies(test_cli evovox)

@@ -32,6 +32,12 @@ struct ModalOptions {
   // Each returned mode must reach ||K phi - lambda M phi|| / (lambda ||M phi||) below this
   // (the seed's Elmer runs used 1e-8).
   double residual_tolerance = 1e-8;
+  // ...or a backward error ||K phi - lambda M phi|| / ((||K||_1 + lambda ||M||_1) ||phi||) below
+  // this. Rounding alone leaves a residual of about eps ||K|| ||phi||, so the relative residual
+  // of a low mode of a slender or finely meshed part cannot go below about
+  // eps * omega_max^2 / lambda (1e-7 for a 200x4 cantilever's first mode): such a mode is as
+  // accurate as double precision allows and is accepted.
+  double backward_error_tolerance = 1e-15;
   // Modes iterated on beyond mode_count but not returned, so that a requested count that
   // splits a cluster of close eigenvalues does not lose one of them.
   int guard_modes = 2;
@@ -83,7 +89,10 @@ struct ModalResult {
   // One column per mode over all mesh dofs (node-major, clamped dofs zero), M-normalised
   // (phi^T M phi = 1 with M in kg), largest component positive.
   Eigen::MatrixXd mode_shapes;
-  std::vector<double> relative_residuals;  // ||K phi - lambda M phi|| / (lambda ||M phi||)
+  // ||K phi - lambda M phi|| / (lambda ||M phi||); for rigid-body modes lambda is replaced by the
+  // spectrum bound max K_ii / M_ii.
+  std::vector<double> relative_residuals;
+  std::vector<double> backward_errors;  // see ModalOptions::backward_error_tolerance
   std::vector<bool> rigid_body;            // mode is a zero-frequency rigid-body mode
   int rigid_body_modes_skipped = 0;
 
