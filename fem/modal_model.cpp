@@ -8,7 +8,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SparseCore>
-#include <Spectra/SymGEigsShiftSolver.h>
+#include <Spectra/SymEigsSolver.h>
 
 #include "evovox/fem/element_matrices.h"
 #include "evovox/materials/input_error.h"
@@ -64,30 +64,25 @@ double one_norm(const std::vector<int>& starts, const std::vector<int>& rows, co
 
 using SparseMap = Eigen::Map<const Eigen::SparseMatrix<double, Eigen::ColMajor, int>>;
 
-// (K - sigma M)^{-1}, as Spectra's shift-invert operator; the factorization is done beforehand.
-struct InverseOperator {
+
+// The shift-inverted pencil in symmetric standard form: with K - sigma M = L L^T,
+// C = L^{-1} M L^{-T} has eigenvalues theta = 1 / (lambda - sigma) and eigenvectors y = L^T phi.
+// Lanczos on C needs only Euclidean inner products, where the generalized form needs an M
+// product for each of them.
+struct SymmetricShiftInvertOperator {
   using Scalar = double;
   SparseCholesky* factor;
+  const SparseMap* mass;
+  Eigen::VectorXd* scratch_a;
+  Eigen::VectorXd* scratch_b;
   int* applications;
   Eigen::Index rows() const { return factor->size(); }
   Eigen::Index cols() const { return factor->size(); }
-  void set_shift(double) {}
-  void perform_op(const double* x, double* y) {
-    factor->solve(x, y);
-    ++*applications;
-  }
-};
-
-// y = M x with M's upper triangle stored.
-struct MassOperator {
-  using Scalar = double;
-  const SparseMap* mass;
-  Eigen::Index rows() const { return mass->rows(); }
-  Eigen::Index cols() const { return mass->cols(); }
   void perform_op(const double* x, double* y) const {
-    Eigen::Map<const Eigen::VectorXd> in(x, mass->cols());
-    Eigen::Map<Eigen::VectorXd> out(y, mass->rows());
-    out.noalias() = mass->selfadjointView<Eigen::Upper>() * in;
+    factor->solve_upper(x, scratch_a->data());
+    scratch_b->noalias() = mass->selfadjointView<Eigen::Upper>() * *scratch_a;
+    factor->solve_lower(scratch_b->data(), y);
+    ++*applications;
   }
 };
 
@@ -259,13 +254,34 @@ ModalModel::ModalModel(const VoxelLayout& envelope, const MaterialLibrary& libra
     m.element_stiffness.push_back(std::move(kp));
     m.element_mass.push_back(std::move(mp));
   }
+  // Number the free dofs in CHOLMOD's fill-reducing order once, so that every later
+  // factorization is L L^T of the matrix as assembled and the symmetric operator of solve()
+  // needs no permutation.
   m.build_pattern();
+  {
+    const CscPattern natural{m.free_dofs, m.column_starts.data(), m.row_indices.data()};
+    const std::vector<int> perm = SparseCholesky(natural, SparseCholesky::Options{}).permutation();
+    std::vector<int> new_of_old(perm.size());
+    for (std::size_t k = 0; k < perm.size(); ++k) new_of_old[static_cast<std::size_t>(perm[k])] = static_cast<int>(k);
+    for (int& f : m.free_dof_of) {
+      if (f >= 0) f = new_of_old[static_cast<std::size_t>(f)];
+    }
+    m.build_pattern();
+  }
   m.stiffness_values.assign(static_cast<std::size_t>(m.nonzeros) + 1, 0.0);
   m.mass_values.assign(static_cast<std::size_t>(m.nonzeros) + 1, 0.0);
   m.shifted_values.assign(static_cast<std::size_t>(m.nonzeros), 0.0);
   m.element_materials.assign(m.mesh.element_count(), kEmptyVoxel);
   const CscPattern pattern{m.free_dofs, m.column_starts.data(), m.row_indices.data()};
-  m.factor = std::make_unique<SparseCholesky>(pattern, SparseCholesky::Options{options.factorization, false});
+  SparseCholesky::Options factor_options;
+  factor_options.method = options.factorization;
+  if (options.factorization == SparseCholesky::Options::Method::kAuto && m.mesh.dimension == 2) {
+    factor_options.method = SparseCholesky::Options::Method::kSimplicial;
+  }
+  // A simplicial LDL^T skips the square roots of LL^T; the symmetric solves fold D^{1/2} in.
+  factor_options.ldlt = factor_options.method == SparseCholesky::Options::Method::kSimplicial;
+  factor_options.ordering = SparseCholesky::Options::Ordering::kNatural;
+  m.factor = std::make_unique<SparseCholesky>(pattern, factor_options);
 }
 
 ModalModel::~ModalModel() = default;
@@ -344,28 +360,42 @@ ModalResult ModalModel::solve(std::span<const MaterialIndex> voxel_materials, co
   }
   const int ncv = std::min(n, o.lanczos_vectors > 0 ? std::max(o.lanczos_vectors, nev + 1) : std::max(2 * nev + 1, nev + 8));
 
-  InverseOperator inverse{m.factor.get(), &result.operator_applications};
-  MassOperator mass{&M};
-  Spectra::SymGEigsShiftSolver<InverseOperator, MassOperator, Spectra::GEigsMode::ShiftInvert> eigs(inverse, mass, nev,
-                                                                                                      ncv, sigma);
+  Eigen::VectorXd scratch_a(n), scratch_b(n);
+  SymmetricShiftInvertOperator op{m.factor.get(), &M, &scratch_a, &scratch_b, &result.operator_applications};
+  Spectra::SymEigsSolver<SymmetricShiftInvertOperator> eigs(op, nev, ncv);
   if (warm_start != nullptr && warm_start->mode_shapes.rows() == static_cast<Eigen::Index>(m.mesh.dof_count()) &&
       warm_start->mode_shapes.cols() > 0) {
-    // The sum of the previous modes, restricted to the free dofs: rich in the wanted directions.
-    Eigen::VectorXd start = Eigen::VectorXd::Constant(n, 1e-3);
+    // y = L^{-1} M phi is parallel to L^T phi for an eigenvector phi: start from the sum of the
+    // previous modes carried into the symmetric form.
+    Eigen::VectorXd phi_sum = Eigen::VectorXd::Zero(n);
     for (std::size_t dof = 0; dof < m.free_dof_of.size(); ++dof) {
       const int f = m.free_dof_of[dof];
-      if (f >= 0) start[f] += warm_start->mode_shapes.row(static_cast<Eigen::Index>(dof)).sum();
+      if (f >= 0) phi_sum[f] = warm_start->mode_shapes.row(static_cast<Eigen::Index>(dof)).sum();
     }
-    eigs.init(start.data());
+    scratch_b.noalias() = M.selfadjointView<Eigen::Upper>() * phi_sum;
+    Eigen::VectorXd start(n);
+    m.factor->solve_lower(scratch_b.data(), start.data());
+    ++result.operator_applications;
+    if (start.norm() > 0.0) {
+      eigs.init(start.data());
+    } else {
+      eigs.init();
+    }
   } else {
     eigs.init();
   }
-  eigs.compute(Spectra::SortRule::LargestMagn, o.max_restarts, o.lanczos_tolerance, Spectra::SortRule::SmallestAlge);
+  eigs.compute(Spectra::SortRule::LargestAlge, o.max_restarts, o.lanczos_tolerance, Spectra::SortRule::LargestAlge);
   result.lanczos_restarts = static_cast<int>(eigs.num_iterations());
   const bool lanczos_ok = eigs.info() == Spectra::CompInfo::Successful;
 
-  Eigen::VectorXd lambda = eigs.eigenvalues();
-  Eigen::MatrixXd X = eigs.eigenvectors();
+  const Eigen::VectorXd theta = eigs.eigenvalues();
+  const Eigen::MatrixXd Y = eigs.eigenvectors();
+  Eigen::VectorXd lambda(theta.size());
+  Eigen::MatrixXd X(n, Y.cols());
+  for (Eigen::Index i = 0; i < theta.size(); ++i) {
+    lambda[i] = sigma + 1.0 / theta[i];
+    m.factor->solve_upper(Y.col(i).data(), X.col(i).data());
+  }
   if (X.cols() < wanted) {
     result.status = ModalStatus::kNotConverged;
     result.message = "Lanczos iteration converged on " + std::to_string(X.cols()) + " of " + std::to_string(nev) +

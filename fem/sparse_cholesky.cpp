@@ -1,6 +1,8 @@
 #include "evovox/fem/sparse_cholesky.h"
 
 #include <cassert>
+#include <cmath>
+#include <vector>
 #include <cstring>
 #include <stdexcept>
 
@@ -15,6 +17,8 @@ struct SparseCholesky::Impl {
   cholmod_dense* x = nullptr;  // reused solve workspaces, owned by CHOLMOD
   cholmod_dense* y = nullptr;
   cholmod_dense* e = nullptr;
+  std::vector<double> inverse_sqrt_pivots;  // D^{-1/2} of an LDL^T factor
+  std::vector<double> scaled;                // scratch for solve_upper
 };
 
 SparseCholesky::SparseCholesky(const CscPattern& pattern, const Options& options)
@@ -37,7 +41,7 @@ SparseCholesky::SparseCholesky(const CscPattern& pattern, const Options& options
   // Only a plain AMD ordering: it is what CHOLMOD picks for these meshes anyway, and trying
   // METIS as well would double the one-off analysis time for no gain here.
   c.nmethods = 1;
-  c.method[0].ordering = CHOLMOD_AMD;
+  c.method[0].ordering = options.ordering == Options::Ordering::kNatural ? CHOLMOD_NATURAL : CHOLMOD_AMD;
   c.postorder = 1;
 
   cholmod_sparse& A = impl_->matrix;
@@ -60,6 +64,7 @@ SparseCholesky::SparseCholesky(const CscPattern& pattern, const Options& options
 
 SparseCholesky::~SparseCholesky() {
   cholmod_common& c = impl_->common;
+
   cholmod_free_dense(&impl_->x, &c);
   cholmod_free_dense(&impl_->y, &c);
   cholmod_free_dense(&impl_->e, &c);
@@ -79,20 +84,76 @@ FactorizationStatus SparseCholesky::factorize(const double* values) {
   if (c.status == CHOLMOD_NOT_POSDEF || impl_->factor->minor < impl_->factor->n) {
     return FactorizationStatus::kNotPositiveDefinite;
   }
+  const cholmod_factor* L = impl_->factor;
+  if (!L->is_ll) {
+    // Keep D^{-1/2} for the symmetric solves; a non-positive pivot means A is indefinite,
+    // which only the Sturm count (negative_pivots) may use.
+    const int* p = static_cast<const int*>(L->p);
+    const double* values = static_cast<const double*>(L->x);
+    impl_->inverse_sqrt_pivots.resize(L->n);
+    for (size_t j = 0; j < L->n; ++j) {
+      const double d = values[p[j]];
+      impl_->inverse_sqrt_pivots[j] = d > 0.0 ? 1.0 / std::sqrt(d) : 0.0;
+    }
+  }
   return FactorizationStatus::kSuccess;
 }
 
-void SparseCholesky::solve(const double* b, double* x, int columns) {
+namespace {
+
+cholmod_dense view_dense(const double* values, int rows, int columns) {
   cholmod_dense B{};
-  B.nrow = static_cast<size_t>(pattern_.size);
+  B.nrow = static_cast<size_t>(rows);
   B.ncol = static_cast<size_t>(columns);
   B.nzmax = B.nrow * B.ncol;
   B.d = B.nrow;
-  B.x = const_cast<double*>(b);
+  B.x = const_cast<double*>(values);
   B.xtype = CHOLMOD_REAL;
   B.dtype = CHOLMOD_DOUBLE;
-  cholmod_common& c = impl_->common;
-  const int ok = cholmod_solve2(CHOLMOD_A, impl_->factor, &B, nullptr, &impl_->x, nullptr, &impl_->y, &impl_->e, &c);
+  return B;
+}
+
+}  // namespace
+
+void SparseCholesky::solve_lower(const double* b, double* x) {
+  cholmod_dense B = view_dense(b, pattern_.size, 1);
+  const int ok = cholmod_solve2(CHOLMOD_L, impl_->factor, &B, nullptr, &impl_->x, nullptr, &impl_->y, &impl_->e,
+                                &impl_->common);
+  assert(ok);
+  (void)ok;
+  const double* solved = static_cast<const double*>(impl_->x->x);
+  if (impl_->factor->is_ll) {
+    std::memcpy(x, solved, sizeof(double) * B.nzmax);
+  } else {
+    for (int i = 0; i < pattern_.size; ++i) x[i] = solved[i] * impl_->inverse_sqrt_pivots[static_cast<size_t>(i)];
+  }
+}
+
+void SparseCholesky::solve_upper(const double* b, double* x) {
+  if (!impl_->factor->is_ll) {
+    impl_->scaled.resize(static_cast<size_t>(pattern_.size));
+    for (int i = 0; i < pattern_.size; ++i) {
+      impl_->scaled[static_cast<size_t>(i)] = b[i] * impl_->inverse_sqrt_pivots[static_cast<size_t>(i)];
+    }
+    b = impl_->scaled.data();
+  }
+  cholmod_dense B = view_dense(b, pattern_.size, 1);
+  const int ok = cholmod_solve2(CHOLMOD_Lt, impl_->factor, &B, nullptr, &impl_->x, nullptr, &impl_->y, &impl_->e,
+                                &impl_->common);
+  assert(ok);
+  (void)ok;
+  std::memcpy(x, impl_->x->x, sizeof(double) * B.nzmax);
+}
+
+std::vector<int> SparseCholesky::permutation() const {
+  const int* perm = static_cast<const int*>(impl_->factor->Perm);
+  return std::vector<int>(perm, perm + impl_->factor->n);
+}
+
+void SparseCholesky::solve(const double* b, double* x, int columns) {
+  cholmod_dense B = view_dense(b, pattern_.size, columns);
+  const int ok = cholmod_solve2(CHOLMOD_A, impl_->factor, &B, nullptr, &impl_->x, nullptr, &impl_->y, &impl_->e,
+                                &impl_->common);
   assert(ok && "cholmod_solve2 failed on a successful factorization");
   (void)ok;
   std::memcpy(x, impl_->x->x, sizeof(double) * B.nzmax);

@@ -65,7 +65,8 @@ struct ModalOptions {
   // A layout made of several face-disconnected pieces usually has floating pieces and
   // spurious modes; refuse it unless this is set.
   bool allow_disconnected = false;
-  // Factorization method; CHOLMOD's automatic choice by default.
+  // Factorization method. kAuto: simplicial LDL^T for 2-D models (measured fastest on them,
+  // docs/performance.md), CHOLMOD's own simplicial/supernodal choice for 3-D ones.
   SparseCholesky::Options::Method factorization = SparseCholesky::Options::Method::kAuto;
 
   bool IsValid(std::string* error) const;

@@ -7,6 +7,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace evovox::fem {
 
@@ -34,6 +35,11 @@ class SparseCholesky {
     // LDL^T (simplicial only) instead of LL^T: works on indefinite matrices and exposes the
     // pivots, whose signs count eigenvalues below a shift (Sylvester's law of inertia).
     bool ldlt = false;
+    // Fill-reducing ordering. kNatural is for a pattern that was already permuted with
+    // fill_reducing_permutation(): the factor is then L L^T = A itself, and triangular solves
+    // with L and L^T need no permutation.
+    enum class Ordering { kAmd, kNatural };
+    Ordering ordering = Ordering::kAmd;
   };
 
   explicit SparseCholesky(const CscPattern& pattern, const Options& options);
@@ -45,6 +51,12 @@ class SparseCholesky {
   FactorizationStatus factorize(const double* values);
   // x = A^{-1} b for `columns` right-hand sides stored column after column (length size each).
   void solve(const double* b, double* x, int columns = 1);
+  // With natural ordering and a positive definite matrix, A = G G^T with G = L (LL^T) or
+  // G = L D^{1/2} (LDL^T): x = G^{-1} b and x = G^{-T} b.
+  void solve_lower(const double* b, double* x);
+  void solve_upper(const double* b, double* x);
+  // The AMD permutation CHOLMOD chose: row k of the permuted matrix is row perm[k] of A.
+  std::vector<int> permutation() const;
   // With Options::ldlt: how many pivots of D are negative.
   int negative_pivots() const;
   // Non-zeros of the factor L (a measure of fill).
