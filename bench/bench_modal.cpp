@@ -5,8 +5,13 @@
 
 #include <random>
 
+#include <Eigen/SparseCholesky>
+#include <Spectra/SymGEigsShiftSolver.h>
+#include <Spectra/MatOp/SparseSymMatProd.h>
+
 #include <benchmark/benchmark.h>
 
+#include "evovox/fem/element_matrices.h"
 #include "evovox/fem/modal_model.h"
 #include "evovox/materials/material_library.h"
 
@@ -58,6 +63,11 @@ void BM_Beam40x10_Q8_Supernodal(benchmark::State& state) {
 }
 BENCHMARK(BM_Beam40x10_Q8_Supernodal)->Unit(benchmark::kMillisecond);
 
+void BM_Beam40x10_Q8_SupernodalEigenBlocks(benchmark::State& state) {
+  reevaluate(state, {40, 10, 1}, fem::SparseCholesky::Options::Method::kSupernodalEigenBlocks);
+}
+BENCHMARK(BM_Beam40x10_Q8_SupernodalEigenBlocks)->Unit(benchmark::kMillisecond);
+
 // An optimizer's offspring differ from their parent in a few voxels: warm-start from the
 // parent's modes after flipping 5% of the voxels.
 void BM_Beam40x10_Q8_WarmStart(benchmark::State& state) {
@@ -95,6 +105,66 @@ void BM_Beam40x10x4_H20(benchmark::State& state) {
   reevaluate(state, {40, 10, 4}, fem::SparseCholesky::Options::Method::kAuto);
 }
 BENCHMARK(BM_Beam40x10x4_H20)->Unit(benchmark::kMillisecond);
+
+// The plain wrapper the re-evaluation is measured against: assemble K and M from triplets,
+// factorize K with Eigen's SimplicialLDLT (ordering included) and run Spectra's generalized
+// shift-invert solver, all from scratch for every layout.
+struct LdltInverse {
+  using Scalar = double;
+  const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>>* ldlt;
+  Eigen::Index rows() const { return ldlt->rows(); }
+  Eigen::Index cols() const { return ldlt->cols(); }
+  void set_shift(double) {}
+  void perform_op(const double* x, double* y) const {
+    Eigen::Map<Eigen::VectorXd>(y, rows()) = ldlt->solve(Eigen::Map<const Eigen::VectorXd>(x, rows()));
+  }
+};
+
+void BM_Beam40x10_Q8_PlainWrapperBaseline(benchmark::State& state) {
+  const MaterialLibrary library = MaterialLibrary::builtin("paper-two");
+  const GridSize size{40, 10, 1};
+  const fem::Mesh mesh = fem::build_mesh(VoxelLayout(size, 1e-3, MaterialIndex{1}));
+  const auto clamped = fem::clamped_nodes(mesh, {});
+  std::vector<int> free_dof(mesh.dof_count(), -1);
+  int n = 0;
+  for (std::size_t node = 0; node < mesh.node_count(); ++node)
+    for (int c = 0; c < 2; ++c)
+      if (!clamped[node]) free_dof[node * 2 + static_cast<std::size_t>(c)] = n++;
+  std::vector<VoxelLayout> layouts;
+  for (std::uint32_t i = 0; i < 16; ++i) layouts.push_back(random_two_material_layout(size, i));
+  std::size_t next = 0;
+  for (auto _ : state) {
+    const VoxelLayout& layout = layouts[next++ % layouts.size()];
+    std::vector<Eigen::Triplet<double>> k_triplets, m_triplets;
+    for (std::size_t e = 0; e < mesh.element_count(); ++e) {
+      const Material& material = library.at(layout.materials()[mesh.element_voxel[e]]);
+      const fem::ElementMatrices em = fem::cube_element_matrices(mesh.element_type, mesh.plane_model,
+                                                                 mesh.element_size_m, mesh.thickness_m, material);
+      const int* nodes = mesh.element_nodes(e);
+      for (int p = 0; p < 16; ++p)
+        for (int q = 0; q < 16; ++q) {
+          const int gp = free_dof[static_cast<std::size_t>(nodes[p / 2] * 2 + p % 2)];
+          const int gq = free_dof[static_cast<std::size_t>(nodes[q / 2] * 2 + q % 2)];
+          if (gp < 0 || gq < 0) continue;
+          k_triplets.emplace_back(gp, gq, em.stiffness(p, q));
+          m_triplets.emplace_back(gp, gq, em.mass(p, q));
+        }
+    }
+    Eigen::SparseMatrix<double> K(n, n), M(n, n);
+    K.setFromTriplets(k_triplets.begin(), k_triplets.end());
+    M.setFromTriplets(m_triplets.begin(), m_triplets.end());
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(K);
+    LdltInverse op{&ldlt};
+    Spectra::SparseSymMatProd<double> mass(M);
+    Spectra::SymGEigsShiftSolver<LdltInverse, Spectra::SparseSymMatProd<double>, Spectra::GEigsMode::ShiftInvert> eigs(
+        op, mass, 10, 25, 0.0);
+    eigs.init();
+    eigs.compute(Spectra::SortRule::LargestMagn, 100, 1e-10, Spectra::SortRule::SmallestAlge);
+    if (eigs.info() != Spectra::CompInfo::Successful) state.SkipWithError("baseline did not converge");
+    benchmark::DoNotOptimize(eigs.eigenvalues().data());
+  }
+}
+BENCHMARK(BM_Beam40x10_Q8_PlainWrapperBaseline)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

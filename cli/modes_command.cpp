@@ -9,7 +9,9 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "evovox/fem/calculix.h"
 #include "evovox/fem/modal_model.h"
+#include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
 #include "evovox/materials/material_library.h"
 #include "evovox/materials/voxel_layout.h"
@@ -32,6 +34,7 @@ struct ModesSettings {
   bool verify = false;
   double tolerance = 1e-8;
   bool json = false;
+  std::string calculix_deck;
 };
 
 int run_modes(const ModesSettings& s, const CLI::App& command) {
@@ -81,6 +84,10 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
   const double setup_ms = std::chrono::duration<double, std::milli>(built - start).count();
   const double solve_ms = std::chrono::duration<double, std::milli>(solved - built).count();
   const fem::Mesh& mesh = model.mesh();
+  if (!s.calculix_deck.empty()) {
+    write_file_atomically(s.calculix_deck, fem::write_calculix_frequency_deck(mesh, model.clamped_node_flags(), library,
+                                                                             layout.materials(), s.modes));
+  }
 
   if (s.json) {
     nlohmann::json out;
@@ -148,6 +155,8 @@ Action register_modes_command(CLI::App& app) {
       ->check(CLI::Range(1e-14, 1e-2))
       ->capture_default_str();
   cmd->add_flag("--json", settings->json, "Machine-readable output");
+  cmd->add_option("--write-ccx", settings->calculix_deck,
+                  "Also write the identical mesh as a CalculiX *FREQUENCY input deck (run: ccx -i NAME)");
   return [settings, cmd]() { return run_modes(*settings, *cmd); };
 }
 

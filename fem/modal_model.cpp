@@ -275,8 +275,9 @@ ModalModel::ModalModel(const VoxelLayout& envelope, const MaterialLibrary& libra
   const CscPattern pattern{m.free_dofs, m.column_starts.data(), m.row_indices.data()};
   SparseCholesky::Options factor_options;
   factor_options.method = options.factorization;
-  if (options.factorization == SparseCholesky::Options::Method::kAuto && m.mesh.dimension == 2) {
-    factor_options.method = SparseCholesky::Options::Method::kSimplicial;
+  if (options.factorization == SparseCholesky::Options::Method::kAuto) {
+    factor_options.method = m.mesh.dimension == 2 ? SparseCholesky::Options::Method::kSupernodalEigenBlocks
+                                                  : SparseCholesky::Options::Method::kSupernodal;
   }
   // A simplicial LDL^T skips the square roots of LL^T; the symmetric solves fold D^{1/2} in.
   factor_options.ldlt = factor_options.method == SparseCholesky::Options::Method::kSimplicial;

@@ -40,7 +40,7 @@ struct ModalOptions {
   double backward_error_tolerance = 1e-15;
   // Modes iterated on beyond mode_count but not returned, so that a requested count that
   // splits a cluster of close eigenvalues does not lose one of them.
-  int guard_modes = 2;
+  int guard_modes = 1;
   // Lanczos basis size; 0 picks one from the wanted count (about twice it), which measured
   // fastest on the seed's beam.
   int lanczos_vectors = 0;
@@ -65,8 +65,8 @@ struct ModalOptions {
   // A layout made of several face-disconnected pieces usually has floating pieces and
   // spurious modes; refuse it unless this is set.
   bool allow_disconnected = false;
-  // Factorization method. kAuto: simplicial LDL^T for 2-D models (measured fastest on them,
-  // docs/performance.md), CHOLMOD's own simplicial/supernodal choice for 3-D ones.
+  // Factorization method. kAuto: evovox's supernodal kernel for 2-D models, CHOLMOD's
+  // supernodal (BLAS) factorization for 3-D ones: each measured fastest (docs/performance.md).
   SparseCholesky::Options::Method factorization = SparseCholesky::Options::Method::kAuto;
 
   bool IsValid(std::string* error) const;

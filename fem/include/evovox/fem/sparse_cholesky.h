@@ -30,6 +30,11 @@ class SparseCholesky {
       kAuto,        // CHOLMOD's own choice from the flop count per non-zero
       kSimplicial,  // column by column; fastest for small 2-D problems
       kSupernodal,  // dense BLAS blocks; fastest for large or 3-D problems
+      // CHOLMOD's supernodal analysis and triangular solves, with the numeric factorization
+      // done by evovox on Eigen dense blocks: CHOLMOD's per-supernode BLAS calls cost more than
+      // their arithmetic on the many small supernodes of 2-D meshes (docs/performance.md).
+      // Needs Ordering::kNatural (a pre-permuted pattern) and LL^T.
+      kSupernodalEigenBlocks,
     };
     Method method = Method::kAuto;
     // LDL^T (simplicial only) instead of LL^T: works on indefinite matrices and exposes the
@@ -51,7 +56,8 @@ class SparseCholesky {
   FactorizationStatus factorize(const double* values);
   // x = A^{-1} b for `columns` right-hand sides stored column after column (length size each).
   void solve(const double* b, double* x, int columns = 1);
-  // With natural ordering and a positive definite matrix, A = G G^T with G = L (LL^T) or
+  // Only with natural ordering (else G would factor the permuted matrix). For a positive
+  // definite matrix, A = G G^T with G = L (LL^T) or
   // G = L D^{1/2} (LDL^T): x = G^{-1} b and x = G^{-T} b.
   void solve_lower(const double* b, double* x);
   void solve_upper(const double* b, double* x);

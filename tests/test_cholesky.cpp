@@ -1,0 +1,127 @@
+// The sparse Cholesky wrapper: every method solves the same systems, including evovox's own
+// supernodal kernel, and failures are statuses.
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "evovox/fem/modal_model.h"
+#include "evovox/fem/sparse_cholesky.h"
+
+namespace evovox::fem {
+namespace {
+
+using Method = SparseCholesky::Options::Method;
+
+Eigen::SparseMatrix<double> stiffness_of(GridSize size, std::uint32_t seed) {
+  const MaterialLibrary library = MaterialLibrary::builtin("paper-two");
+  VoxelLayout layout(size, 1e-3, MaterialIndex{1});
+  std::mt19937 rng(seed);
+  for (auto& m : layout.materials()) m = static_cast<MaterialIndex>(1 + rng() % 2);
+  ModalModel model(layout, library);
+  Eigen::SparseMatrix<double> K = model.assemble(layout.materials()).stiffness;
+  K.makeCompressed();
+  return K;
+}
+
+class CholeskyMethods : public ::testing::TestWithParam<std::tuple<Method, bool>> {};
+
+TEST_P(CholeskyMethods, SolvesAndSymmetricFactorsAgreeWithTheMatrix) {
+  const auto [method, ldlt] = GetParam();
+  for (GridSize size : {GridSize{40, 10, 1}, GridSize{6, 4, 3}}) {
+    const Eigen::SparseMatrix<double> K = stiffness_of(size, 3);
+    const int n = static_cast<int>(K.rows());
+    const CscPattern pattern{n, K.outerIndexPtr(), K.innerIndexPtr()};
+    SparseCholesky::Options options;
+    options.method = method;
+    options.ldlt = ldlt;
+    options.ordering = SparseCholesky::Options::Ordering::kNatural;
+    SparseCholesky factor(pattern, options);
+    ASSERT_EQ(factor.factorize(K.valuePtr()), FactorizationStatus::kSuccess);
+    const Eigen::MatrixXd b = Eigen::MatrixXd::Random(n, 3);
+    Eigen::MatrixXd x(n, 3);
+    factor.solve(b.data(), x.data(), 3);
+    const Eigen::MatrixXd Kx = K.selfadjointView<Eigen::Upper>() * x;
+    EXPECT_LT((Kx - b).norm() / b.norm(), 1e-10);
+    // G G^T = K: x = G^{-T} G^{-1} b is the same solve.
+    Eigen::VectorXd y(n), z(n);
+    factor.solve_lower(b.col(0).data(), y.data());
+    factor.solve_upper(y.data(), z.data());
+    EXPECT_LT((z - x.col(0)).norm() / x.col(0).norm(), 1e-10);
+    // A second factorization with new values reuses the analysis.
+    Eigen::SparseMatrix<double> K2 = 3.0 * K;
+    ASSERT_EQ(factor.factorize(K2.valuePtr()), FactorizationStatus::kSuccess);
+    factor.solve(b.data(), x.data(), 1);
+    EXPECT_LT(((K2.selfadjointView<Eigen::Upper>() * x.col(0)) - b.col(0)).norm() / b.col(0).norm(), 1e-10);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(AllMethods, CholeskyMethods,
+                         ::testing::Values(std::make_tuple(Method::kSimplicial, false),
+                                           std::make_tuple(Method::kSimplicial, true),
+                                           std::make_tuple(Method::kSupernodal, false),
+                                           std::make_tuple(Method::kSupernodalEigenBlocks, false),
+                                           std::make_tuple(Method::kAuto, false)));
+
+TEST(SparseCholesky, IndefiniteMatrixIsAStatus) {
+  Eigen::SparseMatrix<double> K = stiffness_of({10, 3, 1}, 1);
+  const int n = static_cast<int>(K.rows());
+  const CscPattern pattern{n, K.outerIndexPtr(), K.innerIndexPtr()};
+  Eigen::SparseMatrix<double> negative = -1.0 * K;
+  for (Method method : {Method::kSimplicial, Method::kSupernodal, Method::kSupernodalEigenBlocks}) {
+    SparseCholesky::Options options;
+    options.method = method;
+    options.ordering = SparseCholesky::Options::Ordering::kNatural;
+    SparseCholesky factor(pattern, options);
+    EXPECT_EQ(factor.factorize(negative.valuePtr()), FactorizationStatus::kNotPositiveDefinite);
+    EXPECT_EQ(factor.factorize(K.valuePtr()), FactorizationStatus::kSuccess);
+  }
+}
+
+TEST(SparseCholesky, OwnKernelRefusesAnOrderingItWouldIgnore) {
+  Eigen::SparseMatrix<double> K = stiffness_of({6, 2, 1}, 1);
+  const CscPattern pattern{static_cast<int>(K.rows()), K.outerIndexPtr(), K.innerIndexPtr()};
+  SparseCholesky::Options options;
+  options.method = Method::kSupernodalEigenBlocks;
+  options.ordering = SparseCholesky::Options::Ordering::kAmd;
+  EXPECT_THROW(SparseCholesky(pattern, options), std::invalid_argument);
+}
+
+TEST(SparseCholesky, LdltCountsNegativePivots) {
+  // K - s M with s between the 3rd and 4th eigenvalue has exactly 3 negative pivots.
+  const MaterialLibrary library = MaterialLibrary::builtin("paper-two");
+  const VoxelLayout layout({12, 3, 1}, 1e-3, MaterialIndex{2});
+  ModalOptions options;
+  options.mode_count = 4;
+  ModalModel model(layout, library, {}, {}, options);
+  const ModalResult modes = model.solve(layout);
+  ASSERT_TRUE(modes.ok());
+  const auto matrices = model.assemble(layout.materials());
+  const double s = 0.5 * (modes.eigenvalues[2] + modes.eigenvalues[3]);
+  Eigen::SparseMatrix<double> shifted = matrices.stiffness - s * matrices.mass;
+  shifted.makeCompressed();
+  const CscPattern pattern{static_cast<int>(shifted.rows()), shifted.outerIndexPtr(), shifted.innerIndexPtr()};
+  SparseCholesky factor(pattern, SparseCholesky::Options{Method::kSimplicial, true});
+  ASSERT_NE(factor.factorize(shifted.valuePtr()), FactorizationStatus::kFailure);
+  EXPECT_EQ(factor.negative_pivots(), 3);
+}
+
+TEST(ModalModel, EveryFactorizationMethodGivesTheSameModes) {
+  const MaterialLibrary library = MaterialLibrary::builtin("paper-two");
+  VoxelLayout layout({40, 10, 1}, 1e-3, MaterialIndex{1});
+  std::mt19937 rng(17);
+  for (auto& m : layout.materials()) m = static_cast<MaterialIndex>(1 + rng() % 2);
+  std::vector<double> reference;
+  for (Method method : {Method::kSimplicial, Method::kSupernodal, Method::kSupernodalEigenBlocks}) {
+    ModalOptions options;
+    options.factorization = method;
+    ModalModel model(layout, library, {}, {}, options);
+    const ModalResult result = model.solve(layout);
+    ASSERT_TRUE(result.ok()) << result.message;
+    if (reference.empty()) reference = result.frequencies_hz;
+    for (int i = 0; i < 10; ++i) EXPECT_NEAR(result.frequencies_hz[i] / reference[i], 1.0, 1e-11);
+  }
+}
+
+}  // namespace
+}  // namespace evovox::fem
