@@ -20,6 +20,7 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Spectra REQUIRED)
 find_package(Cholmod REQUIRED)
+find_package(Threads REQUIRED)
 
 # Warnings for our own targets only.
 add_library(evovox_warnings INTERFACE)
@@ -27,6 +28,8 @@ target_compile_options(evovox_warnings INTERFACE -Wall -Wextra -Wpedantic)
 
 add_subdirectory(materials)
 add_subdirectory(fem)
+add_subdirectory(cppn)
+add_subdirectory(optimize)
 add_subdirectory(cli)
 
 if(EVOVOX_BUILD_TESTS)

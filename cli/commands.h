@@ -15,5 +15,7 @@ inline constexpr int kExitBadUsage = 2;
 using Action = std::function<int()>;
 
 Action register_modes_command(CLI::App& app);
+Action register_tune_command(CLI::App& app);
+Action register_profile_command(CLI::App& app);
 
 }  // namespace evovox::cli

@@ -10,6 +10,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", "evovox 0.1.0");
   const evovox::cli::Action modes = evovox::cli::register_modes_command(app);
+  const evovox::cli::Action tune = evovox::cli::register_tune_command(app);
+  const evovox::cli::Action profile = evovox::cli::register_profile_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -24,6 +26,8 @@ int main(int argc, char** argv) {
   }
   try {
     if (app.got_subcommand("modes")) return modes();
+    if (app.got_subcommand("tune")) return tune();
+    if (app.got_subcommand("profile")) return profile();
   } catch (const evovox::InputError& e) {
     std::cerr << "evovox: error: " << e.what() << "\n";
     return evovox::cli::kExitBadUsage;

@@ -14,6 +14,7 @@ packages=(
   libgtest-dev libgmock-dev
   libbenchmark-dev
   calculix-ccx             # independent FEM reference used by the tests
+  libpng-dev               # layout pictures (best.png)
 )
 
 missing=()

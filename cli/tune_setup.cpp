@@ -1,0 +1,193 @@
+#include "tune_setup.h"
+
+#include <functional>
+
+#include "evovox/fem/boundary_conditions.h"
+#include "evovox/materials/atomic_file.h"
+#include "evovox/materials/input_error.h"
+
+namespace evovox::cli {
+namespace {
+
+using nlohmann::json;
+
+// One entry per saved setting: its JSON key, its command-line option, and how to move it.
+struct Field {
+  const char* key;
+  const char* option;
+  std::function<json(const TuneSettings&)> get;
+  std::function<void(TuneSettings&, const json&)> set;
+};
+
+template <typename T>
+Field field(const char* key, const char* option, T TuneSettings::*member) {
+  return Field{key, option, [member](const TuneSettings& s) { return json(s.*member); },
+               [member](TuneSettings& s, const json& v) { s.*member = v.get<T>(); }};
+}
+
+const std::vector<Field>& fields() {
+  static const std::vector<Field> all = {
+      field("shape", "--shape", &TuneSettings::shape),
+      field("layout", "--layout", &TuneSettings::layout),
+      field("materials", "--materials", &TuneSettings::materials),
+      field("voxel_size_m", "--voxel-size", &TuneSettings::voxel_size_m),
+      field("clamp", "--clamp", &TuneSettings::clamp),
+      field("modes", "--modes", &TuneSettings::modes),
+      field("weights", "--weights", &TuneSettings::weights),
+      field("targets", "--targets", &TuneSettings::targets),
+      field("profile_seed", "--profile-seed", &TuneSettings::profile_seed),
+      field("decoder", "--decoder", &TuneSettings::decoder),
+      field("generations", "--generations", &TuneSettings::generations),
+      field("population", "--population", &TuneSettings::population),
+      field("seed", "--seed", &TuneSettings::seed),
+      field("runs", "--runs", &TuneSettings::runs),
+      field("selection", "--selection", &TuneSettings::selection),
+      field("threads", "--threads", &TuneSettings::threads),
+      field("checkpoint_every", "--checkpoint-every", &TuneSettings::checkpoint_every),
+      field("out", "--out", &TuneSettings::out),
+  };
+  return all;
+}
+
+json read_json_object(const std::filesystem::path& path) {
+  json doc;
+  try {
+    doc = json::parse(read_text_file(path));
+  } catch (const json::parse_error& e) {
+    throw InputError(path.string() + ": malformed JSON: " + e.what());
+  }
+  if (!doc.is_object()) throw InputError(path.string() + ": the top level must be a JSON object of settings");
+  return doc;
+}
+
+void set_field(TuneSettings& settings, const Field& f, const json& value, const std::string& origin) {
+  try {
+    f.set(settings, value);
+  } catch (const json::exception&) {
+    throw InputError(origin + ": field '" + f.key + "' has the wrong type (" + std::string(value.type_name()) + ")");
+  }
+}
+
+const Field& find_field(const std::string& key, const std::string& origin) {
+  for (const Field& f : fields()) {
+    if (key == f.key) return f;
+  }
+  std::string known;
+  for (const Field& f : fields()) known += (known.empty() ? "" : ", ") + std::string(f.key);
+  throw InputError(origin + ": unknown setting '" + key + "' (known: " + known + ")");
+}
+
+}  // namespace
+
+void add_problem_options(CLI::App& cmd, TuneSettings& s) {
+  cmd.add_option("--shape", s.shape, "Built-in envelope NXxNY or NXxNYxNZ, every voxel filled")->capture_default_str();
+  cmd.add_option("--layout", s.layout, "Layout file whose occupied voxels form the envelope")->check(CLI::ExistingFile);
+  cmd.add_option("--materials", s.materials, "Material library: built-in name or JSON file")->capture_default_str();
+  cmd.add_option("--voxel-size", s.voxel_size_m, "Voxel edge in metres (for --shape)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd.add_option("--clamp", s.clamp, "Clamped grid face(s), or none")->capture_default_str();
+  cmd.add_option("--modes", s.modes, "Number of frequencies to match")->check(CLI::Range(1, 100))->capture_default_str();
+  cmd.add_option("--weights", s.weights, "Error weighting: linear, quadratic, uniform, first")
+      ->check(CLI::IsMember({"linear", "quadratic", "uniform", "first"}))
+      ->capture_default_str();
+  cmd.add_option("--targets", s.targets, "Target frequencies (Hz): CSV/text or JSON list; default a generated profile")
+      ->check(CLI::ExistingFile);
+  cmd.add_option("--profile-seed", s.profile_seed, "Seed of the generated target profile (section 7.3.4)")
+      ->capture_default_str();
+  cmd.add_option("--decoder", s.decoder,
+                 "auto, threshold (output > 0: stiffest, else most compliant) or ordered (output binned over all "
+                 "materials by stiffness); auto = threshold for two materials, ordered otherwise")
+      ->check(CLI::IsMember({"auto", "threshold", "ordered"}))
+      ->capture_default_str();
+}
+
+json settings_to_json(const TuneSettings& settings) {
+  json doc = json::object();
+  for (const Field& f : fields()) doc[f.key] = f.get(settings);
+  return doc;
+}
+
+TuneSettings settings_from_json_file(const std::filesystem::path& path, TuneSettings base) {
+  const json doc = read_json_object(path);
+  for (const auto& [key, value] : doc.items()) set_field(base, find_field(key, path.string()), value, path.string());
+  return base;
+}
+
+void apply_config_file(TuneSettings& settings, const CLI::App& command) {
+  if (settings.config_file.empty()) return;
+  const json doc = read_json_object(settings.config_file);
+  for (const auto& [key, value] : doc.items()) {
+    const Field& f = find_field(key, settings.config_file);
+    if (command.count(f.option) == 0) set_field(settings, f, value, settings.config_file);
+  }
+}
+
+void validate(const TuneSettings& s) {
+  auto range = [](bool ok, const std::string& what) {
+    if (!ok) throw InputError(what);
+  };
+  range(s.modes >= 1 && s.modes <= 100, "modes = " + std::to_string(s.modes) + " is outside the allowed range 1..100");
+  range(s.generations >= 1, "generations = " + std::to_string(s.generations) + " must be >= 1");
+  range(s.population >= 2, "population = " + std::to_string(s.population) + " must be >= 2");
+  range(s.runs >= 1, "runs must be >= 1");
+  range(s.threads >= 0, "threads must be >= 0");
+  range(s.checkpoint_every >= 1, "checkpoint_every must be >= 1");
+  range(s.voxel_size_m > 0, "voxel_size_m must be > 0");
+  range(s.selection == "fitness" || s.selection == "random", "selection = '" + s.selection + "' (allowed: fitness, random)");
+  range(s.decoder == "auto" || s.decoder == "threshold" || s.decoder == "ordered",
+        "decoder = '" + s.decoder + "' (allowed: auto, threshold, ordered)");
+  optimize::parse_weighting(s.weights, "weights");
+}
+
+TuneProblem build_problem(const TuneSettings& s) {
+  optimize::ResonanceSetup setup;
+  setup.library = MaterialLibrary::load(s.materials);
+  if (!s.layout.empty()) {
+    setup.envelope = VoxelLayout::load_file(s.layout);
+  } else {
+    setup.envelope = VoxelLayout(parse_grid_size(s.shape, "--shape"), s.voxel_size_m, MaterialIndex{1});
+  }
+  if (setup.envelope.occupied_count() == 0) {
+    throw InputError((s.layout.empty() ? std::string("--shape") : s.layout) + ": the envelope has no occupied voxel");
+  }
+  setup.conditions = fem::BoundaryConditions::free_free();
+  for (const std::string& face : s.clamp) {
+    if (face != "none") setup.conditions.clamped_faces.push_back(fem::parse_grid_face(face, "--clamp"));
+  }
+  setup.modal.mode_count = s.modes;
+  setup.modal.skip_rigid_body_modes = setup.conditions.clamped_faces.empty();
+  setup.weighting = optimize::parse_weighting(s.weights, "--weights");
+
+  TuneProblem problem;
+  // Bounds use a placeholder target list; the real targets follow.
+  setup.targets_hz.assign(static_cast<std::size_t>(s.modes), 1.0);
+  problem.bounds = optimize::frequency_bounds(setup);
+  if (!s.targets.empty()) {
+    setup.targets_hz = optimize::load_targets(s.targets);
+    optimize::validate_targets(setup.targets_hz, s.modes, s.targets);
+    setup.targets_hz.resize(static_cast<std::size_t>(s.modes));
+  } else {
+    setup.targets_hz = optimize::generate_profile(problem.bounds, static_cast<std::uint64_t>(s.profile_seed));
+  }
+  problem.warnings = optimize::reachability_warnings(setup.targets_hz, problem.bounds);
+
+  const auto order = setup.library.indices_by_stiffness();
+  const std::string decoder = s.decoder == "auto" ? (order.size() == 2 ? "threshold" : "ordered") : s.decoder;
+  if (decoder == "threshold") {
+    if (order.size() < 2) throw InputError("--decoder threshold needs a library of at least two materials");
+    problem.decoder.kind = cppn::DecoderKind::kStiffOrSoft;
+    problem.decoder.materials = {static_cast<MaterialIndex>(order.front()), static_cast<MaterialIndex>(order.back())};
+  } else {
+    problem.decoder.kind = cppn::DecoderKind::kOrderedMaterials;
+    for (std::size_t m : order) problem.decoder.materials.push_back(static_cast<MaterialIndex>(m));
+  }
+  problem.decoder.envelope = setup.envelope;
+  problem.inputs = cppn::chapter7_inputs();
+  problem.neat.population_size = s.population;
+  problem.neat.selection = s.selection == "random" ? optimize::SelectionMode::kRandom : optimize::SelectionMode::kFitness;
+  problem.task = std::make_shared<optimize::ResonanceTask>(std::move(setup));
+  return problem;
+}
+
+}  // namespace evovox::cli
