@@ -124,8 +124,9 @@ Genome NeatEngine::crossover(const Genome& a, double fitness_a, const Genome& b,
     if (j < other.connections.size() && other.connections[j].innovation == gene.innovation) {
       const ConnectionGene& match = other.connections[j];
       if (chance(0.5)) inherited = match;
-      // NEAT: a gene disabled in either parent stays disabled with probability 3/4.
-      if (!gene.enabled || !match.enabled) inherited.enabled = !chance(0.75);
+      // NEAT: a gene disabled in one parent stays disabled with probability 3/4 (disabled in
+      // both, it stays disabled, so that identical parents give an identical child).
+      if (gene.enabled != match.enabled) inherited.enabled = !chance(0.75);
     }
     child.connections.push_back(inherited);
   }

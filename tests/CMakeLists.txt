@@ -3,7 +3,7 @@ include(GoogleTest)
 
 function(evovox_test name)
   add_executable(${name} ${name}.cpp ${ARGN})
-  target_link_libraries(${name} PRIVATE evovox::fem evovox::materials GTest::gtest GTest::gtest_main
+  target_link_libraries(${name} PRIVATE evovox::optimize evovox::cppn evovox::fem evovox::materials GTest::gtest GTest::gtest_main
                                         nlohmann_json::nlohmann_json evovox_warnings)
   target_compile_definitions(${name} PRIVATE
     EVOVOX_CLI_PATH="$<TARGET_FILE:evovox>"
@@ -16,5 +16,8 @@ evovox_test(test_elements)
 evovox_test(test_modal)
 evovox_test(test_calculix)
 evovox_test(test_cholesky)
+evovox_test(test_cppn)
+evovox_test(test_neat)
+evovox_test(test_resonance)
 evovox_test(test_cli)
 add_dependencies(test_cli evovox)

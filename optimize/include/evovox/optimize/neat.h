@@ -102,7 +102,7 @@ class NeatEngine {
   // Operators, public so tests can check them one by one.
   double compatibility(const cppn::Genome& a, const cppn::Genome& b) const;
   // Matching genes from either parent at random, disjoint and excess genes from the fitter one
-  // (`a` when fitness ties).
+  // (`a` when fitness ties); a gene enabled in one parent only is disabled with probability 3/4.
   cppn::Genome crossover(const cppn::Genome& a, double fitness_a, const cppn::Genome& b, double fitness_b);
   void mutate(cppn::Genome& genome);
   bool mutate_add_node(cppn::Genome& genome);

@@ -1,0 +1,218 @@
+// The NEAT engine, operator by operator, and its determinism and checkpoints.
+
+#include <gtest/gtest.h>
+
+#include "evovox/cppn/network.h"
+#include "evovox/materials/input_error.h"
+#include "evovox/optimize/neat.h"
+
+namespace evovox::optimize {
+namespace {
+
+using cppn::Genome;
+
+NeatEngine make_engine(std::uint64_t seed = 7, int population = 30, SelectionMode selection = SelectionMode::kFitness) {
+  NeatOptions options;
+  options.population_size = population;
+  options.selection = selection;
+  return NeatEngine(options, 4, 1, seed);
+}
+
+bool acyclic(const Genome& g) {
+  for (const auto& c : g.connections) {
+    Genome without = g;
+    std::erase_if(without.connections, [&](const cppn::ConnectionGene& x) { return x.innovation == c.innovation; });
+    if (without.reaches(c.to, c.from)) return false;
+  }
+  return true;
+}
+
+TEST(Neat, InitialPopulationIsFullyConnected) {
+  NeatEngine engine = make_engine();
+  ASSERT_EQ(engine.population().size(), 30u);
+  for (const Individual& i : engine.population()) {
+    EXPECT_EQ(i.genome.connections.size(), 4u);
+    for (const auto& c : i.genome.connections) {
+      EXPECT_GE(c.weight, -1.0);
+      EXPECT_LE(c.weight, 1.0);
+    }
+  }
+  // Same structure, same innovation numbers in every genome.
+  EXPECT_EQ(engine.population()[0].genome.connections[2].innovation, engine.population()[5].genome.connections[2].innovation);
+}
+
+TEST(Neat, CompatibilityCountsExcessDisjointAndWeights) {
+  NeatEngine engine = make_engine();
+  const Genome a = engine.population()[0].genome;
+  EXPECT_DOUBLE_EQ(engine.compatibility(a, a), 0.0);
+  Genome b = a;
+  b.connections[0].weight += 1.0;  // mean weight difference 1/4
+  EXPECT_NEAR(engine.compatibility(a, b), 0.25, 1e-12);
+  Genome c = a;
+  ASSERT_TRUE(engine.mutate_add_node(c));  // two excess genes (new innovations), same 4 matching
+  EXPECT_NEAR(engine.compatibility(a, c), 2.0 * 2.0, 1e-12);
+  Genome d = a;
+  d.connections.erase(d.connections.begin());  // one disjoint gene (innovation 0)
+  EXPECT_NEAR(engine.compatibility(a, d), 2.0, 1e-12);
+}
+
+TEST(Neat, CrossoverOfIdenticalParentsReturnsTheParent) {
+  NeatEngine engine = make_engine();
+  Genome parent = engine.population()[3].genome;
+  for (int k = 0; k < 5; ++k) {
+    engine.mutate_add_node(parent);
+    engine.mutate_add_connection(parent);
+  }
+  for (int trial = 0; trial < 20; ++trial) EXPECT_EQ(engine.crossover(parent, 1.0, parent, 1.0), parent);
+}
+
+TEST(Neat, CrossoverTakesDisjointAndExcessGenesFromTheFitter) {
+  NeatEngine engine = make_engine();
+  Genome fit = engine.population()[0].genome;
+  Genome weak = fit;
+  ASSERT_TRUE(engine.mutate_add_node(fit));
+  ASSERT_TRUE(engine.mutate_add_node(weak));
+  const Genome child = engine.crossover(weak, 0.1, fit, 2.0);
+  EXPECT_EQ(child.connections.size(), fit.connections.size());
+  for (std::size_t k = 0; k < child.connections.size(); ++k) {
+    EXPECT_EQ(child.connections[k].innovation, fit.connections[k].innovation);
+  }
+  EXPECT_EQ(child.hidden_count(), fit.hidden_count());
+}
+
+TEST(Neat, AddNodeSplitsAConnection) {
+  NeatEngine engine = make_engine();
+  Genome g = engine.population()[0].genome;
+  const std::size_t before = g.connections.size();
+  ASSERT_TRUE(engine.mutate_add_node(g));
+  EXPECT_EQ(g.connections.size(), before + 2);
+  EXPECT_EQ(g.hidden_count(), 1);
+  EXPECT_EQ(g.enabled_connection_count(), static_cast<int>(before) + 1);
+  const auto disabled = std::find_if(g.connections.begin(), g.connections.end(), [](const auto& c) { return !c.enabled; });
+  ASSERT_NE(disabled, g.connections.end());
+  const int hidden = g.nodes.back().id;
+  const auto in = std::find_if(g.connections.begin(), g.connections.end(), [&](const auto& c) { return c.to == hidden; });
+  const auto out = std::find_if(g.connections.begin(), g.connections.end(), [&](const auto& c) { return c.from == hidden; });
+  EXPECT_EQ(in->from, disabled->from);
+  EXPECT_DOUBLE_EQ(in->weight, 1.0);
+  EXPECT_EQ(out->to, disabled->to);
+  EXPECT_DOUBLE_EQ(out->weight, disabled->weight);
+  // The same split in another genome of this generation gets the same numbers.
+  Genome h = engine.population()[1].genome;
+  for (int attempt = 0; attempt < 50 && h.hidden_count() == 0; ++attempt) {
+    Genome trial = h;
+    engine.mutate_add_node(trial);
+    const auto split = std::find_if(trial.connections.begin(), trial.connections.end(), [](const auto& c) { return !c.enabled; });
+    if (split != trial.connections.end() && split->innovation == disabled->innovation) h = trial;
+  }
+  ASSERT_EQ(h.hidden_count(), 1);
+  EXPECT_EQ(h.nodes.back().id, hidden);
+}
+
+TEST(Neat, AddAndRemoveConnectionKeepNetworksFeedForward) {
+  NeatEngine engine = make_engine();
+  Genome g = engine.population()[0].genome;
+  for (int k = 0; k < 200; ++k) {
+    if (k % 3 == 0) engine.mutate_add_node(g);
+    engine.mutate_add_connection(g);
+    if (k % 7 == 0) engine.mutate_remove_connection(g);
+    ASSERT_TRUE(acyclic(g)) << "after mutation " << k;
+  }
+  const cppn::CompiledNetwork network(g);  // compiles: a topological order exists
+  EXPECT_EQ(network.output_count(), 1);
+  const std::size_t before = g.connections.size();
+  ASSERT_TRUE(engine.mutate_remove_connection(g));
+  EXPECT_EQ(g.connections.size(), before - 1);
+}
+
+TEST(Neat, WeightMutationStaysWithinTheLimit) {
+  NeatEngine engine = make_engine();
+  Genome g = engine.population()[0].genome;
+  const Genome original = g;
+  for (int k = 0; k < 500; ++k) engine.mutate_weights(g);
+  bool changed = false;
+  for (std::size_t c = 0; c < g.connections.size(); ++c) {
+    EXPECT_LE(std::abs(g.connections[c].weight), 3.0);
+    changed = changed || g.connections[c].weight != original.connections[c].weight;
+  }
+  EXPECT_TRUE(changed);
+}
+
+TEST(Neat, ActivationMutationDrawsFromTheConfiguredSet) {
+  NeatOptions options;
+  options.activations = {cppn::Activation::kSine};
+  NeatEngine engine(options, 3, 1, 1);
+  Genome g = engine.population()[0].genome;
+  ASSERT_TRUE(engine.mutate_activation(g));
+  EXPECT_EQ(g.nodes.back().activation, cppn::Activation::kSine);  // the output node
+}
+
+TEST(Neat, ClonesFormOneSpecies) {
+  NeatEngine engine = make_engine();
+  const Genome clone = engine.population()[0].genome;
+  for (Individual& i : engine.population()) i.genome = clone;
+  engine.speciate();
+  EXPECT_EQ(engine.species().size(), 1u);
+}
+
+// A fitness with a known optimum: the fraction of weight mass on connection 0, positive.
+double toy_fitness(const Genome& g) {
+  double sum = 0.0;
+  for (const auto& c : g.connections) sum += std::abs(c.weight);
+  return g.connections.empty() || sum == 0 ? 0.0 : std::max(0.0, g.connections.front().weight) / sum;
+}
+
+double run_toy(NeatEngine& engine, int generations) {
+  double best = 0.0;
+  for (int gen = 0; gen < generations; ++gen) {
+    for (Individual& i : engine.population()) {
+      i.fitness = toy_fitness(i.genome);
+      best = std::max(best, i.fitness);
+    }
+    engine.evolve();
+  }
+  return best;
+}
+
+TEST(Neat, SameSeedSameEvolutionAndSelectionBeatsRandomParents) {
+  NeatEngine a = make_engine(11), b = make_engine(11);
+  const double best_a = run_toy(a, 40);
+  const double best_b = run_toy(b, 40);
+  EXPECT_EQ(best_a, best_b);
+  ASSERT_EQ(a.population().size(), b.population().size());
+  for (std::size_t k = 0; k < a.population().size(); ++k) EXPECT_EQ(a.population()[k].genome, b.population()[k].genome);
+  NeatEngine control = make_engine(11, 30, SelectionMode::kRandom);
+  // Mean over the final population: selection concentrates it near the optimum, drift does not.
+  auto mean = [](const NeatEngine& e) {
+    double s = 0;
+    for (const Individual& i : e.population()) s += toy_fitness(i.genome);
+    return s / static_cast<double>(e.population().size());
+  };
+  run_toy(control, 40);
+  EXPECT_GT(mean(a), mean(control) + 0.1);
+}
+
+TEST(Neat, CheckpointRestoresTheExactState) {
+  NeatEngine engine = make_engine(5);
+  run_toy(engine, 10);
+  NeatOptions options;
+  NeatEngine copy = NeatEngine::restore(engine.checkpoint(), options, "test");
+  run_toy(engine, 10);
+  run_toy(copy, 10);
+  for (std::size_t k = 0; k < engine.population().size(); ++k) EXPECT_EQ(copy.population()[k].genome, engine.population()[k].genome);
+  EXPECT_EQ(copy.generation(), engine.generation());
+  nlohmann::json corrupt = engine.checkpoint();
+  corrupt.erase("rng");
+  EXPECT_THROW(NeatEngine::restore(corrupt, options, "corrupt"), InputError);
+}
+
+TEST(Neat, InvalidOptionsAreRefused) {
+  NeatOptions options;
+  options.add_node_probability = 1.5;
+  std::string error;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_THROW(NeatEngine(options, 3, 1, 1), InputError);
+}
+
+}  // namespace
+}  // namespace evovox::optimize
