@@ -17,5 +17,6 @@ using Action = std::function<int()>;
 Action register_modes_command(CLI::App& app);
 Action register_tune_command(CLI::App& app);
 Action register_profile_command(CLI::App& app);
+Action register_stats_command(CLI::App& app);
 
 }  // namespace evovox::cli

@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   const evovox::cli::Action modes = evovox::cli::register_modes_command(app);
   const evovox::cli::Action tune = evovox::cli::register_tune_command(app);
   const evovox::cli::Action profile = evovox::cli::register_profile_command(app);
+  const evovox::cli::Action stats = evovox::cli::register_stats_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -28,6 +29,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("modes")) return modes();
     if (app.got_subcommand("tune")) return tune();
     if (app.got_subcommand("profile")) return profile();
+    if (app.got_subcommand("stats")) return stats();
   } catch (const evovox::InputError& e) {
     std::cerr << "evovox: error: " << e.what() << "\n";
     return evovox::cli::kExitBadUsage;

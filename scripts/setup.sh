@@ -15,6 +15,7 @@ packages=(
   libbenchmark-dev
   calculix-ccx             # independent FEM reference used by the tests
   libpng-dev               # layout pictures (best.png)
+  gnuplot-nox              # evovox stats: fitness-over-generations plots
 )
 
 missing=()

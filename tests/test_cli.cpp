@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <sstream>
+#include <iterator>
 
 #include <nlohmann/json.hpp>
 
@@ -96,6 +98,139 @@ TEST(Cli, FreeFreeWithSkippedRigidModes) {
   const auto doc = nlohmann::json::parse(r.output);
   for (const auto& rigid : doc["rigid_body"]) EXPECT_FALSE(rigid.get<bool>());
   EXPECT_GT(doc["frequencies_hz"][0].get<double>(), 1000.0);
+}
+
+namespace fs = std::filesystem;
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / name;
+  fs::remove_all(dir);
+  return dir;
+}
+
+std::string file_text(const fs::path& path) {
+  std::ifstream in(path);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// generations.csv without the work counters (evaluations, cache hits), which depend on how warm
+// the cache was, not on the result.
+std::string result_columns(const fs::path& csv) {
+  std::istringstream in(file_text(csv));
+  std::string line, out;
+  while (std::getline(in, line)) {
+    std::istringstream fields(line);
+    std::string cell;
+    int column = 0;
+    while (std::getline(fields, cell, ',')) {
+      if (column != 5 && column != 6) out += cell + ",";
+      ++column;
+    }
+    out += "\n";
+  }
+  return out;
+}
+
+const std::string kSmallTune = "tune --shape 12x3 --modes 4 --population 8 --quiet ";
+
+TEST(CliTune, WritesTheRunDirectory) {
+  const fs::path dir = fresh_dir("evovox_cli_tune");
+  const CliRun r = run(kSmallTune + "--generations 6 --out " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* name : {"config.json", "generations.csv", "best.json", "best.png", "summary.json", "checkpoint.json",
+                           "best_layout.json", "best_genome.dot"}) {
+    EXPECT_TRUE(fs::exists(dir / name)) << name;
+  }
+  const auto summary = nlohmann::json::parse(file_text(dir / "summary.json"));
+  ASSERT_EQ(summary["modes"].size(), 4u);
+  for (const auto& m : summary["modes"]) {
+    const double target = m["target_hz"], achieved = m["achieved_hz"], error = m["relative_error"];
+    EXPECT_NEAR(error, (achieved - target) / target, 1e-12);
+  }
+  // A second run into the same directory would overwrite a run: refused.
+  const CliRun again = run(kSmallTune + "--generations 6 --out " + dir.string());
+  EXPECT_EQ(again.exit_code, 2);
+  EXPECT_NE(again.output.find("--resume"), std::string::npos) << again.output;
+  fs::remove_all(dir);
+}
+
+TEST(CliTune, ResumeReachesTheUninterruptedResultWhateverTheThreads) {
+  const fs::path straight = fresh_dir("evovox_cli_straight");
+  const fs::path resumed = fresh_dir("evovox_cli_resumed");
+  ASSERT_EQ(run(kSmallTune + "--generations 14 --threads 2 --out " + straight.string()).exit_code, 0);
+  ASSERT_EQ(run(kSmallTune + "--generations 5 --threads 1 --checkpoint-every 2 --out " + resumed.string()).exit_code, 0);
+  const CliRun r = run("tune --resume " + resumed.string() + " --generations 14 --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(nlohmann::json::parse(file_text(straight / "best.json"))["genome"],
+            nlohmann::json::parse(file_text(resumed / "best.json"))["genome"]);
+  EXPECT_EQ(result_columns(straight / "generations.csv"), result_columns(resumed / "generations.csv"));
+  fs::remove_all(straight);
+  fs::remove_all(resumed);
+}
+
+TEST(CliTune, ConfigFileWithCommandLineOverride) {
+  const fs::path dir = fresh_dir("evovox_cli_config");
+  fs::create_directories(dir);
+  std::ofstream(dir / "settings.json") << R"({"shape": "10x2", "modes": 3, "population": 6, "generations": 50})";
+  const CliRun r = run("tune --quiet --config " + (dir / "settings.json").string() + " --generations 3 --out " +
+                       (dir / "run").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto config = nlohmann::json::parse(file_text(dir / "run" / "config.json"));
+  EXPECT_EQ(config["generations"], 3);  // the command line wins
+  EXPECT_EQ(config["shape"], "10x2");   // the file fills the rest
+  std::ofstream(dir / "bad.json") << R"({"generation": 5})";
+  const CliRun bad = run("tune --quiet --config " + (dir / "bad.json").string() + " --out " + (dir / "run2").string());
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.output.find("unknown setting 'generation'"), std::string::npos) << bad.output;
+  fs::remove_all(dir);
+}
+
+TEST(CliTune, BadInputIsRefusedWithItsReason) {
+  const fs::path dir = fresh_dir("evovox_cli_bad");
+  fs::create_directories(dir);
+  std::ofstream(dir / "unsorted.csv") << "300\n200\n100\n50\n";
+  const CliRun unsorted = run(kSmallTune + "--targets " + (dir / "unsorted.csv").string() + " --out " + (dir / "a").string());
+  EXPECT_EQ(unsorted.exit_code, 2);
+  EXPECT_NE(unsorted.output.find("ascending"), std::string::npos) << unsorted.output;
+  std::ofstream(dir / "few.csv") << "100 200\n";
+  const CliRun few = run(kSmallTune + "--targets " + (dir / "few.csv").string() + " --out " + (dir / "b").string());
+  EXPECT_EQ(few.exit_code, 2);
+  EXPECT_NE(few.output.find("2 target frequencies given, 4 modes requested"), std::string::npos) << few.output;
+  std::ofstream(dir / "high.csv") << "1e9 2e9 3e9 4e9\n";
+  const CliRun high = run(kSmallTune + "--generations 1 --targets " + (dir / "high.csv").string() + " --out " +
+                          (dir / "c").string());
+  EXPECT_EQ(high.exit_code, 0) << high.output;
+  EXPECT_NE(high.output.find("lies outside"), std::string::npos) << high.output;  // a warning with the bounds
+  EXPECT_EQ(run(kSmallTune + "--materials gold --out " + (dir / "d").string()).exit_code, 2);
+  EXPECT_EQ(run("tune --shape 0x3 --quiet --out " + (dir / "e").string()).exit_code, 2);
+  // A corrupt checkpoint is reported, and the files already there are left alone.
+  ASSERT_EQ(run(kSmallTune + "--generations 2 --out " + (dir / "f").string()).exit_code, 0);
+  const std::string summary_before = file_text(dir / "f" / "summary.json");
+  std::ofstream(dir / "f" / "checkpoint.json") << "{ not json";
+  const CliRun corrupt = run("tune --resume " + (dir / "f").string() + " --generations 4 --quiet");
+  EXPECT_EQ(corrupt.exit_code, 2);
+  EXPECT_NE(corrupt.output.find("corrupt checkpoint"), std::string::npos) << corrupt.output;
+  EXPECT_EQ(file_text(dir / "f" / "summary.json"), summary_before);
+  fs::remove_all(dir);
+}
+
+TEST(CliProfileAndStats, ProfileBoundsAndAComparison) {
+  const CliRun profile = run("profile --shape 12x3 --modes 4 --json");
+  ASSERT_EQ(profile.exit_code, 0) << profile.output;
+  const auto doc = nlohmann::json::parse(profile.output);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_LT(doc["soft_hz"][i].get<double>(), doc["stiff_hz"][i].get<double>());
+  }
+  const fs::path dir = fresh_dir("evovox_cli_stats");
+  ASSERT_EQ(run(kSmallTune + "--generations 3 --runs 3 --out " + (dir / "optimized").string()).exit_code, 0);
+  ASSERT_EQ(run(kSmallTune + "--generations 3 --runs 3 --selection random --out " + (dir / "control").string()).exit_code, 0);
+  const CliRun stats = run("stats " + (dir / "optimized").string() + " " + (dir / "control").string() + " --out " +
+                           (dir / "stats").string());
+  ASSERT_EQ(stats.exit_code, 0) << stats.output;
+  EXPECT_NE(stats.output.find("| mode |"), std::string::npos);
+  for (const char* name : {"stats.md", "stats.csv", "fitness.png"}) EXPECT_TRUE(fs::exists(dir / "stats" / name)) << name;
+  EXPECT_EQ(run("stats " + (dir / "optimized").string()).exit_code, 2);
+  fs::remove_all(dir);
 }
 
 }  // namespace
