@@ -1,3 +1,6 @@
 find_package(benchmark REQUIRED)
 add_executable(bench_modal bench_modal.cpp)
 target_link_libraries(bench_modal PRIVATE evovox::fem evovox::materials benchmark::benchmark evovox_warnings)
+add_executable(bench_tune bench_tune.cpp)
+target_link_libraries(bench_tune PRIVATE evovox::optimize evovox::cppn evovox::fem evovox::materials benchmark::benchmark
+                                         evovox_warnings)
