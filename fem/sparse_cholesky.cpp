@@ -17,6 +17,27 @@ extern "C" void openblas_set_num_threads(int) __attribute__((weak));
 
 namespace evovox::fem {
 
+namespace {
+
+// The supernodal structure of a CHOLMOD factor, typed: supernode s owns columns
+// first_column[s] .. first_column[s+1]-1 and rows rows[row_start[s] .. row_start[s+1]-1] (its own
+// columns first), its values a column-major block at value_start[s].
+struct Supernodes {
+  explicit Supernodes(const cholmod_factor& f)
+      : count(static_cast<int>(f.nsuper)),
+        first_column(static_cast<const int*>(f.super)),
+        row_start(static_cast<const int*>(f.pi)),
+        value_start(static_cast<const int*>(f.px)),
+        rows(static_cast<const int*>(f.s)) {}
+  int count;
+  const int* first_column;
+  const int* row_start;
+  const int* value_start;
+  const int* rows;
+};
+
+}  // namespace
+
 struct SparseCholesky::Impl {
   cholmod_common common{};
   cholmod_sparse matrix{};
@@ -54,11 +75,12 @@ struct SparseCholesky::Impl {
 // A supernode's columns are consecutive, so x_s is a contiguous slice.
 void SparseCholesky::Impl::own_solve_lower(double* x) {
   using Block = Eigen::Map<const Eigen::MatrixXd, 0, Eigen::OuterStride<>>;
-  const int nsuper = static_cast<int>(factor->nsuper);
-  const int* super = static_cast<const int*>(factor->super);
-  const int* pi = static_cast<const int*>(factor->pi);
-  const int* px = static_cast<const int*>(factor->px);
-  const int* Ls = static_cast<const int*>(factor->s);
+  const Supernodes sn_view(*factor);
+  const int nsuper = sn_view.count;
+  const int* super = sn_view.first_column;
+  const int* pi = sn_view.row_start;
+  const int* px = sn_view.value_start;
+  const int* Ls = sn_view.rows;
   for (int sn = 0; sn < nsuper; ++sn) {
     const int k1 = super[sn], columns = super[sn + 1] - k1;
     const int rows = pi[sn + 1] - pi[sn];
@@ -74,11 +96,12 @@ void SparseCholesky::Impl::own_solve_lower(double* x) {
 
 void SparseCholesky::Impl::own_solve_upper(double* x) {
   using Block = Eigen::Map<const Eigen::MatrixXd, 0, Eigen::OuterStride<>>;
-  const int nsuper = static_cast<int>(factor->nsuper);
-  const int* super = static_cast<const int*>(factor->super);
-  const int* pi = static_cast<const int*>(factor->pi);
-  const int* px = static_cast<const int*>(factor->px);
-  const int* Ls = static_cast<const int*>(factor->s);
+  const Supernodes sn_view(*factor);
+  const int nsuper = sn_view.count;
+  const int* super = sn_view.first_column;
+  const int* pi = sn_view.row_start;
+  const int* px = sn_view.value_start;
+  const int* Ls = sn_view.rows;
   for (int sn = nsuper - 1; sn >= 0; --sn) {
     const int k1 = super[sn], columns = super[sn + 1] - k1;
     const int rows = pi[sn + 1] - pi[sn];
@@ -107,11 +130,12 @@ void SparseCholesky::Impl::prepare_own_numeric(const CscPattern& pattern) {
   if (common.status < CHOLMOD_OK || !factor->is_super) {
     throw std::runtime_error("CHOLMOD did not produce a supernodal factor");
   }
-  const int nsuper = static_cast<int>(factor->nsuper);
-  const int* super = static_cast<const int*>(factor->super);
-  const int* pi = static_cast<const int*>(factor->pi);
-  const int* px = static_cast<const int*>(factor->px);
-  const int* Ls = static_cast<const int*>(factor->s);
+  const Supernodes sn_view(*factor);
+  const int nsuper = sn_view.count;
+  const int* super = sn_view.first_column;
+  const int* pi = sn_view.row_start;
+  const int* px = sn_view.value_start;
+  const int* Ls = sn_view.rows;
   supernode_of_column.resize(static_cast<size_t>(n));
   size_t largest_update = 0;
   for (int sn = 0; sn < nsuper; ++sn) {
@@ -149,11 +173,12 @@ void SparseCholesky::Impl::prepare_own_numeric(const CscPattern& pattern) {
 // for the rows below it.
 FactorizationStatus SparseCholesky::Impl::own_numeric_factorize(const double* values) {
   using Block = Eigen::Map<Eigen::MatrixXd, 0, Eigen::OuterStride<>>;
-  const int nsuper = static_cast<int>(factor->nsuper);
-  const int* super = static_cast<const int*>(factor->super);
-  const int* pi = static_cast<const int*>(factor->pi);
-  const int* px = static_cast<const int*>(factor->px);
-  const int* Ls = static_cast<const int*>(factor->s);
+  const Supernodes sn_view(*factor);
+  const int nsuper = sn_view.count;
+  const int* super = sn_view.first_column;
+  const int* pi = sn_view.row_start;
+  const int* px = sn_view.value_start;
+  const int* Ls = sn_view.rows;
   double* Lx = static_cast<double*>(factor->x);
   std::fill(Lx, Lx + factor->xsize, 0.0);
   for (size_t p = 0; p < destination.size(); ++p) Lx[destination[p]] = values[p];
