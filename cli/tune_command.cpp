@@ -22,6 +22,7 @@
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
 #include "evovox/optimize/cppn_evolution.h"
+#include "evovox/optimize/direct_evolution.h"
 #include "evovox/optimize/resonance_task.h"
 #include "picture.h"
 #include "tune_setup.h"
@@ -107,9 +108,18 @@ int run_one(const TuneSettings& settings, const TuneProblem& problem, const fs::
   }
   write_file_atomically(dir / "config.json", settings_to_json(settings).dump(2) + "\n");
 
-  optimize::CppnEvolution evolution(problem.neat, problem.inputs, problem.decoder, problem.task->setup().envelope.size(),
-                                    problem.task->setup().envelope.voxel_size_m(), *problem.task, settings.threads,
-                                    static_cast<std::uint64_t>(settings.seed));
+  const VoxelLayout& envelope = problem.task->setup().envelope;
+  std::unique_ptr<optimize::Evolution> run;
+  if (settings.encoding == "direct") {
+    run = std::make_unique<optimize::DirectEvolution>(problem.direct, problem.decoder, envelope.size(),
+                                                      envelope.voxel_size_m(), *problem.task, settings.threads,
+                                                      static_cast<std::uint64_t>(settings.seed));
+  } else {
+    run = std::make_unique<optimize::CppnEvolution>(problem.neat, problem.inputs, problem.decoder, envelope.size(),
+                                                    envelope.voxel_size_m(), *problem.task, settings.threads,
+                                                    static_cast<std::uint64_t>(settings.seed));
+  }
+  optimize::Evolution& evolution = *run;
   if (resume && fs::exists(checkpoint_path)) {
     const std::string text = read_text_file(checkpoint_path);
     json doc;
@@ -146,18 +156,21 @@ int run_one(const TuneSettings& settings, const TuneProblem& problem, const fs::
   best_doc["generation"] = best->generation;
   best_doc["fitness"] = best->evaluation.fitness;
   best_doc["modes"] = mode_table(best->evaluation, targets);
-  best_doc["genome"] = cppn::to_json(best->genome);
+  best_doc["genome"] = best->genome;
   best_doc["layout"] = json::parse(best->phenotype.to_json_text());
   write_file_atomically(dir / "best.json", best_doc.dump(2) + "\n");
   best->phenotype.save_file(dir / "best_layout.json");
   write_layout_png(best->phenotype, problem.task->setup().library, dir / "best.png");
-  write_file_atomically(dir / "best_genome.dot", cppn::to_dot(best->genome));
+  if (const std::string dot = evolution.best_genome_dot(); !dot.empty()) {
+    write_file_atomically(dir / "best_genome.dot", dot);
+  }
 
   json summary;
   summary["seed"] = settings.seed;
   summary["generations"] = settings.generations;
   summary["population"] = settings.population;
   summary["selection"] = settings.selection;
+  summary["encoding"] = settings.encoding;
   summary["best_fitness"] = best->evaluation.fitness;
   summary["best_generation"] = best->generation;
   summary["modes"] = mode_table(best->evaluation, targets);
@@ -238,6 +251,10 @@ Action register_tune_command(CLI::App& app) {
   cmd->add_option("--selection", settings->selection,
                   "fitness (NEAT) or random (the seed's control treatment: parents drawn at random)")
       ->check(CLI::IsMember({"fitness", "random"}))
+      ->capture_default_str();
+  cmd->add_option("--encoding", settings->encoding,
+                  "cppn (CPPN-NEAT) or direct (one gene per voxel, a genetic algorithm: the baseline of chapter 2)")
+      ->check(CLI::IsMember({"cppn", "direct"}))
       ->capture_default_str();
   cmd->add_option("--threads", settings->threads, "Evaluation threads (0 = all cores)")->check(CLI::Range(0, 1024))->capture_default_str();
   cmd->add_option("--checkpoint-every", settings->checkpoint_every, "Write checkpoint.json every K generations")

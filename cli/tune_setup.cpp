@@ -42,6 +42,7 @@ const std::vector<Field>& fields() {
       field("seed", "--seed", &TuneSettings::seed),
       field("runs", "--runs", &TuneSettings::runs),
       field("selection", "--selection", &TuneSettings::selection),
+      field("encoding", "--encoding", &TuneSettings::encoding),
       field("threads", "--threads", &TuneSettings::threads),
       field("checkpoint_every", "--checkpoint-every", &TuneSettings::checkpoint_every),
       field("out", "--out", &TuneSettings::out),
@@ -135,6 +136,7 @@ void validate(const TuneSettings& s) {
   range(s.checkpoint_every >= 1, "checkpoint_every must be >= 1");
   range(s.voxel_size_m > 0, "voxel_size_m must be > 0");
   range(s.selection == "fitness" || s.selection == "random", "selection = '" + s.selection + "' (allowed: fitness, random)");
+  range(s.encoding == "cppn" || s.encoding == "direct", "encoding = '" + s.encoding + "' (allowed: cppn, direct)");
   range(s.decoder == "auto" || s.decoder == "threshold" || s.decoder == "ordered",
         "decoder = '" + s.decoder + "' (allowed: auto, threshold, ordered)");
   optimize::parse_weighting(s.weights, "weights");
@@ -186,6 +188,8 @@ TuneProblem build_problem(const TuneSettings& s) {
   problem.inputs = cppn::chapter7_inputs();
   problem.neat.population_size = s.population;
   problem.neat.selection = s.selection == "random" ? optimize::SelectionMode::kRandom : optimize::SelectionMode::kFitness;
+  problem.direct.population_size = s.population;
+  problem.direct.selection = problem.neat.selection;
   problem.task = std::make_shared<optimize::ResonanceTask>(std::move(setup));
   return problem;
 }

@@ -12,6 +12,7 @@
 
 #include "evovox/cppn/decoder.h"
 #include "evovox/cppn/inputs.h"
+#include "evovox/optimize/direct_evolution.h"
 #include "evovox/optimize/neat.h"
 #include "evovox/optimize/resonance_task.h"
 
@@ -35,6 +36,7 @@ struct TuneSettings {
   long seed = 1;
   int runs = 1;
   std::string selection = "fitness";
+  std::string encoding = "cppn";
   int threads = 0;
   int checkpoint_every = 25;
   std::string out = "evovox-run";
@@ -59,6 +61,7 @@ struct TuneProblem {
   std::shared_ptr<optimize::ResonanceTask> task;
   optimize::FrequencyBounds bounds;
   optimize::NeatOptions neat;
+  optimize::DirectOptions direct;
   std::vector<cppn::CppnInput> inputs;
   cppn::DecoderSpec decoder;
   std::vector<std::string> warnings;

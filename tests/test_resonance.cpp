@@ -8,6 +8,7 @@
 
 #include "evovox/materials/input_error.h"
 #include "evovox/optimize/cppn_evolution.h"
+#include "evovox/optimize/direct_evolution.h"
 #include "evovox/optimize/resonance_task.h"
 
 namespace evovox::optimize {
@@ -127,6 +128,31 @@ TEST(Resonance, CppnEvolutionIsIndependentOfThreadCountAndImproves) {
     EXPECT_TRUE(std::is_sorted(trace.begin(), trace.end()));
   }
   EXPECT_EQ(best[0], best[1]);
+}
+
+TEST(Resonance, DirectEncodingBaselineIsDeterministicAndResumesExactly) {
+  const FrequencyBounds bounds = frequency_bounds(small_setup());
+  ResonanceTask task(small_setup(generate_profile(bounds, 3)));
+  cppn::DecoderSpec decoder{cppn::DecoderKind::kStiffOrSoft, {1, 2}, task.setup().envelope};
+  DirectOptions options;
+  options.population_size = 10;
+  DirectEvolution straight(options, decoder, {12, 3, 1}, 1e-3, task, 2, 9);
+  DirectEvolution first_half(options, decoder, {12, 3, 1}, 1e-3, task, 1, 9);
+  for (int g = 0; g < 12; ++g) straight.step();
+  for (int g = 0; g < 5; ++g) first_half.step();
+  DirectEvolution resumed(options, decoder, {12, 3, 1}, 1e-3, task, 1, 12345);  // seed replaced by the checkpoint
+  resumed.restore(first_half.checkpoint(), "test");
+  for (int g = 5; g < 12; ++g) resumed.step();
+  EXPECT_EQ(resumed.population(), straight.population());
+  ASSERT_TRUE(straight.best().has_value());
+  EXPECT_EQ(resumed.best()->genome, straight.best()->genome);
+  EXPECT_EQ(resumed.best()->phenotype.materials(), straight.best()->phenotype.materials());
+  EXPECT_GE(straight.history().back().best_ever_fitness, straight.history().front().best_fitness);
+  // One gene per voxel: 36 voxels x 1 output.
+  EXPECT_EQ(straight.population().front().size(), 36u);
+  nlohmann::json wrong = first_half.checkpoint();
+  wrong["encoding"] = "cppn";
+  EXPECT_THROW(resumed.restore(wrong, "wrong"), InputError);
 }
 
 }  // namespace

@@ -1,0 +1,73 @@
+#pragma once
+// What every evolution run offers its driver (the CLI): one generation at a time, the history,
+// the best individual ever seen, and exact checkpoints. CppnEvolution (CPPN-NEAT) and
+// DirectEvolution (one gene per voxel) implement it on any Task.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "evovox/materials/voxel_layout.h"
+#include "evovox/optimize/task.h"
+
+namespace evovox::optimize {
+
+struct GenerationStats {
+  int generation = 0;
+  double best_fitness = 0.0;    // of this generation
+  double median_fitness = 0.0;  // of this generation
+  int species = 0;              // NEAT species after this generation (1 for the direct encoding)
+  double best_ever_fitness = 0.0;
+  std::vector<double> best_ever_objectives;
+  long evaluations = 0;  // distinct phenotypes solved so far
+  long cache_hits = 0;
+};
+
+struct BestIndividual {
+  nlohmann::json genome;  // the encoding's own JSON form
+  VoxelLayout phenotype;
+  Evaluation evaluation;
+  int generation = -1;
+};
+
+class Evolution {
+ public:
+  virtual ~Evolution() = default;
+  // Evaluates the current generation, records its statistics, then breeds the next one.
+  virtual const GenerationStats& step() = 0;
+  virtual int generation() const = 0;
+  virtual int threads() const = 0;
+  const std::vector<GenerationStats>& history() const { return history_; }
+  const std::optional<BestIndividual>& best() const { return best_; }
+  // A Graphviz picture of the best genome, where the encoding has one (CPPNs).
+  virtual std::string best_genome_dot() const { return {}; }
+
+  virtual nlohmann::json checkpoint() const = 0;
+  // Replaces the state with a checkpoint's; throws InputError (naming `origin`) when corrupt.
+  virtual void restore(const nlohmann::json& doc, const std::string& origin) = 0;
+
+ protected:
+  // Updates the best individual and appends this generation's statistics. `genome_json(k)`
+  // gives individual k's genome, asked for only when it becomes the best.
+  template <typename GenomeJson>
+  void record(int generation, const std::vector<VoxelLayout>& phenotypes, const std::vector<Evaluation>& evaluations,
+              const std::vector<double>& fitness, GenomeJson&& genome_json, int species, long solves, long hits) {
+    for (std::size_t k = 0; k < evaluations.size(); ++k) {
+      if (evaluations[k].valid && (!best_ || evaluations[k].fitness > best_->evaluation.fitness)) {
+        best_ = BestIndividual{genome_json(k), phenotypes[k], evaluations[k], generation};
+      }
+    }
+    append_stats(generation, fitness, species, solves, hits);
+  }
+  void append_stats(int generation, std::vector<double> fitness, int species, long solves, long hits);
+  // History and best individual as stored in checkpoints (the phenotype is rebuilt by the caller).
+  nlohmann::json history_and_best_json() const;
+  void restore_history_and_best(const nlohmann::json& doc, const std::string& origin);
+
+  std::vector<GenerationStats> history_;
+  std::optional<BestIndividual> best_;
+};
+
+}  // namespace evovox::optimize
