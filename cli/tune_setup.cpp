@@ -37,6 +37,7 @@ const std::vector<Field>& fields() {
       field("targets", "--targets", &TuneSettings::targets),
       field("profile_seed", "--profile-seed", &TuneSettings::profile_seed),
       field("decoder", "--decoder", &TuneSettings::decoder),
+      field("inputs", "--inputs", &TuneSettings::inputs),
       field("generations", "--generations", &TuneSettings::generations),
       field("population", "--population", &TuneSettings::population),
       field("seed", "--seed", &TuneSettings::seed),
@@ -100,6 +101,9 @@ void add_problem_options(CLI::App& cmd, TuneSettings& s) {
                  "auto, threshold (output > 0: stiffest, else most compliant) or ordered (output binned over all "
                  "materials by stiffness); auto = threshold for two materials, ordered otherwise")
       ->check(CLI::IsMember({"auto", "threshold", "ordered"}))
+      ->capture_default_str();
+  cmd.add_option("--inputs", s.inputs,
+                 "CPPN inputs (x y z d r_xy theta_xy r_yz theta_yz r_xz theta_xz bias); default all of chapter 7's")
       ->capture_default_str();
 }
 
@@ -185,7 +189,8 @@ TuneProblem build_problem(const TuneSettings& s) {
     for (std::size_t m : order) problem.decoder.materials.push_back(static_cast<MaterialIndex>(m));
   }
   problem.decoder.envelope = setup.envelope;
-  problem.inputs = cppn::chapter7_inputs();
+  if (s.inputs.empty()) throw InputError("inputs: the CPPN needs at least one input");
+  for (const std::string& name : s.inputs) problem.inputs.push_back(cppn::parse_input(name, "--inputs"));
   problem.neat.population_size = s.population;
   problem.neat.selection = s.selection == "random" ? optimize::SelectionMode::kRandom : optimize::SelectionMode::kFitness;
   problem.direct.population_size = s.population;

@@ -30,6 +30,7 @@ struct TuneSettings {
   std::string targets;  // file; empty = generated profile
   long profile_seed = 1;
   std::string decoder = "auto";  // auto, threshold, ordered
+  std::vector<std::string> inputs{"x", "y", "z", "d", "r_xy", "theta_xy", "r_yz", "theta_yz", "r_xz", "theta_xz", "bias"};
   // The evolution.
   int generations = 1000;
   int population = 30;

@@ -157,6 +157,19 @@ TEST(ModalModel, ModesAreMassOrthonormalStiffnessOrthogonalWithSmallResiduals) {
   }
 }
 
+TEST(ModalModel, SmallCoarseBeamsConvergeOnAllTenModes) {
+  // Regression: the 10th mode of the all-stiff 12x3 beam once stopped at a residual of 1.03e-8.
+  const MaterialLibrary library = MaterialLibrary::builtin("paper-two");
+  for (GridSize size : {GridSize{12, 3, 1}, GridSize{8, 2, 1}, GridSize{14, 3, 1}, GridSize{16, 4, 1}, GridSize{6, 6, 1}}) {
+    for (MaterialIndex fill : {MaterialIndex{1}, MaterialIndex{2}}) {
+      const VoxelLayout layout(size, 1e-3, fill);
+      ModalModel model(layout, library);
+      const ModalResult result = model.solve(layout);
+      EXPECT_TRUE(result.ok()) << size.nx << "x" << size.ny << " fill " << int(fill) << ": " << result.message;
+    }
+  }
+}
+
 TEST(ModalModel, SturmCountConfirmsNoEigenvalueMissed) {
   const MaterialLibrary library = MaterialLibrary::builtin("paper-ten");
   const VoxelLayout layout = random_layout({40, 10, 1}, 8, 10);

@@ -51,7 +51,9 @@ struct ModalOptions {
   // removes the high-frequency error the estimate does not see.
   double lanczos_tolerance = 1e-9;
   // Rayleigh-Ritz refinement steps (one block solve each) allowed to meet residual_tolerance.
-  int max_refinement_steps = 3;
+  // Usually none is needed; a mode close to the first unwanted one (the 10th mode of a small
+  // all-stiff 12x3 beam, say) converges slowly and may need several.
+  int max_refinement_steps = 10;
   // Free (unclamped) structures have zero-frequency rigid-body modes. By default they are
   // reported like any other mode (frequency ~0 Hz); with this flag they are skipped and
   // mode_count elastic modes are returned instead.
