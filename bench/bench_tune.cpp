@@ -6,6 +6,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include "evovox/cppn/network.h"
 #include "evovox/optimize/cppn_evolution.h"
 #include "evovox/optimize/resonance_task.h"
 
@@ -30,6 +31,28 @@ void BM_DefaultTuningGeneration(benchmark::State& state) {
   state.counters["solves_per_generation"] = static_cast<double>(solves_before) / static_cast<double>(state.iterations());
 }
 BENCHMARK(BM_DefaultTuningGeneration)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Compiling a CPPN and decoding it over the 400-voxel beam, for a genome grown by 40 structural
+// mutations: what each candidate costs before its modal solve.
+void BM_DecodeCppn40x10(benchmark::State& state) {
+  optimize::NeatOptions options;
+  optimize::NeatEngine engine(options, 11, 1, 3);
+  cppn::Genome genome = engine.population().front().genome;
+  for (int k = 0; k < 20; ++k) {
+    engine.mutate_add_node(genome);
+    engine.mutate_add_connection(genome);
+  }
+  const Eigen::ArrayXXd inputs = cppn::input_table({40, 10, 1}, cppn::chapter7_inputs());
+  const cppn::DecoderSpec decoder{cppn::DecoderKind::kStiffOrSoft, {1, 2}, VoxelLayout({40, 10, 1}, 1e-3, MaterialIndex{1})};
+  for (auto _ : state) {
+    const cppn::CompiledNetwork network(genome);
+    const VoxelLayout layout = cppn::decode(decoder, network.evaluate(inputs), {40, 10, 1}, 1e-3);
+    benchmark::DoNotOptimize(layout.materials().data());
+  }
+  state.counters["hidden_nodes"] = genome.hidden_count();
+  state.counters["connections"] = static_cast<double>(genome.connections.size());
+}
+BENCHMARK(BM_DecodeCppn40x10)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 
