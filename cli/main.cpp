@@ -33,6 +33,10 @@ int main(int argc, char** argv) {
   } catch (const evovox::InputError& e) {
     std::cerr << "evovox: error: " << e.what() << "\n";
     return evovox::cli::kExitBadUsage;
+  } catch (const std::exception& e) {
+    // Numerical failures that end a command; files already written stay as they are.
+    std::cerr << "evovox: computation failed: " << e.what() << "\n";
+    return evovox::cli::kExitComputationFailed;
   }
   return evovox::cli::kExitBadUsage;
 }

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <random>
 #include <sstream>
+#include <stdexcept>
 
 #include <nlohmann/json.hpp>
 
@@ -129,7 +130,7 @@ FrequencyBounds frequency_bounds(const ResonanceSetup& setup) {
       if (v != kEmptyVoxel) v = m;
     }
     const fem::ModalResult result = model.solve(filled);
-    if (!result.ok()) throw InputError("modal solve of the uniformly filled envelope failed: " + result.message);
+    if (!result.ok()) throw std::runtime_error("modal solve of the uniformly filled envelope failed: " + result.message);
     (which == 0 ? bounds.soft_hz : bounds.stiff_hz) = result.frequencies_hz;
   }
   return bounds;

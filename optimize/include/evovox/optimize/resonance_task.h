@@ -55,7 +55,8 @@ class ResonanceTask : public Task {
 };
 
 // The lowest frequencies of the envelope filled with the most compliant and with the stiffest
-// material of the library: the range the targets of section 7.3.4 are drawn from.
+// material of the library: the range the targets of section 7.3.4 are drawn from. Throws
+// std::runtime_error when either modal solve fails (a numerical failure, not bad input).
 struct FrequencyBounds {
   std::vector<double> soft_hz;
   std::vector<double> stiff_hz;
