@@ -168,6 +168,21 @@ TEST(CliTune, ResumeReachesTheUninterruptedResultWhateverTheThreads) {
   fs::remove_all(resumed);
 }
 
+TEST(CliTune, DirectEncodingAndChosenInputsRunAndResume) {
+  const fs::path direct = fresh_dir("evovox_cli_direct");
+  ASSERT_EQ(run(kSmallTune + "--encoding direct --generations 4 --out " + direct.string()).exit_code, 0);
+  EXPECT_EQ(nlohmann::json::parse(file_text(direct / "best.json"))["genome"]["encoding"], "direct");
+  EXPECT_FALSE(fs::exists(direct / "best_genome.dot"));  // no network to draw
+  ASSERT_EQ(run("tune --resume " + direct.string() + " --generations 6 --quiet").exit_code, 0);
+  EXPECT_EQ(nlohmann::json::parse(file_text(direct / "summary.json"))["generations"], 6);
+  const fs::path chosen = fresh_dir("evovox_cli_inputs");
+  ASSERT_EQ(run(kSmallTune + "--inputs x y bias --generations 2 --out " + chosen.string()).exit_code, 0);
+  const auto genome = nlohmann::json::parse(file_text(chosen / "best.json"))["genome"];
+  EXPECT_EQ(genome["inputs"], 3);
+  fs::remove_all(direct);
+  fs::remove_all(chosen);
+}
+
 TEST(CliTune, ConfigFileWithCommandLineOverride) {
   const fs::path dir = fresh_dir("evovox_cli_config");
   fs::create_directories(dir);
@@ -202,6 +217,9 @@ TEST(CliTune, BadInputIsRefusedWithItsReason) {
   EXPECT_EQ(high.exit_code, 0) << high.output;
   EXPECT_NE(high.output.find("lies outside"), std::string::npos) << high.output;  // a warning with the bounds
   EXPECT_EQ(run(kSmallTune + "--materials gold --out " + (dir / "d").string()).exit_code, 2);
+  const CliRun inputs = run(kSmallTune + "--inputs x q --out " + (dir / "g").string());
+  EXPECT_EQ(inputs.exit_code, 2);
+  EXPECT_NE(inputs.output.find("'q' is not a CPPN input"), std::string::npos) << inputs.output;
   EXPECT_EQ(run("tune --shape 0x3 --quiet --out " + (dir / "e").string()).exit_code, 2);
   // A corrupt checkpoint is reported, and the files already there are left alone.
   ASSERT_EQ(run(kSmallTune + "--generations 2 --out " + (dir / "f").string()).exit_code, 0);
