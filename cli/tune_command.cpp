@@ -261,7 +261,8 @@ Action register_tune_command(CLI::App& app) {
       ->check(CLI::Range(1, 1000000))
       ->capture_default_str();
   cmd->add_option("--out", settings->out, "Run directory")->capture_default_str();
-  cmd->add_option("--config", settings->config_file, "JSON file with any of these settings (the command line wins)")
+  cmd->add_option("--config", settings->config_file,
+                  "JSON or TOML (*.toml) file with any of these settings (the command line wins)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--resume", settings->resume_dir, "Continue the run in this directory from its last checkpoint")
       ->check(CLI::ExistingDirectory);

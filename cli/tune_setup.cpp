@@ -51,7 +51,52 @@ const std::vector<Field>& fields() {
   return all;
 }
 
+// A TOML settings file (key = value, strings quoted, arrays in brackets) read with CLI11's
+// parser, turned into the JSON object the settings table understands; each value takes the
+// type of the setting's default.
+json read_toml_object(const std::filesystem::path& path) {
+  std::vector<CLI::ConfigItem> items;
+  try {
+    items = CLI::ConfigTOML().from_file(path.string());
+  } catch (const CLI::Error& e) {
+    throw InputError(path.string() + ": malformed TOML: " + e.what());
+  }
+  const json defaults = settings_to_json(TuneSettings{});
+  json doc = json::object();
+  for (const CLI::ConfigItem& item : items) {
+    if (item.name == "++" || item.name == "--") continue;  // section markers
+    const std::string key = item.fullname();
+    if (!defaults.contains(key)) {
+      std::string known;
+      for (const auto& [k, v] : defaults.items()) known += (known.empty() ? "" : ", ") + k;
+      throw InputError(path.string() + ": unknown setting '" + key + "' (known: " + known + ")");
+    }
+    const json& kind = defaults.at(key);
+    try {
+      if (kind.is_array()) {
+        doc[key] = item.inputs;
+      } else if (item.inputs.size() != 1) {
+        throw InputError(path.string() + ": setting '" + key + "' takes one value");
+      } else if (kind.is_number_integer()) {
+        std::size_t used = 0;
+        doc[key] = std::stol(item.inputs[0], &used);
+        if (used != item.inputs[0].size()) throw std::invalid_argument("trailing characters");
+      } else if (kind.is_number()) {
+        std::size_t used = 0;
+        doc[key] = std::stod(item.inputs[0], &used);
+        if (used != item.inputs[0].size()) throw std::invalid_argument("trailing characters");
+      } else {
+        doc[key] = item.inputs[0];
+      }
+    } catch (const std::logic_error&) {
+      throw InputError(path.string() + ": setting '" + key + "' = '" + item.inputs[0] + "' is not a number");
+    }
+  }
+  return doc;
+}
+
 json read_json_object(const std::filesystem::path& path) {
+  if (path.extension() == ".toml") return read_toml_object(path);
   json doc;
   try {
     doc = json::parse(read_text_file(path));

@@ -193,6 +193,17 @@ TEST(CliTune, ConfigFileWithCommandLineOverride) {
   const auto config = nlohmann::json::parse(file_text(dir / "run" / "config.json"));
   EXPECT_EQ(config["generations"], 3);  // the command line wins
   EXPECT_EQ(config["shape"], "10x2");   // the file fills the rest
+  std::ofstream(dir / "settings.toml") << "shape = \"10x2\"\nmodes = 3\npopulation = 6\nclamp = [\"x-min\"]\n";
+  const CliRun toml = run("tune --quiet --config " + (dir / "settings.toml").string() + " --generations 2 --out " +
+                          (dir / "run3").string());
+  ASSERT_EQ(toml.exit_code, 0) << toml.output;
+  const auto toml_config = nlohmann::json::parse(file_text(dir / "run3" / "config.json"));
+  EXPECT_EQ(toml_config["shape"], "10x2");
+  EXPECT_EQ(toml_config["modes"], 3);
+  std::ofstream(dir / "bad.toml") << "modes = three\n";
+  const CliRun bad_toml = run("tune --quiet --config " + (dir / "bad.toml").string() + " --out " + (dir / "run4").string());
+  EXPECT_EQ(bad_toml.exit_code, 2);
+  EXPECT_NE(bad_toml.output.find("'modes' = 'three' is not a number"), std::string::npos) << bad_toml.output;
   std::ofstream(dir / "bad.json") << R"({"generation": 5})";
   const CliRun bad = run("tune --quiet --config " + (dir / "bad.json").string() + " --out " + (dir / "run2").string());
   EXPECT_EQ(bad.exit_code, 2);
