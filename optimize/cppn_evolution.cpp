@@ -36,10 +36,9 @@ const GenerationStats& CppnEvolution::step() {
     fitness.push_back(population[k].fitness);
   }
   const int generation = engine_.generation();
-  const std::vector<Individual> evaluated = population;  // evolve() replaces the population
+  update_best(generation, phenotypes, evaluations, [&](std::size_t k) { return cppn::to_json(population[k].genome); });
   engine_.evolve();  // speciates the evaluated generation, then breeds the next
-  record(generation, phenotypes, evaluations, fitness, [&](std::size_t k) { return cppn::to_json(evaluated[k].genome); },
-         static_cast<int>(engine_.species().size()), pool_.evaluations(), pool_.cache_hits());
+  append_stats(generation, fitness, static_cast<int>(engine_.species().size()), pool_.evaluations(), pool_.cache_hits());
   return history_.back();
 }
 

@@ -49,18 +49,18 @@ class Evolution {
   virtual void restore(const nlohmann::json& doc, const std::string& origin) = 0;
 
  protected:
-  // Updates the best individual and appends this generation's statistics. `genome_json(k)`
-  // gives individual k's genome, asked for only when it becomes the best.
+  // Keeps the best valid individual seen so far. `genome_json(k)` gives individual k's genome,
+  // asked for only when it becomes the best.
   template <typename GenomeJson>
-  void record(int generation, const std::vector<VoxelLayout>& phenotypes, const std::vector<Evaluation>& evaluations,
-              const std::vector<double>& fitness, GenomeJson&& genome_json, int species, long solves, long hits) {
+  void update_best(int generation, const std::vector<VoxelLayout>& phenotypes,
+                   const std::vector<Evaluation>& evaluations, GenomeJson&& genome_json) {
     for (std::size_t k = 0; k < evaluations.size(); ++k) {
       if (evaluations[k].valid && (!best_ || evaluations[k].fitness > best_->evaluation.fitness)) {
         best_ = BestIndividual{genome_json(k), phenotypes[k], evaluations[k], generation};
       }
     }
-    append_stats(generation, fitness, species, solves, hits);
   }
+  // Appends this generation's statistics (call after update_best).
   void append_stats(int generation, std::vector<double> fitness, int species, long solves, long hits);
   // History and best individual as stored in checkpoints (the phenotype is rebuilt by the caller).
   nlohmann::json history_and_best_json() const;
