@@ -30,6 +30,7 @@ add_subdirectory(materials)
 add_subdirectory(fem)
 add_subdirectory(cppn)
 add_subdirectory(optimize)
+add_subdirectory(geometry)
 add_subdirectory(cli)
 
 if(EVOVOX_BUILD_TESTS)

@@ -1,5 +1,4 @@
 # The evovox command: the only place that wires the modules together.
-find_package(PNG REQUIRED)
-add_executable(evovox main.cpp modes_command.cpp picture.cpp profile_command.cpp stats_command.cpp tune_command.cpp tune_setup.cpp)
-target_link_libraries(evovox PRIVATE evovox::materials evovox::fem evovox::cppn evovox::optimize CLI11::CLI11
-                                     nlohmann_json::nlohmann_json PNG::PNG evovox_warnings)
+add_executable(evovox clamp_spec.cpp export_command.cpp main.cpp modes_command.cpp profile_command.cpp stats_command.cpp tune_command.cpp tune_setup.cpp voxelize_command.cpp)
+target_link_libraries(evovox PRIVATE evovox::materials evovox::fem evovox::cppn evovox::optimize evovox::geometry CLI11::CLI11
+                                     nlohmann_json::nlohmann_json evovox_warnings)

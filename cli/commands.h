@@ -18,5 +18,7 @@ Action register_modes_command(CLI::App& app);
 Action register_tune_command(CLI::App& app);
 Action register_profile_command(CLI::App& app);
 Action register_stats_command(CLI::App& app);
+Action register_export_command(CLI::App& app);
+Action register_voxelize_command(CLI::App& app);
 
 }  // namespace evovox::cli

@@ -13,6 +13,8 @@ int main(int argc, char** argv) {
   const evovox::cli::Action tune = evovox::cli::register_tune_command(app);
   const evovox::cli::Action profile = evovox::cli::register_profile_command(app);
   const evovox::cli::Action stats = evovox::cli::register_stats_command(app);
+  const evovox::cli::Action exporter = evovox::cli::register_export_command(app);
+  const evovox::cli::Action voxelize = evovox::cli::register_voxelize_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -30,6 +32,8 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("tune")) return tune();
     if (app.got_subcommand("profile")) return profile();
     if (app.got_subcommand("stats")) return stats();
+    if (app.got_subcommand("export")) return exporter();
+    if (app.got_subcommand("voxelize")) return voxelize();
   } catch (const evovox::InputError& e) {
     std::cerr << "evovox: error: " << e.what() << "\n";
     return evovox::cli::kExitBadUsage;

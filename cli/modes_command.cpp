@@ -2,13 +2,17 @@
 
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
+#include "clamp_spec.h"
 #include "commands.h"
+#include "evovox/geometry/picture.h"
+#include "evovox/geometry/vtu.h"
 #include "evovox/fem/calculix.h"
 #include "evovox/fem/modal_model.h"
 #include "evovox/materials/atomic_file.h"
@@ -35,6 +39,8 @@ struct ModesSettings {
   double tolerance = 1e-8;
   bool json = false;
   std::string calculix_deck;
+  std::string vtu_file;
+  std::string pictures_dir;
 };
 
 int run_modes(const ModesSettings& s, const CLI::App& command) {
@@ -66,10 +72,7 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
   mesh_options.order = s.order == "linear" ? fem::ElementOrder::kLinear : fem::ElementOrder::kQuadratic;
   mesh_options.refinement = s.refinement;
   mesh_options.plane_model = s.plane_strain ? fem::PlaneModel::kPlaneStrain : fem::PlaneModel::kPlaneStress;
-  fem::BoundaryConditions conditions = fem::BoundaryConditions::free_free();
-  for (const std::string& face : s.clamp) {
-    if (face != "none") conditions.clamped_faces.push_back(fem::parse_grid_face(face, "--clamp"));
-  }
+  const fem::BoundaryConditions conditions = parse_clamps(s.clamp, {0.0, 0.0, 0.0}, "--clamp");
   fem::ModalOptions options;
   options.mode_count = s.modes;
   options.residual_tolerance = s.tolerance;
@@ -87,6 +90,15 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
   if (!s.calculix_deck.empty()) {
     write_file_atomically(s.calculix_deck, fem::write_calculix_frequency_deck(mesh, model.clamped_node_flags(), library,
                                                                              layout.materials(), s.modes));
+  }
+
+  if (!s.vtu_file.empty() && result.ok()) {
+    geometry::write_modes_vtu(mesh, layout.materials(), library, result, model.clamped_node_flags(), s.vtu_file);
+  }
+  std::vector<std::filesystem::path> pictures;
+  if (!s.pictures_dir.empty() && result.ok()) {
+    std::filesystem::create_directories(s.pictures_dir);
+    pictures = geometry::write_mode_shape_pngs(mesh, layout.materials(), library, result, s.pictures_dir);
   }
 
   if (s.json) {
@@ -123,6 +135,8 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
     std::printf("status: %s (%s); setup %.2f ms, solve %.2f ms\n", std::string(fem::to_string(result.status)).c_str(),
                 result.message.c_str(), setup_ms, solve_ms);
     if (result.sturm_count) std::printf("Sturm count below the check shift: %d\n", *result.sturm_count);
+    if (!s.vtu_file.empty() && result.ok()) std::printf("ParaView file: %s\n", s.vtu_file.c_str());
+    for (const auto& p : pictures) std::printf("mode picture: %s\n", p.c_str());
   }
   return result.ok() ? kExitSuccess : kExitComputationFailed;
 }
@@ -142,7 +156,9 @@ Action register_modes_command(CLI::App& app) {
   cmd->add_option("--voxel-size", settings->voxel_size_m, "Voxel edge length in metres")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  cmd->add_option("--clamp", settings->clamp, "Clamped grid face(s): x-min, x-max, y-min, y-max, z-min, z-max, or none")
+  cmd->add_option("--clamp", settings->clamp,
+                  "Clamped region(s): grid faces x-min, x-max, y-min, y-max, z-min, z-max, boxes "
+                  "box:X0,Y0,Z0,X1,Y1,Z1 in metres, or none")
       ->capture_default_str();
   cmd->add_option("--order", settings->order, "Element order: quadratic (Q8/H20) or linear (Q4/H8)")
       ->check(CLI::IsMember({"quadratic", "linear"}))
@@ -157,6 +173,8 @@ Action register_modes_command(CLI::App& app) {
   cmd->add_flag("--json", settings->json, "Machine-readable output");
   cmd->add_option("--write-ccx", settings->calculix_deck,
                   "Also write the identical mesh as a CalculiX *FREQUENCY input deck (run: ccx -i NAME)");
+  cmd->add_option("--vtu", settings->vtu_file, "Also write the mesh, materials and mode shapes for ParaView (.vtu)");
+  cmd->add_option("--pictures", settings->pictures_dir, "Also draw each mode shape as a PNG into this directory");
   return [settings, cmd]() { return run_modes(*settings, *cmd); };
 }
 

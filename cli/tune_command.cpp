@@ -19,12 +19,14 @@
 #include "commands.h"
 #include "evovox/cppn/genome_io.h"
 #include "evovox/fem/boundary_conditions.h"
+#include "evovox/fem/modal_model.h"
+#include "evovox/geometry/picture.h"
+#include "evovox/geometry/vtu.h"
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
 #include "evovox/optimize/cppn_evolution.h"
 #include "evovox/optimize/direct_evolution.h"
 #include "evovox/optimize/resonance_task.h"
-#include "picture.h"
 #include "tune_setup.h"
 
 namespace evovox::cli {
@@ -109,6 +111,7 @@ int run_one(const TuneSettings& settings, const TuneProblem& problem, const fs::
   write_file_atomically(dir / "config.json", settings_to_json(settings).dump(2) + "\n");
 
   const VoxelLayout& envelope = problem.task->setup().envelope;
+  if (!settings.envelope.empty()) envelope.save_file(dir / "envelope.json");  // the voxelised part, for reference
   std::unique_ptr<optimize::Evolution> run;
   if (settings.encoding == "direct") {
     run = std::make_unique<optimize::DirectEvolution>(problem.direct, problem.decoder, envelope.size(),
@@ -160,7 +163,22 @@ int run_one(const TuneSettings& settings, const TuneProblem& problem, const fs::
   best_doc["layout"] = json::parse(best->phenotype.to_json_text());
   write_file_atomically(dir / "best.json", best_doc.dump(2) + "\n");
   best->phenotype.save_file(dir / "best_layout.json");
-  write_layout_png(best->phenotype, problem.task->setup().library, dir / "best.png");
+  const optimize::ResonanceSetup& setup = problem.task->setup();
+  geometry::write_layout_png(best->phenotype, setup.library, dir / "best.png");
+  // The best layout's mode shapes, for the engineer's eye: pictures and a ParaView file.
+  {
+    fem::ModalModel model(setup.envelope, setup.library, setup.mesh, setup.conditions, setup.modal);
+    const fem::ModalResult modes = model.solve(best->phenotype);
+    if (modes.ok()) {
+      fs::create_directories(dir / "best_modes");
+      for (const auto& old : fs::directory_iterator(dir / "best_modes")) {
+        if (old.path().extension() == ".png") fs::remove(old.path());
+      }
+      geometry::write_mode_shape_pngs(model.mesh(), best->phenotype.materials(), setup.library, modes, dir / "best_modes");
+      geometry::write_modes_vtu(model.mesh(), best->phenotype.materials(), setup.library, modes,
+                                model.clamped_node_flags(), dir / "best.vtu");
+    }
+  }
   if (const std::string dot = evolution.best_genome_dot(); !dot.empty()) {
     write_file_atomically(dir / "best_genome.dot", dot);
   }
@@ -196,7 +214,8 @@ int run_one(const TuneSettings& settings, const TuneProblem& problem, const fs::
       std::printf("%4zu  %14.3f  %14.3f  %10s\n", i + 1, targets[i], best->evaluation.measurements[i],
                   format_percent(best->evaluation.objectives[i]).c_str());
     }
-    std::printf("layout picture: %s\n", (dir / "best.png").c_str());
+    std::printf("layout picture: %s; mode shapes: %s, %s\n", (dir / "best.png").c_str(),
+                (dir / "best_modes").c_str(), (dir / "best.vtu").c_str());
   }
   return kExitSuccess;
 }

@@ -2,7 +2,9 @@
 
 #include <functional>
 
+#include "clamp_spec.h"
 #include "evovox/fem/boundary_conditions.h"
+#include "evovox/geometry/voxelize.h"
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
 
@@ -29,6 +31,9 @@ const std::vector<Field>& fields() {
   static const std::vector<Field> all = {
       field("shape", "--shape", &TuneSettings::shape),
       field("layout", "--layout", &TuneSettings::layout),
+      field("envelope", "--envelope", &TuneSettings::envelope),
+      field("resolution", "--resolution", &TuneSettings::resolution),
+      field("envelope_unit", "--envelope-unit", &TuneSettings::envelope_unit),
       field("materials", "--materials", &TuneSettings::materials),
       field("voxel_size_m", "--voxel-size", &TuneSettings::voxel_size_m),
       field("clamp", "--clamp", &TuneSettings::clamp),
@@ -129,11 +134,24 @@ const Field& find_field(const std::string& key, const std::string& origin) {
 void add_problem_options(CLI::App& cmd, TuneSettings& s) {
   cmd.add_option("--shape", s.shape, "Built-in envelope NXxNY or NXxNYxNZ, every voxel filled")->capture_default_str();
   cmd.add_option("--layout", s.layout, "Layout file whose occupied voxels form the envelope")->check(CLI::ExistingFile);
+  cmd.add_option("--envelope", s.envelope,
+                 "Closed mesh of an existing part (.stl/.off/.obj/.ply), voxelised into the envelope; overrides "
+                 "--shape and --layout")
+      ->check(CLI::ExistingFile);
+  cmd.add_option("--resolution", s.resolution, "Voxels along the --envelope mesh's longest side")
+      ->check(CLI::Range(1, 2000))
+      ->capture_default_str();
+  cmd.add_option("--envelope-unit", s.envelope_unit, "Unit of the --envelope mesh's coordinates")
+      ->check(CLI::IsMember({"mm", "m"}))
+      ->capture_default_str();
   cmd.add_option("--materials", s.materials, "Material library: built-in name or JSON file")->capture_default_str();
   cmd.add_option("--voxel-size", s.voxel_size_m, "Voxel edge in metres (for --shape)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  cmd.add_option("--clamp", s.clamp, "Clamped grid face(s), or none")->capture_default_str();
+  cmd.add_option("--clamp", s.clamp,
+                 "Clamped region(s): grid faces x-min ... z-max, boxes box:X0,Y0,Z0,X1,Y1,Z1 in metres (in the "
+                 "--envelope mesh's frame), or none")
+      ->capture_default_str();
   cmd.add_option("--modes", s.modes, "Number of frequencies to match")->check(CLI::Range(1, 100))->capture_default_str();
   cmd.add_option("--weights", s.weights, "Error weighting: linear, quadratic, uniform, first")
       ->check(CLI::IsMember({"linear", "quadratic", "uniform", "first"}))
@@ -184,6 +202,9 @@ void validate(const TuneSettings& s) {
   range(s.threads >= 0, "threads must be >= 0");
   range(s.checkpoint_every >= 1, "checkpoint_every must be >= 1");
   range(s.voxel_size_m > 0, "voxel_size_m must be > 0");
+  range(s.resolution >= 1 && s.resolution <= 2000,
+        "resolution = " + std::to_string(s.resolution) + " is outside the allowed range 1..2000");
+  range(s.envelope_unit == "mm" || s.envelope_unit == "m", "envelope_unit = '" + s.envelope_unit + "' (allowed: mm, m)");
   range(s.selection == "fitness" || s.selection == "random", "selection = '" + s.selection + "' (allowed: fitness, random)");
   range(s.encoding == "cppn" || s.encoding == "direct", "encoding = '" + s.encoding + "' (allowed: cppn, direct)");
   range(s.decoder == "auto" || s.decoder == "threshold" || s.decoder == "ordered",
@@ -194,23 +215,30 @@ void validate(const TuneSettings& s) {
 TuneProblem build_problem(const TuneSettings& s) {
   optimize::ResonanceSetup setup;
   setup.library = MaterialLibrary::load(s.materials);
-  if (!s.layout.empty()) {
+  std::array<double, 3> origin_m{};
+  if (!s.envelope.empty()) {
+    geometry::VoxelizeOptions voxelize;
+    voxelize.resolution = s.resolution;
+    const geometry::VoxelizeResult part =
+        geometry::voxelize_file(s.envelope, s.envelope_unit == "m" ? 1.0 : 1e-3, voxelize);
+    setup.envelope = part.layout;
+    origin_m = part.origin_m;
+  } else if (!s.layout.empty()) {
     setup.envelope = VoxelLayout::load_file(s.layout);
   } else {
     setup.envelope = VoxelLayout(parse_grid_size(s.shape, "--shape"), s.voxel_size_m, MaterialIndex{1});
   }
   if (setup.envelope.occupied_count() == 0) {
-    throw InputError((s.layout.empty() ? std::string("--shape") : s.layout) + ": the envelope has no occupied voxel");
+    throw InputError((!s.envelope.empty() ? s.envelope : s.layout.empty() ? std::string("--shape") : s.layout) +
+                     ": the envelope has no occupied voxel");
   }
-  setup.conditions = fem::BoundaryConditions::free_free();
-  for (const std::string& face : s.clamp) {
-    if (face != "none") setup.conditions.clamped_faces.push_back(fem::parse_grid_face(face, "--clamp"));
-  }
+  setup.conditions = parse_clamps(s.clamp, origin_m, "--clamp");
   setup.modal.mode_count = s.modes;
-  setup.modal.skip_rigid_body_modes = setup.conditions.clamped_faces.empty();
+  setup.modal.skip_rigid_body_modes = !clamps_anything(setup.conditions);
   setup.weighting = optimize::parse_weighting(s.weights, "--weights");
 
   TuneProblem problem;
+  problem.envelope_origin_m = origin_m;
   // Bounds use a placeholder target list; the real targets follow.
   setup.targets_hz.assign(static_cast<std::size_t>(s.modes), 1.0);
   problem.bounds = optimize::frequency_bounds(setup);

@@ -2,6 +2,7 @@
 // Settings of a tuning run, their JSON form (config files, the run directory's config.json)
 // and the problem they describe.
 
+#include <array>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -22,6 +23,9 @@ struct TuneSettings {
   // The problem.
   std::string shape = "40x10";
   std::string layout;  // envelope file; overrides shape
+  std::string envelope;             // a closed mesh (.stl/.off/.obj/.ply) voxelised into the envelope
+  int resolution = 40;              // voxels along the envelope mesh's longest side
+  std::string envelope_unit = "mm"; // unit of the mesh file's coordinates: mm or m
   std::string materials = "paper-two";
   double voxel_size_m = 1e-3;
   std::vector<std::string> clamp{"x-min"};
@@ -66,6 +70,7 @@ struct TuneProblem {
   std::vector<cppn::CppnInput> inputs;
   cppn::DecoderSpec decoder;
   std::vector<std::string> warnings;
+  std::array<double, 3> envelope_origin_m{};  // grid origin in the mesh's frame (0 for shapes)
 };
 TuneProblem build_problem(const TuneSettings& settings);
 

@@ -58,9 +58,15 @@ std::vector<char> clamped_nodes(const Mesh& mesh, const BoundaryConditions& cond
     }
   }
   if (conditions.clamp_node_if) {
+    std::size_t count = 0;
     for (std::size_t n = 0; n < mesh.node_count(); ++n) {
-      if (conditions.clamp_node_if(mesh.node_positions_m[n])) clamped[n] = 1;
+      if (conditions.clamp_node_if(mesh.node_positions_m[n])) {
+        clamped[n] = 1;
+        ++count;
+      }
     }
+    // A clamp region that misses the part would silently leave it free.
+    if (count == 0) throw InputError("the clamp region touches no node of the mesh (check its coordinates)");
   }
   return clamped;
 }

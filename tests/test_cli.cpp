@@ -262,4 +262,87 @@ TEST(CliProfileAndStats, ProfileBoundsAndAComparison) {
   fs::remove_all(dir);
 }
 
+// ---- Exports, voxelisation and envelopes from meshes -----------------------------------------
+
+TEST(CliExport, PrintableBodiesPassTheCheck) {
+  const fs::path dir = fresh_dir("evovox_cli_export");
+  const std::string layout = std::string(EVOVOX_SOURCE_DIR) + "/data/layouts/checker-40x10.json";
+  const CliRun r = run("export " + layout + " --format stl,3mf,png,json --check --out " + (dir / "beam").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* name : {"beam_soft.stl", "beam_stiff.stl", "beam.3mf", "beam.png", "beam.json"}) {
+    EXPECT_TRUE(fs::exists(dir / name)) << name;
+  }
+  EXPECT_EQ(r.output.find("FAILED"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("closed, manifold, 0 self-intersections"), std::string::npos) << r.output;
+
+  const CliRun vtu = run("export " + layout + " --format vtu --modes 3 --out " + (dir / "beam").string());
+  ASSERT_EQ(vtu.exit_code, 0) << vtu.output;
+  EXPECT_TRUE(fs::exists(dir / "beam.vtu"));
+  int pictures = 0;
+  for (const auto& entry : fs::directory_iterator(dir / "beam_modes")) pictures += entry.path().extension() == ".png";
+  EXPECT_EQ(pictures, 3);
+
+  const CliRun bad = run("export " + layout + " --format step");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.output.find("allowed: stl, 3mf"), std::string::npos) << bad.output;
+  fs::remove_all(dir);
+}
+
+TEST(CliVoxelize, BladeBecomesAnEnvelopeAndOpenMeshesAreRefused) {
+  const fs::path dir = fresh_dir("evovox_cli_voxelize");
+  const std::string blade = std::string(EVOVOX_SOURCE_DIR) + "/data/parts/blade.stl";
+  const CliRun r = run("voxelize " + blade + " --resolution 20 --out " + (dir / "blade.json").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("20x7x3 grid"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("1 piece"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(dir / "blade.json"));
+
+  // The blade without its last triangle: open.
+  {
+    std::ifstream in(blade);
+    std::stringstream text;
+    text << in.rdbuf();
+    std::string stl = text.str();
+    const std::size_t last = stl.rfind("  facet normal");
+    stl.erase(last, stl.rfind("endsolid") - last);
+    std::ofstream(dir / "open.stl") << stl;
+  }
+  const CliRun open = run("voxelize " + (dir / "open.stl").string());
+  EXPECT_EQ(open.exit_code, 2);
+  EXPECT_NE(open.output.find("open.stl"), std::string::npos) << open.output;
+  EXPECT_NE(open.output.find("open (it has border edges)"), std::string::npos) << open.output;
+  fs::remove_all(dir);
+}
+
+TEST(CliVoxelize, TuneInsideAVoxelisedPartWithABoxClamp) {
+  const fs::path dir = fresh_dir("evovox_cli_envelope");
+  const std::string blade = std::string(EVOVOX_SOURCE_DIR) + "/data/parts/blade.stl";
+  // The root 3 mm of the blade, in the mesh's frame (metres).
+  const std::string tune = "tune --envelope " + blade + " --resolution 20 --clamp box:-0.001,-0.02,-0.02,0.003,0.02,0.02 " +
+                           "--modes 3 --generations 2 --population 6 --threads 2 --quiet --out ";
+  const CliRun r = run(tune + (dir / "run").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* name : {"envelope.json", "best.png", "best.vtu", "best_layout.json"}) {
+    EXPECT_TRUE(fs::exists(dir / "run" / name)) << name;
+  }
+  int pictures = 0;
+  for (const auto& entry : fs::directory_iterator(dir / "run" / "best_modes")) pictures += entry.path().extension() == ".png";
+  EXPECT_EQ(pictures, 3);
+  const auto config = nlohmann::json::parse(file_text(dir / "run" / "config.json"));
+  EXPECT_EQ(config["resolution"], 20);
+  // The best layout keeps the part's shape: the same occupied voxels as the envelope.
+  const auto envelope = nlohmann::json::parse(file_text(dir / "run" / "envelope.json"));
+  const auto best = nlohmann::json::parse(file_text(dir / "run" / "best_layout.json"));
+  EXPECT_EQ(envelope["size"], best["size"]);
+
+  const CliRun missed = run("tune --envelope " + blade + " --resolution 20 --clamp box:1,1,1,2,2,2 --quiet --out " +
+                            (dir / "missed").string());
+  EXPECT_EQ(missed.exit_code, 2);
+  EXPECT_NE(missed.output.find("touches no node"), std::string::npos) << missed.output;
+  const CliRun malformed = run("tune --clamp box:1,2,3 --quiet --out " + (dir / "malformed").string());
+  EXPECT_EQ(malformed.exit_code, 2);
+  EXPECT_NE(malformed.output.find("box:X0,Y0,Z0,X1,Y1,Z1"), std::string::npos) << malformed.output;
+  fs::remove_all(dir);
+}
+
 }  // namespace

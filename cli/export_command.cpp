@@ -1,0 +1,187 @@
+// evovox export: a layout as files for printers (STL per material, 3MF), for ParaView (VTU with
+// mode shapes) and for people (PNG pictures), checked with CGAL on request.
+
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "clamp_spec.h"
+#include "commands.h"
+#include "evovox/fem/modal_model.h"
+#include "evovox/geometry/layout_export.h"
+#include "evovox/geometry/mesh_io.h"
+#include "evovox/geometry/picture.h"
+#include "evovox/geometry/surface_check.h"
+#include "evovox/geometry/three_mf.h"
+#include "evovox/geometry/vtu.h"
+#include "evovox/materials/input_error.h"
+#include "evovox/materials/material_library.h"
+#include "evovox/materials/voxel_layout.h"
+
+namespace evovox::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct ExportSettings {
+  std::string layout_file;
+  std::vector<std::string> formats{"stl", "3mf"};
+  std::string out;  // file stem; default: the layout's stem in the current directory
+  std::string materials = "paper-two";
+  std::string unit = "mm";
+  bool no_merge = false;
+  bool ascii = false;
+  bool check = false;
+  int modes = 10;
+  std::vector<std::string> clamp{"x-min"};
+};
+
+std::vector<std::string> split_formats(const std::vector<std::string>& given) {
+  static const std::set<std::string> known{"stl", "3mf", "vtu", "png", "json"};
+  std::vector<std::string> formats;
+  for (const std::string& item : given) {
+    std::stringstream in(item);
+    std::string f;
+    while (std::getline(in, f, ',')) {
+      if (!known.count(f)) throw InputError("--format = '" + f + "' (allowed: stl, 3mf, vtu, png, json)");
+      formats.push_back(f);
+    }
+  }
+  return formats;
+}
+
+// Prints the CGAL verdict on one exported body; returns whether it is a valid solid of the
+// expected volume.
+bool report_check(const std::string& what, const geometry::TriangleSurface& surface, std::size_t voxels,
+                  double voxel_size_m) {
+  const geometry::SurfaceCheck check = geometry::check_surface(surface);
+  const double expected = static_cast<double>(voxels) * std::pow(voxel_size_m / surface.unit_m, 3);
+  const bool volume_ok = std::abs(check.volume - expected) <= 1e-6 * expected;
+  std::printf("  %s: %s, %s, %zu self-intersections, volume %.6g (expected %.6g = %zu voxels)%s\n", what.c_str(),
+              check.is_closed ? "closed" : "OPEN", check.is_polygon_mesh ? "manifold" : "NOT MANIFOLD",
+              check.self_intersections, check.volume, expected, voxels, check.ok() && volume_ok ? "" : "  <-- FAILED");
+  for (const std::string& p : check.problems) std::printf("    %s\n", p.c_str());
+  return check.ok() && volume_ok;
+}
+
+int run_export(const ExportSettings& s) {
+  const VoxelLayout layout = VoxelLayout::load_file(s.layout_file);
+  const MaterialLibrary library = MaterialLibrary::load(s.materials);
+  if (layout.max_material_index() > library.size()) {
+    throw InputError(s.layout_file + ": material index " + std::to_string(layout.max_material_index()) +
+                     " is outside the library '" + library.name() + "' (allowed 1.." + std::to_string(library.size()) + ")");
+  }
+  const std::vector<std::string> formats = split_formats(s.formats);
+  const fs::path stem = s.out.empty() ? fs::path(s.layout_file).stem() : fs::path(s.out);
+  if (stem.has_parent_path()) fs::create_directories(stem.parent_path());
+  const auto with_suffix = [&stem](const std::string& suffix) {
+    fs::path p = stem;
+    p += suffix;
+    return p;
+  };
+  geometry::SurfaceOptions surface_options;
+  surface_options.merge_coplanar_faces = !s.no_merge;
+  surface_options.unit_m = s.unit == "m" ? 1.0 : 1e-3;
+  bool all_valid = true;
+  std::vector<geometry::MaterialBody> bodies;
+  const auto need_bodies = [&]() -> const std::vector<geometry::MaterialBody>& {
+    if (bodies.empty()) bodies = geometry::material_bodies(layout, library, surface_options);
+    return bodies;
+  };
+  const auto voxels_of = [&](const std::string& material_name) {
+    const MaterialIndex m = static_cast<MaterialIndex>(*library.find(material_name));
+    return static_cast<std::size_t>(std::count(layout.materials().begin(), layout.materials().end(), m));
+  };
+
+  for (const std::string& format : formats) {
+    if (format == "stl") {
+      for (const geometry::MaterialBody& body : need_bodies()) {
+        const fs::path path = with_suffix("_" + geometry::file_safe(body.name) + ".stl");
+        geometry::write_stl(body.surface, path, !s.ascii);
+        std::printf("%s: %s, %zu triangles (%s)\n", path.c_str(), body.name.c_str(), body.surface.triangle_count(),
+                    s.unit.c_str());
+        if (s.check) {
+          // The body as written, with its connectivity (an STL file itself keeps only triangles).
+          all_valid = report_check(body.name + " (as written)", body.surface, voxels_of(body.name), layout.voxel_size_m()) &&
+                      all_valid;
+        }
+      }
+    } else if (format == "3mf") {
+      const fs::path path = with_suffix(".3mf");
+      geometry::write_3mf(need_bodies(), path);
+      std::printf("%s: %zu objects with base materials (%s)\n", path.c_str(), need_bodies().size(), s.unit.c_str());
+      if (s.check) {
+        for (const geometry::MaterialBody& body : geometry::read_3mf(path)) {
+          all_valid = report_check(body.name + " (read back from 3MF)", body.surface, voxels_of(body.base_material),
+                                   layout.voxel_size_m()) &&
+                      all_valid;
+        }
+      }
+    } else if (format == "json") {
+      const fs::path path = with_suffix(".json");
+      layout.save_file(path);
+      std::printf("%s: layout\n", path.c_str());
+    } else if (format == "png") {
+      const fs::path path = with_suffix(".png");
+      geometry::write_layout_png(layout, library, path);
+      std::printf("%s: picture\n", path.c_str());
+    } else if (format == "vtu") {
+      fem::ModalOptions options;
+      options.mode_count = s.modes;
+      const fem::BoundaryConditions conditions = parse_clamps(s.clamp, {0.0, 0.0, 0.0}, "--clamp");
+      options.skip_rigid_body_modes = !clamps_anything(conditions);
+      fem::ModalModel model(layout, library, {}, conditions, options);
+      const fem::ModalResult modes = model.solve(layout);
+      if (!modes.ok()) {
+        std::fprintf(stderr, "evovox: the modal solve failed (%s); no VTU written\n", modes.message.c_str());
+        return kExitComputationFailed;
+      }
+      const fs::path path = with_suffix(".vtu");
+      geometry::write_modes_vtu(model.mesh(), layout.materials(), library, modes, model.clamped_node_flags(), path);
+      const fs::path pictures = with_suffix("_modes");
+      fs::create_directories(pictures);
+      geometry::write_mode_shape_pngs(model.mesh(), layout.materials(), library, modes, pictures);
+      std::printf("%s: mesh, materials and %zu mode shapes; pictures in %s\n", path.c_str(), modes.frequencies_hz.size(),
+                  pictures.c_str());
+    }
+  }
+  if (s.check && !all_valid) {
+    std::fprintf(stderr, "evovox: an exported body failed the check\n");
+    return kExitComputationFailed;
+  }
+  return kExitSuccess;
+}
+
+}  // namespace
+
+Action register_export_command(CLI::App& app) {
+  auto settings = std::make_shared<ExportSettings>();
+  CLI::App* cmd = app.add_subcommand("export", "Write a layout for printers (STL, 3MF), ParaView (VTU) or people (PNG)");
+  cmd->add_option("layout", settings->layout_file, "Layout JSON file (e.g. a run's best_layout.json)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--format", settings->formats,
+                  "One or more of stl (one file per material), 3mf, vtu (with mode shapes and their pictures), png, json")
+      ->delimiter(',')
+      ->capture_default_str();
+  cmd->add_option("--out", settings->out,
+                  "Output stem: STEM_<material>.stl, STEM.3mf, STEM.vtu, STEM.png (default: the layout's name)");
+  cmd->add_option("--materials", settings->materials, "Material library: built-in name or JSON file")->capture_default_str();
+  cmd->add_option("--unit", settings->unit, "Length unit of STL and 3MF coordinates")
+      ->check(CLI::IsMember({"mm", "m"}))
+      ->capture_default_str();
+  cmd->add_flag("--no-merge", settings->no_merge, "Keep two triangles per voxel face instead of merging coplanar faces");
+  cmd->add_flag("--ascii", settings->ascii, "ASCII STL instead of binary");
+  cmd->add_flag("--check", settings->check,
+                "Check every body with CGAL: closed, manifold, no self-intersections, volume = voxels x voxel volume");
+  cmd->add_option("--modes", settings->modes, "Mode shapes in the VTU")->check(CLI::Range(1, 100))->capture_default_str();
+  cmd->add_option("--clamp", settings->clamp, "Clamped region(s) for the VTU's modal solve (as in modes)")
+      ->capture_default_str();
+  return [settings]() { return run_export(*settings); };
+}
+
+}  // namespace evovox::cli
