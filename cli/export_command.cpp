@@ -21,6 +21,7 @@
 #include "evovox/materials/input_error.h"
 #include "evovox/materials/material_library.h"
 #include "evovox/materials/voxel_layout.h"
+#include "evovox/materials/vxa.h"
 
 namespace evovox::cli {
 namespace {
@@ -41,13 +42,13 @@ struct ExportSettings {
 };
 
 std::vector<std::string> split_formats(const std::vector<std::string>& given) {
-  static const std::set<std::string> known{"stl", "3mf", "vtu", "png", "json"};
+  static const std::set<std::string> known{"stl", "3mf", "vtu", "png", "json", "vxa"};
   std::vector<std::string> formats;
   for (const std::string& item : given) {
     std::stringstream in(item);
     std::string f;
     while (std::getline(in, f, ',')) {
-      if (!known.count(f)) throw InputError("--format = '" + f + "' (allowed: stl, 3mf, vtu, png, json)");
+      if (!known.count(f)) throw InputError("--format = '" + f + "' (allowed: stl, 3mf, vtu, png, json, vxa)");
       formats.push_back(f);
     }
   }
@@ -68,9 +69,18 @@ bool report_check(const std::string& what, const geometry::TriangleSurface& surf
   return check.ok() && volume_ok;
 }
 
-int run_export(const ExportSettings& s) {
-  const VoxelLayout layout = VoxelLayout::load_file(s.layout_file);
-  const MaterialLibrary library = MaterialLibrary::load(s.materials);
+int run_export(const ExportSettings& s, const CLI::App& command) {
+  VoxelLayout layout;
+  MaterialLibrary library;
+  if (fs::path(s.layout_file).extension() == ".vxa" || fs::path(s.layout_file).extension() == ".vxc") {
+    // A VoxCad file brings its own palette; --materials, when given, replaces it.
+    VxaDocument doc = load_vxa_file(s.layout_file);
+    layout = std::move(doc.layout);
+    library = command.count("--materials") > 0 ? MaterialLibrary::load(s.materials) : std::move(doc.library);
+  } else {
+    layout = VoxelLayout::load_file(s.layout_file);
+    library = MaterialLibrary::load(s.materials);
+  }
   if (layout.max_material_index() > library.size()) {
     throw InputError(s.layout_file + ": material index " + std::to_string(layout.max_material_index()) +
                      " is outside the library '" + library.name() + "' (allowed 1.." + std::to_string(library.size()) + ")");
@@ -125,6 +135,10 @@ int run_export(const ExportSettings& s) {
       const fs::path path = with_suffix(".json");
       layout.save_file(path);
       std::printf("%s: layout\n", path.c_str());
+    } else if (format == "vxa") {
+      const fs::path path = with_suffix(".vxa");
+      save_vxa_file(path, layout, library);
+      std::printf("%s: VoxCad file (layout and palette)\n", path.c_str());
     } else if (format == "png") {
       const fs::path path = with_suffix(".png");
       geometry::write_layout_png(layout, library, path);
@@ -161,11 +175,11 @@ int run_export(const ExportSettings& s) {
 Action register_export_command(CLI::App& app) {
   auto settings = std::make_shared<ExportSettings>();
   CLI::App* cmd = app.add_subcommand("export", "Write a layout for printers (STL, 3MF), ParaView (VTU) or people (PNG)");
-  cmd->add_option("layout", settings->layout_file, "Layout JSON file (e.g. a run's best_layout.json)")
+  cmd->add_option("layout", settings->layout_file, "Layout JSON file (e.g. a run's best_layout.json) or VoxCad .vxa")
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("--format", settings->formats,
-                  "One or more of stl (one file per material), 3mf, vtu (with mode shapes and their pictures), png, json")
+                  "One or more of stl (one file per material), 3mf, vtu (with mode shapes and their pictures), png, json, vxa")
       ->delimiter(',')
       ->capture_default_str();
   cmd->add_option("--out", settings->out,
@@ -181,7 +195,7 @@ Action register_export_command(CLI::App& app) {
   cmd->add_option("--modes", settings->modes, "Mode shapes in the VTU")->check(CLI::Range(1, 100))->capture_default_str();
   cmd->add_option("--clamp", settings->clamp, "Clamped region(s) for the VTU's modal solve (as in modes)")
       ->capture_default_str();
-  return [settings]() { return run_export(*settings); };
+  return [settings, cmd]() { return run_export(*settings, *cmd); };
 }
 
 }  // namespace evovox::cli

@@ -15,8 +15,10 @@ add_library(evovox_materials
   atomic_file.cpp
   material_library.cpp
   voxel_layout.cpp
+  vxa.cpp
   "${CMAKE_CURRENT_BINARY_DIR}/builtin_libraries.cpp")
 add_library(evovox::materials ALIAS evovox_materials)
 target_include_directories(evovox_materials PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include"
                                             PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
-target_link_libraries(evovox_materials PRIVATE nlohmann_json::nlohmann_json evovox_warnings)
+find_package(pugixml REQUIRED)
+target_link_libraries(evovox_materials PRIVATE nlohmann_json::nlohmann_json pugixml::pugixml evovox_warnings)

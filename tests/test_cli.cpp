@@ -282,6 +282,12 @@ TEST(CliExport, PrintableBodiesPassTheCheck) {
   for (const auto& entry : fs::directory_iterator(dir / "beam_modes")) pictures += entry.path().extension() == ".png";
   EXPECT_EQ(pictures, 3);
 
+  // VoxCad round trip: layout -> .vxa -> layout.
+  ASSERT_EQ(run("export " + layout + " --format vxa --out " + (dir / "beam").string()).exit_code, 0);
+  const CliRun back = run("export " + (dir / "beam.vxa").string() + " --format json --out " + (dir / "back").string());
+  ASSERT_EQ(back.exit_code, 0) << back.output;
+  EXPECT_EQ(nlohmann::json::parse(file_text(dir / "back.json")), nlohmann::json::parse(file_text(layout)));
+
   const CliRun bad = run("export " + layout + " --format step");
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.output.find("allowed: stl, 3mf"), std::string::npos) << bad.output;

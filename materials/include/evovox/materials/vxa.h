@@ -1,0 +1,56 @@
+#pragma once
+// VoxCad / Voxelyze .vxa files: a layout, its material palette and the simulation environment,
+// as XML (Simulator, Environment, VXC with Lattice, Palette and one ASCII layer per z-slice).
+//
+// One writer and one reader for every part of evovox that talks to Voxelyze-based tools.
+// VoxCad ignores the palette's ID attributes and numbers materials by their order, so materials
+// are written, and read, in library index order. Units are SI throughout, as in VoxCad.
+
+#include <filesystem>
+#include <string>
+
+#include "evovox/materials/material_library.h"
+#include "evovox/materials/voxel_layout.h"
+
+namespace evovox {
+
+// The environment and simulator settings a .vxa file carries. Defaults are the chapter-2 setup
+// as evosoro writes it.
+struct VxaEnvironment {
+  double gravity_m_per_s2 = 9.80665;  // magnitude; written as a negative z acceleration
+  bool gravity_enabled = true;
+  bool floor_enabled = true;
+  bool actuation_enabled = false;     // VoxCad's "VaryTempEnabled": the sinusoidal temperature
+  double temperature_amplitude_k = 39.0;
+  double temperature_base_k = 25.0;
+  double actuation_frequency_hz = 4.0;  // written as TempPeriod = 1 / f
+  double time_step_fraction = 0.9;      // DtFrac: fraction of the stable step
+  double bond_damping_ratio = 1.0;      // BondDampingZ
+  double collision_damping_ratio = 0.8; // ColDampingZ
+  double global_damping_ratio = 0.01;   // SlowDampingZ
+  double stop_time_s = 0.0;             // 0: no stop condition written
+
+  bool IsValid(std::string* error) const;
+};
+
+struct VxaDocument {
+  VoxelLayout layout;        // voxel size = the lattice dimension
+  MaterialLibrary library;   // the palette, in file order
+  VxaEnvironment environment;
+};
+
+// VoxCad's ASCII_READABLE structure stores one character per voxel, '0' + material index
+// ('0' empty, '1'..'9', then ':' for 10 and so on); indices up to 40 stay clear of the
+// characters that would break XML CDATA. Throws InputError when the layout uses a material the
+// library lacks, the library has more than 40 materials, or the environment is invalid.
+std::string write_vxa_text(const VoxelLayout& layout, const MaterialLibrary& library,
+                           const VxaEnvironment& environment = {});
+void save_vxa_file(const std::filesystem::path& path, const VoxelLayout& layout, const MaterialLibrary& library,
+                   const VxaEnvironment& environment = {});
+
+// Parses a .vxa (or bare .vxc) document; `origin` names it in errors, which give the element
+// and the allowed values. Only the ASCII_READABLE structure encoding is read.
+VxaDocument read_vxa_text(const std::string& text, const std::string& origin);
+VxaDocument load_vxa_file(const std::filesystem::path& path);
+
+}  // namespace evovox
