@@ -72,6 +72,10 @@ void render_png(const std::vector<Polygon>& polygons, double scale, const std::s
       hi_y = std::max(hi_y, q[1]);
     }
   if (polygons.empty()) lo_x = lo_y = hi_x = hi_y = 0.0;
+  // Drawn (antialiased) pictures of small structures are enlarged to a readable width; block
+  // pictures keep exactly `scale` pixels per voxel.
+  constexpr double kMinimumDrawnWidthPx = 480.0;
+  if (antialias && hi_x > lo_x) scale = std::max(scale, kMinimumDrawnWidthPx / (hi_x - lo_x));
   const int margin = antialias ? 8 : 0;
   const int caption_height = caption.empty() ? 0 : 24;
   const int width = std::max(1, static_cast<int>(std::ceil((hi_x - lo_x) * scale - 1e-9)) + 2 * margin);
