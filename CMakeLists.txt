@@ -31,6 +31,7 @@ add_subdirectory(fem)
 add_subdirectory(cppn)
 add_subdirectory(optimize)
 add_subdirectory(geometry)
+add_subdirectory(robotics_ext)
 add_subdirectory(cli)
 
 if(EVOVOX_BUILD_TESTS)

@@ -3,7 +3,7 @@ include(GoogleTest)
 
 function(evovox_test name)
   add_executable(${name} ${name}.cpp ${ARGN})
-  target_link_libraries(${name} PRIVATE evovox::geometry evovox::optimize evovox::cppn evovox::fem evovox::materials GTest::gtest GTest::gtest_main
+  target_link_libraries(${name} PRIVATE evovox::robotics_ext evovox::geometry evovox::optimize evovox::cppn evovox::fem evovox::materials GTest::gtest GTest::gtest_main
                                         nlohmann_json::nlohmann_json evovox_warnings)
   target_compile_definitions(${name} PRIVATE
     EVOVOX_CLI_PATH="$<TARGET_FILE:evovox>"
@@ -22,5 +22,6 @@ evovox_test(test_resonance)
 evovox_test(test_statistics)
 evovox_test(test_geometry)
 evovox_test(test_vxa)
+evovox_test(test_softbody)
 evovox_test(test_cli)
 add_dependencies(test_cli evovox)

@@ -27,7 +27,7 @@ struct VxaEnvironment {
   double time_step_fraction = 0.9;      // DtFrac: fraction of the stable step
   double bond_damping_ratio = 1.0;      // BondDampingZ
   double collision_damping_ratio = 0.8; // ColDampingZ
-  double global_damping_ratio = 0.01;   // SlowDampingZ
+  double global_damping_ratio = 1.7378e-5;  // SlowDampingZ (evosoro's default)
   double stop_time_s = 0.0;             // 0: no stop condition written
 
   bool IsValid(std::string* error) const;

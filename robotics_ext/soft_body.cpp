@@ -1,0 +1,607 @@
+#include "evovox/robotics_ext/soft_body.h"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <numbers>
+
+#include "evovox/materials/input_error.h"
+
+namespace evovox::robotics {
+
+bool PhysicsOptions::IsValid(std::string* error) const {
+  const auto fail = [error](const std::string& message) {
+    if (error) *error = message;
+    return false;
+  };
+  const auto finite_nonnegative = [](double v) { return std::isfinite(v) && v >= 0.0; };
+  if (!finite_nonnegative(gravity_m_per_s2)) return fail("gravity_m_per_s2 must be >= 0");
+  if (!finite_nonnegative(bond_damping_ratio) || !finite_nonnegative(global_damping_ratio) ||
+      !finite_nonnegative(collision_damping_ratio)) {
+    return fail("damping ratios must be >= 0");
+  }
+  if (!(time_step_safety > 0.0 && time_step_safety <= 1.0)) return fail("time_step_safety must lie in (0, 1]");
+  if (!finite_nonnegative(fixed_time_step_s)) return fail("fixed_time_step_s must be >= 0 (0: automatic)");
+  if (!(actuation_frequency_hz > 0.0) || !std::isfinite(actuation_frequency_hz)) {
+    return fail("actuation_frequency_hz must be > 0");
+  }
+  if (!finite_nonnegative(temperature_amplitude_k)) return fail("temperature_amplitude_k must be >= 0");
+  if (!(min_rest_scale > 0.0 && min_rest_scale < 1.0)) return fail("min_rest_scale must lie in (0, 1)");
+  if (!(divergence_strain > 0.0) || !std::isfinite(divergence_strain)) return fail("divergence_strain must be > 0");
+  return true;
+}
+
+std::string_view to_string(SimulationStatus status) {
+  switch (status) {
+    case SimulationStatus::kRunning: return "running";
+    case SimulationStatus::kCompleted: return "completed";
+    case SimulationStatus::kDiverged: return "diverged";
+  }
+  return "unknown";
+}
+
+namespace {
+
+struct Quat {
+  double w = 1, x = 0, y = 0, z = 0;
+};
+
+inline Quat mul(const Quat& a, const Quat& b) {
+  return {a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z, a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
+          a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x, a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w};
+}
+inline Quat conj(const Quat& q) { return {q.w, -q.x, -q.y, -q.z}; }
+
+// R(q) v.
+inline Vec3 rotate(const Quat& q, const Vec3& v) {
+  // t = 2 u x v; v' = v + w t + u x t
+  const double tx = 2.0 * (q.y * v[2] - q.z * v[1]);
+  const double ty = 2.0 * (q.z * v[0] - q.x * v[2]);
+  const double tz = 2.0 * (q.x * v[1] - q.y * v[0]);
+  return {v[0] + q.w * tx + (q.y * tz - q.z * ty), v[1] + q.w * ty + (q.z * tx - q.x * tz),
+          v[2] + q.w * tz + (q.x * ty - q.y * tx)};
+}
+
+// The rotation vector (axis times angle, rad) of a unit quaternion, angle in [0, pi].
+inline Vec3 rotation_vector(Quat q) {
+  if (q.w < 0.0) q = {-q.w, -q.x, -q.y, -q.z};
+  const double s2 = q.x * q.x + q.y * q.y + q.z * q.z;
+  double k;
+  if (s2 < 2.5e-3) {
+    // angle / s = 2 asin(s) / s, by its series (error below 1e-12 for s < 0.05).
+    k = 2.0 * (1.0 + s2 * (1.0 / 6.0 + s2 * (3.0 / 40.0 + s2 * (5.0 / 112.0))));
+  } else {
+    const double s = std::sqrt(s2);
+    k = 2.0 * std::atan2(s, q.w) / s;
+  }
+  return {k * q.x, k * q.y, k * q.z};
+}
+
+inline Vec3 cross(const Vec3& a, const Vec3& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+
+// World vector -> link-local coordinates with the link axis as local x (a cyclic permutation,
+// so the frame stays right-handed), and back.
+inline Vec3 to_local(const Vec3& v, int axis) {
+  return {v[static_cast<std::size_t>(axis)], v[static_cast<std::size_t>((axis + 1) % 3)],
+          v[static_cast<std::size_t>((axis + 2) % 3)]};
+}
+inline Vec3 to_world(const Vec3& v, int axis) {
+  Vec3 w{};
+  w[static_cast<std::size_t>(axis)] = v[0];
+  w[static_cast<std::size_t>((axis + 1) % 3)] = v[1];
+  w[static_cast<std::size_t>((axis + 2) % 3)] = v[2];
+  return w;
+}
+
+// Springs in series: the stiffness of a link between two materials.
+double series(double e1, double e2) { return 2.0 * e1 * e2 / (e1 + e2); }
+
+// The constrained (Poisson-stiffened) modulus, which bounds the stiffest wave in a voxel.
+double poisson_stiffened(double e, double nu) { return e * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu)); }
+
+}  // namespace
+
+SoftBody::SoftBody(const VoxelLayout& layout, const MaterialLibrary& library, const PhysicsOptions& options,
+                   std::vector<double> voxel_phase_rad)
+    : options_(options), voxel_size_m_(layout.voxel_size_m()) {
+  std::string error;
+  if (!options.IsValid(&error)) throw InputError("physics options: " + error);
+  if (layout.occupied_count() == 0) throw InputError("the robot has no voxel");
+  if (layout.max_material_index() > library.size()) {
+    throw InputError("the robot uses material " + std::to_string(layout.max_material_index()) + " but library '" +
+                     library.name() + "' has " + std::to_string(library.size()));
+  }
+  if (!voxel_phase_rad.empty() && voxel_phase_rad.size() != layout.size().count()) {
+    throw InputError("voxel phases: " + std::to_string(voxel_phase_rad.size()) + " values for " +
+                     std::to_string(layout.size().count()) + " voxels");
+  }
+  const double L = voxel_size_m_;
+  const GridSize g = layout.size();
+  std::vector<int> index_of(g.count(), -1);
+  int lowest_z = g.nz;
+  for (int z = 0; z < g.nz; ++z)
+    for (int y = 0; y < g.ny; ++y)
+      for (int x = 0; x < g.nx; ++x) {
+        if (layout.at(x, y, z) != kEmptyVoxel) lowest_z = std::min(lowest_z, z);
+      }
+  for (int z = 0; z < g.nz; ++z)
+    for (int y = 0; y < g.ny; ++y)
+      for (int x = 0; x < g.nx; ++x) {
+        const MaterialIndex m = layout.at(x, y, z);
+        if (m == kEmptyVoxel) continue;
+        index_of[layout.linear_index(x, y, z)] = static_cast<int>(grid_.size());
+        grid_.push_back({x, y, z});
+        const Material& mat = library.at(m);
+        VoxelMaterial vm{mat.youngs_modulus_pa, mat.poisson_ratio,   mat.density_kg_per_m3, mat.thermal_expansion_per_k,
+                         mat.actuation_phase_rad, mat.static_friction, mat.kinetic_friction};
+        material_.push_back(vm);
+        phase_.push_back(vm.actuation_phase_rad +
+                         (voxel_phase_rad.empty() ? 0.0 : voxel_phase_rad[layout.linear_index(x, y, z)]));
+        px_.push_back((x + 0.5) * L);
+        py_.push_back((y + 0.5) * L);
+        pz_.push_back((z - lowest_z + 0.5) * L);
+      }
+  const std::size_t n = grid_.size();
+  for (auto* v : {&mx_, &my_, &mz_, &qx_, &qy_, &qz_, &lx_, &ly_, &lz_, &fx_, &fy_, &fz_, &tx_, &ty_, &tz_, &ex_, &ey_,
+                  &ez_, &mass_, &inertia_, &floor_stiffness_, &floor_damping_, &global_damping_, &global_rot_damping_}) {
+    v->assign(n, 0.0);
+  }
+  qw_.assign(n, 1.0);
+  scale_.assign(n, 1.0);
+  in_contact_.assign(n, 0);
+  sliding_.assign(n, 0);
+  fixed_.assign(n, 0);
+  stuck_.assign(n, 0);
+
+  double k_max = 0.0;
+  double m_min = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < n; ++i) {
+    const VoxelMaterial& vm = material_[i];
+    mass_[i] = vm.density_kg_per_m3 * L * L * L;
+    inertia_[i] = mass_[i] * L * L / 6.0;
+    total_mass_ += mass_[i];
+    const double k = vm.youngs_modulus_pa * L;
+    floor_stiffness_[i] = k;
+    floor_damping_[i] = 2.0 * options_.collision_damping_ratio * std::sqrt(mass_[i] * k);
+    global_damping_[i] = 2.0 * options_.global_damping_ratio * std::sqrt(mass_[i] * k);
+    global_rot_damping_[i] = 2.0 * options_.global_damping_ratio * std::sqrt(inertia_[i] * k * L * L / 6.0);
+    m_min = std::min(m_min, mass_[i]);
+    k_max = std::max(k_max, poisson_stiffened(vm.youngs_modulus_pa, vm.poisson_ratio) * L);
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto [x, y, z] = grid_[i];
+    for (int axis = 0; axis < 3; ++axis) {
+      std::array<int, 3> c{x, y, z};
+      c[static_cast<std::size_t>(axis)] += 1;
+      if (!layout.contains(c[0], c[1], c[2])) continue;
+      const int j = index_of[layout.linear_index(c[0], c[1], c[2])];
+      if (j < 0) continue;
+      const VoxelMaterial& ma = material_[i];
+      const VoxelMaterial& mb = material_[static_cast<std::size_t>(j)];
+      const double e = series(ma.youngs_modulus_pa, mb.youngs_modulus_pa);
+      const double nu = 0.5 * (ma.poisson_ratio + mb.poisson_ratio);
+      Link link;
+      link.a = static_cast<std::uint32_t>(i);
+      link.b = static_cast<std::uint32_t>(j);
+      link.axis = static_cast<std::uint8_t>(axis);
+      link.axial = e * L;
+      link.torsion = e / (2.0 * (1.0 + nu)) * L * L * L / 6.0;
+      link.shear = e * L;
+      link.coupling = e * L * L / 2.0;
+      link.bending = e * L * L * L / 6.0;
+      // The link damps the relative motion of its two voxels, whose oscillator has the reduced
+      // mass: zeta = 1 is then critical damping of that motion.
+      const double m = mass_[i] * mass_[static_cast<std::size_t>(j)] / (mass_[i] + mass_[static_cast<std::size_t>(j)]);
+      link.damping = 2.0 * options_.bond_damping_ratio * std::sqrt(m * link.axial);
+      link.rot_damping = 2.0 * options_.bond_damping_ratio * std::sqrt(m * L * L / 6.0 * link.bending);
+      links_.push_back(link);
+    }
+  }
+  damping_diagonal_ = global_damping_;
+  rot_damping_diagonal_ = global_rot_damping_;
+  for (const Link& link : links_) {
+    damping_diagonal_[link.a] += link.damping;
+    damping_diagonal_[link.b] += link.damping;
+    rot_damping_diagonal_[link.a] += link.rot_damping;
+    rot_damping_diagonal_[link.b] += link.rot_damping;
+  }
+  // Very compliant or heavy materials would allow steps longer than the actuation itself; the
+  // step also resolves each actuation period with at least kStepsPerActuationPeriod steps.
+  constexpr double kStepsPerActuationPeriod = 50.0;
+  dt_ = options_.fixed_time_step_s > 0.0
+            ? options_.fixed_time_step_s
+            : std::min(options_.time_step_safety / (2.0 * std::numbers::pi * std::sqrt(k_max / m_min)),
+                       1.0 / (kStepsPerActuationPeriod * options_.actuation_frequency_hz));
+}
+
+Vec3 SoftBody::velocity(std::size_t i) const { return {mx_[i] / mass_[i], my_[i] / mass_[i], mz_[i] / mass_[i]}; }
+
+void SoftBody::set_external_force(std::size_t i, const Vec3& f) {
+  ex_[i] = f[0];
+  ey_[i] = f[1];
+  ez_[i] = f[2];
+}
+
+void SoftBody::set_velocity(std::size_t i, const Vec3& v) {
+  mx_[i] = v[0] * mass_[i];
+  my_[i] = v[1] * mass_[i];
+  mz_[i] = v[2] * mass_[i];
+}
+
+void SoftBody::set_fixed(std::size_t i) {
+  fixed_[i] = 1;
+  mx_[i] = my_[i] = mz_[i] = 0.0;
+  lx_[i] = ly_[i] = lz_[i] = 0.0;
+}
+
+void SoftBody::set_angular_velocity(std::size_t i, const Vec3& w) {
+  lx_[i] = w[0] * inertia_[i];
+  ly_[i] = w[1] * inertia_[i];
+  lz_[i] = w[2] * inertia_[i];
+}
+
+Vec3 SoftBody::centre_of_mass() const {
+  Vec3 c{0, 0, 0};
+  for (std::size_t i = 0; i < mass_.size(); ++i) {
+    c[0] += mass_[i] * px_[i];
+    c[1] += mass_[i] * py_[i];
+    c[2] += mass_[i] * pz_[i];
+  }
+  for (double& v : c) v /= total_mass_;
+  return c;
+}
+
+Vec3 SoftBody::linear_momentum() const {
+  Vec3 p{0, 0, 0};
+  for (std::size_t i = 0; i < mass_.size(); ++i) {
+    p[0] += mx_[i];
+    p[1] += my_[i];
+    p[2] += mz_[i];
+  }
+  return p;
+}
+
+Vec3 SoftBody::angular_momentum() const {
+  Vec3 h{0, 0, 0};
+  for (std::size_t i = 0; i < mass_.size(); ++i) {
+    const Vec3 r = cross({px_[i], py_[i], pz_[i]}, {mx_[i], my_[i], mz_[i]});
+    h[0] += r[0] + lx_[i];
+    h[1] += r[1] + ly_[i];
+    h[2] += r[2] + lz_[i];
+  }
+  return h;
+}
+
+double SoftBody::kinetic_energy_j() const {
+  double e = 0.0;
+  for (std::size_t i = 0; i < mass_.size(); ++i) {
+    e += 0.5 * (mx_[i] * mx_[i] + my_[i] * my_[i] + mz_[i] * mz_[i]) / mass_[i];
+    e += 0.5 * (lx_[i] * lx_[i] + ly_[i] * ly_[i] + lz_[i] * lz_[i]) / inertia_[i];
+  }
+  return e;
+}
+
+namespace {
+
+// A link's deformation in its own frame: the frame halfway between the two voxels'
+// orientations, link axis along local x.
+struct LinkStrain {
+  Quat frame;
+  Vec3 d;         // b - a, local
+  Vec3 theta_a;   // rotation of a relative to the frame, local
+  Vec3 theta_b;
+  double rest = 0.0;
+};
+
+}  // namespace
+
+double SoftBody::potential_energy_j() const {
+  double e = 0.0;
+  for (std::size_t i = 0; i < mass_.size(); ++i) {
+    e += mass_[i] * options_.gravity_m_per_s2 * pz_[i];
+    if (options_.floor) {
+      const double penetration = 0.5 * scale_[i] * voxel_size_m_ - pz_[i];
+      if (penetration > 0.0) e += 0.5 * floor_stiffness_[i] * penetration * penetration;
+    }
+  }
+  for (const Link& link : links_) {
+    Quat qa{qw_[link.a], qx_[link.a], qy_[link.a], qz_[link.a]};
+    Quat qb{qw_[link.b], qx_[link.b], qy_[link.b], qz_[link.b]};
+    if (qa.w * qb.w + qa.x * qb.x + qa.y * qb.y + qa.z * qb.z < 0.0) qb = {-qb.w, -qb.x, -qb.y, -qb.z};
+    Quat mid{qa.w + qb.w, qa.x + qb.x, qa.y + qb.y, qa.z + qb.z};
+    const double norm = std::sqrt(mid.w * mid.w + mid.x * mid.x + mid.y * mid.y + mid.z * mid.z);
+    mid = {mid.w / norm, mid.x / norm, mid.y / norm, mid.z / norm};
+    const Quat inv = conj(mid);
+    const Vec3 d = to_local(rotate(inv, {px_[link.b] - px_[link.a], py_[link.b] - py_[link.a], pz_[link.b] - pz_[link.a]}),
+                            link.axis);
+    const Vec3 ta = to_local(rotation_vector(mul(inv, qa)), link.axis);
+    const Vec3 tb = to_local(rotation_vector(mul(inv, qb)), link.axis);
+    const double rest = 0.5 * (scale_[link.a] + scale_[link.b]) * voxel_size_m_;
+    const double stretch = d[0] - rest;
+    e += 0.5 * link.axial * stretch * stretch;
+    e += 0.5 * link.torsion * (tb[0] - ta[0]) * (tb[0] - ta[0]);
+    // Bending in each plane: 1/2 u^T K u with u = (transverse offset, theta_a, theta_b).
+    const auto plane = [&](double v, double t1, double t2) {
+      return 0.5 * (link.shear * v * v - 2.0 * link.coupling * v * (t1 + t2) +
+                    link.bending * (2.0 * t1 * t1 + 2.0 * t1 * t2 + 2.0 * t2 * t2));
+    };
+    e += plane(d[1], ta[2], tb[2]);
+    e += plane(d[2], -ta[1], -tb[1]);
+  }
+  return e;
+}
+
+void SoftBody::add_link_forces(const Link& link) {
+  const std::uint32_t a = link.a;
+  const std::uint32_t b = link.b;
+  Quat qa{qw_[a], qx_[a], qy_[a], qz_[a]};
+  Quat qb{qw_[b], qx_[b], qy_[b], qz_[b]};
+  if (qa.w * qb.w + qa.x * qb.x + qa.y * qb.y + qa.z * qb.z < 0.0) qb = {-qb.w, -qb.x, -qb.y, -qb.z};
+  // The frame halfway between the two orientations keeps the link symmetric in a and b, and
+  // rigid motions of the pair produce no force.
+  Quat mid{qa.w + qb.w, qa.x + qb.x, qa.y + qb.y, qa.z + qb.z};
+  const double inv_norm = 1.0 / std::sqrt(mid.w * mid.w + mid.x * mid.x + mid.y * mid.y + mid.z * mid.z);
+  mid = {mid.w * inv_norm, mid.x * inv_norm, mid.y * inv_norm, mid.z * inv_norm};
+  const Quat inv = conj(mid);
+  const Vec3 dw{px_[b] - px_[a], py_[b] - py_[a], pz_[b] - pz_[a]};
+  const int axis = link.axis;
+  const Vec3 d = to_local(rotate(inv, dw), axis);
+  const Vec3 ta = to_local(rotation_vector(mul(inv, qa)), axis);
+  const Vec3 tb = to_local(rotation_vector(mul(inv, qb)), axis);
+  const double rest = 0.5 * (scale_[a] + scale_[b]) * voxel_size_m_;
+  const double strain = std::abs(d[0] / rest - 1.0);
+  max_strain_seen_ = std::max(max_strain_seen_, strain);
+
+  // Euler-Bernoulli beam, node a at the origin: forces on b and the moments on a and b (local frame).
+  const Vec3 force_b{-link.axial * (d[0] - rest), -(link.shear * d[1] - link.coupling * (ta[2] + tb[2])),
+                     -(link.shear * d[2] + link.coupling * (ta[1] + tb[1]))};
+  Vec3 moment_a{link.torsion * (tb[0] - ta[0]), -link.coupling * d[2] - link.bending * (2.0 * ta[1] + tb[1]),
+                link.coupling * d[1] - link.bending * (2.0 * ta[2] + tb[2])};
+  Vec3 moment_b{-link.torsion * (tb[0] - ta[0]), -link.coupling * d[2] - link.bending * (ta[1] + 2.0 * tb[1]),
+                link.coupling * d[1] - link.bending * (ta[2] + 2.0 * tb[2])};
+  // The small-deflection formulas balance only while b sits on the axis; the remainder of
+  // M_a + M_b + d x F_b = 0 (the moment of the axial force about a deflected link) is shared
+  // equally, so the link conserves angular momentum exactly and treats a and b alike.
+  const Vec3 dxf = cross(d, force_b);
+  for (std::size_t k = 0; k < 3; ++k) {
+    const double half_rest = -0.5 * (moment_a[k] + moment_b[k] + dxf[k]);
+    moment_a[k] += half_rest;
+    moment_b[k] += half_rest;
+  }
+
+  Vec3 fb = rotate(mid, to_world(force_b, axis));
+  const Vec3 ma = rotate(mid, to_world(moment_a, axis));
+  const Vec3 mb = rotate(mid, to_world(moment_b, axis));
+
+  fx_[b] += fb[0];
+  fy_[b] += fb[1];
+  fz_[b] += fb[2];
+  fx_[a] -= fb[0];
+  fy_[a] -= fb[1];
+  fz_[a] -= fb[2];
+  tx_[a] += ma[0];
+  ty_[a] += ma[1];
+  tz_[a] += ma[2];
+  tx_[b] += mb[0];
+  ty_[b] += mb[1];
+  tz_[b] += mb[2];
+}
+
+// Damping as its own implicit sub-step after the other forces (operator splitting): on the
+// velocities the other forces produced, each link damps the relative motion of its voxels, less
+// their common rotation (no deformation), with the voxel's own velocity taken at the new value
+// (one Jacobi sweep). A rigid motion is left alone, and no pattern of motion can be amplified,
+// so damping never limits the time step. (Balancing moments for the damping forces, which would
+// keep angular momentum exactly, made this sub-step unstable and are left out: damping forces
+// act only while the body deforms.)
+void SoftBody::apply_damping() {
+  const std::size_t n = mass_.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    fx_[i] = fy_[i] = fz_[i] = 0.0;  // reused: neighbour shares of the damping
+    tx_[i] = ty_[i] = tz_[i] = 0.0;
+  }
+  for (const Link& link : links_) {
+    const std::uint32_t a = link.a;
+    const std::uint32_t b = link.b;
+    const Vec3 dw{px_[b] - px_[a], py_[b] - py_[a], pz_[b] - pz_[a]};
+    const Vec3 wa{lx_[a] / inertia_[a], ly_[a] / inertia_[a], lz_[a] / inertia_[a]};
+    const Vec3 wb{lx_[b] / inertia_[b], ly_[b] / inertia_[b], lz_[b] / inertia_[b]};
+    const Vec3 spin = cross({0.5 * (wa[0] + wb[0]), 0.5 * (wa[1] + wb[1]), 0.5 * (wa[2] + wb[2])}, dw);
+    const Vec3 va{mx_[a] / mass_[a], my_[a] / mass_[a], mz_[a] / mass_[a]};
+    const Vec3 vb{mx_[b] / mass_[b], my_[b] / mass_[b], mz_[b] / mass_[b]};
+    const double c = link.damping;
+    const double cr = link.rot_damping;
+    // Neighbour shares: b sees c (v_a + spin), a sees c (v_b - spin); -c v_self is implicit.
+    fx_[b] += c * (va[0] + spin[0]);
+    fy_[b] += c * (va[1] + spin[1]);
+    fz_[b] += c * (va[2] + spin[2]);
+    fx_[a] += c * (vb[0] - spin[0]);
+    fy_[a] += c * (vb[1] - spin[1]);
+    fz_[a] += c * (vb[2] - spin[2]);
+    tx_[a] += cr * wb[0];
+    ty_[a] += cr * wb[1];
+    tz_[a] += cr * wb[2];
+    tx_[b] += cr * wa[0];
+    ty_[b] += cr * wa[1];
+    tz_[b] += cr * wa[2];
+  }
+  const double dt = dt_;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (fixed_[i]) continue;
+    const double relax = 1.0 / (1.0 + dt * damping_diagonal_[i] / mass_[i]);
+    mx_[i] = (mx_[i] + dt * fx_[i]) * relax;
+    my_[i] = (my_[i] + dt * fy_[i]) * relax;
+    mz_[i] = (mz_[i] + dt * fz_[i]) * relax;
+    if (stuck_[i]) mx_[i] = my_[i] = 0.0;  // static friction holds it
+    const double rot_relax = 1.0 / (1.0 + dt * rot_damping_diagonal_[i] / inertia_[i]);
+    lx_[i] = (lx_[i] + dt * tx_[i]) * rot_relax;
+    ly_[i] = (ly_[i] + dt * ty_[i]) * rot_relax;
+    lz_[i] = (lz_[i] + dt * tz_[i]) * rot_relax;
+  }
+}
+
+void SoftBody::add_floor_forces(std::size_t i) {
+  const double penetration = 0.5 * scale_[i] * voxel_size_m_ - pz_[i];
+  stuck_[i] = 0;
+  if (penetration <= 0.0) {
+    in_contact_[i] = 0;
+    sliding_[i] = 0;
+    return;
+  }
+  max_strain_seen_ = std::max(max_strain_seen_, penetration / voxel_size_m_);
+  const double vz = mz_[i] / mass_[i];
+  const double normal = std::max(0.0, floor_stiffness_[i] * penetration - floor_damping_[i] * vz);
+  fz_[i] += normal;
+  const double vx = mx_[i] / mass_[i];
+  const double vy = my_[i] / mass_[i];
+  const double speed = std::sqrt(vx * vx + vy * vy);
+  if (!in_contact_[i]) {
+    in_contact_[i] = 1;
+    sliding_[i] = speed > 0.0 ? 1 : 0;  // arriving with a tangential speed: it slides first
+  }
+  const double ft = std::sqrt(fx_[i] * fx_[i] + fy_[i] * fy_[i]);
+  const double holding = material_[i].static_friction * normal;
+  const double kinetic = material_[i].kinetic_friction * normal;
+  if (!sliding_[i]) {
+    if (ft <= holding) {  // static friction holds: no tangential motion
+      fx_[i] = fy_[i] = 0.0;
+      mx_[i] = my_[i] = 0.0;
+      stuck_[i] = 1;
+      return;
+    }
+    sliding_[i] = 1;
+  }
+  if (speed > 0.0) {
+    // Kinetic friction opposes the sliding; if it would reverse the motion within this step
+    // and the other forces cannot overcome static friction, the voxel sticks.
+    if (speed * mass_[i] <= kinetic * dt_ && ft <= holding) {
+      fx_[i] = fy_[i] = 0.0;
+      mx_[i] = my_[i] = 0.0;
+      sliding_[i] = 0;
+      stuck_[i] = 1;
+      return;
+    }
+    fx_[i] -= kinetic * vx / speed;
+    fy_[i] -= kinetic * vy / speed;
+  } else if (ft > 0.0) {
+    fx_[i] -= kinetic * fx_[i] / ft;
+    fy_[i] -= kinetic * fy_[i] / ft;
+  }
+}
+
+void SoftBody::compute_forces(bool actuate) {
+  const std::size_t n = mass_.size();
+  const double g = options_.gravity_m_per_s2;
+  for (std::size_t i = 0; i < n; ++i) {
+    // Global damping is part of the implicit diagonal (integrate()).
+    fx_[i] = ex_[i];
+    fy_[i] = ey_[i];
+    fz_[i] = ez_[i] - mass_[i] * g;
+    tx_[i] = ty_[i] = tz_[i] = 0.0;
+  }
+  if (actuate) {
+    const double omega_t = 2.0 * std::numbers::pi * options_.actuation_frequency_hz * actuation_time_s_;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double strain = material_[i].thermal_expansion_per_k * options_.temperature_amplitude_k *
+                            std::sin(omega_t + phase_[i]);
+      scale_[i] = std::max(options_.min_rest_scale, 1.0 + strain);
+    }
+  }
+  max_strain_seen_ = 0.0;
+  for (const Link& link : links_) add_link_forces(link);
+  if (options_.floor) {
+    for (std::size_t i = 0; i < n; ++i) add_floor_forces(i);
+  }
+}
+
+void SoftBody::integrate() {
+  const std::size_t n = mass_.size();
+  const double dt = dt_;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (fixed_[i]) continue;
+    mx_[i] += fx_[i] * dt;
+    my_[i] += fy_[i] * dt;
+    mz_[i] += fz_[i] * dt;
+    lx_[i] += tx_[i] * dt;
+    ly_[i] += ty_[i] * dt;
+    lz_[i] += tz_[i] * dt;
+  }
+  apply_damping();
+  double check = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (fixed_[i]) continue;
+    const double inv_m = 1.0 / mass_[i];
+    px_[i] += mx_[i] * inv_m * dt;
+    py_[i] += my_[i] * inv_m * dt;
+    pz_[i] += mz_[i] * inv_m * dt;
+    // q <- normalise(q + dt/2 (0, omega) q), omega in the world frame.
+    const double hw = 0.5 * dt / inertia_[i];
+    const double wx = lx_[i] * hw, wy = ly_[i] * hw, wz = lz_[i] * hw;
+    const double qw = qw_[i], qx = qx_[i], qy = qy_[i], qz = qz_[i];
+    const double nw = qw - wx * qx - wy * qy - wz * qz;
+    const double nx = qx + wx * qw + wy * qz - wz * qy;
+    const double ny = qy - wx * qz + wy * qw + wz * qx;
+    const double nz = qz + wx * qy - wy * qx + wz * qw;
+    const double inv = 1.0 / std::sqrt(nw * nw + nx * nx + ny * ny + nz * nz);
+    qw_[i] = nw * inv;
+    qx_[i] = nx * inv;
+    qy_[i] = ny * inv;
+    qz_[i] = nz * inv;
+    check += px_[i] + py_[i] + pz_[i] + lx_[i] + ly_[i] + lz_[i];
+  }
+  if (!std::isfinite(check)) diverge("a position or angular momentum became non-finite");
+}
+
+void SoftBody::diverge(const std::string& reason) {
+  if (status_ == SimulationStatus::kDiverged) return;
+  status_ = SimulationStatus::kDiverged;
+  divergence_reason_ = reason;
+  divergence_time_s_ = time_s_;
+}
+
+void SoftBody::step(bool actuate) {
+  if (status_ == SimulationStatus::kDiverged) return;
+  compute_forces(actuate);
+  if (!(max_strain_seen_ <= options_.divergence_strain)) {  // also catches NaN
+    char buffer[160];
+    std::snprintf(buffer, sizeof buffer, "a link strain or floor penetration (in voxel sizes) of %.3g exceeds the divergence bound %.3g", max_strain_seen_,
+                  options_.divergence_strain);
+    diverge(buffer);
+    return;
+  }
+  integrate();
+  time_s_ += dt_;
+  if (actuate) actuation_time_s_ += dt_;
+  ++steps_;
+}
+
+SimulationStatus SoftBody::check_divergence() {
+  if (status_ == SimulationStatus::kDiverged) return status_;
+  double check = 0.0;
+  for (std::size_t i = 0; i < mass_.size(); ++i) check += px_[i] + py_[i] + pz_[i] + lx_[i] + ly_[i] + lz_[i];
+  if (!std::isfinite(check)) {
+    diverge("a position or angular momentum became non-finite");
+    return status_;
+  }
+  // The forces of the current state, for their strains only: the accumulators are rebuilt by
+  // the next step anyway.
+  compute_forces(false);
+  if (!(max_strain_seen_ <= options_.divergence_strain)) {
+    char buffer[160];
+    std::snprintf(buffer, sizeof buffer, "a link strain or floor penetration (in voxel sizes) of %.3g exceeds the divergence bound %.3g", max_strain_seen_,
+                  options_.divergence_strain);
+    diverge(buffer);
+  }
+  return status_;
+}
+
+SimulationStatus SoftBody::run_until(double time_s, bool actuate) {
+  while (status_ != SimulationStatus::kDiverged && time_s_ + 0.5 * dt_ < time_s) step(actuate);
+  return status_ == SimulationStatus::kDiverged ? status_ : SimulationStatus::kRunning;
+}
+
+}  // namespace evovox::robotics

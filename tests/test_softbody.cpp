@@ -1,0 +1,302 @@
+// The soft-body simulator against physics it must obey: thermal expansion, statics of a column
+// and a cantilever (beam theory), Coulomb friction, conservation laws, symmetry, divergence
+// reporting and determinism.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include "evovox/cppn/inputs.h"
+#include "evovox/materials/input_error.h"
+#include "evovox/optimize/cppn_evolution.h"
+#include "evovox/robotics_ext/locomotion.h"
+#include "evovox/robotics_ext/soft_body.h"
+
+namespace evovox::robotics {
+namespace {
+
+constexpr double kL = 0.01;  // 1 cm voxels
+
+Material material(const std::string& name, double e, double rho, double cte = 0.0) {
+  Material m;
+  m.name = name;
+  m.youngs_modulus_pa = e;
+  m.poisson_ratio = 0.35;
+  m.density_kg_per_m3 = rho;
+  m.thermal_expansion_per_k = cte;
+  return m;
+}
+
+MaterialLibrary library_of(std::vector<Material> materials) { return MaterialLibrary("test", "", std::move(materials)); }
+
+PhysicsOptions free_space() {
+  PhysicsOptions o;
+  o.gravity_m_per_s2 = 0.0;
+  o.floor = false;
+  return o;
+}
+
+VoxelLayout bar(int n, MaterialIndex m, int axis = 0) {
+  GridSize g{1, 1, 1};
+  (axis == 0 ? g.nx : axis == 1 ? g.ny : g.nz) = n;
+  return VoxelLayout(g, kL, m);
+}
+
+TEST(SoftBody, FreeThermalExpansionEqualsCteTimesTemperatureChange) {
+  // A muscle bar actuated slowly (0.25 Hz, far below its ~100 Hz first mode) at the crest of
+  // the temperature wave: every link's length is L (1 + CTE dT).
+  const MaterialLibrary lib = library_of({material("muscle", 5e6, 1e3, 0.01)});
+  PhysicsOptions o = free_space();
+  o.actuation_frequency_hz = 0.25;
+  o.temperature_amplitude_k = 14.0;
+  SoftBody body(bar(4, 1), lib, o);
+  body.run_until(1.0, true);  // a quarter period: sin = 1
+  const double length = body.position(3)[0] - body.position(0)[0];
+  EXPECT_NEAR(length / (3 * kL), 1.0 + 0.01 * 14.0, 2e-4);
+  // Perpendicular to the bar nothing moves.
+  EXPECT_NEAR(body.position(3)[1], body.position(0)[1], 1e-12);
+}
+
+TEST(SoftBody, ColumnUnderGravityCompressesAsYoungsModulusPredicts) {
+  const MaterialLibrary lib = library_of({material("soft", 5e6, 1e5)});
+  PhysicsOptions o;
+  const int n = 5;
+  SoftBody body(bar(n, 1, 2), lib, o);
+  body.run_until(1.0, false);
+  const double m = 1e5 * kL * kL * kL;
+  const double g = o.gravity_m_per_s2;
+  const double k = 5e6 * kL;  // link and floor stiffness E L
+  // Bottom voxel rests on the floor spring under the whole weight; link j carries the voxels above.
+  double expected = 0.5 * kL - n * m * g / k;
+  for (int j = 0; j < n - 1; ++j) expected += kL - (n - 1 - j) * m * g / k;
+  const double compression = (n - 0.5) * kL - expected;
+  const double measured = (n - 0.5) * kL - body.position(n - 1)[2];
+  EXPECT_NEAR(measured / compression, 1.0, 0.01) << "compression " << compression << " m";
+  EXPECT_NEAR(body.velocity(n - 1)[2], 0.0, 1e-6);
+}
+
+TEST(SoftBody, HorizontalCantileverSagsAsBeamTheoryPredicts) {
+  // Five stiff voxels along x, the first held; nodal weights on an Euler-Bernoulli beam with
+  // I = L^4 / 12: tip deflection = sum_j P x_j^2 (3 x_tip - x_j) / (6 E I).
+  const double e = 5e8, rho = 1e4;
+  const MaterialLibrary lib = library_of({material("stiff", e, rho)});
+  PhysicsOptions o;
+  o.floor = false;
+  SoftBody body(bar(5, 1), lib, o);
+  body.set_fixed(0);
+  const double z0 = body.position(4)[2];
+  body.run_until(0.3, false);
+  const double p = rho * kL * kL * kL * o.gravity_m_per_s2;
+  const double ei = e * std::pow(kL, 4) / 12.0;
+  const double tip = 4 * kL;
+  double expected = 0.0;
+  for (int j = 1; j <= 4; ++j) expected += p * std::pow(j * kL, 2) * (3 * tip - j * kL) / (6 * ei);
+  const double sag = z0 - body.position(4)[2];
+  EXPECT_NEAR(sag / expected, 1.0, 0.02) << "sag " << sag << " m, beam theory " << expected << " m";
+}
+
+TEST(SoftBody, CoulombFrictionHoldsBelowStaticLimitAndSlidesAbove) {
+  const MaterialLibrary lib = library_of({material("block", 5e6, 1e5)});
+  const double m = 1e5 * kL * kL * kL;
+  PhysicsOptions o;
+  o.global_damping_ratio = 0.0;  // Coulomb friction alone
+  const double weight = m * o.gravity_m_per_s2;
+  const auto push = [&](double fraction_of_static) {
+    SoftBody body(VoxelLayout(GridSize{1, 1, 1}, kL, MaterialIndex{1}), lib, o);
+    body.run_until(0.2, false);  // settle on the floor
+    const double x0 = body.position(0)[0];
+    body.set_external_force(0, {fraction_of_static * 1.0 * weight, 0.0, 0.0});  // mu_s = 1
+    body.run_until(0.4, false);
+    return std::pair{body.position(0)[0] - x0, body.velocity(0)[0]};
+  };
+  const auto [held, held_speed] = push(0.9);
+  EXPECT_EQ(held, 0.0);
+  EXPECT_EQ(held_speed, 0.0);
+  const auto [slid, speed] = push(1.2);
+  // Sliding against kinetic friction mu_k = 0.5: a = (1.2 - 0.5) g for 0.2 s.
+  const double a = (1.2 - 0.5) * o.gravity_m_per_s2;
+  EXPECT_NEAR(speed / (a * 0.2), 1.0, 0.02);
+  EXPECT_NEAR(slid / (0.5 * a * 0.04), 1.0, 0.03);
+}
+
+VoxelLayout random_robot(GridSize size, unsigned seed, int materials = 4) {
+  std::mt19937 rng(seed);
+  VoxelLayout layout(size, kL);
+  for (auto& m : layout.materials()) m = static_cast<MaterialIndex>(1 + rng() % static_cast<unsigned>(materials));
+  return layout;
+}
+
+TEST(SoftBody, FreeBodyConservesMomentumWithoutDamping) {
+  const MaterialLibrary lib = MaterialLibrary::builtin("soft-robot");
+  PhysicsOptions o = free_space();
+  o.bond_damping_ratio = o.global_damping_ratio = o.collision_damping_ratio = 0.0;
+  SoftBody body(random_robot({4, 3, 3}, 5), lib, o);
+  std::mt19937 rng(2);
+  std::uniform_real_distribution<double> u(-0.05, 0.05);
+  for (std::size_t i = 0; i < body.voxel_count(); ++i) {
+    body.set_velocity(i, {u(rng), u(rng), u(rng)});
+    body.set_angular_velocity(i, {10 * u(rng), 10 * u(rng), 10 * u(rng)});
+  }
+  const Vec3 p0 = body.linear_momentum();
+  const Vec3 h0 = body.angular_momentum();
+  const double e0 = body.kinetic_energy_j() + body.potential_energy_j();
+  double e_min = e0, e_max = e0;
+  for (int s = 0; s < 4000; ++s) {
+    body.step(s > 2000);  // the second half actuated: internal forces only
+    if (s < 2000 && s % 10 == 0) {
+      const double e = body.kinetic_energy_j() + body.potential_energy_j();
+      e_min = std::min(e_min, e);
+      e_max = std::max(e_max, e);
+    }
+  }
+  ASSERT_EQ(body.status(), SimulationStatus::kRunning);
+  const Vec3 p1 = body.linear_momentum();
+  const Vec3 h1 = body.angular_momentum();
+  for (std::size_t k = 0; k < 3; ++k) {
+    EXPECT_NEAR(p1[k], p0[k], 1e-12) << k;
+    EXPECT_NEAR(h1[k], h0[k], 1e-12) << k;
+  }
+  // Symplectic Euler keeps the energy of the unactuated body within a small band.
+  EXPECT_LT((e_max - e_min) / e0, 0.02);
+}
+
+TEST(SoftBody, DampedBodyOnlyLosesEnergy) {
+  // Soft materials only (muscle, soft, counter-phase muscle, unactuated here): with the stiff
+  // one, tumbling voxels show the time-integration error of the energy, a band of about 1 %.
+  const MaterialLibrary lib = MaterialLibrary::builtin("soft-robot");
+  PhysicsOptions o;
+  SoftBody body(random_robot({4, 3, 3}, 6, 3), lib, o);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-0.2, 0.2);
+  for (std::size_t i = 0; i < body.voxel_count(); ++i) body.set_velocity(i, {u(rng), u(rng), u(rng) + 0.3});
+  const double e0 = body.kinetic_energy_j() + body.potential_energy_j();
+  double previous = e0;
+  for (int s = 0; s < 200; ++s) {
+    for (int k = 0; k < 50; ++k) body.step(false);
+    const double e = body.kinetic_energy_j() + body.potential_energy_j();
+    EXPECT_LE(e, previous + 1e-6 * e0) << "sample " << s;
+    previous = std::min(previous, e);
+  }
+  EXPECT_LT(previous, e0);
+}
+
+// Two legs (muscle in front, counter-phase muscle behind) under a soft deck, mirror symmetric
+// across y.
+VoxelLayout walker(int n) {
+  VoxelLayout layout(GridSize{2 * n, n, n}, kL);
+  for (int z = 0; z < n; ++z)
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < 2 * n; ++x) {
+        MaterialIndex m = 0;
+        if (z >= n / 2) m = 2;
+        else if (x < n / 2) m = 1;
+        else if (x >= 2 * n - n / 2) m = 3;
+        layout.set(x, y, z, m);
+      }
+  return layout;
+}
+
+TEST(SoftBody, MirrorSymmetricRobotDoesNotDriftSideways) {
+  LocomotionOptions o;
+  Recording rec;
+  const LocomotionResult r = simulate_locomotion(walker(4), MaterialLibrary::builtin("soft-robot"), o, &rec);
+  ASSERT_EQ(r.status, SimulationStatus::kCompleted) << r.message;
+  for (const TrajectorySample& s : rec.trajectory) ASSERT_NEAR(s.centre_of_mass_m[1], 2 * kL, 1e-12) << s.time_s;
+  EXPECT_GT(std::abs(r.end_m[0] - r.start_m[0]), 1e-4);  // it does move along x
+}
+
+TEST(SoftBody, DivergenceIsAStatusNotACrash) {
+  // Far too large a step.
+  LocomotionOptions big_step;
+  big_step.physics.fixed_time_step_s = 5e-3;
+  const LocomotionResult r = simulate_locomotion(walker(4), MaterialLibrary::builtin("soft-robot"), big_step);
+  EXPECT_EQ(r.status, SimulationStatus::kDiverged);
+  EXPECT_NE(r.message.find("diverged"), std::string::npos);
+  EXPECT_NE(r.message.find("at t ="), std::string::npos);
+  EXPECT_EQ(r.fitness, 0.0);
+  // An absurd material: nearly no stiffness, enormous weight; it collapses under gravity.
+  const MaterialLibrary absurd = library_of({material("goo", 1.0, 1e9, 0.01)});
+  const LocomotionResult collapse =
+      simulate_locomotion(VoxelLayout(GridSize{3, 3, 3}, kL, MaterialIndex{1}), absurd, LocomotionOptions{});
+  EXPECT_EQ(collapse.status, SimulationStatus::kDiverged) << collapse.message;
+  // Through the task interface: invalid, fitness 0, never NaN.
+  const LocomotionTask task(absurd, LocomotionOptions{});
+  const optimize::Evaluation e = task.make_evaluator()->evaluate(VoxelLayout(GridSize{3, 3, 3}, kL, MaterialIndex{1}));
+  EXPECT_FALSE(e.valid);
+  EXPECT_EQ(e.fitness, 0.0);
+}
+
+TEST(SoftBody, SameRobotGivesBitIdenticalResults) {
+  const MaterialLibrary lib = MaterialLibrary::builtin("soft-robot");
+  const VoxelLayout robot = random_robot({4, 4, 3}, 9);
+  const LocomotionResult a = simulate_locomotion(robot, lib, LocomotionOptions{});
+  const LocomotionResult b = simulate_locomotion(robot, lib, LocomotionOptions{});
+  EXPECT_EQ(a.displacement_voxels, b.displacement_voxels);
+  EXPECT_EQ(a.end_m, b.end_m);
+  EXPECT_EQ(a.steps, b.steps);
+}
+
+TEST(SoftBody, EvolutionIsIdenticalWhateverTheThreadCount) {
+  LocomotionOptions o;
+  o.actuation_cycles = 2;
+  o.settle_time_s = 0.1;
+  const LocomotionTask task(MaterialLibrary::builtin("soft-robot"), o);
+  const cppn::DecoderSpec decoder{cppn::DecoderKind::kPresenceArgmax, {1, 2, 3, 4}, std::nullopt};
+  optimize::NeatOptions neat;
+  neat.population_size = 6;
+  std::vector<std::vector<double>> fitness;
+  for (int threads : {1, 2}) {
+    optimize::CppnEvolution evolution(neat, cppn::chapter7_inputs(), decoder, {3, 3, 3}, kL, task, threads, 11);
+    evolution.step();
+    evolution.step();
+    std::vector<double> f;
+    for (const auto& g : evolution.history()) f.push_back(g.best_fitness);
+    fitness.push_back(f);
+  }
+  EXPECT_EQ(fitness[0], fitness[1]);
+}
+
+TEST(Robot, KeepsTheLargestPatchAndChecksRules) {
+  const MaterialLibrary lib = MaterialLibrary::builtin("soft-robot");
+  VoxelLayout layout(GridSize{5, 1, 1}, kL);
+  layout.set(0, 0, 0, 1);                     // a single muscle voxel
+  layout.set(2, 0, 0, 2);
+  layout.set(3, 0, 0, 1);
+  layout.set(4, 0, 0, 2);                     // a patch of three
+  const RobotBody robot = build_robot(layout, lib);
+  EXPECT_TRUE(robot.valid);
+  EXPECT_EQ(robot.voxels, 3u);
+  EXPECT_EQ(robot.actuated_voxels, 1u);
+  EXPECT_EQ(robot.links, 2u);
+  EXPECT_EQ(robot.body.at(0, 0, 0), kEmptyVoxel);
+  // Ties go to the most central patch.
+  VoxelLayout tie(GridSize{5, 1, 1}, kL);
+  tie.set(0, 0, 0, 1);
+  tie.set(2, 0, 0, 3);
+  EXPECT_EQ(build_robot(tie, lib).body.at(2, 0, 0), 3);
+  EXPECT_EQ(build_robot(tie, lib).body.at(0, 0, 0), kEmptyVoxel);
+  // No muscle: not a robot.
+  VoxelLayout passive(GridSize{2, 1, 1}, kL, MaterialIndex{2});
+  EXPECT_FALSE(build_robot(passive, lib).valid);
+  RobotRules fill;
+  fill.min_fill_fraction = 0.7;  // the patch fills 3 of 5
+  EXPECT_FALSE(build_robot(layout, lib, fill).valid);
+}
+
+TEST(Locomotion, PenaltiesScaleTheDisplacement) {
+  const MaterialLibrary lib = MaterialLibrary::builtin("soft-robot");
+  LocomotionOptions o;
+  o.actuation_cycles = 3;
+  const VoxelLayout robot = walker(4);
+  const LocomotionResult plain = simulate_locomotion(robot, lib, o);
+  o.penalty = Penalty::kVoxels;
+  const LocomotionResult penalised = simulate_locomotion(robot, lib, o);
+  EXPECT_DOUBLE_EQ(penalised.fitness,
+                   plain.displacement_voxels * (1.0 - static_cast<double>(plain.voxels) / robot.size().count()));
+  EXPECT_THROW(parse_penalty("weight", "--penalty"), InputError);
+}
+
+}  // namespace
+}  // namespace evovox::robotics
