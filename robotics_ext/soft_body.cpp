@@ -85,16 +85,20 @@ inline Vec3 cross(const Vec3& a, const Vec3& b) {
 
 // World vector -> link-local coordinates with the link axis as local x (a cyclic permutation,
 // so the frame stays right-handed), and back.
-inline Vec3 to_local(const Vec3& v, int axis) {
-  return {v[static_cast<std::size_t>(axis)], v[static_cast<std::size_t>((axis + 1) % 3)],
-          v[static_cast<std::size_t>((axis + 2) % 3)]};
+template <int Axis>
+inline Vec3 to_local(const Vec3& v) {
+  return {v[Axis], v[(Axis + 1) % 3], v[(Axis + 2) % 3]};
 }
-inline Vec3 to_world(const Vec3& v, int axis) {
+template <int Axis>
+inline Vec3 to_world(const Vec3& v) {
   Vec3 w{};
-  w[static_cast<std::size_t>(axis)] = v[0];
-  w[static_cast<std::size_t>((axis + 1) % 3)] = v[1];
-  w[static_cast<std::size_t>((axis + 2) % 3)] = v[2];
+  w[Axis] = v[0];
+  w[(Axis + 1) % 3] = v[1];
+  w[(Axis + 2) % 3] = v[2];
   return w;
+}
+inline Vec3 to_local(const Vec3& v, int axis) {
+  return axis == 0 ? to_local<0>(v) : axis == 1 ? to_local<1>(v) : to_local<2>(v);
 }
 
 // Springs in series: the stiffness of a link between two materials.
@@ -190,16 +194,18 @@ SoftBody::SoftBody(const VoxelLayout& layout, const MaterialLibrary& library, co
       link.axis = static_cast<std::uint8_t>(axis);
       link.axial = e * L;
       link.torsion = e / (2.0 * (1.0 + nu)) * L * L * L / 6.0;
-      link.shear = e * L;
-      link.coupling = e * L * L / 2.0;
-      link.bending = e * L * L * L / 6.0;
       // The link damps the relative motion of its two voxels, whose oscillator has the reduced
       // mass: zeta = 1 is then critical damping of that motion.
       const double m = mass_[i] * mass_[static_cast<std::size_t>(j)] / (mass_[i] + mass_[static_cast<std::size_t>(j)]);
       link.damping = 2.0 * options_.bond_damping_ratio * std::sqrt(m * link.axial);
-      link.rot_damping = 2.0 * options_.bond_damping_ratio * std::sqrt(m * L * L / 6.0 * link.bending);
+      link.rot_damping = 2.0 * options_.bond_damping_ratio * std::sqrt(m * L * L / 6.0 * (e * L * L * L / 6.0));
       links_.push_back(link);
     }
+  }
+  std::stable_sort(links_.begin(), links_.end(), [](const Link& l, const Link& r) { return l.axis < r.axis; });
+  for (int axis = 0; axis <= 3; ++axis) {
+    axis_begin_[static_cast<std::size_t>(axis)] = static_cast<std::size_t>(
+        std::count_if(links_.begin(), links_.end(), [axis](const Link& l) { return l.axis < axis; }));
   }
   damping_diagonal_ = global_damping_;
   rot_damping_diagonal_ = global_rot_damping_;
@@ -216,6 +222,26 @@ SoftBody::SoftBody(const VoxelLayout& layout, const MaterialLibrary& library, co
             ? options_.fixed_time_step_s
             : std::min(options_.time_step_safety / (2.0 * std::numbers::pi * std::sqrt(k_max / m_min)),
                        1.0 / (kStepsPerActuationPeriod * options_.actuation_frequency_hz));
+  inv_mass_.resize(n);
+  inv_inertia_.resize(n);
+  damping_relax_.resize(n);
+  rot_damping_relax_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    inv_mass_[i] = 1.0 / mass_[i];
+    inv_inertia_[i] = 1.0 / inertia_[i];
+    damping_relax_[i] = 1.0 / (1.0 + dt_ * damping_diagonal_[i] * inv_mass_[i]);
+    rot_damping_relax_[i] = 1.0 / (1.0 + dt_ * rot_damping_diagonal_[i] * inv_inertia_[i]);
+  }
+  for (auto* v : {&vx_, &vy_, &vz_, &wx_, &wy_, &wz_}) v->assign(n, 0.0);
+  phase_index_.resize(n);
+  actuation_amplitude_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    actuation_amplitude_[i] = material_[i].thermal_expansion_per_k * options_.temperature_amplitude_k;
+    const auto found = std::find(phases_.begin(), phases_.end(), phase_[i]);
+    phase_index_[i] = static_cast<std::uint32_t>(found - phases_.begin());
+    if (found == phases_.end()) phases_.push_back(phase_[i]);
+  }
+  phase_sine_.assign(phases_.size(), 0.0);
 }
 
 Vec3 SoftBody::velocity(std::size_t i) const { return {mx_[i] / mass_[i], my_[i] / mass_[i], mz_[i] / mass_[i]}; }
@@ -326,8 +352,9 @@ double SoftBody::potential_energy_j() const {
     e += 0.5 * link.torsion * (tb[0] - ta[0]) * (tb[0] - ta[0]);
     // Bending in each plane: 1/2 u^T K u with u = (transverse offset, theta_a, theta_b).
     const auto plane = [&](double v, double t1, double t2) {
-      return 0.5 * (link.shear * v * v - 2.0 * link.coupling * v * (t1 + t2) +
-                    link.bending * (2.0 * t1 * t1 + 2.0 * t1 * t2 + 2.0 * t2 * t2));
+      const double shear = link.axial, coupling = link.axial * voxel_size_m_ / 2.0;
+      const double bending = link.axial * voxel_size_m_ * voxel_size_m_ / 6.0;
+      return 0.5 * (shear * v * v - 2.0 * coupling * v * (t1 + t2) + bending * (2.0 * t1 * t1 + 2.0 * t1 * t2 + 2.0 * t2 * t2));
     };
     e += plane(d[1], ta[2], tb[2]);
     e += plane(d[2], -ta[1], -tb[1]);
@@ -335,47 +362,56 @@ double SoftBody::potential_energy_j() const {
   return e;
 }
 
-void SoftBody::add_link_forces(const Link& link) {
+template <int Axis>
+double SoftBody::add_link_forces(std::size_t begin, std::size_t end) {
+  double max_strain = 0.0;
+  const double half_l = 0.5 * voxel_size_m_;
+  const double sixth_l2 = voxel_size_m_ * voxel_size_m_ / 6.0;
+  for (std::size_t l = begin; l < end; ++l) {
+  const Link& link = links_[l];
   const std::uint32_t a = link.a;
   const std::uint32_t b = link.b;
-  Quat qa{qw_[a], qx_[a], qy_[a], qz_[a]};
+  const Quat qa{qw_[a], qx_[a], qy_[a], qz_[a]};
   Quat qb{qw_[b], qx_[b], qy_[b], qz_[b]};
   if (qa.w * qb.w + qa.x * qb.x + qa.y * qb.y + qa.z * qb.z < 0.0) qb = {-qb.w, -qb.x, -qb.y, -qb.z};
-  // The frame halfway between the two orientations keeps the link symmetric in a and b, and
-  // rigid motions of the pair produce no force.
+  // The frame halfway between the two orientations, normalise(qa + qb) = qa sqrt(qa^-1 qb),
+  // keeps the link symmetric in a and b, and rigid motions of the pair produce no force. In it
+  // the two ends are rotated by exactly opposite amounts: theta_a = -theta_b.
   Quat mid{qa.w + qb.w, qa.x + qb.x, qa.y + qb.y, qa.z + qb.z};
   const double inv_norm = 1.0 / std::sqrt(mid.w * mid.w + mid.x * mid.x + mid.y * mid.y + mid.z * mid.z);
   mid = {mid.w * inv_norm, mid.x * inv_norm, mid.y * inv_norm, mid.z * inv_norm};
   const Quat inv = conj(mid);
   const Vec3 dw{px_[b] - px_[a], py_[b] - py_[a], pz_[b] - pz_[a]};
-  const int axis = link.axis;
-  const Vec3 d = to_local(rotate(inv, dw), axis);
-  const Vec3 ta = to_local(rotation_vector(mul(inv, qa)), axis);
-  const Vec3 tb = to_local(rotation_vector(mul(inv, qb)), axis);
+  const Vec3 d = to_local<Axis>(rotate(inv, dw));
+  const Vec3 t = to_local<Axis>(rotation_vector(mul(inv, qb)));  // theta_b; theta_a = -t
   const double rest = 0.5 * (scale_[a] + scale_[b]) * voxel_size_m_;
-  const double strain = std::abs(d[0] / rest - 1.0);
-  max_strain_seen_ = std::max(max_strain_seen_, strain);
+  // |stretch - 1| = |x - rest| / rest; the division waits until the largest is known.
+  const double excess = std::abs(d[0] - rest);
+  if (excess > max_strain * rest) max_strain = excess / rest;
 
-  // Euler-Bernoulli beam, node a at the origin: forces on b and the moments on a and b (local frame).
-  const Vec3 force_b{-link.axial * (d[0] - rest), -(link.shear * d[1] - link.coupling * (ta[2] + tb[2])),
-                     -(link.shear * d[2] + link.coupling * (ta[1] + tb[1]))};
-  Vec3 moment_a{link.torsion * (tb[0] - ta[0]), -link.coupling * d[2] - link.bending * (2.0 * ta[1] + tb[1]),
-                link.coupling * d[1] - link.bending * (2.0 * ta[2] + tb[2])};
-  Vec3 moment_b{-link.torsion * (tb[0] - ta[0]), -link.coupling * d[2] - link.bending * (ta[1] + 2.0 * tb[1]),
-                link.coupling * d[1] - link.bending * (ta[2] + 2.0 * tb[2])};
-  // The small-deflection formulas balance only while b sits on the axis; the remainder of
-  // M_a + M_b + d x F_b = 0 (the moment of the axial force about a deflected link) is shared
-  // equally, so the link conserves angular momentum exactly and treats a and b alike.
+  // Euler-Bernoulli beam, node a at the origin, end rotations -t and t: the force on b and the
+  // moment on a (local frame). The coupling terms 6EI/L^2 (theta_a + theta_b) vanish.
+  // With I = L^4 / 12: 12 E I / L^3 = E L (the axial stiffness), 6 E I / L^2 = E L^2 / 2,
+  // 2 E I / L = E L^3 / 6.
+  const double coupling = link.axial * half_l;
+  const double bending = link.axial * sixth_l2;
+  const Vec3 force_b{-link.axial * (d[0] - rest), -link.axial * d[1], -link.axial * d[2]};
+  Vec3 moment_a{2.0 * link.torsion * t[0], -coupling * d[2] + bending * t[1], coupling * d[1] + bending * t[2]};
+  // b's moment from the same formulas would be (-2 G t_x, -c z - B t_y, c y - B t_z); they
+  // balance only while b sits on the axis. The remainder of M_a + M_b + d x F_b = 0 (the moment
+  // of the axial force about a deflected link) is shared equally, so the link conserves angular
+  // momentum exactly and treats a and b alike.
   const Vec3 dxf = cross(d, force_b);
-  for (std::size_t k = 0; k < 3; ++k) {
-    const double half_rest = -0.5 * (moment_a[k] + moment_b[k] + dxf[k]);
-    moment_a[k] += half_rest;
-    moment_b[k] += half_rest;
-  }
+  const double rest_y = -0.5 * (-2.0 * coupling * d[2] + dxf[1]);
+  const double rest_z = -0.5 * (2.0 * coupling * d[1] + dxf[2]);
+  moment_a[0] += -0.5 * dxf[0];
+  moment_a[1] += rest_y;
+  moment_a[2] += rest_z;
 
-  Vec3 fb = rotate(mid, to_world(force_b, axis));
-  const Vec3 ma = rotate(mid, to_world(moment_a, axis));
-  const Vec3 mb = rotate(mid, to_world(moment_b, axis));
+  const Vec3 fb = rotate(mid, to_world<Axis>(force_b));
+  const Vec3 ma = rotate(mid, to_world<Axis>(moment_a));
+  // M_b = -M_a - d x F_b, in world coordinates.
+  const Vec3 dxf_world = cross(dw, fb);
 
   fx_[b] += fb[0];
   fy_[b] += fb[1];
@@ -386,9 +422,11 @@ void SoftBody::add_link_forces(const Link& link) {
   tx_[a] += ma[0];
   ty_[a] += ma[1];
   tz_[a] += ma[2];
-  tx_[b] += mb[0];
-  ty_[b] += mb[1];
-  tz_[b] += mb[2];
+  tx_[b] -= ma[0] + dxf_world[0];
+  ty_[b] -= ma[1] + dxf_world[1];
+  tz_[b] -= ma[2] + dxf_world[2];
+  }
+  return max_strain;
 }
 
 // Damping as its own implicit sub-step after the other forces (operator splitting): on the
@@ -398,46 +436,40 @@ void SoftBody::add_link_forces(const Link& link) {
 // so damping never limits the time step. (Balancing moments for the damping forces, which would
 // keep angular momentum exactly, made this sub-step unstable and are left out: damping forces
 // act only while the body deforms.)
+// Expects vx_ ... wz_ to hold the velocities after the other forces and fx_ ... tz_ zeroed.
 void SoftBody::apply_damping() {
   const std::size_t n = mass_.size();
-  for (std::size_t i = 0; i < n; ++i) {
-    fx_[i] = fy_[i] = fz_[i] = 0.0;  // reused: neighbour shares of the damping
-    tx_[i] = ty_[i] = tz_[i] = 0.0;
-  }
   for (const Link& link : links_) {
     const std::uint32_t a = link.a;
     const std::uint32_t b = link.b;
     const Vec3 dw{px_[b] - px_[a], py_[b] - py_[a], pz_[b] - pz_[a]};
-    const Vec3 wa{lx_[a] / inertia_[a], ly_[a] / inertia_[a], lz_[a] / inertia_[a]};
-    const Vec3 wb{lx_[b] / inertia_[b], ly_[b] / inertia_[b], lz_[b] / inertia_[b]};
-    const Vec3 spin = cross({0.5 * (wa[0] + wb[0]), 0.5 * (wa[1] + wb[1]), 0.5 * (wa[2] + wb[2])}, dw);
-    const Vec3 va{mx_[a] / mass_[a], my_[a] / mass_[a], mz_[a] / mass_[a]};
-    const Vec3 vb{mx_[b] / mass_[b], my_[b] / mass_[b], mz_[b] / mass_[b]};
+    const Vec3 wmid{0.5 * (wx_[a] + wx_[b]), 0.5 * (wy_[a] + wy_[b]), 0.5 * (wz_[a] + wz_[b])};
+    const Vec3 spin = cross(wmid, dw);
     const double c = link.damping;
     const double cr = link.rot_damping;
     // Neighbour shares: b sees c (v_a + spin), a sees c (v_b - spin); -c v_self is implicit.
-    fx_[b] += c * (va[0] + spin[0]);
-    fy_[b] += c * (va[1] + spin[1]);
-    fz_[b] += c * (va[2] + spin[2]);
-    fx_[a] += c * (vb[0] - spin[0]);
-    fy_[a] += c * (vb[1] - spin[1]);
-    fz_[a] += c * (vb[2] - spin[2]);
-    tx_[a] += cr * wb[0];
-    ty_[a] += cr * wb[1];
-    tz_[a] += cr * wb[2];
-    tx_[b] += cr * wa[0];
-    ty_[b] += cr * wa[1];
-    tz_[b] += cr * wa[2];
+    fx_[b] += c * (vx_[a] + spin[0]);
+    fy_[b] += c * (vy_[a] + spin[1]);
+    fz_[b] += c * (vz_[a] + spin[2]);
+    fx_[a] += c * (vx_[b] - spin[0]);
+    fy_[a] += c * (vy_[b] - spin[1]);
+    fz_[a] += c * (vz_[b] - spin[2]);
+    tx_[a] += cr * wx_[b];
+    ty_[a] += cr * wy_[b];
+    tz_[a] += cr * wz_[b];
+    tx_[b] += cr * wx_[a];
+    ty_[b] += cr * wy_[a];
+    tz_[b] += cr * wz_[a];
   }
   const double dt = dt_;
   for (std::size_t i = 0; i < n; ++i) {
     if (fixed_[i]) continue;
-    const double relax = 1.0 / (1.0 + dt * damping_diagonal_[i] / mass_[i]);
+    const double relax = damping_relax_[i];
     mx_[i] = (mx_[i] + dt * fx_[i]) * relax;
     my_[i] = (my_[i] + dt * fy_[i]) * relax;
     mz_[i] = (mz_[i] + dt * fz_[i]) * relax;
     if (stuck_[i]) mx_[i] = my_[i] = 0.0;  // static friction holds it
-    const double rot_relax = 1.0 / (1.0 + dt * rot_damping_diagonal_[i] / inertia_[i]);
+    const double rot_relax = rot_damping_relax_[i];
     lx_[i] = (lx_[i] + dt * tx_[i]) * rot_relax;
     ly_[i] = (ly_[i] + dt * ty_[i]) * rot_relax;
     lz_[i] = (lz_[i] + dt * tz_[i]) * rot_relax;
@@ -504,15 +536,18 @@ void SoftBody::compute_forces(bool actuate) {
     tx_[i] = ty_[i] = tz_[i] = 0.0;
   }
   if (actuate) {
+    // One sine per distinct phase (a handful of materials, unless voxels carry their own).
     const double omega_t = 2.0 * std::numbers::pi * options_.actuation_frequency_hz * actuation_time_s_;
+    for (std::size_t k = 0; k < phases_.size(); ++k) phase_sine_[k] = std::sin(omega_t + phases_[k]);
     for (std::size_t i = 0; i < n; ++i) {
-      const double strain = material_[i].thermal_expansion_per_k * options_.temperature_amplitude_k *
-                            std::sin(omega_t + phase_[i]);
+      const double strain = actuation_amplitude_[i] * phase_sine_[phase_index_[i]];
       scale_[i] = std::max(options_.min_rest_scale, 1.0 + strain);
     }
   }
-  max_strain_seen_ = 0.0;
-  for (const Link& link : links_) add_link_forces(link);
+  // Links are sorted by axis, so each block runs with its local frame fixed at compile time.
+  max_strain_seen_ = std::max({add_link_forces<0>(axis_begin_[0], axis_begin_[1]),
+                               add_link_forces<1>(axis_begin_[1], axis_begin_[2]),
+                               add_link_forces<2>(axis_begin_[2], axis_begin_[3])});
   if (options_.floor) {
     for (std::size_t i = 0; i < n; ++i) add_floor_forces(i);
   }
@@ -530,16 +565,26 @@ void SoftBody::integrate() {
     ly_[i] += ty_[i] * dt;
     lz_[i] += tz_[i] * dt;
   }
+  for (std::size_t i = 0; i < n; ++i) {  // velocities for the damping sub-step
+    vx_[i] = mx_[i] * inv_mass_[i];
+    vy_[i] = my_[i] * inv_mass_[i];
+    vz_[i] = mz_[i] * inv_mass_[i];
+    wx_[i] = lx_[i] * inv_inertia_[i];
+    wy_[i] = ly_[i] * inv_inertia_[i];
+    wz_[i] = lz_[i] * inv_inertia_[i];
+    fx_[i] = fy_[i] = fz_[i] = 0.0;  // reused: neighbour shares of the damping
+    tx_[i] = ty_[i] = tz_[i] = 0.0;
+  }
   apply_damping();
   double check = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     if (fixed_[i]) continue;
-    const double inv_m = 1.0 / mass_[i];
-    px_[i] += mx_[i] * inv_m * dt;
-    py_[i] += my_[i] * inv_m * dt;
-    pz_[i] += mz_[i] * inv_m * dt;
+    const double step_m = inv_mass_[i] * dt;
+    px_[i] += mx_[i] * step_m;
+    py_[i] += my_[i] * step_m;
+    pz_[i] += mz_[i] * step_m;
     // q <- normalise(q + dt/2 (0, omega) q), omega in the world frame.
-    const double hw = 0.5 * dt / inertia_[i];
+    const double hw = 0.5 * dt * inv_inertia_[i];
     const double wx = lx_[i] * hw, wy = ly_[i] * hw, wz = lz_[i] * hw;
     const double qw = qw_[i], qx = qx_[i], qy = qy_[i], qz = qz_[i];
     const double nw = qw - wx * qx - wy * qy - wz * qz;

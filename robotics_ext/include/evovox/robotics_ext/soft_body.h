@@ -129,17 +129,16 @@ class SoftBody {
     std::uint32_t a = 0;  // the voxel on the negative side
     std::uint32_t b = 0;  // its neighbour along +axis
     std::uint8_t axis = 0;
-    double axial = 0.0;      // E L, N/m
+    double axial = 0.0;      // E L, N/m (also the shear term 12 E I / L^3 for I = L^4 / 12)
     double torsion = 0.0;    // G L^3 / 6, N m / rad
-    double shear = 0.0;      // 12 E I / L^3 = E L
-    double coupling = 0.0;   // 6 E I / L^2 = E L^2 / 2
-    double bending = 0.0;    // 2 E I / L = E L^3 / 6
     double damping = 0.0;    // bond damping coefficient, N s / m
     double rot_damping = 0.0;  // N m s / rad
   };
 
   void compute_forces(bool actuate);
-  void add_link_forces(const Link& link);
+  // Forces of links [begin, end), all along Axis; returns their largest strain.
+  template <int Axis>
+  double add_link_forces(std::size_t begin, std::size_t end);
   void add_floor_forces(std::size_t i);
   void integrate();
   void apply_damping();
@@ -160,6 +159,9 @@ class SoftBody {
   std::vector<std::array<int, 3>> grid_;
   std::vector<VoxelMaterial> material_;
   std::vector<double> phase_;  // material + voxel phase, rad
+  std::vector<double> phases_, phase_sine_;  // the distinct phases and their current sines
+  std::vector<std::uint32_t> phase_index_;
+  std::vector<double> actuation_amplitude_;  // CTE x temperature amplitude
   // State, one entry per voxel (structure of arrays for the inner loops).
   std::vector<double> px_, py_, pz_;        // position, m
   std::vector<double> mx_, my_, mz_;        // linear momentum, kg m/s
@@ -173,9 +175,12 @@ class SoftBody {
   std::vector<double> floor_stiffness_, floor_damping_, global_damping_, global_rot_damping_;
   // Sum of the damping coefficients acting on each voxel's own velocity (links and global).
   std::vector<double> damping_diagonal_, rot_damping_diagonal_;
+  std::vector<double> inv_mass_, inv_inertia_, damping_relax_, rot_damping_relax_;  // 1/(1 + dt D/m)
+  std::vector<double> vx_, vy_, vz_, wx_, wy_, wz_;  // velocities for the damping sub-step
   std::vector<std::uint8_t> in_contact_, sliding_, fixed_;
   std::vector<std::uint8_t> stuck_;  // held by static friction during the current step
-  std::vector<Link> links_;
+  std::vector<Link> links_;  // sorted by axis
+  std::array<std::size_t, 4> axis_begin_{};
 };
 
 }  // namespace evovox::robotics
