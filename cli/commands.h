@@ -20,5 +20,7 @@ Action register_profile_command(CLI::App& app);
 Action register_stats_command(CLI::App& app);
 Action register_export_command(CLI::App& app);
 Action register_voxelize_command(CLI::App& app);
+Action register_robot_command(CLI::App& app);
+Action register_simulate_command(CLI::App& app);
 
 }  // namespace evovox::cli

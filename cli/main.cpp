@@ -15,6 +15,8 @@ int main(int argc, char** argv) {
   const evovox::cli::Action stats = evovox::cli::register_stats_command(app);
   const evovox::cli::Action exporter = evovox::cli::register_export_command(app);
   const evovox::cli::Action voxelize = evovox::cli::register_voxelize_command(app);
+  const evovox::cli::Action robot = evovox::cli::register_robot_command(app);
+  const evovox::cli::Action simulate = evovox::cli::register_simulate_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -34,6 +36,8 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("stats")) return stats();
     if (app.got_subcommand("export")) return exporter();
     if (app.got_subcommand("voxelize")) return voxelize();
+    if (app.got_subcommand("robot")) return robot();
+    if (app.got_subcommand("simulate")) return simulate();
   } catch (const evovox::InputError& e) {
     std::cerr << "evovox: error: " << e.what() << "\n";
     return evovox::cli::kExitBadUsage;

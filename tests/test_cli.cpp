@@ -351,4 +351,47 @@ TEST(CliVoxelize, TuneInsideAVoxelisedPartWithABoxClamp) {
   fs::remove_all(dir);
 }
 
+// ---- Soft robots -----------------------------------------------------------------------------
+
+TEST(CliRobot, EvolvesSimulatesAndRoundTripsThroughVoxCad) {
+  const fs::path dir = fresh_dir("evovox_cli_robot");
+  const std::string small = "robot --shape 4x4x4 --population 6 --cycles 3 --settle 0.2 --threads 2 --quiet ";
+  const CliRun r = run(small + "--generations 3 --out " + (dir / "run").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* name : {"config.json", "generations.csv", "best.json", "best_robot.json", "best_robot.vxa", "best.png",
+                           "best_trajectory.csv", "summary.json", "checkpoint.json"}) {
+    EXPECT_TRUE(fs::exists(dir / "run" / name)) << name;
+  }
+  const auto summary = nlohmann::json::parse(file_text(dir / "run" / "summary.json"));
+  EXPECT_GT(summary["best_displacement_voxels"].get<double>(), 0.0);
+
+  // The best robot, simulated again from the layout and from the VoxCad file, moves as far.
+  const std::string sim = " --cycles 3 --settle 0.2 --json";
+  const CliRun from_json = run("simulate " + (dir / "run" / "best_robot.json").string() + sim);
+  const CliRun from_vxa = run("simulate " + (dir / "run" / "best_robot.vxa").string() + sim + " --trajectory " +
+                              (dir / "traj.csv").string() + " --frames " + (dir / "frames.csv").string());
+  ASSERT_EQ(from_json.exit_code, 0) << from_json.output;
+  ASSERT_EQ(from_vxa.exit_code, 0) << from_vxa.output;
+  const auto a = nlohmann::json::parse(from_json.output);
+  const auto b = nlohmann::json::parse(from_vxa.output);
+  EXPECT_EQ(a["status"], "completed");
+  EXPECT_DOUBLE_EQ(a["displacement_voxels"].get<double>(), b["displacement_voxels"].get<double>());
+  EXPECT_DOUBLE_EQ(a["displacement_voxels"].get<double>(), summary["best_displacement_voxels"].get<double>());
+  EXPECT_NE(file_text(dir / "traj.csv").find("time_s,com_x_m"), std::string::npos);
+  EXPECT_NE(file_text(dir / "frames.csv").find("frame,time_s,voxel"), std::string::npos);
+
+  // Interrupted after 2 generations and resumed to 3: the same result as straight through.
+  ASSERT_EQ(run(small + "--generations 2 --out " + (dir / "resumed").string()).exit_code, 0);
+  ASSERT_EQ(run("robot --resume " + (dir / "resumed").string() + " --generations 3 --quiet").exit_code, 0);
+  EXPECT_EQ(result_columns(dir / "resumed" / "generations.csv"), result_columns(dir / "run" / "generations.csv"));
+  EXPECT_EQ(file_text(dir / "resumed" / "best.json"), file_text(dir / "run" / "best.json"));
+
+  const CliRun bad = run("robot --shape 4xx4 --quiet --out " + (dir / "bad").string());
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--shape"), std::string::npos) << bad.output;
+  const CliRun missing = run("simulate " + (dir / "nothing.json").string());
+  EXPECT_EQ(missing.exit_code, 2);
+  fs::remove_all(dir);
+}
+
 }  // namespace

@@ -1,0 +1,409 @@
+// evovox robot: evolve soft robots that walk (Cheney 2017, chapter 2) with the same engines as
+// tuning, the soft-body simulator as the evaluator.
+// evovox simulate: simulate one robot and report how far it went.
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "commands.h"
+#include "evovox/cppn/inputs.h"
+#include "evovox/geometry/picture.h"
+#include "evovox/materials/atomic_file.h"
+#include "evovox/materials/input_error.h"
+#include "evovox/materials/vxa.h"
+#include "evovox/optimize/cppn_evolution.h"
+#include "evovox/optimize/direct_evolution.h"
+#include "evovox/robotics_ext/locomotion.h"
+
+namespace evovox::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+// Everything that shapes a robot run, with the defaults `evovox robot` runs without arguments.
+struct RobotSettings {
+  std::string shape = "5x5x5";  // design grid (chapter 6's low-resolution default)
+  double voxel_size_m = 0.01;   // 1 cm voxels, as in evosoro
+  std::string materials = "soft-robot";
+  std::string decoder = "presence";  // presence (chapter 2) or hierarchical (chapter 3)
+  std::string encoding = "cppn";
+  int generations = 30;
+  int population = 30;
+  long seed = 1;
+  int threads = 0;
+  int cycles = 10;
+  double settle_s = 0.5;
+  double frequency_hz = 4.0;
+  std::string penalty = "none";
+  double min_fill = 0.0;
+  double min_muscle = 1e-9;
+  int checkpoint_every = 5;
+  std::string out = "evovox-robot";
+  // How to run it (not saved).
+  std::string resume_dir;
+  bool quiet = false;
+};
+
+json to_json(const RobotSettings& s) {
+  return {{"shape", s.shape},         {"voxel_size_m", s.voxel_size_m}, {"materials", s.materials},
+          {"decoder", s.decoder},     {"encoding", s.encoding},         {"generations", s.generations},
+          {"population", s.population}, {"seed", s.seed},              {"threads", s.threads},
+          {"cycles", s.cycles},       {"settle_s", s.settle_s},         {"frequency_hz", s.frequency_hz},
+          {"penalty", s.penalty},     {"min_fill", s.min_fill},         {"min_muscle", s.min_muscle},
+          {"checkpoint_every", s.checkpoint_every}, {"out", s.out}};
+}
+
+RobotSettings from_json_file(const fs::path& path) {
+  RobotSettings s;
+  json doc;
+  try {
+    doc = json::parse(read_text_file(path));
+    s.shape = doc.at("shape").get<std::string>();
+    s.voxel_size_m = doc.at("voxel_size_m").get<double>();
+    s.materials = doc.at("materials").get<std::string>();
+    s.decoder = doc.at("decoder").get<std::string>();
+    s.encoding = doc.at("encoding").get<std::string>();
+    s.generations = doc.at("generations").get<int>();
+    s.population = doc.at("population").get<int>();
+    s.seed = doc.at("seed").get<long>();
+    s.threads = doc.at("threads").get<int>();
+    s.cycles = doc.at("cycles").get<int>();
+    s.settle_s = doc.at("settle_s").get<double>();
+    s.frequency_hz = doc.at("frequency_hz").get<double>();
+    s.penalty = doc.at("penalty").get<std::string>();
+    s.min_fill = doc.at("min_fill").get<double>();
+    s.min_muscle = doc.at("min_muscle").get<double>();
+    s.checkpoint_every = doc.at("checkpoint_every").get<int>();
+    s.out = doc.at("out").get<std::string>();
+  } catch (const json::exception& e) {
+    throw InputError(path.string() + ": not a robot run's config.json (" + e.what() + ")");
+  }
+  return s;
+}
+
+robotics::LocomotionOptions locomotion_options(const RobotSettings& s) {
+  robotics::LocomotionOptions o;
+  o.actuation_cycles = s.cycles;
+  o.settle_time_s = s.settle_s;
+  o.physics.actuation_frequency_hz = s.frequency_hz;
+  o.penalty = robotics::parse_penalty(s.penalty, "--penalty");
+  o.rules.min_fill_fraction = s.min_fill;
+  o.rules.min_muscle_fraction = s.min_muscle;
+  std::string error;
+  if (!o.IsValid(&error)) throw InputError("robot settings: " + error);
+  return o;
+}
+
+// The decoder of chapter 2 (presence, then the largest of one output per material) or of
+// chapter 3 (present / muscle or tissue / muscle type), over the soft-robot palette's roles.
+cppn::DecoderSpec robot_decoder(const RobotSettings& s, const MaterialLibrary& library) {
+  cppn::DecoderSpec spec;
+  if (s.decoder == "presence") {
+    spec.kind = cppn::DecoderKind::kPresenceArgmax;
+    for (std::size_t m = 1; m <= library.size(); ++m) spec.materials.push_back(static_cast<MaterialIndex>(m));
+  } else if (s.decoder == "hierarchical") {
+    // tissue, muscle A, muscle B: the first passive material and the first two actuated ones.
+    std::vector<MaterialIndex> passive, muscles;
+    for (std::size_t m = 1; m <= library.size(); ++m) {
+      (library.at(m).thermal_expansion_per_k != 0.0 ? muscles : passive).push_back(static_cast<MaterialIndex>(m));
+    }
+    if (passive.empty() || muscles.size() < 2) {
+      throw InputError("--decoder hierarchical needs a library with a passive material and two actuated ones; '" +
+                       library.name() + "' has " + std::to_string(passive.size()) + " and " + std::to_string(muscles.size()));
+    }
+    spec.kind = cppn::DecoderKind::kHierarchical;
+    spec.materials = {passive.front(), muscles[0], muscles[1]};
+  } else {
+    throw InputError("--decoder = '" + s.decoder + "' (allowed: presence, hierarchical)");
+  }
+  spec.validate();
+  return spec;
+}
+
+void write_trajectory_csv(const fs::path& path, const robotics::Recording& rec) {
+  std::ostringstream out;
+  out << "time_s,com_x_m,com_y_m,com_z_m,kinetic_energy_j,potential_energy_j,total_energy_j\n";
+  out.precision(10);
+  for (const auto& s : rec.trajectory) {
+    out << s.time_s << "," << s.centre_of_mass_m[0] << "," << s.centre_of_mass_m[1] << "," << s.centre_of_mass_m[2] << ","
+        << s.kinetic_energy_j << "," << s.potential_energy_j << "," << s.kinetic_energy_j + s.potential_energy_j << "\n";
+  }
+  write_file_atomically(path, out.str());
+}
+
+void write_frames_csv(const fs::path& path, const robotics::Recording& rec) {
+  std::ostringstream out;
+  out << "frame,time_s,voxel,grid_x,grid_y,grid_z,x_m,y_m,z_m\n";
+  out.precision(10);
+  for (std::size_t f = 0; f < rec.frames.size(); ++f)
+    for (std::size_t v = 0; v < rec.frames[f].size(); ++v) {
+      const auto& g = rec.voxel_grid_coordinates[v];
+      const auto& p = rec.frames[f][v];
+      out << f << "," << rec.frame_times_s[f] << "," << v << "," << g[0] << "," << g[1] << "," << g[2] << "," << p[0] << ","
+          << p[1] << "," << p[2] << "\n";
+    }
+  write_file_atomically(path, out.str());
+}
+
+void print_result(const robotics::LocomotionResult& r) {
+  std::printf("status: %s (%s)\n", std::string(robotics::to_string(r.status)).c_str(), r.message.c_str());
+  std::printf("robot: %zu voxels, %zu actuated, %zu links; time step %.3g s, %ld steps, %.3f s simulated\n", r.voxels,
+              r.actuated_voxels, r.links, r.time_step_s, r.steps, r.simulated_time_s);
+  std::printf("displacement: %.4f voxel lengths (centre of mass from (%.4f, %.4f) m to (%.4f, %.4f) m); fitness %.4f\n",
+              r.displacement_voxels, r.start_m[0], r.start_m[1], r.end_m[0], r.end_m[1], r.fitness);
+}
+
+int run_robot(RobotSettings settings, const CLI::App& command) {
+  bool resume = false;
+  if (!settings.resume_dir.empty()) {
+    RobotSettings saved = from_json_file(fs::path(settings.resume_dir) / "config.json");
+    saved.quiet = settings.quiet;
+    saved.threads = settings.threads;
+    if (command.count("--generations") > 0) saved.generations = settings.generations;
+    saved.resume_dir = settings.resume_dir;
+    saved.out = settings.resume_dir;
+    settings = saved;
+    resume = true;
+  }
+  if (settings.generations < 1 || settings.population < 2 || settings.checkpoint_every < 1) {
+    throw InputError("generations >= 1, population >= 2 and checkpoint_every >= 1 are required");
+  }
+  if (settings.encoding != "cppn" && settings.encoding != "direct") {
+    throw InputError("--encoding = '" + settings.encoding + "' (allowed: cppn, direct)");
+  }
+  const GridSize grid = parse_grid_size(settings.shape, "--shape");
+  const MaterialLibrary library = MaterialLibrary::load(settings.materials);
+  const robotics::LocomotionOptions options = locomotion_options(settings);
+  const cppn::DecoderSpec decoder = robot_decoder(settings, library);
+  const robotics::LocomotionTask task(library, options);
+
+  const fs::path dir = settings.out;
+  const fs::path checkpoint_path = dir / "checkpoint.json";
+  fs::create_directories(dir);
+  if (!resume && fs::exists(checkpoint_path)) {
+    throw InputError(dir.string() + ": already holds a run (checkpoint.json); continue it with --resume " + dir.string() +
+                     " or choose another --out");
+  }
+  write_file_atomically(dir / "config.json", to_json(settings).dump(2) + "\n");
+
+  std::unique_ptr<optimize::Evolution> run;
+  if (settings.encoding == "direct") {
+    optimize::DirectOptions direct;
+    direct.population_size = settings.population;
+    run = std::make_unique<optimize::DirectEvolution>(direct, decoder, grid, settings.voxel_size_m, task, settings.threads,
+                                                      static_cast<std::uint64_t>(settings.seed));
+  } else {
+    optimize::NeatOptions neat;
+    neat.population_size = settings.population;
+    run = std::make_unique<optimize::CppnEvolution>(neat, cppn::chapter2_inputs(), decoder, grid, settings.voxel_size_m,
+                                                    task, settings.threads, static_cast<std::uint64_t>(settings.seed));
+  }
+  optimize::Evolution& evolution = *run;
+  if (resume && fs::exists(checkpoint_path)) {
+    json doc;
+    try {
+      doc = json::parse(read_text_file(checkpoint_path));
+    } catch (const json::parse_error& e) {
+      throw InputError(checkpoint_path.string() + ": corrupt checkpoint (malformed JSON: " + e.what() + ")");
+    }
+    evolution.restore(doc, checkpoint_path.string());
+    if (!settings.quiet) std::fprintf(stderr, "resuming %s at generation %d\n", dir.c_str(), evolution.generation());
+  }
+  const auto start = std::chrono::steady_clock::now();
+  const auto save = [&]() {
+    write_file_atomically(checkpoint_path, evolution.checkpoint().dump() + "\n");
+    std::ostringstream csv;
+    csv << "generation,best_fitness,median_fitness,species,best_ever_fitness,evaluations,cache_hits,"
+           "best_ever_displacement_voxels\n";
+    csv.precision(10);
+    for (const auto& g : evolution.history()) {
+      csv << g.generation << "," << g.best_fitness << "," << g.median_fitness << "," << g.species << ","
+          << g.best_ever_fitness << "," << g.evaluations << "," << g.cache_hits << ","
+          << (g.best_ever_objectives.empty() ? 0.0 : g.best_ever_objectives[0]) << "\n";
+    }
+    write_file_atomically(dir / "generations.csv", csv.str());
+  };
+  while (evolution.generation() < settings.generations) {
+    const optimize::GenerationStats& g = evolution.step();
+    if (!settings.quiet) {
+      std::fprintf(stderr, "gen %d/%d  best %.4f  median %.4f  best ever %.4f voxel lengths  species %d\n", g.generation + 1,
+                   settings.generations, g.best_fitness, g.median_fitness, g.best_ever_fitness, g.species);
+    }
+    if (evolution.generation() % settings.checkpoint_every == 0) save();
+  }
+  save();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const auto& best = evolution.best();
+  if (!best) {
+    std::fprintf(stderr, "evovox: no valid robot was found\n");
+    return kExitComputationFailed;
+  }
+  // The best robot again, recorded: its trajectory, picture and VoxCad file.
+  robotics::Recording rec;
+  const robotics::LocomotionResult result = robotics::simulate_locomotion(best->phenotype, library, options, &rec);
+  const robotics::RobotBody body = robotics::build_robot(best->phenotype, library, options.rules);
+  body.body.save_file(dir / "best_robot.json");
+  VxaEnvironment env;
+  env.actuation_enabled = true;
+  env.actuation_frequency_hz = settings.frequency_hz;
+  env.temperature_amplitude_k = options.physics.temperature_amplitude_k;
+  env.stop_time_s = options.settle_time_s + settings.cycles / settings.frequency_hz;
+  save_vxa_file(dir / "best_robot.vxa", body.body, library, env);
+  geometry::write_layout_png(body.body, library, dir / "best.png");
+  write_trajectory_csv(dir / "best_trajectory.csv", rec);
+  if (const std::string dot = evolution.best_genome_dot(); !dot.empty()) write_file_atomically(dir / "best_genome.dot", dot);
+  json best_doc{{"generation", best->generation},
+                {"fitness", best->evaluation.fitness},
+                {"displacement_voxels", result.displacement_voxels},
+                {"voxels", result.voxels},
+                {"actuated_voxels", result.actuated_voxels},
+                {"genome", best->genome},
+                {"layout", json::parse(body.body.to_json_text())}};
+  write_file_atomically(dir / "best.json", best_doc.dump(2) + "\n");
+  json summary{{"task", "locomotion"},
+               {"seed", settings.seed},
+               {"generations", settings.generations},
+               {"population", settings.population},
+               {"encoding", settings.encoding},
+               {"best_fitness", best->evaluation.fitness},
+               {"best_generation", best->generation},
+               {"best_displacement_voxels", result.displacement_voxels},
+               {"evaluations", evolution.history().back().evaluations},
+               {"cache_hits", evolution.history().back().cache_hits},
+               {"threads", evolution.threads()},
+               {"wall_seconds_this_session", seconds}};
+  write_file_atomically(dir / "summary.json", summary.dump(2) + "\n");
+  if (!settings.quiet) {
+    std::printf("run %s (seed %ld): best robot moved %.4f voxel lengths (fitness %.4f) at generation %d; %ld simulations, "
+                "%.1f s\n",
+                dir.c_str(), settings.seed, result.displacement_voxels, best->evaluation.fitness, best->generation,
+                evolution.history().back().evaluations, seconds);
+    std::printf("robot: %s, %s, %s\n", (dir / "best_robot.vxa").c_str(), (dir / "best.png").c_str(),
+                (dir / "best_trajectory.csv").c_str());
+  }
+  return kExitSuccess;
+}
+
+struct SimulateSettings {
+  std::string robot;
+  std::string materials;
+  int cycles = 10;
+  double settle_s = 0.5;
+  double frequency_hz = 4.0;
+  std::string trajectory;
+  std::string frames;
+  double frame_rate_hz = 30.0;
+  bool json_output = false;
+};
+
+int run_simulate(const SimulateSettings& s, const CLI::App& command) {
+  VoxelLayout layout;
+  MaterialLibrary library;
+  const std::string ext = fs::path(s.robot).extension().string();
+  if (ext == ".vxa" || ext == ".vxc") {
+    VxaDocument doc = load_vxa_file(s.robot);
+    layout = std::move(doc.layout);
+    library = command.count("--materials") > 0 ? MaterialLibrary::load(s.materials) : std::move(doc.library);
+  } else {
+    layout = VoxelLayout::load_file(s.robot);
+    library = MaterialLibrary::load(s.materials.empty() ? "soft-robot" : s.materials);
+  }
+  RobotSettings r;
+  r.cycles = s.cycles;
+  r.settle_s = s.settle_s;
+  r.frequency_hz = s.frequency_hz;
+  const robotics::LocomotionOptions options = locomotion_options(r);
+  robotics::Recording rec;
+  rec.frame_interval_s = s.frames.empty() ? 0.0 : 1.0 / s.frame_rate_hz;
+  const robotics::LocomotionResult result = robotics::simulate_locomotion(layout, library, options, &rec);
+  if (!s.trajectory.empty()) write_trajectory_csv(s.trajectory, rec);
+  if (!s.frames.empty()) write_frames_csv(s.frames, rec);
+  if (s.json_output) {
+    json out{{"status", std::string(robotics::to_string(result.status))},
+             {"message", result.message},
+             {"valid_robot", result.valid_robot},
+             {"displacement_voxels", result.displacement_voxels},
+             {"fitness", result.fitness},
+             {"start_m", result.start_m},
+             {"end_m", result.end_m},
+             {"voxels", result.voxels},
+             {"actuated_voxels", result.actuated_voxels},
+             {"links", result.links},
+             {"time_step_s", result.time_step_s},
+             {"steps", result.steps},
+             {"simulated_time_s", result.simulated_time_s}};
+    std::printf("%s\n", out.dump(2).c_str());
+  } else {
+    print_result(result);
+    if (!s.trajectory.empty()) std::printf("trajectory: %s\n", s.trajectory.c_str());
+    if (!s.frames.empty()) std::printf("frames: %s (%zu frames)\n", s.frames.c_str(), rec.frames.size());
+  }
+  if (result.status == robotics::SimulationStatus::kDiverged) return kExitComputationFailed;
+  return kExitSuccess;
+}
+
+}  // namespace
+
+Action register_robot_command(CLI::App& app) {
+  auto s = std::make_shared<RobotSettings>();
+  CLI::App* cmd = app.add_subcommand("robot", "Evolve soft robots that walk (chapter 2), simulated voxel by voxel");
+  cmd->add_option("--shape", s->shape, "Design grid NXxNYxNZ")->capture_default_str();
+  cmd->add_option("--voxel-size", s->voxel_size_m, "Voxel edge in metres")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--materials", s->materials, "Material palette: built-in name or JSON file")->capture_default_str();
+  cmd->add_option("--decoder", s->decoder, "presence (chapter 2: presence + largest material output) or hierarchical")
+      ->check(CLI::IsMember({"presence", "hierarchical"}))
+      ->capture_default_str();
+  cmd->add_option("--encoding", s->encoding, "cppn (CPPN-NEAT) or direct (one gene per voxel and output)")
+      ->check(CLI::IsMember({"cppn", "direct"}))
+      ->capture_default_str();
+  cmd->add_option("--generations", s->generations, "Generations")->check(CLI::Range(1, 10000000))->capture_default_str();
+  cmd->add_option("--population", s->population, "Population size")->check(CLI::Range(2, 100000))->capture_default_str();
+  cmd->add_option("--seed", s->seed, "Random seed")->capture_default_str();
+  cmd->add_option("--threads", s->threads, "Simulation threads (0 = all cores)")->check(CLI::Range(0, 1024))->capture_default_str();
+  cmd->add_option("--cycles", s->cycles, "Actuation cycles measured")->check(CLI::Range(1, 100000))->capture_default_str();
+  cmd->add_option("--settle", s->settle_s, "Settling time before actuation, s")->check(CLI::NonNegativeNumber)->capture_default_str();
+  cmd->add_option("--frequency", s->frequency_hz, "Actuation frequency, Hz")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--penalty", s->penalty, "Fitness penalty (section 2.4.2): none, voxels, actuated, links")
+      ->check(CLI::IsMember({"none", "voxels", "actuated", "links"}))
+      ->capture_default_str();
+  cmd->add_option("--min-fill", s->min_fill, "Smallest fraction of the grid a valid robot fills")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  cmd->add_option("--min-muscle", s->min_muscle, "Smallest fraction of actuated voxels in a valid robot")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  cmd->add_option("--checkpoint-every", s->checkpoint_every, "Write checkpoint.json every K generations")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  cmd->add_option("--out", s->out, "Run directory")->capture_default_str();
+  cmd->add_option("--resume", s->resume_dir, "Continue the run in this directory")->check(CLI::ExistingDirectory);
+  cmd->add_flag("--quiet", s->quiet, "No progress output");
+  return [s, cmd]() { return run_robot(*s, *cmd); };
+}
+
+Action register_simulate_command(CLI::App& app) {
+  auto s = std::make_shared<SimulateSettings>();
+  CLI::App* cmd = app.add_subcommand("simulate", "Simulate one soft robot: displacement, status, trajectory");
+  cmd->add_option("robot", s->robot, "Robot: a layout JSON (e.g. a run's best_robot.json) or a VoxCad .vxa")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--materials", s->materials, "Material palette (default: soft-robot, or the .vxa's own)");
+  cmd->add_option("--cycles", s->cycles, "Actuation cycles")->check(CLI::Range(1, 100000))->capture_default_str();
+  cmd->add_option("--settle", s->settle_s, "Settling time before actuation, s")->check(CLI::NonNegativeNumber)->capture_default_str();
+  cmd->add_option("--frequency", s->frequency_hz, "Actuation frequency, Hz")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--trajectory", s->trajectory, "Write time, centre of mass and energy as CSV (100 rows per second)");
+  cmd->add_option("--frames", s->frames, "Write every voxel's position as CSV at --frame-rate");
+  cmd->add_option("--frame-rate", s->frame_rate_hz, "Frames per second for --frames")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_flag("--json", s->json_output, "Machine-readable output");
+  return [s, cmd]() { return run_simulate(*s, *cmd); };
+}
+
+}  // namespace evovox::cli
