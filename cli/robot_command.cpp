@@ -30,12 +30,15 @@ using nlohmann::json;
 
 // Everything that shapes a robot run, with the defaults `evovox robot` runs without arguments.
 struct RobotSettings {
-  std::string shape = "5x5x5";  // design grid (chapter 6's low-resolution default)
+  // A 4x4x4 grid and 20 generations finish in about two minutes on two cores; chapter 6's
+  // 5x5x5 takes several times longer, because robots with stiff voxels need a ten times smaller
+  // time step (see docs/soft-robots.md).
+  std::string shape = "4x4x4";
   double voxel_size_m = 0.01;   // 1 cm voxels, as in evosoro
   std::string materials = "soft-robot";
   std::string decoder = "presence";  // presence (chapter 2) or hierarchical (chapter 3)
   std::string encoding = "cppn";
-  int generations = 30;
+  int generations = 20;
   int population = 30;
   long seed = 1;
   int threads = 0;
@@ -45,6 +48,7 @@ struct RobotSettings {
   std::string penalty = "none";
   double min_fill = 0.0;
   double min_muscle = 1e-9;
+  bool self_collision = false;
   int checkpoint_every = 5;
   std::string out = "evovox-robot";
   // How to run it (not saved).
@@ -58,7 +62,7 @@ json to_json(const RobotSettings& s) {
           {"population", s.population}, {"seed", s.seed},              {"threads", s.threads},
           {"cycles", s.cycles},       {"settle_s", s.settle_s},         {"frequency_hz", s.frequency_hz},
           {"penalty", s.penalty},     {"min_fill", s.min_fill},         {"min_muscle", s.min_muscle},
-          {"checkpoint_every", s.checkpoint_every}, {"out", s.out}};
+          {"self_collision", s.self_collision}, {"checkpoint_every", s.checkpoint_every}, {"out", s.out}};
 }
 
 RobotSettings from_json_file(const fs::path& path) {
@@ -81,6 +85,7 @@ RobotSettings from_json_file(const fs::path& path) {
     s.penalty = doc.at("penalty").get<std::string>();
     s.min_fill = doc.at("min_fill").get<double>();
     s.min_muscle = doc.at("min_muscle").get<double>();
+    s.self_collision = doc.value("self_collision", false);
     s.checkpoint_every = doc.at("checkpoint_every").get<int>();
     s.out = doc.at("out").get<std::string>();
   } catch (const json::exception& e) {
@@ -97,6 +102,7 @@ robotics::LocomotionOptions locomotion_options(const RobotSettings& s) {
   o.penalty = robotics::parse_penalty(s.penalty, "--penalty");
   o.rules.min_fill_fraction = s.min_fill;
   o.rules.min_muscle_fraction = s.min_muscle;
+  o.physics.self_collision = s.self_collision;
   std::string error;
   if (!o.IsValid(&error)) throw InputError("robot settings: " + error);
   return o;
@@ -301,6 +307,7 @@ struct SimulateSettings {
   std::string trajectory;
   std::string frames;
   double frame_rate_hz = 30.0;
+  bool self_collision = false;
   bool json_output = false;
 };
 
@@ -320,6 +327,7 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
   r.cycles = s.cycles;
   r.settle_s = s.settle_s;
   r.frequency_hz = s.frequency_hz;
+  r.self_collision = s.self_collision;
   const robotics::LocomotionOptions options = locomotion_options(r);
   robotics::Recording rec;
   rec.frame_interval_s = s.frames.empty() ? 0.0 : 1.0 / s.frame_rate_hz;
@@ -380,6 +388,7 @@ Action register_robot_command(CLI::App& app) {
   cmd->add_option("--min-muscle", s->min_muscle, "Smallest fraction of actuated voxels in a valid robot")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
+  cmd->add_flag("--self-collision", s->self_collision, "Surface voxels collide with each other (off, as in Voxelyze)");
   cmd->add_option("--checkpoint-every", s->checkpoint_every, "Write checkpoint.json every K generations")
       ->check(CLI::Range(1, 1000000))
       ->capture_default_str();
@@ -402,6 +411,7 @@ Action register_simulate_command(CLI::App& app) {
   cmd->add_option("--trajectory", s->trajectory, "Write time, centre of mass and energy as CSV (100 rows per second)");
   cmd->add_option("--frames", s->frames, "Write every voxel's position as CSV at --frame-rate");
   cmd->add_option("--frame-rate", s->frame_rate_hz, "Frames per second for --frames")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_flag("--self-collision", s->self_collision, "Surface voxels collide with each other");
   cmd->add_flag("--json", s->json_output, "Machine-readable output");
   return [s, cmd]() { return run_simulate(*s, *cmd); };
 }

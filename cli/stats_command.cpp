@@ -1,6 +1,7 @@
 // evovox stats DIR_A DIR_B: compare two treatments (sets of tuning runs) as in Cheney 2017,
 // 7.4: per mode, median absolute relative error with a bootstrapped 95 % confidence interval and
-// Mann-Whitney U p-values; and a plot of best fitness over generations with confidence bands.
+// Mann-Whitney U p-values; for sets of robot runs, the best robots' displacements the same way;
+// and a plot of best fitness over generations with confidence bands.
 
 #include <cmath>
 #include <cstdio>
@@ -28,7 +29,9 @@ using nlohmann::json;
 
 struct Run {
   fs::path dir;
-  std::vector<double> abs_errors;         // per mode, of the best layout
+  bool locomotion = false;                // an `evovox robot` run rather than a tuning run
+  double displacement_voxels = 0.0;       // locomotion: the best robot's displacement
+  std::vector<double> abs_errors;         // tuning: per mode, of the best layout
   std::vector<double> best_ever_fitness;  // per generation
 };
 
@@ -44,7 +47,12 @@ Run load_run(const fs::path& dir) {
   json summary;
   try {
     summary = json::parse(read_text_file(summary_path));
-    for (const auto& m : summary.at("modes")) run.abs_errors.push_back(std::abs(m.at("relative_error").get<double>()));
+    if (summary.value("task", std::string()) == "locomotion") {
+      run.locomotion = true;
+      run.displacement_voxels = summary.at("best_displacement_voxels").get<double>();
+    } else {
+      for (const auto& m : summary.at("modes")) run.abs_errors.push_back(std::abs(m.at("relative_error").get<double>()));
+    }
   } catch (const json::exception& e) {
     throw InputError(summary_path.string() + ": not a finished run's summary (" + e.what() + ")");
   }
@@ -78,6 +86,9 @@ Treatment load_treatment(const fs::path& dir) {
   }
   if (t.runs.empty()) throw InputError(dir.string() + ": holds no finished run (no summary.json below it)");
   for (const Run& r : t.runs) {
+    if (r.locomotion != t.runs.front().locomotion) {
+      throw InputError(dir.string() + ": mixes robot runs and tuning runs");
+    }
     if (r.abs_errors.size() != t.runs.front().abs_errors.size()) {
       throw InputError(r.dir.string() + ": has a different number of modes than " + t.runs.front().dir.string());
     }
@@ -100,18 +111,45 @@ std::string percent(double v) {
 int run_stats(const std::vector<std::string>& dirs, const std::string& out_dir, bool no_plot) {
   const Treatment a = load_treatment(dirs[0]);
   const Treatment b = load_treatment(dirs[1]);
+  const bool locomotion = a.runs.front().locomotion;
+  if (b.runs.front().locomotion != locomotion) throw InputError("one treatment holds robot runs, the other tuning runs");
   const std::size_t modes = a.runs.front().abs_errors.size();
   if (b.runs.front().abs_errors.size() != modes) throw InputError("the two treatments tuned different numbers of modes");
   fs::create_directories(out_dir);
 
   std::ostringstream md, csv;
-  md << "| mode | median error " << a.name << " [95% CI] | median error " << b.name
-     << " [95% CI] | p one-sided (" << a.name << " < " << b.name << ") | p two-sided |\n";
-  md << "| --- | --- | --- | --- | --- |\n";
-  csv << "mode,median_" << a.name << ",ci_low_" << a.name << ",ci_high_" << a.name << ",median_" << b.name << ",ci_low_"
+  if (locomotion) {
+    // Robots: the best robot's displacement, larger is better.
+    std::vector<double> da, db;
+    for (const Run& r : a.runs) da.push_back(r.displacement_voxels);
+    for (const Run& r : b.runs) db.push_back(r.displacement_voxels);
+    const auto ca = optimize::bootstrap_median_ci(da, 0.95, 10000, 1);
+    const auto cb = optimize::bootstrap_median_ci(db, 0.95, 10000, 101);
+    const auto test = optimize::mann_whitney_u(db, da);  // p_less: b < a
+    md << "| metric | median " << a.name << " [95% CI] | median " << b.name << " [95% CI] | p one-sided (" << a.name
+       << " > " << b.name << ") | p two-sided |\n| --- | --- | --- | --- | --- |\n";
+    md << "| best displacement (voxel lengths) | " << scientific(optimize::median(da)) << " [" << scientific(ca.low) << ", "
+       << scientific(ca.high) << "] | " << scientific(optimize::median(db)) << " [" << scientific(cb.low) << ", "
+       << scientific(cb.high) << "] | " << scientific(test.p_less) << " | " << scientific(test.p_two_sided) << " |\n";
+    md << "\n" << a.name << ": " << a.runs.size() << " runs; " << b.name << ": " << b.runs.size()
+       << " runs. CIs are percentile bootstraps of the median (10 000 resamples); p-values from the Mann-Whitney U "
+          "test.\n";
+    csv.precision(10);
+    csv << "metric,median_" << a.name << ",ci_low_" << a.name << ",ci_high_" << a.name << ",median_" << b.name
+        << ",ci_low_" << b.name << ",ci_high_" << b.name << ",u,p_one_sided,p_two_sided,exact\n";
+    csv << "best_displacement_voxels," << optimize::median(da) << "," << ca.low << "," << ca.high << ","
+        << optimize::median(db) << "," << cb.low << "," << cb.high << "," << test.u << "," << test.p_less << ","
+        << test.p_two_sided << "," << (test.exact ? "yes" : "no") << "\n";
+  }
+  if (!locomotion) {
+    md << "| mode | median error " << a.name << " [95% CI] | median error " << b.name
+       << " [95% CI] | p one-sided (" << a.name << " < " << b.name << ") | p two-sided |\n";
+    md << "| --- | --- | --- | --- | --- |\n";
+    csv << "mode,median_" << a.name << ",ci_low_" << a.name << ",ci_high_" << a.name << ",median_" << b.name << ",ci_low_"
       << b.name << ",ci_high_" << b.name << ",u,p_one_sided,p_two_sided,exact\n";
+  }
   csv.precision(10);
-  for (std::size_t m = 0; m < modes; ++m) {
+  for (std::size_t m = 0; m < modes && !locomotion; ++m) {
     std::vector<double> ea, eb;
     for (const Run& r : a.runs) ea.push_back(r.abs_errors[m]);
     for (const Run& r : b.runs) eb.push_back(r.abs_errors[m]);
@@ -125,7 +163,7 @@ int run_stats(const std::vector<std::string>& dirs, const std::string& out_dir, 
     csv << m + 1 << "," << ma << "," << ca.low << "," << ca.high << "," << mb << "," << cb.low << "," << cb.high << ","
         << test.u << "," << test.p_less << "," << test.p_two_sided << "," << (test.exact ? "yes" : "no") << "\n";
   }
-  md << "\n" << a.name << ": " << a.runs.size() << " runs; " << b.name << ": " << b.runs.size()
+  if (!locomotion) md << "\n" << a.name << ": " << a.runs.size() << " runs; " << b.name << ": " << b.runs.size()
      << " runs. Errors are |f - target| / target of each run's best layout; CIs are percentile bootstraps of the "
         "median (10 000 resamples); p-values from the Mann-Whitney U test.\n";
   write_file_atomically(fs::path(out_dir) / "stats.md", md.str());
@@ -152,7 +190,7 @@ int run_stats(const std::vector<std::string>& dirs, const std::string& out_dir, 
   write_file_atomically(data, series.str());
   std::ostringstream script;
   script << "set terminal png size 960,600\nset output '" << (fs::path(out_dir) / "fitness.png").string() << "'\n"
-         << "set logscale y\nset xlabel 'generation'\nset ylabel 'best fitness (median of runs, 95% CI)'\n"
+         << (locomotion ? "" : "set logscale y\n") << "set xlabel 'generation'\nset ylabel 'best fitness (median of runs, 95% CI)'\n"
          << "set key top left\nset grid\n"
          << "plot '" << data.string() << "' using 1:3:4 with filledcurves fs transparent solid 0.25 lc rgb '#1f77b4' notitle, "
          << "'' using 1:2 with lines lw 2 lc rgb '#1f77b4' title '" << a.name << "', "

@@ -386,6 +386,12 @@ TEST(CliRobot, EvolvesSimulatesAndRoundTripsThroughVoxCad) {
   EXPECT_EQ(result_columns(dir / "resumed" / "generations.csv"), result_columns(dir / "run" / "generations.csv"));
   EXPECT_EQ(file_text(dir / "resumed" / "best.json"), file_text(dir / "run" / "best.json"));
 
+  // Robot runs compare with `evovox stats` like tuning runs.
+  const CliRun stats = run("stats " + (dir / "run").string() + " " + (dir / "resumed").string() + " --no-plot --out " +
+                           (dir / "stats").string());
+  ASSERT_EQ(stats.exit_code, 0) << stats.output;
+  EXPECT_NE(stats.output.find("best displacement (voxel lengths)"), std::string::npos) << stats.output;
+
   const CliRun bad = run("robot --shape 4xx4 --quiet --out " + (dir / "bad").string());
   EXPECT_EQ(bad.exit_code, 2) << bad.output;
   EXPECT_NE(bad.output.find("--shape"), std::string::npos) << bad.output;

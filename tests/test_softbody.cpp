@@ -298,5 +298,50 @@ TEST(Locomotion, PenaltiesScaleTheDisplacement) {
   EXPECT_THROW(parse_penalty("weight", "--penalty"), InputError);
 }
 
+TEST(SoftBody, SelfCollisionKeepsSeparateVoxelsApart) {
+  // Two voxels two cells apart (not linked, not grid neighbours) flying at each other.
+  const MaterialLibrary lib = library_of({material("soft", 5e6, 1e5)});
+  VoxelLayout pair(GridSize{3, 1, 1}, kL);
+  pair.set(0, 0, 0, 1);
+  pair.set(2, 0, 0, 1);
+  const auto closest = [&](bool collide) {
+    PhysicsOptions o = free_space();
+    o.self_collision = collide;
+    SoftBody body(pair, lib, o);
+    body.set_velocity(0, {0.5, 0, 0});
+    body.set_velocity(1, {-0.5, 0, 0});
+    double gap = 1.0;
+    for (int s = 0; s < 4000; ++s) {
+      body.step(false);
+      gap = std::min(gap, body.position(1)[0] - body.position(0)[0]);
+    }
+    EXPECT_NEAR(body.linear_momentum()[0], 0.0, 1e-12);
+    return std::pair{gap, body.velocity(0)[0]};
+  };
+  const auto [gap_without, v_without] = closest(false);
+  EXPECT_LT(gap_without, 0.0);  // they pass through each other
+  const auto [gap_with, v_with] = closest(true);
+  EXPECT_GT(gap_with, 0.5 * kL);  // they bounce: no deeper than half a voxel
+  EXPECT_LT(v_with, 0.0);         // voxel 0 now moves back
+}
+
+TEST(SoftBody, ObstaclesHoldRobotsUp) {
+  // A voxel dropped onto a fixed obstacle block (no floor) comes to rest on top of it.
+  const MaterialLibrary lib = library_of({material("soft", 5e6, 1e5)});
+  PhysicsOptions o;
+  o.floor = false;
+  SoftBody body(VoxelLayout(GridSize{1, 1, 1}, kL, MaterialIndex{1}), lib, o);
+  Obstacle block;
+  block.layout = VoxelLayout(GridSize{3, 3, 1}, kL, MaterialIndex{1});
+  block.origin_m = {-kL, -kL, -2 * kL};  // top face at z = -L, centred under the voxel
+  body.add_obstacle(block);
+  EXPECT_EQ(body.obstacle_voxel_count(), 9u);
+  body.run_until(1.0, false);
+  EXPECT_EQ(body.status(), SimulationStatus::kRunning);
+  // Resting on the sphere below it: centre about one voxel above the obstacle's centre (-1.5 L).
+  EXPECT_NEAR(body.position(0)[2], -0.5 * kL, 0.1 * kL);
+  EXPECT_NEAR(body.velocity(0)[2], 0.0, 1e-4);
+}
+
 }  // namespace
 }  // namespace evovox::robotics

@@ -16,6 +16,8 @@
 
 namespace evovox::robotics {
 
+using Vec3 = std::array<double, 3>;
+
 struct PhysicsOptions {
   // Gravity along -z, m/s^2 (standard gravity). 0 switches it off.
   double gravity_m_per_s2 = 9.80665;
@@ -52,7 +54,24 @@ struct PhysicsOptions {
   // kDiverged. Actuation alone strains links by about 0.14.
   double divergence_strain = 1.5;
 
+  // Self-collision: surface voxels are spheres of diameter L that push apart with a penalty
+  // spring (the pair's series E times L) and collision damping when they overlap. Voxels whose
+  // grid cells touch (face, edge or corner neighbours in the layout) are excluded: the lattice
+  // of links already keeps them apart. Off by default, as in Voxelyze.
+  bool self_collision = false;
+
   bool IsValid(std::string* error) const;
+};
+
+// A static rigid obstacle made of voxels: fixed spheres of diameter `voxel_size_m` at the grid
+// centres of `layout`'s occupied voxels, offset by `origin_m` (the obstacle grid's minimum corner
+// in the world frame). Robot voxels collide with them (penalty and collision damping, no
+// friction), whether or not self-collision is on. Young's modulus of the obstacle material sets
+// the contact stiffness with the robot's voxels (springs in series).
+struct Obstacle {
+  VoxelLayout layout;
+  Vec3 origin_m{};
+  double youngs_modulus_pa = 5e8;
 };
 
 enum class SimulationStatus {
@@ -73,8 +92,6 @@ struct VoxelMaterial {
   double kinetic_friction = 0.5;
 };
 
-using Vec3 = std::array<double, 3>;
-
 class SoftBody {
  public:
   // Every occupied voxel of `layout` becomes a simulated voxel; face neighbours are linked. The
@@ -83,6 +100,10 @@ class SoftBody {
   // an empty layout, unknown materials or invalid options.
   SoftBody(const VoxelLayout& layout, const MaterialLibrary& library, const PhysicsOptions& options,
            std::vector<double> voxel_phase_rad = {});
+
+  // Adds static obstacle voxels (see Obstacle). Throws InputError for a non-positive modulus.
+  void add_obstacle(const Obstacle& obstacle);
+  std::size_t obstacle_voxel_count() const { return obstacle_x_.size(); }
 
   // Advances by one time step. Actuation follows the temperature while `actuate` is true.
   // Does nothing once diverged.
@@ -141,6 +162,9 @@ class SoftBody {
   double add_link_forces(std::size_t begin, std::size_t end);
   void add_floor_forces(std::size_t i);
   void integrate();
+  void add_collision_forces();
+  void add_contact(std::size_t i, double ox, double oy, double oz, double ovx, double ovy, double ovz, double e_other,
+                   double m_other, std::size_t j, bool j_is_voxel);
   void apply_damping();
   void diverge(const std::string& reason);
 
@@ -180,6 +204,10 @@ class SoftBody {
   std::vector<std::uint8_t> in_contact_, sliding_, fixed_;
   std::vector<std::uint8_t> stuck_;  // held by static friction during the current step
   std::vector<Link> links_;  // sorted by axis
+  // Collision: the robot's surface voxels (fewer than six links) and the obstacle spheres.
+  std::vector<std::uint32_t> surface_;
+  std::vector<double> obstacle_x_, obstacle_y_, obstacle_z_, obstacle_e_;
+  std::vector<std::pair<std::int64_t, std::uint32_t>> cells_;  // broad phase: (cell key, entry)
   std::array<std::size_t, 4> axis_begin_{};
 };
 
