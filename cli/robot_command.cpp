@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "progress.h"
 #include "evovox/cppn/inputs.h"
 #include "evovox/geometry/picture.h"
 #include "evovox/materials/atomic_file.h"
@@ -237,12 +238,13 @@ int run_robot(RobotSettings settings, const CLI::App& command) {
     }
     write_file_atomically(dir / "generations.csv", csv.str());
   };
+  const Progress progress(settings.generations, settings.quiet);
   while (evolution.generation() < settings.generations) {
     const optimize::GenerationStats& g = evolution.step();
-    if (!settings.quiet) {
-      std::fprintf(stderr, "gen %d/%d  best %.4f  median %.4f  best ever %.4f voxel lengths  species %d\n", g.generation + 1,
-                   settings.generations, g.best_fitness, g.median_fitness, g.best_ever_fitness, g.species);
-    }
+    char status[160];
+    std::snprintf(status, sizeof status, "best ever %.4f voxel lengths  generation best %.4f  median %.4f  species %d",
+                  g.best_ever_fitness, g.best_fitness, g.median_fitness, g.species);
+    progress.update(g.generation + 1, status);
     if (evolution.generation() % settings.checkpoint_every == 0) save();
   }
   save();

@@ -12,7 +12,6 @@
 #include <string>
 #include <vector>
 
-#include <unistd.h>
 
 #include <nlohmann/json.hpp>
 
@@ -27,6 +26,7 @@
 #include "evovox/optimize/cppn_evolution.h"
 #include "evovox/optimize/direct_evolution.h"
 #include "evovox/optimize/resonance_task.h"
+#include "progress.h"
 #include "tune_setup.h"
 
 namespace evovox::cli {
@@ -70,36 +70,15 @@ json mode_table(const optimize::Evaluation& evaluation, const std::vector<double
   return modes;
 }
 
-class Progress {
- public:
-  Progress(int total, bool quiet) : total_(total), quiet_(quiet), terminal_(::isatty(STDERR_FILENO) != 0) {}
-  void update(const optimize::GenerationStats& s) {
-    if (quiet_) return;
-    double worst = 0.0;
-    for (double e : s.best_ever_objectives) worst = std::max(worst, std::abs(e));
-    const int done = s.generation + 1;
-    if (terminal_) {
-      const int width = 30;
-      const int filled = total_ > 0 ? done * width / total_ : width;
-      std::fprintf(stderr, "\r[%s%s] gen %d/%d  best fitness %.4g  worst-mode error %s   ",
-                   std::string(static_cast<std::size_t>(filled), '#').c_str(),
-                   std::string(static_cast<std::size_t>(width - filled), '.').c_str(), done, total_, s.best_ever_fitness,
-                   format_percent(worst).c_str());
-      if (done == total_) std::fprintf(stderr, "\n");
-    } else {
-      const int every = std::max(1, total_ / 20);
-      if (done % every == 0 || done == total_) {
-        std::fprintf(stderr, "gen %d/%d best fitness %.6g worst-mode error %s species %d evaluations %ld\n", done, total_,
-                     s.best_ever_fitness, format_percent(worst).c_str(), s.species, s.evaluations);
-      }
-    }
-  }
-
- private:
-  int total_;
-  bool quiet_;
-  bool terminal_;
-};
+// The tuning run's state for the progress display.
+std::string tuning_status(const optimize::GenerationStats& s) {
+  double worst = 0.0;
+  for (double e : s.best_ever_objectives) worst = std::max(worst, std::abs(e));
+  char buffer[160];
+  std::snprintf(buffer, sizeof buffer, "best fitness %.6g  worst-mode error %s  species %d  evaluations %ld",
+                s.best_ever_fitness, format_percent(worst).c_str(), s.species, s.evaluations);
+  return buffer;
+}
 
 int run_one(const TuneSettings& settings, const TuneProblem& problem, const fs::path& dir, bool resume) {
   const fs::path checkpoint_path = dir / "checkpoint.json";
@@ -143,7 +122,7 @@ int run_one(const TuneSettings& settings, const TuneProblem& problem, const fs::
   };
   while (evolution.generation() < settings.generations) {
     const optimize::GenerationStats& stats = evolution.step();
-    progress.update(stats);
+    progress.update(stats.generation + 1, tuning_status(stats));
     if (evolution.generation() % settings.checkpoint_every == 0) save();
   }
   save();

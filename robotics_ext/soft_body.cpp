@@ -319,19 +319,6 @@ double SoftBody::kinetic_energy_j() const {
   return e;
 }
 
-namespace {
-
-// A link's deformation in its own frame: the frame halfway between the two voxels'
-// orientations, link axis along local x.
-struct LinkStrain {
-  Quat frame;
-  Vec3 d;         // b - a, local
-  Vec3 theta_a;   // rotation of a relative to the frame, local
-  Vec3 theta_b;
-  double rest = 0.0;
-};
-
-}  // namespace
 
 double SoftBody::potential_energy_j() const {
   double e = 0.0;
@@ -372,15 +359,31 @@ double SoftBody::potential_energy_j() const {
 
 template <int Axis>
 double SoftBody::add_link_forces(std::size_t begin, std::size_t end) {
+  // Raw, non-aliasing views of the state: lets the compiler keep addresses in registers.
+  const double* __restrict px = px_.data();
+  const double* __restrict py = py_.data();
+  const double* __restrict pz = pz_.data();
+  const double* __restrict qw = qw_.data();
+  const double* __restrict qx = qx_.data();
+  const double* __restrict qy = qy_.data();
+  const double* __restrict qz = qz_.data();
+  const double* __restrict scale = scale_.data();
+  double* __restrict fx = fx_.data();
+  double* __restrict fy = fy_.data();
+  double* __restrict fz = fz_.data();
+  double* __restrict tx = tx_.data();
+  double* __restrict ty = ty_.data();
+  double* __restrict tz = tz_.data();
+  const Link* __restrict links = links_.data();
   double max_strain = 0.0;
   const double half_l = 0.5 * voxel_size_m_;
   const double sixth_l2 = voxel_size_m_ * voxel_size_m_ / 6.0;
   for (std::size_t l = begin; l < end; ++l) {
-  const Link& link = links_[l];
+  const Link& link = links[l];
   const std::uint32_t a = link.a;
   const std::uint32_t b = link.b;
-  const Quat qa{qw_[a], qx_[a], qy_[a], qz_[a]};
-  Quat qb{qw_[b], qx_[b], qy_[b], qz_[b]};
+  const Quat qa{qw[a], qx[a], qy[a], qz[a]};
+  Quat qb{qw[b], qx[b], qy[b], qz[b]};
   if (qa.w * qb.w + qa.x * qb.x + qa.y * qb.y + qa.z * qb.z < 0.0) qb = {-qb.w, -qb.x, -qb.y, -qb.z};
   // The frame halfway between the two orientations, normalise(qa + qb) = qa sqrt(qa^-1 qb),
   // keeps the link symmetric in a and b, and rigid motions of the pair produce no force. In it
@@ -389,10 +392,25 @@ double SoftBody::add_link_forces(std::size_t begin, std::size_t end) {
   const double inv_norm = 1.0 / std::sqrt(mid.w * mid.w + mid.x * mid.x + mid.y * mid.y + mid.z * mid.z);
   mid = {mid.w * inv_norm, mid.x * inv_norm, mid.y * inv_norm, mid.z * inv_norm};
   const Quat inv = conj(mid);
-  const Vec3 dw{px_[b] - px_[a], py_[b] - py_[a], pz_[b] - pz_[a]};
-  const Vec3 d = to_local<Axis>(rotate(inv, dw));
+  const Vec3 dw{px[b] - px[a], py[b] - py[a], pz[b] - pz[a]};
+  // The frame's rotation matrix, used three times below (cheaper than three quaternion rotations).
+  const double xx = mid.x * mid.x, yy = mid.y * mid.y, zz = mid.z * mid.z;
+  const double xy = mid.x * mid.y, xz = mid.x * mid.z, yz = mid.y * mid.z;
+  const double wx = mid.w * mid.x, wy = mid.w * mid.y, wz = mid.w * mid.z;
+  const double r00 = 1.0 - 2.0 * (yy + zz), r01 = 2.0 * (xy - wz), r02 = 2.0 * (xz + wy);
+  const double r10 = 2.0 * (xy + wz), r11 = 1.0 - 2.0 * (xx + zz), r12 = 2.0 * (yz - wx);
+  const double r20 = 2.0 * (xz - wy), r21 = 2.0 * (yz + wx), r22 = 1.0 - 2.0 * (xx + yy);
+  const auto to_frame = [&](const Vec3& v) {  // R^T v
+    return Vec3{r00 * v[0] + r10 * v[1] + r20 * v[2], r01 * v[0] + r11 * v[1] + r21 * v[2],
+                r02 * v[0] + r12 * v[1] + r22 * v[2]};
+  };
+  const auto from_frame = [&](const Vec3& v) {  // R v
+    return Vec3{r00 * v[0] + r01 * v[1] + r02 * v[2], r10 * v[0] + r11 * v[1] + r12 * v[2],
+                r20 * v[0] + r21 * v[1] + r22 * v[2]};
+  };
+  const Vec3 d = to_local<Axis>(to_frame(dw));
   const Vec3 t = to_local<Axis>(rotation_vector(mul(inv, qb)));  // theta_b; theta_a = -t
-  const double rest = 0.5 * (scale_[a] + scale_[b]) * voxel_size_m_;
+  const double rest = 0.5 * (scale[a] + scale[b]) * voxel_size_m_;
   // |stretch - 1| = |x - rest| / rest; the division waits until the largest is known.
   const double excess = std::abs(d[0] - rest);
   if (excess > max_strain * rest) max_strain = excess / rest;
@@ -416,23 +434,23 @@ double SoftBody::add_link_forces(std::size_t begin, std::size_t end) {
   moment_a[1] += rest_y;
   moment_a[2] += rest_z;
 
-  const Vec3 fb = rotate(mid, to_world<Axis>(force_b));
-  const Vec3 ma = rotate(mid, to_world<Axis>(moment_a));
+  const Vec3 fb = from_frame(to_world<Axis>(force_b));
+  const Vec3 ma = from_frame(to_world<Axis>(moment_a));
   // M_b = -M_a - d x F_b, in world coordinates.
   const Vec3 dxf_world = cross(dw, fb);
 
-  fx_[b] += fb[0];
-  fy_[b] += fb[1];
-  fz_[b] += fb[2];
-  fx_[a] -= fb[0];
-  fy_[a] -= fb[1];
-  fz_[a] -= fb[2];
-  tx_[a] += ma[0];
-  ty_[a] += ma[1];
-  tz_[a] += ma[2];
-  tx_[b] -= ma[0] + dxf_world[0];
-  ty_[b] -= ma[1] + dxf_world[1];
-  tz_[b] -= ma[2] + dxf_world[2];
+  fx[b] += fb[0];
+  fy[b] += fb[1];
+  fz[b] += fb[2];
+  fx[a] -= fb[0];
+  fy[a] -= fb[1];
+  fz[a] -= fb[2];
+  tx[a] += ma[0];
+  ty[a] += ma[1];
+  tz[a] += ma[2];
+  tx[b] -= ma[0] + dxf_world[0];
+  ty[b] -= ma[1] + dxf_world[1];
+  tz[b] -= ma[2] + dxf_world[2];
   }
   return max_strain;
 }
@@ -446,28 +464,43 @@ double SoftBody::add_link_forces(std::size_t begin, std::size_t end) {
 // act only while the body deforms.)
 // Expects vx_ ... wz_ to hold the velocities after the other forces and fx_ ... tz_ zeroed.
 void SoftBody::apply_damping() {
+  const double* __restrict px = px_.data();
+  const double* __restrict py = py_.data();
+  const double* __restrict pz = pz_.data();
+  const double* __restrict vx = vx_.data();
+  const double* __restrict vy = vy_.data();
+  const double* __restrict vz = vz_.data();
+  const double* __restrict wx = wx_.data();
+  const double* __restrict wy = wy_.data();
+  const double* __restrict wz = wz_.data();
+  double* __restrict fx = fx_.data();
+  double* __restrict fy = fy_.data();
+  double* __restrict fz = fz_.data();
+  double* __restrict tx = tx_.data();
+  double* __restrict ty = ty_.data();
+  double* __restrict tz = tz_.data();
   const std::size_t n = mass_.size();
   for (const Link& link : links_) {
     const std::uint32_t a = link.a;
     const std::uint32_t b = link.b;
-    const Vec3 dw{px_[b] - px_[a], py_[b] - py_[a], pz_[b] - pz_[a]};
-    const Vec3 wmid{0.5 * (wx_[a] + wx_[b]), 0.5 * (wy_[a] + wy_[b]), 0.5 * (wz_[a] + wz_[b])};
+    const Vec3 dw{px[b] - px[a], py[b] - py[a], pz[b] - pz[a]};
+    const Vec3 wmid{0.5 * (wx[a] + wx[b]), 0.5 * (wy[a] + wy[b]), 0.5 * (wz[a] + wz[b])};
     const Vec3 spin = cross(wmid, dw);
     const double c = link.damping;
     const double cr = link.rot_damping;
     // Neighbour shares: b sees c (v_a + spin), a sees c (v_b - spin); -c v_self is implicit.
-    fx_[b] += c * (vx_[a] + spin[0]);
-    fy_[b] += c * (vy_[a] + spin[1]);
-    fz_[b] += c * (vz_[a] + spin[2]);
-    fx_[a] += c * (vx_[b] - spin[0]);
-    fy_[a] += c * (vy_[b] - spin[1]);
-    fz_[a] += c * (vz_[b] - spin[2]);
-    tx_[a] += cr * wx_[b];
-    ty_[a] += cr * wy_[b];
-    tz_[a] += cr * wz_[b];
-    tx_[b] += cr * wx_[a];
-    ty_[b] += cr * wy_[a];
-    tz_[b] += cr * wz_[a];
+    fx[b] += c * (vx[a] + spin[0]);
+    fy[b] += c * (vy[a] + spin[1]);
+    fz[b] += c * (vz[a] + spin[2]);
+    fx[a] += c * (vx[b] - spin[0]);
+    fy[a] += c * (vy[b] - spin[1]);
+    fz[a] += c * (vz[b] - spin[2]);
+    tx[a] += cr * wx[b];
+    ty[a] += cr * wy[b];
+    tz[a] += cr * wz[b];
+    tx[b] += cr * wx[a];
+    ty[b] += cr * wy[a];
+    tz[b] += cr * wz[a];
   }
   const double dt = dt_;
   for (std::size_t i = 0; i < n; ++i) {
