@@ -1,6 +1,8 @@
 #include "clamp_spec.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "evovox/materials/input_error.h"
@@ -29,8 +31,9 @@ Box parse_box(const std::string& spec, const std::array<double, 3>& origin_m, co
   }
   Box box;
   if (values.size() == 4) {
-    box.lo = {values[0], values[1], -1e300};
-    box.hi = {values[2], values[3], 1e300};
+    // 2-D: the box spans every z.
+    box.lo = {values[0], values[1], -std::numeric_limits<double>::infinity()};
+    box.hi = {values[2], values[3], std::numeric_limits<double>::infinity()};
   } else if (values.size() == 6) {
     box.lo = {values[0], values[1], values[2]};
     box.hi = {values[3], values[4], values[5]};

@@ -1,6 +1,8 @@
 // evovox export: a layout as files for printers (STL per material, 3MF), for ParaView (VTU with
 // mode shapes) and for people (PNG pictures), checked with CGAL on request.
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -102,8 +104,10 @@ int run_export(const ExportSettings& s, const CLI::App& command) {
     if (bodies.empty()) bodies = geometry::material_bodies(layout, library, surface_options);
     return bodies;
   };
-  const auto voxels_of = [&](const std::string& material_name) {
-    const MaterialIndex m = static_cast<MaterialIndex>(*library.find(material_name));
+  const auto voxels_of = [&](const std::string& material_name) -> std::size_t {
+    const auto index = library.find(material_name);
+    if (!index) return 0;  // a body the library does not know: its volume check fails
+    const auto m = static_cast<MaterialIndex>(*index);
     return static_cast<std::size_t>(std::count(layout.materials().begin(), layout.materials().end(), m));
   };
 

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 
@@ -263,6 +264,12 @@ int run_robot(RobotSettings settings, const CLI::App& command) {
   env.actuation_enabled = true;
   env.actuation_frequency_hz = settings.frequency_hz;
   env.temperature_amplitude_k = options.physics.temperature_amplitude_k;
+  env.gravity_m_per_s2 = options.physics.gravity_m_per_s2;
+  env.floor_enabled = options.physics.floor;
+  env.time_step_fraction = options.physics.time_step_safety;
+  env.bond_damping_ratio = options.physics.bond_damping_ratio;
+  env.collision_damping_ratio = options.physics.collision_damping_ratio;
+  env.global_damping_ratio = options.physics.global_damping_ratio;
   env.stop_time_s = options.settle_time_s + settings.cycles / settings.frequency_hz;
   save_vxa_file(dir / "best_robot.vxa", body.body, library, env);
   geometry::write_layout_png(body.body, library, dir / "best.png");
@@ -316,11 +323,13 @@ struct SimulateSettings {
 int run_simulate(const SimulateSettings& s, const CLI::App& command) {
   VoxelLayout layout;
   MaterialLibrary library;
+  std::optional<VxaEnvironment> environment;
   const std::string ext = fs::path(s.robot).extension().string();
   if (ext == ".vxa" || ext == ".vxc") {
     VxaDocument doc = load_vxa_file(s.robot);
     layout = std::move(doc.layout);
     library = command.count("--materials") > 0 ? MaterialLibrary::load(s.materials) : std::move(doc.library);
+    if (ext == ".vxa") environment = doc.environment;
   } else {
     layout = VoxelLayout::load_file(s.robot);
     library = MaterialLibrary::load(s.materials.empty() ? "soft-robot" : s.materials);
@@ -330,7 +339,21 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
   r.settle_s = s.settle_s;
   r.frequency_hz = s.frequency_hz;
   r.self_collision = s.self_collision;
-  const robotics::LocomotionOptions options = locomotion_options(r);
+  // A .vxa file carries its environment: it applies unless the command line says otherwise.
+  if (environment && command.count("--frequency") == 0) r.frequency_hz = environment->actuation_frequency_hz;
+  robotics::LocomotionOptions options = locomotion_options(r);
+  if (environment) {
+    robotics::PhysicsOptions& p = options.physics;
+    p.gravity_m_per_s2 = environment->gravity_enabled ? environment->gravity_m_per_s2 : 0.0;
+    p.floor = environment->floor_enabled;
+    p.temperature_amplitude_k = environment->actuation_enabled ? environment->temperature_amplitude_k : 0.0;
+    p.time_step_safety = environment->time_step_fraction;
+    p.bond_damping_ratio = environment->bond_damping_ratio;
+    p.collision_damping_ratio = environment->collision_damping_ratio;
+    p.global_damping_ratio = environment->global_damping_ratio;
+    std::string error;
+    if (!options.IsValid(&error)) throw InputError(s.robot + ": environment: " + error);
+  }
   robotics::Recording rec;
   rec.frame_interval_s = s.frames.empty() ? 0.0 : 1.0 / s.frame_rate_hz;
   const robotics::LocomotionResult result = robotics::simulate_locomotion(layout, library, options, &rec);
@@ -403,7 +426,9 @@ Action register_robot_command(CLI::App& app) {
 Action register_simulate_command(CLI::App& app) {
   auto s = std::make_shared<SimulateSettings>();
   CLI::App* cmd = app.add_subcommand("simulate", "Simulate one soft robot: displacement, status, trajectory");
-  cmd->add_option("robot", s->robot, "Robot: a layout JSON (e.g. a run's best_robot.json) or a VoxCad .vxa")
+  cmd->add_option("robot", s->robot,
+                  "Robot: a layout JSON (e.g. a run's best_robot.json) or a VoxCad .vxa (whose palette and environment "
+                  "apply)")
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("--materials", s->materials, "Material palette (default: soft-robot, or the .vxa's own)");

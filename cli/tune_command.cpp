@@ -150,12 +150,16 @@ int run_one(const TuneSettings& settings, const TuneProblem& problem, const fs::
     const fem::ModalResult modes = model.solve(best->phenotype);
     if (modes.ok()) {
       fs::create_directories(dir / "best_modes");
-      for (const auto& old : fs::directory_iterator(dir / "best_modes")) {
-        if (old.path().extension() == ".png") fs::remove(old.path());
+      std::vector<fs::path> stale;  // pictures of an earlier best (names carry frequencies)
+      for (const auto& entry : fs::directory_iterator(dir / "best_modes")) {
+        if (entry.path().extension() == ".png") stale.push_back(entry.path());
       }
+      for (const fs::path& p : stale) fs::remove(p);
       geometry::write_mode_shape_pngs(model.mesh(), best->phenotype.materials(), setup.library, modes, dir / "best_modes");
       geometry::write_modes_vtu(model.mesh(), best->phenotype.materials(), setup.library, modes,
                                 model.clamped_node_flags(), dir / "best.vtu");
+    } else {
+      std::fprintf(stderr, "evovox: warning: the best layout's mode shapes were not written (%s)\n", modes.message.c_str());
     }
   }
   if (const std::string dot = evolution.best_genome_dot(); !dot.empty()) {
