@@ -321,8 +321,7 @@ class SurfaceBuilder {
   }
 
   // Triangulates one planar region from its outline alone (CGAL's constrained Delaunay
-  // triangulation, no added points). Returns false and emits nothing if an outline loop has no
-  // vertex left to anchor it (cannot happen for a closed polygon, which must turn somewhere).
+  // triangulation, no added points).
   bool triangulate_region(const Outline& o, const std::vector<char>& removable, TriangleSurface& surface) const {
     using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
     using Cdt = CGAL::Constrained_Delaunay_triangulation_2<Kernel>;
@@ -338,6 +337,9 @@ class SurfaceBuilder {
       constraints.push_back({start, end});
       vertex_at[o.point_of.at(start)] = start;
     }
+    // A closed outline turns at three or more points, and turning points are never removable;
+    // the other region at a removed vertex relies on this one dropping it too.
+    assert(kept_outline >= 3 && "an outline loop lost all its corners");
     if (kept_outline < 3) return false;
     Cdt cdt;
     for (const auto& [a, b] : constraints) {
