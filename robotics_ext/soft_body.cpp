@@ -379,78 +379,78 @@ double SoftBody::add_link_forces(std::size_t begin, std::size_t end) {
   const double half_l = 0.5 * voxel_size_m_;
   const double sixth_l2 = voxel_size_m_ * voxel_size_m_ / 6.0;
   for (std::size_t l = begin; l < end; ++l) {
-  const Link& link = links[l];
-  const std::uint32_t a = link.a;
-  const std::uint32_t b = link.b;
-  const Quat qa{qw[a], qx[a], qy[a], qz[a]};
-  Quat qb{qw[b], qx[b], qy[b], qz[b]};
-  if (qa.w * qb.w + qa.x * qb.x + qa.y * qb.y + qa.z * qb.z < 0.0) qb = {-qb.w, -qb.x, -qb.y, -qb.z};
-  // The frame halfway between the two orientations, normalise(qa + qb) = qa sqrt(qa^-1 qb),
-  // keeps the link symmetric in a and b, and rigid motions of the pair produce no force. In it
-  // the two ends are rotated by exactly opposite amounts: theta_a = -theta_b.
-  Quat mid{qa.w + qb.w, qa.x + qb.x, qa.y + qb.y, qa.z + qb.z};
-  const double inv_norm = 1.0 / std::sqrt(mid.w * mid.w + mid.x * mid.x + mid.y * mid.y + mid.z * mid.z);
-  mid = {mid.w * inv_norm, mid.x * inv_norm, mid.y * inv_norm, mid.z * inv_norm};
-  const Quat inv = conj(mid);
-  const Vec3 dw{px[b] - px[a], py[b] - py[a], pz[b] - pz[a]};
-  // The frame's rotation matrix, used three times below (cheaper than three quaternion rotations).
-  const double xx = mid.x * mid.x, yy = mid.y * mid.y, zz = mid.z * mid.z;
-  const double xy = mid.x * mid.y, xz = mid.x * mid.z, yz = mid.y * mid.z;
-  const double wx = mid.w * mid.x, wy = mid.w * mid.y, wz = mid.w * mid.z;
-  const double r00 = 1.0 - 2.0 * (yy + zz), r01 = 2.0 * (xy - wz), r02 = 2.0 * (xz + wy);
-  const double r10 = 2.0 * (xy + wz), r11 = 1.0 - 2.0 * (xx + zz), r12 = 2.0 * (yz - wx);
-  const double r20 = 2.0 * (xz - wy), r21 = 2.0 * (yz + wx), r22 = 1.0 - 2.0 * (xx + yy);
-  const auto to_frame = [&](const Vec3& v) {  // R^T v
-    return Vec3{r00 * v[0] + r10 * v[1] + r20 * v[2], r01 * v[0] + r11 * v[1] + r21 * v[2],
-                r02 * v[0] + r12 * v[1] + r22 * v[2]};
-  };
-  const auto from_frame = [&](const Vec3& v) {  // R v
-    return Vec3{r00 * v[0] + r01 * v[1] + r02 * v[2], r10 * v[0] + r11 * v[1] + r12 * v[2],
-                r20 * v[0] + r21 * v[1] + r22 * v[2]};
-  };
-  const Vec3 d = to_local<Axis>(to_frame(dw));
-  const Vec3 t = to_local<Axis>(rotation_vector(mul(inv, qb)));  // theta_b; theta_a = -t
-  const double rest = 0.5 * (scale[a] + scale[b]) * voxel_size_m_;
-  // |stretch - 1| = |x - rest| / rest; the division waits until the largest is known.
-  const double excess = std::abs(d[0] - rest);
-  if (excess > max_strain * rest) max_strain = excess / rest;
+    const Link& link = links[l];
+    const std::uint32_t a = link.a;
+    const std::uint32_t b = link.b;
+    const Quat qa{qw[a], qx[a], qy[a], qz[a]};
+    Quat qb{qw[b], qx[b], qy[b], qz[b]};
+    if (qa.w * qb.w + qa.x * qb.x + qa.y * qb.y + qa.z * qb.z < 0.0) qb = {-qb.w, -qb.x, -qb.y, -qb.z};
+    // The frame halfway between the two orientations, normalise(qa + qb) = qa sqrt(qa^-1 qb),
+    // keeps the link symmetric in a and b, and rigid motions of the pair produce no force. In it
+    // the two ends are rotated by exactly opposite amounts: theta_a = -theta_b.
+    Quat mid{qa.w + qb.w, qa.x + qb.x, qa.y + qb.y, qa.z + qb.z};
+    const double inv_norm = 1.0 / std::sqrt(mid.w * mid.w + mid.x * mid.x + mid.y * mid.y + mid.z * mid.z);
+    mid = {mid.w * inv_norm, mid.x * inv_norm, mid.y * inv_norm, mid.z * inv_norm};
+    const Quat inv = conj(mid);
+    const Vec3 dw{px[b] - px[a], py[b] - py[a], pz[b] - pz[a]};
+    // The frame's rotation matrix, used three times below (cheaper than three quaternion rotations).
+    const double xx = mid.x * mid.x, yy = mid.y * mid.y, zz = mid.z * mid.z;
+    const double xy = mid.x * mid.y, xz = mid.x * mid.z, yz = mid.y * mid.z;
+    const double wx = mid.w * mid.x, wy = mid.w * mid.y, wz = mid.w * mid.z;
+    const double r00 = 1.0 - 2.0 * (yy + zz), r01 = 2.0 * (xy - wz), r02 = 2.0 * (xz + wy);
+    const double r10 = 2.0 * (xy + wz), r11 = 1.0 - 2.0 * (xx + zz), r12 = 2.0 * (yz - wx);
+    const double r20 = 2.0 * (xz - wy), r21 = 2.0 * (yz + wx), r22 = 1.0 - 2.0 * (xx + yy);
+    const auto to_frame = [&](const Vec3& v) {  // R^T v
+      return Vec3{r00 * v[0] + r10 * v[1] + r20 * v[2], r01 * v[0] + r11 * v[1] + r21 * v[2],
+                  r02 * v[0] + r12 * v[1] + r22 * v[2]};
+    };
+    const auto from_frame = [&](const Vec3& v) {  // R v
+      return Vec3{r00 * v[0] + r01 * v[1] + r02 * v[2], r10 * v[0] + r11 * v[1] + r12 * v[2],
+                  r20 * v[0] + r21 * v[1] + r22 * v[2]};
+    };
+    const Vec3 d = to_local<Axis>(to_frame(dw));
+    const Vec3 t = to_local<Axis>(rotation_vector(mul(inv, qb)));  // theta_b; theta_a = -t
+    const double rest = 0.5 * (scale[a] + scale[b]) * voxel_size_m_;
+    // |stretch - 1| = |x - rest| / rest; the division waits until the largest is known.
+    const double excess = std::abs(d[0] - rest);
+    if (excess > max_strain * rest) max_strain = excess / rest;
 
-  // Euler-Bernoulli beam, node a at the origin, end rotations -t and t: the force on b and the
-  // moment on a (local frame). The coupling terms 6EI/L^2 (theta_a + theta_b) vanish.
-  // With I = L^4 / 12: 12 E I / L^3 = E L (the axial stiffness), 6 E I / L^2 = E L^2 / 2,
-  // 2 E I / L = E L^3 / 6.
-  const double coupling = link.axial * half_l;
-  const double bending = link.axial * sixth_l2;
-  const Vec3 force_b{-link.axial * (d[0] - rest), -link.axial * d[1], -link.axial * d[2]};
-  Vec3 moment_a{2.0 * link.torsion * t[0], -coupling * d[2] + bending * t[1], coupling * d[1] + bending * t[2]};
-  // b's moment from the same formulas would be (-2 G t_x, -c z - B t_y, c y - B t_z); they
-  // balance only while b sits on the axis. The remainder of M_a + M_b + d x F_b = 0 (the moment
-  // of the axial force about a deflected link) is shared equally, so the link conserves angular
-  // momentum exactly and treats a and b alike.
-  const Vec3 dxf = cross(d, force_b);
-  const double rest_y = -0.5 * (-2.0 * coupling * d[2] + dxf[1]);
-  const double rest_z = -0.5 * (2.0 * coupling * d[1] + dxf[2]);
-  moment_a[0] += -0.5 * dxf[0];
-  moment_a[1] += rest_y;
-  moment_a[2] += rest_z;
+    // Euler-Bernoulli beam, node a at the origin, end rotations -t and t: the force on b and the
+    // moment on a (local frame). The coupling terms 6EI/L^2 (theta_a + theta_b) vanish.
+    // With I = L^4 / 12: 12 E I / L^3 = E L (the axial stiffness), 6 E I / L^2 = E L^2 / 2,
+    // 2 E I / L = E L^3 / 6.
+    const double coupling = link.axial * half_l;
+    const double bending = link.axial * sixth_l2;
+    const Vec3 force_b{-link.axial * (d[0] - rest), -link.axial * d[1], -link.axial * d[2]};
+    Vec3 moment_a{2.0 * link.torsion * t[0], -coupling * d[2] + bending * t[1], coupling * d[1] + bending * t[2]};
+    // b's moment from the same formulas would be (-2 G t_x, -c z - B t_y, c y - B t_z); they
+    // balance only while b sits on the axis. The remainder of M_a + M_b + d x F_b = 0 (the moment
+    // of the axial force about a deflected link) is shared equally, so the link conserves angular
+    // momentum exactly and treats a and b alike.
+    const Vec3 dxf = cross(d, force_b);
+    const double rest_y = -0.5 * (-2.0 * coupling * d[2] + dxf[1]);
+    const double rest_z = -0.5 * (2.0 * coupling * d[1] + dxf[2]);
+    moment_a[0] += -0.5 * dxf[0];
+    moment_a[1] += rest_y;
+    moment_a[2] += rest_z;
 
-  const Vec3 fb = from_frame(to_world<Axis>(force_b));
-  const Vec3 ma = from_frame(to_world<Axis>(moment_a));
-  // M_b = -M_a - d x F_b, in world coordinates.
-  const Vec3 dxf_world = cross(dw, fb);
+    const Vec3 fb = from_frame(to_world<Axis>(force_b));
+    const Vec3 ma = from_frame(to_world<Axis>(moment_a));
+    // M_b = -M_a - d x F_b, in world coordinates.
+    const Vec3 dxf_world = cross(dw, fb);
 
-  fx[b] += fb[0];
-  fy[b] += fb[1];
-  fz[b] += fb[2];
-  fx[a] -= fb[0];
-  fy[a] -= fb[1];
-  fz[a] -= fb[2];
-  tx[a] += ma[0];
-  ty[a] += ma[1];
-  tz[a] += ma[2];
-  tx[b] -= ma[0] + dxf_world[0];
-  ty[b] -= ma[1] + dxf_world[1];
-  tz[b] -= ma[2] + dxf_world[2];
+    fx[b] += fb[0];
+    fy[b] += fb[1];
+    fz[b] += fb[2];
+    fx[a] -= fb[0];
+    fy[a] -= fb[1];
+    fz[a] -= fb[2];
+    tx[a] += ma[0];
+    ty[a] += ma[1];
+    tz[a] += ma[2];
+    tx[b] -= ma[0] + dxf_world[0];
+    ty[b] -= ma[1] + dxf_world[1];
+    tz[b] -= ma[2] + dxf_world[2];
   }
   return max_strain;
 }
