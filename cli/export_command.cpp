@@ -13,6 +13,7 @@
 
 #include "clamp_spec.h"
 #include "commands.h"
+#include "run_inputs.h"
 #include "evovox/fem/modal_model.h"
 #include "evovox/geometry/layout_export.h"
 #include "evovox/geometry/mesh_io.h"
@@ -72,17 +73,10 @@ bool report_check(const std::string& what, const geometry::TriangleSurface& surf
 }
 
 int run_export(const ExportSettings& s, const CLI::App& command) {
-  VoxelLayout layout;
-  MaterialLibrary library;
-  if (fs::path(s.layout_file).extension() == ".vxa" || fs::path(s.layout_file).extension() == ".vxc") {
-    // A VoxCad file brings its own palette; --materials, when given, replaces it.
-    VxaDocument doc = load_vxa_file(s.layout_file);
-    layout = std::move(doc.layout);
-    library = command.count("--materials") > 0 ? MaterialLibrary::load(s.materials) : std::move(doc.library);
-  } else {
-    layout = VoxelLayout::load_file(s.layout_file);
-    library = MaterialLibrary::load(s.materials);
-  }
+  // A VoxCad file brings its own palette; --materials, when given, replaces it.
+  const LoadedLayout loaded = load_layout_or_vxa(s.layout_file, s.materials, command.count("--materials") > 0);
+  const VoxelLayout& layout = loaded.layout;
+  const MaterialLibrary& library = loaded.library;
   if (layout.max_material_index() > library.size()) {
     throw InputError(s.layout_file + ": material index " + std::to_string(layout.max_material_index()) +
                      " is outside the library '" + library.name() + "' (allowed 1.." + std::to_string(library.size()) + ")");

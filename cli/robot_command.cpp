@@ -15,6 +15,7 @@
 
 #include "commands.h"
 #include "progress.h"
+#include "run_inputs.h"
 #include "evovox/cppn/inputs.h"
 #include "evovox/geometry/picture.h"
 #include "evovox/materials/atomic_file.h"
@@ -215,16 +216,7 @@ int run_robot(RobotSettings settings, const CLI::App& command) {
                                                     task, settings.threads, static_cast<std::uint64_t>(settings.seed));
   }
   optimize::Evolution& evolution = *run;
-  if (resume && fs::exists(checkpoint_path)) {
-    json doc;
-    try {
-      doc = json::parse(read_text_file(checkpoint_path));
-    } catch (const json::parse_error& e) {
-      throw InputError(checkpoint_path.string() + ": corrupt checkpoint (malformed JSON: " + e.what() + ")");
-    }
-    evolution.restore(doc, checkpoint_path.string());
-    if (!settings.quiet) std::fprintf(stderr, "resuming %s at generation %d\n", dir.c_str(), evolution.generation());
-  }
+  if (resume) restore_checkpoint(evolution, checkpoint_path, settings.quiet);
   const auto start = std::chrono::steady_clock::now();
   const auto save = [&]() {
     write_file_atomically(checkpoint_path, evolution.checkpoint().dump() + "\n");
@@ -321,19 +313,11 @@ struct SimulateSettings {
 };
 
 int run_simulate(const SimulateSettings& s, const CLI::App& command) {
-  VoxelLayout layout;
-  MaterialLibrary library;
-  std::optional<VxaEnvironment> environment;
-  const std::string ext = fs::path(s.robot).extension().string();
-  if (ext == ".vxa" || ext == ".vxc") {
-    VxaDocument doc = load_vxa_file(s.robot);
-    layout = std::move(doc.layout);
-    library = command.count("--materials") > 0 ? MaterialLibrary::load(s.materials) : std::move(doc.library);
-    if (ext == ".vxa") environment = doc.environment;
-  } else {
-    layout = VoxelLayout::load_file(s.robot);
-    library = MaterialLibrary::load(s.materials.empty() ? "soft-robot" : s.materials);
-  }
+  LoadedLayout loaded = load_layout_or_vxa(s.robot, s.materials.empty() ? "soft-robot" : s.materials,
+                                           command.count("--materials") > 0);
+  const VoxelLayout& layout = loaded.layout;
+  const MaterialLibrary& library = loaded.library;
+  const std::optional<VxaEnvironment>& environment = loaded.environment;
   RobotSettings r;
   r.cycles = s.cycles;
   r.settle_s = s.settle_s;

@@ -27,6 +27,7 @@
 #include "evovox/optimize/direct_evolution.h"
 #include "evovox/optimize/resonance_task.h"
 #include "progress.h"
+#include "run_inputs.h"
 #include "tune_setup.h"
 
 namespace evovox::cli {
@@ -102,17 +103,7 @@ int run_one(const TuneSettings& settings, const TuneProblem& problem, const fs::
                                                     static_cast<std::uint64_t>(settings.seed));
   }
   optimize::Evolution& evolution = *run;
-  if (resume && fs::exists(checkpoint_path)) {
-    const std::string text = read_text_file(checkpoint_path);
-    json doc;
-    try {
-      doc = json::parse(text);
-    } catch (const json::parse_error& e) {
-      throw InputError(checkpoint_path.string() + ": corrupt checkpoint (malformed JSON: " + e.what() + ")");
-    }
-    evolution.restore(doc, checkpoint_path.string());
-    if (!settings.quiet) std::fprintf(stderr, "resuming %s at generation %d\n", dir.c_str(), evolution.generation());
-  }
+  if (resume) restore_checkpoint(evolution, checkpoint_path, settings.quiet);
   const int modes = settings.modes;
   const auto start = std::chrono::steady_clock::now();
   Progress progress(settings.generations, settings.quiet);

@@ -1,0 +1,41 @@
+#include "run_inputs.h"
+
+#include <cstdio>
+
+#include <nlohmann/json.hpp>
+
+#include "evovox/materials/atomic_file.h"
+#include "evovox/materials/input_error.h"
+
+namespace evovox::cli {
+
+void restore_checkpoint(optimize::Evolution& evolution, const std::filesystem::path& checkpoint, bool quiet) {
+  if (!std::filesystem::exists(checkpoint)) return;
+  nlohmann::json doc;
+  try {
+    doc = nlohmann::json::parse(read_text_file(checkpoint));
+  } catch (const nlohmann::json::parse_error& e) {
+    throw InputError(checkpoint.string() + ": corrupt checkpoint (malformed JSON: " + e.what() + ")");
+  }
+  evolution.restore(doc, checkpoint.string());
+  if (!quiet) {
+    std::fprintf(stderr, "resuming %s at generation %d\n", checkpoint.parent_path().c_str(), evolution.generation());
+  }
+}
+
+LoadedLayout load_layout_or_vxa(const std::string& path, const std::string& materials, bool override_materials) {
+  LoadedLayout loaded;
+  const std::string ext = std::filesystem::path(path).extension().string();
+  if (ext == ".vxa" || ext == ".vxc") {
+    VxaDocument doc = load_vxa_file(path);
+    loaded.layout = std::move(doc.layout);
+    loaded.library = override_materials ? MaterialLibrary::load(materials) : std::move(doc.library);
+    if (ext == ".vxa") loaded.environment = doc.environment;
+  } else {
+    loaded.layout = VoxelLayout::load_file(path);
+    loaded.library = MaterialLibrary::load(materials);
+  }
+  return loaded;
+}
+
+}  // namespace evovox::cli
