@@ -378,6 +378,18 @@ TEST(CliRobot, EvolvesSimulatesAndRoundTripsThroughVoxCad) {
   EXPECT_DOUBLE_EQ(a["displacement_voxels"].get<double>(), b["displacement_voxels"].get<double>());
   EXPECT_DOUBLE_EQ(a["displacement_voxels"].get<double>(), summary["best_displacement_voxels"].get<double>());
   EXPECT_NE(file_text(dir / "traj.csv").find("time_s,com_x_m"), std::string::npos);
+  // The .vxa's environment applies: half the actuation frequency, twice the actuated time.
+  {
+    std::string vxa = file_text(dir / "run" / "best_robot.vxa");
+    const std::size_t at = vxa.find("<TempPeriod>");
+    ASSERT_NE(at, std::string::npos);
+    vxa.replace(at, vxa.find("</TempPeriod>") - at, "<TempPeriod>0.5");
+    std::ofstream(dir / "slow.vxa") << vxa;
+  }
+  const CliRun slow = run("simulate " + (dir / "slow.vxa").string() + " --cycles 3 --settle 0.2 --json");
+  ASSERT_EQ(slow.exit_code, 0) << slow.output;
+  EXPECT_NEAR(nlohmann::json::parse(slow.output)["simulated_time_s"].get<double>(), 0.2 + 3 * 0.5, 1e-3);
+  EXPECT_NEAR(a["simulated_time_s"].get<double>(), 0.2 + 3 * 0.25, 1e-3);
   EXPECT_NE(file_text(dir / "frames.csv").find("frame,time_s,voxel"), std::string::npos);
 
   // Interrupted after 2 generations and resumed to 3: the same result as straight through.
