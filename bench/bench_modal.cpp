@@ -13,6 +13,7 @@
 
 #include "evovox/fem/element_matrices.h"
 #include "evovox/fem/modal_model.h"
+#include "evovox/fem/symmetric_block_product.h"
 #include "evovox/materials/material_library.h"
 
 namespace {
@@ -28,9 +29,9 @@ VoxelLayout random_two_material_layout(GridSize size, std::uint32_t seed) {
 }
 
 // A fresh random layout every iteration: no warm start.
-void reevaluate(benchmark::State& state, GridSize size, fem::SparseCholesky::Options::Method method) {
+void reevaluate(benchmark::State& state, GridSize size, fem::SparseCholesky::Options::Method method,
+                fem::ModalOptions options = {}) {
   const MaterialLibrary library = MaterialLibrary::builtin("paper-two");
-  fem::ModalOptions options;
   options.factorization = method;
   fem::ModalModel model(VoxelLayout(size, 1e-3, MaterialIndex{1}), library, {}, {}, options);
   std::vector<VoxelLayout> layouts;
@@ -52,6 +53,42 @@ void BM_Beam40x10_Q8(benchmark::State& state) {
   reevaluate(state, {40, 10, 1}, fem::SparseCholesky::Options::Method::kAuto);
 }
 BENCHMARK(BM_Beam40x10_Q8)->Unit(benchmark::kMillisecond);
+
+// The optimizers' setting: frequencies only, looser Lanczos and residual tolerances.
+void BM_Beam40x10_Q8_FrequenciesOnly(benchmark::State& state) {
+  reevaluate(state, {40, 10, 1}, fem::SparseCholesky::Options::Method::kAuto, fem::ModalOptions::FrequenciesOnly());
+}
+BENCHMARK(BM_Beam40x10_Q8_FrequenciesOnly)->Unit(benchmark::kMillisecond);
+
+// K X and M X for the 11-vector residual block of the 40x10 beam: evovox's one-pass block
+// kernel (state.range(0) = 1) against Eigen's selfadjointView product (0).
+void BM_SymmetricBlockProduct(benchmark::State& state) {
+  const MaterialLibrary library = MaterialLibrary::builtin("paper-two");
+  const GridSize size{40, 10, 1};
+  fem::ModalModel model(VoxelLayout(size, 1e-3, MaterialIndex{1}), library);
+  const fem::ModalModel::Matrices matrices = model.assemble(random_two_material_layout(size, 3).materials());
+  const Eigen::SparseMatrix<double>& K = matrices.stiffness;
+  const Eigen::SparseMatrix<double>& M = matrices.mass;
+  const Eigen::MatrixXd X = Eigen::MatrixXd::Random(K.rows(), 11);
+  const bool own_kernel = state.range(0) == 1;
+  Eigen::MatrixXd KX, MX;
+  fem::RowMajorBlock x, y;
+  for (auto _ : state) {
+    if (own_kernel) {
+      x = X;
+      fem::symmetric_block_product(static_cast<int>(K.rows()), K.outerIndexPtr(), K.innerIndexPtr(), K.valuePtr(), x, y);
+      KX = y;
+      fem::symmetric_block_product(static_cast<int>(M.rows()), M.outerIndexPtr(), M.innerIndexPtr(), M.valuePtr(), x, y);
+      MX = y;
+    } else {
+      KX.noalias() = K.selfadjointView<Eigen::Upper>() * X;
+      MX.noalias() = M.selfadjointView<Eigen::Upper>() * X;
+    }
+    benchmark::DoNotOptimize(KX.data());
+    benchmark::DoNotOptimize(MX.data());
+  }
+}
+BENCHMARK(BM_SymmetricBlockProduct)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 void BM_Beam40x10_Q8_Simplicial(benchmark::State& state) {
   reevaluate(state, {40, 10, 1}, fem::SparseCholesky::Options::Method::kSimplicial);

@@ -137,7 +137,11 @@ int run_one(const TuneSettings& settings, const TuneProblem& problem, const fs::
   geometry::write_layout_png(best->phenotype, setup.library, dir / "best.png");
   // The best layout's mode shapes, for the engineer's eye: pictures and a ParaView file.
   {
-    fem::ModalModel model(setup.envelope, setup.library, setup.mesh, setup.conditions, setup.modal);
+    // Exported shapes get the default (tight) tolerances, not the fitness's looser ones.
+    fem::ModalOptions shape_options = setup.modal;
+    shape_options.lanczos_tolerance = fem::ModalOptions{}.lanczos_tolerance;
+    shape_options.residual_tolerance = fem::ModalOptions{}.residual_tolerance;
+    fem::ModalModel model(setup.envelope, setup.library, setup.mesh, setup.conditions, shape_options);
     const fem::ModalResult modes = model.solve(best->phenotype);
     if (modes.ok()) {
       fs::create_directories(dir / "best_modes");

@@ -8,7 +8,8 @@ add_library(evovox_fem
   mac.cpp
   mesh.cpp
   modal_model.cpp
-  sparse_cholesky.cpp)
+  sparse_cholesky.cpp
+  symmetric_block_product.cpp)
 add_library(evovox::fem ALIAS evovox_fem)
 target_include_directories(evovox_fem PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(evovox_fem

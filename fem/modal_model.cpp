@@ -12,6 +12,7 @@
 
 #include "evovox/fem/element_matrices.h"
 #include "evovox/materials/input_error.h"
+#include "evovox/fem/symmetric_block_product.h"
 
 namespace evovox::fem {
 
@@ -33,6 +34,13 @@ bool ModalOptions::IsValid(std::string* error) const {
   if (!(rigid_body_fraction > 0.0 && rigid_body_fraction < 1e-3)) return fail("rigid_body_fraction must lie in (0, 1e-3)");
   if (verify_with_sturm_count && guard_modes < 1) return fail("verify_with_sturm_count needs guard_modes >= 1");
   return true;
+}
+
+ModalOptions ModalOptions::FrequenciesOnly() {
+  ModalOptions options;
+  options.lanczos_tolerance = 1e-5;
+  options.residual_tolerance = 1e-5;
+  return options;
 }
 
 std::string_view to_string(ModalStatus status) {
@@ -109,8 +117,18 @@ struct ModalModel::Impl {
   std::vector<std::vector<double>> element_stiffness;
   std::vector<std::vector<double>> element_mass;
 
+  // The consistent mass matrix couples only equal displacement components, so it has about
+  // half the entries of K's pattern: it gets a pattern of its own (upper-triangular CSC), which
+  // halves the memory traffic of the M products in every Lanczos step.
+  std::vector<int> mass_column_starts;
+  std::vector<int> mass_row_indices;
+  int mass_nonzeros = 0;
+  std::vector<int> mass_packed_entries;  // packed element entries that are non-zero in M
+  std::vector<int> mass_slots;           // per element and mass entry; dummy slot mass_nonzeros
+  std::vector<int> mass_in_stiffness;    // slot of each M entry in K's pattern
+
   std::vector<double> stiffness_values;  // nonzeros + 1
-  std::vector<double> mass_values;       // nonzeros + 1
+  std::vector<double> mass_values;       // mass_nonzeros + 1
   std::vector<double> shifted_values;    // K - sigma M
   std::unique_ptr<SparseCholesky> factor;
   std::unique_ptr<SparseCholesky> sturm_factor;
@@ -120,10 +138,19 @@ struct ModalModel::Impl {
     return SparseMap(free_dofs, free_dofs, nonzeros, column_starts.data(), row_indices.data(), stiffness_values.data());
   }
   SparseMap mass_map() const {
-    return SparseMap(free_dofs, free_dofs, nonzeros, column_starts.data(), row_indices.data(), mass_values.data());
+    return SparseMap(free_dofs, free_dofs, mass_nonzeros, mass_column_starts.data(), mass_row_indices.data(),
+                     mass_values.data());
+  }
+  // values = K - shift M on K's pattern.
+  void shifted_stiffness(double shift, double* values) const {
+    std::copy(stiffness_values.begin(), stiffness_values.begin() + nonzeros, values);
+    for (int s = 0; s < mass_nonzeros; ++s) {
+      values[mass_in_stiffness[static_cast<std::size_t>(s)]] -= shift * mass_values[static_cast<std::size_t>(s)];
+    }
   }
 
   void build_pattern();
+  void build_mass_pattern();
   bool scatter(std::span<const MaterialIndex> voxel_materials, std::string* error);
 };
 
@@ -183,6 +210,50 @@ void ModalModel::Impl::build_pattern() {
   }
 }
 
+void ModalModel::Impl::build_mass_pattern() {
+  // Which packed element entries can be non-zero in M, over every material of the library.
+  mass_packed_entries.clear();
+  for (int k = 0; k < packed_entries; ++k) {
+    const bool nonzero = std::any_of(element_mass.begin(), element_mass.end(),
+                                     [k](const std::vector<double>& me) { return me[static_cast<std::size_t>(k)] != 0.0; });
+    if (nonzero) mass_packed_entries.push_back(k);
+  }
+  // Keep the K slots those entries reach, in K's (sorted) order.
+  std::vector<char> used(static_cast<std::size_t>(nonzeros) + 1, 0);
+  const std::size_t per_element = mass_packed_entries.size();
+  for (std::size_t e = 0; e < mesh.element_count(); ++e) {
+    const int* element_slots = slots.data() + e * static_cast<std::size_t>(packed_entries);
+    for (int k : mass_packed_entries) used[static_cast<std::size_t>(element_slots[k])] = 1;
+  }
+  used[static_cast<std::size_t>(nonzeros)] = 0;  // the dummy slot of clamped entries
+  // Diagonal entries are always kept, so the last row of every column stays its diagonal.
+  std::vector<int> compact_of(static_cast<std::size_t>(nonzeros) + 1, -1);
+  mass_column_starts.assign(static_cast<std::size_t>(free_dofs) + 1, 0);
+  mass_row_indices.clear();
+  mass_in_stiffness.clear();
+  for (int j = 0; j < free_dofs; ++j) {
+    for (int p = column_starts[static_cast<std::size_t>(j)]; p < column_starts[static_cast<std::size_t>(j) + 1]; ++p) {
+      const bool diagonal = row_indices[static_cast<std::size_t>(p)] == j;
+      if (!used[static_cast<std::size_t>(p)] && !diagonal) continue;
+      compact_of[static_cast<std::size_t>(p)] = static_cast<int>(mass_row_indices.size());
+      mass_row_indices.push_back(row_indices[static_cast<std::size_t>(p)]);
+      mass_in_stiffness.push_back(p);
+    }
+    mass_column_starts[static_cast<std::size_t>(j) + 1] = static_cast<int>(mass_row_indices.size());
+  }
+  mass_nonzeros = static_cast<int>(mass_row_indices.size());
+  compact_of[static_cast<std::size_t>(nonzeros)] = mass_nonzeros;
+  mass_slots.assign(mesh.element_count() * per_element, mass_nonzeros);
+  for (std::size_t e = 0; e < mesh.element_count(); ++e) {
+    const int* element_slots = slots.data() + e * static_cast<std::size_t>(packed_entries);
+    for (std::size_t k = 0; k < per_element; ++k) {
+      const int compact = compact_of[static_cast<std::size_t>(element_slots[mass_packed_entries[k]])];
+      assert(compact >= 0);
+      mass_slots[e * per_element + k] = compact;
+    }
+  }
+}
+
 bool ModalModel::Impl::scatter(std::span<const MaterialIndex> voxel_materials, std::string* error) {
   const std::size_t materials = library.size();
   if (voxel_materials.size() != mesh.voxel_grid.count()) {
@@ -204,15 +275,15 @@ bool ModalModel::Impl::scatter(std::span<const MaterialIndex> voxel_materials, s
   double* k_values = stiffness_values.data();
   double* m_values = mass_values.data();
   const int entries = packed_entries;
+  const std::size_t mass_entries = mass_packed_entries.size();
   for (std::size_t e = 0; e < mesh.element_count(); ++e) {
     const std::size_t m = element_materials[e] - 1u;
     const double* ke = element_stiffness[m].data();
     const double* me = element_mass[m].data();
     const int* s = slots.data() + e * static_cast<std::size_t>(entries);
-    for (int k = 0; k < entries; ++k) {
-      k_values[s[k]] += ke[k];
-      m_values[s[k]] += me[k];
-    }
+    for (int k = 0; k < entries; ++k) k_values[s[k]] += ke[k];
+    const int* ms = mass_slots.data() + e * mass_entries;
+    for (std::size_t k = 0; k < mass_entries; ++k) m_values[ms[k]] += me[mass_packed_entries[k]];
   }
   return true;
 }
@@ -268,8 +339,9 @@ ModalModel::ModalModel(const VoxelLayout& envelope, const MaterialLibrary& libra
     }
     m.build_pattern();
   }
+  m.build_mass_pattern();
   m.stiffness_values.assign(static_cast<std::size_t>(m.nonzeros) + 1, 0.0);
-  m.mass_values.assign(static_cast<std::size_t>(m.nonzeros) + 1, 0.0);
+  m.mass_values.assign(static_cast<std::size_t>(m.mass_nonzeros) + 1, 0.0);
   m.shifted_values.assign(static_cast<std::size_t>(m.nonzeros), 0.0);
   m.element_materials.assign(m.mesh.element_count(), kEmptyVoxel);
   const CscPattern pattern{m.free_dofs, m.column_starts.data(), m.row_indices.data()};
@@ -330,18 +402,17 @@ ModalResult ModalModel::solve(std::span<const MaterialIndex> voxel_materials, co
   // the rigid-body threshold independently of units and materials.
   double spectrum_scale = 0.0;
   for (int j = 0; j < n; ++j) {
-    const int diag = m.column_starts[static_cast<std::size_t>(j) + 1] - 1;  // last row of a column is j
-    spectrum_scale = std::max(spectrum_scale, m.stiffness_values[static_cast<std::size_t>(diag)] /
-                                                  m.mass_values[static_cast<std::size_t>(diag)]);
+    // The last row of a column is its diagonal, in both patterns.
+    const int k_diag = m.column_starts[static_cast<std::size_t>(j) + 1] - 1;
+    const int m_diag = m.mass_column_starts[static_cast<std::size_t>(j) + 1] - 1;
+    spectrum_scale = std::max(spectrum_scale, m.stiffness_values[static_cast<std::size_t>(k_diag)] /
+                                                  m.mass_values[static_cast<std::size_t>(m_diag)]);
   }
   const double rigid_threshold = o.rigid_body_fraction * spectrum_scale;
   // A shift slightly below zero keeps K - sigma M positive definite even when K is singular
   // (free structures, floating pieces) without hurting convergence for clamped ones.
   const double sigma = -rigid_threshold;
-  for (int i = 0; i < m.nonzeros; ++i) {
-    m.shifted_values[static_cast<std::size_t>(i)] =
-        m.stiffness_values[static_cast<std::size_t>(i)] - sigma * m.mass_values[static_cast<std::size_t>(i)];
-  }
+  m.shifted_stiffness(sigma, m.shifted_values.data());
   if (m.factor->factorize(m.shifted_values.data()) != FactorizationStatus::kSuccess) {
     result.status = ModalStatus::kFactorizationFailed;
     result.message = "K - sigma M is not positive definite or could not be factorized";
@@ -420,13 +491,23 @@ ModalResult ModalModel::solve(std::span<const MaterialIndex> voxel_materials, co
 
   // True residuals; refine with Rayleigh-Ritz on (K - sigma M)^{-1} M X until they pass.
   const double k_norm = one_norm(m.column_starts, m.row_indices, m.stiffness_values, n);
-  const double m_norm = one_norm(m.column_starts, m.row_indices, m.mass_values, n);
+  const double m_norm = one_norm(m.mass_column_starts, m.mass_row_indices, m.mass_values, n);
   Eigen::MatrixXd KX, MX;
   std::vector<double> residuals(static_cast<std::size_t>(wanted));
   std::vector<double> backward(static_cast<std::size_t>(wanted));
+  RowMajorBlock block_in, block_out;
+  // KX = K X and MX = M X, both through the one-pass block kernel.
+  auto multiply_both = [&](const Eigen::MatrixXd& vectors, Eigen::MatrixXd& k_product, Eigen::MatrixXd& m_product) {
+    block_in = vectors;
+    symmetric_block_product(n, m.column_starts.data(), m.row_indices.data(), m.stiffness_values.data(), block_in,
+                            block_out);
+    k_product = block_out;
+    symmetric_block_product(n, m.mass_column_starts.data(), m.mass_row_indices.data(), m.mass_values.data(), block_in,
+                            block_out);
+    m_product = block_out;
+  };
   auto compute_residuals = [&]() {
-    KX.noalias() = K.selfadjointView<Eigen::Upper>() * X;
-    MX.noalias() = M.selfadjointView<Eigen::Upper>() * X;
+    multiply_both(X, KX, MX);
     bool all_pass = true;
     for (int i = 0; i < wanted; ++i) {
       const double scale = std::abs(lambda[i]) < rigid_threshold ? spectrum_scale : std::abs(lambda[i]);
@@ -446,8 +527,10 @@ ModalResult ModalModel::solve(std::span<const MaterialIndex> voxel_materials, co
       m.factor->solve(MX.col(c).data(), Z.col(c).data());
       ++result.operator_applications;
     }
-    const Eigen::MatrixXd reduced_k = Z.transpose() * (K.selfadjointView<Eigen::Upper>() * Z);
-    const Eigen::MatrixXd reduced_m = Z.transpose() * (M.selfadjointView<Eigen::Upper>() * Z);
+    Eigen::MatrixXd KZ, MZ;
+    multiply_both(Z, KZ, MZ);
+    const Eigen::MatrixXd reduced_k = Z.transpose() * KZ;
+    const Eigen::MatrixXd reduced_m = Z.transpose() * MZ;
     Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> small(reduced_k, reduced_m);
     if (small.info() != Eigen::Success) break;
     lambda = small.eigenvalues();
@@ -465,10 +548,7 @@ ModalResult ModalModel::solve(std::span<const MaterialIndex> voxel_materials, co
                                                                      SparseCholesky::Options::Method::kSimplicial, true});
     }
     std::vector<double> values(static_cast<std::size_t>(m.nonzeros));
-    for (int i = 0; i < m.nonzeros; ++i) {
-      values[static_cast<std::size_t>(i)] =
-          m.stiffness_values[static_cast<std::size_t>(i)] - check_shift * m.mass_values[static_cast<std::size_t>(i)];
-    }
+    m.shifted_stiffness(check_shift, values.data());
     if (m.sturm_factor->factorize(values.data()) != FactorizationStatus::kFailure) {
       result.sturm_count = m.sturm_factor->negative_pivots();
     }

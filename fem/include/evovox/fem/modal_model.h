@@ -72,6 +72,14 @@ struct ModalOptions {
   SparseCholesky::Options::Method factorization = SparseCholesky::Options::Method::kAuto;
 
   bool IsValid(std::string* error) const;
+
+  // The settings for callers that use only the frequencies, such as the optimizers' fitness:
+  // Lanczos and residual tolerances of 1e-5 instead of 1e-9 and 1e-8. An eigenvalue's error is
+  // of the order of its squared residual, so the frequencies stay within about 1e-10 of the
+  // default solve (measured: at most 4.4e-12 relative on 32 random 40x10 layouts), while the
+  // iteration needs about 6 fewer solves (docs/performance.md). Mode shapes are then accurate to
+  // about 1e-4 only: use the defaults for shapes that are exported or compared.
+  static ModalOptions FrequenciesOnly();
 };
 
 enum class ModalStatus {

@@ -36,7 +36,9 @@ struct ResonanceSetup {
   MaterialLibrary library;
   fem::MeshOptions mesh;
   fem::BoundaryConditions conditions;
-  fem::ModalOptions modal;  // modal.mode_count = number of targets
+  // modal.mode_count = number of targets. The fitness needs frequencies only, hence the looser
+  // (and faster) tolerances of FrequenciesOnly().
+  fem::ModalOptions modal = fem::ModalOptions::FrequenciesOnly();
   std::vector<double> targets_hz;
   ErrorWeighting weighting = ErrorWeighting::kLinear;
 };
