@@ -39,7 +39,7 @@ bool ModalOptions::IsValid(std::string* error) const {
 ModalOptions ModalOptions::FrequenciesOnly() {
   ModalOptions options;
   options.lanczos_tolerance = 1e-5;
-  options.residual_tolerance = 1e-5;
+  options.residual_tolerance = 1e-4;
   return options;
 }
 

@@ -74,11 +74,12 @@ struct ModalOptions {
   bool IsValid(std::string* error) const;
 
   // The settings for callers that use only the frequencies, such as the optimizers' fitness:
-  // Lanczos and residual tolerances of 1e-5 instead of 1e-9 and 1e-8. An eigenvalue's error is
-  // of the order of its squared residual, so the frequencies stay within about 1e-10 of the
-  // default solve (measured: at most 4.4e-12 relative on 32 random 40x10 layouts), while the
-  // iteration needs about 6 fewer solves (docs/performance.md). Mode shapes are then accurate to
-  // about 1e-4 only: use the defaults for shapes that are exported or compared.
+  // a Lanczos tolerance of 1e-5 and a relative residual of 1e-4 instead of 1e-9 and 1e-8. An
+  // eigenvalue's error is of the order of its squared residual times lambda over the gap to
+  // its neighbour, so the frequencies stay within about 1e-8 of the default solve (measured: at
+  // most 4e-10 relative on 32 evolved 40x10 layouts), while the iteration needs about 4-6 fewer
+  // solves and no refinement step (docs/performance.md). Mode shapes are then accurate to about
+  // 1e-3 only: use the defaults for shapes that are exported or compared.
   static ModalOptions FrequenciesOnly();
 };
 
