@@ -9,6 +9,7 @@
 
 #include "evovox/fem/mac.h"
 #include "evovox/fem/modal_model.h"
+#include "evovox/fem/symmetric_block_product.h"
 #include "evovox/materials/input_error.h"
 
 namespace evovox::fem {
@@ -287,6 +288,60 @@ TEST(ModalModel, OneModelPerThreadGivesIdenticalResults) {
   }
   for (auto& th : threads) th.join();
   for (std::size_t i = 0; i < layouts.size(); ++i) EXPECT_EQ(parallel[i], serial[i]);
+}
+
+// The optimizers' looser tolerances move the frequencies far less than any fitness can see, on
+// noise-like and on smooth, banded (evolved-looking) layouts alike.
+TEST(ModalModel, FrequenciesOnlyAgreesWithTheDefaultSolve) {
+  const MaterialLibrary library = MaterialLibrary::builtin("paper-two");
+  const GridSize size{40, 10, 1};
+  const VoxelLayout envelope(size, 1e-3, MaterialIndex{1});
+  ModalModel tight(envelope, library);
+  ModalModel loose(envelope, library, {}, {}, ModalOptions::FrequenciesOnly());
+  std::vector<VoxelLayout> layouts;
+  for (std::uint32_t seed = 0; seed < 4; ++seed) layouts.push_back(random_layout(size, seed));
+  for (int bands = 1; bands <= 4; ++bands) {
+    VoxelLayout banded = envelope;
+    for (int x = 0; x < 40; ++x)
+      for (int y = 0; y < 10; ++y) {
+        const bool stiff = std::sin(bands * std::numbers::pi * (x + 0.5) / 40.0) * std::cos(0.3 * bands * y) > 0.0;
+        banded.set(x, y, 0, stiff ? 2 : 1);
+      }
+    layouts.push_back(banded);
+  }
+  int fewer_solves = 0;
+  for (const VoxelLayout& layout : layouts) {
+    const ModalResult a = solve_ok(tight, layout);
+    const ModalResult b = solve_ok(loose, layout);
+    ASSERT_EQ(a.frequencies_hz.size(), b.frequencies_hz.size());
+    for (std::size_t i = 0; i < a.frequencies_hz.size(); ++i) {
+      EXPECT_NEAR(b.frequencies_hz[i], a.frequencies_hz[i], 1e-8 * a.frequencies_hz[i]) << "mode " << i + 1;
+    }
+    for (double r : b.relative_residuals) EXPECT_LE(r, ModalOptions::FrequenciesOnly().residual_tolerance);
+    if (b.operator_applications < a.operator_applications) ++fewer_solves;
+  }
+  EXPECT_GE(fewer_solves, 6);  // the point of the looser setting
+}
+
+// The block kernel behind the residual check against Eigen's symmetric product, for block
+// widths on both sides of every fixed-width kernel and the wide fallback.
+TEST(SymmetricBlockProduct, EqualsEigensSelfAdjointProduct) {
+  const MaterialLibrary library = MaterialLibrary::builtin("paper-two");
+  const GridSize size{9, 4, 1};
+  ModalModel model(VoxelLayout(size, 1e-3, MaterialIndex{1}), library);
+  const auto matrices = model.assemble(random_layout(size, 5).materials());
+  for (const Eigen::SparseMatrix<double>* a : {&matrices.stiffness, &matrices.mass}) {
+    const int n = static_cast<int>(a->rows());
+    for (int columns : {1, 3, 4, 5, 11, 12, 16, 17, 23}) {
+      const Eigen::MatrixXd x = Eigen::MatrixXd::Random(n, columns);
+      const Eigen::MatrixXd expected = a->selfadjointView<Eigen::Upper>() * x;
+      RowMajorBlock y;
+      symmetric_block_product(n, a->outerIndexPtr(), a->innerIndexPtr(), a->valuePtr(), RowMajorBlock(x), y);
+      ASSERT_EQ(y.rows(), n);
+      ASSERT_EQ(y.cols(), columns);
+      EXPECT_LE((Eigen::MatrixXd(y) - expected).norm(), 1e-13 * expected.norm()) << columns << " columns";
+    }
+  }
 }
 
 TEST(ModalModel, InvalidOptionsAreRefused) {
