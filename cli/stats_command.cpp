@@ -40,7 +40,11 @@ struct Treatment {
   std::vector<Run> runs;
 };
 
-Run load_run(const fs::path& dir) {
+// Which layout of a tuning run is compared: the best ever evaluated, or the best of the last
+// generation (the seed's "resulting structure" at the end of a run, 7.3.5).
+enum class Measured { kBestEver, kFinalGeneration };
+
+Run load_run(const fs::path& dir, Measured measured) {
   Run run;
   run.dir = dir;
   const fs::path summary_path = dir / "summary.json";
@@ -50,8 +54,17 @@ Run load_run(const fs::path& dir) {
     if (summary.value("task", std::string()) == "locomotion") {
       run.locomotion = true;
       run.displacement_voxels = summary.at("best_displacement_voxels").get<double>();
-    } else {
+    } else if (measured == Measured::kBestEver) {
       for (const auto& m : summary.at("modes")) run.abs_errors.push_back(std::abs(m.at("relative_error").get<double>()));
+    } else {
+      if (!summary.contains("final_generation")) {
+        throw InputError(summary_path.string() +
+                         ": has no final_generation record (a run made before evovox recorded it); rerun it, or "
+                         "compare with --layout best-ever");
+      }
+      for (const auto& m : summary.at("final_generation").at("modes")) {
+        run.abs_errors.push_back(std::abs(m.at("relative_error").get<double>()));
+      }
     }
   } catch (const json::exception& e) {
     throw InputError(summary_path.string() + ": not a finished run's summary (" + e.what() + ")");
@@ -69,20 +82,20 @@ Run load_run(const fs::path& dir) {
   return run;
 }
 
-Treatment load_treatment(const fs::path& dir) {
+Treatment load_treatment(const fs::path& dir, Measured measured) {
   if (!fs::is_directory(dir)) throw InputError(dir.string() + ": not a directory");
   Treatment t;
   t.name = dir.filename().string();
   if (t.name.empty()) t.name = dir.parent_path().filename().string();
   if (fs::exists(dir / "summary.json")) {
-    t.runs.push_back(load_run(dir));
+    t.runs.push_back(load_run(dir, measured));
   } else {
     std::vector<fs::path> dirs;
     for (const auto& entry : fs::directory_iterator(dir)) {
       if (entry.is_directory() && fs::exists(entry.path() / "summary.json")) dirs.push_back(entry.path());
     }
     std::sort(dirs.begin(), dirs.end());
-    for (const auto& d : dirs) t.runs.push_back(load_run(d));
+    for (const auto& d : dirs) t.runs.push_back(load_run(d, measured));
   }
   if (t.runs.empty()) throw InputError(dir.string() + ": holds no finished run (no summary.json below it)");
   for (const Run& r : t.runs) {
@@ -108,9 +121,16 @@ std::string percent(double v) {
   return buffer;
 }
 
-int run_stats(const std::vector<std::string>& dirs, const std::string& out_dir, bool no_plot) {
-  const Treatment a = load_treatment(dirs[0]);
-  const Treatment b = load_treatment(dirs[1]);
+int run_stats(const std::vector<std::string>& dirs, const std::string& out_dir, bool no_plot,
+              const std::string& layout_choice) {
+  Measured measured = Measured::kBestEver;
+  if (layout_choice == "final") {
+    measured = Measured::kFinalGeneration;
+  } else if (layout_choice != "best-ever") {
+    throw InputError("--layout: '" + layout_choice + "' is not one of best-ever, final");
+  }
+  const Treatment a = load_treatment(dirs[0], measured);
+  const Treatment b = load_treatment(dirs[1], measured);
   const bool locomotion = a.runs.front().locomotion;
   if (b.runs.front().locomotion != locomotion) throw InputError("one treatment holds robot runs, the other tuning runs");
   const std::size_t modes = a.runs.front().abs_errors.size();
@@ -164,8 +184,9 @@ int run_stats(const std::vector<std::string>& dirs, const std::string& out_dir, 
         << test.u << "," << test.p_less << "," << test.p_two_sided << "," << (test.exact ? "yes" : "no") << "\n";
   }
   if (!locomotion) md << "\n" << a.name << ": " << a.runs.size() << " runs; " << b.name << ": " << b.runs.size()
-     << " runs. Errors are |f - target| / target of each run's best layout; CIs are percentile bootstraps of the "
-        "median (10 000 resamples); p-values from the Mann-Whitney U test.\n";
+     << " runs. Errors are |f - target| / target of each run's "
+     << (measured == Measured::kBestEver ? "best layout ever evaluated" : "best layout of its last generation")
+     << "; CIs are percentile bootstraps of the median (10 000 resamples); p-values from the Mann-Whitney U test.\n";
   write_file_atomically(fs::path(out_dir) / "stats.md", md.str());
   write_file_atomically(fs::path(out_dir) / "stats.csv", csv.str());
   std::cout << md.str();
@@ -222,7 +243,13 @@ Action register_stats_command(CLI::App& app) {
       ->check(CLI::ExistingDirectory);
   cmd->add_option("--out", *out, "Directory for stats.md, stats.csv, fitness.png")->capture_default_str();
   cmd->add_flag("--no-plot", *no_plot, "Write the tables and the plot script, do not run gnuplot");
-  return [dirs, out, no_plot]() { return run_stats(*dirs, *out, *no_plot); };
+  auto layout = std::make_shared<std::string>("best-ever");
+  cmd->add_option("--layout", *layout,
+                  "Tuning runs: compare each run's best layout ever evaluated (best-ever), or the best of its last "
+                  "generation (final: the seed's measure for the control treatment)")
+      ->check(CLI::IsMember({"best-ever", "final"}))
+      ->capture_default_str();
+  return [dirs, out, no_plot, layout]() { return run_stats(*dirs, *out, *no_plot, *layout); };
 }
 
 }  // namespace evovox::cli

@@ -46,6 +46,8 @@ void write_generations_csv(const fs::path& path, const std::vector<optimize::Gen
   std::ostringstream out;
   out << "generation,best_fitness,median_fitness,species,best_ever_fitness,evaluations,cache_hits";
   for (int i = 1; i <= modes; ++i) out << ",best_error_mode_" << i;
+  // The best_error columns are the best-ever layout's; these are this generation's best one's.
+  for (int i = 1; i <= modes; ++i) out << ",generation_best_error_mode_" << i;
   out << "\n";
   out.precision(10);
   for (const auto& s : history) {
@@ -54,6 +56,10 @@ void write_generations_csv(const fs::path& path, const std::vector<optimize::Gen
     for (int i = 0; i < modes; ++i) {
       out << ",";
       if (static_cast<std::size_t>(i) < s.best_ever_objectives.size()) out << s.best_ever_objectives[static_cast<std::size_t>(i)];
+    }
+    for (int i = 0; i < modes; ++i) {
+      out << ",";
+      if (static_cast<std::size_t>(i) < s.best_objectives.size()) out << s.best_objectives[static_cast<std::size_t>(i)];
     }
     out << "\n";
   }
@@ -177,6 +183,17 @@ int run_one(const TuneSettings& settings, const TuneProblem& problem, const fs::
   }
   summary["mean_abs_relative_error"] = mean_abs;
   summary["max_abs_relative_error"] = worst;
+  // The last generation's best layout: the seed's "resulting structure" of a run (7.3.5), which
+  // differs from the best-ever one where nothing keeps that alive (the control treatment).
+  if (const optimize::GenerationStats& last = evolution.history().back();
+      last.best_objectives.size() == targets.size() && last.best_measurements.size() == targets.size()) {
+    optimize::Evaluation final_best;
+    final_best.objectives = last.best_objectives;
+    final_best.measurements = last.best_measurements;
+    summary["final_generation"] = {{"generation", last.generation},
+                                   {"best_fitness", last.best_fitness},
+                                   {"modes", mode_table(final_best, targets)}};
+  }
   summary["evaluations"] = evolution.history().back().evaluations;
   summary["cache_hits"] = evolution.history().back().cache_hits;
   summary["threads"] = evolution.threads();

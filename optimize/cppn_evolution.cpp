@@ -30,15 +30,13 @@ const GenerationStats& CppnEvolution::step() {
   phenotypes.reserve(population.size());
   for (const Individual& individual : population) phenotypes.push_back(decode(individual.genome));
   const std::vector<Evaluation> evaluations = pool_.evaluate(phenotypes);
-  std::vector<double> fitness;
   for (std::size_t k = 0; k < population.size(); ++k) {
     population[k].fitness = evaluations[k].valid ? evaluations[k].fitness : 0.0;
-    fitness.push_back(population[k].fitness);
   }
   const int generation = engine_.generation();
   update_best(generation, phenotypes, evaluations, [&](std::size_t k) { return cppn::to_json(population[k].genome); });
   engine_.evolve();  // speciates the evaluated generation, then breeds the next
-  append_stats(generation, fitness, static_cast<int>(engine_.species().size()), pool_.evaluations(), pool_.cache_hits());
+  append_stats(generation, evaluations, static_cast<int>(engine_.species().size()), pool_.evaluations(), pool_.cache_hits());
   return history_.back();
 }
 

@@ -86,7 +86,7 @@ const GenerationStats& DirectEvolution::step() {
   std::vector<double> fitness;
   for (const Evaluation& e : evaluations) fitness.push_back(e.valid ? e.fitness : 0.0);
   update_best(generation_, phenotypes, evaluations, [&](std::size_t k) { return genes_json(population_[k]); });
-  append_stats(generation_, fitness, 1, pool_.evaluations(), pool_.cache_hits());
+  append_stats(generation_, evaluations, 1, pool_.evaluations(), pool_.cache_hits());
 
   const std::size_t genes = population_.front().size();
   const double rate = options_.mutation_rate > 0.0 ? options_.mutation_rate : 1.0 / static_cast<double>(genes);

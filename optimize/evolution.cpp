@@ -6,9 +6,20 @@
 
 namespace evovox::optimize {
 
-void Evolution::append_stats(int generation, std::vector<double> fitness, int species, long solves, long hits) {
+void Evolution::append_stats(int generation, const std::vector<Evaluation>& evaluations, int species, long solves,
+                             long hits) {
   GenerationStats stats;
   stats.generation = generation;
+  std::vector<double> fitness;
+  const Evaluation* best = nullptr;
+  for (const Evaluation& e : evaluations) {
+    fitness.push_back(e.valid ? e.fitness : 0.0);
+    if (e.valid && (best == nullptr || e.fitness > best->fitness)) best = &e;
+  }
+  if (best != nullptr) {
+    stats.best_objectives = best->objectives;
+    stats.best_measurements = best->measurements;
+  }
   std::sort(fitness.begin(), fitness.end());
   const std::size_t n = fitness.size();
   stats.best_fitness = fitness.back();
@@ -31,6 +42,8 @@ nlohmann::json Evolution::history_and_best_json() const {
                               {"best_fitness", s.best_fitness},
                               {"median_fitness", s.median_fitness},
                               {"species", s.species},
+                              {"best_objectives", s.best_objectives},
+                              {"best_measurements", s.best_measurements},
                               {"best_ever_fitness", s.best_ever_fitness},
                               {"best_ever_objectives", s.best_ever_objectives},
                               {"evaluations", s.evaluations},
@@ -55,6 +68,9 @@ void Evolution::restore_history_and_best(const nlohmann::json& doc, const std::s
       s.best_fitness = h.at("best_fitness").get<double>();
       s.median_fitness = h.at("median_fitness").get<double>();
       s.species = h.at("species").get<int>();
+      // Absent from checkpoints written before evovox recorded them.
+      if (h.contains("best_objectives")) s.best_objectives = h.at("best_objectives").get<std::vector<double>>();
+      if (h.contains("best_measurements")) s.best_measurements = h.at("best_measurements").get<std::vector<double>>();
       s.best_ever_fitness = h.at("best_ever_fitness").get<double>();
       s.best_ever_objectives = h.at("best_ever_objectives").get<std::vector<double>>();
       s.evaluations = h.at("evaluations").get<long>();

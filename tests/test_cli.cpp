@@ -259,6 +259,33 @@ TEST(CliProfileAndStats, ProfileBoundsAndAComparison) {
   EXPECT_NE(stats.output.find("| mode |"), std::string::npos);
   for (const char* name : {"stats.md", "stats.csv", "fitness.png"}) EXPECT_TRUE(fs::exists(dir / "stats" / name)) << name;
   EXPECT_EQ(run("stats " + (dir / "optimized").string()).exit_code, 2);
+
+  // The seed's measure for the control: each run's best layout of its last generation. Its
+  // recorded errors must give back its recorded fitness (linear weights), and it cannot beat
+  // the run's best-ever layout.
+  for (const char* treatment : {"optimized", "control"}) {
+    for (const auto& entry : fs::directory_iterator(dir / treatment)) {
+      const auto summary = nlohmann::json::parse(file_text(entry.path() / "summary.json"));
+      ASSERT_TRUE(summary.contains("final_generation")) << entry.path();
+      const auto& last = summary["final_generation"];
+      EXPECT_EQ(last["generation"].get<int>(), 2);
+      const auto& modes = last["modes"];
+      const double n = static_cast<double>(modes.size());
+      double weighted = 0.0;
+      for (std::size_t i = 0; i < modes.size(); ++i) {
+        const double e = modes[i]["relative_error"].get<double>();
+        weighted += (n - static_cast<double>(i)) / n * e * e;
+      }
+      EXPECT_NEAR(1.0 / weighted, last["best_fitness"].get<double>(), 1e-9 * last["best_fitness"].get<double>());
+      EXPECT_LE(last["best_fitness"].get<double>(), summary["best_fitness"].get<double>());
+    }
+  }
+  const CliRun final_stats = run("stats " + (dir / "optimized").string() + " " + (dir / "control").string() +
+                                 " --layout final --no-plot --out " + (dir / "final").string());
+  ASSERT_EQ(final_stats.exit_code, 0) << final_stats.output;
+  EXPECT_NE(final_stats.output.find("best layout of its last generation"), std::string::npos) << final_stats.output;
+  EXPECT_EQ(run("stats " + (dir / "optimized").string() + " " + (dir / "control").string() + " --layout newest").exit_code,
+            2);
   fs::remove_all(dir);
 }
 

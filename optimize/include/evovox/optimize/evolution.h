@@ -19,6 +19,11 @@ struct GenerationStats {
   double best_fitness = 0.0;    // of this generation
   double median_fitness = 0.0;  // of this generation
   int species = 0;              // NEAT species after this generation (1 for the direct encoding)
+  // This generation's best valid individual (empty when none was valid): what a run reports
+  // as "the resulting structure" at its end, the seed's measure for its control treatment
+  // (7.3.5), where nothing keeps the best-ever individual alive.
+  std::vector<double> best_objectives;
+  std::vector<double> best_measurements;
   double best_ever_fitness = 0.0;
   std::vector<double> best_ever_objectives;
   long evaluations = 0;  // distinct phenotypes solved so far
@@ -60,8 +65,9 @@ class Evolution {
       }
     }
   }
-  // Appends this generation's statistics (call after update_best).
-  void append_stats(int generation, std::vector<double> fitness, int species, long solves, long hits);
+  // Appends this generation's statistics (call after update_best). An invalid individual
+  // counts with fitness 0.
+  void append_stats(int generation, const std::vector<Evaluation>& evaluations, int species, long solves, long hits);
   // History and best individual as stored in checkpoints (the phenotype is rebuilt by the caller).
   nlohmann::json history_and_best_json() const;
   void restore_history_and_best(const nlohmann::json& doc, const std::string& origin);
