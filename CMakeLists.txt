@@ -14,6 +14,26 @@ list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 option(EVOVOX_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(EVOVOX_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(EVOVOX_BUILD_EXAMPLES "Build the examples" ON)
+# x86-64's baseline (SSE2) leaves the dense blocks of the factorization and the triangular
+# solves two doubles wide and without fused multiply-add; AVX2 + FMA made the 40x10 modal
+# solve 1.25x faster (docs/performance.md). Only when the build machine itself has them, since
+# evovox is built where it runs; the whole project gets the flags so that Eigen's inline code
+# agrees across translation units. AVX-512 (-march=native on Zen 4) measured slower.
+option(EVOVOX_USE_AVX2 "Compile with AVX2 and FMA if the build machine supports them" ON)
+
+if(EVOVOX_USE_AVX2 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  include(CheckCXXSourceRuns)
+  set(CMAKE_REQUIRED_FLAGS "-mavx2 -mfma")
+  check_cxx_source_runs("
+    int main() {
+      __builtin_cpu_init();
+      return __builtin_cpu_supports(\"avx2\") && __builtin_cpu_supports(\"fma\") ? 0 : 1;
+    }" EVOVOX_HOST_HAS_AVX2_FMA)
+  unset(CMAKE_REQUIRED_FLAGS)
+  if(EVOVOX_HOST_HAS_AVX2_FMA)
+    add_compile_options(-mavx2 -mfma)
+  endif()
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)

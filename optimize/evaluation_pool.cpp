@@ -14,6 +14,18 @@ EvaluationPool::EvaluationPool(const Task& task, int threads, std::size_t cache_
 
 EvaluationPool::~EvaluationPool() = default;
 
+void EvaluationPool::parallel_for(std::size_t count, const std::function<void(std::size_t, int)>& body) const {
+  std::atomic<std::size_t> next{0};
+  auto run = [&](int thread) {
+    for (std::size_t i = next.fetch_add(1); i < count; i = next.fetch_add(1)) body(i, thread);
+  };
+  const std::size_t helpers = std::min(evaluators_.size(), count);
+  std::vector<std::thread> threads;
+  for (std::size_t t = 1; t < helpers; ++t) threads.emplace_back(run, static_cast<int>(t));
+  if (count > 0) run(0);
+  for (auto& th : threads) th.join();
+}
+
 std::string EvaluationPool::key_of(const VoxelLayout& layout) {
   const auto& s = layout.size();
   std::string key(reinterpret_cast<const char*>(&s), sizeof s);
@@ -41,17 +53,9 @@ std::vector<Evaluation> EvaluationPool::evaluate(const std::vector<VoxelLayout>&
       work.push_back(i);
     }
   }
-  std::atomic<std::size_t> next{0};
-  auto run = [&](TaskEvaluator* evaluator) {
-    for (std::size_t w = next.fetch_add(1); w < work.size(); w = next.fetch_add(1)) {
-      results[work[w]] = evaluator->evaluate(phenotypes[work[w]]);
-    }
-  };
-  const std::size_t helpers = std::min(evaluators_.size(), work.size());
-  std::vector<std::thread> threads;
-  for (std::size_t t = 1; t < helpers; ++t) threads.emplace_back(run, evaluators_[t].get());
-  if (!work.empty()) run(evaluators_[0].get());
-  for (auto& th : threads) th.join();
+  parallel_for(work.size(), [&](std::size_t w, int thread) {
+    results[work[w]] = evaluators_[static_cast<std::size_t>(thread)]->evaluate(phenotypes[work[w]]);
+  });
   evaluations_ += static_cast<long>(work.size());
 
   for (std::size_t i = 0; i < phenotypes.size(); ++i) {

@@ -3,6 +3,7 @@
 // keyed by the layout so that identical phenotypes (elites, neutral mutations) are solved once.
 // Results depend only on the phenotypes, never on the thread count or scheduling.
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <unordered_map>
@@ -22,6 +23,10 @@ class EvaluationPool {
   EvaluationPool& operator=(const EvaluationPool&) = delete;
 
   std::vector<Evaluation> evaluate(const std::vector<VoxelLayout>& phenotypes);
+
+  // Runs body(0) .. body(count - 1) on the pool's threads (the caller's among them), each index
+  // once, in no particular order; for independent work such as decoding genomes.
+  void parallel_for(std::size_t count, const std::function<void(std::size_t index, int thread)>& body) const;
 
   int threads() const { return static_cast<int>(evaluators_.size()); }
   long cache_hits() const { return cache_hits_; }
