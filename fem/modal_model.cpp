@@ -11,8 +11,8 @@
 #include <Spectra/SymEigsSolver.h>
 
 #include "evovox/fem/element_matrices.h"
-#include "evovox/materials/input_error.h"
 #include "evovox/fem/symmetric_block_product.h"
+#include "evovox/materials/input_error.h"
 
 namespace evovox::fem {
 
