@@ -141,6 +141,11 @@ int run_one(const TuneSettings& settings, const TuneProblem& problem, const fs::
   best->phenotype.save_file(dir / "best_layout.json");
   const optimize::ResonanceSetup& setup = problem.task->setup();
   geometry::write_layout_png(best->phenotype, setup.library, dir / "best.png");
+  // The last generation's best layout, when this session evaluated that generation.
+  if (const auto& last = evolution.generation_best(); last && last->generation == evolution.history().back().generation) {
+    last->phenotype.save_file(dir / "final_layout.json");
+    geometry::write_layout_png(last->phenotype, setup.library, dir / "final.png");
+  }
   // The best layout's mode shapes, for the engineer's eye: pictures and a ParaView file.
   {
     // Exported shapes get the default (tight) tolerances, not the fitness's looser ones.

@@ -278,6 +278,15 @@ TEST(CliProfileAndStats, ProfileBoundsAndAComparison) {
       }
       EXPECT_NEAR(1.0 / weighted, last["best_fitness"].get<double>(), 1e-9 * last["best_fitness"].get<double>());
       EXPECT_LE(last["best_fitness"].get<double>(), summary["best_fitness"].get<double>());
+      // The saved final layout vibrates at the recorded frequencies.
+      ASSERT_TRUE(fs::exists(entry.path() / "final.png")) << entry.path();
+      const CliRun solve = run("modes --modes 4 --json --layout " + (entry.path() / "final_layout.json").string());
+      ASSERT_EQ(solve.exit_code, 0) << solve.output;
+      const auto solved = nlohmann::json::parse(solve.output);
+      for (std::size_t i = 0; i < modes.size(); ++i) {
+        const double recorded = modes[i]["achieved_hz"].get<double>();
+        EXPECT_NEAR(solved["frequencies_hz"][i].get<double>(), recorded, 1e-7 * recorded) << "mode " << i + 1;
+      }
     }
   }
   const CliRun final_stats = run("stats " + (dir / "optimized").string() + " " + (dir / "control").string() +

@@ -46,6 +46,9 @@ class Evolution {
   virtual int threads() const = 0;
   const std::vector<GenerationStats>& history() const { return history_; }
   const std::optional<BestIndividual>& best() const { return best_; }
+  // The best valid individual of the generation evaluated last in this session (not kept in
+  // checkpoints): the run's "resulting structure" in the seed's sense (7.3.5).
+  const std::optional<BestIndividual>& generation_best() const { return generation_best_; }
   // A Graphviz picture of the best genome, where the encoding has one (CPPNs).
   virtual std::string best_genome_dot() const { return {}; }
 
@@ -54,15 +57,23 @@ class Evolution {
   virtual void restore(const nlohmann::json& doc, const std::string& origin) = 0;
 
  protected:
-  // Keeps the best valid individual seen so far. `genome_json(k)` gives individual k's genome,
-  // asked for only when it becomes the best.
+  // Keeps the best valid individual seen so far and this generation's best. `genome_json(k)`
+  // gives individual k's genome, asked for only when it is needed.
   template <typename GenomeJson>
   void update_best(int generation, const std::vector<VoxelLayout>& phenotypes,
                    const std::vector<Evaluation>& evaluations, GenomeJson&& genome_json) {
+    std::optional<std::size_t> generation_best;
     for (std::size_t k = 0; k < evaluations.size(); ++k) {
-      if (evaluations[k].valid && (!best_ || evaluations[k].fitness > best_->evaluation.fitness)) {
+      if (!evaluations[k].valid) continue;
+      if (!generation_best || evaluations[k].fitness > evaluations[*generation_best].fitness) generation_best = k;
+      if (!best_ || evaluations[k].fitness > best_->evaluation.fitness) {
         best_ = BestIndividual{genome_json(k), phenotypes[k], evaluations[k], generation};
       }
+    }
+    generation_best_.reset();
+    if (generation_best) {
+      const std::size_t k = *generation_best;
+      generation_best_ = BestIndividual{genome_json(k), phenotypes[k], evaluations[k], generation};
     }
   }
   // Appends this generation's statistics (call after update_best). An invalid individual
@@ -74,6 +85,7 @@ class Evolution {
 
   std::vector<GenerationStats> history_;
   std::optional<BestIndividual> best_;
+  std::optional<BestIndividual> generation_best_;
 };
 
 }  // namespace evovox::optimize
