@@ -2,7 +2,6 @@
 // tuning, the soft-body simulator as the evaluator.
 // evovox simulate: simulate one robot and report how far it went.
 
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -14,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "generation_loop.h"
 #include "progress.h"
 #include "run_inputs.h"
 #include "evovox/cppn/inputs.h"
@@ -217,7 +217,6 @@ int run_robot(RobotSettings settings, const CLI::App& command) {
   }
   optimize::Evolution& evolution = *run;
   if (resume) restore_checkpoint(evolution, checkpoint_path, settings.quiet);
-  const auto start = std::chrono::steady_clock::now();
   const auto save = [&]() {
     write_file_atomically(checkpoint_path, evolution.checkpoint().dump() + "\n");
     std::ostringstream csv;
@@ -231,17 +230,14 @@ int run_robot(RobotSettings settings, const CLI::App& command) {
     }
     write_file_atomically(dir / "generations.csv", csv.str());
   };
-  const Progress progress(settings.generations, settings.quiet);
-  while (evolution.generation() < settings.generations) {
-    const optimize::GenerationStats& g = evolution.step();
-    char status[160];
-    std::snprintf(status, sizeof status, "best ever %.4f voxel lengths  generation best %.4f  median %.4f  species %d",
+  const auto status = [](const optimize::GenerationStats& g) {
+    char text[160];
+    std::snprintf(text, sizeof text, "best ever %.4f voxel lengths  generation best %.4f  median %.4f  species %d",
                   g.best_ever_fitness, g.best_fitness, g.median_fitness, g.species);
-    progress.update(g.generation + 1, status);
-    if (evolution.generation() % settings.checkpoint_every == 0) save();
-  }
-  save();
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return std::string(text);
+  };
+  const double seconds = run_generations(evolution, settings.generations, settings.checkpoint_every,
+                                         Progress(settings.generations, settings.quiet), status, save);
   const auto& best = evolution.best();
   if (!best) {
     std::fprintf(stderr, "evovox: no valid robot was found\n");

@@ -1,7 +1,6 @@
 // evovox tune: evolve a multi-material layout inside a fixed envelope whose lowest natural
 // frequencies match a target profile (Cheney 2017, chapter 7), with CPPN-NEAT.
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -16,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "generation_loop.h"
 #include "evovox/cppn/genome_io.h"
 #include "evovox/fem/boundary_conditions.h"
 #include "evovox/fem/modal_model.h"
@@ -111,19 +111,12 @@ int run_one(const TuneSettings& settings, const TuneProblem& problem, const fs::
   optimize::Evolution& evolution = *run;
   if (resume) restore_checkpoint(evolution, checkpoint_path, settings.quiet);
   const int modes = settings.modes;
-  const auto start = std::chrono::steady_clock::now();
-  Progress progress(settings.generations, settings.quiet);
   auto save = [&]() {
     write_file_atomically(checkpoint_path, evolution.checkpoint().dump() + "\n");
     write_generations_csv(dir / "generations.csv", evolution.history(), modes);
   };
-  while (evolution.generation() < settings.generations) {
-    const optimize::GenerationStats& stats = evolution.step();
-    progress.update(stats.generation + 1, tuning_status(stats));
-    if (evolution.generation() % settings.checkpoint_every == 0) save();
-  }
-  save();
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double seconds = run_generations(evolution, settings.generations, settings.checkpoint_every,
+                                         Progress(settings.generations, settings.quiet), tuning_status, save);
 
   const auto& best = evolution.best();
   if (!best) {
