@@ -1,6 +1,7 @@
 #include "evovox/optimize/evolution.h"
 
 #include <algorithm>
+#include <cassert>
 
 #include "evovox/materials/input_error.h"
 
@@ -11,14 +12,11 @@ void Evolution::append_stats(int generation, const std::vector<Evaluation>& eval
   GenerationStats stats;
   stats.generation = generation;
   std::vector<double> fitness;
-  const Evaluation* best = nullptr;
-  for (const Evaluation& e : evaluations) {
-    fitness.push_back(e.valid ? e.fitness : 0.0);
-    if (e.valid && (best == nullptr || e.fitness > best->fitness)) best = &e;
-  }
-  if (best != nullptr) {
-    stats.best_objectives = best->objectives;
-    stats.best_measurements = best->measurements;
+  for (const Evaluation& e : evaluations) fitness.push_back(e.valid ? e.fitness : 0.0);
+  if (generation_best_) {
+    assert(generation_best_->generation == generation && "update_best must run first");
+    stats.best_objectives = generation_best_->evaluation.objectives;
+    stats.best_measurements = generation_best_->evaluation.measurements;
   }
   std::sort(fitness.begin(), fitness.end());
   const std::size_t n = fitness.size();
@@ -78,6 +76,7 @@ void Evolution::restore_history_and_best(const nlohmann::json& doc, const std::s
       history_.push_back(s);
     }
     best_.reset();
+    generation_best_.reset();  // not in checkpoints
     if (doc.contains("best")) {
       const auto& b = doc.at("best");
       BestIndividual best;
