@@ -72,14 +72,10 @@ void BM_SymmetricBlockProduct(benchmark::State& state) {
   const Eigen::MatrixXd X = Eigen::MatrixXd::Random(K.rows(), 11);
   const bool own_kernel = state.range(0) == 1;
   Eigen::MatrixXd KX, MX;
-  fem::RowMajorBlock x, y;
   for (auto _ : state) {
     if (own_kernel) {
-      x = X;
-      fem::symmetric_block_product(static_cast<int>(K.rows()), K.outerIndexPtr(), K.innerIndexPtr(), K.valuePtr(), x, y);
-      KX = y;
-      fem::symmetric_block_product(static_cast<int>(M.rows()), M.outerIndexPtr(), M.innerIndexPtr(), M.valuePtr(), x, y);
-      MX = y;
+      fem::symmetric_block_product(static_cast<int>(K.rows()), K.outerIndexPtr(), K.innerIndexPtr(), K.valuePtr(), X, KX);
+      fem::symmetric_block_product(static_cast<int>(M.rows()), M.outerIndexPtr(), M.innerIndexPtr(), M.valuePtr(), X, MX);
     } else {
       KX.noalias() = K.selfadjointView<Eigen::Upper>() * X;
       MX.noalias() = M.selfadjointView<Eigen::Upper>() * X;

@@ -495,16 +495,12 @@ ModalResult ModalModel::solve(std::span<const MaterialIndex> voxel_materials, co
   Eigen::MatrixXd KX, MX;
   std::vector<double> residuals(static_cast<std::size_t>(wanted));
   std::vector<double> backward(static_cast<std::size_t>(wanted));
-  RowMajorBlock block_in, block_out;
   // KX = K X and MX = M X, both through the one-pass block kernel.
   auto multiply_both = [&](const Eigen::MatrixXd& vectors, Eigen::MatrixXd& k_product, Eigen::MatrixXd& m_product) {
-    block_in = vectors;
-    symmetric_block_product(n, m.column_starts.data(), m.row_indices.data(), m.stiffness_values.data(), block_in,
-                            block_out);
-    k_product = block_out;
-    symmetric_block_product(n, m.mass_column_starts.data(), m.mass_row_indices.data(), m.mass_values.data(), block_in,
-                            block_out);
-    m_product = block_out;
+    symmetric_block_product(n, m.column_starts.data(), m.row_indices.data(), m.stiffness_values.data(), vectors,
+                            k_product);
+    symmetric_block_product(n, m.mass_column_starts.data(), m.mass_row_indices.data(), m.mass_values.data(), vectors,
+                            m_product);
   };
   auto compute_residuals = [&]() {
     multiply_both(X, KX, MX);

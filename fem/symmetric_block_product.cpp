@@ -30,24 +30,21 @@ void product_fixed(int n, const int* starts, const int* rows, const double* valu
 }  // namespace
 
 void symmetric_block_product(int size, const int* column_starts, const int* row_indices, const double* values,
-                             const RowMajorBlock& x, RowMajorBlock& y) {
+                             const Eigen::MatrixXd& x, Eigen::MatrixXd& y) {
   assert(x.rows() == size);
   const Eigen::Index columns = x.cols();
-  if (columns == 0) {
-    y.resize(size, 0);
-    return;
-  }
   const Eigen::Index width = (columns + 3) / 4 * 4;
-  if (width > 16) {
+  if (width == 0 || width > 16) {
     // Wide blocks are rare (many requested modes); Eigen's product is fine there.
     const Eigen::Map<const Eigen::SparseMatrix<double, Eigen::ColMajor, int>> a(size, size, column_starts[size],
                                                                                  column_starts, row_indices, values);
-    y = RowMajorBlock(a.selfadjointView<Eigen::Upper>() * x);
+    y.noalias() = a.selfadjointView<Eigen::Upper>() * x;
     return;
   }
-  RowMajorBlock padded_x = RowMajorBlock::Zero(size, width);
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  RowMajor padded_x = RowMajor::Zero(size, width);
   padded_x.leftCols(columns) = x;
-  RowMajorBlock padded_y = RowMajorBlock::Zero(size, width);
+  RowMajor padded_y = RowMajor::Zero(size, width);
   switch (width) {
     case 4: product_fixed<4>(size, column_starts, row_indices, values, padded_x.data(), padded_y.data()); break;
     case 8: product_fixed<8>(size, column_starts, row_indices, values, padded_x.data(), padded_y.data()); break;

@@ -335,11 +335,11 @@ TEST(SymmetricBlockProduct, EqualsEigensSelfAdjointProduct) {
     for (int columns : {1, 3, 4, 5, 11, 12, 16, 17, 23}) {
       const Eigen::MatrixXd x = Eigen::MatrixXd::Random(n, columns);
       const Eigen::MatrixXd expected = a->selfadjointView<Eigen::Upper>() * x;
-      RowMajorBlock y;
-      symmetric_block_product(n, a->outerIndexPtr(), a->innerIndexPtr(), a->valuePtr(), RowMajorBlock(x), y);
+      Eigen::MatrixXd y;
+      symmetric_block_product(n, a->outerIndexPtr(), a->innerIndexPtr(), a->valuePtr(), x, y);
       ASSERT_EQ(y.rows(), n);
       ASSERT_EQ(y.cols(), columns);
-      EXPECT_LE((Eigen::MatrixXd(y) - expected).norm(), 1e-13 * expected.norm()) << columns << " columns";
+      EXPECT_LE((y - expected).norm(), 1e-13 * expected.norm()) << columns << " columns";
     }
   }
 }

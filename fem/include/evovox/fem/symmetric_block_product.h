@@ -11,11 +11,9 @@
 
 namespace evovox::fem {
 
-using RowMajorBlock = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-
 // `x` must have rows == size; `y` is resized to x's shape. Any column count works; counts up
-// to 16 run through fixed-width kernels (columns padded internally to a multiple of 4).
+// to 16 run through fixed-width kernels on a row-major copy padded to a multiple of 4 columns.
 void symmetric_block_product(int size, const int* column_starts, const int* row_indices, const double* values,
-                             const RowMajorBlock& x, RowMajorBlock& y);
+                             const Eigen::MatrixXd& x, Eigen::MatrixXd& y);
 
 }  // namespace evovox::fem
