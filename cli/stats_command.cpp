@@ -123,12 +123,8 @@ std::string percent(double v) {
 
 int run_stats(const std::vector<std::string>& dirs, const std::string& out_dir, bool no_plot,
               const std::string& layout_choice) {
-  Measured measured = Measured::kBestEver;
-  if (layout_choice == "final") {
-    measured = Measured::kFinalGeneration;
-  } else if (layout_choice != "best-ever") {
-    throw InputError("--layout: '" + layout_choice + "' is not one of best-ever, final");
-  }
+  // CLI11 has checked the value against best-ever and final.
+  const Measured measured = layout_choice == "final" ? Measured::kFinalGeneration : Measured::kBestEver;
   const Treatment a = load_treatment(dirs[0], measured);
   const Treatment b = load_treatment(dirs[1], measured);
   const bool locomotion = a.runs.front().locomotion;
