@@ -46,12 +46,16 @@ find_package(Threads REQUIRED)
 add_library(evovox_warnings INTERFACE)
 target_compile_options(evovox_warnings INTERFACE -Wall -Wextra -Wpedantic)
 
+# Layers, dependencies one way (docs/architecture.md): domain libraries, the core, engines over
+# the core, tasks over the core and one domain library each, the command on top.
 add_subdirectory(materials)
 add_subdirectory(fem)
 add_subdirectory(cppn)
-add_subdirectory(optimize)
 add_subdirectory(geometry)
-add_subdirectory(robotics_ext)
+add_subdirectory(softbody)
+add_subdirectory(core)
+add_subdirectory(engines)
+add_subdirectory(tasks)
 add_subdirectory(cli)
 
 if(EVOVOX_BUILD_TESTS)

@@ -2,8 +2,8 @@ find_package(benchmark REQUIRED)
 add_executable(bench_modal bench_modal.cpp)
 target_link_libraries(bench_modal PRIVATE evovox::fem evovox::materials benchmark::benchmark evovox_warnings)
 add_executable(bench_tune bench_tune.cpp)
-target_link_libraries(bench_tune PRIVATE evovox::optimize evovox::cppn evovox::fem evovox::materials benchmark::benchmark
+target_link_libraries(bench_tune PRIVATE evovox::resonance evovox::engines benchmark::benchmark
                                          evovox_warnings)
 add_executable(bench_softbody bench_softbody.cpp)
-target_link_libraries(bench_softbody PRIVATE evovox::robotics_ext evovox::optimize evovox::materials benchmark::benchmark
+target_link_libraries(bench_softbody PRIVATE evovox::locomotion evovox::softbody benchmark::benchmark
                                              evovox_warnings)

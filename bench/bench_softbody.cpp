@@ -9,14 +9,15 @@
 
 #include <benchmark/benchmark.h>
 
-#include "evovox/optimize/evaluation_pool.h"
-#include "evovox/robotics_ext/locomotion.h"
-#include "evovox/robotics_ext/soft_body.h"
+#include "evovox/core/evaluation_pool.h"
+#include "evovox/locomotion/locomotion_task.h"
+#include "evovox/softbody/soft_body.h"
 
 namespace {
 
 using namespace evovox;
-using namespace evovox::robotics;
+using namespace evovox::softbody;
+using namespace evovox::locomotion;
 
 void BM_FilledCubeSteps(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
@@ -49,7 +50,7 @@ void BM_PopulationOf30(benchmark::State& state) {
     robots.push_back(layout);
   }
   for (auto _ : state) {
-    optimize::EvaluationPool pool(task, threads);  // fresh: no cache hits
+    core::EvaluationPool pool(task, threads);  // fresh: no cache hits
     benchmark::DoNotOptimize(pool.evaluate(robots));
   }
   state.counters["robots_per_s"] =

@@ -7,8 +7,9 @@
 #include <benchmark/benchmark.h>
 
 #include "evovox/cppn/network.h"
-#include "evovox/optimize/cppn_evolution.h"
-#include "evovox/optimize/resonance_task.h"
+#include "evovox/core/evaluation_pool.h"
+#include "evovox/engines/cppn_evolution.h"
+#include "evovox/resonance/resonance_task.h"
 
 namespace {
 
@@ -16,15 +17,16 @@ using namespace evovox;
 
 void BM_DefaultTuningGeneration(benchmark::State& state) {
   const int threads = static_cast<int>(state.range(0));
-  optimize::ResonanceSetup setup;
+  resonance::ResonanceSetup setup;
   setup.envelope = VoxelLayout({40, 10, 1}, 1e-3, MaterialIndex{1});
   setup.library = MaterialLibrary::builtin("paper-two");
   setup.modal.mode_count = 10;
   setup.targets_hz.assign(10, 1.0);
-  setup.targets_hz = optimize::generate_profile(optimize::frequency_bounds(setup), 1);
-  const optimize::ResonanceTask task(setup);
+  setup.targets_hz = resonance::generate_profile(resonance::frequency_bounds(setup), 1);
+  const resonance::ResonanceTask task(setup);
   const cppn::DecoderSpec decoder{cppn::DecoderKind::kStiffOrSoft, {1, 2}, setup.envelope};
-  optimize::CppnEvolution evolution({}, cppn::chapter7_inputs(), decoder, {40, 10, 1}, 1e-3, task, threads, 1);
+  core::EvaluationPool pool(task, threads);
+  engines::CppnEvolution evolution({}, cppn::chapter7_inputs(), decoder, {40, 10, 1}, 1e-3, pool, 1);
   long solves_before = 0;
   for (auto _ : state) evolution.step();
   solves_before = evolution.history().back().evaluations;
@@ -35,8 +37,8 @@ BENCHMARK(BM_DefaultTuningGeneration)->Arg(1)->Arg(2)->Unit(benchmark::kMillisec
 // Compiling a CPPN and decoding it over the 400-voxel beam, for a genome grown by 40 structural
 // mutations: what each candidate costs before its modal solve.
 void BM_DecodeCppn40x10(benchmark::State& state) {
-  optimize::NeatOptions options;
-  optimize::NeatEngine engine(options, 11, 1, 3);
+  engines::NeatOptions options;
+  engines::NeatEngine engine(options, 11, 1, 3);
   cppn::Genome genome = engine.population().front().genome;
   for (int k = 0; k < 20; ++k) {
     engine.mutate_add_node(genome);

@@ -21,9 +21,11 @@
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
 #include "evovox/materials/vxa.h"
-#include "evovox/optimize/cppn_evolution.h"
-#include "evovox/optimize/direct_evolution.h"
-#include "evovox/robotics_ext/locomotion.h"
+#include "evovox/core/evaluation_pool.h"
+#include "evovox/core/run_files.h"
+#include "evovox/engines/cppn_evolution.h"
+#include "evovox/engines/direct_evolution.h"
+#include "evovox/locomotion/locomotion_task.h"
 
 namespace evovox::cli {
 namespace {
@@ -97,12 +99,12 @@ RobotSettings from_json_file(const fs::path& path) {
   return s;
 }
 
-robotics::LocomotionOptions locomotion_options(const RobotSettings& s) {
-  robotics::LocomotionOptions o;
+locomotion::LocomotionOptions locomotion_options(const RobotSettings& s) {
+  locomotion::LocomotionOptions o;
   o.actuation_cycles = s.cycles;
   o.settle_time_s = s.settle_s;
   o.physics.actuation_frequency_hz = s.frequency_hz;
-  o.penalty = robotics::parse_penalty(s.penalty, "--penalty");
+  o.penalty = locomotion::parse_penalty(s.penalty, "--penalty");
   o.rules.min_fill_fraction = s.min_fill;
   o.rules.min_muscle_fraction = s.min_muscle;
   o.physics.self_collision = s.self_collision;
@@ -137,7 +139,7 @@ cppn::DecoderSpec robot_decoder(const RobotSettings& s, const MaterialLibrary& l
   return spec;
 }
 
-void write_trajectory_csv(const fs::path& path, const robotics::Recording& rec) {
+void write_trajectory_csv(const fs::path& path, const locomotion::Recording& rec) {
   std::ostringstream out;
   out << "time_s,com_x_m,com_y_m,com_z_m,kinetic_energy_j,potential_energy_j,total_energy_j\n";
   out.precision(10);
@@ -148,7 +150,7 @@ void write_trajectory_csv(const fs::path& path, const robotics::Recording& rec) 
   write_file_atomically(path, out.str());
 }
 
-void write_frames_csv(const fs::path& path, const robotics::Recording& rec) {
+void write_frames_csv(const fs::path& path, const locomotion::Recording& rec) {
   std::ostringstream out;
   out << "frame,time_s,voxel,grid_x,grid_y,grid_z,x_m,y_m,z_m\n";
   out.precision(10);
@@ -162,8 +164,8 @@ void write_frames_csv(const fs::path& path, const robotics::Recording& rec) {
   write_file_atomically(path, out.str());
 }
 
-void print_result(const robotics::LocomotionResult& r) {
-  std::printf("status: %s (%s)\n", std::string(robotics::to_string(r.status)).c_str(), r.message.c_str());
+void print_result(const locomotion::LocomotionResult& r) {
+  std::printf("status: %s (%s)\n", std::string(softbody::to_string(r.status)).c_str(), r.message.c_str());
   std::printf("robot: %zu voxels, %zu actuated, %zu links; time step %.3g s, %ld steps, %.3f s simulated\n", r.voxels,
               r.actuated_voxels, r.links, r.time_step_s, r.steps, r.simulated_time_s);
   std::printf("displacement: %.4f voxel lengths (centre of mass from (%.4f, %.4f) m to (%.4f, %.4f) m); fitness %.4f\n",
@@ -190,9 +192,9 @@ int run_robot(RobotSettings settings, const CLI::App& command) {
   }
   const GridSize grid = parse_grid_size(settings.shape, "--shape");
   const MaterialLibrary library = MaterialLibrary::load(settings.materials);
-  const robotics::LocomotionOptions options = locomotion_options(settings);
+  const locomotion::LocomotionOptions options = locomotion_options(settings);
   const cppn::DecoderSpec decoder = robot_decoder(settings, library);
-  const robotics::LocomotionTask task(library, options);
+  const locomotion::LocomotionTask task(library, options);
 
   const fs::path dir = settings.out;
   const fs::path checkpoint_path = dir / "checkpoint.json";
@@ -203,34 +205,26 @@ int run_robot(RobotSettings settings, const CLI::App& command) {
   }
   write_file_atomically(dir / "config.json", to_json(settings).dump(2) + "\n");
 
-  std::unique_ptr<optimize::Evolution> run;
+  core::EvaluationPool pool(task, settings.threads);
+  std::unique_ptr<core::Evolution> run;
   if (settings.encoding == "direct") {
-    optimize::DirectOptions direct;
+    engines::DirectOptions direct;
     direct.population_size = settings.population;
-    run = std::make_unique<optimize::DirectEvolution>(direct, decoder, grid, settings.voxel_size_m, task, settings.threads,
+    run = std::make_unique<engines::DirectEvolution>(direct, decoder, grid, settings.voxel_size_m, pool,
                                                       static_cast<std::uint64_t>(settings.seed));
   } else {
-    optimize::NeatOptions neat;
+    engines::NeatOptions neat;
     neat.population_size = settings.population;
-    run = std::make_unique<optimize::CppnEvolution>(neat, cppn::chapter2_inputs(), decoder, grid, settings.voxel_size_m,
-                                                    task, settings.threads, static_cast<std::uint64_t>(settings.seed));
+    run = std::make_unique<engines::CppnEvolution>(neat, cppn::chapter2_inputs(), decoder, grid, settings.voxel_size_m,
+                                                    pool, static_cast<std::uint64_t>(settings.seed));
   }
-  optimize::Evolution& evolution = *run;
+  core::Evolution& evolution = *run;
   if (resume) restore_checkpoint(evolution, checkpoint_path, settings.quiet);
   const auto save = [&]() {
     write_file_atomically(checkpoint_path, evolution.checkpoint().dump() + "\n");
-    std::ostringstream csv;
-    csv << "generation,best_fitness,median_fitness,species,best_ever_fitness,evaluations,cache_hits,"
-           "best_ever_displacement_voxels\n";
-    csv.precision(10);
-    for (const auto& g : evolution.history()) {
-      csv << g.generation << "," << g.best_fitness << "," << g.median_fitness << "," << g.species << ","
-          << g.best_ever_fitness << "," << g.evaluations << "," << g.cache_hits << ","
-          << (g.best_ever_objectives.empty() ? 0.0 : g.best_ever_objectives[0]) << "\n";
-    }
-    write_file_atomically(dir / "generations.csv", csv.str());
+    write_file_atomically(dir / "generations.csv", core::generations_csv(task.description(), evolution.history()));
   };
-  const auto status = [](const optimize::GenerationStats& g) {
+  const auto status = [](const core::GenerationStats& g) {
     char text[160];
     std::snprintf(text, sizeof text, "best ever %.4f voxel lengths  generation best %.4f  median %.4f  species %d",
                   g.best_ever_fitness, g.best_fitness, g.median_fitness, g.species);
@@ -244,9 +238,9 @@ int run_robot(RobotSettings settings, const CLI::App& command) {
     return kExitComputationFailed;
   }
   // The best robot again, recorded: its trajectory, picture and VoxCad file.
-  robotics::Recording rec;
-  const robotics::LocomotionResult result = robotics::simulate_locomotion(best->phenotype, library, options, &rec);
-  const robotics::RobotBody body = robotics::build_robot(best->phenotype, library, options.rules);
+  locomotion::Recording rec;
+  const locomotion::LocomotionResult result = locomotion::simulate_locomotion(best->phenotype, library, options, &rec);
+  const softbody::RobotBody body = softbody::build_robot(best->phenotype, library, options.rules);
   body.body.save_file(dir / "best_robot.json");
   VxaEnvironment env;
   env.actuation_enabled = true;
@@ -263,26 +257,12 @@ int run_robot(RobotSettings settings, const CLI::App& command) {
   geometry::write_layout_png(body.body, library, dir / "best.png");
   write_trajectory_csv(dir / "best_trajectory.csv", rec);
   if (const std::string dot = evolution.best_genome_dot(); !dot.empty()) write_file_atomically(dir / "best_genome.dot", dot);
-  json best_doc{{"generation", best->generation},
-                {"fitness", best->evaluation.fitness},
-                {"displacement_voxels", result.displacement_voxels},
-                {"voxels", result.voxels},
-                {"actuated_voxels", result.actuated_voxels},
-                {"genome", best->genome},
-                {"layout", json::parse(body.body.to_json_text())}};
+  json best_doc = core::best_record(task, *best);
+  best_doc["layout"] = json::parse(body.body.to_json_text());
   write_file_atomically(dir / "best.json", best_doc.dump(2) + "\n");
-  json summary{{"task", "locomotion"},
-               {"seed", settings.seed},
-               {"generations", settings.generations},
-               {"population", settings.population},
-               {"encoding", settings.encoding},
-               {"best_fitness", best->evaluation.fitness},
-               {"best_generation", best->generation},
-               {"best_displacement_voxels", result.displacement_voxels},
-               {"evaluations", evolution.history().back().evaluations},
-               {"cache_hits", evolution.history().back().cache_hits},
-               {"threads", evolution.threads()},
-               {"wall_seconds_this_session", seconds}};
+  const json summary = core::run_summary(task, evolution,
+                                         {settings.seed, settings.generations, settings.population, "fitness",
+                                          settings.encoding, pool.workers(), seconds});
   write_file_atomically(dir / "summary.json", summary.dump(2) + "\n");
   if (!settings.quiet) {
     std::printf("run %s (seed %ld): best robot moved %.4f voxel lengths (fitness %.4f) at generation %d; %ld simulations, "
@@ -321,9 +301,9 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
   r.self_collision = s.self_collision;
   // A .vxa file carries its environment: it applies unless the command line says otherwise.
   if (environment && command.count("--frequency") == 0) r.frequency_hz = environment->actuation_frequency_hz;
-  robotics::LocomotionOptions options = locomotion_options(r);
+  locomotion::LocomotionOptions options = locomotion_options(r);
   if (environment) {
-    robotics::PhysicsOptions& p = options.physics;
+    softbody::PhysicsOptions& p = options.physics;
     p.gravity_m_per_s2 = environment->gravity_enabled ? environment->gravity_m_per_s2 : 0.0;
     p.floor = environment->floor_enabled;
     p.temperature_amplitude_k = environment->actuation_enabled ? environment->temperature_amplitude_k : 0.0;
@@ -334,13 +314,13 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
     std::string error;
     if (!options.IsValid(&error)) throw InputError(s.robot + ": environment: " + error);
   }
-  robotics::Recording rec;
+  locomotion::Recording rec;
   rec.frame_interval_s = s.frames.empty() ? 0.0 : 1.0 / s.frame_rate_hz;
-  const robotics::LocomotionResult result = robotics::simulate_locomotion(layout, library, options, &rec);
+  const locomotion::LocomotionResult result = locomotion::simulate_locomotion(layout, library, options, &rec);
   if (!s.trajectory.empty()) write_trajectory_csv(s.trajectory, rec);
   if (!s.frames.empty()) write_frames_csv(s.frames, rec);
   if (s.json_output) {
-    json out{{"status", std::string(robotics::to_string(result.status))},
+    json out{{"status", std::string(softbody::to_string(result.status))},
              {"message", result.message},
              {"valid_robot", result.valid_robot},
              {"displacement_voxels", result.displacement_voxels},
@@ -359,7 +339,7 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
     if (!s.trajectory.empty()) std::printf("trajectory: %s\n", s.trajectory.c_str());
     if (!s.frames.empty()) std::printf("frames: %s (%zu frames)\n", s.frames.c_str(), rec.frames.size());
   }
-  if (result.status == robotics::SimulationStatus::kDiverged) return kExitComputationFailed;
+  if (result.status == softbody::SimulationStatus::kDiverged) return kExitComputationFailed;
   return kExitSuccess;
 }
 

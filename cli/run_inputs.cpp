@@ -9,7 +9,7 @@
 
 namespace evovox::cli {
 
-void restore_checkpoint(optimize::Evolution& evolution, const std::filesystem::path& checkpoint, bool quiet) {
+void restore_checkpoint(core::Evolution& evolution, const std::filesystem::path& checkpoint, bool quiet) {
   if (!std::filesystem::exists(checkpoint)) return;
   nlohmann::json doc;
   try {

@@ -9,13 +9,13 @@
 #include "evovox/materials/material_library.h"
 #include "evovox/materials/voxel_layout.h"
 #include "evovox/materials/vxa.h"
-#include "evovox/optimize/evolution.h"
+#include "evovox/core/evolution.h"
 
 namespace evovox::cli {
 
 // Restores `evolution` from `checkpoint` if it exists. Throws InputError naming the file when it
 // is not valid JSON (the engine's restore() names fields it rejects).
-void restore_checkpoint(optimize::Evolution& evolution, const std::filesystem::path& checkpoint, bool quiet);
+void restore_checkpoint(core::Evolution& evolution, const std::filesystem::path& checkpoint, bool quiet);
 
 struct LoadedLayout {
   VoxelLayout layout;

@@ -19,7 +19,8 @@
 #include "commands.h"
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
-#include "evovox/optimize/statistics.h"
+#include "evovox/core/quantity.h"
+#include "evovox/core/statistics.h"
 
 namespace evovox::cli {
 namespace {
@@ -29,10 +30,11 @@ using nlohmann::json;
 
 struct Run {
   fs::path dir;
-  bool locomotion = false;                // an `evovox robot` run rather than a tuning run
-  double displacement_voxels = 0.0;       // locomotion: the best robot's displacement
-  std::vector<double> abs_errors;         // tuning: per mode, of the best layout
+  std::string task;                       // summary.json "task"
+  std::vector<core::Quantity> objectives;  // as the task described them
+  std::vector<double> values;             // per objective, of the compared individual
   std::vector<double> best_ever_fitness;  // per generation
+  bool fitness_log_scale = false;         // summary.json "fitness_scale"
 };
 
 struct Treatment {
@@ -40,45 +42,64 @@ struct Treatment {
   std::vector<Run> runs;
 };
 
-// Which layout of a tuning run is compared: the best ever evaluated, or the best of the last
+// Which individual of a run is compared: the best ever evaluated, or the best of the last
 // generation (the seed's "resulting structure" at the end of a run, 7.3.5).
 enum class Measured { kBestEver, kFinalGeneration };
+
+// The column called `name` of a CSV file, by its header.
+std::vector<double> csv_column(const fs::path& path, const std::string& name) {
+  std::istringstream csv(read_text_file(path));
+  std::string line, cell;
+  std::getline(csv, line);
+  std::istringstream header(line);
+  int column = -1;
+  for (int c = 0; std::getline(header, cell, ','); ++c) {
+    if (cell == name) column = c;
+  }
+  if (column < 0) throw InputError(path.string() + ": has no column '" + name + "'");
+  std::vector<double> values;
+  for (int row = 2; std::getline(csv, line); ++row) {
+    std::istringstream fields(line);
+    for (int c = 0; c <= column && std::getline(fields, cell, ','); ++c) {
+      if (c < column) continue;
+      char* end = nullptr;
+      values.push_back(std::strtod(cell.c_str(), &end));
+      if (end == cell.c_str()) {
+        throw InputError(path.string() + ": line " + std::to_string(row) + ", column '" + name + "': '" + cell +
+                         "' is not a number");
+      }
+    }
+  }
+  return values;
+}
 
 Run load_run(const fs::path& dir, Measured measured) {
   Run run;
   run.dir = dir;
   const fs::path summary_path = dir / "summary.json";
-  json summary;
   try {
-    summary = json::parse(read_text_file(summary_path));
-    if (summary.value("task", std::string()) == "locomotion") {
-      run.locomotion = true;
-      run.displacement_voxels = summary.at("best_displacement_voxels").get<double>();
-    } else if (measured == Measured::kBestEver) {
-      for (const auto& m : summary.at("modes")) run.abs_errors.push_back(std::abs(m.at("relative_error").get<double>()));
-    } else {
-      if (!summary.contains("final_generation")) {
-        throw InputError(summary_path.string() +
-                         ": has no final_generation record (a run made before evovox recorded it); rerun it, or "
-                         "compare with --layout best-ever");
-      }
-      for (const auto& m : summary.at("final_generation").at("modes")) {
-        run.abs_errors.push_back(std::abs(m.at("relative_error").get<double>()));
-      }
+    const json summary = json::parse(read_text_file(summary_path));
+    if (!summary.contains("objectives")) {
+      throw InputError(summary_path.string() +
+                       ": names no objectives (a run made before evovox recorded them); rerun it with this version");
+    }
+    run.task = summary.at("task").get<std::string>();
+    run.fitness_log_scale = summary.value("fitness_scale", std::string()) == "log";
+    run.objectives = summary.at("objectives").get<std::vector<core::Quantity>>();
+    if (measured == Measured::kFinalGeneration && !summary.contains("final_generation")) {
+      throw InputError(summary_path.string() +
+                       ": has no final_generation record (no valid individual in its last generation); compare "
+                       "with --layout best-ever");
+    }
+    for (const core::Quantity& q : run.objectives) {
+      run.values.push_back(measured == Measured::kBestEver
+                               ? summary.at("best_" + q.name).get<double>()
+                               : summary.at("final_generation").at("objectives").at(q.name).get<double>());
     }
   } catch (const json::exception& e) {
     throw InputError(summary_path.string() + ": not a finished run's summary (" + e.what() + ")");
   }
-  std::istringstream csv(read_text_file(dir / "generations.csv"));
-  std::string line;
-  std::getline(csv, line);  // header
-  while (std::getline(csv, line)) {
-    std::istringstream fields(line);
-    std::string cell;
-    for (int column = 0; column < 5 && std::getline(fields, cell, ','); ++column) {
-      if (column == 4) run.best_ever_fitness.push_back(std::stod(cell));
-    }
-  }
+  run.best_ever_fitness = csv_column(dir / "generations.csv", "best_ever_fitness");
   return run;
 }
 
@@ -99,11 +120,11 @@ Treatment load_treatment(const fs::path& dir, Measured measured) {
   }
   if (t.runs.empty()) throw InputError(dir.string() + ": holds no finished run (no summary.json below it)");
   for (const Run& r : t.runs) {
-    if (r.locomotion != t.runs.front().locomotion) {
-      throw InputError(dir.string() + ": mixes robot runs and tuning runs");
+    if (r.task != t.runs.front().task) {
+      throw InputError(dir.string() + ": mixes " + r.task + " runs and " + t.runs.front().task + " runs");
     }
-    if (r.abs_errors.size() != t.runs.front().abs_errors.size()) {
-      throw InputError(r.dir.string() + ": has a different number of modes than " + t.runs.front().dir.string());
+    if (r.objectives != t.runs.front().objectives) {
+      throw InputError(r.dir.string() + ": has other objectives than " + t.runs.front().dir.string());
     }
   }
   return t;
@@ -121,68 +142,78 @@ std::string percent(double v) {
   return buffer;
 }
 
+// One row per objective of a group: medians with bootstrapped CIs and Mann-Whitney p-values,
+// the one-sided test in the direction the objective's goal calls better.
+void compare(const std::vector<std::size_t>& group, const Treatment& a, const Treatment& b, std::ostream& md,
+             std::ostream& csv) {
+  const std::vector<core::Quantity>& q = a.runs.front().objectives;
+  const core::Quantity& first = q[group.front()];
+  const bool series = !first.series.empty();
+  const bool larger_better = first.goal == core::Goal::kMaximize;
+  // A dimensionless error reads best in percent.
+  const auto show = [&](double v) { return first.unit == "1" && !larger_better ? percent(v) : scientific(v); };
+  const std::string what = series ? first.label : "";
+  md << "| " << (series ? first.series : "metric") << " | median " << what << (series ? " " : "") << a.name
+     << " [95% CI] | median " << what << (series ? " " : "") << b.name << " [95% CI] | p one-sided (" << a.name
+     << (larger_better ? " > " : " < ") << b.name << ") | p two-sided |\n| --- | --- | --- | --- | --- |\n";
+  csv << (series ? first.series : "metric") << ",median_" << a.name << ",ci_low_" << a.name << ",ci_high_" << a.name
+      << ",median_" << b.name << ",ci_low_" << b.name << ",ci_high_" << b.name << ",u,p_one_sided,p_two_sided,exact\n";
+  for (std::size_t k : group) {
+    std::vector<double> va, vb;
+    // Toward zero: the magnitude is what is compared.
+    const auto value = [&](const Run& r) { return q[k].goal == core::Goal::kTowardZero ? std::abs(r.values[k]) : r.values[k]; };
+    for (const Run& r : a.runs) va.push_back(value(r));
+    for (const Run& r : b.runs) vb.push_back(value(r));
+    const double ma = core::median(va), mb = core::median(vb);
+    const auto ca = core::bootstrap_median_ci(va, 0.95, 10000, 1 + k);
+    const auto cb = core::bootstrap_median_ci(vb, 0.95, 10000, 101 + k);
+    const auto test = larger_better ? core::mann_whitney_u(vb, va) : core::mann_whitney_u(va, vb);
+    const std::string row = series ? std::to_string(q[k].series_index) : "best " + q[k].label + " (" + q[k].unit + ")";
+    md << "| " << row << " | " << show(ma) << " [" << show(ca.low) << ", " << show(ca.high) << "] | " << show(mb) << " ["
+       << show(cb.low) << ", " << show(cb.high) << "] | " << scientific(test.p_less) << " | "
+       << scientific(test.p_two_sided) << " |\n";
+    csv << (series ? std::to_string(q[k].series_index) : "best_" + q[k].name) << "," << ma << "," << ca.low << ","
+        << ca.high << "," << mb << "," << cb.low << "," << cb.high << "," << test.u << "," << test.p_less << ","
+        << test.p_two_sided << "," << (test.exact ? "yes" : "no") << "\n";
+  }
+}
+
 int run_stats(const std::vector<std::string>& dirs, const std::string& out_dir, bool no_plot,
               const std::string& layout_choice) {
   // CLI11 has checked the value against best-ever and final.
   const Measured measured = layout_choice == "final" ? Measured::kFinalGeneration : Measured::kBestEver;
   const Treatment a = load_treatment(dirs[0], measured);
   const Treatment b = load_treatment(dirs[1], measured);
-  const bool locomotion = a.runs.front().locomotion;
-  if (b.runs.front().locomotion != locomotion) throw InputError("one treatment holds robot runs, the other tuning runs");
-  const std::size_t modes = a.runs.front().abs_errors.size();
-  if (b.runs.front().abs_errors.size() != modes) throw InputError("the two treatments tuned different numbers of modes");
+  if (a.runs.front().task != b.runs.front().task) {
+    throw InputError("one treatment holds " + a.runs.front().task + " runs, the other " + b.runs.front().task + " runs");
+  }
+  const std::vector<core::Quantity>& objectives = a.runs.front().objectives;
+  if (b.runs.front().objectives != objectives) {
+    throw InputError("the two treatments have different objectives (e.g. different numbers of modes)");
+  }
   fs::create_directories(out_dir);
 
+  // Members of one series form one table; every other objective is a row of its own.
+  std::vector<std::vector<std::size_t>> groups;
+  for (std::size_t k = 0; k < objectives.size(); ++k) {
+    const bool joins = k > 0 && !objectives[k].series.empty() && objectives[k].series == objectives[k - 1].series;
+    if (joins) {
+      groups.back().push_back(k);
+    } else {
+      groups.push_back({k});
+    }
+  }
   std::ostringstream md, csv;
-  if (locomotion) {
-    // Robots: the best robot's displacement, larger is better.
-    std::vector<double> da, db;
-    for (const Run& r : a.runs) da.push_back(r.displacement_voxels);
-    for (const Run& r : b.runs) db.push_back(r.displacement_voxels);
-    const auto ca = optimize::bootstrap_median_ci(da, 0.95, 10000, 1);
-    const auto cb = optimize::bootstrap_median_ci(db, 0.95, 10000, 101);
-    const auto test = optimize::mann_whitney_u(db, da);  // p_less: b < a
-    md << "| metric | median " << a.name << " [95% CI] | median " << b.name << " [95% CI] | p one-sided (" << a.name
-       << " > " << b.name << ") | p two-sided |\n| --- | --- | --- | --- | --- |\n";
-    md << "| best displacement (voxel lengths) | " << scientific(optimize::median(da)) << " [" << scientific(ca.low) << ", "
-       << scientific(ca.high) << "] | " << scientific(optimize::median(db)) << " [" << scientific(cb.low) << ", "
-       << scientific(cb.high) << "] | " << scientific(test.p_less) << " | " << scientific(test.p_two_sided) << " |\n";
-    md << "\n" << a.name << ": " << a.runs.size() << " runs; " << b.name << ": " << b.runs.size()
-       << " runs. CIs are percentile bootstraps of the median (10 000 resamples); p-values from the Mann-Whitney U "
-          "test.\n";
-    csv.precision(10);
-    csv << "metric,median_" << a.name << ",ci_low_" << a.name << ",ci_high_" << a.name << ",median_" << b.name
-        << ",ci_low_" << b.name << ",ci_high_" << b.name << ",u,p_one_sided,p_two_sided,exact\n";
-    csv << "best_displacement_voxels," << optimize::median(da) << "," << ca.low << "," << ca.high << ","
-        << optimize::median(db) << "," << cb.low << "," << cb.high << "," << test.u << "," << test.p_less << ","
-        << test.p_two_sided << "," << (test.exact ? "yes" : "no") << "\n";
-  }
-  if (!locomotion) {
-    md << "| mode | median error " << a.name << " [95% CI] | median error " << b.name
-       << " [95% CI] | p one-sided (" << a.name << " < " << b.name << ") | p two-sided |\n";
-    md << "| --- | --- | --- | --- | --- |\n";
-    csv << "mode,median_" << a.name << ",ci_low_" << a.name << ",ci_high_" << a.name << ",median_" << b.name << ",ci_low_"
-      << b.name << ",ci_high_" << b.name << ",u,p_one_sided,p_two_sided,exact\n";
-  }
   csv.precision(10);
-  for (std::size_t m = 0; m < modes && !locomotion; ++m) {
-    std::vector<double> ea, eb;
-    for (const Run& r : a.runs) ea.push_back(r.abs_errors[m]);
-    for (const Run& r : b.runs) eb.push_back(r.abs_errors[m]);
-    const double ma = optimize::median(ea), mb = optimize::median(eb);
-    const auto ca = optimize::bootstrap_median_ci(ea, 0.95, 10000, 1 + m);
-    const auto cb = optimize::bootstrap_median_ci(eb, 0.95, 10000, 101 + m);
-    const auto test = optimize::mann_whitney_u(ea, eb);
-    md << "| " << m + 1 << " | " << percent(ma) << " [" << percent(ca.low) << ", " << percent(ca.high) << "] | "
-       << percent(mb) << " [" << percent(cb.low) << ", " << percent(cb.high) << "] | " << scientific(test.p_less)
-       << " | " << scientific(test.p_two_sided) << " |\n";
-    csv << m + 1 << "," << ma << "," << ca.low << "," << ca.high << "," << mb << "," << cb.low << "," << cb.high << ","
-        << test.u << "," << test.p_less << "," << test.p_two_sided << "," << (test.exact ? "yes" : "no") << "\n";
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    if (g > 0) md << "\n";
+    compare(groups[g], a, b, md, csv);
   }
-  if (!locomotion) md << "\n" << a.name << ": " << a.runs.size() << " runs; " << b.name << ": " << b.runs.size()
-     << " runs. Errors are |f - target| / target of each run's "
-     << (measured == Measured::kBestEver ? "best layout ever evaluated" : "best layout of its last generation")
-     << "; CIs are percentile bootstraps of the median (10 000 resamples); p-values from the Mann-Whitney U test.\n";
+  md << "\n" << a.name << ": " << a.runs.size() << " runs; " << b.name << ": " << b.runs.size() << " runs. Values are "
+     << (measured == Measured::kBestEver ? "of each run's best individual ever evaluated"
+                                          : "of each run's best layout of its last generation")
+     << " (errors as |f - target| / target); CIs are percentile bootstraps of the median (10 000 resamples); "
+        "p-values from the Mann-Whitney U test.\n";
   write_file_atomically(fs::path(out_dir) / "stats.md", md.str());
   write_file_atomically(fs::path(out_dir) / "stats.csv", csv.str());
   std::cout << md.str();
@@ -198,16 +229,17 @@ int run_stats(const std::vector<std::string>& dirs, const std::string& out_dir, 
     for (const Treatment* t : {&a, &b}) {
       std::vector<double> values;
       for (const Run& r : t->runs) values.push_back(r.best_ever_fitness[g]);
-      const auto ci = optimize::bootstrap_median_ci(values, 0.95, 1000, 7 + g);
-      series << " " << optimize::median(values) << " " << ci.low << " " << ci.high;
+      const auto ci = core::bootstrap_median_ci(values, 0.95, 1000, 7 + g);
+      series << " " << core::median(values) << " " << ci.low << " " << ci.high;
     }
     series << "\n";
   }
   const fs::path data = fs::path(out_dir) / "fitness.dat";
+  const bool log_scale = a.runs.front().fitness_log_scale;
   write_file_atomically(data, series.str());
   std::ostringstream script;
   script << "set terminal png size 960,600\nset output '" << (fs::path(out_dir) / "fitness.png").string() << "'\n"
-         << (locomotion ? "" : "set logscale y\n") << "set xlabel 'generation'\nset ylabel 'best fitness (median of runs, 95% CI)'\n"
+         << (log_scale ? "set logscale y\n" : "") << "set xlabel 'generation'\nset ylabel 'best fitness (median of runs, 95% CI)'\n"
          << "set key top left\nset grid\n"
          << "plot '" << data.string() << "' using 1:3:4 with filledcurves fs transparent solid 0.25 lc rgb '#1f77b4' notitle, "
          << "'' using 1:2 with lines lw 2 lc rgb '#1f77b4' title '" << a.name << "', "

@@ -23,9 +23,11 @@
 #include "evovox/geometry/vtu.h"
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
-#include "evovox/optimize/cppn_evolution.h"
-#include "evovox/optimize/direct_evolution.h"
-#include "evovox/optimize/resonance_task.h"
+#include "evovox/core/evaluation_pool.h"
+#include "evovox/core/run_files.h"
+#include "evovox/engines/cppn_evolution.h"
+#include "evovox/engines/direct_evolution.h"
+#include "evovox/resonance/resonance_task.h"
 #include "progress.h"
 #include "run_inputs.h"
 #include "tune_setup.h"
@@ -42,43 +44,8 @@ std::string format_percent(double relative) {
   return buffer;
 }
 
-void write_generations_csv(const fs::path& path, const std::vector<optimize::GenerationStats>& history, int modes) {
-  std::ostringstream out;
-  out << "generation,best_fitness,median_fitness,species,best_ever_fitness,evaluations,cache_hits";
-  for (int i = 1; i <= modes; ++i) out << ",best_error_mode_" << i;
-  // The best_error columns are the best-ever layout's; these are this generation's best one's.
-  for (int i = 1; i <= modes; ++i) out << ",generation_best_error_mode_" << i;
-  out << "\n";
-  out.precision(10);
-  for (const auto& s : history) {
-    out << s.generation << "," << s.best_fitness << "," << s.median_fitness << "," << s.species << ","
-        << s.best_ever_fitness << "," << s.evaluations << "," << s.cache_hits;
-    for (int i = 0; i < modes; ++i) {
-      out << ",";
-      if (static_cast<std::size_t>(i) < s.best_ever_objectives.size()) out << s.best_ever_objectives[static_cast<std::size_t>(i)];
-    }
-    for (int i = 0; i < modes; ++i) {
-      out << ",";
-      if (static_cast<std::size_t>(i) < s.best_objectives.size()) out << s.best_objectives[static_cast<std::size_t>(i)];
-    }
-    out << "\n";
-  }
-  write_file_atomically(path, out.str());
-}
-
-json mode_table(const optimize::Evaluation& evaluation, const std::vector<double>& targets) {
-  json modes = json::array();
-  for (std::size_t i = 0; i < evaluation.objectives.size(); ++i) {
-    modes.push_back({{"mode", i + 1},
-                     {"target_hz", targets[i]},
-                     {"achieved_hz", evaluation.measurements[i]},
-                     {"relative_error", evaluation.objectives[i]}});
-  }
-  return modes;
-}
-
 // The tuning run's state for the progress display.
-std::string tuning_status(const optimize::GenerationStats& s) {
+std::string tuning_status(const core::GenerationStats& s) {
   double worst = 0.0;
   for (double e : s.best_ever_objectives) worst = std::max(worst, std::abs(e));
   char buffer[160];
@@ -98,22 +65,20 @@ int run_one(const TuneSettings& settings, const TuneProblem& problem, const fs::
 
   const VoxelLayout& envelope = problem.task->setup().envelope;
   if (!settings.envelope.empty()) envelope.save_file(dir / "envelope.json");  // the voxelised part, for reference
-  std::unique_ptr<optimize::Evolution> run;
+  core::EvaluationPool pool(*problem.task, settings.threads);
+  std::unique_ptr<core::Evolution> run;
   if (settings.encoding == "direct") {
-    run = std::make_unique<optimize::DirectEvolution>(problem.direct, problem.decoder, envelope.size(),
-                                                      envelope.voxel_size_m(), *problem.task, settings.threads,
-                                                      static_cast<std::uint64_t>(settings.seed));
+    run = std::make_unique<engines::DirectEvolution>(problem.direct, problem.decoder, envelope.size(),
+                                                      envelope.voxel_size_m(), pool, static_cast<std::uint64_t>(settings.seed));
   } else {
-    run = std::make_unique<optimize::CppnEvolution>(problem.neat, problem.inputs, problem.decoder, envelope.size(),
-                                                    envelope.voxel_size_m(), *problem.task, settings.threads,
-                                                    static_cast<std::uint64_t>(settings.seed));
+    run = std::make_unique<engines::CppnEvolution>(problem.neat, problem.inputs, problem.decoder, envelope.size(),
+                                                    envelope.voxel_size_m(), pool, static_cast<std::uint64_t>(settings.seed));
   }
-  optimize::Evolution& evolution = *run;
+  core::Evolution& evolution = *run;
   if (resume) restore_checkpoint(evolution, checkpoint_path, settings.quiet);
-  const int modes = settings.modes;
   auto save = [&]() {
     write_file_atomically(checkpoint_path, evolution.checkpoint().dump() + "\n");
-    write_generations_csv(dir / "generations.csv", evolution.history(), modes);
+    write_file_atomically(dir / "generations.csv", core::generations_csv(problem.task->description(), evolution.history()));
   };
   const double seconds = run_generations(evolution, settings.generations, settings.checkpoint_every,
                                          Progress(settings.generations, settings.quiet), tuning_status, save);
@@ -124,15 +89,11 @@ int run_one(const TuneSettings& settings, const TuneProblem& problem, const fs::
     return kExitComputationFailed;
   }
   const std::vector<double>& targets = problem.task->setup().targets_hz;
-  json best_doc;
-  best_doc["generation"] = best->generation;
-  best_doc["fitness"] = best->evaluation.fitness;
-  best_doc["modes"] = mode_table(best->evaluation, targets);
-  best_doc["genome"] = best->genome;
+  json best_doc = core::best_record(*problem.task, *best);
   best_doc["layout"] = json::parse(best->phenotype.to_json_text());
   write_file_atomically(dir / "best.json", best_doc.dump(2) + "\n");
   best->phenotype.save_file(dir / "best_layout.json");
-  const optimize::ResonanceSetup& setup = problem.task->setup();
+  const resonance::ResonanceSetup& setup = problem.task->setup();
   geometry::write_layout_png(best->phenotype, setup.library, dir / "best.png");
   // The last generation's best layout, when this session evaluated that generation.
   if (const auto& last = evolution.generation_best(); last && last->generation == evolution.history().back().generation) {
@@ -165,37 +126,9 @@ int run_one(const TuneSettings& settings, const TuneProblem& problem, const fs::
     write_file_atomically(dir / "best_genome.dot", dot);
   }
 
-  json summary;
-  summary["seed"] = settings.seed;
-  summary["generations"] = settings.generations;
-  summary["population"] = settings.population;
-  summary["selection"] = settings.selection;
-  summary["encoding"] = settings.encoding;
-  summary["best_fitness"] = best->evaluation.fitness;
-  summary["best_generation"] = best->generation;
-  summary["modes"] = mode_table(best->evaluation, targets);
-  double mean_abs = 0.0, worst = 0.0;
-  for (double e : best->evaluation.objectives) {
-    mean_abs += std::abs(e) / static_cast<double>(best->evaluation.objectives.size());
-    worst = std::max(worst, std::abs(e));
-  }
-  summary["mean_abs_relative_error"] = mean_abs;
-  summary["max_abs_relative_error"] = worst;
-  // The last generation's best layout: the seed's "resulting structure" of a run (7.3.5), which
-  // differs from the best-ever one where nothing keeps that alive (the control treatment).
-  if (const optimize::GenerationStats& last = evolution.history().back();
-      last.best_objectives.size() == targets.size() && last.best_measurements.size() == targets.size()) {
-    optimize::Evaluation final_best;
-    final_best.objectives = last.best_objectives;
-    final_best.measurements = last.best_measurements;
-    summary["final_generation"] = {{"generation", last.generation},
-                                   {"best_fitness", last.best_fitness},
-                                   {"modes", mode_table(final_best, targets)}};
-  }
-  summary["evaluations"] = evolution.history().back().evaluations;
-  summary["cache_hits"] = evolution.history().back().cache_hits;
-  summary["threads"] = evolution.threads();
-  summary["wall_seconds_this_session"] = seconds;
+  const json summary = core::run_summary(
+      *problem.task, evolution,
+      {settings.seed, settings.generations, settings.population, settings.selection, settings.encoding, pool.workers(), seconds});
   write_file_atomically(dir / "summary.json", summary.dump(2) + "\n");
 
   if (!settings.quiet) {

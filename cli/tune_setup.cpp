@@ -209,11 +209,11 @@ void validate(const TuneSettings& s) {
   range(s.encoding == "cppn" || s.encoding == "direct", "encoding = '" + s.encoding + "' (allowed: cppn, direct)");
   range(s.decoder == "auto" || s.decoder == "threshold" || s.decoder == "ordered",
         "decoder = '" + s.decoder + "' (allowed: auto, threshold, ordered)");
-  optimize::parse_weighting(s.weights, "weights");
+  resonance::parse_weighting(s.weights, "weights");
 }
 
 TuneProblem build_problem(const TuneSettings& s) {
-  optimize::ResonanceSetup setup;
+  resonance::ResonanceSetup setup;
   setup.library = MaterialLibrary::load(s.materials);
   std::array<double, 3> origin_m{};
   if (!s.envelope.empty()) {
@@ -235,21 +235,21 @@ TuneProblem build_problem(const TuneSettings& s) {
   setup.conditions = parse_clamps(s.clamp, origin_m, "--clamp");
   setup.modal.mode_count = s.modes;
   setup.modal.skip_rigid_body_modes = !clamps_anything(setup.conditions);
-  setup.weighting = optimize::parse_weighting(s.weights, "--weights");
+  setup.weighting = resonance::parse_weighting(s.weights, "--weights");
 
   TuneProblem problem;
   problem.envelope_origin_m = origin_m;
   // Bounds use a placeholder target list; the real targets follow.
   setup.targets_hz.assign(static_cast<std::size_t>(s.modes), 1.0);
-  problem.bounds = optimize::frequency_bounds(setup);
+  problem.bounds = resonance::frequency_bounds(setup);
   if (!s.targets.empty()) {
-    setup.targets_hz = optimize::load_targets(s.targets);
-    optimize::validate_targets(setup.targets_hz, s.modes, s.targets);
+    setup.targets_hz = resonance::load_targets(s.targets);
+    resonance::validate_targets(setup.targets_hz, s.modes, s.targets);
     setup.targets_hz.resize(static_cast<std::size_t>(s.modes));
   } else {
-    setup.targets_hz = optimize::generate_profile(problem.bounds, static_cast<std::uint64_t>(s.profile_seed));
+    setup.targets_hz = resonance::generate_profile(problem.bounds, static_cast<std::uint64_t>(s.profile_seed));
   }
-  problem.warnings = optimize::reachability_warnings(setup.targets_hz, problem.bounds);
+  problem.warnings = resonance::reachability_warnings(setup.targets_hz, problem.bounds);
 
   const auto order = setup.library.indices_by_stiffness();
   const std::string decoder = s.decoder == "auto" ? (order.size() == 2 ? "threshold" : "ordered") : s.decoder;
@@ -265,10 +265,10 @@ TuneProblem build_problem(const TuneSettings& s) {
   if (s.inputs.empty()) throw InputError("inputs: the CPPN needs at least one input");
   for (const std::string& name : s.inputs) problem.inputs.push_back(cppn::parse_input(name, "--inputs"));
   problem.neat.population_size = s.population;
-  problem.neat.selection = s.selection == "random" ? optimize::SelectionMode::kRandom : optimize::SelectionMode::kFitness;
+  problem.neat.selection = s.selection == "random" ? engines::SelectionMode::kRandom : engines::SelectionMode::kFitness;
   problem.direct.population_size = s.population;
   problem.direct.selection = problem.neat.selection;
-  problem.task = std::make_shared<optimize::ResonanceTask>(std::move(setup));
+  problem.task = std::make_shared<resonance::ResonanceTask>(std::move(setup));
   return problem;
 }
 

@@ -13,9 +13,9 @@
 
 #include "evovox/cppn/decoder.h"
 #include "evovox/cppn/inputs.h"
-#include "evovox/optimize/direct_evolution.h"
-#include "evovox/optimize/neat.h"
-#include "evovox/optimize/resonance_task.h"
+#include "evovox/engines/direct_evolution.h"
+#include "evovox/engines/neat.h"
+#include "evovox/resonance/resonance_task.h"
 
 namespace evovox::cli {
 
@@ -63,10 +63,10 @@ void apply_config_file(TuneSettings& settings, const CLI::App& command);
 void validate(const TuneSettings& settings);
 
 struct TuneProblem {
-  std::shared_ptr<optimize::ResonanceTask> task;
-  optimize::FrequencyBounds bounds;
-  optimize::NeatOptions neat;
-  optimize::DirectOptions direct;
+  std::shared_ptr<resonance::ResonanceTask> task;
+  resonance::FrequencyBounds bounds;
+  engines::NeatOptions neat;
+  engines::DirectOptions direct;
   std::vector<cppn::CppnInput> inputs;
   cppn::DecoderSpec decoder;
   std::vector<std::string> warnings;

@@ -1,13 +1,13 @@
 # Every example runs as a test, so the documentation never rots.
 foreach(example ex1_cantilever_modes ex2_mesh_convergence ex3_tune_small_beam)
   add_executable(${example} ${example}.cpp)
-  target_link_libraries(${example} PRIVATE evovox::optimize evovox::cppn evovox::fem evovox::materials evovox_warnings)
+  target_link_libraries(${example} PRIVATE evovox::resonance evovox::engines evovox_warnings)
   add_test(NAME example.${example} COMMAND ${example})
 endforeach()
 
 # Example 4 reads the shipped part and writes its exports into the build tree.
 add_executable(ex4_blade_envelope ex4_blade_envelope.cpp)
-target_link_libraries(ex4_blade_envelope PRIVATE evovox::geometry evovox::optimize evovox::cppn evovox::fem
-                                                 evovox::materials evovox_warnings)
+target_link_libraries(ex4_blade_envelope PRIVATE evovox::geometry evovox::resonance evovox::engines
+                                                 evovox_warnings)
 target_compile_definitions(ex4_blade_envelope PRIVATE EVOVOX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_test(NAME example.ex4_blade_envelope COMMAND ex4_blade_envelope "${CMAKE_CURRENT_BINARY_DIR}/ex4-output")

@@ -9,31 +9,33 @@
 
 #include <cstdio>
 
-#include "evovox/optimize/cppn_evolution.h"
-#include "evovox/optimize/resonance_task.h"
+#include "evovox/core/evaluation_pool.h"
+#include "evovox/engines/cppn_evolution.h"
+#include "evovox/resonance/resonance_task.h"
 
 int main() {
   using namespace evovox;
 
   // 1. The problem: a 16x4 cantilever of paper-two materials, first 4 modes.
-  optimize::ResonanceSetup setup;
+  resonance::ResonanceSetup setup;
   setup.envelope = VoxelLayout({16, 4, 1}, 1e-3, MaterialIndex{1});
   setup.library = MaterialLibrary::builtin("paper-two");
   setup.modal.mode_count = 4;
   setup.targets_hz.assign(4, 1.0);  // placeholder until the bounds are known
 
   // 2. Targets from the middle half between the all-soft and all-stiff beams.
-  const optimize::FrequencyBounds bounds = optimize::frequency_bounds(setup);
-  setup.targets_hz = optimize::generate_profile(bounds, 5);
-  const optimize::ResonanceTask task(setup);
+  const resonance::FrequencyBounds bounds = resonance::frequency_bounds(setup);
+  setup.targets_hz = resonance::generate_profile(bounds, 5);
+  const resonance::ResonanceTask task(setup);
 
   // 3. Decoder: CPPN output > 0 -> stiff (index 2), else soft (index 1), inside the envelope.
   cppn::DecoderSpec decoder{cppn::DecoderKind::kStiffOrSoft, {1, 2}, setup.envelope};
 
   // 4. NEAT with a small population, two evaluation threads.
-  optimize::NeatOptions neat;
+  engines::NeatOptions neat;
   neat.population_size = 16;
-  optimize::CppnEvolution evolution(neat, cppn::chapter7_inputs(), decoder, {16, 4, 1}, 1e-3, task, 2, 1);
+  core::EvaluationPool pool(task, 2);
+  engines::CppnEvolution evolution(neat, cppn::chapter7_inputs(), decoder, {16, 4, 1}, 1e-3, pool, 1);
   for (int g = 0; g < 25; ++g) evolution.step();
 
   // 5. Report and check.

@@ -19,8 +19,9 @@
 #include "evovox/geometry/surface_check.h"
 #include "evovox/geometry/three_mf.h"
 #include "evovox/geometry/voxelize.h"
-#include "evovox/optimize/cppn_evolution.h"
-#include "evovox/optimize/resonance_task.h"
+#include "evovox/core/evaluation_pool.h"
+#include "evovox/engines/cppn_evolution.h"
+#include "evovox/resonance/resonance_task.h"
 
 int main(int argc, char** argv) {
   using namespace evovox;
@@ -36,21 +37,22 @@ int main(int argc, char** argv) {
               part.layout.size().nz, part.layout.voxel_size_m() * 1e3, part.inside_voxels);
 
   // 2. The tuning problem: clamped at the root (x-min), the first 3 modes, paper-two materials.
-  optimize::ResonanceSetup setup;
+  resonance::ResonanceSetup setup;
   setup.envelope = part.layout;
   setup.library = MaterialLibrary::builtin("paper-two");
   setup.modal.mode_count = 3;
   setup.targets_hz.assign(3, 1.0);  // placeholder until the bounds are known
-  const optimize::FrequencyBounds bounds = optimize::frequency_bounds(setup);
-  setup.targets_hz = optimize::generate_profile(bounds, 3);
-  const optimize::ResonanceTask task(setup);
+  const resonance::FrequencyBounds bounds = resonance::frequency_bounds(setup);
+  setup.targets_hz = resonance::generate_profile(bounds, 3);
+  const resonance::ResonanceTask task(setup);
 
   // 3. A few generations of CPPN-NEAT, keeping every voxel of the part filled.
   const cppn::DecoderSpec decoder{cppn::DecoderKind::kStiffOrSoft, {1, 2}, setup.envelope};
-  optimize::NeatOptions neat;
+  engines::NeatOptions neat;
   neat.population_size = 8;
-  optimize::CppnEvolution evolution(neat, cppn::chapter7_inputs(), decoder, part.layout.size(),
-                                    part.layout.voxel_size_m(), task, 2, 1);
+  core::EvaluationPool pool(task, 2);
+  engines::CppnEvolution evolution(neat, cppn::chapter7_inputs(), decoder, part.layout.size(),
+                                   part.layout.voxel_size_m(), pool, 1);
   for (int g = 0; g < 4; ++g) evolution.step();
   const auto& best = *evolution.best();
   for (int i = 0; i < 3; ++i) {

@@ -1,27 +1,34 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# Shared fixtures (random layouts, material libraries, temporary directories): only the
+# materials library, so linking them never widens what a test may reach.
+add_library(evovox_test_support STATIC support/layouts.cpp support/files.cpp)
+target_include_directories(evovox_test_support PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
+target_link_libraries(evovox_test_support PUBLIC evovox::materials GTest::gtest PRIVATE evovox_warnings)
+
+# evovox_test(NAME TARGET...): a GoogleTest program that links the fixtures and exactly the
+# libraries it tests, so the build refuses a test that reaches past its layer.
 function(evovox_test name)
-  add_executable(${name} ${name}.cpp ${ARGN})
-  target_link_libraries(${name} PRIVATE evovox::robotics_ext evovox::geometry evovox::optimize evovox::cppn evovox::fem evovox::materials GTest::gtest GTest::gtest_main
-                                        nlohmann_json::nlohmann_json evovox_warnings)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE ${ARGN} evovox_test_support GTest::gtest GTest::gtest_main evovox_warnings)
   target_compile_definitions(${name} PRIVATE
     EVOVOX_CLI_PATH="$<TARGET_FILE:evovox>"
     EVOVOX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
-evovox_test(test_materials)
-evovox_test(test_elements)
-evovox_test(test_modal)
-evovox_test(test_calculix)
-evovox_test(test_cholesky)
-evovox_test(test_cppn)
-evovox_test(test_neat)
-evovox_test(test_resonance)
-evovox_test(test_statistics)
-evovox_test(test_geometry)
-evovox_test(test_vxa)
-evovox_test(test_softbody)
-evovox_test(test_cli)
+evovox_test(test_materials evovox::materials nlohmann_json::nlohmann_json)
+evovox_test(test_vxa evovox::materials)
+evovox_test(test_elements evovox::fem)
+evovox_test(test_modal evovox::fem)
+evovox_test(test_calculix evovox::fem)
+evovox_test(test_cholesky evovox::fem)
+evovox_test(test_cppn evovox::cppn)
+evovox_test(test_geometry evovox::geometry evovox::fem)
+evovox_test(test_statistics evovox::core)
+evovox_test(test_neat evovox::engines)
+evovox_test(test_resonance evovox::resonance evovox::engines)
+evovox_test(test_softbody evovox::softbody evovox::locomotion evovox::engines)
+evovox_test(test_cli nlohmann_json::nlohmann_json)
 add_dependencies(test_cli evovox)

@@ -4,9 +4,9 @@
 
 #include "evovox/cppn/network.h"
 #include "evovox/materials/input_error.h"
-#include "evovox/optimize/neat.h"
+#include "evovox/engines/neat.h"
 
-namespace evovox::optimize {
+namespace evovox::engines {
 namespace {
 
 using cppn::Genome;
@@ -215,4 +215,4 @@ TEST(Neat, InvalidOptionsAreRefused) {
 }
 
 }  // namespace
-}  // namespace evovox::optimize
+}  // namespace evovox::engines

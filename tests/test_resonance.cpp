@@ -7,12 +7,15 @@
 #include <fstream>
 
 #include "evovox/materials/input_error.h"
-#include "evovox/optimize/cppn_evolution.h"
-#include "evovox/optimize/direct_evolution.h"
-#include "evovox/optimize/resonance_task.h"
+#include "evovox/core/evaluation_pool.h"
+#include "evovox/engines/cppn_evolution.h"
+#include "evovox/engines/direct_evolution.h"
+#include "evovox/resonance/resonance_task.h"
 
-namespace evovox::optimize {
+namespace evovox::resonance {
 namespace {
+
+using core::Evaluation;
 
 ResonanceSetup small_setup(std::vector<double> targets = {}) {
   ResonanceSetup s;
@@ -114,11 +117,12 @@ TEST(Resonance, CppnEvolutionIsIndependentOfThreadCountAndImproves) {
   const FrequencyBounds bounds = frequency_bounds(small_setup());
   ResonanceTask task(small_setup(generate_profile(bounds, 3)));
   cppn::DecoderSpec decoder{cppn::DecoderKind::kStiffOrSoft, {1, 2}, task.setup().envelope};
-  NeatOptions neat;
+  engines::NeatOptions neat;
   neat.population_size = 12;
   std::vector<std::vector<double>> best;
   for (int threads : {1, 2}) {
-    CppnEvolution evolution(neat, cppn::chapter7_inputs(), decoder, {12, 3, 1}, 1e-3, task, threads, 42);
+    core::EvaluationPool pool(task, threads);
+    engines::CppnEvolution evolution(neat, cppn::chapter7_inputs(), decoder, {12, 3, 1}, 1e-3, pool, 42);
     for (int g = 0; g < 15; ++g) evolution.step();
     ASSERT_TRUE(evolution.best().has_value());
     std::vector<double> trace;
@@ -134,13 +138,14 @@ TEST(Resonance, DirectEncodingBaselineIsDeterministicAndResumesExactly) {
   const FrequencyBounds bounds = frequency_bounds(small_setup());
   ResonanceTask task(small_setup(generate_profile(bounds, 3)));
   cppn::DecoderSpec decoder{cppn::DecoderKind::kStiffOrSoft, {1, 2}, task.setup().envelope};
-  DirectOptions options;
+  engines::DirectOptions options;
   options.population_size = 10;
-  DirectEvolution straight(options, decoder, {12, 3, 1}, 1e-3, task, 2, 9);
-  DirectEvolution first_half(options, decoder, {12, 3, 1}, 1e-3, task, 1, 9);
+  core::EvaluationPool two_threads(task, 2), one_thread(task, 1), another(task, 1);
+  engines::DirectEvolution straight(options, decoder, {12, 3, 1}, 1e-3, two_threads, 9);
+  engines::DirectEvolution first_half(options, decoder, {12, 3, 1}, 1e-3, one_thread, 9);
   for (int g = 0; g < 12; ++g) straight.step();
   for (int g = 0; g < 5; ++g) first_half.step();
-  DirectEvolution resumed(options, decoder, {12, 3, 1}, 1e-3, task, 1, 12345);  // seed replaced by the checkpoint
+  engines::DirectEvolution resumed(options, decoder, {12, 3, 1}, 1e-3, another, 12345);  // seed replaced by the checkpoint
   resumed.restore(first_half.checkpoint(), "test");
   for (int g = 5; g < 12; ++g) resumed.step();
   EXPECT_EQ(resumed.population(), straight.population());
@@ -156,4 +161,4 @@ TEST(Resonance, DirectEncodingBaselineIsDeterministicAndResumesExactly) {
 }
 
 }  // namespace
-}  // namespace evovox::optimize
+}  // namespace evovox::resonance

@@ -10,12 +10,16 @@
 
 #include "evovox/cppn/inputs.h"
 #include "evovox/materials/input_error.h"
-#include "evovox/optimize/cppn_evolution.h"
-#include "evovox/robotics_ext/locomotion.h"
-#include "evovox/robotics_ext/soft_body.h"
+#include "evovox/core/evaluation_pool.h"
+#include "evovox/engines/cppn_evolution.h"
+#include "evovox/locomotion/locomotion_task.h"
+#include "evovox/softbody/soft_body.h"
 
-namespace evovox::robotics {
+namespace evovox::softbody {
 namespace {
+
+// The locomotion task is tested here with the simulator it runs on.
+using namespace evovox::locomotion;
 
 constexpr double kL = 0.01;  // 1 cm voxels
 
@@ -223,7 +227,7 @@ TEST(SoftBody, DivergenceIsAStatusNotACrash) {
   EXPECT_EQ(collapse.status, SimulationStatus::kDiverged) << collapse.message;
   // Through the task interface: invalid, fitness 0, never NaN.
   const LocomotionTask task(absurd, LocomotionOptions{});
-  const optimize::Evaluation e = task.make_evaluator()->evaluate(VoxelLayout(GridSize{3, 3, 3}, kL, MaterialIndex{1}));
+  const core::Evaluation e = task.make_evaluator()->evaluate(VoxelLayout(GridSize{3, 3, 3}, kL, MaterialIndex{1}));
   EXPECT_FALSE(e.valid);
   EXPECT_EQ(e.fitness, 0.0);
 }
@@ -244,11 +248,12 @@ TEST(SoftBody, EvolutionIsIdenticalWhateverTheThreadCount) {
   o.settle_time_s = 0.1;
   const LocomotionTask task(MaterialLibrary::builtin("soft-robot"), o);
   const cppn::DecoderSpec decoder{cppn::DecoderKind::kPresenceArgmax, {1, 2, 3, 4}, std::nullopt};
-  optimize::NeatOptions neat;
+  engines::NeatOptions neat;
   neat.population_size = 6;
   std::vector<std::vector<double>> fitness;
   for (int threads : {1, 2}) {
-    optimize::CppnEvolution evolution(neat, cppn::chapter7_inputs(), decoder, {3, 3, 3}, kL, task, threads, 11);
+    core::EvaluationPool pool(task, threads);
+    engines::CppnEvolution evolution(neat, cppn::chapter7_inputs(), decoder, {3, 3, 3}, kL, pool, 11);
     evolution.step();
     evolution.step();
     std::vector<double> f;
@@ -344,4 +349,4 @@ TEST(SoftBody, ObstaclesHoldRobotsUp) {
 }
 
 }  // namespace
-}  // namespace evovox::robotics
+}  // namespace evovox::softbody

@@ -2,9 +2,9 @@
 
 #include <gtest/gtest.h>
 
-#include "evovox/optimize/statistics.h"
+#include "evovox/core/statistics.h"
 
-namespace evovox::optimize {
+namespace evovox::core {
 namespace {
 
 TEST(Statistics, Median) {
@@ -65,4 +65,4 @@ TEST(Statistics, BootstrapIntervalHoldsTheMedianAndIsDeterministic) {
 }
 
 }  // namespace
-}  // namespace evovox::optimize
+}  // namespace evovox::core

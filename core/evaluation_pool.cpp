@@ -1,0 +1,108 @@
+#include "evovox/core/evaluation_pool.h"
+
+namespace evovox::core {
+
+EvaluationPool::EvaluationPool(const Task& task, int threads, std::size_t cache_capacity)
+    : cache_capacity_(cache_capacity) {
+  int count = threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency());
+  if (count < 1) count = 1;
+  for (int t = 0; t < count; ++t) evaluators_.push_back(task.make_evaluator());
+  for (int t = 1; t < count; ++t) helpers_.emplace_back(&EvaluationPool::worker_loop, this, t);
+}
+
+EvaluationPool::~EvaluationPool() {
+  {
+    std::lock_guard lock(mutex_);
+    stopping_ = true;
+  }
+  job_ready_.notify_all();
+  for (std::thread& helper : helpers_) helper.join();
+}
+
+void EvaluationPool::worker_loop(int thread) {
+  long seen = 0;
+  std::unique_lock lock(mutex_);
+  for (;;) {
+    job_ready_.wait(lock, [&] { return stopping_ || job_serial_ != seen; });
+    if (stopping_) return;
+    seen = job_serial_;
+    const auto& body = *job_;
+    while (next_ < count_) {
+      const std::size_t index = next_++;
+      lock.unlock();
+      body(index, thread);
+      lock.lock();
+    }
+    if (--busy_helpers_ == 0) job_done_.notify_one();
+  }
+}
+
+void EvaluationPool::run_on_threads(std::size_t count, const std::function<void(std::size_t, int)>& body) {
+  if (count == 0) return;
+  if (helpers_.empty() || count == 1) {
+    for (std::size_t i = 0; i < count; ++i) body(i, 0);
+    return;
+  }
+  std::unique_lock lock(mutex_);
+  job_ = &body;
+  count_ = count;
+  next_ = 0;
+  busy_helpers_ = static_cast<int>(helpers_.size());
+  ++job_serial_;
+  job_ready_.notify_all();
+  while (next_ < count_) {
+    const std::size_t index = next_++;
+    lock.unlock();
+    body(index, 0);
+    lock.lock();
+  }
+  // Every helper must have left the job before `body` goes out of scope.
+  job_done_.wait(lock, [&] { return busy_helpers_ == 0; });
+  job_ = nullptr;
+}
+
+void EvaluationPool::parallel_for(std::size_t count, const std::function<void(std::size_t)>& body) {
+  run_on_threads(count, [&](std::size_t index, int) { body(index); });
+}
+
+std::string EvaluationPool::key_of(const VoxelLayout& layout) {
+  const auto& s = layout.size();
+  std::string key(reinterpret_cast<const char*>(&s), sizeof s);
+  key.append(reinterpret_cast<const char*>(layout.materials().data()), layout.materials().size());
+  return key;
+}
+
+std::vector<Evaluation> EvaluationPool::evaluate(const std::vector<VoxelLayout>& phenotypes) {
+  std::vector<Evaluation> results(phenotypes.size());
+  std::vector<std::string> keys(phenotypes.size());
+  std::vector<long> source(phenotypes.size(), -1);  // index of the batch entry solving it
+  // Cached phenotypes are answered at once; duplicates within the batch are solved once.
+  std::vector<std::size_t> work;
+  std::unordered_map<std::string, std::size_t> first_of;
+  for (std::size_t i = 0; i < phenotypes.size(); ++i) {
+    keys[i] = key_of(phenotypes[i]);
+    if (auto hit = cache_.find(keys[i]); hit != cache_.end()) {
+      results[i] = hit->second;
+      ++cache_hits_;
+    } else if (auto first = first_of.find(keys[i]); first != first_of.end()) {
+      source[i] = static_cast<long>(first->second);
+      ++cache_hits_;
+    } else {
+      first_of.emplace(keys[i], i);
+      work.push_back(i);
+    }
+  }
+  run_on_threads(work.size(), [&](std::size_t w, int thread) {
+    results[work[w]] = evaluators_[static_cast<std::size_t>(thread)]->evaluate(phenotypes[work[w]]);
+  });
+  evaluations_ += static_cast<long>(work.size());
+
+  for (std::size_t i = 0; i < phenotypes.size(); ++i) {
+    if (source[i] >= 0) results[i] = results[static_cast<std::size_t>(source[i])];
+  }
+  if (cache_.size() + work.size() > cache_capacity_) cache_.clear();
+  for (std::size_t w : work) cache_.emplace(keys[w], results[w]);
+  return results;
+}
+
+}  // namespace evovox::core

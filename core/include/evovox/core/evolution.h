@@ -1,0 +1,90 @@
+#pragma once
+// What every evolution run offers its driver (the CLI): one generation at a time, the history,
+// the best individual ever seen, and exact checkpoints. CppnEvolution (CPPN-NEAT) and
+// DirectEvolution (one gene per voxel) implement it on any Task.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "evovox/materials/voxel_layout.h"
+#include "evovox/core/task.h"
+
+namespace evovox::core {
+
+struct GenerationStats {
+  int generation = 0;
+  double best_fitness = 0.0;    // of this generation
+  double median_fitness = 0.0;  // of this generation
+  int species = 0;              // NEAT species after this generation (1 for the direct encoding)
+  // This generation's best valid individual (empty when none was valid): what a run reports
+  // as "the resulting structure" at its end, the seed's measure for its control treatment
+  // (7.3.5), where nothing keeps the best-ever individual alive.
+  std::vector<double> best_objectives;
+  std::vector<double> best_measurements;
+  double best_ever_fitness = 0.0;
+  std::vector<double> best_ever_objectives;
+  long evaluations = 0;  // distinct phenotypes solved so far
+  long cache_hits = 0;
+};
+
+struct BestIndividual {
+  nlohmann::json genome;  // the encoding's own JSON form
+  VoxelLayout phenotype;
+  Evaluation evaluation;
+  int generation = -1;
+};
+
+class Evolution {
+ public:
+  virtual ~Evolution() = default;
+  // Evaluates the current generation, records its statistics, then breeds the next one.
+  virtual const GenerationStats& step() = 0;
+  virtual int generation() const = 0;
+  const std::vector<GenerationStats>& history() const { return history_; }
+  const std::optional<BestIndividual>& best() const { return best_; }
+  // The best valid individual of the generation evaluated last in this session (not kept in
+  // checkpoints): the run's "resulting structure" in the seed's sense (7.3.5).
+  const std::optional<BestIndividual>& generation_best() const { return generation_best_; }
+  // A Graphviz picture of the best genome, where the encoding has one (CPPNs).
+  virtual std::string best_genome_dot() const { return {}; }
+
+  virtual nlohmann::json checkpoint() const = 0;
+  // Replaces the state with a checkpoint's; throws InputError (naming `origin`) when corrupt.
+  virtual void restore(const nlohmann::json& doc, const std::string& origin) = 0;
+
+ protected:
+  // Keeps the best valid individual seen so far and this generation's best. `genome_json(k)`
+  // gives individual k's genome, asked for only when it is needed.
+  template <typename GenomeJson>
+  void update_best(int generation, const std::vector<VoxelLayout>& phenotypes,
+                   const std::vector<Evaluation>& evaluations, GenomeJson&& genome_json) {
+    std::optional<std::size_t> generation_best;
+    for (std::size_t k = 0; k < evaluations.size(); ++k) {
+      if (!evaluations[k].valid) continue;
+      if (!generation_best || evaluations[k].fitness > evaluations[*generation_best].fitness) generation_best = k;
+      if (!best_ || evaluations[k].fitness > best_->evaluation.fitness) {
+        best_ = BestIndividual{genome_json(k), phenotypes[k], evaluations[k], generation};
+      }
+    }
+    generation_best_.reset();
+    if (generation_best) {
+      const std::size_t k = *generation_best;
+      generation_best_ = BestIndividual{genome_json(k), phenotypes[k], evaluations[k], generation};
+    }
+  }
+  // Appends this generation's statistics (call after update_best). An invalid individual
+  // counts with fitness 0.
+  void append_stats(int generation, const std::vector<Evaluation>& evaluations, int species, long solves, long hits);
+  // History and best individual as stored in checkpoints (the phenotype is rebuilt by the caller).
+  nlohmann::json history_and_best_json() const;
+  void restore_history_and_best(const nlohmann::json& doc, const std::string& origin);
+
+  std::vector<GenerationStats> history_;
+  std::optional<BestIndividual> best_;
+  std::optional<BestIndividual> generation_best_;
+};
+
+}  // namespace evovox::core

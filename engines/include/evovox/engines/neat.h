@@ -1,0 +1,135 @@
+#pragma once
+// NEAT (Stanley & Miikkulainen 2002) for CPPN genomes: speciation by compatibility distance,
+// explicit fitness sharing, tournament selection within species, crossover, structural and
+// weight mutations, per-species elitism and stagnation. The engine knows genomes and fitness
+// values only; what a genome means is the caller's business.
+
+#include <cstdint>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "evovox/cppn/activation.h"
+#include "evovox/cppn/genome.h"
+
+namespace evovox::engines {
+
+enum class SelectionMode {
+  kFitness,  // NEAT as usual
+  kRandom,   // the seed's control treatment (7.3.5): same operators, parents drawn at random
+};
+
+struct NeatOptions {
+  // Defaults follow Cheney's HyperNEAT settings, the lineage of the seed's runs.
+  int population_size = 30;
+  // Compatibility distance c1 E / N + c2 D / N + c3 W (excess, disjoint, mean weight
+  // difference of matching genes); N is the larger genome's gene count, or 1 when both have
+  // fewer than 20 genes (NEAT's convention for small genomes).
+  double excess_coefficient = 2.0;
+  double disjoint_coefficient = 2.0;
+  double weight_coefficient = 1.0;
+  // The threshold starts here and moves by threshold_step each generation toward
+  // target_species species; it never goes below threshold_step.
+  double compatibility_threshold = 6.0;
+  double threshold_step = 0.3;
+  int target_species = 5;
+  // Structural mutation probabilities per offspring.
+  double add_node_probability = 0.03;
+  double add_connection_probability = 0.05;
+  double remove_connection_probability = 0.03;
+  double change_activation_probability = 0.05;
+  // Weight mutation: with weight_mutation_probability an offspring's weights are mutated; each
+  // link then changes with weight_mutation_per_link, by a uniform perturbation in
+  // [-weight_perturbation_power, +weight_perturbation_power] or, with weight_replace_probability,
+  // by a fresh uniform draw in [-weight_limit, weight_limit]. Weights stay within weight_limit.
+  double weight_mutation_probability = 0.8;
+  double weight_mutation_per_link = 0.5;
+  double weight_perturbation_power = 1.5;
+  double weight_replace_probability = 0.1;
+  double weight_limit = 3.0;
+  // Share of offspring made by mutation alone; the rest by crossover followed by mutation.
+  double mutation_only_fraction = 0.25;
+  // Parents are picked by tournaments of this size among their species.
+  int tournament_size = 2;
+  // A species of at least this many members passes its champion on unchanged.
+  int elitism_min_species_size = 5;
+  // A species that has not improved for this many generations has its offspring share cut to
+  // stagnation_penalty of its fitness share (the species holding the best genome is spared).
+  int species_dropoff_age = 15;
+  double stagnation_penalty = 0.01;
+  // Tries to find a new feed-forward connection before giving up.
+  int add_connection_attempts = 20;
+  // Hidden nodes draw their activation from here.
+  std::vector<cppn::Activation> activations = cppn::chapter7_activations();
+  SelectionMode selection = SelectionMode::kFitness;
+
+  bool IsValid(std::string* error) const;
+};
+
+struct Individual {
+  cppn::Genome genome;
+  double fitness = 0.0;  // >= 0, larger is better; set by the caller before evolve()
+  int species = -1;
+};
+
+struct SpeciesRecord {
+  int id = 0;
+  cppn::Genome representative;
+  int members = 0;
+  double best_fitness = 0.0;
+  int last_improvement = 0;  // generation
+};
+
+class NeatEngine {
+ public:
+  // A population of fully connected genomes (every input to every output) with uniform random
+  // weights in [-1, 1] and linear output activations.
+  NeatEngine(const NeatOptions& options, int inputs, int outputs, std::uint64_t seed);
+
+  std::vector<Individual>& population() { return population_; }
+  const std::vector<Individual>& population() const { return population_; }
+  int generation() const { return generation_; }
+  const std::vector<SpeciesRecord>& species() const { return species_; }
+  double compatibility_threshold() const { return threshold_; }
+
+  // Speciates the evaluated population (fitness set) and replaces it with the next generation.
+  void evolve();
+  // Groups the current population into species (done by evolve(); exposed for reports/tests).
+  void speciate();
+
+  // Operators, public so tests can check them one by one.
+  double compatibility(const cppn::Genome& a, const cppn::Genome& b) const;
+  // Matching genes from either parent at random, disjoint and excess genes from the fitter one
+  // (`a` when fitness ties); a gene enabled in one parent only is disabled with probability 3/4.
+  cppn::Genome crossover(const cppn::Genome& a, double fitness_a, const cppn::Genome& b, double fitness_b);
+  void mutate(cppn::Genome& genome);
+  bool mutate_add_node(cppn::Genome& genome);
+  bool mutate_add_connection(cppn::Genome& genome);
+  bool mutate_remove_connection(cppn::Genome& genome);
+  void mutate_weights(cppn::Genome& genome);
+  bool mutate_activation(cppn::Genome& genome);
+
+  // Everything needed to continue exactly where the engine stands (including the RNG).
+  nlohmann::json checkpoint() const;
+  static NeatEngine restore(const nlohmann::json& doc, const NeatOptions& options, const std::string& origin);
+
+ private:
+  NeatEngine(const NeatOptions& options) : options_(options) {}
+  double uniform(double lo, double hi);
+  bool chance(double p);
+  int pick(int n);
+  int tournament(const std::vector<int>& members);
+
+  NeatOptions options_;
+  std::mt19937_64 rng_;
+  cppn::InnovationRecord innovations_;
+  std::vector<Individual> population_;
+  std::vector<SpeciesRecord> species_;
+  int next_species_id_ = 0;
+  int generation_ = 0;
+  double threshold_ = 6.0;
+};
+
+}  // namespace evovox::engines

@@ -1,0 +1,35 @@
+#pragma once
+// From an evolved phenotype to a robot: only the largest face-connected patch of voxels becomes
+// the body (the most central one where sizes tie, as in chapter 2), checked against validity
+// rules.
+
+#include <string>
+
+#include "evovox/materials/material_library.h"
+#include "evovox/materials/voxel_layout.h"
+
+namespace evovox::softbody {
+
+struct RobotRules {
+  // Fraction of the design grid the body must fill (0: any body with a voxel).
+  double min_fill_fraction = 0.0;
+  // Fraction of the body's voxels that must be actuated (materials with a non-zero CTE); a body
+  // without muscle cannot move by itself, so by default one muscle voxel is required.
+  double min_muscle_fraction = 1e-9;
+
+  bool IsValid(std::string* error) const;
+};
+
+struct RobotBody {
+  VoxelLayout body;        // the phenotype's grid, holding only the kept patch
+  bool valid = false;
+  std::string reason;      // why not valid, or "ok"
+  std::size_t voxels = 0;
+  std::size_t actuated_voxels = 0;
+  std::size_t links = 0;   // adjoining faces between body voxels
+};
+
+// Throws InputError when the phenotype uses materials the library lacks.
+RobotBody build_robot(const VoxelLayout& phenotype, const MaterialLibrary& library, const RobotRules& rules = {});
+
+}  // namespace evovox::softbody

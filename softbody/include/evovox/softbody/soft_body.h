@@ -1,0 +1,214 @@
+#pragma once
+// A Voxelyze-class soft-body simulator, written fresh after Hiller & Lipson's published model:
+// every voxel is a point mass with an orientation, joined to its face neighbours by elastic
+// Euler-Bernoulli beams; muscle voxels change their rest size with a global sinusoidal
+// "temperature"; a floor pushes back and holds with Coulomb friction; gravity pulls down.
+// SI units throughout (m, kg, s, N, Pa, rad).
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "evovox/materials/material_library.h"
+#include "evovox/materials/voxel_layout.h"
+
+namespace evovox::softbody {
+
+using Vec3 = std::array<double, 3>;
+
+struct PhysicsOptions {
+  // Gravity along -z, m/s^2 (standard gravity). 0 switches it off.
+  double gravity_m_per_s2 = 9.80665;
+  // A floor at z = 0 with penalty contact and Coulomb friction (each material's mu_s, mu_k).
+  bool floor = true;
+
+  // Damping ratios zeta, each applied as c = 2 zeta sqrt(m k) with k the link's axial stiffness.
+  // Bond damping acts on the relative motion of linked voxels (internal damping, 1 = critical);
+  // global damping on each voxel's absolute velocity (a little air drag);
+  // collision damping on the normal velocity into the floor. Voxelyze's and evosoro's defaults.
+  // The global ratio is evosoro's SlowDampingZ: c = 2 zeta sqrt(m k) uses the stiff voxel spring
+  // k = E L, so even 0.01 would be a heavy drag on slow rigid motion.
+  double bond_damping_ratio = 1.0;
+  double global_damping_ratio = 1.7378e-5;
+  double collision_damping_ratio = 0.8;
+
+  // Time step = safety / (2 pi sqrt(k_max / m_min)) over the robot's own links and voxels, with
+  // k_max including the Poisson stiffening E (1 - nu) / ((1 + nu) (1 - 2 nu)). Below 1 by a
+  // margin because a voxel has up to six links. Never more than 1/50 of an actuation period.
+  double time_step_safety = 0.9;
+  // A fixed step instead (s); 0 uses the rule above. Too large a value is reported as divergence.
+  double fixed_time_step_s = 0.0;
+
+  // Actuation: T(t) = T_base + A sin(2 pi f t + material phase + voxel phase); a voxel's rest
+  // size is L (1 + CTE (T - T_base)). With the palette's CTE of 0.01 / K, 14 K gives the seed's
+  // +-14 % linear strain (chapter 6, "+-14% of its original length").
+  double actuation_frequency_hz = 4.0;
+  double temperature_amplitude_k = 14.0;
+  // Rest sizes never shrink below this fraction of L, so a voxel cannot invert.
+  double min_rest_scale = 0.2;
+
+  // Divergence: a link strained beyond this (|stretch - 1|), a voxel sunk deeper than this many
+  // voxel sizes into the floor, or any non-finite state ends the simulation with status
+  // kDiverged. Actuation alone strains links by about 0.14.
+  double divergence_strain = 1.5;
+
+  // Self-collision: surface voxels are spheres of diameter L that push apart with a penalty
+  // spring (the pair's series E times L) and collision damping when they overlap. Voxels whose
+  // grid cells touch (face, edge or corner neighbours in the layout) are excluded: the lattice
+  // of links already keeps them apart. Off by default, as in Voxelyze.
+  bool self_collision = false;
+
+  bool IsValid(std::string* error) const;
+};
+
+// A static rigid obstacle made of voxels: fixed spheres of diameter `voxel_size_m` at the grid
+// centres of `layout`'s occupied voxels, offset by `origin_m` (the obstacle grid's minimum corner
+// in the world frame). Robot voxels collide with them (penalty and collision damping, no
+// friction), whether or not self-collision is on. Young's modulus of the obstacle material sets
+// the contact stiffness with the robot's voxels (springs in series).
+struct Obstacle {
+  VoxelLayout layout;
+  Vec3 origin_m{};
+  double youngs_modulus_pa = 5e8;
+};
+
+enum class SimulationStatus {
+  kRunning,
+  kCompleted,
+  kDiverged,  // see SoftBody::divergence_reason() and divergence_time_s()
+};
+std::string_view to_string(SimulationStatus status);
+
+// Per-voxel material data the simulator needs, resolved from a material library.
+struct VoxelMaterial {
+  double youngs_modulus_pa = 0.0;
+  double poisson_ratio = 0.0;
+  double density_kg_per_m3 = 0.0;
+  double thermal_expansion_per_k = 0.0;
+  double actuation_phase_rad = 0.0;
+  double static_friction = 1.0;
+  double kinetic_friction = 0.5;
+};
+
+class SoftBody {
+ public:
+  // Every occupied voxel of `layout` becomes a simulated voxel; face neighbours are linked. The
+  // body is placed so its lowest voxels rest on the floor (z = 0). `voxel_phase_rad`, if not
+  // empty, holds one extra actuation phase per grid voxel (chapters 5-6). Throws InputError for
+  // an empty layout, unknown materials or invalid options.
+  SoftBody(const VoxelLayout& layout, const MaterialLibrary& library, const PhysicsOptions& options,
+           std::vector<double> voxel_phase_rad = {});
+
+  // Adds static obstacle voxels (see Obstacle). Throws InputError for a non-positive modulus.
+  void add_obstacle(const Obstacle& obstacle);
+  std::size_t obstacle_voxel_count() const { return obstacle_x_.size(); }
+
+  // Advances by one time step. Actuation follows the temperature while `actuate` is true.
+  // Does nothing once diverged.
+  void step(bool actuate);
+  // Steps until `time_s` (or divergence); returns the status.
+  SimulationStatus run_until(double time_s, bool actuate);
+  // Checks the current state (link strains, finiteness) without stepping; marks the body
+  // diverged if it is. step() checks before each integration, so call this after the last one.
+  SimulationStatus check_divergence();
+
+  double time_s() const { return time_s_; }
+  double time_step_s() const { return dt_; }
+  SimulationStatus status() const { return status_; }
+  const std::string& divergence_reason() const { return divergence_reason_; }
+  double divergence_time_s() const { return divergence_time_s_; }
+  long steps() const { return steps_; }
+
+  std::size_t voxel_count() const { return mass_.size(); }
+  std::size_t link_count() const { return links_.size(); }
+  double voxel_size_m() const { return voxel_size_m_; }
+  double total_mass_kg() const { return total_mass_; }
+  Vec3 position(std::size_t voxel) const { return {px_[voxel], py_[voxel], pz_[voxel]}; }
+  Vec3 velocity(std::size_t voxel) const;
+  // Voxel (x, y, z) of the layout each simulated voxel came from.
+  const std::vector<std::array<int, 3>>& grid_coordinates() const { return grid_; }
+
+  Vec3 centre_of_mass() const;
+  Vec3 linear_momentum() const;
+  // About the origin: sum of r x p plus the voxels' spin I omega.
+  Vec3 angular_momentum() const;
+  double kinetic_energy_j() const;
+  // Elastic energy of the links and the floor contacts plus gravitational energy (m g z).
+  double potential_energy_j() const;
+
+  // For tests: pushes voxel `voxel` with a constant force (N) from now on, or gives it velocity.
+  void set_external_force(std::size_t voxel, const Vec3& force_n);
+  void set_velocity(std::size_t voxel, const Vec3& velocity_m_per_s);
+  void set_angular_velocity(std::size_t voxel, const Vec3& omega_rad_per_s);
+  // Holds a voxel where it is (position and orientation), as a clamp: it still pulls on its links.
+  void set_fixed(std::size_t voxel);
+
+ private:
+  struct Link {
+    std::uint32_t a = 0;  // the voxel on the negative side
+    std::uint32_t b = 0;  // its neighbour along +axis
+    std::uint8_t axis = 0;
+    double axial = 0.0;      // E L, N/m (also the shear term 12 E I / L^3 for I = L^4 / 12)
+    double torsion = 0.0;    // G L^3 / 6, N m / rad
+    double damping = 0.0;    // bond damping coefficient, N s / m
+    double rot_damping = 0.0;  // N m s / rad
+  };
+
+  void compute_forces(bool actuate);
+  // Forces of links [begin, end), all along Axis; returns their largest strain.
+  template <int Axis>
+  double add_link_forces(std::size_t begin, std::size_t end);
+  void add_floor_forces(std::size_t i);
+  void integrate();
+  void add_collision_forces();
+  void add_contact(std::size_t i, double ox, double oy, double oz, double ovx, double ovy, double ovz, double e_other,
+                   double m_other, std::size_t j, bool j_is_voxel);
+  void apply_damping();
+  void diverge(const std::string& reason);
+
+  PhysicsOptions options_;
+  double voxel_size_m_ = 0.0;
+  double dt_ = 0.0;
+  double time_s_ = 0.0;
+  double actuation_time_s_ = 0.0;  // time spent actuating: the actuation clock starts at 0
+  long steps_ = 0;
+  double total_mass_ = 0.0;
+  SimulationStatus status_ = SimulationStatus::kRunning;
+  std::string divergence_reason_;
+  double divergence_time_s_ = 0.0;
+  double max_strain_seen_ = 0.0;
+
+  std::vector<std::array<int, 3>> grid_;
+  std::vector<VoxelMaterial> material_;
+  std::vector<double> phase_;  // material + voxel phase, rad
+  std::vector<double> phases_, phase_sine_;  // the distinct phases and their current sines
+  std::vector<std::uint32_t> phase_index_;
+  std::vector<double> actuation_amplitude_;  // CTE x temperature amplitude
+  // State, one entry per voxel (structure of arrays for the inner loops).
+  std::vector<double> px_, py_, pz_;        // position, m
+  std::vector<double> mx_, my_, mz_;        // linear momentum, kg m/s
+  std::vector<double> qw_, qx_, qy_, qz_;   // orientation (unit quaternion)
+  std::vector<double> lx_, ly_, lz_;        // angular momentum, kg m^2/s
+  std::vector<double> fx_, fy_, fz_;        // force accumulators, N
+  std::vector<double> tx_, ty_, tz_;        // moment accumulators, N m
+  std::vector<double> ex_, ey_, ez_;        // external forces (tests), N
+  std::vector<double> mass_, inertia_;      // kg, kg m^2 (m L^2 / 6)
+  std::vector<double> scale_;               // current rest size / L
+  std::vector<double> floor_stiffness_, floor_damping_, global_damping_, global_rot_damping_;
+  // Sum of the damping coefficients acting on each voxel's own velocity (links and global).
+  std::vector<double> damping_diagonal_, rot_damping_diagonal_;
+  std::vector<double> inv_mass_, inv_inertia_, damping_relax_, rot_damping_relax_;  // 1/(1 + dt D/m)
+  std::vector<double> vx_, vy_, vz_, wx_, wy_, wz_;  // velocities for the damping sub-step
+  std::vector<std::uint8_t> in_contact_, sliding_, fixed_;
+  std::vector<std::uint8_t> stuck_;  // held by static friction during the current step
+  std::vector<Link> links_;  // sorted by axis
+  // Collision: the robot's surface voxels (fewer than six links) and the obstacle spheres.
+  std::vector<std::uint32_t> surface_;
+  std::vector<double> obstacle_x_, obstacle_y_, obstacle_z_, obstacle_e_;
+  std::vector<std::pair<std::int64_t, std::uint32_t>> cells_;  // broad phase: (cell key, entry)
+  std::array<std::size_t, 4> axis_begin_{};
+};
+
+}  // namespace evovox::softbody

@@ -1,0 +1,93 @@
+#pragma once
+// The locomotion task of chapter 2: a robot settles under gravity without actuation, then
+// actuates for a number of cycles; its fitness is how far its centre of mass moved horizontally,
+// in voxel lengths, optionally multiplied by a penalty (section 2.4.2).
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "evovox/core/task.h"
+#include "evovox/softbody/robot.h"
+#include "evovox/softbody/soft_body.h"
+
+namespace evovox::locomotion {
+
+enum class Penalty {
+  kNone,
+  kVoxels,          // number of voxels out of the grid's
+  kActuatedVoxels,  // number of actuated voxels out of the grid's
+  kLinks,           // number of adjoining faces out of the grid's
+};
+Penalty parse_penalty(const std::string& text, const std::string& field);
+std::string_view to_string(Penalty penalty);
+
+struct LocomotionOptions {
+  softbody::PhysicsOptions physics;
+  // Settling before actuation starts (s): the robot drops onto the floor and comes to rest, so
+  // the measurement starts from its resting pose.
+  double settle_time_s = 0.5;
+  // Actuation cycles measured (chapter 2: 10).
+  int actuation_cycles = 10;
+  softbody::RobotRules rules;
+  Penalty penalty = Penalty::kNone;
+
+  bool IsValid(std::string* error) const;
+};
+
+struct TrajectorySample {
+  double time_s = 0.0;
+  softbody::Vec3 centre_of_mass_m{};
+  double kinetic_energy_j = 0.0;
+  double potential_energy_j = 0.0;
+};
+
+struct LocomotionResult {
+  softbody::SimulationStatus status = softbody::SimulationStatus::kRunning;
+  std::string message;                 // "ok", why the robot is invalid, or how it diverged
+  bool valid_robot = false;
+  double displacement_voxels = 0.0;    // horizontal centre-of-mass displacement / voxel size
+  double fitness = 0.0;                // displacement times the penalty factor
+  softbody::Vec3 start_m{}, end_m{};             // centre of mass after settling and at the end
+  double simulated_time_s = 0.0;
+  long steps = 0;
+  std::size_t voxels = 0;
+  std::size_t actuated_voxels = 0;
+  std::size_t links = 0;
+  double time_step_s = 0.0;
+};
+
+struct Recording {
+  double sample_interval_s = 0.01;          // trajectory rows (centre of mass, energy)
+  double frame_interval_s = 0.0;            // > 0: also record every voxel's position
+  std::vector<TrajectorySample> trajectory;
+  std::vector<double> frame_times_s;
+  std::vector<std::vector<softbody::Vec3>> frames;    // per frame, per simulated voxel
+  std::vector<std::array<int, 3>> voxel_grid_coordinates;
+};
+
+// Builds the robot (largest patch, rules), simulates it and scores it. Never throws for
+// numerical trouble: divergence is a status and scores 0. Throws InputError for invalid options.
+LocomotionResult simulate_locomotion(const VoxelLayout& phenotype, const MaterialLibrary& library,
+                                     const LocomotionOptions& options, Recording* recording = nullptr);
+
+class LocomotionTask : public core::Task {
+ public:
+  // Throws InputError for invalid options.
+  LocomotionTask(MaterialLibrary library, LocomotionOptions options);
+  // Objective displacement_voxels (maximized); measurements voxels, actuated_voxels and
+  // simulated_time_s.
+  const core::TaskDescription& description() const override { return description_; }
+  std::unique_ptr<core::TaskEvaluator> make_evaluator() const override;
+  nlohmann::json report(const core::Evaluation& evaluation) const override;
+  const MaterialLibrary& library() const { return library_; }
+  const LocomotionOptions& options() const { return options_; }
+
+ private:
+  MaterialLibrary library_;
+  LocomotionOptions options_;
+  core::TaskDescription description_;
+};
+
+}  // namespace evovox::locomotion

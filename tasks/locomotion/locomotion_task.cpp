@@ -1,0 +1,176 @@
+#include "evovox/locomotion/locomotion_task.h"
+
+#include <cmath>
+#include <cstdio>
+
+#include "evovox/materials/input_error.h"
+
+namespace evovox::locomotion {
+
+Penalty parse_penalty(const std::string& text, const std::string& field) {
+  if (text == "none") return Penalty::kNone;
+  if (text == "voxels") return Penalty::kVoxels;
+  if (text == "actuated") return Penalty::kActuatedVoxels;
+  if (text == "links") return Penalty::kLinks;
+  throw InputError(field + " = '" + text + "' (allowed: none, voxels, actuated, links)");
+}
+
+std::string_view to_string(Penalty penalty) {
+  switch (penalty) {
+    case Penalty::kNone: return "none";
+    case Penalty::kVoxels: return "voxels";
+    case Penalty::kActuatedVoxels: return "actuated";
+    case Penalty::kLinks: return "links";
+  }
+  return "none";
+}
+
+bool LocomotionOptions::IsValid(std::string* error) const {
+  if (!physics.IsValid(error)) return false;
+  if (!rules.IsValid(error)) return false;
+  if (!(settle_time_s >= 0.0) || !std::isfinite(settle_time_s)) {
+    if (error) *error = "settle_time_s must be >= 0";
+    return false;
+  }
+  if (actuation_cycles < 1 || actuation_cycles > 100000) {
+    if (error) *error = "actuation_cycles must lie in 1..100000";
+    return false;
+  }
+  return true;
+}
+
+namespace {
+
+void record(const softbody::SoftBody& body, Recording& rec, double& next_sample, double& next_frame) {
+  if (body.time_s() + 1e-12 >= next_sample) {
+    rec.trajectory.push_back({body.time_s(), body.centre_of_mass(), body.kinetic_energy_j(), body.potential_energy_j()});
+    next_sample += rec.sample_interval_s;
+  }
+  if (rec.frame_interval_s > 0.0 && body.time_s() + 1e-12 >= next_frame) {
+    std::vector<softbody::Vec3> frame(body.voxel_count());
+    for (std::size_t i = 0; i < body.voxel_count(); ++i) frame[i] = body.position(i);
+    rec.frame_times_s.push_back(body.time_s());
+    rec.frames.push_back(std::move(frame));
+    next_frame += rec.frame_interval_s;
+  }
+}
+
+}  // namespace
+
+LocomotionResult simulate_locomotion(const VoxelLayout& phenotype, const MaterialLibrary& library,
+                                     const LocomotionOptions& options, Recording* recording) {
+  std::string error;
+  if (!options.IsValid(&error)) throw InputError("locomotion options: " + error);
+  LocomotionResult result;
+  const softbody::RobotBody robot = softbody::build_robot(phenotype, library, options.rules);
+  result.voxels = robot.voxels;
+  result.actuated_voxels = robot.actuated_voxels;
+  result.links = robot.links;
+  result.valid_robot = robot.valid;
+  if (!robot.valid) {
+    result.status = softbody::SimulationStatus::kCompleted;
+    result.message = "invalid robot: " + robot.reason;
+    return result;
+  }
+  softbody::SoftBody body(robot.body, library, options.physics);
+  result.time_step_s = body.time_step_s();
+  if (recording) {
+    recording->trajectory.clear();
+    recording->frames.clear();
+    recording->frame_times_s.clear();
+    recording->voxel_grid_coordinates = body.grid_coordinates();
+  }
+  double next_sample = 0.0, next_frame = 0.0;
+  const auto advance = [&](double until, bool actuate) {
+    while (body.status() != softbody::SimulationStatus::kDiverged && body.time_s() + 0.5 * body.time_step_s() < until) {
+      if (recording) record(body, *recording, next_sample, next_frame);
+      body.step(actuate);
+    }
+  };
+  advance(options.settle_time_s, false);
+  result.start_m = body.centre_of_mass();
+  const double end = options.settle_time_s + options.actuation_cycles / options.physics.actuation_frequency_hz;
+  advance(end, true);
+  body.check_divergence();
+  if (recording && body.status() != softbody::SimulationStatus::kDiverged) record(body, *recording, next_sample, next_frame);
+  result.simulated_time_s = body.time_s();
+  result.steps = body.steps();
+  result.end_m = body.centre_of_mass();
+  if (body.status() == softbody::SimulationStatus::kDiverged) {
+    result.status = softbody::SimulationStatus::kDiverged;
+    char buffer[64];
+    std::snprintf(buffer, sizeof buffer, " at t = %.4f s", body.divergence_time_s());
+    result.message = "diverged: " + body.divergence_reason() + buffer;
+    return result;
+  }
+  result.status = softbody::SimulationStatus::kCompleted;
+  result.message = "ok";
+  const double dx = result.end_m[0] - result.start_m[0];
+  const double dy = result.end_m[1] - result.start_m[1];
+  result.displacement_voxels = std::hypot(dx, dy) / phenotype.voxel_size_m();
+  const double grid = static_cast<double>(phenotype.size().count());
+  double factor = 1.0;
+  switch (options.penalty) {
+    case Penalty::kNone: break;
+    case Penalty::kVoxels: factor = 1.0 - static_cast<double>(robot.voxels) / grid; break;
+    case Penalty::kActuatedVoxels: factor = 1.0 - static_cast<double>(robot.actuated_voxels) / grid; break;
+    case Penalty::kLinks: {
+      // The most links a full grid has: (nx-1) ny nz + nx (ny-1) nz + nx ny (nz-1).
+      const GridSize g = phenotype.size();
+      const double most = static_cast<double>((g.nx - 1) * g.ny * g.nz + g.nx * (g.ny - 1) * g.nz + g.nx * g.ny * (g.nz - 1));
+      factor = most > 0 ? 1.0 - static_cast<double>(robot.links) / most : 1.0;
+      break;
+    }
+  }
+  result.fitness = result.displacement_voxels * std::max(0.0, factor);
+  return result;
+}
+
+namespace {
+
+class LocomotionEvaluator : public core::TaskEvaluator {
+ public:
+  LocomotionEvaluator(const MaterialLibrary& library, const LocomotionOptions& options)
+      : library_(library), options_(options) {}
+  core::Evaluation evaluate(const VoxelLayout& phenotype) override {
+    const LocomotionResult r = simulate_locomotion(phenotype, library_, options_);
+    core::Evaluation e;
+    e.valid = r.valid_robot && r.status == softbody::SimulationStatus::kCompleted;
+    e.fitness = e.valid ? r.fitness : 0.0;
+    e.status = r.message;
+    e.objectives = {r.displacement_voxels};
+    e.measurements = {static_cast<double>(r.voxels), static_cast<double>(r.actuated_voxels), r.simulated_time_s};
+    return e;
+  }
+
+ private:
+  const MaterialLibrary& library_;
+  const LocomotionOptions& options_;
+};
+
+}  // namespace
+
+LocomotionTask::LocomotionTask(MaterialLibrary library, LocomotionOptions options)
+    : library_(std::move(library)), options_(std::move(options)) {
+  std::string error;
+  if (!options_.IsValid(&error)) throw InputError("locomotion options: " + error);
+  description_.name = "locomotion";
+  description_.phenotype = "any layout with materials of '" + library_.name() +
+                           "'; its largest face-connected patch is the robot, which needs an actuated voxel";
+  description_.objectives = {{"displacement_voxels", "displacement", "voxel lengths", core::Goal::kMaximize, "", 0}};
+  description_.measurements = {{"voxels", "voxels", "1", core::Goal::kReport, "", 0},
+                               {"actuated_voxels", "actuated voxels", "1", core::Goal::kReport, "", 0},
+                               {"simulated_time_s", "simulated time", "s", core::Goal::kReport, "", 0}};
+}
+
+nlohmann::json LocomotionTask::report(const core::Evaluation& evaluation) const {
+  return {{"displacement_voxels", evaluation.objectives.at(0)},
+          {"voxels", static_cast<long>(evaluation.measurements.at(0))},
+          {"actuated_voxels", static_cast<long>(evaluation.measurements.at(1))}};
+}
+
+std::unique_ptr<core::TaskEvaluator> LocomotionTask::make_evaluator() const {
+  return std::make_unique<LocomotionEvaluator>(library_, options_);
+}
+
+}  // namespace evovox::locomotion

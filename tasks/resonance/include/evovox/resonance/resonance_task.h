@@ -1,0 +1,86 @@
+#pragma once
+// The resonance-tuning task of Cheney 2017, chapter 7: place materials inside a fixed envelope
+// so that its lowest natural frequencies match a target profile.
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "evovox/fem/boundary_conditions.h"
+#include "evovox/fem/mesh.h"
+#include "evovox/fem/modal_model.h"
+#include "evovox/materials/material_library.h"
+#include "evovox/core/task.h"
+
+namespace evovox::resonance {
+
+// Weight of the squared relative error of mode i (1-based) of n in the fitness.
+enum class ErrorWeighting {
+  kLinear,     // (n - i + 1) / n, the seed's default (7.3.3)
+  kQuadratic,  // ((n - i + 1) / n)^2, the seed's first-mode experiment (7.4.2)
+  kUniform,    // 1
+  kFirstMode,  // 1 for mode 1, 0 otherwise
+};
+ErrorWeighting parse_weighting(const std::string& text, const std::string& field);
+std::string to_string(ErrorWeighting weighting);
+std::vector<double> mode_weights(ErrorWeighting weighting, int modes);
+
+// fitness = 1 / sum_i w_i E_i^2 with E_i = (f_i - target_i) / target_i. A perfect match
+// would be infinite; the sum is floored at 1e-30 so that fitness stays finite (1e30).
+double resonance_fitness(const std::vector<double>& relative_errors, const std::vector<double>& weights);
+
+struct ResonanceSetup {
+  VoxelLayout envelope;  // occupied voxels form the fixed shape
+  MaterialLibrary library;
+  fem::MeshOptions mesh;
+  fem::BoundaryConditions conditions;
+  // modal.mode_count = number of targets. The fitness needs frequencies only, hence the looser
+  // (and faster) tolerances of FrequenciesOnly().
+  fem::ModalOptions modal = fem::ModalOptions::FrequenciesOnly();
+  std::vector<double> targets_hz;
+  ErrorWeighting weighting = ErrorWeighting::kLinear;
+};
+
+class ResonanceTask : public core::Task {
+ public:
+  // Throws InputError when the targets do not fit (count, order, sign) or the envelope is bad.
+  explicit ResonanceTask(ResonanceSetup setup);
+  // Objectives error_mode_1 .. error_mode_n, the signed relative errors (f_i - t_i) / t_i;
+  // measurements frequency_mode_1 .. frequency_mode_n in Hz.
+  const core::TaskDescription& description() const override { return description_; }
+  std::unique_ptr<core::TaskEvaluator> make_evaluator() const override;
+  // The per-mode table (target, achieved, error) and the mean and largest absolute errors.
+  nlohmann::json report(const core::Evaluation& evaluation) const override;
+  const ResonanceSetup& setup() const { return setup_; }
+
+ private:
+  ResonanceSetup setup_;
+  core::TaskDescription description_;
+  std::vector<double> weights_;
+};
+
+// The lowest frequencies of the envelope filled with the most compliant and with the stiffest
+// material of the library: the range the targets of section 7.3.4 are drawn from. Throws
+// std::runtime_error when either modal solve fails (a numerical failure, not bad input).
+struct FrequencyBounds {
+  std::vector<double> soft_hz;
+  std::vector<double> stiff_hz;
+};
+FrequencyBounds frequency_bounds(const ResonanceSetup& setup);
+
+// Section 7.3.4: f_i = (stiff_i + soft_i) / 2 + (stiff_i - soft_i) / 2 * U(-0.5, 0.5) for each
+// mode (the middle 50 % of the range), then sorted ascending.
+std::vector<double> generate_profile(const FrequencyBounds& bounds, std::uint64_t profile_seed);
+
+// Targets from a file: JSON (a list of numbers, or an object with "targets_hz") or CSV/text
+// (numbers separated by commas, spaces or newlines; '#' starts a comment). Throws InputError
+// naming the file when a value is not a positive number or the list is not ascending.
+std::vector<double> load_targets(const std::filesystem::path& path);
+// Throws InputError unless there are at least `modes` targets, all positive and ascending.
+void validate_targets(const std::vector<double>& targets, int modes, const std::string& origin);
+// Messages for targets outside [soft, stiff] (unreachable with the library); empty if none.
+std::vector<std::string> reachability_warnings(const std::vector<double>& targets, const FrequencyBounds& bounds);
+
+}  // namespace evovox::resonance

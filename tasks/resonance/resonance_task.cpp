@@ -1,0 +1,232 @@
+#include "evovox/resonance/resonance_task.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+
+#include <nlohmann/json.hpp>
+
+#include "evovox/materials/atomic_file.h"
+#include "evovox/materials/input_error.h"
+
+namespace evovox::resonance {
+
+ErrorWeighting parse_weighting(const std::string& text, const std::string& field) {
+  if (text == "linear") return ErrorWeighting::kLinear;
+  if (text == "quadratic") return ErrorWeighting::kQuadratic;
+  if (text == "uniform") return ErrorWeighting::kUniform;
+  if (text == "first") return ErrorWeighting::kFirstMode;
+  throw InputError(field + " = '" + text + "' is not a weighting (linear, quadratic, uniform, first)");
+}
+
+std::string to_string(ErrorWeighting weighting) {
+  switch (weighting) {
+    case ErrorWeighting::kLinear: return "linear";
+    case ErrorWeighting::kQuadratic: return "quadratic";
+    case ErrorWeighting::kUniform: return "uniform";
+    case ErrorWeighting::kFirstMode: return "first";
+  }
+  return "?";
+}
+
+std::vector<double> mode_weights(ErrorWeighting weighting, int modes) {
+  std::vector<double> w(static_cast<std::size_t>(modes));
+  for (int i = 1; i <= modes; ++i) {
+    const double linear = static_cast<double>(modes - i + 1) / modes;
+    double value = 1.0;
+    switch (weighting) {
+      case ErrorWeighting::kLinear: value = linear; break;
+      case ErrorWeighting::kQuadratic: value = linear * linear; break;
+      case ErrorWeighting::kUniform: value = 1.0; break;
+      case ErrorWeighting::kFirstMode: value = i == 1 ? 1.0 : 0.0; break;
+    }
+    w[static_cast<std::size_t>(i - 1)] = value;
+  }
+  return w;
+}
+
+double resonance_fitness(const std::vector<double>& relative_errors, const std::vector<double>& weights) {
+  double sum = 0.0;
+  for (std::size_t i = 0; i < relative_errors.size() && i < weights.size(); ++i) {
+    sum += weights[i] * relative_errors[i] * relative_errors[i];
+  }
+  return 1.0 / std::max(sum, 1e-30);
+}
+
+void validate_targets(const std::vector<double>& targets, int modes, const std::string& origin) {
+  if (static_cast<int>(targets.size()) < modes) {
+    throw InputError(origin + ": " + std::to_string(targets.size()) + " target frequencies given, " +
+                     std::to_string(modes) + " modes requested");
+  }
+  for (std::size_t i = 0; i < targets.size(); ++i) {
+    if (!std::isfinite(targets[i]) || targets[i] <= 0.0) {
+      throw InputError(origin + ": target " + std::to_string(i + 1) + " = " + std::to_string(targets[i]) +
+                       " Hz is outside the allowed range > 0");
+    }
+    if (i > 0 && targets[i] < targets[i - 1]) {
+      throw InputError(origin + ": targets must be ascending (natural frequencies are sorted), but target " +
+                       std::to_string(i + 1) + " is below target " + std::to_string(i));
+    }
+  }
+}
+
+namespace {
+
+class ResonanceEvaluator : public core::TaskEvaluator {
+ public:
+  ResonanceEvaluator(const ResonanceSetup& setup, const std::vector<double>& weights)
+      : setup_(setup), weights_(weights),
+        model_(setup.envelope, setup.library, setup.mesh, setup.conditions, setup.modal) {}
+
+  core::Evaluation evaluate(const VoxelLayout& phenotype) override {
+    core::Evaluation e;
+    const fem::ModalResult result = model_.solve(phenotype);
+    if (!result.ok() || result.frequencies_hz.size() < static_cast<std::size_t>(setup_.modal.mode_count)) {
+      e.status = "modal solve: " + std::string(fem::to_string(result.status)) + " (" + result.message + ")";
+      return e;
+    }
+    for (int i = 0; i < setup_.modal.mode_count; ++i) {
+      const double f = result.frequencies_hz[static_cast<std::size_t>(i)];
+      const double t = setup_.targets_hz[static_cast<std::size_t>(i)];
+      e.measurements.push_back(f);
+      e.objectives.push_back((f - t) / t);
+    }
+    e.fitness = resonance_fitness(e.objectives, weights_);
+    e.valid = true;
+    e.status = "ok";
+    return e;
+  }
+
+ private:
+  const ResonanceSetup& setup_;
+  const std::vector<double>& weights_;
+  fem::ModalModel model_;
+};
+
+}  // namespace
+
+ResonanceTask::ResonanceTask(ResonanceSetup setup) : setup_(std::move(setup)) {
+  validate_targets(setup_.targets_hz, setup_.modal.mode_count, "targets");
+  weights_ = mode_weights(setup_.weighting, setup_.modal.mode_count);
+  description_.name = "resonance";
+  description_.fitness_spans_decades = true;
+  description_.phenotype = "a layout on the envelope's grid, occupying exactly its voxels, with materials of '" +
+                           setup_.library.name() + "'";
+  for (int i = 1; i <= setup_.modal.mode_count; ++i) {
+    description_.objectives.push_back(
+        {"error_mode_" + std::to_string(i), "error", "1", core::Goal::kTowardZero, "mode", i});
+    description_.measurements.push_back(
+        {"frequency_mode_" + std::to_string(i), "frequency", "Hz", core::Goal::kReport, "mode", i});
+  }
+  // Building one model validates envelope, clamps and options before any thread starts.
+  fem::ModalModel check(setup_.envelope, setup_.library, setup_.mesh, setup_.conditions, setup_.modal);
+}
+
+std::unique_ptr<core::TaskEvaluator> ResonanceTask::make_evaluator() const {
+  return std::make_unique<ResonanceEvaluator>(setup_, weights_);
+}
+
+nlohmann::json ResonanceTask::report(const core::Evaluation& evaluation) const {
+  nlohmann::json modes = nlohmann::json::array();
+  double mean_abs = 0.0, worst = 0.0;
+  const std::size_t n = evaluation.objectives.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    modes.push_back({{"mode", i + 1},
+                     {"target_hz", setup_.targets_hz[i]},
+                     {"achieved_hz", evaluation.measurements[i]},
+                     {"relative_error", evaluation.objectives[i]}});
+    mean_abs += std::abs(evaluation.objectives[i]) / static_cast<double>(n);
+    worst = std::max(worst, std::abs(evaluation.objectives[i]));
+  }
+  return {{"modes", modes}, {"mean_abs_relative_error", mean_abs}, {"max_abs_relative_error", worst}};
+}
+
+FrequencyBounds frequency_bounds(const ResonanceSetup& setup) {
+  const auto order = setup.library.indices_by_stiffness();
+  fem::ModalModel model(setup.envelope, setup.library, setup.mesh, setup.conditions, setup.modal);
+  FrequencyBounds bounds;
+  for (int which = 0; which < 2; ++which) {
+    VoxelLayout filled = setup.envelope;
+    const MaterialIndex m = static_cast<MaterialIndex>(which == 0 ? order.front() : order.back());
+    for (auto& v : filled.materials()) {
+      if (v != kEmptyVoxel) v = m;
+    }
+    const fem::ModalResult result = model.solve(filled);
+    if (!result.ok()) throw std::runtime_error("modal solve of the uniformly filled envelope failed: " + result.message);
+    (which == 0 ? bounds.soft_hz : bounds.stiff_hz) = result.frequencies_hz;
+  }
+  return bounds;
+}
+
+std::vector<double> generate_profile(const FrequencyBounds& bounds, std::uint64_t profile_seed) {
+  std::mt19937_64 rng(profile_seed);
+  std::vector<double> profile;
+  for (std::size_t i = 0; i < bounds.soft_hz.size(); ++i) {
+    const double u = static_cast<double>(rng() >> 11) * 0x1.0p-53 - 0.5;
+    const double soft = bounds.soft_hz[i], stiff = bounds.stiff_hz[i];
+    profile.push_back((stiff + soft) / 2.0 + (stiff - soft) / 2.0 * u);
+  }
+  std::sort(profile.begin(), profile.end());
+  return profile;
+}
+
+std::vector<double> load_targets(const std::filesystem::path& path) {
+  const std::string text = read_text_file(path);
+  const std::string origin = path.string();
+  std::vector<double> targets;
+  const auto first = text.find_first_not_of(" \t\r\n");
+  if (first != std::string::npos && (text[first] == '[' || text[first] == '{')) {
+    nlohmann::json doc;
+    try {
+      doc = nlohmann::json::parse(text);
+    } catch (const nlohmann::json::parse_error& e) {
+      throw InputError(origin + ": malformed JSON: " + e.what());
+    }
+    const nlohmann::json& list = doc.is_object() ? doc.value("targets_hz", nlohmann::json()) : doc;
+    if (!list.is_array()) throw InputError(origin + ": expected a list of frequencies or {\"targets_hz\": [...]}");
+    for (const auto& v : list) {
+      if (!v.is_number()) throw InputError(origin + ": every target must be a number (Hz)");
+      targets.push_back(v.get<double>());
+    }
+  } else {
+    std::istringstream lines(text);
+    std::string line;
+    int line_number = 0;
+    while (std::getline(lines, line)) {
+      ++line_number;
+      line = line.substr(0, line.find('#'));
+      std::replace(line.begin(), line.end(), ',', ' ');
+      std::istringstream fields(line);
+      std::string field;
+      while (fields >> field) {
+        char* end = nullptr;
+        const double value = std::strtod(field.c_str(), &end);
+        if (end == field.c_str() || *end != '\0') {
+          throw InputError(origin + ": line " + std::to_string(line_number) + ": '" + field + "' is not a number");
+        }
+        targets.push_back(value);
+      }
+    }
+  }
+  if (targets.empty()) throw InputError(origin + ": no target frequencies found");
+  validate_targets(targets, 1, origin);
+  return targets;
+}
+
+std::vector<std::string> reachability_warnings(const std::vector<double>& targets, const FrequencyBounds& bounds) {
+  std::vector<std::string> warnings;
+  for (std::size_t i = 0; i < targets.size() && i < bounds.soft_hz.size(); ++i) {
+    if (targets[i] < bounds.soft_hz[i] || targets[i] > bounds.stiff_hz[i]) {
+      char buffer[200];
+      std::snprintf(buffer, sizeof buffer, "target %zu = %.6g Hz lies outside [%.6g, %.6g] Hz (all soft .. all stiff)",
+                    i + 1, targets[i], bounds.soft_hz[i], bounds.stiff_hz[i]);
+      warnings.emplace_back(buffer);
+    }
+  }
+  return warnings;
+}
+
+}  // namespace evovox::resonance
