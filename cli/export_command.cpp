@@ -25,6 +25,7 @@
 #include "evovox/materials/material_library.h"
 #include "evovox/materials/voxel_layout.h"
 #include "evovox/materials/vxa.h"
+#include "evovox/softbody/vxa_physics.h"
 
 namespace evovox::cli {
 namespace {
@@ -131,11 +132,14 @@ int run_export(const ExportSettings& s, const CLI::App& command) {
       }
     } else if (format == "json") {
       const fs::path path = with_suffix(".json");
-      layout.save_file(path);
-      std::printf("%s: layout\n", path.c_str());
+      VoxelLayout recorded = layout;
+      recorded.set_library(std::make_shared<const MaterialLibrary>(library));
+      recorded.save_file(path);
+      std::printf("%s: layout (with its library '%s')\n", path.c_str(), library.name().c_str());
     } else if (format == "vxa") {
       const fs::path path = with_suffix(".vxa");
-      save_vxa_file(path, layout, library);
+      // The environment evovox simulates robots in, so the file simulates as `evovox simulate` does.
+      save_vxa_file(path, layout, library, loaded.environment.value_or(softbody::vxa_from_physics(softbody::PhysicsOptions{})));
       std::printf("%s: VoxCad file (layout and palette)\n", path.c_str());
     } else if (format == "png") {
       const fs::path path = with_suffix(".png");
@@ -182,7 +186,7 @@ Action register_export_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--out", settings->out,
                   "Output stem: STEM_<material>.stl, STEM.3mf, STEM.vtu, STEM.png (default: the layout's name)");
-  cmd->add_option("--materials", settings->materials, "Material library: built-in name or JSON file")->capture_default_str();
+  cmd->add_option("--materials", settings->materials, "Material library: built-in name or JSON file (default: the file's own, else this)")->capture_default_str();
   cmd->add_option("--unit", settings->unit, "Length unit of STL and 3MF coordinates")
       ->check(CLI::IsMember({"mm", "m"}))
       ->capture_default_str();

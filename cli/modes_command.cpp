@@ -44,10 +44,11 @@ struct ModesSettings {
 };
 
 int run_modes(const ModesSettings& s, const CLI::App& command) {
-  const MaterialLibrary library = MaterialLibrary::load(s.materials);
   VoxelLayout layout;
+  if (!s.layout_file.empty()) layout = VoxelLayout::load_file(s.layout_file);
+  // A layout file's own library, unless --materials says otherwise.
+  const MaterialLibrary library = library_for(layout, s.materials, command.count("--materials") > 0);
   if (!s.layout_file.empty()) {
-    layout = VoxelLayout::load_file(s.layout_file);
     if (command.count("--voxel-size") > 0) layout = VoxelLayout(layout.size(), s.voxel_size_m, layout.materials());
     if (layout.max_material_index() > library.size()) {
       throw InputError(s.layout_file + ": material index " + std::to_string(layout.max_material_index()) +
@@ -150,7 +151,7 @@ Action register_modes_command(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--shape", settings->shape, "Built-in shape NXxNY (2-D) or NXxNYxNZ (3-D)")->capture_default_str();
   cmd->add_option("--fill", settings->fill, "Material filling --shape (default: the stiffest of the library)");
-  cmd->add_option("--materials", settings->materials, "Material library: built-in name or JSON file")
+  cmd->add_option("--materials", settings->materials, "Material library: built-in name or JSON file (default: a --layout file's own, else this)")
       ->capture_default_str();
   cmd->add_option("--modes", settings->modes, "Number of modes")->check(CLI::Range(1, 1000))->capture_default_str();
   cmd->add_option("--voxel-size", settings->voxel_size_m, "Voxel edge length in metres")

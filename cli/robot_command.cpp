@@ -26,6 +26,7 @@
 #include "evovox/engines/cppn_evolution.h"
 #include "evovox/engines/direct_evolution.h"
 #include "evovox/locomotion/locomotion_task.h"
+#include "evovox/softbody/vxa_physics.h"
 
 namespace evovox::cli {
 namespace {
@@ -240,20 +241,11 @@ int run_robot(RobotSettings settings, const CLI::App& command) {
   // The best robot again, recorded: its trajectory, picture and VoxCad file.
   locomotion::Recording rec;
   const locomotion::LocomotionResult result = locomotion::simulate_locomotion(best->phenotype, library, options, &rec);
-  const softbody::RobotBody body = softbody::build_robot(best->phenotype, library, options.rules);
+  softbody::RobotBody body = softbody::build_robot(best->phenotype, library, options.rules);
+  body.body.set_library(std::make_shared<const MaterialLibrary>(library));  // read back without --materials
   body.body.save_file(dir / "best_robot.json");
-  VxaEnvironment env;
-  env.actuation_enabled = true;
-  env.actuation_frequency_hz = settings.frequency_hz;
-  env.temperature_amplitude_k = options.physics.temperature_amplitude_k;
-  env.gravity_m_per_s2 = options.physics.gravity_m_per_s2;
-  env.floor_enabled = options.physics.floor;
-  env.time_step_fraction = options.physics.time_step_safety;
-  env.bond_damping_ratio = options.physics.bond_damping_ratio;
-  env.collision_damping_ratio = options.physics.collision_damping_ratio;
-  env.global_damping_ratio = options.physics.global_damping_ratio;
-  env.stop_time_s = options.settle_time_s + settings.cycles / settings.frequency_hz;
-  save_vxa_file(dir / "best_robot.vxa", body.body, library, env);
+  save_vxa_file(dir / "best_robot.vxa", body.body, library,
+                softbody::vxa_from_physics(options.physics, options.settle_time_s + settings.cycles / settings.frequency_hz));
   geometry::write_layout_png(body.body, library, dir / "best.png");
   write_trajectory_csv(dir / "best_trajectory.csv", rec);
   if (const std::string dot = evolution.best_genome_dot(); !dot.empty()) write_file_atomically(dir / "best_genome.dot", dot);
@@ -303,14 +295,9 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
   if (environment && command.count("--frequency") == 0) r.frequency_hz = environment->actuation_frequency_hz;
   locomotion::LocomotionOptions options = locomotion_options(r);
   if (environment) {
-    softbody::PhysicsOptions& p = options.physics;
-    p.gravity_m_per_s2 = environment->gravity_enabled ? environment->gravity_m_per_s2 : 0.0;
-    p.floor = environment->floor_enabled;
-    p.temperature_amplitude_k = environment->actuation_enabled ? environment->temperature_amplitude_k : 0.0;
-    p.time_step_safety = environment->time_step_fraction;
-    p.bond_damping_ratio = environment->bond_damping_ratio;
-    p.collision_damping_ratio = environment->collision_damping_ratio;
-    p.global_damping_ratio = environment->global_damping_ratio;
+    options.physics = softbody::physics_from_vxa(*environment, options.physics);
+    // The command line's frequency wins over the file's.
+    options.physics.actuation_frequency_hz = r.frequency_hz;
     std::string error;
     if (!options.IsValid(&error)) throw InputError(s.robot + ": environment: " + error);
   }

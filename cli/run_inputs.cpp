@@ -33,7 +33,7 @@ LoadedLayout load_layout_or_vxa(const std::string& path, const std::string& mate
     if (ext == ".vxa") loaded.environment = doc.environment;
   } else {
     loaded.layout = VoxelLayout::load_file(path);
-    loaded.library = MaterialLibrary::load(materials);
+    loaded.library = library_for(loaded.layout, materials, override_materials);
   }
   return loaded;
 }

@@ -23,8 +23,9 @@ struct LoadedLayout {
   std::optional<VxaEnvironment> environment;  // from a .vxa file
 };
 
-// A layout JSON with `materials` (a built-in name or file), or a .vxa/.vxc file whose palette is
-// used unless `override_materials` is set (then `materials` replaces it).
+// A layout JSON or a .vxa/.vxc file. The library the file records (a layout's "materials", a
+// VoxCad palette) is used unless `override_materials` is set; then, or when a layout records
+// none, `materials` (a built-in name or file).
 LoadedLayout load_layout_or_vxa(const std::string& path, const std::string& materials, bool override_materials);
 
 }  // namespace evovox::cli

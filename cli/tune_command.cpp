@@ -89,15 +89,21 @@ int run_one(const TuneSettings& settings, const TuneProblem& problem, const fs::
     return kExitComputationFailed;
   }
   const std::vector<double>& targets = problem.task->setup().targets_hz;
-  json best_doc = core::best_record(*problem.task, *best);
-  best_doc["layout"] = json::parse(best->phenotype.to_json_text());
-  write_file_atomically(dir / "best.json", best_doc.dump(2) + "\n");
-  best->phenotype.save_file(dir / "best_layout.json");
   const resonance::ResonanceSetup& setup = problem.task->setup();
+  // Saved layouts record their library, so that every command reads them without --materials.
+  const auto library = std::make_shared<const MaterialLibrary>(setup.library);
+  VoxelLayout best_layout = best->phenotype;
+  best_layout.set_library(library);
+  json best_doc = core::best_record(*problem.task, *best);
+  best_doc["layout"] = json::parse(best_layout.to_json_text());
+  write_file_atomically(dir / "best.json", best_doc.dump(2) + "\n");
+  best_layout.save_file(dir / "best_layout.json");
   geometry::write_layout_png(best->phenotype, setup.library, dir / "best.png");
   // The last generation's best layout, when this session evaluated that generation.
   if (const auto& last = evolution.generation_best(); last && last->generation == evolution.history().back().generation) {
-    last->phenotype.save_file(dir / "final_layout.json");
+    VoxelLayout final_layout = last->phenotype;
+    final_layout.set_library(library);
+    final_layout.save_file(dir / "final_layout.json");
     geometry::write_layout_png(last->phenotype, setup.library, dir / "final.png");
   }
   // The best layout's mode shapes, for the engineer's eye: pictures and a ParaView file.

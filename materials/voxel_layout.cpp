@@ -8,6 +8,7 @@
 
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
+#include "evovox/materials/material_library.h"
 
 namespace evovox {
 namespace {
@@ -162,7 +163,36 @@ VoxelLayout VoxelLayout::from_json_text(const std::string& text, const std::stri
     }
   }
   layout.materials_ = std::move(materials);
+  if (auto lib = doc.find("materials"); lib != doc.end()) {
+    // A built-in library by name, or a whole library object (the material-library format).
+    if (lib->is_string()) {
+      const std::string name = lib->get<std::string>();
+      const auto names = MaterialLibrary::builtin_names();
+      if (std::find(names.begin(), names.end(), name) == names.end()) {
+        std::string known;
+        for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
+        throw InputError(origin + ": field 'materials' = '" + name + "' is not a built-in library (" + known +
+                         "); give the library itself as an object");
+      }
+      layout.library_ = std::make_shared<const MaterialLibrary>(MaterialLibrary::builtin(name));
+    } else if (lib->is_object()) {
+      layout.library_ = std::make_shared<const MaterialLibrary>(
+          MaterialLibrary::from_json_text(lib->dump(), origin + ": field 'materials'"));
+    } else {
+      throw InputError(origin + ": field 'materials' must be a library name or a library object");
+    }
+    if (layout.max_material_index() > layout.library_->size()) {
+      throw InputError(origin + ": material index " + std::to_string(layout.max_material_index()) +
+                       " is outside the recorded library '" + layout.library_->name() + "' (" +
+                       std::to_string(layout.library_->size()) + " materials)");
+    }
+  }
   return layout;
+}
+
+MaterialLibrary library_for(const VoxelLayout& layout, const std::string& option, bool option_given) {
+  if (option_given || !layout.library()) return MaterialLibrary::load(option);
+  return *layout.library();
 }
 
 VoxelLayout VoxelLayout::load_file(const std::filesystem::path& path) {
@@ -180,6 +210,14 @@ std::string VoxelLayout::to_json_text() const {
   out << "{\n  \"format\": \"evovox-layout\",\n  \"version\": 1,\n";
   out << "  \"size\": [" << size_.nx << ", " << size_.ny << ", " << size_.nz << "],\n";
   out << "  \"voxel_size_m\": " << voxel_size_m_ << ",\n";
+  if (library_) {
+    // A built-in library by name; any other in full, so the file stands on its own.
+    const auto names = MaterialLibrary::builtin_names();
+    const bool builtin = std::find(names.begin(), names.end(), library_->name()) != names.end() &&
+                         MaterialLibrary::builtin(library_->name()).to_json_text() == library_->to_json_text();
+    out << "  \"materials\": " << (builtin ? json(library_->name()).dump() : json::parse(library_->to_json_text()).dump())
+        << ",\n";
+  }
   out << "  \"layers\": [\n";
   for (int z = 0; z < size_.nz; ++z) {
     out << "    [\n";

@@ -322,7 +322,12 @@ TEST(CliExport, PrintableBodiesPassTheCheck) {
   ASSERT_EQ(run("export " + layout + " --format vxa --out " + (dir / "beam").string()).exit_code, 0);
   const CliRun back = run("export " + (dir / "beam.vxa").string() + " --format json --out " + (dir / "back").string());
   ASSERT_EQ(back.exit_code, 0) << back.output;
-  EXPECT_EQ(nlohmann::json::parse(file_text(dir / "back.json")), nlohmann::json::parse(file_text(layout)));
+  // The same layout, now recording the palette it came with (the VoxCad file's two materials).
+  nlohmann::json back_json = nlohmann::json::parse(file_text(dir / "back.json"));
+  ASSERT_TRUE(back_json.contains("materials")) << back_json.dump();
+  EXPECT_EQ(back_json["materials"]["materials"].size(), 2u);
+  back_json.erase("materials");
+  EXPECT_EQ(back_json, nlohmann::json::parse(file_text(layout)));
 
   const CliRun bad = run("export " + layout + " --format step");
   EXPECT_EQ(bad.exit_code, 2);
@@ -439,6 +444,24 @@ TEST(CliRobot, EvolvesSimulatesAndRoundTripsThroughVoxCad) {
                            (dir / "stats").string());
   ASSERT_EQ(stats.exit_code, 0) << stats.output;
   EXPECT_NE(stats.output.find("best displacement (voxel lengths)"), std::string::npos) << stats.output;
+
+  // The saved robot names its palette, so it exports to VoxCad without --materials and the
+  // VoxCad file simulates as far.
+  const CliRun exported = run("export " + (dir / "run" / "best_robot.json").string() + " --format vxa,json --out " +
+                              (dir / "exported").string());
+  ASSERT_EQ(exported.exit_code, 0) << exported.output;
+  EXPECT_NE(file_text(dir / "run" / "best_robot.json").find("\"materials\": \"soft-robot\""), std::string::npos);
+  EXPECT_EQ(file_text(dir / "exported.json"), file_text(dir / "run" / "best_robot.json"));
+  const CliRun from_export = run("simulate " + (dir / "exported.vxa").string() + sim);
+  ASSERT_EQ(from_export.exit_code, 0) << from_export.output;
+  EXPECT_DOUBLE_EQ(nlohmann::json::parse(from_export.output)["displacement_voxels"].get<double>(),
+                   a["displacement_voxels"].get<double>());
+  // The run files name the task's objective.
+  EXPECT_EQ(summary["task"], "locomotion");
+  EXPECT_EQ(summary["objectives"][0]["name"], "displacement_voxels");
+  EXPECT_EQ(summary["objectives"][0]["goal"], "maximize");
+  EXPECT_NE(file_text(dir / "run" / "generations.csv").find(",best_displacement_voxels,generation_best_displacement_voxels\n"),
+            std::string::npos);
 
   const CliRun bad = run("robot --shape 4xx4 --quiet --out " + (dir / "bad").string());
   EXPECT_EQ(bad.exit_code, 2) << bad.output;

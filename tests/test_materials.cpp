@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <memory>
 
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
@@ -155,6 +156,47 @@ TEST(VoxelLayout, BadInputGivesSpecificErrors) {
   EXPECT_NE(data.find("3 voxel values"), std::string::npos) << data;
 
   EXPECT_NE(error_of([] { VoxelLayout::load_file("/nonexistent/layout.json"); }).find("/nonexistent/layout.json"),
+            std::string::npos);
+}
+
+TEST(VoxelLayout, RecordsItsMaterialLibrary) {
+  VoxelLayout layout({3, 2, 1}, 1e-3, std::vector<MaterialIndex>{1, 2, 1, 2, 1, 2});
+  EXPECT_EQ(layout.library(), nullptr);
+  EXPECT_EQ(VoxelLayout::from_json_text(layout.to_json_text(), "plain").library(), nullptr);
+
+  // A built-in library is recorded by name.
+  layout.set_library(std::make_shared<const MaterialLibrary>(MaterialLibrary::builtin("paper-ten")));
+  const std::string by_name = layout.to_json_text();
+  EXPECT_NE(by_name.find("\"materials\": \"paper-ten\""), std::string::npos) << by_name;
+  const VoxelLayout named = VoxelLayout::from_json_text(by_name, "named");
+  ASSERT_NE(named.library(), nullptr);
+  EXPECT_EQ(named.library()->name(), "paper-ten");
+  EXPECT_EQ(named.materials(), layout.materials());
+
+  // Any other library travels in full, and comes back equal.
+  Material a{"a", 2e6, 0.3, 1100.0, {}, "test"};
+  Material b{"b", 3e9, 0.35, 1200.0, {}, "test"};
+  const MaterialLibrary own("own", "made here", {a, b});
+  layout.set_library(std::make_shared<const MaterialLibrary>(own));
+  const VoxelLayout embedded = VoxelLayout::from_json_text(layout.to_json_text(), "embedded");
+  ASSERT_NE(embedded.library(), nullptr);
+  EXPECT_EQ(embedded.library()->to_json_text(), own.to_json_text());
+
+  // The command-line option wins when given, the recorded library otherwise.
+  EXPECT_EQ(library_for(embedded, "paper-two", false).name(), "own");
+  EXPECT_EQ(library_for(embedded, "paper-two", true).name(), "paper-two");
+  EXPECT_EQ(library_for(VoxelLayout({1, 1, 1}, 1e-3, MaterialIndex{1}), "paper-two", false).name(), "paper-two");
+
+  // Bad records name the file and the field.
+  const std::string body = R"("size": [2, 1, 1], "voxel_size_m": 0.001, "layers": [["13"]])";
+  EXPECT_NE(error_of([&] { VoxelLayout::from_json_text("{\"materials\": \"paper-two\", " + body + "}", "f.json"); })
+                .find("f.json: material index 3 is outside the recorded library 'paper-two'"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { VoxelLayout::from_json_text("{\"materials\": \"nope\", " + body + "}", "f.json"); })
+                .find("f.json: field 'materials' = 'nope' is not a built-in library"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { VoxelLayout::from_json_text("{\"materials\": 3, " + body + "}", "f.json"); })
+                .find("field 'materials' must be a library name or a library object"),
             std::string::npos);
 }
 

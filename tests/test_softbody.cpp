@@ -14,6 +14,7 @@
 #include "evovox/engines/cppn_evolution.h"
 #include "evovox/locomotion/locomotion_task.h"
 #include "evovox/softbody/soft_body.h"
+#include "evovox/softbody/vxa_physics.h"
 
 namespace evovox::softbody {
 namespace {
@@ -240,6 +241,51 @@ TEST(SoftBody, SameRobotGivesBitIdenticalResults) {
   EXPECT_EQ(a.displacement_voxels, b.displacement_voxels);
   EXPECT_EQ(a.end_m, b.end_m);
   EXPECT_EQ(a.steps, b.steps);
+}
+
+TEST(SoftBody, VoxCadEnvironmentMapsBothWaysWithOneSetOfDefaults) {
+  // A .vxa file without a field means what evovox simulates by default.
+  const VxaEnvironment file_defaults;
+  const VxaEnvironment ours = vxa_from_physics(PhysicsOptions{});
+  EXPECT_EQ(ours.temperature_amplitude_k, file_defaults.temperature_amplitude_k);
+  EXPECT_EQ(ours.actuation_frequency_hz, file_defaults.actuation_frequency_hz);
+  EXPECT_EQ(ours.gravity_m_per_s2, file_defaults.gravity_m_per_s2);
+  EXPECT_EQ(ours.time_step_fraction, file_defaults.time_step_fraction);
+  EXPECT_EQ(ours.bond_damping_ratio, file_defaults.bond_damping_ratio);
+  EXPECT_EQ(ours.collision_damping_ratio, file_defaults.collision_damping_ratio);
+  EXPECT_EQ(ours.global_damping_ratio, file_defaults.global_damping_ratio);
+  EXPECT_TRUE(ours.actuation_enabled);
+
+  PhysicsOptions p;
+  p.gravity_m_per_s2 = 3.7;
+  p.floor = false;
+  p.temperature_amplitude_k = 9.0;
+  p.actuation_frequency_hz = 2.5;
+  p.time_step_safety = 0.5;
+  p.bond_damping_ratio = 0.4;
+  p.collision_damping_ratio = 0.3;
+  p.global_damping_ratio = 1e-3;
+  // Through the file's text and back.
+  const VxaDocument doc = read_vxa_text(
+      write_vxa_text(VoxelLayout({1, 1, 1}, kL, MaterialIndex{1}), MaterialLibrary::builtin("soft-robot"),
+                     vxa_from_physics(p, 1.5)),
+      "round trip");
+  const PhysicsOptions back = physics_from_vxa(doc.environment);
+  EXPECT_DOUBLE_EQ(back.gravity_m_per_s2, 3.7);
+  EXPECT_FALSE(back.floor);
+  EXPECT_DOUBLE_EQ(back.temperature_amplitude_k, 9.0);
+  EXPECT_DOUBLE_EQ(back.actuation_frequency_hz, 2.5);
+  EXPECT_DOUBLE_EQ(back.time_step_safety, 0.5);
+  EXPECT_DOUBLE_EQ(back.bond_damping_ratio, 0.4);
+  EXPECT_DOUBLE_EQ(back.collision_damping_ratio, 0.3);
+  EXPECT_DOUBLE_EQ(back.global_damping_ratio, 1e-3);
+  EXPECT_DOUBLE_EQ(doc.environment.stop_time_s, 1.5);
+  // Actuation and gravity switched off in the file switch them off in the simulator.
+  VxaEnvironment still;
+  still.gravity_enabled = false;
+  still.actuation_enabled = false;
+  EXPECT_EQ(physics_from_vxa(still).gravity_m_per_s2, 0.0);
+  EXPECT_EQ(physics_from_vxa(still).temperature_amplitude_k, 0.0);
 }
 
 TEST(SoftBody, EvolutionIsIdenticalWhateverTheThreadCount) {

@@ -5,10 +5,13 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
 namespace evovox {
+
+class MaterialLibrary;
 
 using MaterialIndex = std::uint8_t;
 // Index 0 in a layout means "no material here"; materials are numbered from 1.
@@ -56,6 +59,11 @@ class VoxelLayout {
   // Number of pieces of face-connected occupied voxels (0 for an empty layout).
   int face_connected_components() const;
 
+  // The material library the indices refer to, when the layout says (a layout file records it:
+  // a built-in library by name, any other in full). Null when unknown: the reader decides.
+  const std::shared_ptr<const MaterialLibrary>& library() const { return library_; }
+  void set_library(std::shared_ptr<const MaterialLibrary> library) { library_ = std::move(library); }
+
   // JSON layout format, see docs/file-formats.md. `origin` names the source in errors.
   static VoxelLayout from_json_text(const std::string& text, const std::string& origin);
   static VoxelLayout load_file(const std::filesystem::path& path);
@@ -66,7 +74,12 @@ class VoxelLayout {
   GridSize size_;
   double voxel_size_m_ = 0.0;
   std::vector<MaterialIndex> materials_;
+  std::shared_ptr<const MaterialLibrary> library_;
 };
+
+// The library a command uses for `layout`: `option` (a built-in name or a JSON file) when the
+// user gave it explicitly or the layout records none, otherwise the layout's own.
+MaterialLibrary library_for(const VoxelLayout& layout, const std::string& option, bool option_given);
 
 // Parses "40x10" or "40x10x4" into a grid size; throws InputError naming `field` otherwise.
 GridSize parse_grid_size(const std::string& text, const std::string& field);

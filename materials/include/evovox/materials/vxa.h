@@ -15,13 +15,15 @@
 namespace evovox {
 
 // The environment and simulator settings a .vxa file carries. Defaults are the chapter-2 setup
-// as evosoro writes it.
+// as evovox simulates it (softbody::PhysicsOptions; a test keeps the two equal): evosoro's
+// damping and time-step fraction, and 14 K of temperature swing, which with the palette's CTE
+// of 0.01 / K gives the seed's +-14 % strain.
 struct VxaEnvironment {
   double gravity_m_per_s2 = 9.80665;  // magnitude; written as a negative z acceleration
   bool gravity_enabled = true;
   bool floor_enabled = true;
   bool actuation_enabled = false;     // VoxCad's "VaryTempEnabled": the sinusoidal temperature
-  double temperature_amplitude_k = 39.0;
+  double temperature_amplitude_k = 14.0;
   double temperature_base_k = 25.0;
   double actuation_frequency_hz = 4.0;  // written as TempPeriod = 1 / f
   double time_step_fraction = 0.9;      // DtFrac: fraction of the stable step
