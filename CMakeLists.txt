@@ -57,6 +57,8 @@ add_subdirectory(core)
 add_subdirectory(engines)
 add_subdirectory(tasks)
 add_subdirectory(cli)
+include(Layers)
+evovox_check_layers()
 
 if(EVOVOX_BUILD_TESTS)
   enable_testing()

@@ -123,16 +123,14 @@ cppn::DecoderSpec robot_decoder(const RobotSettings& s, const MaterialLibrary& l
     for (std::size_t m = 1; m <= library.size(); ++m) spec.materials.push_back(static_cast<MaterialIndex>(m));
   } else if (s.decoder == "hierarchical") {
     // tissue, muscle A, muscle B: the first passive material and the first two actuated ones.
-    std::vector<MaterialIndex> passive, muscles;
-    for (std::size_t m = 1; m <= library.size(); ++m) {
-      (library.at(m).thermal_expansion_per_k != 0.0 ? muscles : passive).push_back(static_cast<MaterialIndex>(m));
-    }
-    if (passive.empty() || muscles.size() < 2) {
+    const softbody::MaterialRoles roles = softbody::material_roles(library);
+    if (roles.passive.empty() || roles.actuated.size() < 2) {
       throw InputError("--decoder hierarchical needs a library with a passive material and two actuated ones; '" +
-                       library.name() + "' has " + std::to_string(passive.size()) + " and " + std::to_string(muscles.size()));
+                       library.name() + "' has " + std::to_string(roles.passive.size()) + " and " +
+                       std::to_string(roles.actuated.size()));
     }
     spec.kind = cppn::DecoderKind::kHierarchical;
-    spec.materials = {passive.front(), muscles[0], muscles[1]};
+    spec.materials = {roles.passive.front(), roles.actuated[0], roles.actuated[1]};
   } else {
     throw InputError("--decoder = '" + s.decoder + "' (allowed: presence, hierarchical)");
   }

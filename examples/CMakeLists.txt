@@ -11,3 +11,13 @@ target_link_libraries(ex4_blade_envelope PRIVATE evovox::geometry evovox::resona
                                                  evovox_warnings)
 target_compile_definitions(ex4_blade_envelope PRIVATE EVOVOX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_test(NAME example.ex4_blade_envelope COMMAND ex4_blade_envelope "${CMAKE_CURRENT_BINARY_DIR}/ex4-output")
+
+# Example 5: a walking soft robot (the simulator, the locomotion task, CPPN-NEAT).
+add_executable(ex5_walking_robot ex5_walking_robot.cpp)
+target_link_libraries(ex5_walking_robot PRIVATE evovox::locomotion evovox::engines evovox_warnings)
+add_test(NAME example.ex5_walking_robot COMMAND ex5_walking_robot)
+
+# Example 6: a new task written against the core alone, evolved by CPPN-NEAT.
+add_executable(ex6_new_task ex6_new_task.cpp)
+target_link_libraries(ex6_new_task PRIVATE evovox::engines evovox_warnings)
+add_test(NAME example.ex6_new_task COMMAND ex6_new_task)

@@ -17,6 +17,16 @@ bool RobotRules::IsValid(std::string* error) const {
   return true;
 }
 
+bool is_actuated(const Material& material) { return material.thermal_expansion_per_k != 0.0; }
+
+MaterialRoles material_roles(const MaterialLibrary& library) {
+  MaterialRoles roles;
+  for (std::size_t m = 1; m <= library.size(); ++m) {
+    (is_actuated(library.at(m)) ? roles.actuated : roles.passive).push_back(static_cast<MaterialIndex>(m));
+  }
+  return roles;
+}
+
 RobotBody build_robot(const VoxelLayout& phenotype, const MaterialLibrary& library, const RobotRules& rules) {
   std::string error;
   if (!rules.IsValid(&error)) throw InputError("robot rules: " + error);
@@ -79,7 +89,7 @@ RobotBody build_robot(const VoxelLayout& phenotype, const MaterialLibrary& libra
       for (int x = 0; x < g.nx; ++x) {
         const MaterialIndex m = robot.body.at(x, y, z);
         if (m == kEmptyVoxel) continue;
-        if (library.at(m).thermal_expansion_per_k != 0.0) ++robot.actuated_voxels;
+        if (is_actuated(library.at(m))) ++robot.actuated_voxels;
         if (x + 1 < g.nx && robot.body.at(x + 1, y, z) != kEmptyVoxel) ++robot.links;
         if (y + 1 < g.ny && robot.body.at(x, y + 1, z) != kEmptyVoxel) ++robot.links;
         if (z + 1 < g.nz && robot.body.at(x, y, z + 1) != kEmptyVoxel) ++robot.links;

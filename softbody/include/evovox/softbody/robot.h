@@ -29,6 +29,16 @@ struct RobotBody {
   std::size_t links = 0;   // adjoining faces between body voxels
 };
 
+// A material actuates when it has a thermal expansion: the actuation signal drives its rest size.
+bool is_actuated(const Material& material);
+
+// The library's materials by role, each in library order (1-based indices).
+struct MaterialRoles {
+  std::vector<MaterialIndex> passive;   // tissue, bone
+  std::vector<MaterialIndex> actuated;  // muscle
+};
+MaterialRoles material_roles(const MaterialLibrary& library);
+
 // Throws InputError when the phenotype uses materials the library lacks.
 RobotBody build_robot(const VoxelLayout& phenotype, const MaterialLibrary& library, const RobotRules& rules = {});
 

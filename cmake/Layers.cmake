@@ -1,0 +1,66 @@
+# The layering of docs/architecture.md, checked when the build is configured: a target that
+# reaches (directly or through another target) a library its layer must not know stops the
+# configuration with the path that breaks the rule.
+
+# All evovox targets `target` links, directly or transitively, into the variable `out`.
+function(_evovox_reached target out)
+  set(seen "")
+  set(queue ${target})
+  while(queue)
+    list(POP_FRONT queue current)
+    if(NOT TARGET ${current})
+      continue()
+    endif()
+    get_target_property(aliased ${current} ALIASED_TARGET)
+    if(aliased)
+      set(current ${aliased})
+    endif()
+    get_target_property(links ${current} LINK_LIBRARIES)
+    get_target_property(interface_links ${current} INTERFACE_LINK_LIBRARIES)
+    foreach(link IN LISTS links interface_links)
+      string(REGEX REPLACE "^\\$<LINK_ONLY:(.*)>$" "\\1" link "${link}")
+      if(link MATCHES "^evovox" AND TARGET ${link})
+        get_target_property(real ${link} ALIASED_TARGET)
+        if(real)
+          set(link ${real})
+        endif()
+        if(NOT link IN_LIST seen)
+          list(APPEND seen ${link})
+          list(APPEND queue ${link})
+        endif()
+      endif()
+    endforeach()
+  endwhile()
+  set(${out} ${seen} PARENT_SCOPE)
+endfunction()
+
+# evovox_forbid(TARGET t NOT lib...): t must not reach any of the libraries.
+function(evovox_forbid)
+  cmake_parse_arguments(ARG "" "TARGET" "NOT" ${ARGN})
+  _evovox_reached(${ARG_TARGET} reached)
+  foreach(forbidden IN LISTS ARG_NOT)
+    if(forbidden IN_LIST reached)
+      message(FATAL_ERROR "layering: ${ARG_TARGET} reaches ${forbidden} (docs/architecture.md); "
+                          "it reaches: ${reached}")
+    endif()
+  endforeach()
+endfunction()
+
+function(evovox_check_layers)
+  set(tasks evovox_resonance evovox_locomotion)
+  set(domain_heavy evovox_fem evovox_softbody evovox_geometry)
+  # Domain libraries know nothing of optimization, nor of each other beyond materials (geometry
+  # draws FEM mode shapes, so it may use fem).
+  foreach(domain evovox_materials evovox_fem evovox_cppn evovox_softbody evovox_geometry)
+    evovox_forbid(TARGET ${domain} NOT evovox_core evovox_engines ${tasks})
+  endforeach()
+  evovox_forbid(TARGET evovox_fem NOT evovox_softbody evovox_cppn evovox_geometry)
+  evovox_forbid(TARGET evovox_softbody NOT evovox_fem evovox_cppn evovox_geometry)
+  # The core: materials only.
+  evovox_forbid(TARGET evovox_core NOT ${domain_heavy} evovox_cppn evovox_engines ${tasks})
+  # Engines: the core and genomes, never a physics library or a task.
+  evovox_forbid(TARGET evovox_engines NOT ${domain_heavy} ${tasks})
+  # Tasks: the core and one domain library each, no engine.
+  evovox_forbid(TARGET evovox_resonance NOT evovox_softbody evovox_geometry evovox_engines evovox_locomotion)
+  evovox_forbid(TARGET evovox_locomotion NOT evovox_fem evovox_geometry evovox_engines evovox_resonance)
+endfunction()
