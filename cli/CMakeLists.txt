@@ -1,4 +1,5 @@
-# The evovox command: the only place that wires the modules together.
-add_executable(evovox clamp_spec.cpp export_command.cpp main.cpp modes_command.cpp profile_command.cpp generation_loop.cpp robot_command.cpp run_inputs.cpp stats_command.cpp tune_command.cpp tune_setup.cpp voxelize_command.cpp)
-target_link_libraries(evovox PRIVATE evovox::materials evovox::fem evovox::cppn evovox::core evovox::engines evovox::geometry evovox::softbody evovox::resonance evovox::locomotion CLI11::CLI11
+# The evovox command: parsing and wiring only; settings, problems and run files live in the
+# libraries below (runs, core).
+add_executable(evovox export_command.cpp main.cpp modes_command.cpp profile_command.cpp generation_loop.cpp robot_command.cpp run_inputs.cpp stats_command.cpp tune_command.cpp tune_options.cpp voxelize_command.cpp)
+target_link_libraries(evovox PRIVATE evovox::materials evovox::fem evovox::cppn evovox::core evovox::engines evovox::geometry evovox::softbody evovox::resonance evovox::locomotion evovox::runs CLI11::CLI11
                                      nlohmann_json::nlohmann_json evovox_warnings)

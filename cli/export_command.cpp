@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "clamp_spec.h"
+#include "evovox/runs/clamp_spec.h"
 #include "commands.h"
 #include "run_inputs.h"
 #include "evovox/fem/modal_model.h"
@@ -148,8 +148,8 @@ int run_export(const ExportSettings& s, const CLI::App& command) {
     } else if (format == "vtu") {
       fem::ModalOptions options;
       options.mode_count = s.modes;
-      const fem::BoundaryConditions conditions = parse_clamps(s.clamp, {0.0, 0.0, 0.0}, "--clamp");
-      options.skip_rigid_body_modes = !clamps_anything(conditions);
+      const fem::BoundaryConditions conditions = runs::parse_clamps(s.clamp, {0.0, 0.0, 0.0}, "--clamp");
+      options.skip_rigid_body_modes = !runs::clamps_anything(conditions);
       fem::ModalModel model(layout, library, {}, conditions, options);
       const fem::ModalResult modes = model.solve(layout);
       if (!modes.ok()) {

@@ -9,7 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "clamp_spec.h"
+#include "evovox/runs/clamp_spec.h"
 #include "commands.h"
 #include "evovox/geometry/picture.h"
 #include "evovox/geometry/vtu.h"
@@ -73,7 +73,7 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
   mesh_options.order = s.order == "linear" ? fem::ElementOrder::kLinear : fem::ElementOrder::kQuadratic;
   mesh_options.refinement = s.refinement;
   mesh_options.plane_model = s.plane_strain ? fem::PlaneModel::kPlaneStrain : fem::PlaneModel::kPlaneStress;
-  const fem::BoundaryConditions conditions = parse_clamps(s.clamp, {0.0, 0.0, 0.0}, "--clamp");
+  const fem::BoundaryConditions conditions = runs::parse_clamps(s.clamp, {0.0, 0.0, 0.0}, "--clamp");
   fem::ModalOptions options;
   options.mode_count = s.modes;
   options.residual_tolerance = s.tolerance;

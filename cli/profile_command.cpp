@@ -8,19 +8,19 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
-#include "tune_setup.h"
+#include "evovox/runs/tune_settings.h"
+#include "tune_options.h"
 
 namespace evovox::cli {
 
 Action register_profile_command(CLI::App& app) {
-  auto settings = std::make_shared<TuneSettings>();
+  auto settings = std::make_shared<runs::TuneSettings>();
   auto json_output = std::make_shared<bool>(false);
   CLI::App* cmd = app.add_subcommand("profile", "Print a generated target profile and the all-soft / all-stiff bounds");
   add_problem_options(*cmd, *settings);
   cmd->add_flag("--json", *json_output, "Machine-readable output");
   return [settings, json_output]() {
-    validate(*settings);
-    const TuneProblem problem = build_problem(*settings);
+    const runs::TuneProblem problem = runs::build_problem(*settings);
     const auto& targets = problem.task->setup().targets_hz;
     if (*json_output) {
       nlohmann::json doc;

@@ -15,6 +15,8 @@
 #include "commands.h"
 #include "generation_loop.h"
 #include "progress.h"
+#include "enum_option.h"
+#include "evovox/runs/robot_settings.h"
 #include "run_inputs.h"
 #include "evovox/cppn/inputs.h"
 #include "evovox/geometry/picture.h"
@@ -33,110 +35,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-// Everything that shapes a robot run, with the defaults `evovox robot` runs without arguments.
-struct RobotSettings {
-  // A 4x4x4 grid and 20 generations finish in one to two minutes on two cores; chapter 6's
-  // 5x5x5 takes several times longer, because robots with stiff voxels need a ten times smaller
-  // time step (see docs/soft-robots.md).
-  std::string shape = "4x4x4";
-  double voxel_size_m = 0.01;   // 1 cm voxels, as in evosoro
-  std::string materials = "soft-robot";
-  std::string decoder = "presence";  // presence (chapter 2) or hierarchical (chapter 3)
-  std::string encoding = "cppn";
-  int generations = 20;
-  int population = 30;
-  long seed = 1;
-  int threads = 0;
-  int cycles = 10;
-  double settle_s = 0.5;
-  double frequency_hz = 4.0;
-  std::string penalty = "none";
-  double min_fill = 0.0;
-  double min_muscle = 1e-9;
-  bool self_collision = false;
-  int checkpoint_every = 5;
-  std::string out = "evovox-robot";
-  // How to run it (not saved).
-  std::string resume_dir;
-  bool quiet = false;
-};
-
-json to_json(const RobotSettings& s) {
-  return {{"shape", s.shape},         {"voxel_size_m", s.voxel_size_m}, {"materials", s.materials},
-          {"decoder", s.decoder},     {"encoding", s.encoding},         {"generations", s.generations},
-          {"population", s.population}, {"seed", s.seed},              {"threads", s.threads},
-          {"cycles", s.cycles},       {"settle_s", s.settle_s},         {"frequency_hz", s.frequency_hz},
-          {"penalty", s.penalty},     {"min_fill", s.min_fill},         {"min_muscle", s.min_muscle},
-          {"self_collision", s.self_collision}, {"checkpoint_every", s.checkpoint_every}, {"out", s.out}};
-}
-
-RobotSettings from_json_file(const fs::path& path) {
-  RobotSettings s;
-  json doc;
-  try {
-    doc = json::parse(read_text_file(path));
-    s.shape = doc.at("shape").get<std::string>();
-    s.voxel_size_m = doc.at("voxel_size_m").get<double>();
-    s.materials = doc.at("materials").get<std::string>();
-    s.decoder = doc.at("decoder").get<std::string>();
-    s.encoding = doc.at("encoding").get<std::string>();
-    s.generations = doc.at("generations").get<int>();
-    s.population = doc.at("population").get<int>();
-    s.seed = doc.at("seed").get<long>();
-    s.threads = doc.at("threads").get<int>();
-    s.cycles = doc.at("cycles").get<int>();
-    s.settle_s = doc.at("settle_s").get<double>();
-    s.frequency_hz = doc.at("frequency_hz").get<double>();
-    s.penalty = doc.at("penalty").get<std::string>();
-    s.min_fill = doc.at("min_fill").get<double>();
-    s.min_muscle = doc.at("min_muscle").get<double>();
-    s.self_collision = doc.value("self_collision", false);
-    s.checkpoint_every = doc.at("checkpoint_every").get<int>();
-    s.out = doc.at("out").get<std::string>();
-  } catch (const json::exception& e) {
-    throw InputError(path.string() + ": not a robot run's config.json (" + e.what() + ")");
-  }
-  return s;
-}
-
-locomotion::LocomotionOptions locomotion_options(const RobotSettings& s) {
-  locomotion::LocomotionOptions o;
-  o.actuation_cycles = s.cycles;
-  o.settle_time_s = s.settle_s;
-  o.physics.actuation_frequency_hz = s.frequency_hz;
-  o.penalty = locomotion::parse_penalty(s.penalty, "--penalty");
-  o.rules.min_fill_fraction = s.min_fill;
-  o.rules.min_muscle_fraction = s.min_muscle;
-  o.physics.self_collision = s.self_collision;
-  std::string error;
-  if (!o.IsValid(&error)) throw InputError("robot settings: " + error);
-  return o;
-}
-
-// The decoder of chapter 2 (presence, then the largest of one output per material) or of
-// chapter 3 (present / muscle or tissue / muscle type), over the soft-robot palette's roles.
-cppn::DecoderSpec robot_decoder(const RobotSettings& s, const MaterialLibrary& library) {
-  cppn::DecoderSpec spec;
-  if (s.decoder == "presence") {
-    spec.kind = cppn::DecoderKind::kPresenceArgmax;
-    for (std::size_t m = 1; m <= library.size(); ++m) spec.materials.push_back(static_cast<MaterialIndex>(m));
-  } else if (s.decoder == "hierarchical") {
-    // tissue, muscle A, muscle B: the first passive material and the first two actuated ones.
-    const softbody::MaterialRoles roles = softbody::material_roles(library);
-    if (roles.passive.empty() || roles.actuated.size() < 2) {
-      throw InputError("--decoder hierarchical needs a library with a passive material and two actuated ones; '" +
-                       library.name() + "' has " + std::to_string(roles.passive.size()) + " and " +
-                       std::to_string(roles.actuated.size()));
-    }
-    spec.kind = cppn::DecoderKind::kHierarchical;
-    spec.materials = {roles.passive.front(), roles.actuated[0], roles.actuated[1]};
-  } else {
-    throw InputError("--decoder = '" + s.decoder + "' (allowed: presence, hierarchical)");
-  }
-  spec.validate();
-  return spec;
-}
 
 void write_trajectory_csv(const fs::path& path, const locomotion::Recording& rec) {
   std::ostringstream out;
@@ -171,10 +69,12 @@ void print_result(const locomotion::LocomotionResult& r) {
               r.displacement_voxels, r.start_m[0], r.start_m[1], r.end_m[0], r.end_m[1], r.fitness);
 }
 
-int run_robot(RobotSettings settings, const CLI::App& command) {
+int run_robot(runs::RobotSettings settings, const CLI::App& command) {
   bool resume = false;
   if (!settings.resume_dir.empty()) {
-    RobotSettings saved = from_json_file(fs::path(settings.resume_dir) / "config.json");
+    const fs::path config = fs::path(settings.resume_dir) / "config.json";
+    if (!fs::exists(config)) throw InputError(config.string() + ": no run to resume here (config.json missing)");
+    runs::RobotSettings saved = runs::robot_settings_table().from_file(config, runs::RobotSettings{});
     saved.quiet = settings.quiet;
     saved.threads = settings.threads;
     if (command.count("--generations") > 0) saved.generations = settings.generations;
@@ -182,18 +82,18 @@ int run_robot(RobotSettings settings, const CLI::App& command) {
     saved.out = settings.resume_dir;
     settings = saved;
     resume = true;
+  } else if (!settings.config_file.empty()) {
+    // --config: every setting the command line did not give.
+    runs::robot_settings_table().apply(
+        settings, runs::read_settings_object(settings.config_file, runs::robot_settings_table().to_json({})),
+        settings.config_file, [&](const std::string& option) { return !option.empty() && command.count(option) > 0; });
   }
-  if (settings.generations < 1 || settings.population < 2 || settings.checkpoint_every < 1) {
-    throw InputError("generations >= 1, population >= 2 and checkpoint_every >= 1 are required");
-  }
-  if (settings.encoding != "cppn" && settings.encoding != "direct") {
-    throw InputError("--encoding = '" + settings.encoding + "' (allowed: cppn, direct)");
-  }
-  const GridSize grid = parse_grid_size(settings.shape, "--shape");
-  const MaterialLibrary library = MaterialLibrary::load(settings.materials);
-  const locomotion::LocomotionOptions options = locomotion_options(settings);
-  const cppn::DecoderSpec decoder = robot_decoder(settings, library);
-  const locomotion::LocomotionTask task(library, options);
+  const runs::RobotProblem problem = runs::build_problem(settings);
+  const GridSize grid = problem.grid;
+  const MaterialLibrary& library = problem.library;
+  const locomotion::LocomotionOptions& options = problem.options;
+  const cppn::DecoderSpec& decoder = problem.decoder;
+  const locomotion::LocomotionTask& task = *problem.task;
 
   const fs::path dir = settings.out;
   const fs::path checkpoint_path = dir / "checkpoint.json";
@@ -202,11 +102,11 @@ int run_robot(RobotSettings settings, const CLI::App& command) {
     throw InputError(dir.string() + ": already holds a run (checkpoint.json); continue it with --resume " + dir.string() +
                      " or choose another --out");
   }
-  write_file_atomically(dir / "config.json", to_json(settings).dump(2) + "\n");
+  write_file_atomically(dir / "config.json", runs::robot_settings_table().to_json(settings).dump(2) + "\n");
 
   core::EvaluationPool pool(task, settings.threads);
   std::unique_ptr<core::Evolution> run;
-  if (settings.encoding == "direct") {
+  if (settings.encoding == engines::Encoding::kDirect) {
     engines::DirectOptions direct;
     direct.population_size = settings.population;
     run = std::make_unique<engines::DirectEvolution>(direct, decoder, grid, settings.voxel_size_m, pool,
@@ -252,7 +152,7 @@ int run_robot(RobotSettings settings, const CLI::App& command) {
   write_file_atomically(dir / "best.json", best_doc.dump(2) + "\n");
   const json summary = core::run_summary(task, evolution,
                                          {settings.seed, settings.generations, settings.population, "fitness",
-                                          settings.encoding, pool.workers(), seconds});
+                                          std::string(core::name_of(settings.encoding)), pool.workers(), seconds});
   write_file_atomically(dir / "summary.json", summary.dump(2) + "\n");
   if (!settings.quiet) {
     std::printf("run %s (seed %ld): best robot moved %.4f voxel lengths (fitness %.4f) at generation %d; %ld simulations, "
@@ -284,14 +184,14 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
   const VoxelLayout& layout = loaded.layout;
   const MaterialLibrary& library = loaded.library;
   const std::optional<VxaEnvironment>& environment = loaded.environment;
-  RobotSettings r;
+  runs::RobotSettings r;
   r.cycles = s.cycles;
   r.settle_s = s.settle_s;
   r.frequency_hz = s.frequency_hz;
   r.self_collision = s.self_collision;
   // A .vxa file carries its environment: it applies unless the command line says otherwise.
   if (environment && command.count("--frequency") == 0) r.frequency_hz = environment->actuation_frequency_hz;
-  locomotion::LocomotionOptions options = locomotion_options(r);
+  locomotion::LocomotionOptions options = runs::locomotion_options(r);
   if (environment) {
     options.physics = softbody::physics_from_vxa(*environment, options.physics);
     // The command line's frequency wins over the file's.
@@ -331,17 +231,14 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
 }  // namespace
 
 Action register_robot_command(CLI::App& app) {
-  auto s = std::make_shared<RobotSettings>();
+  auto s = std::make_shared<runs::RobotSettings>();
   CLI::App* cmd = app.add_subcommand("robot", "Evolve soft robots that walk (chapter 2), simulated voxel by voxel");
   cmd->add_option("--shape", s->shape, "Design grid NXxNYxNZ")->capture_default_str();
   cmd->add_option("--voxel-size", s->voxel_size_m, "Voxel edge in metres")->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--materials", s->materials, "Material palette: built-in name or JSON file")->capture_default_str();
-  cmd->add_option("--decoder", s->decoder, "presence (chapter 2: presence + largest material output) or hierarchical")
-      ->check(CLI::IsMember({"presence", "hierarchical"}))
-      ->capture_default_str();
-  cmd->add_option("--encoding", s->encoding, "cppn (CPPN-NEAT) or direct (one gene per voxel and output)")
-      ->check(CLI::IsMember({"cppn", "direct"}))
-      ->capture_default_str();
+  add_enum_option(*cmd, "--decoder", s->decoder,
+                  "presence: chapter 2, presence + largest material output; hierarchical: chapter 3");
+  add_enum_option(*cmd, "--encoding", s->encoding, "cppn: CPPN-NEAT; direct: one gene per voxel and output");
   cmd->add_option("--generations", s->generations, "Generations")->check(CLI::Range(1, 10000000))->capture_default_str();
   cmd->add_option("--population", s->population, "Population size")->check(CLI::Range(2, 100000))->capture_default_str();
   cmd->add_option("--seed", s->seed, "Random seed")->capture_default_str();
@@ -349,9 +246,7 @@ Action register_robot_command(CLI::App& app) {
   cmd->add_option("--cycles", s->cycles, "Actuation cycles measured")->check(CLI::Range(1, 100000))->capture_default_str();
   cmd->add_option("--settle", s->settle_s, "Settling time before actuation, s")->check(CLI::NonNegativeNumber)->capture_default_str();
   cmd->add_option("--frequency", s->frequency_hz, "Actuation frequency, Hz")->check(CLI::PositiveNumber)->capture_default_str();
-  cmd->add_option("--penalty", s->penalty, "Fitness penalty (section 2.4.2): none, voxels, actuated, links")
-      ->check(CLI::IsMember({"none", "voxels", "actuated", "links"}))
-      ->capture_default_str();
+  add_enum_option(*cmd, "--penalty", s->penalty, "Fitness penalty (section 2.4.2)");
   cmd->add_option("--min-fill", s->min_fill, "Smallest fraction of the grid a valid robot fills")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
@@ -364,6 +259,9 @@ Action register_robot_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--out", s->out, "Run directory")->capture_default_str();
   cmd->add_option("--resume", s->resume_dir, "Continue the run in this directory")->check(CLI::ExistingDirectory);
+  cmd->add_option("--config", s->config_file,
+                  "JSON or TOML (*.toml) file with any of these settings (the command line wins)")
+      ->check(CLI::ExistingFile);
   cmd->add_flag("--quiet", s->quiet, "No progress output");
   return [s, cmd]() { return run_robot(*s, *cmd); };
 }

@@ -30,7 +30,9 @@
 #include "evovox/resonance/resonance_task.h"
 #include "progress.h"
 #include "run_inputs.h"
-#include "tune_setup.h"
+#include "enum_option.h"
+#include "evovox/runs/tune_settings.h"
+#include "tune_options.h"
 
 namespace evovox::cli {
 namespace {
@@ -54,20 +56,20 @@ std::string tuning_status(const core::GenerationStats& s) {
   return buffer;
 }
 
-int run_one(const TuneSettings& settings, const TuneProblem& problem, const fs::path& dir, bool resume) {
+int run_one(const runs::TuneSettings& settings, const runs::TuneProblem& problem, const fs::path& dir, bool resume) {
   const fs::path checkpoint_path = dir / "checkpoint.json";
   fs::create_directories(dir);
   if (!resume && fs::exists(checkpoint_path)) {
     throw InputError(dir.string() + ": already holds a run (checkpoint.json); continue it with --resume " + dir.string() +
                      " or choose another --out");
   }
-  write_file_atomically(dir / "config.json", settings_to_json(settings).dump(2) + "\n");
+  write_file_atomically(dir / "config.json", runs::tune_settings_table().to_json(settings).dump(2) + "\n");
 
   const VoxelLayout& envelope = problem.task->setup().envelope;
   if (!settings.envelope.empty()) envelope.save_file(dir / "envelope.json");  // the voxelised part, for reference
   core::EvaluationPool pool(*problem.task, settings.threads);
   std::unique_ptr<core::Evolution> run;
-  if (settings.encoding == "direct") {
+  if (settings.encoding == engines::Encoding::kDirect) {
     run = std::make_unique<engines::DirectEvolution>(problem.direct, problem.decoder, envelope.size(),
                                                       envelope.voxel_size_m(), pool, static_cast<std::uint64_t>(settings.seed));
   } else {
@@ -134,7 +136,8 @@ int run_one(const TuneSettings& settings, const TuneProblem& problem, const fs::
 
   const json summary = core::run_summary(
       *problem.task, evolution,
-      {settings.seed, settings.generations, settings.population, settings.selection, settings.encoding, pool.workers(), seconds});
+      {settings.seed, settings.generations, settings.population, std::string(core::name_of(settings.selection)),
+       std::string(core::name_of(settings.encoding)), pool.workers(), seconds});
   write_file_atomically(dir / "summary.json", summary.dump(2) + "\n");
 
   if (!settings.quiet) {
@@ -152,12 +155,12 @@ int run_one(const TuneSettings& settings, const TuneProblem& problem, const fs::
   return kExitSuccess;
 }
 
-int run_tune(TuneSettings settings, const CLI::App& command) {
+int run_tune(runs::TuneSettings settings, const CLI::App& command) {
   bool resume = false;
   if (!settings.resume_dir.empty()) {
     const fs::path config = fs::path(settings.resume_dir) / "config.json";
     if (!fs::exists(config)) throw InputError(config.string() + ": no run to resume here (config.json missing)");
-    TuneSettings saved = settings_from_json_file(config, TuneSettings{});
+    runs::TuneSettings saved = runs::tune_settings_table().from_file(config, runs::TuneSettings{});
     // Only how the run is shown and executed may change on resume; everything that shapes the
     // result comes from the saved configuration.
     saved.quiet = settings.quiet;
@@ -170,14 +173,18 @@ int run_tune(TuneSettings settings, const CLI::App& command) {
     settings = saved;
     resume = true;
   } else {
-    apply_config_file(settings, command);
+    // --config: every setting the command line did not give.
+    if (!settings.config_file.empty()) {
+      runs::tune_settings_table().apply(
+          settings, runs::read_settings_object(settings.config_file, runs::tune_settings_table().to_json({})),
+          settings.config_file, [&](const std::string& option) { return !option.empty() && command.count(option) > 0; });
+    }
   }
-  validate(settings);
-  const TuneProblem problem = build_problem(settings);
+  const runs::TuneProblem problem = runs::build_problem(settings);
   for (const std::string& warning : problem.warnings) std::fprintf(stderr, "evovox: warning: %s\n", warning.c_str());
   int status = kExitSuccess;
   for (int r = 0; r < settings.runs; ++r) {
-    TuneSettings run = settings;
+    runs::TuneSettings run = settings;
     run.seed = settings.seed + r;
     run.runs = 1;
     const fs::path dir = settings.runs > 1 ? fs::path(settings.out) / ("seed-" + std::to_string(run.seed)) : fs::path(settings.out);
@@ -190,7 +197,7 @@ int run_tune(TuneSettings settings, const CLI::App& command) {
 }  // namespace
 
 Action register_tune_command(CLI::App& app) {
-  auto settings = std::make_shared<TuneSettings>();
+  auto settings = std::make_shared<runs::TuneSettings>();
   CLI::App* cmd = app.add_subcommand("tune", "Evolve a layout whose natural frequencies match target frequencies");
   add_problem_options(*cmd, *settings);
   cmd->add_option("--generations", settings->generations, "Generations")->check(CLI::Range(1, 10000000))->capture_default_str();
@@ -199,14 +206,10 @@ Action register_tune_command(CLI::App& app) {
   cmd->add_option("--runs", settings->runs, "Independent runs with consecutive seeds (out/seed-N each)")
       ->check(CLI::Range(1, 10000))
       ->capture_default_str();
-  cmd->add_option("--selection", settings->selection,
-                  "fitness (NEAT) or random (the seed's control treatment: parents drawn at random)")
-      ->check(CLI::IsMember({"fitness", "random"}))
-      ->capture_default_str();
-  cmd->add_option("--encoding", settings->encoding,
-                  "cppn (CPPN-NEAT) or direct (one gene per voxel, a genetic algorithm: the baseline of chapter 2)")
-      ->check(CLI::IsMember({"cppn", "direct"}))
-      ->capture_default_str();
+  add_enum_option(*cmd, "--selection", settings->selection,
+                  "fitness: NEAT; random: the seed's control treatment, parents drawn at random");
+  add_enum_option(*cmd, "--encoding", settings->encoding,
+                  "cppn: CPPN-NEAT; direct: one gene per voxel, a genetic algorithm (the baseline of chapter 2)");
   cmd->add_option("--threads", settings->threads, "Evaluation threads (0 = all cores)")->check(CLI::Range(0, 1024))->capture_default_str();
   cmd->add_option("--checkpoint-every", settings->checkpoint_every, "Write checkpoint.json every K generations")
       ->check(CLI::Range(1, 1000000))

@@ -7,24 +7,6 @@
 
 namespace evovox::locomotion {
 
-Penalty parse_penalty(const std::string& text, const std::string& field) {
-  if (text == "none") return Penalty::kNone;
-  if (text == "voxels") return Penalty::kVoxels;
-  if (text == "actuated") return Penalty::kActuatedVoxels;
-  if (text == "links") return Penalty::kLinks;
-  throw InputError(field + " = '" + text + "' (allowed: none, voxels, actuated, links)");
-}
-
-std::string_view to_string(Penalty penalty) {
-  switch (penalty) {
-    case Penalty::kNone: return "none";
-    case Penalty::kVoxels: return "voxels";
-    case Penalty::kActuatedVoxels: return "actuated";
-    case Penalty::kLinks: return "links";
-  }
-  return "none";
-}
-
 bool LocomotionOptions::IsValid(std::string* error) const {
   if (!physics.IsValid(error)) return false;
   if (!rules.IsValid(error)) return false;

@@ -14,24 +14,6 @@
 
 namespace evovox::resonance {
 
-ErrorWeighting parse_weighting(const std::string& text, const std::string& field) {
-  if (text == "linear") return ErrorWeighting::kLinear;
-  if (text == "quadratic") return ErrorWeighting::kQuadratic;
-  if (text == "uniform") return ErrorWeighting::kUniform;
-  if (text == "first") return ErrorWeighting::kFirstMode;
-  throw InputError(field + " = '" + text + "' is not a weighting (linear, quadratic, uniform, first)");
-}
-
-std::string to_string(ErrorWeighting weighting) {
-  switch (weighting) {
-    case ErrorWeighting::kLinear: return "linear";
-    case ErrorWeighting::kQuadratic: return "quadratic";
-    case ErrorWeighting::kUniform: return "uniform";
-    case ErrorWeighting::kFirstMode: return "first";
-  }
-  return "?";
-}
-
 std::vector<double> mode_weights(ErrorWeighting weighting, int modes) {
   std::vector<double> w(static_cast<std::size_t>(modes));
   for (int i = 1; i <= modes; ++i) {

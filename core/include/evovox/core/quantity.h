@@ -9,6 +9,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "evovox/core/enum_names.h"
+
 namespace evovox::core {
 
 // Which values of a quantity are better.
@@ -18,10 +20,13 @@ enum class Goal {
   kTowardZero,  // smaller magnitude is better (a signed relative error)
   kReport,      // no preference: a measurement reported alongside
 };
-NLOHMANN_JSON_SERIALIZE_ENUM(Goal, {{Goal::kMaximize, "maximize"},
-                                    {Goal::kMinimize, "minimize"},
-                                    {Goal::kTowardZero, "toward_zero"},
-                                    {Goal::kReport, "report"}})
+template <>
+struct EnumNames<Goal> {
+  static constexpr std::array<std::pair<Goal, std::string_view>, 4> pairs{{{Goal::kMaximize, "maximize"},
+                                                                           {Goal::kMinimize, "minimize"},
+                                                                           {Goal::kTowardZero, "toward_zero"},
+                                                                           {Goal::kReport, "report"}}};
+};
 
 struct Quantity {
   std::string name;   // key in run files, e.g. "error_mode_3", "displacement_voxels"

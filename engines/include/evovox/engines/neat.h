@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "evovox/cppn/activation.h"
+#include "evovox/core/enum_names.h"
 #include "evovox/cppn/genome.h"
 
 namespace evovox::engines {
@@ -20,6 +21,27 @@ enum class SelectionMode {
   kFitness,  // NEAT as usual
   kRandom,   // the seed's control treatment (7.3.5): same operators, parents drawn at random
 };
+
+// Which engine breeds the genomes.
+enum class Encoding {
+  kCppn,    // CPPN-NEAT (CppnEvolution)
+  kDirect,  // one gene per voxel and output, a genetic algorithm (DirectEvolution)
+};
+
+}  // namespace evovox::engines
+
+template <>
+struct evovox::core::EnumNames<evovox::engines::SelectionMode> {
+  using S = evovox::engines::SelectionMode;
+  static constexpr std::array<std::pair<S, std::string_view>, 2> pairs{{{S::kFitness, "fitness"}, {S::kRandom, "random"}}};
+};
+template <>
+struct evovox::core::EnumNames<evovox::engines::Encoding> {
+  using E = evovox::engines::Encoding;
+  static constexpr std::array<std::pair<E, std::string_view>, 2> pairs{{{E::kCppn, "cppn"}, {E::kDirect, "direct"}}};
+};
+
+namespace evovox::engines {
 
 struct NeatOptions {
   // Defaults follow Cheney's HyperNEAT settings, the lineage of the seed's runs.

@@ -20,8 +20,21 @@ enum class Penalty {
   kActuatedVoxels,  // number of actuated voxels out of the grid's
   kLinks,           // number of adjoining faces out of the grid's
 };
-Penalty parse_penalty(const std::string& text, const std::string& field);
-std::string_view to_string(Penalty penalty);
+}  // namespace evovox::locomotion
+
+template <>
+struct evovox::core::EnumNames<evovox::locomotion::Penalty> {
+  using P = evovox::locomotion::Penalty;
+  static constexpr std::array<std::pair<P, std::string_view>, 4> pairs{
+      {{P::kNone, "none"}, {P::kVoxels, "voxels"}, {P::kActuatedVoxels, "actuated"}, {P::kLinks, "links"}}};
+};
+
+namespace evovox::locomotion {
+
+// Throws InputError naming `field` and the allowed names.
+inline Penalty parse_penalty(const std::string& text, const std::string& field) {
+  return core::parse_enum<Penalty>(text, field);
+}
 
 struct LocomotionOptions {
   softbody::PhysicsOptions physics;

@@ -23,8 +23,21 @@ enum class ErrorWeighting {
   kUniform,    // 1
   kFirstMode,  // 1 for mode 1, 0 otherwise
 };
-ErrorWeighting parse_weighting(const std::string& text, const std::string& field);
-std::string to_string(ErrorWeighting weighting);
+}  // namespace evovox::resonance
+
+template <>
+struct evovox::core::EnumNames<evovox::resonance::ErrorWeighting> {
+  using W = evovox::resonance::ErrorWeighting;
+  static constexpr std::array<std::pair<W, std::string_view>, 4> pairs{
+      {{W::kLinear, "linear"}, {W::kQuadratic, "quadratic"}, {W::kUniform, "uniform"}, {W::kFirstMode, "first"}}};
+};
+
+namespace evovox::resonance {
+
+// Throws InputError naming `field` and the allowed names.
+inline ErrorWeighting parse_weighting(const std::string& text, const std::string& field) {
+  return core::parse_enum<ErrorWeighting>(text, field);
+}
 std::vector<double> mode_weights(ErrorWeighting weighting, int modes);
 
 // fitness = 1 / sum_i w_i E_i^2 with E_i = (f_i - target_i) / target_i. A perfect match

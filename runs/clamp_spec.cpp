@@ -1,4 +1,4 @@
-#include "clamp_spec.h"
+#include "evovox/runs/clamp_spec.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 
 #include "evovox/materials/input_error.h"
 
-namespace evovox::cli {
+namespace evovox::runs {
 namespace {
 
 struct Box {
@@ -83,4 +83,4 @@ bool clamps_anything(const fem::BoundaryConditions& conditions) {
   return !conditions.clamped_faces.empty() || static_cast<bool>(conditions.clamp_node_if);
 }
 
-}  // namespace evovox::cli
+}  // namespace evovox::runs

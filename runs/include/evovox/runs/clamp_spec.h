@@ -8,7 +8,7 @@
 
 #include "evovox/fem/boundary_conditions.h"
 
-namespace evovox::cli {
+namespace evovox::runs {
 
 // Box corners are in the frame of the part: a voxelised mesh's own coordinates, given its grid
 // origin `origin_m`; (0, 0, 0) for shapes and layout files, whose grid starts at the origin.
@@ -19,4 +19,4 @@ fem::BoundaryConditions parse_clamps(const std::vector<std::string>& specs, cons
 // Whether the conditions clamp anything (a free structure has rigid-body modes to skip).
 bool clamps_anything(const fem::BoundaryConditions& conditions);
 
-}  // namespace evovox::cli
+}  // namespace evovox::runs

@@ -1,0 +1,40 @@
+#include "tune_options.h"
+
+#include "enum_option.h"
+
+namespace evovox::cli {
+
+void add_problem_options(CLI::App& cmd, runs::TuneSettings& s) {
+  cmd.add_option("--shape", s.shape, "Built-in envelope NXxNY or NXxNYxNZ, every voxel filled")->capture_default_str();
+  cmd.add_option("--layout", s.layout, "Layout file whose occupied voxels form the envelope")->check(CLI::ExistingFile);
+  cmd.add_option("--envelope", s.envelope,
+                 "Closed mesh of an existing part (.stl/.off/.obj/.ply), voxelised into the envelope; overrides "
+                 "--shape and --layout")
+      ->check(CLI::ExistingFile);
+  cmd.add_option("--resolution", s.resolution, "Voxels along the --envelope mesh's longest side")
+      ->check(CLI::Range(1, 2000))
+      ->capture_default_str();
+  add_enum_option(cmd, "--envelope-unit", s.envelope_unit, "Unit of the --envelope mesh's coordinates");
+  cmd.add_option("--materials", s.materials, "Material library: built-in name or JSON file")->capture_default_str();
+  cmd.add_option("--voxel-size", s.voxel_size_m, "Voxel edge in metres (for --shape)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd.add_option("--clamp", s.clamp,
+                 "Clamped region(s): grid faces x-min ... z-max, boxes box:X0,Y0,Z0,X1,Y1,Z1 in metres (in the "
+                 "--envelope mesh's frame), or none")
+      ->capture_default_str();
+  cmd.add_option("--modes", s.modes, "Number of frequencies to match")->check(CLI::Range(1, 100))->capture_default_str();
+  add_enum_option(cmd, "--weights", s.weights, "Error weighting");
+  cmd.add_option("--targets", s.targets, "Target frequencies (Hz): CSV/text or JSON list; default a generated profile")
+      ->check(CLI::ExistingFile);
+  cmd.add_option("--profile-seed", s.profile_seed, "Seed of the generated target profile (section 7.3.4)")
+      ->capture_default_str();
+  add_enum_option(cmd, "--decoder", s.decoder,
+                  "threshold: output > 0 stiffest, else most compliant; ordered: output binned over all materials by "
+                  "stiffness; auto: threshold for two materials, ordered otherwise");
+  cmd.add_option("--inputs", s.inputs,
+                 "CPPN inputs (x y z d r_xy theta_xy r_yz theta_yz r_xz theta_xz bias); default all of chapter 7's")
+      ->capture_default_str();
+}
+
+}  // namespace evovox::cli

@@ -1,0 +1,82 @@
+#pragma once
+// Settings of a soft-robot run (`evovox robot`): what config.json and --config files hold,
+// validated once, and the problem they describe (palette, locomotion task, decoder).
+
+#include <memory>
+#include <string>
+
+#include "evovox/core/enum_names.h"
+#include "evovox/cppn/decoder.h"
+#include "evovox/engines/neat.h"
+#include "evovox/locomotion/locomotion_task.h"
+#include "evovox/runs/settings_table.h"
+
+namespace evovox::runs {
+
+// How CPPN outputs become a robot.
+enum class RobotDecoder {
+  kPresence,      // chapter 2: presence, then the largest of one output per material
+  kHierarchical,  // chapter 3: present / muscle or tissue / muscle type
+};
+
+}  // namespace evovox::runs
+
+template <>
+struct evovox::core::EnumNames<evovox::runs::RobotDecoder> {
+  using D = evovox::runs::RobotDecoder;
+  static constexpr std::array<std::pair<D, std::string_view>, 2> pairs{
+      {{D::kPresence, "presence"}, {D::kHierarchical, "hierarchical"}}};
+};
+
+namespace evovox::runs {
+
+// Everything that shapes a robot run, with the defaults `evovox robot` runs without arguments.
+struct RobotSettings {
+  std::string task = "locomotion";  // what config.json says the run does (task_from_config)
+  // A 4x4x4 grid and 20 generations finish in one to two minutes on two cores; chapter 6's
+  // 5x5x5 takes several times longer, because robots with stiff voxels need a ten times smaller
+  // time step (see docs/soft-robots.md).
+  std::string shape = "4x4x4";
+  double voxel_size_m = 0.01;  // 1 cm voxels, as in evosoro
+  std::string materials = "soft-robot";
+  RobotDecoder decoder = RobotDecoder::kPresence;
+  engines::Encoding encoding = engines::Encoding::kCppn;
+  int generations = 20;
+  int population = 30;
+  long seed = 1;
+  int threads = 0;
+  int cycles = 10;
+  double settle_s = 0.5;
+  double frequency_hz = 4.0;
+  locomotion::Penalty penalty = locomotion::Penalty::kNone;
+  double min_fill = 0.0;
+  double min_muscle = 1e-9;
+  bool self_collision = false;
+  int checkpoint_every = 5;
+  std::string out = "evovox-robot";
+  // How to run it (not saved).
+  std::string config_file;
+  std::string resume_dir;
+  bool quiet = false;
+
+  // Ranges no option check covers (values from config files); the message names the field.
+  bool IsValid(std::string* error) const;
+};
+
+// config.json, --config and resume: every saved setting of RobotSettings.
+const SettingsTable<RobotSettings>& robot_settings_table();
+
+struct RobotProblem {
+  GridSize grid;
+  MaterialLibrary library;
+  locomotion::LocomotionOptions options;
+  cppn::DecoderSpec decoder;
+  std::shared_ptr<locomotion::LocomotionTask> task;
+};
+// Throws InputError for invalid settings (the message names the field and the allowed range).
+RobotProblem build_problem(const RobotSettings& settings);
+
+// The locomotion options the settings describe (cycles, settling, frequency, penalty, rules).
+locomotion::LocomotionOptions locomotion_options(const RobotSettings& settings);
+
+}  // namespace evovox::runs

@@ -1,0 +1,82 @@
+#pragma once
+// One serializer for the settings of every command: a table of (JSON key, command-line option,
+// member) entries gives config.json, --config files (JSON or TOML) and resume, with errors that
+// name the file and the field. Enums travel by name (core::EnumNames).
+
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "evovox/materials/input_error.h"
+
+namespace evovox::runs {
+
+template <typename Settings>
+struct SettingField {
+  std::string key;     // in JSON and TOML files
+  std::string option;  // on the command line
+  std::function<nlohmann::json(const Settings&)> get;
+  std::function<void(Settings&, const nlohmann::json&)> set;
+};
+
+template <typename Settings, typename T>
+SettingField<Settings> setting(std::string key, std::string option, T Settings::*member) {
+  return {std::move(key), std::move(option), [member](const Settings& s) { return nlohmann::json(s.*member); },
+          [member](Settings& s, const nlohmann::json& v) { s.*member = v.template get<T>(); }};
+}
+
+// A JSON object of settings from a .json file, or from a .toml file (key = value) whose values
+// take the JSON type of the same key in `defaults`. Throws InputError naming the file.
+nlohmann::json read_settings_object(const std::filesystem::path& path, const nlohmann::json& defaults);
+
+template <typename Settings>
+class SettingsTable {
+ public:
+  explicit SettingsTable(std::vector<SettingField<Settings>> fields) : fields_(std::move(fields)) {}
+
+  nlohmann::json to_json(const Settings& settings) const {
+    nlohmann::json doc = nlohmann::json::object();
+    for (const auto& f : fields_) doc[f.key] = f.get(settings);
+    return doc;
+  }
+
+  // Sets every key of `object` in `settings`, except those whose option `given(option)` says the
+  // command line set. Unknown keys and wrong types or names are InputErrors naming `origin`.
+  void apply(Settings& settings, const nlohmann::json& object, const std::string& origin,
+             const std::function<bool(const std::string& option)>& given = {}) const {
+    for (const auto& [key, value] : object.items()) {
+      const SettingField<Settings>& f = find(key, origin);
+      if (given && given(f.option)) continue;
+      try {
+        f.set(settings, value);
+      } catch (const nlohmann::json::exception&) {
+        throw InputError(origin + ": field '" + key + "' has the wrong type (" + std::string(value.type_name()) + ")");
+      } catch (const InputError& e) {  // a name outside an enum's table
+        throw InputError(origin + ": field '" + key + "' = " + e.what());
+      }
+    }
+  }
+
+  // `base` with every setting of the file (JSON or TOML).
+  Settings from_file(const std::filesystem::path& path, Settings base) const {
+    apply(base, read_settings_object(path, to_json(Settings{})), path.string());
+    return base;
+  }
+
+ private:
+  const SettingField<Settings>& find(const std::string& key, const std::string& origin) const {
+    for (const auto& f : fields_) {
+      if (f.key == key) return f;
+    }
+    std::string known;
+    for (const auto& f : fields_) known += (known.empty() ? "" : ", ") + f.key;
+    throw InputError(origin + ": unknown setting '" + key + "' (known: " + known + ")");
+  }
+
+  std::vector<SettingField<Settings>> fields_;
+};
+
+}  // namespace evovox::runs

@@ -1,0 +1,100 @@
+#pragma once
+// Settings of a tuning run (`evovox tune`, `evovox profile`): what config.json and --config files
+// hold, validated once, and the problem they describe (task, decoder, engine options).
+
+#include <array>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "evovox/core/enum_names.h"
+#include "evovox/cppn/decoder.h"
+#include "evovox/cppn/inputs.h"
+#include "evovox/engines/direct_evolution.h"
+#include "evovox/engines/neat.h"
+#include "evovox/resonance/resonance_task.h"
+#include "evovox/runs/settings_table.h"
+
+namespace evovox::runs {
+
+// How CPPN outputs become materials in a tuning run.
+enum class ResonanceDecoder {
+  kAuto,       // threshold for two materials, ordered otherwise
+  kThreshold,  // output > 0: the stiffest material, else the most compliant
+  kOrdered,    // output binned over all materials in order of stiffness
+};
+// The unit of a mesh file's coordinates.
+enum class LengthUnit { kMillimetre, kMetre };
+
+}  // namespace evovox::runs
+
+template <>
+struct evovox::core::EnumNames<evovox::runs::ResonanceDecoder> {
+  using D = evovox::runs::ResonanceDecoder;
+  static constexpr std::array<std::pair<D, std::string_view>, 3> pairs{
+      {{D::kAuto, "auto"}, {D::kThreshold, "threshold"}, {D::kOrdered, "ordered"}}};
+};
+template <>
+struct evovox::core::EnumNames<evovox::runs::LengthUnit> {
+  using U = evovox::runs::LengthUnit;
+  static constexpr std::array<std::pair<U, std::string_view>, 2> pairs{{{U::kMillimetre, "mm"}, {U::kMetre, "m"}}};
+};
+
+namespace evovox::runs {
+
+struct TuneSettings {
+  std::string task = "resonance";  // what config.json says the run does (task_from_config)
+  // The problem.
+  std::string shape = "40x10";
+  std::string layout;                             // envelope file; overrides shape
+  std::string envelope;                           // a closed mesh (.stl/.off/.obj/.ply) voxelised into the envelope
+  int resolution = 40;                            // voxels along the envelope mesh's longest side
+  LengthUnit envelope_unit = LengthUnit::kMillimetre;
+  std::string materials = "paper-two";
+  double voxel_size_m = 1e-3;
+  std::vector<std::string> clamp{"x-min"};
+  int modes = 10;
+  resonance::ErrorWeighting weights = resonance::ErrorWeighting::kLinear;
+  std::string targets;  // file; empty = generated profile
+  long profile_seed = 1;
+  ResonanceDecoder decoder = ResonanceDecoder::kAuto;
+  std::vector<std::string> inputs{"x", "y", "z", "d", "r_xy", "theta_xy", "r_yz", "theta_yz", "r_xz", "theta_xz", "bias"};
+  // The evolution.
+  int generations = 1000;
+  int population = 30;
+  long seed = 1;
+  int runs = 1;
+  engines::SelectionMode selection = engines::SelectionMode::kFitness;
+  engines::Encoding encoding = engines::Encoding::kCppn;
+  int threads = 0;
+  int checkpoint_every = 25;
+  std::string out = "evovox-run";
+  // How to run it (not saved).
+  std::string config_file;
+  std::string resume_dir;
+  bool quiet = false;
+
+  // Ranges no option check covers (values from config files); the message names the field.
+  bool IsValid(std::string* error) const;
+};
+
+// config.json, --config and resume: every saved setting of TuneSettings.
+const SettingsTable<TuneSettings>& tune_settings_table();
+
+struct TuneProblem {
+  std::shared_ptr<resonance::ResonanceTask> task;
+  resonance::FrequencyBounds bounds;
+  engines::NeatOptions neat;
+  engines::DirectOptions direct;
+  std::vector<cppn::CppnInput> inputs;
+  cppn::DecoderSpec decoder;
+  std::vector<std::string> warnings;
+  std::array<double, 3> envelope_origin_m{};  // grid origin in the mesh's frame (0 for shapes)
+};
+// Throws InputError for invalid settings or inputs (files, targets, clamps).
+TuneProblem build_problem(const TuneSettings& settings);
+
+}  // namespace evovox::runs

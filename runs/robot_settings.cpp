@@ -1,0 +1,100 @@
+#include "evovox/runs/robot_settings.h"
+
+#include "evovox/materials/input_error.h"
+#include "evovox/softbody/robot.h"
+
+namespace evovox::runs {
+
+const SettingsTable<RobotSettings>& robot_settings_table() {
+  using S = RobotSettings;
+  static const SettingsTable<RobotSettings> table({
+      setting("task", "", &S::task),
+      setting("shape", "--shape", &S::shape),
+      setting("voxel_size_m", "--voxel-size", &S::voxel_size_m),
+      setting("materials", "--materials", &S::materials),
+      setting("decoder", "--decoder", &S::decoder),
+      setting("encoding", "--encoding", &S::encoding),
+      setting("generations", "--generations", &S::generations),
+      setting("population", "--population", &S::population),
+      setting("seed", "--seed", &S::seed),
+      setting("threads", "--threads", &S::threads),
+      setting("cycles", "--cycles", &S::cycles),
+      setting("settle_s", "--settle", &S::settle_s),
+      setting("frequency_hz", "--frequency", &S::frequency_hz),
+      setting("penalty", "--penalty", &S::penalty),
+      setting("min_fill", "--min-fill", &S::min_fill),
+      setting("min_muscle", "--min-muscle", &S::min_muscle),
+      setting("self_collision", "--self-collision", &S::self_collision),
+      setting("checkpoint_every", "--checkpoint-every", &S::checkpoint_every),
+      setting("out", "--out", &S::out),
+  });
+  return table;
+}
+
+bool RobotSettings::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (task != "locomotion") return fail("task = '" + task + "' (a robot run is a locomotion task)");
+  if (generations < 1) return fail("generations = " + std::to_string(generations) + " must be >= 1");
+  if (population < 2) return fail("population = " + std::to_string(population) + " must be >= 2");
+  if (checkpoint_every < 1) return fail("checkpoint_every must be >= 1");
+  if (threads < 0) return fail("threads must be >= 0");
+  if (!(voxel_size_m > 0)) return fail("voxel_size_m must be > 0");
+  return true;
+}
+
+locomotion::LocomotionOptions locomotion_options(const RobotSettings& s) {
+  locomotion::LocomotionOptions o;
+  o.actuation_cycles = s.cycles;
+  o.settle_time_s = s.settle_s;
+  o.physics.actuation_frequency_hz = s.frequency_hz;
+  o.penalty = s.penalty;
+  o.rules.min_fill_fraction = s.min_fill;
+  o.rules.min_muscle_fraction = s.min_muscle;
+  o.physics.self_collision = s.self_collision;
+  std::string error;
+  if (!o.IsValid(&error)) throw InputError("robot settings: " + error);
+  return o;
+}
+
+namespace {
+
+// The decoder of chapter 2 (presence, then the largest of one output per material) or of
+// chapter 3 (present / muscle or tissue / muscle type), over the palette's roles.
+cppn::DecoderSpec robot_decoder(RobotDecoder kind, const MaterialLibrary& library) {
+  cppn::DecoderSpec spec;
+  if (kind == RobotDecoder::kPresence) {
+    spec.kind = cppn::DecoderKind::kPresenceArgmax;
+    for (std::size_t m = 1; m <= library.size(); ++m) spec.materials.push_back(static_cast<MaterialIndex>(m));
+  } else {
+    // tissue, muscle A, muscle B: the first passive material and the first two actuated ones.
+    const softbody::MaterialRoles roles = softbody::material_roles(library);
+    if (roles.passive.empty() || roles.actuated.size() < 2) {
+      throw InputError("--decoder hierarchical needs a library with a passive material and two actuated ones; '" +
+                       library.name() + "' has " + std::to_string(roles.passive.size()) + " and " +
+                       std::to_string(roles.actuated.size()));
+    }
+    spec.kind = cppn::DecoderKind::kHierarchical;
+    spec.materials = {roles.passive.front(), roles.actuated[0], roles.actuated[1]};
+  }
+  spec.validate();
+  return spec;
+}
+
+}  // namespace
+
+RobotProblem build_problem(const RobotSettings& s) {
+  std::string error;
+  if (!s.IsValid(&error)) throw InputError(error);
+  RobotProblem p;
+  p.grid = parse_grid_size(s.shape, "--shape");
+  p.library = MaterialLibrary::load(s.materials);
+  p.options = locomotion_options(s);
+  p.decoder = robot_decoder(s.decoder, p.library);
+  p.task = std::make_shared<locomotion::LocomotionTask>(p.library, p.options);
+  return p;
+}
+
+}  // namespace evovox::runs

@@ -1,0 +1,72 @@
+#include "evovox/runs/settings_table.h"
+
+#include <CLI/CLI.hpp>
+
+#include "evovox/materials/atomic_file.h"
+
+namespace evovox::runs {
+namespace {
+
+using nlohmann::json;
+
+// TOML through CLI11's parser; each value takes the type of the setting's default.
+json read_toml_object(const std::filesystem::path& path, const json& defaults) {
+  std::vector<CLI::ConfigItem> items;
+  try {
+    items = CLI::ConfigTOML().from_file(path.string());
+  } catch (const CLI::Error& e) {
+    throw InputError(path.string() + ": malformed TOML: " + e.what());
+  }
+  json doc = json::object();
+  for (const CLI::ConfigItem& item : items) {
+    if (item.name == "++" || item.name == "--") continue;  // section markers
+    const std::string key = item.fullname();
+    if (!defaults.contains(key)) {
+      std::string known;
+      for (const auto& [k, v] : defaults.items()) known += (known.empty() ? "" : ", ") + k;
+      throw InputError(path.string() + ": unknown setting '" + key + "' (known: " + known + ")");
+    }
+    const json& kind = defaults.at(key);
+    try {
+      if (kind.is_array()) {
+        doc[key] = item.inputs;
+      } else if (item.inputs.size() != 1) {
+        throw InputError(path.string() + ": setting '" + key + "' takes one value");
+      } else if (kind.is_boolean()) {
+        const std::string& v = item.inputs[0];
+        if (v != "true" && v != "false") throw std::invalid_argument("not a boolean");
+        doc[key] = v == "true";
+      } else if (kind.is_number_integer()) {
+        std::size_t used = 0;
+        doc[key] = std::stol(item.inputs[0], &used);
+        if (used != item.inputs[0].size()) throw std::invalid_argument("trailing characters");
+      } else if (kind.is_number()) {
+        std::size_t used = 0;
+        doc[key] = std::stod(item.inputs[0], &used);
+        if (used != item.inputs[0].size()) throw std::invalid_argument("trailing characters");
+      } else {
+        doc[key] = item.inputs[0];
+      }
+    } catch (const std::logic_error&) {
+      throw InputError(path.string() + ": setting '" + key + "' = '" + item.inputs[0] + "' is not a " +
+                       (kind.is_boolean() ? "boolean (true, false)" : "number"));
+    }
+  }
+  return doc;
+}
+
+}  // namespace
+
+json read_settings_object(const std::filesystem::path& path, const json& defaults) {
+  if (path.extension() == ".toml") return read_toml_object(path, defaults);
+  json doc;
+  try {
+    doc = json::parse(read_text_file(path));
+  } catch (const json::parse_error& e) {
+    throw InputError(path.string() + ": malformed JSON: " + e.what());
+  }
+  if (!doc.is_object()) throw InputError(path.string() + ": the top level must be a JSON object of settings");
+  return doc;
+}
+
+}  // namespace evovox::runs

@@ -1,0 +1,125 @@
+#include "evovox/runs/tune_settings.h"
+
+#include "evovox/fem/boundary_conditions.h"
+#include "evovox/geometry/voxelize.h"
+#include "evovox/materials/input_error.h"
+#include "evovox/runs/clamp_spec.h"
+
+namespace evovox::runs {
+
+const SettingsTable<TuneSettings>& tune_settings_table() {
+  using S = TuneSettings;
+  static const SettingsTable<TuneSettings> table({
+      setting("task", "", &S::task),
+      setting("shape", "--shape", &S::shape),
+      setting("layout", "--layout", &S::layout),
+      setting("envelope", "--envelope", &S::envelope),
+      setting("resolution", "--resolution", &S::resolution),
+      setting("envelope_unit", "--envelope-unit", &S::envelope_unit),
+      setting("materials", "--materials", &S::materials),
+      setting("voxel_size_m", "--voxel-size", &S::voxel_size_m),
+      setting("clamp", "--clamp", &S::clamp),
+      setting("modes", "--modes", &S::modes),
+      setting("weights", "--weights", &S::weights),
+      setting("targets", "--targets", &S::targets),
+      setting("profile_seed", "--profile-seed", &S::profile_seed),
+      setting("decoder", "--decoder", &S::decoder),
+      setting("inputs", "--inputs", &S::inputs),
+      setting("generations", "--generations", &S::generations),
+      setting("population", "--population", &S::population),
+      setting("seed", "--seed", &S::seed),
+      setting("runs", "--runs", &S::runs),
+      setting("selection", "--selection", &S::selection),
+      setting("encoding", "--encoding", &S::encoding),
+      setting("threads", "--threads", &S::threads),
+      setting("checkpoint_every", "--checkpoint-every", &S::checkpoint_every),
+      setting("out", "--out", &S::out),
+  });
+  return table;
+}
+
+bool TuneSettings::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (task != "resonance") return fail("task = '" + task + "' (a tuning run is a resonance task)");
+  if (modes < 1 || modes > 100) return fail("modes = " + std::to_string(modes) + " is outside the allowed range 1..100");
+  if (generations < 1) return fail("generations = " + std::to_string(generations) + " must be >= 1");
+  if (population < 2) return fail("population = " + std::to_string(population) + " must be >= 2");
+  if (runs < 1) return fail("runs must be >= 1");
+  if (threads < 0) return fail("threads must be >= 0");
+  if (checkpoint_every < 1) return fail("checkpoint_every must be >= 1");
+  if (!(voxel_size_m > 0)) return fail("voxel_size_m must be > 0");
+  if (resolution < 1 || resolution > 2000) {
+    return fail("resolution = " + std::to_string(resolution) + " is outside the allowed range 1..2000");
+  }
+  if (inputs.empty()) return fail("inputs: the CPPN needs at least one input");
+  return true;
+}
+
+TuneProblem build_problem(const TuneSettings& s) {
+  std::string error;
+  if (!s.IsValid(&error)) throw InputError(error);
+  resonance::ResonanceSetup setup;
+  setup.library = MaterialLibrary::load(s.materials);
+  std::array<double, 3> origin_m{};
+  if (!s.envelope.empty()) {
+    geometry::VoxelizeOptions voxelize;
+    voxelize.resolution = s.resolution;
+    const geometry::VoxelizeResult part =
+        geometry::voxelize_file(s.envelope, s.envelope_unit == LengthUnit::kMetre ? 1.0 : 1e-3, voxelize);
+    setup.envelope = part.layout;
+    origin_m = part.origin_m;
+  } else if (!s.layout.empty()) {
+    setup.envelope = VoxelLayout::load_file(s.layout);
+  } else {
+    setup.envelope = VoxelLayout(parse_grid_size(s.shape, "--shape"), s.voxel_size_m, MaterialIndex{1});
+  }
+  if (setup.envelope.occupied_count() == 0) {
+    throw InputError((!s.envelope.empty() ? s.envelope : s.layout.empty() ? std::string("--shape") : s.layout) +
+                     ": the envelope has no occupied voxel");
+  }
+  setup.conditions = parse_clamps(s.clamp, origin_m, "--clamp");
+  setup.modal.mode_count = s.modes;
+  setup.modal.skip_rigid_body_modes = !clamps_anything(setup.conditions);
+  setup.weighting = s.weights;
+
+  TuneProblem problem;
+  problem.envelope_origin_m = origin_m;
+  // Bounds use a placeholder target list; the real targets follow.
+  setup.targets_hz.assign(static_cast<std::size_t>(s.modes), 1.0);
+  problem.bounds = resonance::frequency_bounds(setup);
+  if (!s.targets.empty()) {
+    setup.targets_hz = resonance::load_targets(s.targets);
+    resonance::validate_targets(setup.targets_hz, s.modes, s.targets);
+    setup.targets_hz.resize(static_cast<std::size_t>(s.modes));
+  } else {
+    setup.targets_hz = resonance::generate_profile(problem.bounds, static_cast<std::uint64_t>(s.profile_seed));
+  }
+  problem.warnings = resonance::reachability_warnings(setup.targets_hz, problem.bounds);
+
+  const auto order = setup.library.indices_by_stiffness();
+  const ResonanceDecoder decoder =
+      s.decoder == ResonanceDecoder::kAuto ? (order.size() == 2 ? ResonanceDecoder::kThreshold : ResonanceDecoder::kOrdered)
+                                           : s.decoder;
+  if (decoder == ResonanceDecoder::kThreshold) {
+    if (order.size() < 2) throw InputError("--decoder threshold needs a library of at least two materials");
+    problem.decoder.kind = cppn::DecoderKind::kStiffOrSoft;
+    problem.decoder.materials = {static_cast<MaterialIndex>(order.front()), static_cast<MaterialIndex>(order.back())};
+  } else {
+    problem.decoder.kind = cppn::DecoderKind::kOrderedMaterials;
+    for (std::size_t m : order) problem.decoder.materials.push_back(static_cast<MaterialIndex>(m));
+  }
+  problem.decoder.envelope = setup.envelope;
+  if (s.inputs.empty()) throw InputError("inputs: the CPPN needs at least one input");
+  for (const std::string& name : s.inputs) problem.inputs.push_back(cppn::parse_input(name, "--inputs"));
+  problem.neat.population_size = s.population;
+  problem.neat.selection = s.selection;
+  problem.direct.population_size = s.population;
+  problem.direct.selection = problem.neat.selection;
+  problem.task = std::make_shared<resonance::ResonanceTask>(std::move(setup));
+  return problem;
+}
+
+}  // namespace evovox::runs

@@ -1,0 +1,117 @@
+// Run settings: one serializer for config.json and --config files, enums by name with the
+// allowed names in errors, and a run's task rebuilt from its config.json alone (what a worker
+// process does) evaluating exactly as the run's own task.
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "evovox/materials/input_error.h"
+#include "evovox/runs/robot_settings.h"
+#include "evovox/runs/task_from_config.h"
+#include "evovox/runs/tune_settings.h"
+#include "support/files.h"
+#include "support/layouts.h"
+
+namespace evovox::runs {
+namespace {
+
+std::string error_of(const std::function<void()>& action) {
+  try {
+    action();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return {};
+}
+
+TuneSettings small_tune() {
+  TuneSettings s;
+  s.shape = "12x3";
+  s.modes = 4;
+  s.weights = resonance::ErrorWeighting::kQuadratic;
+  return s;
+}
+
+TEST(RunSettings, TuneConfigRoundTripsByName) {
+  const TuneSettings s = small_tune();
+  const nlohmann::json doc = tune_settings_table().to_json(s);
+  EXPECT_EQ(doc["weights"], "quadratic");
+  EXPECT_EQ(doc["selection"], "fitness");
+  EXPECT_EQ(doc["encoding"], "cppn");
+  EXPECT_EQ(doc["task"], "resonance");
+  TuneSettings back;
+  tune_settings_table().apply(back, doc, "config.json");
+  EXPECT_EQ(tune_settings_table().to_json(back), doc);
+}
+
+TEST(RunSettings, UnknownNamesAndKeysNameTheFileFieldAndChoices) {
+  TuneSettings s;
+  EXPECT_EQ(error_of([&] { tune_settings_table().apply(s, {{"weights", "cubic"}}, "f.json"); }),
+            "f.json: field 'weights' = 'cubic' (allowed: linear, quadratic, uniform, first)");
+  EXPECT_NE(error_of([&] { tune_settings_table().apply(s, {{"modez", 3}}, "f.json"); }).find("unknown setting 'modez'"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { tune_settings_table().apply(s, {{"modes", "three"}}, "f.json"); })
+                .find("f.json: field 'modes' has the wrong type"),
+            std::string::npos);
+  RobotSettings r;
+  EXPECT_NE(error_of([&] { robot_settings_table().apply(r, {{"penalty", "weight"}}, "r.json"); })
+                .find("allowed: none, voxels, actuated, links"),
+            std::string::npos);
+  // Values no option check covers are refused once, when the problem is built.
+  TuneSettings bad = small_tune();
+  bad.modes = 0;
+  EXPECT_NE(error_of([&] { build_problem(bad); }).find("modes = 0 is outside the allowed range 1..100"), std::string::npos);
+}
+
+TEST(RunSettings, TomlFilesTakeEachSettingsType) {
+  const auto dir = test::fresh_directory("evovox_runs_toml");
+  std::ofstream(dir / "r.toml") << "shape = \"3x3x3\"\nself_collision = true\ncycles = 4\npenalty = \"links\"\n";
+  const RobotSettings r = robot_settings_table().from_file(dir / "r.toml", RobotSettings{});
+  EXPECT_EQ(r.shape, "3x3x3");
+  EXPECT_TRUE(r.self_collision);
+  EXPECT_EQ(r.cycles, 4);
+  EXPECT_EQ(r.penalty, locomotion::Penalty::kLinks);
+  std::ofstream(dir / "bad.toml") << "self_collision = maybe\n";
+  EXPECT_NE(error_of([&] { robot_settings_table().from_file(dir / "bad.toml", RobotSettings{}); })
+                .find("is not a boolean (true, false)"),
+            std::string::npos);
+}
+
+TEST(TaskFromConfig, RebuildsTheResonanceTaskOfARun) {
+  const TuneSettings s = small_tune();
+  const TuneProblem problem = build_problem(s);
+  const std::shared_ptr<core::Task> rebuilt = task_from_config(tune_settings_table().to_json(s), "config.json");
+  ASSERT_NE(rebuilt, nullptr);
+  EXPECT_EQ(rebuilt->name(), "resonance");
+  EXPECT_EQ(rebuilt->description().objectives, problem.task->description().objectives);
+  auto ours = problem.task->make_evaluator();
+  auto theirs = rebuilt->make_evaluator();
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    const VoxelLayout layout = test::random_layout({12, 3, 1}, seed);
+    const core::Evaluation a = ours->evaluate(layout), b = theirs->evaluate(layout);
+    EXPECT_TRUE(a.valid);
+    EXPECT_EQ(a.fitness, b.fitness);
+    EXPECT_EQ(a.objectives, b.objectives);
+  }
+}
+
+TEST(TaskFromConfig, RebuildsTheLocomotionTaskAndRefusesUnknownTasks) {
+  RobotSettings s;
+  s.shape = "3x3x3";
+  s.cycles = 2;
+  s.settle_s = 0.1;
+  const std::shared_ptr<core::Task> rebuilt = task_from_config(robot_settings_table().to_json(s), "config.json");
+  EXPECT_EQ(rebuilt->name(), "locomotion");
+  const RobotProblem problem = build_problem(s);
+  const VoxelLayout robot = test::random_layout({3, 3, 3}, 4, {4, 0.0, 0.01});
+  EXPECT_EQ(rebuilt->make_evaluator()->evaluate(robot).fitness, problem.task->make_evaluator()->evaluate(robot).fitness);
+
+  EXPECT_EQ(error_of([] { task_from_config({{"task", "juggling"}}, "c.json"); }),
+            "c.json: field 'task' = 'juggling' (allowed: resonance, locomotion)");
+  EXPECT_NE(error_of([] { task_from_config({{"shape", "4x4"}}, "c.json"); }).find("field 'task' is missing"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace evovox::runs
