@@ -5,12 +5,14 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <optional>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SparseCore>
 #include <Spectra/SymEigsSolver.h>
 
 #include "evovox/fem/element_matrices.h"
+#include "shift_invert_operator.h"
 #include "evovox/fem/symmetric_block_product.h"
 #include "evovox/materials/input_error.h"
 
@@ -70,30 +72,6 @@ double one_norm(const std::vector<int>& starts, const std::vector<int>& rows, co
   return *std::max_element(column_sums.begin(), column_sums.end());
 }
 
-using SparseMap = Eigen::Map<const Eigen::SparseMatrix<double, Eigen::ColMajor, int>>;
-
-
-// The shift-inverted pencil in symmetric standard form: with K - sigma M = L L^T,
-// C = L^{-1} M L^{-T} has eigenvalues theta = 1 / (lambda - sigma) and eigenvectors y = L^T phi.
-// Lanczos on C needs only Euclidean inner products, where the generalized form needs an M
-// product for each of them.
-struct SymmetricShiftInvertOperator {
-  using Scalar = double;
-  SparseCholesky* factor;
-  const SparseMap* mass;
-  Eigen::VectorXd* scratch_a;
-  Eigen::VectorXd* scratch_b;
-  int* applications;
-  Eigen::Index rows() const { return factor->size(); }
-  Eigen::Index cols() const { return factor->size(); }
-  void perform_op(const double* x, double* y) const {
-    factor->solve_upper(x, scratch_a->data());
-    scratch_b->noalias() = mass->selfadjointView<Eigen::Upper>() * *scratch_a;
-    factor->solve_lower(scratch_b->data(), y);
-    ++*applications;
-  }
-};
-
 }  // namespace
 
 struct ModalModel::Impl {
@@ -132,7 +110,6 @@ struct ModalModel::Impl {
   std::vector<double> shifted_values;    // K - sigma M
   std::unique_ptr<SparseCholesky> factor;
   std::unique_ptr<SparseCholesky> sturm_factor;
-  std::vector<MaterialIndex> element_materials;
 
   SparseMap stiffness_map() const {
     return SparseMap(free_dofs, free_dofs, nonzeros, column_starts.data(), row_indices.data(), stiffness_values.data());
@@ -151,7 +128,29 @@ struct ModalModel::Impl {
 
   void build_pattern();
   void build_mass_pattern();
-  bool scatter(std::span<const MaterialIndex> voxel_materials, std::string* error);
+  // K and M of a material assignment into `k_values` (nonzeros + 1) and `m_values`
+  // (mass_nonzeros + 1); false with the reason when an envelope voxel has no valid material.
+  bool scatter(std::span<const MaterialIndex> voxel_materials, std::vector<double>& k_values,
+               std::vector<double>& m_values, std::string* error) const;
+
+  // The phases of solve(), in order.
+  double spectrum_bound() const;
+  bool factorize_shifted(double sigma);
+  struct RitzPairs {
+    Eigen::VectorXd lambda;  // ascending
+    Eigen::MatrixXd x;       // one column per pair, over the free dofs
+    bool lanczos_converged = false;
+  };
+  RitzPairs lanczos(double sigma, int nev, int ncv, const ModalResult* warm_start, ModalResult& result);
+  struct Residuals {
+    std::vector<double> relative;
+    std::vector<double> backward;
+    Eigen::MatrixXd mx;  // M X of the final pairs
+  };
+  Residuals refine(RitzPairs& pairs, int wanted, double rigid_threshold, double spectrum_scale, ModalResult& result);
+  std::optional<int> sturm_count(const RitzPairs& pairs, int wanted);
+  void collect_modes(const RitzPairs& pairs, const Residuals& residuals, int wanted, double rigid_threshold,
+                     ModalResult& result) const;
 };
 
 void ModalModel::Impl::build_pattern() {
@@ -254,7 +253,8 @@ void ModalModel::Impl::build_mass_pattern() {
   }
 }
 
-bool ModalModel::Impl::scatter(std::span<const MaterialIndex> voxel_materials, std::string* error) {
+bool ModalModel::Impl::scatter(std::span<const MaterialIndex> voxel_materials, std::vector<double>& k_out,
+                               std::vector<double>& m_out, std::string* error) const {
   const std::size_t materials = library.size();
   if (voxel_materials.size() != mesh.voxel_grid.count()) {
     *error = "material assignment has " + std::to_string(voxel_materials.size()) + " voxels, the envelope grid " +
@@ -268,16 +268,15 @@ bool ModalModel::Impl::scatter(std::span<const MaterialIndex> voxel_materials, s
                std::to_string(m) + ", allowed 1.." + std::to_string(materials);
       return false;
     }
-    element_materials[e] = m;
   }
-  std::fill(stiffness_values.begin(), stiffness_values.end(), 0.0);
-  std::fill(mass_values.begin(), mass_values.end(), 0.0);
-  double* k_values = stiffness_values.data();
-  double* m_values = mass_values.data();
+  k_out.assign(static_cast<std::size_t>(nonzeros) + 1, 0.0);
+  m_out.assign(static_cast<std::size_t>(mass_nonzeros) + 1, 0.0);
+  double* k_values = k_out.data();
+  double* m_values = m_out.data();
   const int entries = packed_entries;
   const std::size_t mass_entries = mass_packed_entries.size();
   for (std::size_t e = 0; e < mesh.element_count(); ++e) {
-    const std::size_t m = element_materials[e] - 1u;
+    const std::size_t m = voxel_materials[mesh.element_voxel[e]] - 1u;
     const double* ke = element_stiffness[m].data();
     const double* me = element_mass[m].data();
     const int* s = slots.data() + e * static_cast<std::size_t>(entries);
@@ -343,7 +342,6 @@ ModalModel::ModalModel(const VoxelLayout& envelope, const MaterialLibrary& libra
   m.stiffness_values.assign(static_cast<std::size_t>(m.nonzeros) + 1, 0.0);
   m.mass_values.assign(static_cast<std::size_t>(m.mass_nonzeros) + 1, 0.0);
   m.shifted_values.assign(static_cast<std::size_t>(m.nonzeros), 0.0);
-  m.element_materials.assign(m.mesh.element_count(), kEmptyVoxel);
   const CscPattern pattern{m.free_dofs, m.column_starts.data(), m.row_indices.data()};
   SparseCholesky::Options factor_options;
   factor_options.method = options.factorization;
@@ -367,12 +365,16 @@ std::size_t ModalModel::free_dof_count() const { return static_cast<std::size_t>
 long ModalModel::factor_nonzeros() const { return impl_->factor->factor_nonzeros(); }
 
 ModalModel::Matrices ModalModel::assemble(std::span<const MaterialIndex> voxel_materials) const {
+  const Impl& m = *impl_;
   std::string error;
-  if (!impl_->scatter(voxel_materials, &error)) throw InputError(error);
+  std::vector<double> k_values, m_values;
+  if (!m.scatter(voxel_materials, k_values, m_values, &error)) throw InputError(error);
   Matrices result;
-  result.stiffness = impl_->stiffness_map();
-  result.mass = impl_->mass_map();
-  result.free_dof_of = impl_->free_dof_of;
+  result.stiffness = SparseMap(m.free_dofs, m.free_dofs, m.nonzeros, m.column_starts.data(), m.row_indices.data(),
+                               k_values.data());
+  result.mass = SparseMap(m.free_dofs, m.free_dofs, m.mass_nonzeros, m.mass_column_starts.data(),
+                          m.mass_row_indices.data(), m_values.data());
+  result.free_dof_of = m.free_dof_of;
   return result;
 }
 
@@ -386,67 +388,45 @@ ModalResult ModalModel::solve(const VoxelLayout& layout, const ModalResult* warm
   return solve(layout.materials(), warm_start);
 }
 
-ModalResult ModalModel::solve(std::span<const MaterialIndex> voxel_materials, const ModalResult* warm_start) {
-  Impl& m = *impl_;
-  const ModalOptions& o = m.options;
-  ModalResult result;
-  if (!m.scatter(voxel_materials, &result.message)) {
-    result.status = ModalStatus::kInvalidMaterials;
-    return result;
-  }
-  const int n = m.free_dofs;
-  const SparseMap K = m.stiffness_map();
-  const SparseMap M = m.mass_map();
-
-  // A bound on the spectrum (Gershgorin-like, from the diagonal), used to scale the shift and
-  // the rigid-body threshold independently of units and materials.
-  double spectrum_scale = 0.0;
-  for (int j = 0; j < n; ++j) {
+// A bound on the spectrum (Gershgorin-like, from the diagonal), used to scale the shift and the
+// rigid-body threshold independently of units and materials.
+double ModalModel::Impl::spectrum_bound() const {
+  double bound = 0.0;
+  for (int j = 0; j < free_dofs; ++j) {
     // The last row of a column is its diagonal, in both patterns.
-    const int k_diag = m.column_starts[static_cast<std::size_t>(j) + 1] - 1;
-    const int m_diag = m.mass_column_starts[static_cast<std::size_t>(j) + 1] - 1;
-    spectrum_scale = std::max(spectrum_scale, m.stiffness_values[static_cast<std::size_t>(k_diag)] /
-                                                  m.mass_values[static_cast<std::size_t>(m_diag)]);
+    const int k_diag = column_starts[static_cast<std::size_t>(j) + 1] - 1;
+    const int m_diag = mass_column_starts[static_cast<std::size_t>(j) + 1] - 1;
+    bound = std::max(bound, stiffness_values[static_cast<std::size_t>(k_diag)] / mass_values[static_cast<std::size_t>(m_diag)]);
   }
-  const double rigid_threshold = o.rigid_body_fraction * spectrum_scale;
-  // A shift slightly below zero keeps K - sigma M positive definite even when K is singular
-  // (free structures, floating pieces) without hurting convergence for clamped ones.
-  const double sigma = -rigid_threshold;
-  m.shifted_stiffness(sigma, m.shifted_values.data());
-  if (m.factor->factorize(m.shifted_values.data()) != FactorizationStatus::kSuccess) {
-    result.status = ModalStatus::kFactorizationFailed;
-    result.message = "K - sigma M is not positive definite or could not be factorized";
-    return result;
-  }
+  return bound;
+}
 
-  const bool clamped_somewhere = std::any_of(m.clamped.begin(), m.clamped.end(), [](char c) { return c != 0; });
-  const int rigid_possible = (o.skip_rigid_body_modes && !clamped_somewhere)
-                                 ? m.components * (m.mesh.dimension == 2 ? 3 : 6)
-                                 : 0;
-  const int wanted = std::min(n, o.mode_count + rigid_possible);
-  const int nev = std::min(n - 1, wanted + o.guard_modes);
-  if (nev < 1 || wanted < 1) {
-    result.status = ModalStatus::kNotConverged;
-    result.message = "the model has too few free degrees of freedom for the requested modes";
-    return result;
-  }
-  const int ncv = std::min(n, o.lanczos_vectors > 0 ? std::max(o.lanczos_vectors, nev + 1) : std::max(2 * nev + 1, nev + 8));
+bool ModalModel::Impl::factorize_shifted(double sigma) {
+  shifted_stiffness(sigma, shifted_values.data());
+  return factor->factorize(shifted_values.data()) == FactorizationStatus::kSuccess;
+}
 
-  Eigen::VectorXd scratch_a(n), scratch_b(n);
-  SymmetricShiftInvertOperator op{m.factor.get(), &M, &scratch_a, &scratch_b, &result.operator_applications};
+// Implicitly restarted Lanczos (Spectra) on the symmetric shift-inverted operator, then the
+// pairs carried back to the pencil and sorted ascending. Fewer than nev pairs when it fails.
+ModalModel::Impl::RitzPairs ModalModel::Impl::lanczos(double sigma, int nev, int ncv, const ModalResult* warm_start,
+                                                      ModalResult& result) {
+  const int n = free_dofs;
+  const SparseMap M = mass_map();
+  const ModalOptions& o = options;
+  SymmetricShiftInvertOperator op(*factor, M, result.operator_applications);
   Spectra::SymEigsSolver<SymmetricShiftInvertOperator> eigs(op, nev, ncv);
-  if (warm_start != nullptr && warm_start->mode_shapes.rows() == static_cast<Eigen::Index>(m.mesh.dof_count()) &&
+  if (warm_start != nullptr && warm_start->mode_shapes.rows() == static_cast<Eigen::Index>(mesh.dof_count()) &&
       warm_start->mode_shapes.cols() > 0) {
     // y = L^{-1} M phi is parallel to L^T phi for an eigenvector phi: start from the sum of the
     // previous modes carried into the symmetric form.
     Eigen::VectorXd phi_sum = Eigen::VectorXd::Zero(n);
-    for (std::size_t dof = 0; dof < m.free_dof_of.size(); ++dof) {
-      const int f = m.free_dof_of[dof];
+    for (std::size_t dof = 0; dof < free_dof_of.size(); ++dof) {
+      const int f = free_dof_of[dof];
       if (f >= 0) phi_sum[f] = warm_start->mode_shapes.row(static_cast<Eigen::Index>(dof)).sum();
     }
-    scratch_b.noalias() = M.selfadjointView<Eigen::Upper>() * phi_sum;
+    const Eigen::VectorXd m_phi = M.selfadjointView<Eigen::Upper>() * phi_sum;
     Eigen::VectorXd start(n);
-    m.factor->solve_lower(scratch_b.data(), start.data());
+    factor->solve_lower(m_phi.data(), start.data());
     ++result.operator_applications;
     if (start.norm() > 0.0) {
       eigs.init(start.data());
@@ -458,61 +438,61 @@ ModalResult ModalModel::solve(std::span<const MaterialIndex> voxel_materials, co
   }
   eigs.compute(Spectra::SortRule::LargestAlge, o.max_restarts, o.lanczos_tolerance, Spectra::SortRule::LargestAlge);
   result.lanczos_restarts = static_cast<int>(eigs.num_iterations());
-  const bool lanczos_ok = eigs.info() == Spectra::CompInfo::Successful;
 
+  RitzPairs pairs;
+  pairs.lanczos_converged = eigs.info() == Spectra::CompInfo::Successful;
   const Eigen::VectorXd theta = eigs.eigenvalues();
   const Eigen::MatrixXd Y = eigs.eigenvectors();
   Eigen::VectorXd lambda(theta.size());
   Eigen::MatrixXd X(n, Y.cols());
   for (Eigen::Index i = 0; i < theta.size(); ++i) {
     lambda[i] = sigma + 1.0 / theta[i];
-    m.factor->solve_upper(Y.col(i).data(), X.col(i).data());
-  }
-  if (X.cols() < wanted) {
-    result.status = ModalStatus::kNotConverged;
-    result.message = "Lanczos iteration converged on " + std::to_string(X.cols()) + " of " + std::to_string(nev) +
-                     " modes within " + std::to_string(o.max_restarts) + " restarts";
-    return result;
+    factor->solve_upper(Y.col(i).data(), X.col(i).data());
   }
   // Ascending order (Spectra's sorting of transformed values is not relied on).
-  {
-    std::vector<int> order(static_cast<std::size_t>(lambda.size()));
-    for (int i = 0; i < lambda.size(); ++i) order[static_cast<std::size_t>(i)] = i;
-    std::sort(order.begin(), order.end(), [&](int a, int b) { return lambda[a] < lambda[b]; });
-    Eigen::VectorXd sorted_lambda(lambda.size());
-    Eigen::MatrixXd sorted_x(X.rows(), X.cols());
-    for (int i = 0; i < lambda.size(); ++i) {
-      sorted_lambda[i] = lambda[order[static_cast<std::size_t>(i)]];
-      sorted_x.col(i) = X.col(order[static_cast<std::size_t>(i)]);
-    }
-    lambda = sorted_lambda;
-    X = sorted_x;
+  std::vector<int> order(static_cast<std::size_t>(lambda.size()));
+  for (int i = 0; i < lambda.size(); ++i) order[static_cast<std::size_t>(i)] = i;
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return lambda[a] < lambda[b]; });
+  pairs.lambda.resize(lambda.size());
+  pairs.x.resize(X.rows(), X.cols());
+  for (int i = 0; i < lambda.size(); ++i) {
+    pairs.lambda[i] = lambda[order[static_cast<std::size_t>(i)]];
+    pairs.x.col(i) = X.col(order[static_cast<std::size_t>(i)]);
   }
+  return pairs;
+}
 
-  // True residuals; refine with Rayleigh-Ritz on (K - sigma M)^{-1} M X until they pass.
-  const double k_norm = one_norm(m.column_starts, m.row_indices, m.stiffness_values, n);
-  const double m_norm = one_norm(m.mass_column_starts, m.mass_row_indices, m.mass_values, n);
-  Eigen::MatrixXd KX, MX;
-  std::vector<double> residuals(static_cast<std::size_t>(wanted));
-  std::vector<double> backward(static_cast<std::size_t>(wanted));
+// True residuals of the first `wanted` pairs; Rayleigh-Ritz on (K - sigma M)^{-1} M X until
+// each passes the residual or the backward-error tolerance, or the step limit is reached.
+ModalModel::Impl::Residuals ModalModel::Impl::refine(RitzPairs& pairs, int wanted, double rigid_threshold,
+                                                     double spectrum_scale, ModalResult& result) {
+  const int n = free_dofs;
+  const ModalOptions& o = options;
+  Eigen::VectorXd& lambda = pairs.lambda;
+  Eigen::MatrixXd& X = pairs.x;
+  const double k_norm = one_norm(column_starts, row_indices, stiffness_values, n);
+  const double m_norm = one_norm(mass_column_starts, mass_row_indices, mass_values, n);
+  Residuals r;
+  r.relative.resize(static_cast<std::size_t>(wanted));
+  r.backward.resize(static_cast<std::size_t>(wanted));
+  Eigen::MatrixXd KX;
   // KX = K X and MX = M X, both through the one-pass block kernel.
   auto multiply_both = [&](const Eigen::MatrixXd& vectors, Eigen::MatrixXd& k_product, Eigen::MatrixXd& m_product) {
-    symmetric_block_product(n, m.column_starts.data(), m.row_indices.data(), m.stiffness_values.data(), vectors,
-                            k_product);
-    symmetric_block_product(n, m.mass_column_starts.data(), m.mass_row_indices.data(), m.mass_values.data(), vectors,
+    symmetric_block_product(n, column_starts.data(), row_indices.data(), stiffness_values.data(), vectors, k_product);
+    symmetric_block_product(n, mass_column_starts.data(), mass_row_indices.data(), mass_values.data(), vectors,
                             m_product);
   };
   auto compute_residuals = [&]() {
-    multiply_both(X, KX, MX);
+    multiply_both(X, KX, r.mx);
     bool all_pass = true;
     for (int i = 0; i < wanted; ++i) {
       const double scale = std::abs(lambda[i]) < rigid_threshold ? spectrum_scale : std::abs(lambda[i]);
-      const double r_norm = (KX.col(i) - lambda[i] * MX.col(i)).norm();
-      const double r = r_norm / (scale * MX.col(i).norm());
-      const double b = r_norm / ((k_norm + std::abs(lambda[i]) * m_norm) * X.col(i).norm());
-      residuals[static_cast<std::size_t>(i)] = r;
-      backward[static_cast<std::size_t>(i)] = b;
-      if (r > o.residual_tolerance && b > o.backward_error_tolerance) all_pass = false;
+      const double r_norm = (KX.col(i) - lambda[i] * r.mx.col(i)).norm();
+      const double rel = r_norm / (scale * r.mx.col(i).norm());
+      const double back = r_norm / ((k_norm + std::abs(lambda[i]) * m_norm) * X.col(i).norm());
+      r.relative[static_cast<std::size_t>(i)] = rel;
+      r.backward[static_cast<std::size_t>(i)] = back;
+      if (rel > o.residual_tolerance && back > o.backward_error_tolerance) all_pass = false;
     }
     return all_pass;
   };
@@ -520,7 +500,7 @@ ModalResult ModalModel::solve(std::span<const MaterialIndex> voxel_materials, co
   Eigen::MatrixXd Z(n, X.cols());
   while (!all_pass && result.refinement_steps < o.max_refinement_steps) {
     for (Eigen::Index c = 0; c < X.cols(); ++c) {
-      m.factor->solve(MX.col(c).data(), Z.col(c).data());
+      factor->solve(r.mx.col(c).data(), Z.col(c).data());
       ++result.operator_applications;
     }
     Eigen::MatrixXd KZ, MZ;
@@ -534,23 +514,31 @@ ModalResult ModalModel::solve(std::span<const MaterialIndex> voxel_materials, co
     ++result.refinement_steps;
     all_pass = compute_residuals();
   }
+  return r;
+}
 
-  // Optional Sturm check: eigenvalues below a shift between the last wanted and the next mode.
-  if (o.verify_with_sturm_count && lambda.size() > wanted) {
-    const double check_shift = 0.5 * (lambda[wanted - 1] + lambda[wanted]);
-    if (!m.sturm_factor) {
-      const CscPattern pattern{n, m.column_starts.data(), m.row_indices.data()};
-      m.sturm_factor = std::make_unique<SparseCholesky>(pattern, SparseCholesky::Options{
-                                                                     SparseCholesky::Options::Method::kSimplicial, true});
-    }
-    std::vector<double> values(static_cast<std::size_t>(m.nonzeros));
-    m.shifted_stiffness(check_shift, values.data());
-    if (m.sturm_factor->factorize(values.data()) != FactorizationStatus::kFailure) {
-      result.sturm_count = m.sturm_factor->negative_pivots();
-    }
+// Eigenvalues below a shift between the last wanted and the next pair, by the inertia of an
+// LDL^T factorization (Sylvester); none when there is no next pair or the factorization fails.
+std::optional<int> ModalModel::Impl::sturm_count(const RitzPairs& pairs, int wanted) {
+  if (pairs.lambda.size() <= wanted) return std::nullopt;
+  const double check_shift = 0.5 * (pairs.lambda[wanted - 1] + pairs.lambda[wanted]);
+  if (!sturm_factor) {
+    const CscPattern pattern{free_dofs, column_starts.data(), row_indices.data()};
+    sturm_factor = std::make_unique<SparseCholesky>(pattern, SparseCholesky::Options{
+                                                                 SparseCholesky::Options::Method::kSimplicial, true});
   }
+  std::vector<double> values(static_cast<std::size_t>(nonzeros));
+  shifted_stiffness(check_shift, values.data());
+  if (sturm_factor->factorize(values.data()) == FactorizationStatus::kFailure) return std::nullopt;
+  return sturm_factor->negative_pivots();
+}
 
-  // Output: skip rigid-body modes if asked, expand to all mesh dofs, fix signs.
+// The returned modes: rigid-body ones skipped if asked, M-normalised, largest component
+// positive, expanded to every mesh dof; then the status and the message that explains it.
+void ModalModel::Impl::collect_modes(const RitzPairs& pairs, const Residuals& residuals, int wanted,
+                                     double rigid_threshold, ModalResult& result) const {
+  const ModalOptions& o = options;
+  const Eigen::VectorXd& lambda = pairs.lambda;
   std::vector<int> keep;
   for (int i = 0; i < wanted && static_cast<int>(keep.size()) < o.mode_count; ++i) {
     const bool rigid = std::abs(lambda[i]) < rigid_threshold;
@@ -561,31 +549,30 @@ ModalResult ModalModel::solve(std::span<const MaterialIndex> voxel_materials, co
     keep.push_back(i);
   }
   const int out = static_cast<int>(keep.size());
-  result.mode_shapes = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(m.mesh.dof_count()), out);
+  result.mode_shapes = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(mesh.dof_count()), out);
   bool kept_pass = true;
   double worst_kept = 0.0;
   for (int k = 0; k < out; ++k) {
     const int i = keep[static_cast<std::size_t>(k)];
     const bool rigid = std::abs(lambda[i]) < rigid_threshold;
     const double value = rigid ? 0.0 : lambda[i];
-    Eigen::VectorXd phi = X.col(i) / std::sqrt(X.col(i).dot(MX.col(i)));
+    Eigen::VectorXd phi = pairs.x.col(i) / std::sqrt(pairs.x.col(i).dot(residuals.mx.col(i)));
     Eigen::Index arg = 0;
     phi.cwiseAbs().maxCoeff(&arg);
     if (phi[arg] < 0.0) phi = -phi;
-    for (std::size_t dof = 0; dof < m.free_dof_of.size(); ++dof) {
-      const int f = m.free_dof_of[dof];
+    for (std::size_t dof = 0; dof < free_dof_of.size(); ++dof) {
+      const int f = free_dof_of[dof];
       if (f >= 0) result.mode_shapes(static_cast<Eigen::Index>(dof), k) = phi[f];
     }
+    const double rel = residuals.relative[static_cast<std::size_t>(i)];
+    const double back = residuals.backward[static_cast<std::size_t>(i)];
     result.eigenvalues.push_back(value);
     result.frequencies_hz.push_back(std::sqrt(std::max(value, 0.0)) / (2.0 * std::numbers::pi));
-    result.relative_residuals.push_back(residuals[static_cast<std::size_t>(i)]);
-    result.backward_errors.push_back(backward[static_cast<std::size_t>(i)]);
-    if (residuals[static_cast<std::size_t>(i)] > o.residual_tolerance &&
-        backward[static_cast<std::size_t>(i)] > o.backward_error_tolerance) {
-      kept_pass = false;
-    }
+    result.relative_residuals.push_back(rel);
+    result.backward_errors.push_back(back);
+    if (rel > o.residual_tolerance && back > o.backward_error_tolerance) kept_pass = false;
     result.rigid_body.push_back(rigid);
-    worst_kept = std::max(worst_kept, residuals[static_cast<std::size_t>(i)]);
+    worst_kept = std::max(worst_kept, rel);
   }
 
   if (result.sturm_count && *result.sturm_count != wanted) {
@@ -594,7 +581,7 @@ ModalResult ModalModel::solve(std::span<const MaterialIndex> voxel_materials, co
                      "the iteration " + std::to_string(wanted);
   } else if (kept_pass) {
     result.status = ModalStatus::kConverged;
-    result.message = lanczos_ok ? "converged" : "converged after refinement of an unfinished Lanczos run";
+    result.message = pairs.lanczos_converged ? "converged" : "converged after refinement of an unfinished Lanczos run";
   } else {
     result.status = ModalStatus::kNotConverged;
     char worst_text[32];
@@ -606,6 +593,55 @@ ModalResult ModalModel::solve(std::span<const MaterialIndex> voxel_materials, co
     result.status = ModalStatus::kNotConverged;
     result.message = "only " + std::to_string(out) + " modes available for " + std::to_string(o.mode_count) + " requested";
   }
+}
+
+ModalResult ModalModel::solve(std::span<const MaterialIndex> voxel_materials, const ModalResult* warm_start) {
+  Impl& m = *impl_;
+  const ModalOptions& o = m.options;
+  ModalResult result;
+  // 1. Values of K and M for this material assignment on the fixed patterns.
+  if (!m.scatter(voxel_materials, m.stiffness_values, m.mass_values, &result.message)) {
+    result.status = ModalStatus::kInvalidMaterials;
+    return result;
+  }
+  // 2. A shift slightly below zero keeps K - sigma M positive definite even when K is singular
+  //    (free structures, floating pieces) without hurting convergence for clamped ones.
+  const double spectrum_scale = m.spectrum_bound();
+  const double rigid_threshold = o.rigid_body_fraction * spectrum_scale;
+  const double sigma = -rigid_threshold;
+  if (!m.factorize_shifted(sigma)) {
+    result.status = ModalStatus::kFactorizationFailed;
+    result.message = "K - sigma M is not positive definite or could not be factorized";
+    return result;
+  }
+  // 3. How many pairs: the modes asked for, the rigid-body modes to skip, guard modes.
+  const int n = m.free_dofs;
+  const bool clamped_somewhere = std::any_of(m.clamped.begin(), m.clamped.end(), [](char c) { return c != 0; });
+  const int rigid_possible = (o.skip_rigid_body_modes && !clamped_somewhere)
+                                 ? m.components * (m.mesh.dimension == 2 ? 3 : 6)
+                                 : 0;
+  const int wanted = std::min(n, o.mode_count + rigid_possible);
+  const int nev = std::min(n - 1, wanted + o.guard_modes);
+  if (nev < 1 || wanted < 1) {
+    result.status = ModalStatus::kNotConverged;
+    result.message = "the model has too few free degrees of freedom for the requested modes";
+    return result;
+  }
+  const int ncv = std::min(n, o.lanczos_vectors > 0 ? std::max(o.lanczos_vectors, nev + 1) : std::max(2 * nev + 1, nev + 8));
+  // 4. Lanczos on the shift-inverted operator.
+  Impl::RitzPairs pairs = m.lanczos(sigma, nev, ncv, warm_start, result);
+  if (pairs.x.cols() < wanted) {
+    result.status = ModalStatus::kNotConverged;
+    result.message = "Lanczos iteration converged on " + std::to_string(pairs.x.cols()) + " of " + std::to_string(nev) +
+                     " modes within " + std::to_string(o.max_restarts) + " restarts";
+    return result;
+  }
+  // 5. True residuals, refined until they pass.
+  const Impl::Residuals residuals = m.refine(pairs, wanted, rigid_threshold, spectrum_scale, result);
+  // 6. Optional check that no eigenvalue was missed.
+  if (o.verify_with_sturm_count) result.sturm_count = m.sturm_count(pairs, wanted);
+  // 7. The modes returned and how the solve ended.
+  m.collect_modes(pairs, residuals, wanted, rigid_threshold, result);
   return result;
 }
 
