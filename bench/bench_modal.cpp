@@ -29,7 +29,7 @@ VoxelLayout random_two_material_layout(GridSize size, std::uint32_t seed) {
 }
 
 // A fresh random layout every iteration: no warm start.
-void reevaluate(benchmark::State& state, GridSize size, fem::SparseCholesky::Options::Method method,
+void reevaluate(benchmark::State& state, GridSize size, fem::FactorizationOptions::Method method,
                 fem::ModalOptions options = {}) {
   const MaterialLibrary library = MaterialLibrary::builtin("paper-two");
   options.factorization = method;
@@ -50,13 +50,13 @@ void reevaluate(benchmark::State& state, GridSize size, fem::SparseCholesky::Opt
 }
 
 void BM_Beam40x10_Q8(benchmark::State& state) {
-  reevaluate(state, {40, 10, 1}, fem::SparseCholesky::Options::Method::kAuto);
+  reevaluate(state, {40, 10, 1}, fem::FactorizationOptions::Method::kAuto);
 }
 BENCHMARK(BM_Beam40x10_Q8)->Unit(benchmark::kMillisecond);
 
 // The optimizers' setting: frequencies only, looser Lanczos and residual tolerances.
 void BM_Beam40x10_Q8_FrequenciesOnly(benchmark::State& state) {
-  reevaluate(state, {40, 10, 1}, fem::SparseCholesky::Options::Method::kAuto, fem::ModalOptions::FrequenciesOnly());
+  reevaluate(state, {40, 10, 1}, fem::FactorizationOptions::Method::kAuto, fem::ModalOptions::FrequenciesOnly());
 }
 BENCHMARK(BM_Beam40x10_Q8_FrequenciesOnly)->Unit(benchmark::kMillisecond);
 
@@ -87,17 +87,17 @@ void BM_SymmetricBlockProduct(benchmark::State& state) {
 BENCHMARK(BM_SymmetricBlockProduct)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 void BM_Beam40x10_Q8_Simplicial(benchmark::State& state) {
-  reevaluate(state, {40, 10, 1}, fem::SparseCholesky::Options::Method::kSimplicial);
+  reevaluate(state, {40, 10, 1}, fem::FactorizationOptions::Method::kSimplicial);
 }
 BENCHMARK(BM_Beam40x10_Q8_Simplicial)->Unit(benchmark::kMillisecond);
 
 void BM_Beam40x10_Q8_Supernodal(benchmark::State& state) {
-  reevaluate(state, {40, 10, 1}, fem::SparseCholesky::Options::Method::kSupernodal);
+  reevaluate(state, {40, 10, 1}, fem::FactorizationOptions::Method::kSupernodal);
 }
 BENCHMARK(BM_Beam40x10_Q8_Supernodal)->Unit(benchmark::kMillisecond);
 
 void BM_Beam40x10_Q8_SupernodalEigenBlocks(benchmark::State& state) {
-  reevaluate(state, {40, 10, 1}, fem::SparseCholesky::Options::Method::kSupernodalEigenBlocks);
+  reevaluate(state, {40, 10, 1}, fem::FactorizationOptions::Method::kSupernodalEigenBlocks);
 }
 BENCHMARK(BM_Beam40x10_Q8_SupernodalEigenBlocks)->Unit(benchmark::kMillisecond);
 
@@ -130,12 +130,12 @@ void BM_Beam40x10_Q8_WarmStart(benchmark::State& state) {
 BENCHMARK(BM_Beam40x10_Q8_WarmStart)->Unit(benchmark::kMillisecond);
 
 void BM_Beam80x20_Q8(benchmark::State& state) {
-  reevaluate(state, {80, 20, 1}, fem::SparseCholesky::Options::Method::kAuto);
+  reevaluate(state, {80, 20, 1}, fem::FactorizationOptions::Method::kAuto);
 }
 BENCHMARK(BM_Beam80x20_Q8)->Unit(benchmark::kMillisecond);
 
 void BM_Beam40x10x4_H20(benchmark::State& state) {
-  reevaluate(state, {40, 10, 4}, fem::SparseCholesky::Options::Method::kAuto);
+  reevaluate(state, {40, 10, 4}, fem::FactorizationOptions::Method::kAuto);
 }
 BENCHMARK(BM_Beam40x10x4_H20)->Unit(benchmark::kMillisecond);
 

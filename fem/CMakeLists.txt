@@ -8,7 +8,9 @@ add_library(evovox_fem
   mac.cpp
   mesh.cpp
   modal_model.cpp
-  sparse_cholesky.cpp
+  cholmod_analysis.cpp
+  cholmod_factorization.cpp
+  supernodal_eigen_blocks.cpp
   symmetric_block_product.cpp)
 add_library(evovox::fem ALIAS evovox_fem)
 target_include_directories(evovox_fem PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")

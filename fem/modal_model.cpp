@@ -108,8 +108,8 @@ struct ModalModel::Impl {
   std::vector<double> stiffness_values;  // nonzeros + 1
   std::vector<double> mass_values;       // mass_nonzeros + 1
   std::vector<double> shifted_values;    // K - sigma M
-  std::unique_ptr<SparseCholesky> factor;
-  std::unique_ptr<SparseCholesky> sturm_factor;
+  std::unique_ptr<Factorization> factor;
+  std::unique_ptr<Factorization> sturm_factor;
 
   SparseMap stiffness_map() const {
     return SparseMap(free_dofs, free_dofs, nonzeros, column_starts.data(), row_indices.data(), stiffness_values.data());
@@ -330,7 +330,7 @@ ModalModel::ModalModel(const VoxelLayout& envelope, const MaterialLibrary& libra
   m.build_pattern();
   {
     const CscPattern natural{m.free_dofs, m.column_starts.data(), m.row_indices.data()};
-    const std::vector<int> perm = SparseCholesky(natural, SparseCholesky::Options{}).permutation();
+    const std::vector<int> perm = fill_reducing_permutation(natural);
     std::vector<int> new_of_old(perm.size());
     for (std::size_t k = 0; k < perm.size(); ++k) new_of_old[static_cast<std::size_t>(perm[k])] = static_cast<int>(k);
     for (int& f : m.free_dof_of) {
@@ -343,16 +343,16 @@ ModalModel::ModalModel(const VoxelLayout& envelope, const MaterialLibrary& libra
   m.mass_values.assign(static_cast<std::size_t>(m.mass_nonzeros) + 1, 0.0);
   m.shifted_values.assign(static_cast<std::size_t>(m.nonzeros), 0.0);
   const CscPattern pattern{m.free_dofs, m.column_starts.data(), m.row_indices.data()};
-  SparseCholesky::Options factor_options;
+  FactorizationOptions factor_options;
   factor_options.method = options.factorization;
-  if (options.factorization == SparseCholesky::Options::Method::kAuto) {
-    factor_options.method = m.mesh.dimension == 2 ? SparseCholesky::Options::Method::kSupernodalEigenBlocks
-                                                  : SparseCholesky::Options::Method::kSupernodal;
+  if (options.factorization == FactorizationOptions::Method::kAuto) {
+    factor_options.method = m.mesh.dimension == 2 ? FactorizationOptions::Method::kSupernodalEigenBlocks
+                                                  : FactorizationOptions::Method::kSupernodal;
   }
   // A simplicial LDL^T skips the square roots of LL^T; the symmetric solves fold D^{1/2} in.
-  factor_options.ldlt = factor_options.method == SparseCholesky::Options::Method::kSimplicial;
-  factor_options.ordering = SparseCholesky::Options::Ordering::kNatural;
-  m.factor = std::make_unique<SparseCholesky>(pattern, factor_options);
+  factor_options.ldlt = factor_options.method == FactorizationOptions::Method::kSimplicial;
+  factor_options.ordering = FactorizationOptions::Ordering::kNatural;
+  m.factor = make_factorization(pattern, factor_options);
 }
 
 ModalModel::~ModalModel() = default;
@@ -524,8 +524,7 @@ std::optional<int> ModalModel::Impl::sturm_count(const RitzPairs& pairs, int wan
   const double check_shift = 0.5 * (pairs.lambda[wanted - 1] + pairs.lambda[wanted]);
   if (!sturm_factor) {
     const CscPattern pattern{free_dofs, column_starts.data(), row_indices.data()};
-    sturm_factor = std::make_unique<SparseCholesky>(pattern, SparseCholesky::Options{
-                                                                 SparseCholesky::Options::Method::kSimplicial, true});
+    sturm_factor = make_factorization(pattern, FactorizationOptions{FactorizationOptions::Method::kSimplicial, true});
   }
   std::vector<double> values(static_cast<std::size_t>(nonzeros));
   shifted_stiffness(check_shift, values.data());

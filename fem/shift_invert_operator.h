@@ -7,7 +7,7 @@
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 
-#include "evovox/fem/sparse_cholesky.h"
+#include "evovox/fem/factorization.h"
 
 namespace evovox::fem {
 
@@ -18,7 +18,7 @@ class SymmetricShiftInvertOperator {
   using Scalar = double;
   // `factor` holds L of K - sigma M (natural ordering); `mass` is M's upper triangle. Counts
   // every application in `applications`.
-  SymmetricShiftInvertOperator(SparseCholesky& factor, const SparseMap& mass, int& applications)
+  SymmetricShiftInvertOperator(Factorization& factor, const SparseMap& mass, int& applications)
       : factor_(&factor), mass_(&mass), applications_(&applications), a_(factor.size()), b_(factor.size()) {}
 
   Eigen::Index rows() const { return factor_->size(); }
@@ -32,7 +32,7 @@ class SymmetricShiftInvertOperator {
   }
 
  private:
-  SparseCholesky* factor_;
+  Factorization* factor_;
   const SparseMap* mass_;
   int* applications_;
   mutable Eigen::VectorXd a_, b_;

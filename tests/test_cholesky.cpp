@@ -6,12 +6,12 @@
 #include <random>
 
 #include "evovox/fem/modal_model.h"
-#include "evovox/fem/sparse_cholesky.h"
+#include "evovox/fem/factorization.h"
 
 namespace evovox::fem {
 namespace {
 
-using Method = SparseCholesky::Options::Method;
+using Method = FactorizationOptions::Method;
 
 Eigen::SparseMatrix<double> stiffness_of(GridSize size, std::uint32_t seed) {
   const MaterialLibrary library = MaterialLibrary::builtin("paper-two");
@@ -32,11 +32,12 @@ TEST_P(CholeskyMethods, SolvesAndSymmetricFactorsAgreeWithTheMatrix) {
     const Eigen::SparseMatrix<double> K = stiffness_of(size, 3);
     const int n = static_cast<int>(K.rows());
     const CscPattern pattern{n, K.outerIndexPtr(), K.innerIndexPtr()};
-    SparseCholesky::Options options;
+    FactorizationOptions options;
     options.method = method;
     options.ldlt = ldlt;
-    options.ordering = SparseCholesky::Options::Ordering::kNatural;
-    SparseCholesky factor(pattern, options);
+    options.ordering = FactorizationOptions::Ordering::kNatural;
+    const std::unique_ptr<Factorization> made = make_factorization(pattern, options);
+    Factorization& factor = *made;
     ASSERT_EQ(factor.factorize(K.valuePtr()), FactorizationStatus::kSuccess);
     const Eigen::MatrixXd b = Eigen::MatrixXd::Random(n, 3);
     Eigen::MatrixXd x(n, 3);
@@ -63,31 +64,31 @@ INSTANTIATE_TEST_SUITE_P(AllMethods, CholeskyMethods,
                                            std::make_tuple(Method::kSupernodalEigenBlocks, false),
                                            std::make_tuple(Method::kAuto, false)));
 
-TEST(SparseCholesky, IndefiniteMatrixIsAStatus) {
+TEST(Factorization, IndefiniteMatrixIsAStatus) {
   Eigen::SparseMatrix<double> K = stiffness_of({10, 3, 1}, 1);
   const int n = static_cast<int>(K.rows());
   const CscPattern pattern{n, K.outerIndexPtr(), K.innerIndexPtr()};
   Eigen::SparseMatrix<double> negative = -1.0 * K;
   for (Method method : {Method::kSimplicial, Method::kSupernodal, Method::kSupernodalEigenBlocks}) {
-    SparseCholesky::Options options;
+    FactorizationOptions options;
     options.method = method;
-    options.ordering = SparseCholesky::Options::Ordering::kNatural;
-    SparseCholesky factor(pattern, options);
-    EXPECT_EQ(factor.factorize(negative.valuePtr()), FactorizationStatus::kNotPositiveDefinite);
-    EXPECT_EQ(factor.factorize(K.valuePtr()), FactorizationStatus::kSuccess);
+    options.ordering = FactorizationOptions::Ordering::kNatural;
+    const std::unique_ptr<Factorization> factor = make_factorization(pattern, options);
+    EXPECT_EQ(factor->factorize(negative.valuePtr()), FactorizationStatus::kNotPositiveDefinite);
+    EXPECT_EQ(factor->factorize(K.valuePtr()), FactorizationStatus::kSuccess);
   }
 }
 
-TEST(SparseCholesky, OwnKernelRefusesAnOrderingItWouldIgnore) {
+TEST(Factorization, OwnKernelRefusesAnOrderingItWouldIgnore) {
   Eigen::SparseMatrix<double> K = stiffness_of({6, 2, 1}, 1);
   const CscPattern pattern{static_cast<int>(K.rows()), K.outerIndexPtr(), K.innerIndexPtr()};
-  SparseCholesky::Options options;
+  FactorizationOptions options;
   options.method = Method::kSupernodalEigenBlocks;
-  options.ordering = SparseCholesky::Options::Ordering::kAmd;
-  EXPECT_THROW(SparseCholesky(pattern, options), std::invalid_argument);
+  options.ordering = FactorizationOptions::Ordering::kAmd;
+  EXPECT_THROW(make_factorization(pattern, options), std::invalid_argument);
 }
 
-TEST(SparseCholesky, LdltCountsNegativePivots) {
+TEST(Factorization, LdltCountsNegativePivots) {
   // K - s M with s between the 3rd and 4th eigenvalue has exactly 3 negative pivots.
   const MaterialLibrary library = MaterialLibrary::builtin("paper-two");
   const VoxelLayout layout({12, 3, 1}, 1e-3, MaterialIndex{2});
@@ -101,9 +102,9 @@ TEST(SparseCholesky, LdltCountsNegativePivots) {
   Eigen::SparseMatrix<double> shifted = matrices.stiffness - s * matrices.mass;
   shifted.makeCompressed();
   const CscPattern pattern{static_cast<int>(shifted.rows()), shifted.outerIndexPtr(), shifted.innerIndexPtr()};
-  SparseCholesky factor(pattern, SparseCholesky::Options{Method::kSimplicial, true});
-  ASSERT_NE(factor.factorize(shifted.valuePtr()), FactorizationStatus::kFailure);
-  EXPECT_EQ(factor.negative_pivots(), 3);
+  const std::unique_ptr<Factorization> factor = make_factorization(pattern, FactorizationOptions{Method::kSimplicial, true});
+  ASSERT_NE(factor->factorize(shifted.valuePtr()), FactorizationStatus::kFailure);
+  EXPECT_EQ(factor->negative_pivots(), 3);
 }
 
 TEST(ModalModel, EveryFactorizationMethodGivesTheSameModes) {

@@ -20,7 +20,7 @@
 
 #include "evovox/fem/boundary_conditions.h"
 #include "evovox/fem/mesh.h"
-#include "evovox/fem/sparse_cholesky.h"
+#include "evovox/fem/factorization.h"
 #include "evovox/materials/material_library.h"
 #include "evovox/materials/voxel_layout.h"
 
@@ -69,7 +69,7 @@ struct ModalOptions {
   bool allow_disconnected = false;
   // Factorization method. kAuto: evovox's supernodal kernel for 2-D models, CHOLMOD's
   // supernodal (BLAS) factorization for 3-D ones: each measured fastest (docs/performance.md).
-  SparseCholesky::Options::Method factorization = SparseCholesky::Options::Method::kAuto;
+  FactorizationOptions::Method factorization = FactorizationOptions::Method::kAuto;
 
   bool IsValid(std::string* error) const;
 

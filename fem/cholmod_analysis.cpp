@@ -1,0 +1,102 @@
+#include "cholmod_analysis.h"
+
+#include <stdexcept>
+
+// OpenBLAS's own thread pool would compete with evovox's one-model-per-thread parallelism and
+// make timings depend on the machine's load; the symbol exists only when OpenBLAS backs BLAS.
+extern "C" void openblas_set_num_threads(int) __attribute__((weak));
+
+namespace evovox::fem {
+
+CholmodAnalysis::CholmodAnalysis(const CscPattern& pattern_in, const FactorizationOptions& options)
+    : pattern(pattern_in) {
+  if (openblas_set_num_threads != nullptr) openblas_set_num_threads(1);
+
+  cholmod_common& c = common;
+  cholmod_start(&c);
+  c.print = 0;
+  c.error_handler = nullptr;  // failures come back as status codes
+  switch (options.method) {
+    case FactorizationOptions::Method::kAuto: c.supernodal = CHOLMOD_AUTO; break;
+    case FactorizationOptions::Method::kSimplicial: c.supernodal = CHOLMOD_SIMPLICIAL; break;
+    case FactorizationOptions::Method::kSupernodal: c.supernodal = CHOLMOD_SUPERNODAL; break;
+    case FactorizationOptions::Method::kSupernodalEigenBlocks: c.supernodal = CHOLMOD_SUPERNODAL; break;
+  }
+  if (options.ldlt) {
+    c.supernodal = CHOLMOD_SIMPLICIAL;
+    c.final_ll = 0;
+  } else {
+    c.final_ll = 1;
+  }
+  // Only a plain AMD ordering: it is what CHOLMOD picks for these meshes anyway, and trying
+  // METIS as well would double the one-off analysis time for no gain here.
+  c.nmethods = 1;
+  c.method[0].ordering = options.ordering == FactorizationOptions::Ordering::kNatural ? CHOLMOD_NATURAL : CHOLMOD_AMD;
+  c.postorder = 1;
+
+  cholmod_sparse& A = matrix;
+  A.nrow = A.ncol = static_cast<size_t>(pattern.size);
+  A.nzmax = static_cast<size_t>(pattern.column_starts[pattern.size]);
+  A.p = const_cast<int*>(pattern.column_starts);
+  A.i = const_cast<int*>(pattern.row_indices);
+  A.nz = nullptr;
+  A.x = nullptr;
+  A.z = nullptr;
+  A.stype = 1;  // upper triangle stored
+  A.itype = CHOLMOD_INT;
+  A.xtype = CHOLMOD_PATTERN;
+  A.dtype = CHOLMOD_DOUBLE;
+  A.sorted = 1;
+  A.packed = 1;
+  factor = cholmod_analyze(&A, &c);
+  if (factor == nullptr) throw std::runtime_error("CHOLMOD could not analyse the stiffness pattern");
+  if (options.ordering == FactorizationOptions::Ordering::kNatural) {
+    const int* perm = static_cast<const int*>(factor->Perm);
+    for (int k = 0; k < pattern.size; ++k) {
+      if (perm[k] != k) throw std::logic_error("CHOLMOD reordered a pattern analysed with natural ordering");
+    }
+  }
+}
+
+CholmodAnalysis::~CholmodAnalysis() {
+  cholmod_free_factor(&factor, &common);
+  cholmod_finish(&common);
+}
+
+long CholmodAnalysis::factor_nonzeros() const {
+  const cholmod_factor* L = factor;
+  if (L->is_super) {
+    long total = 0;
+    const int* super = static_cast<const int*>(L->super);
+    const int* pi = static_cast<const int*>(L->pi);
+    for (size_t s = 0; s < L->nsuper; ++s) {
+      const long cols = super[s + 1] - super[s];
+      const long rows = pi[s + 1] - pi[s];
+      total += cols * rows - cols * (cols - 1) / 2;
+    }
+    return total;
+  }
+  const int* colcount = static_cast<const int*>(L->ColCount);
+  long total = 0;
+  for (size_t j = 0; j < L->n; ++j) total += colcount[j];
+  return total;
+}
+
+std::unique_ptr<Factorization> make_factorization(const CscPattern& pattern, const FactorizationOptions& options) {
+  if (options.method == FactorizationOptions::Method::kSupernodalEigenBlocks) {
+    // The kernel scatters A without permuting it: the caller orders the pattern beforehand.
+    if (options.ordering != FactorizationOptions::Ordering::kNatural || options.ldlt) {
+      throw std::invalid_argument("kSupernodalEigenBlocks needs Ordering::kNatural and LL^T");
+    }
+    return make_supernodal_eigen_blocks(pattern);
+  }
+  return make_cholmod_factorization(pattern, options);
+}
+
+std::vector<int> fill_reducing_permutation(const CscPattern& pattern) {
+  const CholmodAnalysis analysis(pattern, FactorizationOptions{});
+  const int* perm = static_cast<const int*>(analysis.factor->Perm);
+  return std::vector<int>(perm, perm + analysis.factor->n);
+}
+
+}  // namespace evovox::fem
