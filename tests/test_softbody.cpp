@@ -13,6 +13,9 @@
 #include "evovox/core/evaluation_pool.h"
 #include "evovox/engines/cppn_evolution.h"
 #include "evovox/locomotion/locomotion_task.h"
+#include <Eigen/Geometry>
+
+#include "evovox/softbody/rotation.h"
 #include "evovox/softbody/soft_body.h"
 #include "evovox/softbody/vxa_physics.h"
 
@@ -242,6 +245,46 @@ TEST(SoftBody, SameRobotGivesBitIdenticalResults) {
   EXPECT_EQ(a.end_m, b.end_m);
   EXPECT_EQ(a.steps, b.steps);
 }
+
+// The simulator's own quaternion arithmetic against Eigen's, over random rotations of every
+// size (the rotation vector has a series branch below 0.05 rad of half-angle sine).
+class RotationsAgainstEigen : public ::testing::TestWithParam<unsigned> {};
+
+TEST_P(RotationsAgainstEigen, ProductRotationAndRotationVector) {
+  std::mt19937 rng(GetParam());
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int k = 0; k < 200; ++k) {
+    const double scale = k % 2 == 0 ? 1.0 : 1e-3 * (1 + k % 7);  // large and small rotations
+    Eigen::Quaterniond ea(1.0, scale * u(rng), scale * u(rng), scale * u(rng));
+    Eigen::Quaterniond eb(u(rng), u(rng), u(rng), u(rng));
+    ea.normalize();
+    eb.normalize();
+    const rotation::Quat a{ea.w(), ea.x(), ea.y(), ea.z()}, b{eb.w(), eb.x(), eb.y(), eb.z()};
+    const Eigen::Vector3d v(u(rng), u(rng), u(rng));
+
+    const Vec3 r = rotation::rotate(a, {v[0], v[1], v[2]});
+    const Eigen::Vector3d er = ea * v;
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(r[c], er[c], 1e-14);
+
+    const rotation::Quat ab = rotation::mul(a, b);
+    const Eigen::Quaterniond eab = ea * eb;
+    EXPECT_NEAR(ab.w, eab.w(), 1e-14);
+    EXPECT_NEAR(ab.x, eab.x(), 1e-14);
+    EXPECT_NEAR(ab.y, eab.y(), 1e-14);
+    EXPECT_NEAR(ab.z, eab.z(), 1e-14);
+
+    const Vec3 rv = rotation::rotation_vector(a);
+    const Eigen::AngleAxisd aa(ea.w() < 0 ? Eigen::Quaterniond(-ea.coeffs()) : ea);
+    const Eigen::Vector3d erv = aa.angle() * aa.axis();
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(rv[c], erv[c], 1e-12) << "half-angle sine " << ea.vec().norm();
+
+    const Vec3 x = rotation::cross({v[0], v[1], v[2]}, r);
+    const Eigen::Vector3d ex = v.cross(er);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(x[c], ex[c], 1e-14);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, RotationsAgainstEigen, ::testing::Values(1u, 2u, 3u, 4u));
 
 TEST(SoftBody, VoxCadEnvironmentMapsBothWaysWithOneSetOfDefaults) {
   // A .vxa file without a field means what evovox simulates by default.
