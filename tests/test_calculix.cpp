@@ -14,22 +14,10 @@
 #include "evovox/fem/calculix.h"
 #include "evovox/fem/modal_model.h"
 #include "evovox/materials/atomic_file.h"
+#include "support/layouts.h"
 
 namespace evovox::fem {
 namespace {
-
-MaterialLibrary two_materials(double nu) {
-  Material soft{"soft", 1e9, nu, 1000.0, {}, "test"};
-  Material stiff{"stiff", 1e10, nu, 1000.0, {}, "test"};
-  return MaterialLibrary("two", "", {soft, stiff});
-}
-
-VoxelLayout random_layout(GridSize size, std::uint32_t seed) {
-  std::mt19937 rng(seed);
-  VoxelLayout layout(size, 1e-3, MaterialIndex{1});
-  for (auto& m : layout.materials()) m = (rng() & 1u) ? 2 : 1;
-  return layout;
-}
 
 std::vector<double> run_calculix(const ModalModel& model, const VoxelLayout& layout, const std::string& job) {
   const auto dir = std::filesystem::temp_directory_path() / ("evovox_ccx_" + job);
@@ -61,25 +49,25 @@ void expect_agreement(const VoxelLayout& layout, const MaterialLibrary& library,
 }
 
 TEST(CalculiX, AllSoftBeamPlaneStress) {
-  expect_agreement(VoxelLayout({40, 10, 1}, 1e-3, MaterialIndex{1}), two_materials(0.0), PlaneModel::kPlaneStress,
+  expect_agreement(VoxelLayout({40, 10, 1}, 1e-3, MaterialIndex{1}), test::two_materials(0.0), PlaneModel::kPlaneStress,
                    "soft");
 }
 
 TEST(CalculiX, AllStiffBeamPlaneStress) {
-  expect_agreement(VoxelLayout({40, 10, 1}, 1e-3, MaterialIndex{2}), two_materials(0.0), PlaneModel::kPlaneStress,
+  expect_agreement(VoxelLayout({40, 10, 1}, 1e-3, MaterialIndex{2}), test::two_materials(0.0), PlaneModel::kPlaneStress,
                    "stiff");
 }
 
 TEST(CalculiX, RandomTwoMaterialBeamPlaneStress) {
-  expect_agreement(random_layout({40, 10, 1}, 1), two_materials(0.0), PlaneModel::kPlaneStress, "random_cps8");
+  expect_agreement(test::random_layout({40, 10, 1}, 1), test::two_materials(0.0), PlaneModel::kPlaneStress, "random_cps8");
 }
 
 TEST(CalculiX, RandomTwoMaterialBeamPlaneStrain) {
-  expect_agreement(random_layout({40, 10, 1}, 2), two_materials(0.3), PlaneModel::kPlaneStrain, "random_cpe8");
+  expect_agreement(test::random_layout({40, 10, 1}, 2), test::two_materials(0.3), PlaneModel::kPlaneStrain, "random_cpe8");
 }
 
 TEST(CalculiX, RandomTwoMaterial3dBeam) {
-  expect_agreement(random_layout({8, 3, 2}, 3), two_materials(0.3), PlaneModel::kPlaneStress, "random_c3d20");
+  expect_agreement(test::random_layout({8, 3, 2}, 3), test::two_materials(0.3), PlaneModel::kPlaneStress, "random_c3d20");
 }
 
 TEST(CalculiX, ParsesTheEigenvalueTable) {

@@ -38,6 +38,10 @@ fs::path scratch(const std::string& name) {
   return dir / name;
 }
 
+// This suite's own random layouts, not tests/support's: with those, seed 2 of
+// RandomTwoMaterialLayoutGivesValidBodies meets a known defect of the surface builder (a solid
+// pinched along an edge whose two voxels are joined again around both ends of the edge gives an
+// edge shared by four triangles; the 8-voxel case is in docs/exports.md, "Known problems").
 VoxelLayout random_layout(GridSize size, int materials, double empty_fraction, unsigned seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);

@@ -10,27 +10,11 @@
 #include "evovox/fem/mac.h"
 #include "evovox/fem/modal_model.h"
 #include "evovox/fem/symmetric_block_product.h"
+#include "support/layouts.h"
 #include "evovox/materials/input_error.h"
 
 namespace evovox::fem {
 namespace {
-
-MaterialLibrary single(double E, double nu, double rho) {
-  Material m;
-  m.name = "m";
-  m.youngs_modulus_pa = E;
-  m.poisson_ratio = nu;
-  m.density_kg_per_m3 = rho;
-  return MaterialLibrary("single", "", {m});
-}
-
-VoxelLayout random_layout(GridSize size, std::uint32_t seed, int materials = 2, double voxel = 1e-3) {
-  std::mt19937 rng(seed);
-  std::uniform_int_distribution<int> pick(1, materials);
-  VoxelLayout layout(size, voxel, MaterialIndex{1});
-  for (auto& m : layout.materials()) m = static_cast<MaterialIndex>(pick(rng));
-  return layout;
-}
 
 ModalResult solve_ok(ModalModel& model, const VoxelLayout& layout) {
   ModalResult result = model.solve(layout);
@@ -44,7 +28,7 @@ TEST(ModalModel, SlenderCantileverMatchesEulerBernoulli) {
   const int nx = 200, ny = 4;
   ModalOptions options;
   options.mode_count = 3;
-  ModalModel model(VoxelLayout({nx, ny, 1}, a, MaterialIndex{1}), single(E, 0.3, rho), {}, {}, options);
+  ModalModel model(VoxelLayout({nx, ny, 1}, a, MaterialIndex{1}), test::single_material(E, 0.3, rho), {}, {}, options);
   const ModalResult result = solve_ok(model, VoxelLayout({nx, ny, 1}, a, MaterialIndex{1}));
   const double L = nx * a, h = ny * a;
   const double radius_of_gyration = h / std::sqrt(12.0);
@@ -59,7 +43,7 @@ TEST(ModalModel, SlenderCantileverMatchesEulerBernoulli) {
 
 TEST(ModalModel, RefinementLowersEveryFrequencyWithShrinkingSteps) {
   const MaterialLibrary library = MaterialLibrary::builtin("paper-two");
-  const VoxelLayout layout = random_layout({40, 10, 1}, 3);
+  const VoxelLayout layout = test::random_layout({40, 10, 1}, 3);
   std::vector<std::vector<double>> f;
   for (int k : {1, 2, 4}) {  // nested meshes: the Rayleigh-Ritz bound makes the sequence monotone
     MeshOptions mesh_options;
@@ -76,7 +60,7 @@ TEST(ModalModel, RefinementLowersEveryFrequencyWithShrinkingSteps) {
 
 TEST(ModalModel, LinearElementsConvergeFromAboveToTheQuadraticAnswer) {
   const MaterialLibrary library = MaterialLibrary::builtin("paper-two");
-  const VoxelLayout layout = random_layout({20, 5, 1}, 5);
+  const VoxelLayout layout = test::random_layout({20, 5, 1}, 5);
   MeshOptions quadratic;
   quadratic.refinement = 2;
   ModalModel reference(layout, library, quadratic);
@@ -96,11 +80,11 @@ TEST(ModalModel, LinearElementsConvergeFromAboveToTheQuadraticAnswer) {
 
 TEST(ModalModel, FrequenciesScaleWithSqrtEOverRhoAndInverseSize) {
   const VoxelLayout layout({30, 6, 1}, 1e-3, MaterialIndex{1});
-  ModalModel base(layout, single(1e9, 0.3, 1000.0));
-  ModalModel stiffer(layout, single(4e9, 0.3, 1000.0));
-  ModalModel heavier(layout, single(1e9, 0.3, 4000.0));
+  ModalModel base(layout, test::single_material(1e9, 0.3, 1000.0));
+  ModalModel stiffer(layout, test::single_material(4e9, 0.3, 1000.0));
+  ModalModel heavier(layout, test::single_material(1e9, 0.3, 4000.0));
   const VoxelLayout bigger_layout({30, 6, 1}, 2e-3, MaterialIndex{1});
-  ModalModel bigger(bigger_layout, single(1e9, 0.3, 1000.0));
+  ModalModel bigger(bigger_layout, test::single_material(1e9, 0.3, 1000.0));
   const auto f = solve_ok(base, layout).frequencies_hz;
   const auto fe = solve_ok(stiffer, layout).frequencies_hz;
   const auto fr = solve_ok(heavier, layout).frequencies_hz;
@@ -115,7 +99,7 @@ TEST(ModalModel, FrequenciesScaleWithSqrtEOverRhoAndInverseSize) {
 TEST(ModalModel, MassMatrixSumsToTotalMass) {
   const MaterialLibrary library = MaterialLibrary::builtin("paper-two");
   for (GridSize size : {GridSize{12, 5, 1}, GridSize{5, 4, 3}}) {
-    VoxelLayout layout = random_layout(size, 11);
+    VoxelLayout layout = test::random_layout(size, 11);
     layout.set(0, 0, 0, 1);
     ModalModel model(layout, library, {}, BoundaryConditions::free_free());
     const auto matrices = model.assemble(layout.materials());
@@ -134,7 +118,7 @@ TEST(ModalModel, MassMatrixSumsToTotalMass) {
 TEST(ModalModel, ModesAreMassOrthonormalStiffnessOrthogonalWithSmallResiduals) {
   const MaterialLibrary library = MaterialLibrary::builtin("paper-two");
   for (GridSize size : {GridSize{40, 10, 1}, GridSize{8, 4, 3}}) {
-    const VoxelLayout layout = random_layout(size, 21);
+    const VoxelLayout layout = test::random_layout(size, 21);
     ModalModel model(layout, library);
     const ModalResult result = solve_ok(model, layout);
     const auto matrices = model.assemble(layout.materials());
@@ -173,7 +157,7 @@ TEST(ModalModel, SmallCoarseBeamsConvergeOnAllTenModes) {
 
 TEST(ModalModel, SturmCountConfirmsNoEigenvalueMissed) {
   const MaterialLibrary library = MaterialLibrary::builtin("paper-ten");
-  const VoxelLayout layout = random_layout({40, 10, 1}, 8, 10);
+  const VoxelLayout layout = test::random_layout({40, 10, 1}, 8, {10});
   ModalOptions options;
   options.verify_with_sturm_count = true;
   ModalModel model(layout, library, {}, {}, options);
@@ -184,7 +168,7 @@ TEST(ModalModel, SturmCountConfirmsNoEigenvalueMissed) {
 
 TEST(ModalModel, FreeFreeStructureReportsOrSkipsRigidBodyModes) {
   const MaterialLibrary library = MaterialLibrary::builtin("paper-two");
-  const VoxelLayout layout = random_layout({20, 5, 1}, 4);
+  const VoxelLayout layout = test::random_layout({20, 5, 1}, 4);
   ModalModel reporting(layout, library, {}, BoundaryConditions::free_free());
   const ModalResult with_rigid = solve_ok(reporting, layout);
   ASSERT_EQ(with_rigid.frequencies_hz.size(), 10u);
@@ -204,7 +188,7 @@ TEST(ModalModel, FreeFreeStructureReportsOrSkipsRigidBodyModes) {
 
 TEST(ModalModel, ThreeDimensionalFreeCubeHasSixRigidModes) {
   const MaterialLibrary library = MaterialLibrary::builtin("paper-two");
-  const VoxelLayout layout = random_layout({3, 3, 3}, 2);
+  const VoxelLayout layout = test::random_layout({3, 3, 3}, 2);
   ModalModel model(layout, library, {}, BoundaryConditions::free_free());
   const ModalResult result = solve_ok(model, layout);
   EXPECT_EQ(std::count(result.rigid_body.begin(), result.rigid_body.end(), true), 6);
@@ -244,7 +228,7 @@ TEST(ModalModel, InvalidMaterialsAreAStatusNotACrash) {
 
 TEST(ModalModel, WarmStartGivesTheSameModes) {
   const MaterialLibrary library = MaterialLibrary::builtin("paper-two");
-  const VoxelLayout parent = random_layout({40, 10, 1}, 30);
+  const VoxelLayout parent = test::random_layout({40, 10, 1}, 30);
   VoxelLayout child = parent;
   for (int x = 10; x < 14; ++x) child.set(x, 5, 0, child.at(x, 5, 0) == 1 ? 2 : 1);
   ModalModel model(parent, library);
@@ -259,7 +243,7 @@ TEST(ModalModel, WarmStartGivesTheSameModes) {
 
 TEST(ModalModel, ModalAssuranceCriterionIsOneForSameModesZeroForOthers) {
   const MaterialLibrary library = MaterialLibrary::builtin("paper-two");
-  const VoxelLayout layout = random_layout({20, 5, 1}, 9);
+  const VoxelLayout layout = test::random_layout({20, 5, 1}, 9);
   ModalModel model(layout, library);
   const ModalResult result = solve_ok(model, layout);
   const Eigen::MatrixXd mac = modal_assurance_criterion(result.mode_shapes, 3.0 * result.mode_shapes);
@@ -274,7 +258,7 @@ TEST(ModalModel, ModalAssuranceCriterionIsOneForSameModesZeroForOthers) {
 TEST(ModalModel, OneModelPerThreadGivesIdenticalResults) {
   const MaterialLibrary library = MaterialLibrary::builtin("paper-two");
   std::vector<VoxelLayout> layouts;
-  for (std::uint32_t s = 0; s < 6; ++s) layouts.push_back(random_layout({40, 10, 1}, 100 + s));
+  for (std::uint32_t s = 0; s < 6; ++s) layouts.push_back(test::random_layout({40, 10, 1}, 100 + s));
   ModalModel serial_model(layouts[0], library);
   std::vector<std::vector<double>> serial;
   for (const auto& l : layouts) serial.push_back(serial_model.solve(l).frequencies_hz);
@@ -299,7 +283,7 @@ TEST(ModalModel, FrequenciesOnlyAgreesWithTheDefaultSolve) {
   ModalModel tight(envelope, library);
   ModalModel loose(envelope, library, {}, {}, ModalOptions::FrequenciesOnly());
   std::vector<VoxelLayout> layouts;
-  for (std::uint32_t seed = 0; seed < 4; ++seed) layouts.push_back(random_layout(size, seed));
+  for (std::uint32_t seed = 0; seed < 4; ++seed) layouts.push_back(test::random_layout(size, seed));
   for (int bands = 1; bands <= 4; ++bands) {
     VoxelLayout banded = envelope;
     for (int x = 0; x < 40; ++x)
@@ -329,7 +313,7 @@ TEST(SymmetricBlockProduct, EqualsEigensSelfAdjointProduct) {
   const MaterialLibrary library = MaterialLibrary::builtin("paper-two");
   const GridSize size{9, 4, 1};
   ModalModel model(VoxelLayout(size, 1e-3, MaterialIndex{1}), library);
-  const auto matrices = model.assemble(random_layout(size, 5).materials());
+  const auto matrices = model.assemble(test::random_layout(size, 5).materials());
   for (const Eigen::SparseMatrix<double>* a : {&matrices.stiffness, &matrices.mass}) {
     const int n = static_cast<int>(a->rows());
     for (int columns : {1, 3, 4, 5, 11, 12, 16, 17, 23}) {

@@ -18,6 +18,7 @@
 #include "evovox/softbody/rotation.h"
 #include "evovox/softbody/soft_body.h"
 #include "evovox/softbody/vxa_physics.h"
+#include "support/layouts.h"
 
 namespace evovox::softbody {
 namespace {
@@ -129,18 +130,11 @@ TEST(SoftBody, CoulombFrictionHoldsBelowStaticLimitAndSlidesAbove) {
   EXPECT_NEAR(slid / (0.5 * a * 0.04), 1.0, 0.03);
 }
 
-VoxelLayout random_robot(GridSize size, unsigned seed, int materials = 4) {
-  std::mt19937 rng(seed);
-  VoxelLayout layout(size, kL);
-  for (auto& m : layout.materials()) m = static_cast<MaterialIndex>(1 + rng() % static_cast<unsigned>(materials));
-  return layout;
-}
-
 TEST(SoftBody, FreeBodyConservesMomentumWithoutDamping) {
   const MaterialLibrary lib = MaterialLibrary::builtin("soft-robot");
   PhysicsOptions o = free_space();
   o.bond_damping_ratio = o.global_damping_ratio = o.collision_damping_ratio = 0.0;
-  SoftBody body(random_robot({4, 3, 3}, 5), lib, o);
+  SoftBody body(test::random_layout({4, 3, 3}, 5, {4, 0.0, kL}), lib, o);
   std::mt19937 rng(2);
   std::uniform_real_distribution<double> u(-0.05, 0.05);
   for (std::size_t i = 0; i < body.voxel_count(); ++i) {
@@ -175,7 +169,7 @@ TEST(SoftBody, DampedBodyOnlyLosesEnergy) {
   // one, tumbling voxels show the time-integration error of the energy, a band of about 1 %.
   const MaterialLibrary lib = MaterialLibrary::builtin("soft-robot");
   PhysicsOptions o;
-  SoftBody body(random_robot({4, 3, 3}, 6, 3), lib, o);
+  SoftBody body(test::random_layout({4, 3, 3}, 6, {3, 0.0, kL}), lib, o);
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> u(-0.2, 0.2);
   for (std::size_t i = 0; i < body.voxel_count(); ++i) body.set_velocity(i, {u(rng), u(rng), u(rng) + 0.3});
@@ -238,7 +232,7 @@ TEST(SoftBody, DivergenceIsAStatusNotACrash) {
 
 TEST(SoftBody, SameRobotGivesBitIdenticalResults) {
   const MaterialLibrary lib = MaterialLibrary::builtin("soft-robot");
-  const VoxelLayout robot = random_robot({4, 4, 3}, 9);
+  const VoxelLayout robot = test::random_layout({4, 4, 3}, 9, {4, 0.0, kL});
   const LocomotionResult a = simulate_locomotion(robot, lib, LocomotionOptions{});
   const LocomotionResult b = simulate_locomotion(robot, lib, LocomotionOptions{});
   EXPECT_EQ(a.displacement_voxels, b.displacement_voxels);
