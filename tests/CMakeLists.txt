@@ -3,7 +3,7 @@ include(GoogleTest)
 
 # Shared fixtures (random layouts, material libraries, temporary directories): only the
 # materials library, so linking them never widens what a test may reach.
-add_library(evovox_test_support STATIC support/layouts.cpp support/files.cpp)
+add_library(evovox_test_support STATIC support/errors.cpp support/files.cpp support/layouts.cpp)
 target_include_directories(evovox_test_support PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 target_link_libraries(evovox_test_support PUBLIC evovox::materials GTest::gtest PRIVATE evovox_warnings)
 

@@ -9,18 +9,12 @@
 #include "evovox/materials/input_error.h"
 #include "evovox/materials/material_library.h"
 #include "evovox/materials/voxel_layout.h"
+#include "support/errors.h"
 
 namespace evovox {
 namespace {
 
-std::string error_of(const std::function<void()>& action) {
-  try {
-    action();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
+using test::input_error_of;
 
 TEST(MaterialLibrary, BuiltinsLoadWithPaperValues) {
   const auto names = MaterialLibrary::builtin_names();
@@ -61,7 +55,7 @@ std::string library_with(const std::string& field_text) {
 }
 
 TEST(MaterialLibrary, ValidationNamesFileMaterialFieldAndRange) {
-  const std::string negative = error_of([] {
+  const std::string negative = input_error_of([] {
     MaterialLibrary::from_json_text(
         library_with(R"("youngs_modulus_pa": -5, "poisson_ratio": 0.3, "density_kg_per_m3": 1000)"), "lib.json");
   });
@@ -70,23 +64,23 @@ TEST(MaterialLibrary, ValidationNamesFileMaterialFieldAndRange) {
   EXPECT_NE(negative.find("youngs_modulus_pa"), std::string::npos) << negative;
   EXPECT_NE(negative.find("E > 0"), std::string::npos) << negative;
 
-  const std::string incompressible = error_of([] {
+  const std::string incompressible = input_error_of([] {
     MaterialLibrary::from_json_text(
         library_with(R"("youngs_modulus_pa": 1e9, "poisson_ratio": 0.5, "density_kg_per_m3": 1000)"), "lib.json");
   });
   EXPECT_NE(incompressible.find("poisson_ratio"), std::string::npos) << incompressible;
   EXPECT_NE(incompressible.find("-1 < nu < 0.5"), std::string::npos) << incompressible;
 
-  const std::string no_density = error_of([] {
+  const std::string no_density = input_error_of([] {
     MaterialLibrary::from_json_text(library_with(R"("youngs_modulus_pa": 1e9, "poisson_ratio": 0.3)"), "lib.json");
   });
   EXPECT_NE(no_density.find("density_kg_per_m3"), std::string::npos) << no_density;
 
-  const std::string malformed = error_of([] { MaterialLibrary::from_json_text("{\"name\": ", "broken.json"); });
+  const std::string malformed = input_error_of([] { MaterialLibrary::from_json_text("{\"name\": ", "broken.json"); });
   EXPECT_NE(malformed.find("broken.json"), std::string::npos) << malformed;
   EXPECT_NE(malformed.find("malformed JSON"), std::string::npos) << malformed;
 
-  const std::string duplicate = error_of([] {
+  const std::string duplicate = input_error_of([] {
     MaterialLibrary::from_json_text(
         R"({"name": "t", "materials": [
           {"name": "a", "youngs_modulus_pa": 1e9, "poisson_ratio": 0.3, "density_kg_per_m3": 1000},
@@ -95,7 +89,7 @@ TEST(MaterialLibrary, ValidationNamesFileMaterialFieldAndRange) {
   });
   EXPECT_NE(duplicate.find("appears twice"), std::string::npos) << duplicate;
 
-  const std::string unknown = error_of([] { MaterialLibrary::builtin("no-such-library"); });
+  const std::string unknown = input_error_of([] { MaterialLibrary::builtin("no-such-library"); });
   EXPECT_NE(unknown.find("paper-two"), std::string::npos) << unknown;
 }
 
@@ -126,36 +120,36 @@ TEST(VoxelLayout, FileRoundTripIsAtomic) {
 }
 
 TEST(VoxelLayout, BadInputGivesSpecificErrors) {
-  const std::string mismatch = error_of([] {
+  const std::string mismatch = input_error_of([] {
     VoxelLayout::from_json_text(R"({"size": [3, 1, 1], "voxel_size_m": 0.001, "layers": [["11"]]})", "short.json");
   });
   EXPECT_NE(mismatch.find("short.json"), std::string::npos) << mismatch;
   EXPECT_NE(mismatch.find("nx = 3"), std::string::npos) << mismatch;
 
-  const std::string layers = error_of([] {
+  const std::string layers = input_error_of([] {
     VoxelLayout::from_json_text(R"({"size": [2, 1, 2], "voxel_size_m": 0.001, "layers": [["11"]]})", "z.json");
   });
   EXPECT_NE(layers.find("nz = 2"), std::string::npos) << layers;
 
-  const std::string character = error_of([] {
+  const std::string character = input_error_of([] {
     VoxelLayout::from_json_text(R"({"size": [2, 1, 1], "voxel_size_m": 0.001, "layers": [["1#"]]})", "c.json");
   });
   EXPECT_NE(character.find("'#'"), std::string::npos) << character;
 
-  const std::string size = error_of([] {
+  const std::string size = input_error_of([] {
     VoxelLayout::from_json_text(R"({"size": [0, 1, 1], "voxel_size_m": 0.001, "layers": []})", "s.json");
   });
   EXPECT_NE(size.find(">= 1"), std::string::npos) << size;
 
-  const std::string voxel = error_of([] {
+  const std::string voxel = input_error_of([] {
     VoxelLayout::from_json_text(R"({"size": [1, 1, 1], "voxel_size_m": -1, "layers": [["1"]]})", "v.json");
   });
   EXPECT_NE(voxel.find("voxel_size_m"), std::string::npos) << voxel;
 
-  const std::string data = error_of([] { VoxelLayout({2, 2, 1}, 1e-3, std::vector<MaterialIndex>(3, 1)); });
+  const std::string data = input_error_of([] { VoxelLayout({2, 2, 1}, 1e-3, std::vector<MaterialIndex>(3, 1)); });
   EXPECT_NE(data.find("3 voxel values"), std::string::npos) << data;
 
-  EXPECT_NE(error_of([] { VoxelLayout::load_file("/nonexistent/layout.json"); }).find("/nonexistent/layout.json"),
+  EXPECT_NE(input_error_of([] { VoxelLayout::load_file("/nonexistent/layout.json"); }).find("/nonexistent/layout.json"),
             std::string::npos);
 }
 
@@ -189,13 +183,13 @@ TEST(VoxelLayout, RecordsItsMaterialLibrary) {
 
   // Bad records name the file and the field.
   const std::string body = R"("size": [2, 1, 1], "voxel_size_m": 0.001, "layers": [["13"]])";
-  EXPECT_NE(error_of([&] { VoxelLayout::from_json_text("{\"materials\": \"paper-two\", " + body + "}", "f.json"); })
+  EXPECT_NE(input_error_of([&] { VoxelLayout::from_json_text("{\"materials\": \"paper-two\", " + body + "}", "f.json"); })
                 .find("f.json: material index 3 is outside the recorded library 'paper-two'"),
             std::string::npos);
-  EXPECT_NE(error_of([&] { VoxelLayout::from_json_text("{\"materials\": \"nope\", " + body + "}", "f.json"); })
+  EXPECT_NE(input_error_of([&] { VoxelLayout::from_json_text("{\"materials\": \"nope\", " + body + "}", "f.json"); })
                 .find("f.json: field 'materials' = 'nope' is not a built-in library"),
             std::string::npos);
-  EXPECT_NE(error_of([&] { VoxelLayout::from_json_text("{\"materials\": 3, " + body + "}", "f.json"); })
+  EXPECT_NE(input_error_of([&] { VoxelLayout::from_json_text("{\"materials\": 3, " + body + "}", "f.json"); })
                 .find("field 'materials' must be a library name or a library object"),
             std::string::npos);
 }
@@ -203,9 +197,9 @@ TEST(VoxelLayout, RecordsItsMaterialLibrary) {
 TEST(VoxelLayout, ParsesGridSizes) {
   EXPECT_EQ(parse_grid_size("40x10", "--shape"), (GridSize{40, 10, 1}));
   EXPECT_EQ(parse_grid_size("40x10x4", "--shape"), (GridSize{40, 10, 4}));
-  EXPECT_NE(error_of([] { parse_grid_size("40x", "--shape"); }).find("--shape"), std::string::npos);
-  EXPECT_NE(error_of([] { parse_grid_size("0x3", "--shape"); }).find("positive"), std::string::npos);
-  EXPECT_NE(error_of([] { parse_grid_size("2x3x4x5", "--shape"); }).find("--shape"), std::string::npos);
+  EXPECT_NE(input_error_of([] { parse_grid_size("40x", "--shape"); }).find("--shape"), std::string::npos);
+  EXPECT_NE(input_error_of([] { parse_grid_size("0x3", "--shape"); }).find("positive"), std::string::npos);
+  EXPECT_NE(input_error_of([] { parse_grid_size("2x3x4x5", "--shape"); }).find("--shape"), std::string::npos);
 }
 
 TEST(VoxelLayout, CountsFaceConnectedPieces) {

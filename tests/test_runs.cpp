@@ -10,20 +10,14 @@
 #include "evovox/runs/robot_settings.h"
 #include "evovox/runs/task_from_config.h"
 #include "evovox/runs/tune_settings.h"
+#include "support/errors.h"
 #include "support/files.h"
 #include "support/layouts.h"
 
 namespace evovox::runs {
 namespace {
 
-std::string error_of(const std::function<void()>& action) {
-  try {
-    action();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return {};
-}
+using test::input_error_of;
 
 TuneSettings small_tune() {
   TuneSettings s;
@@ -47,21 +41,21 @@ TEST(RunSettings, TuneConfigRoundTripsByName) {
 
 TEST(RunSettings, UnknownNamesAndKeysNameTheFileFieldAndChoices) {
   TuneSettings s;
-  EXPECT_EQ(error_of([&] { tune_settings_table().apply(s, {{"weights", "cubic"}}, "f.json"); }),
+  EXPECT_EQ(input_error_of([&] { tune_settings_table().apply(s, {{"weights", "cubic"}}, "f.json"); }),
             "f.json: field 'weights' = 'cubic' (allowed: linear, quadratic, uniform, first)");
-  EXPECT_NE(error_of([&] { tune_settings_table().apply(s, {{"modez", 3}}, "f.json"); }).find("unknown setting 'modez'"),
+  EXPECT_NE(input_error_of([&] { tune_settings_table().apply(s, {{"modez", 3}}, "f.json"); }).find("unknown setting 'modez'"),
             std::string::npos);
-  EXPECT_NE(error_of([&] { tune_settings_table().apply(s, {{"modes", "three"}}, "f.json"); })
+  EXPECT_NE(input_error_of([&] { tune_settings_table().apply(s, {{"modes", "three"}}, "f.json"); })
                 .find("f.json: field 'modes' has the wrong type"),
             std::string::npos);
   RobotSettings r;
-  EXPECT_NE(error_of([&] { robot_settings_table().apply(r, {{"penalty", "weight"}}, "r.json"); })
+  EXPECT_NE(input_error_of([&] { robot_settings_table().apply(r, {{"penalty", "weight"}}, "r.json"); })
                 .find("allowed: none, voxels, actuated, links"),
             std::string::npos);
   // Values no option check covers are refused once, when the problem is built.
   TuneSettings bad = small_tune();
   bad.modes = 0;
-  EXPECT_NE(error_of([&] { build_problem(bad); }).find("modes = 0 is outside the allowed range 1..100"), std::string::npos);
+  EXPECT_NE(input_error_of([&] { build_problem(bad); }).find("modes = 0 is outside the allowed range 1..100"), std::string::npos);
 }
 
 TEST(RunSettings, TomlFilesTakeEachSettingsType) {
@@ -73,7 +67,7 @@ TEST(RunSettings, TomlFilesTakeEachSettingsType) {
   EXPECT_EQ(r.cycles, 4);
   EXPECT_EQ(r.penalty, locomotion::Penalty::kLinks);
   std::ofstream(dir / "bad.toml") << "self_collision = maybe\n";
-  EXPECT_NE(error_of([&] { robot_settings_table().from_file(dir / "bad.toml", RobotSettings{}); })
+  EXPECT_NE(input_error_of([&] { robot_settings_table().from_file(dir / "bad.toml", RobotSettings{}); })
                 .find("is not a boolean (true, false)"),
             std::string::npos);
 }
@@ -107,9 +101,9 @@ TEST(TaskFromConfig, RebuildsTheLocomotionTaskAndRefusesUnknownTasks) {
   const VoxelLayout robot = test::random_layout({3, 3, 3}, 4, {4, 0.0, 0.01});
   EXPECT_EQ(rebuilt->make_evaluator()->evaluate(robot).fitness, problem.task->make_evaluator()->evaluate(robot).fitness);
 
-  EXPECT_EQ(error_of([] { task_from_config({{"task", "juggling"}}, "c.json"); }),
+  EXPECT_EQ(input_error_of([] { task_from_config({{"task", "juggling"}}, "c.json"); }),
             "c.json: field 'task' = 'juggling' (allowed: resonance, locomotion)");
-  EXPECT_NE(error_of([] { task_from_config({{"shape", "4x4"}}, "c.json"); }).find("field 'task' is missing"),
+  EXPECT_NE(input_error_of([] { task_from_config({{"shape", "4x4"}}, "c.json"); }).find("field 'task' is missing"),
             std::string::npos);
 }
 

@@ -8,17 +8,13 @@
 
 #include "evovox/materials/input_error.h"
 #include "evovox/materials/vxa.h"
+#include "support/errors.h"
 
 namespace evovox {
 namespace {
 
 std::string error_of(const std::string& text) {
-  try {
-    read_vxa_text(text, "robot.vxa");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return test::input_error_of([&] { read_vxa_text(text, "robot.vxa"); });
 }
 
 TEST(Vxa, RoundTripKeepsLayoutPaletteAndEnvironment) {
