@@ -1,7 +1,8 @@
-// evovox stats DIR_A DIR_B: compare two treatments (sets of tuning runs) as in Cheney 2017,
-// 7.4: per mode, median absolute relative error with a bootstrapped 95 % confidence interval and
-// Mann-Whitney U p-values; for sets of robot runs, the best robots' displacements the same way;
-// and a plot of best fitness over generations with confidence bands.
+// evovox stats DIR_A DIR_B: compare two treatments (sets of runs of one task) as in Cheney 2017,
+// 7.4: for every objective the runs' summary.json names, the median with a bootstrapped 95 %
+// confidence interval and Mann-Whitney U p-values, one-sided in the direction the objective's
+// goal calls better (a numbered series, such as tuning's modes, as one table); and a plot of best
+// fitness over generations with confidence bands.
 
 #include <cmath>
 #include <cstdio>
@@ -264,7 +265,7 @@ Action register_stats_command(CLI::App& app) {
   auto dirs = std::make_shared<std::vector<std::string>>();
   auto out = std::make_shared<std::string>("evovox-stats");
   auto no_plot = std::make_shared<bool>(false);
-  CLI::App* cmd = app.add_subcommand("stats", "Compare two treatments of tuning runs (medians, CIs, Mann-Whitney U)");
+  CLI::App* cmd = app.add_subcommand("stats", "Compare two treatments of runs, tuning or robots, objective by objective (medians, CIs, Mann-Whitney U)");
   cmd->add_option("treatments", *dirs, "Two run directories, each a run or a directory of runs (e.g. --runs output)")
       ->expected(2)
       ->required()

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <tuple>
 #include <thread>
 
 #include "evovox/fem/mac.h"
@@ -95,6 +96,43 @@ TEST(ModalModel, FrequenciesScaleWithSqrtEOverRhoAndInverseSize) {
     EXPECT_NEAR(fs[i] / f[i], 0.5, 1e-9);
   }
 }
+
+// The same similarity laws for any multi-material layout, 2-D and 3-D: scaling every modulus
+// by 4 doubles every frequency, every density by 4 halves it, and doubling the voxel size
+// halves it.
+class ScalingLaws : public ::testing::TestWithParam<std::tuple<GridSize, unsigned>> {};
+
+MaterialLibrary scaled_two_materials(double e_factor, double rho_factor) {
+  Material soft{"soft", 1e9 * e_factor, 0.3, 1000.0 * rho_factor, {}, "test"};
+  Material stiff{"stiff", 1e10 * e_factor, 0.3, 1200.0 * rho_factor, {}, "test"};
+  return MaterialLibrary("two", "", {soft, stiff});
+}
+
+TEST_P(ScalingLaws, HoldForRandomTwoMaterialLayouts) {
+  const auto [size, seed] = GetParam();
+  ModalOptions options;
+  options.mode_count = 6;
+  const VoxelLayout layout = test::random_layout(size, seed);
+  const VoxelLayout bigger(size, 2e-3, layout.materials());
+  ModalModel base(layout, scaled_two_materials(1, 1), {}, {}, options);
+  ModalModel stiffer(layout, scaled_two_materials(4, 1), {}, {}, options);
+  ModalModel heavier(layout, scaled_two_materials(1, 4), {}, {}, options);
+  ModalModel larger(bigger, scaled_two_materials(1, 1), {}, {}, options);
+  const auto f = solve_ok(base, layout).frequencies_hz;
+  const auto fe = solve_ok(stiffer, layout).frequencies_hz;
+  const auto fr = solve_ok(heavier, layout).frequencies_hz;
+  const auto fs = solve_ok(larger, bigger).frequencies_hz;
+  ASSERT_EQ(f.size(), 6u);
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    EXPECT_NEAR(fe[i] / f[i], 2.0, 1e-8) << i;
+    EXPECT_NEAR(fr[i] / f[i], 0.5, 1e-8) << i;
+    EXPECT_NEAR(fs[i] / f[i], 0.5, 1e-8) << i;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(SizesAndSeeds, ScalingLaws,
+                         ::testing::Combine(::testing::Values(GridSize{30, 6, 1}, GridSize{16, 4, 1}, GridSize{8, 3, 3}),
+                                            ::testing::Values(1u, 2u, 3u)));
 
 TEST(ModalModel, MassMatrixSumsToTotalMass) {
   const MaterialLibrary library = MaterialLibrary::builtin("paper-two");

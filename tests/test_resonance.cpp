@@ -134,6 +134,34 @@ TEST(Resonance, CppnEvolutionIsIndependentOfThreadCountAndImproves) {
   EXPECT_EQ(best[0], best[1]);
 }
 
+// For any seed: a run on 2 threads equals a run on 1 thread checkpointed after 4 generations
+// and continued from the checkpoint on 3 threads (same history, same best genome).
+class CppnRunSeeds : public ::testing::TestWithParam<std::uint64_t> {};
+
+TEST_P(CppnRunSeeds, ThreadCountAndResumeNeverChangeTheRun) {
+  const FrequencyBounds bounds = frequency_bounds(small_setup());
+  ResonanceTask task(small_setup(generate_profile(bounds, 2)));
+  const cppn::DecoderSpec decoder{cppn::DecoderKind::kStiffOrSoft, {1, 2}, task.setup().envelope};
+  engines::NeatOptions neat;
+  neat.population_size = 10;
+  core::EvaluationPool two(task, 2), one(task, 1), three(task, 3);
+  engines::CppnEvolution straight(neat, cppn::chapter7_inputs(), decoder, {12, 3, 1}, 1e-3, two, GetParam());
+  engines::CppnEvolution first(neat, cppn::chapter7_inputs(), decoder, {12, 3, 1}, 1e-3, one, GetParam());
+  for (int g = 0; g < 10; ++g) straight.step();
+  for (int g = 0; g < 4; ++g) first.step();
+  engines::CppnEvolution resumed(neat, cppn::chapter7_inputs(), decoder, {12, 3, 1}, 1e-3, three, GetParam() + 99);
+  resumed.restore(first.checkpoint(), "checkpoint");
+  for (int g = 4; g < 10; ++g) resumed.step();
+  ASSERT_EQ(resumed.history().size(), straight.history().size());
+  for (std::size_t g = 0; g < straight.history().size(); ++g) {
+    EXPECT_EQ(resumed.history()[g].best_fitness, straight.history()[g].best_fitness) << g;
+    EXPECT_EQ(resumed.history()[g].best_ever_objectives, straight.history()[g].best_ever_objectives) << g;
+  }
+  EXPECT_EQ(resumed.best()->genome, straight.best()->genome);
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, CppnRunSeeds, ::testing::Values(1u, 7u, 42u, 1234u));
+
 TEST(Resonance, DirectEncodingBaselineIsDeterministicAndResumesExactly) {
   const FrequencyBounds bounds = frequency_bounds(small_setup());
   ResonanceTask task(small_setup(generate_profile(bounds, 3)));

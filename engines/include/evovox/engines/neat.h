@@ -118,10 +118,11 @@ class NeatEngine {
 
   // Speciates the evaluated population (fitness set) and replaces it with the next generation.
   void evolve();
-  // Groups the current population into species (done by evolve(); exposed for reports/tests).
+  // Groups the current population into species (done by evolve(); also for reports).
   void speciate();
 
-  // Operators, public so tests can check them one by one.
+  // NEAT's variation operators, each usable on its own (as neat-python's and MultiNEAT's are):
+  // evolve() composes them; a caller may grow or compare genomes with them directly.
   double compatibility(const cppn::Genome& a, const cppn::Genome& b) const;
   // Matching genes from either parent at random, disjoint and excess genes from the fitter one
   // (`a` when fitness ties); a gene enabled in one parent only is disabled with probability 3/4.

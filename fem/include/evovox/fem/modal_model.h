@@ -139,7 +139,8 @@ class ModalModel {
   const std::vector<char>& clamped_node_flags() const;
   std::size_t free_dof_count() const;
   // Assembled matrices over the free dofs for a material assignment (upper triangle stored),
-  // for tests and exports; not used by solve().
+  // for callers that need K and M themselves (exports to other solvers, sensitivities). Leaves
+  // the model's own buffers untouched.
   struct Matrices {
     Eigen::SparseMatrix<double> stiffness;
     Eigen::SparseMatrix<double> mass;

@@ -138,7 +138,8 @@ class SoftBody {
   // Elastic energy of the links and the floor contacts plus gravitational energy (m g z).
   double potential_energy_j() const;
 
-  // For tests: pushes voxel `voxel` with a constant force (N) from now on, or gives it velocity.
+  // Loads and initial conditions, as Voxelyze offers them (setForce, setVelocity, setFixed): a
+  // constant external force on a voxel (N) from now on, its velocity or spin now, or a clamp.
   void set_external_force(std::size_t voxel, const Vec3& force_n);
   void set_velocity(std::size_t voxel, const Vec3& velocity_m_per_s);
   void set_angular_velocity(std::size_t voxel, const Vec3& omega_rad_per_s);
@@ -193,7 +194,7 @@ class SoftBody {
   std::vector<double> lx_, ly_, lz_;        // angular momentum, kg m^2/s
   std::vector<double> fx_, fy_, fz_;        // force accumulators, N
   std::vector<double> tx_, ty_, tz_;        // moment accumulators, N m
-  std::vector<double> ex_, ey_, ez_;        // external forces (tests), N
+  std::vector<double> ex_, ey_, ez_;        // external forces (set_external_force), N
   std::vector<double> mass_, inertia_;      // kg, kg m^2 (m L^2 / 6)
   std::vector<double> scale_;               // current rest size / L
   std::vector<double> floor_stiffness_, floor_damping_, global_damping_, global_rot_damping_;
