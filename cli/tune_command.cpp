@@ -181,6 +181,7 @@ int run_tune(runs::TuneSettings settings, const CLI::App& command) {
     }
   }
   const runs::TuneProblem problem = runs::build_problem(settings);
+  settings.materials = problem.materials_setting;  // config.json names the library used
   for (const std::string& warning : problem.warnings) std::fprintf(stderr, "evovox: warning: %s\n", warning.c_str());
   int status = kExitSuccess;
   for (int r = 0; r < settings.runs; ++r) {

@@ -15,7 +15,8 @@ void add_problem_options(CLI::App& cmd, runs::TuneSettings& s) {
       ->check(CLI::Range(1, 2000))
       ->capture_default_str();
   add_enum_option(cmd, "--envelope-unit", s.envelope_unit, "Unit of the --envelope mesh's coordinates");
-  cmd.add_option("--materials", s.materials, "Material library: built-in name or JSON file")->capture_default_str();
+  cmd.add_option("--materials", s.materials,
+                 "Material library: built-in name or JSON file (default: a --layout file's own, else paper-two)");
   cmd.add_option("--voxel-size", s.voxel_size_m, "Voxel edge in metres (for --shape)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();

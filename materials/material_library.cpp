@@ -203,4 +203,9 @@ std::string MaterialLibrary::to_json_text() const {
   return doc.dump(2) + "\n";
 }
 
+bool MaterialLibrary::is_builtin() const {
+  const auto names = builtin_names();
+  return std::find(names.begin(), names.end(), name_) != names.end() && builtin(name_).to_json_text() == to_json_text();
+}
+
 }  // namespace evovox

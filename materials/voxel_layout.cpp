@@ -212,10 +212,8 @@ std::string VoxelLayout::to_json_text() const {
   out << "  \"voxel_size_m\": " << voxel_size_m_ << ",\n";
   if (library_) {
     // A built-in library by name; any other in full, so the file stands on its own.
-    const auto names = MaterialLibrary::builtin_names();
-    const bool builtin = std::find(names.begin(), names.end(), library_->name()) != names.end() &&
-                         MaterialLibrary::builtin(library_->name()).to_json_text() == library_->to_json_text();
-    out << "  \"materials\": " << (builtin ? json(library_->name()).dump() : json::parse(library_->to_json_text()).dump())
+    out << "  \"materials\": "
+        << (library_->is_builtin() ? json(library_->name()).dump() : json::parse(library_->to_json_text()).dump())
         << ",\n";
   }
   out << "  \"layers\": [\n";

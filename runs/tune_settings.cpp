@@ -62,7 +62,6 @@ TuneProblem build_problem(const TuneSettings& s) {
   std::string error;
   if (!s.IsValid(&error)) throw InputError(error);
   resonance::ResonanceSetup setup;
-  setup.library = MaterialLibrary::load(s.materials);
   std::array<double, 3> origin_m{};
   if (!s.envelope.empty()) {
     geometry::VoxelizeOptions voxelize;
@@ -76,6 +75,10 @@ TuneProblem build_problem(const TuneSettings& s) {
   } else {
     setup.envelope = VoxelLayout(parse_grid_size(s.shape, "--shape"), s.voxel_size_m, MaterialIndex{1});
   }
+  // A layout file's own library unless --materials names one.
+  setup.library = library_for(setup.envelope, s.materials.empty() ? "paper-two" : s.materials, !s.materials.empty());
+  const std::string materials_setting =
+      !s.materials.empty() ? s.materials : setup.library.is_builtin() ? setup.library.name() : std::string();
   if (setup.envelope.occupied_count() == 0) {
     throw InputError((!s.envelope.empty() ? s.envelope : s.layout.empty() ? std::string("--shape") : s.layout) +
                      ": the envelope has no occupied voxel");
@@ -87,6 +90,7 @@ TuneProblem build_problem(const TuneSettings& s) {
 
   TuneProblem problem;
   problem.envelope_origin_m = origin_m;
+  problem.materials_setting = materials_setting;
   // Bounds use a placeholder target list; the real targets follow.
   setup.targets_hz.assign(static_cast<std::size_t>(s.modes), 1.0);
   problem.bounds = resonance::frequency_bounds(setup);

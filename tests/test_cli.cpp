@@ -183,6 +183,33 @@ TEST(CliTune, DirectEncodingAndChosenInputsRunAndResume) {
   fs::remove_all(chosen);
 }
 
+TEST(CliTune, ALayoutEnvelopeBringsItsLibraryUnlessMaterialsIsGiven) {
+  const fs::path dir = fresh_dir("evovox_cli_layout_library");
+  const std::string checker = std::string(EVOVOX_SOURCE_DIR) + "/data/layouts/checker-40x10.json";
+  // The shipped layout records no library; exported with --materials it records paper-ten.
+  ASSERT_EQ(run("export " + checker + " --materials paper-ten --format json --out " + (dir / "ten").string()).exit_code, 0);
+  const CliRun tuned = run("tune --layout " + (dir / "ten.json").string() +
+                           " --modes 3 --population 6 --generations 2 --quiet --out " + (dir / "run").string());
+  ASSERT_EQ(tuned.exit_code, 0) << tuned.output;
+  const auto config = nlohmann::json::parse(file_text(dir / "run" / "config.json"));
+  EXPECT_EQ(config["materials"], "paper-ten");
+  EXPECT_NE(file_text(dir / "run" / "best_layout.json").find("\"materials\": \"paper-ten\""), std::string::npos);
+  // modes reads the saved layout with its own library and finds the run's frequencies.
+  const CliRun modes = run("modes --layout " + (dir / "run" / "best_layout.json").string() + " --modes 3 --json");
+  ASSERT_EQ(modes.exit_code, 0) << modes.output;
+  const auto summary = nlohmann::json::parse(file_text(dir / "run" / "summary.json"));
+  EXPECT_NEAR(nlohmann::json::parse(modes.output)["frequencies_hz"][0].get<double>() /
+                  summary["modes"][0]["achieved_hz"].get<double>(),
+              1.0, 1e-6);
+  // --materials still wins.
+  const CliRun two = run("tune --layout " + (dir / "ten.json").string() +
+                         " --materials paper-two --modes 3 --population 6 --generations 2 --quiet --out " +
+                         (dir / "two").string());
+  ASSERT_EQ(two.exit_code, 0) << two.output;
+  EXPECT_EQ(nlohmann::json::parse(file_text(dir / "two" / "config.json"))["materials"], "paper-two");
+  fs::remove_all(dir);
+}
+
 TEST(CliTune, ConfigFileWithCommandLineOverride) {
   const fs::path dir = fresh_dir("evovox_cli_config");
   fs::create_directories(dir);

@@ -44,6 +44,8 @@ class MaterialLibrary {
   static MaterialLibrary load(const std::string& name_or_path);
 
   std::string to_json_text() const;
+  // Whether this is one of the built-in libraries, unchanged (then its name says it all).
+  bool is_builtin() const;
 
  private:
   std::string name_;

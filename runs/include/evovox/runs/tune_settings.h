@@ -53,7 +53,8 @@ struct TuneSettings {
   std::string envelope;                           // a closed mesh (.stl/.off/.obj/.ply) voxelised into the envelope
   int resolution = 40;                            // voxels along the envelope mesh's longest side
   LengthUnit envelope_unit = LengthUnit::kMillimetre;
-  std::string materials = "paper-two";
+  // Built-in name or JSON file; empty: the --layout file's recorded library, else paper-two.
+  std::string materials;
   double voxel_size_m = 1e-3;
   std::vector<std::string> clamp{"x-min"};
   int modes = 10;
@@ -93,6 +94,9 @@ struct TuneProblem {
   cppn::DecoderSpec decoder;
   std::vector<std::string> warnings;
   std::array<double, 3> envelope_origin_m{};  // grid origin in the mesh's frame (0 for shapes)
+  // The `materials` setting that names the library used, for config.json: the setting itself
+  // when given, else the built-in's name, else empty (the --layout file's own library).
+  std::string materials_setting;
 };
 // Throws InputError for invalid settings or inputs (files, targets, clamps).
 TuneProblem build_problem(const TuneSettings& settings);
