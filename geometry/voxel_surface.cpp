@@ -179,13 +179,62 @@ class SurfaceBuilder {
       if (count == 2) {
         join(uses[begin], uses[begin + 1]);
       } else {
+        // Two voxels of the body touch only along this edge. Pairing each voxel's own two faces
+        // keeps them apart, which needs the two sheets to part at one end of the edge at least.
+        // Where the two voxels are joined through the body around both ends, both ends are one
+        // sheet and the two would share the edge; then the faces around each outside cell are
+        // paired instead (the outside cells are never joined around an end where the voxels are).
+        const Point& low = faces_[uses[begin].face].corners[static_cast<std::size_t>(uses[begin].slot_at_low)];
+        const int axis = static_cast<int>(uses[begin].key % 3);
+        Point high = low;
+        high[static_cast<std::size_t>(axis)] += 1;
+        const Point& a = faces_[uses[begin].face].voxel;
+        Point b = a;
+        for (std::size_t i = begin + 1; i < end; ++i) {
+          if (faces_[uses[i].face].voxel != a) b = faces_[uses[i].face].voxel;
+        }
+        const bool by_voxel = !joined_around(low, a, b) || !joined_around(high, a, b);
         for (std::size_t i = begin; i < end; ++i)
           for (std::size_t j = i + 1; j < end; ++j) {
-            if (faces_[uses[i].face].voxel == faces_[uses[j].face].voxel) join(uses[i], uses[j]);
+            const Face& fi = faces_[uses[i].face];
+            const Face& fj = faces_[uses[j].face];
+            if (by_voxel ? fi.voxel == fj.voxel : outside_cell(fi) == outside_cell(fj)) join(uses[i], uses[j]);
           }
       }
       begin = end;
     }
+  }
+
+  // The cell on the outer side of a face.
+  static Point outside_cell(const Face& f) {
+    Point cell = f.voxel;
+    cell[static_cast<std::size_t>(f.axis)] += f.sign;
+    return cell;
+  }
+
+  // Whether body voxels `a` and `b` are joined through faces of body voxels among the eight
+  // cells around lattice point `p`.
+  bool joined_around(const Point& p, const Point& a, const Point& b) const {
+    std::array<bool, 8> inside{}, reached{};
+    const auto index_of = [&](const Point& c) {
+      return (c[0] - p[0] + 1) + 2 * (c[1] - p[1] + 1) + 4 * (c[2] - p[2] + 1);
+    };
+    for (int k = 0; k < 8; ++k) inside[static_cast<std::size_t>(k)] =
+        inside_at(p[0] - 1 + (k & 1), p[1] - 1 + ((k >> 1) & 1), p[2] - 1 + ((k >> 2) & 1));
+    std::vector<int> stack{index_of(a)};
+    reached[static_cast<std::size_t>(index_of(a))] = true;
+    while (!stack.empty()) {
+      const int k = stack.back();
+      stack.pop_back();
+      for (int bit : {1, 2, 4}) {  // the three face neighbours within the 2x2x2 block
+        const int n = k ^ bit;
+        if (inside[static_cast<std::size_t>(n)] && !reached[static_cast<std::size_t>(n)]) {
+          reached[static_cast<std::size_t>(n)] = true;
+          stack.push_back(n);
+        }
+      }
+    }
+    return reached[static_cast<std::size_t>(index_of(b))];
   }
 
   void join(const EdgeUse& a, const EdgeUse& b) {

@@ -12,6 +12,7 @@
 #include <fstream>
 #include <numbers>
 #include <random>
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 
@@ -26,6 +27,7 @@
 #include "evovox/geometry/vtu.h"
 #include "evovox/materials/input_error.h"
 #include "evovox/materials/material_library.h"
+#include "support/layouts.h"
 
 namespace evovox::geometry {
 namespace {
@@ -36,20 +38,6 @@ fs::path scratch(const std::string& name) {
   const fs::path dir = fs::temp_directory_path() / "evovox_geometry_test";
   fs::create_directories(dir);
   return dir / name;
-}
-
-// This suite's own random layouts, not tests/support's: with those, seed 2 of
-// RandomTwoMaterialLayoutGivesValidBodies meets a known defect of the surface builder (a solid
-// pinched along an edge whose two voxels are joined again around both ends of the edge gives an
-// edge shared by four triangles; the 8-voxel case is in docs/exports.md, "Known problems").
-VoxelLayout random_layout(GridSize size, int materials, double empty_fraction, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  VoxelLayout layout(size, 1e-3);
-  for (auto& m : layout.materials()) {
-    m = u(rng) < empty_fraction ? kEmptyVoxel : static_cast<MaterialIndex>(1 + static_cast<int>(u(rng) * materials));
-  }
-  return layout;
 }
 
 VoxelLayout checkerboard(GridSize size) {
@@ -102,10 +90,40 @@ TEST(VoxelSurface, SolidBlockIsTwelveTrianglesWhenMerged) {
 
 TEST(VoxelSurface, RandomTwoMaterialLayoutGivesValidBodies) {
   for (unsigned seed : {1u, 2u, 3u}) {
-    const VoxelLayout layout = random_layout(GridSize{7, 6, 5}, 2, 0.3, seed);
+    const VoxelLayout layout = test::random_layout(GridSize{7, 6, 5}, seed, {2, 0.3});
     expect_valid_bodies(layout, 2, true);
     expect_valid_bodies(layout, 2, false);
   }
+}
+
+// Closed, manifold, free of self-intersections and of exactly the voxels' volume, merged or
+// not, for random layouts of one to three materials with and without empty voxels. Before the
+// pairing rule at edges where two voxels touch (voxel_surface.cpp, pair_faces_across_edges)
+// looked at both ends of the edge, 13 % of such bodies had an edge shared by four triangles.
+class RandomBodies : public ::testing::TestWithParam<std::tuple<unsigned, double, int>> {};
+
+TEST_P(RandomBodies, AreValidSolids) {
+  const auto [seed, empty_fraction, materials] = GetParam();
+  const VoxelLayout layout = test::random_layout(GridSize{6, 5, 4}, seed, {materials, empty_fraction});
+  expect_valid_bodies(layout, materials, true);
+  expect_valid_bodies(layout, materials, false);
+}
+
+INSTANTIATE_TEST_SUITE_P(SeedsFractionsMaterials, RandomBodies,
+                         ::testing::Combine(::testing::Range(1u, 21u), ::testing::Values(0.0, 0.3, 0.5),
+                                            ::testing::Values(2, 3)));
+
+TEST(VoxelSurface, EdgeContactJoinedAroundBothEndsIsManifold) {
+  // Voxels (3,0,0) and (3,1,1) touch only along the edge x in [3, 4], y = z = 1, and are joined
+  // through the columns x = 2 and x = 4 around both of its ends: the smallest layout that broke
+  // the surface builder (found by the sweep above).
+  VoxelLayout layout(GridSize{6, 3, 3}, 1e-3);
+  for (const auto& [x, y, z] : std::vector<std::array<int, 3>>{
+           {2, 0, 0}, {3, 0, 0}, {4, 0, 0}, {4, 1, 0}, {2, 0, 1}, {2, 1, 1}, {3, 1, 1}, {4, 1, 1}}) {
+    layout.set(x, y, z, 1);
+  }
+  expect_valid_bodies(layout, 1, true);
+  expect_valid_bodies(layout, 1, false);
 }
 
 TEST(VoxelSurface, CheckerboardOfEdgeAndCornerContactsGivesManifoldBodies) {
@@ -143,7 +161,7 @@ TEST(VoxelSurface, HollowBoxHasInwardFacingCavity) {
 }
 
 TEST(VoxelSurface, TwoDimensionalLayoutIsOneVoxelThickSlab) {
-  const VoxelLayout beam = random_layout(GridSize{40, 10, 1}, 2, 0.0, 7);
+  const VoxelLayout beam = test::random_layout(GridSize{40, 10, 1}, 7, {2, 0.0});
   expect_valid_bodies(beam, 2, true);
   SurfaceOptions metres;
   metres.unit_m = 1.0;
@@ -152,7 +170,7 @@ TEST(VoxelSurface, TwoDimensionalLayoutIsOneVoxelThickSlab) {
 }
 
 TEST(VoxelSurface, MergingNeverIncreasesTheTriangleCount) {
-  const VoxelLayout layout = random_layout(GridSize{12, 9, 6}, 3, 0.2, 11);
+  const VoxelLayout layout = test::random_layout(GridSize{12, 9, 6}, 11, {3, 0.2});
   SurfaceOptions squares;
   squares.merge_coplanar_faces = false;
   for (MaterialIndex m = 1; m <= 3; ++m) {
@@ -186,7 +204,7 @@ TEST(Exports, MaterialBodiesTouchAlongTheirInterface) {
 }
 
 TEST(Exports, ThreeMfReadsBackWithObjectsMaterialsAndVolumes) {
-  const VoxelLayout layout = random_layout(GridSize{6, 5, 4}, 2, 0.25, 5);
+  const VoxelLayout layout = test::random_layout(GridSize{6, 5, 4}, 5, {2, 0.25});
   const MaterialLibrary library = MaterialLibrary::builtin("polyjet");
   const auto bodies = material_bodies(layout, library);
   const fs::path path = scratch("layout.3mf");
@@ -394,11 +412,11 @@ void expect_vtu_round_trip(const VoxelLayout& layout, int expected_cell_type) {
 }
 
 TEST(Vtu, TwoDimensionalModesReadBackThroughVtk) {
-  expect_vtu_round_trip(random_layout(GridSize{8, 3, 1}, 2, 0.0, 3), 23);  // VTK_QUADRATIC_QUAD
+  expect_vtu_round_trip(test::random_layout(GridSize{8, 3, 1}, 3, {2, 0.0}), 23);  // VTK_QUADRATIC_QUAD
 }
 
 TEST(Vtu, ThreeDimensionalModesReadBackThroughVtk) {
-  expect_vtu_round_trip(random_layout(GridSize{4, 2, 2}, 2, 0.0, 4), 25);  // VTK_QUADRATIC_HEXAHEDRON
+  expect_vtu_round_trip(test::random_layout(GridSize{4, 2, 2}, 4, {2, 0.0}), 25);  // VTK_QUADRATIC_HEXAHEDRON
 }
 
 // ---- Pictures -------------------------------------------------------------------------------
@@ -418,10 +436,10 @@ std::array<int, 2> png_size(const fs::path& path) {
 
 TEST(Pictures, LayoutsAndModeShapesArePngFiles) {
   const MaterialLibrary library = MaterialLibrary::builtin("paper-two");
-  const VoxelLayout beam = random_layout(GridSize{40, 10, 1}, 2, 0.0, 9);
+  const VoxelLayout beam = test::random_layout(GridSize{40, 10, 1}, 9, {2, 0.0});
   write_layout_png(beam, library, scratch("beam.png"));
   EXPECT_EQ(png_size(scratch("beam.png")), (std::array<int, 2>{480, 120}));
-  const VoxelLayout cube = random_layout(GridSize{5, 4, 3}, 2, 0.2, 9);
+  const VoxelLayout cube = test::random_layout(GridSize{5, 4, 3}, 9, {2, 0.2});
   write_layout_png(cube, library, scratch("cube.png"));
   EXPECT_GT(png_size(scratch("cube.png"))[0], 60);
 
