@@ -490,6 +490,23 @@ TEST(CliRobot, EvolvesSimulatesAndRoundTripsThroughVoxCad) {
   EXPECT_NE(file_text(dir / "run" / "generations.csv").find(",best_displacement_voxels,generation_best_displacement_voxels\n"),
             std::string::npos);
 
+  // Settings from a TOML file, the command line winning; config.json records them by name.
+  std::ofstream(dir / "robot.toml") << "shape = \"3x3x3\"\npopulation = 4\ncycles = 2\nsettle_s = 0.1\n"
+                                       "penalty = \"voxels\"\ngenerations = 5\n";
+  const CliRun configured = run("robot --config " + (dir / "robot.toml").string() + " --generations 1 --quiet --out " +
+                                (dir / "configured").string());
+  ASSERT_EQ(configured.exit_code, 0) << configured.output;
+  const auto config = nlohmann::json::parse(file_text(dir / "configured" / "config.json"));
+  EXPECT_EQ(config["shape"], "3x3x3");
+  EXPECT_EQ(config["penalty"], "voxels");
+  EXPECT_EQ(config["generations"], 1);
+  EXPECT_EQ(config["task"], "locomotion");
+  std::ofstream(dir / "bad.toml") << "penalty = \"weight\"\n";
+  const CliRun bad_config = run("robot --config " + (dir / "bad.toml").string() + " --quiet --out " + (dir / "x").string());
+  EXPECT_EQ(bad_config.exit_code, 2);
+  EXPECT_NE(bad_config.output.find("field 'penalty' = 'weight' (allowed: none, voxels, actuated, links)"), std::string::npos)
+      << bad_config.output;
+
   const CliRun bad = run("robot --shape 4xx4 --quiet --out " + (dir / "bad").string());
   EXPECT_EQ(bad.exit_code, 2) << bad.output;
   EXPECT_NE(bad.output.find("--shape"), std::string::npos) << bad.output;
