@@ -55,6 +55,36 @@ void BM_Beam40x10_Q8(benchmark::State& state) {
 BENCHMARK(BM_Beam40x10_Q8)->Unit(benchmark::kMillisecond);
 
 // The optimizers' setting: frequencies only, looser Lanczos and residual tolerances.
+// Continuous materials (issue 11): a random blend of paper-two's materials solved, then d lambda /
+// d x for all 10 modes and 400 voxels; the second figure is the sensitivities alone, to set
+// against the solve.
+fem::MaterialBlend random_blend_40x10(std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  fem::MaterialBlend blend = fem::MaterialBlend::uniform({40, 10, 1}, 1, 2, 0.5);
+  for (double& x : blend.fraction) x = u(rng);
+  return blend;
+}
+
+void BM_Blend40x10_Solve(benchmark::State& state) {
+  fem::ModalModel model(VoxelLayout({40, 10, 1}, 1e-3, MaterialIndex{1}), MaterialLibrary::builtin("paper-two"));
+  std::vector<fem::MaterialBlend> blends;
+  for (std::uint32_t i = 0; i < 8; ++i) blends.push_back(random_blend_40x10(i));
+  std::size_t next = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(model.solve(blends[next++ % blends.size()]).frequencies_hz.data());
+}
+BENCHMARK(BM_Blend40x10_Solve)->Unit(benchmark::kMillisecond);
+
+void BM_Blend40x10_Sensitivities(benchmark::State& state) {
+  fem::ModalModel model(VoxelLayout({40, 10, 1}, 1e-3, MaterialIndex{1}), MaterialLibrary::builtin("paper-two"));
+  const fem::MaterialBlend blend = random_blend_40x10(1);
+  const fem::ModalResult modes = model.solve(blend);
+  if (!modes.ok()) state.SkipWithError(modes.message.c_str());
+  for (auto _ : state) benchmark::DoNotOptimize(model.eigenvalue_sensitivities(blend, modes).data());
+  state.counters["voxels_x_modes"] = 400.0 * static_cast<double>(modes.eigenvalues.size());
+}
+BENCHMARK(BM_Blend40x10_Sensitivities)->Unit(benchmark::kMillisecond);
+
 void BM_Beam40x10_Q8_FrequenciesOnly(benchmark::State& state) {
   reevaluate(state, {40, 10, 1}, fem::FactorizationOptions::Method::kAuto, fem::ModalOptions::FrequenciesOnly());
 }

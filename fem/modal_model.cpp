@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <numbers>
 #include <optional>
+#include <stdexcept>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SparseCore>
@@ -132,6 +133,10 @@ struct ModalModel::Impl {
   // (mass_nonzeros + 1); false with the reason when an envelope voxel has no valid material.
   bool scatter(std::span<const MaterialIndex> voxel_materials, std::vector<double>& k_values,
                std::vector<double>& m_values, std::string* error) const;
+  // The same for continuous materials, into the model's own buffers.
+  bool scatter_blend(const MaterialBlend& blend, std::string* error);
+  // Phases 2-7 of a solve on the assembled K and M.
+  ModalResult solve_assembled(const ModalResult* warm_start, ModalResult result);
 
   // The phases of solve(), in order.
   double spectrum_bound() const;
@@ -287,6 +292,32 @@ bool ModalModel::Impl::scatter(std::span<const MaterialIndex> voxel_materials, s
   return true;
 }
 
+bool ModalModel::Impl::scatter_blend(const MaterialBlend& blend, std::string* error) {
+  if (!blend.IsValid(mesh.voxel_grid.count(), library.size(), error)) return false;
+  std::fill(stiffness_values.begin(), stiffness_values.end(), 0.0);
+  std::fill(mass_values.begin(), mass_values.end(), 0.0);
+  const int entries = packed_entries;
+  const std::size_t mass_entries = mass_packed_entries.size();
+  for (std::size_t e = 0; e < mesh.element_count(); ++e) {
+    const std::size_t v = mesh.element_voxel[e];
+    const double x = blend.fraction[v];
+    const double wk = std::pow(x, blend.penalty), wm = x;
+    const double* ka = element_stiffness[blend.from[v] - 1u].data();
+    const double* kb = element_stiffness[blend.to[v] - 1u].data();
+    const double* ma = element_mass[blend.from[v] - 1u].data();
+    const double* mb = element_mass[blend.to[v] - 1u].data();
+    const int* sl = slots.data() + e * static_cast<std::size_t>(entries);
+    // (1 - w) a + w b rather than a + w (b - a): exactly the discrete matrices at w = 0 and 1.
+    for (int k = 0; k < entries; ++k) stiffness_values[static_cast<std::size_t>(sl[k])] += (1.0 - wk) * ka[k] + wk * kb[k];
+    const int* ms = mass_slots.data() + e * mass_entries;
+    for (std::size_t k = 0; k < mass_entries; ++k) {
+      const int p = mass_packed_entries[k];
+      mass_values[static_cast<std::size_t>(ms[k])] += (1.0 - wm) * ma[p] + wm * mb[p];
+    }
+  }
+  return true;
+}
+
 ModalModel::ModalModel(const VoxelLayout& envelope, const MaterialLibrary& library, const MeshOptions& mesh_options,
                        const BoundaryConditions& conditions, const ModalOptions& options)
     : impl_(std::make_unique<Impl>()) {
@@ -376,6 +407,54 @@ ModalModel::Matrices ModalModel::assemble(std::span<const MaterialIndex> voxel_m
                           m.mass_row_indices.data(), m_values.data());
   result.free_dof_of = m.free_dof_of;
   return result;
+}
+
+Eigen::MatrixXd ModalModel::eigenvalue_sensitivities(const MaterialBlend& blend, const ModalResult& modes) const {
+  const Impl& m = *impl_;
+  std::string error;
+  if (!blend.IsValid(m.mesh.voxel_grid.count(), m.library.size(), &error)) throw std::invalid_argument(error);
+  if (modes.mode_shapes.rows() != static_cast<Eigen::Index>(m.mesh.dof_count()) ||
+      modes.mode_shapes.cols() != static_cast<Eigen::Index>(modes.eigenvalues.size())) {
+    throw std::invalid_argument("eigenvalue_sensitivities: the modes do not belong to this model");
+  }
+  const int d = m.mesh.dimension;
+  const int npe = m.mesh.nodes_per_element();
+  const int local = npe * d;
+  const Eigen::Index count = modes.mode_shapes.cols();
+  Eigen::MatrixXd sensitivities = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(m.mesh.voxel_grid.count()), count);
+  Eigen::MatrixXd phi(local, count);                 // the element's dofs of every mode
+  std::vector<double> dk(static_cast<std::size_t>(m.packed_entries)), dm(dk.size());
+  Eigen::MatrixXd dk_full(local, local), dm_full(local, local), k_phi(local, count), m_phi(local, count);
+  for (std::size_t e = 0; e < m.mesh.element_count(); ++e) {
+    const std::size_t v = m.mesh.element_voxel[e];
+    const double x = blend.fraction[v];
+    const double p = blend.penalty;
+    // d/dx of the rules in blend.h; p x^(p-1) is 0 at x = 0 for p > 1, p for p = 1.
+    const double dwk = p == 1.0 ? 1.0 : p * std::pow(x, p - 1.0);
+    const std::vector<double>& ka = m.element_stiffness[blend.from[v] - 1u];
+    const std::vector<double>& kb = m.element_stiffness[blend.to[v] - 1u];
+    const std::vector<double>& ma = m.element_mass[blend.from[v] - 1u];
+    const std::vector<double>& mb = m.element_mass[blend.to[v] - 1u];
+    int k = 0;
+    for (int a = 0; a < local; ++a)
+      for (int b = a; b < local; ++b, ++k) {
+        dk_full(a, b) = dk_full(b, a) = dwk * (kb[static_cast<std::size_t>(k)] - ka[static_cast<std::size_t>(k)]);
+        dm_full(a, b) = dm_full(b, a) = mb[static_cast<std::size_t>(k)] - ma[static_cast<std::size_t>(k)];
+      }
+    const int* nodes = m.mesh.element_nodes(e);
+    for (int a = 0; a < npe; ++a)
+      for (int c = 0; c < d; ++c) {
+        phi.row(a * d + c) = modes.mode_shapes.row(static_cast<Eigen::Index>(nodes[a]) * d + c);
+      }
+    // Two small dense products per element for all modes at once.
+    k_phi.noalias() = dk_full * phi;
+    m_phi.noalias() = dm_full * phi;
+    for (Eigen::Index i = 0; i < count; ++i) {
+      sensitivities(static_cast<Eigen::Index>(v), i) +=
+          phi.col(i).dot(k_phi.col(i)) - modes.eigenvalues[static_cast<std::size_t>(i)] * phi.col(i).dot(m_phi.col(i));
+    }
+  }
+  return sensitivities;
 }
 
 ModalResult ModalModel::solve(const VoxelLayout& layout, const ModalResult* warm_start) {
@@ -595,14 +674,27 @@ void ModalModel::Impl::collect_modes(const RitzPairs& pairs, const Residuals& re
 }
 
 ModalResult ModalModel::solve(std::span<const MaterialIndex> voxel_materials, const ModalResult* warm_start) {
-  Impl& m = *impl_;
-  const ModalOptions& o = m.options;
   ModalResult result;
   // 1. Values of K and M for this material assignment on the fixed patterns.
-  if (!m.scatter(voxel_materials, m.stiffness_values, m.mass_values, &result.message)) {
+  if (!impl_->scatter(voxel_materials, impl_->stiffness_values, impl_->mass_values, &result.message)) {
     result.status = ModalStatus::kInvalidMaterials;
     return result;
   }
+  return impl_->solve_assembled(warm_start, std::move(result));
+}
+
+ModalResult ModalModel::solve(const MaterialBlend& blend, const ModalResult* warm_start) {
+  ModalResult result;
+  if (!impl_->scatter_blend(blend, &result.message)) {
+    result.status = ModalStatus::kInvalidMaterials;
+    return result;
+  }
+  return impl_->solve_assembled(warm_start, std::move(result));
+}
+
+ModalResult ModalModel::Impl::solve_assembled(const ModalResult* warm_start, ModalResult result) {
+  Impl& m = *this;
+  const ModalOptions& o = m.options;
   // 2. A shift slightly below zero keeps K - sigma M positive definite even when K is singular
   //    (free structures, floating pieces) without hurting convergence for clamped ones.
   const double spectrum_scale = m.spectrum_bound();

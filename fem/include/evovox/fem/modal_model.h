@@ -18,6 +18,7 @@
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 
+#include "evovox/fem/blend.h"
 #include "evovox/fem/boundary_conditions.h"
 #include "evovox/fem/mesh.h"
 #include "evovox/fem/factorization.h"
@@ -132,6 +133,19 @@ class ModalModel {
   ModalResult solve(std::span<const MaterialIndex> voxel_materials, const ModalResult* warm_start = nullptr);
   // The same for a layout on the envelope's grid.
   ModalResult solve(const VoxelLayout& layout, const ModalResult* warm_start = nullptr);
+  // The same for continuous materials (blend.h): kInvalidMaterials with the reason when the
+  // blend does not fit the grid or the library.
+  ModalResult solve(const MaterialBlend& blend, const ModalResult* warm_start = nullptr);
+
+  // d lambda_i / d x_v for every voxel v (rows, VoxelLayout order; 0 outside the envelope) and
+  // every returned mode i (columns) of `modes`, the result of solve(blend):
+  //   d lambda_i / d x_v = sum over the voxel's elements of phi_i^T (dK_e/dx - lambda_i dM_e/dx) phi_i
+  // with M-normalised phi_i. Exact for simple eigenvalues; where two eigenvalues coincide (a
+  // square section's bending pair) each is differentiable only along directions that keep
+  // them apart, and this gives the derivative of the Rayleigh quotient of the returned mode.
+  // d f / d x = (d lambda / d x) / (8 pi^2 f). Throws std::invalid_argument when `modes` has no
+  // mode shapes or does not belong to this model.
+  Eigen::MatrixXd eigenvalue_sensitivities(const MaterialBlend& blend, const ModalResult& modes) const;
 
   const Mesh& mesh() const;
   const ModalOptions& options() const;
