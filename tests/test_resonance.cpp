@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include <filesystem>
 #include <fstream>
 
@@ -111,6 +113,44 @@ TEST(Resonance, EvaluatorScoresTheUniformLayoutAgainstItsOwnFrequencies) {
   holey.set(3, 1, 0, kEmptyVoxel);
   EXPECT_FALSE(evaluator->evaluate(holey).valid);
   EXPECT_THROW(ResonanceTask(small_setup({300, 200, 100, 50})), InputError);
+}
+
+TEST(FrequencyObjective, GradientThroughSensitivitiesMatchesFiniteDifferences) {
+  // S(x) of a random blend against a generated profile, linear weights: dS/dx_v from the
+  // eigenvalue sensitivities against Richardson-extrapolated central differences of S.
+  const ResonanceSetup setup = small_setup();
+  const FrequencyBounds bounds = frequency_bounds(setup);
+  const std::vector<double> targets = generate_profile(bounds, 4);
+  const FrequencyObjective objective(targets, mode_weights(ErrorWeighting::kLinear, 4));
+  fem::ModalOptions options;
+  options.mode_count = 4;
+  fem::ModalModel model(setup.envelope, setup.library, setup.mesh, setup.conditions, options);
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<double> u(0.1, 0.9);
+  fem::MaterialBlend blend = fem::MaterialBlend::uniform(setup.envelope.size(), 1, 2, 0.5);
+  for (double& x : blend.fraction) x = u(rng);
+  const fem::ModalResult base = model.solve(blend);
+  ASSERT_TRUE(base.ok());
+  const Eigen::VectorXd gradient = objective.gradient(base.frequencies_hz, model.eigenvalue_sensitivities(blend, base));
+  const auto s_at = [&](std::size_t v, double dx) {
+    fem::MaterialBlend moved = blend;
+    moved.fraction[v] += dx;
+    const fem::ModalResult r = model.solve(moved);
+    EXPECT_TRUE(r.ok());
+    return objective.weighted_squared_error(objective.relative_errors(r.frequencies_hz));
+  };
+  for (std::size_t v : {0u, 7u, 19u, 35u}) {
+    const double h = 1e-2;
+    const double coarse = (s_at(v, h) - s_at(v, -h)) / (2 * h);
+    const double fine = (s_at(v, h / 2) - s_at(v, -h / 2)) / h;
+    const double fd = (4 * fine - coarse) / 3;
+    EXPECT_NEAR(gradient[static_cast<Eigen::Index>(v)], fd, 1e-6 * std::abs(fd) + 1e-12) << "voxel " << v;
+  }
+  // The evolutionary fitness is the same objective.
+  const std::vector<double> errors = objective.relative_errors(base.frequencies_hz);
+  EXPECT_EQ(objective.fitness(errors), resonance_fitness(errors, objective.weights()));
+  EXPECT_THROW(FrequencyObjective({100.0, 200.0}, {1.0}), InputError);
+  EXPECT_THROW(FrequencyObjective({100.0, -200.0}, {1.0, 1.0}), InputError);
 }
 
 TEST(Resonance, CppnEvolutionIsIndependentOfThreadCountAndImproves) {

@@ -1,6 +1,6 @@
 # evovox::resonance: chapter 7's resonance tuning (frequencies of a layout against targets),
 # over the core and the FEM library.
-add_library(evovox_resonance resonance_task.cpp)
+add_library(evovox_resonance frequency_objective.cpp resonance_task.cpp)
 add_library(evovox::resonance ALIAS evovox_resonance)
 target_include_directories(evovox_resonance PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(evovox_resonance

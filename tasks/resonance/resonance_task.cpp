@@ -31,11 +31,7 @@ std::vector<double> mode_weights(ErrorWeighting weighting, int modes) {
 }
 
 double resonance_fitness(const std::vector<double>& relative_errors, const std::vector<double>& weights) {
-  double sum = 0.0;
-  for (std::size_t i = 0; i < relative_errors.size() && i < weights.size(); ++i) {
-    sum += weights[i] * relative_errors[i] * relative_errors[i];
-  }
-  return 1.0 / std::max(sum, 1e-30);
+  return FrequencyObjective(std::vector<double>(weights.size(), 1.0), weights).fitness(relative_errors);
 }
 
 void validate_targets(const std::vector<double>& targets, int modes, const std::string& origin) {
@@ -59,8 +55,8 @@ namespace {
 
 class ResonanceEvaluator : public core::TaskEvaluator {
  public:
-  ResonanceEvaluator(const ResonanceSetup& setup, const std::vector<double>& weights)
-      : setup_(setup), weights_(weights),
+  ResonanceEvaluator(const ResonanceSetup& setup, const FrequencyObjective& objective)
+      : setup_(setup), objective_(objective),
         model_(setup.envelope, setup.library, setup.mesh, setup.conditions, setup.modal) {}
 
   core::Evaluation evaluate(const VoxelLayout& phenotype) override {
@@ -76,7 +72,7 @@ class ResonanceEvaluator : public core::TaskEvaluator {
       e.measurements.push_back(f);
       e.objectives.push_back((f - t) / t);
     }
-    e.fitness = resonance_fitness(e.objectives, weights_);
+    e.fitness = objective_.fitness(e.objectives);
     e.valid = true;
     e.status = "ok";
     return e;
@@ -84,15 +80,27 @@ class ResonanceEvaluator : public core::TaskEvaluator {
 
  private:
   const ResonanceSetup& setup_;
-  const std::vector<double>& weights_;
+  const FrequencyObjective& objective_;
   fem::ModalModel model_;
 };
 
 }  // namespace
 
-ResonanceTask::ResonanceTask(ResonanceSetup setup) : setup_(std::move(setup)) {
-  validate_targets(setup_.targets_hz, setup_.modal.mode_count, "targets");
-  weights_ = mode_weights(setup_.weighting, setup_.modal.mode_count);
+namespace {
+
+// The first mode_count targets, after checking them all.
+std::vector<double> checked_targets(const ResonanceSetup& setup) {
+  const int modes = setup.modal.mode_count;
+  if (modes < 1) throw InputError("modes = " + std::to_string(modes) + " must be >= 1");
+  validate_targets(setup.targets_hz, modes, "targets");
+  return std::vector<double>(setup.targets_hz.begin(), setup.targets_hz.begin() + modes);
+}
+
+}  // namespace
+
+ResonanceTask::ResonanceTask(ResonanceSetup setup)
+    : setup_(std::move(setup)),
+      objective_(checked_targets(setup_), mode_weights(setup_.weighting, setup_.modal.mode_count)) {
   description_.name = "resonance";
   description_.fitness_spans_decades = true;
   description_.phenotype = "a layout on the envelope's grid, occupying exactly its voxels, with materials of '" +
@@ -108,7 +116,7 @@ ResonanceTask::ResonanceTask(ResonanceSetup setup) : setup_(std::move(setup)) {
 }
 
 std::unique_ptr<core::TaskEvaluator> ResonanceTask::make_evaluator() const {
-  return std::make_unique<ResonanceEvaluator>(setup_, weights_);
+  return std::make_unique<ResonanceEvaluator>(setup_, objective_);
 }
 
 nlohmann::json ResonanceTask::report(const core::Evaluation& evaluation) const {

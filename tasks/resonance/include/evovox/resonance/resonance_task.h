@@ -12,6 +12,7 @@
 #include "evovox/fem/mesh.h"
 #include "evovox/fem/modal_model.h"
 #include "evovox/materials/material_library.h"
+#include "evovox/resonance/frequency_objective.h"
 #include "evovox/core/task.h"
 
 namespace evovox::resonance {
@@ -40,8 +41,7 @@ inline ErrorWeighting parse_weighting(const std::string& text, const std::string
 }
 std::vector<double> mode_weights(ErrorWeighting weighting, int modes);
 
-// fitness = 1 / sum_i w_i E_i^2 with E_i = (f_i - target_i) / target_i. A perfect match
-// would be infinite; the sum is floored at 1e-30 so that fitness stays finite (1e30).
+// fitness = 1 / sum_i w_i E_i^2 with E_i = (f_i - target_i) / target_i (FrequencyObjective).
 double resonance_fitness(const std::vector<double>& relative_errors, const std::vector<double>& weights);
 
 struct ResonanceSetup {
@@ -67,11 +67,13 @@ class ResonanceTask : public core::Task {
   // The per-mode table (target, achieved, error) and the mean and largest absolute errors.
   nlohmann::json report(const core::Evaluation& evaluation) const override;
   const ResonanceSetup& setup() const { return setup_; }
+  // The objective the fitness is built from, shared with the gradient methods.
+  const FrequencyObjective& objective() const { return objective_; }
 
  private:
   ResonanceSetup setup_;
+  FrequencyObjective objective_;
   core::TaskDescription description_;
-  std::vector<double> weights_;
 };
 
 // The lowest frequencies of the envelope filled with the most compliant and with the stiffest
