@@ -47,7 +47,8 @@ function(evovox_forbid)
 endfunction()
 
 function(evovox_check_layers)
-  set(tasks evovox_resonance evovox_locomotion)
+  # runs/ sits above the tasks: nothing below it may reach it.
+  set(tasks evovox_resonance evovox_locomotion evovox_runs)
   set(domain_heavy evovox_fem evovox_softbody evovox_geometry)
   # Domain libraries know nothing of optimization, nor of each other beyond materials (geometry
   # draws FEM mode shapes, so it may use fem).
@@ -61,6 +62,6 @@ function(evovox_check_layers)
   # Engines: the core and genomes, never a physics library or a task.
   evovox_forbid(TARGET evovox_engines NOT ${domain_heavy} ${tasks})
   # Tasks: the core and one domain library each, no engine.
-  evovox_forbid(TARGET evovox_resonance NOT evovox_softbody evovox_geometry evovox_engines evovox_locomotion)
-  evovox_forbid(TARGET evovox_locomotion NOT evovox_fem evovox_geometry evovox_engines evovox_resonance)
+  evovox_forbid(TARGET evovox_resonance NOT evovox_softbody evovox_geometry evovox_engines evovox_locomotion evovox_runs)
+  evovox_forbid(TARGET evovox_locomotion NOT evovox_fem evovox_geometry evovox_engines evovox_resonance evovox_runs)
 endfunction()
