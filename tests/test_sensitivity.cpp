@@ -126,5 +126,35 @@ TEST(Sensitivities, SumOverVoxelsIsTheDerivativeOfAUniformChange) {
   }
 }
 
+TEST(Sensitivities, ClusterSumOfARepeatedPairIsExact) {
+  // A cantilever of square section has equal bending pairs; a voxel off the axis splits a pair
+  // non-smoothly, so each eigenvalue alone has no derivative there, but the pair's sum (a
+  // symmetric function of the cluster) has, and it is the sum of the two sensitivities whatever
+  // basis of the pair the solver returns.
+  const GridSize grid{10, 2, 2};
+  ModalOptions options;
+  options.mode_count = 4;
+  ModalModel model(VoxelLayout(grid, 1e-3, MaterialIndex{1}), test::two_materials(0.3),
+                   {}, BoundaryConditions{}, options);
+  const MaterialBlend blend = MaterialBlend::uniform(grid, 1, 2, 0.5);
+  const ModalResult base = model.solve(blend);
+  ASSERT_TRUE(base.ok()) << base.message;
+  ASSERT_NEAR(base.eigenvalues[1] / base.eigenvalues[0], 1.0, 1e-8);  // the repeated pair
+  const Eigen::MatrixXd analytic = model.eigenvalue_sensitivities(blend, base);
+  const std::size_t v = VoxelLayout(grid, 1e-3).linear_index(3, 1, 0);
+  const auto pair_sum = [&](double dx) {
+    MaterialBlend moved = blend;
+    moved.fraction[v] += dx;
+    const ModalResult r = model.solve(moved);
+    EXPECT_TRUE(r.ok());
+    return r.eigenvalues[0] + r.eigenvalues[1];
+  };
+  const double h = 1e-2;
+  const double coarse = (pair_sum(h) - pair_sum(-h)) / (2 * h);
+  const double fine = (pair_sum(h / 2) - pair_sum(-h / 2)) / h;
+  const double fd = (4 * fine - coarse) / 3;
+  EXPECT_NEAR((analytic(static_cast<Eigen::Index>(v), 0) + analytic(static_cast<Eigen::Index>(v), 1)) / fd, 1.0, 1e-6);
+}
+
 }  // namespace
 }  // namespace evovox::fem
