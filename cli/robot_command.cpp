@@ -70,24 +70,7 @@ void print_result(const locomotion::LocomotionResult& r) {
 }
 
 int run_robot(runs::RobotSettings settings, const CLI::App& command) {
-  bool resume = false;
-  if (!settings.resume_dir.empty()) {
-    const fs::path config = fs::path(settings.resume_dir) / "config.json";
-    if (!fs::exists(config)) throw InputError(config.string() + ": no run to resume here (config.json missing)");
-    runs::RobotSettings saved = runs::robot_settings_table().from_file(config, runs::RobotSettings{});
-    saved.quiet = settings.quiet;
-    saved.threads = settings.threads;
-    if (command.count("--generations") > 0) saved.generations = settings.generations;
-    saved.resume_dir = settings.resume_dir;
-    saved.out = settings.resume_dir;
-    settings = saved;
-    resume = true;
-  } else if (!settings.config_file.empty()) {
-    // --config: every setting the command line did not give.
-    runs::robot_settings_table().apply(
-        settings, runs::read_settings_object(settings.config_file, runs::robot_settings_table().to_json({})),
-        settings.config_file, [&](const std::string& option) { return !option.empty() && command.count(option) > 0; });
-  }
+  const bool resume = settings_for_run(runs::robot_settings_table(), settings, command);
   const runs::RobotProblem problem = runs::build_problem(settings);
   const GridSize grid = problem.grid;
   const MaterialLibrary& library = problem.library;

@@ -9,9 +9,41 @@
 #include "evovox/materials/material_library.h"
 #include "evovox/materials/voxel_layout.h"
 #include "evovox/materials/vxa.h"
+#include <CLI/CLI.hpp>
+
 #include "evovox/core/evolution.h"
+#include "evovox/materials/input_error.h"
+#include "evovox/runs/settings_table.h"
 
 namespace evovox::cli {
+
+// The settings an evolving command runs with. With --resume (settings.resume_dir), the run's
+// saved config.json: only how the run is shown and executed may change (quiet, threads, which
+// never change a result), and --generations may extend a finished run (the result equals one
+// run for the larger count). Otherwise --config's settings wherever the command line gave none.
+// Returns whether the run resumes.
+template <typename Settings>
+bool settings_for_run(const runs::SettingsTable<Settings>& table, Settings& settings, const CLI::App& command) {
+  if (settings.resume_dir.empty()) {
+    if (!settings.config_file.empty()) {
+      table.apply_file(settings, settings.config_file,
+                       [&](const std::string& option) { return !option.empty() && command.count(option) > 0; });
+    }
+    return false;
+  }
+  const std::filesystem::path config = std::filesystem::path(settings.resume_dir) / "config.json";
+  if (!std::filesystem::exists(config)) {
+    throw InputError(config.string() + ": no run to resume here (config.json missing)");
+  }
+  Settings saved = table.from_file(config, Settings{});
+  saved.quiet = settings.quiet;
+  saved.threads = settings.threads;
+  if (command.count("--generations") > 0) saved.generations = settings.generations;
+  saved.resume_dir = settings.resume_dir;
+  saved.out = settings.resume_dir;
+  settings = saved;
+  return true;
+}
 
 // Restores `evolution` from `checkpoint` if it exists. Throws InputError naming the file when it
 // is not valid JSON (the engine's restore() names fields it rejects).

@@ -156,30 +156,8 @@ int run_one(const runs::TuneSettings& settings, const runs::TuneProblem& problem
 }
 
 int run_tune(runs::TuneSettings settings, const CLI::App& command) {
-  bool resume = false;
-  if (!settings.resume_dir.empty()) {
-    const fs::path config = fs::path(settings.resume_dir) / "config.json";
-    if (!fs::exists(config)) throw InputError(config.string() + ": no run to resume here (config.json missing)");
-    runs::TuneSettings saved = runs::tune_settings_table().from_file(config, runs::TuneSettings{});
-    // Only how the run is shown and executed may change on resume; everything that shapes the
-    // result comes from the saved configuration.
-    saved.quiet = settings.quiet;
-    saved.threads = settings.threads;  // thread count never changes results
-    // A finished run may be extended: the result equals one run for the larger count.
-    if (command.count("--generations") > 0) saved.generations = settings.generations;
-    saved.resume_dir = settings.resume_dir;
-    saved.out = settings.resume_dir;
-    saved.runs = 1;
-    settings = saved;
-    resume = true;
-  } else {
-    // --config: every setting the command line did not give.
-    if (!settings.config_file.empty()) {
-      runs::tune_settings_table().apply(
-          settings, runs::read_settings_object(settings.config_file, runs::tune_settings_table().to_json({})),
-          settings.config_file, [&](const std::string& option) { return !option.empty() && command.count(option) > 0; });
-    }
-  }
+  const bool resume = settings_for_run(runs::tune_settings_table(), settings, command);
+  if (resume) settings.runs = 1;  // a resumed directory holds one run
   const runs::TuneProblem problem = runs::build_problem(settings);
   settings.materials = problem.materials_setting;  // config.json names the library used
   for (const std::string& warning : problem.warnings) std::fprintf(stderr, "evovox: warning: %s\n", warning.c_str());

@@ -33,17 +33,24 @@ std::vector<double> FrequencyObjective::relative_errors(const std::vector<double
   return errors;
 }
 
-double FrequencyObjective::weighted_squared_error(const std::vector<double>& relative_errors) const {
+double weighted_squared_error(const std::vector<double>& relative_errors, const std::vector<double>& weights) {
   double sum = 0.0;
-  for (std::size_t i = 0; i < relative_errors.size() && i < weights_.size(); ++i) {
-    sum += weights_[i] * relative_errors[i] * relative_errors[i];
+  for (std::size_t i = 0; i < relative_errors.size() && i < weights.size(); ++i) {
+    sum += weights[i] * relative_errors[i] * relative_errors[i];
   }
   return sum;
 }
 
-// A perfect match would be infinite; the sum is floored so that fitness stays finite (1e30).
+double resonance_fitness(const std::vector<double>& relative_errors, const std::vector<double>& weights) {
+  return 1.0 / std::max(weighted_squared_error(relative_errors, weights), 1e-30);
+}
+
+double FrequencyObjective::weighted_squared_error(const std::vector<double>& relative_errors) const {
+  return resonance::weighted_squared_error(relative_errors, weights_);
+}
+
 double FrequencyObjective::fitness(const std::vector<double>& relative_errors) const {
-  return 1.0 / std::max(weighted_squared_error(relative_errors), 1e-30);
+  return resonance_fitness(relative_errors, weights_);
 }
 
 std::vector<double> FrequencyObjective::gradient_wrt_eigenvalues(const std::vector<double>& frequencies_hz) const {

@@ -30,10 +30,6 @@ std::vector<double> mode_weights(ErrorWeighting weighting, int modes) {
   return w;
 }
 
-double resonance_fitness(const std::vector<double>& relative_errors, const std::vector<double>& weights) {
-  return FrequencyObjective(std::vector<double>(weights.size(), 1.0), weights).fitness(relative_errors);
-}
-
 void validate_targets(const std::vector<double>& targets, int modes, const std::string& origin) {
   if (static_cast<int>(targets.size()) < modes) {
     throw InputError(origin + ": " + std::to_string(targets.size()) + " target frequencies given, " +

@@ -60,9 +60,15 @@ class SettingsTable {
     }
   }
 
-  // `base` with every setting of the file (JSON or TOML).
+  // Every setting of the file (JSON or TOML) into `settings`, except those `given` names.
+  void apply_file(Settings& settings, const std::filesystem::path& path,
+                  const std::function<bool(const std::string& option)>& given = {}) const {
+    apply(settings, read_settings_object(path, to_json(Settings{})), path.string(), given);
+  }
+
+  // `base` with every setting of the file.
   Settings from_file(const std::filesystem::path& path, Settings base) const {
-    apply(base, read_settings_object(path, to_json(Settings{})), path.string());
+    apply_file(base, path);
     return base;
   }
 

@@ -11,6 +11,11 @@
 
 namespace evovox::resonance {
 
+// sum_i w_i E_i^2 over the entries both vectors have.
+double weighted_squared_error(const std::vector<double>& relative_errors, const std::vector<double>& weights);
+// 1 / max(S, 1e-30): a perfect match would be infinite, so the sum is floored (fitness 1e30).
+double resonance_fitness(const std::vector<double>& relative_errors, const std::vector<double>& weights);
+
 class FrequencyObjective {
  public:
   // Throws InputError unless there are as many weights as targets, targets are > 0 and

@@ -41,8 +41,6 @@ inline ErrorWeighting parse_weighting(const std::string& text, const std::string
 }
 std::vector<double> mode_weights(ErrorWeighting weighting, int modes);
 
-// fitness = 1 / sum_i w_i E_i^2 with E_i = (f_i - target_i) / target_i (FrequencyObjective).
-double resonance_fitness(const std::vector<double>& relative_errors, const std::vector<double>& weights);
 
 struct ResonanceSetup {
   VoxelLayout envelope;  // occupied voxels form the fixed shape
