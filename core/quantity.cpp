@@ -4,13 +4,6 @@
 
 namespace evovox::core {
 
-int index_of(const std::vector<Quantity>& quantities, std::string_view name) {
-  for (std::size_t i = 0; i < quantities.size(); ++i) {
-    if (quantities[i].name == name) return static_cast<int>(i);
-  }
-  return -1;
-}
-
 nlohmann::json named_values(const std::vector<Quantity>& quantities, const std::vector<double>& values) {
   assert(quantities.size() == values.size() && "an evaluation must carry one value per described quantity");
   nlohmann::json doc = nlohmann::json::object();

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "support/files.h"
+
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -108,10 +110,8 @@ fs::path fresh_dir(const std::string& name) {
   return dir;
 }
 
-std::string file_text(const fs::path& path) {
-  std::ifstream in(path);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
+// Whole files, through the shared fixture.
+std::string file_text(const fs::path& path) { return evovox::test::read_file(path); }
 
 // generations.csv without the work counters (evaluations, cache hits), which depend on how warm
 // the cache was, not on the result.

@@ -123,8 +123,6 @@ TEST(BatchEvaluator, DefaultParallelForRunsEveryIndexOnTheCaller) {
 TEST(Quantities, NamedValuesAndTheirJson) {
   const std::vector<Quantity> q = {{"error_mode_1", "error", "1", Goal::kTowardZero, "mode", 1},
                                    {"error_mode_2", "error", "1", Goal::kTowardZero, "mode", 2}};
-  EXPECT_EQ(index_of(q, "error_mode_2"), 1);
-  EXPECT_EQ(index_of(q, "error_mode_3"), -1);
   EXPECT_EQ(named_values(q, {0.5, -0.25}), (nlohmann::json{{"error_mode_1", 0.5}, {"error_mode_2", -0.25}}));
   const nlohmann::json doc = q;
   EXPECT_EQ(doc[0]["goal"], "toward_zero");

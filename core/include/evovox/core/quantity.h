@@ -42,9 +42,6 @@ struct Quantity {
 };
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE_WITH_DEFAULT(Quantity, name, label, unit, goal, series, series_index)
 
-// The position of the quantity called `name` in `quantities`, or -1.
-int index_of(const std::vector<Quantity>& quantities, std::string_view name);
-
 // {name: value} for quantities and values of equal length (a broken invariant otherwise).
 nlohmann::json named_values(const std::vector<Quantity>& quantities, const std::vector<double>& values);
 
