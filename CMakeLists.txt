@@ -32,6 +32,10 @@ if(EVOVOX_USE_AVX2 AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   unset(CMAKE_REQUIRED_FLAGS)
   if(EVOVOX_HOST_HAS_AVX2_FMA)
     add_compile_options(-mavx2 -mfma)
+    # Keep Eigen's memory layout that of an SSE2 build (16-byte alignment, plain malloc): the
+    # libraries we link that contain Eigen code (Ceres) were built that way, and objects that
+    # cross between differently aligned builds are freed with the wrong allocator.
+    add_compile_definitions(EIGEN_MAX_ALIGN_BYTES=16)
   endif()
 endif()
 
@@ -41,6 +45,8 @@ find_package(CLI11 REQUIRED)
 find_package(Spectra REQUIRED)
 find_package(Cholmod REQUIRED)
 find_package(Threads REQUIRED)
+find_package(NLopt REQUIRED)
+include(EvovoxCeres)
 
 # Warnings for our own targets only.
 add_library(evovox_warnings INTERFACE)

@@ -22,5 +22,6 @@ Action register_export_command(CLI::App& app);
 Action register_voxelize_command(CLI::App& app);
 Action register_robot_command(CLI::App& app);
 Action register_simulate_command(CLI::App& app);
+Action register_calibrate_command(CLI::App& app);
 
 }  // namespace evovox::cli

@@ -6,7 +6,7 @@
 #include "evovox/materials/input_error.h"
 
 int main(int argc, char** argv) {
-  CLI::App app{"evovox: design multi-material voxel structures by evolution (modal FEM, CPPN-NEAT)"};
+  CLI::App app{"evovox: design multi-material voxel structures (modal FEM; CPPN-NEAT and gradient design)"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "evovox 0.1.0");
   const evovox::cli::Action modes = evovox::cli::register_modes_command(app);
@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   const evovox::cli::Action voxelize = evovox::cli::register_voxelize_command(app);
   const evovox::cli::Action robot = evovox::cli::register_robot_command(app);
   const evovox::cli::Action simulate = evovox::cli::register_simulate_command(app);
+  const evovox::cli::Action calibrate = evovox::cli::register_calibrate_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -38,6 +39,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("voxelize")) return voxelize();
     if (app.got_subcommand("robot")) return robot();
     if (app.got_subcommand("simulate")) return simulate();
+    if (app.got_subcommand("calibrate")) return calibrate();
   } catch (const evovox::InputError& e) {
     std::cerr << "evovox: error: " << e.what() << "\n";
     return evovox::cli::kExitBadUsage;

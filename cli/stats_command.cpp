@@ -100,7 +100,8 @@ Run load_run(const fs::path& dir, Measured measured) {
   } catch (const json::exception& e) {
     throw InputError(summary_path.string() + ": not a finished run's summary (" + e.what() + ")");
   }
-  run.best_ever_fitness = csv_column(dir / "generations.csv", "best_ever_fitness");
+  // Runs of the gradient methods end in one design and have no generations to plot.
+  if (fs::exists(dir / "generations.csv")) run.best_ever_fitness = csv_column(dir / "generations.csv", "best_ever_fitness");
   return run;
 }
 
@@ -225,6 +226,11 @@ int run_stats(const std::vector<std::string>& dirs, const std::string& out_dir, 
   std::size_t generations = SIZE_MAX;
   for (const Treatment* t : {&a, &b})
     for (const Run& r : t->runs) generations = std::min(generations, r.best_ever_fitness.size());
+  if (generations == 0) {
+    // A gradient run ends in one design: there is no curve over generations to compare.
+    std::printf("no fitness plot: a run without generations (gradient methods) is among the treatments\n");
+    return kExitSuccess;
+  }
   for (std::size_t g = 0; g < generations; ++g) {
     series << g;
     for (const Treatment* t : {&a, &b}) {

@@ -33,18 +33,13 @@
 #include "enum_option.h"
 #include "evovox/runs/tune_settings.h"
 #include "tune_options.h"
+#include "tune_runs.h"
 
 namespace evovox::cli {
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-std::string format_percent(double relative) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.3f%%", 100.0 * relative);
-  return buffer;
-}
 
 // The tuning run's state for the progress display.
 std::string tuning_status(const core::GenerationStats& s) {
@@ -90,45 +85,23 @@ int run_one(const runs::TuneSettings& settings, const runs::TuneProblem& problem
     std::fprintf(stderr, "evovox: no valid layout was found (every modal solve failed)\n");
     return kExitComputationFailed;
   }
-  const std::vector<double>& targets = problem.task->setup().targets_hz;
   const resonance::ResonanceSetup& setup = problem.task->setup();
   // Saved layouts record their library, so that every command reads them without --materials.
   const auto library = std::make_shared<const MaterialLibrary>(setup.library);
-  VoxelLayout best_layout = best->phenotype;
-  best_layout.set_library(library);
   json best_doc = core::best_record(*problem.task, *best);
-  best_doc["layout"] = json::parse(best_layout.to_json_text());
+  {
+    VoxelLayout best_layout = best->phenotype;
+    best_layout.set_library(library);
+    best_doc["layout"] = json::parse(best_layout.to_json_text());
+  }
   write_file_atomically(dir / "best.json", best_doc.dump(2) + "\n");
-  best_layout.save_file(dir / "best_layout.json");
-  geometry::write_layout_png(best->phenotype, setup.library, dir / "best.png");
+  write_layout_files(dir, setup, best->phenotype);
   // The last generation's best layout, when this session evaluated that generation.
   if (const auto& last = evolution.generation_best(); last && last->generation == evolution.history().back().generation) {
     VoxelLayout final_layout = last->phenotype;
     final_layout.set_library(library);
     final_layout.save_file(dir / "final_layout.json");
     geometry::write_layout_png(last->phenotype, setup.library, dir / "final.png");
-  }
-  // The best layout's mode shapes, for the engineer's eye: pictures and a ParaView file.
-  {
-    // Exported shapes get the default (tight) tolerances, not the fitness's looser ones.
-    fem::ModalOptions shape_options = setup.modal;
-    shape_options.lanczos_tolerance = fem::ModalOptions{}.lanczos_tolerance;
-    shape_options.residual_tolerance = fem::ModalOptions{}.residual_tolerance;
-    fem::ModalModel model(setup.envelope, setup.library, setup.mesh, setup.conditions, shape_options);
-    const fem::ModalResult modes = model.solve(best->phenotype);
-    if (modes.ok()) {
-      fs::create_directories(dir / "best_modes");
-      std::vector<fs::path> stale;  // pictures of an earlier best (names carry frequencies)
-      for (const auto& entry : fs::directory_iterator(dir / "best_modes")) {
-        if (entry.path().extension() == ".png") stale.push_back(entry.path());
-      }
-      for (const fs::path& p : stale) fs::remove(p);
-      geometry::write_mode_shape_pngs(model.mesh(), best->phenotype.materials(), setup.library, modes, dir / "best_modes");
-      geometry::write_modes_vtu(model.mesh(), best->phenotype.materials(), setup.library, modes,
-                                model.clamped_node_flags(), dir / "best.vtu");
-    } else {
-      std::fprintf(stderr, "evovox: warning: the best layout's mode shapes were not written (%s)\n", modes.message.c_str());
-    }
   }
   if (const std::string dot = evolution.best_genome_dot(); !dot.empty()) {
     write_file_atomically(dir / "best_genome.dot", dot);
@@ -144,11 +117,7 @@ int run_one(const runs::TuneSettings& settings, const runs::TuneProblem& problem
     std::printf("run %s (seed %ld): best fitness %.6g at generation %d, %ld modal solves, %ld cache hits, %.1f s\n",
                 dir.c_str(), static_cast<long>(settings.seed), best->evaluation.fitness, best->generation,
                 evolution.history().back().evaluations, evolution.history().back().cache_hits, seconds);
-    std::printf("%4s  %14s  %14s  %10s\n", "mode", "target (Hz)", "achieved (Hz)", "error");
-    for (std::size_t i = 0; i < best->evaluation.objectives.size(); ++i) {
-      std::printf("%4zu  %14.3f  %14.3f  %10s\n", i + 1, targets[i], best->evaluation.measurements[i],
-                  format_percent(best->evaluation.objectives[i]).c_str());
-    }
+    print_mode_table(problem.task->setup().targets_hz, best->evaluation);
     std::printf("layout picture: %s; mode shapes: %s, %s\n", (dir / "best.png").c_str(),
                 (dir / "best_modes").c_str(), (dir / "best.vtu").c_str());
   }
@@ -168,7 +137,8 @@ int run_tune(runs::TuneSettings settings, const CLI::App& command) {
     run.runs = 1;
     const fs::path dir = settings.runs > 1 ? fs::path(settings.out) / ("seed-" + std::to_string(run.seed)) : fs::path(settings.out);
     run.out = dir.string();
-    status = std::max(status, run_one(run, problem, dir, resume));
+    const bool evolves = settings.method == runs::TuneMethod::kEvolution;
+    status = std::max(status, evolves ? run_one(run, problem, dir, resume) : run_design(run, problem, dir, resume));
   }
   return status;
 }
@@ -189,6 +159,26 @@ Action register_tune_command(CLI::App& app) {
                   "fitness: NEAT; random: the seed's control treatment, parents drawn at random");
   add_enum_option(*cmd, "--encoding", settings->encoding,
                   "cppn: CPPN-NEAT; direct: one gene per voxel, a genetic algorithm (the baseline of chapter 2)");
+  add_enum_option(*cmd, "--method", settings->method,
+                  "evolution: the --encoding's engine; gradient: continuous materials, --optimizer, projection and a "
+                  "discrete polish; hybrid: CPPN-NEAT for --hybrid-share of the budget, then gradient; lsq: Ceres least "
+                  "squares instead of --optimizer");
+  add_enum_option(*cmd, "--optimizer", settings->optimizer, "NLopt algorithm of the gradient methods (lsq: Ceres)");
+  cmd->add_option("--starts", settings->starts, "Gradient methods: independent starts")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  cmd->add_option("--budget", settings->budget, "Gradient methods: modal solves for the whole run")
+      ->check(CLI::Range(10L, 100000000L))
+      ->capture_default_str();
+  cmd->add_option("--filter-radius", settings->filter_radius, "Gradient methods: density filter radius (voxels; <= 1 none)")
+      ->check(CLI::Range(0.0, 20.0))
+      ->capture_default_str();
+  cmd->add_option("--penalty", settings->penalty, "Gradient methods: SIMP exponent of the continuation")
+      ->check(CLI::Range(1.0, 10.0))
+      ->capture_default_str();
+  cmd->add_option("--hybrid-share", settings->hybrid_share, "Hybrid: share of the budget for CPPN-NEAT")
+      ->check(CLI::Range(0.01, 0.99))
+      ->capture_default_str();
   cmd->add_option("--threads", settings->threads, "Evaluation threads (0 = all cores)")->check(CLI::Range(0, 1024))->capture_default_str();
   cmd->add_option("--checkpoint-every", settings->checkpoint_every, "Write checkpoint.json every K generations")
       ->check(CLI::Range(1, 1000000))

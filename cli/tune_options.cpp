@@ -36,6 +36,13 @@ void add_problem_options(CLI::App& cmd, runs::TuneSettings& s) {
   cmd.add_option("--inputs", s.inputs,
                  "CPPN inputs (x y z d r_xy theta_xy r_yz theta_yz r_xz theta_xz bias); default all of chapter 7's")
       ->capture_default_str();
+  cmd.add_option("--avoid", s.avoid, "Frequency band LOW:HIGH (Hz) no mode may enter (repeatable); a penalty in the loss");
+  cmd.add_option("--band-modes", s.band_modes, "Modes checked against --avoid bands (default: --modes)")
+      ->check(CLI::Range(0, 200))
+      ->capture_default_str();
+  cmd.add_option("--max-stiff-fraction", s.max_stiff_fraction, "Largest share of the stiffest material (0..1)")
+      ->check(CLI::Range(0.0, 1.0));
+  cmd.add_option("--max-mass", s.max_mass_kg, "Largest mass of the part (kg)")->check(CLI::PositiveNumber);
 }
 
 }  // namespace evovox::cli

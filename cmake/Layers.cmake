@@ -53,15 +53,16 @@ function(evovox_check_layers)
   # Domain libraries know nothing of optimization, nor of each other beyond materials (geometry
   # draws FEM mode shapes, so it may use fem).
   foreach(domain evovox_materials evovox_fem evovox_cppn evovox_softbody evovox_geometry)
-    evovox_forbid(TARGET ${domain} NOT evovox_core evovox_engines ${tasks})
+    evovox_forbid(TARGET ${domain} NOT evovox_core evovox_engines evovox_gradient ${tasks})
   endforeach()
   evovox_forbid(TARGET evovox_fem NOT evovox_softbody evovox_cppn evovox_geometry)
   evovox_forbid(TARGET evovox_softbody NOT evovox_fem evovox_cppn evovox_geometry)
   # The core: materials only.
-  evovox_forbid(TARGET evovox_core NOT ${domain_heavy} evovox_cppn evovox_engines ${tasks})
+  evovox_forbid(TARGET evovox_core NOT ${domain_heavy} evovox_cppn evovox_engines evovox_gradient ${tasks})
   # Engines: the core and genomes, never a physics library or a task.
   evovox_forbid(TARGET evovox_engines NOT ${domain_heavy} ${tasks})
+  evovox_forbid(TARGET evovox_gradient NOT ${domain_heavy} evovox_cppn evovox_engines ${tasks})
   # Tasks: the core and one domain library each, no engine.
-  evovox_forbid(TARGET evovox_resonance NOT evovox_softbody evovox_geometry evovox_engines evovox_locomotion evovox_runs)
-  evovox_forbid(TARGET evovox_locomotion NOT evovox_fem evovox_geometry evovox_engines evovox_resonance evovox_runs)
+  evovox_forbid(TARGET evovox_resonance NOT evovox_softbody evovox_geometry evovox_engines evovox_gradient evovox_locomotion evovox_runs)
+  evovox_forbid(TARGET evovox_locomotion NOT evovox_fem evovox_geometry evovox_engines evovox_gradient evovox_resonance evovox_runs)
 endfunction()

@@ -94,4 +94,23 @@ json run_summary(const Task& task, const Evolution& evolution, const RunIdentity
   return summary;
 }
 
+json design_summary(const Task& task, const Evaluation& best, const json& run) {
+  assert(best.valid && "a summary needs a valid design");
+  const TaskDescription& d = task.description();
+  json summary{{"task", d.name},
+               {"objectives", d.objectives},
+               {"measurements", d.measurements},
+               {"best_fitness", best.fitness},
+               {"fitness_scale", d.fitness_spans_decades ? "log" : "linear"}};
+  for (std::size_t i = 0; i < d.objectives.size(); ++i) summary["best_" + d.objectives[i].name] = best.objectives[i];
+  summary["best_measurements"] = named_values(d.measurements, best.measurements);
+  summary = merged(std::move(summary), task.report(best));
+  json final_doc{{"best_fitness", best.fitness},
+                 {"objectives", named_values(d.objectives, best.objectives)},
+                 {"measurements", named_values(d.measurements, best.measurements)}};
+  summary["final_generation"] = merged(std::move(final_doc), task.report(best));
+  for (const auto& [key, value] : run.items()) summary[key] = value;
+  return summary;
+}
+
 }  // namespace evovox::core

@@ -7,3 +7,6 @@ target_include_directories(evovox_engines PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/in
 target_link_libraries(evovox_engines
   PUBLIC evovox::core evovox::cppn evovox::materials
   PRIVATE evovox_warnings)
+
+# Gradient-based design (its own folder: an engine over the core, with NLopt and Ceres inside).
+add_subdirectory(gradient)

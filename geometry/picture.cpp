@@ -222,6 +222,35 @@ void write_layout_png(const VoxelLayout& layout, const MaterialLibrary& library,
   render_png(polygons, options.pixels_per_voxel, "", true, path);
 }
 
+void write_fraction_png(const VoxelLayout& envelope, std::span<const double> fractions, const Rgb& from, const Rgb& to,
+                        const std::filesystem::path& path, const PictureOptions& options) {
+  check_options(options, path);
+  const GridSize g = envelope.size();
+  if (fractions.size() != g.count()) {
+    throw InputError(path.string() + ": " + std::to_string(fractions.size()) + " fractions for a grid of " +
+                     std::to_string(g.count()) + " voxels");
+  }
+  const Colour a = colour_of(from), b = colour_of(to);
+  std::vector<Polygon> polygons;
+  for (int z = 0; z < g.nz; ++z) {
+    const double offset = z * (g.nx + 1.0);  // layers side by side, one voxel apart
+    for (int y = 0; y < g.ny; ++y)
+      for (int x = 0; x < g.nx; ++x) {
+        const std::size_t index = envelope.linear_index(x, y, z);
+        Polygon p;
+        if (envelope.materials()[index] == kEmptyVoxel) {
+          p.fill = Colour{220 / 255.0, 220 / 255.0, 220 / 255.0};
+        } else {
+          const double t = std::clamp(fractions[index], 0.0, 1.0);
+          p.fill = Colour{a.r + t * (b.r - a.r), a.g + t * (b.g - a.g), a.b + t * (b.b - a.b)};
+        }
+        p.points = {{offset + x, double(y)}, {offset + x + 1.0, double(y)}, {offset + x + 1.0, y + 1.0}, {offset + x, y + 1.0}};
+        polygons.push_back(std::move(p));
+      }
+  }
+  render_png(polygons, options.pixels_per_voxel, "", false, path);
+}
+
 void write_mode_shape_png(const fem::Mesh& mesh, std::span<const MaterialIndex> voxel_materials,
                           const MaterialLibrary& library, const fem::ModalResult& modes, int mode,
                           const std::filesystem::path& path, const PictureOptions& options) {

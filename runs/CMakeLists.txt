@@ -5,6 +5,6 @@ add_library(evovox_runs clamp_spec.cpp robot_settings.cpp settings_table.cpp tas
 add_library(evovox::runs ALIAS evovox_runs)
 target_include_directories(evovox_runs PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(evovox_runs
-  PUBLIC evovox::resonance evovox::locomotion evovox::engines evovox::core evovox::fem evovox::materials
+  PUBLIC evovox::resonance evovox::locomotion evovox::engines evovox::gradient evovox::core evovox::fem evovox::materials
          nlohmann_json::nlohmann_json
   PRIVATE evovox::geometry CLI11::CLI11 evovox_warnings)

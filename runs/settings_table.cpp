@@ -40,7 +40,7 @@ json read_toml_object(const std::filesystem::path& path, const json& defaults) {
         std::size_t used = 0;
         doc[key] = std::stol(item.inputs[0], &used);
         if (used != item.inputs[0].size()) throw std::invalid_argument("trailing characters");
-      } else if (kind.is_number()) {
+      } else if (kind.is_number() || kind.is_null()) {  // null: an optional number, absent by default
         std::size_t used = 0;
         doc[key] = std::stod(item.inputs[0], &used);
         if (used != item.inputs[0].size()) throw std::invalid_argument("trailing characters");

@@ -1,5 +1,7 @@
 #include "evovox/runs/tune_settings.h"
 
+#include <cmath>
+
 #include "evovox/fem/boundary_conditions.h"
 #include "evovox/geometry/voxelize.h"
 #include "evovox/materials/input_error.h"
@@ -33,6 +35,17 @@ const SettingsTable<TuneSettings>& tune_settings_table() {
       setting("encoding", "--encoding", &S::encoding),
       setting("threads", "--threads", &S::threads),
       setting("checkpoint_every", "--checkpoint-every", &S::checkpoint_every),
+      setting("avoid", "--avoid", &S::avoid),
+      setting("band_modes", "--band-modes", &S::band_modes),
+      optional_setting("max_stiff_fraction", "--max-stiff-fraction", &S::max_stiff_fraction),
+      optional_setting("max_mass_kg", "--max-mass", &S::max_mass_kg),
+      setting("method", "--method", &S::method),
+      setting("optimizer", "--optimizer", &S::optimizer),
+      setting("starts", "--starts", &S::starts),
+      setting("budget", "--budget", &S::budget),
+      setting("filter_radius", "--filter-radius", &S::filter_radius),
+      setting("penalty", "--penalty", &S::penalty),
+      setting("hybrid_share", "--hybrid-share", &S::hybrid_share),
       setting("out", "--out", &S::out),
   });
   return table;
@@ -55,7 +68,31 @@ bool TuneSettings::IsValid(std::string* error) const {
     return fail("resolution = " + std::to_string(resolution) + " is outside the allowed range 1..2000");
   }
   if (inputs.empty()) return fail("inputs: the CPPN needs at least one input");
-  return true;
+  if (band_modes < 0 || band_modes > 200) return fail("band_modes = " + std::to_string(band_modes) + " is outside 0..200");
+  if (max_stiff_fraction && !(*max_stiff_fraction >= 0.0 && *max_stiff_fraction <= 1.0)) {
+    return fail("max_stiff_fraction = " + std::to_string(*max_stiff_fraction) + " is outside the allowed range [0, 1]");
+  }
+  if (max_mass_kg && !(*max_mass_kg > 0.0 && std::isfinite(*max_mass_kg))) {
+    return fail("max_mass_kg = " + std::to_string(*max_mass_kg) + " must be a positive mass in kg");
+  }
+  if (!(hybrid_share > 0.0 && hybrid_share < 1.0)) {
+    return fail("hybrid_share = " + std::to_string(hybrid_share) + " is outside the allowed range (0, 1)");
+  }
+  if (method == TuneMethod::kLeastSquares && (max_stiff_fraction || max_mass_kg)) {
+    return fail("method = lsq takes no max_stiff_fraction or max_mass_kg (Ceres bounds only); use gradient");
+  }
+  return gradient_options().IsValid(error);
+}
+
+gradient::GradientOptions TuneSettings::gradient_options() const {
+  gradient::GradientOptions o;
+  o.algorithm = method == TuneMethod::kLeastSquares ? gradient::Algorithm::kLeastSquares : optimizer;
+  o.starts = starts;
+  o.seed = static_cast<std::uint64_t>(seed);
+  o.budget = budget;
+  o.filter_radius = filter_radius;
+  o.penalty = penalty;
+  return o;
 }
 
 TuneProblem build_problem(const TuneSettings& s) {
@@ -87,6 +124,10 @@ TuneProblem build_problem(const TuneSettings& s) {
   setup.modal.mode_count = s.modes;
   setup.modal.skip_rigid_body_modes = !clamps_anything(setup.conditions);
   setup.weighting = s.weights;
+  for (const std::string& band : s.avoid) setup.bands.push_back(resonance::parse_band(band, "--avoid"));
+  setup.band_modes = s.band_modes;
+  setup.max_stiff_fraction = s.max_stiff_fraction;
+  setup.max_mass_kg = s.max_mass_kg;
 
   TuneProblem problem;
   problem.envelope_origin_m = origin_m;
@@ -122,6 +163,7 @@ TuneProblem build_problem(const TuneSettings& s) {
   problem.neat.selection = s.selection;
   problem.direct.population_size = s.population;
   problem.direct.selection = problem.neat.selection;
+  problem.gradient = s.gradient_options();
   problem.task = std::make_shared<resonance::ResonanceTask>(std::move(setup));
   return problem;
 }

@@ -21,6 +21,8 @@ packages=(
   fonts-dejavu-core        # a font for the captions of those pictures
   python3-vtk9             # VTK's own reader, used by the tests to check our .vtu files
   gnuplot-nox              # evovox stats: fitness-over-generations plots
+  libnlopt-cxx-dev         # MMA / CCSAQ / SLSQP for gradient frequency design
+  libceres-dev             # least squares: lsq design and material calibration (with covariance)
 )
 
 missing=()

@@ -4,6 +4,7 @@
 
 #include "support/files.h"
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -267,6 +268,88 @@ TEST(CliTune, BadInputIsRefusedWithItsReason) {
   EXPECT_EQ(corrupt.exit_code, 2);
   EXPECT_NE(corrupt.output.find("corrupt checkpoint"), std::string::npos) << corrupt.output;
   EXPECT_EQ(file_text(dir / "f" / "summary.json"), summary_before);
+  fs::remove_all(dir);
+}
+
+// ---- Gradient design ------------------------------------------------------------------------
+
+const std::string kSmallDesign = "tune --shape 12x3 --modes 4 --budget 240 --starts 2 --quiet ";
+
+TEST(CliDesign, GradientRunWritesAPrintableLayoutAndItsContinuousOptimum) {
+  const fs::path dir = fresh_dir("evovox_cli_gradient");
+  const CliRun r = run(kSmallDesign + "--method gradient --out " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* name : {"config.json", "checkpoint.json", "best.json", "best_layout.json", "best.png", "best.vtu",
+                           "summary.json", "continuous.json", "continuous.png"}) {
+    EXPECT_TRUE(fs::exists(dir / name)) << name;
+  }
+  const auto summary = nlohmann::json::parse(file_text(dir / "summary.json"));
+  EXPECT_EQ(summary["task"], "resonance");
+  EXPECT_EQ(summary["method"], "gradient");
+  EXPECT_EQ(summary["optimizer"], "mma");
+  EXPECT_LE(summary["evaluations"].get<long>(), 240);
+  const auto& reach = summary["reachability"];
+  EXPECT_NEAR(reach["lost_to_printability"].get<double>(),
+              reach["printable_loss"].get<double>() - reach["best_continuous_loss"].get<double>(), 1e-15);
+  EXPECT_NEAR(1.0 / summary["best_fitness"].get<double>(), reach["printable_loss"].get<double>(),
+              1e-12 * reach["printable_loss"].get<double>());
+  // The printable layout vibrates at the recorded frequencies and uses library materials only.
+  const CliRun solve = run("modes --modes 4 --json --layout " + (dir / "best_layout.json").string());
+  ASSERT_EQ(solve.exit_code, 0) << solve.output;
+  const auto solved = nlohmann::json::parse(solve.output);
+  for (std::size_t i = 0; i < 4; ++i) {
+    const double recorded = summary["modes"][i]["achieved_hz"].get<double>();
+    EXPECT_NEAR(solved["frequencies_hz"][i].get<double>(), recorded, 1e-7 * recorded) << "mode " << i + 1;
+  }
+  const auto continuous = nlohmann::json::parse(file_text(dir / "continuous.json"));
+  EXPECT_EQ(continuous["fractions"].size(), 36u);
+  // The same run again with one thread, and one resumed from its checkpoint, end identically.
+  const fs::path again = fresh_dir("evovox_cli_gradient_again");
+  ASSERT_EQ(run(kSmallDesign + "--method gradient --threads 1 --out " + again.string()).exit_code, 0);
+  EXPECT_EQ(nlohmann::json::parse(file_text(again / "best.json"))["genome"],
+            nlohmann::json::parse(file_text(dir / "best.json"))["genome"]);
+  const CliRun resumed = run("tune --resume " + dir.string() + " --quiet");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_EQ(nlohmann::json::parse(file_text(again / "best.json"))["genome"],
+            nlohmann::json::parse(file_text(dir / "best.json"))["genome"]);
+  // Runs of different methods compare with stats.
+  const fs::path neat = fresh_dir("evovox_cli_gradient_neat");
+  ASSERT_EQ(run(kSmallTune + "--generations 3 --out " + neat.string()).exit_code, 0);
+  const CliRun stats = run("stats " + dir.string() + " " + neat.string() + " --out " + (neat / "stats").string());
+  EXPECT_EQ(stats.exit_code, 0) << stats.output;
+  for (const fs::path& d : {dir, again, neat}) fs::remove_all(d);
+}
+
+TEST(CliDesign, HybridLeastSquaresBandsAndLimits) {
+  const fs::path dir = fresh_dir("evovox_cli_hybrid");
+  const CliRun hybrid = run(kSmallDesign + "--method hybrid --population 8 --out " + (dir / "h").string());
+  ASSERT_EQ(hybrid.exit_code, 0) << hybrid.output;
+  const auto h = nlohmann::json::parse(file_text(dir / "h" / "summary.json"));
+  EXPECT_EQ(h["method"], "hybrid");
+  // Never worse than the evolved layout it started from.
+  EXPECT_LE(h["reachability"]["printable_loss"].get<double>(), h["hybrid"]["neat_best_loss"].get<double>());
+  const CliRun lsq = run(kSmallDesign + "--method lsq --out " + (dir / "l").string());
+  ASSERT_EQ(lsq.exit_code, 0) << lsq.output;
+  EXPECT_EQ(nlohmann::json::parse(file_text(dir / "l" / "summary.json"))["optimizer"], "lsq");
+  const CliRun limited = run(kSmallDesign + "--method gradient --max-stiff-fraction 0.3 --out " + (dir / "m").string());
+  ASSERT_EQ(limited.exit_code, 0) << limited.output;
+  const auto layout = nlohmann::json::parse(file_text(dir / "m" / "best_layout.json"));
+  int stiff = 0;
+  for (const auto& layer : layout["layers"]) {
+    for (const auto& row : layer) {
+      const std::string text = row.get<std::string>();
+      stiff += static_cast<int>(std::count(text.begin(), text.end(), '2'));
+    }
+  }
+  EXPECT_LE(stiff, 10) << layout.dump();  // 30 % of 36 voxels
+  // Bad input: a band upside down, a limit out of range, least squares with a limit.
+  const CliRun band = run(kSmallDesign + "--method gradient --avoid 5000:3000 --out " + (dir / "b").string());
+  EXPECT_EQ(band.exit_code, 2);
+  EXPECT_NE(band.output.find("LOW:HIGH"), std::string::npos) << band.output;
+  EXPECT_EQ(run(kSmallDesign + "--max-stiff-fraction 1.5 --out " + (dir / "c").string()).exit_code, 2);
+  const CliRun lsq_limit = run(kSmallDesign + "--method lsq --max-stiff-fraction 0.5 --out " + (dir / "d").string());
+  EXPECT_EQ(lsq_limit.exit_code, 2);
+  EXPECT_NE(lsq_limit.output.find("lsq"), std::string::npos) << lsq_limit.output;
   fs::remove_all(dir);
 }
 

@@ -12,6 +12,7 @@
 #include "evovox/core/evaluation_pool.h"
 #include "evovox/engines/cppn_evolution.h"
 #include "evovox/engines/direct_evolution.h"
+#include "evovox/resonance/calibration.h"
 #include "evovox/resonance/resonance_task.h"
 
 namespace evovox::resonance {
@@ -226,6 +227,151 @@ TEST(Resonance, DirectEncodingBaselineIsDeterministicAndResumesExactly) {
   nlohmann::json wrong = first_half.checkpoint();
   wrong["encoding"] = "cppn";
   EXPECT_THROW(resumed.restore(wrong, "wrong"), InputError);
+}
+
+// ---- Calibration from measured frequencies ------------------------------------------------
+
+// A 16x4 two-material part whose "true" materials differ from the nominal library; its
+// frequencies with a relative noise of `noise` are the measurements.
+CalibrationSetup synthetic_part(const std::vector<Material>& truth, double noise, unsigned seed, int modes = 6) {
+  CalibrationSetup s;
+  s.library = MaterialLibrary::builtin("paper-two");
+  std::mt19937 rng(seed);
+  s.layout = VoxelLayout({16, 4, 1}, 1e-3, MaterialIndex{1});
+  for (auto& m : s.layout.materials()) m = static_cast<MaterialIndex>(1 + rng() % 2);
+  const MaterialLibrary true_library("truth", "", truth);
+  fem::ModalOptions options;
+  options.mode_count = modes;
+  fem::ModalModel model(s.layout, true_library, s.mesh, s.conditions, options);
+  const fem::ModalResult exact = model.solve(s.layout);
+  EXPECT_TRUE(exact.ok());
+  std::normal_distribution<double> gauss(0.0, noise);
+  for (double f : exact.frequencies_hz) s.measured_hz.push_back(f * (1.0 + gauss(rng)));
+  std::sort(s.measured_hz.begin(), s.measured_hz.end());
+  return s;
+}
+
+std::vector<Material> perturbed(double soft_e, double stiff_e, double soft_nu = 0.3, double stiff_rho = 1000.0) {
+  std::vector<Material> m = MaterialLibrary::builtin("paper-two").materials();
+  m[0].youngs_modulus_pa *= soft_e;
+  m[1].youngs_modulus_pa *= stiff_e;
+  m[0].poisson_ratio = soft_nu;
+  m[1].density_kg_per_m3 = stiff_rho;
+  return m;
+}
+
+class CalibrationNoise : public ::testing::TestWithParam<unsigned> {};
+
+TEST_P(CalibrationNoise, RecoversYoungsModuliWithinOnePercentFromNoisyFrequencies) {
+  const std::vector<Material> truth = perturbed(1.12, 0.93);
+  const CalibrationSetup setup = synthetic_part(truth, 1e-3, GetParam(), 10);
+  const CalibrationResult r = calibrate(setup, CalibrationOptions{});
+  ASSERT_EQ(r.status, CalibrationStatus::kConverged) << r.message;
+  ASSERT_EQ(r.parameters.size(), 2u);
+  for (const FittedParameter& p : r.parameters) {
+    const double exact = truth[p.material - 1].youngs_modulus_pa;
+    EXPECT_NEAR(p.estimate / exact, 1.0, 0.01) << p.material_name;
+    ASSERT_TRUE(p.standard_error.has_value());
+    EXPECT_GT(*p.standard_error, 0.0);
+    EXPECT_LT(std::abs(p.estimate - exact), 5.0 * *p.standard_error + 1e-3 * exact) << p.material_name;
+  }
+  EXPECT_LT(r.rms_relative_residual, 3e-3);
+  EXPECT_EQ(r.calibrated.at(1).youngs_modulus_pa, r.parameters[0].estimate);
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, CalibrationNoise, ::testing::Values(1u, 2u, 3u, 4u));
+
+TEST(Calibration, AnalyticJacobianMatchesFiniteDifferences) {
+  // E, density (with the mass) and Poisson ratio: every kind of derivative, in plane stress,
+  // plane strain and 3-D.
+  const std::vector<Material> truth = perturbed(1.05, 0.97, 0.33, 1080.0);
+  for (int variant = 0; variant < 3; ++variant) {
+    CalibrationSetup setup = synthetic_part(truth, 0.0, 9, 8);
+    if (variant == 1) setup.mesh.plane_model = fem::PlaneModel::kPlaneStrain;
+    if (variant == 2) {
+      setup.layout = VoxelLayout({8, 2, 2}, 1e-3, MaterialIndex{1});
+      for (std::size_t g = 0; g < setup.layout.materials().size(); g += 3) setup.layout.materials()[g] = 2;
+    }
+    setup.measured_mass_kg = 1e-6;
+    CalibrationOptions options;
+    options.fields = {MaterialField::kYoungsModulus, MaterialField::kDensity, MaterialField::kPoissonRatio};
+    std::vector<double> p{std::log(1.1e9), std::log(950.0), 0.28, std::log(9e9), std::log(1020.0), 0.36};
+    const CalibrationResiduals at = calibration_residuals(setup, options, p);
+    ASSERT_TRUE(at.ok);
+    const std::size_t rows = at.residuals.size();
+    ASSERT_EQ(rows, 9u);
+    for (std::size_t k = 0; k < p.size(); ++k) {
+      auto residuals_at = [&](double step) {
+        std::vector<double> q = p;
+        q[k] += step;
+        return calibration_residuals(setup, options, q).residuals;
+      };
+      const double h = 1e-3;
+      const auto a = residuals_at(h), b = residuals_at(-h), c = residuals_at(h / 2), d = residuals_at(-h / 2);
+      for (std::size_t i = 0; i < rows; ++i) {
+        const double fd = (4.0 * (c[i] - d[i]) / h - (a[i] - b[i]) / (2 * h)) / 3.0;  // Richardson
+        // The floor: rounding in the solved frequencies (about 1e-12) over the step.
+        EXPECT_NEAR(at.jacobian[i * p.size() + k], fd, 1e-6 * std::abs(fd) + 3e-8)
+            << "variant " << variant << " residual " << i << " parameter " << k;
+      }
+    }
+  }
+}
+
+TEST(Calibration, FitsEAndDensityWhenTheMassIsGiven) {
+  const std::vector<Material> truth = perturbed(1.05, 0.97, 0.3, 1080.0);
+  CalibrationSetup setup = synthetic_part(truth, 0.0, 9, 10);
+  double mass = 0.0;
+  for (MaterialIndex m : setup.layout.materials()) mass += truth[m - 1].density_kg_per_m3 * 1e-9;
+  setup.measured_mass_kg = mass;
+  CalibrationOptions options;
+  options.fields = {MaterialField::kYoungsModulus, MaterialField::kDensity};
+  const CalibrationResult r = calibrate(setup, options);
+  ASSERT_EQ(r.status, CalibrationStatus::kConverged) << r.message;
+  EXPECT_NEAR(r.model_mass_kg / mass, 1.0, 1e-6);
+  // Exact data: E and density of both materials come back.
+  ASSERT_EQ(r.parameters.size(), 4u);
+  for (const FittedParameter& p : r.parameters) {
+    const Material& t = truth[p.material - 1];
+    const double exact = p.field == MaterialField::kYoungsModulus ? t.youngs_modulus_pa : t.density_kg_per_m3;
+    EXPECT_NEAR(p.estimate / exact, 1.0, 1e-5) << p.material_name << " " << to_string(p.field);
+  }
+}
+
+TEST(Calibration, RefusesWhatCannotBeFitted) {
+  const CalibrationSetup setup = synthetic_part(perturbed(1.0, 1.0), 0.0, 5, 3);
+  auto message = [&](CalibrationSetup s, CalibrationOptions o) {
+    try {
+      calibrate(s, o);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    } catch (const std::exception& e) {
+      return std::string("other exception: ") + e.what();
+    }
+    return std::string("accepted");
+  };
+  CalibrationOptions both;
+  both.fields = {MaterialField::kYoungsModulus, MaterialField::kDensity};
+  const CalibrationSetup six = synthetic_part(perturbed(1.0, 1.0), 0.0, 5, 6);
+  EXPECT_NE(message(six, both).find("--mass"), std::string::npos) << message(six, both);  // the scale ambiguity
+  CalibrationOptions three;
+  three.fields = {MaterialField::kYoungsModulus, MaterialField::kPoissonRatio};
+  EXPECT_NE(message(setup, three).find("3 measurement(s) for 4 parameters"), std::string::npos) << message(setup, three);
+  CalibrationSetup unsorted = setup;
+  std::swap(unsorted.measured_hz[0], unsorted.measured_hz[1]);
+  EXPECT_NE(message(unsorted, {}).find("ascending"), std::string::npos);
+  CalibrationSetup negative = setup;
+  negative.measured_hz[0] = -5.0;
+  EXPECT_NE(message(negative, {}).find("> 0"), std::string::npos);
+  CalibrationSetup too_many = setup;  // more measured modes than the 16x4 part's model gives
+  too_many.measured_hz.assign(700, 1.0);
+  for (std::size_t i = 0; i < too_many.measured_hz.size(); ++i) too_many.measured_hz[i] = 100.0 + static_cast<double>(i);
+  EXPECT_NE(message(too_many, {}).find("cannot be solved"), std::string::npos) << message(too_many, {});
+  CalibrationOptions unused;
+  unused.materials = {3};
+  EXPECT_NE(message(setup, unused).find("not used"), std::string::npos) << message(setup, unused);
+  EXPECT_EQ(parse_material_field("rho", "--fit"), MaterialField::kDensity);
+  EXPECT_THROW(parse_material_field("hardness", "--fit"), InputError);
 }
 
 }  // namespace

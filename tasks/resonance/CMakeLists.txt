@@ -1,8 +1,9 @@
 # evovox::resonance: chapter 7's resonance tuning (frequencies of a layout against targets),
-# over the core and the FEM library.
-add_library(evovox_resonance frequency_objective.cpp resonance_task.cpp)
+# over the core and the FEM library; material calibration from measured frequencies (Ceres,
+# private to this target).
+add_library(evovox_resonance calibration.cpp frequency_objective.cpp relaxation.cpp resonance_task.cpp)
 add_library(evovox::resonance ALIAS evovox_resonance)
 target_include_directories(evovox_resonance PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(evovox_resonance
   PUBLIC evovox::core evovox::fem evovox::materials
-  PRIVATE evovox_warnings)
+  PRIVATE evovox::ceres evovox_warnings)

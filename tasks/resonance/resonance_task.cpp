@@ -30,19 +30,19 @@ std::vector<double> mode_weights(ErrorWeighting weighting, int modes) {
   return w;
 }
 
-void validate_targets(const std::vector<double>& targets, int modes, const std::string& origin) {
+void validate_targets(const std::vector<double>& targets, int modes, const std::string& origin, const std::string& what) {
   if (static_cast<int>(targets.size()) < modes) {
-    throw InputError(origin + ": " + std::to_string(targets.size()) + " target frequencies given, " +
+    throw InputError(origin + ": " + std::to_string(targets.size()) + " " + what + " frequencies given, " +
                      std::to_string(modes) + " modes requested");
   }
   for (std::size_t i = 0; i < targets.size(); ++i) {
     if (!std::isfinite(targets[i]) || targets[i] <= 0.0) {
-      throw InputError(origin + ": target " + std::to_string(i + 1) + " = " + std::to_string(targets[i]) +
+      throw InputError(origin + ": " + what + " " + std::to_string(i + 1) + " = " + std::to_string(targets[i]) +
                        " Hz is outside the allowed range > 0");
     }
     if (i > 0 && targets[i] < targets[i - 1]) {
-      throw InputError(origin + ": targets must be ascending (natural frequencies are sorted), but target " +
-                       std::to_string(i + 1) + " is below target " + std::to_string(i));
+      throw InputError(origin + ": " + what + "s must be ascending (natural frequencies are sorted), but " + what + " " +
+                       std::to_string(i + 1) + " is below " + what + " " + std::to_string(i));
     }
   }
 }
@@ -51,14 +51,14 @@ namespace {
 
 class ResonanceEvaluator : public core::TaskEvaluator {
  public:
-  ResonanceEvaluator(const ResonanceSetup& setup, const FrequencyObjective& objective)
-      : setup_(setup), objective_(objective),
-        model_(setup.envelope, setup.library, setup.mesh, setup.conditions, setup.modal) {}
+  ResonanceEvaluator(const ResonanceTask& task, const fem::ModalOptions& options)
+      : task_(task), setup_(task.setup()), objective_(task.objective()),
+        model_(setup_.envelope, setup_.library, setup_.mesh, setup_.conditions, options) {}
 
   core::Evaluation evaluate(const VoxelLayout& phenotype) override {
     core::Evaluation e;
     const fem::ModalResult result = model_.solve(phenotype);
-    if (!result.ok() || result.frequencies_hz.size() < static_cast<std::size_t>(setup_.modal.mode_count)) {
+    if (!result.ok() || result.frequencies_hz.size() < static_cast<std::size_t>(task_.solved_modes())) {
       e.status = "modal solve: " + std::string(fem::to_string(result.status)) + " (" + result.message + ")";
       return e;
     }
@@ -68,13 +68,26 @@ class ResonanceEvaluator : public core::TaskEvaluator {
       e.measurements.push_back(f);
       e.objectives.push_back((f - t) / t);
     }
-    e.fitness = objective_.fitness(e.objectives);
+    e.fitness = 1.0 / std::max(objective_.loss(result.frequencies_hz), 1e-30);
     e.valid = true;
     e.status = "ok";
+    // Limits make a layout invalid here (fitness 0) and are constraints for the gradient methods.
+    if (setup_.max_stiff_fraction && task_.stiff_fraction(phenotype) > *setup_.max_stiff_fraction) {
+      e.valid = false;
+      e.fitness = 0.0;
+      e.status = "stiff fraction " + std::to_string(task_.stiff_fraction(phenotype)) + " above the limit " +
+                 std::to_string(*setup_.max_stiff_fraction);
+    } else if (setup_.max_mass_kg && task_.mass_kg(phenotype) > *setup_.max_mass_kg) {
+      e.valid = false;
+      e.fitness = 0.0;
+      e.status = "mass " + std::to_string(task_.mass_kg(phenotype)) + " kg above the limit " +
+                 std::to_string(*setup_.max_mass_kg) + " kg";
+    }
     return e;
   }
 
  private:
+  const ResonanceTask& task_;
   const ResonanceSetup& setup_;
   const FrequencyObjective& objective_;
   fem::ModalModel model_;
@@ -96,7 +109,28 @@ std::vector<double> checked_targets(const ResonanceSetup& setup) {
 
 ResonanceTask::ResonanceTask(ResonanceSetup setup)
     : setup_(std::move(setup)),
-      objective_(checked_targets(setup_), mode_weights(setup_.weighting, setup_.modal.mode_count)) {
+      objective_(checked_targets(setup_), mode_weights(setup_.weighting, setup_.modal.mode_count), setup_.bands) {
+  if (setup_.band_modes < 0 || setup_.band_modes > 200) {
+    throw InputError("band_modes = " + std::to_string(setup_.band_modes) + " is outside the allowed range 0..200");
+  }
+  if (setup_.max_stiff_fraction && !(*setup_.max_stiff_fraction >= 0.0 && *setup_.max_stiff_fraction <= 1.0)) {
+    throw InputError("max_stiff_fraction = " + std::to_string(*setup_.max_stiff_fraction) +
+                     " is outside the allowed range [0, 1]");
+  }
+  if (setup_.max_mass_kg && !(*setup_.max_mass_kg > 0.0 && std::isfinite(*setup_.max_mass_kg))) {
+    throw InputError("max_mass_kg = " + std::to_string(*setup_.max_mass_kg) + " must be a positive mass (kg)");
+  }
+  if (setup_.max_mass_kg && setup_.library.size() > 2) {
+    throw InputError("max_mass_kg: a mass limit needs a two-material library ('" + setup_.library.name() + "' has " +
+                     std::to_string(setup_.library.size()) + ")");
+  }
+  for (std::size_t m : setup_.library.indices_by_stiffness()) order_.push_back(static_cast<MaterialIndex>(m));
+  if (order_.size() < 2) {
+    throw InputError("materials: the library '" + setup_.library.name() + "' has one material; tuning needs two or more");
+  }
+  for (std::size_t g = 0; g < setup_.envelope.materials().size(); ++g) {
+    if (setup_.envelope.materials()[g] != kEmptyVoxel) design_voxels_.push_back(g);
+  }
   description_.name = "resonance";
   description_.fitness_spans_decades = true;
   description_.phenotype = "a layout on the envelope's grid, occupying exactly its voxels, with materials of '" +
@@ -108,11 +142,15 @@ ResonanceTask::ResonanceTask(ResonanceSetup setup)
         {"frequency_mode_" + std::to_string(i), "frequency", "Hz", core::Goal::kReport, "mode", i});
   }
   // Building one model validates envelope, clamps and options before any thread starts.
-  fem::ModalModel check(setup_.envelope, setup_.library, setup_.mesh, setup_.conditions, setup_.modal);
+  fem::ModalOptions options = setup_.modal;
+  options.mode_count = solved_modes();
+  fem::ModalModel check(setup_.envelope, setup_.library, setup_.mesh, setup_.conditions, options);
 }
 
 std::unique_ptr<core::TaskEvaluator> ResonanceTask::make_evaluator() const {
-  return std::make_unique<ResonanceEvaluator>(setup_, objective_);
+  fem::ModalOptions options = setup_.modal;
+  options.mode_count = solved_modes();
+  return std::make_unique<ResonanceEvaluator>(*this, options);
 }
 
 nlohmann::json ResonanceTask::report(const core::Evaluation& evaluation) const {
@@ -159,7 +197,7 @@ std::vector<double> generate_profile(const FrequencyBounds& bounds, std::uint64_
   return profile;
 }
 
-std::vector<double> load_targets(const std::filesystem::path& path) {
+std::vector<double> load_targets(const std::filesystem::path& path, const std::string& what) {
   const std::string text = read_text_file(path);
   const std::string origin = path.string();
   std::vector<double> targets;
@@ -174,7 +212,7 @@ std::vector<double> load_targets(const std::filesystem::path& path) {
     const nlohmann::json& list = doc.is_object() ? doc.value("targets_hz", nlohmann::json()) : doc;
     if (!list.is_array()) throw InputError(origin + ": expected a list of frequencies or {\"targets_hz\": [...]}");
     for (const auto& v : list) {
-      if (!v.is_number()) throw InputError(origin + ": every target must be a number (Hz)");
+      if (!v.is_number()) throw InputError(origin + ": every " + what + " must be a number (Hz)");
       targets.push_back(v.get<double>());
     }
   } else {
@@ -197,8 +235,8 @@ std::vector<double> load_targets(const std::filesystem::path& path) {
       }
     }
   }
-  if (targets.empty()) throw InputError(origin + ": no target frequencies found");
-  validate_targets(targets, 1, origin);
+  if (targets.empty()) throw InputError(origin + ": no " + what + " values found");
+  validate_targets(targets, 1, origin, what);
   return targets;
 }
 

@@ -36,6 +36,12 @@ struct RunIdentity {
 // generation's best, when it was evaluated), and the work done. Needs a best individual.
 nlohmann::json run_summary(const Task& task, const Evolution& evolution, const RunIdentity& run);
 
+// summary.json of a run that ends in one design instead of a last generation (the gradient
+// methods): task, quantities, best_fitness, best_<objective>, best_measurements and the task's
+// report as in run_summary, final_generation the same design, then every field of `run` (what
+// was asked and used, how it ended). `best` must be valid.
+nlohmann::json design_summary(const Task& task, const Evaluation& best, const nlohmann::json& run);
+
 // best.json without the layout: generation, fitness, objectives and measurements by name, the
 // task's report and the genome.
 nlohmann::json best_record(const Task& task, const BestIndividual& best);

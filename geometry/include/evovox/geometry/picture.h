@@ -33,6 +33,12 @@ struct PictureOptions {
 void write_layout_png(const VoxelLayout& layout, const MaterialLibrary& library, const std::filesystem::path& path,
                       const PictureOptions& options = {});
 
+// A continuous design: each voxel of `envelope` coloured between `from` (fraction 0) and `to`
+// (fraction 1); `fractions` has one entry per grid voxel (ignored outside the envelope). 3-D
+// grids are drawn as their z-layers side by side, bottom layer first.
+void write_fraction_png(const VoxelLayout& envelope, std::span<const double> fractions, const Rgb& from, const Rgb& to,
+                        const std::filesystem::path& path, const PictureOptions& options = {});
+
 // Mode `mode` (0-based) of `modes`, computed on `mesh` for `voxel_materials`.
 void write_mode_shape_png(const fem::Mesh& mesh, std::span<const MaterialIndex> voxel_materials,
                           const MaterialLibrary& library, const fem::ModalResult& modes, int mode,

@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -26,6 +27,20 @@ template <typename Settings, typename T>
 SettingField<Settings> setting(std::string key, std::string option, T Settings::*member) {
   return {std::move(key), std::move(option), [member](const Settings& s) { return nlohmann::json(s.*member); },
           [member](Settings& s, const nlohmann::json& v) { s.*member = v.template get<T>(); }};
+}
+
+// An optional value: null in JSON when absent.
+template <typename Settings, typename T>
+SettingField<Settings> optional_setting(std::string key, std::string option, std::optional<T> Settings::*member) {
+  return {std::move(key), std::move(option),
+          [member](const Settings& s) { return (s.*member) ? nlohmann::json(*(s.*member)) : nlohmann::json(nullptr); },
+          [member](Settings& s, const nlohmann::json& v) {
+            if (v.is_null()) {
+              s.*member = std::nullopt;
+            } else {
+              s.*member = v.template get<T>();
+            }
+          }};
 }
 
 // A JSON object of settings from a .json file, or from a .toml file (key = value) whose values

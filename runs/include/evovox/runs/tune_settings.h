@@ -5,6 +5,7 @@
 #include <array>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -15,6 +16,7 @@
 #include "evovox/cppn/inputs.h"
 #include "evovox/engines/direct_evolution.h"
 #include "evovox/engines/neat.h"
+#include "evovox/gradient/gradient_design.h"
 #include "evovox/resonance/resonance_task.h"
 #include "evovox/runs/settings_table.h"
 
@@ -26,6 +28,13 @@ enum class ResonanceDecoder {
   kThreshold,  // output > 0: the stiffest material, else the most compliant
   kOrdered,    // output binned over all materials in order of stiffness
 };
+// How a tuning run optimizes.
+enum class TuneMethod {
+  kEvolution,     // the --encoding's evolutionary engine (CPPN-NEAT by default)
+  kGradient,      // gradient design from continuous materials (--optimizer, MMA by default)
+  kHybrid,        // CPPN-NEAT for --hybrid-share of the budget, then gradient design from its best
+  kLeastSquares,  // gradient design with Ceres least squares on the residuals
+};
 // The unit of a mesh file's coordinates.
 enum class LengthUnit { kMillimetre, kMetre };
 
@@ -36,6 +45,12 @@ struct evovox::core::EnumNames<evovox::runs::ResonanceDecoder> {
   using D = evovox::runs::ResonanceDecoder;
   static constexpr std::array<std::pair<D, std::string_view>, 3> pairs{
       {{D::kAuto, "auto"}, {D::kThreshold, "threshold"}, {D::kOrdered, "ordered"}}};
+};
+template <>
+struct evovox::core::EnumNames<evovox::runs::TuneMethod> {
+  using M = evovox::runs::TuneMethod;
+  static constexpr std::array<std::pair<M, std::string_view>, 4> pairs{
+      {{M::kEvolution, "evolution"}, {M::kGradient, "gradient"}, {M::kHybrid, "hybrid"}, {M::kLeastSquares, "lsq"}}};
 };
 template <>
 struct evovox::core::EnumNames<evovox::runs::LengthUnit> {
@@ -63,6 +78,20 @@ struct TuneSettings {
   long profile_seed = 1;
   ResonanceDecoder decoder = ResonanceDecoder::kAuto;
   std::vector<std::string> inputs{"x", "y", "z", "d", "r_xy", "theta_xy", "r_yz", "theta_yz", "r_xz", "theta_xz", "bias"};
+  // Frequency bands no mode may enter, "LOW:HIGH" in Hz, checked over max(modes, band_modes)
+  // modes; limits on the stiff fraction (0..1) and the mass (kg). Absent limits: none.
+  std::vector<std::string> avoid;
+  int band_modes = 0;
+  std::optional<double> max_stiff_fraction;
+  std::optional<double> max_mass_kg;
+  // The method, and the gradient methods' settings (gradient_design.h has their meaning).
+  TuneMethod method = TuneMethod::kEvolution;
+  gradient::Algorithm optimizer = gradient::Algorithm::kMma;
+  int starts = 4;
+  long budget = 2000;           // modal solves of a gradient, hybrid or lsq run
+  double filter_radius = 1.5;   // voxel edges
+  double penalty = 3.0;         // SIMP exponent of the continuation
+  double hybrid_share = 0.5;    // of the budget spent by CPPN-NEAT in a hybrid run
   // The evolution.
   int generations = 1000;
   int population = 30;
@@ -80,6 +109,8 @@ struct TuneSettings {
 
   // Ranges no option check covers (values from config files); the message names the field.
   bool IsValid(std::string* error) const;
+  // The gradient engine's options these settings ask for (seed, budget, starts, ...).
+  gradient::GradientOptions gradient_options() const;
 };
 
 // config.json, --config and resume: every saved setting of TuneSettings.
@@ -90,6 +121,7 @@ struct TuneProblem {
   resonance::FrequencyBounds bounds;
   engines::NeatOptions neat;
   engines::DirectOptions direct;
+  gradient::GradientOptions gradient;  // for the gradient methods (hybrid: the whole budget)
   std::vector<cppn::CppnInput> inputs;
   cppn::DecoderSpec decoder;
   std::vector<std::string> warnings;

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -13,6 +14,7 @@
 #include "evovox/fem/modal_model.h"
 #include "evovox/materials/material_library.h"
 #include "evovox/resonance/frequency_objective.h"
+#include "evovox/core/differentiable_task.h"
 #include "evovox/core/task.h"
 
 namespace evovox::resonance {
@@ -52,9 +54,21 @@ struct ResonanceSetup {
   fem::ModalOptions modal = fem::ModalOptions::FrequenciesOnly();
   std::vector<double> targets_hz;
   ErrorWeighting weighting = ErrorWeighting::kLinear;
+  // Frequency bands no mode may lie in (a penalty in the loss, frequency_objective.h), checked
+  // over the lowest max(targets, band_modes) modes.
+  std::vector<FrequencyBand> bands;
+  int band_modes = 0;
+  // Limits on the share of the stiffest material (mean design variable, 0..1) and on the mass
+  // (kg); a layout beyond one is invalid for the evolutionary engines and a constraint for the
+  // gradient methods. Absent: no limit.
+  std::optional<double> max_stiff_fraction;
+  std::optional<double> max_mass_kg;
 };
 
-class ResonanceTask : public core::Task {
+// Also a DifferentiableTask: one variable per envelope voxel, its position between the most
+// compliant (0) and the stiffest (1) material; with more than two materials the variable runs
+// through the library in order of stiffness (levels = library size), blending neighbours.
+class ResonanceTask : public core::DifferentiableTask {
  public:
   // Throws InputError when the targets do not fit (count, order, sign) or the envelope is bad.
   explicit ResonanceTask(ResonanceSetup setup);
@@ -68,10 +82,30 @@ class ResonanceTask : public core::Task {
   // The objective the fitness is built from, shared with the gradient methods.
   const FrequencyObjective& objective() const { return objective_; }
 
+  // The continuous relaxation (differentiable_task.h). The loss is the objective's L; where two
+  // solved eigenvalues come within 1e-3 of each other (a square section's bending pair) the
+  // continuous loss sees them smoothed (smooth_close_pairs), so it stays differentiable where
+  // they cross; elsewhere it is the discrete loss exactly.
+  core::DesignSpace design_space() const override;
+  std::vector<core::LinearConstraint> constraints() const override;
+  std::unique_ptr<core::ContinuousEvaluator> make_continuous_evaluator(const core::RelaxationOptions& options) const override;
+  VoxelLayout phenotype(std::span<const double> x) const override;
+  std::vector<double> design_of(const VoxelLayout& phenotype) const override;
+  double loss(const core::Evaluation& evaluation) const override;
+  // The material blend of a design (for pictures and direct solves).
+  fem::MaterialBlend blend_of(std::span<const double> x, double penalty) const;
+  // Modes solved per evaluation: max(targets, band_modes).
+  int solved_modes() const;
+  // Mass (kg) and stiff fraction of a layout on the envelope.
+  double mass_kg(const VoxelLayout& layout) const;
+  double stiff_fraction(const VoxelLayout& layout) const;
+
  private:
   ResonanceSetup setup_;
   FrequencyObjective objective_;
   core::TaskDescription description_;
+  std::vector<std::size_t> design_voxels_;  // envelope voxels, ascending
+  std::vector<MaterialIndex> order_;        // library indices, most compliant first
 };
 
 // The lowest frequencies of the envelope filled with the most compliant and with the stiffest
@@ -90,9 +124,11 @@ std::vector<double> generate_profile(const FrequencyBounds& bounds, std::uint64_
 // Targets from a file: JSON (a list of numbers, or an object with "targets_hz") or CSV/text
 // (numbers separated by commas, spaces or newlines; '#' starts a comment). Throws InputError
 // naming the file when a value is not a positive number or the list is not ascending.
-std::vector<double> load_targets(const std::filesystem::path& path);
+// `what` names the values in messages ("target", "measured frequency").
+std::vector<double> load_targets(const std::filesystem::path& path, const std::string& what = "target");
 // Throws InputError unless there are at least `modes` targets, all positive and ascending.
-void validate_targets(const std::vector<double>& targets, int modes, const std::string& origin);
+void validate_targets(const std::vector<double>& targets, int modes, const std::string& origin,
+                      const std::string& what = "target");
 // Messages for targets outside [soft, stiff] (unreachable with the library); empty if none.
 std::vector<std::string> reachability_warnings(const std::vector<double>& targets, const FrequencyBounds& bounds);
 

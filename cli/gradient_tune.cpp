@@ -1,0 +1,197 @@
+// evovox tune --method gradient|hybrid|lsq: gradient design of a layout whose frequencies match
+// the targets (engines/gradient), wired to the resonance task and the run directory.
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "commands.h"
+#include "evovox/core/evaluation_pool.h"
+#include "evovox/core/run_files.h"
+#include "evovox/engines/cppn_evolution.h"
+#include "evovox/geometry/picture.h"
+#include "evovox/gradient/gradient_design.h"
+#include "evovox/materials/atomic_file.h"
+#include "evovox/materials/input_error.h"
+#include "progress.h"
+#include "tune_runs.h"
+
+namespace evovox::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+// A continuous optimum's error above this (relative) counts as out of reach even with graded
+// materials: the optimum is local, over the starts, so this is an indication, not a proof.
+constexpr double kReachTolerance = 0.005;
+
+json read_checkpoint(const fs::path& path) {
+  try {
+    json doc = json::parse(read_text_file(path));
+    if (!doc.is_object()) throw InputError(path.string() + ": the checkpoint must be a JSON object");
+    return doc;
+  } catch (const json::parse_error& e) {
+    throw InputError(path.string() + ": malformed JSON: " + e.what());
+  }
+}
+
+}  // namespace
+
+int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& problem, const fs::path& dir, bool resume) {
+  const fs::path checkpoint_path = dir / "checkpoint.json";
+  fs::create_directories(dir);
+  if (!resume && fs::exists(checkpoint_path)) {
+    throw InputError(dir.string() + ": already holds a run (checkpoint.json); continue it with --resume " + dir.string() +
+                     " or choose another --out");
+  }
+  write_file_atomically(dir / "config.json", runs::tune_settings_table().to_json(settings).dump(2) + "\n");
+  const resonance::ResonanceTask& task = *problem.task;
+  const resonance::ResonanceSetup& setup = task.setup();
+  const std::string method(core::name_of(settings.method));
+  core::EvaluationPool pool(task, settings.threads);
+  json state = resume && fs::exists(checkpoint_path) ? read_checkpoint(checkpoint_path) : json{{"method", method}};
+  if (state.value("method", "") != method) {
+    throw InputError(checkpoint_path.string() + ": field 'method' is not '" + method + "' (the run's config.json)");
+  }
+  auto save = [&]() { write_file_atomically(checkpoint_path, state.dump() + "\n"); };
+
+  // Step 1 (hybrid only): CPPN-NEAT for its share of the budget; its best layout starts the
+  // gradient method.
+  gradient::GradientOptions options = problem.gradient;
+  std::optional<std::vector<double>> initial;
+  json hybrid_record;
+  if (settings.method == runs::TuneMethod::kHybrid) {
+    const long neat_budget = static_cast<long>(settings.hybrid_share * static_cast<double>(settings.budget));
+    const VoxelLayout& envelope = setup.envelope;
+    engines::CppnEvolution neat(problem.neat, problem.inputs, problem.decoder, envelope.size(), envelope.voxel_size_m(),
+                                pool, static_cast<std::uint64_t>(settings.seed));
+    if (state.contains("neat")) neat.restore(state["neat"], checkpoint_path.string());
+    const Progress progress(static_cast<int>(neat_budget), settings.quiet, "NEAT solves");
+    while (!state.value("neat_done", false) && neat.generation() < settings.generations) {
+      const core::GenerationStats& stats = neat.step();
+      progress.update(static_cast<int>(std::min(stats.evaluations, neat_budget)),
+                      "best loss " + std::to_string(1.0 / std::max(stats.best_ever_fitness, 1e-300)));
+      if (stats.evaluations >= neat_budget) break;
+      if (neat.generation() % settings.checkpoint_every == 0) {
+        state["neat"] = neat.checkpoint();
+        save();
+      }
+    }
+    if (!neat.best()) {
+      std::fprintf(stderr, "evovox: CPPN-NEAT found no valid layout (every modal solve failed)\n");
+      return kExitComputationFailed;
+    }
+    state["neat"] = neat.checkpoint();
+    state["neat_done"] = true;
+    save();
+    const long neat_solves = neat.history().back().evaluations;
+    initial = task.design_of(neat.best()->phenotype);
+    options.budget = std::max<long>(10, settings.budget - neat_solves);
+    hybrid_record = {{"neat_generations", neat.generation()},
+                     {"neat_solves", neat_solves},
+                     {"neat_best_loss", task.loss(neat.best()->evaluation)},
+                     {"gradient_budget", options.budget}};
+  }
+
+  // Step 2: the gradient method, checkpointed after every start.
+  gradient::GradientDesign design(task, pool, options, initial);
+  if (state.contains("gradient")) design.restore(state["gradient"], checkpoint_path.string());
+  const Progress progress(static_cast<int>(options.budget), settings.quiet, "solves");
+  const gradient::GradientSummary summary = design.run(
+      [&](long solves, double best_loss) {
+        progress.update(static_cast<int>(std::min(solves, options.budget)), "best continuous loss " + std::to_string(best_loss));
+      },
+      [&](const json& checkpoint) {
+        state["gradient"] = checkpoint;
+        save();
+      });
+  state["gradient"] = design.checkpoint();
+  save();
+  if (summary.termination == gradient::Termination::kFailed) {
+    std::fprintf(stderr, "evovox: the gradient method failed: %s\n", summary.message.c_str());
+    return kExitComputationFailed;
+  }
+
+  // Step 3: the printable layout and its records, as every tuning run writes them.
+  const VoxelLayout layout = task.phenotype(summary.final_design);
+  core::BestIndividual best{json{{"design", summary.final_design}}, layout, summary.final_evaluation, -1};
+  json best_doc = core::best_record(task, best);
+  {
+    VoxelLayout saved = layout;
+    saved.set_library(std::make_shared<const MaterialLibrary>(setup.library));
+    best_doc["layout"] = json::parse(saved.to_json_text());
+  }
+  write_file_atomically(dir / "best.json", best_doc.dump(2) + "\n");
+  write_layout_files(dir, setup, layout);
+
+  // Step 4: the best continuous optimum, its picture and what printing it costs.
+  const gradient::StartRecord& optimum = summary.starts[static_cast<std::size_t>(summary.best_start)];
+  const core::DesignSpace space = task.design_space();
+  std::vector<double> grid_fractions(setup.envelope.size().count(), 0.0);
+  for (std::size_t v = 0; v < space.voxels.size(); ++v) grid_fractions[space.voxels[v]] = optimum.continuous_design[v];
+  const auto order = setup.library.indices_by_stiffness();
+  geometry::write_fraction_png(setup.envelope, grid_fractions, setup.library.at(order.front()).color,
+                               setup.library.at(order.back()).color, dir / "continuous.png");
+  const core::TaskDescription& d = task.description();
+  json out_of_reach = json::array();
+  for (std::size_t i = 0; i < optimum.continuous_objectives.size(); ++i) {
+    if (std::abs(optimum.continuous_objectives[i]) > kReachTolerance) out_of_reach.push_back(i + 1);
+  }
+  const json reachability{
+      {"best_continuous_loss", summary.best_continuous_loss},
+      {"printable_loss", summary.final_loss},
+      {"lost_to_printability", summary.final_loss - summary.best_continuous_loss},
+      {"continuous_objectives", core::named_values(d.objectives, optimum.continuous_objectives)},
+      {"reach_tolerance", kReachTolerance},
+      {"modes_out_of_reach", out_of_reach},
+      {"targets_outside_bounds", problem.warnings},
+      {"modes_in_avoided_bands", task.objective().modes_in_bands(summary.final_evaluation.measurements)}};
+  write_file_atomically(dir / "continuous.json",
+                        json{{"start", optimum.start},
+                             {"loss", optimum.continuous_loss},
+                             {"objectives", core::named_values(d.objectives, optimum.continuous_objectives)},
+                             {"material_rule", "linear (penalty 1), filtered"},
+                             {"from_material", setup.library.at(order.front()).name},
+                             {"to_material", setup.library.at(order.back()).name},
+                             {"grid", {setup.envelope.size().nx, setup.envelope.size().ny, setup.envelope.size().nz}},
+                             {"fractions", grid_fractions}}
+                                .dump(2) +
+                            "\n");
+
+  json run{{"method", method},
+           {"optimizer", summary.algorithm},
+           {"seed", settings.seed},
+           {"starts", options.starts},
+           {"budget", settings.budget},
+           {"filter_radius", options.filter_radius},
+           {"penalty", options.penalty},
+           {"threads", pool.workers()},
+           {"evaluations", summary.solves + (hybrid_record.is_null() ? 0L : hybrid_record["neat_solves"].get<long>())},
+           {"wall_seconds_this_session", summary.seconds},
+           {"gradient", summary.to_json()},
+           {"reachability", reachability}};
+  if (!hybrid_record.is_null()) run["hybrid"] = hybrid_record;
+  write_file_atomically(dir / "summary.json", core::design_summary(task, summary.final_evaluation, run).dump(2) + "\n");
+
+  if (!settings.quiet) {
+    std::printf("run %s (%s, %s, seed %ld): weighted squared error %.6g, %ld modal solves, %.1f s (%s)\n", dir.c_str(),
+                method.c_str(), summary.algorithm.c_str(), static_cast<long>(settings.seed), summary.final_loss,
+                run["evaluations"].get<long>(), summary.seconds, std::string(gradient::to_string(summary.termination)).c_str());
+    print_mode_table(setup.targets_hz, summary.final_evaluation);
+    std::printf("continuous optimum (start %d): %.6g; printing it costs %.6g\n", optimum.start, summary.best_continuous_loss,
+                summary.final_loss - summary.best_continuous_loss);
+    if (!out_of_reach.empty()) std::printf("modes out of reach even with graded materials: %s\n", out_of_reach.dump().c_str());
+    std::printf("layout: %s (picture %s); continuous optimum: %s, %s\n", (dir / "best_layout.json").c_str(),
+                (dir / "best.png").c_str(), (dir / "continuous.json").c_str(), (dir / "continuous.png").c_str());
+  }
+  return kExitSuccess;
+}
+
+}  // namespace evovox::cli

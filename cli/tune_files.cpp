@@ -1,0 +1,53 @@
+#include <cstdio>
+#include <memory>
+
+#include "evovox/fem/modal_model.h"
+#include "evovox/geometry/picture.h"
+#include "evovox/geometry/vtu.h"
+#include "tune_runs.h"
+
+namespace evovox::cli {
+
+namespace fs = std::filesystem;
+
+std::string format_percent(double relative) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.3f%%", 100.0 * relative);
+  return buffer;
+}
+
+void write_layout_files(const fs::path& dir, const resonance::ResonanceSetup& setup, const VoxelLayout& layout) {
+  VoxelLayout saved = layout;
+  saved.set_library(std::make_shared<const MaterialLibrary>(setup.library));
+  saved.save_file(dir / "best_layout.json");
+  geometry::write_layout_png(layout, setup.library, dir / "best.png");
+  // Exported shapes get the default (tight) tolerances, not the fitness's looser ones.
+  fem::ModalOptions shape_options = setup.modal;
+  shape_options.lanczos_tolerance = fem::ModalOptions{}.lanczos_tolerance;
+  shape_options.residual_tolerance = fem::ModalOptions{}.residual_tolerance;
+  fem::ModalModel model(setup.envelope, setup.library, setup.mesh, setup.conditions, shape_options);
+  const fem::ModalResult modes = model.solve(layout);
+  if (!modes.ok()) {
+    std::fprintf(stderr, "evovox: warning: the best layout's mode shapes were not written (%s)\n", modes.message.c_str());
+    return;
+  }
+  fs::create_directories(dir / "best_modes");
+  std::vector<fs::path> stale;  // pictures of an earlier best (names carry frequencies)
+  for (const auto& entry : fs::directory_iterator(dir / "best_modes")) {
+    if (entry.path().extension() == ".png") stale.push_back(entry.path());
+  }
+  for (const fs::path& p : stale) fs::remove(p);
+  geometry::write_mode_shape_pngs(model.mesh(), layout.materials(), setup.library, modes, dir / "best_modes");
+  geometry::write_modes_vtu(model.mesh(), layout.materials(), setup.library, modes, model.clamped_node_flags(),
+                            dir / "best.vtu");
+}
+
+void print_mode_table(const std::vector<double>& targets_hz, const core::Evaluation& evaluation) {
+  std::printf("%4s  %14s  %14s  %10s\n", "mode", "target (Hz)", "achieved (Hz)", "error");
+  for (std::size_t i = 0; i < evaluation.objectives.size(); ++i) {
+    std::printf("%4zu  %14.3f  %14.3f  %10s\n", i + 1, targets_hz[i], evaluation.measurements[i],
+                format_percent(evaluation.objectives[i]).c_str());
+  }
+}
+
+}  // namespace evovox::cli

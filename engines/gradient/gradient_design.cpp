@@ -1,0 +1,430 @@
+#include "evovox/gradient/gradient_design.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <numeric>
+#include <random>
+
+#include "continuous_step.h"
+#include "evovox/gradient/design_filter.h"
+#include "evovox/materials/input_error.h"
+
+namespace evovox::gradient {
+
+bool GradientOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (starts < 1 || starts > 1000) return fail("starts = " + std::to_string(starts) + " is outside the allowed range 1..1000");
+  if (budget < 10 || budget > 100000000) {
+    return fail("budget = " + std::to_string(budget) + " modal solves is outside the allowed range 10..100000000");
+  }
+  if (!(polish_share >= 0.0 && polish_share < 1.0)) return fail("polish_share must be in [0, 1)");
+  if (!(filter_radius >= 0.0 && filter_radius <= 20.0)) {
+    return fail("filter_radius = " + std::to_string(filter_radius) + " voxels is outside the allowed range 0..20");
+  }
+  if (!(penalty >= 1.0 && penalty <= 10.0)) return fail("penalty = " + std::to_string(penalty) + " is outside 1..10");
+  for (double b : betas) {
+    if (!(b > 0.0 && b <= 1000.0)) return fail("every projection sharpness (beta) must be in (0, 1000]");
+  }
+  if (!(eta > 0.0 && eta < 1.0)) return fail("eta must be in (0, 1)");
+  if (!(relative_tolerance > 0.0 && relative_tolerance < 1.0)) return fail("relative_tolerance must be in (0, 1)");
+  if (polish_batch < 1 || polish_batch > 10000) return fail("polish_batch must be in 1..10000");
+  if (polish_rounds_without_gain < 1) return fail("polish_rounds_without_gain must be >= 1");
+  return true;
+}
+
+std::string_view to_string(Termination termination) {
+  switch (termination) {
+    case Termination::kConverged: return "converged";
+    case Termination::kBudgetExhausted: return "budget_exhausted";
+    case Termination::kFailed: return "failed";
+  }
+  return "unknown";
+}
+
+namespace {
+
+nlohmann::json start_json(const StartRecord& r) {
+  return {{"start", r.start},
+          {"continuous_loss", r.continuous_loss},
+          {"continuous_design", r.continuous_design},
+          {"continuous_objectives", r.continuous_objectives},
+          {"projected_loss", r.projected_loss},
+          {"discrete_loss", r.discrete_loss},
+          {"discrete_design", r.discrete_design},
+          {"solves", r.solves},
+          {"status", r.status}};
+}
+
+// The level nearest to x of `levels` equally spaced values in [0, 1].
+double nearest_level(double x, int levels) {
+  const double segments = levels - 1;
+  return std::round(std::clamp(x, 0.0, 1.0) * segments) / segments;
+}
+
+bool feasible(const std::vector<core::LinearConstraint>& constraints, std::span<const double> x) {
+  for (const auto& c : constraints) {
+    if (c.value(x) > c.bound * (1.0 + 1e-12) + 1e-12) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+nlohmann::json GradientSummary::to_json() const {
+  nlohmann::json starts_json = nlohmann::json::array();
+  for (const StartRecord& r : starts) {
+    starts_json.push_back({{"start", r.start},
+                           {"continuous_loss", r.continuous_loss},
+                           {"projected_loss", r.projected_loss},
+                           {"discrete_loss", r.discrete_loss},
+                           {"solves", r.solves},
+                           {"status", r.status}});
+  }
+  return {{"termination", std::string(gradient::to_string(termination))},
+          {"message", message},
+          {"algorithm", algorithm},
+          {"starts", starts_json},
+          {"best_start", best_start},
+          {"polished_from", polished_initial ? std::string("the initial design") : "start " + std::to_string(polished_start)},
+          {"best_continuous_loss", best_continuous_loss},
+          {"thresholded_loss", thresholded_loss},
+          {"final_loss", final_loss},
+          {"loss_lost_to_printability", final_loss - best_continuous_loss},
+          {"polish_changes", polish_changes},
+          {"solves", solves},
+          {"seconds", seconds}};
+}
+
+GradientDesign::GradientDesign(const core::DifferentiableTask& task, core::BatchEvaluator& evaluator,
+                               GradientOptions options, std::optional<std::vector<double>> initial)
+    : task_(task), evaluator_(evaluator), options_(std::move(options)), initial_(std::move(initial)),
+      space_(task.design_space()), constraints_(task.constraints()) {
+  std::string error;
+  if (!options_.IsValid(&error)) throw InputError("gradient options: " + error);
+  if (space_.voxels.empty()) throw InputError("gradient design: the task has no design variables");
+  if (space_.levels < 2) throw InputError("gradient design: the task's variables have fewer than two levels");
+  if (initial_ && initial_->size() != space_.voxels.size()) {
+    throw InputError("gradient design: the initial design has " + std::to_string(initial_->size()) +
+                     " variables, the task " + std::to_string(space_.voxels.size()));
+  }
+  if (options_.algorithm == Algorithm::kLeastSquares && !constraints_.empty()) {
+    throw InputError("gradient design: least squares (lsq) takes bounds only; use mma, ccsaq or slsqp with constraints (" +
+                     constraints_.front().name + ")");
+  }
+  finished_.resize(static_cast<std::size_t>(options_.starts));
+}
+
+std::vector<double> GradientDesign::start_design(int start) const {
+  const std::size_t n = space_.voxels.size();
+  if (start == 0) return initial_ ? *initial_ : std::vector<double>(n, 0.5);
+  // A smooth random design: a random level plus per-voxel noise, which the filter smooths.
+  std::mt19937_64 rng(options_.seed * 1000003ULL + static_cast<std::uint64_t>(start));
+  auto uniform = [&](double lo, double hi) { return lo + (hi - lo) * (static_cast<double>(rng() >> 11) * 0x1.0p-53); };
+  const double level = uniform(0.3, 0.7);
+  std::vector<double> x(n);
+  for (double& v : x) v = std::clamp(level + uniform(-0.3, 0.3), 0.0, 1.0);
+  return x;
+}
+
+StartRecord GradientDesign::run_start(int start, const ProgressCallback& progress, long start_budget) {
+  StartRecord record;
+  record.start = start;
+  const DesignFilter filter(space_, options_.filter_radius);
+  std::vector<double> x = start_design(start);
+
+  // The continuous optimum: per-voxel graded materials (linear rule, no filter, no projection),
+  // the relaxation that contains every discrete design; 60 % of the start's solves.
+  const DesignFilter identity(space_, 0.0);
+  const long first = std::max<long>(5, static_cast<long>(0.6 * static_cast<double>(start_budget)));
+  const long per_step = options_.betas.empty()
+                            ? 0
+                            : std::max<long>(5, (start_budget - first) / static_cast<long>(options_.betas.size()));
+  auto linear = task_.make_continuous_evaluator({1.0});
+  StepProblem problem{space_, identity, constraints_, *linear, Projection{0.0, options_.eta}, progress};
+  StepResult step = run_step(options_.algorithm, problem, x, first, options_.relative_tolerance);
+  record.solves += step.solves;
+  record.status = step.status;
+  if (!step.ok) return record;
+  record.continuous_loss = step.best_loss;
+  record.continuous_design = step.best_physical;
+  record.continuous_objectives = step.best_objectives;
+  x = step.best_design;
+
+  // Continuation: penalised stiffness and sharper projections.
+  auto penalised = task_.make_continuous_evaluator({options_.penalty});
+  std::vector<double> physical = step.best_physical;
+  double projected_loss = step.best_loss;
+  for (double beta : options_.betas) {
+    StepProblem p{space_, filter, constraints_, *penalised, Projection{beta, options_.eta}, progress};
+    StepResult s = run_step(options_.algorithm, p, x, per_step, options_.relative_tolerance);
+    record.solves += s.solves;
+    if (!s.ok) {
+      record.status = s.status;
+      break;
+    }
+    x = s.best_design;
+    physical = s.best_physical;
+    projected_loss = s.best_loss;
+    record.status = s.status;
+  }
+  record.projected_loss = projected_loss;
+
+  // Threshold to the levels, then repair any limit the rounding broke: change first the
+  // voxels least committed to their level, in the direction that lowers the violated sum.
+  record.discrete_design.resize(physical.size());
+  for (std::size_t v = 0; v < physical.size(); ++v) record.discrete_design[v] = nearest_level(physical[v], space_.levels);
+  const double step_size = 1.0 / (space_.levels - 1);
+  for (const core::LinearConstraint& c : constraints_) {
+    std::vector<std::size_t> order(physical.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      return std::abs(physical[a] - record.discrete_design[a]) > std::abs(physical[b] - record.discrete_design[b]);
+    });
+    for (std::size_t v : order) {
+      if (c.value(record.discrete_design) <= c.bound) break;
+      const double down = c.coefficients[v] > 0.0 ? -step_size : step_size;
+      const double moved = record.discrete_design[v] + down;
+      if (moved >= -1e-12 && moved <= 1.0 + 1e-12) record.discrete_design[v] = nearest_level(moved, space_.levels);
+    }
+  }
+  return record;
+}
+
+nlohmann::json GradientDesign::checkpoint() const {
+  nlohmann::json starts = nlohmann::json::array();
+  for (const auto& r : finished_) {
+    if (r) starts.push_back(start_json(*r));
+  }
+  return {{"kind", "gradient"}, {"variables", space_.voxels.size()}, {"finished_starts", starts}};
+}
+
+void GradientDesign::restore(const nlohmann::json& doc, const std::string& origin) {
+  auto bad = [&](const std::string& what) { return InputError(origin + ": " + what); };
+  if (!doc.is_object() || doc.value("kind", "") != "gradient") throw bad("not a gradient-design checkpoint (kind)");
+  if (!doc.contains("variables") || !doc["variables"].is_number_unsigned() ||
+      doc["variables"].get<std::size_t>() != space_.voxels.size()) {
+    throw bad("variables does not match the run's design (" + std::to_string(space_.voxels.size()) + ")");
+  }
+  if (!doc.contains("finished_starts") || !doc["finished_starts"].is_array()) throw bad("finished_starts must be a list");
+  const std::size_t n = space_.voxels.size();
+  for (const auto& s : doc["finished_starts"]) {
+    try {
+      StartRecord r;
+      r.start = s.at("start").get<int>();
+      if (r.start < 0 || r.start >= options_.starts) {
+        throw bad("finished_starts: start " + std::to_string(r.start) + " outside 0.." + std::to_string(options_.starts - 1));
+      }
+      r.continuous_loss = s.at("continuous_loss").get<double>();
+      r.continuous_design = s.at("continuous_design").get<std::vector<double>>();
+      r.continuous_objectives = s.at("continuous_objectives").get<std::vector<double>>();
+      r.projected_loss = s.at("projected_loss").get<double>();
+      r.discrete_loss = s.at("discrete_loss").get<double>();
+      r.discrete_design = s.at("discrete_design").get<std::vector<double>>();
+      r.solves = s.at("solves").get<long>();
+      r.status = s.at("status").get<std::string>();
+      const bool failed = r.discrete_design.empty();
+      if (!failed && (r.continuous_design.size() != n || r.discrete_design.size() != n)) {
+        throw bad("finished_starts: start " + std::to_string(r.start) + " has designs of the wrong size");
+      }
+      for (double v : r.discrete_design) {
+        if (!(v >= 0.0 && v <= 1.0)) throw bad("finished_starts: design values must be in [0, 1]");
+      }
+      if (r.solves < 0) throw bad("finished_starts: solves must be >= 0");
+      finished_[static_cast<std::size_t>(r.start)] = std::move(r);
+    } catch (const nlohmann::json::exception& e) {
+      throw bad(std::string("finished_starts: ") + e.what());
+    }
+  }
+}
+
+GradientSummary GradientDesign::run(const ProgressCallback& progress, const CheckpointCallback& checkpoint_callback) {
+  const auto began = std::chrono::steady_clock::now();
+  GradientSummary summary;
+  summary.algorithm = std::string(core::name_of(options_.algorithm));
+  const long polish_budget = static_cast<long>(options_.polish_share * static_cast<double>(options_.budget));
+  const long start_budget = (options_.budget - polish_budget) / options_.starts;
+
+  // Solves across threads for the progress display only; results never read it.
+  std::atomic<long> shown_solves{0};
+  std::mutex lock;
+  double best_shown = std::numeric_limits<double>::infinity();
+  for (const auto& r : finished_) {
+    if (r) shown_solves += r->solves;
+  }
+  ProgressCallback counted = [&](long, double loss) {
+    const long solves = ++shown_solves;
+    std::lock_guard<std::mutex> guard(lock);
+    best_shown = std::min(best_shown, loss);
+    if (progress) progress(solves, best_shown);
+  };
+
+  std::vector<int> pending;
+  for (int s = 0; s < options_.starts; ++s) {
+    if (!finished_[static_cast<std::size_t>(s)]) pending.push_back(s);
+  }
+  evaluator_.parallel_for(pending.size(), [&](std::size_t k) {
+    StartRecord record = run_start(pending[k], counted, start_budget);
+    std::lock_guard<std::mutex> guard(lock);
+    finished_[static_cast<std::size_t>(record.start)] = std::move(record);
+    if (checkpoint_callback) checkpoint_callback(checkpoint());
+  });
+
+  long solves = 0;
+  for (const auto& r : finished_) solves += r->solves;
+  // Each start's threshold, exactly evaluated (the batch evaluator's cache keeps repeats free).
+  const long evaluations_before = evaluator_.evaluations();
+  std::vector<int> usable;
+  std::vector<VoxelLayout> phenotypes;
+  for (const auto& r : finished_) {
+    if (!r->discrete_design.empty()) {
+      usable.push_back(r->start);
+      phenotypes.push_back(task_.phenotype(r->discrete_design));
+    }
+  }
+  const std::vector<core::Evaluation> thresholds = evaluator_.evaluate(phenotypes);
+  solves += evaluator_.evaluations() - evaluations_before;
+  for (std::size_t k = 0; k < usable.size(); ++k) {
+    finished_[static_cast<std::size_t>(usable[k])]->discrete_loss = task_.loss(thresholds[k]);
+  }
+  for (const auto& r : finished_) summary.starts.push_back(*r);
+
+  // The best continuous optimum, and the best threshold to polish.
+  std::optional<std::size_t> best_polish;
+  for (std::size_t k = 0; k < usable.size(); ++k) {
+    const StartRecord& r = *finished_[static_cast<std::size_t>(usable[k])];
+    if (summary.best_start < 0 || r.continuous_loss < summary.starts[static_cast<std::size_t>(summary.best_start)].continuous_loss) {
+      summary.best_start = r.start;
+    }
+    if (!thresholds[k].valid) continue;
+    if (!best_polish || r.discrete_loss < task_.loss(thresholds[*best_polish])) best_polish = k;
+  }
+  // An initial design on the levels (the hybrid method's evolved layout) competes too, so the
+  // result is never worse than where the method started.
+  std::optional<core::Evaluation> initial_evaluation;
+  if (initial_ && std::all_of(initial_->begin(), initial_->end(),
+                              [&](double v) { return std::abs(v - nearest_level(v, space_.levels)) < 1e-12; })) {
+    const long before = evaluator_.evaluations();
+    initial_evaluation = evaluator_.evaluate({task_.phenotype(*initial_)}).front();
+    solves += evaluator_.evaluations() - before;
+  }
+  const bool initial_wins = initial_evaluation && initial_evaluation->valid &&
+                            (!best_polish || task_.loss(*initial_evaluation) <= task_.loss(thresholds[*best_polish]));
+  if (!best_polish && !initial_wins) {
+    summary.termination = Termination::kFailed;
+    summary.message = usable.empty() ? "no start produced a design: " + finished_.front()->status
+                                     : "no start's design was valid: " + thresholds.front().status;
+    summary.solves = solves;
+    summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
+    return summary;
+  }
+  summary.best_continuous_loss = summary.best_start >= 0
+                                     ? summary.starts[static_cast<std::size_t>(summary.best_start)].continuous_loss
+                                     : std::numeric_limits<double>::infinity();
+  std::vector<double> x;
+  core::Evaluation current;
+  if (initial_wins) {
+    summary.polished_initial = true;
+    x = *initial_;
+    current = *initial_evaluation;
+  } else {
+    summary.polished_start = usable[*best_polish];
+    x = finished_[static_cast<std::size_t>(summary.polished_start)]->discrete_design;
+    current = thresholds[*best_polish];
+  }
+  double current_loss = task_.loss(current);
+  summary.thresholded_loss = current_loss;
+
+  // The discrete polish: single-voxel changes, best predicted first (linear-rule gradient at the
+  // discrete design: its first-order change is that of the whole step), exact re-solves.
+  bool budget_hit = false;
+  auto linear = task_.make_continuous_evaluator({1.0});
+  const double step_size = 1.0 / (space_.levels - 1);
+  const std::size_t n = x.size();
+  while (true) {
+    if (solves >= options_.budget) {
+      budget_hit = true;
+      break;
+    }
+    const core::ContinuousEvaluation at = linear->evaluate(x, true);
+    solves += at.solves;
+    if (!at.ok) break;
+    struct Candidate {
+      std::size_t voxel;
+      double change;
+      double predicted;
+    };
+    std::vector<Candidate> candidates;
+    for (std::size_t v = 0; v < n; ++v) {
+      for (double change : {step_size, -step_size}) {
+        const double moved = x[v] + change;
+        if (moved < -1e-12 || moved > 1.0 + 1e-12) continue;
+        std::vector<double> trial = x;
+        trial[v] = nearest_level(moved, space_.levels);
+        if (!feasible(constraints_, trial)) continue;
+        candidates.push_back({v, change, at.gradient[v] * change});
+      }
+    }
+    std::stable_sort(candidates.begin(), candidates.end(),
+                     [](const Candidate& a, const Candidate& b) { return a.predicted < b.predicted; });
+    bool improved = false;
+    int rounds = 0;
+    for (std::size_t offset = 0; offset < candidates.size() && rounds < options_.polish_rounds_without_gain; ++rounds) {
+      const long left = options_.budget - solves;
+      if (left <= 0) {
+        budget_hit = true;
+        break;
+      }
+      const std::size_t count = std::min({static_cast<std::size_t>(options_.polish_batch), candidates.size() - offset,
+                                          static_cast<std::size_t>(left)});
+      std::vector<VoxelLayout> trials;
+      std::vector<std::vector<double>> designs;
+      for (std::size_t k = 0; k < count; ++k) {
+        std::vector<double> trial = x;
+        trial[candidates[offset + k].voxel] = nearest_level(x[candidates[offset + k].voxel] + candidates[offset + k].change, space_.levels);
+        trials.push_back(task_.phenotype(trial));
+        designs.push_back(std::move(trial));
+      }
+      const long before = evaluator_.evaluations();
+      const std::vector<core::Evaluation> results = evaluator_.evaluate(trials);
+      solves += evaluator_.evaluations() - before;
+      std::optional<std::size_t> best;
+      for (std::size_t k = 0; k < count; ++k) {
+        const double l = task_.loss(results[k]);
+        if (l < current_loss * (1.0 - 1e-12) && (!best || l < task_.loss(results[*best]))) best = k;
+      }
+      offset += count;
+      if (best) {
+        x = designs[*best];
+        current = results[*best];
+        current_loss = task_.loss(current);
+        ++summary.polish_changes;
+        improved = true;
+        break;
+      }
+    }
+    if (!improved) break;
+  }
+
+  summary.final_design = x;
+  summary.final_evaluation = current;
+  summary.final_loss = current_loss;
+  summary.solves = solves;
+  summary.termination = budget_hit || solves >= options_.budget ? Termination::kBudgetExhausted : Termination::kConverged;
+  char text[256];
+  std::snprintf(text, sizeof text,
+                "%s: best continuous loss %.6g (start %d), threshold %.6g, after %d polish change(s) %.6g; %ld solves",
+                std::string(gradient::to_string(summary.termination)).c_str(), summary.best_continuous_loss,
+                summary.best_start, summary.thresholded_loss, summary.polish_changes, summary.final_loss, solves);
+  summary.message = text;
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
+  return summary;
+}
+
+}  // namespace evovox::gradient

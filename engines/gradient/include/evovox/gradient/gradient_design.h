@@ -1,0 +1,145 @@
+#pragma once
+// Gradient-based design over any core::DifferentiableTask: from each start, a continuous
+// optimum (linear material rule, filtered), then continuation towards a 0/1 design (SIMP
+// penalty, Heaviside projection of rising sharpness), a threshold to the task's levels, and a
+// discrete polish of single-voxel changes with exact re-solves through the batch evaluator.
+// The continuous steps use NLopt (MMA, CCSAQ, SLSQP) or Ceres' bounded least squares. The
+// engine knows designs, losses and gradients; never a finite element.
+//
+// Deterministic: each start runs on its own evaluator, so a run's course does not depend on
+// the number of threads; starts are independent, so a checkpoint after any of them resumes
+// exactly.
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "evovox/core/batch_evaluator.h"
+#include "evovox/core/differentiable_task.h"
+#include "evovox/core/enum_names.h"
+
+namespace evovox::gradient {
+
+enum class Algorithm {
+  kMma,           // NLopt LD_MMA, Svanberg's method of moving asymptotes (the default)
+  kCcsaq,         // NLopt LD_CCSAQ, conservative convex separable quadratic approximations
+  kSlsqp,         // NLopt LD_SLSQP, sequential quadratic programming (dense; small designs)
+  kLeastSquares,  // Ceres: bounded trust-region least squares on the residuals
+};
+
+}  // namespace evovox::gradient
+
+template <>
+struct evovox::core::EnumNames<evovox::gradient::Algorithm> {
+  using A = evovox::gradient::Algorithm;
+  static constexpr std::array<std::pair<A, std::string_view>, 4> pairs{
+      {{A::kMma, "mma"}, {A::kCcsaq, "ccsaq"}, {A::kSlsqp, "slsqp"}, {A::kLeastSquares, "lsq"}}};
+};
+
+namespace evovox::gradient {
+
+struct GradientOptions {
+  Algorithm algorithm = Algorithm::kMma;
+  // Independent starts: the first from the uniform middle design (or the given initial design),
+  // the others from random smooth designs drawn from `seed`.
+  int starts = 4;
+  std::uint64_t seed = 1;
+  // Modal solves (task evaluations) for the whole run, starts and polish together; a run stops
+  // where it is when they are used up.
+  long budget = 2000;
+  // Share of the budget kept for the discrete polish.
+  double polish_share = 0.25;
+  // Density filter radius in voxel edges (<= 1: none).
+  double filter_radius = 1.5;
+  // SIMP exponent of the continuation steps (the continuous optimum uses 1, linear).
+  double penalty = 3.0;
+  // Heaviside sharpness of each continuation step after the continuous optimum.
+  std::vector<double> betas{1.0, 2.0, 4.0, 8.0, 16.0};
+  double eta = 0.5;
+  // A step ends when the loss changes by less than this, relatively, or after its share of
+  // solves.
+  double relative_tolerance = 1e-6;
+  // The polish evaluates this many single-voxel candidates at a time (best predicted first) and
+  // stops after `polish_rounds_without_gain` batches without improvement.
+  int polish_batch = 8;
+  int polish_rounds_without_gain = 3;
+
+  bool IsValid(std::string* error) const;
+};
+
+enum class Termination {
+  kConverged,        // every step met its tolerance and the polish found no better change
+  kBudgetExhausted,  // stopped at the solve budget
+  kFailed,           // no start produced a valid design
+};
+std::string_view to_string(Termination termination);
+
+// One start's course.
+struct StartRecord {
+  int start = 0;
+  double continuous_loss = 0.0;  // loss of the continuous optimum (linear rule, filtered)
+  std::vector<double> continuous_design;      // physical (filtered) variables there
+  std::vector<double> continuous_objectives;  // the task's objectives there
+  double projected_loss = 0.0;   // after continuation (penalised, projected)
+  double discrete_loss = 0.0;    // its threshold, exactly evaluated
+  std::vector<double> discrete_design;
+  long solves = 0;
+  std::string status;  // how the continuous steps ended (NLopt's or Ceres' words)
+};
+
+struct GradientSummary {
+  Termination termination = Termination::kFailed;
+  std::string message;
+  std::string algorithm;  // what was used
+  std::vector<StartRecord> starts;
+  int best_start = -1;               // of the best continuous optimum
+  int polished_start = -1;           // whose discrete design was polished (when not the initial one)
+  bool polished_initial = false;     // the initial design itself (on the levels) was the best to polish
+  double best_continuous_loss = 0.0;
+  double thresholded_loss = 0.0;     // the polished start's threshold, before the polish
+  double final_loss = 0.0;           // the printable result
+  int polish_changes = 0;            // voxels changed by the polish
+  long solves = 0;                   // every task evaluation, cache hits not counted
+  double seconds = 0.0;
+  std::vector<double> final_design;
+  core::Evaluation final_evaluation;
+  nlohmann::json to_json() const;
+};
+
+class GradientDesign {
+ public:
+  // `initial` (optional): the first start's design (the hybrid method's NEAT result).
+  GradientDesign(const core::DifferentiableTask& task, core::BatchEvaluator& evaluator, GradientOptions options,
+                 std::optional<std::vector<double>> initial = std::nullopt);
+
+  // Called after every solve with the solves so far and the best loss seen (may come from
+  // several threads, one at a time).
+  using ProgressCallback = std::function<void(long solves, double best_loss)>;
+  // Called after each start finishes, with the state to checkpoint.
+  using CheckpointCallback = std::function<void(const nlohmann::json& checkpoint)>;
+
+  GradientSummary run(const ProgressCallback& progress = {}, const CheckpointCallback& checkpoint = {});
+
+  // The finished starts; restore() takes them back so run() only does the rest.
+  nlohmann::json checkpoint() const;
+  void restore(const nlohmann::json& doc, const std::string& origin);
+
+ private:
+  StartRecord run_start(int start, const ProgressCallback& progress, long start_budget);
+  std::vector<double> start_design(int start) const;
+
+  const core::DifferentiableTask& task_;
+  core::BatchEvaluator& evaluator_;
+  GradientOptions options_;
+  std::optional<std::vector<double>> initial_;
+  core::DesignSpace space_;
+  std::vector<core::LinearConstraint> constraints_;
+  std::vector<std::optional<StartRecord>> finished_;
+};
+
+}  // namespace evovox::gradient

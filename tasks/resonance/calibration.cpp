@@ -1,0 +1,498 @@
+#include "evovox/resonance/calibration.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <numbers>
+#include <set>
+
+#include <ceres/ceres.h>
+#include <glog/logging.h>
+
+#include "evovox/materials/input_error.h"
+
+namespace evovox::resonance {
+
+std::string_view to_string(MaterialField field) {
+  switch (field) {
+    case MaterialField::kYoungsModulus: return "E";
+    case MaterialField::kDensity: return "density";
+    case MaterialField::kPoissonRatio: return "poisson";
+  }
+  return "?";
+}
+
+MaterialField parse_material_field(const std::string& text, const std::string& option) {
+  if (text == "E" || text == "e" || text == "youngs_modulus") return MaterialField::kYoungsModulus;
+  if (text == "density" || text == "rho") return MaterialField::kDensity;
+  if (text == "poisson" || text == "nu") return MaterialField::kPoissonRatio;
+  throw InputError(option + ": '" + text + "' is not a material field (allowed: E, density, poisson)");
+}
+
+std::string_view to_string(CalibrationStatus status) {
+  switch (status) {
+    case CalibrationStatus::kConverged: return "converged";
+    case CalibrationStatus::kNotConverged: return "not_converged";
+    case CalibrationStatus::kFailed: return "failed";
+  }
+  return "?";
+}
+
+namespace {
+
+// The materials a layout uses, ascending.
+std::vector<MaterialIndex> used_materials(const VoxelLayout& layout) {
+  std::set<MaterialIndex> used;
+  for (MaterialIndex m : layout.materials()) {
+    if (m != kEmptyVoxel) used.insert(m);
+  }
+  return {used.begin(), used.end()};
+}
+
+std::vector<MaterialIndex> fitted_materials(const CalibrationSetup& setup, const CalibrationOptions& options) {
+  return options.materials.empty() ? used_materials(setup.layout) : options.materials;
+}
+
+// The effective Lame parameters of the element formulation: the elasticity matrix is
+// lambda J + mu G for fixed J and G (3-D and plane strain: the usual lambda; plane stress:
+// E nu / (1 - nu^2)), so K is linear in them.
+struct Lame {
+  double lambda = 0.0, mu = 0.0;
+  double dlambda_dnu = 0.0, dmu_dnu = 0.0;
+};
+Lame lame(double E, double nu, bool plane_stress) {
+  Lame l;
+  l.mu = E / (2.0 * (1.0 + nu));
+  l.dmu_dnu = -E / (2.0 * (1.0 + nu) * (1.0 + nu));
+  if (plane_stress) {
+    l.lambda = E * nu / (1.0 - nu * nu);
+    l.dlambda_dnu = E * (1.0 + nu * nu) / ((1.0 - nu * nu) * (1.0 - nu * nu));
+  } else {
+    const double g = (1.0 + nu) * (1.0 - 2.0 * nu);
+    l.lambda = E * nu / g;
+    l.dlambda_dnu = E * (1.0 + 2.0 * nu * nu) / (g * g);
+  }
+  return l;
+}
+
+// Two Poisson ratios away from nu, whose Lame changes are independent.
+std::pair<double, double> probe_ratios(double nu) {
+  std::vector<double> candidates{0.0, 0.2, 0.4};
+  std::sort(candidates.begin(), candidates.end(),
+            [nu](double a, double b) { return std::abs(a - nu) > std::abs(b - nu); });
+  return {candidates[0], candidates[1]};
+}
+
+struct Parameter {
+  MaterialIndex material;
+  MaterialField field;
+};
+
+// The model at one parameter vector: frequencies, mass and their exact derivatives.
+class CalibrationModel {
+ public:
+  CalibrationModel(const CalibrationSetup& setup, std::vector<Parameter> parameters)
+      : setup_(setup), parameters_(std::move(parameters)) {
+    for (const Parameter& p : parameters_) {
+      if (std::find(materials_.begin(), materials_.end(), p.material) == materials_.end()) materials_.push_back(p.material);
+    }
+    modal_.mode_count = static_cast<int>(setup.measured_hz.size());
+    // A free part (suspended on soft cords, as parts often are measured) has rigid-body modes.
+    modal_.skip_rigid_body_modes = setup.conditions.clamped_faces.empty() && !setup.conditions.clamp_node_if;
+  }
+
+  // The nominal library with the parameters p applied (E and rho as logarithms).
+  MaterialLibrary library_at(const double* p) const {
+    std::vector<Material> materials = setup_.library.materials();
+    for (std::size_t k = 0; k < parameters_.size(); ++k) {
+      Material& m = materials[parameters_[k].material - 1];
+      switch (parameters_[k].field) {
+        case MaterialField::kYoungsModulus: m.youngs_modulus_pa = std::exp(p[k]); break;
+        case MaterialField::kDensity: m.density_kg_per_m3 = std::exp(p[k]); break;
+        case MaterialField::kPoissonRatio: m.poisson_ratio = p[k]; break;
+      }
+    }
+    return MaterialLibrary(setup_.library.name(), setup_.library.description(), std::move(materials), "calibration");
+  }
+
+  struct Values {
+    bool ok = false;
+    std::string status;
+    std::vector<double> frequencies_hz;
+    double mass_kg = 0.0;
+    Eigen::MatrixXd dlambda;  // modes x parameters
+    Eigen::VectorXd dmass;    // parameters
+  };
+
+  Values evaluate(const double* p, bool derivatives) {
+    ++solves;
+    Values v;
+    const MaterialLibrary current = library_at(p);
+    // Probe materials appended after the library's own: per fitted material, E doubled, rho
+    // doubled, and two other Poisson ratios.
+    std::vector<Material> all = current.materials();
+    const std::size_t base = all.size();
+    for (MaterialIndex m : materials_) {
+      const Material& own = current.at(m);
+      Material stiffer = own, heavier = own, nu_a = own, nu_b = own;
+      stiffer.name += " (E x2)";
+      stiffer.youngs_modulus_pa *= 2.0;
+      heavier.name += " (rho x2)";
+      heavier.density_kg_per_m3 *= 2.0;
+      const auto [a, b] = probe_ratios(own.poisson_ratio);
+      nu_a.name += " (nu a)";
+      nu_a.poisson_ratio = a;
+      nu_b.name += " (nu b)";
+      nu_b.poisson_ratio = b;
+      for (Material* probe : {&stiffer, &heavier, &nu_a, &nu_b}) all.push_back(*probe);
+    }
+    const MaterialLibrary extended(current.name(), current.description(), all, "calibration probes");
+    fem::ModalModel model(setup_.layout, extended, setup_.mesh, setup_.conditions, modal_);
+    fem::MaterialBlend blend = fem::MaterialBlend::uniform(setup_.layout.size(), 1, 1, 0.0, 1.0);
+    for (std::size_t g = 0; g < blend.from.size(); ++g) {
+      const MaterialIndex m = setup_.layout.materials()[g];
+      blend.from[g] = blend.to[g] = m == kEmptyVoxel ? MaterialIndex{1} : m;
+    }
+    const fem::ModalResult modes = model.solve(blend);
+    const std::size_t n = setup_.measured_hz.size();
+    if (!modes.ok() || modes.frequencies_hz.size() < n) {
+      v.status = "modal solve: " + std::string(fem::to_string(modes.status)) + " (" + modes.message + ")";
+      return v;
+    }
+    v.frequencies_hz.assign(modes.frequencies_hz.begin(), modes.frequencies_hz.begin() + static_cast<long>(n));
+    const double volume = std::pow(setup_.layout.voxel_size_m(), 3);
+    std::map<MaterialIndex, double> count;
+    for (MaterialIndex m : setup_.layout.materials()) {
+      if (m != kEmptyVoxel) {
+        v.mass_kg += current.at(m).density_kg_per_m3 * volume;
+        count[m] += 1.0;
+      }
+    }
+    v.ok = true;
+    if (!derivatives) return v;
+    // d lambda_i towards probe `kind` (0: E x2, 1: rho x2, 2, 3: nu a, b), summed over the
+    // voxels of material m: one pass of the blend sensitivities per kind.
+    std::vector<std::map<MaterialIndex, Eigen::VectorXd>> towards(4);
+    for (int kind = 0; kind < 4; ++kind) {
+      fem::MaterialBlend probe = blend;
+      for (std::size_t g = 0; g < probe.to.size(); ++g) {
+        const MaterialIndex m = setup_.layout.materials()[g];
+        const auto it = std::find(materials_.begin(), materials_.end(), m);
+        if (m != kEmptyVoxel && it != materials_.end()) {
+          probe.to[g] = static_cast<MaterialIndex>(base + 1 + 4 * static_cast<std::size_t>(it - materials_.begin()) +
+                                                   static_cast<std::size_t>(kind));
+        }
+      }
+      const Eigen::MatrixXd s = model.eigenvalue_sensitivities(probe, modes);
+      for (MaterialIndex m : materials_) {
+        Eigen::VectorXd sum = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n));
+        for (std::size_t g = 0; g < probe.to.size(); ++g) {
+          if (setup_.layout.materials()[g] == m) sum += s.row(static_cast<Eigen::Index>(g)).head(static_cast<Eigen::Index>(n)).transpose();
+        }
+        towards[static_cast<std::size_t>(kind)][m] = sum;
+      }
+    }
+    const bool plane_stress = setup_.layout.is_2d() && setup_.mesh.plane_model == fem::PlaneModel::kPlaneStress;
+    v.dlambda = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(parameters_.size()));
+    v.dmass = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(parameters_.size()));
+    for (std::size_t k = 0; k < parameters_.size(); ++k) {
+      const MaterialIndex m = parameters_[k].material;
+      const Material& own = current.at(m);
+      const auto col = static_cast<Eigen::Index>(k);
+      switch (parameters_[k].field) {
+        case MaterialField::kYoungsModulus:  // K(2E) - K(E) = K(E) = dK / d log E
+          v.dlambda.col(col) = towards[0][m];
+          break;
+        case MaterialField::kDensity:  // likewise for M and log rho
+          v.dlambda.col(col) = towards[1][m];
+          v.dmass[col] = own.density_kg_per_m3 * volume * count[m];
+          break;
+        case MaterialField::kPoissonRatio: {
+          // towards[a] = (lambda_a - lambda) J + (mu_a - mu) G: solve for the energies J, G.
+          const auto [nu_a, nu_b] = probe_ratios(own.poisson_ratio);
+          const Lame at = lame(own.youngs_modulus_pa, own.poisson_ratio, plane_stress);
+          const Lame la = lame(own.youngs_modulus_pa, nu_a, plane_stress);
+          const Lame lb = lame(own.youngs_modulus_pa, nu_b, plane_stress);
+          Eigen::Matrix2d a;
+          a << la.lambda - at.lambda, la.mu - at.mu, lb.lambda - at.lambda, lb.mu - at.mu;
+          const Eigen::Matrix2d inverse = a.inverse();
+          for (Eigen::Index i = 0; i < static_cast<Eigen::Index>(n); ++i) {
+            const Eigen::Vector2d rhs(towards[2][m][i], towards[3][m][i]);
+            const Eigen::Vector2d jg = inverse * rhs;
+            v.dlambda(i, col) = at.dlambda_dnu * jg[0] + at.dmu_dnu * jg[1];
+          }
+          break;
+        }
+      }
+    }
+    return v;
+  }
+
+  const std::vector<Parameter>& parameters() const { return parameters_; }
+  int solves = 0;
+
+ private:
+  const CalibrationSetup& setup_;
+  std::vector<Parameter> parameters_;
+  std::vector<MaterialIndex> materials_;
+  fem::ModalOptions modal_;
+};
+
+class FrequencyCost : public ceres::CostFunction {
+ public:
+  FrequencyCost(CalibrationModel& model, const CalibrationSetup& setup) : model_(model), setup_(setup) {
+    set_num_residuals(static_cast<int>(setup.measured_hz.size()) + (setup.measured_mass_kg ? 1 : 0));
+    mutable_parameter_block_sizes()->push_back(static_cast<int>(model.parameters().size()));
+  }
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    const bool derivatives = jacobians != nullptr && jacobians[0] != nullptr;
+    CalibrationModel::Values v;
+    try {
+      v = model_.evaluate(parameters[0], derivatives);
+    } catch (const InputError&) {
+      return false;  // a trial point outside the materials' valid ranges: Ceres shrinks its step
+    }
+    if (!v.ok) return false;
+    const std::size_t n = setup_.measured_hz.size();
+    const std::size_t count = model_.parameters().size();
+    for (std::size_t i = 0; i < n; ++i) residuals[i] = v.frequencies_hz[i] / setup_.measured_hz[i] - 1.0;
+    if (setup_.measured_mass_kg) residuals[n] = v.mass_kg / *setup_.measured_mass_kg - 1.0;
+    if (derivatives) {
+      for (std::size_t i = 0; i < n; ++i) {
+        // d r / d lambda = (d f / d lambda) / m, d f / d lambda = 1 / (8 pi^2 f).
+        const double scale = 1.0 / (8.0 * std::numbers::pi * std::numbers::pi * v.frequencies_hz[i] * setup_.measured_hz[i]);
+        for (std::size_t k = 0; k < count; ++k) {
+          jacobians[0][i * count + k] = scale * v.dlambda(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k));
+        }
+      }
+      if (setup_.measured_mass_kg) {
+        for (std::size_t k = 0; k < count; ++k) jacobians[0][n * count + k] = v.dmass[static_cast<Eigen::Index>(k)] / *setup_.measured_mass_kg;
+      }
+    }
+    return true;
+  }
+
+ private:
+  CalibrationModel& model_;
+  const CalibrationSetup& setup_;
+};
+
+std::string unit_of(MaterialField f) {
+  switch (f) {
+    case MaterialField::kYoungsModulus: return "Pa";
+    case MaterialField::kDensity: return "kg/m^3";
+    case MaterialField::kPoissonRatio: return "1";
+  }
+  return "";
+}
+
+}  // namespace
+
+bool CalibrationOptions::IsValid(const CalibrationSetup& setup, std::string* error) const {
+  auto fail = [&](const std::string& what) {
+    if (error) *error = what;
+    return false;
+  };
+  if (fields.empty()) return fail("--fit: name at least one field (E, density, poisson)");
+  std::set<MaterialField> distinct(fields.begin(), fields.end());
+  if (distinct.size() != fields.size()) return fail("--fit: a field is named twice");
+  if (setup.measured_hz.empty()) return fail("--measured: no frequencies");
+  if (setup.measured_hz.size() > 1000) {
+    return fail("--measured: " + std::to_string(setup.measured_hz.size()) + " frequencies, at most 1000 allowed");
+  }
+  for (std::size_t i = 0; i < setup.measured_hz.size(); ++i) {
+    const double f = setup.measured_hz[i];
+    if (!std::isfinite(f) || f <= 0.0) {
+      return fail("--measured: frequency " + std::to_string(i + 1) + " = " + std::to_string(f) +
+                  " Hz is outside the allowed range > 0");
+    }
+    if (i > 0 && f < setup.measured_hz[i - 1]) {
+      return fail("--measured: frequencies must be ascending (modes 1, 2, ...), but frequency " + std::to_string(i + 1) +
+                  " is below frequency " + std::to_string(i));
+    }
+  }
+  if (setup.measured_mass_kg && !(*setup.measured_mass_kg > 0.0 && std::isfinite(*setup.measured_mass_kg))) {
+    return fail("--mass: must be a positive mass in kg");
+  }
+  const std::vector<MaterialIndex> used = used_materials(setup.layout);
+  if (used.empty()) return fail("--layout: the part has no occupied voxel");
+  const std::vector<MaterialIndex> fitted = materials.empty() ? used : materials;
+  for (MaterialIndex m : fitted) {
+    if (std::find(used.begin(), used.end(), m) == used.end()) {
+      return fail("--fit-materials: material " + std::to_string(m) + " is not used by the layout (it cannot be observed)");
+    }
+  }
+  const std::size_t parameters = fitted.size() * fields.size();
+  const std::size_t residuals = setup.measured_hz.size() + (setup.measured_mass_kg ? 1 : 0);
+  if (residuals < parameters) {
+    return fail("--measured: " + std::to_string(residuals) + " measurement(s) for " + std::to_string(parameters) +
+                " parameters; a fit needs at least as many measurements as parameters");
+  }
+  const bool all_materials = fitted.size() == used.size();
+  if (all_materials && distinct.count(MaterialField::kYoungsModulus) && distinct.count(MaterialField::kDensity) &&
+      !setup.measured_mass_kg) {
+    return fail("--fit E,density of every material of the part: frequencies depend on E / density only, so scaling "
+                "both by the same factor changes nothing; give the part's measured mass with --mass, or fit fewer");
+  }
+  if (max_iterations < 1 || max_iterations > 10000) return fail("max_iterations must be in 1..10000");
+  return true;
+}
+
+namespace {
+
+// The fitted parameters in order (material by material, fields in the options' order) and
+// their nominal values in the internal form.
+std::vector<Parameter> fitted_parameters(const CalibrationSetup& setup, const CalibrationOptions& options,
+                                         std::vector<double>* nominal_values) {
+  std::vector<Parameter> parameters;
+  for (MaterialIndex m : fitted_materials(setup, options)) {
+    for (MaterialField f : options.fields) {
+      parameters.push_back({m, f});
+      const Material& nominal = setup.library.at(m);
+      if (nominal_values) {
+        nominal_values->push_back(f == MaterialField::kYoungsModulus ? std::log(nominal.youngs_modulus_pa)
+                                  : f == MaterialField::kDensity     ? std::log(nominal.density_kg_per_m3)
+                                                                     : nominal.poisson_ratio);
+      }
+    }
+  }
+  return parameters;
+}
+
+}  // namespace
+
+CalibrationResiduals calibration_residuals(const CalibrationSetup& setup, const CalibrationOptions& options,
+                                           std::span<const double> parameters) {
+  std::string error;
+  if (!options.IsValid(setup, &error)) throw InputError(error);
+  CalibrationModel model(setup, fitted_parameters(setup, options, nullptr));
+  if (parameters.size() != model.parameters().size()) {
+    throw InputError("calibration: " + std::to_string(parameters.size()) + " parameter values for " +
+                     std::to_string(model.parameters().size()) + " parameters");
+  }
+  FrequencyCost cost(model, setup);
+  CalibrationResiduals r;
+  r.residuals.resize(static_cast<std::size_t>(cost.num_residuals()));
+  r.jacobian.resize(r.residuals.size() * parameters.size());
+  const double* blocks[] = {parameters.data()};
+  double* jacobians[] = {r.jacobian.data()};
+  r.ok = cost.Evaluate(blocks, r.residuals.data(), jacobians);
+  return r;
+}
+
+CalibrationResult calibrate(const CalibrationSetup& setup, const CalibrationOptions& options) {
+  const auto began = std::chrono::steady_clock::now();
+  std::string error;
+  if (!options.IsValid(setup, &error)) throw InputError(error);
+  std::vector<double> p;
+  const std::vector<Parameter> parameters = fitted_parameters(setup, options, &p);
+  CalibrationModel model(setup, parameters);
+  // The model must give as many modes as were measured before any fit starts.
+  {
+    const CalibrationModel::Values first = model.evaluate(p.data(), false);
+    if (!first.ok) throw InputError("--layout: the nominal model cannot be solved for " + std::to_string(setup.measured_hz.size()) + " modes: " + first.status);
+  }
+  static std::once_flag quiet_logging;
+  std::call_once(quiet_logging, [] {
+    if (!google::IsGoogleLoggingInitialized()) google::InitGoogleLogging("evovox");
+    FLAGS_minloglevel = google::GLOG_FATAL;
+  });
+  ceres::Problem problem;
+  problem.AddResidualBlock(new FrequencyCost(model, setup), nullptr, p.data());
+  for (std::size_t k = 0; k < parameters.size(); ++k) {
+    const int i = static_cast<int>(k);
+    if (parameters[k].field == MaterialField::kPoissonRatio) {
+      problem.SetParameterLowerBound(p.data(), i, -0.9);
+      problem.SetParameterUpperBound(p.data(), i, 0.49);
+    } else {  // within a factor of 100 of the nominal value
+      problem.SetParameterLowerBound(p.data(), i, p[k] - std::log(100.0));
+      problem.SetParameterUpperBound(p.data(), i, p[k] + std::log(100.0));
+    }
+  }
+  ceres::Solver::Options solver;
+  solver.linear_solver_type = ceres::DENSE_QR;
+  solver.max_num_iterations = options.max_iterations;
+  solver.function_tolerance = options.function_tolerance;
+  solver.parameter_tolerance = options.parameter_tolerance;
+  solver.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver, &problem, &summary);
+
+  CalibrationResult result;
+  result.iterations = static_cast<int>(summary.iterations.size());
+  result.message = summary.message;
+  result.status = summary.termination_type == ceres::CONVERGENCE ? CalibrationStatus::kConverged
+                  : summary.termination_type == ceres::NO_CONVERGENCE ? CalibrationStatus::kNotConverged
+                                                                       : CalibrationStatus::kFailed;
+  const CalibrationModel::Values at = model.evaluate(p.data(), false);
+  if (!at.ok) {
+    result.status = CalibrationStatus::kFailed;
+    result.message = at.status;
+    return result;
+  }
+  result.model_hz = at.frequencies_hz;
+  result.model_mass_kg = at.mass_kg;
+  double sum = 0.0;
+  for (std::size_t i = 0; i < setup.measured_hz.size(); ++i) {
+    result.relative_residuals.push_back(at.frequencies_hz[i] / setup.measured_hz[i] - 1.0);
+    sum += result.relative_residuals.back() * result.relative_residuals.back();
+  }
+  result.rms_relative_residual = std::sqrt(sum / static_cast<double>(setup.measured_hz.size()));
+  result.calibrated = model.library_at(p.data());
+
+  // Standard errors: Ceres' covariance (J^T J)^-1 scaled by the residual variance.
+  const std::size_t residuals = setup.measured_hz.size() + (setup.measured_mass_kg ? 1 : 0);
+  std::vector<double> covariance(parameters.size() * parameters.size(), 0.0);
+  bool have_covariance = false;
+  if (residuals > parameters.size()) {
+    ceres::Covariance::Options covariance_options;
+    covariance_options.algorithm_type = ceres::DENSE_SVD;
+    ceres::Covariance c(covariance_options);
+    std::vector<std::pair<const double*, const double*>> blocks{{p.data(), p.data()}};
+    if (c.Compute(blocks, &problem)) have_covariance = c.GetCovarianceBlock(p.data(), p.data(), covariance.data());
+  }
+  const double variance = 2.0 * summary.final_cost / static_cast<double>(std::max<std::size_t>(1, residuals - parameters.size()));
+  result.covariance_note = residuals <= parameters.size()
+                               ? "as many measurements as parameters: the fit is exact, no standard error"
+                           : have_covariance ? "Ceres covariance (dense SVD) times the residual variance " +
+                                                   std::to_string(variance) + " (" + std::to_string(residuals - parameters.size()) +
+                                                   " degrees of freedom)"
+                                             : "the Jacobian is rank deficient: the parameters are not all determined";
+  for (std::size_t k = 0; k < parameters.size(); ++k) {
+    FittedParameter f;
+    f.material = parameters[k].material;
+    f.material_name = setup.library.at(f.material).name;
+    f.field = parameters[k].field;
+    f.unit = unit_of(f.field);
+    const Material& nominal = setup.library.at(f.material);
+    const Material& fitted = result.calibrated.at(f.material);
+    switch (f.field) {
+      case MaterialField::kYoungsModulus:
+        f.nominal = nominal.youngs_modulus_pa;
+        f.estimate = fitted.youngs_modulus_pa;
+        break;
+      case MaterialField::kDensity:
+        f.nominal = nominal.density_kg_per_m3;
+        f.estimate = fitted.density_kg_per_m3;
+        break;
+      case MaterialField::kPoissonRatio:
+        f.nominal = nominal.poisson_ratio;
+        f.estimate = fitted.poisson_ratio;
+        break;
+    }
+    if (have_covariance) {
+      const double se = std::sqrt(std::max(0.0, variance * covariance[k * parameters.size() + k]));
+      // Log parameters: the delta method carries the error to the value itself.
+      f.standard_error = f.field == MaterialField::kPoissonRatio ? se : f.estimate * se;
+    }
+    result.parameters.push_back(f);
+  }
+  result.solves = model.solves;
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
+  return result;
+}
+
+}  // namespace evovox::resonance

@@ -1,0 +1,106 @@
+#pragma once
+// Material calibration from measured natural frequencies: fit Young's moduli, densities and
+// Poisson ratios of the materials of a printed part's layout so that the model reproduces the
+// frequencies measured on it (an accelerometer and an FFT), by Ceres' trust-region least
+// squares with the analytic Jacobian, with standard errors from Ceres' covariance.
+//
+// Residuals: (f_i - m_i) / m_i for the measured modes (lowest first), and, when the part's mass
+// is given, (M - M_measured) / M_measured. Parameters: log E and log rho (positive, and the
+// frequencies depend on them multiplicatively) and nu itself.
+//
+// The Jacobian is exact and costs one modal solve: K is linear in E, M in rho, and K in the two
+// Lame parameters (lambda, mu) of each material, so d lambda_i / d p is the strain or kinetic
+// energy of mode i in that material's voxels, obtained from the blend sensitivities towards a
+// material with the parameter changed (fem::ModalModel::eigenvalue_sensitivities at fraction 0).
+//
+// Frequencies alone cannot separate an overall scale of stiffness and mass: multiplying every
+// E and every rho by c leaves them unchanged. A fit that frees E and rho of every material of
+// the layout is refused with that reason unless the measured mass is given.
+
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "evovox/fem/boundary_conditions.h"
+#include "evovox/fem/mesh.h"
+#include "evovox/fem/modal_model.h"
+#include "evovox/materials/material_library.h"
+#include "evovox/materials/voxel_layout.h"
+
+namespace evovox::resonance {
+
+enum class MaterialField { kYoungsModulus, kDensity, kPoissonRatio };
+std::string_view to_string(MaterialField field);  // "E", "density", "poisson"
+// "E", "density", "poisson" (also "rho", "nu"); throws InputError naming `option`.
+MaterialField parse_material_field(const std::string& text, const std::string& option);
+
+struct CalibrationSetup {
+  VoxelLayout layout;  // the printed part, with the nominal library's indices
+  MaterialLibrary library;  // nominal values: the starting point
+  fem::MeshOptions mesh;
+  fem::BoundaryConditions conditions;  // how the part was held when measured
+  std::vector<double> measured_hz;     // modes 1..n, ascending, > 0
+  std::optional<double> measured_mass_kg;
+};
+
+struct CalibrationOptions {
+  // Which fields to fit, for each of `materials` (empty: every material the layout uses).
+  std::vector<MaterialField> fields{MaterialField::kYoungsModulus};
+  std::vector<MaterialIndex> materials;
+  int max_iterations = 50;
+  double function_tolerance = 1e-12;
+  double parameter_tolerance = 1e-10;
+
+  // Counts, ranges, the scale ambiguity; the message names the option.
+  bool IsValid(const CalibrationSetup& setup, std::string* error) const;
+};
+
+struct FittedParameter {
+  MaterialIndex material = 0;
+  std::string material_name;
+  MaterialField field = MaterialField::kYoungsModulus;
+  std::string unit;  // Pa, kg/m^3, 1
+  double nominal = 0.0;
+  double estimate = 0.0;
+  // One standard error from the covariance of the estimate, scaled by the residual variance
+  // when there are more residuals than parameters; absent when it could not be computed (as
+  // many residuals as parameters, or a rank-deficient Jacobian).
+  std::optional<double> standard_error;
+};
+
+enum class CalibrationStatus { kConverged, kNotConverged, kFailed };
+std::string_view to_string(CalibrationStatus status);
+
+struct CalibrationResult {
+  CalibrationStatus status = CalibrationStatus::kFailed;
+  std::string message;  // Ceres' words, or why it failed
+  std::vector<FittedParameter> parameters;
+  std::vector<double> model_hz;            // at the estimate
+  std::vector<double> relative_residuals;  // (f_i - m_i) / m_i
+  double model_mass_kg = 0.0;
+  double rms_relative_residual = 0.0;      // of the frequency residuals
+  MaterialLibrary calibrated;  // the nominal library with the estimates
+  int iterations = 0;
+  int solves = 0;
+  double seconds = 0.0;
+  std::string covariance_note;  // how the standard errors were obtained, or why not
+};
+
+// The residuals and their analytic Jacobian (row-major, residuals x parameters) at the given
+// parameter values, in the fit's internal form (log E, log rho, nu; material by material, the
+// fields in the options' order): what Ceres is given, for checks.
+struct CalibrationResiduals {
+  bool ok = false;
+  std::vector<double> residuals;
+  std::vector<double> jacobian;
+};
+CalibrationResiduals calibration_residuals(const CalibrationSetup& setup, const CalibrationOptions& options,
+                                           std::span<const double> parameters);
+
+// Throws InputError when the setup or the options are invalid (fewer residuals than
+// parameters, unsorted or non-positive frequencies, more measured modes than the model can
+// give, ...).
+CalibrationResult calibrate(const CalibrationSetup& setup, const CalibrationOptions& options);
+
+}  // namespace evovox::resonance
