@@ -4,4 +4,4 @@
 set(GRAPHVIZ_EXTERNAL_LIBS FALSE)
 set(GRAPHVIZ_GENERATE_PER_TARGET FALSE)
 set(GRAPHVIZ_GENERATE_DEPENDERS FALSE)
-set(GRAPHVIZ_IGNORE_TARGETS "^test_" "^bench_" "^ex[0-9]" "evovox_warnings" "evovox_test_support" "^GTest" "^gtest" "^gmock")
+set(GRAPHVIZ_IGNORE_TARGETS "^test_" "^bench_" "^ex[0-9]" "evovox_warnings" "evovox_ceres" "evovox_test_support" "^GTest" "^gtest" "^gmock")

@@ -1,6 +1,8 @@
-// One generation of the seed's default tuning run (40x10 beam, paper-two, 10 modes, population
-// 30): decode 30 CPPNs, solve the distinct layouts, breed. The full default run is 1000 of
-// these; the figure and the wall time of a whole run are in docs/performance.md.
+// The tuning hot paths on the seed's default problem (40x10 beam, paper-two, 10 modes, profile
+// seed 1, linear weights): one generation of CPPN-NEAT (population 30: decode 30 CPPNs, solve
+// the distinct layouts, breed; the default run is 1000 of these), one continuous evaluation of
+// the gradient methods (blend solve and all sensitivities), and a whole default gradient design
+// (4 starts, 2 000 solves). Figures and whole-run wall times: docs/performance.md.
 //
 // Run: build/bench/bench_tune --benchmark_min_time=5
 
@@ -9,21 +11,27 @@
 #include "evovox/cppn/network.h"
 #include "evovox/core/evaluation_pool.h"
 #include "evovox/engines/cppn_evolution.h"
+#include "evovox/gradient/gradient_design.h"
 #include "evovox/resonance/resonance_task.h"
 
 namespace {
 
 using namespace evovox;
 
-void BM_DefaultTuningGeneration(benchmark::State& state) {
-  const int threads = static_cast<int>(state.range(0));
+resonance::ResonanceSetup default_setup() {
   resonance::ResonanceSetup setup;
   setup.envelope = VoxelLayout({40, 10, 1}, 1e-3, MaterialIndex{1});
   setup.library = MaterialLibrary::builtin("paper-two");
   setup.modal.mode_count = 10;
   setup.targets_hz.assign(10, 1.0);
   setup.targets_hz = resonance::generate_profile(resonance::frequency_bounds(setup), 1);
-  const resonance::ResonanceTask task(setup);
+  return setup;
+}
+
+void BM_DefaultTuningGeneration(benchmark::State& state) {
+  const int threads = static_cast<int>(state.range(0));
+  const resonance::ResonanceTask task(default_setup());
+  const resonance::ResonanceSetup& setup = task.setup();
   const cppn::DecoderSpec decoder{cppn::DecoderKind::kStiffOrSoft, {1, 2}, setup.envelope};
   core::EvaluationPool pool(task, threads);
   engines::CppnEvolution evolution({}, cppn::chapter7_inputs(), decoder, {40, 10, 1}, 1e-3, pool, 1);
@@ -33,6 +41,44 @@ void BM_DefaultTuningGeneration(benchmark::State& state) {
   state.counters["solves_per_generation"] = static_cast<double>(solves_before) / static_cast<double>(state.iterations());
 }
 BENCHMARK(BM_DefaultTuningGeneration)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// One evaluation of the continuous relaxation with its gradient: what each step of MMA costs.
+// state.range(0) = 1 asks for derivatives, 0 for the loss only.
+void BM_ContinuousEvaluation40x10(benchmark::State& state) {
+  const resonance::ResonanceTask task(default_setup());
+  auto evaluator = task.make_continuous_evaluator({3.0});
+  std::vector<double> x(400);
+  for (std::size_t v = 0; v < x.size(); ++v) x[v] = 0.2 + 0.6 * static_cast<double>((v * 7919) % 400) / 400.0;
+  const bool derivatives = state.range(0) == 1;
+  std::uint64_t step = 0;
+  for (auto _ : state) {
+    // Move every variable by up to 0.02 each time, about an MMA step late in a run (the
+    // evaluator warm-starts from the previous modes).
+    for (std::size_t v = 0; v < x.size(); ++v) {
+      const double u = static_cast<double>((v * 2654435761ULL + ++step * 40503ULL) % 1000) / 1000.0 - 0.5;
+      x[v] = std::min(0.95, std::max(0.05, x[v] + 0.04 * u));
+    }
+    benchmark::DoNotOptimize(evaluator->evaluate(x, derivatives).loss);
+  }
+}
+BENCHMARK(BM_ContinuousEvaluation40x10)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+// The default `tune --method gradient` run: 4 starts of MMA with continuation, threshold,
+// polish and the continuous refinement, within 2 000 modal solves.
+void BM_GradientDesignDefault(benchmark::State& state) {
+  const resonance::ResonanceTask task(default_setup());
+  double loss = 0.0;
+  long solves = 0;
+  for (auto _ : state) {
+    core::EvaluationPool pool(task, static_cast<int>(state.range(0)));
+    const gradient::GradientSummary summary = gradient::GradientDesign(task, pool, gradient::GradientOptions{}).run();
+    loss = summary.final_loss;
+    solves = summary.solves;
+  }
+  state.counters["weighted_squared_error"] = loss;
+  state.counters["modal_solves"] = static_cast<double>(solves);
+}
+BENCHMARK(BM_GradientDesignDefault)->Arg(1)->Arg(2)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(1);
 
 // Compiling a CPPN and decoding it over the 400-voxel beam, for a genome grown by 40 structural
 // mutations: what each candidate costs before its modal solve.

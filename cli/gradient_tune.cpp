@@ -2,6 +2,7 @@
 // the targets (engines/gradient), wired to the resonance task and the run directory.
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -28,10 +29,6 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-// A continuous optimum's error above this (relative) counts as out of reach even with graded
-// materials: the optimum is local, over the starts, so this is an indication, not a proof.
-constexpr double kReachTolerance = 0.005;
-
 json read_checkpoint(const fs::path& path) {
   try {
     json doc = json::parse(read_text_file(path));
@@ -45,6 +42,7 @@ json read_checkpoint(const fs::path& path) {
 }  // namespace
 
 int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& problem, const fs::path& dir, bool resume) {
+  const auto began = std::chrono::steady_clock::now();
   const fs::path checkpoint_path = dir / "checkpoint.json";
   fs::create_directories(dir);
   if (!resume && fs::exists(checkpoint_path)) {
@@ -106,7 +104,7 @@ int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& prob
   const Progress progress(static_cast<int>(options.budget), settings.quiet, "solves");
   const gradient::GradientSummary summary = design.run(
       [&](long solves, double best_loss) {
-        progress.update(static_cast<int>(std::min(solves, options.budget)), "best continuous loss " + std::to_string(best_loss));
+        progress.update(static_cast<int>(std::min(solves, options.budget)), "best loss " + std::to_string(best_loss));
       },
       [&](const json& checkpoint) {
         state["gradient"] = checkpoint;
@@ -132,31 +130,19 @@ int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& prob
   write_layout_files(dir, setup, layout);
 
   // Step 4: the best continuous optimum, its picture and what printing it costs.
-  const gradient::StartRecord& optimum = summary.starts[static_cast<std::size_t>(summary.best_start)];
   const core::DesignSpace space = task.design_space();
   std::vector<double> grid_fractions(setup.envelope.size().count(), 0.0);
-  for (std::size_t v = 0; v < space.voxels.size(); ++v) grid_fractions[space.voxels[v]] = optimum.continuous_design[v];
+  for (std::size_t v = 0; v < space.voxels.size(); ++v) grid_fractions[space.voxels[v]] = summary.continuous_design[v];
   const auto order = setup.library.indices_by_stiffness();
   geometry::write_fraction_png(setup.envelope, grid_fractions, setup.library.at(order.front()).color,
                                setup.library.at(order.back()).color, dir / "continuous.png");
   const core::TaskDescription& d = task.description();
-  json out_of_reach = json::array();
-  for (std::size_t i = 0; i < optimum.continuous_objectives.size(); ++i) {
-    if (std::abs(optimum.continuous_objectives[i]) > kReachTolerance) out_of_reach.push_back(i + 1);
-  }
-  const json reachability{
-      {"best_continuous_loss", summary.best_continuous_loss},
-      {"printable_loss", summary.final_loss},
-      {"lost_to_printability", summary.final_loss - summary.best_continuous_loss},
-      {"continuous_objectives", core::named_values(d.objectives, optimum.continuous_objectives)},
-      {"reach_tolerance", kReachTolerance},
-      {"modes_out_of_reach", out_of_reach},
-      {"targets_outside_bounds", problem.warnings},
-      {"modes_in_avoided_bands", task.objective().modes_in_bands(summary.final_evaluation.measurements)}};
+  const json reachability = reachability_report(task, summary, problem.warnings);
+  const json& out_of_reach = reachability["modes_out_of_reach"];
   write_file_atomically(dir / "continuous.json",
-                        json{{"start", optimum.start},
-                             {"loss", optimum.continuous_loss},
-                             {"objectives", core::named_values(d.objectives, optimum.continuous_objectives)},
+                        json{{"source", summary.continuous_source},
+                             {"loss", summary.best_continuous_loss},
+                             {"objectives", core::named_values(d.objectives, summary.continuous_objectives)},
                              {"material_rule", "linear (penalty 1), filtered"},
                              {"from_material", setup.library.at(order.front()).name},
                              {"to_material", setup.library.at(order.back()).name},
@@ -165,6 +151,7 @@ int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& prob
                                 .dump(2) +
                             "\n");
 
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
   json run{{"method", method},
            {"optimizer", summary.algorithm},
            {"seed", settings.seed},
@@ -174,7 +161,7 @@ int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& prob
            {"penalty", options.penalty},
            {"threads", pool.workers()},
            {"evaluations", summary.solves + (hybrid_record.is_null() ? 0L : hybrid_record["neat_solves"].get<long>())},
-           {"wall_seconds_this_session", summary.seconds},
+           {"wall_seconds_this_session", seconds},
            {"gradient", summary.to_json()},
            {"reachability", reachability}};
   if (!hybrid_record.is_null()) run["hybrid"] = hybrid_record;
@@ -183,9 +170,9 @@ int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& prob
   if (!settings.quiet) {
     std::printf("run %s (%s, %s, seed %ld): weighted squared error %.6g, %ld modal solves, %.1f s (%s)\n", dir.c_str(),
                 method.c_str(), summary.algorithm.c_str(), static_cast<long>(settings.seed), summary.final_loss,
-                run["evaluations"].get<long>(), summary.seconds, std::string(gradient::to_string(summary.termination)).c_str());
+                run["evaluations"].get<long>(), seconds, std::string(gradient::to_string(summary.termination)).c_str());
     print_mode_table(setup.targets_hz, summary.final_evaluation);
-    std::printf("continuous optimum (start %d): %.6g; printing it costs %.6g\n", optimum.start, summary.best_continuous_loss,
+    std::printf("continuous optimum (%s): %.6g; printing it costs %.6g\n", summary.continuous_source.c_str(), summary.best_continuous_loss,
                 summary.final_loss - summary.best_continuous_loss);
     if (!out_of_reach.empty()) std::printf("modes out of reach even with graded materials: %s\n", out_of_reach.dump().c_str());
     std::printf("layout: %s (picture %s); continuous optimum: %s, %s\n", (dir / "best_layout.json").c_str(),

@@ -1,3 +1,4 @@
+#include <cmath>
 #include <cstdio>
 #include <memory>
 
@@ -40,6 +41,22 @@ void write_layout_files(const fs::path& dir, const resonance::ResonanceSetup& se
   geometry::write_mode_shape_pngs(model.mesh(), layout.materials(), setup.library, modes, dir / "best_modes");
   geometry::write_modes_vtu(model.mesh(), layout.materials(), setup.library, modes, model.clamped_node_flags(),
                             dir / "best.vtu");
+}
+
+nlohmann::json reachability_report(const resonance::ResonanceTask& task, const gradient::GradientSummary& summary,
+                                   const std::vector<std::string>& bound_warnings, double reach_tolerance) {
+  nlohmann::json out_of_reach = nlohmann::json::array();
+  for (std::size_t i = 0; i < summary.continuous_objectives.size(); ++i) {
+    if (std::abs(summary.continuous_objectives[i]) > reach_tolerance) out_of_reach.push_back(i + 1);
+  }
+  return {{"best_continuous_loss", summary.best_continuous_loss},
+          {"printable_loss", summary.final_loss},
+          {"lost_to_printability", summary.final_loss - summary.best_continuous_loss},
+          {"continuous_objectives", core::named_values(task.description().objectives, summary.continuous_objectives)},
+          {"reach_tolerance", reach_tolerance},
+          {"modes_out_of_reach", out_of_reach},
+          {"targets_outside_bounds", bound_warnings},
+          {"modes_in_avoided_bands", task.objective().modes_in_bands(summary.final_evaluation.measurements)}};
 }
 
 void print_mode_table(const std::vector<double>& targets_hz, const core::Evaluation& evaluation) {

@@ -6,7 +6,10 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "evovox/core/task.h"
+#include "evovox/gradient/gradient_design.h"
 #include "evovox/materials/voxel_layout.h"
 #include "evovox/resonance/resonance_task.h"
 #include "evovox/runs/tune_settings.h"
@@ -21,6 +24,13 @@ void write_layout_files(const std::filesystem::path& dir, const resonance::Reson
 
 // The per-mode table: target, achieved, error.
 void print_mode_table(const std::vector<double>& targets_hz, const core::Evaluation& evaluation);
+
+// What a gradient run tells about the targets: the best continuous optimum over the starts, the
+// loss lost by making it printable, the modes whose error at the continuous optimum exceeds
+// `reach_tolerance` (out of reach even with graded materials), targets outside the all-soft ..
+// all-stiff range, and modes of the printable layout inside avoided bands.
+nlohmann::json reachability_report(const resonance::ResonanceTask& task, const gradient::GradientSummary& summary,
+                                   const std::vector<std::string>& bound_warnings, double reach_tolerance = 0.005);
 
 // A gradient, hybrid or lsq run in `dir` (gradient_tune.cpp).
 int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& problem, const std::filesystem::path& dir,

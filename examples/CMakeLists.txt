@@ -21,3 +21,8 @@ add_test(NAME example.ex5_walking_robot COMMAND ex5_walking_robot)
 add_executable(ex6_new_task ex6_new_task.cpp)
 target_link_libraries(ex6_new_task PRIVATE evovox::engines evovox_warnings)
 add_test(NAME example.ex6_new_task COMMAND ex6_new_task)
+
+# Example 7: gradient frequency design and material calibration.
+add_executable(ex7_gradient_design ex7_gradient_design.cpp)
+target_link_libraries(ex7_gradient_design PRIVATE evovox::resonance evovox::gradient evovox_warnings)
+add_test(NAME example.ex7_gradient_design COMMAND ex7_gradient_design)

@@ -24,7 +24,9 @@ bool GradientOptions::IsValid(std::string* error) const {
   if (budget < 10 || budget > 100000000) {
     return fail("budget = " + std::to_string(budget) + " modal solves is outside the allowed range 10..100000000");
   }
-  if (!(polish_share >= 0.0 && polish_share < 1.0)) return fail("polish_share must be in [0, 1)");
+  if (!(polish_share >= 0.0 && refine_share >= 0.0 && polish_share + refine_share < 0.9)) {
+    return fail("polish_share and refine_share must be >= 0 with a sum below 0.9");
+  }
   if (!(filter_radius >= 0.0 && filter_radius <= 20.0)) {
     return fail("filter_radius = " + std::to_string(filter_radius) + " voxels is outside the allowed range 0..20");
   }
@@ -94,6 +96,7 @@ nlohmann::json GradientSummary::to_json() const {
           {"best_start", best_start},
           {"polished_from", polished_initial ? std::string("the initial design") : "start " + std::to_string(polished_start)},
           {"best_continuous_loss", best_continuous_loss},
+          {"continuous_source", continuous_source},
           {"thresholded_loss", thresholded_loss},
           {"final_loss", final_loss},
           {"loss_lost_to_printability", final_loss - best_continuous_loss},
@@ -249,7 +252,9 @@ GradientSummary GradientDesign::run(const ProgressCallback& progress, const Chec
   GradientSummary summary;
   summary.algorithm = std::string(core::name_of(options_.algorithm));
   const long polish_budget = static_cast<long>(options_.polish_share * static_cast<double>(options_.budget));
-  const long start_budget = (options_.budget - polish_budget) / options_.starts;
+  const long refine_budget = static_cast<long>(options_.refine_share * static_cast<double>(options_.budget));
+  const long start_budget = (options_.budget - polish_budget - refine_budget) / options_.starts;
+  const long polish_limit = options_.budget - refine_budget;
 
   // Solves across threads for the progress display only; results never read it.
   std::atomic<long> shown_solves{0};
@@ -324,9 +329,14 @@ GradientSummary GradientDesign::run(const ProgressCallback& progress, const Chec
     summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
     return summary;
   }
-  summary.best_continuous_loss = summary.best_start >= 0
-                                     ? summary.starts[static_cast<std::size_t>(summary.best_start)].continuous_loss
-                                     : std::numeric_limits<double>::infinity();
+  summary.best_continuous_loss = std::numeric_limits<double>::infinity();
+  if (summary.best_start >= 0) {
+    const StartRecord& best = summary.starts[static_cast<std::size_t>(summary.best_start)];
+    summary.best_continuous_loss = best.continuous_loss;
+    summary.continuous_design = best.continuous_design;
+    summary.continuous_objectives = best.continuous_objectives;
+    summary.continuous_source = "start " + std::to_string(best.start);
+  }
   std::vector<double> x;
   core::Evaluation current;
   if (initial_wins) {
@@ -348,7 +358,7 @@ GradientSummary GradientDesign::run(const ProgressCallback& progress, const Chec
   const double step_size = 1.0 / (space_.levels - 1);
   const std::size_t n = x.size();
   while (true) {
-    if (solves >= options_.budget) {
+    if (solves >= polish_limit) {
       budget_hit = true;
       break;
     }
@@ -376,7 +386,7 @@ GradientSummary GradientDesign::run(const ProgressCallback& progress, const Chec
     bool improved = false;
     int rounds = 0;
     for (std::size_t offset = 0; offset < candidates.size() && rounds < options_.polish_rounds_without_gain; ++rounds) {
-      const long left = options_.budget - solves;
+      const long left = polish_limit - solves;
       if (left <= 0) {
         budget_hit = true;
         break;
@@ -415,13 +425,31 @@ GradientSummary GradientDesign::run(const ProgressCallback& progress, const Chec
   summary.final_design = x;
   summary.final_evaluation = current;
   summary.final_loss = current_loss;
+
+  // A last continuous step from the printable layout: the continuous optimum it is compared
+  // with then starts where it ends.
+  if (const long left = options_.budget - solves; left >= 5) {
+    const DesignFilter identity(space_, 0.0);
+    auto refine = task_.make_continuous_evaluator({1.0});
+    const StepProblem problem{space_, identity, constraints_, *refine, Projection{0.0, options_.eta}, counted};
+    const StepResult step = run_step(options_.algorithm, problem, x, left, options_.relative_tolerance);
+    solves += step.solves;
+    if (step.ok && step.best_loss < summary.best_continuous_loss) {
+      summary.best_continuous_loss = step.best_loss;
+      summary.continuous_design = step.best_physical;
+      summary.continuous_objectives = step.best_objectives;
+      summary.continuous_source = "refined from the printable layout";
+    }
+  }
   summary.solves = solves;
-  summary.termination = budget_hit || solves >= options_.budget ? Termination::kBudgetExhausted : Termination::kConverged;
+  // How the design itself ended: the polish converged, or the budget cut it short (the last
+  // continuous step always takes what is left and does not count).
+  summary.termination = budget_hit ? Termination::kBudgetExhausted : Termination::kConverged;
   char text[256];
   std::snprintf(text, sizeof text,
-                "%s: best continuous loss %.6g (start %d), threshold %.6g, after %d polish change(s) %.6g; %ld solves",
+                "%s: best continuous loss %.6g (%s), threshold %.6g, after %d polish change(s) %.6g; %ld solves",
                 std::string(gradient::to_string(summary.termination)).c_str(), summary.best_continuous_loss,
-                summary.best_start, summary.thresholded_loss, summary.polish_changes, summary.final_loss, solves);
+                summary.continuous_source.c_str(), summary.thresholded_loss, summary.polish_changes, summary.final_loss, solves);
   summary.message = text;
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
   return summary;

@@ -52,8 +52,11 @@ struct GradientOptions {
   // Modal solves (task evaluations) for the whole run, starts and polish together; a run stops
   // where it is when they are used up.
   long budget = 2000;
-  // Share of the budget kept for the discrete polish.
+  // Shares of the budget kept for the discrete polish and for a last continuous step from the
+  // printable result (which makes the reported continuous optimum one the printable layout is
+  // compared with fairly: it starts there, so it is never worse).
   double polish_share = 0.25;
+  double refine_share = 0.1;
   // Density filter radius in voxel edges (<= 1: none).
   double filter_radius = 1.5;
   // SIMP exponent of the continuation steps (the continuous optimum uses 1, linear).
@@ -67,7 +70,7 @@ struct GradientOptions {
   // The polish evaluates this many single-voxel candidates at a time (best predicted first) and
   // stops after `polish_rounds_without_gain` batches without improvement.
   int polish_batch = 8;
-  int polish_rounds_without_gain = 3;
+  int polish_rounds_without_gain = 6;
 
   bool IsValid(std::string* error) const;
 };
@@ -97,10 +100,15 @@ struct GradientSummary {
   std::string message;
   std::string algorithm;  // what was used
   std::vector<StartRecord> starts;
-  int best_start = -1;               // of the best continuous optimum
+  int best_start = -1;               // of the best continuous optimum among the starts
   int polished_start = -1;           // whose discrete design was polished (when not the initial one)
   bool polished_initial = false;     // the initial design itself (on the levels) was the best to polish
+  // The best continuous optimum found (linear rule, no filter): the best start's, or the one
+  // refined from the printable layout when lower.
   double best_continuous_loss = 0.0;
+  std::vector<double> continuous_design;  // physical variables
+  std::vector<double> continuous_objectives;
+  std::string continuous_source;          // "start 2", "refined from the printable layout"
   double thresholded_loss = 0.0;     // the polished start's threshold, before the polish
   double final_loss = 0.0;           // the printable result
   int polish_changes = 0;            // voxels changed by the polish
