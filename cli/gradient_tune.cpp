@@ -43,15 +43,9 @@ json read_checkpoint(const fs::path& path) {
 
 int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& problem, const fs::path& dir, bool resume) {
   const auto began = std::chrono::steady_clock::now();
-  const fs::path checkpoint_path = dir / "checkpoint.json";
-  fs::create_directories(dir);
-  if (!resume && fs::exists(checkpoint_path)) {
-    throw InputError(dir.string() + ": already holds a run (checkpoint.json); continue it with --resume " + dir.string() +
-                     " or choose another --out");
-  }
-  write_file_atomically(dir / "config.json", runs::tune_settings_table().to_json(settings).dump(2) + "\n");
   const resonance::ResonanceTask& task = *problem.task;
   const resonance::ResonanceSetup& setup = task.setup();
+  const fs::path checkpoint_path = open_run_directory(dir, settings, setup, resume);
   const std::string method(core::name_of(settings.method));
   core::EvaluationPool pool(task, settings.threads);
   json state = resume && fs::exists(checkpoint_path) ? read_checkpoint(checkpoint_path) : json{{"method", method}};

@@ -52,16 +52,8 @@ std::string tuning_status(const core::GenerationStats& s) {
 }
 
 int run_one(const runs::TuneSettings& settings, const runs::TuneProblem& problem, const fs::path& dir, bool resume) {
-  const fs::path checkpoint_path = dir / "checkpoint.json";
-  fs::create_directories(dir);
-  if (!resume && fs::exists(checkpoint_path)) {
-    throw InputError(dir.string() + ": already holds a run (checkpoint.json); continue it with --resume " + dir.string() +
-                     " or choose another --out");
-  }
-  write_file_atomically(dir / "config.json", runs::tune_settings_table().to_json(settings).dump(2) + "\n");
-
+  const fs::path checkpoint_path = open_run_directory(dir, settings, problem.task->setup(), resume);
   const VoxelLayout& envelope = problem.task->setup().envelope;
-  if (!settings.envelope.empty()) envelope.save_file(dir / "envelope.json");  // the voxelised part, for reference
   core::EvaluationPool pool(*problem.task, settings.threads);
   std::unique_ptr<core::Evolution> run;
   if (settings.encoding == engines::Encoding::kDirect) {

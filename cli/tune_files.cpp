@@ -5,6 +5,8 @@
 #include "evovox/fem/modal_model.h"
 #include "evovox/geometry/picture.h"
 #include "evovox/geometry/vtu.h"
+#include "evovox/materials/atomic_file.h"
+#include "evovox/materials/input_error.h"
 #include "tune_runs.h"
 
 namespace evovox::cli {
@@ -15,6 +17,19 @@ std::string format_percent(double relative) {
   char buffer[32];
   std::snprintf(buffer, sizeof buffer, "%.3f%%", 100.0 * relative);
   return buffer;
+}
+
+fs::path open_run_directory(const fs::path& dir, const runs::TuneSettings& settings,
+                            const resonance::ResonanceSetup& setup, bool resume) {
+  const fs::path checkpoint_path = dir / "checkpoint.json";
+  fs::create_directories(dir);
+  if (!resume && fs::exists(checkpoint_path)) {
+    throw InputError(dir.string() + ": already holds a run (checkpoint.json); continue it with --resume " + dir.string() +
+                     " or choose another --out");
+  }
+  write_file_atomically(dir / "config.json", runs::tune_settings_table().to_json(settings).dump(2) + "\n");
+  if (!settings.envelope.empty()) setup.envelope.save_file(dir / "envelope.json");  // the voxelised part, for reference
+  return checkpoint_path;
 }
 
 void write_layout_files(const fs::path& dir, const resonance::ResonanceSetup& setup, const VoxelLayout& layout) {

@@ -18,6 +18,11 @@ namespace evovox::cli {
 
 std::string format_percent(double relative);
 
+// Opens a tuning run's directory: refuses one that already holds a run unless resuming, writes
+// config.json, and with --envelope the voxelised part (envelope.json). Returns checkpoint.json's path.
+std::filesystem::path open_run_directory(const std::filesystem::path& dir, const runs::TuneSettings& settings,
+                                         const resonance::ResonanceSetup& setup, bool resume);
+
 // best_layout.json (recording its library), best.png, best_modes/*.png and best.vtu (the mode
 // shapes at the default tight tolerances) of a run's resulting layout.
 void write_layout_files(const std::filesystem::path& dir, const resonance::ResonanceSetup& setup, const VoxelLayout& layout);
