@@ -353,6 +353,62 @@ TEST(CliDesign, HybridLeastSquaresBandsAndLimits) {
   fs::remove_all(dir);
 }
 
+TEST(CliDesign, ProfileCheckAndCalibrateAsAUserRunsThem) {
+  const fs::path dir = fresh_dir("evovox_cli_check");
+  fs::create_directories(dir);
+  // Targets inside the bounds, and targets far outside them.
+  std::ofstream(dir / "reachable.csv") << "1500 8000 12000 17000\n";
+  std::ofstream(dir / "far.csv") << "100 200 300 9000000\n";
+  const CliRun check = run("profile --shape 12x3 --modes 4 --check-budget 120 --json --check " + (dir / "far.csv").string());
+  ASSERT_EQ(check.exit_code, 0) << check.output;
+  const auto report = nlohmann::json::parse(check.output.substr(check.output.find('{')));
+  EXPECT_LE(report["modal_solves"].get<long>(), 120);
+  EXPECT_FALSE(report["targets_outside_bounds"].empty());
+  EXPECT_NE(std::find(report["modes_out_of_reach"].begin(), report["modes_out_of_reach"].end(), 4),
+            report["modes_out_of_reach"].end());
+  const CliRun text = run("profile --shape 12x3 --modes 4 --check-budget 120 --check " + (dir / "reachable.csv").string());
+  ASSERT_EQ(text.exit_code, 0) << text.output;
+  EXPECT_NE(text.output.find("graded err"), std::string::npos) << text.output;
+
+  // Calibrate a "printed" 12x3 part whose stiff material is 5 % stiffer than paper-two says.
+  ASSERT_EQ(run(kSmallDesign + "--method gradient --out " + (dir / "part").string()).exit_code, 0);
+  const fs::path layout = dir / "part" / "best_layout.json";
+  std::ofstream(dir / "printed.json") << R"({"name": "printed", "materials": [
+      {"name": "soft", "youngs_modulus_pa": 1.0e9, "poisson_ratio": 0.3, "density_kg_per_m3": 1000.0},
+      {"name": "stiff", "youngs_modulus_pa": 1.05e10, "poisson_ratio": 0.3, "density_kg_per_m3": 1000.0}]})";
+  const CliRun measured = run("modes --modes 4 --json --layout " + layout.string() + " --materials " + (dir / "printed.json").string());
+  ASSERT_EQ(measured.exit_code, 0) << measured.output;
+  {
+    std::ofstream out(dir / "measured.txt");
+    out.precision(17);
+    const auto solved = nlohmann::json::parse(measured.output);
+    for (const auto& f : solved["frequencies_hz"]) out << f.get<double>() << "\n";
+  }
+  const CliRun fit = run("calibrate --json --layout " + layout.string() + " --measured " + (dir / "measured.txt").string() +
+                         " --fit E --fit-materials stiff --out " + (dir / "calibrated.json").string());
+  ASSERT_EQ(fit.exit_code, 0) << fit.output;
+  const auto doc = nlohmann::json::parse(fit.output);
+  EXPECT_EQ(doc["status"], "converged");
+  EXPECT_NEAR(doc["parameters"][0]["estimate"].get<double>() / 1.05e10, 1.0, 1e-4);
+  // The calibrated library is a material file every command accepts.
+  const CliRun again = run("modes --modes 4 --json --layout " + layout.string() + " --materials " + (dir / "calibrated.json").string());
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_NEAR(nlohmann::json::parse(again.output)["frequencies_hz"][0].get<double>(),
+              nlohmann::json::parse(measured.output)["frequencies_hz"][0].get<double>(), 1e-3);
+  // Bad input: both fields of every material without the mass, too few frequencies.
+  const CliRun both = run("calibrate --layout " + layout.string() + " --measured " + (dir / "measured.txt").string() +
+                          " --fit E,density --out " + (dir / "x.json").string());
+  EXPECT_EQ(both.exit_code, 2);
+  EXPECT_NE(both.output.find("--mass"), std::string::npos) << both.output;
+  std::ofstream(dir / "one.txt") << "1500\n";
+  const CliRun few = run("calibrate --layout " + layout.string() + " --measured " + (dir / "one.txt").string() +
+                         " --fit E,poisson --out " + (dir / "y.json").string());
+  EXPECT_EQ(few.exit_code, 2);
+  EXPECT_NE(few.output.find("at least as many measurements"), std::string::npos) << few.output;
+  EXPECT_FALSE(fs::exists(dir / "y.json"));
+  fs::remove_all(dir);
+}
+
 TEST(CliProfileAndStats, ProfileBoundsAndAComparison) {
   const CliRun profile = run("profile --shape 12x3 --modes 4 --json");
   ASSERT_EQ(profile.exit_code, 0) << profile.output;
