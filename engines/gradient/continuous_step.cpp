@@ -92,8 +92,11 @@ double nlopt_constraint(const std::vector<double>& x, std::vector<double>& grad,
   std::vector<double> filtered;
   const std::vector<double> phys = d->chain->physical(x, &filtered);
   if (!grad.empty()) grad = d->chain->pullback(c.coefficients, filtered);
-  // Scaled by the bound so that the tolerance is relative.
-  const double scale = std::max(std::abs(c.bound), 1e-30);
+  // Scaled so that the tolerance is relative: by the bound, or by the largest coefficient
+  // when the bound is near zero.
+  double largest = 0.0;
+  for (double a : c.coefficients) largest = std::max(largest, std::abs(a));
+  const double scale = std::max({std::abs(c.bound), largest, 1e-300});
   for (double& g : grad) g /= scale;
   return (c.value(phys) - c.bound) / scale;
 }
