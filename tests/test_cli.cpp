@@ -328,6 +328,11 @@ TEST(CliDesign, HybridLeastSquaresBandsAndLimits) {
   EXPECT_EQ(h["method"], "hybrid");
   // Never worse than the evolved layout it started from.
   EXPECT_LE(h["reachability"]["printable_loss"].get<double>(), h["hybrid"]["neat_best_loss"].get<double>());
+  // Resumed from its checkpoint (NEAT stage and every start finished) it ends the same.
+  const std::string genome = nlohmann::json::parse(file_text(dir / "h" / "best.json"))["genome"].dump();
+  const CliRun resumed = run("tune --resume " + (dir / "h").string() + " --quiet --threads 1");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_EQ(nlohmann::json::parse(file_text(dir / "h" / "best.json"))["genome"].dump(), genome);
   const CliRun lsq = run(kSmallDesign + "--method lsq --out " + (dir / "l").string());
   ASSERT_EQ(lsq.exit_code, 0) << lsq.output;
   EXPECT_EQ(nlohmann::json::parse(file_text(dir / "l" / "summary.json"))["optimizer"], "lsq");

@@ -72,6 +72,48 @@ TEST(RunSettings, TomlFilesTakeEachSettingsType) {
             std::string::npos);
 }
 
+TEST(RunSettings, GradientSettingsAndOptionalLimitsRoundTrip) {
+  TuneSettings s = small_tune();
+  nlohmann::json doc = tune_settings_table().to_json(s);
+  EXPECT_TRUE(doc["max_stiff_fraction"].is_null());  // absent limits are null, not a sentinel
+  EXPECT_EQ(doc["method"], "evolution");
+  EXPECT_EQ(doc["optimizer"], "mma");
+  s.method = TuneMethod::kHybrid;
+  s.optimizer = gradient::Algorithm::kCcsaq;
+  s.max_stiff_fraction = 0.4;
+  s.avoid = {"20000:24000"};
+  doc = tune_settings_table().to_json(s);
+  EXPECT_EQ(doc["method"], "hybrid");
+  EXPECT_EQ(doc["max_stiff_fraction"], 0.4);
+  TuneSettings back;
+  tune_settings_table().apply(back, doc, "config.json");
+  EXPECT_EQ(tune_settings_table().to_json(back), doc);
+  tune_settings_table().apply(back, {{"max_stiff_fraction", nullptr}}, "config.json");
+  EXPECT_FALSE(back.max_stiff_fraction.has_value());
+  // TOML: an optional limit is a number there.
+  const auto dir = test::fresh_directory("evovox_runs_gradient_toml");
+  std::ofstream(dir / "g.toml") << "method = \"gradient\"\nmax_mass_kg = 0.0005\nstarts = 6\nbudget = 900\n";
+  const TuneSettings t = tune_settings_table().from_file(dir / "g.toml", TuneSettings{});
+  EXPECT_EQ(t.method, TuneMethod::kGradient);
+  ASSERT_TRUE(t.max_mass_kg.has_value());
+  EXPECT_DOUBLE_EQ(*t.max_mass_kg, 0.0005);
+  EXPECT_EQ(t.gradient_options().starts, 6);
+  EXPECT_EQ(t.gradient_options().budget, 900);
+  // The problem carries them to the task; bad values are refused with the field.
+  const TuneProblem problem = build_problem(s);
+  EXPECT_EQ(problem.task->setup().bands.size(), 1u);
+  EXPECT_EQ(problem.gradient.algorithm, gradient::Algorithm::kCcsaq);
+  TuneSettings bad = small_tune();
+  bad.max_stiff_fraction = 1.5;
+  EXPECT_NE(input_error_of([&] { build_problem(bad); }).find("max_stiff_fraction = 1.5"), std::string::npos);
+  bad = small_tune();
+  bad.starts = 0;
+  EXPECT_NE(input_error_of([&] { build_problem(bad); }).find("starts = 0"), std::string::npos);
+  bad = small_tune();
+  bad.avoid = {"300"};
+  EXPECT_NE(input_error_of([&] { build_problem(bad); }).find("--avoid: '300' is not a band"), std::string::npos);
+}
+
 TEST(TaskFromConfig, RebuildsTheResonanceTaskOfARun) {
   const TuneSettings s = small_tune();
   const TuneProblem problem = build_problem(s);
