@@ -43,6 +43,11 @@ void add_problem_options(CLI::App& cmd, runs::TuneSettings& s) {
   cmd.add_option("--max-stiff-fraction", s.max_stiff_fraction, "Largest share of the stiffest material (0..1)")
       ->check(CLI::Range(0.0, 1.0));
   cmd.add_option("--max-mass", s.max_mass_kg, "Largest mass of the part (kg)")->check(CLI::PositiveNumber);
+  add_enum_option(cmd, "--match", s.match,
+                  "sorted: target i is the i-th lowest frequency; shape: the mode most like reference mode i (MAC)");
+  cmd.add_option("--match-reference", s.match_reference,
+                 "Layout whose mode shapes the targets follow with --match shape (default: the all-stiff envelope)")
+      ->check(CLI::ExistingFile);
 }
 
 }  // namespace evovox::cli

@@ -39,6 +39,8 @@ const SettingsTable<TuneSettings>& tune_settings_table() {
       setting("band_modes", "--band-modes", &S::band_modes),
       optional_setting("max_stiff_fraction", "--max-stiff-fraction", &S::max_stiff_fraction),
       optional_setting("max_mass_kg", "--max-mass", &S::max_mass_kg),
+      setting("match", "--match", &S::match),
+      setting("match_reference", "--match-reference", &S::match_reference),
       setting("method", "--method", &S::method),
       setting("optimizer", "--optimizer", &S::optimizer),
       setting("starts", "--starts", &S::starts),
@@ -128,6 +130,29 @@ TuneProblem build_problem(const TuneSettings& s) {
   setup.band_modes = s.band_modes;
   setup.max_stiff_fraction = s.max_stiff_fraction;
   setup.max_mass_kg = s.max_mass_kg;
+  setup.matching = s.match;
+  if (!s.match_reference.empty()) {
+    if (s.match != resonance::ModeMatching::kShape) throw InputError("--match-reference needs --match shape");
+    const VoxelLayout reference = VoxelLayout::load_file(s.match_reference);
+    if (!(reference.size() == setup.envelope.size())) {
+      throw InputError(s.match_reference + ": the reference layout's grid is not the envelope's");
+    }
+    for (std::size_t g = 0; g < reference.materials().size(); ++g) {
+      if ((reference.materials()[g] == kEmptyVoxel) != (setup.envelope.materials()[g] == kEmptyVoxel) ||
+          reference.materials()[g] > setup.library.size()) {
+        throw InputError(s.match_reference + ": voxel " + std::to_string(g) +
+                         " does not fit the envelope and library (occupied exactly where the envelope is, materials 1.." +
+                         std::to_string(setup.library.size()) + ")");
+      }
+    }
+    fem::ModalOptions shapes;
+    shapes.mode_count = s.modes;
+    shapes.skip_rigid_body_modes = setup.modal.skip_rigid_body_modes;
+    fem::ModalModel model(setup.envelope, setup.library, setup.mesh, setup.conditions, shapes);
+    const fem::ModalResult modes = model.solve(reference);
+    if (!modes.ok()) throw std::runtime_error(s.match_reference + ": modes of the reference layout: " + modes.message);
+    setup.reference_shapes = modes.mode_shapes;
+  }
 
   TuneProblem problem;
   problem.envelope_origin_m = origin_m;

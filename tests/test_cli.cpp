@@ -352,6 +352,14 @@ TEST(CliDesign, HybridLeastSquaresBandsAndLimits) {
   EXPECT_EQ(band.exit_code, 2);
   EXPECT_NE(band.output.find("LOW:HIGH"), std::string::npos) << band.output;
   EXPECT_EQ(run(kSmallDesign + "--max-stiff-fraction 1.5 --out " + (dir / "c").string()).exit_code, 2);
+  // Mode tracking by shape runs, and its reference must fit the envelope.
+  const CliRun shape = run(kSmallDesign + "--method gradient --match shape --out " + (dir / "s").string());
+  ASSERT_EQ(shape.exit_code, 0) << shape.output;
+  const CliRun wrong_reference =
+      run(kSmallDesign + "--match shape --match-reference " + (fs::path(EVOVOX_SOURCE_DIR) / "data/layouts/checker-40x10.json").string() +
+          " --out " + (dir / "r").string());
+  EXPECT_EQ(wrong_reference.exit_code, 2);
+  EXPECT_NE(wrong_reference.output.find("not the envelope's"), std::string::npos) << wrong_reference.output;
   const CliRun lsq_limit = run(kSmallDesign + "--method lsq --max-stiff-fraction 0.5 --out " + (dir / "d").string());
   EXPECT_EQ(lsq_limit.exit_code, 2);
   EXPECT_NE(lsq_limit.output.find("lsq"), std::string::npos) << lsq_limit.output;

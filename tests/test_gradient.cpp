@@ -9,6 +9,7 @@
 #include <random>
 
 #include "evovox/core/evaluation_pool.h"
+#include "evovox/fem/mac.h"
 #include "evovox/gradient/design_filter.h"
 #include "evovox/gradient/gradient_design.h"
 #include "evovox/gradient/projection.h"
@@ -130,6 +131,7 @@ struct RelaxationCase {
   int modes;
   double penalty;
   bool bands;
+  resonance::ModeMatching matching = resonance::ModeMatching::kSorted;
 };
 
 class RelaxationSweep : public ::testing::TestWithParam<RelaxationCase> {};
@@ -137,6 +139,7 @@ class RelaxationSweep : public ::testing::TestWithParam<RelaxationCase> {};
 TEST_P(RelaxationSweep, GradientAndJacobianMatchFiniteDifferences) {
   const RelaxationCase c = GetParam();
   ResonanceSetup s = beam_setup({10, 3, 1}, MaterialLibrary::builtin(c.library), c.modes);
+  s.matching = c.matching;
   ResonanceTask probe(s);
   std::vector<double> design = random_vector(30, 7, 0.2, 0.8);
   auto pre = probe.make_continuous_evaluator({c.penalty})->evaluate(design, false);
@@ -172,7 +175,49 @@ TEST_P(RelaxationSweep, GradientAndJacobianMatchFiniteDifferences) {
 INSTANTIATE_TEST_SUITE_P(Libraries, RelaxationSweep,
                          ::testing::Values(RelaxationCase{"paper-two", 4, 1.0, false}, RelaxationCase{"paper-two", 4, 3.0, false},
                                            RelaxationCase{"paper-two", 3, 3.0, true},
-                                           RelaxationCase{"paper-ten", 3, 1.0, false}));
+                                           RelaxationCase{"paper-ten", 3, 1.0, false},
+                                           RelaxationCase{"paper-two", 4, 3.0, false, resonance::ModeMatching::kShape}));
+
+// Mode tracking by shape: each target follows the solved mode most like its reference mode.
+class ShapeMatching : public ::testing::TestWithParam<unsigned> {};
+
+TEST_P(ShapeMatching, TargetsFollowTheirReferenceModes) {
+  ResonanceSetup s = beam_setup({12, 3, 1}, MaterialLibrary::builtin("paper-two"), 4);
+  s.matching = resonance::ModeMatching::kShape;
+  const ResonanceTask task(s);
+  EXPECT_EQ(task.solved_modes(), 8);
+  fem::ModalOptions options;
+  options.mode_count = 8;
+  fem::ModalModel model(s.envelope, s.library, s.mesh, s.conditions, options);
+  // On the reference itself (all stiff) every target keeps its own mode.
+  VoxelLayout stiff = s.envelope;
+  for (auto& m : stiff.materials()) m = 2;
+  const std::vector<int> identity = task.mode_order(model.solve(stiff));
+  for (int k = 0; k < 8; ++k) EXPECT_EQ(identity[static_cast<std::size_t>(k)], k);
+  // On a random layout the order is a permutation whose target part holds the most alike pair,
+  // and the evaluation reports the frequencies of the matched modes.
+  const VoxelLayout layout = test::random_layout({12, 3, 1}, GetParam(), {2});
+  const fem::ModalResult modes = model.solve(layout);
+  ASSERT_TRUE(modes.ok());
+  const std::vector<int> order = task.mode_order(modes);
+  std::vector<int> sorted = order;
+  std::sort(sorted.begin(), sorted.end());
+  for (int k = 0; k < 8; ++k) EXPECT_EQ(sorted[static_cast<std::size_t>(k)], k);
+  fem::ModalResult reference_modes = model.solve(stiff);
+  const Eigen::MatrixXd mac = fem::modal_assurance_criterion(reference_modes.mode_shapes.leftCols(4), modes.mode_shapes);
+  Eigen::Index best_i = 0, best_k = 0;
+  mac.maxCoeff(&best_i, &best_k);
+  EXPECT_EQ(order[static_cast<std::size_t>(best_i)], best_k);
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_GT(mac(static_cast<Eigen::Index>(i), order[i]), 0.5) << "target " << i;
+  ResonanceSetup with_targets = s;
+  with_targets.targets_hz = {1000.0, 5000.0, 9000.0, 15000.0};
+  const ResonanceTask targeted(with_targets);
+  const core::Evaluation e = targeted.make_evaluator()->evaluate(layout);
+  ASSERT_TRUE(e.valid);
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_NEAR(e.measurements[i], modes.frequencies_hz[static_cast<std::size_t>(order[i])], 1e-6 * e.measurements[i]);
+}
+
+INSTANTIATE_TEST_SUITE_P(Layouts, ShapeMatching, ::testing::Values(1u, 2u, 3u, 4u, 5u, 6u));
 
 TEST(Relaxation, DiscreteDesignsAreThePhenotypes) {
   const ResonanceTask task(reachable_setup(5));

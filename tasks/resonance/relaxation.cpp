@@ -43,19 +43,25 @@ class ResonanceContinuousEvaluator : public core::ContinuousEvaluator {
     }
     const FrequencyObjective& objective = task_.objective();
     const std::size_t targets = static_cast<std::size_t>(objective.modes());
+    // The modes in the order the objective reads them (shape matching reorders them).
+    const std::vector<int> order = task_.mode_order(result);
     for (std::size_t i = 0; i < targets; ++i) {
-      const double f = result.frequencies_hz[i], t = objective.targets_hz()[i];
+      const double f = result.frequencies_hz[static_cast<std::size_t>(order[i])], t = objective.targets_hz()[i];
       e.measurements.push_back(f);
       e.objectives.push_back((f - t) / t);
     }
-    std::vector<double> eigenvalues(result.eigenvalues.begin(), result.eigenvalues.begin() + static_cast<long>(modes));
+    std::vector<double> eigenvalues(modes);
+    for (std::size_t i = 0; i < modes; ++i) eigenvalues[i] = result.eigenvalues[static_cast<std::size_t>(order[i])];
     Eigen::MatrixXd sensitivities;
     if (derivatives) {
-      sensitivities = model_.eigenvalue_sensitivities(blend, result).leftCols(static_cast<Eigen::Index>(modes));
+      const Eigen::MatrixXd all = model_.eigenvalue_sensitivities(blend, result);
+      sensitivities.resize(all.rows(), static_cast<Eigen::Index>(modes));
+      for (std::size_t i = 0; i < modes; ++i) sensitivities.col(static_cast<Eigen::Index>(i)) = all.col(order[i]);
     } else {
       sensitivities.resize(0, static_cast<Eigen::Index>(modes));
     }
-    smooth_close_pairs(eigenvalues, sensitivities, kPairGap);
+    // Sorted eigenvalues have kinks where two cross; tracked by shape they do not.
+    if (task_.setup().matching == ModeMatching::kSorted) smooth_close_pairs(eigenvalues, sensitivities, kPairGap);
     std::vector<double> frequencies(modes);
     for (std::size_t i = 0; i < modes; ++i) frequencies[i] = frequency_of(eigenvalues[i]);
     e.loss = objective.loss(frequencies);
@@ -89,7 +95,10 @@ class ResonanceContinuousEvaluator : public core::ContinuousEvaluator {
 
 }  // namespace
 
-int ResonanceTask::solved_modes() const { return std::max(setup_.modal.mode_count, setup_.band_modes); }
+int ResonanceTask::solved_modes() const {
+  const int targets = setup_.modal.mode_count;
+  return std::max({targets, setup_.band_modes, setup_.matching == ModeMatching::kShape ? 2 * targets : 0});
+}
 
 core::DesignSpace ResonanceTask::design_space() const {
   core::DesignSpace space;

@@ -1,6 +1,7 @@
 #include "evovox/resonance/resonance_task.h"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -9,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "evovox/fem/mac.h"
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
 
@@ -62,13 +64,15 @@ class ResonanceEvaluator : public core::TaskEvaluator {
       e.status = "modal solve: " + std::string(fem::to_string(result.status)) + " (" + result.message + ")";
       return e;
     }
+    std::vector<double> frequencies;  // in the order the objective reads them
+    for (int k : task_.mode_order(result)) frequencies.push_back(result.frequencies_hz[static_cast<std::size_t>(k)]);
     for (int i = 0; i < setup_.modal.mode_count; ++i) {
-      const double f = result.frequencies_hz[static_cast<std::size_t>(i)];
+      const double f = frequencies[static_cast<std::size_t>(i)];
       const double t = setup_.targets_hz[static_cast<std::size_t>(i)];
       e.measurements.push_back(f);
       e.objectives.push_back((f - t) / t);
     }
-    e.fitness = 1.0 / std::max(objective_.loss(result.frequencies_hz), 1e-30);
+    e.fitness = 1.0 / std::max(objective_.loss(frequencies), 1e-30);
     e.valid = true;
     e.status = "ok";
     // Limits make a layout invalid here (fitness 0) and are constraints for the gradient methods.
@@ -131,6 +135,27 @@ ResonanceTask::ResonanceTask(ResonanceSetup setup)
   for (std::size_t g = 0; g < setup_.envelope.materials().size(); ++g) {
     if (setup_.envelope.materials()[g] != kEmptyVoxel) design_voxels_.push_back(g);
   }
+  if (setup_.matching == ModeMatching::kShape) {
+    reference_ = setup_.reference_shapes;
+    if (reference_.size() == 0) {
+      // The uniform part's modes name the families (bending, torsion, axial) targets follow.
+      VoxelLayout stiff = setup_.envelope;
+      for (auto& m : stiff.materials()) {
+        if (m != kEmptyVoxel) m = order_.back();
+      }
+      fem::ModalOptions shapes = setup_.modal;
+      shapes.residual_tolerance = fem::ModalOptions{}.residual_tolerance;
+      shapes.lanczos_tolerance = fem::ModalOptions{}.lanczos_tolerance;
+      fem::ModalModel model(setup_.envelope, setup_.library, setup_.mesh, setup_.conditions, shapes);
+      const fem::ModalResult modes = model.solve(stiff);
+      if (!modes.ok()) throw std::runtime_error("modes of the reference (all stiff) part: " + modes.message);
+      reference_ = modes.mode_shapes.leftCols(setup_.modal.mode_count);
+    }
+    if (reference_.cols() < setup_.modal.mode_count) {
+      throw InputError("match: " + std::to_string(reference_.cols()) + " reference mode shapes for " +
+                       std::to_string(setup_.modal.mode_count) + " targets");
+    }
+  }
   description_.name = "resonance";
   description_.fitness_spans_decades = true;
   description_.phenotype = "a layout on the envelope's grid, occupying exactly its voxels, with materials of '" +
@@ -145,6 +170,38 @@ ResonanceTask::ResonanceTask(ResonanceSetup setup)
   fem::ModalOptions options = setup_.modal;
   options.mode_count = solved_modes();
   fem::ModalModel check(setup_.envelope, setup_.library, setup_.mesh, setup_.conditions, options);
+}
+
+std::vector<int> ResonanceTask::mode_order(const fem::ModalResult& result) const {
+  const int solved = static_cast<int>(result.frequencies_hz.size());
+  std::vector<int> order;
+  if (setup_.matching == ModeMatching::kSorted) {
+    for (int k = 0; k < solved; ++k) order.push_back(k);
+    return order;
+  }
+  assert(result.mode_shapes.rows() == reference_.rows() && "mode shapes of this task's mesh");
+  const int targets = setup_.modal.mode_count;
+  const Eigen::MatrixXd mac = fem::modal_assurance_criterion(reference_.leftCols(targets), result.mode_shapes);
+  // Greedy: the most alike (target, mode) pair first; ties to the lower indices.
+  std::vector<int> assigned(static_cast<std::size_t>(targets), -1);
+  std::vector<char> taken(static_cast<std::size_t>(solved), 0);
+  for (int round = 0; round < targets; ++round) {
+    int best_i = -1, best_k = -1;
+    for (int i = 0; i < targets; ++i) {
+      if (assigned[static_cast<std::size_t>(i)] >= 0) continue;
+      for (int k = 0; k < solved; ++k) {
+        if (taken[static_cast<std::size_t>(k)]) continue;
+        if (best_i < 0 || mac(i, k) > mac(best_i, best_k)) best_i = i, best_k = k;
+      }
+    }
+    assigned[static_cast<std::size_t>(best_i)] = best_k;
+    taken[static_cast<std::size_t>(best_k)] = 1;
+  }
+  order = assigned;
+  for (int k = 0; k < solved; ++k) {
+    if (!taken[static_cast<std::size_t>(k)]) order.push_back(k);
+  }
+  return order;
 }
 
 std::unique_ptr<core::TaskEvaluator> ResonanceTask::make_evaluator() const {

@@ -84,6 +84,10 @@ struct TuneSettings {
   int band_modes = 0;
   std::optional<double> max_stiff_fraction;
   std::optional<double> max_mass_kg;
+  // Which solved mode a target is compared with (sorted, or by shape against the modes of
+  // `match_reference`, a layout on the envelope's grid; empty: the all-stiff envelope).
+  resonance::ModeMatching match = resonance::ModeMatching::kSorted;
+  std::string match_reference;
   // The method, and the gradient methods' settings (gradient_design.h has their meaning).
   TuneMethod method = TuneMethod::kEvolution;
   gradient::Algorithm optimizer = gradient::Algorithm::kMma;

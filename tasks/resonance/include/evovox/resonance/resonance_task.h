@@ -28,6 +28,20 @@ enum class ErrorWeighting {
 };
 }  // namespace evovox::resonance
 
+namespace evovox::resonance {
+// Which solved mode a target is compared with.
+enum class ModeMatching {
+  kSorted,  // target i: the i-th lowest frequency (the seed's rule)
+  kShape,   // target i: the solved mode most like reference mode i by the modal assurance criterion
+};
+}  // namespace evovox::resonance
+
+template <>
+struct evovox::core::EnumNames<evovox::resonance::ModeMatching> {
+  using M = evovox::resonance::ModeMatching;
+  static constexpr std::array<std::pair<M, std::string_view>, 2> pairs{{{M::kSorted, "sorted"}, {M::kShape, "shape"}}};
+};
+
 template <>
 struct evovox::core::EnumNames<evovox::resonance::ErrorWeighting> {
   using W = evovox::resonance::ErrorWeighting;
@@ -63,6 +77,13 @@ struct ResonanceSetup {
   // gradient methods. Absent: no limit.
   std::optional<double> max_stiff_fraction;
   std::optional<double> max_mass_kg;
+  // Mode tracking by shape: with kShape, target i follows reference mode i (a column of
+  // `reference_shapes`, over the mesh's dofs; empty: the modes of the envelope filled with the
+  // stiffest material), so that a target means "first torsion" rather than "third lowest"
+  // when modes cross. 2 x targets modes are solved as candidates; each target takes, greedily
+  // from the largest MAC down, a distinct one.
+  ModeMatching matching = ModeMatching::kSorted;
+  Eigen::MatrixXd reference_shapes;
 };
 
 // Also a DifferentiableTask: one variable per envelope voxel, its position between the most
@@ -94,8 +115,12 @@ class ResonanceTask : public core::DifferentiableTask {
   double loss(const core::Evaluation& evaluation) const override;
   // The material blend of a design (for pictures and direct solves).
   fem::MaterialBlend blend_of(std::span<const double> x, double penalty) const;
-  // Modes solved per evaluation: max(targets, band_modes).
+  // Modes solved per evaluation: max(targets, band_modes, and 2 x targets with shape matching).
   int solved_modes() const;
+  // The order in which a solve's modes meet the objective: with sorted matching 0, 1, 2, ...;
+  // with shape matching the mode matched to each target first, then the others ascending (for
+  // the band check).
+  std::vector<int> mode_order(const fem::ModalResult& result) const;
   // Mass (kg) and stiff fraction of a layout on the envelope.
   double mass_kg(const VoxelLayout& layout) const;
   double stiff_fraction(const VoxelLayout& layout) const;
@@ -106,6 +131,7 @@ class ResonanceTask : public core::DifferentiableTask {
   core::TaskDescription description_;
   std::vector<std::size_t> design_voxels_;  // envelope voxels, ascending
   std::vector<MaterialIndex> order_;        // library indices, most compliant first
+  Eigen::MatrixXd reference_;               // shape matching: one column per target
 };
 
 // The lowest frequencies of the envelope filled with the most compliant and with the stiffest
