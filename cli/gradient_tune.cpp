@@ -21,6 +21,7 @@
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
 #include "progress.h"
+#include "run_inputs.h"
 #include "tune_runs.h"
 
 namespace evovox::cli {
@@ -28,16 +29,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-json read_checkpoint(const fs::path& path) {
-  try {
-    json doc = json::parse(read_text_file(path));
-    if (!doc.is_object()) throw InputError(path.string() + ": the checkpoint must be a JSON object");
-    return doc;
-  } catch (const json::parse_error& e) {
-    throw InputError(path.string() + ": malformed JSON: " + e.what());
-  }
-}
 
 }  // namespace
 
@@ -48,7 +39,7 @@ int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& prob
   const fs::path checkpoint_path = open_run_directory(dir, settings, setup, resume);
   const std::string method(core::name_of(settings.method));
   core::EvaluationPool pool(task, settings.threads);
-  json state = resume && fs::exists(checkpoint_path) ? read_checkpoint(checkpoint_path) : json{{"method", method}};
+  json state = resume && fs::exists(checkpoint_path) ? read_checkpoint_json(checkpoint_path) : json{{"method", method}};
   if (state.value("method", "") != method) {
     throw InputError(checkpoint_path.string() + ": field 'method' is not '" + method + "' (the run's config.json)");
   }

@@ -9,15 +9,20 @@
 
 namespace evovox::cli {
 
-void restore_checkpoint(core::Evolution& evolution, const std::filesystem::path& checkpoint, bool quiet) {
-  if (!std::filesystem::exists(checkpoint)) return;
+nlohmann::json read_checkpoint_json(const std::filesystem::path& checkpoint) {
   nlohmann::json doc;
   try {
     doc = nlohmann::json::parse(read_text_file(checkpoint));
   } catch (const nlohmann::json::parse_error& e) {
     throw InputError(checkpoint.string() + ": corrupt checkpoint (malformed JSON: " + e.what() + ")");
   }
-  evolution.restore(doc, checkpoint.string());
+  if (!doc.is_object()) throw InputError(checkpoint.string() + ": corrupt checkpoint (not a JSON object)");
+  return doc;
+}
+
+void restore_checkpoint(core::Evolution& evolution, const std::filesystem::path& checkpoint, bool quiet) {
+  if (!std::filesystem::exists(checkpoint)) return;
+  evolution.restore(read_checkpoint_json(checkpoint), checkpoint.string());
   if (!quiet) {
     std::fprintf(stderr, "resuming %s at generation %d\n", checkpoint.parent_path().c_str(), evolution.generation());
   }

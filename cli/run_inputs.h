@@ -10,6 +10,7 @@
 #include "evovox/materials/voxel_layout.h"
 #include "evovox/materials/vxa.h"
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include "evovox/core/evolution.h"
 #include "evovox/materials/input_error.h"
@@ -44,6 +45,10 @@ bool settings_for_run(const runs::SettingsTable<Settings>& table, Settings& sett
   settings = saved;
   return true;
 }
+
+// A run's checkpoint file as a JSON object; InputError naming the file when it is not one
+// ("corrupt checkpoint").
+nlohmann::json read_checkpoint_json(const std::filesystem::path& checkpoint);
 
 // Restores `evolution` from `checkpoint` if it exists. Throws InputError naming the file when it
 // is not valid JSON (the engine's restore() names fields it rejects).

@@ -336,6 +336,13 @@ TEST(CliDesign, HybridLeastSquaresBandsAndLimits) {
   const CliRun lsq = run(kSmallDesign + "--method lsq --out " + (dir / "l").string());
   ASSERT_EQ(lsq.exit_code, 0) << lsq.output;
   EXPECT_EQ(nlohmann::json::parse(file_text(dir / "l" / "summary.json"))["optimizer"], "lsq");
+  // A corrupt checkpoint is refused with its name, and the finished run's files stay.
+  const std::string summary_before = file_text(dir / "l" / "summary.json");
+  std::ofstream(dir / "l" / "checkpoint.json") << "{ not json";
+  const CliRun corrupt = run("tune --resume " + (dir / "l").string() + " --quiet");
+  EXPECT_EQ(corrupt.exit_code, 2);
+  EXPECT_NE(corrupt.output.find("corrupt checkpoint"), std::string::npos) << corrupt.output;
+  EXPECT_EQ(file_text(dir / "l" / "summary.json"), summary_before);
   const CliRun limited = run(kSmallDesign + "--method gradient --max-stiff-fraction 0.3 --out " + (dir / "m").string());
   ASSERT_EQ(limited.exit_code, 0) << limited.output;
   const auto layout = nlohmann::json::parse(file_text(dir / "m" / "best_layout.json"));

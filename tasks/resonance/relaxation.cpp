@@ -23,7 +23,7 @@ double frequency_of(double eigenvalue) { return std::sqrt(std::max(eigenvalue, 0
 class ResonanceContinuousEvaluator : public core::ContinuousEvaluator {
  public:
   ResonanceContinuousEvaluator(const ResonanceTask& task, const fem::ModalOptions& options, double penalty)
-      : task_(task), penalty_(penalty),
+      : task_(task), penalty_(penalty), space_(task.design_space()),
         model_(task.setup().envelope, task.setup().library, task.setup().mesh, task.setup().conditions, options) {}
 
   core::ContinuousEvaluation evaluate(std::span<const double> x, bool derivatives) override {
@@ -67,7 +67,7 @@ class ResonanceContinuousEvaluator : public core::ContinuousEvaluator {
     e.loss = objective.loss(frequencies);
     e.residuals = objective.residuals(frequencies);
     if (derivatives) {
-      const core::DesignSpace space = task_.design_space();
+      const core::DesignSpace& space = space_;
       const double scale = space.levels - 1;  // d fraction / d x
       const Eigen::VectorXd grid_gradient = objective.gradient(frequencies, sensitivities);
       const Eigen::MatrixXd jacobian = objective.residual_gradient_wrt_eigenvalues(frequencies) * sensitivities.transpose();
@@ -89,6 +89,7 @@ class ResonanceContinuousEvaluator : public core::ContinuousEvaluator {
  private:
   const ResonanceTask& task_;
   double penalty_;
+  core::DesignSpace space_;
   fem::ModalModel model_;
   std::optional<fem::ModalResult> last_;  // warm start of the next solve
 };
