@@ -41,6 +41,9 @@ endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
+# Type and key errors name the JSON pointer of the value at fault (see materials/json_input.h).
+# Changes basic_json's layout, so it is set once here for every target.
+add_compile_definitions(JSON_DIAGNOSTICS=1)
 find_package(CLI11 REQUIRED)
 find_package(Spectra REQUIRED)
 find_package(Cholmod REQUIRED)
@@ -51,6 +54,11 @@ include(EvovoxCeres)
 # Warnings for our own targets only.
 add_library(evovox_warnings INTERFACE)
 target_compile_options(evovox_warnings INTERFACE -Wall -Wextra -Wpedantic)
+# GCC 12 reports a false -Warray-bounds inside std::map for nlohmann::json built with
+# JSON_DIAGNOSTICS; real out-of-bounds accesses are what scripts/sanitize.sh (ASan) checks.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(evovox_warnings INTERFACE -Wno-array-bounds)
+endif()
 
 # Layers, dependencies one way (docs/architecture.md): domain libraries, the core, engines over
 # the core, tasks over the core and one domain library each, the command on top.

@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "evovox/materials/json_input.h"
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
 
@@ -12,9 +13,9 @@ namespace evovox::cli {
 nlohmann::json read_checkpoint_json(const std::filesystem::path& checkpoint) {
   nlohmann::json doc;
   try {
-    doc = nlohmann::json::parse(read_text_file(checkpoint));
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(checkpoint.string() + ": corrupt checkpoint (malformed JSON: " + e.what() + ")");
+    doc = read_json_file(checkpoint);
+  } catch (const InputError& e) {
+    throw InputError(std::string(e.what()) + " (a corrupt checkpoint)");
   }
   if (!doc.is_object()) throw InputError(checkpoint.string() + ": corrupt checkpoint (not a JSON object)");
   return doc;

@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "evovox/materials/json_input.h"
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
 #include "evovox/core/quantity.h"
@@ -79,7 +80,7 @@ Run load_run(const fs::path& dir, Measured measured) {
   run.dir = dir;
   const fs::path summary_path = dir / "summary.json";
   try {
-    const json summary = json::parse(read_text_file(summary_path));
+    const json summary = read_json_file(summary_path);
     if (!summary.contains("objectives")) {
       throw InputError(summary_path.string() +
                        ": names no objectives (a run made before evovox recorded them); rerun it with this version");
@@ -98,7 +99,7 @@ Run load_run(const fs::path& dir, Measured measured) {
                                : summary.at("final_generation").at("objectives").at(q.name).get<double>());
     }
   } catch (const json::exception& e) {
-    throw InputError(summary_path.string() + ": not a finished run's summary (" + e.what() + ")");
+    throw InputError(summary_path.string() + ": not a finished run's summary (" + describe_json_error(e) + ")");
   }
   // Runs of the gradient methods end in one design and have no generations to plot.
   if (fs::exists(dir / "generations.csv")) run.best_ever_fitness = csv_column(dir / "generations.csv", "best_ever_fitness");

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cassert>
+#include <limits>
 
 #include "evovox/materials/input_error.h"
+#include "evovox/materials/json_input.h"
 
 namespace evovox::core {
 
@@ -57,40 +59,63 @@ nlohmann::json Evolution::history_and_best_json() const {
   return doc;
 }
 
-void Evolution::restore_history_and_best(const nlohmann::json& doc, const std::string& origin) {
+void Evolution::restore_history_and_best(const nlohmann::json& doc, int generations, const std::string& origin) {
+  const auto field = [&](const std::string& pointer) { return origin + ": field '" + pointer + "'"; };
+  const double kHuge = std::numeric_limits<double>::max();
+  const auto numbers = [&](const nlohmann::json& list, const std::string& pointer) {
+    if (!list.is_array()) throw InputError(field(pointer) + " must be an array of numbers");
+    std::vector<double> values;
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      values.push_back(json_number(list[i], field(pointer + "/" + std::to_string(i)), -kHuge, kHuge));
+    }
+    return values;
+  };
   try {
     history_.clear();
-    for (const auto& h : doc.at("history")) {
+    const auto& history = doc.at("history");
+    if (!history.is_array()) throw InputError(field("/history") + " must be an array");
+    if (history.size() != static_cast<std::size_t>(generations)) {
+      throw InputError(field("/history") + " holds " + std::to_string(history.size()) +
+                       " generations but the engine has evaluated " + std::to_string(generations));
+    }
+    long evaluations = 0;
+    for (std::size_t k = 0; k < history.size(); ++k) {
+      const auto& h = history[k];
+      const std::string at = "/history/" + std::to_string(k);
       GenerationStats s;
-      s.generation = h.at("generation").get<int>();
-      s.best_fitness = h.at("best_fitness").get<double>();
-      s.median_fitness = h.at("median_fitness").get<double>();
-      s.species = h.at("species").get<int>();
+      s.generation = json_int(h.at("generation"), field(at + "/generation"), static_cast<int>(k), static_cast<int>(k));
+      s.best_fitness = json_number(h.at("best_fitness"), field(at + "/best_fitness"), 0.0, kHuge);
+      s.median_fitness = json_number(h.at("median_fitness"), field(at + "/median_fitness"), 0.0, kHuge);
+      s.species = json_int(h.at("species"), field(at + "/species"), 0, kMaxPopulation);
       // Absent from checkpoints written before evovox recorded them.
-      if (h.contains("best_objectives")) s.best_objectives = h.at("best_objectives").get<std::vector<double>>();
-      if (h.contains("best_measurements")) s.best_measurements = h.at("best_measurements").get<std::vector<double>>();
-      s.best_ever_fitness = h.at("best_ever_fitness").get<double>();
-      s.best_ever_objectives = h.at("best_ever_objectives").get<std::vector<double>>();
-      s.evaluations = h.at("evaluations").get<long>();
-      s.cache_hits = h.at("cache_hits").get<long>();
-      history_.push_back(s);
+      if (h.contains("best_objectives")) s.best_objectives = numbers(h.at("best_objectives"), at + "/best_objectives");
+      if (h.contains("best_measurements")) s.best_measurements = numbers(h.at("best_measurements"), at + "/best_measurements");
+      s.best_ever_fitness = json_number(h.at("best_ever_fitness"), field(at + "/best_ever_fitness"), 0.0, kHuge);
+      s.best_ever_objectives = numbers(h.at("best_ever_objectives"), at + "/best_ever_objectives");
+      // Counts never decrease from one generation to the next.
+      s.evaluations = static_cast<long>(
+          json_integer(h.at("evaluations"), field(at + "/evaluations"), evaluations, std::numeric_limits<long>::max()));
+      s.cache_hits = static_cast<long>(json_integer(h.at("cache_hits"), field(at + "/cache_hits"), 0, std::numeric_limits<long>::max()));
+      evaluations = s.evaluations;
+      history_.push_back(std::move(s));
     }
     best_.reset();
     generation_best_.reset();  // not in checkpoints
     if (doc.contains("best")) {
       const auto& b = doc.at("best");
+      if (generations == 0) throw InputError(field("/best") + ": a best individual before any generation was evaluated");
       BestIndividual best;
       best.genome = b.at("genome");
-      best.generation = b.at("generation").get<int>();
-      best.evaluation.fitness = b.at("fitness").get<double>();
-      best.evaluation.objectives = b.at("objectives").get<std::vector<double>>();
-      best.evaluation.measurements = b.at("measurements").get<std::vector<double>>();
+      best.generation = json_int(b.at("generation"), field("/best/generation"), 0, generations - 1);
+      best.evaluation.fitness = json_number(b.at("fitness"), field("/best/fitness"), 0.0, kHuge);
+      best.evaluation.objectives = numbers(b.at("objectives"), "/best/objectives");
+      best.evaluation.measurements = numbers(b.at("measurements"), "/best/measurements");
       best.evaluation.valid = true;
       best.evaluation.status = "ok";
       best_ = std::move(best);
     }
   } catch (const nlohmann::json::exception& e) {
-    throw InputError(origin + ": corrupt checkpoint: " + e.what());
+    throw InputError(origin + ": corrupt checkpoint: " + describe_json_error(e));
   }
 }
 

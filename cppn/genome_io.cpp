@@ -1,8 +1,10 @@
 #include "evovox/cppn/genome_io.h"
 
+#include <limits>
 #include <sstream>
 
 #include "evovox/materials/input_error.h"
+#include "evovox/materials/json_input.h"
 
 namespace evovox::cppn {
 namespace {
@@ -42,44 +44,51 @@ nlohmann::json to_json(const Genome& genome) {
 }
 
 Genome genome_from_json(const nlohmann::json& doc, const std::string& origin) {
+  if (!doc.is_object()) throw InputError(origin + ": a genome must be a JSON object");
   try {
     Genome g;
-    g.input_count = doc.at("inputs").get<int>();
-    g.output_count = doc.at("outputs").get<int>();
-    for (const auto& n : doc.at("nodes")) {
+    g.input_count = json_int(doc.at("inputs"), origin + ": field 'inputs'", 1, kMaxGenomeInputs);
+    g.output_count = json_int(doc.at("outputs"), origin + ": field 'outputs'", 1, kMaxGenomeOutputs);
+    const auto& nodes = doc.at("nodes");
+    const auto& connections = doc.at("connections");
+    if (!nodes.is_array() || !connections.is_array()) {
+      throw InputError(origin + ": fields 'nodes' and 'connections' must be arrays");
+    }
+    if (nodes.size() > static_cast<std::size_t>(kMaxGenomeNodes) ||
+        connections.size() > static_cast<std::size_t>(kMaxGenomeConnections)) {
+      throw InputError(origin + ": " + std::to_string(nodes.size()) + " nodes and " + std::to_string(connections.size()) +
+                       " connections (at most " + std::to_string(kMaxGenomeNodes) + " and " +
+                       std::to_string(kMaxGenomeConnections) + ")");
+    }
+    for (std::size_t k = 0; k < nodes.size(); ++k) {
+      const auto& n = nodes[k];
+      const std::string where = origin + ": nodes[" + std::to_string(k) + "]";
       NodeGene node;
-      node.id = n.at("id").get<int>();
-      node.kind = parse_kind(n.at("kind").get<std::string>(), origin);
-      node.activation = parse_activation(n.at("activation").get<std::string>(), origin + ": node activation");
+      node.id = json_int(n.at("id"), where + ".id", 0, std::numeric_limits<int>::max());
+      node.kind = parse_kind(n.at("kind").get<std::string>(), where);
+      node.activation = parse_activation(n.at("activation").get<std::string>(), where + ".activation");
       g.nodes.push_back(node);
     }
     std::sort(g.nodes.begin(), g.nodes.end(), [](const NodeGene& a, const NodeGene& b) { return a.id < b.id; });
-    for (const auto& c : doc.at("connections")) {
+    for (std::size_t k = 0; k < connections.size(); ++k) {
+      const auto& c = connections[k];
+      const std::string where = origin + ": connections[" + std::to_string(k) + "]";
       ConnectionGene gene;
-      gene.innovation = c.at("innovation").get<int>();
-      gene.from = c.at("from").get<int>();
-      gene.to = c.at("to").get<int>();
-      gene.weight = c.at("weight").get<double>();
+      gene.innovation = json_int(c.at("innovation"), where + ".innovation", 0, std::numeric_limits<int>::max());
+      gene.from = json_int(c.at("from"), where + ".from", 0, std::numeric_limits<int>::max());
+      gene.to = json_int(c.at("to"), where + ".to", 0, std::numeric_limits<int>::max());
+      gene.weight = json_number(c.at("weight"), where + ".weight", -std::numeric_limits<double>::max(),
+                                std::numeric_limits<double>::max());
       gene.enabled = c.at("enabled").get<bool>();
-      if (!g.find_node(gene.from) || !g.find_node(gene.to)) {
-        throw InputError(origin + ": connection " + std::to_string(gene.innovation) + " joins a node that does not exist");
-      }
-      if (g.find_node(gene.to)->kind == NodeKind::kInput) {
-        throw InputError(origin + ": connection " + std::to_string(gene.innovation) + " feeds an input node");
-      }
       g.connections.push_back(gene);
     }
     std::sort(g.connections.begin(), g.connections.end(),
               [](const ConnectionGene& a, const ConnectionGene& b) { return a.innovation < b.innovation; });
-    for (const ConnectionGene& c : g.connections) {
-      Genome without = g;
-      // A cycle exists if `to` already reaches `from` through other connections.
-      std::erase_if(without.connections, [&](const ConnectionGene& x) { return x.innovation == c.innovation; });
-      if (without.reaches(c.to, c.from)) throw InputError(origin + ": the network has a cycle");
-    }
+    std::string error;
+    if (!is_valid(g, &error)) throw InputError(origin + ": not a valid genome: " + error);
     return g;
   } catch (const nlohmann::json::exception& e) {
-    throw InputError(origin + ": malformed genome: " + e.what());
+    throw InputError(origin + ": malformed genome: " + describe_json_error(e));
   }
 }
 

@@ -3,6 +3,7 @@
 #include "evovox/cppn/genome_io.h"
 #include "evovox/cppn/network.h"
 #include "evovox/materials/input_error.h"
+#include "evovox/materials/json_input.h"
 
 namespace evovox::engines {
 
@@ -61,13 +62,16 @@ void CppnEvolution::restore(const nlohmann::json& doc, const std::string& origin
       doc.value("encoding", std::string()) != "cppn") {
     throw InputError(origin + ": not an evovox CPPN checkpoint (fields 'format', 'encoding')");
   }
-  try {
-    engine_ = NeatEngine::restore(doc.at("engine"), options_, origin);
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(origin + ": corrupt checkpoint: " + e.what());
+  if (!doc.contains("engine")) throw InputError(origin + ": field '/engine' is missing");
+  engine_ = NeatEngine::restore(doc.at("engine"), options_, static_cast<int>(inputs_.size()), decoder_.outputs_needed(), origin);
+  restore_history_and_best(doc, engine_.generation(), origin);
+  if (best_) {
+    const cppn::Genome genome = cppn::genome_from_json(best_->genome, origin + ": field '/best/genome'");
+    if (genome.input_count != static_cast<int>(inputs_.size()) || genome.output_count != decoder_.outputs_needed()) {
+      throw InputError(origin + ": field '/best/genome': its inputs and outputs do not match this run's CPPNs");
+    }
+    best_->phenotype = decode(genome);
   }
-  restore_history_and_best(doc, origin);
-  if (best_) best_->phenotype = decode(cppn::genome_from_json(best_->genome, origin));
 }
 
 }  // namespace evovox::engines

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "evovox/materials/input_error.h"
+#include "evovox/materials/json_input.h"
 
 namespace evovox::engines {
 
@@ -133,22 +134,42 @@ void DirectEvolution::restore(const nlohmann::json& doc, const std::string& orig
       doc.value("encoding", std::string()) != "direct") {
     throw InputError(origin + ": not an evovox direct-encoding checkpoint (fields 'format', 'encoding')");
   }
+  const std::size_t genes = grid_.count() * static_cast<std::size_t>(outputs_);
+  // A genome is `genes` numbers in [-1, 1] (mutation clamps to that range).
+  const auto genome_at = [&](const nlohmann::json& list, const std::string& pointer) {
+    const std::string where = origin + ": field '" + pointer + "'";
+    const auto gene = [&](std::size_t i) { return origin + ": field '" + pointer + "/" + std::to_string(i) + "'"; };
+    if (!list.is_array()) throw InputError(where + " must be an array of genes");
+    if (list.size() != genes) {
+      throw InputError(where + " has " + std::to_string(list.size()) + " genes but this grid needs " + std::to_string(genes) +
+                       " (" + std::to_string(grid_.count()) + " voxels x " + std::to_string(outputs_) + ")");
+    }
+    std::vector<double> g(genes);
+    for (std::size_t i = 0; i < genes; ++i) g[i] = json_number(list[i], gene(i), -1.0, 1.0);
+    return g;
+  };
   try {
     std::istringstream rng_state(doc.at("rng").get<std::string>());
     rng_state >> rng_;
-    if (!rng_state) throw InputError(origin + ": field 'rng' is not a generator state");
-    generation_ = doc.at("generation").get<int>();
-    population_ = doc.at("population").get<std::vector<std::vector<double>>>();
+    if (!rng_state) throw InputError(origin + ": field '/rng' is not a generator state");
+    generation_ = json_int(doc.at("generation"), origin + ": field '/generation'", 0, core::kMaxGenerations);
+    const auto& population = doc.at("population");
+    if (!population.is_array() || population.size() != static_cast<std::size_t>(options_.population_size)) {
+      throw InputError(origin + ": field '/population' must hold " + std::to_string(options_.population_size) +
+                       " genomes (the population size)");
+    }
+    population_.clear();
+    for (std::size_t k = 0; k < population.size(); ++k) population_.push_back(genome_at(population[k], "/population/" + std::to_string(k)));
   } catch (const nlohmann::json::exception& e) {
-    throw InputError(origin + ": corrupt checkpoint: " + e.what());
+    throw InputError(origin + ": corrupt checkpoint: " + describe_json_error(e));
   }
-  const std::size_t genes = grid_.count() * static_cast<std::size_t>(outputs_);
-  if (static_cast<int>(population_.size()) != options_.population_size ||
-      std::any_of(population_.begin(), population_.end(), [&](const auto& g) { return g.size() != genes; })) {
-    throw InputError(origin + ": checkpoint population does not fit this grid and population size");
+  restore_history_and_best(doc, generation_, origin);
+  if (best_) {
+    if (!best_->genome.is_object() || !best_->genome.contains("genes")) {
+      throw InputError(origin + ": field '/best/genome' must be an object with 'genes'");
+    }
+    best_->phenotype = decode(genome_at(best_->genome.at("genes"), "/best/genome/genes"));
   }
-  restore_history_and_best(doc, origin);
-  if (best_) best_->phenotype = decode(best_->genome.at("genes").get<std::vector<double>>());
 }
 
 }  // namespace evovox::engines

@@ -4,10 +4,13 @@
 #include <cassert>
 #include <cmath>
 #include <numeric>
+#include <set>
 #include <sstream>
 
+#include "evovox/core/evolution.h"
 #include "evovox/cppn/genome_io.h"
 #include "evovox/materials/input_error.h"
+#include "evovox/materials/json_input.h"
 
 namespace evovox::engines {
 
@@ -376,29 +379,82 @@ nlohmann::json NeatEngine::checkpoint() const {
   return doc;
 }
 
-NeatEngine NeatEngine::restore(const nlohmann::json& doc, const NeatOptions& options, const std::string& origin) {
+NeatEngine NeatEngine::restore(const nlohmann::json& doc, const NeatOptions& options, int inputs, int outputs,
+                               const std::string& origin) {
   NeatEngine engine(options);
+  const auto bad = [&](const std::string& field, const std::string& why) {
+    return InputError(origin + ": field '" + field + "': " + why);
+  };
+  // Each genome must be one this run could have bred: the run's inputs and outputs, ids and
+  // innovation numbers below the record's counters (new genes would collide otherwise).
+  int max_node_id = inputs + outputs - 1, max_innovation = -1;
+  const auto genome_at = [&](const nlohmann::json& item, const std::string& field) {
+    cppn::Genome g = cppn::genome_from_json(item, origin + ": field '" + field + "'");
+    if (g.input_count != inputs || g.output_count != outputs) {
+      throw bad(field, "a genome with " + std::to_string(g.input_count) + " inputs and " + std::to_string(g.output_count) +
+                           " outputs, but this run's CPPNs have " + std::to_string(inputs) + " and " + std::to_string(outputs) +
+                           " (the run's config.json 'inputs' and decoder)");
+    }
+    max_node_id = std::max(max_node_id, g.nodes.empty() ? 0 : g.nodes.back().id);
+    for (const cppn::ConnectionGene& c : g.connections) max_innovation = std::max(max_innovation, c.innovation);
+    return g;
+  };
   try {
+    if (!doc.is_object()) throw bad("/engine", "must be an object");
     std::istringstream rng_state(doc.at("rng").get<std::string>());
     rng_state >> engine.rng_;
-    if (!rng_state) throw InputError(origin + ": field 'rng' is not a generator state");
-    engine.generation_ = doc.at("generation").get<int>();
-    engine.threshold_ = doc.at("threshold").get<double>();
-    engine.next_species_id_ = doc.at("next_species_id").get<int>();
-    engine.innovations_ = cppn::InnovationRecord(doc.at("next_node_id").get<int>(), doc.at("next_innovation").get<int>());
-    for (const auto& item : doc.at("population")) {
-      engine.population_.push_back({cppn::genome_from_json(item.at("genome"), origin), item.at("fitness").get<double>(), -1});
+    if (!rng_state) throw bad("/engine/rng", "not a generator state");
+    engine.generation_ = json_int(doc.at("generation"), origin + ": field '/engine/generation'", 0, core::kMaxGenerations);
+    engine.threshold_ = json_number(doc.at("threshold"), origin + ": field '/engine/threshold'", 0.0,
+                                    std::numeric_limits<double>::max());
+    engine.next_species_id_ =
+        json_int(doc.at("next_species_id"), origin + ": field '/engine/next_species_id'", 0, std::numeric_limits<int>::max());
+    const int next_node_id =
+        json_int(doc.at("next_node_id"), origin + ": field '/engine/next_node_id'", 0, std::numeric_limits<int>::max());
+    const int next_innovation =
+        json_int(doc.at("next_innovation"), origin + ": field '/engine/next_innovation'", 0, std::numeric_limits<int>::max());
+    const auto& population = doc.at("population");
+    if (!population.is_array()) throw bad("/engine/population", "must be an array");
+    if (population.size() != static_cast<std::size_t>(options.population_size)) {
+      throw bad("/engine/population", "holds " + std::to_string(population.size()) + " genomes but the population size is " +
+                                          std::to_string(options.population_size));
     }
-    for (const auto& item : doc.at("species")) {
-      engine.species_.push_back({item.at("id").get<int>(), cppn::genome_from_json(item.at("representative"), origin), 0,
-                                 item.at("best_fitness").get<double>(), item.at("last_improvement").get<int>()});
+    for (std::size_t k = 0; k < population.size(); ++k) {
+      const std::string field = "/engine/population/" + std::to_string(k);
+      engine.population_.push_back({genome_at(population[k].at("genome"), field + "/genome"),
+                                    json_number(population[k].at("fitness"), origin + ": field '" + field + "/fitness'", 0.0,
+                                                std::numeric_limits<double>::max()),
+                                    -1});
     }
+    const auto& species = doc.at("species");
+    if (!species.is_array()) throw bad("/engine/species", "must be an array");
+    std::set<int> species_ids;
+    for (std::size_t k = 0; k < species.size(); ++k) {
+      const std::string field = "/engine/species/" + std::to_string(k);
+      const auto& item = species[k];
+      SpeciesRecord record{json_int(item.at("id"), origin + ": field '" + field + "/id'", 0, std::numeric_limits<int>::max()),
+                           genome_at(item.at("representative"), field + "/representative"), 0,
+                           json_number(item.at("best_fitness"), origin + ": field '" + field + "/best_fitness'", 0.0,
+                                       std::numeric_limits<double>::max()),
+                           json_int(item.at("last_improvement"), origin + ": field '" + field + "/last_improvement'", 0,
+                                    engine.generation_)};
+      if (!species_ids.insert(record.id).second) throw bad(field + "/id", "species id " + std::to_string(record.id) + " appears twice");
+      if (record.id >= engine.next_species_id_) {
+        throw bad(field + "/id", "species id " + std::to_string(record.id) + " is not below next_species_id = " +
+                                     std::to_string(engine.next_species_id_));
+      }
+      engine.species_.push_back(std::move(record));
+    }
+    if (next_node_id <= max_node_id) {
+      throw bad("/engine/next_node_id", std::to_string(next_node_id) + " but a genome uses node id " + std::to_string(max_node_id));
+    }
+    if (next_innovation <= max_innovation) {
+      throw bad("/engine/next_innovation",
+                std::to_string(next_innovation) + " but a genome uses innovation " + std::to_string(max_innovation));
+    }
+    engine.innovations_ = cppn::InnovationRecord(next_node_id, next_innovation);
   } catch (const nlohmann::json::exception& e) {
-    throw InputError(origin + ": corrupt checkpoint: " + e.what());
-  }
-  if (static_cast<int>(engine.population_.size()) != options.population_size) {
-    throw InputError(origin + ": checkpoint holds " + std::to_string(engine.population_.size()) +
-                     " genomes but the population size is " + std::to_string(options.population_size));
+    throw InputError(origin + ": corrupt checkpoint: " + describe_json_error(e));
   }
   return engine;
 }

@@ -2,6 +2,11 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
+#include <cstdint>
+#include <fstream>
+#include <limits>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -12,6 +17,7 @@
 #include <CGAL/Polygon_mesh_processing/triangulate_faces.h>
 #include <CGAL/Surface_mesh.h>
 
+#include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
 
 namespace evovox::geometry {
@@ -25,6 +31,86 @@ std::string lower_extension(const std::filesystem::path& path) {
   std::string ext = path.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return ext;
+}
+
+// The header of an OFF or PLY file, checked before CGAL's reader sees it: the readers trust
+// the element counts (allocating a billion vertices for a 100-byte file) and CGAL's PLY reader
+// crashes on a property declared before any element. Each vertex or face takes at least two
+// bytes of the file, which bounds every honest count.
+void check_header(const std::filesystem::path& path, const std::string& ext, std::uintmax_t file_bytes) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path.string() + ": cannot open for reading");
+  const auto bad = [&](const std::string& why) { return InputError(path.string() + ": " + why); };
+  const auto count = [&](const std::string& token, const std::string& what) {
+    std::int64_t n = -1;
+    std::size_t used = 0;
+    try {
+      n = std::stoll(token, &used);
+    } catch (const std::logic_error&) {
+      used = 0;
+    }
+    if (used != token.size() || n < 0) throw bad(what + " = '" + token + "' is not a count (an integer >= 0)");
+    if (static_cast<std::uintmax_t>(n) > file_bytes / 2) {
+      throw bad(what + " = " + token + ", more than a file of " + std::to_string(file_bytes) + " bytes can hold");
+    }
+    return n;
+  };
+  std::string line;
+  if (ext == ".off") {
+    // "OFF" (or COFF, NOFF, ...) then, after comments, "vertices faces edges".
+    std::vector<std::string> tokens;
+    bool keyword = false;
+    for (int lines = 0; tokens.size() < 3 && lines < 1000 && std::getline(in, line); ++lines) {
+      line = line.substr(0, line.find('#'));
+      std::istringstream words(line);
+      std::string word;
+      while (words >> word) {
+        if (!keyword) {
+          keyword = true;
+          if (word.size() >= 3 && word.compare(word.size() - 3, 3, "OFF") == 0) continue;
+        }
+        tokens.push_back(word);
+        if (tokens.size() == 3) break;
+      }
+    }
+    if (tokens.size() < 2) throw bad("not an OFF file (no 'vertices faces edges' line)");
+    count(tokens[0], "vertex count");
+    count(tokens[1], "face count");
+    return;
+  }
+  // PLY: "ply", "format ...", then element / property / comment lines up to end_header.
+  if (!std::getline(in, line) || line.substr(0, 3) != "ply") throw bad("not a PLY file (the first line must be 'ply')");
+  bool format = false, element = false;
+  for (int lines = 0; std::getline(in, line); ++lines) {
+    if (lines > 10000) throw bad("PLY header without 'end_header' in its first 10000 lines");
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream words(line);
+    std::string word;
+    if (!(words >> word) || word == "comment" || word == "obj_info") continue;
+    if (word == "end_header") {
+      if (!format) throw bad("PLY header without a 'format' line");
+      if (!element) throw bad("PLY header declares no element");
+      return;
+    }
+    if (word == "format") {
+      std::string kind;
+      words >> kind;
+      if (kind != "ascii" && kind != "binary_little_endian" && kind != "binary_big_endian") {
+        throw bad("PLY format '" + kind + "' (allowed: ascii, binary_little_endian, binary_big_endian)");
+      }
+      format = true;
+    } else if (word == "element") {
+      std::string name, n;
+      words >> name >> n;
+      count(n, "PLY element '" + name + "' count");
+      element = true;
+    } else if (word == "property") {
+      if (!element) throw bad("PLY header has a 'property' line before any 'element' line");
+    } else {
+      throw bad("PLY header line '" + line + "' is not format, element, property or comment");
+    }
+  }
+  throw bad("PLY header ends without 'end_header'");
 }
 
 }  // namespace
@@ -55,14 +141,37 @@ TriangleSurface read_surface_file(const std::filesystem::path& path, double unit
   if (ext != ".stl" && ext != ".off" && ext != ".obj" && ext != ".ply") {
     throw InputError(path.string() + ": unknown mesh format '" + ext + "' (allowed: .stl, .off, .obj, .ply)");
   }
-  if (!std::filesystem::is_regular_file(path)) throw InputError(path.string() + ": no such file");
+  check_input_file(path);
+  const std::uintmax_t file_bytes = std::filesystem::file_size(path);
+  if (ext == ".off" || ext == ".ply") check_header(path, ext, file_bytes);
   std::vector<Point> points;
   std::vector<std::vector<std::size_t>> polygons;
   if (!CGAL::IO::read_polygon_soup(path.string(), points, polygons) || polygons.empty()) {
     throw InputError(path.string() + ": cannot read a triangle mesh from this file (unreadable or empty)");
   }
-  for (const auto& polygon : polygons) {
-    if (polygon.size() < 3) throw InputError(path.string() + ": a face has fewer than three corners");
+  // Before any conversion: CGAL trusts indices (an OBJ face may name a vertex that does not
+  // exist, or a negative relative one), and exact predicates raise SIGFPE on an infinity.
+  if (points.size() > static_cast<std::size_t>(std::numeric_limits<int>::max()) ||
+      polygons.size() > static_cast<std::size_t>(std::numeric_limits<int>::max())) {
+    throw InputError(path.string() + ": more than 2^31 vertices or faces");
+  }
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    const Point& p = points[k];
+    if (!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.z())) {
+      throw InputError(path.string() + ": vertex " + std::to_string(k + 1) + " has a coordinate that is not a finite number");
+    }
+  }
+  for (std::size_t f = 0; f < polygons.size(); ++f) {
+    const auto& polygon = polygons[f];
+    if (polygon.size() < 3) {
+      throw InputError(path.string() + ": face " + std::to_string(f + 1) + " has fewer than three corners");
+    }
+    for (std::size_t v : polygon) {
+      if (v >= points.size()) {
+        throw InputError(path.string() + ": face " + std::to_string(f + 1) + " names a vertex outside the file's " +
+                         std::to_string(points.size()) + " vertices");
+      }
+    }
   }
   const bool all_triangles =
       std::all_of(polygons.begin(), polygons.end(), [](const auto& polygon) { return polygon.size() == 3; });

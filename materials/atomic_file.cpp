@@ -33,12 +33,37 @@ void write_file_atomically(const std::filesystem::path& path, const std::string&
   }
 }
 
-std::string read_text_file(const std::filesystem::path& path) {
+void check_input_file(const std::filesystem::path& path, std::uintmax_t max_bytes) {
+  std::error_code ec;
+  const std::filesystem::file_status status = std::filesystem::status(path, ec);
+  if (ec && status.type() != std::filesystem::file_type::not_found) {
+    throw InputError(path.string() + ": cannot open for reading: " + ec.message());
+  }
+  if (status.type() == std::filesystem::file_type::not_found) throw InputError(path.string() + ": no such file");
+  if (status.type() != std::filesystem::file_type::regular) {
+    throw InputError(path.string() + ": not a regular file (a directory, device, FIFO or socket); give a file");
+  }
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec) throw InputError(path.string() + ": cannot open for reading: " + ec.message());
+  if (size > max_bytes) {
+    throw InputError(path.string() + ": " + std::to_string(size) + " bytes, more than the " + std::to_string(max_bytes) +
+                     " an input file may have");
+  }
+}
+
+std::string read_text_file(const std::filesystem::path& path, std::uintmax_t max_bytes) {
+  check_input_file(path, max_bytes);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path.string() + ": cannot open for reading");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
+  // Read with the limit too: the file may grow between the check and the read.
+  std::string text;
+  char chunk[1 << 16];
+  while (in.read(chunk, sizeof chunk) || in.gcount() > 0) {
+    text.append(chunk, static_cast<std::size_t>(in.gcount()));
+    if (text.size() > max_bytes) throw InputError(path.string() + ": grew beyond " + std::to_string(max_bytes) + " bytes while being read");
+  }
+  if (in.bad()) throw InputError(path.string() + ": read failed");
+  return text;
 }
 
 }  // namespace evovox

@@ -12,6 +12,7 @@
 #include "builtin_libraries.h"
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
+#include "evovox/materials/json_input.h"
 
 namespace evovox {
 namespace {
@@ -118,40 +119,39 @@ std::vector<std::size_t> MaterialLibrary::indices_by_stiffness() const {
 }
 
 MaterialLibrary MaterialLibrary::from_json_text(const std::string& text, const std::string& origin) {
-  json doc;
   try {
-    doc = json::parse(text);
-  } catch (const json::parse_error& e) {
-    fail(origin, std::string("malformed JSON: ") + e.what());
+    const json doc = parse_json_text(text, origin);
+    if (!doc.is_object()) fail(origin, "the top level must be a JSON object");
+    std::string name = doc.value("name", std::string());
+    if (name.empty()) fail(origin, "missing or empty field 'name'");
+    std::string description = doc.value("description", std::string());
+    auto list = doc.find("materials");
+    if (list == doc.end() || !list->is_array()) fail(origin, "field 'materials' must be an array");
+    std::vector<Material> materials;
+    for (std::size_t i = 0; i < list->size(); ++i) {
+      const json& item = (*list)[i];
+      const std::string where = origin + ": materials[" + std::to_string(i) + "]";
+      if (!item.is_object()) throw InputError(where + " must be an object");
+      Material m;
+      auto name_it = item.find("name");
+      if (name_it == item.end() || !name_it->is_string()) throw InputError(where + ": missing string field 'name'");
+      m.name = name_it->get<std::string>();
+      const std::string named = where + " ('" + m.name + "')";
+      m.youngs_modulus_pa = number_field(item, "youngs_modulus_pa", named, true, 0.0);
+      m.poisson_ratio = number_field(item, "poisson_ratio", named, true, 0.0);
+      m.density_kg_per_m3 = number_field(item, "density_kg_per_m3", named, true, 0.0);
+      m.thermal_expansion_per_k = number_field(item, "thermal_expansion_per_k", named, false, 0.0);
+      m.actuation_phase_rad = number_field(item, "actuation_phase_rad", named, false, 0.0);
+      m.static_friction = number_field(item, "static_friction", named, false, m.static_friction);
+      m.kinetic_friction = number_field(item, "kinetic_friction", named, false, m.kinetic_friction);
+      if (auto c = item.find("color"); c != item.end()) m.color = parse_color(*c, named);
+      m.source = item.value("source", std::string());
+      materials.push_back(std::move(m));
+    }
+    return MaterialLibrary(std::move(name), std::move(description), std::move(materials), origin);
+  } catch (const json::exception& e) {
+    fail(origin, describe_json_error(e));
   }
-  if (!doc.is_object()) fail(origin, "the top level must be a JSON object");
-  std::string name = doc.value("name", std::string());
-  if (name.empty()) fail(origin, "missing or empty field 'name'");
-  std::string description = doc.value("description", std::string());
-  auto list = doc.find("materials");
-  if (list == doc.end() || !list->is_array()) fail(origin, "field 'materials' must be an array");
-  std::vector<Material> materials;
-  for (std::size_t i = 0; i < list->size(); ++i) {
-    const json& item = (*list)[i];
-    const std::string where = origin + ": materials[" + std::to_string(i) + "]";
-    if (!item.is_object()) throw InputError(where + " must be an object");
-    Material m;
-    auto name_it = item.find("name");
-    if (name_it == item.end() || !name_it->is_string()) throw InputError(where + ": missing string field 'name'");
-    m.name = name_it->get<std::string>();
-    const std::string named = where + " ('" + m.name + "')";
-    m.youngs_modulus_pa = number_field(item, "youngs_modulus_pa", named, true, 0.0);
-    m.poisson_ratio = number_field(item, "poisson_ratio", named, true, 0.0);
-    m.density_kg_per_m3 = number_field(item, "density_kg_per_m3", named, true, 0.0);
-    m.thermal_expansion_per_k = number_field(item, "thermal_expansion_per_k", named, false, 0.0);
-    m.actuation_phase_rad = number_field(item, "actuation_phase_rad", named, false, 0.0);
-    m.static_friction = number_field(item, "static_friction", named, false, m.static_friction);
-    m.kinetic_friction = number_field(item, "kinetic_friction", named, false, m.kinetic_friction);
-    if (auto c = item.find("color"); c != item.end()) m.color = parse_color(*c, named);
-    m.source = item.value("source", std::string());
-    materials.push_back(std::move(m));
-  }
-  return MaterialLibrary(std::move(name), std::move(description), std::move(materials), origin);
 }
 
 MaterialLibrary MaterialLibrary::load_file(const std::filesystem::path& path) {

@@ -1,6 +1,7 @@
 #include "evovox/materials/voxel_layout.h"
 
 #include <algorithm>
+#include <limits>
 #include <cmath>
 #include <sstream>
 
@@ -9,6 +10,7 @@
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
 #include "evovox/materials/material_library.h"
+#include "evovox/materials/json_input.h"
 
 namespace evovox {
 namespace {
@@ -102,22 +104,20 @@ int VoxelLayout::face_connected_components() const {
 }
 
 VoxelLayout VoxelLayout::from_json_text(const std::string& text, const std::string& origin) {
-  json doc;
-  try {
-    doc = json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw InputError(origin + ": malformed JSON: " + e.what());
-  }
+  const json doc = parse_json_text(text, origin);
   if (!doc.is_object()) throw InputError(origin + ": the top level must be a JSON object");
   if (auto f = doc.find("format"); f != doc.end() && *f != "evovox-layout") {
     throw InputError(origin + ": field 'format' must be \"evovox-layout\"");
   }
   auto size_it = doc.find("size");
-  if (size_it == doc.end() || !size_it->is_array() || size_it->size() != 3 ||
-      !std::all_of(size_it->begin(), size_it->end(), [](const json& v) { return v.is_number_integer(); })) {
+  if (size_it == doc.end() || !size_it->is_array() || size_it->size() != 3) {
     throw InputError(origin + ": field 'size' must be an array of three integers [nx, ny, nz]");
   }
-  const GridSize size{(*size_it)[0].get<int>(), (*size_it)[1].get<int>(), (*size_it)[2].get<int>()};
+  // Each side at most 2^20 so that the voxel count cannot wrap; check_size() refuses sides < 1.
+  const auto side = [&](std::size_t k) {
+    return json_int((*size_it)[k], origin + ": field 'size[" + std::to_string(k) + "]'", std::numeric_limits<int>::min(), 1 << 20);
+  };
+  const GridSize size{side(0), side(1), side(2)};
   auto vs = doc.find("voxel_size_m");
   if (vs == doc.end() || !vs->is_number()) throw InputError(origin + ": field 'voxel_size_m' must be a number");
   const double voxel_size_m = vs->get<double>();

@@ -1,8 +1,11 @@
 #include "evovox/runs/settings_table.h"
 
+#include <sstream>
+
 #include <CLI/CLI.hpp>
 
 #include "evovox/materials/atomic_file.h"
+#include "evovox/materials/json_input.h"
 
 namespace evovox::runs {
 namespace {
@@ -12,8 +15,11 @@ using nlohmann::json;
 // TOML through CLI11's parser; each value takes the type of the setting's default.
 json read_toml_object(const std::filesystem::path& path, const json& defaults) {
   std::vector<CLI::ConfigItem> items;
+  // Read by evovox first: regular files only, with the size limit (CLI11 would read a FIFO or
+  // /dev/zero until memory runs out).
+  std::istringstream text(read_text_file(path));
   try {
-    items = CLI::ConfigTOML().from_file(path.string());
+    items = CLI::ConfigTOML().from_config(text);
   } catch (const CLI::Error& e) {
     throw InputError(path.string() + ": malformed TOML: " + e.what());
   }
@@ -59,12 +65,7 @@ json read_toml_object(const std::filesystem::path& path, const json& defaults) {
 
 json read_settings_object(const std::filesystem::path& path, const json& defaults) {
   if (path.extension() == ".toml") return read_toml_object(path, defaults);
-  json doc;
-  try {
-    doc = json::parse(read_text_file(path));
-  } catch (const json::parse_error& e) {
-    throw InputError(path.string() + ": malformed JSON: " + e.what());
-  }
+  const json doc = read_json_file(path);
   if (!doc.is_object()) throw InputError(path.string() + ": the top level must be a JSON object of settings");
   return doc;
 }

@@ -7,6 +7,7 @@
 #include "evovox/materials/input_error.h"
 #include "evovox/runs/robot_settings.h"
 #include "evovox/runs/tune_settings.h"
+#include "evovox/materials/json_input.h"
 
 namespace evovox::runs {
 namespace {
@@ -52,13 +53,7 @@ std::shared_ptr<core::Task> task_from_config(const nlohmann::json& config, const
 }
 
 std::shared_ptr<core::Task> task_from_config_file(const std::filesystem::path& config_json) {
-  nlohmann::json doc;
-  try {
-    doc = nlohmann::json::parse(read_text_file(config_json));
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(config_json.string() + ": malformed JSON: " + e.what());
-  }
-  return task_from_config(doc, config_json.string());
+  return task_from_config(read_json_file(config_json), config_json.string());
 }
 
 }  // namespace evovox::runs

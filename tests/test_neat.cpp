@@ -196,14 +196,17 @@ TEST(Neat, CheckpointRestoresTheExactState) {
   NeatEngine engine = make_engine(5);
   run_toy(engine, 10);
   NeatOptions options;
-  NeatEngine copy = NeatEngine::restore(engine.checkpoint(), options, "test");
+  NeatEngine copy = NeatEngine::restore(engine.checkpoint(), options, 4, 1, "test");
   run_toy(engine, 10);
   run_toy(copy, 10);
   for (std::size_t k = 0; k < engine.population().size(); ++k) EXPECT_EQ(copy.population()[k].genome, engine.population()[k].genome);
   EXPECT_EQ(copy.generation(), engine.generation());
   nlohmann::json corrupt = engine.checkpoint();
   corrupt.erase("rng");
-  EXPECT_THROW(NeatEngine::restore(corrupt, options, "corrupt"), InputError);
+  EXPECT_THROW(NeatEngine::restore(corrupt, options, 4, 1, "corrupt"), InputError);
+  // A checkpoint of another run's CPPN shape (inputs or outputs) is refused, not decoded.
+  EXPECT_THROW(NeatEngine::restore(engine.checkpoint(), options, 5, 1, "other inputs"), InputError);
+  EXPECT_THROW(NeatEngine::restore(engine.checkpoint(), options, 4, 2, "other outputs"), InputError);
 }
 
 TEST(Neat, InvalidOptionsAreRefused) {

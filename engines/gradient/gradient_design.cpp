@@ -12,6 +12,7 @@
 #include "continuous_step.h"
 #include "evovox/gradient/design_filter.h"
 #include "evovox/materials/input_error.h"
+#include "evovox/materials/json_input.h"
 
 namespace evovox::gradient {
 
@@ -211,38 +212,50 @@ nlohmann::json GradientDesign::checkpoint() const {
 void GradientDesign::restore(const nlohmann::json& doc, const std::string& origin) {
   auto bad = [&](const std::string& what) { return InputError(origin + ": " + what); };
   if (!doc.is_object() || doc.value("kind", "") != "gradient") throw bad("not a gradient-design checkpoint (kind)");
-  if (!doc.contains("variables") || !doc["variables"].is_number_unsigned() ||
-      doc["variables"].get<std::size_t>() != space_.voxels.size()) {
+  if (!doc.contains("variables") || !doc["variables"].is_number_integer() ||
+      doc["variables"].get<std::int64_t>() != static_cast<std::int64_t>(space_.voxels.size())) {
     throw bad("variables does not match the run's design (" + std::to_string(space_.voxels.size()) + ")");
   }
   if (!doc.contains("finished_starts") || !doc["finished_starts"].is_array()) throw bad("finished_starts must be a list");
   const std::size_t n = space_.voxels.size();
-  for (const auto& s : doc["finished_starts"]) {
+  const double kHuge = std::numeric_limits<double>::max();
+  // JSON has no infinity: nlohmann writes a non-finite loss as null, so null reads back as +inf.
+  const auto loss = [&](const nlohmann::json& v, const std::string& where) {
+    return v.is_null() ? std::numeric_limits<double>::infinity() : json_number(v, where, 0.0, kHuge);
+  };
+  const auto values = [&](const nlohmann::json& list, const std::string& where, double lo, double hi, bool nulls) {
+    if (!list.is_array()) throw bad(where + " must be an array of numbers");
+    std::vector<double> out;
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const std::string at = origin + ": " + where + "[" + std::to_string(i) + "]";
+      out.push_back(nulls && list[i].is_null() ? std::numeric_limits<double>::quiet_NaN() : json_number(list[i], at, lo, hi));
+    }
+    return out;
+  };
+  const auto& starts = doc["finished_starts"];
+  for (std::size_t k = 0; k < starts.size(); ++k) {
+    const auto& s = starts[k];
+    const std::string at = "finished_starts[" + std::to_string(k) + "]";
     try {
       StartRecord r;
-      r.start = s.at("start").get<int>();
-      if (r.start < 0 || r.start >= options_.starts) {
-        throw bad("finished_starts: start " + std::to_string(r.start) + " outside 0.." + std::to_string(options_.starts - 1));
-      }
-      r.continuous_loss = s.at("continuous_loss").get<double>();
-      r.continuous_design = s.at("continuous_design").get<std::vector<double>>();
-      r.continuous_objectives = s.at("continuous_objectives").get<std::vector<double>>();
-      r.projected_loss = s.at("projected_loss").get<double>();
-      r.discrete_loss = s.at("discrete_loss").get<double>();
-      r.discrete_design = s.at("discrete_design").get<std::vector<double>>();
-      r.solves = s.at("solves").get<long>();
+      r.start = json_int(s.at("start"), origin + ": " + at + ".start", 0, options_.starts - 1);
+      if (finished_[static_cast<std::size_t>(r.start)]) throw bad(at + ": start " + std::to_string(r.start) + " appears twice");
+      r.continuous_loss = loss(s.at("continuous_loss"), origin + ": " + at + ".continuous_loss");
+      r.continuous_design = values(s.at("continuous_design"), at + ".continuous_design", 0.0, 1.0, false);
+      r.continuous_objectives = values(s.at("continuous_objectives"), at + ".continuous_objectives", -kHuge, kHuge, true);
+      r.projected_loss = loss(s.at("projected_loss"), origin + ": " + at + ".projected_loss");
+      r.discrete_loss = loss(s.at("discrete_loss"), origin + ": " + at + ".discrete_loss");
+      r.discrete_design = values(s.at("discrete_design"), at + ".discrete_design", 0.0, 1.0, false);
+      r.solves = static_cast<long>(json_integer(s.at("solves"), origin + ": " + at + ".solves", 0, std::numeric_limits<long>::max()));
       r.status = s.at("status").get<std::string>();
       const bool failed = r.discrete_design.empty();
       if (!failed && (r.continuous_design.size() != n || r.discrete_design.size() != n)) {
-        throw bad("finished_starts: start " + std::to_string(r.start) + " has designs of the wrong size");
+        throw bad(at + ": start " + std::to_string(r.start) + " has designs of " + std::to_string(r.discrete_design.size()) +
+                  " values but the run has " + std::to_string(n) + " design voxels");
       }
-      for (double v : r.discrete_design) {
-        if (!(v >= 0.0 && v <= 1.0)) throw bad("finished_starts: design values must be in [0, 1]");
-      }
-      if (r.solves < 0) throw bad("finished_starts: solves must be >= 0");
       finished_[static_cast<std::size_t>(r.start)] = std::move(r);
     } catch (const nlohmann::json::exception& e) {
-      throw bad(std::string("finished_starts: ") + e.what());
+      throw bad(at + ": " + describe_json_error(e));
     }
   }
 }

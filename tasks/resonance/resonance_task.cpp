@@ -13,6 +13,7 @@
 #include "evovox/fem/mac.h"
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
+#include "evovox/materials/json_input.h"
 
 namespace evovox::resonance {
 
@@ -260,12 +261,7 @@ std::vector<double> load_targets(const std::filesystem::path& path, const std::s
   std::vector<double> targets;
   const auto first = text.find_first_not_of(" \t\r\n");
   if (first != std::string::npos && (text[first] == '[' || text[first] == '{')) {
-    nlohmann::json doc;
-    try {
-      doc = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::parse_error& e) {
-      throw InputError(origin + ": malformed JSON: " + e.what());
-    }
+    const nlohmann::json doc = parse_json_text(text, origin);
     const nlohmann::json& list = doc.is_object() ? doc.value("targets_hz", nlohmann::json()) : doc;
     if (!list.is_array()) throw InputError(origin + ": expected a list of frequencies or {\"targets_hz\": [...]}");
     for (const auto& v : list) {

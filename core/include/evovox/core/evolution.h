@@ -14,6 +14,11 @@
 
 namespace evovox::core {
 
+// Upper limits of a run, checked when settings or checkpoints are read: a million generations
+// of the seed's population is years of CPU on this solver, so larger values are typing errors.
+inline constexpr int kMaxGenerations = 1'000'000;
+inline constexpr int kMaxPopulation = 100'000;
+
 struct GenerationStats {
   int generation = 0;
   double best_fitness = 0.0;    // of this generation
@@ -80,7 +85,10 @@ class Evolution {
   void append_stats(int generation, const std::vector<Evaluation>& evaluations, int species, long solves, long hits);
   // History and best individual as stored in checkpoints (the phenotype is rebuilt by the caller).
   nlohmann::json history_and_best_json() const;
-  void restore_history_and_best(const nlohmann::json& doc, const std::string& origin);
+  // `generations` is the number of generations the restored engine has evaluated: the history
+  // must hold exactly those (0, 1, ..., generations - 1) and the best individual one of them.
+  // The best genome itself is checked by the caller, which decodes it.
+  void restore_history_and_best(const nlohmann::json& doc, int generations, const std::string& origin);
 
   std::vector<GenerationStats> history_;
   std::optional<BestIndividual> best_;

@@ -46,6 +46,20 @@ struct Genome {
   bool operator==(const Genome&) const = default;
 };
 
+// Limits on genomes read from files: far above what evolution grows (a 1000-generation run ends
+// near 100 nodes), low enough that compiling such a network stays quick.
+inline constexpr int kMaxGenomeInputs = 64;
+inline constexpr int kMaxGenomeOutputs = 64;
+inline constexpr int kMaxGenomeNodes = 4096;
+inline constexpr int kMaxGenomeConnections = 65536;
+
+// The invariants every genome of a run keeps (NeatEngine creates and mutates only such
+// genomes): 1..kMaxGenomeInputs inputs with ids 0..inputs-1, 1..kMaxGenomeOutputs outputs with
+// the next ids, every other node hidden; nodes sorted by unique id; connections with unique
+// innovation numbers >= 0, between existing nodes, never into an input, finite weights, no
+// cycle; sizes within the limits above. On failure `error` (when given) says which one broke.
+bool is_valid(const Genome& genome, std::string* error);
+
 // Innovation numbers and node ids of one run. Within one generation the same structural
 // mutation (a connection between the same two nodes, or the split of the same connection)
 // gets the same numbers in every genome, as in NEAT.

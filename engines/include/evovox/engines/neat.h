@@ -136,7 +136,10 @@ class NeatEngine {
 
   // Everything needed to continue exactly where the engine stands (including the RNG).
   nlohmann::json checkpoint() const;
-  static NeatEngine restore(const nlohmann::json& doc, const NeatOptions& options, const std::string& origin);
+  // Validates the whole state against the run (`inputs`, `outputs`, the population size) and
+  // the engine's own invariants; throws InputError naming `origin` and the field.
+  static NeatEngine restore(const nlohmann::json& doc, const NeatOptions& options, int inputs, int outputs,
+                            const std::string& origin);
 
  private:
   NeatEngine(const NeatOptions& options) : options_(options) {}

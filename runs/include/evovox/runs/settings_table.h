@@ -4,9 +4,12 @@
 // name the file and the field. Enums travel by name (core::EnumNames).
 
 #include <filesystem>
+#include <cstdint>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -23,10 +26,31 @@ struct SettingField {
   std::function<void(Settings&, const nlohmann::json&)> set;
 };
 
+// A setting's value of type T; integers are range-checked (the library would wrap 4294967304 to 8
+// in an int). The message completes "field 'key' = ...".
+template <typename T>
+T setting_value(const nlohmann::json& v) {
+  if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
+    if (!v.is_number_integer()) {
+      if (v.is_number()) throw InputError(v.dump() + " is not an integer");
+      return v.template get<T>();  // the caller names the wrong type
+    }
+    const bool fits = v.is_number_unsigned()
+                          ? v.template get<std::uint64_t>() <= static_cast<std::uint64_t>(std::numeric_limits<T>::max())
+                          : v.template get<std::int64_t>() >= static_cast<std::int64_t>(std::numeric_limits<T>::min()) &&
+                                v.template get<std::int64_t>() <= static_cast<std::int64_t>(std::numeric_limits<T>::max());
+    if (!fits) {
+      throw InputError(v.dump() + " is out of range (allowed: an integer from " + std::to_string(std::numeric_limits<T>::min()) +
+                       " to " + std::to_string(std::numeric_limits<T>::max()) + ")");
+    }
+  }
+  return v.template get<T>();
+}
+
 template <typename Settings, typename T>
 SettingField<Settings> setting(std::string key, std::string option, T Settings::*member) {
   return {std::move(key), std::move(option), [member](const Settings& s) { return nlohmann::json(s.*member); },
-          [member](Settings& s, const nlohmann::json& v) { s.*member = v.template get<T>(); }};
+          [member](Settings& s, const nlohmann::json& v) { s.*member = setting_value<T>(v); }};
 }
 
 // An optional value: null in JSON when absent.
@@ -38,7 +62,7 @@ SettingField<Settings> optional_setting(std::string key, std::string option, std
             if (v.is_null()) {
               s.*member = std::nullopt;
             } else {
-              s.*member = v.template get<T>();
+              s.*member = setting_value<T>(v);
             }
           }};
 }
