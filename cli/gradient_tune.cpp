@@ -36,13 +36,15 @@ int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& prob
   const auto began = std::chrono::steady_clock::now();
   const resonance::ResonanceTask& task = *problem.task;
   const resonance::ResonanceSetup& setup = task.setup();
-  const fs::path checkpoint_path = open_run_directory(dir, settings, setup, resume);
+  const auto directory = open_run_directory(dir, resume);
+  const fs::path checkpoint_path = directory->checkpoint();
   const std::string method(core::name_of(settings.method));
   core::EvaluationPool pool(task, settings.threads);
-  json state = resume && fs::exists(checkpoint_path) ? read_checkpoint_json(checkpoint_path) : json{{"method", method}};
-  if (state.value("method", "") != method) {
+  json state = resume ? read_checkpoint_json(checkpoint_path) : json{{"method", method}};
+  if (!state.contains("method") || !state["method"].is_string() || state["method"].get<std::string>() != method) {
     throw InputError(checkpoint_path.string() + ": field 'method' is not '" + method + "' (the run's config.json)");
   }
+  record_run_config(dir, settings, setup);
   auto save = [&]() { write_file_atomically(checkpoint_path, state.dump() + "\n"); };
 
   // Step 1 (hybrid only): CPPN-NEAT for its share of the budget; its best layout starts the

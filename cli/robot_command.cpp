@@ -17,6 +17,7 @@
 #include "progress.h"
 #include "enum_option.h"
 #include "evovox/runs/robot_settings.h"
+#include "evovox/runs/run_directory.h"
 #include "run_inputs.h"
 #include "evovox/cppn/inputs.h"
 #include "evovox/geometry/picture.h"
@@ -79,13 +80,8 @@ int run_robot(runs::RobotSettings settings, const CLI::App& command) {
   const locomotion::LocomotionTask& task = *problem.task;
 
   const fs::path dir = settings.out;
-  const fs::path checkpoint_path = dir / "checkpoint.json";
-  fs::create_directories(dir);
-  if (!resume && fs::exists(checkpoint_path)) {
-    throw InputError(dir.string() + ": already holds a run (checkpoint.json); continue it with --resume " + dir.string() +
-                     " or choose another --out");
-  }
-  write_file_atomically(dir / "config.json", runs::robot_settings_table().to_json(settings).dump(2) + "\n");
+  const runs::RunDirectory directory(dir, resume ? runs::RunDirectory::Mode::kResume : runs::RunDirectory::Mode::kNew);
+  const fs::path checkpoint_path = directory.checkpoint();
 
   core::EvaluationPool pool(task, settings.threads);
   std::unique_ptr<core::Evolution> run;
@@ -102,6 +98,9 @@ int run_robot(runs::RobotSettings settings, const CLI::App& command) {
   }
   core::Evolution& evolution = *run;
   if (resume) restore_checkpoint(evolution, checkpoint_path, settings.quiet);
+  refuse_fewer_generations(evolution, settings.generations, checkpoint_path);
+  // Written once the checkpoint was accepted: a refused resume leaves the directory as it was.
+  write_file_atomically(dir / "config.json", runs::robot_settings_table().to_json(settings).dump(2) + "\n");
   const auto save = [&]() {
     write_file_atomically(checkpoint_path, evolution.checkpoint().dump() + "\n");
     write_file_atomically(dir / "generations.csv", core::generations_csv(task.description(), evolution.history()));

@@ -29,6 +29,14 @@ void restore_checkpoint(core::Evolution& evolution, const std::filesystem::path&
   }
 }
 
+void refuse_fewer_generations(const core::Evolution& evolution, int generations, const std::filesystem::path& checkpoint) {
+  if (evolution.generation() > generations) {
+    throw InputError("--generations " + std::to_string(generations) + " is below the " + std::to_string(evolution.generation()) +
+                     " generations " + checkpoint.string() + " has finished (allowed: " +
+                     std::to_string(evolution.generation()) + " or more)");
+  }
+}
+
 LoadedLayout load_layout_or_vxa(const std::string& path, const std::string& materials, bool override_materials) {
   LoadedLayout loaded;
   const std::string ext = std::filesystem::path(path).extension().string();

@@ -54,6 +54,10 @@ nlohmann::json read_checkpoint_json(const std::filesystem::path& checkpoint);
 // is not valid JSON (the engine's restore() names fields it rejects).
 void restore_checkpoint(core::Evolution& evolution, const std::filesystem::path& checkpoint, bool quiet);
 
+// A resumed run asked for fewer generations than it has finished: refused (the result of a
+// shorter run cannot be recovered from a longer one's checkpoint).
+void refuse_fewer_generations(const core::Evolution& evolution, int generations, const std::filesystem::path& checkpoint);
+
 struct LoadedLayout {
   VoxelLayout layout;
   MaterialLibrary library;

@@ -52,7 +52,8 @@ std::string tuning_status(const core::GenerationStats& s) {
 }
 
 int run_one(const runs::TuneSettings& settings, const runs::TuneProblem& problem, const fs::path& dir, bool resume) {
-  const fs::path checkpoint_path = open_run_directory(dir, settings, problem.task->setup(), resume);
+  const auto directory = open_run_directory(dir, resume);
+  const fs::path checkpoint_path = directory->checkpoint();
   const VoxelLayout& envelope = problem.task->setup().envelope;
   core::EvaluationPool pool(*problem.task, settings.threads);
   std::unique_ptr<core::Evolution> run;
@@ -65,6 +66,8 @@ int run_one(const runs::TuneSettings& settings, const runs::TuneProblem& problem
   }
   core::Evolution& evolution = *run;
   if (resume) restore_checkpoint(evolution, checkpoint_path, settings.quiet);
+  refuse_fewer_generations(evolution, settings.generations, checkpoint_path);
+  record_run_config(dir, settings, problem.task->setup());
   auto save = [&]() {
     write_file_atomically(checkpoint_path, evolution.checkpoint().dump() + "\n");
     write_file_atomically(dir / "generations.csv", core::generations_csv(problem.task->description(), evolution.history()));

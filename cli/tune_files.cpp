@@ -19,17 +19,13 @@ std::string format_percent(double relative) {
   return buffer;
 }
 
-fs::path open_run_directory(const fs::path& dir, const runs::TuneSettings& settings,
-                            const resonance::ResonanceSetup& setup, bool resume) {
-  const fs::path checkpoint_path = dir / "checkpoint.json";
-  fs::create_directories(dir);
-  if (!resume && fs::exists(checkpoint_path)) {
-    throw InputError(dir.string() + ": already holds a run (checkpoint.json); continue it with --resume " + dir.string() +
-                     " or choose another --out");
-  }
+std::unique_ptr<runs::RunDirectory> open_run_directory(const fs::path& dir, bool resume) {
+  return std::make_unique<runs::RunDirectory>(dir, resume ? runs::RunDirectory::Mode::kResume : runs::RunDirectory::Mode::kNew);
+}
+
+void record_run_config(const fs::path& dir, const runs::TuneSettings& settings, const resonance::ResonanceSetup& setup) {
   write_file_atomically(dir / "config.json", runs::tune_settings_table().to_json(settings).dump(2) + "\n");
   if (!settings.envelope.empty()) setup.envelope.save_file(dir / "envelope.json");  // the voxelised part, for reference
-  return checkpoint_path;
 }
 
 void write_layout_files(const fs::path& dir, const resonance::ResonanceSetup& setup, const VoxelLayout& layout) {

@@ -3,6 +3,7 @@
 // (gradient, hybrid, lsq) beside tune_command's evolutionary run.
 
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -12,16 +13,20 @@
 #include "evovox/gradient/gradient_design.h"
 #include "evovox/materials/voxel_layout.h"
 #include "evovox/resonance/resonance_task.h"
+#include "evovox/runs/run_directory.h"
 #include "evovox/runs/tune_settings.h"
 
 namespace evovox::cli {
 
 std::string format_percent(double relative);
 
-// Opens a tuning run's directory: refuses one that already holds a run unless resuming, writes
-// config.json, and with --envelope the voxelised part (envelope.json). Returns checkpoint.json's path.
-std::filesystem::path open_run_directory(const std::filesystem::path& dir, const runs::TuneSettings& settings,
-                                         const resonance::ResonanceSetup& setup, bool resume);
+// Opens and locks a tuning run's directory (runs::RunDirectory): refuses one that holds a run
+// unless resuming, one without a checkpoint when resuming, and one another process is using.
+std::unique_ptr<runs::RunDirectory> open_run_directory(const std::filesystem::path& dir, bool resume);
+// Writes config.json and, with --envelope, the voxelised part (envelope.json). Called once the
+// checkpoint (if any) was accepted, so a refused resume leaves the directory as it was.
+void record_run_config(const std::filesystem::path& dir, const runs::TuneSettings& settings,
+                       const resonance::ResonanceSetup& setup);
 
 // best_layout.json (recording its library), best.png, best_modes/*.png and best.vtu (the mode
 // shapes at the default tight tolerances) of a run's resulting layout.

@@ -146,9 +146,7 @@ TriangleSurface read_surface_file(const std::filesystem::path& path, double unit
   if (ext == ".off" || ext == ".ply") check_header(path, ext, file_bytes);
   std::vector<Point> points;
   std::vector<std::vector<std::size_t>> polygons;
-  if (!CGAL::IO::read_polygon_soup(path.string(), points, polygons) || polygons.empty()) {
-    throw InputError(path.string() + ": cannot read a triangle mesh from this file (unreadable or empty)");
-  }
+  const bool read = CGAL::IO::read_polygon_soup(path.string(), points, polygons);
   // Before any conversion: CGAL trusts indices (an OBJ face may name a vertex that does not
   // exist, or a negative relative one), and exact predicates raise SIGFPE on an infinity.
   if (points.size() > static_cast<std::size_t>(std::numeric_limits<int>::max()) ||
@@ -172,6 +170,10 @@ TriangleSurface read_surface_file(const std::filesystem::path& path, double unit
                          std::to_string(points.size()) + " vertices");
       }
     }
+  }
+  // After the checks above, which name a bad index or coordinate even where the reader gave up.
+  if (!read || polygons.empty()) {
+    throw InputError(path.string() + ": cannot read a triangle mesh from this file (unreadable or empty)");
   }
   const bool all_triangles =
       std::all_of(polygons.begin(), polygons.end(), [](const auto& polygon) { return polygon.size() == 3; });

@@ -3,9 +3,10 @@ include(GoogleTest)
 
 # Shared fixtures (random layouts, material libraries, temporary directories): only the
 # materials library, so linking them never widens what a test may reach.
-add_library(evovox_test_support STATIC support/errors.cpp support/files.cpp support/layouts.cpp)
+add_library(evovox_test_support STATIC support/cli.cpp support/errors.cpp support/files.cpp support/layouts.cpp)
 target_include_directories(evovox_test_support PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
 target_link_libraries(evovox_test_support PUBLIC evovox::materials GTest::gtest PRIVATE evovox_warnings)
+target_compile_definitions(evovox_test_support PRIVATE EVOVOX_CLI_PATH="$<TARGET_FILE:evovox>")
 
 # evovox_test(NAME TARGET...): a GoogleTest program that links the fixtures and exactly the
 # libraries it tests, so the build refuses a test that reaches past its layer.
@@ -36,3 +37,6 @@ evovox_test(test_gradient evovox::gradient evovox::resonance)
 evovox_test(test_runs evovox::runs)
 evovox_test(test_cli nlohmann_json::nlohmann_json)
 add_dependencies(test_cli evovox)
+# Inputs that once broke the program (tests/fuzz-cases/README.md), and the classes they stand for.
+evovox_test(test_hardening nlohmann_json::nlohmann_json)
+add_dependencies(test_hardening evovox)

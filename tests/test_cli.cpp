@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "support/cli.h"
 #include "support/files.h"
 
 #include <algorithm>
@@ -17,22 +18,9 @@
 
 namespace {
 
-struct CliRun {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
+using evovox::test::CliRun;
 
-CliRun run(const std::string& arguments) {
-  const std::string command = std::string(EVOVOX_CLI_PATH) + " " + arguments + " 2>&1";
-  CliRun result;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return result;
-  std::array<char, 4096> buffer{};
-  while (std::fgets(buffer.data(), buffer.size(), pipe)) result.output += buffer.data();
-  const int status = pclose(pipe);
-  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return result;
-}
+CliRun run(const std::string& arguments) { return evovox::test::run_cli(arguments); }
 
 TEST(Cli, ModesOnTheDefaultBeam) {
   const CliRun r = run("modes --json");

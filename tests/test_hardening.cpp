@@ -1,0 +1,343 @@
+// Inputs that once crashed, hung or silently corrupted a run (tests/fuzz-cases/), and the classes
+// of input they stand for. Every one must end with exit 2 and a message naming the file and
+// what in it is wrong, and must leave the files it was given as they were.
+
+#include <gtest/gtest.h>
+
+#include "support/cli.h"
+#include "support/files.h"
+
+#include <cctype>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+namespace {
+
+namespace fs = std::filesystem;
+using evovox::test::run_cli;
+
+const fs::path kCases = fs::path(EVOVOX_SOURCE_DIR) / "tests" / "fuzz-cases";
+
+void write_text(const fs::path& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+}
+
+std::string deep_array(std::size_t depth) { return std::string(depth, '[') + std::string(depth, ']'); }
+
+// A copy of a run directory of tests/fuzz-cases, so the test may resume it.
+fs::path copy_run(const std::string& name) {
+  const fs::path dir = evovox::test::fresh_directory("hardening-" + name);
+  fs::copy(kCases / name, dir, fs::copy_options::recursive);
+  return dir;
+}
+
+struct RunCase {
+  std::string name;     // directory under tests/fuzz-cases
+  std::string command;  // tune or robot
+  std::vector<std::string> expected;  // in the message, besides the checkpoint's path
+};
+
+std::ostream& operator<<(std::ostream& out, const RunCase& c) { return out << c.name; }
+
+class DamagedRun : public ::testing::TestWithParam<RunCase> {};
+
+TEST_P(DamagedRun, ResumeRefusesTheCheckpointAndKeepsIt) {
+  const RunCase& c = GetParam();
+  const fs::path dir = copy_run(c.name);
+  const std::string checkpoint_before = evovox::test::read_file(dir / "checkpoint.json");
+  const std::string history_before = evovox::test::read_file(dir / "generations.csv");
+  const auto r = run_cli(c.command + " --resume " + dir.string() + " --quiet");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find((dir / "checkpoint.json").string()), std::string::npos) << r.output;
+  for (const std::string& word : c.expected) EXPECT_NE(r.output.find(word), std::string::npos) << word << "\n" << r.output;
+  EXPECT_EQ(r.output.find("json.exception"), std::string::npos) << "the library's raw text: " << r.output;
+  // No lost work: the refused run is left as it was.
+  EXPECT_EQ(evovox::test::read_file(dir / "checkpoint.json"), checkpoint_before);
+  EXPECT_EQ(evovox::test::read_file(dir / "generations.csv"), history_before);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    FuzzCases, DamagedRun,
+    ::testing::Values(
+        // genome 'inputs' disagrees with its input nodes
+        RunCase{"r1_inputs50", "tune", {"genome", "input"}}, RunCase{"r1_inputs3", "tune", {"genome", "output"}},
+        // config.json 'inputs' shortened: the genomes no longer fit the run
+        RunCase{"r2_cfg_inputs", "tune", {"/engine/population/0/genome", "inputs"}},
+        RunCase{"r3_nooutput", "tune", {"genome", "output nodes"}},
+        RunCase{"r4_emptyhist", "tune", {"/history", "holds 0 generations"}},
+        RunCase{"r4_emptyhist_robot", "robot", {"/history", "holds 0 generations"}},
+        RunCase{"r5_direct_genes", "tune", {"genes", "this grid needs 32"}},
+        RunCase{"r6_neggen", "tune", {"/engine/generation", "out of range"}},
+        RunCase{"r14_ids", "tune", {"genome", "id"}}, RunCase{"r15_direct_null", "tune", {"/best/genome/genes/3", "null"}}),
+    [](const auto& info) { return info.param.name; });
+
+TEST(DamagedRun, DeeplyNestedCheckpointIsRefused) {
+  const fs::path dir = copy_run("r4_emptyhist");
+  write_text(dir / "checkpoint.json",
+             R"({"format": "evovox-checkpoint", "encoding": "cppn", "engine": )" + deep_array(200000) + "}");
+  const auto r = run_cli("tune --resume " + dir.string() + " --quiet");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("checkpoint.json: malformed JSON: nested deeper than"), std::string::npos) << r.output;
+}
+
+// A sweep over the checkpoint's counters: every field the engine trusts, set out of range.
+struct CounterEdit {
+  std::string pointer;
+  std::string value;
+  std::string expected;  // in the message: the field (the genome's, for a genome's invariants)
+};
+
+std::ostream& operator<<(std::ostream& out, const CounterEdit& e) { return out << e.pointer << "=" << e.value; }
+
+class CheckpointCounter : public ::testing::TestWithParam<CounterEdit> {};
+
+TEST_P(CheckpointCounter, OutOfRangeIsExit2NamingTheField) {
+  const CounterEdit& edit = GetParam();
+  // A healthy finished run to damage: three generations of a small part.
+  // One directory per case: ctest runs the cases in parallel.
+  std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  for (char& ch : name) {
+    if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+  }
+  const fs::path dir = evovox::test::fresh_directory("hardening-counter-" + name);
+  ASSERT_EQ(run_cli("tune --shape 8x4 --modes 3 --population 6 --generations 3 --threads 1 --quiet --out " + dir.string())
+                .exit_code,
+            0);
+  const std::string script = "import json,sys\n"
+                             "p=sys.argv[1]; d=json.load(open(p))\n"
+                             "ptr=[int(k) if k.isdigit() else k for k in sys.argv[2].strip('/').split('/')]\n"
+                             "o=d\n"
+                             "for k in ptr[:-1]: o=o[k]\n"
+                             "o[ptr[-1]]=json.loads(sys.argv[3])\n"
+                             "json.dump(d,open(p,'w'))\n";
+  write_text(dir / "edit.py", script);
+  ASSERT_EQ(std::system(("python3 " + (dir / "edit.py").string() + " " + (dir / "checkpoint.json").string() + " '" +
+                         edit.pointer + "' '" + edit.value + "'")
+                            .c_str()),
+            0);
+  const auto r = run_cli("tune --resume " + dir.string() + " --generations 4 --quiet");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("checkpoint.json"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(edit.expected), std::string::npos) << r.output;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Fields, CheckpointCounter,
+    ::testing::Values(
+        CounterEdit{"/engine/generation", "-3", "field '/engine/generation' = -3 is out of range"},
+        CounterEdit{"/engine/generation", "4294967304", "field '/engine/generation' = 4294967304 is out of range"},
+        CounterEdit{"/engine/next_node_id", "2", "field '/engine/next_node_id': 2 but a genome uses node id"},
+        CounterEdit{"/engine/next_innovation", "0", "field '/engine/next_innovation': 0 but a genome uses innovation"},
+        CounterEdit{"/engine/threshold", "-1", "field '/engine/threshold' = -1"},
+        CounterEdit{"/engine/population/0/fitness", "\"x\"", "field '/engine/population/0/fitness' must be a number"},
+        CounterEdit{"/engine/population/2/genome/connections/0/weight", "null",
+                    "field '/engine/population/2/genome': connections[0].weight must be a number, not null"},
+        CounterEdit{"/engine/population/1/genome/connections/0/to", "0",
+                    "field '/engine/population/1/genome': not a valid genome: connection 0 feeds input node 0"},
+        CounterEdit{"/engine/population/1/genome/nodes/0/kind", "\"hidden\"",
+                    "field '/engine/population/1/genome': not a valid genome: node 0 must be an input"},
+        CounterEdit{"/engine/species/0/id", "-1", "field '/engine/species/0/id' = -1 is out of range"},
+        CounterEdit{"/history/1/generation", "7", "field '/history/1/generation' = 7 is out of range"},
+        CounterEdit{"/history/2/evaluations", "1", "field '/history/2/evaluations' = 1 is out of range"},
+        CounterEdit{"/best/generation", "3", "field '/best/generation' = 3 is out of range"}));
+
+struct FileCase {
+  std::string file;       // under tests/fuzz-cases
+  std::string command;    // FILE stands for the file's path
+  std::string expected;   // in the message, after the file's path
+};
+
+std::ostream& operator<<(std::ostream& out, const FileCase& c) { return out << c.file; }
+
+class DamagedFile : public ::testing::TestWithParam<FileCase> {};
+
+TEST_P(DamagedFile, IsExit2NamingTheFile) {
+  const FileCase& c = GetParam();
+  std::string command = c.command;
+  const std::string path = (kCases / c.file).string();
+  command.replace(command.find("FILE"), 4, path);
+  const auto r = run_cli(command);
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find(path + ": " + c.expected), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("json.exception"), std::string::npos) << r.output;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    FuzzCases, DamagedFile,
+    ::testing::Values(
+        FileCase{"r8_obj_index.obj", "voxelize FILE", "face 2 names a vertex outside"},
+        FileCase{"r8_obj_tri_index.obj", "voxelize FILE", "face 2 names a vertex outside"},
+        FileCase{"r8_obj_negative.obj", "voxelize FILE", "cannot voxelise"},
+        FileCase{"r9_ply.ply", "voxelize FILE", "PLY header has a 'property' line before any 'element'"},
+        FileCase{"r10_inf.stl", "voxelize FILE", "vertex 1 has a coordinate that is not a finite number"},
+        FileCase{"r10_nan.stl", "voxelize FILE", "vertex 1 has a coordinate that is not a finite number"},
+        FileCase{"r10_nan_ascii.stl", "voxelize FILE", "cannot read"},
+        FileCase{"r11_off_neg.off", "voxelize FILE", "vertex count = '-99' is not a count"},
+        FileCase{"r11_off_huge.off", "voxelize FILE", "face count = 1000000000, more than a file of"},
+        FileCase{"r12_layout_1e400.json", "modes --layout FILE", "malformed JSON: number overflow"},
+        FileCase{"r13_lib_name.json", "modes --shape 4x2 --materials FILE", "field '/name': type must be string"},
+        FileCase{"r13_lib_source.json", "modes --shape 4x2 --materials FILE", "field '/materials/0/source': type must be string"}),
+    [](const auto& info) {
+      std::string name = info.param.file;
+      for (char& ch : name) {
+        if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+      }
+      return name;
+    });
+
+TEST(DamagedFile, DeeplyNestedTargetsAreRefused) {
+  const fs::path dir = evovox::test::fresh_directory("hardening-deep");
+  write_text(dir / "targets.json", deep_array(200000));
+  const auto r = run_cli("profile --shape 8x4 --modes 3 --targets " + (dir / "targets.json").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("targets.json: malformed JSON: nested deeper than 64"), std::string::npos) << r.output;
+}
+
+TEST(DamagedFile, IntegersNeverWrap) {
+  const fs::path dir = evovox::test::fresh_directory("hardening-wrap");
+  write_text(dir / "layout.json",
+             R"({"format": "evovox-layout", "size": [4294967304, 1, 1], "voxel_size_m": 0.001, "materials": "paper-two",
+                 "layers": [["11111111"]]})");
+  auto r = run_cli("modes --layout " + (dir / "layout.json").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("field 'size[0]' = 4294967304 is out of range"), std::string::npos) << r.output;
+  write_text(dir / "config.json", R"({"population": 4294967304})");
+  r = run_cli("tune --config " + (dir / "config.json").string() + " --out " + (dir / "run").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("field 'population' = 4294967304 is out of range"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "run"));
+}
+
+TEST(DamagedFile, DenormalNumbersInARunAreNumbers) {
+  // 1e-320 is a double (below the normal range); stats reads it instead of failing on it.
+  const fs::path dir = evovox::test::fresh_directory("hardening-denormal");
+  for (const std::string run : {"a", "b"}) {
+    ASSERT_EQ(run_cli("tune --shape 8x4 --modes 3 --population 6 --generations 3 --threads 1 --quiet --seed " +
+                      std::string(run == "a" ? "1" : "2") + " --out " + (dir / run).string())
+                  .exit_code,
+              0);
+  }
+  std::string csv = evovox::test::read_file(dir / "a" / "generations.csv");
+  const auto second_row = csv.find('\n', csv.find('\n') + 1) + 1;
+  const auto cell = csv.find(',', csv.find(',', second_row) + 1) + 1;  // third column of the second data row
+  csv.replace(cell, csv.find(',', cell) - cell, "1e-320");
+  write_text(dir / "a" / "generations.csv", csv);
+  const auto r = run_cli("stats " + (dir / "a").string() + " " + (dir / "b").string() + " --no-plot");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  // The damaged run of the fuzz cases predates the summary's objectives: a clear refusal.
+  const auto old = run_cli("stats " + (kCases / "r16_stats" / "a").string() + " " + (dir / "b").string() + " --no-plot");
+  EXPECT_EQ(old.exit_code, 2) << old.output;
+  EXPECT_NE(old.output.find("summary.json: names no objectives"), std::string::npos) << old.output;
+}
+
+TEST(InputFiles, OnlyRegularFilesAreRead) {
+  const fs::path dir = evovox::test::fresh_directory("hardening-special");
+  // A FIFO, /dev/zero behind a .toml name, a symlink loop: refused without reading, no run started.
+  ASSERT_EQ(::mkfifo((dir / "fifo.json").c_str(), 0600), 0);
+  fs::create_symlink("/dev/zero", dir / "zero.toml");
+  fs::create_symlink(dir / "loop-b.json", dir / "loop-a.json");
+  fs::create_symlink(dir / "loop-a.json", dir / "loop-b.json");
+  auto r = run_cli("modes --layout " + (dir / "fifo.json").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("fifo.json: not a regular file"), std::string::npos) << r.output;
+  r = run_cli("tune --config " + (dir / "zero.toml").string() + " --out " + (dir / "run").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("zero.toml: not a regular file"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "run"));
+  r = run_cli("modes --layout " + (dir / "loop-a.json").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("loop-a.json"), std::string::npos) << r.output;
+}
+
+}  // namespace
+
+namespace {
+
+const std::string kSmallRun = "tune --shape 8x4 --modes 3 --population 6 --generations 3 --threads 1 --quiet";
+
+TEST(RunDirectory, ADirectoryInUseIsRefused) {
+  const fs::path dir = evovox::test::fresh_directory("hardening-lock");
+  // Another process holds the run's lock (as a running evovox does).
+  const int fd = ::open((dir / ".evovox.lock").c_str(), O_RDWR | O_CREAT, 0644);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
+  auto r = run_cli(kSmallRun + " --out " + dir.string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find(dir.string() + ": in use by another evovox process"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "config.json"));
+  ::close(fd);  // released: the same command now runs
+  r = run_cli(kSmallRun + " --out " + dir.string());
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  // A resume of a directory in use is refused too.
+  const int again = ::open((dir / ".evovox.lock").c_str(), O_RDWR);
+  ASSERT_EQ(::flock(again, LOCK_EX | LOCK_NB), 0);
+  r = run_cli("tune --resume " + dir.string() + " --quiet");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("in use by another evovox process"), std::string::npos) << r.output;
+  ::close(again);
+}
+
+TEST(RunDirectory, ResumeNeedsACheckpointAndEnoughGenerations) {
+  const fs::path dir = evovox::test::fresh_directory("hardening-resume");
+  ASSERT_EQ(run_cli(kSmallRun + " --out " + dir.string()).exit_code, 0);
+  const std::string checkpoint = evovox::test::read_file(dir / "checkpoint.json");
+  auto r = run_cli("tune --resume " + dir.string() + " --generations 2 --quiet");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--generations 2 is below the 3 generations"), std::string::npos) << r.output;
+  EXPECT_EQ(evovox::test::read_file(dir / "checkpoint.json"), checkpoint);
+  EXPECT_EQ(run_cli("tune --resume " + dir.string() + " --generations 3 --quiet").exit_code, 0);
+  // Without a checkpoint there is nothing to resume: an error, not a silent new run.
+  fs::remove(dir / "checkpoint.json");
+  r = run_cli("tune --resume " + dir.string() + " --quiet");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("checkpoint.json: no checkpoint to resume from"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "checkpoint.json"));
+  // The same for robots and for the gradient method.
+  const fs::path robot = evovox::test::fresh_directory("hardening-resume-robot");
+  write_text(robot / "config.json", "{}");
+  r = run_cli("robot --resume " + robot.string() + " --quiet");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("no checkpoint to resume from"), std::string::npos) << r.output;
+  const fs::path design = evovox::test::fresh_directory("hardening-resume-gradient");
+  ASSERT_EQ(run_cli("tune --method gradient --shape 8x4 --modes 3 --budget 60 --starts 1 --threads 1 --quiet --out " +
+                    design.string())
+                .exit_code,
+            0);
+  fs::remove(design / "checkpoint.json");
+  r = run_cli("tune --resume " + design.string() + " --quiet");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("no checkpoint to resume from"), std::string::npos) << r.output;
+}
+
+TEST(RunDirectory, LeftoversOfAKilledWriterAreRemoved) {
+  const fs::path dir = evovox::test::fresh_directory("hardening-stale");
+  ASSERT_EQ(run_cli(kSmallRun + " --out " + dir.string()).exit_code, 0);
+  write_text(dir / "checkpoint.json.tmp.999999", "half a checkpoint");
+  write_text(dir / "best_modes" / "mode_01.png.tmp", "half a picture");
+  write_text(dir / "notes.txt", "the user's own file");
+  ASSERT_EQ(run_cli("tune --resume " + dir.string() + " --generations 4 --quiet").exit_code, 0);
+  EXPECT_FALSE(fs::exists(dir / "checkpoint.json.tmp.999999"));
+  EXPECT_FALSE(fs::exists(dir / "best_modes" / "mode_01.png.tmp"));
+  EXPECT_TRUE(fs::exists(dir / "notes.txt"));
+}
+
+TEST(RunDirectory, AnUnwritableOutputIsExit2) {
+  // /proc refuses new directories even to root (CI may run as root, which ignores permissions).
+  auto r = run_cli(kSmallRun + " --out /proc/evovox-hardening-test");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("/proc/evovox-hardening-test: cannot create the output directory"), std::string::npos) << r.output;
+  r = run_cli("robot --shape 3x3x3 --generations 1 --population 2 --quiet --out /proc/evovox-hardening-robot");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("cannot create the output directory"), std::string::npos) << r.output;
+}
+
+}  // namespace
