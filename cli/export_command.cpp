@@ -2,9 +2,11 @@
 // mode shapes) and for people (PNG pictures), checked with CGAL on request.
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <set>
 #include <sstream>
@@ -41,6 +43,7 @@ struct ExportSettings {
   bool no_merge = false;
   bool ascii = false;
   bool check = false;
+  bool force = false;  // replace existing files
   int modes = 10;
   std::vector<std::string> clamp{"x-min"};
 };
@@ -53,7 +56,7 @@ std::vector<std::string> split_formats(const std::vector<std::string>& given) {
     std::string f;
     while (std::getline(in, f, ',')) {
       if (!known.count(f)) throw InputError("--format = '" + f + "' (allowed: stl, 3mf, vtu, png, json, vxa)");
-      formats.push_back(f);
+      if (std::find(formats.begin(), formats.end(), f) == formats.end()) formats.push_back(f);
     }
   }
   return formats;
@@ -106,10 +109,48 @@ int run_export(const ExportSettings& s, const CLI::App& command) {
     return static_cast<std::size_t>(std::count(layout.materials().begin(), layout.materials().end(), m));
   };
 
+  // Every file this export writes, planned before any is written: two materials whose names
+  // sanitise to the same file name get their position appended (so no body replaces another),
+  // the input is never an output, and an existing file is replaced only with --force.
+  std::vector<fs::path> body_paths;
+  std::vector<fs::path> planned;
   for (const std::string& format : formats) {
     if (format == "stl") {
-      for (const geometry::MaterialBody& body : need_bodies()) {
-        const fs::path path = with_suffix("_" + geometry::file_safe(body.name) + ".stl");
+      std::map<std::string, int> uses;
+      for (const geometry::MaterialBody& body : need_bodies()) ++uses[geometry::file_safe(body.name)];
+      for (std::size_t b = 0; b < need_bodies().size(); ++b) {
+        const std::string safe = geometry::file_safe(need_bodies()[b].name);
+        body_paths.push_back(with_suffix("_" + safe + (uses[safe] > 1 ? "-" + std::to_string(b + 1) : "") + ".stl"));
+      }
+      planned.insert(planned.end(), body_paths.begin(), body_paths.end());
+    } else if (format == "vtu") {
+      planned.push_back(with_suffix(".vtu"));
+      planned.push_back(with_suffix("_modes"));
+    } else {
+      planned.push_back(with_suffix("." + format));
+    }
+  }
+  {
+    std::set<fs::path> distinct;
+    const fs::path input = fs::weakly_canonical(s.layout_file);
+    for (const fs::path& path : planned) {
+      const fs::path canonical = fs::weakly_canonical(path);
+      // file_safe() and the suffixes make every planned name distinct.
+      assert(distinct.insert(canonical).second && "two exported files share a name");
+      if (canonical == input) {
+        throw InputError(path.string() + ": is the input layout; choose another --out to export it");
+      }
+      if (!s.force && fs::exists(path)) {
+        throw InputError(path.string() + ": exists; pass --force to replace it or choose another --out");
+      }
+    }
+  }
+
+  for (const std::string& format : formats) {
+    if (format == "stl") {
+      for (std::size_t b = 0; b < need_bodies().size(); ++b) {
+        const geometry::MaterialBody& body = need_bodies()[b];
+        const fs::path& path = body_paths[b];
         geometry::write_stl(body.surface, path, !s.ascii);
         std::printf("%s: %s, %zu triangles (%s)\n", path.c_str(), body.name.c_str(), body.surface.triangle_count(),
                     s.unit.c_str());
@@ -192,6 +233,7 @@ Action register_export_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--no-merge", settings->no_merge, "Keep two triangles per voxel face instead of merging coplanar faces");
   cmd->add_flag("--ascii", settings->ascii, "ASCII STL instead of binary");
+  cmd->add_flag("--force", settings->force, "Replace files of an earlier export (without it, an existing file is an error)");
   cmd->add_flag("--check", settings->check,
                 "Check every body with CGAL: closed, manifold, no self-intersections, volume = voxels x voxel volume");
   cmd->add_option("--modes", settings->modes, "Mode shapes in the VTU")->check(CLI::Range(1, 100))->capture_default_str();

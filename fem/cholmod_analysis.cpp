@@ -49,19 +49,28 @@ CholmodAnalysis::CholmodAnalysis(const CscPattern& pattern_in, const Factorizati
   A.sorted = 1;
   A.packed = 1;
   factor = cholmod_analyze(&A, &c);
-  if (factor == nullptr) throw std::runtime_error("CHOLMOD could not analyse the stiffness pattern");
+  // A constructor that throws runs no destructor: free what CHOLMOD holds before throwing.
+  if (factor == nullptr) {
+    release();
+    throw std::runtime_error("CHOLMOD could not analyse the stiffness pattern");
+  }
   if (options.ordering == FactorizationOptions::Ordering::kNatural) {
     const int* perm = static_cast<const int*>(factor->Perm);
     for (int k = 0; k < pattern.size; ++k) {
-      if (perm[k] != k) throw std::logic_error("CHOLMOD reordered a pattern analysed with natural ordering");
+      if (perm[k] != k) {
+        release();
+        throw std::logic_error("CHOLMOD reordered a pattern analysed with natural ordering");
+      }
     }
   }
 }
 
-CholmodAnalysis::~CholmodAnalysis() {
-  cholmod_free_factor(&factor, &common);
+void CholmodAnalysis::release() {
+  if (factor != nullptr) cholmod_free_factor(&factor, &common);
   cholmod_finish(&common);
 }
+
+CholmodAnalysis::~CholmodAnalysis() { release(); }
 
 long CholmodAnalysis::factor_nonzeros() const {
   const cholmod_factor* L = factor;

@@ -22,6 +22,9 @@ struct CholmodAnalysis {
   cholmod_common common{};
   cholmod_sparse matrix{};  // views the pattern; values are set for each factorization
   cholmod_factor* factor = nullptr;
+
+ private:
+  void release();  // frees the factor and CHOLMOD's workspace
 };
 
 // The two implementations behind make_factorization().

@@ -341,6 +341,21 @@ ModalModel::ModalModel(const VoxelLayout& envelope, const MaterialLibrary& libra
     for (int c = 0; c < d; ++c) m.free_dof_of[n * static_cast<std::size_t>(d) + static_cast<std::size_t>(c)] = m.free_dofs++;
   }
   if (m.free_dofs == 0) throw InputError("boundary conditions clamp every node: nothing can vibrate");
+  {
+    // Lanczos finds at most free_dofs - 1 pairs, and an unclamped part spends some on its
+    // rigid-body modes: asking for more is a question the model cannot answer, not a
+    // convergence failure.
+    const bool clamped_somewhere = std::any_of(m.clamped.begin(), m.clamped.end(), [](char c) { return c != 0; });
+    const int rigid = (options.skip_rigid_body_modes && !clamped_somewhere) ? m.components * (m.mesh.dimension == 2 ? 3 : 6) : 0;
+    const int available = m.free_dofs - 1 - rigid;
+    if (options.mode_count > available) {
+      throw InputError("modes = " + std::to_string(options.mode_count) + " is more than this model has: " +
+                       std::to_string(m.free_dofs) + " free degrees of freedom give at most " +
+                       std::to_string(std::max(available, 0)) + " modes" +
+                       (rigid > 0 ? " after its " + std::to_string(rigid) + " rigid-body modes" : std::string()) +
+                       " (allowed: 1.." + std::to_string(std::max(available, 1)) + "; refine the mesh or ask for fewer)");
+    }
+  }
 
   for (const Material& material : library.materials()) {
     const ElementMatrices em = cube_element_matrices(m.mesh.element_type, m.mesh.plane_model, m.mesh.element_size_m,

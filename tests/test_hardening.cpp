@@ -341,3 +341,48 @@ TEST(RunDirectory, AnUnwritableOutputIsExit2) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Export, NoOutputReplacesAnother) {
+  const fs::path dir = evovox::test::fresh_directory("hardening-export");
+  // Two materials whose names sanitise to the same file name.
+  write_text(dir / "lib.json", R"({"name": "clash", "materials": [
+    {"name": "soft resin", "youngs_modulus_pa": 1e6, "poisson_ratio": 0.3, "density_kg_per_m3": 1000},
+    {"name": "soft_resin", "youngs_modulus_pa": 1e9, "poisson_ratio": 0.3, "density_kg_per_m3": 1200}]})");
+  write_text(dir / "part.json",
+             R"({"format": "evovox-layout", "size": [4, 2, 1], "voxel_size_m": 0.001, "layers": [["1122", "1122"]]})");
+  const std::string base = "export " + (dir / "part.json").string() + " --materials " + (dir / "lib.json").string();
+  auto r = run_cli(base + " --format stl --check --out " + (dir / "p").string());
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(fs::exists(dir / "p_soft_resin-1.stl"));
+  EXPECT_TRUE(fs::exists(dir / "p_soft_resin-2.stl"));
+  // A second export into the same files needs --force.
+  r = run_cli(base + " --format stl --out " + (dir / "p").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("p_soft_resin-1.stl: exists; pass --force"), std::string::npos) << r.output;
+  EXPECT_EQ(run_cli(base + " --format stl --force --out " + (dir / "p").string()).exit_code, 0);
+  // The input is never an output.
+  const std::string before = evovox::test::read_file(dir / "part.json");
+  r = run_cli(base + " --format json --force --out " + (dir / "part").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("part.json: is the input layout"), std::string::npos) << r.output;
+  EXPECT_EQ(evovox::test::read_file(dir / "part.json"), before);
+}
+
+TEST(Modes, MoreModesThanTheModelHasIsAValidationError) {
+  auto r = run_cli("modes --shape 1x1 --modes 20");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("modes = 20 is more than this model has: 10 free degrees of freedom give at most 9 modes"),
+            std::string::npos)
+      << r.output;
+  r = run_cli("modes --shape 2x1 --modes 26 --clamp none");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("26 free degrees of freedom give at most 25 modes"), std::string::npos) << r.output;
+  // A tuning run skips the rigid-body modes of an unclamped part: they count against the dofs.
+  r = run_cli("profile --shape 2x1 --modes 23 --clamp none");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("after its 3 rigid-body modes"), std::string::npos) << r.output;
+}
+
+}  // namespace

@@ -392,7 +392,15 @@ CalibrationResult calibrate(const CalibrationSetup& setup, const CalibrationOpti
   CalibrationModel model(setup, parameters);
   // The model must give as many modes as were measured before any fit starts.
   {
-    const CalibrationModel::Values first = model.evaluate(p.data(), false);
+    const auto nominal = [&]() {
+      try {
+        return model.evaluate(p.data(), false);
+      } catch (const InputError& e) {  // e.g. more modes measured than the mesh has
+        throw InputError("--layout: the nominal model cannot be solved for " + std::to_string(setup.measured_hz.size()) +
+                         " modes: " + e.what());
+      }
+    };
+    const CalibrationModel::Values first = nominal();
     if (!first.ok) throw InputError("--layout: the nominal model cannot be solved for " + std::to_string(setup.measured_hz.size()) + " modes: " + first.status);
   }
   static std::once_flag quiet_logging;
