@@ -175,6 +175,10 @@ Action register_tune_command(CLI::App& app) {
       ->check(CLI::Range(0.01, 0.99))
       ->capture_default_str();
   cmd->add_option("--threads", settings->threads, "Evaluation threads (0 = all cores)")->check(CLI::Range(0, 1024))->capture_default_str();
+  cmd->add_option("--max-memory", settings->max_memory_gib,
+                  "Memory (GiB) all threads' models may take, estimated before anything is allocated (0 = the machine's)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->add_option("--checkpoint-every", settings->checkpoint_every, "Write checkpoint.json every K generations")
       ->check(CLI::Range(1, 1000000))
       ->capture_default_str();

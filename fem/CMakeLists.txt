@@ -7,6 +7,7 @@ add_library(evovox_fem
   element.cpp
   element_matrices.cpp
   mac.cpp
+  memory_estimate.cpp
   mesh.cpp
   modal_model.cpp
   cholmod_analysis.cpp

@@ -1,4 +1,5 @@
 #include "evovox/fem/modal_model.h"
+#include "evovox/fem/memory_estimate.h"
 
 #include <algorithm>
 #include <cassert>
@@ -323,6 +324,14 @@ ModalModel::ModalModel(const VoxelLayout& envelope, const MaterialLibrary& libra
     : impl_(std::make_unique<Impl>()) {
   std::string error;
   if (!options.IsValid(&error)) throw InputError("modal options: " + error);
+  // Before anything of the model is allocated.
+  {
+    const int dimension = envelope.is_2d() ? 2 : 3;
+    const std::size_t per_voxel = static_cast<std::size_t>(std::pow(std::max(mesh_options.refinement, 1), dimension));
+    const std::size_t elements = envelope.occupied_count() * per_voxel;
+    check_memory(estimated_modal_model_bytes(elements, dimension), options.max_memory_bytes,
+                 "the modal model of " + std::to_string(elements) + (dimension == 2 ? " Q8" : " H20") + " elements");
+  }
   Impl& m = *impl_;
   m.library = library;
   m.options = options;

@@ -1,5 +1,6 @@
 #include "evovox/runs/robot_settings.h"
 
+#include "evovox/core/evolution.h"
 #include "evovox/materials/input_error.h"
 #include "evovox/softbody/robot.h"
 
@@ -37,8 +38,15 @@ bool RobotSettings::IsValid(std::string* error) const {
     return false;
   };
   if (task != "locomotion") return fail("task = '" + task + "' (a robot run is a locomotion task)");
-  if (generations < 1) return fail("generations = " + std::to_string(generations) + " must be >= 1");
-  if (population < 2) return fail("population = " + std::to_string(population) + " must be >= 2");
+  if (generations < 1 || generations > core::kMaxGenerations) {
+    return fail("generations = " + std::to_string(generations) + " is outside the allowed range 1.." +
+                std::to_string(core::kMaxGenerations));
+  }
+  if (population < 2 || population > core::kMaxPopulation) {
+    return fail("population = " + std::to_string(population) + " is outside the allowed range 2.." +
+                std::to_string(core::kMaxPopulation));
+  }
+  if (threads > 1024) return fail("threads = " + std::to_string(threads) + " is outside the allowed range 0..1024");
   if (checkpoint_every < 1) return fail("checkpoint_every must be >= 1");
   if (threads < 0) return fail("threads must be >= 0");
   if (!(voxel_size_m > 0)) return fail("voxel_size_m must be > 0");
@@ -90,6 +98,11 @@ RobotProblem build_problem(const RobotSettings& s) {
   if (!s.IsValid(&error)) throw InputError(error);
   RobotProblem p;
   p.grid = parse_grid_size(s.shape, "--shape");
+  // Bounded work: a 100x100x100 robot already takes hours per simulated second on one core.
+  if (p.grid.count() > 1'000'000) {
+    throw InputError("--shape = " + s.shape + ": " + std::to_string(p.grid.count()) +
+                     " voxels, more than the 1000000 (100x100x100) a robot may have");
+  }
   p.library = MaterialLibrary::load(s.materials);
   p.options = locomotion_options(s);
   p.decoder = robot_decoder(s.decoder, p.library);

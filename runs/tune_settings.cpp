@@ -1,8 +1,11 @@
 #include "evovox/runs/tune_settings.h"
 
 #include <cmath>
+#include <thread>
 
+#include "evovox/core/evolution.h"
 #include "evovox/fem/boundary_conditions.h"
+#include "evovox/fem/memory_estimate.h"
 #include "evovox/geometry/voxelize.h"
 #include "evovox/materials/input_error.h"
 #include "evovox/runs/clamp_spec.h"
@@ -34,6 +37,7 @@ const SettingsTable<TuneSettings>& tune_settings_table() {
       setting("selection", "--selection", &S::selection),
       setting("encoding", "--encoding", &S::encoding),
       setting("threads", "--threads", &S::threads),
+      setting("max_memory_gib", "--max-memory", &S::max_memory_gib),
       setting("checkpoint_every", "--checkpoint-every", &S::checkpoint_every),
       setting("avoid", "--avoid", &S::avoid),
       setting("band_modes", "--band-modes", &S::band_modes),
@@ -60,10 +64,17 @@ bool TuneSettings::IsValid(std::string* error) const {
   };
   if (task != "resonance") return fail("task = '" + task + "' (a tuning run is a resonance task)");
   if (modes < 1 || modes > 100) return fail("modes = " + std::to_string(modes) + " is outside the allowed range 1..100");
-  if (generations < 1) return fail("generations = " + std::to_string(generations) + " must be >= 1");
-  if (population < 2) return fail("population = " + std::to_string(population) + " must be >= 2");
-  if (runs < 1) return fail("runs must be >= 1");
-  if (threads < 0) return fail("threads must be >= 0");
+  if (generations < 1 || generations > core::kMaxGenerations) {
+    return fail("generations = " + std::to_string(generations) + " is outside the allowed range 1.." +
+                std::to_string(core::kMaxGenerations));
+  }
+  if (population < 2 || population > core::kMaxPopulation) {
+    return fail("population = " + std::to_string(population) + " is outside the allowed range 2.." +
+                std::to_string(core::kMaxPopulation));
+  }
+  if (runs < 1 || runs > 10000) return fail("runs = " + std::to_string(runs) + " is outside the allowed range 1..10000");
+  if (threads < 0 || threads > 1024) return fail("threads = " + std::to_string(threads) + " is outside the allowed range 0..1024");
+  if (!(max_memory_gib >= 0.0 && std::isfinite(max_memory_gib))) return fail("max_memory_gib must be >= 0 GiB (0: the machine's)");
   if (checkpoint_every < 1) return fail("checkpoint_every must be >= 1");
   if (!(voxel_size_m > 0)) return fail("voxel_size_m must be > 0");
   if (resolution < 1 || resolution > 2000) {
@@ -125,6 +136,18 @@ TuneProblem build_problem(const TuneSettings& s) {
   setup.conditions = parse_clamps(s.clamp, origin_m, "--clamp");
   setup.modal.mode_count = s.modes;
   setup.modal.skip_rigid_body_modes = !clamps_anything(setup.conditions);
+  {
+    // Each evaluation thread holds a model: they share the memory.
+    const int threads = s.threads > 0 ? s.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    const std::size_t limit =
+        s.max_memory_gib > 0.0 ? static_cast<std::size_t>(s.max_memory_gib * 1073741824.0) : fem::physical_memory_bytes();
+    const std::size_t per_model =
+        fem::estimated_modal_model_bytes(setup.envelope.occupied_count(), setup.envelope.is_2d() ? 2 : 3);
+    fem::check_memory(per_model * static_cast<std::size_t>(threads), limit,
+                      std::to_string(threads) + " thread(s), each with the modal model of " +
+                          std::to_string(setup.envelope.occupied_count()) + " voxels,");
+    setup.modal.max_memory_bytes = limit / static_cast<std::size_t>(threads);
+  }
   setup.weighting = s.weights;
   for (const std::string& band : s.avoid) setup.bands.push_back(resonance::parse_band(band, "--avoid"));
   setup.band_modes = s.band_modes;

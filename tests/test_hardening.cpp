@@ -386,3 +386,41 @@ TEST(Modes, MoreModesThanTheModelHasIsAValidationError) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(BoundedWork, EndlessOrHugeRunsAreRefusedUpFront) {
+  // A near-zero actuation frequency or a huge settle time: years of simulated time.
+  auto r = run_cli("robot --frequency 1e-300 --generations 1 --population 2 --out " +
+                   evovox::test::fresh_directory("hardening-freq").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("s of simulated time, more than the 600 s allowed"), std::string::npos) << r.output;
+  r = run_cli("robot --settle 4e9 --generations 1 --population 2 --out " +
+              evovox::test::fresh_directory("hardening-settle").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("settle_time_s must lie in 0..600 s"), std::string::npos) << r.output;
+  r = run_cli("robot --shape 1000x1000x10 --out " + evovox::test::fresh_directory("hardening-robot-size").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("more than the 1000000 (100x100x100) a robot may have"), std::string::npos) << r.output;
+  // Settings files bypass the option checks: their ranges are checked too.
+  const fs::path dir = evovox::test::fresh_directory("hardening-settings");
+  write_text(dir / "config.json", R"({"generations": 2000000000})");
+  r = run_cli("tune --config " + (dir / "config.json").string() + " --out " + (dir / "run").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("generations = 2000000000 is outside the allowed range 1..1000000"), std::string::npos) << r.output;
+}
+
+TEST(BoundedWork, AModelLargerThanTheMemoryIsRefusedBeforeAllocating) {
+  // 256 million elements: refused from the estimate, before the mesh exists.
+  auto r = run_cli("modes --shape 16000x16000");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("the modal model of 256000000 Q8 elements needs about"), std::string::npos) << r.output;
+  // --max-memory counts every thread's model.
+  r = run_cli("tune --shape 60x18x9 --threads 2 --max-memory 4 --out " +
+              evovox::test::fresh_directory("hardening-memory").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("2 thread(s), each with the modal model of 9720 voxels, needs about"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("allowed by --max-memory"), std::string::npos) << r.output;
+}
+
+}  // namespace

@@ -10,12 +10,26 @@ namespace evovox::locomotion {
 bool LocomotionOptions::IsValid(std::string* error) const {
   if (!physics.IsValid(error)) return false;
   if (!rules.IsValid(error)) return false;
-  if (!(settle_time_s >= 0.0) || !std::isfinite(settle_time_s)) {
-    if (error) *error = "settle_time_s must be >= 0";
+  if (!(settle_time_s >= 0.0 && settle_time_s <= kMaxSimulatedTimeS)) {
+    if (error) *error = "settle_time_s must lie in 0.." + std::to_string(static_cast<int>(kMaxSimulatedTimeS)) + " s";
     return false;
   }
   if (actuation_cycles < 1 || actuation_cycles > 100000) {
     if (error) *error = "actuation_cycles must lie in 1..100000";
+    return false;
+  }
+  // Bounded work: the run's simulated time, known before any step (a frequency of 1e-300 Hz
+  // would otherwise ask for an endless simulation).
+  const double total = settle_time_s + actuation_cycles / physics.actuation_frequency_hz;
+  if (!(total <= kMaxSimulatedTimeS)) {
+    if (error) {
+      char text[200];
+      std::snprintf(text, sizeof text,
+                    "settle time + cycles / frequency = %.6g s of simulated time, more than the %.0f s allowed (the seed "
+                    "simulates about 3 s per robot)",
+                    total, kMaxSimulatedTimeS);
+      *error = text;
+    }
     return false;
   }
   return true;
@@ -56,6 +70,18 @@ LocomotionResult simulate_locomotion(const VoxelLayout& phenotype, const Materia
   }
   softbody::SoftBody body(robot.body, library, options.physics);
   result.time_step_s = body.time_step_s();
+  {
+    const double total = options.settle_time_s + options.actuation_cycles / options.physics.actuation_frequency_hz;
+    const double steps = total / body.time_step_s();
+    if (!(steps <= kMaxSimulationSteps)) {
+      char text[240];
+      std::snprintf(text, sizeof text,
+                    "the simulation would take %.3g steps (%.6g s at a time step of %.3g s set by the stiffest material "
+                    "and the voxel size), more than the %.0e allowed; shorten it or use softer materials",
+                    steps, total, body.time_step_s(), kMaxSimulationSteps);
+      throw InputError(text);
+    }
+  }
   if (recording) {
     recording->trajectory.clear();
     recording->frames.clear();

@@ -71,6 +71,9 @@ struct ModalOptions {
   // Factorization method. kAuto: evovox's supernodal kernel for 2-D models, CHOLMOD's
   // supernodal (BLAS) factorization for 3-D ones: each measured fastest (docs/performance.md).
   FactorizationOptions::Method factorization = FactorizationOptions::Method::kAuto;
+  // The most memory one model may take, in bytes (estimated_modal_model_bytes, checked before
+  // anything is allocated); 0: the machine's physical memory.
+  std::size_t max_memory_bytes = 0;
 
   bool IsValid(std::string* error) const;
 

@@ -104,6 +104,7 @@ struct TuneSettings {
   engines::SelectionMode selection = engines::SelectionMode::kFitness;
   engines::Encoding encoding = engines::Encoding::kCppn;
   int threads = 0;
+  double max_memory_gib = 0.0;  // for all threads' models together; 0: the machine's memory
   int checkpoint_every = 25;
   std::string out = "evovox-run";
   // How to run it (not saved).

@@ -36,6 +36,11 @@ inline Penalty parse_penalty(const std::string& text, const std::string& field) 
   return core::parse_enum<Penalty>(text, field);
 }
 
+// The longest simulation one evaluation may ask for (settling plus actuation), in seconds.
+inline constexpr double kMaxSimulatedTimeS = 600.0;
+// ...and the most integration steps (a 3 s robot of the seed takes 10^4-10^5).
+inline constexpr double kMaxSimulationSteps = 1e8;
+
 struct LocomotionOptions {
   softbody::PhysicsOptions physics;
   // Settling before actuation starts (s): the robot drops onto the floor and comes to rest, so
