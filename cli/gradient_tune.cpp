@@ -44,6 +44,14 @@ int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& prob
   if (!state.contains("method") || !state["method"].is_string() || state["method"].get<std::string>() != method) {
     throw InputError(checkpoint_path.string() + ": field 'method' is not '" + method + "' (the run's config.json)");
   }
+  for (const auto& [key, value] : state.items()) {
+    const bool known = key == "method" || ((key == "neat" || key == "gradient") && value.is_object()) ||
+                       (key == "neat_done" && value.is_boolean());
+    if (!known) {
+      throw InputError(checkpoint_path.string() + ": field '/" + key +
+                       "' is not part of a gradient run's checkpoint (method, neat and gradient objects, neat_done boolean)");
+    }
+  }
   record_run_config(dir, settings, setup);
   auto save = [&]() { write_file_atomically(checkpoint_path, state.dump() + "\n"); };
 
@@ -57,7 +65,9 @@ int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& prob
     const VoxelLayout& envelope = setup.envelope;
     engines::CppnEvolution neat(problem.neat, problem.inputs, problem.decoder, envelope.size(), envelope.voxel_size_m(),
                                 pool, static_cast<std::uint64_t>(settings.seed));
-    if (state.contains("neat")) neat.restore(state["neat"], checkpoint_path.string());
+    if (state.contains("neat")) {
+      with_checkpoint_context(checkpoint_path, [&]() { neat.restore(state["neat"], checkpoint_path.string()); });
+    }
     const Progress progress(static_cast<int>(neat_budget), settings.quiet, "NEAT solves");
     while (!state.value("neat_done", false) && neat.generation() < settings.generations) {
       const core::GenerationStats& stats = neat.step();
@@ -87,7 +97,9 @@ int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& prob
 
   // Step 2: the gradient method, checkpointed after every start.
   gradient::GradientDesign design(task, pool, options, initial);
-  if (state.contains("gradient")) design.restore(state["gradient"], checkpoint_path.string());
+  if (state.contains("gradient")) {
+    with_checkpoint_context(checkpoint_path, [&]() { design.restore(state["gradient"], checkpoint_path.string()); });
+  }
   const Progress progress(static_cast<int>(options.budget), settings.quiet, "solves");
   const gradient::GradientSummary summary = design.run(
       [&](long solves, double best_loss) {

@@ -72,7 +72,8 @@ void print_result(const locomotion::LocomotionResult& r) {
 
 int run_robot(runs::RobotSettings settings, const CLI::App& command) {
   const bool resume = settings_for_run(runs::robot_settings_table(), settings, command);
-  const runs::RobotProblem problem = runs::build_problem(settings);
+  const runs::RobotProblem problem =
+      with_settings_origin(settings_origin(settings), [&]() { return runs::build_problem(settings); });
   const GridSize grid = problem.grid;
   const MaterialLibrary& library = problem.library;
   const locomotion::LocomotionOptions& options = problem.options;
@@ -206,7 +207,10 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
     if (!s.trajectory.empty()) std::printf("trajectory: %s\n", s.trajectory.c_str());
     if (!s.frames.empty()) std::printf("frames: %s (%zu frames)\n", s.frames.c_str(), rec.frames.size());
   }
-  if (result.status == softbody::SimulationStatus::kDiverged) return kExitComputationFailed;
+  if (result.status == softbody::SimulationStatus::kDiverged) {
+    std::fprintf(stderr, "evovox: %s: the simulation diverged (%s)\n", s.robot.c_str(), result.message.c_str());
+    return kExitComputationFailed;
+  }
   return kExitSuccess;
 }
 
@@ -245,7 +249,12 @@ Action register_robot_command(CLI::App& app) {
                   "JSON or TOML (*.toml) file with any of these settings (the command line wins)")
       ->check(CLI::ExistingFile);
   cmd->add_flag("--quiet", s->quiet, "No progress output");
-  return [s, cmd]() { return run_robot(*s, *cmd); };
+  return [s, cmd]() {
+    // Settings checked only once a robot exists (its time step) name the settings file too.
+    runs::RobotSettings settings = *s;
+    return with_settings_origin(!s->resume_dir.empty() ? settings_origin(*s) : s->config_file,
+                                [&]() { return run_robot(settings, *cmd); });
+  };
 }
 
 Action register_simulate_command(CLI::App& app) {
@@ -265,7 +274,10 @@ Action register_simulate_command(CLI::App& app) {
   cmd->add_option("--frame-rate", s->frame_rate_hz, "Frames per second for --frames")->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_flag("--self-collision", s->self_collision, "Surface voxels collide with each other");
   cmd->add_flag("--json", s->json_output, "Machine-readable output");
-  return [s, cmd]() { return run_simulate(*s, *cmd); };
+  return [s, cmd]() {
+    // A .vxa file brings its environment (frequency, time step, materials): name it in errors.
+    return with_settings_origin(s->robot, [&]() { return run_simulate(*s, *cmd); });
+  };
 }
 
 }  // namespace evovox::cli

@@ -23,7 +23,7 @@ nlohmann::json read_checkpoint_json(const std::filesystem::path& checkpoint) {
 
 void restore_checkpoint(core::Evolution& evolution, const std::filesystem::path& checkpoint, bool quiet) {
   if (!std::filesystem::exists(checkpoint)) return;
-  evolution.restore(read_checkpoint_json(checkpoint), checkpoint.string());
+  with_checkpoint_context(checkpoint, [&]() { evolution.restore(read_checkpoint_json(checkpoint), checkpoint.string()); });
   if (!quiet) {
     std::fprintf(stderr, "resuming %s at generation %d\n", checkpoint.parent_path().c_str(), evolution.generation());
   }

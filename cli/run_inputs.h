@@ -14,6 +14,7 @@
 
 #include "evovox/core/evolution.h"
 #include "evovox/materials/input_error.h"
+#include "evovox/materials/json_input.h"
 #include "evovox/runs/settings_table.h"
 
 namespace evovox::cli {
@@ -46,9 +47,42 @@ bool settings_for_run(const runs::SettingsTable<Settings>& table, Settings& sett
   return true;
 }
 
+// Where a run's settings came from, for messages: the resumed run's config.json, the --config
+// file, or empty (the command line only).
+template <typename Settings>
+std::string settings_origin(const Settings& settings) {
+  if (!settings.resume_dir.empty()) return (std::filesystem::path(settings.resume_dir) / "config.json").string();
+  return settings.config_file;
+}
+
+// build(), with an InputError about a setting prefixed by the settings file it may come from
+// (the check runs once the file and the command line are merged, when the value's source is
+// no longer known; option checks have already refused bad command-line values).
+template <typename Build>
+auto with_settings_origin(const std::string& origin, Build&& build) -> decltype(build()) {
+  try {
+    return build();
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    if (origin.empty() || what.rfind(origin, 0) == 0) throw;
+    throw InputError(origin + ": " + what);
+  }
+}
+
 // A run's checkpoint file as a JSON object; InputError naming the file when it is not one
 // ("corrupt checkpoint").
 nlohmann::json read_checkpoint_json(const std::filesystem::path& checkpoint);
+
+// restore(): a JSON type or key error the engine's own checks did not name becomes an InputError
+// naming the checkpoint and the field (its JSON pointer).
+template <typename Restore>
+void with_checkpoint_context(const std::filesystem::path& checkpoint, Restore&& restore) {
+  try {
+    restore();
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(checkpoint.string() + ": corrupt checkpoint: " + describe_json_error(e));
+  }
+}
 
 // Restores `evolution` from `checkpoint` if it exists. Throws InputError naming the file when it
 // is not valid JSON (the engine's restore() names fields it rejects).

@@ -100,6 +100,10 @@ Run load_run(const fs::path& dir, Measured measured) {
     }
   } catch (const json::exception& e) {
     throw InputError(summary_path.string() + ": not a finished run's summary (" + describe_json_error(e) + ")");
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    if (what.rfind(summary_path.string(), 0) == 0) throw;
+    throw InputError(summary_path.string() + ": field 'objectives': " + what);  // a goal's name
   }
   // Runs of the gradient methods end in one design and have no generations to plot.
   if (fs::exists(dir / "generations.csv")) run.best_ever_fitness = csv_column(dir / "generations.csv", "best_ever_fitness");
@@ -188,11 +192,12 @@ int run_stats(const std::vector<std::string>& dirs, const std::string& out_dir, 
   const Treatment a = load_treatment(dirs[0], measured);
   const Treatment b = load_treatment(dirs[1], measured);
   if (a.runs.front().task != b.runs.front().task) {
-    throw InputError("one treatment holds " + a.runs.front().task + " runs, the other " + b.runs.front().task + " runs");
+    throw InputError(dirs[0] + " holds " + a.runs.front().task + " runs, " + dirs[1] + " " + b.runs.front().task + " runs");
   }
   const std::vector<core::Quantity>& objectives = a.runs.front().objectives;
   if (b.runs.front().objectives != objectives) {
-    throw InputError("the two treatments have different objectives (e.g. different numbers of modes)");
+    throw InputError(dirs[0] + " and " + dirs[1] + ": the two treatments have different objectives (their summary.json "
+                     "'objectives' differ, e.g. in the number of modes)");
   }
   fs::create_directories(out_dir);
 

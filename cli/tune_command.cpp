@@ -122,7 +122,8 @@ int run_one(const runs::TuneSettings& settings, const runs::TuneProblem& problem
 int run_tune(runs::TuneSettings settings, const CLI::App& command) {
   const bool resume = settings_for_run(runs::tune_settings_table(), settings, command);
   if (resume) settings.runs = 1;  // a resumed directory holds one run
-  const runs::TuneProblem problem = runs::build_problem(settings);
+  const runs::TuneProblem problem =
+      with_settings_origin(settings_origin(settings), [&]() { return runs::build_problem(settings); });
   settings.materials = problem.materials_setting;  // config.json names the library used
   for (const std::string& warning : problem.warnings) std::fprintf(stderr, "evovox: warning: %s\n", warning.c_str());
   int status = kExitSuccess;

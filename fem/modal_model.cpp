@@ -329,6 +329,12 @@ ModalModel::ModalModel(const VoxelLayout& envelope, const MaterialLibrary& libra
     const int dimension = envelope.is_2d() ? 2 : 3;
     const std::size_t per_voxel = static_cast<std::size_t>(std::pow(std::max(mesh_options.refinement, 1), dimension));
     const std::size_t elements = envelope.occupied_count() * per_voxel;
+    if (elements > kMaxModelElements) {
+      throw InputError("the modal model would have " + std::to_string(elements) + (dimension == 2 ? " Q8" : " H20") +
+                       " elements, more than the " + std::to_string(kMaxModelElements) +
+                       " allowed (one solve of that size takes minutes, and a design run needs thousands); use a "
+                       "coarser voxel grid");
+    }
     check_memory(estimated_modal_model_bytes(elements, dimension), options.max_memory_bytes,
                  "the modal model of " + std::to_string(elements) + (dimension == 2 ? " Q8" : " H20") + " elements");
   }
@@ -744,7 +750,14 @@ ModalResult ModalModel::Impl::solve_assembled(const ModalResult* warm_start, Mod
   }
   const int ncv = std::min(n, o.lanczos_vectors > 0 ? std::max(o.lanczos_vectors, nev + 1) : std::max(2 * nev + 1, nev + 8));
   // 4. Lanczos on the shift-inverted operator.
-  Impl::RitzPairs pairs = m.lanczos(sigma, nev, ncv, warm_start, result);
+  Impl::RitzPairs pairs;
+  try {
+    pairs = m.lanczos(sigma, nev, ncv, warm_start, result);
+  } catch (const std::exception& e) {  // Spectra reports a failed inner eigen-decomposition by throwing
+    result.status = ModalStatus::kNotConverged;
+    result.message = std::string("the Lanczos iteration failed: ") + e.what();
+    return result;
+  }
   if (pairs.x.cols() < wanted) {
     result.status = ModalStatus::kNotConverged;
     result.message = "Lanczos iteration converged on " + std::to_string(pairs.x.cols()) + " of " + std::to_string(nev) +

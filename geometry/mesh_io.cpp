@@ -33,6 +33,9 @@ std::string lower_extension(const std::filesystem::path& path) {
   return ext;
 }
 
+// More corners than any polygon of a real mesh: a count above it is a damaged file.
+constexpr std::int64_t kMaxFaceCorners = 1024;
+
 // The header of an OFF or PLY file, checked before CGAL's reader sees it: the readers trust
 // the element counts (allocating a billion vertices for a 100-byte file) and CGAL's PLY reader
 // crashes on a property declared before any element. Each vertex or face takes at least two
@@ -74,8 +77,31 @@ void check_header(const std::filesystem::path& path, const std::string& ext, std
       }
     }
     if (tokens.size() < 2) throw bad("not an OFF file (no 'vertices faces edges' line)");
-    count(tokens[0], "vertex count");
-    count(tokens[1], "face count");
+    const std::int64_t vertices = count(tokens[0], "vertex count");
+    const std::int64_t faces = count(tokens[1], "face count");
+    // Each face line starts with its corner count, which the reader allocates: check it too.
+    // (The counts line may carry on with the first vertex: skip whole lines, as the reader does.)
+    std::int64_t skipped = 0;
+    while (skipped < vertices && std::getline(in, line)) {
+      const auto first = line.find_first_not_of(" \t\r");
+      if (first != std::string::npos && line[first] != '#') ++skipped;
+    }
+    for (std::int64_t f = 0; f < faces && std::getline(in, line);) {
+      std::istringstream words(line.substr(0, line.find('#')));
+      std::string corners;
+      if (!(words >> corners)) continue;
+      ++f;
+      std::int64_t n = -1;
+      std::size_t used = 0;
+      try {
+        n = std::stoll(corners, &used);
+      } catch (const std::logic_error&) {
+        used = 0;
+      }
+      if (used != corners.size() || n < 3 || n > kMaxFaceCorners) {
+        throw bad("face " + std::to_string(f) + " has '" + corners + "' corners (allowed: 3 to " + std::to_string(kMaxFaceCorners) + ")");
+      }
+    }
     return;
   }
   // PLY: "ply", "format ...", then element / property / comment lines up to end_header.
@@ -146,7 +172,12 @@ TriangleSurface read_surface_file(const std::filesystem::path& path, double unit
   if (ext == ".off" || ext == ".ply") check_header(path, ext, file_bytes);
   std::vector<Point> points;
   std::vector<std::vector<std::size_t>> polygons;
-  const bool read = CGAL::IO::read_polygon_soup(path.string(), points, polygons);
+  bool read = false;
+  try {
+    read = CGAL::IO::read_polygon_soup(path.string(), points, polygons);
+  } catch (const std::exception& e) {  // a count the checks above cannot see (binary files)
+    throw InputError(path.string() + ": cannot read a triangle mesh from this file (" + e.what() + ")");
+  }
   // Before any conversion: CGAL trusts indices (an OBJ face may name a vertex that does not
   // exist, or a negative relative one), and exact predicates raise SIGFPE on an infinity.
   if (points.size() > static_cast<std::size_t>(std::numeric_limits<int>::max()) ||

@@ -1,6 +1,7 @@
 #include "evovox/geometry/voxelize.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -54,6 +55,16 @@ VoxelizeResult voxelize(const TriangleSurface& surface, const VoxelizeOptions& o
   const double longest = std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
   // The voxel edge in file units.
   const double h = options.voxel_size_m > 0.0 ? options.voxel_size_m / surface.unit_m : longest / options.resolution;
+  // The layout's own range for a voxel edge, checked here to name the mesh and its extent.
+  const double edge_m = h * surface.unit_m;
+  if (!(edge_m >= 1e-9 && edge_m <= 100.0)) {
+    char text[200];
+    std::snprintf(text, sizeof text,
+                  ": the mesh spans %.6g m; its voxels would be %.6g m, outside the allowed 1e-9 .. 100 m (check --unit, "
+                  "--resolution or --voxel-size)",
+                  longest * surface.unit_m, edge_m);
+    throw InputError(origin + text);
+  }
   GridSize size;
   std::array<int*, 3> dims{&size.nx, &size.ny, &size.nz};
   for (std::size_t k = 0; k < 3; ++k) {

@@ -37,10 +37,12 @@ void check_size(GridSize size, double voxel_size_m, const std::string& origin) {
   if (size.count() > (std::size_t{1} << 28)) {
     throw InputError(origin + ": field 'size' has more than 2^28 voxels");
   }
-  if (!std::isfinite(voxel_size_m) || voxel_size_m <= 0.0) {
+  // From a nanometre to a hundred metres: beyond, the element matrices' entries (E L, rho L^3)
+  // leave the range where double arithmetic is meaningful for the solvers.
+  if (!std::isfinite(voxel_size_m) || voxel_size_m < 1e-9 || voxel_size_m > 100.0) {
     std::ostringstream s;
     s << voxel_size_m;
-    throw InputError(origin + ": field 'voxel_size_m' = " + s.str() + " is outside the allowed range > 0 m");
+    throw InputError(origin + ": field 'voxel_size_m' = " + s.str() + " is outside the allowed range 1e-9 .. 100 m");
   }
 }
 

@@ -98,10 +98,11 @@ RobotProblem build_problem(const RobotSettings& s) {
   if (!s.IsValid(&error)) throw InputError(error);
   RobotProblem p;
   p.grid = parse_grid_size(s.shape, "--shape");
-  // Bounded work: a 100x100x100 robot already takes hours per simulated second on one core.
-  if (p.grid.count() > 1'000'000) {
+  // Bounded work: a 40x40x40 robot takes minutes per simulated second on one core (the seed's
+  // largest were 11x11x11).
+  if (p.grid.count() > 65536) {
     throw InputError("--shape = " + s.shape + ": " + std::to_string(p.grid.count()) +
-                     " voxels, more than the 1000000 (100x100x100) a robot may have");
+                     " voxels, more than the 65536 (e.g. 40x40x40) a robot may have");
   }
   p.library = MaterialLibrary::load(s.materials);
   p.options = locomotion_options(s);

@@ -40,3 +40,12 @@ add_dependencies(test_cli evovox)
 # Inputs that once broke the program (tests/fuzz-cases/README.md), and the classes they stand for.
 evovox_test(test_hardening nlohmann_json::nlohmann_json)
 add_dependencies(test_hardening evovox)
+
+# The mutation fuzzer (scripts/fuzz.py) over its checked-in corpus, a few fixed mutants of each
+# input kind against the normal build: every one must be accepted or refused with exit 2 naming
+# the file. The full runs (thousands of mutants, sanitizer build) are in docs/hardening.md.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME FuzzCorpus.FixedMutantsAreRefusedCleanly
+         COMMAND ${Python3_EXECUTABLE} "${PROJECT_SOURCE_DIR}/scripts/fuzz.py" --binary "$<TARGET_FILE:evovox>"
+                 --count 10 --seed 7 --jobs 1 --timeout 120 --out "${CMAKE_CURRENT_BINARY_DIR}/fuzz-findings")
+set_tests_properties(FuzzCorpus.FixedMutantsAreRefusedCleanly PROPERTIES TIMEOUT 600)

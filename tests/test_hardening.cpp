@@ -401,7 +401,7 @@ TEST(BoundedWork, EndlessOrHugeRunsAreRefusedUpFront) {
   EXPECT_NE(r.output.find("settle_time_s must lie in 0..600 s"), std::string::npos) << r.output;
   r = run_cli("robot --shape 1000x1000x10 --out " + evovox::test::fresh_directory("hardening-robot-size").string());
   EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("more than the 1000000 (100x100x100) a robot may have"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("more than the 65536 (e.g. 40x40x40) a robot may have"), std::string::npos) << r.output;
   // Settings files bypass the option checks: their ranges are checked too.
   const fs::path dir = evovox::test::fresh_directory("hardening-settings");
   write_text(dir / "config.json", R"({"generations": 2000000000})");
@@ -411,10 +411,17 @@ TEST(BoundedWork, EndlessOrHugeRunsAreRefusedUpFront) {
 }
 
 TEST(BoundedWork, AModelLargerThanTheMemoryIsRefusedBeforeAllocating) {
-  // 256 million elements: refused from the estimate, before the mesh exists.
+  // 256 million elements: refused before the mesh exists; so is a model under the element
+  // limit whose estimate exceeds the memory given.
   auto r = run_cli("modes --shape 16000x16000");
   EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("the modal model of 256000000 Q8 elements needs about"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("the modal model would have 256000000 Q8 elements, more than the 131072 allowed"),
+            std::string::npos)
+      << r.output;
+  // 131072 H20 elements: about 99 GiB, more than a machine of this class has.
+  r = run_cli("tune --shape 64x64x32 --threads 1 --out " + evovox::test::fresh_directory("hardening-memory-3d").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("each with the modal model of 131072 voxels, needs about"), std::string::npos) << r.output;
   // --max-memory counts every thread's model.
   r = run_cli("tune --shape 60x18x9 --threads 2 --max-memory 4 --out " +
               evovox::test::fresh_directory("hardening-memory").string());

@@ -8,6 +8,10 @@
 
 namespace evovox::fem {
 
+// The most elements a modal model may have: a 131072-element 2-D solve takes about a minute on
+// one core (docs/hardening.md), and larger 3-D ones exceed common memory first.
+inline constexpr std::size_t kMaxModelElements = std::size_t{1} << 17;
+
 // Peak bytes of one ModalModel and its solve for `elements` quadratic elements (Q8 when
 // `dimension` is 2, H20 when 3): the mesh, K and M, CHOLMOD's factor and the Lanczos basis.
 // Fitted to measured peaks (docs/hardening.md): about 22 kB per element in 2-D and
