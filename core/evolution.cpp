@@ -9,6 +9,24 @@
 
 namespace evovox::core {
 
+bool run_size_is_valid(int generations, int population, std::string* error) {
+  if (generations < 1 || generations > kMaxGenerations) {
+    if (error) {
+      *error = "generations = " + std::to_string(generations) + " is outside the allowed range 1.." +
+               std::to_string(kMaxGenerations);
+    }
+    return false;
+  }
+  if (population < 2 || population > kMaxPopulation) {
+    if (error) {
+      *error = "population = " + std::to_string(population) + " is outside the allowed range 2.." +
+               std::to_string(kMaxPopulation);
+    }
+    return false;
+  }
+  return true;
+}
+
 void Evolution::append_stats(int generation, const std::vector<Evaluation>& evaluations, int species, long solves,
                              long hits) {
   GenerationStats stats;

@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <cctype>
+#include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -33,6 +35,14 @@ std::string lower_extension(const std::filesystem::path& path) {
   return ext;
 }
 
+// The whole token as an integer, or nothing.
+std::optional<std::int64_t> parse_integer(const std::string& token) {
+  std::int64_t n = 0;
+  const auto [end, error] = std::from_chars(token.data(), token.data() + token.size(), n);
+  if (error != std::errc() || end != token.data() + token.size()) return std::nullopt;
+  return n;
+}
+
 // More corners than any polygon of a real mesh: a count above it is a damaged file.
 constexpr std::int64_t kMaxFaceCorners = 1024;
 
@@ -45,14 +55,8 @@ void check_header(const std::filesystem::path& path, const std::string& ext, std
   if (!in) throw InputError(path.string() + ": cannot open for reading");
   const auto bad = [&](const std::string& why) { return InputError(path.string() + ": " + why); };
   const auto count = [&](const std::string& token, const std::string& what) {
-    std::int64_t n = -1;
-    std::size_t used = 0;
-    try {
-      n = std::stoll(token, &used);
-    } catch (const std::logic_error&) {
-      used = 0;
-    }
-    if (used != token.size() || n < 0) throw bad(what + " = '" + token + "' is not a count (an integer >= 0)");
+    const std::int64_t n = parse_integer(token).value_or(-1);
+    if (n < 0) throw bad(what + " = '" + token + "' is not a count (an integer >= 0)");
     if (static_cast<std::uintmax_t>(n) > file_bytes / 2) {
       throw bad(what + " = " + token + ", more than a file of " + std::to_string(file_bytes) + " bytes can hold");
     }
@@ -76,6 +80,9 @@ void check_header(const std::filesystem::path& path, const std::string& ext, std
         if (tokens.size() == 3) break;
       }
     }
+    // Binary OFF: the counts and faces are binary words, left to the reader (whose exceptions
+    // become messages).
+    if (!tokens.empty() && tokens[0] == "BINARY") return;
     if (tokens.size() < 2) throw bad("not an OFF file (no 'vertices faces edges' line)");
     const std::int64_t vertices = count(tokens[0], "vertex count");
     const std::int64_t faces = count(tokens[1], "face count");
@@ -91,14 +98,8 @@ void check_header(const std::filesystem::path& path, const std::string& ext, std
       std::string corners;
       if (!(words >> corners)) continue;
       ++f;
-      std::int64_t n = -1;
-      std::size_t used = 0;
-      try {
-        n = std::stoll(corners, &used);
-      } catch (const std::logic_error&) {
-        used = 0;
-      }
-      if (used != corners.size() || n < 3 || n > kMaxFaceCorners) {
+      const std::int64_t n = parse_integer(corners).value_or(-1);
+      if (n < 3 || n > kMaxFaceCorners) {
         throw bad("face " + std::to_string(f) + " has '" + corners + "' corners (allowed: 3 to " + std::to_string(kMaxFaceCorners) + ")");
       }
     }

@@ -38,14 +38,7 @@ bool RobotSettings::IsValid(std::string* error) const {
     return false;
   };
   if (task != "locomotion") return fail("task = '" + task + "' (a robot run is a locomotion task)");
-  if (generations < 1 || generations > core::kMaxGenerations) {
-    return fail("generations = " + std::to_string(generations) + " is outside the allowed range 1.." +
-                std::to_string(core::kMaxGenerations));
-  }
-  if (population < 2 || population > core::kMaxPopulation) {
-    return fail("population = " + std::to_string(population) + " is outside the allowed range 2.." +
-                std::to_string(core::kMaxPopulation));
-  }
+  if (!core::run_size_is_valid(generations, population, error)) return false;
   if (threads > 1024) return fail("threads = " + std::to_string(threads) + " is outside the allowed range 0..1024");
   if (checkpoint_every < 1) return fail("checkpoint_every must be >= 1");
   if (threads < 0) return fail("threads must be >= 0");

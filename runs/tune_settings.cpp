@@ -64,14 +64,7 @@ bool TuneSettings::IsValid(std::string* error) const {
   };
   if (task != "resonance") return fail("task = '" + task + "' (a tuning run is a resonance task)");
   if (modes < 1 || modes > 100) return fail("modes = " + std::to_string(modes) + " is outside the allowed range 1..100");
-  if (generations < 1 || generations > core::kMaxGenerations) {
-    return fail("generations = " + std::to_string(generations) + " is outside the allowed range 1.." +
-                std::to_string(core::kMaxGenerations));
-  }
-  if (population < 2 || population > core::kMaxPopulation) {
-    return fail("population = " + std::to_string(population) + " is outside the allowed range 2.." +
-                std::to_string(core::kMaxPopulation));
-  }
+  if (!core::run_size_is_valid(generations, population, error)) return false;
   if (runs < 1 || runs > 10000) return fail("runs = " + std::to_string(runs) + " is outside the allowed range 1..10000");
   if (threads < 0 || threads > 1024) return fail("threads = " + std::to_string(threads) + " is outside the allowed range 0..1024");
   if (!(max_memory_gib >= 0.0 && std::isfinite(max_memory_gib))) return fail("max_memory_gib must be >= 0 GiB (0: the machine's)");

@@ -31,6 +31,13 @@ void write_text(const fs::path& path, const std::string& text) {
   out << text;
 }
 
+// The command ends with exit 2 and its message contains `expected`.
+void expect_refused(const std::string& command, const std::string& expected) {
+  const auto r = run_cli(command);
+  EXPECT_EQ(r.exit_code, 2) << command << "\n" << r.output;
+  EXPECT_NE(r.output.find(expected), std::string::npos) << command << "\n" << r.output;
+}
+
 std::string deep_array(std::size_t depth) { return std::string(depth, '[') + std::string(depth, ']'); }
 
 // A copy of a run directory of tests/fuzz-cases, so the test may resume it.
@@ -207,13 +214,9 @@ TEST(DamagedFile, IntegersNeverWrap) {
   write_text(dir / "layout.json",
              R"({"format": "evovox-layout", "size": [4294967304, 1, 1], "voxel_size_m": 0.001, "materials": "paper-two",
                  "layers": [["11111111"]]})");
-  auto r = run_cli("modes --layout " + (dir / "layout.json").string());
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("field 'size[0]' = 4294967304 is out of range"), std::string::npos) << r.output;
+  expect_refused("modes --layout " + (dir / "layout.json").string(), "field 'size[0]' = 4294967304 is out of range");
   write_text(dir / "config.json", R"({"population": 4294967304})");
-  r = run_cli("tune --config " + (dir / "config.json").string() + " --out " + (dir / "run").string());
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("field 'population' = 4294967304 is out of range"), std::string::npos) << r.output;
+  expect_refused("tune --config " + (dir / "config.json").string() + " --out " + (dir / "run").string(), "field 'population' = 4294967304 is out of range");
   EXPECT_FALSE(fs::exists(dir / "run"));
 }
 
@@ -246,16 +249,10 @@ TEST(InputFiles, OnlyRegularFilesAreRead) {
   fs::create_symlink("/dev/zero", dir / "zero.toml");
   fs::create_symlink(dir / "loop-b.json", dir / "loop-a.json");
   fs::create_symlink(dir / "loop-a.json", dir / "loop-b.json");
-  auto r = run_cli("modes --layout " + (dir / "fifo.json").string());
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("fifo.json: not a regular file"), std::string::npos) << r.output;
-  r = run_cli("tune --config " + (dir / "zero.toml").string() + " --out " + (dir / "run").string());
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("zero.toml: not a regular file"), std::string::npos) << r.output;
+  expect_refused("modes --layout " + (dir / "fifo.json").string(), "fifo.json: not a regular file");
+  expect_refused("tune --config " + (dir / "zero.toml").string() + " --out " + (dir / "run").string(), "zero.toml: not a regular file");
   EXPECT_FALSE(fs::exists(dir / "run"));
-  r = run_cli("modes --layout " + (dir / "loop-a.json").string());
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("loop-a.json"), std::string::npos) << r.output;
+  expect_refused("modes --layout " + (dir / "loop-a.json").string(), "loop-a.json");
 }
 
 }  // namespace
@@ -270,19 +267,15 @@ TEST(RunDirectory, ADirectoryInUseIsRefused) {
   const int fd = ::open((dir / ".evovox.lock").c_str(), O_RDWR | O_CREAT, 0644);
   ASSERT_GE(fd, 0);
   ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
-  auto r = run_cli(kSmallRun + " --out " + dir.string());
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find(dir.string() + ": in use by another evovox process"), std::string::npos) << r.output;
+  expect_refused(kSmallRun + " --out " + dir.string(), dir.string() + ": in use by another evovox process");
   EXPECT_FALSE(fs::exists(dir / "config.json"));
   ::close(fd);  // released: the same command now runs
-  r = run_cli(kSmallRun + " --out " + dir.string());
+  const auto r = run_cli(kSmallRun + " --out " + dir.string());
   EXPECT_EQ(r.exit_code, 0) << r.output;
   // A resume of a directory in use is refused too.
   const int again = ::open((dir / ".evovox.lock").c_str(), O_RDWR);
   ASSERT_EQ(::flock(again, LOCK_EX | LOCK_NB), 0);
-  r = run_cli("tune --resume " + dir.string() + " --quiet");
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("in use by another evovox process"), std::string::npos) << r.output;
+  expect_refused("tune --resume " + dir.string() + " --quiet", "in use by another evovox process");
   ::close(again);
 }
 
@@ -290,32 +283,24 @@ TEST(RunDirectory, ResumeNeedsACheckpointAndEnoughGenerations) {
   const fs::path dir = evovox::test::fresh_directory("hardening-resume");
   ASSERT_EQ(run_cli(kSmallRun + " --out " + dir.string()).exit_code, 0);
   const std::string checkpoint = evovox::test::read_file(dir / "checkpoint.json");
-  auto r = run_cli("tune --resume " + dir.string() + " --generations 2 --quiet");
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("--generations 2 is below the 3 generations"), std::string::npos) << r.output;
+  expect_refused("tune --resume " + dir.string() + " --generations 2 --quiet", "--generations 2 is below the 3 generations");
   EXPECT_EQ(evovox::test::read_file(dir / "checkpoint.json"), checkpoint);
   EXPECT_EQ(run_cli("tune --resume " + dir.string() + " --generations 3 --quiet").exit_code, 0);
   // Without a checkpoint there is nothing to resume: an error, not a silent new run.
   fs::remove(dir / "checkpoint.json");
-  r = run_cli("tune --resume " + dir.string() + " --quiet");
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("checkpoint.json: no checkpoint to resume from"), std::string::npos) << r.output;
+  expect_refused("tune --resume " + dir.string() + " --quiet", "checkpoint.json: no checkpoint to resume from");
   EXPECT_FALSE(fs::exists(dir / "checkpoint.json"));
   // The same for robots and for the gradient method.
   const fs::path robot = evovox::test::fresh_directory("hardening-resume-robot");
   write_text(robot / "config.json", "{}");
-  r = run_cli("robot --resume " + robot.string() + " --quiet");
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("no checkpoint to resume from"), std::string::npos) << r.output;
+  expect_refused("robot --resume " + robot.string() + " --quiet", "no checkpoint to resume from");
   const fs::path design = evovox::test::fresh_directory("hardening-resume-gradient");
   ASSERT_EQ(run_cli("tune --method gradient --shape 8x4 --modes 3 --budget 60 --starts 1 --threads 1 --quiet --out " +
                     design.string())
                 .exit_code,
             0);
   fs::remove(design / "checkpoint.json");
-  r = run_cli("tune --resume " + design.string() + " --quiet");
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("no checkpoint to resume from"), std::string::npos) << r.output;
+  expect_refused("tune --resume " + design.string() + " --quiet", "no checkpoint to resume from");
 }
 
 TEST(RunDirectory, LeftoversOfAKilledWriterAreRemoved) {
@@ -332,12 +317,8 @@ TEST(RunDirectory, LeftoversOfAKilledWriterAreRemoved) {
 
 TEST(RunDirectory, AnUnwritableOutputIsExit2) {
   // /proc refuses new directories even to root (CI may run as root, which ignores permissions).
-  auto r = run_cli(kSmallRun + " --out /proc/evovox-hardening-test");
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("/proc/evovox-hardening-test: cannot create the output directory"), std::string::npos) << r.output;
-  r = run_cli("robot --shape 3x3x3 --generations 1 --population 2 --quiet --out /proc/evovox-hardening-robot");
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("cannot create the output directory"), std::string::npos) << r.output;
+  expect_refused(kSmallRun + " --out /proc/evovox-hardening-test", "/proc/evovox-hardening-test: cannot create the output directory");
+  expect_refused("robot --shape 3x3x3 --generations 1 --population 2 --quiet --out /proc/evovox-hardening-robot", "cannot create the output directory");
 }
 
 }  // namespace
@@ -364,25 +345,15 @@ TEST(Export, NoOutputReplacesAnother) {
   EXPECT_EQ(run_cli(base + " --format stl --force --out " + (dir / "p").string()).exit_code, 0);
   // The input is never an output.
   const std::string before = evovox::test::read_file(dir / "part.json");
-  r = run_cli(base + " --format json --force --out " + (dir / "part").string());
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("part.json: is the input layout"), std::string::npos) << r.output;
+  expect_refused(base + " --format json --force --out " + (dir / "part").string(), "part.json: is the input layout");
   EXPECT_EQ(evovox::test::read_file(dir / "part.json"), before);
 }
 
 TEST(Modes, MoreModesThanTheModelHasIsAValidationError) {
-  auto r = run_cli("modes --shape 1x1 --modes 20");
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("modes = 20 is more than this model has: 10 free degrees of freedom give at most 9 modes"),
-            std::string::npos)
-      << r.output;
-  r = run_cli("modes --shape 2x1 --modes 26 --clamp none");
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("26 free degrees of freedom give at most 25 modes"), std::string::npos) << r.output;
+  expect_refused("modes --shape 1x1 --modes 20", "modes = 20 is more than this model has: 10 free degrees of freedom give at most 9 modes");
+  expect_refused("modes --shape 2x1 --modes 26 --clamp none", "26 free degrees of freedom give at most 25 modes");
   // A tuning run skips the rigid-body modes of an unclamped part: they count against the dofs.
-  r = run_cli("profile --shape 2x1 --modes 23 --clamp none");
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("after its 3 rigid-body modes"), std::string::npos) << r.output;
+  expect_refused("profile --shape 2x1 --modes 23 --clamp none", "after its 3 rigid-body modes");
 }
 
 }  // namespace
@@ -391,43 +362,28 @@ namespace {
 
 TEST(BoundedWork, EndlessOrHugeRunsAreRefusedUpFront) {
   // A near-zero actuation frequency or a huge settle time: years of simulated time.
-  auto r = run_cli("robot --frequency 1e-300 --generations 1 --population 2 --out " +
-                   evovox::test::fresh_directory("hardening-freq").string());
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("s of simulated time, more than the 600 s allowed"), std::string::npos) << r.output;
-  r = run_cli("robot --settle 4e9 --generations 1 --population 2 --out " +
-              evovox::test::fresh_directory("hardening-settle").string());
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("settle_time_s must lie in 0..600 s"), std::string::npos) << r.output;
-  r = run_cli("robot --shape 1000x1000x10 --out " + evovox::test::fresh_directory("hardening-robot-size").string());
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("more than the 65536 (e.g. 40x40x40) a robot may have"), std::string::npos) << r.output;
+  expect_refused("robot --frequency 1e-300 --generations 1 --population 2 --out " +
+                   evovox::test::fresh_directory("hardening-freq").string(), "s of simulated time, more than the 600 s allowed");
+  expect_refused("robot --settle 4e9 --generations 1 --population 2 --out " +
+              evovox::test::fresh_directory("hardening-settle").string(), "settle_time_s must lie in 0..600 s");
+  expect_refused("robot --shape 1000x1000x10 --out " + evovox::test::fresh_directory("hardening-robot-size").string(), "more than the 65536 (e.g. 40x40x40) a robot may have");
   // Settings files bypass the option checks: their ranges are checked too.
   const fs::path dir = evovox::test::fresh_directory("hardening-settings");
   write_text(dir / "config.json", R"({"generations": 2000000000})");
-  r = run_cli("tune --config " + (dir / "config.json").string() + " --out " + (dir / "run").string());
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("generations = 2000000000 is outside the allowed range 1..1000000"), std::string::npos) << r.output;
+  expect_refused("tune --config " + (dir / "config.json").string() + " --out " + (dir / "run").string(), "generations = 2000000000 is outside the allowed range 1..1000000");
 }
 
 TEST(BoundedWork, AModelLargerThanTheMemoryIsRefusedBeforeAllocating) {
   // 256 million elements: refused before the mesh exists; so is a model under the element
   // limit whose estimate exceeds the memory given.
-  auto r = run_cli("modes --shape 16000x16000");
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("the modal model would have 256000000 Q8 elements, more than the 131072 allowed"),
-            std::string::npos)
-      << r.output;
+  expect_refused("modes --shape 16000x16000", "the modal model would have 256000000 Q8 elements, more than the 131072 allowed");
   // 131072 H20 elements: about 99 GiB, more than a machine of this class has.
-  r = run_cli("tune --shape 64x64x32 --threads 1 --out " + evovox::test::fresh_directory("hardening-memory-3d").string());
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("each with the modal model of 131072 voxels, needs about"), std::string::npos) << r.output;
+  expect_refused("tune --shape 64x64x32 --threads 1 --out " + evovox::test::fresh_directory("hardening-memory-3d").string(), "each with the modal model of 131072 voxels, needs about");
   // --max-memory counts every thread's model.
-  r = run_cli("tune --shape 60x18x9 --threads 2 --max-memory 4 --out " +
-              evovox::test::fresh_directory("hardening-memory").string());
-  EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("2 thread(s), each with the modal model of 9720 voxels, needs about"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("allowed by --max-memory"), std::string::npos) << r.output;
+  expect_refused("tune --shape 60x18x9 --threads 2 --max-memory 4 --out " +
+                     evovox::test::fresh_directory("hardening-memory").string(),
+                 "2 thread(s), each with the modal model of 9720 voxels, needs about 6.2 GiB, more than the 4.0 GiB "
+                 "allowed by --max-memory");
 }
 
 }  // namespace

@@ -19,6 +19,10 @@ namespace evovox::core {
 inline constexpr int kMaxGenerations = 1'000'000;
 inline constexpr int kMaxPopulation = 100'000;
 
+// Whether generations and population lie in 1..kMaxGenerations and 2..kMaxPopulation; else
+// `error` names the one outside and its range.
+bool run_size_is_valid(int generations, int population, std::string* error);
+
 struct GenerationStats {
   int generation = 0;
   double best_fitness = 0.0;    // of this generation
