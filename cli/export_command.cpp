@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "evovox/materials/atomic_file.h"
 #include "evovox/runs/clamp_spec.h"
 #include "commands.h"
 #include "run_inputs.h"
@@ -87,7 +88,7 @@ int run_export(const ExportSettings& s, const CLI::App& command) {
   }
   const std::vector<std::string> formats = split_formats(s.formats);
   const fs::path stem = s.out.empty() ? fs::path(s.layout_file).stem() : fs::path(s.out);
-  if (stem.has_parent_path()) fs::create_directories(stem.parent_path());
+  if (stem.has_parent_path()) create_output_directory(stem.parent_path());
   const auto with_suffix = [&stem](const std::string& suffix) {
     fs::path p = stem;
     p += suffix;
@@ -200,7 +201,7 @@ int run_export(const ExportSettings& s, const CLI::App& command) {
       const fs::path path = with_suffix(".vtu");
       geometry::write_modes_vtu(model.mesh(), layout.materials(), library, modes, model.clamped_node_flags(), path);
       const fs::path pictures = with_suffix("_modes");
-      fs::create_directories(pictures);
+      create_output_directory(pictures);
       geometry::write_mode_shape_pngs(model.mesh(), layout.materials(), library, modes, pictures);
       std::printf("%s: mesh, materials and %zu mode shapes; pictures in %s\n", path.c_str(), modes.frequencies_hz.size(),
                   pictures.c_str());

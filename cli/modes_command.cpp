@@ -98,7 +98,7 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
   }
   std::vector<std::filesystem::path> pictures;
   if (!s.pictures_dir.empty() && result.ok()) {
-    std::filesystem::create_directories(s.pictures_dir);
+    create_output_directory(s.pictures_dir);
     pictures = geometry::write_mode_shape_pngs(mesh, layout.materials(), library, result, s.pictures_dir);
   }
 

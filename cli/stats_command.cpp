@@ -199,7 +199,7 @@ int run_stats(const std::vector<std::string>& dirs, const std::string& out_dir, 
     throw InputError(dirs[0] + " and " + dirs[1] + ": the two treatments have different objectives (their summary.json "
                      "'objectives' differ, e.g. in the number of modes)");
   }
-  fs::create_directories(out_dir);
+  create_output_directory(out_dir);
 
   // Members of one series form one table; every other objective is a row of its own.
   std::vector<std::vector<std::size_t>> groups;

@@ -43,7 +43,7 @@ void write_layout_files(const fs::path& dir, const resonance::ResonanceSetup& se
     std::fprintf(stderr, "evovox: warning: the best layout's mode shapes were not written (%s)\n", modes.message.c_str());
     return;
   }
-  fs::create_directories(dir / "best_modes");
+  create_output_directory(dir / "best_modes");
   std::vector<fs::path> stale;  // pictures of an earlier best (names carry frequencies)
   for (const auto& entry : fs::directory_iterator(dir / "best_modes")) {
     if (entry.path().extension() == ".png") stale.push_back(entry.path());

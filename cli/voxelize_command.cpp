@@ -6,6 +6,7 @@
 #include <string>
 
 #include "commands.h"
+#include "evovox/materials/atomic_file.h"
 #include "evovox/geometry/picture.h"
 #include "evovox/geometry/voxelize.h"
 #include "evovox/materials/material_library.h"
@@ -29,7 +30,7 @@ int run_voxelize(const VoxelizeSettings& s) {
   const geometry::VoxelizeResult result = geometry::voxelize_file(s.mesh_file, s.unit == "m" ? 1.0 : 1e-3, options);
   const std::string out = s.out.empty() ? std::filesystem::path(s.mesh_file).stem().string() + "_layout.json" : s.out;
   if (const auto parent = std::filesystem::path(out).parent_path(); !parent.empty()) {
-    std::filesystem::create_directories(parent);
+    create_output_directory(parent);
   }
   result.layout.save_file(out);
   const GridSize g = result.layout.size();

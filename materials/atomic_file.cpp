@@ -33,6 +33,12 @@ void write_file_atomically(const std::filesystem::path& path, const std::string&
   }
 }
 
+void create_output_directory(const std::filesystem::path& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw InputError(dir.string() + ": cannot create the output directory: " + ec.message());
+}
+
 void check_input_file(const std::filesystem::path& path, std::uintmax_t max_bytes) {
   std::error_code ec;
   const std::filesystem::file_status status = std::filesystem::status(path, ec);

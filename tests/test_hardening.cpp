@@ -319,6 +319,12 @@ TEST(RunDirectory, AnUnwritableOutputIsExit2) {
   // /proc refuses new directories even to root (CI may run as root, which ignores permissions).
   expect_refused(kSmallRun + " --out /proc/evovox-hardening-test", "/proc/evovox-hardening-test: cannot create the output directory");
   expect_refused("robot --shape 3x3x3 --generations 1 --population 2 --quiet --out /proc/evovox-hardening-robot", "cannot create the output directory");
+  // The same for every command's outputs.
+  expect_refused("export " + (kCases.parent_path() / "fuzz-corpus" / "layout" / "beam.json").string() +
+                     " --format stl --out /proc/evovox-hardening-export/part",
+                 "/proc/evovox-hardening-export: cannot create the output directory");
+  expect_refused("modes --shape 8x2 --modes 2 --pictures /proc/evovox-hardening-pictures",
+                 "/proc/evovox-hardening-pictures: cannot create the output directory");
 }
 
 }  // namespace

@@ -10,6 +10,10 @@ namespace evovox {
 
 // Throws InputError (naming the path) when the directory is not writable.
 void write_file_atomically(const std::filesystem::path& path, const std::string& content);
+// Creates `dir` and its parents if missing; throws InputError naming it when it cannot (a
+// read-only file system, permissions, a file in the way).
+void create_output_directory(const std::filesystem::path& dir);
+
 // The largest input file read whole (layouts, configs, checkpoints): far above any file evovox
 // writes, so a device or a runaway file cannot exhaust memory.
 inline constexpr std::uintmax_t kMaxInputFileBytes = std::uintmax_t{1} << 30;
