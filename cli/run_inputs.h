@@ -20,9 +20,9 @@
 namespace evovox::cli {
 
 // The settings an evolving command runs with. With --resume (settings.resume_dir), the run's
-// saved config.json: only how the run is shown and executed may change (quiet, threads, which
-// never change a result), and --generations may extend a finished run (the result equals one
-// run for the larger count). Otherwise --config's settings wherever the command line gave none.
+// saved config.json: only how the run is shown and executed may change (quiet, threads,
+// --max-memory, which never change a result), and --generations may extend a finished run (the
+// result equals one run for the larger count). Otherwise --config's settings wherever the command line gave none.
 // Returns whether the run resumes.
 template <typename Settings>
 bool settings_for_run(const runs::SettingsTable<Settings>& table, Settings& settings, const CLI::App& command) {
@@ -40,6 +40,10 @@ bool settings_for_run(const runs::SettingsTable<Settings>& table, Settings& sett
   Settings saved = table.from_file(config, Settings{});
   saved.quiet = settings.quiet;
   saved.threads = settings.threads;
+  // How much memory the run may take never changes its result either.
+  if constexpr (requires { settings.max_memory_gib; }) {
+    if (command.count("--max-memory") > 0) saved.max_memory_gib = settings.max_memory_gib;
+  }
   if (command.count("--generations") > 0) saved.generations = settings.generations;
   saved.resume_dir = settings.resume_dir;
   saved.out = settings.resume_dir;

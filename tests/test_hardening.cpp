@@ -386,6 +386,11 @@ TEST(BoundedWork, AModelLargerThanTheMemoryIsRefusedBeforeAllocating) {
   // 131072 H20 elements: about 99 GiB, more than a machine of this class has.
   expect_refused("tune --shape 64x64x32 --threads 1 --out " + evovox::test::fresh_directory("hardening-memory-3d").string(), "each with the modal model of 131072 voxels, needs about");
   // --max-memory counts every thread's model.
+  // On resume too (the limit never changes a result, so it may differ from the run's).
+  const fs::path run = evovox::test::fresh_directory("hardening-memory-resume");
+  ASSERT_EQ(run_cli(kSmallRun + " --out " + run.string()).exit_code, 0);
+  expect_refused("tune --resume " + run.string() + " --generations 4 --max-memory 0.000001 --quiet",
+                 "allowed by --max-memory");
   expect_refused("tune --shape 60x18x9 --threads 2 --max-memory 4 --out " +
                      evovox::test::fresh_directory("hardening-memory").string(),
                  "2 thread(s), each with the modal model of 9720 voxels, needs about 6.2 GiB, more than the 4.0 GiB "
