@@ -67,6 +67,7 @@ int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& prob
                                 pool, static_cast<std::uint64_t>(settings.seed));
     if (state.contains("neat")) {
       with_checkpoint_context(checkpoint_path, [&]() { neat.restore(state["neat"], checkpoint_path.string()); });
+      neat.check_restored_against(task.description(), checkpoint_path.string() + ": field '/neat'");
     }
     const Progress progress(static_cast<int>(neat_budget), settings.quiet, "NEAT solves");
     while (!state.value("neat_done", false) && neat.generation() < settings.generations) {

@@ -98,7 +98,7 @@ int run_robot(runs::RobotSettings settings, const CLI::App& command) {
                                                     pool, static_cast<std::uint64_t>(settings.seed));
   }
   core::Evolution& evolution = *run;
-  if (resume) restore_checkpoint(evolution, checkpoint_path, settings.quiet);
+  if (resume) restore_checkpoint(evolution, task.description(), checkpoint_path, settings.quiet);
   refuse_fewer_generations(evolution, settings.generations, checkpoint_path);
   // Written once the checkpoint was accepted: a refused resume leaves the directory as it was.
   write_file_atomically(dir / "config.json", runs::robot_settings_table().to_json(settings).dump(2) + "\n");

@@ -59,9 +59,10 @@ std::string settings_origin(const Settings& settings) {
   return settings.config_file;
 }
 
-// build(), with an InputError about a setting prefixed by the settings file it may come from
-// (the check runs once the file and the command line are merged, when the value's source is
-// no longer known; option checks have already refused bad command-line values).
+// build(), with an InputError about a setting (or a computation's failure) prefixed by the
+// settings file it may come from: the checks run once the file and the command line are merged,
+// when a value's source is no longer known (option checks have already refused bad
+// command-line values).
 template <typename Build>
 auto with_settings_origin(const std::string& origin, Build&& build) -> decltype(build()) {
   try {
@@ -70,6 +71,10 @@ auto with_settings_origin(const std::string& origin, Build&& build) -> decltype(
     const std::string what = e.what();
     if (origin.empty() || what.rfind(origin, 0) == 0) throw;
     throw InputError(origin + ": " + what);
+  } catch (const std::runtime_error& e) {  // a computation that failed on these settings: name them too
+    const std::string what = e.what();
+    if (origin.empty() || what.rfind(origin, 0) == 0) throw;
+    throw std::runtime_error(origin + ": " + what);
   }
 }
 
@@ -90,7 +95,9 @@ void with_checkpoint_context(const std::filesystem::path& checkpoint, Restore&& 
 
 // Restores `evolution` from `checkpoint` if it exists. Throws InputError naming the file when it
 // is not valid JSON (the engine's restore() names fields it rejects).
-void restore_checkpoint(core::Evolution& evolution, const std::filesystem::path& checkpoint, bool quiet);
+// Every recorded evaluation must fit `task` (its objectives and measurements).
+void restore_checkpoint(core::Evolution& evolution, const core::TaskDescription& task,
+                        const std::filesystem::path& checkpoint, bool quiet);
 
 // A resumed run asked for fewer generations than it has finished: refused (the result of a
 // shorter run cannot be recovered from a longer one's checkpoint).

@@ -65,7 +65,7 @@ int run_one(const runs::TuneSettings& settings, const runs::TuneProblem& problem
                                                     envelope.voxel_size_m(), pool, static_cast<std::uint64_t>(settings.seed));
   }
   core::Evolution& evolution = *run;
-  if (resume) restore_checkpoint(evolution, checkpoint_path, settings.quiet);
+  if (resume) restore_checkpoint(evolution, problem.task->description(), checkpoint_path, settings.quiet);
   refuse_fewer_generations(evolution, settings.generations, checkpoint_path);
   record_run_config(dir, settings, problem.task->setup());
   auto save = [&]() {

@@ -77,6 +77,27 @@ nlohmann::json Evolution::history_and_best_json() const {
   return doc;
 }
 
+void Evolution::check_restored_against(const TaskDescription& task, const std::string& origin) const {
+  const std::size_t objectives = task.objectives.size(), measurements = task.measurements.size();
+  const auto check = [&](std::size_t size, std::size_t expected, bool may_be_empty, const std::string& pointer) {
+    if (size == expected || (may_be_empty && size == 0)) return;
+    throw InputError(origin + ": field '" + pointer + "' holds " + std::to_string(size) + " values but the " + task.name +
+                     " task of this run's config.json has " + std::to_string(expected) +
+                     " (the checkpoint belongs to another configuration)");
+  };
+  for (std::size_t k = 0; k < history_.size(); ++k) {
+    const GenerationStats& s = history_[k];
+    const std::string at = "/history/" + std::to_string(k);
+    check(s.best_objectives.size(), objectives, true, at + "/best_objectives");
+    check(s.best_measurements.size(), measurements, true, at + "/best_measurements");
+    check(s.best_ever_objectives.size(), objectives, true, at + "/best_ever_objectives");
+  }
+  if (best_) {
+    check(best_->evaluation.objectives.size(), objectives, false, "/best/objectives");
+    check(best_->evaluation.measurements.size(), measurements, false, "/best/measurements");
+  }
+}
+
 void Evolution::restore_history_and_best(const nlohmann::json& doc, int generations, const std::string& origin) {
   const auto field = [&](const std::string& pointer) { return origin + ": field '" + pointer + "'"; };
   const double kHuge = std::numeric_limits<double>::max();

@@ -515,13 +515,32 @@ bool ModalModel::Impl::factorize_shifted(double sigma) {
   return factor->factorize(shifted_values.data()) == FactorizationStatus::kSuccess;
 }
 
+// Models with at most this many free dofs are solved densely.
+constexpr int kDenseDofs = 64;
+
 // Implicitly restarted Lanczos (Spectra) on the symmetric shift-inverted operator, then the
 // pairs carried back to the pencil and sorted ascending. Fewer than nev pairs when it fails.
+// Tiny models are solved densely instead.
 ModalModel::Impl::RitzPairs ModalModel::Impl::lanczos(double sigma, int nev, int ncv, const ModalResult* warm_start,
                                                       ModalResult& result) {
   const int n = free_dofs;
   const SparseMap M = mass_map();
   const ModalOptions& o = options;
+  if (2 * ncv >= n || n <= kDenseDofs) {
+    // A tiny model (a handful of elements), or a basis spanning half the space: the iteration's
+    // restarts gain nothing and its pairs can refine poorly. The dense pencil's exact solution
+    // (through Eigen) costs under a millisecond here.
+    const Eigen::SparseMatrix<double> K_full = stiffness_map().selfadjointView<Eigen::Upper>();
+    const Eigen::SparseMatrix<double> M_full = M.selfadjointView<Eigen::Upper>();
+    const Eigen::MatrixXd K_dense(K_full), M_dense(M_full);
+    const Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> dense(K_dense, M_dense);
+    RitzPairs pairs;
+    if (dense.info() != Eigen::Success) return pairs;  // no pairs: reported as not converged
+    pairs.lanczos_converged = true;
+    pairs.lambda = dense.eigenvalues().head(nev);       // ascending
+    pairs.x = dense.eigenvectors().leftCols(nev);       // M-orthonormal
+    return pairs;
+  }
   SymmetricShiftInvertOperator op(*factor, M, result.operator_applications);
   Spectra::SymEigsSolver<SymmetricShiftInvertOperator> eigs(op, nev, ncv);
   if (warm_start != nullptr && warm_start->mode_shapes.rows() == static_cast<Eigen::Index>(mesh.dof_count()) &&

@@ -68,12 +68,14 @@ void validate_material(const Material& m, const std::string& origin) {
                        " is outside the allowed range " + range);
     }
   };
-  check(std::isfinite(m.youngs_modulus_pa) && m.youngs_modulus_pa > 0.0, "youngs_modulus_pa",
-        m.youngs_modulus_pa, "E > 0 Pa");
+  // Ranges far beyond physical values on both sides (diamond is 1.2e12 Pa; VoxCad's default
+  // density is 1e6 kg/m^3), but within them a model's matrices stay where the solvers work.
+  check(std::isfinite(m.youngs_modulus_pa) && m.youngs_modulus_pa >= 1e-6 && m.youngs_modulus_pa <= 1e15,
+        "youngs_modulus_pa", m.youngs_modulus_pa, "1e-6 <= E <= 1e15 Pa");
   check(std::isfinite(m.poisson_ratio) && m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5,
         "poisson_ratio", m.poisson_ratio, "-1 < nu < 0.5");
-  check(std::isfinite(m.density_kg_per_m3) && m.density_kg_per_m3 > 0.0, "density_kg_per_m3",
-        m.density_kg_per_m3, "rho > 0 kg/m^3");
+  check(std::isfinite(m.density_kg_per_m3) && m.density_kg_per_m3 >= 1e-6 && m.density_kg_per_m3 <= 1e9,
+        "density_kg_per_m3", m.density_kg_per_m3, "1e-6 <= rho <= 1e9 kg/m^3");
   check(std::isfinite(m.thermal_expansion_per_k), "thermal_expansion_per_k", m.thermal_expansion_per_k,
         "finite");
   check(std::isfinite(m.static_friction) && m.static_friction >= 0.0, "static_friction", m.static_friction,

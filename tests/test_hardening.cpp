@@ -398,3 +398,35 @@ TEST(BoundedWork, AModelLargerThanTheMemoryIsRefusedBeforeAllocating) {
 }
 
 }  // namespace
+
+namespace {
+
+// Found by scripts/fuzz.py against the sanitizer build (docs/hardening.md).
+TEST(FuzzFindings, AConfigEditedUnderItsCheckpointIsRefused) {
+  // config.json asks for 10 modes, the checkpoint's evaluations have 3: a heap overflow once.
+  const fs::path dir = evovox::test::fresh_directory("hardening-config-edit");
+  ASSERT_EQ(run_cli(kSmallRun + " --out " + dir.string()).exit_code, 0);
+  std::string config = evovox::test::read_file(dir / "config.json");
+  config.replace(config.find("\"modes\": 3"), 10, "\"modes\": 10");
+  write_text(dir / "config.json", config);
+  expect_refused("tune --resume " + dir.string() + " --generations 4 --quiet",
+                 "checkpoint.json: field '/history/0/best_objectives' holds 3 values but the resonance task of this run's "
+                 "config.json has 10");
+}
+
+TEST(FuzzFindings, AnUnmeetableMassLimitIsAnInputError) {
+  expect_refused("tune --shape 8x4 --modes 3 --max-mass 1e-9 --generations 2 --population 4 --out " +
+                     evovox::test::fresh_directory("hardening-mass").string(),
+                 "is below the lightest layout's mass");
+}
+
+TEST(FuzzFindings, TinyModelsAreSolvedExactly) {
+  // A few elements: every mode the model has converges (they did not, refined from Lanczos).
+  for (const std::string& args : {"--shape 1x1 --modes 9", "--shape 2x1 --modes 25 --clamp none", "--shape 1x4 --modes 3"}) {
+    const auto r = run_cli("modes " + args);
+    EXPECT_EQ(r.exit_code, 0) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find("status: converged"), std::string::npos) << args << "\n" << r.output;
+  }
+}
+
+}  // namespace

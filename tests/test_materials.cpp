@@ -62,7 +62,13 @@ TEST(MaterialLibrary, ValidationNamesFileMaterialFieldAndRange) {
   EXPECT_NE(negative.find("lib.json"), std::string::npos) << negative;
   EXPECT_NE(negative.find("'a'"), std::string::npos) << negative;
   EXPECT_NE(negative.find("youngs_modulus_pa"), std::string::npos) << negative;
-  EXPECT_NE(negative.find("E > 0"), std::string::npos) << negative;
+  EXPECT_NE(negative.find("1e-6 <= E <= 1e15 Pa"), std::string::npos) << negative;
+  // Values that would overflow a model's matrices are out of range too.
+  const std::string huge = input_error_of([] {
+    MaterialLibrary::from_json_text(
+        library_with(R"("youngs_modulus_pa": 1e308, "poisson_ratio": 0.3, "density_kg_per_m3": 1000)"), "lib.json");
+  });
+  EXPECT_NE(huge.find("field 'youngs_modulus_pa' = 1e+308 is outside the allowed range"), std::string::npos) << huge;
 
   const std::string incompressible = input_error_of([] {
     MaterialLibrary::from_json_text(

@@ -243,6 +243,11 @@ void GradientDesign::restore(const nlohmann::json& doc, const std::string& origi
       r.continuous_loss = loss(s.at("continuous_loss"), origin + ": " + at + ".continuous_loss");
       r.continuous_design = values(s.at("continuous_design"), at + ".continuous_design", 0.0, 1.0, false);
       r.continuous_objectives = values(s.at("continuous_objectives"), at + ".continuous_objectives", -kHuge, kHuge, true);
+      const std::size_t objectives = task_.description().objectives.size();
+      if (!r.continuous_objectives.empty() && r.continuous_objectives.size() != objectives) {
+        throw bad(at + ".continuous_objectives: " + std::to_string(r.continuous_objectives.size()) +
+                  " values but the task has " + std::to_string(objectives) + " objectives (another configuration)");
+      }
       r.projected_loss = loss(s.at("projected_loss"), origin + ": " + at + ".projected_loss");
       r.discrete_loss = loss(s.at("discrete_loss"), origin + ": " + at + ".discrete_loss");
       r.discrete_design = values(s.at("discrete_design"), at + ".discrete_design", 0.0, 1.0, false);

@@ -136,6 +136,20 @@ ResonanceTask::ResonanceTask(ResonanceSetup setup)
   for (std::size_t g = 0; g < setup_.envelope.materials().size(); ++g) {
     if (setup_.envelope.materials()[g] != kEmptyVoxel) design_voxels_.push_back(g);
   }
+  if (setup_.max_mass_kg) {
+    // Every layout would be refused: say so now rather than after a run of invalid layouts.
+    double lightest = setup_.library.at(1).density_kg_per_m3;
+    for (const Material& m : setup_.library.materials()) lightest = std::min(lightest, m.density_kg_per_m3);
+    const double least = lightest * std::pow(setup_.envelope.voxel_size_m(), 3) * static_cast<double>(design_voxels_.size());
+    if (*setup_.max_mass_kg < least) {
+      char text[200];
+      std::snprintf(text, sizeof text,
+                    "max_mass_kg = %.6g kg is below the lightest layout's mass, %.6g kg (every voxel of the lightest "
+                    "material): no layout can meet it",
+                    *setup_.max_mass_kg, least);
+      throw InputError(text);
+    }
+  }
   if (setup_.matching == ModeMatching::kShape) {
     reference_ = setup_.reference_shapes;
     if (reference_.size() == 0) {

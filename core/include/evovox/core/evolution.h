@@ -63,6 +63,10 @@ class Evolution {
   virtual nlohmann::json checkpoint() const = 0;
   // Replaces the state with a checkpoint's; throws InputError (naming `origin`) when corrupt.
   virtual void restore(const nlohmann::json& doc, const std::string& origin) = 0;
+  // After restore(): throws InputError (naming `origin` and the field) unless every recorded
+  // evaluation has the task's objectives and measurements (a checkpoint of a run with another
+  // number of modes, say, whose config.json was edited).
+  void check_restored_against(const TaskDescription& task, const std::string& origin) const;
 
  protected:
   // Keeps the best valid individual seen so far and this generation's best. `genome_json(k)`
