@@ -116,7 +116,12 @@ int run_robot(runs::RobotSettings settings, const CLI::App& command) {
                                          Progress(settings.generations, settings.quiet), status, save);
   const auto& best = evolution.best();
   if (!best) {
-    std::fprintf(stderr, "evovox: no valid robot was found\n");
+    // Name where the settings came from: it is they that admit no valid robot.
+    const std::string origin = settings_origin(settings).empty() ? dir.string() : settings_origin(settings);
+    std::fprintf(stderr,
+                 "evovox: %s: no valid robot was found (every robot was refused by the fill and muscle rules or its "
+                 "simulation diverged; check the voxel size, materials and physics settings)\n",
+                 origin.c_str());
     return kExitComputationFailed;
   }
   // The best robot again, recorded: its trajectory, picture and VoxCad file.
@@ -252,7 +257,7 @@ Action register_robot_command(CLI::App& app) {
   return [s, cmd]() {
     // Settings checked only once a robot exists (its time step) name the settings file too.
     runs::RobotSettings settings = *s;
-    return with_settings_origin(!s->resume_dir.empty() ? settings_origin(*s) : s->config_file,
+    return with_settings_origin(settings_origin(*s),
                                 [&]() { return run_robot(settings, *cmd); });
   };
 }

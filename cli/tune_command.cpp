@@ -77,7 +77,9 @@ int run_one(const runs::TuneSettings& settings, const runs::TuneProblem& problem
 
   const auto& best = evolution.best();
   if (!best) {
-    std::fprintf(stderr, "evovox: no valid layout was found (every modal solve failed)\n");
+    const std::string origin = settings_origin(settings).empty() ? dir.string() : settings_origin(settings);
+    std::fprintf(stderr, "evovox: %s: no valid layout was found (every modal solve failed or broke a limit)\n",
+                 origin.c_str());
     return kExitComputationFailed;
   }
   const resonance::ResonanceSetup& setup = problem.task->setup();

@@ -420,6 +420,16 @@ TEST(FuzzFindings, AnUnmeetableMassLimitIsAnInputError) {
                  "is below the lightest layout's mass");
 }
 
+TEST(FuzzFindings, ARunWithoutAValidIndividualNamesItsSettings) {
+  // 10 m voxels: no robot survives; the failure (exit 1, a computation) names the settings file.
+  const fs::path dir = evovox::test::fresh_directory("hardening-no-robot");
+  write_text(dir / "robot.json", R"({"voxel_size_m": 10.0})");
+  const auto r = run_cli("robot --config " + (dir / "robot.json").string() +
+                         " --generations 1 --population 2 --threads 1 --quiet --out " + (dir / "run").string());
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find((dir / "robot.json").string() + ": no valid robot was found"), std::string::npos) << r.output;
+}
+
 TEST(FuzzFindings, TinyModelsAreSolvedExactly) {
   // A few elements: every mode the model has converges (they did not, refined from Lanczos).
   for (const std::string& args : {"--shape 1x1 --modes 9", "--shape 2x1 --modes 25 --clamp none", "--shape 1x4 --modes 3"}) {
