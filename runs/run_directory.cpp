@@ -28,7 +28,7 @@ int remove_temporaries(const fs::path& dir) {
   std::error_code ec;
   for (fs::recursive_directory_iterator it(dir, fs::directory_options::skip_permission_denied, ec), end; !ec && it != end;
        it.increment(ec)) {
-    if (it.depth() > 1) it.disable_recursion_pending();  // run files and one level of pictures
+    if (it.depth() >= 1) it.disable_recursion_pending();  // run files and one level of pictures
     if (it->is_regular_file(ec) && is_temporary(it->path())) {
       std::error_code ignored;
       removed += fs::remove(it->path(), ignored) ? 1 : 0;
