@@ -36,8 +36,8 @@ int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& prob
   const auto began = std::chrono::steady_clock::now();
   const resonance::ResonanceTask& task = *problem.task;
   const resonance::ResonanceSetup& setup = task.setup();
-  const auto directory = open_run_directory(dir, resume);
-  const fs::path checkpoint_path = directory->checkpoint();
+  const runs::RunDirectory directory(dir, resume);  // locked until the run returns
+  const fs::path checkpoint_path = directory.checkpoint();
   const std::string method(core::name_of(settings.method));
   core::EvaluationPool pool(task, settings.threads);
   json state = resume ? read_checkpoint_json(checkpoint_path) : json{{"method", method}};

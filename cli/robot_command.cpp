@@ -81,7 +81,7 @@ int run_robot(runs::RobotSettings settings, const CLI::App& command) {
   const locomotion::LocomotionTask& task = *problem.task;
 
   const fs::path dir = settings.out;
-  const runs::RunDirectory directory(dir, resume ? runs::RunDirectory::Mode::kResume : runs::RunDirectory::Mode::kNew);
+  const runs::RunDirectory directory(dir, resume);  // locked until the run returns
   const fs::path checkpoint_path = directory.checkpoint();
 
   core::EvaluationPool pool(task, settings.threads);

@@ -23,7 +23,6 @@ nlohmann::json read_checkpoint_json(const std::filesystem::path& checkpoint) {
 
 void restore_checkpoint(core::Evolution& evolution, const core::TaskDescription& task,
                         const std::filesystem::path& checkpoint, bool quiet) {
-  if (!std::filesystem::exists(checkpoint)) return;
   with_checkpoint_context(checkpoint, [&]() { evolution.restore(read_checkpoint_json(checkpoint), checkpoint.string()); });
   evolution.check_restored_against(task, checkpoint.string());
   if (!quiet) {

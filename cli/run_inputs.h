@@ -93,9 +93,9 @@ void with_checkpoint_context(const std::filesystem::path& checkpoint, Restore&& 
   }
 }
 
-// Restores `evolution` from `checkpoint` if it exists. Throws InputError naming the file when it
-// is not valid JSON (the engine's restore() names fields it rejects).
-// Every recorded evaluation must fit `task` (its objectives and measurements).
+// Restores `evolution` from `checkpoint`. Throws InputError naming the file and the field when it
+// is not valid JSON, the engine's restore() rejects it, or a recorded evaluation does not fit
+// `task` (its objectives and measurements).
 void restore_checkpoint(core::Evolution& evolution, const core::TaskDescription& task,
                         const std::filesystem::path& checkpoint, bool quiet);
 

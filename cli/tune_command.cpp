@@ -52,8 +52,8 @@ std::string tuning_status(const core::GenerationStats& s) {
 }
 
 int run_one(const runs::TuneSettings& settings, const runs::TuneProblem& problem, const fs::path& dir, bool resume) {
-  const auto directory = open_run_directory(dir, resume);
-  const fs::path checkpoint_path = directory->checkpoint();
+  const runs::RunDirectory directory(dir, resume);  // locked until the run returns
+  const fs::path checkpoint_path = directory.checkpoint();
   const VoxelLayout& envelope = problem.task->setup().envelope;
   core::EvaluationPool pool(*problem.task, settings.threads);
   std::unique_ptr<core::Evolution> run;

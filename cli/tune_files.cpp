@@ -19,10 +19,6 @@ std::string format_percent(double relative) {
   return buffer;
 }
 
-std::unique_ptr<runs::RunDirectory> open_run_directory(const fs::path& dir, bool resume) {
-  return std::make_unique<runs::RunDirectory>(dir, resume ? runs::RunDirectory::Mode::kResume : runs::RunDirectory::Mode::kNew);
-}
-
 void record_run_config(const fs::path& dir, const runs::TuneSettings& settings, const resonance::ResonanceSetup& setup) {
   write_file_atomically(dir / "config.json", runs::tune_settings_table().to_json(settings).dump(2) + "\n");
   if (!settings.envelope.empty()) setup.envelope.save_file(dir / "envelope.json");  // the voxelised part, for reference

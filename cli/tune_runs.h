@@ -20,9 +20,6 @@ namespace evovox::cli {
 
 std::string format_percent(double relative);
 
-// Opens and locks a tuning run's directory (runs::RunDirectory): refuses one that holds a run
-// unless resuming, one without a checkpoint when resuming, and one another process is using.
-std::unique_ptr<runs::RunDirectory> open_run_directory(const std::filesystem::path& dir, bool resume);
 // Writes config.json and, with --envelope, the voxelised part (envelope.json). Called once the
 // checkpoint (if any) was accepted, so a refused resume leaves the directory as it was.
 void record_run_config(const std::filesystem::path& dir, const runs::TuneSettings& settings,

@@ -1,5 +1,6 @@
 #include "evovox/fem/memory_estimate.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -9,10 +10,15 @@
 
 namespace evovox::fem {
 
+std::size_t modal_model_elements(const VoxelLayout& envelope, int refinement) {
+  const std::size_t k = static_cast<std::size_t>(std::max(refinement, 1));
+  return envelope.occupied_count() * (envelope.is_2d() ? k * k : k * k * k);
+}
+
 std::size_t estimated_modal_model_bytes(std::size_t elements, int dimension) {
   const double e = static_cast<double>(elements);
   const double base = 32e6;  // the program and libraries before any model
-  const double bytes = dimension == 2 ? 22e3 * e : 16e3 * std::pow(e, 4.0 / 3.0);
+  const double bytes = dimension == 2 ? 24e3 * e : 16e3 * std::pow(e, 4.0 / 3.0);
   return static_cast<std::size_t>(std::min(base + bytes, 1e19));
 }
 

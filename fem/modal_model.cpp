@@ -327,13 +327,12 @@ ModalModel::ModalModel(const VoxelLayout& envelope, const MaterialLibrary& libra
   // Before anything of the model is allocated.
   {
     const int dimension = envelope.is_2d() ? 2 : 3;
-    const std::size_t per_voxel = static_cast<std::size_t>(std::pow(std::max(mesh_options.refinement, 1), dimension));
-    const std::size_t elements = envelope.occupied_count() * per_voxel;
+    const std::size_t elements = modal_model_elements(envelope, mesh_options.refinement);
     if (elements > kMaxModelElements) {
       throw InputError("the modal model would have " + std::to_string(elements) + (dimension == 2 ? " Q8" : " H20") +
                        " elements, more than the " + std::to_string(kMaxModelElements) +
-                       " allowed (one solve of that size takes minutes, and a design run needs thousands); use a "
-                       "coarser voxel grid");
+                       " allowed (one solve of that size takes about 25 s and 3 GB, and a design run needs thousands); "
+                       "use a coarser voxel grid");
     }
     check_memory(estimated_modal_model_bytes(elements, dimension), options.max_memory_bytes,
                  "the modal model of " + std::to_string(elements) + (dimension == 2 ? " Q8" : " H20") + " elements");

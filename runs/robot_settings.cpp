@@ -91,8 +91,9 @@ RobotProblem build_problem(const RobotSettings& s) {
   if (!s.IsValid(&error)) throw InputError(error);
   RobotProblem p;
   p.grid = parse_grid_size(s.shape, "--shape");
-  // Bounded work: a 40x40x40 robot takes minutes per simulated second on one core (the seed's
-  // largest were 11x11x11).
+  // Bounded work: at the simulator's 8.4 M voxel-steps/s (docs/performance.md) each step of a
+  // 65536-voxel robot takes 8 ms, and a robot's few simulated seconds take 10^4-10^5 steps (the
+  // seed's largest robots were 11x11x11).
   if (p.grid.count() > 65536) {
     throw InputError("--shape = " + s.shape + ": " + std::to_string(p.grid.count()) +
                      " voxels, more than the 65536 (e.g. 40x40x40) a robot may have");

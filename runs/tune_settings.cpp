@@ -134,8 +134,8 @@ TuneProblem build_problem(const TuneSettings& s) {
     const int threads = s.threads > 0 ? s.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     const std::size_t limit =
         s.max_memory_gib > 0.0 ? static_cast<std::size_t>(s.max_memory_gib * 1073741824.0) : fem::physical_memory_bytes();
-    const std::size_t per_model =
-        fem::estimated_modal_model_bytes(setup.envelope.occupied_count(), setup.envelope.is_2d() ? 2 : 3);
+    const std::size_t elements = fem::modal_model_elements(setup.envelope, setup.mesh.refinement);
+    const std::size_t per_model = fem::estimated_modal_model_bytes(elements, setup.envelope.is_2d() ? 2 : 3);
     fem::check_memory(per_model * static_cast<std::size_t>(threads), limit,
                       std::to_string(threads) + " thread(s), each with the modal model of " +
                           std::to_string(setup.envelope.occupied_count()) + " voxels,");

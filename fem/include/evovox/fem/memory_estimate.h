@@ -6,15 +6,20 @@
 #include <cstddef>
 #include <string>
 
+#include "evovox/materials/voxel_layout.h"
+
 namespace evovox::fem {
 
-// The most elements a modal model may have: a 131072-element 2-D solve takes about a minute on
-// one core (docs/hardening.md), and larger 3-D ones exceed common memory first.
+// The most elements a modal model may have: a 131072-element 2-D solve takes 25 s and 3 GB
+// (docs/performance.md), a design run needs thousands, and 3-D ones exceed memory first.
 inline constexpr std::size_t kMaxModelElements = std::size_t{1} << 17;
+
+// Elements of the model of `envelope` meshed with `refinement`^d elements per voxel.
+std::size_t modal_model_elements(const VoxelLayout& envelope, int refinement);
 
 // Peak bytes of one ModalModel and its solve for `elements` quadratic elements (Q8 when
 // `dimension` is 2, H20 when 3): the mesh, K and M, CHOLMOD's factor and the Lanczos basis.
-// Fitted to measured peaks (docs/hardening.md): about 22 kB per element in 2-D and
+// Fitted to measured peaks (docs/hardening.md): about 24 kB per element in 2-D and
 // 16 kB x elements^(4/3) in 3-D, where fill-in grows faster than the element count.
 std::size_t estimated_modal_model_bytes(std::size_t elements, int dimension);
 

@@ -21,6 +21,8 @@ class RunDirectory {
   // Throws InputError naming the directory: not writable (read-only file system, permissions),
   // in use by another process, holding a run when starting anew, or nothing to resume.
   RunDirectory(const std::filesystem::path& dir, Mode mode);
+  // kResume when `resume`, else kNew.
+  RunDirectory(const std::filesystem::path& dir, bool resume) : RunDirectory(dir, resume ? Mode::kResume : Mode::kNew) {}
   ~RunDirectory();
   RunDirectory(const RunDirectory&) = delete;
   RunDirectory& operator=(const RunDirectory&) = delete;
