@@ -1,6 +1,7 @@
 #include "evovox/softbody/soft_body.h"
 
 #include <algorithm>
+#include <array>
 #include <cassert>
 #include <cmath>
 #include <cstdio>
@@ -37,6 +38,23 @@ bool PhysicsOptions::IsValid(std::string* error) const {
   return true;
 }
 
+std::string_view to_string(PhysicsModel model) {
+  switch (model) {
+    case PhysicsModel::kVoxelyze: return "voxelyze";
+    case PhysicsModel::kVoxelyzeCorrected: return "voxelyze-corrected";
+    case PhysicsModel::kClassic: return "classic";
+  }
+  return "unknown";
+}
+
+PhysicsModel parse_physics_model(std::string_view text, const std::string& field) {
+  for (PhysicsModel m : {PhysicsModel::kVoxelyze, PhysicsModel::kVoxelyzeCorrected, PhysicsModel::kClassic}) {
+    if (text == to_string(m)) return m;
+  }
+  throw InputError(field + ": unknown physics model '" + std::string(text) +
+                   "' (allowed: voxelyze, voxelyze-corrected, classic)");
+}
+
 std::string_view to_string(SimulationStatus status) {
   switch (status) {
     case SimulationStatus::kRunning: return "running";
@@ -49,7 +67,11 @@ std::string_view to_string(SimulationStatus status) {
 
 SoftBody::SoftBody(const VoxelLayout& layout, const MaterialLibrary& library, const PhysicsOptions& options,
                    std::vector<double> voxel_phase_rad)
-    : options_(options), voxel_size_m_(layout.voxel_size_m()) {
+    : options_(options),
+      voxel_size_m_(layout.voxel_size_m()),
+      voxelyze_(options.model != PhysicsModel::kClassic),
+      floor_pulls_(options.model == PhysicsModel::kVoxelyze),
+      equal_damping_ends_(options.model == PhysicsModel::kVoxelyzeCorrected) {
   std::string error;
   if (!options.IsValid(&error)) throw InputError("physics options: " + error);
   if (layout.occupied_count() == 0) throw InputError("the robot has no voxel");
@@ -107,12 +129,19 @@ SoftBody::SoftBody(const VoxelLayout& layout, const MaterialLibrary& library, co
     inertia_[i] = mass_[i] * L * L / 6.0;
     total_mass_ += mass_[i];
     const double k = vm.youngs_modulus_pa * L;
-    floor_stiffness_[i] = k;
     floor_damping_[i] = 2.0 * options_.collision_damping_ratio * std::sqrt(mass_[i] * k);
     global_damping_[i] = 2.0 * options_.global_damping_ratio * std::sqrt(mass_[i] * k);
-    global_rot_damping_[i] = 2.0 * options_.global_damping_ratio * std::sqrt(inertia_[i] * k * L * L / 6.0);
+    if (voxelyze_) {
+      // Voxelyze: the floor spring is E A / (L / 2) = 2 E L; rotational damping 2 zeta sqrt(I E L^3).
+      floor_stiffness_[i] = 2.0 * k;
+      global_rot_damping_[i] = 2.0 * options_.global_damping_ratio * std::sqrt(inertia_[i] * k * L * L);
+      if (vm.poisson_ratio != 0.0) any_poisson_ = true;
+    } else {
+      floor_stiffness_[i] = k;
+      global_rot_damping_[i] = 2.0 * options_.global_damping_ratio * std::sqrt(inertia_[i] * k * L * L / 6.0);
+      k_max = std::max(k_max, poisson_stiffened(vm.youngs_modulus_pa, vm.poisson_ratio) * L);
+    }
     m_min = std::min(m_min, mass_[i]);
-    k_max = std::max(k_max, poisson_stiffened(vm.youngs_modulus_pa, vm.poisson_ratio) * L);
   }
   for (std::size_t i = 0; i < n; ++i) {
     const auto [x, y, z] = grid_[i];
@@ -137,6 +166,16 @@ SoftBody::SoftBody(const VoxelLayout& layout, const MaterialLibrary& library, co
       const double m = mass_[i] * mass_[static_cast<std::size_t>(j)] / (mass_[i] + mass_[static_cast<std::size_t>(j)]);
       link.damping = 2.0 * options_.bond_damping_ratio * std::sqrt(m * link.axial);
       link.rot_damping = 2.0 * options_.bond_damping_ratio * std::sqrt(m * L * L / 6.0 * (e * L * L * L / 6.0));
+      // Voxelyze's link material: E in series, and nu chosen so that E_hat is in series too
+      // (E / E_hat = (1 + nu) (1 - 2 nu) solved for nu).
+      link.youngs_modulus_pa = e;
+      if (ma.poisson_ratio != 0.0 || mb.poisson_ratio != 0.0) {
+        const double eh = series(e_hat(ma.youngs_modulus_pa, ma.poisson_ratio), e_hat(mb.youngs_modulus_pa, mb.poisson_ratio));
+        link.poisson_ratio = std::sqrt((eh - e) / (2.0 * eh) + 0.0625) - 0.25;
+      }
+      link.e_hat_pa = e_hat(e, link.poisson_ratio);
+      link.strain_ratio = mb.youngs_modulus_pa / ma.youngs_modulus_pa;
+      if (voxelyze_) link.torsion = e / (2.0 * (1.0 + link.poisson_ratio)) * L * L * L / 6.0;
       links_.push_back(link);
     }
   }
@@ -164,9 +203,27 @@ SoftBody::SoftBody(const VoxelLayout& layout, const MaterialLibrary& library, co
   // Very compliant or heavy materials would allow steps longer than the actuation itself; the
   // step also resolves each actuation period with at least kStepsPerActuationPeriod steps.
   constexpr double kStepsPerActuationPeriod = 50.0;
+  double omega2_max = k_max / m_min;  // classic: the stiffest material on the lightest voxel
+  if (voxelyze_) {
+    // Voxelyze's recommendedTimeStep: the largest k / m over the links, k the link's axial
+    // stiffness E_hat A / rest, m the lighter voxel; at the most contracted rest length
+    // actuation reaches. A voxel without links: E L / m.
+    omega2_max = 0.0;
+    for (const Link& link : links_) {
+      const double contraction = 0.5 * (std::abs(material_[link.a].thermal_expansion_per_k) +
+                                        std::abs(material_[link.b].thermal_expansion_per_k)) *
+                                 options_.temperature_amplitude_k;
+      const double rest = std::max(options_.min_rest_scale, 1.0 - contraction) * L;
+      const double k = link.e_hat_pa * L * L / rest;
+      omega2_max = std::max(omega2_max, k / std::min(mass_[link.a], mass_[link.b]));
+    }
+    if (links_.empty()) {
+      for (std::size_t i = 0; i < n; ++i) omega2_max = std::max(omega2_max, material_[i].youngs_modulus_pa * L / mass_[i]);
+    }
+  }
   dt_ = options_.fixed_time_step_s > 0.0
             ? options_.fixed_time_step_s
-            : std::min(options_.time_step_safety / (2.0 * std::numbers::pi * std::sqrt(k_max / m_min)),
+            : std::min(options_.time_step_safety / (2.0 * std::numbers::pi * std::sqrt(omega2_max)),
                        1.0 / (kStepsPerActuationPeriod * options_.actuation_frequency_hz));
   inv_mass_.resize(n);
   inv_inertia_.resize(n);
@@ -188,6 +245,24 @@ SoftBody::SoftBody(const VoxelLayout& layout, const MaterialLibrary& library, co
     if (found == phases_.end()) phases_.push_back(phase_[i]);
   }
   phase_sine_.assign(phases_.size(), 0.0);
+  if (voxelyze_) {
+    link_previous_.assign(links_.size(), LinkDeformation{});
+    link_strain_.assign(links_.size(), 0.0);
+    poisson_strain_.assign(3 * n, 0.0);
+    sqrt_mass_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) sqrt_mass_[i] = std::sqrt(mass_[i]);
+    floor_fx_.assign(n, 0.0);
+    floor_fy_.assign(n, 0.0);
+    stuck_.assign(n, 1);  // Voxelyze starts every voxel in static friction
+    std::array<std::int32_t, 6> none;
+    none.fill(-1);
+    voxel_links_.assign(n, none);
+    for (std::size_t l = 0; l < links_.size(); ++l) {
+      const Link& link = links_[l];
+      voxel_links_[link.a][2 * link.axis] = static_cast<std::int32_t>(l);
+      voxel_links_[link.b][2 * link.axis + 1] = static_cast<std::int32_t>(l);
+    }
+  }
 }
 
 Vec3 SoftBody::velocity(std::size_t i) const { return {mx_[i] / mass_[i], my_[i] / mass_[i], mz_[i] / mass_[i]}; }
@@ -281,7 +356,7 @@ double SoftBody::potential_energy_j() const {
     const Vec3 tb = to_local(rotation_vector(mul(inv, qb)), link.axis);
     const double rest = 0.5 * (scale_[link.a] + scale_[link.b]) * voxel_size_m_;
     const double stretch = d[0] - rest;
-    e += 0.5 * link.axial * stretch * stretch;
+    e += voxelyze_ ? voxelyze_axial_energy(link, stretch, rest) : 0.5 * link.axial * stretch * stretch;
     e += 0.5 * link.torsion * (tb[0] - ta[0]) * (tb[0] - ta[0]);
     // Bending in each plane: 1/2 u^T K u with u = (transverse offset, theta_a, theta_b).
     const auto plane = [&](double v, double t1, double t2) {
@@ -304,7 +379,12 @@ void SoftBody::diverge(const std::string& reason) {
 
 void SoftBody::step(bool actuate) {
   if (status_ == SimulationStatus::kDiverged) return;
-  compute_forces(actuate);
+  if (voxelyze_) {
+    max_strain_seen_ = 0.0;
+    step_voxelyze(actuate);
+  } else {
+    compute_forces(actuate);
+  }
   if (!(max_strain_seen_ <= options_.divergence_strain)) {  // also catches NaN
     char buffer[160];
     std::snprintf(buffer, sizeof buffer, "a link strain or floor penetration (in voxel sizes) of %.3g exceeds the divergence bound %.3g", max_strain_seen_,
@@ -312,7 +392,11 @@ void SoftBody::step(bool actuate) {
     diverge(buffer);
     return;
   }
-  integrate();
+  if (voxelyze_) {
+    integrate_voxelyze();
+  } else {
+    integrate();
+  }
   time_s_ += dt_;
   if (actuate) actuation_time_s_ += dt_;
   ++steps_;
@@ -327,8 +411,23 @@ SimulationStatus SoftBody::check_divergence() {
     return status_;
   }
   // The forces of the current state, for their strains only: the accumulators are rebuilt by
-  // the next step anyway.
-  compute_forces(false);
+  // the next step anyway, and the Voxelyze models' damping and friction state is put back.
+  if (voxelyze_) {
+    const std::vector<LinkDeformation> previous = link_previous_;
+    const std::vector<double> strains = link_strain_, poisson = poisson_strain_;
+    const std::vector<std::uint8_t> stuck = stuck_, contact = in_contact_;
+    const bool valid = damping_rates_valid_;
+    max_strain_seen_ = 0.0;
+    step_voxelyze(false);
+    link_previous_ = previous;
+    link_strain_ = strains;
+    poisson_strain_ = poisson;
+    stuck_ = stuck;
+    in_contact_ = contact;
+    damping_rates_valid_ = valid;
+  } else {
+    compute_forces(false);
+  }
   if (!(max_strain_seen_ <= options_.divergence_strain)) {
     char buffer[160];
     std::snprintf(buffer, sizeof buffer, "a link strain or floor penetration (in voxel sizes) of %.3g exceeds the divergence bound %.3g", max_strain_seen_,

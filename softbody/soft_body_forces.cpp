@@ -10,6 +10,7 @@
 #include "evovox/materials/input_error.h"
 #include "evovox/softbody/rotation.h"
 #include "evovox/softbody/soft_body.h"
+#include "link_frame.h"
 
 namespace evovox::softbody {
 
@@ -40,34 +41,11 @@ double SoftBody::add_link_forces(std::size_t begin, std::size_t end) {
     const Link& link = links[l];
     const std::uint32_t a = link.a;
     const std::uint32_t b = link.b;
-    const Quat qa{qw[a], qx[a], qy[a], qz[a]};
-    Quat qb{qw[b], qx[b], qy[b], qz[b]};
-    if (qa.w * qb.w + qa.x * qb.x + qa.y * qb.y + qa.z * qb.z < 0.0) qb = {-qb.w, -qb.x, -qb.y, -qb.z};
-    // The frame halfway between the two orientations, normalise(qa + qb) = qa sqrt(qa^-1 qb),
-    // keeps the link symmetric in a and b, and rigid motions of the pair produce no force. In it
-    // the two ends are rotated by exactly opposite amounts: theta_a = -theta_b.
-    Quat mid{qa.w + qb.w, qa.x + qb.x, qa.y + qb.y, qa.z + qb.z};
-    const double inv_norm = 1.0 / std::sqrt(mid.w * mid.w + mid.x * mid.x + mid.y * mid.y + mid.z * mid.z);
-    mid = {mid.w * inv_norm, mid.x * inv_norm, mid.y * inv_norm, mid.z * inv_norm};
-    const Quat inv = conj(mid);
+    const LinkFrame<Axis> frame({qw[a], qx[a], qy[a], qz[a]}, {qw[b], qx[b], qy[b], qz[b]},
+                                {px[b] - px[a], py[b] - py[a], pz[b] - pz[a]});
+    const Vec3& d = frame.d;
+    const Vec3& t = frame.t;
     const Vec3 dw{px[b] - px[a], py[b] - py[a], pz[b] - pz[a]};
-    // The frame's rotation matrix, used three times below (cheaper than three quaternion rotations).
-    const double xx = mid.x * mid.x, yy = mid.y * mid.y, zz = mid.z * mid.z;
-    const double xy = mid.x * mid.y, xz = mid.x * mid.z, yz = mid.y * mid.z;
-    const double wx = mid.w * mid.x, wy = mid.w * mid.y, wz = mid.w * mid.z;
-    const double r00 = 1.0 - 2.0 * (yy + zz), r01 = 2.0 * (xy - wz), r02 = 2.0 * (xz + wy);
-    const double r10 = 2.0 * (xy + wz), r11 = 1.0 - 2.0 * (xx + zz), r12 = 2.0 * (yz - wx);
-    const double r20 = 2.0 * (xz - wy), r21 = 2.0 * (yz + wx), r22 = 1.0 - 2.0 * (xx + yy);
-    const auto to_frame = [&](const Vec3& v) {  // R^T v
-      return Vec3{r00 * v[0] + r10 * v[1] + r20 * v[2], r01 * v[0] + r11 * v[1] + r21 * v[2],
-                  r02 * v[0] + r12 * v[1] + r22 * v[2]};
-    };
-    const auto from_frame = [&](const Vec3& v) {  // R v
-      return Vec3{r00 * v[0] + r01 * v[1] + r02 * v[2], r10 * v[0] + r11 * v[1] + r12 * v[2],
-                  r20 * v[0] + r21 * v[1] + r22 * v[2]};
-    };
-    const Vec3 d = to_local<Axis>(to_frame(dw));
-    const Vec3 t = to_local<Axis>(rotation_vector(mul(inv, qb)));  // theta_b; theta_a = -t
     const double rest = 0.5 * (scale[a] + scale[b]) * voxel_size_m_;
     // |stretch - 1| = |x - rest| / rest; the division waits until the largest is known.
     const double excess = std::abs(d[0] - rest);
@@ -92,8 +70,8 @@ double SoftBody::add_link_forces(std::size_t begin, std::size_t end) {
     moment_a[1] += rest_y;
     moment_a[2] += rest_z;
 
-    const Vec3 fb = from_frame(to_world<Axis>(force_b));
-    const Vec3 ma = from_frame(to_world<Axis>(moment_a));
+    const Vec3 fb = frame.to_world_vector(force_b);
+    const Vec3 ma = frame.to_world_vector(moment_a);
     // M_b = -M_a - d x F_b, in world coordinates.
     const Vec3 dxf_world = cross(dw, fb);
 
@@ -224,6 +202,23 @@ void SoftBody::add_floor_forces(std::size_t i) {
   }
 }
 
+void SoftBody::update_rest_sizes(bool actuate) {
+  if (!actuate) return;  // rest sizes stay where the last actuated step left them
+  const std::size_t n = mass_.size();
+  if (!options_.temperature_varies) {  // VoxCad with VaryTempEnabled off: T held at T_base + A
+    for (std::size_t i = 0; i < n; ++i) scale_[i] = std::max(options_.min_rest_scale, 1.0 + actuation_amplitude_[i]);
+    return;
+  }
+  // One sine per distinct phase (a handful of materials, unless voxels carry their own).
+  const double clock = options_.clock_from_zero ? time_s_ : actuation_time_s_;
+  const double omega_t = 2.0 * std::numbers::pi * options_.actuation_frequency_hz * clock;
+  for (std::size_t k = 0; k < phases_.size(); ++k) phase_sine_[k] = std::sin(omega_t + phases_[k]);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double strain = actuation_amplitude_[i] * phase_sine_[phase_index_[i]];
+    scale_[i] = std::max(options_.min_rest_scale, 1.0 + strain);
+  }
+}
+
 void SoftBody::compute_forces(bool actuate) {
   const std::size_t n = mass_.size();
   const double g = options_.gravity_m_per_s2;
@@ -234,15 +229,7 @@ void SoftBody::compute_forces(bool actuate) {
     fz_[i] = ez_[i] - mass_[i] * g;
     tx_[i] = ty_[i] = tz_[i] = 0.0;
   }
-  if (actuate) {
-    // One sine per distinct phase (a handful of materials, unless voxels carry their own).
-    const double omega_t = 2.0 * std::numbers::pi * options_.actuation_frequency_hz * actuation_time_s_;
-    for (std::size_t k = 0; k < phases_.size(); ++k) phase_sine_[k] = std::sin(omega_t + phases_[k]);
-    for (std::size_t i = 0; i < n; ++i) {
-      const double strain = actuation_amplitude_[i] * phase_sine_[phase_index_[i]];
-      scale_[i] = std::max(options_.min_rest_scale, 1.0 + strain);
-    }
-  }
+  update_rest_sizes(actuate);
   // Links are sorted by axis, so each block runs with its local frame fixed at compile time.
   max_strain_seen_ = std::max({add_link_forces<0>(axis_begin_[0], axis_begin_[1]),
                                add_link_forces<1>(axis_begin_[1], axis_begin_[2]),

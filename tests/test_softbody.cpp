@@ -68,17 +68,47 @@ TEST(SoftBody, FreeThermalExpansionEqualsCteTimesTemperatureChange) {
   EXPECT_NEAR(body.position(3)[1], body.position(0)[1], 1e-12);
 }
 
-TEST(SoftBody, ColumnUnderGravityCompressesAsYoungsModulusPredicts) {
-  const MaterialLibrary lib = library_of({material("soft", 5e6, 1e5)});
-  PhysicsOptions o;
+// Every physics model, for the laws all of them must obey.
+class SoftBodyModel : public ::testing::TestWithParam<PhysicsModel> {
+ protected:
+  PhysicsOptions options() const {
+    PhysicsOptions o;
+    o.model = GetParam();
+    return o;
+  }
+  bool voxelyze() const { return GetParam() != PhysicsModel::kClassic; }
+};
+
+std::string model_name(const ::testing::TestParamInfo<PhysicsModel>& info) {
+  std::string name(to_string(info.param));
+  std::erase(name, '-');
+  return name;
+}
+
+INSTANTIATE_TEST_SUITE_P(Models, SoftBodyModel,
+                         ::testing::Values(PhysicsModel::kVoxelyze, PhysicsModel::kVoxelyzeCorrected,
+                                           PhysicsModel::kClassic),
+                         model_name);
+
+TEST_P(SoftBodyModel, ColumnUnderGravityCompressesAsYoungsModulusPredicts) {
+  // Voxelyze's Poisson rule stiffens a column's end links (an end voxel has one link along the
+  // column, so none of its axes counts as constrained and its transverse strain is zero: the link
+  // to it sees half the transverse relief, E_hat (1 - nu - nu^2) instead of E); its nu = 0
+  // column is E's. Voxelyze's own numbers with nu = 0.35 are checked in test_voxelyze_reference.
+  Material soft = material("soft", 5e6, 1e5);
+  if (voxelyze()) soft.poisson_ratio = 0.0;
+  const MaterialLibrary lib = library_of({soft});
+  const PhysicsOptions o = options();
   const int n = 5;
   SoftBody body(bar(n, 1, 2), lib, o);
   body.run_until(1.0, false);
   const double m = 1e5 * kL * kL * kL;
   const double g = o.gravity_m_per_s2;
-  const double k = 5e6 * kL;  // link and floor stiffness E L
+  const double k = 5e6 * kL;  // link stiffness E L (a free column: Poisson's terms cancel to first order)
+  // Voxelyze's floor spring is E A / (L / 2) = 2 E L; the classic model's E L.
+  const double k_floor = voxelyze() ? 2.0 * k : k;
   // Bottom voxel rests on the floor spring under the whole weight; link j carries the voxels above.
-  double expected = 0.5 * kL - n * m * g / k;
+  double expected = 0.5 * kL - n * m * g / k_floor;
   for (int j = 0; j < n - 1; ++j) expected += kL - (n - 1 - j) * m * g / k;
   const double compression = (n - 0.5) * kL - expected;
   const double measured = (n - 0.5) * kL - body.position(n - 1)[2];
@@ -130,38 +160,51 @@ TEST(SoftBody, CoulombFrictionHoldsBelowStaticLimitAndSlidesAbove) {
   EXPECT_NEAR(slid / (0.5 * a * 0.04), 1.0, 0.03);
 }
 
-TEST(SoftBody, FreeBodyConservesMomentumWithoutDamping) {
-  const MaterialLibrary lib = MaterialLibrary::builtin("soft-robot");
-  PhysicsOptions o = free_space();
-  o.bond_damping_ratio = o.global_damping_ratio = o.collision_damping_ratio = 0.0;
-  SoftBody body(test::random_layout({4, 3, 3}, 5, {4, 0.0, kL}), lib, o);
-  std::mt19937 rng(2);
-  std::uniform_real_distribution<double> u(-0.05, 0.05);
-  for (std::size_t i = 0; i < body.voxel_count(); ++i) {
-    body.set_velocity(i, {u(rng), u(rng), u(rng)});
-    body.set_angular_velocity(i, {10 * u(rng), 10 * u(rng), 10 * u(rng)});
+TEST_P(SoftBodyModel, FreeBodyConservesMomentumWithoutDamping) {
+  // Momentum with the palette as it is (nu = 0.35); energy also at nu = 0 for the Voxelyze
+  // models, whose Poisson terms (stress from the neighbours' strains of the last step) are not
+  // derived from a potential, so only their nu = 0 energy is exact.
+  const MaterialLibrary palette = MaterialLibrary::builtin("soft-robot");
+  std::vector<Material> without_poisson;
+  for (std::size_t k = 1; k <= palette.size(); ++k) {
+    without_poisson.push_back(palette.at(k));
+    without_poisson.back().poisson_ratio = 0.0;
   }
-  const Vec3 p0 = body.linear_momentum();
-  const Vec3 h0 = body.angular_momentum();
-  const double e0 = body.kinetic_energy_j() + body.potential_energy_j();
-  double e_min = e0, e_max = e0;
-  for (int s = 0; s < 4000; ++s) {
-    body.step(s > 2000);  // the second half actuated: internal forces only
-    if (s < 2000 && s % 10 == 0) {
-      const double e = body.kinetic_energy_j() + body.potential_energy_j();
-      e_min = std::min(e_min, e);
-      e_max = std::max(e_max, e);
+  for (const bool poisson : {true, false}) {
+    SCOPED_TRACE(poisson ? "nu 0.35" : "nu 0");
+    const MaterialLibrary lib = poisson ? palette : library_of(without_poisson);
+    PhysicsOptions o = free_space();
+    o.model = GetParam();
+    o.bond_damping_ratio = o.global_damping_ratio = o.collision_damping_ratio = 0.0;
+    SoftBody body(test::random_layout({4, 3, 3}, 5, {4, 0.0, kL}), lib, o);
+    std::mt19937 rng(2);
+    std::uniform_real_distribution<double> u(-0.05, 0.05);
+    for (std::size_t i = 0; i < body.voxel_count(); ++i) {
+      body.set_velocity(i, {u(rng), u(rng), u(rng)});
+      body.set_angular_velocity(i, {10 * u(rng), 10 * u(rng), 10 * u(rng)});
     }
+    const Vec3 p0 = body.linear_momentum();
+    const Vec3 h0 = body.angular_momentum();
+    const double e0 = body.kinetic_energy_j() + body.potential_energy_j();
+    double e_min = e0, e_max = e0;
+    for (int s = 0; s < 4000; ++s) {
+      body.step(s > 2000);  // the second half actuated: internal forces only
+      if (s < 2000 && s % 10 == 0) {
+        const double e = body.kinetic_energy_j() + body.potential_energy_j();
+        e_min = std::min(e_min, e);
+        e_max = std::max(e_max, e);
+      }
+    }
+    ASSERT_EQ(body.status(), SimulationStatus::kRunning);
+    const Vec3 p1 = body.linear_momentum();
+    const Vec3 h1 = body.angular_momentum();
+    for (std::size_t k = 0; k < 3; ++k) {
+      EXPECT_NEAR(p1[k], p0[k], 1e-12) << k;
+      EXPECT_NEAR(h1[k], h0[k], 1e-12) << k;
+    }
+    // Symplectic Euler keeps the energy of the unactuated body within a small band.
+    if (!poisson || !voxelyze()) EXPECT_LT((e_max - e_min) / e0, 0.02);
   }
-  ASSERT_EQ(body.status(), SimulationStatus::kRunning);
-  const Vec3 p1 = body.linear_momentum();
-  const Vec3 h1 = body.angular_momentum();
-  for (std::size_t k = 0; k < 3; ++k) {
-    EXPECT_NEAR(p1[k], p0[k], 1e-12) << k;
-    EXPECT_NEAR(h1[k], h0[k], 1e-12) << k;
-  }
-  // Symplectic Euler keeps the energy of the unactuated body within a small band.
-  EXPECT_LT((e_max - e_min) / e0, 0.02);
 }
 
 TEST(SoftBody, DampedBodyOnlyLosesEnergy) {
@@ -200,12 +243,24 @@ VoxelLayout walker(int n) {
   return layout;
 }
 
-TEST(SoftBody, MirrorSymmetricRobotDoesNotDriftSideways) {
+TEST_P(SoftBodyModel, MirrorSymmetricRobotDoesNotDriftSideways) {
   LocomotionOptions o;
+  o.physics = options();
   Recording rec;
   const LocomotionResult r = simulate_locomotion(walker(4), MaterialLibrary::builtin("soft-robot"), o, &rec);
   ASSERT_EQ(r.status, SimulationStatus::kCompleted) << r.message;
-  for (const TrajectorySample& s : rec.trajectory) ASSERT_NEAR(s.centre_of_mass_m[1], 2 * kL, 1e-12) << s.time_s;
+  // Rounding differs between mirrored voxels (1e-17 N of lateral force). Voxelyze's friction
+  // turns such noise into full-size forces: a voxel touching the floor with zero normal force
+  // leaves static friction for any lateral force, and kinetic friction mu_k N then acts along
+  // the direction of a velocity of 1e-17 m/s. Under kVoxelyze the walker therefore drifts
+  // sideways by about a millimetre, as in Voxelyze itself (1.6 mm on the reference walker, 9 % of
+  // its forward motion); the corrected model's friction never reverses a voxel, and the noise
+  // stays noise.
+  if (GetParam() == PhysicsModel::kVoxelyze) {
+    EXPECT_LT(std::abs(r.end_m[1] - 2 * kL), 0.1 * std::abs(r.end_m[0] - r.start_m[0]));
+  } else {
+    for (const TrajectorySample& s : rec.trajectory) ASSERT_NEAR(s.centre_of_mass_m[1], 2 * kL, 1e-12) << s.time_s;
+  }
   EXPECT_GT(std::abs(r.end_m[0] - r.start_m[0]), 1e-4);  // it does move along x
 }
 

@@ -3,7 +3,10 @@
 // every voxel is a point mass with an orientation, joined to its face neighbours by elastic
 // Euler-Bernoulli beams; muscle voxels change their rest size with a global sinusoidal
 // "temperature"; a floor pushes back and holds with Coulomb friction; gravity pulls down.
-// SI units throughout (m, kg, s, N, Pa, rad).
+// Three models (PhysicsModel): Voxelyze's own, term by term (the default, what VoxCad, evosoro and
+// voxcraft users get), the same with Voxelyze's two unphysical terms corrected, and evovox's
+// first model. docs/soft-robots.md lists every term of each. SI units throughout (m, kg, s, N,
+// Pa, rad).
 
 #include <array>
 #include <cstdint>
@@ -18,7 +21,34 @@ namespace evovox::softbody {
 
 using Vec3 = std::array<double, 3>;
 
+enum class PhysicsModel {
+  // Voxelyze's model term by term (jonhiller/Voxelyze, read in its source; see
+  // ../shared/reference/voxelyze/README.md): Poisson's ratio in the stress and in the cross
+  // section, axial force sigma A with the nominal area, bond damping on the rate of the link's
+  // deformation (explicit, each end with its own voxel's mass), a floor spring 2 E L whose force
+  // k x - c v may pull, static friction against the spring part, the step rule
+  // 1 / (2 pi sqrt(E_hat A / L / m)). Voxelyze's behaviour where it is physically wrong (a floor
+  // that pulls a voxel rising out of it; bond damping forces that are not equal and opposite
+  // between voxels of different density; kinetic friction that reverses a slow voxel) is kept
+  // here, deliberately.
+  kVoxelyze,
+  // kVoxelyze with three terms corrected: the floor only pushes, a link's damping forces on its
+  // two voxels are equal and opposite (mean of the two ends' sqrt(m)), and kinetic friction
+  // stops a sliding voxel but never reverses it within a step (Voxelyze's friction turns
+  // rounding noise in a voxel's velocity into a force mu_k N in a random direction).
+  kVoxelyzeCorrected,
+  // evovox's first model (until issue 12): no Poisson effect, axial force E L (x - rest), implicit
+  // bond damping on relative velocities, a floor spring E L that only pushes. Kept so that runs
+  // made with it can be reproduced; its displacements depend on the time step.
+  kClassic,
+};
+std::string_view to_string(PhysicsModel model);
+// "voxelyze", "voxelyze-corrected" or "classic"; throws InputError naming `field` otherwise.
+PhysicsModel parse_physics_model(std::string_view text, const std::string& field);
+
 struct PhysicsOptions {
+  PhysicsModel model = PhysicsModel::kVoxelyze;
+
   // Gravity along -z, m/s^2 (standard gravity). 0 switches it off.
   double gravity_m_per_s2 = 9.80665;
   // A floor at z = 0 with penalty contact and Coulomb friction (each material's mu_s, mu_k).
@@ -34,9 +64,13 @@ struct PhysicsOptions {
   double global_damping_ratio = 1.7378e-5;
   double collision_damping_ratio = 0.8;
 
-  // Time step = safety / (2 pi sqrt(k_max / m_min)) over the robot's own links and voxels, with
-  // k_max including the Poisson stiffening E (1 - nu) / ((1 + nu) (1 - 2 nu)). Below 1 by a
-  // margin because a voxel has up to six links. Never more than 1/50 of an actuation period.
+  // Time step = safety / (2 pi sqrt(k / m)), the largest over the robot's links of the link's
+  // axial stiffness k over the lighter voxel's mass m. Voxelyze models: k = E_hat A / rest with
+  // E_hat = E / ((1 + nu) (1 - 2 nu)) (Voxelyze's recommendedTimeStep), evaluated at rest, A = L^2
+  // and rest = L (1 - CTE x amplitude), the most contracted rest length actuation reaches (the
+  // stiffest the link gets). Classic: k = E (1 - nu) / ((1 + nu) (1 - 2 nu)) L. Never more than
+  // 1/50 of an actuation period. The default safety halves a robot's displacement error against
+  // a step twice as fine to under 2 % (docs/soft-robots.md, "Time-step convergence").
   double time_step_safety = 0.9;
   // A fixed step instead (s); 0 uses the rule above. Too large a value is reported as divergence.
   double fixed_time_step_s = 0.0;
@@ -46,6 +80,12 @@ struct PhysicsOptions {
   // +-14 % linear strain (chapter 6, "+-14% of its original length").
   double actuation_frequency_hz = 4.0;
   double temperature_amplitude_k = 14.0;
+  // VoxCad's VaryTempEnabled: false holds the temperature at T_base + A while actuating (every
+  // muscle expanded by CTE A, no oscillation), as VoxCad does.
+  bool temperature_varies = true;
+  // The actuation clock: false starts it when actuation starts (after a settling phase, as
+  // evovox's robot runs do); true runs it from t = 0, as VoxCad does (no separate settling).
+  bool clock_from_zero = false;
   // Rest sizes never shrink below this fraction of L, so a voxel cannot invert.
   double min_rest_scale = 0.2;
 
@@ -153,16 +193,35 @@ class SoftBody {
     std::uint8_t axis = 0;
     double axial = 0.0;      // E L, N/m (also the shear term 12 E I / L^3 for I = L^4 / 12)
     double torsion = 0.0;    // G L^3 / 6, N m / rad
-    double damping = 0.0;    // bond damping coefficient, N s / m
-    double rot_damping = 0.0;  // N m s / rad
+    double damping = 0.0;    // classic: bond damping coefficient, N s / m
+    double rot_damping = 0.0;  // classic: N m s / rad
+    // Voxelyze models: the link material (E in series, nu such that E_hat is in series too).
+    double youngs_modulus_pa = 0.0;
+    double poisson_ratio = 0.0;
+    double e_hat_pa = 0.0;       // E / ((1 + nu) (1 - 2 nu))
+    double strain_ratio = 1.0;   // E_b / E_a: how the link's strain is shared by its two ends
+  };
+  // A link's deformation in its mid frame at the previous step (Voxelyze models' bond damping):
+  // axial stretch x - rest, transverse offsets y, z (m) and the half rotations t (rad).
+  struct LinkDeformation {
+    double x = 0, y = 0, z = 0, tx = 0, ty = 0, tz = 0;
   };
 
   void compute_forces(bool actuate);
+  void update_rest_sizes(bool actuate);
   // Forces of links [begin, end), all along Axis; returns their largest strain.
   template <int Axis>
   double add_link_forces(std::size_t begin, std::size_t end);
   void add_floor_forces(std::size_t i);
   void integrate();
+  // The Voxelyze models (soft_body_voxelyze.cpp).
+  void step_voxelyze(bool actuate);
+  void update_poisson_strains();
+  template <int Axis>
+  double add_voxelyze_link_forces(std::size_t begin, std::size_t end);
+  void add_voxelyze_floor_forces(std::size_t i);
+  void integrate_voxelyze();
+  double voxelyze_axial_energy(const Link& link, double stretch, double rest) const;
   void add_collision_forces();
   void add_contact(std::size_t i, double ox, double oy, double oz, double ovx, double ovy, double ovz, double e_other,
                    double m_other, std::size_t j, bool j_is_voxel);
@@ -210,6 +269,21 @@ class SoftBody {
   std::vector<double> obstacle_x_, obstacle_y_, obstacle_z_, obstacle_e_;
   std::vector<std::pair<std::int64_t, std::uint32_t>> cells_;  // broad phase: (cell key, entry)
   std::array<std::size_t, 4> axis_begin_{};
+
+  // Voxelyze models' state.
+  bool voxelyze_ = false;
+  bool floor_pulls_ = false;       // Voxelyze's floor force k x - c v is not clamped at zero
+  bool equal_damping_ends_ = false;  // corrected: one sqrt(m) for both ends of a link
+  bool any_poisson_ = false;
+  bool damping_rates_valid_ = false;  // the first step has no previous deformation
+  double previous_dt_ = 0.0;
+  std::vector<LinkDeformation> link_previous_;
+  std::vector<double> link_strain_;  // (x - rest) / rest of the last step
+  // Per voxel and direction (2 axis + 0 for the link towards +axis, + 1 towards -axis): the link
+  // index, or -1.
+  std::vector<std::array<std::int32_t, 6>> voxel_links_;
+  std::vector<double> poisson_strain_;  // 3 per voxel: the voxel's strain along x, y, z
+  std::vector<double> sqrt_mass_, floor_fx_, floor_fy_;
 };
 
 }  // namespace evovox::softbody
