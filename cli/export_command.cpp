@@ -15,6 +15,7 @@
 
 #include "evovox/materials/atomic_file.h"
 #include "evovox/runs/clamp_spec.h"
+#include "evovox/runs/robot_settings.h"
 #include "commands.h"
 #include "run_inputs.h"
 #include "evovox/fem/modal_model.h"
@@ -181,7 +182,10 @@ int run_export(const ExportSettings& s, const CLI::App& command) {
     } else if (format == "vxa") {
       const fs::path path = with_suffix(".vxa");
       // The environment evovox simulates robots in, so the file simulates as `evovox simulate` does.
-      save_vxa_file(path, layout, library, loaded.environment.value_or(softbody::vxa_from_physics(softbody::PhysicsOptions{})));
+      // (settling first, then actuation, in the default physics model).
+      save_vxa_file(path, layout, library,
+                    loaded.environment.value_or(
+                        softbody::vxa_from_physics(softbody::PhysicsOptions{}, 0.0, runs::RobotSettings{}.settle_s)));
       std::printf("%s: VoxCad file (layout and palette)\n", path.c_str());
     } else if (format == "png") {
       const fs::path path = with_suffix(".png");

@@ -23,6 +23,7 @@
 #include "evovox/geometry/picture.h"
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
+#include "evovox/materials/json_input.h"
 #include "evovox/materials/vxa.h"
 #include "evovox/core/evaluation_pool.h"
 #include "evovox/core/run_files.h"
@@ -66,12 +67,18 @@ void print_result(const locomotion::LocomotionResult& r) {
   std::printf("status: %s (%s)\n", std::string(softbody::to_string(r.status)).c_str(), r.message.c_str());
   std::printf("robot: %zu voxels, %zu actuated, %zu links; time step %.3g s, %ld steps, %.3f s simulated\n", r.voxels,
               r.actuated_voxels, r.links, r.time_step_s, r.steps, r.simulated_time_s);
+  std::printf("settled centre of mass: (%.6f, %.6f, %.6f) m\n", r.start_m[0], r.start_m[1], r.start_m[2]);
   std::printf("displacement: %.4f voxel lengths (centre of mass from (%.4f, %.4f) m to (%.4f, %.4f) m); fitness %.4f\n",
               r.displacement_voxels, r.start_m[0], r.start_m[1], r.end_m[0], r.end_m[1], r.fitness);
 }
 
 int run_robot(runs::RobotSettings settings, const CLI::App& command) {
   const bool resume = settings_for_run(runs::robot_settings_table(), settings, command);
+  // Runs made before the physics setting existed simulated with the first model: resuming one
+  // continues with it, so the result is the one the run would have reached.
+  if (resume && !read_json_file(fs::path(settings.resume_dir) / "config.json").contains("physics")) {
+    settings.physics = std::string(softbody::to_string(softbody::PhysicsModel::kClassic));
+  }
   const runs::RobotProblem problem =
       with_settings_origin(settings_origin(settings), [&]() { return runs::build_problem(settings); });
   const GridSize grid = problem.grid;
@@ -131,7 +138,8 @@ int run_robot(runs::RobotSettings settings, const CLI::App& command) {
   body.body.set_library(std::make_shared<const MaterialLibrary>(library));  // read back without --materials
   body.body.save_file(dir / "best_robot.json");
   save_vxa_file(dir / "best_robot.vxa", body.body, library,
-                softbody::vxa_from_physics(options.physics, options.settle_time_s + settings.cycles / settings.frequency_hz));
+                softbody::vxa_from_physics(options.physics, options.settle_time_s + settings.cycles / settings.frequency_hz,
+                                           options.settle_time_s));
   geometry::write_layout_png(body.body, library, dir / "best.png");
   write_trajectory_csv(dir / "best_trajectory.csv", rec);
   if (const std::string dot = evolution.best_genome_dot(); !dot.empty()) write_file_atomically(dir / "best_genome.dot", dot);
@@ -163,6 +171,8 @@ struct SimulateSettings {
   std::string frames;
   double frame_rate_hz = 30.0;
   bool self_collision = false;
+  std::string physics = "voxelyze";
+  double dt_fraction = 0.0;  // 0: the model's default (or the .vxa's DtFrac)
   bool json_output = false;
 };
 
@@ -177,16 +187,25 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
   r.settle_s = s.settle_s;
   r.frequency_hz = s.frequency_hz;
   r.self_collision = s.self_collision;
-  // A .vxa file carries its environment: it applies unless the command line says otherwise.
+  r.physics = s.physics;
+  // A .vxa file carries its environment: it applies unless the command line says otherwise. One
+  // written by evovox settles for its Evovox/SettleTime; another tool's runs its clock from t = 0
+  // and is measured from there (VoxCad has no settling phase).
   if (environment && command.count("--frequency") == 0) r.frequency_hz = environment->actuation_frequency_hz;
+  if (environment && command.count("--settle") == 0) r.settle_s = environment->evovox_settle_time_s.value_or(0.0);
   locomotion::LocomotionOptions options = runs::locomotion_options(r);
+  // Simulation takes any body; muscle and fill rules belong to a fitness (evovox robot).
+  options.rules.min_muscle_fraction = 0.0;
+  options.rules.min_fill_fraction = 0.0;
   if (environment) {
     options.physics = softbody::physics_from_vxa(*environment, options.physics);
-    // The command line's frequency wins over the file's.
+    // The command line's frequency and model win over the file's.
     options.physics.actuation_frequency_hz = r.frequency_hz;
+    if (command.count("--physics") > 0) options.physics.model = softbody::parse_physics_model(s.physics, "--physics");
     std::string error;
     if (!options.IsValid(&error)) throw InputError(s.robot + ": environment: " + error);
   }
+  if (command.count("--dt-fraction") > 0) options.physics.time_step_safety = s.dt_fraction;
   locomotion::Recording rec;
   rec.frame_interval_s = s.frames.empty() ? 0.0 : 1.0 / s.frame_rate_hz;
   const locomotion::LocomotionResult result = locomotion::simulate_locomotion(layout, library, options, &rec);
@@ -199,6 +218,8 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
              {"displacement_voxels", result.displacement_voxels},
              {"fitness", result.fitness},
              {"start_m", result.start_m},
+             {"settled_centre_of_mass_m", result.start_m},
+             {"physics", std::string(softbody::to_string(options.physics.model))},
              {"end_m", result.end_m},
              {"voxels", result.voxels},
              {"actuated_voxels", result.actuated_voxels},
@@ -245,6 +266,10 @@ Action register_robot_command(CLI::App& app) {
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   cmd->add_flag("--self-collision", s->self_collision, "Surface voxels collide with each other (off, as in Voxelyze)");
+  cmd->add_option("--physics", s->physics,
+                  "Soft-body model: voxelyze (Voxelyze's, term by term), voxelyze-corrected (its floor, damping and "
+                  "friction made physical) or classic (evovox's first model)")
+      ->capture_default_str();
   cmd->add_option("--checkpoint-every", s->checkpoint_every, "Write checkpoint.json every K generations")
       ->check(CLI::Range(1, 1000000))
       ->capture_default_str();
@@ -264,7 +289,7 @@ Action register_robot_command(CLI::App& app) {
 
 Action register_simulate_command(CLI::App& app) {
   auto s = std::make_shared<SimulateSettings>();
-  CLI::App* cmd = app.add_subcommand("simulate", "Simulate one soft robot: displacement, status, trajectory");
+  CLI::App* cmd = app.add_subcommand("simulate", "Simulate one soft body or robot: settled pose, displacement, status, trajectory");
   cmd->add_option("robot", s->robot,
                   "Robot: a layout JSON (e.g. a run's best_robot.json) or a VoxCad .vxa (whose palette and environment "
                   "apply)")
@@ -278,6 +303,14 @@ Action register_simulate_command(CLI::App& app) {
   cmd->add_option("--frames", s->frames, "Write every voxel's position as CSV at --frame-rate");
   cmd->add_option("--frame-rate", s->frame_rate_hz, "Frames per second for --frames")->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_flag("--self-collision", s->self_collision, "Surface voxels collide with each other");
+  cmd->add_option("--physics", s->physics,
+                  "Soft-body model: voxelyze (Voxelyze's, term by term), voxelyze-corrected (its floor, damping and "
+                  "friction made physical) or classic (evovox's first); a .vxa from evovox names its own")
+      ->capture_default_str();
+  cmd->add_option("--dt-fraction", s->dt_fraction,
+                  "Time step as a fraction of the stable step (default 0.9, or the .vxa's DtFrac); halve it to check "
+                  "that a result has converged")
+      ->check(CLI::Range(1e-6, 1.0));
   cmd->add_flag("--json", s->json_output, "Machine-readable output");
   return [s, cmd]() {
     // A .vxa file brings its environment (frequency, time step, materials): name it in errors.

@@ -58,11 +58,16 @@ bool VxaEnvironment::IsValid(std::string* error) const {
   if (!(actuation_frequency_hz > 0.0) || !std::isfinite(actuation_frequency_hz)) {
     return fail("actuation_frequency_hz must be > 0");
   }
-  if (!(time_step_fraction > 0.0 && time_step_fraction <= 1.0)) return fail("time_step_fraction must lie in (0, 1]");
+  if (time_step_fraction && !(*time_step_fraction > 0.0 && *time_step_fraction <= 1.0)) {
+    return fail("time_step_fraction must lie in (0, 1]");
+  }
   for (double z : {bond_damping_ratio, collision_damping_ratio, global_damping_ratio}) {
     if (!(z >= 0.0) || !std::isfinite(z)) return fail("damping ratios must be >= 0");
   }
   if (!(stop_time_s >= 0.0) || !std::isfinite(stop_time_s)) return fail("stop_time_s must be >= 0");
+  if (evovox_settle_time_s && !(*evovox_settle_time_s >= 0.0 && *evovox_settle_time_s <= 1e6)) {
+    return fail("Evovox/SettleTime must lie in 0..1e6 s");
+  }
   if (!std::isfinite(temperature_amplitude_k) || !std::isfinite(temperature_base_k)) {
     return fail("temperatures must be finite");
   }
@@ -88,7 +93,8 @@ std::string write_vxa_text(const VoxelLayout& layout, const MaterialLibrary& lib
   vxa.append_attribute("Version") = "1.1";
 
   pugi::xml_node sim = vxa.append_child("Simulator");
-  add(sim.append_child("Integration"), "DtFrac", env.time_step_fraction);
+  pugi::xml_node integration = sim.append_child("Integration");
+  if (env.time_step_fraction) add(integration, "DtFrac", *env.time_step_fraction);
   pugi::xml_node damping = sim.append_child("Damping");
   add(damping, "BondDampingZ", env.bond_damping_ratio);
   add(damping, "ColDampingZ", env.collision_damping_ratio);
@@ -98,6 +104,11 @@ std::string write_vxa_text(const VoxelLayout& layout, const MaterialLibrary& lib
     add(stop, "StopConditionType", "2");  // simulation time
     add(stop, "StopConditionValue", env.stop_time_s);
   }
+  if (env.evovox_settle_time_s || env.evovox_physics) {
+    pugi::xml_node evovox = sim.append_child("Evovox");
+    if (env.evovox_settle_time_s) add(evovox, "SettleTime", *env.evovox_settle_time_s);
+    if (env.evovox_physics) add(evovox, "Physics", env.evovox_physics->c_str());
+  }
 
   pugi::xml_node environment = vxa.append_child("Environment");
   pugi::xml_node gravity = environment.append_child("Gravity");
@@ -105,7 +116,7 @@ std::string write_vxa_text(const VoxelLayout& layout, const MaterialLibrary& lib
   add(gravity, "GravAcc", -env.gravity_m_per_s2);
   add(gravity, "FloorEnabled", env.floor_enabled ? "1" : "0");
   pugi::xml_node thermal = environment.append_child("Thermal");
-  add(thermal, "TempEnabled", env.actuation_enabled ? "1" : "0");
+  add(thermal, "TempEnabled", env.temperature_enabled ? "1" : "0");
   add(thermal, "TempAmp", env.temperature_amplitude_k);
   add(thermal, "TempBase", env.temperature_base_k);
   add(thermal, "VaryTempEnabled", env.actuation_enabled ? "1" : "0");
@@ -183,13 +194,21 @@ VxaDocument read_vxa_text(const std::string& text, const std::string& origin) {
   if (root) {
     const std::string sim = origin + ": VXA/Simulator";
     pugi::xml_node s = root.child("Simulator");
-    env.time_step_fraction = read_number(s.child("Integration"), "DtFrac", env.time_step_fraction, sim + "/Integration");
+    if (s.child("Integration").child("DtFrac")) {
+      env.time_step_fraction = read_number(s.child("Integration"), "DtFrac", 0.0, sim + "/Integration");
+    }
     pugi::xml_node damping = s.child("Damping");
     env.bond_damping_ratio = read_number(damping, "BondDampingZ", env.bond_damping_ratio, sim + "/Damping");
     env.collision_damping_ratio = read_number(damping, "ColDampingZ", env.collision_damping_ratio, sim + "/Damping");
     env.global_damping_ratio = read_number(damping, "SlowDampingZ", env.global_damping_ratio, sim + "/Damping");
     if (pugi::xml_node stop = s.child("StopCondition"); stop && read_number(stop, "StopConditionType", 0, sim) == 2) {
       env.stop_time_s = read_number(stop, "StopConditionValue", 0.0, sim + "/StopCondition");
+    }
+    if (pugi::xml_node evovox = s.child("Evovox")) {
+      if (evovox.child("SettleTime")) {
+        env.evovox_settle_time_s = read_number(evovox, "SettleTime", 0.0, sim + "/Evovox");
+      }
+      if (pugi::xml_node physics = evovox.child("Physics")) env.evovox_physics = std::string(physics.text().get());
     }
     const std::string where = origin + ": VXA/Environment";
     pugi::xml_node e = root.child("Environment");
@@ -198,6 +217,7 @@ VxaDocument read_vxa_text(const std::string& text, const std::string& origin) {
     env.gravity_m_per_s2 = std::abs(read_number(gravity, "GravAcc", -env.gravity_m_per_s2, where + "/Gravity"));
     env.floor_enabled = read_number(gravity, "FloorEnabled", 1, where + "/Gravity") != 0;
     pugi::xml_node thermal = e.child("Thermal");
+    env.temperature_enabled = read_number(thermal, "TempEnabled", 0, where + "/Thermal") != 0;
     env.actuation_enabled = read_number(thermal, "VaryTempEnabled", 0, where + "/Thermal") != 0;
     env.temperature_amplitude_k = read_number(thermal, "TempAmp", env.temperature_amplitude_k, where + "/Thermal");
     env.temperature_base_k = read_number(thermal, "TempBase", env.temperature_base_k, where + "/Thermal");

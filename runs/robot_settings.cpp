@@ -26,6 +26,7 @@ const SettingsTable<RobotSettings>& robot_settings_table() {
       setting("min_fill", "--min-fill", &S::min_fill),
       setting("min_muscle", "--min-muscle", &S::min_muscle),
       setting("self_collision", "--self-collision", &S::self_collision),
+      setting("physics", "--physics", &S::physics),
       setting("checkpoint_every", "--checkpoint-every", &S::checkpoint_every),
       setting("out", "--out", &S::out),
   });
@@ -55,6 +56,7 @@ locomotion::LocomotionOptions locomotion_options(const RobotSettings& s) {
   o.rules.min_fill_fraction = s.min_fill;
   o.rules.min_muscle_fraction = s.min_muscle;
   o.physics.self_collision = s.self_collision;
+  o.physics.model = softbody::parse_physics_model(s.physics, "physics");
   std::string error;
   if (!o.IsValid(&error)) throw InputError("robot settings: " + error);
   return o;

@@ -27,7 +27,9 @@ bool PhysicsOptions::IsValid(std::string* error) const {
       !finite_nonnegative(collision_damping_ratio)) {
     return fail("damping ratios must be >= 0");
   }
-  if (!(time_step_safety > 0.0 && time_step_safety <= 1.0)) return fail("time_step_safety must lie in (0, 1]");
+  if (time_step_safety && !(*time_step_safety > 0.0 && *time_step_safety <= 1.0)) {
+    return fail("time_step_safety must lie in (0, 1]");
+  }
   if (!finite_nonnegative(fixed_time_step_s)) return fail("fixed_time_step_s must be >= 0 (0: automatic)");
   if (!(actuation_frequency_hz > 0.0) || !std::isfinite(actuation_frequency_hz)) {
     return fail("actuation_frequency_hz must be > 0");
@@ -53,6 +55,10 @@ PhysicsModel parse_physics_model(std::string_view text, const std::string& field
   }
   throw InputError(field + ": unknown physics model '" + std::string(text) +
                    "' (allowed: voxelyze, voxelyze-corrected, classic)");
+}
+
+double PhysicsOptions::time_step_fraction() const {
+  return time_step_safety.value_or(model == PhysicsModel::kClassic ? kClassicTimeStepSafety : kVoxelyzeTimeStepSafety);
 }
 
 std::string_view to_string(SimulationStatus status) {
@@ -223,7 +229,7 @@ SoftBody::SoftBody(const VoxelLayout& layout, const MaterialLibrary& library, co
   }
   dt_ = options_.fixed_time_step_s > 0.0
             ? options_.fixed_time_step_s
-            : std::min(options_.time_step_safety / (2.0 * std::numbers::pi * std::sqrt(omega2_max)),
+            : std::min(options_.time_step_fraction() / (2.0 * std::numbers::pi * std::sqrt(omega2_max)),
                        1.0 / (kStepsPerActuationPeriod * options_.actuation_frequency_hz));
   inv_mass_.resize(n);
   inv_inertia_.resize(n);

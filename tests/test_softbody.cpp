@@ -207,11 +207,18 @@ TEST_P(SoftBodyModel, FreeBodyConservesMomentumWithoutDamping) {
   }
 }
 
-TEST(SoftBody, DampedBodyOnlyLosesEnergy) {
+TEST_P(SoftBodyModel, DampedBodyOnlyLosesEnergy) {
   // Soft materials only (muscle, soft, counter-phase muscle, unactuated here): with the stiff
   // one, tumbling voxels show the time-integration error of the energy, a band of about 1 %.
-  const MaterialLibrary lib = MaterialLibrary::builtin("soft-robot");
-  PhysicsOptions o;
+  // The Voxelyze models at nu = 0, where potential_energy_j is exact (see the conservation test).
+  const MaterialLibrary builtin = MaterialLibrary::builtin("soft-robot");
+  std::vector<Material> palette;
+  for (const Material& m : builtin.materials()) {
+    palette.push_back(m);
+    if (voxelyze()) palette.back().poisson_ratio = 0.0;
+  }
+  const MaterialLibrary lib = library_of(palette);
+  const PhysicsOptions o = options();
   SoftBody body(test::random_layout({4, 3, 3}, 6, {3, 0.0, kL}), lib, o);
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> u(-0.2, 0.2);
@@ -253,11 +260,11 @@ TEST_P(SoftBodyModel, MirrorSymmetricRobotDoesNotDriftSideways) {
   // turns such noise into full-size forces: a voxel touching the floor with zero normal force
   // leaves static friction for any lateral force, and kinetic friction mu_k N then acts along
   // the direction of a velocity of 1e-17 m/s. Under kVoxelyze the walker therefore drifts
-  // sideways by about a millimetre, as in Voxelyze itself (1.6 mm on the reference walker, 9 % of
-  // its forward motion); the corrected model's friction never reverses a voxel, and the noise
-  // stays noise.
+  // sideways by a millimetre or two, as Voxelyze itself does (1.6 mm on the reference walker of
+  // ../shared/reference/voxelyze/README.md); the corrected model's friction never reverses a
+  // voxel, and the noise stays noise.
   if (GetParam() == PhysicsModel::kVoxelyze) {
-    EXPECT_LT(std::abs(r.end_m[1] - 2 * kL), 0.1 * std::abs(r.end_m[0] - r.start_m[0]));
+    EXPECT_LT(std::abs(r.end_m[1] - 2 * kL), 3e-3);
   } else {
     for (const TrajectorySample& s : rec.trajectory) ASSERT_NEAR(s.centre_of_mass_m[1], 2 * kL, 1e-12) << s.time_s;
   }
@@ -342,7 +349,10 @@ TEST(SoftBody, VoxCadEnvironmentMapsBothWaysWithOneSetOfDefaults) {
   EXPECT_EQ(ours.temperature_amplitude_k, file_defaults.temperature_amplitude_k);
   EXPECT_EQ(ours.actuation_frequency_hz, file_defaults.actuation_frequency_hz);
   EXPECT_EQ(ours.gravity_m_per_s2, file_defaults.gravity_m_per_s2);
-  EXPECT_EQ(ours.time_step_fraction, file_defaults.time_step_fraction);
+  // DtFrac absent means the model's default; evovox writes the one it uses.
+  EXPECT_FALSE(file_defaults.time_step_fraction.has_value());
+  EXPECT_EQ(ours.time_step_fraction, kVoxelyzeTimeStepSafety);
+  EXPECT_EQ(physics_from_vxa(file_defaults).time_step_fraction(), kVoxelyzeTimeStepSafety);
   EXPECT_EQ(ours.bond_damping_ratio, file_defaults.bond_damping_ratio);
   EXPECT_EQ(ours.collision_damping_ratio, file_defaults.collision_damping_ratio);
   EXPECT_EQ(ours.global_damping_ratio, file_defaults.global_damping_ratio);
@@ -367,7 +377,7 @@ TEST(SoftBody, VoxCadEnvironmentMapsBothWaysWithOneSetOfDefaults) {
   EXPECT_FALSE(back.floor);
   EXPECT_DOUBLE_EQ(back.temperature_amplitude_k, 9.0);
   EXPECT_DOUBLE_EQ(back.actuation_frequency_hz, 2.5);
-  EXPECT_DOUBLE_EQ(back.time_step_safety, 0.5);
+  EXPECT_DOUBLE_EQ(back.time_step_fraction(), 0.5);
   EXPECT_DOUBLE_EQ(back.bond_damping_ratio, 0.4);
   EXPECT_DOUBLE_EQ(back.collision_damping_ratio, 0.3);
   EXPECT_DOUBLE_EQ(back.global_damping_ratio, 1e-3);
@@ -378,6 +388,44 @@ TEST(SoftBody, VoxCadEnvironmentMapsBothWaysWithOneSetOfDefaults) {
   still.actuation_enabled = false;
   EXPECT_EQ(physics_from_vxa(still).gravity_m_per_s2, 0.0);
   EXPECT_EQ(physics_from_vxa(still).temperature_amplitude_k, 0.0);
+  // evovox's own file: its model and settling time come back, and the clock starts with actuation.
+  p.model = PhysicsModel::kVoxelyzeCorrected;
+  const VxaEnvironment written = vxa_from_physics(p, 1.5, 0.25);
+  const VxaDocument own = read_vxa_text(
+      write_vxa_text(VoxelLayout({1, 1, 1}, kL, MaterialIndex{1}), MaterialLibrary::builtin("soft-robot"), written),
+      "own file");
+  ASSERT_TRUE(own.environment.evovox_settle_time_s.has_value());
+  EXPECT_DOUBLE_EQ(*own.environment.evovox_settle_time_s, 0.25);
+  EXPECT_EQ(physics_from_vxa(own.environment).model, PhysicsModel::kVoxelyzeCorrected);
+  EXPECT_FALSE(physics_from_vxa(own.environment).clock_from_zero);
+  EXPECT_TRUE(physics_from_vxa(own.environment).temperature_varies);
+  // Another tool's file (no Evovox element): VoxCad's clock from t = 0; with TempEnabled on and
+  // VaryTempEnabled off the temperature is held at T_base + A.
+  VxaEnvironment voxcad;
+  voxcad.temperature_enabled = true;
+  voxcad.actuation_enabled = false;
+  const PhysicsOptions held = physics_from_vxa(voxcad);
+  EXPECT_TRUE(held.clock_from_zero);
+  EXPECT_FALSE(held.temperature_varies);
+  EXPECT_EQ(held.temperature_amplitude_k, voxcad.temperature_amplitude_k);
+  EXPECT_THROW(physics_from_vxa([] {
+                 VxaEnvironment e;
+                 e.evovox_physics = "verlet";
+                 return e;
+               }()),
+               InputError);
+}
+
+TEST(SoftBody, HeldTemperatureExpandsMusclesOnceAndForAll) {
+  // VaryTempEnabled off: a muscle bar at T_base + A is 1 + CTE A times its length at all times.
+  const MaterialLibrary lib = library_of({material("muscle", 5e6, 1e3, 0.01)});
+  PhysicsOptions o = free_space();
+  o.temperature_varies = false;
+  SoftBody body(bar(4, 1), lib, o);
+  for (const double t : {0.5, 0.8}) {
+    body.run_until(t, true);
+    EXPECT_NEAR((body.position(3)[0] - body.position(0)[0]) / (3 * kL), 1.0 + 0.01 * 14.0, 1e-3) << t;
+  }
 }
 
 TEST(SoftBody, EvolutionIsIdenticalWhateverTheThreadCount) {

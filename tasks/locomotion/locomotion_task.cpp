@@ -95,7 +95,9 @@ LocomotionResult simulate_locomotion(const VoxelLayout& phenotype, const Materia
       body.step(actuate);
     }
   };
-  advance(options.settle_time_s, false);
+  // With VoxCad's clock (from t = 0) the temperature follows its rule from the start and the
+  // settling time only delays the measurement; otherwise the body settles unactuated.
+  advance(options.settle_time_s, options.physics.clock_from_zero);
   result.start_m = body.centre_of_mass();
   const double end = options.settle_time_s + options.actuation_cycles / options.physics.actuation_frequency_hz;
   advance(end, true);

@@ -7,6 +7,7 @@
 // are written, and read, in library index order. Units are SI throughout, as in VoxCad.
 
 #include <filesystem>
+#include <optional>
 #include <string>
 
 #include "evovox/materials/material_library.h"
@@ -22,15 +23,24 @@ struct VxaEnvironment {
   double gravity_m_per_s2 = 9.80665;  // magnitude; written as a negative z acceleration
   bool gravity_enabled = true;
   bool floor_enabled = true;
-  bool actuation_enabled = false;     // VoxCad's "VaryTempEnabled": the sinusoidal temperature
+  // VoxCad's thermal switches: TempEnabled turns temperature on (off: no expansion at all);
+  // VaryTempEnabled makes it T_base + A sin(2 pi t / TempPeriod + phase) (off: held at T_base + A).
+  bool temperature_enabled = false;   // TempEnabled
+  bool actuation_enabled = false;     // VaryTempEnabled: the sinusoidal temperature
   double temperature_amplitude_k = 14.0;
   double temperature_base_k = 25.0;
   double actuation_frequency_hz = 4.0;  // written as TempPeriod = 1 / f
-  double time_step_fraction = 0.9;      // DtFrac: fraction of the stable step
+  // DtFrac: fraction of the stable step; absent, the simulator's default for its model.
+  std::optional<double> time_step_fraction;
   double bond_damping_ratio = 1.0;      // BondDampingZ
   double collision_damping_ratio = 0.8; // ColDampingZ
   double global_damping_ratio = 1.7378e-5;  // SlowDampingZ (evosoro's default)
   double stop_time_s = 0.0;             // 0: no stop condition written
+  // Written by evovox (an <Evovox> element VoxCad ignores), absent in other tools' files: the
+  // unactuated settling time before the actuation clock starts, and the physics model's name.
+  // A file without them has VoxCad's semantics: the clock runs from t = 0.
+  std::optional<double> evovox_settle_time_s;
+  std::optional<std::string> evovox_physics;
 
   bool IsValid(std::string* error) const;
 };

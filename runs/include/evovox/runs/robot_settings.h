@@ -52,6 +52,9 @@ struct RobotSettings {
   double min_fill = 0.0;
   double min_muscle = 1e-9;
   bool self_collision = false;
+  // The soft-body model (softbody::PhysicsModel): voxelyze, voxelyze-corrected or classic. A run
+  // directory from before this setting existed resumes with classic, the model it was made with.
+  std::string physics = "voxelyze";
   int checkpoint_every = 5;
   std::string out = "evovox-robot";
   // How to run it (not saved).

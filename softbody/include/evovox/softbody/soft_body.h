@@ -10,6 +10,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -46,6 +47,9 @@ std::string_view to_string(PhysicsModel model);
 // "voxelyze", "voxelyze-corrected" or "classic"; throws InputError naming `field` otherwise.
 PhysicsModel parse_physics_model(std::string_view text, const std::string& field);
 
+inline constexpr double kVoxelyzeTimeStepSafety = 0.45;
+inline constexpr double kClassicTimeStepSafety = 0.9;
+
 struct PhysicsOptions {
   PhysicsModel model = PhysicsModel::kVoxelyze;
 
@@ -69,9 +73,11 @@ struct PhysicsOptions {
   // E_hat = E / ((1 + nu) (1 - 2 nu)) (Voxelyze's recommendedTimeStep), evaluated at rest, A = L^2
   // and rest = L (1 - CTE x amplitude), the most contracted rest length actuation reaches (the
   // stiffest the link gets). Classic: k = E (1 - nu) / ((1 + nu) (1 - 2 nu)) L. Never more than
-  // 1/50 of an actuation period. The default safety halves a robot's displacement error against
-  // a step twice as fine to under 2 % (docs/soft-robots.md, "Time-step convergence").
-  double time_step_safety = 0.9;
+  // 1/50 of an actuation period. Unset: the model's default, kVoxelyzeTimeStepSafety (chosen so
+  // that the evolved and example robots' displacements change by less than 2 % when it is
+  // halved; docs/soft-robots.md, "Time-step convergence") or kClassicTimeStepSafety.
+  std::optional<double> time_step_safety;
+  double time_step_fraction() const;
   // A fixed step instead (s); 0 uses the rule above. Too large a value is reported as divergence.
   double fixed_time_step_s = 0.0;
 

@@ -44,7 +44,8 @@ inline constexpr double kMaxSimulationSteps = 1e8;
 struct LocomotionOptions {
   softbody::PhysicsOptions physics;
   // Settling before actuation starts (s): the robot drops onto the floor and comes to rest, so
-  // the measurement starts from its resting pose.
+  // the measurement starts from its resting pose. With physics.clock_from_zero (VoxCad's
+  // semantics) actuation runs from t = 0 and this only delays the start of the measurement.
   double settle_time_s = 0.5;
   // Actuation cycles measured (chapter 2: 10).
   int actuation_cycles = 10;
