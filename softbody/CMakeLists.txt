@@ -7,3 +7,6 @@ target_include_directories(evovox_softbody PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/i
 target_link_libraries(evovox_softbody
   PUBLIC evovox::materials
   PRIVATE evovox_warnings)
+# The simulator never reads errno: without it sqrt is one instruction instead of a call guarded
+# by a branch (measured in bench_softbody, docs/performance.md).
+target_compile_options(evovox_softbody PRIVATE -fno-math-errno)

@@ -180,7 +180,9 @@ SoftBody::SoftBody(const VoxelLayout& layout, const MaterialLibrary& library, co
         link.poisson_ratio = std::sqrt((eh - e) / (2.0 * eh) + 0.0625) - 0.25;
       }
       link.e_hat_pa = e_hat(e, link.poisson_ratio);
-      link.strain_ratio = mb.youngs_modulus_pa / ma.youngs_modulus_pa;
+      const double ratio = mb.youngs_modulus_pa / ma.youngs_modulus_pa;
+      link.end_share_a = 2.0 / (1.0 + ratio);
+      link.end_share_b = 2.0 * ratio / (1.0 + ratio);
       if (voxelyze_) link.torsion = e / (2.0 * (1.0 + link.poisson_ratio)) * L * L * L / 6.0;
       links_.push_back(link);
     }
@@ -253,7 +255,7 @@ SoftBody::SoftBody(const VoxelLayout& layout, const MaterialLibrary& library, co
   phase_sine_.assign(phases_.size(), 0.0);
   if (voxelyze_) {
     link_previous_.assign(links_.size(), LinkDeformation{});
-    link_strain_.assign(links_.size(), 0.0);
+    link_end_strain_.assign(2 * links_.size(), 0.0);
     poisson_strain_.assign(3 * n, 0.0);
     sqrt_mass_.resize(n);
     for (std::size_t i = 0; i < n; ++i) sqrt_mass_[i] = std::sqrt(mass_[i]);
@@ -264,7 +266,12 @@ SoftBody::SoftBody(const VoxelLayout& layout, const MaterialLibrary& library, co
     none.fill(-1);
     voxel_links_.assign(n, none);
     for (std::size_t l = 0; l < links_.size(); ++l) {
-      const Link& link = links_[l];
+      Link& link = links_[l];
+      link.root_axial = std::sqrt(link.axial);
+      link.root_torsion = std::sqrt(link.torsion * L * L / 6.0);
+      link.damping_a = options_.bond_damping_ratio * sqrt_mass_[link.a];
+      link.damping_b = options_.bond_damping_ratio * sqrt_mass_[link.b];
+      if (equal_damping_ends_) link.damping_a = link.damping_b = 0.5 * (link.damping_a + link.damping_b);
       voxel_links_[link.a][2 * link.axis] = static_cast<std::int32_t>(l);
       voxel_links_[link.b][2 * link.axis + 1] = static_cast<std::int32_t>(l);
     }
@@ -420,13 +427,13 @@ SimulationStatus SoftBody::check_divergence() {
   // the next step anyway, and the Voxelyze models' damping and friction state is put back.
   if (voxelyze_) {
     const std::vector<LinkDeformation> previous = link_previous_;
-    const std::vector<double> strains = link_strain_, poisson = poisson_strain_;
+    const std::vector<double> strains = link_end_strain_, poisson = poisson_strain_;
     const std::vector<std::uint8_t> stuck = stuck_, contact = in_contact_;
     const bool valid = damping_rates_valid_;
     max_strain_seen_ = 0.0;
     step_voxelyze(false);
     link_previous_ = previous;
-    link_strain_ = strains;
+    link_end_strain_ = strains;
     poisson_strain_ = poisson;
     stuck_ = stuck;
     in_contact_ = contact;

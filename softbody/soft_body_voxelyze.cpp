@@ -37,14 +37,13 @@ void SoftBody::update_poisson_strains() {
     for (int axis = 0; axis < 3; ++axis) {
       double sum = 0.0;
       int count = 0;
+      // link_end_strain_: 2 per link, the negative end's share then the positive end's.
       if (const std::int32_t l = slots[2 * axis]; l >= 0) {  // this voxel is the link's negative end
-        const double r = links_[static_cast<std::size_t>(l)].strain_ratio;
-        sum += 2.0 * link_strain_[static_cast<std::size_t>(l)] / (1.0 + r);
+        sum += link_end_strain_[2 * static_cast<std::size_t>(l)];
         ++count;
       }
       if (const std::int32_t l = slots[2 * axis + 1]; l >= 0) {  // the positive end
-        const double r = links_[static_cast<std::size_t>(l)].strain_ratio;
-        sum += 2.0 * link_strain_[static_cast<std::size_t>(l)] * r / (1.0 + r);
+        sum += link_end_strain_[2 * static_cast<std::size_t>(l) + 1];
         ++count;
       }
       eps[axis] = count == 2 ? 0.5 * sum : sum;
@@ -55,7 +54,9 @@ void SoftBody::update_poisson_strains() {
     for (int axis = 0; axis < 3; ++axis) {
       if (tension[axis]) constrained += eps[axis];
     }
-    const double free_strain = std::pow(1.0 + constrained, -nu) - 1.0;
+    // In single precision, as Voxelyze computes it: a third of the double's cost.
+    const double free_strain =
+        static_cast<double>(std::pow(static_cast<float>(1.0 + constrained), static_cast<float>(-nu))) - 1.0;
     for (int axis = 0; axis < 3; ++axis) {
       if (!tension[axis]) eps[axis] = free_strain;
     }
@@ -73,14 +74,13 @@ double SoftBody::add_voxelyze_link_forces(std::size_t begin, std::size_t end) {
   const double* __restrict qz = qz_.data();
   const double* __restrict scale = scale_.data();
   const double* __restrict eps = poisson_strain_.data();
-  const double* __restrict sqrt_mass = sqrt_mass_.data();
   double* __restrict fx = fx_.data();
   double* __restrict fy = fy_.data();
   double* __restrict fz = fz_.data();
   double* __restrict tx = tx_.data();
   double* __restrict ty = ty_.data();
   double* __restrict tz = tz_.data();
-  double* __restrict strain_out = link_strain_.data();
+  double* __restrict end_strain = link_end_strain_.data();
   LinkDeformation* __restrict previous = link_previous_.data();
   const Link* __restrict links = links_.data();
   const double L = voxel_size_m_;
@@ -103,7 +103,10 @@ double SoftBody::add_voxelyze_link_forces(std::size_t begin, std::size_t end) {
     const double rest = 0.5 * (scale[a] + scale[b]) * L;
     const double stretch = d[0] - rest;
     const double strain = stretch / rest;
-    strain_out[l] = strain;
+    // Shared between the ends by the moduli's ratio r = E_b / E_a, as Voxelyze does:
+    // 2 eps / (1 + r) at a, 2 eps r / (1 + r) at b.
+    end_strain[2 * l] = strain * link.end_share_a;
+    end_strain[2 * l + 1] = strain * link.end_share_b;
     max_strain = std::max(max_strain, std::abs(strain));
 
     // Axial force sigma A: the stress with Poisson's ratio (E_hat ((1 - nu) eps + nu (eps_t1 +
@@ -144,10 +147,9 @@ double SoftBody::add_voxelyze_link_forces(std::size_t begin, std::size_t end) {
       const double rx = (now.x - before.x) * rate, ry = (now.y - before.y) * rate, rz = (now.z - before.z) * rate;
       const double rtx = (now.tx - before.tx) * rate, rty = (now.ty - before.ty) * rate,
                    rtz = (now.tz - before.tz) * rate;
-      const double root_k = std::sqrt(link.axial);                      // sqrt(E L): axial and shear
-      const double root_kt = std::sqrt(link.torsion * sixth_l2);        // sqrt(G J / L x I / m)
-      double sa = zeta * sqrt_mass[a], sb = zeta * sqrt_mass[b];
-      if (equal_damping_ends_) sa = sb = 0.5 * (sa + sb);
+      const double root_k = link.root_axial;    // sqrt(E L): axial and shear
+      const double root_kt = link.root_torsion;  // sqrt(G J / L x I / m)
+      const double sa = link.damping_a, sb = link.damping_b;
       const Vec3 translation{root_k * rx, root_k * ry, root_k * rz};
       for (int k = 0; k < 3; ++k) {
         fa[static_cast<std::size_t>(k)] += sa * translation[static_cast<std::size_t>(k)];
@@ -164,8 +166,9 @@ double SoftBody::add_voxelyze_link_forces(std::size_t begin, std::size_t end) {
     }
     previous[l] = now;
 
-    const Vec3 wfa = frame.to_world_vector(fa);
     const Vec3 wfb = frame.to_world_vector(fb);
+    // Equal and opposite unless the two ends' damping differs (different densities, kVoxelyze).
+    const Vec3 wfa = link.damping_a == link.damping_b ? Vec3{-wfb[0], -wfb[1], -wfb[2]} : frame.to_world_vector(fa);
     const Vec3 wma = frame.to_world_vector(ma);
     const Vec3 wmb = frame.to_world_vector(mb);
     fx[a] += wfa[0];

@@ -205,7 +205,14 @@ class SoftBody {
     double youngs_modulus_pa = 0.0;
     double poisson_ratio = 0.0;
     double e_hat_pa = 0.0;       // E / ((1 + nu) (1 - 2 nu))
-    double strain_ratio = 1.0;   // E_b / E_a: how the link's strain is shared by its two ends
+    // How the link's strain is shared by its ends (Voxelyze): 2 / (1 + r) and 2 r / (1 + r), with
+    // r = E_b / E_a.
+    double end_share_a = 1.0, end_share_b = 1.0;
+    // Bond damping factors (constant per link, precomputed for the inner loop): sqrt(E L),
+    // sqrt(G J / L x L^2 / 6), and zeta sqrt(m) of each end.
+    double root_axial = 0.0;
+    double root_torsion = 0.0;
+    double damping_a = 0.0, damping_b = 0.0;
   };
   // A link's deformation in its mid frame at the previous step (Voxelyze models' bond damping):
   // axial stretch x - rest, transverse offsets y, z (m) and the half rotations t (rad).
@@ -284,7 +291,7 @@ class SoftBody {
   bool damping_rates_valid_ = false;  // the first step has no previous deformation
   double previous_dt_ = 0.0;
   std::vector<LinkDeformation> link_previous_;
-  std::vector<double> link_strain_;  // (x - rest) / rest of the last step
+  std::vector<double> link_end_strain_;  // the last step's (x - rest) / rest, shared out: 2 per link
   // Per voxel and direction (2 axis + 0 for the link towards +axis, + 1 towards -axis): the link
   // index, or -1.
   std::vector<std::array<std::int32_t, 6>> voxel_links_;
