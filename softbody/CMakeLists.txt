@@ -10,3 +10,5 @@ target_link_libraries(evovox_softbody
 # The simulator never reads errno: without it sqrt is one instruction instead of a call guarded
 # by a branch (measured in bench_softbody, docs/performance.md).
 target_compile_options(evovox_softbody PRIVATE -fno-math-errno)
+# The Voxelyze link loop is written for `#pragma omp simd` (vectorisation only, no threads).
+set_source_files_properties(soft_body_voxelyze.cpp PROPERTIES COMPILE_OPTIONS "-fopenmp-simd")

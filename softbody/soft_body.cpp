@@ -254,7 +254,9 @@ SoftBody::SoftBody(const VoxelLayout& layout, const MaterialLibrary& library, co
   }
   phase_sine_.assign(phases_.size(), 0.0);
   if (voxelyze_) {
-    link_previous_.assign(links_.size(), LinkDeformation{});
+    link_previous_.assign(6 * links_.size(), 0.0);
+    link_force_.assign(12 * links_.size(), 0.0);
+    link_beyond_series_.assign(links_.size(), 0);
     link_end_strain_.assign(2 * links_.size(), 0.0);
     poisson_strain_.assign(3 * n, 0.0);
     sqrt_mass_.resize(n);
@@ -272,6 +274,19 @@ SoftBody::SoftBody(const VoxelLayout& layout, const MaterialLibrary& library, co
       link.damping_a = options_.bond_damping_ratio * sqrt_mass_[link.a];
       link.damping_b = options_.bond_damping_ratio * sqrt_mass_[link.b];
       if (equal_damping_ends_) link.damping_a = link.damping_b = 0.5 * (link.damping_a + link.damping_b);
+      LinkColumns& c = link_columns_;
+      c.a.push_back(link.a);
+      c.b.push_back(link.b);
+      c.axial.push_back(link.axial);
+      c.torsion.push_back(link.torsion);
+      c.poisson_ratio.push_back(link.poisson_ratio);
+      c.e_hat_pa.push_back(link.e_hat_pa);
+      c.end_share_a.push_back(link.end_share_a);
+      c.end_share_b.push_back(link.end_share_b);
+      c.root_axial.push_back(link.root_axial);
+      c.root_torsion.push_back(link.root_torsion);
+      c.damping_a.push_back(link.damping_a);
+      c.damping_b.push_back(link.damping_b);
       voxel_links_[link.a][2 * link.axis] = static_cast<std::int32_t>(l);
       voxel_links_[link.b][2 * link.axis + 1] = static_cast<std::int32_t>(l);
     }
@@ -426,7 +441,7 @@ SimulationStatus SoftBody::check_divergence() {
   // The forces of the current state, for their strains only: the accumulators are rebuilt by
   // the next step anyway, and the Voxelyze models' damping and friction state is put back.
   if (voxelyze_) {
-    const std::vector<LinkDeformation> previous = link_previous_;
+    const std::vector<double> previous = link_previous_;
     const std::vector<double> strains = link_end_strain_, poisson = poisson_strain_;
     const std::vector<std::uint8_t> stuck = stuck_, contact = in_contact_;
     const bool valid = damping_rates_valid_;

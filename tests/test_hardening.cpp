@@ -432,7 +432,7 @@ TEST(FuzzFindings, ARunWithoutAValidIndividualNamesItsSettings) {
 
 TEST(FuzzFindings, TinyModelsAreSolvedExactly) {
   // A few elements: every mode the model has converges (they did not, refined from Lanczos).
-  for (const std::string& args : {"--shape 1x1 --modes 9", "--shape 2x1 --modes 25 --clamp none", "--shape 1x4 --modes 3"}) {
+  for (const std::string args : {"--shape 1x1 --modes 9", "--shape 2x1 --modes 25 --clamp none", "--shape 1x4 --modes 3"}) {
     const auto r = run_cli("modes " + args);
     EXPECT_EQ(r.exit_code, 0) << args << "\n" << r.output;
     EXPECT_NE(r.output.find("status: converged"), std::string::npos) << args << "\n" << r.output;

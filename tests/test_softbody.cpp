@@ -203,7 +203,9 @@ TEST_P(SoftBodyModel, FreeBodyConservesMomentumWithoutDamping) {
       EXPECT_NEAR(h1[k], h0[k], 1e-12) << k;
     }
     // Symplectic Euler keeps the energy of the unactuated body within a small band.
-    if (!poisson || !voxelyze()) EXPECT_LT((e_max - e_min) / e0, 0.02);
+    if (!poisson || !voxelyze()) {
+      EXPECT_LT((e_max - e_min) / e0, 0.02);
+    }
   }
 }
 

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <functional>
 #include <numbers>
+#include <string>
 #include <numeric>
 #include <vector>
 
@@ -25,10 +26,11 @@ constexpr double kStep = 4.52963e-4;  // Voxelyze's recommendedTimeStep() at nu 
 // The reference palette: 1 muscle (phase 0), 2 passive, 3 muscle in counter-phase; E 5e6 Pa,
 // density 1e6 kg/m^3, CTE 0.01 / K (14 K: +-14 %), friction 1 / 0.5.
 MaterialLibrary reference_palette(double nu, double e = 5e6, double rho = 1e6) {
+  const std::array<std::string, 3> names{"A", "P", "B"};
   std::vector<Material> materials;
   for (int k = 0; k < 3; ++k) {
     Material m;
-    m.name = k == 0 ? "A" : k == 1 ? "P" : "B";
+    m.name = names[static_cast<std::size_t>(k)];
     m.youngs_modulus_pa = e;
     m.poisson_ratio = nu;
     m.density_kg_per_m3 = rho;

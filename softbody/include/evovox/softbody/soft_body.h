@@ -214,10 +214,11 @@ class SoftBody {
     double root_torsion = 0.0;
     double damping_a = 0.0, damping_b = 0.0;
   };
-  // A link's deformation in its mid frame at the previous step (Voxelyze models' bond damping):
-  // axial stretch x - rest, transverse offsets y, z (m) and the half rotations t (rad).
-  struct LinkDeformation {
-    double x = 0, y = 0, z = 0, tx = 0, ty = 0, tz = 0;
+  // The Voxelyze models' link constants by column, for the vectorised link loop.
+  struct LinkColumns {
+    std::vector<std::uint32_t> a, b;
+    std::vector<double> axial, torsion, poisson_ratio, e_hat_pa, end_share_a, end_share_b, root_axial, root_torsion,
+        damping_a, damping_b;
   };
 
   void compute_forces(bool actuate);
@@ -232,6 +233,8 @@ class SoftBody {
   void update_poisson_strains();
   template <int Axis>
   double add_voxelyze_link_forces(std::size_t begin, std::size_t end);
+  template <int Axis>
+  double voxelyze_link_exact(std::size_t l);
   void add_voxelyze_floor_forces(std::size_t i);
   void integrate_voxelyze();
   double voxelyze_axial_energy(const Link& link, double stretch, double rest) const;
@@ -290,7 +293,13 @@ class SoftBody {
   bool any_poisson_ = false;
   bool damping_rates_valid_ = false;  // the first step has no previous deformation
   double previous_dt_ = 0.0;
-  std::vector<LinkDeformation> link_previous_;
+  LinkColumns link_columns_;
+  // A link's deformation in its mid frame at the previous step (bond damping), 6 columns of one
+  // entry per link: axial stretch x - rest, transverse offsets y, z (m), half rotations t (rad).
+  std::vector<double> link_previous_;
+  // The link loop's results, 12 columns: world force on a, on b, moment on a, on b.
+  std::vector<double> link_force_;
+  std::vector<std::uint8_t> link_beyond_series_;  // the loop's rotation series was out of range
   std::vector<double> link_end_strain_;  // the last step's (x - rest) / rest, shared out: 2 per link
   // Per voxel and direction (2 axis + 0 for the link towards +axis, + 1 towards -axis): the link
   // index, or -1.
