@@ -1,6 +1,10 @@
-// Soft-body simulator throughput, the two figures of the soft-robot issue:
-//   BM_FilledCubeSteps: voxel-steps per second of a fully filled 10x10x10 actuated robot on the
-//     floor (E 5e6 Pa, rho 1e6 kg/m^3, nu 0.35, bond damping 1), one thread.
+// Soft-body simulator throughput:
+//   BM_FilledCubeSteps/N/model: voxel-steps per second of a fully filled NxNxN actuated robot on
+//     the floor (E 5e6 Pa, rho 1e6 kg/m^3, nu 0.35, bond damping 1), one thread, in the Voxelyze
+//     model (0) or the classic one (2). Voxelyze itself on the same scene:
+//     scripts/voxelyze-reference/ (docs/performance.md).
+//   BM_MixedRobotSteps: the same for a 6x6x6 robot of all four materials, stiff bone included
+//     (the common case in evolution), Voxelyze model.
 //   BM_PopulationOf30: 30 different 6x6x6 robots evaluated (settle + 10 actuation cycles) over
 //     a pool of 1 or 2 threads; robots per second.
 // Run: build/bench/bench_softbody --benchmark_counters_tabular=true
@@ -19,11 +23,11 @@ using namespace evovox;
 using namespace evovox::softbody;
 using namespace evovox::locomotion;
 
-void BM_FilledCubeSteps(benchmark::State& state) {
-  const int n = static_cast<int>(state.range(0));
-  const MaterialLibrary library = MaterialLibrary::builtin("soft-robot");  // index 1: muscle, E 5e6
-  const VoxelLayout cube(GridSize{n, n, n}, 0.01, MaterialIndex{1});
-  SoftBody body(cube, library, PhysicsOptions{});
+void run_steps(benchmark::State& state, const VoxelLayout& robot, PhysicsModel model) {
+  const MaterialLibrary library = MaterialLibrary::builtin("soft-robot");
+  PhysicsOptions options;
+  options.model = model;
+  SoftBody body(robot, library, options);
   body.run_until(0.05, true);  // on the floor and moving
   for (auto _ : state) {
     body.step(true);
@@ -35,7 +39,29 @@ void BM_FilledCubeSteps(benchmark::State& state) {
                          benchmark::Counter::kIsRate);
   state.counters["links"] = static_cast<double>(body.link_count());
 }
-BENCHMARK(BM_FilledCubeSteps)->Arg(10)->Arg(6)->Unit(benchmark::kMicrosecond);
+void BM_FilledCubeSteps(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  // index 1 of soft-robot: muscle, E 5e6 Pa
+  run_steps(state, VoxelLayout(GridSize{n, n, n}, 0.01, MaterialIndex{1}), static_cast<PhysicsModel>(state.range(1)));
+}
+BENCHMARK(BM_FilledCubeSteps)
+    ->Args({10, static_cast<int>(PhysicsModel::kVoxelyze)})
+    ->Args({6, static_cast<int>(PhysicsModel::kVoxelyze)})
+    ->Args({10, static_cast<int>(PhysicsModel::kClassic)})
+    ->Args({6, static_cast<int>(PhysicsModel::kClassic)})
+    ->Unit(benchmark::kMicrosecond);
+
+// A 6x6x6 robot of muscle, tissue, counter-phase muscle and stiff bone in equal shares (the
+// layout of scripts/voxelyze-reference/mixed6.txt, so Voxelyze runs the same robot).
+VoxelLayout mixed_robot() {
+  VoxelLayout robot(GridSize{6, 6, 6}, 0.01);
+  std::mt19937 rng(6);
+  for (auto& m : robot.materials()) m = static_cast<MaterialIndex>(1 + rng() % 4);
+  return robot;
+}
+
+void BM_MixedRobotSteps(benchmark::State& state) { run_steps(state, mixed_robot(), PhysicsModel::kVoxelyze); }
+BENCHMARK(BM_MixedRobotSteps)->Unit(benchmark::kMicrosecond);
 
 void BM_PopulationOf30(benchmark::State& state) {
   const int threads = static_cast<int>(state.range(0));
