@@ -1,6 +1,7 @@
 #include "evovox/fem/calculix.h"
 
 #include <cstdio>
+#include <algorithm>
 #include <sstream>
 
 #include "evovox/materials/input_error.h"
@@ -18,12 +19,12 @@ std::string calculix_element_name(const Mesh& mesh) {
   return "?";
 }
 
-std::string write_calculix_frequency_deck(const Mesh& mesh, const std::vector<char>& clamped_nodes,
-                                          const MaterialLibrary& library,
-                                          std::span<const MaterialIndex> voxel_materials, int modes) {
-  std::ostringstream out;
-  out.precision(17);
-  out << "** evovox: " << mesh.element_count() << " " << calculix_element_name(mesh) << " elements, SI units\n";
+namespace {
+
+// Nodes, elements (one set per material), materials (with their thermal expansion) and the
+// clamped node set of a deck; the step follows.
+void write_model(std::ostringstream& out, const Mesh& mesh, const std::vector<char>& clamped_nodes,
+                 const MaterialLibrary& library, std::span<const MaterialIndex> voxel_materials) {
   out << "*NODE, NSET=NALL\n";
   for (std::size_t n = 0; n < mesh.node_count(); ++n) {
     const auto& p = mesh.node_positions_m[n];
@@ -54,7 +55,7 @@ std::string write_calculix_frequency_deck(const Mesh& mesh, const std::vector<ch
     if (elements_of[m].empty()) continue;
     const Material& material = library.at(m);
     out << "*MATERIAL, NAME=MAT" << m << "\n*ELASTIC\n" << material.youngs_modulus_pa << ", " << material.poisson_ratio
-        << "\n*DENSITY\n" << material.density_kg_per_m3 << "\n";
+        << "\n*DENSITY\n" << material.density_kg_per_m3 << "\n*EXPANSION\n" << material.thermal_expansion_per_k << "\n";
     out << "*SOLID SECTION, ELSET=M" << m << ", MATERIAL=MAT" << m << "\n";
     if (mesh.dimension == 2) out << mesh.thickness_m << "\n";
   }
@@ -72,8 +73,86 @@ std::string write_calculix_frequency_deck(const Mesh& mesh, const std::vector<ch
   }
   if (on_line != 0) out << "\n";
   if (any) out << "*BOUNDARY\nFIXED, 1, " << (mesh.dimension == 2 ? 2 : 3) << "\n";
+}
+
+}  // namespace
+
+std::string write_calculix_frequency_deck(const Mesh& mesh, const std::vector<char>& clamped_nodes,
+                                          const MaterialLibrary& library,
+                                          std::span<const MaterialIndex> voxel_materials, int modes) {
+  std::ostringstream out;
+  out.precision(17);
+  out << "** evovox: " << mesh.element_count() << " " << calculix_element_name(mesh) << " elements, SI units\n";
+  write_model(out, mesh, clamped_nodes, library, voxel_materials);
   out << "*STEP\n*FREQUENCY\n" << modes << "\n*END STEP\n";
   return out.str();
+}
+
+std::string write_calculix_static_deck(const Mesh& mesh, const std::vector<char>& clamped_nodes,
+                                       const MaterialLibrary& library, std::span<const MaterialIndex> voxel_materials,
+                                       const CalculixStaticLoad& load) {
+  std::ostringstream out;
+  out.precision(17);
+  out << "** evovox: " << mesh.element_count() << " " << calculix_element_name(mesh) << " elements, SI units\n";
+  write_model(out, mesh, clamped_nodes, library, voxel_materials);
+  // Temperatures relative to a zero reference: the rise is the temperature in the step.
+  if (!load.fixed_directions.empty()) {
+    out << "*BOUNDARY\n";
+    for (const auto& [node, direction] : load.fixed_directions) {
+      if (node >= mesh.node_count() || direction < 0 || direction > 2) {
+        throw InputError("calculix deck: support on node " + std::to_string(node) + ", direction " +
+                         std::to_string(direction) + " is outside the mesh");
+      }
+      out << node + 1 << ", " << direction + 1 << "\n";
+    }
+  }
+  out << "*INITIAL CONDITIONS, TYPE=TEMPERATURE\nNALL, 0.0\n";
+  out << "*STEP\n*STATIC\n";
+  if (load.gravity_m_per_s2 != 0.0) {
+    out << "*DLOAD\n";
+    for (std::size_t m = 1; m <= library.size(); ++m) {
+      const bool used = std::any_of(mesh.element_voxel.begin(), mesh.element_voxel.end(),
+                                    [&](std::size_t v) { return voxel_materials[v] == m; });
+      if (used) out << "M" << m << ", GRAV, " << load.gravity_m_per_s2 << ", 0., 0., -1.\n";
+    }
+  }
+  out << "*TEMPERATURE\nNALL, " << load.temperature_rise_k << "\n";
+  out << "*NODE PRINT, NSET=NALL\nU\n*END STEP\n";
+  return out.str();
+}
+
+std::vector<std::array<double, 3>> parse_calculix_displacements(const std::string& dat_text, std::size_t node_count) {
+  const std::size_t header = dat_text.find("displacements (vx,vy,vz)");
+  if (header == std::string::npos) throw InputError("ccx output: no displacement table found");
+  std::istringstream in(dat_text.substr(header));
+  std::string line;
+  std::getline(in, line);  // the header line
+  std::vector<std::array<double, 3>> u(node_count, {0.0, 0.0, 0.0});
+  std::vector<char> seen(node_count, 0);
+  std::size_t count = 0;
+  bool in_table = false;
+  while (std::getline(in, line)) {
+    long node = 0;
+    double x = 0, y = 0, z = 0;
+    if (std::sscanf(line.c_str(), "%ld %lf %lf %lf", &node, &x, &y, &z) == 4) {
+      in_table = true;
+      if (node < 1 || static_cast<std::size_t>(node) > node_count) {
+        throw InputError("ccx output: displacement of node " + std::to_string(node) + ", beyond the mesh's " +
+                         std::to_string(node_count));
+      }
+      const std::size_t n = static_cast<std::size_t>(node - 1);
+      u[n] = {x, y, z};
+      if (!seen[n]) ++count;
+      seen[n] = 1;
+    } else if (in_table) {
+      break;
+    }
+  }
+  if (count != node_count) {
+    throw InputError("ccx output: displacements of " + std::to_string(count) + " nodes, expected " +
+                     std::to_string(node_count));
+  }
+  return u;
 }
 
 std::vector<double> parse_calculix_frequencies(const std::string& dat_text) {

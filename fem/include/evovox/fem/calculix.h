@@ -2,7 +2,9 @@
 // CalculiX (ccx) interoperability: write the identical mesh as a *FREQUENCY input deck and read
 // the eigenvalue table back, so results can be checked against an independent solver.
 
+#include <array>
 #include <span>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -20,6 +22,25 @@ std::string calculix_element_name(const Mesh& mesh);
 std::string write_calculix_frequency_deck(const Mesh& mesh, const std::vector<char>& clamped_nodes,
                                           const MaterialLibrary& library,
                                           std::span<const MaterialIndex> voxel_materials, int modes);
+
+// A linear static step: gravity along -z (m/s^2) and a uniform temperature rise (K) acting on
+// every material's thermal expansion coefficient, clamped nodes fixed in every direction; every
+// node's displacement is printed to the .dat file (parse_calculix_displacements).
+struct CalculixStaticLoad {
+  double gravity_m_per_s2 = 0.0;
+  double temperature_rise_k = 0.0;
+  // Further single-direction supports (node index, direction 0..2), e.g. a statically
+  // determinate set that removes only the rigid motions of a free body.
+  std::vector<std::pair<std::size_t, int>> fixed_directions;
+};
+std::string write_calculix_static_deck(const Mesh& mesh, const std::vector<char>& clamped_nodes,
+                                       const MaterialLibrary& library, std::span<const MaterialIndex> voxel_materials,
+                                       const CalculixStaticLoad& load);
+
+// Node displacements (m, one entry per node of the mesh, in node order) from the first
+// "displacements" table of a ccx .dat file. Throws InputError when the table is missing or
+// does not cover `node_count` nodes.
+std::vector<std::array<double, 3>> parse_calculix_displacements(const std::string& dat_text, std::size_t node_count);
 
 // The frequencies (Hz, "CYCLES/TIME" column) of the first eigenvalue table in a ccx .dat file.
 // Throws InputError when the text holds no such table.
