@@ -4,6 +4,8 @@
 
 #include "support/cli.h"
 #include "support/files.h"
+#include "evovox/materials/material_library.h"
+#include "evovox/materials/voxel_layout.h"
 
 #include <algorithm>
 #include <array>
@@ -659,6 +661,49 @@ TEST(CliRobot, EvolvesSimulatesAndRoundTripsThroughVoxCad) {
   EXPECT_NE(bad.output.find("--shape"), std::string::npos) << bad.output;
   const CliRun missing = run("simulate " + (dir / "nothing.json").string());
   EXPECT_EQ(missing.exit_code, 2);
+  fs::remove_all(dir);
+}
+
+TEST(CliRobot, SimulatesAnyBodyInTheChosenModel) {
+  const fs::path dir = fresh_dir("evovox_cli_simulate_any");
+  fs::create_directories(dir);
+  // A passive block (no muscle): simulation takes it, and says where it came to rest.
+  evovox::VoxelLayout block(evovox::GridSize{4, 4, 4}, 0.01, evovox::MaterialIndex{2});
+  block.set_library(std::make_shared<const evovox::MaterialLibrary>(evovox::MaterialLibrary::builtin("soft-robot")));
+  block.save_file(dir / "block.json");
+  const std::string path = (dir / "block.json").string();
+  const CliRun text = run("simulate " + path + " --cycles 1");
+  ASSERT_EQ(text.exit_code, 0) << text.output;
+  EXPECT_NE(text.output.find("settled centre of mass: ("), std::string::npos) << text.output;
+  const CliRun voxelyze = run("simulate " + path + " --cycles 1 --json");
+  const CliRun classic = run("simulate " + path + " --cycles 1 --json --physics classic");
+  ASSERT_EQ(voxelyze.exit_code, 0) << voxelyze.output;
+  ASSERT_EQ(classic.exit_code, 0) << classic.output;
+  const auto v = nlohmann::json::parse(voxelyze.output);
+  const auto c = nlohmann::json::parse(classic.output);
+  EXPECT_EQ(v["physics"], "voxelyze");
+  EXPECT_EQ(c["physics"], "classic");
+  EXPECT_TRUE(v["valid_robot"].get<bool>());
+  // Voxelyze's sag of this block (nu 0.35, ../shared/reference/voxelyze/README.md): 0.93 mm.
+  EXPECT_NEAR(0.02 - v["settled_centre_of_mass_m"][2].get<double>(), 0.93e-3, 0.05e-3) << voxelyze.output;
+  EXPECT_NE(v["settled_centre_of_mass_m"][2], c["settled_centre_of_mass_m"][2]);
+  const CliRun unknown = run("simulate " + path + " --physics verlet");
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_NE(unknown.output.find("allowed: voxelyze, voxelyze-corrected, classic"), std::string::npos) << unknown.output;
+  // A halved step is one option away, and the step used is reported.
+  const CliRun fine = run("simulate " + path + " --cycles 1 --json --dt-fraction 0.225");
+  ASSERT_EQ(fine.exit_code, 0) << fine.output;
+  EXPECT_NEAR(nlohmann::json::parse(fine.output)["time_step_s"].get<double>() / v["time_step_s"].get<double>(), 0.5, 1e-12);
+
+  // A run made before the physics setting existed resumes in the model it was made with.
+  const std::string small = "robot --shape 3x3x3 --population 4 --cycles 1 --settle 0.1 --threads 2 --quiet ";
+  ASSERT_EQ(run(small + "--generations 1 --out " + (dir / "old").string()).exit_code, 0);
+  auto config = nlohmann::json::parse(file_text(dir / "old" / "config.json"));
+  EXPECT_EQ(config["physics"], "voxelyze");
+  config.erase("physics");
+  std::ofstream(dir / "old" / "config.json") << config.dump(2);
+  ASSERT_EQ(run("robot --resume " + (dir / "old").string() + " --generations 2 --quiet").exit_code, 0);
+  EXPECT_EQ(nlohmann::json::parse(file_text(dir / "old" / "config.json"))["physics"], "classic");
   fs::remove_all(dir);
 }
 
