@@ -174,6 +174,46 @@ TEST(VoxelyzeReference, ChaoticWalkerAsADistribution) {
   EXPECT_LT(*std::min_element(ours.begin(), ours.end()), 25.0);
 }
 
+// Time-step convergence on small robots: the displacement at the default step and at half of it.
+double displacement_mm(const VoxelLayout& robot, const MaterialLibrary& library, PhysicsModel model,
+                       double step_fraction) {
+  PhysicsOptions o;
+  o.model = model;
+  o.time_step_safety = step_fraction;
+  SoftBody body(robot, library, o);
+  body.run_until(0.5, false);
+  const Vec3 start = body.centre_of_mass();
+  body.run_until(0.5 + 10 / 4.0, true);
+  EXPECT_EQ(body.status(), SimulationStatus::kRunning);
+  const Vec3 end = body.centre_of_mass();
+  return 1e3 * std::hypot(end[0] - start[0], end[1] - start[1]);
+}
+
+// The best robot of `evovox robot --seed 1` (4x4x4, soft-robot palette, Voxelyze model).
+VoxelLayout evolved_robot() {
+  return VoxelLayout::from_json_text(R"({"format": "evovox-layout", "version": 1, "size": [4, 4, 4],
+    "voxel_size_m": 0.01, "materials": "soft-robot", "layers": [
+    ["0000", "1000", "1000", "1133"], ["1000", "1000", "1303", "1133"],
+    ["1133", "1333", "1333", "1133"], ["1113", "1113", "1113", "1111"]]})",
+                                     "evolved robot");
+}
+
+TEST(TimeStepConvergence, HalvingTheDefaultStepChangesSmallRobotsByUnderTwoPercent) {
+  const double half = kVoxelyzeTimeStepSafety / 2;
+  // A gait that is not chaotic (the reference walker without Poisson), in both Voxelyze models.
+  for (const PhysicsModel model : {PhysicsModel::kVoxelyze, PhysicsModel::kVoxelyzeCorrected}) {
+    const double coarse = displacement_mm(walker(), reference_palette(0.0), model, kVoxelyzeTimeStepSafety);
+    const double fine = displacement_mm(walker(), reference_palette(0.0), model, half);
+    EXPECT_NEAR(coarse / fine, 1.0, 0.02) << to_string(model) << ": " << coarse << " mm, " << fine << " mm";
+  }
+  // An evolved robot in the corrected model. (The `voxelyze` model's friction kicks scatter this
+  // robot's displacement by +-10 % with the step, as Voxelyze's do: docs/soft-robots.md.)
+  const MaterialLibrary palette = MaterialLibrary::builtin("soft-robot");
+  const double coarse = displacement_mm(evolved_robot(), palette, PhysicsModel::kVoxelyzeCorrected, kVoxelyzeTimeStepSafety);
+  const double fine = displacement_mm(evolved_robot(), palette, PhysicsModel::kVoxelyzeCorrected, half);
+  EXPECT_NEAR(coarse / fine, 1.0, 0.02) << coarse << " mm, " << fine << " mm";
+}
+
 struct Bounce {
   double nu;
   double peak_to_peak_mm;
