@@ -209,6 +209,68 @@ TEST_P(SoftBodyModel, FreeBodyConservesMomentumWithoutDamping) {
   }
 }
 
+TEST_P(SoftBodyModel, LargeRelativeRotationsKeepMomentumAndEnergy) {
+  // Two voxels twisted and bent against each other by a fast spin of one (amplitude about 1 rad
+  // of relative rotation, far beyond the small-angle series of the Voxelyze models' vectorised
+  // link loop, so their exact path runs too): momentum exactly, energy bounded.
+  Material m = material("soft", 5e6, 1e6);
+  m.poisson_ratio = 0.0;
+  const MaterialLibrary lib = library_of({m});
+  PhysicsOptions o = free_space();
+  o.model = GetParam();
+  o.bond_damping_ratio = o.global_damping_ratio = 0.0;
+  SoftBody body(bar(2, 1), lib, o);
+  body.set_angular_velocity(1, {200.0, 60.0, -40.0});
+  const Vec3 p0 = body.linear_momentum();
+  const Vec3 h0 = body.angular_momentum();
+  const double e0 = body.kinetic_energy_j() + body.potential_energy_j();
+  double e_min = e0, e_max = e0;
+  for (int s = 0; s < 3000; ++s) {
+    body.step(false);
+    const double e = body.kinetic_energy_j() + body.potential_energy_j();
+    e_min = std::min(e_min, e);
+    e_max = std::max(e_max, e);
+  }
+  ASSERT_EQ(body.status(), SimulationStatus::kRunning) << body.divergence_reason();
+  for (std::size_t k = 0; k < 3; ++k) {
+    EXPECT_NEAR(body.linear_momentum()[k], p0[k], 1e-12) << k;
+    EXPECT_NEAR(body.angular_momentum()[k], h0[k], 1e-12) << k;
+  }
+  // potential_energy_j uses the small-deflection beam formulas, so at 1 rad the total swings by
+  // 12-15 % (every model alike); a wrong sign or factor in a large-rotation term would let it grow.
+  EXPECT_LT(e_max / e0, 1.2);
+  EXPECT_GT(e_min / e0, 0.8);
+}
+
+TEST(SoftBody, VoxelyzeLinksEqualClassicLinksWithoutPoissonOrDamping) {
+  // With nu = 0, no damping, no floor and no actuation the Voxelyze models' link forces are the
+  // classic ones (E L^2 (x - rest) / rest with rest = L is E L (x - rest)): the same large
+  // twisting and bending motion, through the vectorised loop and its exact path (relative
+  // rotations up to about 1 rad), follows the classic kernel's to rounding.
+  Material m = material("soft", 5e6, 1e6);
+  m.poisson_ratio = 0.0;
+  const MaterialLibrary lib = library_of({m});
+  const auto run = [&](PhysicsModel model) {
+    PhysicsOptions o = free_space();
+    o.model = model;
+    o.bond_damping_ratio = o.global_damping_ratio = 0.0;
+    o.fixed_time_step_s = 2e-5;
+    SoftBody body(VoxelLayout(GridSize{3, 2, 1}, kL, MaterialIndex{1}), lib, o);
+    body.set_angular_velocity(1, {200.0, 60.0, -40.0});
+    body.set_velocity(4, {0.0, 0.0, 0.3});
+    for (int s = 0; s < 2000; ++s) body.step(false);
+    std::vector<Vec3> positions;
+    for (std::size_t i = 0; i < body.voxel_count(); ++i) positions.push_back(body.position(i));
+    return positions;
+  };
+  const std::vector<Vec3> classic = run(PhysicsModel::kClassic);
+  for (const PhysicsModel model : {PhysicsModel::kVoxelyze, PhysicsModel::kVoxelyzeCorrected}) {
+    const std::vector<Vec3> ours = run(model);
+    for (std::size_t i = 0; i < ours.size(); ++i)
+      for (std::size_t k = 0; k < 3; ++k) EXPECT_NEAR(ours[i][k], classic[i][k], 1e-9) << to_string(model) << " " << i;
+  }
+}
+
 TEST_P(SoftBodyModel, DampedBodyOnlyLosesEnergy) {
   // Soft materials only (muscle, soft, counter-phase muscle, unactuated here): with the stiff
   // one, tumbling voxels show the time-integration error of the energy, a band of about 1 %.
