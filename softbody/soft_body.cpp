@@ -58,7 +58,13 @@ PhysicsModel parse_physics_model(std::string_view text, const std::string& field
 }
 
 double PhysicsOptions::time_step_fraction() const {
-  return time_step_safety.value_or(model == PhysicsModel::kClassic ? kClassicTimeStepSafety : kVoxelyzeTimeStepSafety);
+  if (time_step_safety) return *time_step_safety;
+  switch (model) {
+    case PhysicsModel::kVoxelyze: return kVoxelyzeTimeStepSafety;
+    case PhysicsModel::kVoxelyzeCorrected: return kVoxelyzeCorrectedTimeStepSafety;
+    case PhysicsModel::kClassic: return kClassicTimeStepSafety;
+  }
+  return kVoxelyzeTimeStepSafety;
 }
 
 std::string_view to_string(SimulationStatus status) {

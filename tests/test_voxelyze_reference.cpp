@@ -198,19 +198,26 @@ VoxelLayout evolved_robot() {
                                      "evolved robot");
 }
 
+double default_fraction(PhysicsModel model) {
+  PhysicsOptions o;
+  o.model = model;
+  return o.time_step_fraction();
+}
+
 TEST(TimeStepConvergence, HalvingTheDefaultStepChangesSmallRobotsByUnderTwoPercent) {
-  const double half = kVoxelyzeTimeStepSafety / 2;
   // A gait that is not chaotic (the reference walker without Poisson), in both Voxelyze models.
   for (const PhysicsModel model : {PhysicsModel::kVoxelyze, PhysicsModel::kVoxelyzeCorrected}) {
-    const double coarse = displacement_mm(walker(), reference_palette(0.0), model, kVoxelyzeTimeStepSafety);
-    const double fine = displacement_mm(walker(), reference_palette(0.0), model, half);
+    const double f = default_fraction(model);
+    const double coarse = displacement_mm(walker(), reference_palette(0.0), model, f);
+    const double fine = displacement_mm(walker(), reference_palette(0.0), model, f / 2);
     EXPECT_NEAR(coarse / fine, 1.0, 0.02) << to_string(model) << ": " << coarse << " mm, " << fine << " mm";
   }
   // An evolved robot in the corrected model. (The `voxelyze` model's friction kicks scatter this
   // robot's displacement by +-10 % with the step, as Voxelyze's do: docs/soft-robots.md.)
   const MaterialLibrary palette = MaterialLibrary::builtin("soft-robot");
-  const double coarse = displacement_mm(evolved_robot(), palette, PhysicsModel::kVoxelyzeCorrected, kVoxelyzeTimeStepSafety);
-  const double fine = displacement_mm(evolved_robot(), palette, PhysicsModel::kVoxelyzeCorrected, half);
+  const double f = default_fraction(PhysicsModel::kVoxelyzeCorrected);
+  const double coarse = displacement_mm(evolved_robot(), palette, PhysicsModel::kVoxelyzeCorrected, f);
+  const double fine = displacement_mm(evolved_robot(), palette, PhysicsModel::kVoxelyzeCorrected, f / 2);
   EXPECT_NEAR(coarse / fine, 1.0, 0.02) << coarse << " mm, " << fine << " mm";
 }
 

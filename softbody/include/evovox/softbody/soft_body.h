@@ -47,7 +47,12 @@ std::string_view to_string(PhysicsModel model);
 // "voxelyze", "voxelyze-corrected" or "classic"; throws InputError naming `field` otherwise.
 PhysicsModel parse_physics_model(std::string_view text, const std::string& field);
 
+// Default step fractions, measured on evolved robots (docs/soft-robots.md, "Time-step
+// convergence"): the corrected model's displacements change by under 1 % when 0.225 is halved;
+// the Voxelyze model's friction kicks scatter them by about 10 % at any step, so its default is
+// the cheapest step at which its deterministic scenes (the reference walker) have converged.
 inline constexpr double kVoxelyzeTimeStepSafety = 0.45;
+inline constexpr double kVoxelyzeCorrectedTimeStepSafety = 0.225;
 inline constexpr double kClassicTimeStepSafety = 0.9;
 
 struct PhysicsOptions {
@@ -73,9 +78,7 @@ struct PhysicsOptions {
   // E_hat = E / ((1 + nu) (1 - 2 nu)) (Voxelyze's recommendedTimeStep), evaluated at rest, A = L^2
   // and rest = L (1 - CTE x amplitude), the most contracted rest length actuation reaches (the
   // stiffest the link gets). Classic: k = E (1 - nu) / ((1 + nu) (1 - 2 nu)) L. Never more than
-  // 1/50 of an actuation period. Unset: the model's default, kVoxelyzeTimeStepSafety (chosen so
-  // that the evolved and example robots' displacements change by less than 2 % when it is
-  // halved; docs/soft-robots.md, "Time-step convergence") or kClassicTimeStepSafety.
+  // 1/50 of an actuation period. Unset: the model's default (k...TimeStepSafety above).
   std::optional<double> time_step_safety;
   double time_step_fraction() const;
   // A fixed step instead (s); 0 uses the rule above. Too large a value is reported as divergence.
