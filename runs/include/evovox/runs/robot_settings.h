@@ -33,7 +33,7 @@ namespace evovox::runs {
 // Everything that shapes a robot run, with the defaults `evovox robot` runs without arguments.
 struct RobotSettings {
   std::string task = "locomotion";  // what config.json says the run does (task_from_config)
-  // A 4x4x4 grid and 20 generations finish in one to two minutes on two cores; chapter 6's
+  // A 4x4x4 grid and 20 generations finish in two to four minutes on two cores; chapter 6's
   // 5x5x5 takes several times longer, because robots with stiff voxels need a ten times smaller
   // time step (see docs/soft-robots.md).
   std::string shape = "4x4x4";
