@@ -14,6 +14,11 @@ inline constexpr int kExitBadUsage = 2;
 
 using Action = std::function<int()>;
 
+// `body`'s exit code, with an error it throws reported as main reports it (input: exit 2;
+// computation: exit 1) instead of ending the process: for one run of several across MPI ranks,
+// which must all reach the end of the run queue together.
+int run_catching_errors(const std::function<int()>& body);
+
 Action register_modes_command(CLI::App& app);
 Action register_tune_command(CLI::App& app);
 Action register_profile_command(CLI::App& app);

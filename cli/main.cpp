@@ -1,11 +1,21 @@
 // evovox: evolutionary design of multi-material voxel structures.
 
 #include <iostream>
+#include <memory>
 
 #include "commands.h"
+#include "evovox/cluster/job.h"
 #include "evovox/materials/input_error.h"
 
 int main(int argc, char** argv) {
+  // One process, or one rank of an MPI job (mpirun / srun): see docs/cluster.md.
+  std::unique_ptr<evovox::cluster::Job> job;
+  try {
+    job = std::make_unique<evovox::cluster::Job>(&argc, &argv);
+  } catch (const std::exception& e) {
+    std::cerr << "evovox: error: " << e.what() << "\n";
+    return evovox::cli::kExitComputationFailed;
+  }
   CLI::App app{"evovox: design multi-material voxel structures (modal FEM; CPPN-NEAT and gradient design)"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "evovox 0.1.0");

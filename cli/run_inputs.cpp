@@ -1,5 +1,7 @@
 #include "run_inputs.h"
 
+#include "commands.h"
+
 #include <cstdio>
 
 #include <nlohmann/json.hpp>
@@ -51,6 +53,18 @@ LoadedLayout load_layout_or_vxa(const std::string& path, const std::string& mate
     loaded.library = library_for(loaded.layout, materials, override_materials);
   }
   return loaded;
+}
+
+int run_catching_errors(const std::function<int()>& body) {
+  try {
+    return body();
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "evovox: error: %s\n", e.what());
+    return kExitBadUsage;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "evovox: computation failed: %s\n", e.what());
+    return kExitComputationFailed;
+  }
 }
 
 }  // namespace evovox::cli

@@ -15,6 +15,8 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "evovox/cluster/job.h"
+#include "evovox/cluster/run_queue.h"
 #include "generation_loop.h"
 #include "evovox/cppn/genome_io.h"
 #include "evovox/fem/boundary_conditions.h"
@@ -128,17 +130,29 @@ int run_tune(runs::TuneSettings settings, const CLI::App& command) {
       with_settings_origin(settings_origin(settings), [&]() { return runs::build_problem(settings); });
   settings.materials = problem.materials_setting;  // config.json names the library used
   for (const std::string& warning : problem.warnings) std::fprintf(stderr, "evovox: warning: %s\n", warning.c_str());
+  // Runs are handed out one at a time to whichever process is free (one process: in order);
+  // each writes only out/seed-N, so the directory is the same whoever ran what.
+  const cluster::Job& job = *cluster::Job::current();
   int status = kExitSuccess;
-  for (int r = 0; r < settings.runs; ++r) {
-    runs::TuneSettings run = settings;
-    run.seed = settings.seed + r;
-    run.runs = 1;
-    const fs::path dir = settings.runs > 1 ? fs::path(settings.out) / ("seed-" + std::to_string(run.seed)) : fs::path(settings.out);
-    run.out = dir.string();
-    const bool evolves = settings.method == runs::TuneMethod::kEvolution;
-    status = std::max(status, evolves ? run_one(run, problem, dir, resume) : run_design(run, problem, dir, resume));
+  {
+    cluster::RunQueue queue(job, settings.runs);
+    while (const std::optional<int> r = queue.next()) {
+      runs::TuneSettings run = settings;
+      run.seed = settings.seed + *r;
+      run.runs = 1;
+      const fs::path dir =
+          settings.runs > 1 ? fs::path(settings.out) / ("seed-" + std::to_string(run.seed)) : fs::path(settings.out);
+      run.out = dir.string();
+      const bool evolves = settings.method == runs::TuneMethod::kEvolution;
+      // Across ranks an error ends this run only: every rank must reach the queue's end.
+      status = std::max(status, job.distributed() ? run_catching_errors([&]() {
+        return evolves ? run_one(run, problem, dir, resume) : run_design(run, problem, dir, resume);
+      })
+                                                  : (evolves ? run_one(run, problem, dir, resume)
+                                                             : run_design(run, problem, dir, resume)));
+    }
   }
-  return status;
+  return job.combined_status(status);
 }
 
 }  // namespace

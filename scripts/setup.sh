@@ -23,6 +23,7 @@ packages=(
   gnuplot-nox              # evovox stats: fitness-over-generations plots
   libnlopt-cxx-dev         # MMA / CCSAQ / SLSQP for gradient frequency design
   libceres-dev             # least squares: lsq design and material calibration (with covariance)
+  libopenmpi-dev openmpi-bin  # runs and evaluations across ranks and machines (mpirun, srun)
 )
 
 missing=()

@@ -37,6 +37,13 @@ evovox_test(test_voxelyze_reference evovox::softbody)
 evovox_test(test_softbody_continuum evovox::softbody evovox::fem)
 evovox_test(test_gradient evovox::gradient evovox::resonance)
 evovox_test(test_runs evovox::runs)
+evovox_test(test_cluster evovox::cluster)
+if(EVOVOX_WITH_MPI)
+  # Runs across 2 and 3 ranks against one process, and a killed rank (bounded by a timeout).
+  add_test(NAME mpi.runs_across_ranks COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/mpi/runs_across_ranks.sh"
+                                              "$<TARGET_FILE:evovox>")
+  set_tests_properties(mpi.runs_across_ranks PROPERTIES TIMEOUT 300)
+endif()
 evovox_test(test_cli nlohmann_json::nlohmann_json)
 add_dependencies(test_cli evovox)
 # Inputs that once broke the program (tests/fuzz-cases/README.md), and the classes they stand for.

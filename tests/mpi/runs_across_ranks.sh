@@ -1,0 +1,57 @@
+#!/usr/bin/env bash
+# `evovox tune --runs K` across MPI ranks writes the directory a single process writes, file for
+# file (timings and the output path aside), with 2 and 3 ranks; a killed rank ends the job with
+# an error exit, not a hang. Run by ctest when the build has MPI: runs_across_ranks.sh EVOVOX.
+set -euo pipefail
+evovox=$1
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+mpi=(mpirun --oversubscribe --allow-run-as-root)
+job=(tune --shape 20x5 --modes 4 --population 12 --generations 6 --runs 3 --threads 1 --quiet)
+
+"$evovox" "${job[@]}" --out "$work/single"
+for ranks in 2 3; do
+  "${mpi[@]}" -np $ranks "$evovox" "${job[@]}" --out "$work/ranks-$ranks"
+  for seed in 1 2 3; do
+    a="$work/single/seed-$seed"
+    b="$work/ranks-$ranks/seed-$seed"
+    for f in best.json best_layout.json final_layout.json checkpoint.json best_genome.dot; do
+      cmp "$a/$f" "$b/$f" || { echo "FAIL: $ranks ranks, seed $seed: $f differs"; exit 1; }
+    done
+    # generations.csv without the evaluation and cache counts' neighbours: identical anyway.
+    cmp "$a/generations.csv" "$b/generations.csv" || { echo "FAIL: $ranks ranks, seed $seed: generations.csv"; exit 1; }
+    diff <(grep -v wall_seconds "$a/summary.json") <(grep -v wall_seconds "$b/summary.json") >/dev/null ||
+      { echo "FAIL: $ranks ranks, seed $seed: summary.json differs beyond timings"; exit 1; }
+    diff <(grep -v '"out"' "$a/config.json") <(grep -v '"out"' "$b/config.json") >/dev/null ||
+      { echo "FAIL: $ranks ranks, seed $seed: config.json differs beyond the output path"; exit 1; }
+  done
+  echo "ok: $ranks ranks wrote the single-process results"
+done
+
+# A rank killed mid-job: mpirun must end with an error within the timeout.
+long=(tune --shape 40x10 --modes 6 --population 20 --generations 400 --runs 4 --threads 1 --quiet)
+start=$(date +%s)
+set +e
+timeout 120 "${mpi[@]}" -np 2 "$evovox" "${long[@]}" --out "$work/killed" > "$work/killed.log" 2>&1 &
+launcher=$!
+victim=""
+for _ in $(seq 1 100); do
+  for p in $(pgrep -f "evovox tune --shape 40x10"); do
+    if tr '\0' '\n' < /proc/$p/environ 2>/dev/null | grep -qx 'OMPI_COMM_WORLD_RANK=1'; then victim=$p; fi
+  done
+  [ -n "$victim" ] && break
+  sleep 0.1
+done
+[ -n "$victim" ] || { echo "FAIL: rank 1 never started"; exit 1; }
+sleep 1
+kill -9 "$victim"
+wait $launcher
+status=$?
+set -e
+elapsed=$(( $(date +%s) - start ))
+if [ $status -eq 0 ] || [ $status -eq 124 ]; then
+  echo "FAIL: killed rank: exit status $status after ${elapsed}s (0 = success, 124 = hang until the timeout)"
+  cat "$work/killed.log"
+  exit 1
+fi
+echo "ok: a killed rank ended the job with status $status after ${elapsed}s"
