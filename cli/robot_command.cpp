@@ -13,6 +13,8 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "evovox/cluster/job.h"
+#include "evovox/cluster/run_queue.h"
 #include "generation_loop.h"
 #include "progress.h"
 #include "enum_option.h"
@@ -72,8 +74,11 @@ void print_result(const locomotion::LocomotionResult& r) {
               r.displacement_voxels, r.start_m[0], r.start_m[1], r.end_m[0], r.end_m[1], r.fitness);
 }
 
+int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem& problem, bool resume);
+
 int run_robot(runs::RobotSettings settings, const CLI::App& command) {
   const bool resume = settings_for_run(runs::robot_settings_table(), settings, command);
+  if (resume) settings.runs = 1;  // a resumed directory holds one run
   // Runs made before the physics setting existed simulated with the first model: resuming one
   // continues with it, so the result is the one the run would have reached.
   if (resume && !read_json_file(fs::path(settings.resume_dir) / "config.json").contains("physics")) {
@@ -81,6 +86,24 @@ int run_robot(runs::RobotSettings settings, const CLI::App& command) {
   }
   const runs::RobotProblem problem =
       with_settings_origin(settings_origin(settings), [&]() { return runs::build_problem(settings); });
+  if (settings.runs == 1) return run_one_robot(settings, problem, resume);
+  // As tune: runs handed out to whichever process is free, each in out/seed-N.
+  const cluster::Job& job = *cluster::Job::current();
+  int status = kExitSuccess;
+  {
+    cluster::RunQueue queue(job, settings.runs);
+    while (const std::optional<int> r = queue.next()) {
+      runs::RobotSettings run = settings;
+      run.seed = settings.seed + *r;
+      run.runs = 1;
+      run.out = (fs::path(settings.out) / ("seed-" + std::to_string(run.seed))).string();
+      status = std::max(status, run_catching_errors([&]() { return run_one_robot(run, problem, false); }));
+    }
+  }
+  return job.combined_status(status);
+}
+
+int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem& problem, bool resume) {
   const GridSize grid = problem.grid;
   const MaterialLibrary& library = problem.library;
   const locomotion::LocomotionOptions& options = problem.options;
@@ -272,6 +295,9 @@ Action register_robot_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--checkpoint-every", s->checkpoint_every, "Write checkpoint.json every K generations")
       ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  cmd->add_option("--runs", s->runs, "Independent runs with consecutive seeds (out/seed-N each; across ranks under mpirun)")
+      ->check(CLI::Range(1, 10000))
       ->capture_default_str();
   cmd->add_option("--out", s->out, "Run directory")->capture_default_str();
   cmd->add_option("--resume", s->resume_dir, "Continue the run in this directory")->check(CLI::ExistingDirectory);

@@ -65,4 +65,7 @@ function(evovox_check_layers)
   # Tasks: the core and one domain library each, no engine.
   evovox_forbid(TARGET evovox_resonance NOT evovox_softbody evovox_geometry evovox_engines evovox_gradient evovox_locomotion evovox_runs)
   evovox_forbid(TARGET evovox_locomotion NOT evovox_fem evovox_geometry evovox_engines evovox_gradient evovox_resonance evovox_runs)
+  # Processes (MPI): no evovox library at all, so any layer above may share work through it.
+  evovox_forbid(TARGET evovox_cluster NOT evovox_materials evovox_core ${domain_heavy} evovox_cppn evovox_engines
+                evovox_gradient ${tasks})
 endfunction()

@@ -28,6 +28,7 @@ const SettingsTable<RobotSettings>& robot_settings_table() {
       setting("self_collision", "--self-collision", &S::self_collision),
       setting("physics", "--physics", &S::physics),
       setting("checkpoint_every", "--checkpoint-every", &S::checkpoint_every),
+      setting("runs", "--runs", &S::runs),
       setting("out", "--out", &S::out),
   });
   return table;
@@ -42,6 +43,7 @@ bool RobotSettings::IsValid(std::string* error) const {
   if (!core::run_size_is_valid(generations, population, error)) return false;
   if (threads > 1024) return fail("threads = " + std::to_string(threads) + " is outside the allowed range 0..1024");
   if (checkpoint_every < 1) return fail("checkpoint_every must be >= 1");
+  if (runs < 1 || runs > 10000) return fail("runs = " + std::to_string(runs) + " is outside the allowed range 1..10000");
   if (threads < 0) return fail("threads must be >= 0");
   if (!(voxel_size_m > 0)) return fail("voxel_size_m must be > 0");
   return true;

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# `evovox tune --runs K` across MPI ranks writes the directory a single process writes, file for
-# file (timings and the output path aside), with 2 and 3 ranks; a killed rank ends the job with
-# an error exit, not a hang. Run by ctest when the build has MPI: runs_across_ranks.sh EVOVOX.
+# `evovox tune --runs K` and `evovox robot --runs K` across MPI ranks write the directory a single
+# process writes, file for file (timings and the output path aside), with 2 and 3 ranks; a killed
+# rank ends the job with an error exit, not a hang. Run by ctest when the build has MPI: runs_across_ranks.sh EVOVOX.
 set -euo pipefail
 evovox=$1
 work=$(mktemp -d)
@@ -27,6 +27,18 @@ for ranks in 2 3; do
   done
   echo "ok: $ranks ranks wrote the single-process results"
 done
+
+# Robot runs the same way.
+robots=(robot --shape 3x3x3 --population 4 --generations 2 --cycles 1 --settle 0.1 --threads 1 --runs 3 --quiet)
+"$evovox" "${robots[@]}" --out "$work/robots-single"
+"${mpi[@]}" -np 2 "$evovox" "${robots[@]}" --out "$work/robots-ranks"
+for seed in 1 2 3; do
+  for f in best.json best_robot.json best_robot.vxa generations.csv checkpoint.json best_trajectory.csv; do
+    cmp "$work/robots-single/seed-$seed/$f" "$work/robots-ranks/seed-$seed/$f" ||
+      { echo "FAIL: robot runs, seed $seed: $f differs"; exit 1; }
+  done
+done
+echo "ok: robot runs across 2 ranks wrote the single-process results"
 
 # A rank killed mid-job: mpirun must end with an error within the timeout.
 long=(tune --shape 40x10 --modes 6 --population 20 --generations 400 --runs 4 --threads 1 --quiet)

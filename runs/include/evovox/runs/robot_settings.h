@@ -56,6 +56,8 @@ struct RobotSettings {
   // directory from before this setting existed resumes with classic, the model it was made with.
   std::string physics = "voxelyze";
   int checkpoint_every = 5;
+  // Independent runs with consecutive seeds, out/seed-N each (across MPI ranks under mpirun).
+  int runs = 1;
   std::string out = "evovox-robot";
   // How to run it (not saved).
   std::string config_file;
