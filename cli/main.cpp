@@ -40,6 +40,11 @@ int main(int argc, char** argv) {
     app.exit(e);
     return evovox::cli::kExitBadUsage;
   }
+  // Under mpirun only tune and robot share work between ranks; every other command runs once,
+  // on rank 0, so that ranks do not write the same files.
+  if (job->distributed() && job->rank() != 0 && !app.got_subcommand("tune") && !app.got_subcommand("robot")) {
+    return evovox::cli::kExitSuccess;
+  }
   try {
     if (app.got_subcommand("modes")) return modes();
     if (app.got_subcommand("tune")) return tune();

@@ -86,9 +86,9 @@ int run_robot(runs::RobotSettings settings, const CLI::App& command) {
   }
   const runs::RobotProblem problem =
       with_settings_origin(settings_origin(settings), [&]() { return runs::build_problem(settings); });
-  if (settings.runs == 1) return run_one_robot(settings, problem, resume);
-  // As tune: runs handed out to whichever process is free, each in out/seed-N.
   const cluster::Job& job = *cluster::Job::current();
+  if (settings.runs == 1 && !job.distributed()) return run_one_robot(settings, problem, resume);
+  // As tune: runs handed out to whichever process is free, each in out/seed-N (one run: in out).
   int status = kExitSuccess;
   {
     cluster::RunQueue queue(job, settings.runs);
@@ -96,8 +96,8 @@ int run_robot(runs::RobotSettings settings, const CLI::App& command) {
       runs::RobotSettings run = settings;
       run.seed = settings.seed + *r;
       run.runs = 1;
-      run.out = (fs::path(settings.out) / ("seed-" + std::to_string(run.seed))).string();
-      status = std::max(status, run_catching_errors([&]() { return run_one_robot(run, problem, false); }));
+      if (settings.runs > 1) run.out = (fs::path(settings.out) / ("seed-" + std::to_string(run.seed))).string();
+      status = std::max(status, run_catching_errors([&]() { return run_one_robot(run, problem, resume); }));
     }
   }
   return job.combined_status(status);

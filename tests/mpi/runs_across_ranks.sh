@@ -39,6 +39,14 @@ for seed in 1 2 3; do
   done
 done
 echo "ok: robot runs across 2 ranks wrote the single-process results"
+# One run under 2 ranks: one rank runs it, in out itself; a command that shares no work runs once.
+one=(robot --shape 3x3x3 --population 4 --generations 2 --cycles 1 --settle 0.1 --threads 1 --quiet)
+"$evovox" "${one[@]}" --out "$work/one-single"
+"${mpi[@]}" -np 2 "$evovox" "${one[@]}" --out "$work/one-ranks"
+cmp "$work/one-single/best.json" "$work/one-ranks/best.json" || { echo "FAIL: one robot run under 2 ranks"; exit 1; }
+lines=$("${mpi[@]}" -np 2 "$evovox" modes --shape 12x3 --modes 3 | grep -c "^status")
+[ "$lines" -eq 1 ] || { echo "FAIL: modes under 2 ranks printed $lines results"; exit 1; }
+echo "ok: one run and a non-distributed command under 2 ranks"
 
 # A rank killed mid-job: mpirun must end with an error within the timeout.
 long=(tune --shape 40x10 --modes 6 --population 20 --generations 400 --runs 4 --threads 1 --quiet)
