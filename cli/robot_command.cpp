@@ -18,6 +18,7 @@
 #include "generation_loop.h"
 #include "progress.h"
 #include "enum_option.h"
+#include "evovox/runs/distributed_evaluation.h"
 #include "evovox/runs/robot_settings.h"
 #include "evovox/runs/run_directory.h"
 #include "run_inputs.h"
@@ -74,7 +75,8 @@ void print_result(const locomotion::LocomotionResult& r) {
               r.displacement_voxels, r.start_m[0], r.start_m[1], r.end_m[0], r.end_m[1], r.fitness);
 }
 
-int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem& problem, bool resume);
+int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem& problem, bool resume,
+                  core::RemoteWorkers* remote = nullptr);
 
 int run_robot(runs::RobotSettings settings, const CLI::App& command) {
   const bool resume = settings_for_run(runs::robot_settings_table(), settings, command);
@@ -88,6 +90,19 @@ int run_robot(runs::RobotSettings settings, const CLI::App& command) {
       with_settings_origin(settings_origin(settings), [&]() { return runs::build_problem(settings); });
   const cluster::Job& job = *cluster::Job::current();
   if (settings.runs == 1 && !job.distributed()) return run_one_robot(settings, problem, resume);
+  if (settings.runs == 1) {
+    // One run across ranks: rank 0 evolves, the others evaluate what its pool sends them.
+    if (job.rank() != 0) {
+      runs::serve_evaluations(*problem.task, job);
+      return job.combined_status(kExitSuccess);
+    }
+    int status = kExitSuccess;
+    {
+      runs::RankWorkers workers(job);
+      status = run_catching_errors([&]() { return run_one_robot(settings, problem, resume, &workers); });
+    }
+    return job.combined_status(status);
+  }
   // As tune: runs handed out to whichever process is free, each in out/seed-N (one run: in out).
   int status = kExitSuccess;
   {
@@ -103,7 +118,8 @@ int run_robot(runs::RobotSettings settings, const CLI::App& command) {
   return job.combined_status(status);
 }
 
-int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem& problem, bool resume) {
+int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem& problem, bool resume,
+                  core::RemoteWorkers* remote) {
   const GridSize grid = problem.grid;
   const MaterialLibrary& library = problem.library;
   const locomotion::LocomotionOptions& options = problem.options;
@@ -115,6 +131,7 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
   const fs::path checkpoint_path = directory.checkpoint();
 
   core::EvaluationPool pool(task, settings.threads);
+  pool.set_remote_workers(remote);
   std::unique_ptr<core::Evolution> run;
   if (settings.encoding == engines::Encoding::kDirect) {
     engines::DirectOptions direct;

@@ -17,6 +17,7 @@
 #include "commands.h"
 #include "evovox/cluster/job.h"
 #include "evovox/cluster/run_queue.h"
+#include "evovox/runs/distributed_evaluation.h"
 #include "generation_loop.h"
 #include "evovox/cppn/genome_io.h"
 #include "evovox/fem/boundary_conditions.h"
@@ -53,11 +54,13 @@ std::string tuning_status(const core::GenerationStats& s) {
   return buffer;
 }
 
-int run_one(const runs::TuneSettings& settings, const runs::TuneProblem& problem, const fs::path& dir, bool resume) {
+int run_one(const runs::TuneSettings& settings, const runs::TuneProblem& problem, const fs::path& dir, bool resume,
+            core::RemoteWorkers* remote = nullptr) {
   const runs::RunDirectory directory(dir, resume);  // locked until the run returns
   const fs::path checkpoint_path = directory.checkpoint();
   const VoxelLayout& envelope = problem.task->setup().envelope;
   core::EvaluationPool pool(*problem.task, settings.threads);
+  pool.set_remote_workers(remote);
   std::unique_ptr<core::Evolution> run;
   if (settings.encoding == engines::Encoding::kDirect) {
     run = std::make_unique<engines::DirectEvolution>(problem.direct, problem.decoder, envelope.size(),
@@ -134,6 +137,19 @@ int run_tune(runs::TuneSettings settings, const CLI::App& command) {
   // each writes only out/seed-N, so the directory is the same whoever ran what.
   const cluster::Job& job = *cluster::Job::current();
   int status = kExitSuccess;
+  if (job.distributed() && settings.runs == 1 && settings.method == runs::TuneMethod::kEvolution) {
+    // One run across ranks: rank 0 evolves, the others evaluate what its pool sends them.
+    if (job.rank() != 0) {
+      runs::serve_evaluations(*problem.task, job);
+      return job.combined_status(kExitSuccess);
+    }
+    {
+      runs::RankWorkers workers(job);
+      const fs::path dir = settings.out;
+      status = run_catching_errors([&]() { return run_one(settings, problem, dir, resume, &workers); });
+    }
+    return job.combined_status(status);
+  }
   {
     cluster::RunQueue queue(job, settings.runs);
     while (const std::optional<int> r = queue.next()) {

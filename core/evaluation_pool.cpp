@@ -1,9 +1,12 @@
 #include "evovox/core/evaluation_pool.h"
 
+#include <algorithm>
+#include <chrono>
+
 namespace evovox::core {
 
 EvaluationPool::EvaluationPool(const Task& task, int threads, std::size_t cache_capacity)
-    : cache_capacity_(cache_capacity) {
+    : task_(task), cache_capacity_(cache_capacity) {
   int count = threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency());
   if (count < 1) count = 1;
   for (int t = 0; t < count; ++t) evaluators_.push_back(task.make_evaluator());
@@ -61,6 +64,57 @@ void EvaluationPool::run_on_threads(std::size_t count, const std::function<void(
   job_ = nullptr;
 }
 
+void EvaluationPool::run_with_remote(std::size_t count, const std::function<void(std::size_t, int)>& body,
+                                     const std::function<const VoxelLayout&(std::size_t)>& phenotype,
+                                     const std::function<void(std::size_t, Evaluation&&)>& store) {
+  std::unique_lock lock(mutex_);
+  job_ = &body;
+  count_ = count;
+  next_ = 0;
+  busy_helpers_ = static_cast<int>(helpers_.size());
+  ++job_serial_;
+  job_ready_.notify_all();
+  // The feeder: hands queued indices to idle remote workers and stores their results, polling
+  // (0.1 ms apart) so that it takes no core from the local threads.
+  std::thread feeder([&]() {
+    int outstanding = 0;
+    std::unique_lock feed_lock(mutex_);
+    for (;;) {
+      while (remote_->idle() > 0 && next_ < count_) {
+        const std::size_t index = next_++;
+        feed_lock.unlock();
+        remote_->start(index, phenotype(index));
+        ++outstanding;
+        feed_lock.lock();
+      }
+      const bool queue_empty = next_ >= count_;
+      feed_lock.unlock();
+      std::size_t index = 0;
+      Evaluation evaluation;
+      bool any = false;
+      while (remote_->poll(&index, &evaluation)) {
+        store(index, std::move(evaluation));
+        --outstanding;
+        any = true;
+      }
+      if (queue_empty && outstanding == 0) return;
+      if (!any) std::this_thread::sleep_for(std::chrono::microseconds(100));
+      feed_lock.lock();
+    }
+  });
+  while (next_ < count_) {
+    const std::size_t index = next_++;
+    lock.unlock();
+    body(index, 0);
+    lock.lock();
+  }
+  job_done_.wait(lock, [&] { return busy_helpers_ == 0; });
+  lock.unlock();
+  feeder.join();
+  lock.lock();
+  job_ = nullptr;
+}
+
 void EvaluationPool::parallel_for(std::size_t count, const std::function<void(std::size_t)>& body) {
   run_on_threads(count, [&](std::size_t index, int) { body(index); });
 }
@@ -92,9 +146,21 @@ std::vector<Evaluation> EvaluationPool::evaluate(const std::vector<VoxelLayout>&
       work.push_back(i);
     }
   }
-  run_on_threads(work.size(), [&](std::size_t w, int thread) {
+  const auto local = [&](std::size_t w, int thread) {
     results[work[w]] = evaluators_[static_cast<std::size_t>(thread)]->evaluate(phenotypes[work[w]]);
-  });
+  };
+  if (remote_ != nullptr && remote_->count() > 0 && !work.empty()) {
+    // Most expensive first (longest processing time first): the queue's tail is then made of
+    // short evaluations, which even out the processes' finishing times.
+    std::vector<double> cost(phenotypes.size(), 0.0);
+    for (std::size_t w : work) cost[w] = task_.relative_cost(phenotypes[w]);
+    std::stable_sort(work.begin(), work.end(), [&](std::size_t x, std::size_t y) { return cost[x] > cost[y]; });
+    run_with_remote(
+        work.size(), local, [&](std::size_t w) -> const VoxelLayout& { return phenotypes[work[w]]; },
+        [&](std::size_t w, Evaluation&& e) { results[work[w]] = std::move(e); });
+  } else {
+    run_on_threads(work.size(), local);
+  }
   evaluations_ += static_cast<long>(work.size());
 
   for (std::size_t i = 0; i < phenotypes.size(); ++i) {

@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "evovox/materials/input_error.h"
+#include "evovox/runs/distributed_evaluation.h"
 #include "evovox/runs/robot_settings.h"
 #include "evovox/runs/task_from_config.h"
 #include "evovox/runs/tune_settings.h"
@@ -147,6 +148,40 @@ TEST(TaskFromConfig, RebuildsTheLocomotionTaskAndRefusesUnknownTasks) {
             "c.json: field 'task' = 'juggling' (allowed: resonance, locomotion)");
   EXPECT_NE(input_error_of([] { task_from_config({{"shape", "4x4"}}, "c.json"); }).find("field 'task' is missing"),
             std::string::npos);
+}
+
+}  // namespace
+}  // namespace evovox::runs
+
+// The wire format of evaluations shared across MPI ranks: layouts and evaluations come back bit
+// for bit (tests/mpi/runs_across_ranks.sh runs the ranks themselves).
+namespace evovox::runs {
+namespace {
+
+TEST(DistributedEvaluation, LayoutsAndEvaluationsSurviveTheWire) {
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    const VoxelLayout layout = test::random_layout({3 + static_cast<int>(seed), 4, 2}, seed, {4, 0.2, 0.003 * seed});
+    const VoxelLayout back = decode_layout(encode_layout(layout));
+    EXPECT_EQ(back.size().nx, layout.size().nx);
+    EXPECT_EQ(back.size().ny, layout.size().ny);
+    EXPECT_EQ(back.size().nz, layout.size().nz);
+    EXPECT_EQ(back.voxel_size_m(), layout.voxel_size_m());
+    EXPECT_EQ(back.materials(), layout.materials());
+  }
+  core::Evaluation e;
+  e.fitness = 3.25;
+  e.valid = true;
+  e.objectives = {0.1, -2.0 / 3.0};
+  e.measurements = {1e-300, 7.0, -0.0};
+  e.status = std::string("ok, with \0 and , inside", 23);
+  const core::Evaluation back = decode_evaluation(encode_evaluation(e));
+  EXPECT_EQ(back.fitness, e.fitness);
+  EXPECT_EQ(back.valid, e.valid);
+  EXPECT_EQ(back.objectives, e.objectives);
+  EXPECT_EQ(back.measurements, e.measurements);
+  EXPECT_EQ(back.status, e.status);
+  EXPECT_THROW(decode_evaluation(encode_evaluation(e).substr(0, 5)), std::runtime_error);
+  EXPECT_THROW(decode_layout(encode_layout(VoxelLayout(GridSize{2, 2, 2}, 0.01)).substr(0, 24)), std::runtime_error);
 }
 
 }  // namespace

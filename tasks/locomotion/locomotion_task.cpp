@@ -1,5 +1,6 @@
 #include "evovox/locomotion/locomotion_task.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -177,6 +178,23 @@ nlohmann::json LocomotionTask::report(const core::Evaluation& evaluation) const 
   return {{"displacement_voxels", evaluation.objectives.at(0)},
           {"voxels", static_cast<long>(evaluation.measurements.at(0))},
           {"actuated_voxels", static_cast<long>(evaluation.measurements.at(1))}};
+}
+
+double LocomotionTask::relative_cost(const VoxelLayout& phenotype) const {
+  double stiffest = 0.0;  // largest E / rho among the materials used: 1 / step^2
+  std::size_t voxels = 0;
+  std::vector<char> used(library_.size() + 1, 0);
+  for (const MaterialIndex m : phenotype.materials()) {
+    if (m == kEmptyVoxel || m > library_.size()) continue;
+    ++voxels;
+    used[m] = 1;
+  }
+  for (std::size_t m = 1; m <= library_.size(); ++m) {
+    if (!used[m]) continue;
+    const Material& material = library_.at(m);
+    stiffest = std::max(stiffest, material.youngs_modulus_pa / material.density_kg_per_m3);
+  }
+  return static_cast<double>(voxels) * std::sqrt(stiffest);
 }
 
 std::unique_ptr<core::TaskEvaluator> LocomotionTask::make_evaluator() const {

@@ -43,35 +43,50 @@ echo "ok: robot runs across 2 ranks wrote the single-process results"
 one=(robot --shape 3x3x3 --population 4 --generations 2 --cycles 1 --settle 0.1 --threads 1 --quiet)
 "$evovox" "${one[@]}" --out "$work/one-single"
 "${mpi[@]}" -np 2 "$evovox" "${one[@]}" --out "$work/one-ranks"
-cmp "$work/one-single/best.json" "$work/one-ranks/best.json" || { echo "FAIL: one robot run under 2 ranks"; exit 1; }
+for f in best.json generations.csv checkpoint.json best_robot.vxa best_trajectory.csv; do
+  cmp "$work/one-single/$f" "$work/one-ranks/$f" || { echo "FAIL: one robot run's evaluations across 2 ranks: $f"; exit 1; }
+done
+# The same for a tuning run (its evaluations shared with rank 1), with 3 ranks.
+tune1=(tune --shape 20x5 --modes 4 --population 12 --generations 6 --threads 1 --quiet)
+"$evovox" "${tune1[@]}" --out "$work/tune-single"
+"${mpi[@]}" -np 3 "$evovox" "${tune1[@]}" --out "$work/tune-ranks"
+for f in best.json generations.csv checkpoint.json best_layout.json; do
+  cmp "$work/tune-single/$f" "$work/tune-ranks/$f" || { echo "FAIL: one tuning run's evaluations across 3 ranks: $f"; exit 1; }
+done
 lines=$("${mpi[@]}" -np 2 "$evovox" modes --shape 12x3 --modes 3 | grep -c "^status")
 [ "$lines" -eq 1 ] || { echo "FAIL: modes under 2 ranks printed $lines results"; exit 1; }
-echo "ok: one run and a non-distributed command under 2 ranks"
+echo "ok: one run's evaluations across ranks (robot 2, tune 3) and a non-distributed command under 2 ranks"
 
-# A rank killed mid-job: mpirun must end with an error within the timeout.
-long=(tune --shape 40x10 --modes 6 --population 20 --generations 400 --runs 4 --threads 1 --quiet)
-start=$(date +%s)
-set +e
-timeout 120 "${mpi[@]}" -np 2 "$evovox" "${long[@]}" --out "$work/killed" > "$work/killed.log" 2>&1 &
-launcher=$!
-victim=""
-for _ in $(seq 1 100); do
-  for p in $(pgrep -f "evovox tune --shape 40x10"); do
-    if tr '\0' '\n' < /proc/$p/environ 2>/dev/null | grep -qx 'OMPI_COMM_WORLD_RANK=1'; then victim=$p; fi
+# A rank killed mid-job, whether it runs whole runs or a run's evaluations: mpirun must end with
+# an error within the timeout, never hang.
+kill_rank_1() {
+  local name=$1
+  shift
+  local start status victim="" launcher
+  start=$(date +%s)
+  set +e
+  timeout 120 "${mpi[@]}" -np 2 "$evovox" "$@" --out "$work/$name" > "$work/$name.log" 2>&1 &
+  launcher=$!
+  for _ in $(seq 1 100); do
+    for p in $(pgrep -f "evovox $1 "); do
+      if tr '\0' '\n' < /proc/$p/environ 2>/dev/null | grep -qx 'OMPI_COMM_WORLD_RANK=1'; then victim=$p; fi
+    done
+    [ -n "$victim" ] && break
+    sleep 0.1
   done
-  [ -n "$victim" ] && break
-  sleep 0.1
-done
-[ -n "$victim" ] || { echo "FAIL: rank 1 never started"; exit 1; }
-sleep 1
-kill -9 "$victim"
-wait $launcher
-status=$?
-set -e
-elapsed=$(( $(date +%s) - start ))
-if [ $status -eq 0 ] || [ $status -eq 124 ]; then
-  echo "FAIL: killed rank: exit status $status after ${elapsed}s (0 = success, 124 = hang until the timeout)"
-  cat "$work/killed.log"
-  exit 1
-fi
-echo "ok: a killed rank ended the job with status $status after ${elapsed}s"
+  [ -n "$victim" ] || { echo "FAIL: $name: rank 1 never started"; exit 1; }
+  sleep 1
+  kill -9 "$victim"
+  wait $launcher
+  status=$?
+  set -e
+  local elapsed=$(( $(date +%s) - start ))
+  if [ $status -eq 0 ] || [ $status -eq 124 ]; then
+    echo "FAIL: $name: exit status $status after ${elapsed}s (0 = success, 124 = hang until the timeout)"
+    cat "$work/$name.log"
+    exit 1
+  fi
+  echo "ok: $name: a killed rank ended the job with status $status after ${elapsed}s"
+}
+kill_rank_1 killed-runs tune --shape 40x10 --modes 6 --population 20 --generations 400 --runs 4 --threads 1 --quiet
+kill_rank_1 killed-evaluations robot --generations 200 --population 20 --threads 1 --quiet

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "evovox/core/batch_evaluator.h"
+#include "evovox/core/remote_workers.h"
 
 namespace evovox::core {
 
@@ -27,6 +28,9 @@ class EvaluationPool final : public BatchEvaluator {
   EvaluationPool& operator=(const EvaluationPool&) = delete;
 
   std::vector<Evaluation> evaluate(const std::vector<VoxelLayout>& phenotypes) override;
+  // Evaluations shared with workers in other processes from now on (nullptr: this process
+  // only). The pool does not own them; they must outlive it or be unset.
+  void set_remote_workers(RemoteWorkers* remote) { remote_ = remote; }
   void parallel_for(std::size_t count, const std::function<void(std::size_t index)>& body) override;
   int workers() const override { return static_cast<int>(evaluators_.size()); }
   long evaluations() const override { return evaluations_; }
@@ -36,8 +40,14 @@ class EvaluationPool final : public BatchEvaluator {
   // body(index, thread) for every index; thread k uses evaluators_[k]. The caller is thread 0.
   void run_on_threads(std::size_t count, const std::function<void(std::size_t index, int thread)>& body);
   void worker_loop(int thread);
+  // run_on_threads with the remote workers taking indices from the same queue too: a thread of
+  // this process feeds them and stores what `store` receives.
+  void run_with_remote(std::size_t count, const std::function<void(std::size_t, int)>& body,
+                       const std::function<const VoxelLayout&(std::size_t)>& phenotype,
+                       const std::function<void(std::size_t, Evaluation&&)>& store);
   static std::string key_of(const VoxelLayout& layout);
 
+  const Task& task_;
   std::vector<std::unique_ptr<TaskEvaluator>> evaluators_;
   std::unordered_map<std::string, Evaluation> cache_;
   std::size_t cache_capacity_;
@@ -54,6 +64,7 @@ class EvaluationPool final : public BatchEvaluator {
   long job_serial_ = 0;   // bumped for every job, so a helper takes each job once
   int busy_helpers_ = 0;  // helpers still working on the current job
   bool stopping_ = false;
+  RemoteWorkers* remote_ = nullptr;
 };
 
 }  // namespace evovox::core

@@ -49,6 +49,13 @@ class Task {
   // The task's own additions to a run's reports about one evaluation (the resonance task: the
   // per-mode table with targets); a JSON object merged into best.json and summary.json.
   virtual nlohmann::json report(const Evaluation& evaluation) const;
+  // How long evaluating `phenotype` takes, relative to other phenotypes of this task (any unit):
+  // work shared with other processes is handed out most expensive first, so that one slow
+  // evaluation does not finish alone at the end of a generation. Never changes a result.
+  virtual double relative_cost(const VoxelLayout& phenotype) const {
+    (void)phenotype;
+    return 1.0;
+  }
 };
 
 }  // namespace evovox::core

@@ -100,6 +100,9 @@ class LocomotionTask : public core::Task {
   const core::TaskDescription& description() const override { return description_; }
   std::unique_ptr<core::TaskEvaluator> make_evaluator() const override;
   nlohmann::json report(const core::Evaluation& evaluation) const override;
+  // Voxels times steps: the step shrinks with sqrt(density / modulus) of the stiffest, lightest
+  // material the phenotype uses (a stiff voxel makes a robot about ten times as costly).
+  double relative_cost(const VoxelLayout& phenotype) const override;
   const MaterialLibrary& library() const { return library_; }
   const LocomotionOptions& options() const { return options_; }
 
