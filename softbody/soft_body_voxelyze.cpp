@@ -445,19 +445,8 @@ void SoftBody::integrate_voxelyze() {
     lx_[i] += tx_[i] * dt;
     ly_[i] += ty_[i] * dt;
     lz_[i] += tz_[i] * dt;
-    // q <- normalise(q + dt/2 (0, omega) q), omega in the world frame.
     const double hw = 0.5 * dt * inv_inertia_[i];
-    const double wx = lx_[i] * hw, wy = ly_[i] * hw, wz = lz_[i] * hw;
-    const double qw = qw_[i], qx = qx_[i], qy = qy_[i], qz = qz_[i];
-    const double nw = qw - wx * qx - wy * qy - wz * qz;
-    const double nx = qx + wx * qw + wy * qz - wz * qy;
-    const double ny = qy - wx * qz + wy * qw + wz * qx;
-    const double nz = qz + wx * qy - wy * qx + wz * qw;
-    const double inv = 1.0 / std::sqrt(nw * nw + nx * nx + ny * ny + nz * nz);
-    qw_[i] = nw * inv;
-    qx_[i] = nx * inv;
-    qy_[i] = ny * inv;
-    qz_[i] = nz * inv;
+    rotation::advance_orientation(qw_[i], qx_[i], qy_[i], qz_[i], lx_[i] * hw, ly_[i] * hw, lz_[i] * hw);
     check += px_[i] + py_[i] + pz_[i] + lx_[i] + ly_[i] + lz_[i];
   }
   if (!std::isfinite(check)) diverge("a position or angular momentum became non-finite");

@@ -46,6 +46,20 @@ inline Vec3 rotation_vector(Quat q) {
   return {k * q.x, k * q.y, k * q.z};
 }
 
+// One step of an orientation: q <- normalise(q + (0, h) q) with h = dt/2 omega (world frame),
+// the first-order update both integrators use.
+inline void advance_orientation(double& qw, double& qx, double& qy, double& qz, double hx, double hy, double hz) {
+  const double nw = qw - hx * qx - hy * qy - hz * qz;
+  const double nx = qx + hx * qw + hy * qz - hz * qy;
+  const double ny = qy - hx * qz + hy * qw + hz * qx;
+  const double nz = qz + hx * qy - hy * qx + hz * qw;
+  const double inv = 1.0 / std::sqrt(nw * nw + nx * nx + ny * ny + nz * nz);
+  qw = nw * inv;
+  qx = nx * inv;
+  qy = ny * inv;
+  qz = nz * inv;
+}
+
 inline Vec3 cross(const Vec3& a, const Vec3& b) {
   return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
 }
