@@ -103,7 +103,7 @@ int run_robot(runs::RobotSettings settings, const CLI::App& command) {
     }
     return job.combined_status(status);
   }
-  // As tune: runs handed out to whichever process is free, each in out/seed-N (one run: in out).
+  // Several runs, as tune: handed out to whichever process is free, each in out/seed-N.
   int status = kExitSuccess;
   {
     cluster::RunQueue queue(job, settings.runs);
@@ -111,8 +111,8 @@ int run_robot(runs::RobotSettings settings, const CLI::App& command) {
       runs::RobotSettings run = settings;
       run.seed = settings.seed + *r;
       run.runs = 1;
-      if (settings.runs > 1) run.out = (fs::path(settings.out) / ("seed-" + std::to_string(run.seed))).string();
-      status = std::max(status, run_catching_errors([&]() { return run_one_robot(run, problem, resume); }));
+      run.out = (fs::path(settings.out) / ("seed-" + std::to_string(run.seed))).string();
+      status = std::max(status, run_catching_errors([&]() { return run_one_robot(run, problem, false); }));
     }
   }
   return job.combined_status(status);
@@ -212,7 +212,7 @@ struct SimulateSettings {
   double frame_rate_hz = 30.0;
   bool self_collision = false;
   std::string physics = "voxelyze";
-  double dt_fraction = 0.0;  // 0: the model's default (or the .vxa's DtFrac)
+  double dt_fraction = 0.0;  // read only when --dt-fraction is given; otherwise the model's (or the .vxa's)
   bool json_output = false;
 };
 

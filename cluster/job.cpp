@@ -34,8 +34,9 @@ bool built_with_mpi() {
 Job::Job(int* argc, char*** argv) {
 #ifdef EVOVOX_WITH_MPI
   if (launched_by_mpi()) {
-    // The run queue's hand-out thread on rank 0 calls MPI while the main thread computes; the
-    // two never call MPI at the same time (the main thread only after joining it).
+    // On rank 0 a helper thread calls MPI while the main thread computes (the run queue's
+    // hand-out, the evaluation pool's feeder); the two never call MPI at the same time: the
+    // main thread does only after joining the helper.
     int provided = 0;
     MPI_Init_thread(argc, argv, MPI_THREAD_SERIALIZED, &provided);
     if (provided < MPI_THREAD_SERIALIZED) {
