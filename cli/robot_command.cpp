@@ -100,6 +100,12 @@ int run_robot(runs::RobotSettings settings, const CLI::App& command) {
     {
       runs::RankWorkers workers(job);
       status = run_catching_errors([&]() { return run_one_robot(settings, problem, resume, &workers); });
+      if (!settings.quiet && workers.sent() > 0) {
+        std::printf("shared %ld evaluations with %d worker ranks: %.3f s of their evaluation, %.4f s of messaging and "
+                    "polling (%.3f %%)\n",
+                    workers.sent(), workers.count(), workers.evaluation_seconds(), workers.overhead_seconds(),
+                    100.0 * workers.overhead_seconds() / std::max(workers.evaluation_seconds(), 1e-12));
+      }
     }
     return job.combined_status(status);
   }

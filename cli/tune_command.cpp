@@ -147,6 +147,12 @@ int run_tune(runs::TuneSettings settings, const CLI::App& command) {
       runs::RankWorkers workers(job);
       const fs::path dir = settings.out;
       status = run_catching_errors([&]() { return run_one(settings, problem, dir, resume, &workers); });
+      if (!settings.quiet && workers.sent() > 0) {
+        std::printf("shared %ld evaluations with %d worker ranks: %.3f s of their evaluation, %.4f s of messaging and "
+                    "polling (%.3f %%)\n",
+                    workers.sent(), workers.count(), workers.evaluation_seconds(), workers.overhead_seconds(),
+                    100.0 * workers.overhead_seconds() / std::max(workers.evaluation_seconds(), 1e-12));
+      }
     }
     return job.combined_status(status);
   }

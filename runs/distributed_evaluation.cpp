@@ -1,5 +1,7 @@
 #include "evovox/runs/distributed_evaluation.h"
 
+#include <algorithm>
+#include <chrono>
 #include <cstdint>
 #include <cstring>
 #include <stdexcept>
@@ -70,7 +72,10 @@ core::Evaluation decode_evaluation(const std::string& bytes) {
   return e;
 }
 
-RankWorkers::RankWorkers(const cluster::Job& job) : channel_(job), holding_(static_cast<std::size_t>(channel_.workers()), -1) {}
+RankWorkers::RankWorkers(const cluster::Job& job)
+    : channel_(job),
+      holding_(static_cast<std::size_t>(channel_.workers()), -1),
+      started_(static_cast<std::size_t>(channel_.workers())) {}
 
 RankWorkers::~RankWorkers() { channel_.stop_workers(); }
 
@@ -84,7 +89,9 @@ void RankWorkers::start(std::size_t index, const VoxelLayout& phenotype) {
   for (std::size_t w = 0; w < holding_.size(); ++w) {
     if (holding_[w] >= 0) continue;
     holding_[w] = static_cast<long>(index);
+    started_[w] = std::chrono::steady_clock::now();
     channel_.send(static_cast<int>(w) + 1, encode_layout(phenotype));
+    ++sent_;
     return;
   }
   throw std::logic_error("RankWorkers::start without an idle worker");
@@ -94,10 +101,17 @@ bool RankWorkers::poll(std::size_t* index, core::Evaluation* evaluation) {
   int worker = 0;
   std::string reply;
   if (!channel_.poll(&worker, &reply)) return false;
-  long& held = holding_.at(static_cast<std::size_t>(worker - 1));
+  const std::size_t w = static_cast<std::size_t>(worker - 1);
+  long& held = holding_.at(w);
   *index = static_cast<std::size_t>(held);
   held = -1;
-  *evaluation = decode_evaluation(reply);
+  // The reply: the worker's evaluation time (s), then the evaluation.
+  std::size_t at = 0;
+  const double seconds = take<double>(reply, at);
+  *evaluation = decode_evaluation(reply.substr(at));
+  const double round_trip = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_[w]).count();
+  evaluation_seconds_ += seconds;
+  overhead_seconds_ += std::max(0.0, round_trip - seconds);
   return true;
 }
 
@@ -105,7 +119,13 @@ void serve_evaluations(const core::Task& task, const cluster::Job& job) {
   const cluster::WorkerChannel channel(job);
   const std::unique_ptr<core::TaskEvaluator> evaluator = task.make_evaluator();
   std::string request;
-  while (channel.receive(&request)) channel.reply(encode_evaluation(evaluator->evaluate(decode_layout(request))));
+  while (channel.receive(&request)) {
+    const auto start = std::chrono::steady_clock::now();
+    const core::Evaluation evaluation = evaluator->evaluate(decode_layout(request));
+    std::string reply;
+    put<double>(reply, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    channel.reply(reply + encode_evaluation(evaluation));
+  }
 }
 
 }  // namespace evovox::runs

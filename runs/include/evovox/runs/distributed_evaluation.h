@@ -5,6 +5,7 @@
 // (or the run's config.json on resume) and evaluates what it is sent until told to stop. The
 // results are the ones one process computes: evaluation depends on the phenotype only.
 
+#include <chrono>
 #include <string>
 #include <vector>
 
@@ -26,9 +27,19 @@ class RankWorkers final : public core::RemoteWorkers {
   void start(std::size_t index, const VoxelLayout& phenotype) override;
   bool poll(std::size_t* index, core::Evaluation* evaluation) override;
 
+  // What sharing cost: evaluations sent, the workers' time evaluating them, and the rest of
+  // their round trips (messages, encoding, the polling latencies on both sides), in seconds.
+  long sent() const { return sent_; }
+  double evaluation_seconds() const { return evaluation_seconds_; }
+  double overhead_seconds() const { return overhead_seconds_; }
+
  private:
   cluster::WorkerChannel channel_;
   std::vector<long> holding_;  // per worker rank (index rank - 1): the index it evaluates, or -1
+  std::vector<std::chrono::steady_clock::time_point> started_;
+  long sent_ = 0;
+  double evaluation_seconds_ = 0.0;
+  double overhead_seconds_ = 0.0;
 };
 
 // A worker rank's loop: evaluates the phenotypes rank 0 sends with one evaluator of `task`.
