@@ -18,10 +18,10 @@
 #include "generation_loop.h"
 #include "progress.h"
 #include "enum_option.h"
-#include "evovox/runs/distributed_evaluation.h"
 #include "evovox/runs/robot_settings.h"
 #include "evovox/runs/run_directory.h"
 #include "run_inputs.h"
+#include "shared_run.h"
 #include "evovox/cppn/inputs.h"
 #include "evovox/geometry/picture.h"
 #include "evovox/materials/atomic_file.h"
@@ -92,22 +92,9 @@ int run_robot(runs::RobotSettings settings, const CLI::App& command) {
   if (settings.runs == 1 && !job.distributed()) return run_one_robot(settings, problem, resume);
   if (settings.runs == 1) {
     // One run across ranks: rank 0 evolves, the others evaluate what its pool sends them.
-    if (job.rank() != 0) {
-      runs::serve_evaluations(*problem.task, job);
-      return job.combined_status(kExitSuccess);
-    }
-    int status = kExitSuccess;
-    {
-      runs::RankWorkers workers(job);
-      status = run_catching_errors([&]() { return run_one_robot(settings, problem, resume, &workers); });
-      if (!settings.quiet && workers.sent() > 0) {
-        std::printf("shared %ld evaluations with %d worker ranks: %.3f s of their evaluation, %.4f s of messaging and "
-                    "polling (%.3f %%)\n",
-                    workers.sent(), workers.count(), workers.evaluation_seconds(), workers.overhead_seconds(),
-                    100.0 * workers.overhead_seconds() / std::max(workers.evaluation_seconds(), 1e-12));
-      }
-    }
-    return job.combined_status(status);
+    return run_sharing_evaluations(job, *problem.task, settings.quiet, [&](core::RemoteWorkers* remote) {
+      return run_one_robot(settings, problem, resume, remote);
+    });
   }
   // Several runs, as tune: handed out to whichever process is free, each in out/seed-N.
   int status = kExitSuccess;

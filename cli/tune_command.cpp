@@ -17,7 +17,6 @@
 #include "commands.h"
 #include "evovox/cluster/job.h"
 #include "evovox/cluster/run_queue.h"
-#include "evovox/runs/distributed_evaluation.h"
 #include "generation_loop.h"
 #include "evovox/cppn/genome_io.h"
 #include "evovox/fem/boundary_conditions.h"
@@ -33,6 +32,7 @@
 #include "evovox/resonance/resonance_task.h"
 #include "progress.h"
 #include "run_inputs.h"
+#include "shared_run.h"
 #include "enum_option.h"
 #include "evovox/runs/tune_settings.h"
 #include "tune_options.h"
@@ -139,22 +139,9 @@ int run_tune(runs::TuneSettings settings, const CLI::App& command) {
   int status = kExitSuccess;
   if (job.distributed() && settings.runs == 1 && settings.method == runs::TuneMethod::kEvolution) {
     // One run across ranks: rank 0 evolves, the others evaluate what its pool sends them.
-    if (job.rank() != 0) {
-      runs::serve_evaluations(*problem.task, job);
-      return job.combined_status(kExitSuccess);
-    }
-    {
-      runs::RankWorkers workers(job);
-      const fs::path dir = settings.out;
-      status = run_catching_errors([&]() { return run_one(settings, problem, dir, resume, &workers); });
-      if (!settings.quiet && workers.sent() > 0) {
-        std::printf("shared %ld evaluations with %d worker ranks: %.3f s of their evaluation, %.4f s of messaging and "
-                    "polling (%.3f %%)\n",
-                    workers.sent(), workers.count(), workers.evaluation_seconds(), workers.overhead_seconds(),
-                    100.0 * workers.overhead_seconds() / std::max(workers.evaluation_seconds(), 1e-12));
-      }
-    }
-    return job.combined_status(status);
+    return run_sharing_evaluations(job, *problem.task, settings.quiet, [&](core::RemoteWorkers* remote) {
+      return run_one(settings, problem, fs::path(settings.out), resume, remote);
+    });
   }
   {
     cluster::RunQueue queue(job, settings.runs);
