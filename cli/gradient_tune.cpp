@@ -32,7 +32,8 @@ using nlohmann::json;
 
 }  // namespace
 
-int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& problem, const fs::path& dir, bool resume) {
+int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& problem, const fs::path& dir, bool resume,
+               runs::RankWorkers* remote) {
   const auto began = std::chrono::steady_clock::now();
   const resonance::ResonanceTask& task = *problem.task;
   const resonance::ResonanceSetup& setup = task.setup();
@@ -40,6 +41,7 @@ int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& prob
   const fs::path checkpoint_path = directory.checkpoint();
   const std::string method(core::name_of(settings.method));
   core::EvaluationPool pool(task, settings.threads);
+  pool.set_remote_workers(remote);
   json state = resume ? read_checkpoint_json(checkpoint_path) : json{{"method", method}};
   if (!state.contains("method") || !state["method"].is_string() || state["method"].get<std::string>() != method) {
     throw InputError(checkpoint_path.string() + ": field 'method' is not '" + method + "' (the run's config.json)");
@@ -58,6 +60,7 @@ int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& prob
   // Step 1 (hybrid only): CPPN-NEAT for its share of the budget; its best layout starts the
   // gradient method.
   gradient::GradientOptions options = problem.gradient;
+  options.seed = static_cast<std::uint64_t>(settings.seed);  // this run's (out/seed-N of --runs K)
   std::optional<std::vector<double>> initial;
   json hybrid_record;
   if (settings.method == runs::TuneMethod::kHybrid) {
@@ -98,6 +101,7 @@ int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& prob
 
   // Step 2: the gradient method, checkpointed after every start.
   gradient::GradientDesign design(task, pool, options, initial);
+  design.set_remote_starts(remote);
   if (state.contains("gradient")) {
     with_checkpoint_context(checkpoint_path, [&]() { design.restore(state["gradient"], checkpoint_path.string()); });
   }

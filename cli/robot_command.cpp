@@ -78,7 +78,7 @@ void print_result(const locomotion::LocomotionResult& r) {
 int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem& problem, bool resume,
                   core::RemoteWorkers* remote = nullptr);
 
-int run_robot(runs::RobotSettings settings, const CLI::App& command) {
+int run_robot(runs::RobotSettings settings, Distribution distribution, const CLI::App& command) {
   const bool resume = settings_for_run(runs::robot_settings_table(), settings, command);
   if (resume) settings.runs = 1;  // a resumed directory holds one run
   // Runs made before the physics setting existed simulated with the first model: resuming one
@@ -88,24 +88,34 @@ int run_robot(runs::RobotSettings settings, const CLI::App& command) {
   }
   const runs::RobotProblem problem =
       with_settings_origin(settings_origin(settings), [&]() { return runs::build_problem(settings); });
+  // Run r of --runs K: its seed and directory (out/seed-N; out itself for one run).
+  const auto run_settings = [&](int r) {
+    runs::RobotSettings run = settings;
+    run.seed = settings.seed + r;
+    run.runs = 1;
+    if (settings.runs > 1) run.out = (fs::path(settings.out) / ("seed-" + std::to_string(run.seed))).string();
+    return run;
+  };
   const cluster::Job& job = *cluster::Job::current();
-  if (settings.runs == 1 && !job.distributed()) return run_one_robot(settings, problem, resume);
-  if (settings.runs == 1) {
-    // One run across ranks: rank 0 evolves, the others evaluate what its pool sends them.
-    return run_sharing_evaluations(job, *problem.task, settings.quiet, [&](core::RemoteWorkers* remote) {
-      return run_one_robot(settings, problem, resume, remote);
-    });
+  if (!job.distributed() && settings.runs == 1) return run_one_robot(settings, problem, resume);
+  if (shares_evaluations(distribution, job, settings.runs)) {
+    // Each run in turn across every rank: rank 0 evolves, the others simulate what its pool sends.
+    int status = kExitSuccess;
+    for (int r = 0; r < settings.runs; ++r) {
+      const runs::RobotSettings run = run_settings(r);
+      status = std::max(status, run_sharing_evaluations(job, *problem.task, settings.threads, settings.quiet,
+                                                        [&](runs::RankWorkers* remote) {
+                                                          return run_one_robot(run, problem, resume, remote);
+                                                        }));
+    }
+    return status;
   }
-  // Several runs, as tune: handed out to whichever process is free, each in out/seed-N.
+  // Whole runs, as tune: handed out to whichever process is free, each in out/seed-N.
   int status = kExitSuccess;
   {
     cluster::RunQueue queue(job, settings.runs);
     while (const std::optional<int> r = queue.next()) {
-      runs::RobotSettings run = settings;
-      run.seed = settings.seed + *r;
-      run.runs = 1;
-      run.out = (fs::path(settings.out) / ("seed-" + std::to_string(run.seed))).string();
-      status = std::max(status, run_catching_errors([&]() { return run_one_robot(run, problem, false); }));
+      status = std::max(status, run_catching_errors([&]() { return run_one_robot(run_settings(*r), problem, resume); }));
     }
   }
   return job.combined_status(status);
@@ -277,6 +287,7 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
 
 Action register_robot_command(CLI::App& app) {
   auto s = std::make_shared<runs::RobotSettings>();
+  auto distribution = std::make_shared<Distribution>(Distribution::kAuto);
   CLI::App* cmd = app.add_subcommand("robot", "Evolve soft robots that walk (chapter 2), simulated voxel by voxel");
   cmd->add_option("--shape", s->shape, "Design grid NXxNYxNZ")->capture_default_str();
   cmd->add_option("--voxel-size", s->voxel_size_m, "Voxel edge in metres")->check(CLI::PositiveNumber)->capture_default_str();
@@ -309,17 +320,18 @@ Action register_robot_command(CLI::App& app) {
   cmd->add_option("--runs", s->runs, "Independent runs with consecutive seeds (out/seed-N each; across ranks under mpirun)")
       ->check(CLI::Range(1, 10000))
       ->capture_default_str();
+  add_distribute_option(*cmd, *distribution);
   cmd->add_option("--out", s->out, "Run directory")->capture_default_str();
   cmd->add_option("--resume", s->resume_dir, "Continue the run in this directory")->check(CLI::ExistingDirectory);
   cmd->add_option("--config", s->config_file,
                   "JSON or TOML (*.toml) file with any of these settings (the command line wins)")
       ->check(CLI::ExistingFile);
   cmd->add_flag("--quiet", s->quiet, "No progress output");
-  return [s, cmd]() {
+  return [s, distribution, cmd]() {
     // Settings checked only once a robot exists (its time step) name the settings file too.
     runs::RobotSettings settings = *s;
     return with_settings_origin(settings_origin(*s),
-                                [&]() { return run_robot(settings, *cmd); });
+                                [&]() { return run_robot(settings, *distribution, *cmd); });
   };
 }
 

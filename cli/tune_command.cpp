@@ -29,6 +29,7 @@
 #include "evovox/core/run_files.h"
 #include "evovox/engines/cppn_evolution.h"
 #include "evovox/engines/direct_evolution.h"
+#include "evovox/gradient/gradient_design.h"
 #include "evovox/resonance/resonance_task.h"
 #include "progress.h"
 #include "run_inputs.h"
@@ -126,39 +127,57 @@ int run_one(const runs::TuneSettings& settings, const runs::TuneProblem& problem
   return kExitSuccess;
 }
 
-int run_tune(runs::TuneSettings settings, const CLI::App& command) {
+int run_tune(runs::TuneSettings settings, Distribution distribution, const CLI::App& command) {
   const bool resume = settings_for_run(runs::tune_settings_table(), settings, command);
   if (resume) settings.runs = 1;  // a resumed directory holds one run
   const runs::TuneProblem problem =
       with_settings_origin(settings_origin(settings), [&]() { return runs::build_problem(settings); });
   settings.materials = problem.materials_setting;  // config.json names the library used
   for (const std::string& warning : problem.warnings) std::fprintf(stderr, "evovox: warning: %s\n", warning.c_str());
-  // Runs are handed out one at a time to whichever process is free (one process: in order);
-  // each writes only out/seed-N, so the directory is the same whoever ran what.
+  const bool evolves = settings.method == runs::TuneMethod::kEvolution;
+  // Run r of --runs K: its seed and directory (out/seed-N; out itself for one run).
+  const auto run_settings = [&](int r) {
+    runs::TuneSettings run = settings;
+    run.seed = settings.seed + r;
+    run.runs = 1;
+    run.out = settings.runs > 1 ? (fs::path(settings.out) / ("seed-" + std::to_string(run.seed))).string() : settings.out;
+    return run;
+  };
+  const auto run_in = [&](const runs::TuneSettings& run, runs::RankWorkers* remote) {
+    return evolves ? run_one(run, problem, fs::path(run.out), resume, remote)
+                   : run_design(run, problem, fs::path(run.out), resume, remote);
+  };
   const cluster::Job& job = *cluster::Job::current();
-  int status = kExitSuccess;
-  if (job.distributed() && settings.runs == 1 && settings.method == runs::TuneMethod::kEvolution) {
-    // One run across ranks: rank 0 evolves, the others evaluate what its pool sends them.
-    return run_sharing_evaluations(job, *problem.task, settings.quiet, [&](core::RemoteWorkers* remote) {
-      return run_one(settings, problem, fs::path(settings.out), resume, remote);
-    });
+  if (shares_evaluations(distribution, job, settings.runs)) {
+    // Each run in turn across every rank: rank 0 runs the engine, the others evaluate what its
+    // pool sends them (and a gradient run's starts, with a design of the same task).
+    std::unique_ptr<core::EvaluationPool> start_pool;
+    std::unique_ptr<gradient::GradientDesign> starts;
+    runs::StartServer serve_start;
+    if (!evolves && job.rank() != 0) {
+      start_pool = std::make_unique<core::EvaluationPool>(*problem.task, 1);
+      starts = std::make_unique<gradient::GradientDesign>(*problem.task, *start_pool, problem.gradient);
+      serve_start = [&](const std::string& request) { return starts->serve_start(request); };
+    }
+    int status = kExitSuccess;
+    for (int r = 0; r < settings.runs; ++r) {
+      const runs::TuneSettings run = run_settings(r);
+      status = std::max(status, run_sharing_evaluations(
+                                    job, *problem.task, settings.threads, settings.quiet,
+                                    [&](runs::RankWorkers* remote) { return run_in(run, remote); }, serve_start));
+    }
+    return status;
   }
+  // Whole runs, handed out one at a time to whichever process is free (one process: in order);
+  // each writes only out/seed-N, so the directory is the same whoever ran what.
+  int status = kExitSuccess;
   {
     cluster::RunQueue queue(job, settings.runs);
     while (const std::optional<int> r = queue.next()) {
-      runs::TuneSettings run = settings;
-      run.seed = settings.seed + *r;
-      run.runs = 1;
-      const fs::path dir =
-          settings.runs > 1 ? fs::path(settings.out) / ("seed-" + std::to_string(run.seed)) : fs::path(settings.out);
-      run.out = dir.string();
-      const bool evolves = settings.method == runs::TuneMethod::kEvolution;
+      const runs::TuneSettings run = run_settings(*r);
       // Across ranks an error ends this run only: every rank must reach the queue's end.
-      status = std::max(status, job.distributed() ? run_catching_errors([&]() {
-        return evolves ? run_one(run, problem, dir, resume) : run_design(run, problem, dir, resume);
-      })
-                                                  : (evolves ? run_one(run, problem, dir, resume)
-                                                             : run_design(run, problem, dir, resume)));
+      status = std::max(status, job.distributed() ? run_catching_errors([&]() { return run_in(run, nullptr); })
+                                                  : run_in(run, nullptr));
     }
   }
   return job.combined_status(status);
@@ -168,6 +187,7 @@ int run_tune(runs::TuneSettings settings, const CLI::App& command) {
 
 Action register_tune_command(CLI::App& app) {
   auto settings = std::make_shared<runs::TuneSettings>();
+  auto distribution = std::make_shared<Distribution>(Distribution::kAuto);
   CLI::App* cmd = app.add_subcommand("tune", "Evolve a layout whose natural frequencies match target frequencies");
   add_problem_options(*cmd, *settings);
   cmd->add_option("--generations", settings->generations, "Generations")->check(CLI::Range(1, 10000000))->capture_default_str();
@@ -176,6 +196,7 @@ Action register_tune_command(CLI::App& app) {
   cmd->add_option("--runs", settings->runs, "Independent runs with consecutive seeds (out/seed-N each)")
       ->check(CLI::Range(1, 10000))
       ->capture_default_str();
+  add_distribute_option(*cmd, *distribution);
   add_enum_option(*cmd, "--selection", settings->selection,
                   "fitness: NEAT; random: the seed's control treatment, parents drawn at random");
   add_enum_option(*cmd, "--encoding", settings->encoding,
@@ -215,7 +236,7 @@ Action register_tune_command(CLI::App& app) {
   cmd->add_option("--resume", settings->resume_dir, "Continue the run in this directory from its last checkpoint")
       ->check(CLI::ExistingDirectory);
   cmd->add_flag("--quiet", settings->quiet, "No progress output");
-  return [settings, cmd]() { return run_tune(*settings, *cmd); };
+  return [settings, distribution, cmd]() { return run_tune(*settings, *distribution, *cmd); };
 }
 
 }  // namespace evovox::cli

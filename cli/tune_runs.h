@@ -13,6 +13,7 @@
 #include "evovox/gradient/gradient_design.h"
 #include "evovox/materials/voxel_layout.h"
 #include "evovox/resonance/resonance_task.h"
+#include "evovox/runs/distributed_evaluation.h"
 #include "evovox/runs/run_directory.h"
 #include "evovox/runs/tune_settings.h"
 
@@ -40,7 +41,8 @@ nlohmann::json reachability_report(const resonance::ResonanceTask& task, const g
                                    const std::vector<std::string>& bound_warnings, double reach_tolerance = 0.005);
 
 // A gradient, hybrid or lsq run in `dir` (gradient_tune.cpp).
+// With `remote`, its evaluations and starts are shared with the worker ranks.
 int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& problem, const std::filesystem::path& dir,
-               bool resume);
+               bool resume, runs::RankWorkers* remote = nullptr);
 
 }  // namespace evovox::cli

@@ -69,23 +69,28 @@ void WorkerChannel::stop_workers() const {
 }
 
 bool WorkerChannel::receive(std::string* request) const {
+  for (;;) {
+    switch (try_receive(request)) {
+      case Arrival::kRequest: return true;
+      case Arrival::kStop: return false;
+      case Arrival::kNothing: std::this_thread::sleep_for(std::chrono::microseconds(100)); break;
+    }
+  }
+}
+
+WorkerChannel::Arrival WorkerChannel::try_receive(std::string* request) const {
 #ifdef EVOVOX_WITH_MPI
   if (job_.distributed()) {
-    for (;;) {
-      int arrived = 0;
-      MPI_Status status;
-      MPI_Iprobe(0, MPI_ANY_TAG, MPI_COMM_WORLD, &arrived, &status);
-      if (!arrived) {
-        std::this_thread::sleep_for(std::chrono::microseconds(100));
-        continue;
-      }
-      if (status.MPI_TAG == kStop) {
-        MPI_Recv(nullptr, 0, MPI_CHAR, 0, kStop, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-        return false;
-      }
-      *request = receive_probed(status);
-      return true;
+    int arrived = 0;
+    MPI_Status status;
+    MPI_Iprobe(0, MPI_ANY_TAG, MPI_COMM_WORLD, &arrived, &status);
+    if (!arrived) return Arrival::kNothing;
+    if (status.MPI_TAG == kStop) {
+      MPI_Recv(nullptr, 0, MPI_CHAR, 0, kStop, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+      return Arrival::kStop;
     }
+    *request = receive_probed(status);
+    return Arrival::kRequest;
   }
 #endif
   (void)request;

@@ -75,9 +75,11 @@ void EvaluationPool::run_with_remote(std::size_t count, const std::function<void
   ++job_serial_;
   job_ready_.notify_all();
   // The feeder: hands queued indices to idle remote workers and stores their results, polling
-  // (0.1 ms apart) so that it takes no core from the local threads.
+  // 0.1 ms apart after a result and backing off to 1 ms while none comes, so that it takes
+  // almost nothing from the local threads (which share the cores) during long evaluations.
   std::thread feeder([&]() {
     int outstanding = 0;
+    auto pause = std::chrono::microseconds(100);
     std::unique_lock feed_lock(mutex_);
     for (;;) {
       while (remote_->idle() > 0 && next_ < count_) {
@@ -98,7 +100,12 @@ void EvaluationPool::run_with_remote(std::size_t count, const std::function<void
         any = true;
       }
       if (queue_empty && outstanding == 0) return;
-      if (!any) std::this_thread::sleep_for(std::chrono::microseconds(100));
+      if (any) {
+        pause = std::chrono::microseconds(100);
+      } else {
+        std::this_thread::sleep_for(pause);
+        pause = std::min(2 * pause, std::chrono::microseconds(1000));
+      }
       feed_lock.lock();
     }
   });

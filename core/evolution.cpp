@@ -47,8 +47,8 @@ void Evolution::append_stats(int generation, const std::vector<Evaluation>& eval
     stats.best_ever_fitness = best_->evaluation.fitness;
     stats.best_ever_objectives = best_->evaluation.objectives;
   }
-  stats.evaluations = solves;
-  stats.cache_hits = hits;
+  stats.evaluations = solves_offset_ + solves;
+  stats.cache_hits = hits_offset_ + hits;
   history_.push_back(stats);
 }
 
@@ -98,7 +98,8 @@ void Evolution::check_restored_against(const TaskDescription& task, const std::s
   }
 }
 
-void Evolution::restore_history_and_best(const nlohmann::json& doc, int generations, const std::string& origin) {
+void Evolution::restore_history_and_best(const nlohmann::json& doc, int generations, const std::string& origin, long solves,
+                                         long hits) {
   const auto field = [&](const std::string& pointer) { return origin + ": field '" + pointer + "'"; };
   const double kHuge = std::numeric_limits<double>::max();
   const auto numbers = [&](const nlohmann::json& list, const std::string& pointer) {
@@ -138,6 +139,8 @@ void Evolution::restore_history_and_best(const nlohmann::json& doc, int generati
       evaluations = s.evaluations;
       history_.push_back(std::move(s));
     }
+    solves_offset_ = history_.empty() ? -solves : history_.back().evaluations - solves;
+    hits_offset_ = history_.empty() ? -hits : history_.back().cache_hits - hits;
     best_.reset();
     generation_best_.reset();  // not in checkpoints
     if (doc.contains("best")) {

@@ -64,7 +64,7 @@ void CppnEvolution::restore(const nlohmann::json& doc, const std::string& origin
   }
   if (!doc.contains("engine")) throw InputError(origin + ": field '/engine' is missing");
   engine_ = NeatEngine::restore(doc.at("engine"), options_, static_cast<int>(inputs_.size()), decoder_.outputs_needed(), origin);
-  restore_history_and_best(doc, engine_.generation(), origin);
+  restore_history_and_best(doc, engine_.generation(), origin, evaluator_.evaluations(), evaluator_.cache_hits());
   if (best_) {
     const cppn::Genome genome = cppn::genome_from_json(best_->genome, origin + ": field '/best/genome'");
     if (genome.input_count != static_cast<int>(inputs_.size()) || genome.output_count != decoder_.outputs_needed()) {

@@ -163,7 +163,7 @@ void DirectEvolution::restore(const nlohmann::json& doc, const std::string& orig
   } catch (const nlohmann::json::exception& e) {
     throw InputError(origin + ": corrupt checkpoint: " + describe_json_error(e));
   }
-  restore_history_and_best(doc, generation_, origin);
+  restore_history_and_best(doc, generation_, origin, evaluator_.evaluations(), evaluator_.cache_hits());
   if (best_) {
     if (!best_->genome.is_object() || !best_->genome.contains("genes")) {
       throw InputError(origin + ": field '/best/genome' must be an object with 'genes'");

@@ -150,11 +150,19 @@ TEST(CliTune, ResumeReachesTheUninterruptedResultWhateverTheThreads) {
   const fs::path resumed = fresh_dir("evovox_cli_resumed");
   ASSERT_EQ(run(kSmallTune + "--generations 14 --threads 2 --out " + straight.string()).exit_code, 0);
   ASSERT_EQ(run(kSmallTune + "--generations 5 --threads 1 --checkpoint-every 2 --out " + resumed.string()).exit_code, 0);
+  // Resumed twice: the second resume reads the first one's checkpoint, whose counts continue
+  // the run's (they once restarted from zero, and the second resume refused the checkpoint).
+  const CliRun first = run("tune --resume " + resumed.string() + " --generations 9 --quiet");
+  ASSERT_EQ(first.exit_code, 0) << first.output;
   const CliRun r = run("tune --resume " + resumed.string() + " --generations 14 --quiet");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(nlohmann::json::parse(file_text(straight / "best.json"))["genome"],
             nlohmann::json::parse(file_text(resumed / "best.json"))["genome"]);
   EXPECT_EQ(result_columns(straight / "generations.csv"), result_columns(resumed / "generations.csv"));
+  const auto history = nlohmann::json::parse(file_text(resumed / "checkpoint.json"))["history"];
+  for (std::size_t g = 1; g < history.size(); ++g) {
+    EXPECT_GT(history[g]["evaluations"].get<long>(), history[g - 1]["evaluations"].get<long>()) << "generation " << g;
+  }
   fs::remove_all(straight);
   fs::remove_all(resumed);
 }

@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
+#include <future>
 #include <numbers>
 #include <random>
 
@@ -332,6 +334,61 @@ TEST(GradientDesign, SameResultWithOneOrTwoThreadsAndAfterResume) {
   const GradientSummary c = resumed.run();
   EXPECT_EQ(c.final_design, a.final_design);
   EXPECT_EQ(c.final_loss, a.final_loss);
+}
+
+// Starts run elsewhere (here: another engine of the same task on a thread of its own, through
+// the same request and reply bytes an MPI worker rank gets) give the single-process result.
+class StartsOnAThread final : public RemoteStarts {
+ public:
+  explicit StartsOnAThread(const GradientDesign& worker) : worker_(worker) {}
+  int count() const override { return 1; }
+  int idle() const override { return busy_ ? 0 : 1; }
+  void start(int start, const std::string& request) override {
+    busy_ = true;
+    started_.push_back(start);
+    reply_ = std::async(std::launch::async, [this, request]() { return worker_.serve_start(request); });
+  }
+  bool poll(int* start, std::string* reply) override {
+    if (!busy_ || reply_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return false;
+    *start = started_.back();
+    *reply = reply_.get();
+    busy_ = false;
+    return true;
+  }
+  const std::vector<int>& started() const { return started_; }
+
+ private:
+  const GradientDesign& worker_;
+  bool busy_ = false;
+  std::vector<int> started_;
+  std::future<std::string> reply_;
+};
+
+TEST(GradientDesign, StartsSharedWithAnotherEngineGiveTheSameResult) {
+  const ResonanceTask task(reachable_setup(8));
+  core::EvaluationPool one(task, 1);
+  GradientOptions options = quick_options(300);
+  options.starts = 4;
+  const GradientSummary alone = GradientDesign(task, one, options).run();
+  core::EvaluationPool local(task, 1), worker_pool(task, 1);
+  // The worker's engine is built with another budget and seed: the requests carry both.
+  GradientOptions worker_options = options;
+  worker_options.budget = 50;
+  worker_options.seed = 99;
+  const GradientDesign worker(task, worker_pool, worker_options);
+  StartsOnAThread remote(worker);
+  GradientDesign shared(task, local, options);
+  shared.set_remote_starts(&remote);
+  const GradientSummary s = shared.run();
+  EXPECT_FALSE(remote.started().empty());
+  EXPECT_EQ(s.final_design, alone.final_design);
+  EXPECT_EQ(s.final_loss, alone.final_loss);
+  EXPECT_EQ(s.solves, alone.solves);
+  ASSERT_EQ(s.starts.size(), alone.starts.size());
+  for (std::size_t k = 0; k < s.starts.size(); ++k) {
+    EXPECT_EQ(s.starts[k].continuous_design, alone.starts[k].continuous_design) << "start " << k;
+    EXPECT_EQ(s.starts[k].discrete_loss, alone.starts[k].discrete_loss) << "start " << k;
+  }
 }
 
 TEST(GradientDesign, KeepsTheStiffFractionLimit) {

@@ -8,6 +8,8 @@
 #include <mutex>
 #include <numeric>
 #include <random>
+#include <stdexcept>
+#include <thread>
 
 #include "continuous_step.h"
 #include "evovox/gradient/design_filter.h"
@@ -137,19 +139,19 @@ std::vector<double> GradientDesign::start_design(int start) const {
   return x;
 }
 
-StartRecord GradientDesign::run_start(int start, const ProgressCallback& progress, long start_budget) {
+StartRecord GradientDesign::run_start(int start, std::vector<double> x, const ProgressCallback& progress,
+                                      long budget) const {
   StartRecord record;
   record.start = start;
   const DesignFilter filter(space_, options_.filter_radius);
-  std::vector<double> x = start_design(start);
 
   // The continuous optimum: per-voxel graded materials (linear rule, no filter, no projection),
   // the relaxation that contains every discrete design; 60 % of the start's solves.
   const DesignFilter identity(space_, 0.0);
-  const long first = std::max<long>(5, static_cast<long>(0.6 * static_cast<double>(start_budget)));
+  const long first = std::max<long>(5, static_cast<long>(0.6 * static_cast<double>(budget)));
   const long per_step = options_.betas.empty()
                             ? 0
-                            : std::max<long>(5, (start_budget - first) / static_cast<long>(options_.betas.size()));
+                            : std::max<long>(5, (budget - first) / static_cast<long>(options_.betas.size()));
   auto linear = task_.make_continuous_evaluator({1.0});
   StepProblem problem{space_, identity, constraints_, *linear, Projection{0.0, options_.eta}, progress};
   StepResult step = run_step(options_.algorithm, problem, x, first, options_.relative_tolerance);
@@ -209,14 +211,8 @@ nlohmann::json GradientDesign::checkpoint() const {
   return {{"kind", "gradient"}, {"variables", space_.voxels.size()}, {"finished_starts", starts}};
 }
 
-void GradientDesign::restore(const nlohmann::json& doc, const std::string& origin) {
+StartRecord GradientDesign::parse_start(const nlohmann::json& s, const std::string& origin, const std::string& at) const {
   auto bad = [&](const std::string& what) { return InputError(origin + ": " + what); };
-  if (!doc.is_object() || doc.value("kind", "") != "gradient") throw bad("not a gradient-design checkpoint (kind)");
-  if (!doc.contains("variables") || !doc["variables"].is_number_integer() ||
-      doc["variables"].get<std::int64_t>() != static_cast<std::int64_t>(space_.voxels.size())) {
-    throw bad("variables does not match the run's design (" + std::to_string(space_.voxels.size()) + ")");
-  }
-  if (!doc.contains("finished_starts") || !doc["finished_starts"].is_array()) throw bad("finished_starts must be a list");
   const std::size_t n = space_.voxels.size();
   const double kHuge = std::numeric_limits<double>::max();
   // JSON has no infinity: nlohmann writes a non-finite loss as null, so null reads back as +inf.
@@ -232,46 +228,134 @@ void GradientDesign::restore(const nlohmann::json& doc, const std::string& origi
     }
     return out;
   };
+  try {
+    StartRecord r;
+    r.start = json_int(s.at("start"), origin + ": " + at + ".start", 0, options_.starts - 1);
+    r.continuous_loss = loss(s.at("continuous_loss"), origin + ": " + at + ".continuous_loss");
+    r.continuous_design = values(s.at("continuous_design"), at + ".continuous_design", 0.0, 1.0, false);
+    r.continuous_objectives = values(s.at("continuous_objectives"), at + ".continuous_objectives", -kHuge, kHuge, true);
+    const std::size_t objectives = task_.description().objectives.size();
+    if (!r.continuous_objectives.empty() && r.continuous_objectives.size() != objectives) {
+      throw bad(at + ".continuous_objectives: " + std::to_string(r.continuous_objectives.size()) +
+                " values but the task has " + std::to_string(objectives) + " objectives (another configuration)");
+    }
+    r.projected_loss = loss(s.at("projected_loss"), origin + ": " + at + ".projected_loss");
+    r.discrete_loss = loss(s.at("discrete_loss"), origin + ": " + at + ".discrete_loss");
+    r.discrete_design = values(s.at("discrete_design"), at + ".discrete_design", 0.0, 1.0, false);
+    r.solves = static_cast<long>(json_integer(s.at("solves"), origin + ": " + at + ".solves", 0, std::numeric_limits<long>::max()));
+    r.status = s.at("status").get<std::string>();
+    const bool failed = r.discrete_design.empty();
+    if (!failed && (r.continuous_design.size() != n || r.discrete_design.size() != n)) {
+      throw bad(at + ": start " + std::to_string(r.start) + " has designs of " + std::to_string(r.discrete_design.size()) +
+                " values but the run has " + std::to_string(n) + " design voxels");
+    }
+    return r;
+  } catch (const nlohmann::json::exception& e) {
+    throw bad(at + ": " + describe_json_error(e));
+  }
+}
+
+void GradientDesign::restore(const nlohmann::json& doc, const std::string& origin) {
+  auto bad = [&](const std::string& what) { return InputError(origin + ": " + what); };
+  if (!doc.is_object() || doc.value("kind", "") != "gradient") throw bad("not a gradient-design checkpoint (kind)");
+  if (!doc.contains("variables") || !doc["variables"].is_number_integer() ||
+      doc["variables"].get<std::int64_t>() != static_cast<std::int64_t>(space_.voxels.size())) {
+    throw bad("variables does not match the run's design (" + std::to_string(space_.voxels.size()) + ")");
+  }
+  if (!doc.contains("finished_starts") || !doc["finished_starts"].is_array()) throw bad("finished_starts must be a list");
   const auto& starts = doc["finished_starts"];
   for (std::size_t k = 0; k < starts.size(); ++k) {
     const auto& s = starts[k];
     const std::string at = "finished_starts[" + std::to_string(k) + "]";
-    try {
-      StartRecord r;
-      r.start = json_int(s.at("start"), origin + ": " + at + ".start", 0, options_.starts - 1);
-      if (finished_[static_cast<std::size_t>(r.start)]) throw bad(at + ": start " + std::to_string(r.start) + " appears twice");
-      r.continuous_loss = loss(s.at("continuous_loss"), origin + ": " + at + ".continuous_loss");
-      r.continuous_design = values(s.at("continuous_design"), at + ".continuous_design", 0.0, 1.0, false);
-      r.continuous_objectives = values(s.at("continuous_objectives"), at + ".continuous_objectives", -kHuge, kHuge, true);
-      const std::size_t objectives = task_.description().objectives.size();
-      if (!r.continuous_objectives.empty() && r.continuous_objectives.size() != objectives) {
-        throw bad(at + ".continuous_objectives: " + std::to_string(r.continuous_objectives.size()) +
-                  " values but the task has " + std::to_string(objectives) + " objectives (another configuration)");
-      }
-      r.projected_loss = loss(s.at("projected_loss"), origin + ": " + at + ".projected_loss");
-      r.discrete_loss = loss(s.at("discrete_loss"), origin + ": " + at + ".discrete_loss");
-      r.discrete_design = values(s.at("discrete_design"), at + ".discrete_design", 0.0, 1.0, false);
-      r.solves = static_cast<long>(json_integer(s.at("solves"), origin + ": " + at + ".solves", 0, std::numeric_limits<long>::max()));
-      r.status = s.at("status").get<std::string>();
-      const bool failed = r.discrete_design.empty();
-      if (!failed && (r.continuous_design.size() != n || r.discrete_design.size() != n)) {
-        throw bad(at + ": start " + std::to_string(r.start) + " has designs of " + std::to_string(r.discrete_design.size()) +
-                  " values but the run has " + std::to_string(n) + " design voxels");
-      }
-      finished_[static_cast<std::size_t>(r.start)] = std::move(r);
-    } catch (const nlohmann::json::exception& e) {
-      throw bad(at + ": " + describe_json_error(e));
-    }
+    StartRecord r = parse_start(s, origin, at);
+    if (finished_[static_cast<std::size_t>(r.start)]) throw bad(at + ": start " + std::to_string(r.start) + " appears twice");
+    finished_[static_cast<std::size_t>(r.start)] = std::move(r);
   }
+}
+
+long GradientDesign::start_budget() const {
+  const long polish_budget = static_cast<long>(options_.polish_share * static_cast<double>(options_.budget));
+  const long refine_budget = static_cast<long>(options_.refine_share * static_cast<double>(options_.budget));
+  return (options_.budget - polish_budget - refine_budget) / options_.starts;
+}
+
+// The wire format of a remote start: the request names the start and carries its design and
+// solves (so a worker needs neither the hybrid's NEAT result nor its remaining budget); the reply
+// is the start's record as a checkpoint holds it.
+std::string GradientDesign::serve_start(const std::string& request) const {
+  const nlohmann::json doc = nlohmann::json::parse(request);
+  const int start = doc.at("start").get<int>();
+  const long budget = doc.at("budget").get<long>();
+  std::vector<double> x = doc.at("design").get<std::vector<double>>();
+  if (start < 0 || start >= options_.starts || x.size() != space_.voxels.size() || budget < 1) {
+    throw std::logic_error("gradient design: a remote start request that does not fit this run");
+  }
+  return start_json(run_start(start, std::move(x), {}, budget)).dump();
+}
+
+void GradientDesign::run_pending_starts(const std::vector<int>& pending, const ProgressCallback& counted,
+                                        const std::function<void(StartRecord&&)>& finish) {
+  const long budget = start_budget();
+  if (remote_ == nullptr || remote_->count() == 0) {
+    evaluator_.parallel_for(pending.size(),
+                            [&](std::size_t k) { finish(run_start(pending[k], start_design(pending[k]), counted, budget)); });
+    return;
+  }
+  // One queue for this process's threads and the remote slots: whoever is free takes the next
+  // start. A feeder thread serves the remote slots, polling 0.1 ms apart after a reply and
+  // backing off to 1 ms while none comes (a start takes seconds; the local threads keep the cores).
+  std::atomic<std::size_t> next{0};
+  std::exception_ptr remote_error;
+  std::thread feeder([&]() {
+    try {
+      int outstanding = 0;
+      auto pause = std::chrono::microseconds(100);
+      for (;;) {
+        while (remote_->idle() > 0) {
+          const std::size_t k = next++;
+          if (k >= pending.size()) break;
+          const nlohmann::json request{{"start", pending[k]}, {"design", start_design(pending[k])}, {"budget", budget}};
+          remote_->start(pending[k], request.dump());
+          ++outstanding;
+        }
+        int start = 0;
+        std::string reply;
+        bool any = false;
+        while (remote_->poll(&start, &reply)) {
+          StartRecord record = parse_start(nlohmann::json::parse(reply), "a remote start's reply", "start");
+          if (record.start != start) throw std::logic_error("gradient design: a remote reply for another start");
+          // The remote start's solves count once it is back (the progress display only).
+          for (long s = 0; s < record.solves; ++s) counted(0, record.continuous_loss);
+          finish(std::move(record));
+          --outstanding;
+          any = true;
+        }
+        if (outstanding == 0 && next.load() >= pending.size()) return;
+        if (any) {
+          pause = std::chrono::microseconds(100);
+        } else {
+          std::this_thread::sleep_for(pause);
+          pause = std::min(2 * pause, std::chrono::microseconds(1000));
+        }
+      }
+    } catch (...) {
+      remote_error = std::current_exception();
+    }
+  });
+  evaluator_.parallel_for(static_cast<std::size_t>(std::max(1, evaluator_.workers())), [&](std::size_t) {
+    for (std::size_t k = next++; k < pending.size(); k = next++) {
+      finish(run_start(pending[k], start_design(pending[k]), counted, budget));
+    }
+  });
+  feeder.join();
+  if (remote_error) std::rethrow_exception(remote_error);
 }
 
 GradientSummary GradientDesign::run(const ProgressCallback& progress, const CheckpointCallback& checkpoint_callback) {
   const auto began = std::chrono::steady_clock::now();
   GradientSummary summary;
   summary.algorithm = std::string(core::name_of(options_.algorithm));
-  const long polish_budget = static_cast<long>(options_.polish_share * static_cast<double>(options_.budget));
   const long refine_budget = static_cast<long>(options_.refine_share * static_cast<double>(options_.budget));
-  const long start_budget = (options_.budget - polish_budget - refine_budget) / options_.starts;
   const long polish_limit = options_.budget - refine_budget;
 
   // Solves across threads for the progress display only; results never read it.
@@ -292,8 +376,7 @@ GradientSummary GradientDesign::run(const ProgressCallback& progress, const Chec
   for (int s = 0; s < options_.starts; ++s) {
     if (!finished_[static_cast<std::size_t>(s)]) pending.push_back(s);
   }
-  evaluator_.parallel_for(pending.size(), [&](std::size_t k) {
-    StartRecord record = run_start(pending[k], counted, start_budget);
+  run_pending_starts(pending, counted, [&](StartRecord&& record) {
     std::lock_guard<std::mutex> guard(lock);
     finished_[static_cast<std::size_t>(record.start)] = std::move(record);
     if (checkpoint_callback) checkpoint_callback(checkpoint());

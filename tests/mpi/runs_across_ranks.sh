@@ -57,6 +57,51 @@ tune1=(tune --shape 20x5 --modes 4 --population 12 --generations 6 --threads 1 -
 for f in best.json generations.csv checkpoint.json best_layout.json; do
   cmp "$work/tune-single/$f" "$work/tune-ranks/$f" || { echo "FAIL: one tuning run's evaluations across 3 ranks: $f"; exit 1; }
 done
+# Worker ranks with two threads each evaluate the same robots.
+"${mpi[@]}" -np 2 "$evovox" robot --shape 3x3x3 --population 4 --generations 2 --cycles 1 --settle 0.1 --threads 2 --quiet \
+  --out "$work/one-threads"
+for f in best.json generations.csv checkpoint.json; do
+  cmp "$work/one-single/$f" "$work/one-threads/$f" || { echo "FAIL: one robot run, worker threads: $f"; exit 1; }
+done
+# A gradient run's starts (and its polish's evaluations) across 2 ranks, a hybrid run across 3.
+for method in gradient hybrid; do
+  g=(tune --method $method --shape 20x5 --modes 4 --starts 4 --budget 300 --population 12 --threads 1 --quiet)
+  "$evovox" "${g[@]}" --out "$work/$method-single"
+  ranks=2; [ $method = hybrid ] && ranks=3
+  "${mpi[@]}" -np $ranks "$evovox" "${g[@]}" --out "$work/$method-ranks"
+  for f in best.json best_layout.json continuous.json checkpoint.json; do
+    cmp "$work/$method-single/$f" "$work/$method-ranks/$f" || { echo "FAIL: $method run across $ranks ranks: $f"; exit 1; }
+  done
+done
+echo "ok: gradient starts across 2 ranks, a hybrid run across 3, worker ranks with 2 threads"
+# --distribute chosen: two runs each shared by both ranks; one run handed whole to one rank.
+two=(tune --shape 20x5 --modes 4 --population 12 --generations 5 --runs 2 --threads 1 --quiet)
+"$evovox" "${two[@]}" --out "$work/two-single"
+"${mpi[@]}" -np 2 "$evovox" "${two[@]}" --distribute evaluations --out "$work/two-shared"
+for seed in 1 2; do
+  for f in best.json generations.csv checkpoint.json; do
+    cmp "$work/two-single/seed-$seed/$f" "$work/two-shared/seed-$seed/$f" || { echo "FAIL: --distribute evaluations: seed $seed: $f"; exit 1; }
+  done
+done
+"${mpi[@]}" -np 2 "$evovox" "${tune1[@]}" --distribute runs --out "$work/tune-whole"
+cmp "$work/tune-single/checkpoint.json" "$work/tune-whole/checkpoint.json" || { echo "FAIL: --distribute runs, one run"; exit 1; }
+echo "ok: --distribute evaluations (2 runs) and --distribute runs (1 run)"
+# Resumed under MPI (and the other way round): the uninterrupted run's results. The counts of
+# evaluations and cache hits (columns 6 and 7) may differ: the cache is not checkpointed.
+short=(robot --shape 3x3x3 --population 4 --cycles 1 --settle 0.1 --threads 1 --quiet)
+"$evovox" "${short[@]}" --generations 4 --out "$work/straight"
+"$evovox" "${short[@]}" --generations 2 --out "$work/resumed-mpi"
+"${mpi[@]}" -np 2 "$evovox" robot --resume "$work/resumed-mpi" --generations 4 --quiet
+"${mpi[@]}" -np 2 "$evovox" "${short[@]}" --generations 2 --out "$work/resumed-single"
+"$evovox" robot --resume "$work/resumed-single" --generations 4 --quiet
+for d in resumed-mpi resumed-single; do
+  for f in best.json best_robot.vxa; do
+    cmp "$work/straight/$f" "$work/$d/$f" || { echo "FAIL: $d: $f"; exit 1; }
+  done
+  cmp <(cut -d, --complement -f6,7 "$work/straight/generations.csv") <(cut -d, --complement -f6,7 "$work/$d/generations.csv") ||
+    { echo "FAIL: $d: generations.csv"; exit 1; }
+done
+echo "ok: a run resumed under MPI, and an MPI run resumed in one process, reach the uninterrupted result"
 lines=$("${mpi[@]}" -np 2 "$evovox" modes --shape 12x3 --modes 3 | grep -c "^status")
 [ "$lines" -eq 1 ] || { echo "FAIL: modes under 2 ranks printed $lines results"; exit 1; }
 echo "ok: one run's evaluations across ranks (robot 2, tune 3) and a non-distributed command under 2 ranks"

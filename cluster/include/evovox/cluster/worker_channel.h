@@ -26,6 +26,10 @@ class WorkerChannel {
   // A worker: the next request, waiting for it (polling 0.1 ms apart, so an idle worker takes
   // almost no core); false when rank 0 said stop.
   bool receive(std::string* request) const;
+  // A worker: what has arrived, without waiting (a worker with several threads keeps replying
+  // while it listens).
+  enum class Arrival { kNothing, kRequest, kStop };
+  Arrival try_receive(std::string* request) const;
   void reply(const std::string& bytes) const;
 
  private:

@@ -89,18 +89,26 @@ class Evolution {
     }
   }
   // Appends this generation's statistics (call after update_best). An invalid individual
-  // counts with fitness 0.
+  // counts with fitness 0. `solves` and `hits` are the evaluator's counts; the history's are
+  // the run's, continued across resumed sessions.
   void append_stats(int generation, const std::vector<Evaluation>& evaluations, int species, long solves, long hits);
   // History and best individual as stored in checkpoints (the phenotype is rebuilt by the caller).
   nlohmann::json history_and_best_json() const;
   // `generations` is the number of generations the restored engine has evaluated: the history
   // must hold exactly those (0, 1, ..., generations - 1) and the best individual one of them.
   // The best genome itself is checked by the caller, which decodes it.
-  void restore_history_and_best(const nlohmann::json& doc, int generations, const std::string& origin);
+  // `solves` and `hits`: the evaluator's counts now, which the restored counts continue from.
+  // (The evaluator's cache is not checkpointed: a resumed run may evaluate again a phenotype
+  // it met before the interruption, so its counts can exceed an uninterrupted run's.)
+  void restore_history_and_best(const nlohmann::json& doc, int generations, const std::string& origin, long solves,
+                                long hits);
 
   std::vector<GenerationStats> history_;
   std::optional<BestIndividual> best_;
   std::optional<BestIndividual> generation_best_;
+  // What the run's counts were beyond the evaluator's (from sessions before a resume).
+  long solves_offset_ = 0;
+  long hits_offset_ = 0;
 };
 
 }  // namespace evovox::core

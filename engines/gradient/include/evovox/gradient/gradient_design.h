@@ -22,6 +22,7 @@
 #include "evovox/core/batch_evaluator.h"
 #include "evovox/core/differentiable_task.h"
 #include "evovox/core/enum_names.h"
+#include "evovox/gradient/remote_starts.h"
 
 namespace evovox::gradient {
 
@@ -137,8 +138,20 @@ class GradientDesign {
   nlohmann::json checkpoint() const;
   void restore(const nlohmann::json& doc, const std::string& origin);
 
+  // Starts shared with other processes (nullptr: none). Their slots take pending starts beside
+  // this process's threads; the result does not change.
+  void set_remote_starts(RemoteStarts* remote) { remote_ = remote; }
+  // A worker process's side: runs the start a RemoteStarts request names (sent by run() of a
+  // GradientDesign with the same task and options; budget and seed may differ) and returns its
+  // reply. Thread-safe.
+  std::string serve_start(const std::string& request) const;
+
  private:
-  StartRecord run_start(int start, const ProgressCallback& progress, long start_budget);
+  StartRecord run_start(int start, std::vector<double> x, const ProgressCallback& progress, long start_budget) const;
+  long start_budget() const;
+  void run_pending_starts(const std::vector<int>& pending, const ProgressCallback& counted,
+                          const std::function<void(StartRecord&&)>& finish);
+  StartRecord parse_start(const nlohmann::json& s, const std::string& origin, const std::string& at) const;
   std::vector<double> start_design(int start) const;
 
   const core::DifferentiableTask& task_;
@@ -148,6 +161,7 @@ class GradientDesign {
   core::DesignSpace space_;
   std::vector<core::LinearConstraint> constraints_;
   std::vector<std::optional<StartRecord>> finished_;
+  RemoteStarts* remote_ = nullptr;
 };
 
 }  // namespace evovox::gradient
