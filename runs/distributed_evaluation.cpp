@@ -121,6 +121,11 @@ int RankWorkers::count() const {
   return all;
 }
 
+double RankWorkers::idle_fraction() const {
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - created_).count();
+  return count() > 0 && elapsed > 0.0 ? std::max(0.0, 1.0 - evaluation_seconds_ / (count() * elapsed)) : 0.0;
+}
+
 int RankWorkers::idle() const { return count() - static_cast<int>(in_flight_.size()); }
 
 void RankWorkers::send(char kind, std::uint64_t tag, const std::string& payload) {

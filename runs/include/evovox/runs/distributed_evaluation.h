@@ -47,6 +47,8 @@ class RankWorkers final : public core::RemoteWorkers, public gradient::RemoteSta
   long starts_sent() const { return starts_sent_; }
   double evaluation_seconds() const { return evaluation_seconds_; }
   double overhead_seconds() const { return overhead_seconds_; }
+  // The worker threads' idle share since construction: 1 - their work time / (slots x elapsed).
+  double idle_fraction() const;
 
  private:
   struct InFlight {
@@ -58,6 +60,7 @@ class RankWorkers final : public core::RemoteWorkers, public gradient::RemoteSta
   bool receive(char kind, std::uint64_t* tag, std::string* payload);
 
   cluster::WorkerChannel channel_;
+  std::chrono::steady_clock::time_point created_ = std::chrono::steady_clock::now();
   std::vector<int> slots_;  // per worker rank (index rank - 1)
   std::vector<int> busy_;
   std::map<std::pair<char, std::uint64_t>, InFlight> in_flight_;
