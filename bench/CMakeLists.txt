@@ -7,3 +7,5 @@ target_link_libraries(bench_tune PRIVATE evovox::resonance evovox::engines evovo
 add_executable(bench_softbody bench_softbody.cpp)
 target_link_libraries(bench_softbody PRIVATE evovox::locomotion evovox::softbody benchmark::benchmark
                                              evovox_warnings)
+add_executable(bench_slices bench_slices.cpp)
+target_link_libraries(bench_slices PRIVATE evovox::geometry evovox::materials benchmark::benchmark evovox_warnings)

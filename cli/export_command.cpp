@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <optional>
+#include <regex>
 #include <set>
 #include <sstream>
 #include <string>
@@ -22,9 +24,11 @@
 #include "evovox/geometry/layout_export.h"
 #include "evovox/geometry/mesh_io.h"
 #include "evovox/geometry/picture.h"
+#include "evovox/geometry/printer_slices.h"
 #include "evovox/geometry/surface_check.h"
 #include "evovox/geometry/three_mf.h"
 #include "evovox/geometry/vtu.h"
+#include "evovox/materials/grading.h"
 #include "evovox/materials/input_error.h"
 #include "evovox/materials/material_library.h"
 #include "evovox/materials/voxel_layout.h"
@@ -48,16 +52,35 @@ struct ExportSettings {
   bool force = false;  // replace existing files
   int modes = 10;
   std::vector<std::string> clamp{"x-min"};
+  // --format slices: the printer's grid and palette.
+  std::string printer = "polyjet";
+  double dpi_x = 600.0;
+  double dpi_y = 600.0;
+  std::string layer = "27um";
+  std::string palette;  // JSON file; empty: every material as itself
+  int compression = geometry::PrinterGrid{}.compression;
 };
 
+// "27um", "0.027mm", "2.7e-5m" (a bare number is micrometres): the layer height in metres.
+double parse_layer(const std::string& text) {
+  static const std::regex form(R"(\s*([0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*(um|mm|m)?\s*)");
+  std::smatch match;
+  if (!std::regex_match(text, match, form)) {
+    throw InputError("--layer = '" + text + "' is not a length (for example 27um, 0.016mm)");
+  }
+  const double value = std::stod(match[1].str());
+  const std::string unit = match[2].str();
+  return value * (unit == "m" ? 1.0 : unit == "mm" ? 1e-3 : 1e-6);
+}
+
 std::vector<std::string> split_formats(const std::vector<std::string>& given) {
-  static const std::set<std::string> known{"stl", "3mf", "vtu", "png", "json", "vxa"};
+  static const std::set<std::string> known{"stl", "3mf", "vtu", "png", "json", "vxa", "slices"};
   std::vector<std::string> formats;
   for (const std::string& item : given) {
     std::stringstream in(item);
     std::string f;
     while (std::getline(in, f, ',')) {
-      if (!known.count(f)) throw InputError("--format = '" + f + "' (allowed: stl, 3mf, vtu, png, json, vxa)");
+      if (!known.count(f)) throw InputError("--format = '" + f + "' (allowed: stl, 3mf, vtu, png, json, vxa, slices)");
       if (std::find(formats.begin(), formats.end(), f) == formats.end()) formats.push_back(f);
     }
   }
@@ -116,6 +139,8 @@ int run_export(const ExportSettings& s, const CLI::App& command) {
   // the input is never an output, and an existing file is replaced only with --force.
   std::vector<fs::path> body_paths;
   std::vector<fs::path> planned;
+  // Slices alone go into --out itself (a directory); beside other formats into STEM_slices.
+  const fs::path slices_dir = formats.size() == 1 && !s.out.empty() ? fs::path(s.out) : with_suffix("_slices");
   for (const std::string& format : formats) {
     if (format == "stl") {
       std::map<std::string, int> uses;
@@ -128,8 +153,29 @@ int run_export(const ExportSettings& s, const CLI::App& command) {
     } else if (format == "vtu") {
       planned.push_back(with_suffix(".vtu"));
       planned.push_back(with_suffix("_modes"));
+    } else if (format == "slices") {
+      planned.push_back(slices_dir);
     } else {
       planned.push_back(with_suffix("." + format));
+    }
+  }
+  // A layout file may grade its voxels between two materials (a gradient run's
+  // continuous_layout.json): the slices dither them.
+  std::optional<Grading> grading;
+  if (fs::path(s.layout_file).extension() == ".json") grading = load_grading(s.layout_file, layout, library.size());
+  geometry::PrinterGrid printer_grid;
+  geometry::ResinPalette palette = geometry::ResinPalette::defaults(library);
+  if (std::find(formats.begin(), formats.end(), "slices") != formats.end()) {
+    printer_grid.dpi_x = s.dpi_x;
+    printer_grid.dpi_y = s.dpi_y;
+    printer_grid.layer_m = parse_layer(s.layer);
+    printer_grid.compression = s.compression;
+    std::string error;
+    if (!printer_grid.IsValid(&error)) throw InputError("--dpi-x, --dpi-y, --layer, --compression: " + error);
+    if (!s.palette.empty()) {
+      palette = geometry::ResinPalette::from_json_text(read_text_file(s.palette), s.palette, library);
+    } else if (!palette.IsValid(&error)) {
+      throw InputError("the library '" + library.name() + "' as a palette: " + error + "; give --palette FILE");
     }
   }
   {
@@ -191,6 +237,15 @@ int run_export(const ExportSettings& s, const CLI::App& command) {
       const fs::path path = with_suffix(".png");
       geometry::write_layout_png(layout, library, path);
       std::printf("%s: picture\n", path.c_str());
+    } else if (format == "slices") {
+      const geometry::SliceSummary sliced = geometry::write_printer_slices(
+          layout, library, grading ? &*grading : nullptr, palette, printer_grid, slices_dir, s.printer);
+      std::printf("%s: %ld slices of %ld x %ld printer voxels (%g x %g dpi, %g um layers), %.1f x %.1f x %.1f mm, "
+                  "%zu graded voxels dithered, %.1f MB, %.1f s; manifest.json beside them\n",
+                  slices_dir.c_str(), sliced.printer_voxels[2], sliced.printer_voxels[0], sliced.printer_voxels[1],
+                  printer_grid.dpi_x, printer_grid.dpi_y, printer_grid.layer_m * 1e6, sliced.printed_size_m[0] * 1e3,
+                  sliced.printed_size_m[1] * 1e3, sliced.printed_size_m[2] * 1e3, sliced.graded_voxels,
+                  static_cast<double>(sliced.bytes_written) / 1e6, sliced.seconds);
     } else if (format == "vtu") {
       fem::ModalOptions options;
       options.mode_count = s.modes;
@@ -227,11 +282,13 @@ Action register_export_command(CLI::App& app) {
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("--format", settings->formats,
-                  "One or more of stl (one file per material), 3mf, vtu (with mode shapes and their pictures), png, json, vxa")
+                  "One or more of stl (one file per material), 3mf, vtu (with mode shapes and their pictures), png, json, vxa, "
+                  "slices (a PolyJet printer's PNG slice stack)")
       ->delimiter(',')
       ->capture_default_str();
   cmd->add_option("--out", settings->out,
-                  "Output stem: STEM_<material>.stl, STEM.3mf, STEM.vtu, STEM.png (default: the layout's name)");
+                  "Output stem: STEM_<material>.stl, STEM.3mf, STEM.vtu, STEM.png, STEM_slices/ (default: the layout's "
+                  "name); with --format slices alone, the slice directory");
   cmd->add_option("--materials", settings->materials, "Material library: built-in name or JSON file (default: the file's own, else this)")->capture_default_str();
   cmd->add_option("--unit", settings->unit, "Length unit of STL and 3MF coordinates")
       ->check(CLI::IsMember({"mm", "m"}))
@@ -241,6 +298,18 @@ Action register_export_command(CLI::App& app) {
   cmd->add_flag("--force", settings->force, "Replace files of an earlier export (without it, an existing file is an error)");
   cmd->add_flag("--check", settings->check,
                 "Check every body with CGAL: closed, manifold, no self-intersections, volume = voxels x voxel volume");
+  cmd->add_option("--printer", settings->printer, "Slices: the printer (its default grid: 600 x 600 dpi, 27 um layers)")
+      ->check(CLI::IsMember({"polyjet"}))
+      ->capture_default_str();
+  cmd->add_option("--dpi-x", settings->dpi_x, "Slices: printer resolution along x, dots per inch")->capture_default_str();
+  cmd->add_option("--dpi-y", settings->dpi_y, "Slices: printer resolution along y, dots per inch")->capture_default_str();
+  cmd->add_option("--layer", settings->layer, "Slices: layer height (27um, 0.016mm, ...)")->capture_default_str();
+  cmd->add_option("--palette", settings->palette,
+                  "Slices: JSON file mapping materials to resins and colours (docs/exports.md; default: each material "
+                  "as itself, in its display colour, on white)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--compression", settings->compression, "Slices: zlib level of the PNG files (0-9)")
+      ->capture_default_str();
   cmd->add_option("--modes", settings->modes, "Mode shapes in the VTU")->check(CLI::Range(1, 100))->capture_default_str();
   cmd->add_option("--clamp", settings->clamp, "Clamped region(s) for the VTU's modal solve (as in modes)")
       ->capture_default_str();

@@ -19,6 +19,7 @@
 #include "evovox/geometry/picture.h"
 #include "evovox/gradient/gradient_design.h"
 #include "evovox/materials/atomic_file.h"
+#include "evovox/materials/grading.h"
 #include "evovox/materials/input_error.h"
 #include "progress.h"
 #include "run_inputs.h"
@@ -140,6 +141,16 @@ int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& prob
   const auto order = setup.library.indices_by_stiffness();
   geometry::write_fraction_png(setup.envelope, grid_fractions, setup.library.at(order.front()).color,
                                setup.library.at(order.back()).color, dir / "continuous.png");
+  if (space.levels == 2) {
+    // The same optimum as a graded layout (its softest material graded towards its stiffest),
+    // which `evovox export --format slices` dithers for a printer that mixes resins. (An ordered
+    // library of more materials grades between neighbours, which one second material cannot say.)
+    VoxelLayout graded = setup.envelope;
+    for (std::size_t v : space.voxels) graded.materials()[v] = static_cast<MaterialIndex>(order.front());
+    graded.set_library(std::make_shared<const MaterialLibrary>(setup.library));
+    write_file_atomically(dir / "continuous_layout.json",
+                          graded_layout_json_text(graded, Grading{static_cast<MaterialIndex>(order.back()), grid_fractions}));
+  }
   const core::TaskDescription& d = task.description();
   const json reachability = reachability_report(task, summary, problem.warnings);
   const json& out_of_reach = reachability["modes_out_of_reach"];
@@ -179,8 +190,9 @@ int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& prob
     std::printf("continuous optimum (%s): %.6g; printing it costs %.6g\n", summary.continuous_source.c_str(), summary.best_continuous_loss,
                 summary.final_loss - summary.best_continuous_loss);
     if (!out_of_reach.empty()) std::printf("modes out of reach even with graded materials: %s\n", out_of_reach.dump().c_str());
-    std::printf("layout: %s (picture %s); continuous optimum: %s, %s\n", (dir / "best_layout.json").c_str(),
-                (dir / "best.png").c_str(), (dir / "continuous.json").c_str(), (dir / "continuous.png").c_str());
+    std::printf("layout: %s (picture %s); continuous optimum: %s, %s%s\n", (dir / "best_layout.json").c_str(),
+                (dir / "best.png").c_str(), (dir / "continuous.json").c_str(), (dir / "continuous.png").c_str(),
+                space.levels == 2 ? (", as a graded layout " + (dir / "continuous_layout.json").string()).c_str() : "");
   }
   return kExitSuccess;
 }

@@ -31,20 +31,10 @@ std::string describe(double value) {
 
 Rgb parse_color(const json& value, const std::string& where) {
   if (!value.is_string()) throw InputError(where + ": field 'color' must be a string \"#rrggbb\"");
-  const std::string text = value.get<std::string>();
-  unsigned r = 0, g = 0, b = 0;
-  char tail = 0;
-  if (text.size() != 7 || std::sscanf(text.c_str(), "#%2x%2x%2x%c", &r, &g, &b, &tail) != 3) {
-    throw InputError(where + ": field 'color' = \"" + text + "\" is not of the form \"#rrggbb\"");
-  }
-  return Rgb{static_cast<std::uint8_t>(r), static_cast<std::uint8_t>(g), static_cast<std::uint8_t>(b)};
+  return parse_rgb(value.get<std::string>(), where + ": field 'color'");
 }
 
-std::string format_color(const Rgb& c) {
-  char buffer[8];
-  std::snprintf(buffer, sizeof buffer, "#%02x%02x%02x", c.r, c.g, c.b);
-  return buffer;
-}
+std::string format_color(const Rgb& c) { return format_rgb(c); }
 
 double number_field(const json& object, const char* field, const std::string& where, bool required,
                     double fallback) {
@@ -58,6 +48,21 @@ double number_field(const json& object, const char* field, const std::string& wh
 }
 
 }  // namespace
+
+Rgb parse_rgb(const std::string& text, const std::string& where) {
+  unsigned r = 0, g = 0, b = 0;
+  char tail = 0;
+  if (text.size() != 7 || std::sscanf(text.c_str(), "#%2x%2x%2x%c", &r, &g, &b, &tail) != 3) {
+    throw InputError(where + " = \"" + text + "\" is not a colour of the form \"#rrggbb\"");
+  }
+  return Rgb{static_cast<std::uint8_t>(r), static_cast<std::uint8_t>(g), static_cast<std::uint8_t>(b)};
+}
+
+std::string format_rgb(const Rgb& c) {
+  char buffer[8];
+  std::snprintf(buffer, sizeof buffer, "#%02x%02x%02x", c.r, c.g, c.b);
+  return buffer;
+}
 
 void validate_material(const Material& m, const std::string& origin) {
   const std::string where = origin + ": material '" + m.name + "'";

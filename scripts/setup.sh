@@ -17,6 +17,7 @@ packages=(
   libcgal-dev              # exact geometry: mesh checks, voxelisation, coplanar-face merging
   lib3mf-dev               # 3MF export for multi-material printers
   libcairo2-dev            # PNG pictures of layouts and mode shapes
+  libpng-dev               # printer slice stacks, written row by row
   libpugixml-dev           # XML of VoxCad .vxa files
   fonts-dejavu-core        # a font for the captions of those pictures
   python3-vtk9             # VTK's own reader, used by the tests to check our .vtu files

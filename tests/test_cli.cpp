@@ -716,3 +716,78 @@ TEST(CliRobot, SimulatesAnyBodyInTheChosenModel) {
 }
 
 }  // namespace
+
+namespace {
+
+// A layout file for the export tests: nx x ny x nz voxels of `voxel_m`, the polyjet library's
+// first two materials in a checkerboard.
+std::filesystem::path checker_layout(const std::filesystem::path& dir, int nx, int ny, int nz, double voxel_m) {
+  nlohmann::json doc{{"format", "evovox-layout"}, {"version", 1}, {"size", {nx, ny, nz}}, {"voxel_size_m", voxel_m},
+                     {"materials", "polyjet"}};
+  std::filesystem::create_directories(dir);
+  nlohmann::json layers = nlohmann::json::array();
+  for (int z = 0; z < nz; ++z) {
+    nlohmann::json rows = nlohmann::json::array();
+    for (int y = 0; y < ny; ++y) {
+      std::string row;
+      for (int x = 0; x < nx; ++x) row += ((x + y + z) % 2 == 0) ? '1' : '3';
+      rows.push_back(row);
+    }
+    layers.push_back(rows);
+  }
+  doc["layers"] = layers;
+  const std::filesystem::path path = dir / "checker.json";
+  std::ofstream(path) << doc.dump();
+  return path;
+}
+
+}  // namespace
+
+TEST(CliExport, SlicesForAPolyJetPrinterWithTheirManifest) {
+  const fs::path dir = fresh_dir("evovox_cli_slices");
+  const fs::path layout = checker_layout(dir, 4, 3, 2, 1e-3);
+  const CliRun r = run("export " + layout.string() + " --format slices --printer polyjet --dpi-x 600 --dpi-y 300 --layer 0.05mm --out " +
+                       (dir / "slices").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto manifest = nlohmann::json::parse(file_text(dir / "slices" / "manifest.json"));
+  EXPECT_EQ(manifest["slices"], 40);  // 2 mm / 50 um
+  EXPECT_EQ(manifest["pixels"], nlohmann::json::parse("[94, 35]"));  // round(4 mm / 42.3 um), round(3 mm / 84.7 um)
+  EXPECT_EQ(manifest["printer_voxels"]["TangoBlackPlus"].get<long>() + manifest["printer_voxels"]["VeroWhitePlus"].get<long>(),
+            94L * 35L * 40L);
+  EXPECT_TRUE(fs::exists(dir / "slices" / "slice_00040.png"));
+  EXPECT_FALSE(fs::exists(dir / "slices" / "slice_00041.png"));
+  // Exporting again needs --force; bad printer settings name the option and the range.
+  const CliRun again = run("export " + layout.string() + " --format slices --out " + (dir / "slices").string());
+  EXPECT_EQ(again.exit_code, 2);
+  EXPECT_NE(again.output.find("--force"), std::string::npos) << again.output;
+  const CliRun layer = run("export " + layout.string() + " --format slices --layer 27parsecs --out " + (dir / "x").string());
+  EXPECT_EQ(layer.exit_code, 2);
+  EXPECT_NE(layer.output.find("--layer"), std::string::npos) << layer.output;
+  const CliRun thick = run("export " + layout.string() + " --format slices --layer 5mm --out " + (dir / "x").string());
+  EXPECT_EQ(thick.exit_code, 2);
+  EXPECT_NE(thick.output.find("1..1000 um"), std::string::npos) << thick.output;
+  std::ofstream(dir / "palette.json") << R"({"resins": {"Nonexistent": {"resin": "x"}}})";
+  const CliRun palette = run("export " + layout.string() + " --format slices --palette " + (dir / "palette.json").string() +
+                             " --out " + (dir / "x").string());
+  EXPECT_EQ(palette.exit_code, 2);
+  EXPECT_NE(palette.output.find("palette.json"), std::string::npos) << palette.output;
+  EXPECT_FALSE(fs::exists(dir / "x"));  // refused before anything was written
+  fs::remove_all(dir);
+}
+
+TEST(CliExport, SlicesStreamWithMemoryFarBelowOneSlice) {
+  // 200 x 200 x 5 mm at 600 dpi: slices of 4724 x 4724 printer voxels, 67 MB each as RGB, 335 MB
+  // for the stack. Written row by row, the program's peak stays near its size at rest.
+  const fs::path dir = fresh_dir("evovox_cli_big_slices");
+  const fs::path layout = checker_layout(dir, 40, 40, 1, 5e-3);
+  long peak_kb = 0;
+  const CliRun r = evovox::test::run_cli_measured(
+      "export " + layout.string() + " --format slices --layer 1mm --out " + (dir / "slices").string(), &peak_kb);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto manifest = nlohmann::json::parse(file_text(dir / "slices" / "manifest.json"));
+  ASSERT_EQ(manifest["pixels"], nlohmann::json::parse("[4724, 4724]"));
+  const double one_slice_kb = 4724.0 * 4724.0 * 3.0 / 1024.0;
+  EXPECT_LT(static_cast<double>(peak_kb), 0.6 * one_slice_kb) << "peak " << peak_kb << " kB";
+  RecordProperty("peak_rss_kb", std::to_string(peak_kb));
+  fs::remove_all(dir);
+}

@@ -13,4 +13,7 @@ struct CliRun {
 // Runs `evovox ARGUMENTS` through the shell (so ARGUMENTS may quote and redirect).
 CliRun run_cli(const std::string& arguments);
 
+// The same, also giving the program's peak resident memory (its own, from wait4), in kB.
+CliRun run_cli_measured(const std::string& arguments, long* max_rss_kb);
+
 }  // namespace evovox::test

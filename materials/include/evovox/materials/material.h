@@ -14,6 +14,10 @@ struct Rgb {
   bool operator==(const Rgb&) const = default;
 };
 
+// A colour as "#rrggbb" and back; parse_rgb throws InputError naming `where` (file and field).
+Rgb parse_rgb(const std::string& text, const std::string& where);
+std::string format_rgb(const Rgb& color);
+
 struct Material {
   std::string name;
   double youngs_modulus_pa = 0.0;   // E, must be > 0
