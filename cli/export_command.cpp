@@ -59,6 +59,7 @@ struct ExportSettings {
   std::string layer = "27um";
   std::string palette;  // JSON file; empty: every material as itself
   int compression = geometry::PrinterGrid{}.compression;
+  int mix_levels = 10;  // graded layouts in STL and 3MF: mixture steps
 };
 
 // "27um", "0.027mm", "2.7e-5m" (a bare number is micrometres): the layer height in metres.
@@ -122,16 +123,23 @@ int run_export(const ExportSettings& s, const CLI::App& command) {
   surface_options.merge_coplanar_faces = !s.no_merge;
   surface_options.unit_m = s.unit == "m" ? 1.0 : 1e-3;
   bool all_valid = true;
+  // A layout file may grade its voxels between two materials (a gradient run's
+  // continuous_layout.json): the slices dither them, STL and 3MF write one body per mixture.
+  std::optional<Grading> grading;
+  if (fs::path(s.layout_file).extension() == ".json") grading = load_grading(s.layout_file, layout, library.size());
   std::vector<geometry::MaterialBody> bodies;
   const auto need_bodies = [&]() -> const std::vector<geometry::MaterialBody>& {
-    if (bodies.empty()) bodies = geometry::material_bodies(layout, library, surface_options);
+    if (bodies.empty()) {
+      bodies = grading ? geometry::graded_bodies(layout, library, *grading, s.mix_levels, surface_options)
+                       : geometry::material_bodies(layout, library, surface_options);
+    }
     return bodies;
   };
-  const auto voxels_of = [&](const std::string& material_name) -> std::size_t {
-    const auto index = library.find(material_name);
-    if (!index) return 0;  // a body the library does not know: its volume check fails
-    const auto m = static_cast<MaterialIndex>(*index);
-    return static_cast<std::size_t>(std::count(layout.materials().begin(), layout.materials().end(), m));
+  const auto voxels_of = [&](const std::string& body_name) -> std::size_t {
+    for (const geometry::MaterialBody& b : need_bodies()) {
+      if (b.name == body_name) return b.voxels;
+    }
+    return 0;  // a body this export did not write: its volume check fails
   };
 
   // Every file this export writes, planned before any is written: two materials whose names
@@ -159,10 +167,6 @@ int run_export(const ExportSettings& s, const CLI::App& command) {
       planned.push_back(with_suffix("." + format));
     }
   }
-  // A layout file may grade its voxels between two materials (a gradient run's
-  // continuous_layout.json): the slices dither them.
-  std::optional<Grading> grading;
-  if (fs::path(s.layout_file).extension() == ".json") grading = load_grading(s.layout_file, layout, library.size());
   geometry::PrinterGrid printer_grid;
   geometry::ResinPalette palette = geometry::ResinPalette::defaults(library);
   if (std::find(formats.begin(), formats.end(), "slices") != formats.end()) {
@@ -309,6 +313,10 @@ Action register_export_command(CLI::App& app) {
                   "as itself, in its display colour, on white)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--compression", settings->compression, "Slices: zlib level of the PNG files (0-9)")
+      ->capture_default_str();
+  cmd->add_option("--mix-levels", settings->mix_levels,
+                  "Graded layouts in STL and 3MF: fractions rounded to 1/N steps, one body per material and step")
+      ->check(CLI::Range(1, 100))
       ->capture_default_str();
   cmd->add_option("--modes", settings->modes, "Mode shapes in the VTU")->check(CLI::Range(1, 100))->capture_default_str();
   cmd->add_option("--clamp", settings->clamp, "Clamped region(s) for the VTU's modal solve (as in modes)")

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <numbers>
 #include <random>
 #include <tuple>
@@ -221,6 +222,55 @@ TEST(Exports, ThreeMfReadsBackWithObjectsMaterialsAndVolumes) {
     EXPECT_TRUE(check.ok()) << read[i].name << ": " << (check.problems.empty() ? "" : check.problems.front());
     EXPECT_NEAR(check.volume, static_cast<double>(count_of(layout, static_cast<MaterialIndex>(i + 1))), 1e-4);
   }
+}
+
+TEST(Exports, GradedLayoutsBecomeOneBodyPerMixtureAndReadBackFromThreeMf) {
+  // TangoBlackPlus graded towards VeroWhitePlus with random fractions: rounded to tenths, one
+  // body per (material, tenth); every voxel in exactly one body; read back through lib3mf.
+  const MaterialLibrary library = MaterialLibrary::builtin("polyjet");
+  VoxelLayout layout = test::random_layout(GridSize{6, 5, 3}, 9, {1, 0.2});
+  layout.set(0, 0, 0, 2);  // an Agilus30 voxel, graded too
+  Grading grading{3, std::vector<double>(layout.size().count(), 0.0)};
+  std::mt19937 rng(4);
+  for (std::size_t v = 0; v < grading.fractions.size(); ++v) {
+    if (layout.materials()[v] != kEmptyVoxel) grading.fractions[v] = static_cast<double>(rng() % 1001) / 1000.0;
+  }
+  const auto bodies = graded_bodies(layout, library, grading, 10);
+  std::map<std::string, std::size_t> expected;  // body name -> voxels, computed independently
+  for (std::size_t v = 0; v < grading.fractions.size(); ++v) {
+    const MaterialIndex m = layout.materials()[v];
+    if (m == kEmptyVoxel) continue;
+    const int tenth = static_cast<int>(std::lround(grading.fractions[v] * 10));
+    const std::string own = library.at(m).name;
+    const std::string name = tenth == 0 ? own : tenth == 10 ? std::string("VeroWhitePlus")
+                                              : own + " " + std::to_string(100 - 10 * tenth) + "% + VeroWhitePlus " +
+                                                    std::to_string(10 * tenth) + "%";
+    ++expected[name];
+  }
+  ASSERT_EQ(bodies.size(), expected.size());
+  std::size_t total = 0;
+  for (const auto& b : bodies) {
+    ASSERT_TRUE(expected.count(b.name)) << b.name;
+    EXPECT_EQ(b.voxels, expected[b.name]) << b.name;
+    total += b.voxels;
+  }
+  EXPECT_EQ(total, layout.occupied_count());
+  const auto mixed = std::find_if(bodies.begin(), bodies.end(),
+                                  [](const auto& b) { return b.name == "TangoBlackPlus 70% + VeroWhitePlus 30%"; });
+  ASSERT_NE(mixed, bodies.end());
+  // #202020 towards #f4f4f4 by 30 %: 0.7 * 32 + 0.3 * 244 = 95.6 -> 96.
+  EXPECT_EQ(mixed->color, (Rgb{96, 96, 96}));
+  const fs::path path = scratch("graded.3mf");
+  write_3mf(bodies, path);
+  const auto read = read_3mf(path);
+  ASSERT_EQ(read.size(), bodies.size());
+  for (std::size_t i = 0; i < read.size(); ++i) {
+    EXPECT_EQ(read[i].base_material, bodies[i].name);
+    const SurfaceCheck check = check_surface(read[i].surface);
+    EXPECT_TRUE(check.ok()) << read[i].name;
+    EXPECT_NEAR(check.volume, static_cast<double>(bodies[i].voxels), 1e-4) << read[i].name;
+  }
+  EXPECT_THROW(graded_bodies(layout, library, grading, 0), InputError);
 }
 
 TEST(Exports, StlReadsBackAsTheSameSolid) {

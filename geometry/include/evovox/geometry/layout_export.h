@@ -7,6 +7,7 @@
 
 #include "evovox/geometry/three_mf.h"
 #include "evovox/geometry/voxel_surface.h"
+#include "evovox/materials/grading.h"
 #include "evovox/materials/material_library.h"
 #include "evovox/materials/voxel_layout.h"
 
@@ -18,6 +19,16 @@ namespace evovox::geometry {
 // library lacks or has no occupied voxel.
 std::vector<MaterialBody> material_bodies(const VoxelLayout& layout, const MaterialLibrary& library,
                                           const SurfaceOptions& options = {});
+
+// A graded layout's bodies: the voxels of one material at one mixture level form one body, named
+// "A 70% + B 30%" and coloured in proportion, so that a printer's software can assign each a
+// premixed resin (PolyJet "digital materials" are such fixed mixtures). Fractions are rounded to
+// 1 / `levels` steps (levels 10: 0 %, 10 %, ..., 100 %); a voxel rounded to 0 is its own material,
+// one rounded to 1 the second material. Bodies in order of material, then fraction. (The 3MF
+// Materials extension's composite materials would say the same per triangle, but Debian's
+// lib3mf 1.8 cannot write them.)
+std::vector<MaterialBody> graded_bodies(const VoxelLayout& layout, const MaterialLibrary& library, const Grading& grading,
+                                        int levels, const SurfaceOptions& options = {});
 
 // A file-name-safe form of a material name ("Tango Black+" -> "Tango_Black_").
 std::string file_safe(const std::string& name);

@@ -17,6 +17,8 @@ struct MaterialBody {
   TriangleSurface surface;
   // Filled by read_3mf: the name of the base material the object is assigned to.
   std::string base_material;
+  // Voxels the body is made of (filled by the layout exports; 0 when read back).
+  std::size_t voxels = 0;
 };
 
 // The surfaces' unit_m must be 1e-3 (millimetres) or 1 (metres), the same for all bodies.
