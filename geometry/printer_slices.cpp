@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <random>
 #include <regex>
 #include <set>
 #include <system_error>
@@ -18,15 +19,100 @@ namespace evovox::geometry {
 
 namespace {
 
-// g: the real root of g^4 = g + 1 (the 3-D generalisation of the golden ratio, Roberts 2018).
-constexpr double kG = 1.2207440846057594753616853491088319144324890862486;
-constexpr double kA1 = 1.0 / kG;
-constexpr double kA2 = 1.0 / (kG * kG);
-constexpr double kA3 = 1.0 / (kG * kG * kG);
+// A blue-noise threshold mask of kMask x kMask, by Ulichney's void-and-cluster method (1993):
+// ranks given in turn to the pixel in the tightest cluster (removing) or the largest void
+// (inserting) of a binary pattern, "tight" and "large" measured with a Gaussian filter of
+// sigma 1.5 pixels on the torus. Thresholds of such a mask are spread evenly at every scale
+// and have no preferred direction (an ordered Bayer matrix or a rank-1 lattice shows stripes).
+constexpr int kMask = 64;
+constexpr int kMaskPixels = kMask * kMask;
 
-double frac(double x) { return x - std::floor(x); }
-double column_term(long i) { return frac(static_cast<double>(i) * kA1); }
-double row_term(long j, long k) { return 0.5 + frac(static_cast<double>(j) * kA2) + frac(static_cast<double>(k) * kA3); }
+std::vector<int> void_and_cluster_ranks() {
+  // The filter, by toroidal offset.
+  std::vector<double> kernel(kMaskPixels);
+  for (int dy = 0; dy < kMask; ++dy)
+    for (int dx = 0; dx < kMask; ++dx) {
+      const int x = std::min(dx, kMask - dx), y = std::min(dy, kMask - dy);
+      kernel[static_cast<std::size_t>(dy * kMask + dx)] = std::exp(-(x * x + y * y) / (2.0 * 1.5 * 1.5));
+    }
+  std::vector<double> energy(kMaskPixels, 0.0);
+  std::vector<char> on(kMaskPixels, 0);
+  const auto toggle = [&](int p, bool set) {
+    on[static_cast<std::size_t>(p)] = set ? 1 : 0;
+    const int px = p % kMask, py = p / kMask;
+    const double sign = set ? 1.0 : -1.0;
+    for (int y = 0; y < kMask; ++y)
+      for (int x = 0; x < kMask; ++x) {
+        const int dx = (x - px + kMask) % kMask, dy = (y - py + kMask) % kMask;
+        energy[static_cast<std::size_t>(y * kMask + x)] += sign * kernel[static_cast<std::size_t>(dy * kMask + dx)];
+      }
+  };
+  // The extreme pixel among those on (`want_on`) or off; ties to the lowest index (deterministic).
+  const auto extreme = [&](bool want_on, bool largest) {
+    int best = -1;
+    for (int p = 0; p < kMaskPixels; ++p) {
+      if ((on[static_cast<std::size_t>(p)] != 0) != want_on) continue;
+      if (best < 0 || (largest ? energy[static_cast<std::size_t>(p)] > energy[static_cast<std::size_t>(best)]
+                               : energy[static_cast<std::size_t>(p)] < energy[static_cast<std::size_t>(best)])) {
+        best = p;
+      }
+    }
+    return best;
+  };
+  // The initial pattern: a tenth of the pixels from a fixed generator, then relaxed until moving
+  // the tightest cluster's pixel to the largest void changes nothing.
+  std::mt19937 rng(20261216);
+  const int initial = kMaskPixels / 10;
+  for (int placed = 0; placed < initial;) {
+    const int p = static_cast<int>(rng() % kMaskPixels);
+    if (on[static_cast<std::size_t>(p)] == 0) {
+      toggle(p, true);
+      ++placed;
+    }
+  }
+  for (int moves = 0; moves < kMaskPixels; ++moves) {
+    const int cluster = extreme(true, true);
+    toggle(cluster, false);
+    const int gap = extreme(false, false);
+    toggle(gap, true);
+    if (gap == cluster) break;
+  }
+  std::vector<int> rank(kMaskPixels, -1);
+  const std::vector<char> start = on;
+  const std::vector<double> start_energy = energy;
+  // Phase 1: the initial pixels, ranked down from initial - 1 by removing the tightest cluster.
+  for (int r = initial - 1; r >= 0; --r) {
+    const int cluster = extreme(true, true);
+    rank[static_cast<std::size_t>(cluster)] = r;
+    toggle(cluster, false);
+  }
+  // Phases 2 and 3: from the initial pattern, the largest void gets the next rank until full.
+  on = start;
+  energy = start_energy;
+  for (int r = initial; r < kMaskPixels; ++r) {
+    const int gap = extreme(false, false);
+    rank[static_cast<std::size_t>(gap)] = r;
+    toggle(gap, true);
+  }
+  return rank;
+}
+
+const std::vector<int>& mask_ranks() {
+  static const std::vector<int> ranks = void_and_cluster_ranks();
+  return ranks;
+}
+
+// Each layer's offset into the mask: the R2 sequence (Roberts 2018, p the plastic number), so
+// that consecutive layers' patterns do not line up.
+constexpr double kPlastic = 1.32471795724474602596090885447809734;
+int layer_offset_x(long k) {
+  const double v = 0.5 + static_cast<double>(k) / kPlastic;
+  return static_cast<int>((v - std::floor(v)) * kMask);
+}
+int layer_offset_y(long k) {
+  const double v = 0.5 + static_cast<double>(k) / (kPlastic * kPlastic);
+  return static_cast<int>((v - std::floor(v)) * kMask);
+}
 
 // The layout voxel of each printer voxel along one axis: the one holding its centre.
 std::vector<int> voxel_of_pitch(long count, double pitch_m, double voxel_m, int voxels) {
@@ -139,11 +225,8 @@ bool ResinPalette::IsValid(std::string* error) const {
 }
 
 double dither_threshold(long i, long j, long k) {
-  // Each term reduced on its own keeps the sum's magnitude below 4, so doubles hold it exactly
-  // enough for any grid (i, j, k < 2^31).
-  // (The slice writer computes the column term once per column and the rest once per row, in
-  // this grouping, so its thresholds are these exactly.)
-  return frac(column_term(i) + row_term(j, k));
+  const long x = (i + layer_offset_x(k)) % kMask, y = (j + layer_offset_y(k)) % kMask;
+  return (mask_ranks()[static_cast<std::size_t>(y * kMask + x)] + 0.5) / kMaskPixels;
 }
 
 std::string slice_file_name(long number, long count) {
@@ -184,9 +267,9 @@ SliceSummary write_printer_slices(const VoxelLayout& layout, const MaterialLibra
   if (made || !fs::is_directory(directory)) throw InputError(directory.string() + ": cannot create the slice directory");
 
   std::vector<std::uint8_t> row(static_cast<std::size_t>(nx) * 3);
-  std::vector<double> column_threshold(static_cast<std::size_t>(nx));
-  for (long i = 0; i < nx; ++i) column_threshold[static_cast<std::size_t>(i)] = column_term(i);
-  summary.buffer_bytes = row.size() + column_threshold.size() * sizeof(double) +
+  // Each row's thresholds, one mask row repeated (the mask itself is 32 kB).
+  std::vector<double> row_threshold(static_cast<std::size_t>(nx));
+  summary.buffer_bytes = row.size() + row_threshold.size() * sizeof(double) + kMaskPixels * sizeof(int) +
                          (vx.size() + vy.size() + vz.size()) * sizeof(int);
   for (long k = 0; k < nz; ++k) {
     const fs::path path = directory / slice_file_name(k + 1, nz);
@@ -195,13 +278,15 @@ SliceSummary write_printer_slices(const VoxelLayout& layout, const MaterialLibra
     for (long r = 0; r < ny; ++r) {
       const long j = ny - 1 - r;  // image rows top first: the largest y at the top, as the part looks
       const int y = vy[static_cast<std::size_t>(j)];
-      const double row_threshold = row_term(j, k);
+      if (grading != nullptr) {
+        for (long i = 0; i < nx; ++i) row_threshold[static_cast<std::size_t>(i)] = dither_threshold(i, j, k);
+      }
       for (long i = 0; i < nx; ++i) {
         const std::size_t v = layout.linear_index(vx[static_cast<std::size_t>(i)], y, z);
         MaterialIndex m = layout.materials()[v];
         if (m != kEmptyVoxel && grading != nullptr) {
           const double f = grading->fractions[v];
-          if (f > 0.0 && frac(column_threshold[static_cast<std::size_t>(i)] + row_threshold) < f) m = grading->to;
+          if (f > 0.0 && row_threshold[static_cast<std::size_t>(i)] < f) m = grading->to;
         }
         const Rgb c = m == kEmptyVoxel ? palette.background : palette.resins[m - 1].color;
         if (m == kEmptyVoxel) {
@@ -261,8 +346,9 @@ SliceSummary write_printer_slices(const VoxelLayout& layout, const MaterialLibra
       {"empty_printer_voxels", summary.empty_voxels},
       {"volume_m3", volumes},
       {"graded_voxels", summary.graded_voxels},
-      {"dither", summary.graded_voxels > 0 ? "ordered, R3 low-discrepancy threshold field (Roberts 2018): a printer voxel "
-                                             "takes the second material where frac(1/2 + i/g + j/g^2 + k/g^3) < fraction"
+      {"dither", summary.graded_voxels > 0 ? "blue noise: a printer voxel takes the second material where its threshold "
+                                             "is below the voxel's fraction; thresholds from a 64 x 64 void-and-cluster "
+                                             "mask (Ulichney 1993), shifted per layer by the R2 sequence"
                                            : "none (no graded voxels)"},
       {"png", "8-bit RGB, zlib level " + std::to_string(grid.compression)},
       {"bytes", summary.bytes_written},

@@ -11,12 +11,13 @@
 // axis, so the printed part is within half a pitch of the layout's size and each layout voxel gets
 // floor or ceil of (voxel edge / pitch) printer voxels along each axis.
 //
-// Dithering: printer voxel (i, j, k) of a voxel with fraction f takes the second resin when
-// t(i, j, k) < f, with t the 3-D additive-recurrence (R3) threshold field of Roberts (2018),
-// t = frac(1/2 + i / g + j / g^2 + k / g^3), g the real root of g^4 = g + 1. Its thresholds are
-// evenly spread over any box of printer voxels (low discrepancy), so the printed fraction of each
-// layout voxel matches f closely (docs/exports.md gives the measured error), and the pattern has
-// no seams at voxel faces, depends on nothing but the pixel, and streams.
+// Dithering (blue noise): printer voxel (i, j, k) of a voxel with fraction f takes the second
+// resin when its threshold t(i, j, k) < f. The thresholds come from a 64 x 64 blue-noise mask made
+// by Ulichney's void-and-cluster method, tiled over each layer and shifted from layer to layer by
+// the R2 low-discrepancy sequence (Roberts 2018). Blue-noise thresholds are spread evenly at every
+// scale and in no preferred direction, so the printed fraction of each layout voxel matches f
+// closely (docs/exports.md gives the measured error), the mixture has no stripes or seams at voxel
+// faces, and every pixel's choice depends on the pixel alone (the export streams).
 
 #include <array>
 #include <cstdint>
@@ -82,7 +83,7 @@ struct SliceSummary {
   double seconds = 0.0;
 };
 
-// The R3 dither threshold of printer voxel (i, j, k), in [0, 1).
+// The dither threshold of printer voxel (i, j, k), in (0, 1).
 double dither_threshold(long i, long j, long k);
 
 // The file name of slice `number` (1-based) of `count`: slice_00001.png (more digits beyond 99999).
