@@ -176,6 +176,9 @@ int run_export(const ExportSettings& s, const CLI::App& command) {
     printer_grid.compression = s.compression;
     std::string error;
     if (!printer_grid.IsValid(&error)) throw InputError("--dpi-x, --dpi-y, --layer, --compression: " + error);
+    if (const std::string problem = geometry::tray_problem(layout, printer_grid, s.printer); !problem.empty()) {
+      throw InputError(s.layout_file + ": " + problem);
+    }
     if (!s.palette.empty()) {
       palette = geometry::ResinPalette::from_json_text(read_text_file(s.palette), s.palette, library);
     } else if (!palette.IsValid(&error)) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <regex>
 #include <set>
@@ -235,6 +236,24 @@ std::string slice_file_name(long number, long count) {
   return "slice_" + std::string(static_cast<std::size_t>(std::max(0, digits - static_cast<int>(n.size()))), '0') + n + ".png";
 }
 
+std::string tray_problem(const VoxelLayout& layout, const PrinterGrid& grid, const std::string& printer) {
+  const GridSize g = layout.size();
+  const double h = layout.voxel_size_m();
+  const std::array<double, 3> size_m{g.nx * h, g.ny * h, g.nz * h};
+  for (int a = 0; a < 3; ++a) {
+    if (size_m[a] > grid.tray_m[a] * (1.0 + 1e-12)) {
+      char text[240];
+      std::snprintf(text, sizeof text,
+                    "the layout is %.1f x %.1f x %.1f mm, larger than the %s printer's tray of %.0f x %.0f x %.0f mm "
+                    "(its size and voxel_size_m set it)",
+                    size_m[0] * 1e3, size_m[1] * 1e3, size_m[2] * 1e3, printer.c_str(), grid.tray_m[0] * 1e3,
+                    grid.tray_m[1] * 1e3, grid.tray_m[2] * 1e3);
+      return text;
+    }
+  }
+  return {};
+}
+
 SliceSummary write_printer_slices(const VoxelLayout& layout, const MaterialLibrary& library, const Grading* grading,
                                   const ResinPalette& palette, const PrinterGrid& grid,
                                   const std::filesystem::path& directory, const std::string& printer) {
@@ -252,6 +271,7 @@ SliceSummary write_printer_slices(const VoxelLayout& layout, const MaterialLibra
   }
   const GridSize g = layout.size();
   const double h = layout.voxel_size_m();
+  if (const std::string problem = tray_problem(layout, grid, printer); !problem.empty()) throw InputError(problem);
   SliceSummary summary;
   summary.printer_voxels = grid.voxels_for(layout);
   const long nx = summary.printer_voxels[0], ny = summary.printer_voxels[1], nz = summary.printer_voxels[2];

@@ -40,6 +40,11 @@ CORPUS = os.path.join(ROOT, "tests", "fuzz-corpus")
 KINDS = {
     "layout": (["layout/beam.json"], None, "modes --layout {in} --modes 3"),
     "materials": (["materials/paper-two.json"], None, "modes --shape 6x2 --modes 3 --materials {in}"),
+    "graded-layout": (["layout/graded.json"], None,
+                      "export {in} --format slices,3mf --dpi-x 100 --dpi-y 100 --layer 0.25mm --out {tmp}"),
+    "palette": (["palette/palette.json"], None,
+                "export " + os.path.join(CORPUS, "layout/graded.json") +
+                " --format slices --dpi-x 100 --dpi-y 100 --layer 0.25mm --palette {in} --out {tmp}"),
     "config-json": (["config/tune.json"], None,
                     "tune --config {in} --generations 2 --population 4 --threads 1 --quiet --out {tmp}"),
     "config-toml": (["config/tune.toml"], None,

@@ -299,6 +299,16 @@ TEST(Gradings, LayoutFilesCarryThemAndBadOnesAreRefused) {
   expect_refused([&] { grading_from_json_text(with(R"([1, 2])"), "g.json", layout, 2); }, {"g.json", "grading"});
 }
 
+TEST(PrinterGrids, APartLargerThanTheTrayIsRefusedBeforeAnythingIsWritten) {
+  const MaterialLibrary library = MaterialLibrary::builtin("polyjet");
+  const VoxelLayout metre(GridSize{4, 2, 1}, 1.0, MaterialIndex{1});  // 4 x 2 x 1 m
+  const fs::path dir = own_directory("evovox_slices_tray");
+  expect_refused([&] { write_printer_slices(metre, library, nullptr, ResinPalette::defaults(library), PrinterGrid{}, dir); },
+                 {"4000.0 x 2000.0 x 1000.0 mm", "490 x 390 x 200 mm"});
+  EXPECT_FALSE(fs::exists(dir / "slice_00001.png"));
+  fs::remove_all(dir);
+}
+
 TEST(PrinterGrids, OutOfRangeSettingsAreRefused) {
   std::string error;
   PrinterGrid g;

@@ -40,6 +40,10 @@ struct PrinterGrid {
   // images of large flat regions and writes faster (docs/performance.md).
   int compression = 3;
 
+  // The build tray, x, y and z: a PolyJet J850's (490 x 390 x 200 mm). A layout that does not
+  // fit is refused: it could not be printed, and its slices would take hours to write.
+  std::array<double, 3> tray_m{0.49, 0.39, 0.20};
+
   double pitch_x_m() const { return 0.0254 / dpi_x; }
   double pitch_y_m() const { return 0.0254 / dpi_y; }
   // Printer voxels along x, y, z for a layout (at least 1 each).
@@ -88,6 +92,9 @@ double dither_threshold(long i, long j, long k);
 
 // The file name of slice `number` (1-based) of `count`: slice_00001.png (more digits beyond 99999).
 std::string slice_file_name(long number, long count);
+
+// Why `layout` cannot be printed on `grid`'s tray (empty when it fits).
+std::string tray_problem(const VoxelLayout& layout, const PrinterGrid& grid, const std::string& printer);
 
 // Writes every slice into `directory` (created if absent; existing slice files are replaced,
 // stale higher-numbered ones removed) and manifest.json beside them. `grading` may be null.
