@@ -32,6 +32,7 @@
 #include "evovox/core/run_files.h"
 #include "evovox/engines/cppn_evolution.h"
 #include "evovox/engines/direct_evolution.h"
+#include "evovox/cage/cage_task.h"
 #include "evovox/locomotion/locomotion_task.h"
 #include "evovox/softbody/vxa_physics.h"
 
@@ -127,7 +128,7 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
   const MaterialLibrary& library = problem.library;
   const locomotion::LocomotionOptions& options = problem.options;
   const cppn::DecoderSpec& decoder = problem.decoder;
-  const locomotion::LocomotionTask& task = *problem.task;
+  const core::Task& task = *problem.task;
 
   const fs::path dir = settings.out;
   const runs::RunDirectory directory(dir, resume);  // locked until the run returns
@@ -156,10 +157,13 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
     write_file_atomically(checkpoint_path, evolution.checkpoint().dump() + "\n");
     write_file_atomically(dir / "generations.csv", core::generations_csv(task.description(), evolution.history()));
   };
-  const auto status = [](const core::GenerationStats& g) {
-    char text[160];
-    std::snprintf(text, sizeof text, "best ever %.4f voxel lengths  generation best %.4f  median %.4f  species %d",
-                  g.best_ever_fitness, g.best_fitness, g.median_fitness, g.species);
+  // The progress line in the task's own terms (displacement in voxel lengths, voxels outside).
+  const core::Quantity& measure = task.description().objectives.front();
+  const std::string measured = measure.label + (measure.unit == "1" ? "" : " (" + measure.unit + ")");
+  const auto status = [&measured](const core::GenerationStats& g) {
+    char text[200];
+    std::snprintf(text, sizeof text, "best ever %.4f  generation best %.4f  median %.4f  species %d  [%s]",
+                  g.best_ever_fitness, g.best_fitness, g.median_fitness, g.species, measured.c_str());
     return std::string(text);
   };
   const double seconds = run_generations(evolution, settings.generations, settings.checkpoint_every,
@@ -174,17 +178,36 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
                  origin.c_str());
     return kExitComputationFailed;
   }
-  // The best robot again, recorded: its trajectory, picture and VoxCad file.
-  locomotion::Recording rec;
-  const locomotion::LocomotionResult result = locomotion::simulate_locomotion(best->phenotype, library, options, &rec);
   softbody::RobotBody body = softbody::build_robot(best->phenotype, library, options.rules);
   body.body.set_library(std::make_shared<const MaterialLibrary>(library));  // read back without --materials
   body.body.save_file(dir / "best_robot.json");
-  save_vxa_file(dir / "best_robot.vxa", body.body, library,
-                softbody::vxa_from_physics(options.physics, options.settle_time_s + settings.cycles / settings.frequency_hz,
-                                           options.settle_time_s));
   geometry::write_layout_png(body.body, library, dir / "best.png");
-  write_trajectory_csv(dir / "best_trajectory.csv", rec);
+  // The best robot again: walking robots recorded (trajectory, VoxCad file); caged ones scored.
+  locomotion::LocomotionResult result;
+  std::optional<cage::CageResult> caged;
+  if (problem.locomotion) {
+    locomotion::Recording rec;
+    result = locomotion::simulate_locomotion(best->phenotype, library, options, &rec);
+    save_vxa_file(dir / "best_robot.vxa", body.body, library,
+                  softbody::vxa_from_physics(options.physics, options.settle_time_s + settings.cycles / settings.frequency_hz,
+                                             options.settle_time_s));
+    write_trajectory_csv(dir / "best_trajectory.csv", rec);
+  } else {
+    caged = cage::simulate_cage(best->phenotype, library, problem.cage->options());
+    json positions = json::array();
+    for (const auto& p : caged->final_positions_m) positions.push_back({p[0], p[1], p[2]});
+    write_file_atomically(dir / "best_cage.json",
+                          json{{"task", task.name()},
+                               {"reach_voxels", caged->reach_voxels},
+                               {"voxels_outside", caged->voxels_outside},
+                               {"voxels", caged->voxels},
+                               {"spans_full_face", caged->spans_full_face},
+                               {"cage_layout", json::parse(cage::cage_layout(problem.cage->options().geometry,
+                                                                              settings.voxel_size_m).to_json_text())},
+                               {"final_positions_m", positions}}
+                                  .dump(1) +
+                              "\n");
+  }
   if (const std::string dot = evolution.best_genome_dot(); !dot.empty()) write_file_atomically(dir / "best_genome.dot", dot);
   json best_doc = core::best_record(task, *best);
   best_doc["layout"] = json::parse(body.body.to_json_text());
@@ -193,7 +216,15 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
                                          {settings.seed, settings.generations, settings.population, "fitness",
                                           std::string(core::name_of(settings.encoding)), pool.workers(), seconds});
   write_file_atomically(dir / "summary.json", summary.dump(2) + "\n");
-  if (!settings.quiet) {
+  if (!settings.quiet && caged) {
+    std::printf("run %s (seed %ld, %s): best robot of %zu voxels reaches %.2f voxel lengths from the cage's centre, %ld "
+                "voxels outside (fitness %.4f) at generation %d; spans a full face: %s; %ld simulations, %.1f s\n",
+                dir.c_str(), settings.seed, task.name().c_str(), caged->voxels, caged->reach_voxels, caged->voxels_outside,
+                best->evaluation.fitness, best->generation, caged->spans_full_face ? "yes" : "no",
+                evolution.history().back().evaluations, seconds);
+    std::printf("robot: %s, %s, %s\n", (dir / "best_robot.json").c_str(), (dir / "best.png").c_str(),
+                (dir / "best_cage.json").c_str());
+  } else if (!settings.quiet) {
     std::printf("run %s (seed %ld): best robot moved %.4f voxel lengths (fitness %.4f) at generation %d; %ld simulations, "
                 "%.1f s\n",
                 dir.c_str(), settings.seed, result.displacement_voxels, best->evaluation.fitness, best->generation,
@@ -321,6 +352,15 @@ Action register_robot_command(CLI::App& app) {
       ->check(CLI::Range(1, 10000))
       ->capture_default_str();
   add_distribute_option(*cmd, *distribution);
+  cmd->add_option("--task", s->task,
+                  "locomotion (chapter 2: walk); cage-reach or cage-move (chapter 3: reach out of, or get out of, a cage "
+                  "through its apertures)")
+      ->check(CLI::IsMember({"locomotion", "cage-reach", "cage-move"}))
+      ->capture_default_str();
+  cmd->add_option("--cage", s->cage, "Cage tasks: footprint x footprint x height, voxels")->capture_default_str();
+  cmd->add_option("--aperture", s->aperture, "Cage tasks: diameter of the hole in each wall, voxels")
+      ->check(CLI::Range(1, 200))
+      ->capture_default_str();
   cmd->add_option("--out", s->out, "Run directory")->capture_default_str();
   cmd->add_option("--resume", s->resume_dir, "Continue the run in this directory")->check(CLI::ExistingDirectory);
   cmd->add_option("--config", s->config_file,

@@ -1,5 +1,7 @@
 #include "evovox/runs/robot_settings.h"
 
+#include <algorithm>
+
 #include "evovox/core/evolution.h"
 #include "evovox/materials/input_error.h"
 #include "evovox/softbody/robot.h"
@@ -9,7 +11,9 @@ namespace evovox::runs {
 const SettingsTable<RobotSettings>& robot_settings_table() {
   using S = RobotSettings;
   static const SettingsTable<RobotSettings> table({
-      setting("task", "", &S::task),
+      setting("task", "--task", &S::task),
+      setting("cage", "--cage", &S::cage),
+      setting("aperture", "--aperture", &S::aperture),
       setting("shape", "--shape", &S::shape),
       setting("voxel_size_m", "--voxel-size", &S::voxel_size_m),
       setting("materials", "--materials", &S::materials),
@@ -39,7 +43,9 @@ bool RobotSettings::IsValid(std::string* error) const {
     if (error) *error = what;
     return false;
   };
-  if (task != "locomotion") return fail("task = '" + task + "' (a robot run is a locomotion task)");
+  if (task != "locomotion" && task != "cage-reach" && task != "cage-move") {
+    return fail("task = '" + task + "' (allowed: locomotion, cage-reach, cage-move)");
+  }
   if (!core::run_size_is_valid(generations, population, error)) return false;
   if (threads > 1024) return fail("threads = " + std::to_string(threads) + " is outside the allowed range 0..1024");
   if (checkpoint_every < 1) return fail("checkpoint_every must be >= 1");
@@ -105,7 +111,29 @@ RobotProblem build_problem(const RobotSettings& s) {
   p.library = MaterialLibrary::load(s.materials);
   p.options = locomotion_options(s);
   p.decoder = robot_decoder(s.decoder, p.library);
-  p.task = std::make_shared<locomotion::LocomotionTask>(p.library, p.options);
+  if (s.task == "locomotion") {
+    p.locomotion = std::make_shared<locomotion::LocomotionTask>(p.library, p.options);
+    p.task = p.locomotion;
+    return p;
+  }
+  cage::CageOptions c;
+  c.physics = p.options.physics;
+  c.settle_time_s = p.options.settle_time_s;
+  c.actuation_cycles = p.options.actuation_cycles;
+  c.rules = p.options.rules;
+  c.behaviour = s.task == "cage-reach" ? cage::Behaviour::kReach : cage::Behaviour::kMove;
+  const GridSize box = parse_grid_size(s.cage, "cage");
+  if (box.nx != box.ny) throw InputError("cage = " + s.cage + ": the footprint must be square (N x N x height)");
+  c.geometry.footprint = box.nx;
+  c.geometry.height = box.nz;
+  c.geometry.aperture_diameter = s.aperture;
+  // The seed's placement, scaled: one wall voxel above the hole, the hole centred along the wall
+  // (an odd remainder puts the extra voxel on the far side: 2 and 3 of 15).
+  c.geometry.aperture_side = std::max(1, (box.nx - s.aperture) / 2);
+  c.geometry.aperture_above = std::min(1, box.nz - s.aperture);
+  if (!c.geometry.IsValid(&error)) throw InputError("cage = " + s.cage + ", aperture = " + std::to_string(s.aperture) + ": " + error);
+  p.cage = std::make_shared<cage::CageTask>(p.library, c, p.grid);
+  p.task = p.cage;
   return p;
 }
 

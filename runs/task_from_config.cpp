@@ -27,6 +27,8 @@ const std::vector<std::pair<std::string, Factory>>& registry() {
   static const std::vector<std::pair<std::string, Factory>> all = {
       {"resonance", [](const auto& c, const auto& o) { return build_from(tune_settings_table(), c, o); }},
       {"locomotion", [](const auto& c, const auto& o) { return build_from(robot_settings_table(), c, o); }},
+      {"cage-reach", [](const auto& c, const auto& o) { return build_from(robot_settings_table(), c, o); }},
+      {"cage-move", [](const auto& c, const auto& o) { return build_from(robot_settings_table(), c, o); }},
   };
   return all;
 }

@@ -31,6 +31,24 @@ void SoftBody::add_obstacle(const Obstacle& obstacle) {
         obstacle_z_.push_back(obstacle.origin_m[2] + (z + 0.5) * h);
         obstacle_e_.push_back(obstacle.youngs_modulus_pa);
       }
+  // The obstacles' cells, sorted once: they never move.
+  obstacle_cells_.clear();
+  for (std::size_t o = 0; o < obstacle_x_.size(); ++o) {
+    obstacle_cells_.push_back({cell_key(obstacle_x_[o], obstacle_y_[o], obstacle_z_[o]), static_cast<std::uint32_t>(o)});
+  }
+  std::sort(obstacle_cells_.begin(), obstacle_cells_.end());
+}
+
+std::int64_t SoftBody::cell_key(double x, double y, double z) const {
+  // Cells of side L: a sphere can only touch spheres in its own or the 26 surrounding cells.
+  const double L = voxel_size_m_;
+  return cell_key_of(static_cast<std::int64_t>(std::floor(x / L)), static_cast<std::int64_t>(std::floor(y / L)),
+                     static_cast<std::int64_t>(std::floor(z / L)));
+}
+
+std::int64_t SoftBody::cell_key_of(std::int64_t cx, std::int64_t cy, std::int64_t cz) {
+  constexpr std::int64_t kSpan = 1 << 20;  // cells per axis before keys wrap: far beyond any robot
+  return ((cz + kSpan / 2) * kSpan + (cy + kSpan / 2)) * kSpan + (cx + kSpan / 2);
 }
 
 // One overlapping pair: voxel i against a sphere at (ox, oy, oz) moving at (ovx, ovy, ovz); when
@@ -51,6 +69,20 @@ void SoftBody::add_contact(std::size_t i, double ox, double oy, double oz, doubl
   fx_[i] += push * nx;
   fy_[i] += push * ny;
   fz_[i] += push * nz;
+  if (!j_is_voxel && push > 0.0) {
+    // Kinetic Coulomb friction against an obstacle (chapter 3's cage walls), mu_k of the robot's
+    // voxel times the normal force, opposing the sliding velocity; never more than stops the
+    // sliding within the step, so it cannot reverse it.
+    const double vx = mx_[i] * inv_mass_[i] - ovx - vn * nx, vy = my_[i] * inv_mass_[i] - ovy - vn * ny,
+                 vz = mz_[i] * inv_mass_[i] - ovz - vn * nz;
+    const double slide = std::sqrt(vx * vx + vy * vy + vz * vz);
+    if (slide > 0.0) {
+      const double f = std::min(material_[i].kinetic_friction * push, mass_[i] * slide / dt_);
+      fx_[i] -= f * vx / slide;
+      fy_[i] -= f * vy / slide;
+      fz_[i] -= f * vz / slide;
+    }
+  }
   if (j_is_voxel) {
     fx_[j] -= push * nx;
     fy_[j] -= push * ny;
@@ -60,52 +92,55 @@ void SoftBody::add_contact(std::size_t i, double ox, double oy, double oz, doubl
 }
 
 void SoftBody::add_collision_forces() {
-  // Broad phase: entries sorted by the cell of side L they fall in; a sphere can only touch
-  // spheres in its own or the 26 surrounding cells.
-  const double L = voxel_size_m_;
-  const auto cell_of = [L](double x) { return static_cast<std::int64_t>(std::floor(x / L)); };
-  const auto key = [](std::int64_t cx, std::int64_t cy, std::int64_t cz) {
-    constexpr std::int64_t kSpan = 1 << 20;  // cells per axis before keys wrap: far beyond any robot
-    return ((cz + kSpan / 2) * kSpan + (cy + kSpan / 2)) * kSpan + (cx + kSpan / 2);
-  };
-  const std::size_t voxels = options_.self_collision ? surface_.size() : 0;
-  cells_.clear();
-  for (std::size_t e = 0; e < voxels; ++e) {
-    const std::uint32_t i = surface_[e];
-    cells_.push_back({key(cell_of(px_[i]), cell_of(py_[i]), cell_of(pz_[i])), static_cast<std::uint32_t>(e)});
-  }
-  for (std::size_t o = 0; o < obstacle_x_.size(); ++o) {
-    cells_.push_back({key(cell_of(obstacle_x_[o]), cell_of(obstacle_y_[o]), cell_of(obstacle_z_[o])),
-                      static_cast<std::uint32_t>(voxels + o)});
-  }
-  std::sort(cells_.begin(), cells_.end());
-  // Every robot voxel that can collide: the surface voxels with self-collision on, otherwise all
-  // voxels against obstacles only.
-  const std::size_t candidates = options_.self_collision ? surface_.size() : mass_.size();
-  for (std::size_t e = 0; e < candidates; ++e) {
-    const std::size_t i = options_.self_collision ? surface_[e] : e;
-    const std::int64_t cx = cell_of(px_[i]), cy = cell_of(py_[i]), cz = cell_of(pz_[i]);
-    for (std::int64_t oz = -1; oz <= 1; ++oz)
-      for (std::int64_t oy = -1; oy <= 1; ++oy)
-        for (std::int64_t ox = -1; ox <= 1; ++ox) {
-          const std::int64_t k = key(cx + ox, cy + oy, cz + oz);
-          auto it = std::lower_bound(cells_.begin(), cells_.end(), std::pair<std::int64_t, std::uint32_t>{k, 0});
-          for (; it != cells_.end() && it->first == k; ++it) {
-            const std::size_t entry = it->second;
-            if (entry < voxels) {
-              const std::size_t j = surface_[entry];
+  // Self-collision: the surface voxels, sorted by cell every step, each pair once; voxels that
+  // are grid neighbours (face, edge or corner) never collide (their links hold them).
+  if (options_.self_collision) {
+    cells_.clear();
+    for (std::size_t e = 0; e < surface_.size(); ++e) {
+      const std::uint32_t i = surface_[e];
+      cells_.push_back({cell_key(px_[i], py_[i], pz_[i]), static_cast<std::uint32_t>(e)});
+    }
+    std::sort(cells_.begin(), cells_.end());
+    const double L = voxel_size_m_;
+    for (std::size_t e = 0; e < surface_.size(); ++e) {
+      const std::size_t i = surface_[e];
+      const auto cx = static_cast<std::int64_t>(std::floor(px_[i] / L)), cy = static_cast<std::int64_t>(std::floor(py_[i] / L)),
+                 cz = static_cast<std::int64_t>(std::floor(pz_[i] / L));
+      for (std::int64_t oz = -1; oz <= 1; ++oz)
+        for (std::int64_t oy = -1; oy <= 1; ++oy)
+          for (std::int64_t ox = -1; ox <= 1; ++ox) {
+            const std::int64_t k = cell_key_of(cx + ox, cy + oy, cz + oz);
+            auto it = std::lower_bound(cells_.begin(), cells_.end(), std::pair<std::int64_t, std::uint32_t>{k, 0});
+            for (; it != cells_.end() && it->first == k; ++it) {
+              const std::size_t j = surface_[it->second];
               if (j <= i) continue;  // each pair once
               const auto& gi = grid_[i];
               const auto& gj = grid_[j];
               if (std::abs(gi[0] - gj[0]) <= 1 && std::abs(gi[1] - gj[1]) <= 1 && std::abs(gi[2] - gj[2]) <= 1) continue;
               add_contact(i, px_[j], py_[j], pz_[j], mx_[j] * inv_mass_[j], my_[j] * inv_mass_[j], mz_[j] * inv_mass_[j],
                           material_[j].youngs_modulus_pa, mass_[j], j, true);
-            } else {
-              const std::size_t o = entry - voxels;
-              add_contact(i, obstacle_x_[o], obstacle_y_[o], obstacle_z_[o], 0.0, 0.0, 0.0, obstacle_e_[o], 0.0, 0, false);
             }
           }
+    }
+  }
+  // Obstacles: every robot voxel, not only the surface (chapter 3: a voxel must never pass
+  // through a wall), against the obstacle spheres in the 27 cells around it.
+  if (obstacle_cells_.empty()) return;
+  const double L = voxel_size_m_;
+  for (std::size_t i = 0; i < mass_.size(); ++i) {
+    const auto cx = static_cast<std::int64_t>(std::floor(px_[i] / L)), cy = static_cast<std::int64_t>(std::floor(py_[i] / L)),
+               cz = static_cast<std::int64_t>(std::floor(pz_[i] / L));
+    for (std::int64_t oz = -1; oz <= 1; ++oz)
+      for (std::int64_t oy = -1; oy <= 1; ++oy) {
+        // The three cells along x are consecutive keys: one search finds the first of them.
+        const std::int64_t first = cell_key_of(cx - 1, cy + oy, cz + oz);
+        auto it = std::lower_bound(obstacle_cells_.begin(), obstacle_cells_.end(),
+                                   std::pair<std::int64_t, std::uint32_t>{first, 0});
+        for (; it != obstacle_cells_.end() && it->first <= first + 2; ++it) {
+          const std::size_t o = it->second;
+          add_contact(i, obstacle_x_[o], obstacle_y_[o], obstacle_z_[o], 0.0, 0.0, 0.0, obstacle_e_[o], 0.0, 0, false);
         }
+      }
   }
 }
 

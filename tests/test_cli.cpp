@@ -672,6 +672,33 @@ TEST(CliRobot, EvolvesSimulatesAndRoundTripsThroughVoxCad) {
   fs::remove_all(dir);
 }
 
+TEST(CliRobot, EvolvesRobotsThatGetOutOfACageAndResumes) {
+  const fs::path dir = fresh_dir("evovox_cli_cage");
+  const std::string job = "robot --task cage-move --shape 4x4x3 --cage 8x8x5 --aperture 4 --population 4 --cycles 2 "
+                          "--settle 0.05 --threads 2 --quiet";
+  const CliRun r = run(job + " --generations 2 --out " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto config = nlohmann::json::parse(file_text(dir / "config.json"));
+  EXPECT_EQ(config["task"], "cage-move");
+  EXPECT_EQ(config["cage"], "8x8x5");
+  EXPECT_EQ(config["aperture"], 4);
+  const auto cage = nlohmann::json::parse(file_text(dir / "best_cage.json"));
+  EXPECT_EQ(cage["task"], "cage-move");
+  EXPECT_EQ(cage["cage_layout"]["size"], nlohmann::json::parse("[8, 8, 5]"));
+  EXPECT_EQ(cage["final_positions_m"].size(), cage["voxels"].get<std::size_t>());
+  const auto best = nlohmann::json::parse(file_text(dir / "best.json"));
+  EXPECT_EQ(best["fitness"].get<double>(), cage["voxels_outside"].get<double>());
+  EXPECT_NE(file_text(dir / "generations.csv").find("voxels_outside"), std::string::npos);
+  const CliRun resumed = run("robot --resume " + dir.string() + " --generations 3 --quiet");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_EQ(nlohmann::json::parse(file_text(dir / "summary.json"))["generations"], 3);
+  // A grid too large for the cage is refused before anything runs, naming the limit.
+  const CliRun big = run("robot --task cage-reach --shape 6x6x3 --cage 8x8x5 --aperture 4 --out " + (dir / "x").string());
+  EXPECT_EQ(big.exit_code, 2);
+  EXPECT_NE(big.output.find("at most 4"), std::string::npos) << big.output;
+  fs::remove_all(dir);
+}
+
 TEST(CliRobot, SimulatesAnyBodyInTheChosenModel) {
   const fs::path dir = fresh_dir("evovox_cli_simulate_any");
   fs::create_directories(dir);

@@ -144,8 +144,21 @@ TEST(TaskFromConfig, RebuildsTheLocomotionTaskAndRefusesUnknownTasks) {
   const VoxelLayout robot = test::random_layout({3, 3, 3}, 4, {4, 0.0, 0.01});
   EXPECT_EQ(rebuilt->make_evaluator()->evaluate(robot).fitness, problem.task->make_evaluator()->evaluate(robot).fitness);
 
+  // The cage tasks of chapter 3, from the same settings.
+  s.task = "cage-move";
+  s.cage = "9x9x6";
+  s.aperture = 4;
+  const std::shared_ptr<core::Task> caged = task_from_config(robot_settings_table().to_json(s), "config.json");
+  EXPECT_EQ(caged->name(), "cage-move");
+  EXPECT_EQ(caged->make_evaluator()->evaluate(robot).objectives, build_problem(s).task->make_evaluator()->evaluate(robot).objectives);
+  s.cage = "9x8x6";
+  EXPECT_NE(input_error_of([&] { build_problem(s); }).find("square"), std::string::npos);
+  s.cage = "9x9x6";
+  s.aperture = 8;
+  EXPECT_NE(input_error_of([&] { build_problem(s); }).find("aperture"), std::string::npos);
+
   EXPECT_EQ(input_error_of([] { task_from_config({{"task", "juggling"}}, "c.json"); }),
-            "c.json: field 'task' = 'juggling' (allowed: resonance, locomotion)");
+            "c.json: field 'task' = 'juggling' (allowed: resonance, locomotion, cage-reach, cage-move)");
   EXPECT_NE(input_error_of([] { task_from_config({{"shape", "4x4"}}, "c.json"); }).find("field 'task' is missing"),
             std::string::npos);
 }

@@ -1,11 +1,12 @@
 #pragma once
 // Settings of a soft-robot run (`evovox robot`): what config.json and --config files hold,
-// validated once, and the problem they describe (palette, locomotion task, decoder).
+// validated once, and the problem they describe (palette, locomotion or cage task, decoder).
 
 #include <memory>
 #include <string>
 
 #include "evovox/core/enum_names.h"
+#include "evovox/cage/cage_task.h"
 #include "evovox/cppn/decoder.h"
 #include "evovox/engines/neat.h"
 #include "evovox/locomotion/locomotion_task.h"
@@ -32,7 +33,12 @@ namespace evovox::runs {
 
 // Everything that shapes a robot run, with the defaults `evovox robot` runs without arguments.
 struct RobotSettings {
-  std::string task = "locomotion";  // what config.json says the run does (task_from_config)
+  // What the robots are evolved for: locomotion (chapter 2), cage-reach or cage-move (chapter 3:
+  // reach out of, or squeeze out of, a cage through its apertures).
+  std::string task = "locomotion";
+  // Cage tasks: the cage's footprint x footprint x height in voxels, and its apertures' diameter.
+  std::string cage = "15x15x11";
+  int aperture = 10;
   // A 4x4x4 grid and 20 generations finish in two to four minutes on two cores; chapter 6's
   // 5x5x5 takes several times longer, because robots with stiff voxels need a ten times smaller
   // time step (see docs/soft-robots.md).
@@ -76,7 +82,9 @@ struct RobotProblem {
   MaterialLibrary library;
   locomotion::LocomotionOptions options;
   cppn::DecoderSpec decoder;
-  std::shared_ptr<locomotion::LocomotionTask> task;
+  std::shared_ptr<core::Task> task;                    // the run's task, one of:
+  std::shared_ptr<locomotion::LocomotionTask> locomotion;
+  std::shared_ptr<cage::CageTask> cage;
 };
 // Throws InputError for invalid settings (the message names the field and the allowed range).
 RobotProblem build_problem(const RobotSettings& settings);

@@ -114,9 +114,10 @@ struct PhysicsOptions {
 
 // A static rigid obstacle made of voxels: fixed spheres of diameter `voxel_size_m` at the grid
 // centres of `layout`'s occupied voxels, offset by `origin_m` (the obstacle grid's minimum corner
-// in the world frame). Robot voxels collide with them (penalty and collision damping, no
-// friction), whether or not self-collision is on. Young's modulus of the obstacle material sets
-// the contact stiffness with the robot's voxels (springs in series).
+// in the world frame). Every robot voxel collides with them (penalty and collision damping, and
+// kinetic Coulomb friction with the voxel's mu_k; no static friction), whether or not
+// self-collision is on. Young's modulus of the obstacle material sets the contact stiffness with
+// the robot's voxels (springs in series).
 struct Obstacle {
   VoxelLayout layout;
   Vec3 origin_m{};
@@ -286,7 +287,10 @@ class SoftBody {
   // Collision: the robot's surface voxels (fewer than six links) and the obstacle spheres.
   std::vector<std::uint32_t> surface_;
   std::vector<double> obstacle_x_, obstacle_y_, obstacle_z_, obstacle_e_;
-  std::vector<std::pair<std::int64_t, std::uint32_t>> cells_;  // broad phase: (cell key, entry)
+  std::vector<std::pair<std::int64_t, std::uint32_t>> cells_;  // broad phase: (cell key, surface entry)
+  std::vector<std::pair<std::int64_t, std::uint32_t>> obstacle_cells_;  // (cell key, obstacle), sorted once
+  std::int64_t cell_key(double x, double y, double z) const;
+  static std::int64_t cell_key_of(std::int64_t cx, std::int64_t cy, std::int64_t cz);
   std::array<std::size_t, 4> axis_begin_{};
 
   // Voxelyze models' state.

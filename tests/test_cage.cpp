@@ -1,0 +1,184 @@
+// Chapter 3's cage: its geometry against section 3.3.1, robots held by its walls (every voxel,
+// with friction), the reach and move scores, and the full-face rule of section 3.3.5.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "evovox/cage/cage_task.h"
+#include "evovox/materials/input_error.h"
+#include "evovox/materials/material_library.h"
+#include "support/errors.h"
+
+namespace evovox::cage {
+namespace {
+
+constexpr double kL = 0.01;
+
+TEST(CageGeometry, TheSeedsCageHasItsApertureWhereSection331PutsIt) {
+  const CageGeometry g;  // 15 x 15 x 11, hole 10, one voxel above, 2 and 3 to the sides
+  const VoxelLayout cage = cage_layout(g, kL);
+  EXPECT_EQ(cage.size(), (GridSize{15, 15, 11}));
+  // The wall at y = 0 in its own coordinates (u = x, z): the top row solid, the hole's widest
+  // row open from u = 2 to 11, two solid voxels on one side and three on the other.
+  for (int u = 0; u < 15; ++u) EXPECT_NE(cage.at(u, 0, 10), kEmptyVoxel) << "top row, u = " << u;
+  for (int u = 0; u < 15; ++u) EXPECT_EQ(cage.at(u, 0, 5) == kEmptyVoxel, u >= 2 && u <= 11) << "middle row, u = " << u;
+  long open = 0;
+  for (int z = 0; z < 11; ++z)
+    for (int u = 0; u < 15; ++u) open += cage.at(u, 0, z) == kEmptyVoxel ? 1 : 0;
+  // A circle of diameter 10 has an area of 78.5 voxels; its cells with centres inside: 80.
+  EXPECT_NEAR(static_cast<double>(open), 25.0 * std::numbers::pi, 4.0);
+  // All four walls alike, the interior empty, the top open, the corners solid.
+  for (int z = 0; z < 11; ++z)
+    for (int u = 0; u < 15; ++u) {
+      const bool wall = cage.at(u, 0, z) != kEmptyVoxel;
+      EXPECT_EQ(cage.at(u, 14, z) != kEmptyVoxel, wall);
+      EXPECT_EQ(cage.at(0, u, z) != kEmptyVoxel, wall || u == 0 || u == 14);
+      EXPECT_EQ(cage.at(14, u, z) != kEmptyVoxel, wall || u == 0 || u == 14);
+    }
+  for (int z = 0; z < 11; ++z)
+    for (int y = 1; y < 14; ++y)
+      for (int x = 1; x < 14; ++x) EXPECT_EQ(cage.at(x, y, z), kEmptyVoxel);
+  // An 11 x 11 grid fits with a voxel of gap; a 12 x 12 one does not.
+  std::string error;
+  EXPECT_TRUE(g.fits({11, 11, 11}, &error));
+  EXPECT_FALSE(g.fits({12, 11, 11}, &error));
+  EXPECT_NE(error.find("at most 11"), std::string::npos) << error;
+  CageGeometry tall_hole = g;
+  tall_hole.aperture_diameter = 11;
+  EXPECT_FALSE(tall_hole.IsValid(&error));
+}
+
+MaterialLibrary block_library(double kinetic_friction) {
+  const MaterialLibrary robot = MaterialLibrary::builtin("soft-robot");
+  std::vector<Material> materials = robot.materials();
+  for (Material& m : materials) m.kinetic_friction = kinetic_friction;
+  return MaterialLibrary("friction-test", "soft-robot with another mu_k", materials);
+}
+
+TEST(CageWalls, EveryVoxelOfAFastRobotStaysInsideAClosedCage) {
+  // A 3 x 3 x 3 passive block thrown at 2 m/s against a wall of a cage without holes (aperture of
+  // one voxel, above the block): no voxel gets past the wall's inner face.
+  const MaterialLibrary library = MaterialLibrary::builtin("soft-robot");
+  softbody::PhysicsOptions physics;
+  softbody::SoftBody body(VoxelLayout(GridSize{3, 3, 3}, kL, MaterialIndex{2}), library, physics);
+  CageGeometry g;
+  g.footprint = 9;
+  g.height = 6;
+  g.aperture_diameter = 1;
+  g.aperture_side = 4;
+  body.add_obstacle({cage_layout(g, kL), {1.5 * kL - 4.5 * kL, 1.5 * kL - 4.5 * kL, 0.0}, 5e8});
+  for (std::size_t i = 0; i < body.voxel_count(); ++i) body.set_velocity(i, {2.0, 0.0, 0.0});
+  body.run_until(0.5, false);
+  ASSERT_NE(body.status(), softbody::SimulationStatus::kDiverged) << body.divergence_reason();
+  const double inner_face = 1.5 * kL + 3.5 * kL;  // the wall at cage x = 8 begins at 8 L - 4.5 L + 1.5 L
+  for (std::size_t i = 0; i < body.voxel_count(); ++i) EXPECT_LT(body.position(i)[0], inner_face) << "voxel " << i;
+}
+
+TEST(CageWalls, FrictionBringsAVoxelSlidingAlongAWallToRest) {
+  // A voxel pushed into a wall (20 N, gravity and floor off) and launched along it at 0.5 m/s.
+  // Walls are lattices of spheres, as in VoxCad, so even without friction the voxel loses speed
+  // in the wall's hollows, but it keeps rattling; with mu_k 0.5 it comes to rest. Measured: the
+  // largest speed between 0.05 and 0.1 s.
+  const auto rattle = [](double mu) {
+    const MaterialLibrary library = block_library(mu);
+    softbody::PhysicsOptions physics;
+    physics.gravity_m_per_s2 = 0.0;
+    physics.floor = false;
+    softbody::SoftBody body(VoxelLayout(GridSize{1, 1, 1}, kL, MaterialIndex{2}), library, physics);
+    VoxelLayout wall(GridSize{1, 40, 3}, kL, MaterialIndex{1});
+    body.add_obstacle({wall, {kL, -20 * kL, -kL}, 5e8});  // a wall just beyond x = L
+    body.set_external_force(0, {20.0, 0.0, 0.0});
+    body.set_velocity(0, {0.0, 0.5, 0.0});
+    body.run_until(0.05, false);
+    double fastest = 0.0;
+    while (body.time_s() < 0.1 && body.status() != softbody::SimulationStatus::kDiverged) {
+      body.step(false);
+      const softbody::Vec3 v = body.velocity(0);
+      fastest = std::max(fastest, std::hypot(v[0], v[1], v[2]));
+    }
+    EXPECT_LT(body.position(0)[0], kL) << "the voxel passed into the wall";
+    return fastest;
+  };
+  const double frictionless = rattle(0.0), rubbing = rattle(0.5);
+  EXPECT_GT(frictionless, 0.1);
+  EXPECT_LT(rubbing, 0.1 * frictionless);
+}
+
+TEST(CageScores, APassiveRobotStaysInsideAndReachesItsOwnCorner) {
+  const MaterialLibrary library = MaterialLibrary::builtin("soft-robot");
+  CageOptions options;
+  options.rules.min_muscle_fraction = 0.0;  // a passive block: nothing moves it
+  options.actuation_cycles = 2;
+  const VoxelLayout robot(GridSize{5, 5, 3}, kL, MaterialIndex{2});
+  const CageResult r = simulate_cage(robot, library, options);
+  ASSERT_EQ(r.status, softbody::SimulationStatus::kCompleted) << r.message;
+  EXPECT_EQ(r.voxels_outside, 0);
+  // The farthest voxel centre: (2, 2) voxels from the axis, 2.83 voxel lengths (bulged slightly).
+  EXPECT_NEAR(r.reach_voxels, 2.0 * std::sqrt(2.0), 0.1);
+  EXPECT_TRUE(r.spans_full_face);
+  EXPECT_EQ(r.voxels, 75u);
+  // A grid too wide for the cage is refused, naming the cage.
+  const std::string message = test::input_error_of([&] {
+    simulate_cage(VoxelLayout(GridSize{12, 5, 3}, kL, MaterialIndex{2}), library, options);
+  });
+  EXPECT_NE(message.find("footprint 15"), std::string::npos) << message;
+}
+
+TEST(CageScores, ReachIsTheFarthestHorizontalDistanceAndOutsideCountsPastTheFootprint) {
+  // A 11 x 11 grid in the seed's cage: its axis at (5.5, 5.5) voxels, the footprint's faces 7.5
+  // voxels from it.
+  const CageGeometry g;
+  const GridSize grid{11, 11, 11};
+  const auto at = [](double x, double y, double z) { return softbody::Vec3{x * kL, y * kL, z * kL}; };
+  const CageScore s = score_positions({at(5.5, 5.5, 3), at(12.9, 5.5, 0.5), at(13.1, 5.5, 0.5), at(5.5, -2.5, 0.5),
+                                       at(-1.0, 12.0, 7)},
+                                      g, grid, kL);
+  // Outside: x = 13.1 (7.6 from the axis) and y = -2.5 (8.0); inside: x = 12.9 (7.4) and the
+  // corner point (6.5, 6.5), which is the farthest (9.19).
+  EXPECT_EQ(s.voxels_outside, 2);
+  EXPECT_NEAR(s.reach_voxels, std::hypot(-6.5, 6.5), 1e-9);
+  EXPECT_EQ(score_positions({}, g, grid, kL).voxels_outside, 0);
+}
+
+TEST(CageRules, AFullFaceIsASliceSpanningTheGridBothWays) {
+  VoxelLayout cross(GridSize{5, 5, 5}, kL);
+  for (int i = 0; i < 5; ++i) {
+    cross.set(i, 2, 2, 1);  // a plus sign in the slice z = 2: spans x and y
+    cross.set(2, i, 2, 1);
+  }
+  EXPECT_TRUE(spans_full_face(cross));
+  VoxelLayout bar(GridSize{5, 5, 5}, kL);
+  for (int i = 0; i < 5; ++i) bar.set(i, 2, 2, 1);  // spans x only, in every slice
+  EXPECT_FALSE(spans_full_face(bar));
+  VoxelLayout wall(GridSize{5, 5, 5}, kL);
+  for (int i = 0; i < 5; ++i)
+    for (int k = 0; k < 5; ++k) wall.set(3, i, k, 1);  // the slice x = 3 spans y and z
+  EXPECT_TRUE(spans_full_face(wall));
+}
+
+TEST(CageTasks, ObjectivesAreTheBehaviourAndTheSize) {
+  const MaterialLibrary library = MaterialLibrary::builtin("soft-robot");
+  CageOptions options;
+  options.behaviour = Behaviour::kReach;
+  const CageTask reach(library, options, {11, 11, 11});
+  EXPECT_EQ(reach.name(), "cage-reach");
+  ASSERT_EQ(reach.description().objectives.size(), 2u);
+  EXPECT_EQ(reach.description().objectives[0].name, "reach_voxels");
+  EXPECT_EQ(reach.description().objectives[1].name, "size_voxels");
+  options.behaviour = Behaviour::kMove;
+  const CageTask move(library, options, {4, 4, 4});
+  EXPECT_EQ(move.description().objectives[0].name, "voxels_outside");
+  // The fitness is the behaviour; an invalid robot (no muscle) scores 0 with the reason.
+  const core::Evaluation e = move.make_evaluator()->evaluate(VoxelLayout(GridSize{4, 4, 4}, kL, MaterialIndex{2}));
+  EXPECT_FALSE(e.valid);
+  EXPECT_EQ(e.fitness, 0.0);
+  EXPECT_NE(e.status.find("invalid robot"), std::string::npos) << e.status;
+  EXPECT_THROW(CageTask(library, options, {12, 12, 11}), InputError);
+}
+
+}  // namespace
+}  // namespace evovox::cage
