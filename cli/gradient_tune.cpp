@@ -69,6 +69,7 @@ int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& prob
     const VoxelLayout& envelope = setup.envelope;
     engines::CppnEvolution neat(problem.neat, problem.inputs, problem.decoder, envelope.size(), envelope.voxel_size_m(),
                                 pool, static_cast<std::uint64_t>(settings.seed));
+    neat.set_objectives_of(task.description());
     if (state.contains("neat")) {
       with_checkpoint_context(checkpoint_path, [&]() { neat.restore(state["neat"], checkpoint_path.string()); });
       neat.check_restored_against(task.description(), checkpoint_path.string() + ": field '/neat'");

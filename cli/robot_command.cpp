@@ -140,13 +140,17 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
   if (settings.encoding == engines::Encoding::kDirect) {
     engines::DirectOptions direct;
     direct.population_size = settings.population;
+    direct.selection = settings.selection;
     run = std::make_unique<engines::DirectEvolution>(direct, decoder, grid, settings.voxel_size_m, pool,
                                                       static_cast<std::uint64_t>(settings.seed));
   } else {
     engines::NeatOptions neat;
     neat.population_size = settings.population;
-    run = std::make_unique<engines::CppnEvolution>(neat, cppn::chapter2_inputs(), decoder, grid, settings.voxel_size_m,
-                                                    pool, static_cast<std::uint64_t>(settings.seed));
+    neat.selection = settings.selection;
+    auto cppn = std::make_unique<engines::CppnEvolution>(neat, cppn::chapter2_inputs(), decoder, grid, settings.voxel_size_m,
+                                                         pool, static_cast<std::uint64_t>(settings.seed));
+    cppn->set_objectives_of(task.description());  // for --selection pareto
+    run = std::move(cppn);
   }
   core::Evolution& evolution = *run;
   if (resume) restore_checkpoint(evolution, task.description(), checkpoint_path, settings.quiet);
@@ -213,7 +217,8 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
   best_doc["layout"] = json::parse(body.body.to_json_text());
   write_file_atomically(dir / "best.json", best_doc.dump(2) + "\n");
   const json summary = core::run_summary(task, evolution,
-                                         {settings.seed, settings.generations, settings.population, "fitness",
+                                         {settings.seed, settings.generations, settings.population,
+                                          std::string(core::name_of(settings.selection)),
                                           std::string(core::name_of(settings.encoding)), pool.workers(), seconds});
   write_file_atomically(dir / "summary.json", summary.dump(2) + "\n");
   if (!settings.quiet && caged) {
@@ -352,6 +357,9 @@ Action register_robot_command(CLI::App& app) {
       ->check(CLI::Range(1, 10000))
       ->capture_default_str();
   add_distribute_option(*cmd, *distribution);
+  add_enum_option(*cmd, "--selection", s->selection,
+                  "fitness: NEAT; pareto: multi-objective NEAT on the task's objectives (chapter 3: behaviour and size, "
+                  "ties on a front to the behaviour); random: parents drawn at random");
   cmd->add_option("--task", s->task,
                   "locomotion (chapter 2: walk); cage-reach or cage-move (chapter 3: reach out of, or get out of, a cage "
                   "through its apertures)")

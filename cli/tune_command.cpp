@@ -67,8 +67,10 @@ int run_one(const runs::TuneSettings& settings, const runs::TuneProblem& problem
     run = std::make_unique<engines::DirectEvolution>(problem.direct, problem.decoder, envelope.size(),
                                                       envelope.voxel_size_m(), pool, static_cast<std::uint64_t>(settings.seed));
   } else {
-    run = std::make_unique<engines::CppnEvolution>(problem.neat, problem.inputs, problem.decoder, envelope.size(),
-                                                    envelope.voxel_size_m(), pool, static_cast<std::uint64_t>(settings.seed));
+    auto cppn = std::make_unique<engines::CppnEvolution>(problem.neat, problem.inputs, problem.decoder, envelope.size(),
+                                                         envelope.voxel_size_m(), pool, static_cast<std::uint64_t>(settings.seed));
+    cppn->set_objectives_of(problem.task->description());  // for --selection pareto
+    run = std::move(cppn);
   }
   core::Evolution& evolution = *run;
   if (resume) restore_checkpoint(evolution, problem.task->description(), checkpoint_path, settings.quiet);
@@ -198,7 +200,8 @@ Action register_tune_command(CLI::App& app) {
       ->capture_default_str();
   add_distribute_option(*cmd, *distribution);
   add_enum_option(*cmd, "--selection", settings->selection,
-                  "fitness: NEAT; random: the seed's control treatment, parents drawn at random");
+                  "fitness: NEAT; random: the seed's control treatment, parents drawn at random; pareto: multi-objective "
+                  "NEAT (chapter 3) on the task's objectives, ties on a front to the fitness");
   add_enum_option(*cmd, "--encoding", settings->encoding,
                   "cppn: CPPN-NEAT; direct: one gene per voxel, a genetic algorithm (the baseline of chapter 2)");
   add_enum_option(*cmd, "--method", settings->method,

@@ -1,5 +1,9 @@
 #include "evovox/engines/cppn_evolution.h"
 
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
 #include "evovox/cppn/genome_io.h"
 #include "evovox/cppn/network.h"
 #include "evovox/materials/input_error.h"
@@ -31,14 +35,42 @@ const core::GenerationStats& CppnEvolution::step() {
   std::vector<VoxelLayout> phenotypes(population.size());
   evaluator_.parallel_for(population.size(), [&](std::size_t k) { phenotypes[k] = decode(population[k].genome); });
   const std::vector<core::Evaluation> evaluations = evaluator_.evaluate(phenotypes);
+  const bool pareto = options_.selection == SelectionMode::kPareto;
+  if (pareto && !goals_set_) throw std::logic_error("CppnEvolution: Pareto selection without the objectives' goals");
   for (std::size_t k = 0; k < population.size(); ++k) {
     population[k].fitness = evaluations[k].valid ? evaluations[k].fitness : 0.0;
+    population[k].objectives.clear();
+    if (!pareto) continue;
+    // Larger is better for the engine; an invalid individual is worst on every objective.
+    for (std::size_t j = 0; j < goals_.size(); ++j) {
+      const double v = j < evaluations[k].objectives.size() ? evaluations[k].objectives[j] : 0.0;
+      double better = 0.0;
+      switch (goals_[j]) {
+        case core::Goal::kMaximize: better = v; break;
+        case core::Goal::kMinimize: better = -v; break;
+        case core::Goal::kTowardZero: better = -std::abs(v); break;
+        case core::Goal::kReport: continue;
+      }
+      population[k].objectives.push_back(evaluations[k].valid && std::isfinite(better) ? better
+                                                                                      : -std::numeric_limits<double>::max());
+    }
   }
   const int generation = engine_.generation();
   update_best(generation, phenotypes, evaluations, [&](std::size_t k) { return cppn::to_json(population[k].genome); });
   engine_.evolve();  // speciates the evaluated generation, then breeds the next
   append_stats(generation, evaluations, static_cast<int>(engine_.species().size()), evaluator_.evaluations(), evaluator_.cache_hits());
   return history_.back();
+}
+
+void CppnEvolution::set_objective_goals(std::vector<core::Goal> goals) {
+  goals_ = std::move(goals);
+  goals_set_ = true;
+}
+
+void CppnEvolution::set_objectives_of(const core::TaskDescription& task) {
+  std::vector<core::Goal> goals;
+  for (const core::Quantity& q : task.objectives) goals.push_back(q.goal);
+  set_objective_goals(std::move(goals));
 }
 
 std::string CppnEvolution::best_genome_dot() const {

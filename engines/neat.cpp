@@ -75,13 +75,75 @@ int NeatEngine::pick(int n) {
   return static_cast<int>(rng_() % static_cast<std::uint64_t>(n));
 }
 
-int NeatEngine::tournament(const std::vector<int>& members) {
+int NeatEngine::tournament(const std::vector<int>& members, const std::vector<double>& score) {
   int best = members[static_cast<std::size_t>(pick(static_cast<int>(members.size())))];
   for (int t = 1; t < options_.tournament_size; ++t) {
     const int other = members[static_cast<std::size_t>(pick(static_cast<int>(members.size())))];
-    if (population_[static_cast<std::size_t>(other)].fitness > population_[static_cast<std::size_t>(best)].fitness) best = other;
+    if (score[static_cast<std::size_t>(other)] > score[static_cast<std::size_t>(best)]) best = other;
   }
   return best;
+}
+
+std::vector<int> pareto_fronts(const std::vector<std::vector<double>>& points) {
+  const std::size_t n = points.size();
+  const auto dominates = [&](std::size_t a, std::size_t b) {
+    bool better = false;
+    for (std::size_t d = 0; d < points[a].size(); ++d) {
+      if (points[a][d] < points[b][d]) return false;
+      better = better || points[a][d] > points[b][d];
+    }
+    return better;
+  };
+  std::vector<int> front(n, -1);
+  std::size_t placed = 0;
+  for (int f = 0; placed < n; ++f) {
+    std::vector<std::size_t> now;
+    for (std::size_t a = 0; a < n; ++a) {
+      if (front[a] >= 0) continue;
+      bool dominated = false;
+      // Dominated by a point not yet placed (this round's are placed after the loop).
+      for (std::size_t b = 0; b < n && !dominated; ++b) dominated = b != a && front[b] < 0 && dominates(b, a);
+      if (!dominated) now.push_back(a);
+    }
+    for (std::size_t a : now) front[a] = f;
+    placed += now.size();
+  }
+  return front;
+}
+
+std::vector<double> NeatEngine::selection_scores() const {
+  std::vector<std::vector<int>> members(species_.size());
+  for (std::size_t k = 0; k < population_.size(); ++k) {
+    for (std::size_t s = 0; s < species_.size(); ++s) {
+      if (population_[k].species == species_[s].id) members[s].push_back(static_cast<int>(k));
+    }
+  }
+  return selection_scores(members);
+}
+
+std::vector<double> NeatEngine::selection_scores(const std::vector<std::vector<int>>& members) const {
+  std::vector<double> score(population_.size());
+  for (std::size_t k = 0; k < population_.size(); ++k) score[k] = population_[k].fitness;
+  if (options_.selection != SelectionMode::kPareto) return score;
+  double top = 0.0;
+  for (const Individual& i : population_) top = std::max(top, i.fitness);
+  for (const std::vector<int>& group : members) {
+    std::vector<std::vector<double>> points;
+    for (int k : group) {
+      const Individual& i = population_[static_cast<std::size_t>(k)];
+      std::vector<double> p{i.fitness};
+      p.insert(p.end(), i.objectives.begin(), i.objectives.end());
+      points.push_back(std::move(p));
+    }
+    const std::vector<int> front = pareto_fronts(points);
+    // Front f spans (-f (top + 1), -f (top + 1) + top]: every member of a lower front ranks
+    // above every member of a higher one, and fitness orders each front.
+    for (std::size_t m = 0; m < group.size(); ++m) {
+      const std::size_t k = static_cast<std::size_t>(group[m]);
+      score[k] = -static_cast<double>(front[m]) * (top + 1.0) + population_[k].fitness;
+    }
+  }
+  return score;
 }
 
 double NeatEngine::compatibility(const Genome& a, const Genome& b) const {
@@ -265,7 +327,7 @@ void NeatEngine::speciate() {
 
 void NeatEngine::evolve() {
   speciate();
-  const bool by_fitness = options_.selection == SelectionMode::kFitness;
+  const bool by_fitness = options_.selection != SelectionMode::kRandom;
   const std::size_t species_count = species_.size();
   std::vector<std::vector<int>> members(species_count);
   for (std::size_t k = 0; k < population_.size(); ++k) {
@@ -278,6 +340,7 @@ void NeatEngine::evolve() {
     if (population_[k].fitness > population_[static_cast<std::size_t>(champion)].fitness) champion = static_cast<int>(k);
   }
   const int champion_species = population_[static_cast<std::size_t>(champion)].species;
+  const std::vector<double> score = selection_scores(members);
 
   std::vector<Individual> next;
   next.reserve(population_.size());
@@ -326,12 +389,14 @@ void NeatEngine::evolve() {
         species_[s].id != champion_species) {
       int best = group.front();
       for (int k : group) {
-        if (population_[static_cast<std::size_t>(k)].fitness > population_[static_cast<std::size_t>(best)].fitness) best = k;
+        if (score[static_cast<std::size_t>(k)] > score[static_cast<std::size_t>(best)]) best = k;
       }
       next.push_back({population_[static_cast<std::size_t>(best)].genome, 0.0, -1});
       --remaining;
     }
-    auto select = [&]() { return by_fitness ? tournament(group) : group[static_cast<std::size_t>(pick(static_cast<int>(group.size())))]; };
+    auto select = [&]() {
+      return by_fitness ? tournament(group, score) : group[static_cast<std::size_t>(pick(static_cast<int>(group.size())))];
+    };
     for (; remaining > 0; --remaining) {
       Genome child;
       if (group.size() == 1 || chance(options_.mutation_only_fraction)) {
@@ -343,7 +408,8 @@ void NeatEngine::evolve() {
         const Individual& a = population_[static_cast<std::size_t>(p1)];
         const Individual& b = population_[static_cast<std::size_t>(p2)];
         // The control treatment must not prefer the fitter parent either.
-        child = by_fitness ? crossover(a.genome, a.fitness, b.genome, b.fitness) : crossover(a.genome, 1.0, b.genome, 0.0);
+        child = by_fitness ? crossover(a.genome, score[static_cast<std::size_t>(p1)], b.genome, score[static_cast<std::size_t>(p2)])
+                           : crossover(a.genome, 1.0, b.genome, 0.0);
       }
       mutate(child);
       next.push_back({std::move(child), 0.0, -1});

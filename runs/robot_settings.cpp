@@ -19,6 +19,7 @@ const SettingsTable<RobotSettings>& robot_settings_table() {
       setting("materials", "--materials", &S::materials),
       setting("decoder", "--decoder", &S::decoder),
       setting("encoding", "--encoding", &S::encoding),
+      setting("selection", "--selection", &S::selection),
       setting("generations", "--generations", &S::generations),
       setting("population", "--population", &S::population),
       setting("seed", "--seed", &S::seed),
@@ -47,6 +48,9 @@ bool RobotSettings::IsValid(std::string* error) const {
     return fail("task = '" + task + "' (allowed: locomotion, cage-reach, cage-move)");
   }
   if (!core::run_size_is_valid(generations, population, error)) return false;
+  if (selection == engines::SelectionMode::kPareto && encoding == engines::Encoding::kDirect) {
+    return fail("selection = pareto needs encoding = cppn (multi-objective NEAT)");
+  }
   if (threads > 1024) return fail("threads = " + std::to_string(threads) + " is outside the allowed range 0..1024");
   if (checkpoint_every < 1) return fail("checkpoint_every must be >= 1");
   if (runs < 1 || runs > 10000) return fail("runs = " + std::to_string(runs) + " is outside the allowed range 1..10000");

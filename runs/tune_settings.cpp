@@ -87,6 +87,9 @@ bool TuneSettings::IsValid(std::string* error) const {
   if (method == TuneMethod::kLeastSquares && (max_stiff_fraction || max_mass_kg)) {
     return fail("method = lsq takes no max_stiff_fraction or max_mass_kg (Ceres bounds only); use gradient");
   }
+  if (selection == engines::SelectionMode::kPareto && encoding == engines::Encoding::kDirect) {
+    return fail("selection = pareto needs encoding = cppn (multi-objective NEAT)");
+  }
   return gradient_options().IsValid(error);
 }
 

@@ -674,14 +674,16 @@ TEST(CliRobot, EvolvesSimulatesAndRoundTripsThroughVoxCad) {
 
 TEST(CliRobot, EvolvesRobotsThatGetOutOfACageAndResumes) {
   const fs::path dir = fresh_dir("evovox_cli_cage");
-  const std::string job = "robot --task cage-move --shape 4x4x3 --cage 8x8x5 --aperture 4 --population 4 --cycles 2 "
-                          "--settle 0.05 --threads 2 --quiet";
+  const std::string job = "robot --task cage-move --selection pareto --shape 4x4x3 --cage 8x8x5 --aperture 4 "
+                          "--population 4 --cycles 2 --settle 0.05 --threads 2 --quiet";
   const CliRun r = run(job + " --generations 2 --out " + dir.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto config = nlohmann::json::parse(file_text(dir / "config.json"));
   EXPECT_EQ(config["task"], "cage-move");
   EXPECT_EQ(config["cage"], "8x8x5");
   EXPECT_EQ(config["aperture"], 4);
+  EXPECT_EQ(config["selection"], "pareto");
+  EXPECT_EQ(nlohmann::json::parse(file_text(dir / "summary.json"))["selection"], "pareto");
   const auto cage = nlohmann::json::parse(file_text(dir / "best_cage.json"));
   EXPECT_EQ(cage["task"], "cage-move");
   EXPECT_EQ(cage["cage_layout"]["size"], nlohmann::json::parse("[8, 8, 5]"));
@@ -692,6 +694,10 @@ TEST(CliRobot, EvolvesRobotsThatGetOutOfACageAndResumes) {
   const CliRun resumed = run("robot --resume " + dir.string() + " --generations 3 --quiet");
   ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
   EXPECT_EQ(nlohmann::json::parse(file_text(dir / "summary.json"))["generations"], 3);
+  // Multi-objective NEAT needs NEAT.
+  const CliRun direct = run("robot --selection pareto --encoding direct --out " + (dir / "y").string());
+  EXPECT_EQ(direct.exit_code, 2);
+  EXPECT_NE(direct.output.find("pareto"), std::string::npos) << direct.output;
   // A grid too large for the cage is refused before anything runs, naming the limit.
   const CliRun big = run("robot --task cage-reach --shape 6x6x3 --cage 8x8x5 --aperture 4 --out " + (dir / "x").string());
   EXPECT_EQ(big.exit_code, 2);

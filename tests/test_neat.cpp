@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include "evovox/cppn/network.h"
 #include "evovox/materials/input_error.h"
 #include "evovox/engines/neat.h"
@@ -153,6 +155,80 @@ TEST(Neat, ClonesFormOneSpecies) {
   for (Individual& i : engine.population()) i.genome = clone;
   engine.speciate();
   EXPECT_EQ(engine.species().size(), 1u);
+}
+
+TEST(ParetoNeat, FrontsOfKnownPoints) {
+  // (behaviour, size): (3, 1) and (1, 3) are not dominated; (2, 1) is dominated by (3, 1) only;
+  // (1, 1) by all the others; equal points share a front.
+  const std::vector<int> fronts = pareto_fronts({{3, 1}, {1, 3}, {2, 1}, {1, 1}, {3, 1}});
+  EXPECT_EQ(fronts, (std::vector<int>{0, 0, 1, 2, 0}));
+  EXPECT_TRUE(pareto_fronts({}).empty());
+  EXPECT_EQ(pareto_fronts({{5}}), std::vector<int>{0});
+}
+
+TEST(ParetoNeat, WithinASpeciesTheFrontComesFirstThenTheBehaviour) {
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    NeatOptions options;
+    options.population_size = 12;
+    options.selection = SelectionMode::kPareto;
+    NeatEngine engine(options, 3, 1, seed);
+    const Genome clone = engine.population()[0].genome;
+    std::mt19937 rng(seed);
+    for (Individual& i : engine.population()) {
+      i.genome = clone;  // one species
+      i.fitness = static_cast<double>(rng() % 5);
+      i.objectives = {static_cast<double>(rng() % 5)};
+    }
+    engine.speciate();
+    ASSERT_EQ(engine.species().size(), 1u);
+    const std::vector<double> score = engine.selection_scores();
+    std::vector<std::vector<double>> points;
+    for (const Individual& i : engine.population()) points.push_back({i.fitness, i.objectives[0]});
+    const std::vector<int> front = pareto_fronts(points);
+    for (std::size_t a = 0; a < score.size(); ++a)
+      for (std::size_t b = 0; b < score.size(); ++b) {
+        const auto& ia = engine.population()[a];
+        const auto& ib = engine.population()[b];
+        const bool a_first = front[a] < front[b] || (front[a] == front[b] && ia.fitness > ib.fitness);
+        if (a_first) {
+          EXPECT_GT(score[a], score[b]) << "seed " << seed << ": " << a << " before " << b;
+        }
+      }
+    // Plain NEAT ranks by fitness alone.
+    NeatOptions plain = options;
+    plain.selection = SelectionMode::kFitness;
+    NeatEngine fitness_only(plain, 3, 1, seed);
+    fitness_only.population() = engine.population();
+    fitness_only.speciate();
+    const std::vector<double> by_fitness = fitness_only.selection_scores();
+    for (std::size_t k = 0; k < by_fitness.size(); ++k) EXPECT_EQ(by_fitness[k], engine.population()[k].fitness);
+  }
+}
+
+TEST(ParetoNeat, SelectsForTheSecondObjectiveWhereTheBehaviourTies) {
+  // Every genome scores the same behaviour; the second objective is the weight on connection 0.
+  // Plain NEAT drifts; Pareto NEAT, ordering ties by the second objective's fronts, raises it.
+  const auto run = [](SelectionMode mode) {
+    NeatOptions options;
+    options.selection = mode;
+    NeatEngine engine(options, 3, 1, 7);
+    double last = 0.0;
+    for (int generation = 0; generation < 40; ++generation) {
+      last = 0.0;
+      for (Individual& i : engine.population()) {
+        i.fitness = 1.0;
+        const double w = i.genome.connections.empty() ? 0.0 : i.genome.connections.front().weight;
+        i.objectives = {w};
+        last += w / static_cast<double>(engine.population().size());
+      }
+      engine.evolve();
+    }
+    return last;
+  };
+  const double pareto = run(SelectionMode::kPareto), plain = run(SelectionMode::kFitness);
+  EXPECT_GT(pareto, plain + 0.5) << "mean weight: Pareto " << pareto << ", plain " << plain;
+  RecordProperty("mean_weight_pareto", std::to_string(pareto));
+  RecordProperty("mean_weight_plain", std::to_string(plain));
 }
 
 // A fitness with a known optimum: the fraction of weight mass on connection 0, positive.

@@ -28,6 +28,11 @@ class CppnEvolution : public core::Evolution {
   void restore(const nlohmann::json& doc, const std::string& origin) override;
 
   const NeatEngine& engine() const { return engine_; }
+  // SelectionMode::kPareto ranks on the task's objectives: their goals (from the task's
+  // description; report-only ones are left out). Needed before the first step() in that mode.
+  void set_objective_goals(std::vector<core::Goal> goals);
+  // The same, from the task's description.
+  void set_objectives_of(const core::TaskDescription& task);
   VoxelLayout decode(const cppn::Genome& genome) const;
 
  private:
@@ -39,6 +44,8 @@ class CppnEvolution : public core::Evolution {
   Eigen::ArrayXXd input_table_;
   core::BatchEvaluator& evaluator_;
   NeatEngine engine_;
+  std::vector<core::Goal> goals_;
+  bool goals_set_ = false;
 };
 
 }  // namespace evovox::engines

@@ -20,6 +20,10 @@ namespace evovox::engines {
 enum class SelectionMode {
   kFitness,  // NEAT as usual
   kRandom,   // the seed's control treatment (7.3.5): same operators, parents drawn at random
+  // Multi-objective NEAT (section 3.3.4): inside each species, individuals are ordered by their
+  // Pareto front over (fitness, objectives...), ties on a front broken in favour of fitness (the
+  // behaviour); offspring shares and the kept champion still come from fitness alone.
+  kPareto,
 };
 
 // Which engine breeds the genomes.
@@ -33,7 +37,8 @@ enum class Encoding {
 template <>
 struct evovox::core::EnumNames<evovox::engines::SelectionMode> {
   using S = evovox::engines::SelectionMode;
-  static constexpr std::array<std::pair<S, std::string_view>, 2> pairs{{{S::kFitness, "fitness"}, {S::kRandom, "random"}}};
+  static constexpr std::array<std::pair<S, std::string_view>, 3> pairs{
+      {{S::kFitness, "fitness"}, {S::kRandom, "random"}, {S::kPareto, "pareto"}}};
 };
 template <>
 struct evovox::core::EnumNames<evovox::engines::Encoding> {
@@ -94,7 +99,13 @@ struct Individual {
   cppn::Genome genome;
   double fitness = 0.0;  // >= 0, larger is better; set by the caller before evolve()
   int species = -1;
+  // Further objectives, each larger-is-better, for SelectionMode::kPareto (set with fitness).
+  std::vector<double> objectives = {};
 };
+
+// Pareto fronts of `points` (each a vector of larger-is-better values of the same length): 0 for
+// the non-dominated, 1 for those dominated only by front 0, and so on.
+std::vector<int> pareto_fronts(const std::vector<std::vector<double>>& points);
 
 struct SpeciesRecord {
   int id = 0;
@@ -120,6 +131,9 @@ class NeatEngine {
   void evolve();
   // Groups the current population into species (done by evolve(); also for reports).
   void speciate();
+  // After speciate(): the number selection ranks each individual by, larger first (fitness; with
+  // kPareto its front inside its species, then its fitness).
+  std::vector<double> selection_scores() const;
 
   // NEAT's variation operators, each usable on its own (as neat-python's and MultiNEAT's are):
   // evolve() composes them; a caller may grow or compare genomes with them directly.
@@ -146,7 +160,10 @@ class NeatEngine {
   double uniform(double lo, double hi);
   bool chance(double p);
   int pick(int n);
-  int tournament(const std::vector<int>& members);
+  int tournament(const std::vector<int>& members, const std::vector<double>& score);
+  // The order selection uses: fitness, or with kPareto each member's front inside its species
+  // (lower first), then fitness, folded into one number.
+  std::vector<double> selection_scores(const std::vector<std::vector<int>>& members) const;
 
   NeatOptions options_;
   std::mt19937_64 rng_;

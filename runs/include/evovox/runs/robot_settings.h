@@ -47,6 +47,9 @@ struct RobotSettings {
   std::string materials = "soft-robot";
   RobotDecoder decoder = RobotDecoder::kPresence;
   engines::Encoding encoding = engines::Encoding::kCppn;
+  // fitness: NEAT; pareto: multi-objective NEAT on the task's objectives (chapter 3: behaviour and
+  // size); random: parents drawn at random (the control treatment).
+  engines::SelectionMode selection = engines::SelectionMode::kFitness;
   int generations = 20;
   int population = 30;
   long seed = 1;
