@@ -198,6 +198,22 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
     write_trajectory_csv(dir / "best_trajectory.csv", rec);
   } else {
     caged = cage::simulate_cage(best->phenotype, library, problem.cage->options());
+    {
+      // The robot standing in its cage (gold, as the seed's figures draw it).
+      std::vector<Material> with_cage = library.materials();
+      Material wall;
+      wall.name = "cage";
+      wall.youngs_modulus_pa = problem.cage->options().wall_youngs_modulus_pa;
+      wall.poisson_ratio = 0.3;
+      wall.density_kg_per_m3 = 1000.0;
+      wall.color = Rgb{212, 160, 23};
+      wall.source = "the cage of chapter 3 (rigid and immobile in the simulation)";
+      with_cage.push_back(wall);
+      const MaterialLibrary scene_library(library.name() + " and cage", "the robot's palette and the cage", with_cage);
+      geometry::write_layout_png(cage::robot_in_cage(body.body, problem.cage->options().geometry,
+                                                     static_cast<MaterialIndex>(with_cage.size())),
+                                 scene_library, dir / "best_in_cage.png");
+    }
     json positions = json::array();
     for (const auto& p : caged->final_positions_m) positions.push_back({p[0], p[1], p[2]});
     write_file_atomically(dir / "best_cage.json",
@@ -227,8 +243,8 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
                 dir.c_str(), settings.seed, task.name().c_str(), caged->voxels, caged->reach_voxels, caged->voxels_outside,
                 best->evaluation.fitness, best->generation, caged->spans_full_face ? "yes" : "no",
                 evolution.history().back().evaluations, seconds);
-    std::printf("robot: %s, %s, %s\n", (dir / "best_robot.json").c_str(), (dir / "best.png").c_str(),
-                (dir / "best_cage.json").c_str());
+    std::printf("robot: %s, %s, %s, %s\n", (dir / "best_robot.json").c_str(), (dir / "best.png").c_str(),
+                (dir / "best_in_cage.png").c_str(), (dir / "best_cage.json").c_str());
   } else if (!settings.quiet) {
     std::printf("run %s (seed %ld): best robot moved %.4f voxel lengths (fitness %.4f) at generation %d; %ld simulations, "
                 "%.1f s\n",

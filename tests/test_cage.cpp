@@ -160,6 +160,24 @@ TEST(CageRules, AFullFaceIsASliceSpanningTheGridBothWays) {
   EXPECT_TRUE(spans_full_face(wall));
 }
 
+TEST(CageScenes, TheRobotStandsCentredInItsCage) {
+  const CageGeometry g;
+  const VoxelLayout robot(GridSize{11, 11, 11}, kL, MaterialIndex{2});
+  const VoxelLayout scene = robot_in_cage(robot, g, 5);
+  const VoxelLayout cage = cage_layout(g, kL);
+  EXPECT_EQ(scene.size(), (GridSize{15, 15, 11}));
+  long robot_voxels = 0, cage_voxels = 0;
+  for (MaterialIndex m : scene.materials()) {
+    robot_voxels += m == 2 ? 1 : 0;
+    cage_voxels += m == 5 ? 1 : 0;
+  }
+  EXPECT_EQ(robot_voxels, 1331);
+  EXPECT_EQ(static_cast<std::size_t>(cage_voxels), cage.occupied_count());
+  EXPECT_EQ(scene.at(2, 2, 0), 2);   // the robot's corner: one voxel of gap inside the wall
+  EXPECT_EQ(scene.at(1, 2, 0), kEmptyVoxel);
+  EXPECT_EQ(scene.at(12, 12, 10), 2);
+}
+
 TEST(CageTasks, ObjectivesAreTheBehaviourAndTheSize) {
   const MaterialLibrary library = MaterialLibrary::builtin("soft-robot");
   CageOptions options;

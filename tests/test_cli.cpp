@@ -688,6 +688,7 @@ TEST(CliRobot, EvolvesRobotsThatGetOutOfACageAndResumes) {
   EXPECT_EQ(cage["task"], "cage-move");
   EXPECT_EQ(cage["cage_layout"]["size"], nlohmann::json::parse("[8, 8, 5]"));
   EXPECT_EQ(cage["final_positions_m"].size(), cage["voxels"].get<std::size_t>());
+  EXPECT_TRUE(fs::exists(dir / "best_in_cage.png"));
   const auto best = nlohmann::json::parse(file_text(dir / "best.json"));
   EXPECT_EQ(best["fitness"].get<double>(), cage["voxels_outside"].get<double>());
   EXPECT_NE(file_text(dir / "generations.csv").find("voxels_outside"), std::string::npos);

@@ -73,6 +73,27 @@ VoxelLayout cage_layout(const CageGeometry& g, double voxel_size_m) {
   return cage;
 }
 
+VoxelLayout robot_in_cage(const VoxelLayout& robot, const CageGeometry& geometry, MaterialIndex cage_material) {
+  std::string error;
+  if (!geometry.fits(robot.size(), &error)) throw InputError("cage: " + error);
+  const VoxelLayout cage = cage_layout(geometry, robot.voxel_size_m());
+  const GridSize g = robot.size();
+  const int F = geometry.footprint;
+  VoxelLayout scene(GridSize{F, F, std::max(geometry.height, g.nz)}, robot.voxel_size_m());
+  for (int z = 0; z < geometry.height; ++z)
+    for (int y = 0; y < F; ++y)
+      for (int x = 0; x < F; ++x) {
+        if (cage.at(x, y, z) != kEmptyVoxel) scene.set(x, y, z, cage_material);
+      }
+  const int ox = (F - g.nx) / 2, oy = (F - g.ny) / 2;
+  for (int z = 0; z < g.nz; ++z)
+    for (int y = 0; y < g.ny; ++y)
+      for (int x = 0; x < g.nx; ++x) {
+        if (robot.at(x, y, z) != kEmptyVoxel) scene.set(x + ox, y + oy, z, robot.at(x, y, z));
+      }
+  return scene;
+}
+
 bool CageOptions::IsValid(std::string* error) const {
   if (!physics.IsValid(error) || !rules.IsValid(error) || !geometry.IsValid(error)) return false;
   const auto fail = [&](const std::string& what) {

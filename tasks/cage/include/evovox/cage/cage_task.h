@@ -51,6 +51,11 @@ struct CageGeometry {
 // The cage as a layout of footprint x footprint x height voxels (material 1 = wall).
 VoxelLayout cage_layout(const CageGeometry& geometry, double voxel_size_m);
 
+// The robot's grid standing in the cage, as one layout for pictures and files: the cage's voxels
+// hold `cage_material`, the robot's its own (a grid whose centring is a half voxel off is put
+// half a voxel towards the origin). Taller robots make the layout taller.
+VoxelLayout robot_in_cage(const VoxelLayout& robot, const CageGeometry& geometry, MaterialIndex cage_material);
+
 struct CageOptions {
   softbody::PhysicsOptions physics;
   double settle_time_s = 0.1;
