@@ -8,9 +8,9 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 evovox=${1:-$here/build/cli/evovox}
 out=${2:-/tmp/evovox-cage-treatments}
-runs=${3:-8}
+runs=${3:-6}
 job=(robot --task cage-move --selection pareto --shape 5x5x5 --cage 9x9x6 --aperture 4 --population 20
-     --generations 15 --cycles 20 --runs "$runs" --threads 2 --quiet)
+     --generations 12 --cycles 20 --runs "$runs" --threads 2 --quiet)
 for treatment in soft stiff; do
   "$evovox" "${job[@]}" --materials "$here/docs/evidence/cage/cage-$treatment.json" --out "$out/$treatment"
 done

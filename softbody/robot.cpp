@@ -1,5 +1,6 @@
 #include "evovox/softbody/robot.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -106,6 +107,23 @@ RobotBody build_robot(const VoxelLayout& phenotype, const MaterialLibrary& libra
     robot.reason = "ok";
   }
   return robot;
+}
+
+double relative_simulation_cost(const VoxelLayout& phenotype, const MaterialLibrary& library) {
+  double stiffest = 0.0;  // largest E / rho among the materials used: 1 / step^2
+  std::size_t voxels = 0;
+  std::vector<char> used(library.size() + 1, 0);
+  for (const MaterialIndex m : phenotype.materials()) {
+    if (m == kEmptyVoxel || m > library.size()) continue;
+    ++voxels;
+    used[m] = 1;
+  }
+  for (std::size_t m = 1; m <= library.size(); ++m) {
+    if (!used[m]) continue;
+    const Material& material = library.at(m);
+    stiffest = std::max(stiffest, material.youngs_modulus_pa / material.density_kg_per_m3);
+  }
+  return static_cast<double>(voxels) * std::sqrt(stiffest);
 }
 
 }  // namespace evovox::softbody

@@ -476,4 +476,10 @@ SimulationStatus SoftBody::run_until(double time_s, bool actuate) {
   return status_ == SimulationStatus::kDiverged ? status_ : SimulationStatus::kRunning;
 }
 
+std::string SoftBody::divergence_message() const {
+  char at[64];
+  std::snprintf(at, sizeof at, " at t = %.4f s", divergence_time_s_);
+  return "diverged: " + divergence_reason_ + at;
+}
+
 }  // namespace evovox::softbody

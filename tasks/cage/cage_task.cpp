@@ -174,9 +174,7 @@ CageResult simulate_cage(const VoxelLayout& phenotype, const MaterialLibrary& li
   result.steps = body.steps();
   if (body.status() == softbody::SimulationStatus::kDiverged) {
     result.status = softbody::SimulationStatus::kDiverged;
-    char at[64];
-    std::snprintf(at, sizeof at, " at t = %.4f s", body.divergence_time_s());
-    result.message = "diverged: " + body.divergence_reason() + at;
+    result.message = body.divergence_message();
     return result;
   }
   result.status = softbody::SimulationStatus::kCompleted;
@@ -251,15 +249,7 @@ nlohmann::json CageTask::report(const core::Evaluation& evaluation) const {
 }
 
 double CageTask::relative_cost(const VoxelLayout& phenotype) const {
-  double stiffest = 0.0;
-  std::size_t voxels = 0;
-  for (const MaterialIndex m : phenotype.materials()) {
-    if (m == kEmptyVoxel || m > library_.size()) continue;
-    ++voxels;
-    const Material& material = library_.at(m);
-    stiffest = std::max(stiffest, material.youngs_modulus_pa / material.density_kg_per_m3);
-  }
-  return static_cast<double>(voxels) * std::sqrt(stiffest);
+  return softbody::relative_simulation_cost(phenotype, library_);
 }
 
 std::unique_ptr<core::TaskEvaluator> CageTask::make_evaluator() const {

@@ -109,9 +109,7 @@ LocomotionResult simulate_locomotion(const VoxelLayout& phenotype, const Materia
   result.end_m = body.centre_of_mass();
   if (body.status() == softbody::SimulationStatus::kDiverged) {
     result.status = softbody::SimulationStatus::kDiverged;
-    char buffer[64];
-    std::snprintf(buffer, sizeof buffer, " at t = %.4f s", body.divergence_time_s());
-    result.message = "diverged: " + body.divergence_reason() + buffer;
+    result.message = body.divergence_message();
     return result;
   }
   result.status = softbody::SimulationStatus::kCompleted;
@@ -181,20 +179,7 @@ nlohmann::json LocomotionTask::report(const core::Evaluation& evaluation) const 
 }
 
 double LocomotionTask::relative_cost(const VoxelLayout& phenotype) const {
-  double stiffest = 0.0;  // largest E / rho among the materials used: 1 / step^2
-  std::size_t voxels = 0;
-  std::vector<char> used(library_.size() + 1, 0);
-  for (const MaterialIndex m : phenotype.materials()) {
-    if (m == kEmptyVoxel || m > library_.size()) continue;
-    ++voxels;
-    used[m] = 1;
-  }
-  for (std::size_t m = 1; m <= library_.size(); ++m) {
-    if (!used[m]) continue;
-    const Material& material = library_.at(m);
-    stiffest = std::max(stiffest, material.youngs_modulus_pa / material.density_kg_per_m3);
-  }
-  return static_cast<double>(voxels) * std::sqrt(stiffest);
+  return softbody::relative_simulation_cost(phenotype, library_);
 }
 
 std::unique_ptr<core::TaskEvaluator> LocomotionTask::make_evaluator() const {

@@ -39,6 +39,11 @@ struct MaterialRoles {
 };
 MaterialRoles material_roles(const MaterialLibrary& library);
 
+// What simulating `phenotype` for a given time costs, relatively: its voxels times the inverse
+// time step of its stiffest, lightest material (sqrt of the largest E / density); a stiff voxel
+// makes a robot about ten times as costly. For Task::relative_cost.
+double relative_simulation_cost(const VoxelLayout& phenotype, const MaterialLibrary& library);
+
 // Throws InputError when the phenotype uses materials the library lacks.
 RobotBody build_robot(const VoxelLayout& phenotype, const MaterialLibrary& library, const RobotRules& rules = {});
 

@@ -169,6 +169,8 @@ class SoftBody {
   SimulationStatus status() const { return status_; }
   const std::string& divergence_reason() const { return divergence_reason_; }
   double divergence_time_s() const { return divergence_time_s_; }
+  // "diverged: <reason> at t = <time> s", for a task's status message.
+  std::string divergence_message() const;
   long steps() const { return steps_; }
 
   std::size_t voxel_count() const { return mass_.size(); }
