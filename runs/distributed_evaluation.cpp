@@ -248,47 +248,55 @@ void serve_evaluations(const core::Task& task, const cluster::Job& job, int thre
       }
     });
   }
-  for (;;) {
-    {
-      // Every thread busy: rank 0 sends nothing until a reply frees a slot, so wait for one
-      // without polling (the work threads keep the cores).
-      std::unique_lock lock(mutex);
-      replied.wait(lock, [&] { return busy < count || !done.empty(); });
-    }
-    std::string request;
-    const auto arrival = channel.try_receive(&request);
-    if (arrival == cluster::WorkerChannel::Arrival::kStop) break;
-    if (arrival == cluster::WorkerChannel::Arrival::kRequest) {
-      if (!request.empty() && request[0] == kSlots) {
-        std::string reply = message(kSlots, 0, "");
-        put<double>(reply, 0.0);
-        put<std::int32_t>(reply, count);
-        channel.reply(reply);
-      } else {
-        if (request.size() < kHeader) throw std::runtime_error("distributed evaluation: truncated request");
-        std::lock_guard lock(mutex);
-        queue.push_back(std::move(request));
-        ++busy;
-        ready.notify_one();
-      }
-      continue;
-    }
-    std::vector<std::string> replies;
+  // Rank 0 stops the workers once it has every reply it waits for (or gives up after an error):
+  // work still queued is dropped. On any way out the work threads are stopped and joined.
+  const auto finish = [&]() {
     {
       std::lock_guard lock(mutex);
-      replies.swap(done);
+      stopping = true;
     }
-    for (const std::string& reply : replies) channel.reply(reply);
-    if (replies.empty()) std::this_thread::sleep_for(std::chrono::microseconds(100));
+    ready.notify_all();
+    for (std::thread& w : workers) w.join();
+  };
+  try {
+    for (;;) {
+      {
+        // Every thread busy: rank 0 sends nothing until a reply frees a slot, so wait for one
+        // without polling (the work threads keep the cores).
+        std::unique_lock lock(mutex);
+        replied.wait(lock, [&] { return busy < count || !done.empty(); });
+      }
+      std::string request;
+      const auto arrival = channel.try_receive(&request);
+      if (arrival == cluster::WorkerChannel::Arrival::kStop) break;
+      if (arrival == cluster::WorkerChannel::Arrival::kRequest) {
+        if (!request.empty() && request[0] == kSlots) {
+          std::string reply = message(kSlots, 0, "");
+          put<double>(reply, 0.0);
+          put<std::int32_t>(reply, count);
+          channel.reply(reply);
+        } else {
+          if (request.size() < kHeader) throw std::runtime_error("distributed evaluation: truncated request");
+          std::lock_guard lock(mutex);
+          queue.push_back(std::move(request));
+          ++busy;
+          ready.notify_one();
+        }
+        continue;
+      }
+      std::vector<std::string> replies;
+      {
+        std::lock_guard lock(mutex);
+        replies.swap(done);
+      }
+      for (const std::string& reply : replies) channel.reply(reply);
+      if (replies.empty()) std::this_thread::sleep_for(std::chrono::microseconds(100));
+    }
+  } catch (...) {
+    finish();
+    throw;
   }
-  // Rank 0 stops the workers once it has every reply it waits for (or gives up after an error):
-  // work still queued is dropped.
-  {
-    std::lock_guard lock(mutex);
-    stopping = true;
-  }
-  ready.notify_all();
-  for (std::thread& w : workers) w.join();
+  finish();
 }
 
 }  // namespace evovox::runs
