@@ -220,8 +220,11 @@ int run_stats(const std::vector<std::string>& dirs, const std::string& out_dir, 
   md << "\n" << a.name << ": " << a.runs.size() << " runs; " << b.name << ": " << b.runs.size() << " runs. Values are "
      << (measured == Measured::kBestEver ? "of each run's best individual ever evaluated"
                                           : "of each run's best layout of its last generation")
-     << " (errors as |f - target| / target); CIs are percentile bootstraps of the median (10 000 resamples); "
-        "p-values from the Mann-Whitney U test.\n";
+     << (std::any_of(objectives.begin(), objectives.end(),
+                     [](const core::Quantity& q) { return q.goal == core::Goal::kTowardZero; })
+             ? " (errors as |f - target| / target)"
+             : "")
+     << "; CIs are percentile bootstraps of the median (10 000 resamples); p-values from the Mann-Whitney U test.\n";
   write_file_atomically(fs::path(out_dir) / "stats.md", md.str());
   write_file_atomically(fs::path(out_dir) / "stats.csv", csv.str());
   std::cout << md.str();
