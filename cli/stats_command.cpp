@@ -37,6 +37,7 @@ struct Run {
   std::vector<double> values;             // per objective, of the compared individual
   std::vector<double> best_ever_fitness;  // per generation
   bool fitness_log_scale = false;         // summary.json "fitness_scale"
+  bool meets_requirement = true;          // --require: the compared individual's measurement is non-zero
 };
 
 struct Treatment {
@@ -75,7 +76,7 @@ std::vector<double> csv_column(const fs::path& path, const std::string& name) {
   return values;
 }
 
-Run load_run(const fs::path& dir, Measured measured) {
+Run load_run(const fs::path& dir, Measured measured, const std::string& require) {
   Run run;
   run.dir = dir;
   const fs::path summary_path = dir / "summary.json";
@@ -98,6 +99,15 @@ Run load_run(const fs::path& dir, Measured measured) {
                                ? summary.at("best_" + q.name).get<double>()
                                : summary.at("final_generation").at("objectives").at(q.name).get<double>());
     }
+    if (!require.empty()) {
+      const json& m = measured == Measured::kBestEver ? summary.at("best_measurements")
+                                                      : summary.at("final_generation").at("measurements");
+      if (!m.contains(require)) {
+        throw InputError(summary_path.string() + ": --require " + require + ": the task measures no such quantity (" +
+                         m.dump() + ")");
+      }
+      run.meets_requirement = m.at(require).get<double>() != 0.0;
+    }
   } catch (const json::exception& e) {
     throw InputError(summary_path.string() + ": not a finished run's summary (" + describe_json_error(e) + ")");
   } catch (const InputError& e) {
@@ -110,22 +120,27 @@ Run load_run(const fs::path& dir, Measured measured) {
   return run;
 }
 
-Treatment load_treatment(const fs::path& dir, Measured measured) {
+Treatment load_treatment(const fs::path& dir, Measured measured, const std::string& require, long* left_out) {
   if (!fs::is_directory(dir)) throw InputError(dir.string() + ": not a directory");
   Treatment t;
   t.name = dir.filename().string();
   if (t.name.empty()) t.name = dir.parent_path().filename().string();
   if (fs::exists(dir / "summary.json")) {
-    t.runs.push_back(load_run(dir, measured));
+    t.runs.push_back(load_run(dir, measured, require));
   } else {
     std::vector<fs::path> dirs;
     for (const auto& entry : fs::directory_iterator(dir)) {
       if (entry.is_directory() && fs::exists(entry.path() / "summary.json")) dirs.push_back(entry.path());
     }
     std::sort(dirs.begin(), dirs.end());
-    for (const auto& d : dirs) t.runs.push_back(load_run(d, measured));
+    for (const auto& d : dirs) t.runs.push_back(load_run(d, measured, require));
   }
   if (t.runs.empty()) throw InputError(dir.string() + ": holds no finished run (no summary.json below it)");
+  // Section 3.3.5's way: runs whose champion breaks the rule are left out of the comparison.
+  const auto before = static_cast<long>(t.runs.size());
+  std::erase_if(t.runs, [](const Run& r) { return !r.meets_requirement; });
+  *left_out = before - static_cast<long>(t.runs.size());
+  if (t.runs.empty()) throw InputError(dir.string() + ": no run's compared individual meets --require " + require);
   for (const Run& r : t.runs) {
     if (r.task != t.runs.front().task) {
       throw InputError(dir.string() + ": mixes " + r.task + " runs and " + t.runs.front().task + " runs");
@@ -186,11 +201,12 @@ void compare(const std::vector<std::size_t>& group, const Treatment& a, const Tr
 }
 
 int run_stats(const std::vector<std::string>& dirs, const std::string& out_dir, bool no_plot,
-              const std::string& layout_choice) {
+              const std::string& layout_choice, const std::string& require) {
   // CLI11 has checked the value against best-ever and final.
   const Measured measured = layout_choice == "final" ? Measured::kFinalGeneration : Measured::kBestEver;
-  const Treatment a = load_treatment(dirs[0], measured);
-  const Treatment b = load_treatment(dirs[1], measured);
+  long left_out_a = 0, left_out_b = 0;
+  const Treatment a = load_treatment(dirs[0], measured, require, &left_out_a);
+  const Treatment b = load_treatment(dirs[1], measured, require, &left_out_b);
   if (a.runs.front().task != b.runs.front().task) {
     throw InputError(dirs[0] + " holds " + a.runs.front().task + " runs, " + dirs[1] + " " + b.runs.front().task + " runs");
   }
@@ -225,6 +241,10 @@ int run_stats(const std::vector<std::string>& dirs, const std::string& out_dir, 
              ? " (errors as |f - target| / target)"
              : "")
      << "; CIs are percentile bootstraps of the median (10 000 resamples); p-values from the Mann-Whitney U test.\n";
+  if (!require.empty()) {
+    md << "Only runs whose compared individual has a non-zero " << require << ": left out " << left_out_a << " of "
+       << a.name << ", " << left_out_b << " of " << b.name << ".\n";
+  }
   write_file_atomically(fs::path(out_dir) / "stats.md", md.str());
   write_file_atomically(fs::path(out_dir) / "stats.csv", csv.str());
   std::cout << md.str();
@@ -293,7 +313,11 @@ Action register_stats_command(CLI::App& app) {
                   "generation (final: the seed's measure for the control treatment)")
       ->check(CLI::IsMember({"best-ever", "final"}))
       ->capture_default_str();
-  return [dirs, out, no_plot, layout]() { return run_stats(*dirs, *out, *no_plot, *layout); };
+  auto require = std::make_shared<std::string>();
+  cmd->add_option("--require", *require,
+                  "Compare only runs whose compared individual has this measurement non-zero (chapter 3's champions: "
+                  "spans_full_face)");
+  return [dirs, out, no_plot, layout, require]() { return run_stats(*dirs, *out, *no_plot, *layout, *require); };
 }
 
 }  // namespace evovox::cli

@@ -14,4 +14,4 @@ job=(robot --task cage-move --selection pareto --shape 5x5x5 --cage 9x9x6 --aper
 for treatment in soft stiff; do
   "$evovox" "${job[@]}" --materials "$here/docs/evidence/cage/cage-$treatment.json" --out "$out/$treatment"
 done
-"$evovox" stats "$out/soft" "$out/stiff" --out "$out/stats" --no-plot
+"$evovox" stats "$out/soft" "$out/stiff" --require spans_full_face --out "$out/stats" --no-plot

@@ -479,6 +479,16 @@ TEST(CliProfileAndStats, ProfileBoundsAndAComparison) {
   EXPECT_NE(final_stats.output.find("best layout of its last generation"), std::string::npos) << final_stats.output;
   EXPECT_EQ(run("stats " + (dir / "optimized").string() + " " + (dir / "control").string() + " --layout newest").exit_code,
             2);
+  // --require keeps the runs whose compared individual has the measurement non-zero (every
+  // valid layout has a first frequency) and refuses a measurement the task does not make.
+  const CliRun kept = run("stats " + (dir / "optimized").string() + " " + (dir / "control").string() +
+                          " --require frequency_mode_1 --no-plot --out " + (dir / "kept").string());
+  ASSERT_EQ(kept.exit_code, 0) << kept.output;
+  EXPECT_NE(kept.output.find("left out 0 of optimized, 0 of control"), std::string::npos) << kept.output;
+  const CliRun unknown = run("stats " + (dir / "optimized").string() + " " + (dir / "control").string() +
+                             " --require spans_full_face --no-plot --out " + (dir / "unknown").string());
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_NE(unknown.output.find("--require spans_full_face"), std::string::npos) << unknown.output;
   fs::remove_all(dir);
 }
 
