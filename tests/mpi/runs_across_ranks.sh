@@ -74,6 +74,15 @@ for method in gradient hybrid; do
   done
 done
 echo "ok: gradient starts across 2 ranks, a hybrid run across 3, worker ranks with 2 threads"
+# A chapter-3 cage run with multi-objective NEAT: its evaluations across 2 ranks.
+cage=(robot --task cage-move --selection pareto --shape 3x3x3 --cage 7x7x4 --aperture 3 --population 4 --generations 2
+      --cycles 1 --settle 0.05 --threads 1 --quiet)
+"$evovox" "${cage[@]}" --out "$work/cage-single"
+"${mpi[@]}" -np 2 "$evovox" "${cage[@]}" --out "$work/cage-ranks"
+for f in best.json generations.csv checkpoint.json best_cage.json; do
+  cmp "$work/cage-single/$f" "$work/cage-ranks/$f" || { echo "FAIL: cage run across 2 ranks: $f"; exit 1; }
+done
+echo "ok: a Pareto NEAT cage run across 2 ranks"
 # --distribute chosen: two runs each shared by both ranks; one run handed whole to one rank.
 two=(tune --shape 20x5 --modes 4 --population 12 --generations 5 --runs 2 --threads 1 --quiet)
 "$evovox" "${two[@]}" --out "$work/two-single"
