@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 
+#include "evovox/core/poll_pause.h"
+
 namespace evovox::core {
 
 EvaluationPool::EvaluationPool(const Task& task, int threads, std::size_t cache_capacity)
@@ -75,11 +77,10 @@ void EvaluationPool::run_with_remote(std::size_t count, const std::function<void
   ++job_serial_;
   job_ready_.notify_all();
   // The feeder: hands queued indices to idle remote workers and stores their results, polling
-  // 0.1 ms apart after a result and backing off to 1 ms while none comes, so that it takes
-  // almost nothing from the local threads (which share the cores) during long evaluations.
+  // with a PollPause so that it takes almost nothing from the local threads.
   std::thread feeder([&]() {
     int outstanding = 0;
-    auto pause = std::chrono::microseconds(100);
+    PollPause pause;
     std::unique_lock feed_lock(mutex_);
     for (;;) {
       while (remote_->idle() > 0 && next_ < count_) {
@@ -100,12 +101,7 @@ void EvaluationPool::run_with_remote(std::size_t count, const std::function<void
         any = true;
       }
       if (queue_empty && outstanding == 0) return;
-      if (any) {
-        pause = std::chrono::microseconds(100);
-      } else {
-        std::this_thread::sleep_for(pause);
-        pause = std::min(2 * pause, std::chrono::microseconds(1000));
-      }
+      pause.after(any);
       feed_lock.lock();
     }
   });

@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "continuous_step.h"
+#include "evovox/core/poll_pause.h"
 #include "evovox/gradient/design_filter.h"
 #include "evovox/materials/input_error.h"
 #include "evovox/materials/json_input.h"
@@ -302,14 +303,14 @@ void GradientDesign::run_pending_starts(const std::vector<int>& pending, const P
     return;
   }
   // One queue for this process's threads and the remote slots: whoever is free takes the next
-  // start. A feeder thread serves the remote slots, polling 0.1 ms apart after a reply and
-  // backing off to 1 ms while none comes (a start takes seconds; the local threads keep the cores).
+  // start. A feeder thread serves the remote slots, polling with a PollPause (a start takes
+  // seconds; the local threads keep the cores).
   std::atomic<std::size_t> next{0};
   std::exception_ptr remote_error;
   std::thread feeder([&]() {
     try {
       int outstanding = 0;
-      auto pause = std::chrono::microseconds(100);
+      core::PollPause pause;
       for (;;) {
         while (remote_->idle() > 0) {
           const std::size_t k = next++;
@@ -331,12 +332,7 @@ void GradientDesign::run_pending_starts(const std::vector<int>& pending, const P
           any = true;
         }
         if (outstanding == 0 && next.load() >= pending.size()) return;
-        if (any) {
-          pause = std::chrono::microseconds(100);
-        } else {
-          std::this_thread::sleep_for(pause);
-          pause = std::min(2 * pause, std::chrono::microseconds(1000));
-        }
+        pause.after(any);
       }
     } catch (...) {
       remote_error = std::current_exception();
