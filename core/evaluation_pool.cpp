@@ -49,12 +49,21 @@ void EvaluationPool::run_on_threads(std::size_t count, const std::function<void(
     return;
   }
   std::unique_lock lock(mutex_);
+  start_job(count, body);
+  work_and_wait(lock, body);
+  job_ = nullptr;
+}
+
+void EvaluationPool::start_job(std::size_t count, const std::function<void(std::size_t, int)>& body) {
   job_ = &body;
   count_ = count;
   next_ = 0;
   busy_helpers_ = static_cast<int>(helpers_.size());
   ++job_serial_;
   job_ready_.notify_all();
+}
+
+void EvaluationPool::work_and_wait(std::unique_lock<std::mutex>& lock, const std::function<void(std::size_t, int)>& body) {
   while (next_ < count_) {
     const std::size_t index = next_++;
     lock.unlock();
@@ -63,19 +72,13 @@ void EvaluationPool::run_on_threads(std::size_t count, const std::function<void(
   }
   // Every helper must have left the job before `body` goes out of scope.
   job_done_.wait(lock, [&] { return busy_helpers_ == 0; });
-  job_ = nullptr;
 }
 
 void EvaluationPool::run_with_remote(std::size_t count, const std::function<void(std::size_t, int)>& body,
                                      const std::function<const VoxelLayout&(std::size_t)>& phenotype,
                                      const std::function<void(std::size_t, Evaluation&&)>& store) {
   std::unique_lock lock(mutex_);
-  job_ = &body;
-  count_ = count;
-  next_ = 0;
-  busy_helpers_ = static_cast<int>(helpers_.size());
-  ++job_serial_;
-  job_ready_.notify_all();
+  start_job(count, body);
   // The feeder: hands queued indices to idle remote workers and stores their results, polling
   // with a PollPause so that it takes almost nothing from the local threads.
   std::thread feeder([&]() {
@@ -105,13 +108,7 @@ void EvaluationPool::run_with_remote(std::size_t count, const std::function<void
       feed_lock.lock();
     }
   });
-  while (next_ < count_) {
-    const std::size_t index = next_++;
-    lock.unlock();
-    body(index, 0);
-    lock.lock();
-  }
-  job_done_.wait(lock, [&] { return busy_helpers_ == 0; });
+  work_and_wait(lock, body);
   lock.unlock();
   feeder.join();
   lock.lock();

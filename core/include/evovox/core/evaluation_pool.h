@@ -46,6 +46,11 @@ class EvaluationPool final : public BatchEvaluator {
                        const std::function<const VoxelLayout&(std::size_t)>& phenotype,
                        const std::function<void(std::size_t, Evaluation&&)>& store);
   static std::string key_of(const VoxelLayout& layout);
+  // The two halves every job shares (with mutex_ held through `lock`): publish `body` over
+  // indices 0 .. count - 1 to the helpers; then take indices on this thread until none are left
+  // and wait until every helper has left the job.
+  void start_job(std::size_t count, const std::function<void(std::size_t, int)>& body);
+  void work_and_wait(std::unique_lock<std::mutex>& lock, const std::function<void(std::size_t, int)>& body);
 
   const Task& task_;
   std::vector<std::unique_ptr<TaskEvaluator>> evaluators_;
