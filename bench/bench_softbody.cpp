@@ -7,6 +7,10 @@
 //     (the common case in evolution), Voxelyze model.
 //   BM_PopulationOf30: 30 different 6x6x6 robots evaluated (settle + 10 actuation cycles) over
 //     a pool of 1 or 2 threads; robots per second.
+//   BM_ElectroSteps/N/electro: chapter 4's cost per step: an NxNxN robot of conductive muscle (1 mm,
+//     the electro palette) with the pacemaker at its centre, its muscles driven by the membrane
+//     model (electro = 1: events, strains, the step), or the same body stepped with its muscles'
+//     strains held (electro = 0). The goal: electrophysiology adds at most 10 % to a step.
 // Run: build/bench/bench_softbody --benchmark_counters_tabular=true
 
 #include <random>
@@ -15,6 +19,7 @@
 
 #include "evovox/core/evaluation_pool.h"
 #include "evovox/locomotion/locomotion_task.h"
+#include "evovox/softbody/electrophysiology.h"
 #include "evovox/softbody/soft_body.h"
 
 namespace {
@@ -83,6 +88,71 @@ void BM_PopulationOf30(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(state.iterations()) * 30.0, benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_PopulationOf30)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
+
+void BM_ElectroSteps(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const bool electro = state.range(1) != 0;
+  const MaterialLibrary library = MaterialLibrary::builtin("electro");
+  const VoxelLayout robot(GridSize{n, n, n}, 0.001, MaterialIndex{1});  // conductive muscle
+  PhysicsOptions options;
+  options.actuation_frequency_hz = 80.0;  // one contraction per 12.5 ms refractory period
+  options.driven_strain_amplitude = 0.39;
+  SoftBody body(robot, library, options);
+  std::vector<TissueCell> cells(body.voxel_count());
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    const auto& g = body.grid_coordinates()[i];
+    cells[i] = {g, true, true, g == std::array<int, 3>{n / 2, n / 2, n / 2}};
+  }
+  ExcitableTissue tissue(cells, MembraneOptions{});
+  std::vector<double> strains;
+  const auto step = [&](bool membrane) {
+    if (membrane) {
+      tissue.advance_to(body.time_s());
+      tissue.strains(body.time_s(), strains);
+      body.set_actuation_strains(strains);
+    }
+    body.step(true);
+  };
+  // Both variants start from the same moving, deformed state, waves under way; the reference then
+  // steps with its muscles' strains held, so the difference is the membrane model's cost alone.
+  while (body.time_s() < 0.05 && body.status() != SimulationStatus::kDiverged) step(true);
+  for (auto _ : state) step(electro);
+  if (body.status() == SimulationStatus::kDiverged) state.SkipWithError(body.divergence_message().c_str());
+  benchmark::DoNotOptimize(body.centre_of_mass());
+  state.counters["voxel_steps_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) * static_cast<double>(body.voxel_count()),
+                         benchmark::Counter::kIsRate);
+  state.counters["time_step_us"] = 1e6 * body.time_step_s();
+}
+// The membrane model's work per step alone (events, strains, handing them to the body), on the
+// clock of the same body's steps: its share of BM_ElectroSteps/N/1.
+void BM_MembraneUpdate(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const MaterialLibrary library = MaterialLibrary::builtin("electro");
+  PhysicsOptions options;
+  options.actuation_frequency_hz = 80.0;
+  options.driven_strain_amplitude = 0.39;
+  SoftBody body(VoxelLayout(GridSize{n, n, n}, 0.001, MaterialIndex{1}), library, options);
+  std::vector<TissueCell> cells(body.voxel_count());
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    const auto& g = body.grid_coordinates()[i];
+    cells[i] = {g, true, true, g == std::array<int, 3>{n / 2, n / 2, n / 2}};
+  }
+  ExcitableTissue tissue(cells, MembraneOptions{});
+  std::vector<double> strains;
+  double t = 0.0;
+  for (auto _ : state) {
+    tissue.advance_to(t);
+    tissue.strains(t, strains);
+    body.set_actuation_strains(strains);
+    t += body.time_step_s();
+  }
+  benchmark::DoNotOptimize(strains.data());
+  state.counters["firings"] = static_cast<double>(tissue.total_firings());
+}
+BENCHMARK(BM_MembraneUpdate)->Arg(10)->Arg(5)->Unit(benchmark::kMicrosecond);
+
+BENCHMARK(BM_ElectroSteps)->Args({10, 0})->Args({10, 1})->Args({5, 0})->Args({5, 1})->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

@@ -238,7 +238,7 @@ int run_export(const ExportSettings& s, const CLI::App& command) {
       // (settling first, then actuation, in the default physics model).
       save_vxa_file(path, layout, library,
                     loaded.environment.value_or(
-                        softbody::vxa_from_physics(softbody::PhysicsOptions{}, 0.0, runs::RobotSettings{}.settle_s)));
+                        softbody::vxa_from_physics(softbody::PhysicsOptions{}, 0.0, runs::RobotSettings{}.settle_time())));
       std::printf("%s: VoxCad file (layout and palette)\n", path.c_str());
     } else if (format == "png") {
       const fs::path path = with_suffix(".png");

@@ -33,6 +33,7 @@
 #include "evovox/engines/cppn_evolution.h"
 #include "evovox/engines/direct_evolution.h"
 #include "evovox/cage/cage_task.h"
+#include "electro_files.h"
 #include "evovox/locomotion/locomotion_task.h"
 #include "evovox/softbody/vxa_physics.h"
 
@@ -82,6 +83,8 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
 int run_robot(runs::RobotSettings settings, Distribution distribution, const CLI::App& command) {
   const bool resume = settings_for_run(runs::robot_settings_table(), settings, command);
   if (resume) settings.runs = 1;  // a resumed directory holds one run
+  // config.json records what the run used: the task's defaults for what was left unset.
+  settings = settings.task_defaults();
   // Runs made before the physics setting existed simulated with the first model: resuming one
   // continues with it, so the result is the one the run would have reached.
   if (resume && !read_json_file(fs::path(settings.resume_dir) / "config.json").contains("physics")) {
@@ -141,13 +144,13 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
     engines::DirectOptions direct;
     direct.population_size = settings.population;
     direct.selection = settings.selection;
-    run = std::make_unique<engines::DirectEvolution>(direct, decoder, grid, settings.voxel_size_m, pool,
+    run = std::make_unique<engines::DirectEvolution>(direct, decoder, grid, settings.voxel_size(), pool,
                                                       static_cast<std::uint64_t>(settings.seed));
   } else {
     engines::NeatOptions neat;
     neat.population_size = settings.population;
     neat.selection = settings.selection;
-    auto cppn = std::make_unique<engines::CppnEvolution>(neat, cppn::chapter2_inputs(), decoder, grid, settings.voxel_size_m,
+    auto cppn = std::make_unique<engines::CppnEvolution>(neat, cppn::chapter2_inputs(), decoder, grid, settings.voxel_size(),
                                                          pool, static_cast<std::uint64_t>(settings.seed));
     cppn->set_objectives_of(task.description());  // for --selection pareto
     run = std::move(cppn);
@@ -182,14 +185,19 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
                  origin.c_str());
     return kExitComputationFailed;
   }
-  softbody::RobotBody body = softbody::build_robot(best->phenotype, library, options.rules);
+  softbody::RobotBody body = problem.electro
+                                 ? electro::build_electro_robot(best->phenotype, library, problem.electro->options())
+                                 : softbody::build_robot(best->phenotype, library, options.rules);
   body.body.set_library(std::make_shared<const MaterialLibrary>(library));  // read back without --materials
   body.body.save_file(dir / "best_robot.json");
   geometry::write_layout_png(body.body, library, dir / "best.png");
   // The best robot again: walking robots recorded (trajectory, VoxCad file); caged ones scored.
   locomotion::LocomotionResult result;
   std::optional<cage::CageResult> caged;
-  if (problem.locomotion) {
+  std::optional<electro::ElectroResult> electrical;
+  if (problem.electro) {
+    electrical = write_electro_files(dir, best->phenotype, library, problem.electro->options());
+  } else if (problem.locomotion) {
     locomotion::Recording rec;
     result = locomotion::simulate_locomotion(best->phenotype, library, options, &rec);
     save_vxa_file(dir / "best_robot.vxa", body.body, library,
@@ -223,7 +231,7 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
                                {"voxels", caged->voxels},
                                {"spans_full_face", caged->spans_full_face},
                                {"cage_layout", json::parse(cage::cage_layout(problem.cage->options().geometry,
-                                                                              settings.voxel_size_m).to_json_text())},
+                                                                              settings.voxel_size()).to_json_text())},
                                {"final_positions_m", positions}}
                                   .dump(1) +
                               "\n");
@@ -237,7 +245,15 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
                                           std::string(core::name_of(settings.selection)),
                                           std::string(core::name_of(settings.encoding)), pool.workers(), seconds});
   write_file_atomically(dir / "summary.json", summary.dump(2) + "\n");
-  if (!settings.quiet && caged) {
+  if (!settings.quiet && electrical) {
+    std::printf("run %s (seed %ld, electro): best robot of %zu voxels (%zu conductive) moved %.4f voxel lengths with "
+                "%ld action potentials (fitness %.4f) at generation %d; %ld simulations, %.1f s\n",
+                dir.c_str(), settings.seed, electrical->voxels, electrical->conductive_cells,
+                electrical->displacement_voxels, electrical->firings, best->evaluation.fitness, best->generation,
+                evolution.history().back().evaluations, seconds);
+    std::printf("robot: %s, %s, %s, %s\n", (dir / "best_robot.json").c_str(), (dir / "best.png").c_str(),
+                (dir / "best_membrane.png").c_str(), (dir / "best_frames.csv").c_str());
+  } else if (!settings.quiet && caged) {
     std::printf("run %s (seed %ld, %s): best robot of %zu voxels reaches %.2f voxel lengths from the cage's centre, %ld "
                 "voxels outside (fitness %.4f) at generation %d; spans a full face: %s; %ld simulations, %.1f s\n",
                 dir.c_str(), settings.seed, task.name().c_str(), caged->voxels, caged->reach_voxels, caged->voxels_outside,
@@ -340,19 +356,25 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
 Action register_robot_command(CLI::App& app) {
   auto s = std::make_shared<runs::RobotSettings>();
   auto distribution = std::make_shared<Distribution>(Distribution::kAuto);
-  CLI::App* cmd = app.add_subcommand("robot", "Evolve soft robots that walk (chapter 2), simulated voxel by voxel");
+  CLI::App* cmd = app.add_subcommand(
+      "robot", "Evolve soft robots that walk (chapter 2), squeeze out of a cage (3) or walk by action potentials (4)");
   cmd->add_option("--shape", s->shape, "Design grid NXxNYxNZ")->capture_default_str();
-  cmd->add_option("--voxel-size", s->voxel_size_m, "Voxel edge in metres")->check(CLI::PositiveNumber)->capture_default_str();
-  cmd->add_option("--materials", s->materials, "Material palette: built-in name or JSON file")->capture_default_str();
+  cmd->add_option("--voxel-size", s->voxel_size_m, "Voxel edge in metres (default 0.01; electro 0.001)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--materials", s->materials,
+                  "Material palette: built-in name or JSON file (default soft-robot; electro: electro)");
   add_enum_option(*cmd, "--decoder", s->decoder,
-                  "presence: chapter 2, presence + largest material output; hierarchical: chapter 3");
+                  "presence: chapter 2, presence + largest material output; hierarchical: chapter 3; two-traits: "
+                  "chapter 4, present / conductive / muscle (the electro task's)",
+                  "presence; electro: two-traits");
   add_enum_option(*cmd, "--encoding", s->encoding, "cppn: CPPN-NEAT; direct: one gene per voxel and output");
   cmd->add_option("--generations", s->generations, "Generations")->check(CLI::Range(1, 10000000))->capture_default_str();
   cmd->add_option("--population", s->population, "Population size")->check(CLI::Range(2, 100000))->capture_default_str();
   cmd->add_option("--seed", s->seed, "Random seed")->capture_default_str();
   cmd->add_option("--threads", s->threads, "Simulation threads (0 = all cores)")->check(CLI::Range(0, 1024))->capture_default_str();
   cmd->add_option("--cycles", s->cycles, "Actuation cycles measured")->check(CLI::Range(1, 100000))->capture_default_str();
-  cmd->add_option("--settle", s->settle_s, "Settling time before actuation, s")->check(CLI::NonNegativeNumber)->capture_default_str();
+  cmd->add_option("--settle", s->settle_s, "Settling time before actuation, s (default 0.5; electro 0.05)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--frequency", s->frequency_hz, "Actuation frequency, Hz")->check(CLI::PositiveNumber)->capture_default_str();
   add_enum_option(*cmd, "--penalty", s->penalty, "Fitness penalty (section 2.4.2)");
   cmd->add_option("--min-fill", s->min_fill, "Smallest fraction of the grid a valid robot fills")
@@ -378,8 +400,25 @@ Action register_robot_command(CLI::App& app) {
                   "ties on a front to the behaviour); random: parents drawn at random");
   cmd->add_option("--task", s->task,
                   "locomotion (chapter 2: walk); cage-reach or cage-move (chapter 3: reach out of, or get out of, a cage "
-                  "through its apertures)")
-      ->check(CLI::IsMember({"locomotion", "cage-reach", "cage-move"}))
+                  "through its apertures); electro (chapter 4: walk by action potentials through conductive cells)")
+      ->check(CLI::IsMember({"locomotion", "cage-reach", "cage-move", "electro"}))
+      ->capture_default_str();
+  cmd->add_option("--pacemaker", s->pacemaker,
+                  "Electro: the pacemaker's cell, centre, top-centre, top-corner (section 4.3.1) or X,Y,Z")
+      ->capture_default_str();
+  cmd->add_option("--drive", s->drive, "Electro: what starts the waves, pacemaker or touch (touch sensors, 4.3.3)")
+      ->check(CLI::IsMember({"pacemaker", "touch"}))
+      ->capture_default_str();
+  cmd->add_option("--pacemaker-rate", s->pacemaker_rate_hz,
+                  "Electro: pacemaker beats per second (4.3.2: 40, or 80, one per refractory period)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--evaluation-time", s->evaluation_s, "Electro: simulated time after settling, s (0.5: 20 beats at 40)")
+      ->check(CLI::Range(1e-6, 60.0))
+      ->capture_default_str();
+  cmd->add_option("--first-stroke", s->first_stroke,
+                  "Electro: a firing muscle's first half-cycle, contraction or expansion (4.3.4)")
+      ->check(CLI::IsMember({"contraction", "expansion"}))
       ->capture_default_str();
   cmd->add_option("--cage", s->cage, "Cage tasks: footprint x footprint x height, voxels")->capture_default_str();
   cmd->add_option("--aperture", s->aperture, "Cage tasks: diameter of the hole in each wall, voxels")

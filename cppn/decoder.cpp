@@ -21,6 +21,11 @@ void DecoderSpec::validate() const {
     case DecoderKind::kHierarchical:
       if (n != 3) throw InputError("decoder hierarchical needs exactly 3 materials (tissue, muscle A, muscle B)");
       break;
+    case DecoderKind::kTwoTraits:
+      if (n != 4) {
+        throw InputError("decoder two-traits needs exactly 4 materials (neither trait, the first, the second, both)");
+      }
+      break;
   }
   for (MaterialIndex m : materials) {
     if (m == kEmptyVoxel) throw InputError("decoder materials must not include the empty index 0");
@@ -33,6 +38,7 @@ int DecoderSpec::outputs_needed() const {
     case DecoderKind::kOrderedMaterials: return 1;
     case DecoderKind::kPresenceArgmax: return 1 + static_cast<int>(materials.size());
     case DecoderKind::kHierarchical: return 3;
+    case DecoderKind::kTwoTraits: return 3;
   }
   return 1;
 }
@@ -71,6 +77,10 @@ VoxelLayout decode(const DecoderSpec& spec, const Eigen::ArrayXXd& outputs, cons
         } else {
           m = outputs(v, 2) > 0.0 ? spec.materials[1] : spec.materials[2];
         }
+        break;
+      case DecoderKind::kTwoTraits:
+        if (!fixed_shape && outputs(v, 0) <= 0.0) break;
+        m = spec.materials[static_cast<std::size_t>((outputs(v, 1) > 0.0 ? 1 : 0) + (outputs(v, 2) > 0.0 ? 2 : 0))];
         break;
     }
     cells[i] = m;

@@ -60,8 +60,13 @@ Vec3 minus(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2
 
 // Draws polygons (already in painting order) into a PNG, scaled so one screen unit is `scale`
 // pixels, with an optional caption band on top.
+struct Label {
+  Vec2 at;  // screen units, the text's lower left
+  std::string text;
+};
+
 void render_png(const std::vector<Polygon>& polygons, double scale, const std::string& caption, bool antialias,
-                const std::filesystem::path& path) {
+                const std::filesystem::path& path, const std::vector<Label>& labels = {}) {
   double lo_x = std::numeric_limits<double>::infinity(), lo_y = lo_x;
   double hi_x = -lo_x, hi_y = -lo_x;
   for (const Polygon& p : polygons)
@@ -109,6 +114,14 @@ void render_png(const std::vector<Polygon>& polygons, double scale, const std::s
     } else {
       cairo_fill(cr);
     }
+  }
+  for (const Label& label : labels) {
+    const auto q = to_pixels(label.at);
+    cairo_set_source_rgb(cr, 0, 0, 0);
+    cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+    cairo_set_font_size(cr, 13);
+    cairo_move_to(cr, q[0], q[1]);
+    cairo_show_text(cr, label.text.c_str());
   }
   if (!caption.empty()) {
     cairo_set_source_rgb(cr, 0, 0, 0);
@@ -220,6 +233,59 @@ void write_layout_png(const VoxelLayout& layout, const MaterialLibrary& library,
     return Vec3{double(q[0]), double(q[1]), double(q[2])};
   });
   render_png(polygons, options.pixels_per_voxel, "", true, path);
+}
+
+void write_layout_frames_png(const std::vector<VoxelLayout>& frames, const std::vector<std::string>& captions,
+                             const MaterialLibrary& library, int columns, const std::filesystem::path& path,
+                             const PictureOptions& options) {
+  check_options(options, path);
+  if (frames.empty() || captions.size() != frames.size() || columns < 1) {
+    throw InputError(path.string() + ": a frame picture needs frames, one caption each and at least one column");
+  }
+  // Every frame drawn as write_layout_png draws it, in a grid of cells as large as the largest.
+  std::vector<std::vector<Polygon>> drawn;
+  double cell_w = 0.0, cell_h = 0.0;
+  std::vector<std::array<double, 4>> bounds;  // lo x, lo y, hi x, hi y
+  for (const VoxelLayout& frame : frames) {
+    if (frame.max_material_index() > library.size()) {
+      throw InputError(path.string() + ": a frame uses material " + std::to_string(frame.max_material_index()) +
+                       " but library '" + library.name() + "' has " + std::to_string(library.size()));
+    }
+    drawn.push_back(isometric_faces(frame, frame.materials(), library, [](const std::array<int, 3>& q) {
+      return Vec3{double(q[0]), double(q[1]), double(q[2])};
+    }));
+    std::array<double, 4> b{0.0, 0.0, 0.0, 0.0};
+    bool first = true;
+    for (const Polygon& p : drawn.back())
+      for (const Vec2& q : p.points) {
+        if (first) b = {q[0], q[1], q[0], q[1]};
+        first = false;
+        b = {std::min(b[0], q[0]), std::min(b[1], q[1]), std::max(b[2], q[0]), std::max(b[3], q[1])};
+      }
+    bounds.push_back(b);
+    cell_w = std::max(cell_w, b[2] - b[0]);
+    cell_h = std::max(cell_h, b[3] - b[1]);
+  }
+  const double gap = 1.0, caption_band = 1.6;  // voxel lengths
+  std::vector<Polygon> polygons;
+  std::vector<Label> labels;
+  for (std::size_t f = 0; f < frames.size(); ++f) {
+    const double col = static_cast<double>(f % static_cast<std::size_t>(columns));
+    const double row = static_cast<double>(f / static_cast<std::size_t>(columns));
+    const double ox = col * (cell_w + gap) - bounds[f][0];
+    const double oy = -row * (cell_h + gap + caption_band) - bounds[f][1];
+    for (Polygon p : drawn[f]) {
+      for (Vec2& q : p.points) q = {q[0] + ox, q[1] + oy};
+      polygons.push_back(std::move(p));
+    }
+    labels.push_back({{col * (cell_w + gap), -row * (cell_h + gap + caption_band) + cell_h + 0.4}, captions[f]});
+  }
+  // The labels need their band inside the picture: an invisible corner above the top row.
+  Polygon corner;
+  corner.fill = {1.0, 1.0, 1.0};
+  corner.points = {{0.0, cell_h + caption_band}, {0.0, cell_h + caption_band}, {0.0, cell_h + caption_band}};
+  polygons.insert(polygons.begin(), corner);
+  render_png(polygons, options.pixels_per_voxel, "", true, path, labels);
 }
 
 void write_fraction_png(const VoxelLayout& envelope, std::span<const double> fractions, const Rgb& from, const Rgb& to,

@@ -151,6 +151,10 @@ MaterialLibrary MaterialLibrary::from_json_text(const std::string& text, const s
       m.actuation_phase_rad = number_field(item, "actuation_phase_rad", named, false, 0.0);
       m.static_friction = number_field(item, "static_friction", named, false, m.static_friction);
       m.kinetic_friction = number_field(item, "kinetic_friction", named, false, m.kinetic_friction);
+      if (auto c = item.find("conductive"); c != item.end()) {
+        if (!c->is_boolean()) throw InputError(named + ": field 'conductive' must be true or false");
+        m.conductive = c->get<bool>();
+      }
       if (auto c = item.find("color"); c != item.end()) m.color = parse_color(*c, named);
       m.source = item.value("source", std::string());
       materials.push_back(std::move(m));
@@ -204,6 +208,7 @@ std::string MaterialLibrary::to_json_text() const {
     item["actuation_phase_rad"] = m.actuation_phase_rad;
     item["static_friction"] = m.static_friction;
     item["kinetic_friction"] = m.kinetic_friction;
+    if (m.conductive) item["conductive"] = true;
     if (!m.source.empty()) item["source"] = m.source;
     doc["materials"].push_back(item);
   }

@@ -6,7 +6,7 @@ add_library(evovox_runs clamp_spec.cpp distributed_evaluation.cpp robot_settings
 add_library(evovox::runs ALIAS evovox_runs)
 target_include_directories(evovox_runs PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(evovox_runs
-  PUBLIC evovox::resonance evovox::locomotion evovox::cage evovox::engines evovox::gradient evovox::core evovox::fem evovox::materials
+  PUBLIC evovox::resonance evovox::locomotion evovox::cage evovox::electro evovox::engines evovox::gradient evovox::core evovox::fem evovox::materials
          evovox::cluster
          nlohmann_json::nlohmann_json
   PRIVATE evovox::geometry CLI11::CLI11 evovox_warnings)

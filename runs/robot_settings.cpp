@@ -14,10 +14,15 @@ const SettingsTable<RobotSettings>& robot_settings_table() {
       setting("task", "--task", &S::task),
       setting("cage", "--cage", &S::cage),
       setting("aperture", "--aperture", &S::aperture),
+      setting("pacemaker", "--pacemaker", &S::pacemaker),
+      setting("drive", "--drive", &S::drive),
+      setting("pacemaker_rate_hz", "--pacemaker-rate", &S::pacemaker_rate_hz),
+      setting("evaluation_s", "--evaluation-time", &S::evaluation_s),
+      setting("first_stroke", "--first-stroke", &S::first_stroke),
       setting("shape", "--shape", &S::shape),
-      setting("voxel_size_m", "--voxel-size", &S::voxel_size_m),
-      setting("materials", "--materials", &S::materials),
-      setting("decoder", "--decoder", &S::decoder),
+      optional_setting("voxel_size_m", "--voxel-size", &S::voxel_size_m),
+      optional_setting("materials", "--materials", &S::materials),
+      optional_setting("decoder", "--decoder", &S::decoder),
       setting("encoding", "--encoding", &S::encoding),
       setting("selection", "--selection", &S::selection),
       setting("generations", "--generations", &S::generations),
@@ -25,7 +30,7 @@ const SettingsTable<RobotSettings>& robot_settings_table() {
       setting("seed", "--seed", &S::seed),
       setting("threads", "--threads", &S::threads),
       setting("cycles", "--cycles", &S::cycles),
-      setting("settle_s", "--settle", &S::settle_s),
+      optional_setting("settle_s", "--settle", &S::settle_s),
       setting("frequency_hz", "--frequency", &S::frequency_hz),
       setting("penalty", "--penalty", &S::penalty),
       setting("min_fill", "--min-fill", &S::min_fill),
@@ -44,8 +49,21 @@ bool RobotSettings::IsValid(std::string* error) const {
     if (error) *error = what;
     return false;
   };
-  if (task != "locomotion" && task != "cage-reach" && task != "cage-move") {
-    return fail("task = '" + task + "' (allowed: locomotion, cage-reach, cage-move)");
+  if (task != "locomotion" && task != "cage-reach" && task != "cage-move" && task != "electro") {
+    return fail("task = '" + task + "' (allowed: locomotion, cage-reach, cage-move, electro)");
+  }
+  const bool electro = task == "electro";
+  if (decoder && (*decoder == RobotDecoder::kTwoTraits) != electro) {
+    return fail(electro ? "decoder = " + std::string(core::name_of(*decoder)) +
+                              ": the electro task's cells need decoder = two-traits (present / conductive / muscle)"
+                        : "decoder = two-traits is the electro task's (present / conductive / muscle); task = " + task +
+                              " takes presence or hierarchical");
+  }
+  if (!(pacemaker_rate_hz > 0.0 && pacemaker_rate_hz <= 1e4)) {
+    return fail("pacemaker_rate_hz = " + std::to_string(pacemaker_rate_hz) + " is outside (0, 10000] beats per second");
+  }
+  if (!(evaluation_s > 0.0 && evaluation_s <= 60.0)) {
+    return fail("evaluation_s = " + std::to_string(evaluation_s) + " is outside (0, 60] s");
   }
   if (!core::run_size_is_valid(generations, population, error)) return false;
   if (selection == engines::SelectionMode::kPareto && encoding == engines::Encoding::kDirect) {
@@ -55,14 +73,24 @@ bool RobotSettings::IsValid(std::string* error) const {
   if (checkpoint_every < 1) return fail("checkpoint_every must be >= 1");
   if (runs < 1 || runs > 10000) return fail("runs = " + std::to_string(runs) + " is outside the allowed range 1..10000");
   if (threads < 0) return fail("threads must be >= 0");
-  if (!(voxel_size_m > 0)) return fail("voxel_size_m must be > 0");
+  if (voxel_size_m && !(*voxel_size_m > 0)) return fail("voxel_size_m must be > 0");
   return true;
+}
+
+RobotSettings RobotSettings::task_defaults() const {
+  RobotSettings s = *this;
+  const bool electro = task == "electro";
+  if (!s.voxel_size_m) s.voxel_size_m = electro ? 0.001 : 0.01;
+  if (!s.materials) s.materials = electro ? "electro" : "soft-robot";
+  if (!s.decoder) s.decoder = electro ? RobotDecoder::kTwoTraits : RobotDecoder::kPresence;
+  if (!s.settle_s) s.settle_s = electro ? 0.05 : 0.5;
+  return s;
 }
 
 locomotion::LocomotionOptions locomotion_options(const RobotSettings& s) {
   locomotion::LocomotionOptions o;
   o.actuation_cycles = s.cycles;
-  o.settle_time_s = s.settle_s;
+  o.settle_time_s = s.settle_time();
   o.physics.actuation_frequency_hz = s.frequency_hz;
   o.penalty = s.penalty;
   o.rules.min_fill_fraction = s.min_fill;
@@ -80,7 +108,11 @@ namespace {
 // chapter 3 (present / muscle or tissue / muscle type), over the palette's roles.
 cppn::DecoderSpec robot_decoder(RobotDecoder kind, const MaterialLibrary& library) {
   cppn::DecoderSpec spec;
-  if (kind == RobotDecoder::kPresence) {
+  if (kind == RobotDecoder::kTwoTraits) {
+    const electro::CellPalette cells = electro::cell_palette(library);
+    spec.kind = cppn::DecoderKind::kTwoTraits;
+    spec.materials = {cells.insulating_tissue, cells.conductive_tissue, cells.insulating_muscle, cells.conductive_muscle};
+  } else if (kind == RobotDecoder::kPresence) {
     spec.kind = cppn::DecoderKind::kPresenceArgmax;
     for (std::size_t m = 1; m <= library.size(); ++m) spec.materials.push_back(static_cast<MaterialIndex>(m));
   } else {
@@ -100,9 +132,10 @@ cppn::DecoderSpec robot_decoder(RobotDecoder kind, const MaterialLibrary& librar
 
 }  // namespace
 
-RobotProblem build_problem(const RobotSettings& s) {
+RobotProblem build_problem(const RobotSettings& asked) {
   std::string error;
-  if (!s.IsValid(&error)) throw InputError(error);
+  if (!asked.IsValid(&error)) throw InputError(error);
+  const RobotSettings s = asked.task_defaults();
   RobotProblem p;
   p.grid = parse_grid_size(s.shape, "--shape");
   // Bounded work: at the simulator's 8.4 M voxel-steps/s (docs/performance.md) each step of a
@@ -112,12 +145,27 @@ RobotProblem build_problem(const RobotSettings& s) {
     throw InputError("--shape = " + s.shape + ": " + std::to_string(p.grid.count()) +
                      " voxels, more than the 65536 (e.g. 40x40x40) a robot may have");
   }
-  p.library = MaterialLibrary::load(s.materials);
+  p.library = MaterialLibrary::load(*s.materials);
   p.options = locomotion_options(s);
-  p.decoder = robot_decoder(s.decoder, p.library);
+  p.decoder = robot_decoder(*s.decoder, p.library);
   if (s.task == "locomotion") {
     p.locomotion = std::make_shared<locomotion::LocomotionTask>(p.library, p.options);
     p.task = p.locomotion;
+    return p;
+  }
+  if (s.task == "electro") {
+    electro::ElectroOptions e;
+    e.physics = p.options.physics;
+    e.settle_time_s = *s.settle_s;
+    e.evaluation_time_s = s.evaluation_s;
+    e.rules = p.options.rules;
+    e.membrane.drive = softbody::parse_drive(s.drive, "drive");
+    e.membrane.first_stroke = softbody::parse_first_stroke(s.first_stroke, "first_stroke");
+    e.membrane.pacemaker_rate_hz = s.pacemaker_rate_hz;
+    e.pacemaker = electro::pacemaker_cell(s.pacemaker, p.grid, "pacemaker");
+    if (!e.membrane.IsValid(&error)) throw InputError(error);
+    p.electro = std::make_shared<electro::ElectroTask>(p.library, e, p.grid);
+    p.task = p.electro;
     return p;
   }
   cage::CageOptions c;

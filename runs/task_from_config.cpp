@@ -29,6 +29,7 @@ const std::vector<std::pair<std::string, Factory>>& registry() {
       {"locomotion", [](const auto& c, const auto& o) { return build_from(robot_settings_table(), c, o); }},
       {"cage-reach", [](const auto& c, const auto& o) { return build_from(robot_settings_table(), c, o); }},
       {"cage-move", [](const auto& c, const auto& o) { return build_from(robot_settings_table(), c, o); }},
+      {"electro", [](const auto& c, const auto& o) { return build_from(robot_settings_table(), c, o); }},
   };
   return all;
 }

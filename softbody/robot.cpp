@@ -79,6 +79,17 @@ RobotBody build_robot(const VoxelLayout& phenotype, const MaterialLibrary& libra
     }
   }
 
+  if (rules.keep_patch_of) {
+    const auto& [kx, ky, kz] = *rules.keep_patch_of;
+    if (!phenotype.contains(kx, ky, kz)) {
+      throw InputError("robot rules: the kept cell (" + std::to_string(kx) + ", " + std::to_string(ky) + ", " +
+                       std::to_string(kz) + ") is outside the " + std::to_string(g.nx) + "x" + std::to_string(g.ny) + "x" +
+                       std::to_string(g.nz) + " grid");
+    }
+    best = label[phenotype.linear_index(kx, ky, kz)];
+    best_size = static_cast<std::size_t>(std::count(label.begin(), label.end(), best));
+    if (best < 0) best_size = 0;
+  }
   RobotBody robot;
   robot.body = VoxelLayout(g, phenotype.voxel_size_m());
   for (std::size_t v = 0; v < g.count(); ++v) {

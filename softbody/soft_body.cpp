@@ -35,6 +35,9 @@ bool PhysicsOptions::IsValid(std::string* error) const {
     return fail("actuation_frequency_hz must be > 0");
   }
   if (!finite_nonnegative(temperature_amplitude_k)) return fail("temperature_amplitude_k must be >= 0");
+  if (driven_strain_amplitude && !(*driven_strain_amplitude > 0.0 && *driven_strain_amplitude < 1.0)) {
+    return fail("driven_strain_amplitude must lie in (0, 1)");
+  }
   if (!(min_rest_scale > 0.0 && min_rest_scale < 1.0)) return fail("min_rest_scale must lie in (0, 1)");
   if (!(divergence_strain > 0.0) || !std::isfinite(divergence_strain)) return fail("divergence_strain must be > 0");
   return true;
@@ -217,6 +220,14 @@ SoftBody::SoftBody(const VoxelLayout& layout, const MaterialLibrary& library, co
   // Very compliant or heavy materials would allow steps longer than the actuation itself; the
   // step also resolves each actuation period with at least kStepsPerActuationPeriod steps.
   constexpr double kStepsPerActuationPeriod = 50.0;
+  actuation_amplitude_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double cte = material_[i].thermal_expansion_per_k;
+    actuation_amplitude_[i] = !options_.driven_strain_amplitude ? cte * options_.temperature_amplitude_k
+                              : cte != 0.0                     ? *options_.driven_strain_amplitude
+                                                                : 0.0;
+  }
+  if (options_.driven_strain_amplitude) driven_strain_.assign(n, 0.0);
   double omega2_max = k_max / m_min;  // classic: the stiffest material on the lightest voxel
   if (voxelyze_) {
     // Voxelyze's recommendedTimeStep: the largest k / m over the links, k the link's axial
@@ -224,9 +235,8 @@ SoftBody::SoftBody(const VoxelLayout& layout, const MaterialLibrary& library, co
     // actuation reaches. A voxel without links: E L / m.
     omega2_max = 0.0;
     for (const Link& link : links_) {
-      const double contraction = 0.5 * (std::abs(material_[link.a].thermal_expansion_per_k) +
-                                        std::abs(material_[link.b].thermal_expansion_per_k)) *
-                                 options_.temperature_amplitude_k;
+      const double contraction =
+          0.5 * (std::abs(actuation_amplitude_[link.a]) + std::abs(actuation_amplitude_[link.b]));
       const double rest = std::max(options_.min_rest_scale, 1.0 - contraction) * L;
       const double k = link.e_hat_pa * L * L / rest;
       omega2_max = std::max(omega2_max, k / std::min(mass_[link.a], mass_[link.b]));
@@ -251,9 +261,7 @@ SoftBody::SoftBody(const VoxelLayout& layout, const MaterialLibrary& library, co
   }
   for (auto* v : {&vx_, &vy_, &vz_, &wx_, &wy_, &wz_}) v->assign(n, 0.0);
   phase_index_.resize(n);
-  actuation_amplitude_.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
-    actuation_amplitude_[i] = material_[i].thermal_expansion_per_k * options_.temperature_amplitude_k;
     const auto found = std::find(phases_.begin(), phases_.end(), phase_[i]);
     phase_index_[i] = static_cast<std::uint32_t>(found - phases_.begin());
     if (found == phases_.end()) phases_.push_back(phase_[i]);

@@ -202,9 +202,26 @@ void SoftBody::add_floor_forces(std::size_t i) {
   }
 }
 
+void SoftBody::set_actuation_strains(const std::vector<double>& strains) {
+  if (!options_.driven_strain_amplitude) {
+    throw InputError("set_actuation_strains: the body's muscles follow the temperature (set driven_strain_amplitude)");
+  }
+  if (strains.size() != driven_strain_.size()) {
+    throw InputError("set_actuation_strains: " + std::to_string(strains.size()) + " strains for " +
+                     std::to_string(driven_strain_.size()) + " voxels");
+  }
+  for (std::size_t i = 0; i < strains.size(); ++i) {
+    driven_strain_[i] = std::clamp(strains[i], -actuation_amplitude_[i], actuation_amplitude_[i]);
+  }
+}
+
 void SoftBody::update_rest_sizes(bool actuate) {
   if (!actuate) return;  // rest sizes stay where the last actuated step left them
   const std::size_t n = mass_.size();
+  if (options_.driven_strain_amplitude) {
+    for (std::size_t i = 0; i < n; ++i) scale_[i] = std::max(options_.min_rest_scale, 1.0 + driven_strain_[i]);
+    return;
+  }
   if (!options_.temperature_varies) {  // VoxCad with VaryTempEnabled off: T held at T_base + A
     for (std::size_t i = 0; i < n; ++i) scale_[i] = std::max(options_.min_rest_scale, 1.0 + actuation_amplitude_[i]);
     return;

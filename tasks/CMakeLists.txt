@@ -2,3 +2,4 @@
 add_subdirectory(resonance)
 add_subdirectory(locomotion)
 add_subdirectory(cage)
+add_subdirectory(electro)

@@ -716,6 +716,49 @@ TEST(CliRobot, EvolvesRobotsThatGetOutOfACageAndResumes) {
   fs::remove_all(dir);
 }
 
+TEST(CliRobot, EvolvesElectrophysiologicalRobotsWithTheTaskDefaultsAndResumes) {
+  const fs::path dir = fresh_dir("evovox_cli_electro");
+  const std::string job = "robot --task electro --shape 4x4x4 --population 4 --evaluation-time 0.1 --threads 2 --quiet";
+  const CliRun r = run(job + " --generations 2 --out " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  // The task's defaults, recorded: 1 mm voxels, the electro palette, its decoder, 0.05 s settling.
+  const auto config = nlohmann::json::parse(file_text(dir / "config.json"));
+  EXPECT_EQ(config["task"], "electro");
+  EXPECT_EQ(config["voxel_size_m"], 0.001);
+  EXPECT_EQ(config["materials"], "electro");
+  EXPECT_EQ(config["decoder"], "two-traits");
+  EXPECT_EQ(config["settle_s"], 0.05);
+  EXPECT_EQ(config["pacemaker"], "centre");
+  const auto electro = nlohmann::json::parse(file_text(dir / "best_electro.json"));
+  EXPECT_EQ(electro["pacemaker_cell"], nlohmann::json::parse("[2, 2, 2]"));
+  EXPECT_EQ(electro["pacemaker_beats"], 4);  // 0.1 s at 40 per second
+  const auto best = nlohmann::json::parse(file_text(dir / "best.json"));
+  EXPECT_NEAR(best["fitness"].get<double>(),
+              electro["displacement_voxels"].get<double>() * (1.0 - electro["conductive_cells"].get<double>() / 64.0),
+              1e-9);
+  // The frames: one row per voxel and frame, with the membrane phases of figure 4.3.
+  const std::string frames = file_text(dir / "best_frames.csv");
+  EXPECT_EQ(frames.rfind("frame,time_s,voxel,grid_x,grid_y,grid_z,x_m,y_m,z_m,phase\n", 0), 0u);
+  EXPECT_NE(frames.find(",depolarizing\n"), std::string::npos);
+  EXPECT_TRUE(fs::exists(dir / "best_membrane.png"));
+  EXPECT_NE(file_text(dir / "generations.csv").find("conductive_cells"), std::string::npos);
+  const CliRun resumed = run("robot --resume " + dir.string() + " --generations 3 --quiet");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_EQ(nlohmann::json::parse(file_text(dir / "summary.json"))["generations"], 3);
+  // Bad treatments are refused before anything runs, naming the setting and the allowed range.
+  const auto refused = [&](const std::string& options, const std::string& says) {
+    const CliRun bad = run("robot --task electro --shape 4x4x4 " + options + " --out " + (dir / "x").string());
+    EXPECT_EQ(bad.exit_code, 2) << options;
+    EXPECT_NE(bad.output.find(says), std::string::npos) << options << ": " << bad.output;
+    EXPECT_FALSE(fs::exists(dir / "x")) << options;
+  };
+  refused("--pacemaker 4,4,4", "outside the 4x4x4 grid");
+  refused("--pacemaker-rate 100", "pacemaker_rate_hz");
+  refused("--decoder presence", "two-traits");
+  refused("--materials soft-robot", "lacks chapter 4's cells");
+  fs::remove_all(dir);
+}
+
 TEST(CliRobot, SimulatesAnyBodyInTheChosenModel) {
   const fs::path dir = fresh_dir("evovox_cli_simulate_any");
   fs::create_directories(dir);

@@ -158,7 +158,7 @@ TEST(TaskFromConfig, RebuildsTheLocomotionTaskAndRefusesUnknownTasks) {
   EXPECT_NE(input_error_of([&] { build_problem(s); }).find("aperture"), std::string::npos);
 
   EXPECT_EQ(input_error_of([] { task_from_config({{"task", "juggling"}}, "c.json"); }),
-            "c.json: field 'task' = 'juggling' (allowed: resonance, locomotion, cage-reach, cage-move)");
+            "c.json: field 'task' = 'juggling' (allowed: resonance, locomotion, cage-reach, cage-move, electro)");
   EXPECT_NE(input_error_of([] { task_from_config({{"shape", "4x4"}}, "c.json"); }).find("field 'task' is missing"),
             std::string::npos);
 }

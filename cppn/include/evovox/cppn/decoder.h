@@ -23,13 +23,17 @@ enum class DecoderKind {
   // (d) chapter 3: thresholds at zero; output 0 present, output 1 muscle (else tissue),
   // output 2 picks muscle type A (> 0) or B.
   kHierarchical,
+  // (e) chapter 4: thresholds at zero; output 0 present, output 1 the first trait (conductive),
+  // output 2 the second (muscle): four materials, one per combination.
+  kTwoTraits,
 };
 
 struct DecoderSpec {
   DecoderKind kind = DecoderKind::kStiffOrSoft;
   // kStiffOrSoft: materials[0] soft, materials[1] stiff. kOrderedMaterials: from most
   // compliant to stiffest. kPresenceArgmax: one per material output. kHierarchical: tissue,
-  // muscle A, muscle B.
+  // muscle A, muscle B. kTwoTraits: neither trait, the first only, the second only,
+  // both (chapter 4: insulating tissue, conductive tissue, insulating muscle, conductive muscle).
   std::vector<MaterialIndex> materials;
   // With an envelope, every occupied voxel of it is filled and every other voxel stays empty:
   // presence outputs are then ignored (resonance tuning keeps the part's shape).

@@ -33,6 +33,13 @@ struct PictureOptions {
 void write_layout_png(const VoxelLayout& layout, const MaterialLibrary& library, const std::filesystem::path& path,
                       const PictureOptions& options = {});
 
+// Several 3-D layouts of one palette drawn as write_layout_png draws one, in a grid of `columns`
+// cells read row by row, each under its caption (chapter 4's figure 4.4: a robot's membrane
+// phases over time). Throws InputError for no frames or a caption count unlike the frames'.
+void write_layout_frames_png(const std::vector<VoxelLayout>& frames, const std::vector<std::string>& captions,
+                             const MaterialLibrary& library, int columns, const std::filesystem::path& path,
+                             const PictureOptions& options = {});
+
 // A continuous design: each voxel of `envelope` coloured between `from` (fraction 0) and `to`
 // (fraction 1); `fractions` has one entry per grid voxel (ignored outside the envelope). 3-D
 // grids are drawn as their z-layers side by side, bottom layer first.

@@ -32,6 +32,9 @@ struct Material {
   double actuation_phase_rad = 0.0;      // phase offset of the actuation signal
   double static_friction = 1.0;          // mu_s against the floor
   double kinetic_friction = 0.5;         // mu_k against the floor
+  // Chapter 4's electrophysiology: a conductive cell passes action potentials on to the cells it
+  // touches; an insulating one (the default) never fires.
+  bool conductive = false;
 
   // Shear modulus G = E / (2 (1 + nu)), in Pa.
   double shear_modulus_pa() const { return youngs_modulus_pa / (2.0 * (1.0 + poisson_ratio)); }

@@ -3,11 +3,13 @@
 // validated once, and the problem they describe (palette, locomotion or cage task, decoder).
 
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "evovox/core/enum_names.h"
 #include "evovox/cage/cage_task.h"
 #include "evovox/cppn/decoder.h"
+#include "evovox/electro/electro_task.h"
 #include "evovox/engines/neat.h"
 #include "evovox/locomotion/locomotion_task.h"
 #include "evovox/runs/settings_table.h"
@@ -18,6 +20,7 @@ namespace evovox::runs {
 enum class RobotDecoder {
   kPresence,      // chapter 2: presence, then the largest of one output per material
   kHierarchical,  // chapter 3: present / muscle or tissue / muscle type
+  kTwoTraits,     // chapter 4: present / conductive / muscle (the electro task's cells)
 };
 
 }  // namespace evovox::runs
@@ -25,8 +28,8 @@ enum class RobotDecoder {
 template <>
 struct evovox::core::EnumNames<evovox::runs::RobotDecoder> {
   using D = evovox::runs::RobotDecoder;
-  static constexpr std::array<std::pair<D, std::string_view>, 2> pairs{
-      {{D::kPresence, "presence"}, {D::kHierarchical, "hierarchical"}}};
+  static constexpr std::array<std::pair<D, std::string_view>, 3> pairs{
+      {{D::kPresence, "presence"}, {D::kHierarchical, "hierarchical"}, {D::kTwoTraits, "two-traits"}}};
 };
 
 namespace evovox::runs {
@@ -34,18 +37,34 @@ namespace evovox::runs {
 // Everything that shapes a robot run, with the defaults `evovox robot` runs without arguments.
 struct RobotSettings {
   // What the robots are evolved for: locomotion (chapter 2), cage-reach or cage-move (chapter 3:
-  // reach out of, or squeeze out of, a cage through its apertures).
+  // reach out of, or squeeze out of, a cage through its apertures), electro (chapter 4: walk,
+  // driven by action potentials through conductive cells).
   std::string task = "locomotion";
   // Cage tasks: the cage's footprint x footprint x height in voxels, and its apertures' diameter.
   std::string cage = "15x15x11";
   int aperture = 10;
+  // Electro: the pacemaker's cell (centre, top-centre, top-corner or X,Y,Z; 4.3.1), what starts
+  // the waves (pacemaker or touch, 4.3.3), the pacemaker's beats per second (40 or 80, 4.3.2),
+  // the simulated time after settling (0.5 s: 20 beats at 40 per second) and which stroke a
+  // firing muscle makes first (contraction or expansion, 4.3.4).
+  std::string pacemaker = "centre";
+  std::string drive = "pacemaker";
+  double pacemaker_rate_hz = 40.0;
+  double evaluation_s = 0.5;
+  std::string first_stroke = "contraction";
   // A 4x4x4 grid and 20 generations finish in two to four minutes on two cores; chapter 6's
   // 5x5x5 takes several times longer, because robots with stiff voxels need a ten times smaller
   // time step (see docs/soft-robots.md).
   std::string shape = "4x4x4";
-  double voxel_size_m = 0.01;  // 1 cm voxels, as in evosoro
-  std::string materials = "soft-robot";
-  RobotDecoder decoder = RobotDecoder::kPresence;
+  // Unset, these take the task's defaults (task_defaults()): for walking and caged robots 1 cm
+  // voxels as in evosoro, the soft-robot palette, the presence decoder and 0.5 s of settling; for
+  // electro robots 1 mm voxels (VoxCad's lattice, at which the seed's 40-80 beats per second are
+  // slower than the body's own vibrations), the electro palette, the two-traits decoder and
+  // 0.05 s of settling. A run's config.json records the values used.
+  std::optional<double> voxel_size_m;
+  std::optional<std::string> materials;
+  std::optional<RobotDecoder> decoder;
+  std::optional<double> settle_s;
   engines::Encoding encoding = engines::Encoding::kCppn;
   // fitness: NEAT; pareto: multi-objective NEAT on the task's objectives (chapter 3: behaviour and
   // size); random: parents drawn at random (the control treatment).
@@ -55,7 +74,6 @@ struct RobotSettings {
   long seed = 1;
   int threads = 0;
   int cycles = 10;
-  double settle_s = 0.5;
   double frequency_hz = 4.0;
   locomotion::Penalty penalty = locomotion::Penalty::kNone;
   double min_fill = 0.0;
@@ -75,6 +93,10 @@ struct RobotSettings {
 
   // Ranges no option check covers (values from config files); the message names the field.
   bool IsValid(std::string* error) const;
+  // These settings with every unset one given the task's default (see voxel_size_m).
+  RobotSettings task_defaults() const;
+  double voxel_size() const { return *task_defaults().voxel_size_m; }
+  double settle_time() const { return *task_defaults().settle_s; }
 };
 
 // config.json, --config and resume: every saved setting of RobotSettings.
@@ -88,6 +110,7 @@ struct RobotProblem {
   std::shared_ptr<core::Task> task;                    // the run's task, one of:
   std::shared_ptr<locomotion::LocomotionTask> locomotion;
   std::shared_ptr<cage::CageTask> cage;
+  std::shared_ptr<electro::ElectroTask> electro;
 };
 // Throws InputError for invalid settings (the message names the field and the allowed range).
 RobotProblem build_problem(const RobotSettings& settings);

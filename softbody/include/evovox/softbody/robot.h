@@ -3,6 +3,8 @@
 // the body (the most central one where sizes tie, as in chapter 2), checked against validity
 // rules.
 
+#include <array>
+#include <optional>
 #include <string>
 
 #include "evovox/materials/material_library.h"
@@ -16,6 +18,9 @@ struct RobotRules {
   // Fraction of the body's voxels that must be actuated (materials with a non-zero CTE); a body
   // without muscle cannot move by itself, so by default one muscle voxel is required.
   double min_muscle_fraction = 1e-9;
+  // Keep the patch holding this grid cell (x, y, z) instead of the largest: chapter 4's pacemaker
+  // is part of every robot. A phenotype with the cell empty has no body. Unset: the largest.
+  std::optional<std::array<int, 3>> keep_patch_of;
 
   bool IsValid(std::string* error) const;
 };

@@ -89,6 +89,12 @@ struct PhysicsOptions {
   // +-14 % linear strain (chapter 6, "+-14% of its original length").
   double actuation_frequency_hz = 4.0;
   double temperature_amplitude_k = 14.0;
+  // Actuation driven voxel by voxel by the caller instead (SoftBody::set_actuation_strains;
+  // chapter 4's membrane model): the largest linear strain a muscle voxel (a material with a
+  // thermal expansion) will be asked for, e.g. 0.39. The step rule takes each muscle's most
+  // contracted rest length from it; passive voxels stay at their rest size. Unset: the
+  // temperature signal above drives the muscles.
+  std::optional<double> driven_strain_amplitude;
   // VoxCad's VaryTempEnabled: false holds the temperature at T_base + A while actuating (every
   // muscle expanded by CTE A, no oscillation), as VoxCad does.
   bool temperature_varies = true;
@@ -154,6 +160,14 @@ class SoftBody {
   // Adds static obstacle voxels (see Obstacle). Throws InputError for a non-positive modulus.
   void add_obstacle(const Obstacle& obstacle);
   std::size_t obstacle_voxel_count() const { return obstacle_x_.size(); }
+
+  // With PhysicsOptions::driven_strain_amplitude: each voxel's actuation strain from now on (one
+  // per simulated voxel, in voxel order), clipped to +-the amplitude for muscle voxels and to 0
+  // for passive ones; the rest size is L (1 + strain) while actuating. Throws InputError when
+  // the body is not driven or the count is wrong.
+  void set_actuation_strains(const std::vector<double>& strains);
+  // Whether a voxel touched the floor in the last step (chapter 4's touch sensors).
+  bool touches_floor(std::size_t voxel) const { return in_contact_[voxel] != 0; }
 
   // Advances by one time step. Actuation follows the temperature while `actuate` is true.
   // Does nothing once diverged.
@@ -267,7 +281,8 @@ class SoftBody {
   std::vector<double> phase_;  // material + voxel phase, rad
   std::vector<double> phases_, phase_sine_;  // the distinct phases and their current sines
   std::vector<std::uint32_t> phase_index_;
-  std::vector<double> actuation_amplitude_;  // CTE x temperature amplitude
+  std::vector<double> actuation_amplitude_;  // CTE x temperature amplitude, or the driven amplitude
+  std::vector<double> driven_strain_;        // set_actuation_strains, clipped
   // State, one entry per voxel (structure of arrays for the inner loops).
   std::vector<double> px_, py_, pz_;        // position, m
   std::vector<double> mx_, my_, mz_;        // linear momentum, kg m/s
