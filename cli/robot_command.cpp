@@ -218,9 +218,19 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
       wall.source = "the cage of chapter 3 (rigid and immobile in the simulation)";
       with_cage.push_back(wall);
       const MaterialLibrary scene_library(library.name() + " and cage", "the robot's palette and the cage", with_cage);
-      geometry::write_layout_png(cage::robot_in_cage(body.body, problem.cage->options().geometry,
-                                                     static_cast<MaterialIndex>(with_cage.size())),
-                                 scene_library, dir / "best_in_cage.png");
+      const VoxelLayout scene = cage::robot_in_cage(body.body, problem.cage->options().geometry,
+                                                    static_cast<MaterialIndex>(with_cage.size()));
+      geometry::write_layout_png(scene, scene_library, dir / "best_in_cage.png");
+      // For VoxCad: the scene with the walls clamped by boundary conditions and surface voxels
+      // colliding (the seed's VoxCad modification collided every voxel; VoxCad's own collides
+      // surface voxels).
+      const cage::CageOptions& caging = problem.cage->options();
+      VxaEnvironment environment = softbody::vxa_from_physics(
+          caging.physics, caging.settle_time_s + caging.actuation_cycles / caging.physics.actuation_frequency_hz,
+          caging.settle_time_s);
+      environment.self_collision = true;
+      environment.fixed_boxes = cage::cage_fixed_boxes(caging.geometry, scene.size());
+      save_vxa_file(dir / "best_in_cage.vxa", scene, scene_library, environment);
     }
     json positions = json::array();
     for (const auto& p : caged->final_positions_m) positions.push_back({p[0], p[1], p[2]});
@@ -259,8 +269,8 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
                 dir.c_str(), settings.seed, task.name().c_str(), caged->voxels, caged->reach_voxels, caged->voxels_outside,
                 best->evaluation.fitness, best->generation, caged->spans_full_face ? "yes" : "no",
                 evolution.history().back().evaluations, seconds);
-    std::printf("robot: %s, %s, %s, %s\n", (dir / "best_robot.json").c_str(), (dir / "best.png").c_str(),
-                (dir / "best_in_cage.png").c_str(), (dir / "best_cage.json").c_str());
+    std::printf("robot: %s, %s, %s, %s, %s\n", (dir / "best_robot.json").c_str(), (dir / "best.png").c_str(),
+                (dir / "best_in_cage.png").c_str(), (dir / "best_in_cage.vxa").c_str(), (dir / "best_cage.json").c_str());
   } else if (!settings.quiet) {
     std::printf("run %s (seed %ld): best robot moved %.4f voxel lengths (fitness %.4f) at generation %d; %ld simulations, "
                 "%.1f s\n",

@@ -71,7 +71,37 @@ bool VxaEnvironment::IsValid(std::string* error) const {
   if (!std::isfinite(temperature_amplitude_k) || !std::isfinite(temperature_base_k)) {
     return fail("temperatures must be finite");
   }
+  for (std::size_t b = 0; b < fixed_boxes.size(); ++b) {
+    for (int k = 0; k < 3; ++k) {
+      const double lo = fixed_boxes[b].min_fraction[static_cast<std::size_t>(k)];
+      const double hi = fixed_boxes[b].max_fraction[static_cast<std::size_t>(k)];
+      if (!std::isfinite(lo) || !std::isfinite(hi) || lo > hi || std::abs(lo) > 1e6 || std::abs(hi) > 1e6) {
+        return fail("boundary-condition box " + std::to_string(b + 1) +
+                    ": corners must be finite fractions of the workspace with min <= max");
+      }
+    }
+  }
   return true;
+}
+
+std::vector<bool> voxels_in_fixed_boxes(const VoxelLayout& layout, const VxaEnvironment& environment) {
+  const GridSize g = layout.size();
+  std::vector<bool> fixed(g.count(), false);
+  const std::array<double, 3> n{double(g.nx), double(g.ny), double(g.nz)};
+  for (const VxaEnvironment::FixedBox& box : environment.fixed_boxes)
+    for (int z = 0; z < g.nz; ++z)
+      for (int y = 0; y < g.ny; ++y)
+        for (int x = 0; x < g.nx; ++x) {
+          const std::array<int, 3> c{x, y, z};
+          bool touches = true;
+          for (std::size_t k = 0; k < 3; ++k) {
+            // The voxel spans [c, c + 1] voxels: its centre +- half a voxel, in workspace fractions.
+            const double lo = c[k] / n[k], hi = (c[k] + 1.0) / n[k];
+            touches = touches && hi > box.min_fraction[k] && lo < box.max_fraction[k];
+          }
+          if (touches) fixed[layout.linear_index(x, y, z)] = true;
+        }
+  return fixed;
 }
 
 std::string write_vxa_text(const VoxelLayout& layout, const MaterialLibrary& library, const VxaEnvironment& env) {
@@ -104,6 +134,7 @@ std::string write_vxa_text(const VoxelLayout& layout, const MaterialLibrary& lib
     add(stop, "StopConditionType", "2");  // simulation time
     add(stop, "StopConditionValue", env.stop_time_s);
   }
+  if (env.self_collision) add(sim.append_child("Collisions"), "SelfColEnabled", "1");
   if (env.evovox_settle_time_s || env.evovox_physics) {
     pugi::xml_node evovox = sim.append_child("Evovox");
     if (env.evovox_settle_time_s) add(evovox, "SettleTime", *env.evovox_settle_time_s);
@@ -115,6 +146,30 @@ std::string write_vxa_text(const VoxelLayout& layout, const MaterialLibrary& lib
   add(gravity, "GravEnabled", env.gravity_enabled ? "1" : "0");
   add(gravity, "GravAcc", -env.gravity_m_per_s2);
   add(gravity, "FloorEnabled", env.floor_enabled ? "1" : "0");
+  if (!env.fixed_boxes.empty()) {
+    pugi::xml_node bcs = environment.append_child("Boundary_Conditions");
+    add(bcs, "NumBCs", std::to_string(env.fixed_boxes.size()));
+    for (const VxaEnvironment::FixedBox& box : env.fixed_boxes) {
+      pugi::xml_node region = bcs.append_child("FRegion");
+      add(region, "PrimType", "0");  // a box
+      add(region, "X", box.min_fraction[0]);
+      add(region, "Y", box.min_fraction[1]);
+      add(region, "Z", box.min_fraction[2]);
+      add(region, "dX", box.max_fraction[0] - box.min_fraction[0]);
+      add(region, "dY", box.max_fraction[1] - box.min_fraction[1]);
+      add(region, "dZ", box.max_fraction[2] - box.min_fraction[2]);
+      add(region, "Radius", 0.0);
+      add(region, "R", 0.4);
+      add(region, "G", 0.6);
+      add(region, "B", 0.4);
+      add(region, "alpha", 1.0);
+      add(region, "DofFixed", "63");  // all six degrees of freedom
+      for (const char* zero : {"ForceX", "ForceY", "ForceZ", "TorqueX", "TorqueY", "TorqueZ", "DisplaceX", "DisplaceY",
+                               "DisplaceZ", "AngDisplaceX", "AngDisplaceY", "AngDisplaceZ"}) {
+        add(region, zero, 0.0);
+      }
+    }
+  }
   pugi::xml_node thermal = environment.append_child("Thermal");
   add(thermal, "TempEnabled", env.temperature_enabled ? "1" : "0");
   add(thermal, "TempAmp", env.temperature_amplitude_k);
@@ -204,6 +259,7 @@ VxaDocument read_vxa_text(const std::string& text, const std::string& origin) {
     if (pugi::xml_node stop = s.child("StopCondition"); stop && read_number(stop, "StopConditionType", 0, sim) == 2) {
       env.stop_time_s = read_number(stop, "StopConditionValue", 0.0, sim + "/StopCondition");
     }
+    env.self_collision = read_number(s.child("Collisions"), "SelfColEnabled", 0, sim + "/Collisions") != 0;
     if (pugi::xml_node evovox = s.child("Evovox")) {
       if (evovox.child("SettleTime")) {
         env.evovox_settle_time_s = read_number(evovox, "SettleTime", 0.0, sim + "/Evovox");
@@ -216,6 +272,19 @@ VxaDocument read_vxa_text(const std::string& text, const std::string& origin) {
     env.gravity_enabled = read_number(gravity, "GravEnabled", 1, where + "/Gravity") != 0;
     env.gravity_m_per_s2 = std::abs(read_number(gravity, "GravAcc", -env.gravity_m_per_s2, where + "/Gravity"));
     env.floor_enabled = read_number(gravity, "FloorEnabled", 1, where + "/Gravity") != 0;
+    int region_index = 0;
+    for (pugi::xml_node region : e.child("Boundary_Conditions").children("FRegion")) {
+      const std::string at = where + "/Boundary_Conditions/FRegion[" + std::to_string(++region_index) + "]";
+      if (read_number(region, "PrimType", -1, at) != 0 || read_number(region, "DofFixed", 0, at) != 63) continue;
+      VxaEnvironment::FixedBox box;
+      const char* corner[3] = {"X", "Y", "Z"};
+      const char* extent[3] = {"dX", "dY", "dZ"};
+      for (std::size_t k = 0; k < 3; ++k) {
+        box.min_fraction[k] = read_number(region, corner[k], 0.0, at);
+        box.max_fraction[k] = box.min_fraction[k] + read_number(region, extent[k], 0.0, at);
+      }
+      env.fixed_boxes.push_back(box);
+    }
     pugi::xml_node thermal = e.child("Thermal");
     env.temperature_enabled = read_number(thermal, "TempEnabled", 0, where + "/Thermal") != 0;
     env.actuation_enabled = read_number(thermal, "VaryTempEnabled", 0, where + "/Thermal") != 0;

@@ -11,6 +11,7 @@
 #include "evovox/cage/cage_task.h"
 #include "evovox/materials/input_error.h"
 #include "evovox/materials/material_library.h"
+#include "evovox/materials/vxa.h"
 #include "support/errors.h"
 
 namespace evovox::cage {
@@ -50,6 +51,36 @@ TEST(CageGeometry, TheSeedsCageHasItsApertureWhereSection331PutsIt) {
   CageGeometry tall_hole = g;
   tall_hole.aperture_diameter = 11;
   EXPECT_FALSE(tall_hole.IsValid(&error));
+}
+
+// The cage in a VoxCad file: its walls as boundary-condition boxes that clamp exactly the wall
+// voxels by VoxCad's rule (a box touching a voxel's centre +- half a voxel), never a robot voxel
+// nor the holes' edges, and the boxes survive the file.
+TEST(CageVxa, TheWallsAreFixedBoxesThatClampExactlyTheCageVoxels) {
+  for (const auto& [geometry, robot_size] :
+       {std::pair{CageGeometry{}, GridSize{11, 11, 11}}, std::pair{CageGeometry{9, 6, 4, 1, 2}, GridSize{5, 5, 7}}}) {
+    const MaterialIndex wall = 3;
+    const VoxelLayout robot(robot_size, kL, MaterialIndex{1});
+    const VoxelLayout scene = robot_in_cage(robot, geometry, wall);
+    VxaEnvironment env;
+    env.self_collision = true;
+    env.fixed_boxes = cage_fixed_boxes(geometry, scene.size());
+    ASSERT_EQ(env.fixed_boxes.size(), 4u);
+    std::vector<Material> materials = MaterialLibrary::builtin("soft-robot").materials();
+    const MaterialLibrary library("scene", "robot and cage", materials);
+    const VxaDocument back = read_vxa_text(write_vxa_text(scene, library, env), "cage.vxa");
+    EXPECT_EQ(back.environment.fixed_boxes, env.fixed_boxes);
+    EXPECT_TRUE(back.environment.self_collision);
+    const std::vector<bool> fixed = voxels_in_fixed_boxes(back.layout, back.environment);
+    long walls = 0;
+    for (std::size_t v = 0; v < fixed.size(); ++v) {
+      const MaterialIndex m = back.layout.materials()[v];
+      if (m == kEmptyVoxel) continue;
+      EXPECT_EQ(fixed[v], m == wall) << "voxel " << v;
+      walls += m == wall ? 1 : 0;
+    }
+    EXPECT_GT(walls, 0);
+  }
 }
 
 MaterialLibrary block_library(double kinetic_friction) {

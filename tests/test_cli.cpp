@@ -18,6 +18,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "evovox/materials/vxa.h"
+
 namespace {
 
 using evovox::test::CliRun;
@@ -699,6 +701,11 @@ TEST(CliRobot, EvolvesRobotsThatGetOutOfACageAndResumes) {
   EXPECT_EQ(cage["cage_layout"]["size"], nlohmann::json::parse("[8, 8, 5]"));
   EXPECT_EQ(cage["final_positions_m"].size(), cage["voxels"].get<std::size_t>());
   EXPECT_TRUE(fs::exists(dir / "best_in_cage.png"));
+  // The scene for VoxCad: the cage's four walls clamped, surface voxels colliding.
+  const evovox::VxaDocument vxa = evovox::load_vxa_file(dir / "best_in_cage.vxa");
+  EXPECT_EQ(vxa.environment.fixed_boxes.size(), 4u);
+  EXPECT_TRUE(vxa.environment.self_collision);
+  EXPECT_EQ(vxa.layout.size().nx, 8);
   const auto best = nlohmann::json::parse(file_text(dir / "best.json"));
   EXPECT_EQ(best["fitness"].get<double>(), cage["voxels_outside"].get<double>());
   EXPECT_NE(file_text(dir / "generations.csv").find("voxels_outside"), std::string::npos);

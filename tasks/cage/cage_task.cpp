@@ -186,6 +186,23 @@ CageResult simulate_cage(const VoxelLayout& phenotype, const MaterialLibrary& li
   return result;
 }
 
+std::vector<VxaEnvironment::FixedBox> cage_fixed_boxes(const CageGeometry& geometry, const GridSize& scene) {
+  const double f = geometry.footprint;
+  const std::array<double, 3> n{double(scene.nx), double(scene.ny), double(scene.nz)};
+  // In voxels: the wall's cells from `lo` to `hi` along each axis, shrunk by a quarter voxel.
+  const auto box = [&](std::array<double, 3> lo, std::array<double, 3> hi) {
+    VxaEnvironment::FixedBox b;
+    for (std::size_t k = 0; k < 3; ++k) {
+      b.min_fraction[k] = (lo[k] + 0.25) / n[k];
+      b.max_fraction[k] = (hi[k] - 0.25) / n[k];
+    }
+    return b;
+  };
+  const double h = geometry.height;
+  return {box({0, 0, 0}, {1, f, h}), box({f - 1, 0, 0}, {f, f, h}), box({0, 0, 0}, {f, 1, h}),
+          box({0, f - 1, 0}, {f, f, h})};
+}
+
 CageScore score_positions(const std::vector<softbody::Vec3>& positions_m, const CageGeometry& geometry, GridSize grid,
                           double voxel_size_m) {
   const double L = voxel_size_m;

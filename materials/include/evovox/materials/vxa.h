@@ -6,7 +6,9 @@
 // VoxCad ignores the palette's ID attributes and numbers materials by their order, so materials
 // are written, and read, in library index order. Units are SI throughout, as in VoxCad.
 
+#include <array>
 #include <filesystem>
+#include <vector>
 #include <optional>
 #include <string>
 
@@ -41,6 +43,19 @@ struct VxaEnvironment {
   // A file without them has VoxCad's semantics: the clock runs from t = 0.
   std::optional<double> evovox_settle_time_s;
   std::optional<std::string> evovox_physics;
+  // VoxCad's self-collision (Simulator/Collisions/SelfColEnabled): surface voxels collide.
+  bool self_collision = false;
+  // Boundary-condition boxes that fix every degree of freedom (Environment/Boundary_Conditions:
+  // an FRegion with PrimType 0, a box, and DofFixed 63): VoxCad clamps the voxels they touch (a
+  // voxel touches a box when the box overlaps the voxel's centre +- half a voxel). Corners in
+  // fractions of the workspace (the lattice's nx L x ny L x nz L), as VoxCad stores them. Read
+  // back from any file; other boundary conditions (forces, displacements) are not read.
+  struct FixedBox {
+    std::array<double, 3> min_fraction{};
+    std::array<double, 3> max_fraction{};
+    bool operator==(const FixedBox&) const = default;
+  };
+  std::vector<FixedBox> fixed_boxes;
 
   bool IsValid(std::string* error) const;
 };
@@ -63,6 +78,9 @@ void save_vxa_file(const std::filesystem::path& path, const VoxelLayout& layout,
 // Parses a .vxa (or bare .vxc) document; `origin` names it in errors, which give the element
 // and the allowed values. Only the ASCII_READABLE structure encoding is read.
 VxaDocument read_vxa_text(const std::string& text, const std::string& origin);
+// Which voxels of `layout` (one flag per grid voxel, occupied or not) the environment's fixed boxes
+// clamp, by VoxCad's rule above.
+std::vector<bool> voxels_in_fixed_boxes(const VoxelLayout& layout, const VxaEnvironment& environment);
 VxaDocument load_vxa_file(const std::filesystem::path& path);
 
 }  // namespace evovox

@@ -19,6 +19,7 @@
 
 #include "evovox/core/enum_names.h"
 #include "evovox/core/task.h"
+#include "evovox/materials/vxa.h"
 #include "evovox/softbody/robot.h"
 #include "evovox/softbody/soft_body.h"
 
@@ -55,6 +56,11 @@ VoxelLayout cage_layout(const CageGeometry& geometry, double voxel_size_m);
 // hold `cage_material`, the robot's its own (a grid whose centring is a half voxel off is put
 // half a voxel towards the origin). Taller robots make the layout taller.
 VoxelLayout robot_in_cage(const VoxelLayout& robot, const CageGeometry& geometry, MaterialIndex cage_material);
+
+// The cage's walls as VoxCad boundary conditions for a .vxa of `scene` (robot_in_cage's layout):
+// one fixed box per wall, a quarter voxel inside its cells, so VoxCad clamps exactly the wall
+// voxels (materials::voxels_in_fixed_boxes).
+std::vector<VxaEnvironment::FixedBox> cage_fixed_boxes(const CageGeometry& geometry, const GridSize& scene);
 
 struct CageOptions {
   softbody::PhysicsOptions physics;
