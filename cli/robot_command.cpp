@@ -32,6 +32,7 @@
 #include "evovox/core/run_files.h"
 #include "evovox/engines/cppn_evolution.h"
 #include "evovox/engines/direct_evolution.h"
+#include "evovox/engines/es_evolution.h"
 #include "evovox/cage/cage_task.h"
 #include "electro_files.h"
 #include "evovox/locomotion/locomotion_task.h"
@@ -140,7 +141,21 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
   core::EvaluationPool pool(task, settings.threads);
   pool.set_remote_workers(remote);
   std::unique_ptr<core::Evolution> run;
-  if (settings.encoding == engines::Encoding::kDirect) {
+  if (settings.engine == "es") {
+    engines::EsOptions es;
+    es.parents = settings.population / 2;
+    es.offspring = settings.population / 2;
+    es.plus = !settings.comma;
+    es.protection = settings.protect;
+    es.change_threshold = settings.change_threshold;
+    es.frozen = settings.freeze;
+    // Robots the rules refuse never enter the population (6.2.3).
+    const softbody::RobotRules rules = options.rules;
+    auto accept = [&library, rules](const VoxelLayout& robot) { return softbody::build_robot(robot, library, rules).valid; };
+    run = std::make_unique<engines::EsEvolution>(es, cppn::chapter2_inputs(), decoder, cppn::ControlDecoderSpec{}, grid,
+                                                 settings.voxel_size(), pool, static_cast<std::uint64_t>(settings.seed),
+                                                 accept);
+  } else if (settings.encoding == engines::Encoding::kDirect) {
     engines::DirectOptions direct;
     direct.population_size = settings.population;
     direct.selection = settings.selection;
@@ -189,6 +204,7 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
                                  ? electro::build_electro_robot(best->phenotype, library, problem.electro->options())
                                  : softbody::build_robot(best->phenotype, library, options.rules);
   body.body.set_library(std::make_shared<const MaterialLibrary>(library));  // read back without --materials
+  body.body.set_control(best->phenotype.control());  // a robot of engine es carries its controller
   body.body.save_file(dir / "best_robot.json");
   geometry::write_layout_png(body.body, library, dir / "best.png");
   // The best robot again: walking robots recorded (trajectory, VoxCad file); caged ones scored.
@@ -200,9 +216,13 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
   } else if (problem.locomotion) {
     locomotion::Recording rec;
     result = locomotion::simulate_locomotion(best->phenotype, library, options, &rec);
-    save_vxa_file(dir / "best_robot.vxa", body.body, library,
-                  softbody::vxa_from_physics(options.physics, options.settle_time_s + settings.cycles / settings.frequency_hz,
-                                             options.settle_time_s));
+    // VoxCad has one phase per material: a robot with its own per-voxel phases (engine es) has no
+    // .vxa; best_robot.json carries its controller and `evovox simulate` replays it.
+    if (!body.body.control()) {
+      save_vxa_file(dir / "best_robot.vxa", body.body, library,
+                    softbody::vxa_from_physics(options.physics, options.settle_time_s + settings.cycles / settings.frequency_hz,
+                                               options.settle_time_s));
+    }
     write_trajectory_csv(dir / "best_trajectory.csv", rec);
   } else {
     caged = cage::simulate_cage(best->phenotype, library, problem.cage->options());
@@ -276,7 +296,8 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
                 "%.1f s\n",
                 dir.c_str(), settings.seed, result.displacement_voxels, best->evaluation.fitness, best->generation,
                 evolution.history().back().evaluations, seconds);
-    std::printf("robot: %s, %s, %s\n", (dir / "best_robot.vxa").c_str(), (dir / "best.png").c_str(),
+    std::printf("robot: %s, %s, %s\n",
+                (dir / (body.body.control() ? "best_robot.json" : "best_robot.vxa")).c_str(), (dir / "best.png").c_str(),
                 (dir / "best_trajectory.csv").c_str());
   }
   return kExitSuccess;
@@ -378,6 +399,20 @@ Action register_robot_command(CLI::App& app) {
                   "chapter 4, present / conductive / muscle (the electro task's)",
                   "presence; electro: two-traits");
   add_enum_option(*cmd, "--encoding", s->encoding, "cppn: CPPN-NEAT; direct: one gene per voxel and output");
+  cmd->add_option("--engine", s->engine,
+                  "neat: CPPN-NEAT; es: chapters 5-6, a (mu + lambda) strategy over a body and a control network "
+                  "(mu = lambda = population / 2; each robot carries its own phases and frequency)")
+      ->check(CLI::IsMember({"neat", "es"}))
+      ->capture_default_str();
+  add_enum_option(*cmd, "--protect", s->protect,
+                  "es: innovation protection, Pareto selection on fitness and the body's (morphology) or controller's "
+                  "(control) age (6.2.2, 6.2.9)");
+  cmd->add_option("--change-threshold", s->change_threshold,
+                  "es: fraction of the grid a body mutation must change to reset the age (6.2.10: 0.2, 0.4)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  add_enum_option(*cmd, "--freeze", s->freeze, "es: keep one network as it started (chapter 5)");
+  cmd->add_flag("--comma", s->comma, "es: (mu, lambda) selection, parents die each generation");
   cmd->add_option("--generations", s->generations, "Generations")->check(CLI::Range(1, 10000000))->capture_default_str();
   cmd->add_option("--population", s->population, "Population size")->check(CLI::Range(2, 100000))->capture_default_str();
   cmd->add_option("--seed", s->seed, "Random seed")->capture_default_str();

@@ -123,6 +123,14 @@ std::string EvaluationPool::key_of(const VoxelLayout& layout) {
   const auto& s = layout.size();
   std::string key(reinterpret_cast<const char*>(&s), sizeof s);
   key.append(reinterpret_cast<const char*>(layout.materials().data()), layout.materials().size());
+  // A robot's controller is part of what is evaluated: the same body with other phases is
+  // another phenotype.
+  if (const auto& control = layout.control()) {
+    key.push_back('c');
+    key.append(reinterpret_cast<const char*>(&control->frequency_hz), sizeof(double));
+    key.append(reinterpret_cast<const char*>(control->phase_offsets_rad.data()),
+               control->phase_offsets_rad.size() * sizeof(double));
+  }
   return key;
 }
 

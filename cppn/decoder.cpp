@@ -21,6 +21,9 @@ void DecoderSpec::validate() const {
     case DecoderKind::kHierarchical:
       if (n != 3) throw InputError("decoder hierarchical needs exactly 3 materials (tissue, muscle A, muscle B)");
       break;
+    case DecoderKind::kPresenceBinary:
+      if (n != 2) throw InputError("decoder presence-binary needs exactly 2 materials (tissue, muscle)");
+      break;
     case DecoderKind::kTwoTraits:
       if (n != 4) {
         throw InputError("decoder two-traits needs exactly 4 materials (neither trait, the first, the second, both)");
@@ -39,6 +42,7 @@ int DecoderSpec::outputs_needed() const {
     case DecoderKind::kPresenceArgmax: return 1 + static_cast<int>(materials.size());
     case DecoderKind::kHierarchical: return 3;
     case DecoderKind::kTwoTraits: return 3;
+    case DecoderKind::kPresenceBinary: return 2;
   }
   return 1;
 }
@@ -77,6 +81,10 @@ VoxelLayout decode(const DecoderSpec& spec, const Eigen::ArrayXXd& outputs, cons
         } else {
           m = outputs(v, 2) > 0.0 ? spec.materials[1] : spec.materials[2];
         }
+        break;
+      case DecoderKind::kPresenceBinary:
+        if (!fixed_shape && outputs(v, 0) <= 0.0) break;
+        m = spec.materials[outputs(v, 1) > 0.0 ? 1 : 0];
         break;
       case DecoderKind::kTwoTraits:
         if (!fixed_shape && outputs(v, 0) <= 0.0) break;

@@ -189,7 +189,43 @@ VoxelLayout VoxelLayout::from_json_text(const std::string& text, const std::stri
                        std::to_string(layout.library_->size()) + " materials)");
     }
   }
+  if (auto control = doc.find("control"); control != doc.end()) {
+    const std::string where = origin + ": field 'control'";
+    if (!control->is_object() || !control->contains("frequency_hz") || !control->contains("phase_offsets_rad") ||
+        !control->at("frequency_hz").is_number() || !control->at("phase_offsets_rad").is_array()) {
+      throw InputError(where + " must be an object with a number 'frequency_hz' and an array 'phase_offsets_rad'");
+    }
+    ActuationControl c;
+    c.frequency_hz = control->at("frequency_hz").get<double>();
+    for (const json& phase : control->at("phase_offsets_rad")) {
+      if (!phase.is_number()) throw InputError(where + ": 'phase_offsets_rad' must hold numbers only");
+      c.phase_offsets_rad.push_back(phase.get<double>());
+    }
+    try {
+      layout.set_control(std::move(c));
+    } catch (const InputError& e) {
+      throw InputError(where + ": " + std::string(e.what()).substr(std::string("layout: control ").size()));
+    }
+  }
   return layout;
+}
+
+void VoxelLayout::set_control(std::optional<ActuationControl> control) {
+  if (control) {
+    if (!(control->frequency_hz > 0.0) || !std::isfinite(control->frequency_hz) || control->frequency_hz > 1e6) {
+      throw InputError("layout: control frequency_hz must lie in (0, 1e6] Hz");
+    }
+    if (control->phase_offsets_rad.size() != size_.count()) {
+      throw InputError("layout: control has " + std::to_string(control->phase_offsets_rad.size()) +
+                       " phase offsets for " + std::to_string(size_.count()) + " grid voxels");
+    }
+    for (double phase : control->phase_offsets_rad) {
+      if (!std::isfinite(phase) || std::abs(phase) > 1e3) {
+        throw InputError("layout: control phase offsets must be finite, |phase| <= 1000 rad");
+      }
+    }
+  }
+  control_ = std::move(control);
 }
 
 MaterialLibrary library_for(const VoxelLayout& layout, const std::string& option, bool option_given) {
@@ -216,6 +252,10 @@ std::string VoxelLayout::to_json_text() const {
     // A built-in library by name; any other in full, so the file stands on its own.
     out << "  \"materials\": "
         << (library_->is_builtin() ? json(library_->name()).dump() : json::parse(library_->to_json_text()).dump())
+        << ",\n";
+  }
+  if (control_) {
+    out << "  \"control\": " << json{{"frequency_hz", control_->frequency_hz}, {"phase_offsets_rad", control_->phase_offsets_rad}}.dump()
         << ",\n";
   }
   out << "  \"layers\": [\n";

@@ -39,6 +39,13 @@ std::string encode_layout(const VoxelLayout& layout) {
   put<std::int32_t>(out, g.nz);
   put<double>(out, layout.voxel_size_m());
   out.append(reinterpret_cast<const char*>(layout.materials().data()), layout.materials().size());
+  // The robot's controller, when it has one (a flag, the frequency, one phase per grid voxel).
+  const auto& control = layout.control();
+  put<std::uint8_t>(out, control ? 1 : 0);
+  if (control) {
+    put<double>(out, control->frequency_hz);
+    for (double phase : control->phase_offsets_rad) put<double>(out, phase);
+  }
   return out;
 }
 
@@ -47,8 +54,17 @@ VoxelLayout decode_layout(const std::string& bytes) {
   const int nx = take<std::int32_t>(bytes, at), ny = take<std::int32_t>(bytes, at), nz = take<std::int32_t>(bytes, at);
   const double voxel = take<double>(bytes, at);
   VoxelLayout layout(GridSize{nx, ny, nz}, voxel);
-  if (bytes.size() - at != layout.materials().size()) throw std::runtime_error("distributed evaluation: layout size");
+  if (bytes.size() - at < layout.materials().size() + 1) throw std::runtime_error("distributed evaluation: layout size");
   std::memcpy(layout.materials().data(), bytes.data() + at, layout.materials().size());
+  at += layout.materials().size();
+  if (take<std::uint8_t>(bytes, at) != 0) {
+    ActuationControl control;
+    control.frequency_hz = take<double>(bytes, at);
+    control.phase_offsets_rad.resize(layout.materials().size());
+    for (double& phase : control.phase_offsets_rad) phase = take<double>(bytes, at);
+    layout.set_control(std::move(control));
+  }
+  if (at != bytes.size()) throw std::runtime_error("distributed evaluation: layout size");
   return layout;
 }
 

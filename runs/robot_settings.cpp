@@ -24,6 +24,11 @@ const SettingsTable<RobotSettings>& robot_settings_table() {
       optional_setting("materials", "--materials", &S::materials),
       optional_setting("decoder", "--decoder", &S::decoder),
       setting("encoding", "--encoding", &S::encoding),
+      setting("engine", "--engine", &S::engine),
+      setting("protect", "--protect", &S::protect),
+      setting("change_threshold", "--change-threshold", &S::change_threshold),
+      setting("freeze", "--freeze", &S::freeze),
+      setting("comma", "--comma", &S::comma),
       setting("selection", "--selection", &S::selection),
       setting("generations", "--generations", &S::generations),
       setting("population", "--population", &S::population),
@@ -66,6 +71,22 @@ bool RobotSettings::IsValid(std::string* error) const {
     return fail("evaluation_s = " + std::to_string(evaluation_s) + " is outside (0, 60] s");
   }
   if (!core::run_size_is_valid(generations, population, error)) return false;
+  if (engine != "neat" && engine != "es") return fail("engine = '" + engine + "' (allowed: neat, es)");
+  if (engine == "es") {
+    if (population % 2 != 0) {
+      return fail("population = " + std::to_string(population) + ": engine es needs an even population (mu = lambda = half)");
+    }
+    if (task != "locomotion") return fail("engine = es evolves walking robots with their controllers: task must be locomotion");
+    if (encoding != engines::Encoding::kCppn || selection != engines::SelectionMode::kFitness) {
+      return fail("engine = es has its own selection (--protect): leave encoding = cppn and selection = fitness");
+    }
+    if (decoder) return fail("engine = es decodes its body network itself (present, muscle or tissue): leave decoder unset");
+  } else if (protect != engines::Protection::kNone || freeze != engines::Frozen::kNone || comma || change_threshold != 0.0) {
+    return fail("protect, freeze, comma and change_threshold belong to engine = es");
+  }
+  if (!(change_threshold >= 0.0 && change_threshold <= 1.0)) {
+    return fail("change_threshold = " + std::to_string(change_threshold) + " is outside [0, 1]");
+  }
   if (selection == engines::SelectionMode::kPareto && encoding == engines::Encoding::kDirect) {
     return fail("selection = pareto needs encoding = cppn (multi-objective NEAT)");
   }
@@ -82,7 +103,7 @@ RobotSettings RobotSettings::task_defaults() const {
   const bool electro = task == "electro";
   if (!s.voxel_size_m) s.voxel_size_m = electro ? 0.001 : 0.01;
   if (!s.materials) s.materials = electro ? "electro" : "soft-robot";
-  if (!s.decoder) s.decoder = electro ? RobotDecoder::kTwoTraits : RobotDecoder::kPresence;
+  if (!s.decoder && engine != "es") s.decoder = electro ? RobotDecoder::kTwoTraits : RobotDecoder::kPresence;
   if (!s.settle_s) s.settle_s = electro ? 0.05 : 0.5;
   return s;
 }
@@ -147,7 +168,19 @@ RobotProblem build_problem(const RobotSettings& asked) {
   }
   p.library = MaterialLibrary::load(*s.materials);
   p.options = locomotion_options(s);
-  p.decoder = robot_decoder(*s.decoder, p.library);
+  if (s.engine == "es") {
+    // Chapters 5-6's body network: present, then muscle or tissue (the palette's first of each).
+    const softbody::MaterialRoles roles = softbody::material_roles(p.library);
+    if (roles.passive.empty() || roles.actuated.empty()) {
+      throw InputError("engine = es needs a palette with a passive and an actuated material; '" + p.library.name() +
+                       "' has " + std::to_string(roles.passive.size()) + " and " + std::to_string(roles.actuated.size()));
+    }
+    p.decoder.kind = cppn::DecoderKind::kPresenceBinary;
+    p.decoder.materials = {roles.passive.front(), roles.actuated.front()};
+    p.decoder.validate();
+  } else {
+    p.decoder = robot_decoder(*s.decoder, p.library);
+  }
   if (s.task == "locomotion") {
     p.locomotion = std::make_shared<locomotion::LocomotionTask>(p.library, p.options);
     p.task = p.locomotion;

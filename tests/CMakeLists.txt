@@ -37,6 +37,7 @@ evovox_test(test_softbody evovox::softbody evovox::locomotion evovox::engines Ei
 evovox_test(test_voxelyze_reference evovox::softbody)
 evovox_test(test_cage evovox::cage evovox::softbody)
 evovox_test(test_electro evovox::electro evovox::softbody evovox::cppn)
+evovox_test(test_es evovox::engines evovox::locomotion evovox::runs)
 evovox_test(test_softbody_continuum evovox::softbody evovox::fem)
 evovox_test(test_gradient evovox::gradient evovox::resonance)
 evovox_test(test_runs evovox::runs)

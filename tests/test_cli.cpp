@@ -766,6 +766,44 @@ TEST(CliRobot, EvolvesElectrophysiologicalRobotsWithTheTaskDefaultsAndResumes) {
   fs::remove_all(dir);
 }
 
+TEST(CliRobot, EvolvesBodiesAndControllersWithProtectionAndResumesExactly) {
+  const fs::path dir = fresh_dir("evovox_cli_es");
+  const std::string job = "robot --engine es --protect morphology --change-threshold 0.2 --shape 4x4x4 --population 8 "
+                          "--min-fill 0.1 --min-muscle 0.05 --cycles 2 --settle 0.1 --threads 2 --quiet";
+  const CliRun whole = run(job + " --generations 4 --out " + (dir / "whole").string());
+  ASSERT_EQ(whole.exit_code, 0) << whole.output;
+  const CliRun part = run(job + " --generations 2 --out " + (dir / "part").string());
+  ASSERT_EQ(part.exit_code, 0) << part.output;
+  const CliRun resumed = run("robot --resume " + (dir / "part").string() + " --generations 4 --quiet");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_EQ(file_text(dir / "whole" / "best_robot.json"), file_text(dir / "part" / "best_robot.json"));
+  // The best robot carries its controller, and `simulate` replays it to the same displacement.
+  const auto robot = nlohmann::json::parse(file_text(dir / "whole" / "best_robot.json"));
+  ASSERT_TRUE(robot.contains("control"));
+  EXPECT_EQ(robot["control"]["phase_offsets_rad"].size(), 64u);
+  const double hz = robot["control"]["frequency_hz"].get<double>();
+  EXPECT_GE(hz, 5.0);
+  EXPECT_LE(hz, 10.0);
+  EXPECT_FALSE(fs::exists(dir / "whole" / "best_robot.vxa"));  // VoxCad has no per-voxel phases
+  const CliRun replay = run("simulate " + (dir / "whole" / "best_robot.json").string() + " --cycles 2 --settle 0.1 --json");
+  ASSERT_EQ(replay.exit_code, 0) << replay.output;
+  const auto best = nlohmann::json::parse(file_text(dir / "whole" / "best.json"));
+  EXPECT_NEAR(nlohmann::json::parse(replay.output)["displacement_voxels"].get<double>(), best["fitness"].get<double>(),
+              1e-9);
+  // The engine's settings belong to it, and it walks robots only.
+  const CliRun cage = run("robot --engine es --task cage-move --shape 4x4x3 --cage 8x8x5 --aperture 4 --out " +
+                          (dir / "x").string());
+  EXPECT_EQ(cage.exit_code, 2);
+  EXPECT_NE(cage.output.find("task must be locomotion"), std::string::npos) << cage.output;
+  const CliRun odd = run("robot --engine es --population 7 --out " + (dir / "x").string());
+  EXPECT_EQ(odd.exit_code, 2);
+  EXPECT_NE(odd.output.find("even population"), std::string::npos) << odd.output;
+  const CliRun neat = run("robot --protect morphology --out " + (dir / "x").string());
+  EXPECT_EQ(neat.exit_code, 2);
+  EXPECT_NE(neat.output.find("belong to engine = es"), std::string::npos) << neat.output;
+  fs::remove_all(dir);
+}
+
 TEST(CliRobot, SimulatesAnyBodyInTheChosenModel) {
   const fs::path dir = fresh_dir("evovox_cli_simulate_any");
   fs::create_directories(dir);

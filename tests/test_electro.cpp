@@ -147,7 +147,9 @@ TEST(Membrane, InsulatingCellsStaySilentAndStopTheWave) {
   ExcitableTissue leaky(block(7, std::array<int, 3>{1, 3, 3}, wall_with_gap), MembraneOptions{});
   firing_times(leaky, 2e-4, 0.3);
   for (std::size_t c = 0; c < leaky.cell_count(); ++c) {
-    if (leaky.cell(c).grid[0] > 3) EXPECT_GT(leaky.firings(c), 0);
+    if (leaky.cell(c).grid[0] > 3) {
+      EXPECT_GT(leaky.firings(c), 0);
+    }
   }
 }
 
@@ -213,8 +215,12 @@ TEST(Membrane, AFiringDrivesOneSinusoidContractionFirstOrExpansionFirst) {
       EXPECT_NEAR(strain[1], expected, 1e-9) << "t = " << t;
       largest = std::max(largest, std::abs(strain[1]));
       // The phases of figure 4.3 in order.
-      if (since >= 0.0 && since < o.depolarization_period_s) EXPECT_EQ(tissue.phase(1, t), MembranePhase::kDepolarizing);
-      if (since >= o.refractory_period_s()) EXPECT_EQ(tissue.phase(1, t), MembranePhase::kResting);
+      if (since >= 0.0 && since < o.depolarization_period_s) {
+        EXPECT_EQ(tissue.phase(1, t), MembranePhase::kDepolarizing);
+      }
+      if (since >= o.refractory_period_s()) {
+        EXPECT_EQ(tissue.phase(1, t), MembranePhase::kResting);
+      }
     }
     EXPECT_NEAR(largest, 0.39, 1e-3);
   }

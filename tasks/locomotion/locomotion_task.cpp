@@ -69,10 +69,18 @@ LocomotionResult simulate_locomotion(const VoxelLayout& phenotype, const Materia
     result.message = "invalid robot: " + robot.reason;
     return result;
   }
-  softbody::SoftBody body(robot.body, library, options.physics);
+  // A robot that carries its own open-loop controller (chapters 5-6) actuates at its frequency,
+  // each voxel at its phase; the cycles counted are its own.
+  softbody::PhysicsOptions physics = options.physics;
+  std::vector<double> voxel_phases;
+  if (const auto& control = phenotype.control()) {
+    physics.actuation_frequency_hz = control->frequency_hz;
+    voxel_phases = control->phase_offsets_rad;
+  }
+  softbody::SoftBody body(robot.body, library, physics, voxel_phases);
   result.time_step_s = body.time_step_s();
   {
-    const double total = options.settle_time_s + options.actuation_cycles / options.physics.actuation_frequency_hz;
+    const double total = options.settle_time_s + options.actuation_cycles / physics.actuation_frequency_hz;
     const double steps = total / body.time_step_s();
     if (!(steps <= kMaxSimulationSteps)) {
       char text[240];
@@ -100,7 +108,7 @@ LocomotionResult simulate_locomotion(const VoxelLayout& phenotype, const Materia
   // settling time only delays the measurement; otherwise the body settles unactuated.
   advance(options.settle_time_s, options.physics.clock_from_zero);
   result.start_m = body.centre_of_mass();
-  const double end = options.settle_time_s + options.actuation_cycles / options.physics.actuation_frequency_hz;
+  const double end = options.settle_time_s + options.actuation_cycles / physics.actuation_frequency_hz;
   advance(end, true);
   body.check_divergence();
   if (recording && body.status() != softbody::SimulationStatus::kDiverged) record(body, *recording, next_sample, next_frame);

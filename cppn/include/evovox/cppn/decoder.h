@@ -26,6 +26,9 @@ enum class DecoderKind {
   // (e) chapter 4: thresholds at zero; output 0 present, output 1 the first trait (conductive),
   // output 2 the second (muscle): four materials, one per combination.
   kTwoTraits,
+  // (f) chapters 5-6's body network: output 0 > 0 present, then output 1 > 0 the second material
+  // (muscle), else the first (tissue).
+  kPresenceBinary,
 };
 
 struct DecoderSpec {
@@ -34,6 +37,7 @@ struct DecoderSpec {
   // compliant to stiffest. kPresenceArgmax: one per material output. kHierarchical: tissue,
   // muscle A, muscle B. kTwoTraits: neither trait, the first only, the second only,
   // both (chapter 4: insulating tissue, conductive tissue, insulating muscle, conductive muscle).
+  // kPresenceBinary: tissue, muscle.
   std::vector<MaterialIndex> materials;
   // With an envelope, every occupied voxel of it is filled and every other voxel stays empty:
   // presence outputs are then ignored (resonance tuning keeps the part's shape).

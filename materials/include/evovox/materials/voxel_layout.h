@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,16 @@ struct GridSize {
     return static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny) * static_cast<std::size_t>(nz);
   }
   bool operator==(const GridSize&) const = default;
+};
+
+// An open-loop controller a robot's layout may carry (chapters 5 and 6: the control network's
+// output): a global actuation frequency and, per grid voxel, a phase offset added to its
+// material's actuation phase. A layout file stores it as the optional field "control":
+// {"frequency_hz": f > 0, "phase_offsets_rad": [one finite number per grid voxel]}.
+struct ActuationControl {
+  double frequency_hz = 0.0;
+  std::vector<double> phase_offsets_rad;  // per grid voxel, VoxelLayout order
+  bool operator==(const ActuationControl&) const = default;
 };
 
 class VoxelLayout {
@@ -64,6 +75,11 @@ class VoxelLayout {
   const std::shared_ptr<const MaterialLibrary>& library() const { return library_; }
   void set_library(std::shared_ptr<const MaterialLibrary> library) { library_ = std::move(library); }
 
+  // The robot's own controller, if it carries one (see ActuationControl). Throws InputError when
+  // the offsets do not match the grid or a value is not finite, or the frequency is not > 0.
+  const std::optional<ActuationControl>& control() const { return control_; }
+  void set_control(std::optional<ActuationControl> control);
+
   // JSON layout format, see docs/file-formats.md. `origin` names the source in errors.
   static VoxelLayout from_json_text(const std::string& text, const std::string& origin);
   static VoxelLayout load_file(const std::filesystem::path& path);
@@ -75,6 +91,7 @@ class VoxelLayout {
   double voxel_size_m_ = 0.0;
   std::vector<MaterialIndex> materials_;
   std::shared_ptr<const MaterialLibrary> library_;
+  std::optional<ActuationControl> control_;
 };
 
 // The library a command uses for `layout`: `option` (a built-in name or a JSON file) when the

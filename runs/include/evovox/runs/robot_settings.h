@@ -10,6 +10,7 @@
 #include "evovox/cage/cage_task.h"
 #include "evovox/cppn/decoder.h"
 #include "evovox/electro/electro_task.h"
+#include "evovox/engines/es_evolution.h"
 #include "evovox/engines/neat.h"
 #include "evovox/locomotion/locomotion_task.h"
 #include "evovox/runs/settings_table.h"
@@ -66,6 +67,17 @@ struct RobotSettings {
   std::optional<RobotDecoder> decoder;
   std::optional<double> settle_s;
   engines::Encoding encoding = engines::Encoding::kCppn;
+  // The engine: neat (CPPN-NEAT over one network) or es (chapters 5-6: a (mu + lambda) strategy
+  // over a body network and a control network, each robot carrying its own open-loop
+  // controller; the population splits into mu = lambda = population / 2). For es: innovation
+  // protection (none, morphology, control), the fraction of the grid a body mutation must change
+  // to reset the age (6.2.10), a network kept frozen (none, body, control; chapter 5), and
+  // (mu, lambda) instead of (mu + lambda).
+  std::string engine = "neat";
+  engines::Protection protect = engines::Protection::kNone;
+  double change_threshold = 0.0;
+  engines::Frozen freeze = engines::Frozen::kNone;
+  bool comma = false;
   // fitness: NEAT; pareto: multi-objective NEAT on the task's objectives (chapter 3: behaviour and
   // size); random: parents drawn at random (the control treatment).
   engines::SelectionMode selection = engines::SelectionMode::kFitness;

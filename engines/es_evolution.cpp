@@ -1,0 +1,301 @@
+#include "evovox/engines/es_evolution.h"
+
+#include <algorithm>
+#include <numeric>
+#include <sstream>
+
+#include "evovox/cppn/genome_io.h"
+#include "evovox/cppn/network.h"
+#include "evovox/materials/input_error.h"
+
+namespace evovox::engines {
+
+bool EsOptions::IsValid(std::string* error) const {
+  const auto fail = [error](const std::string& message) {
+    if (error) *error = message;
+    return false;
+  };
+  if (parents < 1 || parents > 10000) return fail("parents (mu) must lie in 1..10000");
+  if (offspring < parents || offspring > 100000 || offspring % parents != 0) {
+    return fail("offspring (lambda) must be a multiple of parents (mu), at most 100000");
+  }
+  if (!(change_threshold >= 0.0 && change_threshold <= 1.0)) return fail("change_threshold must lie in [0, 1]");
+  if (mutation_attempts < 1 || mutation_attempts > 100000) return fail("mutation_attempts must lie in 1..100000");
+  if (frozen == Frozen::kBody && protection == Protection::kMorphology) {
+    return fail("a frozen body never changes: morphological protection needs the body to evolve");
+  }
+  if (frozen == Frozen::kControl && protection == Protection::kControl) {
+    return fail("a frozen controller never changes: control protection needs the controller to evolve");
+  }
+  return operators.IsValid(error);
+}
+
+namespace {
+
+NeatOptions operator_options(const EsOptions& options) {
+  NeatOptions o = options.operators;
+  // Its own population holds the run's first genomes: a body and a controller per individual.
+  o.population_size = 2 * (options.parents + options.offspring);
+  return o;
+}
+
+EsOptions checked(const EsOptions& options) {
+  std::string error;
+  if (!options.IsValid(&error)) throw InputError("es options: " + error);
+  return options;
+}
+
+bool same_phenotype(const VoxelLayout& a, const VoxelLayout& b) {
+  return a.materials() == b.materials() && a.control() == b.control();
+}
+
+}  // namespace
+
+EsEvolution::EsEvolution(const EsOptions& options, std::vector<cppn::CppnInput> inputs, cppn::DecoderSpec body,
+                         cppn::ControlDecoderSpec control, GridSize grid, double voxel_size_m,
+                         core::BatchEvaluator& evaluator, std::uint64_t seed, std::function<bool(const VoxelLayout&)> accept)
+    : options_(checked(options)),
+      inputs_(std::move(inputs)),
+      body_decoder_(std::move(body)),
+      control_decoder_(control),
+      grid_(grid),
+      voxel_size_m_(voxel_size_m),
+      input_table_(cppn::input_table(grid, inputs_)),
+      evaluator_(evaluator),
+      accept_(std::move(accept)),
+      operators_(operator_options(options_), static_cast<int>(inputs_.size()), 2, seed),
+      rng_(seed ^ 0x9e3779b97f4a7c15ULL) {
+  body_decoder_.validate();
+  control_decoder_.validate();
+  if (body_decoder_.outputs_needed() != 2) throw InputError("es: the body decoder must read two outputs");
+  // The first generation: mu + lambda robots of fresh networks, as NEAT starts them.
+  const auto& first = operators_.population();
+  for (int k = 0; k < options_.parents + options_.offspring; ++k) {
+    population_.push_back({first[static_cast<std::size_t>(2 * k)].genome, first[static_cast<std::size_t>(2 * k + 1)].genome, 0, 0});
+  }
+}
+
+VoxelLayout EsEvolution::decode(const DualGenome& genome) const {
+  VoxelLayout layout =
+      cppn::decode(body_decoder_, cppn::CompiledNetwork(genome.body).evaluate(input_table_), grid_, voxel_size_m_);
+  layout.set_control(cppn::decode_control(control_decoder_, cppn::CompiledNetwork(genome.control).evaluate(input_table_)));
+  return layout;
+}
+
+DualGenome EsEvolution::mutate(const DualGenome& parent, const VoxelLayout& parent_phenotype, bool* body_changed) {
+  DualGenome child = parent;
+  VoxelLayout phenotype;
+  bool body = true;
+  for (int attempt = 0; attempt < options_.mutation_attempts; ++attempt) {
+    child = parent;
+    body = options_.frozen == Frozen::kBody      ? false
+           : options_.frozen == Frozen::kControl ? true
+                                                 : std::uniform_int_distribution<int>(0, 1)(rng_) == 0;
+    cppn::Genome& network = body ? child.body : child.control;
+    // Structural and weight mutations equally likely; a structural one that cannot apply (no new
+    // connection left, say) counts as a failed try.
+    bool mutated = true;
+    if (std::uniform_int_distribution<int>(0, 1)(rng_) == 0) {
+      operators_.mutate_weights(network);
+    } else {
+      switch (std::uniform_int_distribution<int>(0, 3)(rng_)) {
+        case 0: mutated = operators_.mutate_add_node(network); break;
+        case 1: mutated = operators_.mutate_add_connection(network); break;
+        case 2: mutated = operators_.mutate_remove_connection(network); break;
+        default: mutated = operators_.mutate_activation(network); break;
+      }
+    }
+    if (!mutated) continue;
+    phenotype = decode(child);
+    if (same_phenotype(phenotype, parent_phenotype)) continue;  // a neutral mutation does not count
+    if (accept_ && !accept_(phenotype)) continue;
+    break;
+  }
+  if (body_changed) *body_changed = body;
+  // The age of what changed restarts, if the change is large enough (6.2.10).
+  if (!phenotype.materials().empty()) {
+    if (body) {
+      std::size_t changed = 0;
+      for (std::size_t v = 0; v < phenotype.materials().size(); ++v) {
+        changed += phenotype.materials()[v] != parent_phenotype.materials()[v] ? 1 : 0;
+      }
+      if (changed > 0 && static_cast<double>(changed) >= options_.change_threshold * static_cast<double>(grid_.count())) {
+        child.body_age = 0;
+      }
+    } else if (!same_phenotype(phenotype, parent_phenotype)) {
+      child.control_age = 0;
+    }
+  }
+  return child;
+}
+
+std::vector<std::size_t> EsEvolution::select(const std::vector<double>& fitness, const std::vector<int>& ages) const {
+  std::vector<std::size_t> order(fitness.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  // Fitness first; equal fitness: the younger, then the earlier (parents before their mutants).
+  const auto by_fitness = [&](std::size_t a, std::size_t b) {
+    if (fitness[a] != fitness[b]) return fitness[a] > fitness[b];
+    if (ages[a] != ages[b]) return ages[a] < ages[b];
+    return a < b;
+  };
+  if (options_.protection == Protection::kNone) {
+    std::stable_sort(order.begin(), order.end(), by_fitness);
+  } else {
+    std::vector<std::vector<double>> points;
+    for (std::size_t k = 0; k < fitness.size(); ++k) points.push_back({fitness[k], -static_cast<double>(ages[k])});
+    const std::vector<int> fronts = pareto_fronts(points);
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      if (fronts[a] != fronts[b]) return fronts[a] < fronts[b];
+      return by_fitness(a, b);
+    });
+  }
+  order.resize(std::min(order.size(), static_cast<std::size_t>(options_.parents)));
+  return order;
+}
+
+const core::GenerationStats& EsEvolution::step() {
+  std::vector<VoxelLayout> phenotypes(population_.size());
+  evaluator_.parallel_for(population_.size(), [&](std::size_t k) { phenotypes[k] = decode(population_[k]); });
+  const std::vector<core::Evaluation> evaluations = evaluator_.evaluate(phenotypes);
+  update_best(generation_, phenotypes, evaluations, [&](std::size_t k) {
+    return nlohmann::json{{"body", cppn::to_json(population_[k].body)},
+                          {"control", cppn::to_json(population_[k].control)},
+                          {"body_age", population_[k].body_age},
+                          {"control_age", population_[k].control_age}};
+  });
+  append_stats(generation_, evaluations, 1, evaluator_.evaluations(), evaluator_.cache_hits());
+  // The best robot's body age this generation (chapter 5: how old the winning morphology is).
+  {
+    std::size_t best = 0;
+    for (std::size_t k = 1; k < evaluations.size(); ++k) {
+      const double f = evaluations[k].valid ? evaluations[k].fitness : 0.0;
+      const double g = evaluations[best].valid ? evaluations[best].fitness : 0.0;
+      if (f > g) best = k;
+    }
+    best_body_age_.push_back(population_[best].body_age);
+  }
+
+  // Survivors: from everyone evaluated ((mu + lambda)) or from the mutants only ((mu, lambda),
+  // after the first generation, whose individuals are all new).
+  const std::size_t mu = static_cast<std::size_t>(options_.parents);
+  const std::size_t first_candidate = options_.plus || generation_ == 0 ? 0 : mu;
+  std::vector<double> fitness;
+  std::vector<int> ages;
+  for (std::size_t k = first_candidate; k < population_.size(); ++k) {
+    fitness.push_back(evaluations[k].valid ? evaluations[k].fitness : 0.0);
+    ages.push_back(options_.protection == Protection::kControl ? population_[k].control_age : population_[k].body_age);
+  }
+  const std::vector<std::size_t> chosen = select(fitness, ages);
+  std::vector<DualGenome> next;
+  std::vector<VoxelLayout> next_phenotypes;
+  for (std::size_t c : chosen) {
+    next.push_back(population_[first_candidate + c]);
+    next_phenotypes.push_back(phenotypes[first_candidate + c]);
+  }
+  for (DualGenome& survivor : next) {
+    ++survivor.body_age;
+    ++survivor.control_age;
+  }
+  // Each survivor makes lambda / mu mutants, in turn.
+  const std::size_t survivors = next.size();
+  for (int m = 0; m < options_.offspring; ++m) {
+    const std::size_t parent = static_cast<std::size_t>(m) % survivors;
+    next.push_back(mutate(next[parent], next_phenotypes[parent], nullptr));
+  }
+  population_ = std::move(next);
+  ++generation_;
+  return history_.back();
+}
+
+nlohmann::json EsEvolution::checkpoint() const {
+  nlohmann::json doc = history_and_best_json();
+  doc["format"] = "evovox-checkpoint";
+  doc["version"] = 1;
+  doc["encoding"] = "es";
+  std::ostringstream rng;
+  rng << rng_;
+  nlohmann::json population = nlohmann::json::array();
+  for (const DualGenome& g : population_) {
+    population.push_back({{"body", cppn::to_json(g.body)},
+                          {"control", cppn::to_json(g.control)},
+                          {"body_age", g.body_age},
+                          {"control_age", g.control_age}});
+  }
+  doc["engine"] = {{"generation", generation_},
+                   {"rng", rng.str()},
+                   {"operators", operators_.checkpoint()},
+                   {"population", population},
+                   {"best_body_age", best_body_age_}};
+  return doc;
+}
+
+void EsEvolution::restore(const nlohmann::json& doc, const std::string& origin) {
+  if (!doc.is_object() || doc.value("format", std::string()) != "evovox-checkpoint" ||
+      doc.value("encoding", std::string()) != "es") {
+    throw InputError(origin + ": not an evovox evolution-strategy checkpoint (fields 'format', 'encoding')");
+  }
+  const auto bad = [&](const std::string& field, const std::string& why) {
+    return InputError(origin + ": field '" + field + "': " + why);
+  };
+  if (!doc.contains("engine") || !doc.at("engine").is_object()) throw bad("/engine", "missing");
+  const nlohmann::json& e = doc.at("engine");
+  try {
+    const int generation = e.at("generation").get<int>();
+    if (generation < 0 || generation > core::kMaxGenerations) throw bad("/engine/generation", "out of range");
+    std::mt19937_64 rng;
+    std::istringstream rng_text(e.at("rng").get<std::string>());
+    rng_text >> rng;
+    if (rng_text.fail()) throw bad("/engine/rng", "not a generator state");
+    NeatEngine operators = NeatEngine::restore(e.at("operators"), operator_options(options_),
+                                               static_cast<int>(inputs_.size()), 2, origin + ": /engine/operators");
+    std::vector<DualGenome> population;
+    const auto genome = [&](const nlohmann::json& j, const std::string& field) {
+      cppn::Genome g = cppn::genome_from_json(j, origin + ": field '" + field + "'");
+      if (g.input_count != static_cast<int>(inputs_.size()) || g.output_count != 2) {
+        throw bad(field, "its inputs and outputs do not match this run's networks");
+      }
+      return g;
+    };
+    const nlohmann::json& list = e.at("population");
+    const std::size_t expected = static_cast<std::size_t>(options_.parents + options_.offspring);
+    if (!list.is_array() || list.size() != expected) {
+      throw bad("/engine/population", "must hold parents + offspring = " + std::to_string(expected) + " genomes");
+    }
+    for (std::size_t k = 0; k < list.size(); ++k) {
+      const std::string at = "/engine/population/" + std::to_string(k);
+      DualGenome g{genome(list[k].at("body"), at + "/body"), genome(list[k].at("control"), at + "/control"),
+                   list[k].at("body_age").get<int>(), list[k].at("control_age").get<int>()};
+      if (g.body_age < 0 || g.control_age < 0 || g.body_age > generation || g.control_age > generation) {
+        throw bad(at, "ages must lie in 0..generation");
+      }
+      population.push_back(std::move(g));
+    }
+    std::vector<int> best_ages = e.at("best_body_age").get<std::vector<int>>();
+    if (best_ages.size() != static_cast<std::size_t>(generation)) {
+      throw bad("/engine/best_body_age", "must hold one age per generation");
+    }
+    operators_ = std::move(operators);
+    rng_ = rng;
+    generation_ = generation;
+    population_ = std::move(population);
+    best_body_age_ = std::move(best_ages);
+  } catch (const nlohmann::json::exception& ex) {
+    throw InputError(origin + ": field '/engine': " + ex.what());
+  }
+  restore_history_and_best(doc, generation_, origin, evaluator_.evaluations(), evaluator_.cache_hits());
+  if (best_) {
+    try {
+      const DualGenome g{cppn::genome_from_json(best_->genome.at("body"), origin + ": field '/best/genome/body'"),
+                         cppn::genome_from_json(best_->genome.at("control"), origin + ": field '/best/genome/control'"),
+                         0, 0};
+      if (g.body.input_count != static_cast<int>(inputs_.size()) || g.control.input_count != static_cast<int>(inputs_.size())) {
+        throw InputError(origin + ": field '/best/genome': its inputs do not match this run's networks");
+      }
+      best_->phenotype = decode(g);
+    } catch (const nlohmann::json::exception& ex) {
+      throw InputError(origin + ": field '/best/genome': " + ex.what());
+    }
+  }
+}
+
+}  // namespace evovox::engines
