@@ -178,6 +178,20 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
   const auto save = [&]() {
     write_file_atomically(checkpoint_path, evolution.checkpoint().dump() + "\n");
     write_file_atomically(dir / "generations.csv", core::generations_csv(task.description(), evolution.history()));
+    // Engine es: how old the best robot's body was each generation (chapter 5's early convergence)
+    // and the generations since the best ever improved (6.3.2's stagnation).
+    if (const auto* es = dynamic_cast<const engines::EsEvolution*>(&evolution)) {
+      std::ostringstream ages;
+      ages << "generation,best_body_age,generations_since_improvement\n";
+      int last_improvement = 0;
+      for (std::size_t g = 0; g < es->best_body_age().size() && g < evolution.history().size(); ++g) {
+        if (g > 0 && evolution.history()[g].best_ever_fitness > evolution.history()[g - 1].best_ever_fitness) {
+          last_improvement = static_cast<int>(g);
+        }
+        ages << g << "," << es->best_body_age()[g] << "," << static_cast<int>(g) - last_improvement << "\n";
+      }
+      write_file_atomically(dir / "ages.csv", ages.str());
+    }
   };
   // The progress line in the task's own terms (displacement in voxel lengths, voxels outside).
   const core::Quantity& measure = task.description().objectives.front();

@@ -785,6 +785,9 @@ TEST(CliRobot, EvolvesBodiesAndControllersWithProtectionAndResumesExactly) {
   EXPECT_GE(hz, 5.0);
   EXPECT_LE(hz, 10.0);
   EXPECT_FALSE(fs::exists(dir / "whole" / "best_robot.vxa"));  // VoxCad has no per-voxel phases
+  const std::string ages = file_text(dir / "whole" / "ages.csv");
+  EXPECT_EQ(ages.rfind("generation,best_body_age,generations_since_improvement\n0,0,0\n", 0), 0u) << ages;
+  EXPECT_EQ(ages, file_text(dir / "part" / "ages.csv"));
   const CliRun replay = run("simulate " + (dir / "whole" / "best_robot.json").string() + " --cycles 2 --settle 0.1 --json");
   ASSERT_EQ(replay.exit_code, 0) << replay.output;
   const auto best = nlohmann::json::parse(file_text(dir / "whole" / "best.json"));

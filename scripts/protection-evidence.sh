@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Chapter 6's headline at this machine's scale: robots and their open-loop controllers evolved
+# by the (mu + lambda) engine (robot --engine es) with morphological innovation protection
+# against without, then `evovox stats` (Mann-Whitney U, medians with bootstrap intervals, fitness
+# over generations). Results: docs/soft-robots.md.
+#
+#   bash scripts/protection-evidence.sh [EVOVOX] [OUT] [RUNS] [GENERATIONS]
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+evovox=${1:-$here/build/cli/evovox}
+out=${2:-/tmp/evovox-protection}
+runs=${3:-6}
+generations=${4:-150}
+job=(robot --engine es --shape 4x4x4 --population 30 --generations "$generations" --runs "$runs" --min-fill 0.1
+     --min-muscle 0.05 --cycles 10 --threads 2 --quiet)
+"$evovox" "${job[@]}" --protect morphology --out "$out/protected"
+"$evovox" "${job[@]}" --protect none --out "$out/unprotected"
+"$evovox" stats "$out/protected" "$out/unprotected" --out "$out/stats" --no-plot
