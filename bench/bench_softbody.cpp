@@ -89,6 +89,16 @@ void BM_PopulationOf30(benchmark::State& state) {
 }
 BENCHMARK(BM_PopulationOf30)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
 
+// The cells of an all-conductive-muscle body, the pacemaker at the grid's centre.
+std::vector<TissueCell> conductive_muscle_cells(const SoftBody& body, int n) {
+  std::vector<TissueCell> cells(body.voxel_count());
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    const auto& g = body.grid_coordinates()[i];
+    cells[i] = {g, true, true, g == std::array<int, 3>{n / 2, n / 2, n / 2}};
+  }
+  return cells;
+}
+
 void BM_ElectroSteps(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   const bool electro = state.range(1) != 0;
@@ -98,12 +108,7 @@ void BM_ElectroSteps(benchmark::State& state) {
   options.actuation_frequency_hz = 80.0;  // one contraction per 12.5 ms refractory period
   options.driven_strain_amplitude = 0.39;
   SoftBody body(robot, library, options);
-  std::vector<TissueCell> cells(body.voxel_count());
-  for (std::size_t i = 0; i < cells.size(); ++i) {
-    const auto& g = body.grid_coordinates()[i];
-    cells[i] = {g, true, true, g == std::array<int, 3>{n / 2, n / 2, n / 2}};
-  }
-  ExcitableTissue tissue(cells, MembraneOptions{});
+  ExcitableTissue tissue(conductive_muscle_cells(body, n), MembraneOptions{});
   std::vector<double> strains;
   const auto step = [&](bool membrane) {
     if (membrane) {
@@ -133,12 +138,7 @@ void BM_MembraneUpdate(benchmark::State& state) {
   options.actuation_frequency_hz = 80.0;
   options.driven_strain_amplitude = 0.39;
   SoftBody body(VoxelLayout(GridSize{n, n, n}, 0.001, MaterialIndex{1}), library, options);
-  std::vector<TissueCell> cells(body.voxel_count());
-  for (std::size_t i = 0; i < cells.size(); ++i) {
-    const auto& g = body.grid_coordinates()[i];
-    cells[i] = {g, true, true, g == std::array<int, 3>{n / 2, n / 2, n / 2}};
-  }
-  ExcitableTissue tissue(cells, MembraneOptions{});
+  ExcitableTissue tissue(conductive_muscle_cells(body, n), MembraneOptions{});
   std::vector<double> strains;
   double t = 0.0;
   for (auto _ : state) {

@@ -13,13 +13,18 @@
 namespace evovox::cli {
 
 template <core::NamedEnum E>
-CLI::Option* add_enum_option(CLI::App& command, const std::string& name, E& value, const std::string& description) {
+std::vector<std::string> enum_names() {
   std::vector<std::string> names;
   for (const auto& [v, n] : core::EnumNames<E>::pairs) names.emplace_back(n);
+  return names;
+}
+
+template <core::NamedEnum E>
+CLI::Option* add_enum_option(CLI::App& command, const std::string& name, E& value, const std::string& description) {
   return command
       .add_option_function<std::string>(
           name, [&value](const std::string& text) { value = *core::value_of<E>(text); }, description)
-      ->check(CLI::IsMember(names))
+      ->check(CLI::IsMember(enum_names<E>()))
       ->type_name("NAME")
       ->default_str(std::string(core::name_of(value)));
 }
@@ -29,12 +34,10 @@ CLI::Option* add_enum_option(CLI::App& command, const std::string& name, E& valu
 template <core::NamedEnum E>
 CLI::Option* add_enum_option(CLI::App& command, const std::string& name, std::optional<E>& value,
                              const std::string& description, const std::string& unset_means) {
-  std::vector<std::string> names;
-  for (const auto& [v, n] : core::EnumNames<E>::pairs) names.emplace_back(n);
   return command
       .add_option_function<std::string>(
           name, [&value](const std::string& text) { value = *core::value_of<E>(text); }, description)
-      ->check(CLI::IsMember(names))
+      ->check(CLI::IsMember(enum_names<E>()))
       ->type_name("NAME")
       ->default_str(unset_means);
 }
