@@ -172,8 +172,10 @@ void compare(const std::vector<std::size_t>& group, const Treatment& a, const Tr
   const core::Quantity& first = q[group.front()];
   const bool series = !first.series.empty();
   const bool larger_better = first.goal == core::Goal::kMaximize;
-  // A dimensionless error reads best in percent.
-  const auto show = [&](double v) { return first.unit == "1" && !larger_better ? percent(v) : scientific(v); };
+  // A signed relative error (goal: toward zero) reads best in percent; counts and others as numbers.
+  const auto show = [&](double v) {
+    return first.unit == "1" && first.goal == core::Goal::kTowardZero ? percent(v) : scientific(v);
+  };
   const std::string what = series ? first.label : "";
   md << "| " << (series ? first.series : "metric") << " | median " << what << (series ? " " : "") << a.name
      << " [95% CI] | median " << what << (series ? " " : "") << b.name << " [95% CI] | p one-sided (" << a.name
