@@ -330,7 +330,85 @@ struct SimulateSettings {
   std::string physics = "voxelyze";
   double dt_fraction = 0.0;  // read only when --dt-fraction is given; otherwise the model's (or the .vxa's)
   bool json_output = false;
+  // Chapter 4's robots: simulated with their membrane model (settings as for `robot --task electro`).
+  std::string task = "locomotion";
+  std::string pacemaker = "centre";
+  std::string drive = "pacemaker";
+  double pacemaker_rate_hz = 40.0;
+  double evaluation_s = 0.5;
+  std::string first_stroke = "contraction";
 };
+
+// `simulate --task electro`: the robot's waves and walk, as the electro task scores them.
+int simulate_electro_robot(const SimulateSettings& s, const CLI::App& command, const VoxelLayout& layout,
+                           const MaterialLibrary& library) {
+  runs::RobotSettings r;
+  r.task = "electro";
+  r.pacemaker = s.pacemaker;
+  r.drive = s.drive;
+  r.pacemaker_rate_hz = s.pacemaker_rate_hz;
+  r.evaluation_s = s.evaluation_s;
+  r.first_stroke = s.first_stroke;
+  r.physics = s.physics;
+  r.self_collision = s.self_collision;
+  if (command.count("--settle") > 0) r.settle_s = s.settle_s;
+  electro::ElectroOptions options = runs::electro_options(r, layout.size());
+  options.rules.min_muscle_fraction = 0.0;  // simulation takes any body
+  if (command.count("--dt-fraction") > 0) options.physics.time_step_safety = s.dt_fraction;
+  electro::ElectroRecording rec;
+  rec.frame_interval_s = s.frames.empty() ? 0.0 : 1.0 / s.frame_rate_hz;
+  const electro::ElectroResult result = electro::simulate_electro(layout, library, options, &rec);
+  if (!s.frames.empty()) {
+    std::ostringstream out;
+    out << "frame,time_s,voxel,grid_x,grid_y,grid_z,x_m,y_m,z_m,phase\n";
+    out.precision(10);
+    static constexpr const char* kPhase[] = {"resting", "depolarizing", "repolarizing", "hyperpolarized"};
+    for (std::size_t f = 0; f < rec.frames.size(); ++f)
+      for (std::size_t v = 0; v < rec.frames[f].size(); ++v) {
+        const auto& g = rec.voxel_grid_coordinates[v];
+        const auto& p = rec.frames[f][v];
+        out << f << "," << rec.frame_times_s[f] << "," << v << "," << g[0] << "," << g[1] << "," << g[2] << "," << p[0]
+            << "," << p[1] << "," << p[2] << "," << kPhase[static_cast<int>(rec.phases[f][v])] << "\n";
+      }
+    write_file_atomically(s.frames, out.str());
+  }
+  if (s.json_output) {
+    const json out{{"status", std::string(softbody::to_string(result.status))},
+                   {"message", result.message},
+                   {"valid_robot", result.valid_robot},
+                   {"displacement_voxels", result.displacement_voxels},
+                   {"fitness", result.fitness},
+                   {"conductive_cells", result.conductive_cells},
+                   {"firings", result.firings},
+                   {"pacemaker_beats", result.beats},
+                   {"voxels", result.voxels},
+                   {"time_step_s", result.time_step_s},
+                   {"steps", result.steps},
+                   {"simulated_time_s", result.simulated_time_s}};
+    std::printf("%s\n", out.dump(2).c_str());
+  } else {
+    std::printf("status: %s (%s)\n", std::string(softbody::to_string(result.status)).c_str(), result.message.c_str());
+    std::printf("robot: %zu voxels, %zu conductive; time step %.3g s, %ld steps, %.3f s simulated\n", result.voxels,
+                result.conductive_cells, result.time_step_s, result.steps, result.simulated_time_s);
+    std::printf("waves: %ld action potentials, %ld pacemaker beats\n", result.firings, result.beats);
+    std::printf("displacement: %.4f voxel lengths; fitness %.4f\n", result.displacement_voxels, result.fitness);
+    if (!s.frames.empty()) std::printf("frames: %s (%zu frames)\n", s.frames.c_str(), rec.frames.size());
+  }
+  if (result.status == softbody::SimulationStatus::kDiverged) {
+    std::fprintf(stderr, "evovox: %s: the simulation diverged (%s)\n", s.robot.c_str(), result.message.c_str());
+    return kExitComputationFailed;
+  }
+  return kExitSuccess;
+}
+
+bool has_electro_cells(const MaterialLibrary& library) {
+  try {
+    electro::cell_palette(library);
+    return true;
+  } catch (const InputError&) {
+    return false;
+  }
+}
 
 int run_simulate(const SimulateSettings& s, const CLI::App& command) {
   LoadedLayout loaded = load_layout_or_vxa(s.robot, s.materials.empty() ? "soft-robot" : s.materials,
@@ -338,6 +416,14 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
   const VoxelLayout& layout = loaded.layout;
   const MaterialLibrary& library = loaded.library;
   const std::optional<VxaEnvironment>& environment = loaded.environment;
+  if (s.task == "electro") return simulate_electro_robot(s, command, layout, library);
+  // Chapter 4's cells actuate only by their membrane model: heating their muscles would be
+  // another robot.
+  if (has_electro_cells(library) && command.count("--task") == 0) {
+    throw InputError(s.robot + ": its palette '" + library.name() +
+                     "' has chapter 4's cells; simulate it with --task electro (and the run's --pacemaker, --drive, "
+                     "--pacemaker-rate, --evaluation-time, --first-stroke), or --task locomotion to heat its muscles");
+  }
   runs::RobotSettings r;
   r.cycles = s.cycles;
   r.settle_s = s.settle_s;
@@ -522,6 +608,24 @@ Action register_simulate_command(CLI::App& app) {
                   "that a result has converged")
       ->check(CLI::Range(1e-6, 1.0));
   cmd->add_flag("--json", s->json_output, "Machine-readable output");
+  cmd->add_option("--task", s->task,
+                  "locomotion: actuate by the temperature (chapter 2); electro: by chapter 4's membrane model")
+      ->check(CLI::IsMember({"locomotion", "electro"}))
+      ->capture_default_str();
+  cmd->add_option("--pacemaker", s->pacemaker, "Electro: the pacemaker's cell (centre, top-centre, top-corner, X,Y,Z)")
+      ->capture_default_str();
+  cmd->add_option("--drive", s->drive, "Electro: pacemaker or touch")
+      ->check(CLI::IsMember({"pacemaker", "touch"}))
+      ->capture_default_str();
+  cmd->add_option("--pacemaker-rate", s->pacemaker_rate_hz, "Electro: beats per second")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--evaluation-time", s->evaluation_s, "Electro: simulated time after settling, s")
+      ->check(CLI::Range(1e-6, 60.0))
+      ->capture_default_str();
+  cmd->add_option("--first-stroke", s->first_stroke, "Electro: contraction or expansion")
+      ->check(CLI::IsMember({"contraction", "expansion"}))
+      ->capture_default_str();
   return [s, cmd]() {
     // A .vxa file brings its environment (frequency, time step, materials): name it in errors.
     return with_settings_origin(s->robot, [&]() { return run_simulate(*s, *cmd); });

@@ -153,6 +153,23 @@ cppn::DecoderSpec robot_decoder(RobotDecoder kind, const MaterialLibrary& librar
 
 }  // namespace
 
+electro::ElectroOptions electro_options(const RobotSettings& asked, const GridSize& grid) {
+  const RobotSettings s = asked.task_defaults();
+  const locomotion::LocomotionOptions walking = locomotion_options(s);
+  electro::ElectroOptions e;
+  e.physics = walking.physics;
+  e.settle_time_s = *s.settle_s;
+  e.evaluation_time_s = s.evaluation_s;
+  e.rules = walking.rules;
+  e.membrane.drive = softbody::parse_drive(s.drive, "drive");
+  e.membrane.first_stroke = softbody::parse_first_stroke(s.first_stroke, "first_stroke");
+  e.membrane.pacemaker_rate_hz = s.pacemaker_rate_hz;
+  e.pacemaker = electro::pacemaker_cell(s.pacemaker, grid, "pacemaker");
+  std::string error;
+  if (!e.IsValid(&error)) throw InputError(error);
+  return e;
+}
+
 RobotProblem build_problem(const RobotSettings& asked) {
   std::string error;
   if (!asked.IsValid(&error)) throw InputError(error);
@@ -187,17 +204,7 @@ RobotProblem build_problem(const RobotSettings& asked) {
     return p;
   }
   if (s.task == "electro") {
-    electro::ElectroOptions e;
-    e.physics = p.options.physics;
-    e.settle_time_s = *s.settle_s;
-    e.evaluation_time_s = s.evaluation_s;
-    e.rules = p.options.rules;
-    e.membrane.drive = softbody::parse_drive(s.drive, "drive");
-    e.membrane.first_stroke = softbody::parse_first_stroke(s.first_stroke, "first_stroke");
-    e.membrane.pacemaker_rate_hz = s.pacemaker_rate_hz;
-    e.pacemaker = electro::pacemaker_cell(s.pacemaker, p.grid, "pacemaker");
-    if (!e.membrane.IsValid(&error)) throw InputError(error);
-    p.electro = std::make_shared<electro::ElectroTask>(p.library, e, p.grid);
+    p.electro = std::make_shared<electro::ElectroTask>(p.library, electro_options(s, p.grid), p.grid);
     p.task = p.electro;
     return p;
   }

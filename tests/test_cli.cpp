@@ -749,6 +749,16 @@ TEST(CliRobot, EvolvesElectrophysiologicalRobotsWithTheTaskDefaultsAndResumes) {
   EXPECT_NE(frames.find(",depolarizing\n"), std::string::npos);
   EXPECT_TRUE(fs::exists(dir / "best_membrane.png"));
   EXPECT_NE(file_text(dir / "generations.csv").find("conductive_cells"), std::string::npos);
+  // `simulate --task electro` replays the best robot as the run scored it; without --task a
+  // robot of chapter 4's cells is refused rather than heated.
+  const std::string robot = (dir / "best_robot.json").string();
+  const CliRun replay = run("simulate " + robot + " --task electro --evaluation-time 0.1 --json");
+  ASSERT_EQ(replay.exit_code, 0) << replay.output;
+  EXPECT_NEAR(nlohmann::json::parse(replay.output)["displacement_voxels"].get<double>(),
+              electro["displacement_voxels"].get<double>(), 1e-9);
+  const CliRun heated = run("simulate " + robot);
+  EXPECT_EQ(heated.exit_code, 2);
+  EXPECT_NE(heated.output.find("--task electro"), std::string::npos) << heated.output;
   const CliRun resumed = run("robot --resume " + dir.string() + " --generations 3 --quiet");
   ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
   EXPECT_EQ(nlohmann::json::parse(file_text(dir / "summary.json"))["generations"], 3);

@@ -129,5 +129,8 @@ RobotProblem build_problem(const RobotSettings& settings);
 
 // The locomotion options the settings describe (cycles, settling, frequency, penalty, rules).
 locomotion::LocomotionOptions locomotion_options(const RobotSettings& settings);
+// The electro task's options the settings describe for a robot grid (the pacemaker's cell is
+// placed in it); throws InputError naming the setting.
+electro::ElectroOptions electro_options(const RobotSettings& settings, const GridSize& grid);
 
 }  // namespace evovox::runs
