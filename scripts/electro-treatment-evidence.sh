@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Chapter 4's treatments at this machine's scale: electrophysiological robots (robot --task
-# electro, 5x5x5, 1 mm voxels) evolved with the pacemaker at the centre (the baseline) against the
-# top corner (4.3.1), and contracting first (the baseline) against expanding first (4.3.4); then
-# `evovox stats` on each pair (Mann-Whitney U, medians with bootstrap intervals). Results:
-# docs/soft-robots.md.
+# electro, 5x5x5, 1 mm voxels): the baseline (pacemaker at the centre, 40 beats/s, 0.5 s,
+# contraction first) against the top corner (4.3.1), expansion first (4.3.4), 80 beats/s for
+# 0.5 s and for 0.25 s (4.3.2: per second and per beat), and touch sensors against the fast
+# pacemaker (4.3.3); then `evovox stats` on each pair (Mann-Whitney U, medians with bootstrap
+# intervals). About 70 minutes on 2 cores. Results: docs/soft-robots.md.
 #
 #   bash scripts/electro-treatment-evidence.sh [EVOVOX] [OUT] [RUNS] [GENERATIONS]
 set -euo pipefail
@@ -16,5 +17,11 @@ job=(robot --task electro --shape 5x5x5 --population 20 --generations "$generati
 "$evovox" "${job[@]}" --out "$out/centre"
 "$evovox" "${job[@]}" --pacemaker top-corner --out "$out/top-corner"
 "$evovox" "${job[@]}" --first-stroke expansion --out "$out/expansion"
+"$evovox" "${job[@]}" --pacemaker-rate 80 --evaluation-time 0.25 --out "$out/fast-half-time"
+"$evovox" "${job[@]}" --pacemaker-rate 80 --out "$out/fast"
+"$evovox" "${job[@]}" --drive touch --out "$out/touch"
 "$evovox" stats "$out/centre" "$out/top-corner" --out "$out/stats-placement" --no-plot
 "$evovox" stats "$out/centre" "$out/expansion" --out "$out/stats-stroke" --no-plot
+"$evovox" stats "$out/centre" "$out/fast-half-time" --out "$out/stats-speed-per-beat" --no-plot
+"$evovox" stats "$out/fast" "$out/centre" --out "$out/stats-speed" --no-plot
+"$evovox" stats "$out/fast" "$out/touch" --out "$out/stats-touch" --no-plot
