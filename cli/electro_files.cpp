@@ -28,14 +28,7 @@ const char* phase_name(MembranePhase phase) {
 
 }  // namespace
 
-electro::ElectroResult write_electro_files(const std::filesystem::path& dir, const VoxelLayout& phenotype,
-                                           const MaterialLibrary& library, const electro::ElectroOptions& options) {
-  // A frame every conduction delay: a wave moves one cell from frame to frame.
-  electro::ElectroRecording rec;
-  rec.frame_interval_s = options.membrane.conduction_delay_s();
-  const electro::ElectroResult r = electro::simulate_electro(phenotype, library, options, &rec);
-  const softbody::RobotBody robot = electro::build_electro_robot(phenotype, library, options);
-
+void write_electro_frames_csv(const std::filesystem::path& path, const electro::ElectroRecording& rec) {
   std::ostringstream csv;
   csv << "frame,time_s,voxel,grid_x,grid_y,grid_z,x_m,y_m,z_m,phase\n";
   csv.precision(10);
@@ -46,7 +39,18 @@ electro::ElectroResult write_electro_files(const std::filesystem::path& dir, con
       csv << f << "," << rec.frame_times_s[f] << "," << v << "," << g[0] << "," << g[1] << "," << g[2] << "," << p[0]
           << "," << p[1] << "," << p[2] << "," << phase_name(rec.phases[f][v]) << "\n";
     }
-  write_file_atomically(dir / "best_frames.csv", csv.str());
+  write_file_atomically(path, csv.str());
+}
+
+electro::ElectroResult write_electro_files(const std::filesystem::path& dir, const VoxelLayout& phenotype,
+                                           const MaterialLibrary& library, const electro::ElectroOptions& options) {
+  // A frame every conduction delay: a wave moves one cell from frame to frame.
+  electro::ElectroRecording rec;
+  rec.frame_interval_s = options.membrane.conduction_delay_s();
+  const electro::ElectroResult r = electro::simulate_electro(phenotype, library, options, &rec);
+  const softbody::RobotBody robot = electro::build_electro_robot(phenotype, library, options);
+
+  write_electro_frames_csv(dir / "best_frames.csv", rec);
 
   // Figure 4.4's colours: a resting cell in its own colour; light blue while it depolarizes,
   // then yellow and red through its refractory period.

@@ -8,6 +8,10 @@
 
 namespace evovox::cli {
 
+// Every frame's voxel positions and membrane phases as CSV (frame, time, voxel, grid cell,
+// position, phase name).
+void write_electro_frames_csv(const std::filesystem::path& path, const electro::ElectroRecording& recording);
+
 // Simulates `phenotype` again with frames and writes best_electro.json, best_frames.csv and
 // best_membrane.png into `dir`; returns the result.
 electro::ElectroResult write_electro_files(const std::filesystem::path& dir, const VoxelLayout& phenotype,

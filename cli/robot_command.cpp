@@ -358,20 +358,7 @@ int simulate_electro_robot(const SimulateSettings& s, const CLI::App& command, c
   electro::ElectroRecording rec;
   rec.frame_interval_s = s.frames.empty() ? 0.0 : 1.0 / s.frame_rate_hz;
   const electro::ElectroResult result = electro::simulate_electro(layout, library, options, &rec);
-  if (!s.frames.empty()) {
-    std::ostringstream out;
-    out << "frame,time_s,voxel,grid_x,grid_y,grid_z,x_m,y_m,z_m,phase\n";
-    out.precision(10);
-    static constexpr const char* kPhase[] = {"resting", "depolarizing", "repolarizing", "hyperpolarized"};
-    for (std::size_t f = 0; f < rec.frames.size(); ++f)
-      for (std::size_t v = 0; v < rec.frames[f].size(); ++v) {
-        const auto& g = rec.voxel_grid_coordinates[v];
-        const auto& p = rec.frames[f][v];
-        out << f << "," << rec.frame_times_s[f] << "," << v << "," << g[0] << "," << g[1] << "," << g[2] << "," << p[0]
-            << "," << p[1] << "," << p[2] << "," << kPhase[static_cast<int>(rec.phases[f][v])] << "\n";
-      }
-    write_file_atomically(s.frames, out.str());
-  }
+  if (!s.frames.empty()) write_electro_frames_csv(s.frames, rec);
   if (s.json_output) {
     const json out{{"status", std::string(softbody::to_string(result.status))},
                    {"message", result.message},
