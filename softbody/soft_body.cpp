@@ -70,6 +70,17 @@ double PhysicsOptions::time_step_fraction() const {
   return kVoxelyzeTimeStepSafety;
 }
 
+void SoftBody::require_step_budget(double simulated_time_s) const {
+  const double steps = simulated_time_s / dt_;
+  if (steps <= kMaxSimulationSteps) return;
+  char text[240];
+  std::snprintf(text, sizeof text,
+                "the simulation would take %.3g steps (%.6g s at a time step of %.3g s set by the stiffest material and "
+                "the voxel size), more than the %.0e allowed; shorten it or use softer materials",
+                steps, simulated_time_s, dt_, kMaxSimulationSteps);
+  throw InputError(text);
+}
+
 std::string_view to_string(SimulationStatus status) {
   switch (status) {
     case SimulationStatus::kRunning: return "running";

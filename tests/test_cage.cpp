@@ -139,6 +139,14 @@ TEST(CageWalls, FrictionBringsAVoxelSlidingAlongAWallToRest) {
   EXPECT_LT(rubbing, 0.1 * frictionless);
 }
 
+TEST(CageScores, ASimulationOfTooManyStepsIsRefusedBeforeItStarts) {
+  CageOptions options;
+  options.physics.fixed_time_step_s = 1e-9;  // 2.1 s of settling and cycles: 2e9 steps
+  const std::string message = test::input_error_of(
+      [&] { simulate_cage(VoxelLayout(GridSize{5, 5, 3}, kL, MaterialIndex{1}), MaterialLibrary::builtin("soft-robot"), options); });
+  EXPECT_NE(message.find("more than the 1e+08 allowed"), std::string::npos) << message;
+}
+
 TEST(CageScores, APassiveRobotStaysInsideAndReachesItsOwnCorner) {
   const MaterialLibrary library = MaterialLibrary::builtin("soft-robot");
   CageOptions options;

@@ -365,6 +365,14 @@ TEST(ElectroTask, AFullGridOfConductiveMuscleRunsWithoutDiverging) {
   EXPECT_EQ(r.firings, 4 * 1000);
 }
 
+TEST(ElectroTask, ASimulationOfTooManyStepsIsRefusedBeforeItStarts) {
+  electro::ElectroOptions o = small_options();
+  o.physics.fixed_time_step_s = 1e-9;  // 0.25 s: 2.5e8 steps
+  const MaterialLibrary library = MaterialLibrary::builtin("electro");
+  EXPECT_INPUT_ERROR(electro::simulate_electro(uniform_robot(electro::cell_palette(library).conductive_muscle), library, o),
+                     "more than the 1e+08 allowed");
+}
+
 TEST(ElectroTask, ThePacemakerIsAlwaysThereAndItsPatchIsTheRobot) {
   const MaterialLibrary library = MaterialLibrary::builtin("electro");
   const electro::CellPalette p = electro::cell_palette(library);

@@ -129,6 +129,16 @@ TEST(LocomotionControl, TheRobotsOwnPhasesAndFrequencyDriveIt) {
   EXPECT_NEAR(fast.simulated_time_s - options.settle_time_s, 0.5 * (wave.simulated_time_s - options.settle_time_s), 1e-3);
 }
 
+TEST(LocomotionControl, ARobotWhoseOwnFrequencyAsksForTooManyStepsIsRefused) {
+  // 10 cycles at the lowest frequency a controller may name: about 4e10 steps of 2e-4 s.
+  VoxelLayout robot(GridSize{2, 2, 2}, 0.01, MaterialIndex{1});
+  robot.set_control(ActuationControl{1e-6, std::vector<double>(8, 0.0)});
+  const std::string message = test::input_error_of([&] {
+    locomotion::simulate_locomotion(robot, MaterialLibrary::builtin("soft-robot"), locomotion::LocomotionOptions{});
+  });
+  EXPECT_NE(message.find("more than the 1e+08 allowed"), std::string::npos) << message;
+}
+
 TEST(EsSelection, TruncationWithoutProtectionParetoOnFitnessAndAgeWithIt) {
   BodyAndControlTask task;
   core::EvaluationPool pool(task, 1);

@@ -164,9 +164,7 @@ CageResult simulate_cage(const VoxelLayout& phenotype, const MaterialLibrary& li
                            options.wall_youngs_modulus_pa};
   body.add_obstacle(walls);
   const double end = options.settle_time_s + options.actuation_cycles / options.physics.actuation_frequency_hz;
-  if (!(end / body.time_step_s() <= 1e8)) {
-    throw InputError("cage: the simulation would take more than 1e8 steps; shorten it or use softer materials");
-  }
+  body.require_step_budget(end);
   body.run_until(options.settle_time_s, options.physics.clock_from_zero);
   body.run_until(end, true);
   body.check_divergence();

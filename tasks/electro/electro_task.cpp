@@ -133,10 +133,7 @@ ElectroResult simulate_electro(const VoxelLayout& phenotype, const MaterialLibra
   }
   softbody::SoftBody body(robot.body, library, driven_physics(options));
   result.time_step_s = body.time_step_s();
-  const double total = options.settle_time_s + options.evaluation_time_s;
-  if (!(total / body.time_step_s() <= 1e8)) {
-    throw InputError("electro: the simulation would take more than 1e8 steps; shorten it or use softer materials");
-  }
+  body.require_step_budget(options.settle_time_s + options.evaluation_time_s);
   std::vector<softbody::TissueCell> cells(body.voxel_count());
   for (std::size_t i = 0; i < cells.size(); ++i) {
     const auto& c = body.grid_coordinates()[i];

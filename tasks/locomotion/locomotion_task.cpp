@@ -79,18 +79,7 @@ LocomotionResult simulate_locomotion(const VoxelLayout& phenotype, const Materia
   }
   softbody::SoftBody body(robot.body, library, physics, voxel_phases);
   result.time_step_s = body.time_step_s();
-  {
-    const double total = options.settle_time_s + options.actuation_cycles / physics.actuation_frequency_hz;
-    const double steps = total / body.time_step_s();
-    if (!(steps <= kMaxSimulationSteps)) {
-      char text[240];
-      std::snprintf(text, sizeof text,
-                    "the simulation would take %.3g steps (%.6g s at a time step of %.3g s set by the stiffest material "
-                    "and the voxel size), more than the %.0e allowed; shorten it or use softer materials",
-                    steps, total, body.time_step_s(), kMaxSimulationSteps);
-      throw InputError(text);
-    }
-  }
+  body.require_step_budget(options.settle_time_s + options.actuation_cycles / physics.actuation_frequency_hz);
   if (recording) {
     recording->trajectory.clear();
     recording->frames.clear();

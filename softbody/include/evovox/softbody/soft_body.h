@@ -55,6 +55,9 @@ inline constexpr double kVoxelyzeTimeStepSafety = 0.45;
 inline constexpr double kVoxelyzeCorrectedTimeStepSafety = 0.225;
 inline constexpr double kClassicTimeStepSafety = 0.9;
 
+// The most integration steps one simulation may take (a 3 s robot of the seed takes 10^4-10^5).
+inline constexpr double kMaxSimulationSteps = 1e8;
+
 struct PhysicsOptions {
   PhysicsModel model = PhysicsModel::kVoxelyze;
 
@@ -174,6 +177,10 @@ class SoftBody {
   void step(bool actuate);
   // Steps until `time_s` (or divergence); returns the status.
   SimulationStatus run_until(double time_s, bool actuate);
+  // Bounded work, checked before a task's first step: throws InputError (with the step count,
+  // the time and the step) when simulating `simulated_time_s` would take more than
+  // kMaxSimulationSteps steps.
+  void require_step_budget(double simulated_time_s) const;
   // Checks the current state (link strains, finiteness) without stepping; marks the body
   // diverged if it is. step() checks before each integration, so call this after the last one.
   SimulationStatus check_divergence();

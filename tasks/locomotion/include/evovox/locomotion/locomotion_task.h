@@ -38,8 +38,7 @@ inline Penalty parse_penalty(const std::string& text, const std::string& field) 
 
 // The longest simulation one evaluation may ask for (settling plus actuation), in seconds.
 inline constexpr double kMaxSimulatedTimeS = 600.0;
-// ...and the most integration steps (a 3 s robot of the seed takes 10^4-10^5).
-inline constexpr double kMaxSimulationSteps = 1e8;
+// (and at most softbody::kMaxSimulationSteps integration steps).
 
 struct LocomotionOptions {
   softbody::PhysicsOptions physics;
