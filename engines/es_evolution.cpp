@@ -82,7 +82,8 @@ VoxelLayout EsEvolution::decode(const DualGenome& genome) const {
   return layout;
 }
 
-DualGenome EsEvolution::mutate(const DualGenome& parent, const VoxelLayout& parent_phenotype, bool* body_changed) {
+DualGenome EsEvolution::mutate(const DualGenome& parent, const VoxelLayout& parent_phenotype, bool* body_changed,
+                               VoxelLayout* phenotype_out) {
   DualGenome child = parent;
   VoxelLayout phenotype;
   bool body = true;
@@ -112,8 +113,10 @@ DualGenome EsEvolution::mutate(const DualGenome& parent, const VoxelLayout& pare
     break;
   }
   if (body_changed) *body_changed = body;
+  const bool decoded = !phenotype.materials().empty();  // every try failed before decoding
+  if (!decoded) phenotype = decode(child);
   // The age of what changed restarts, if the change is large enough (6.2.10).
-  if (!phenotype.materials().empty()) {
+  if (decoded) {
     if (body) {
       std::size_t changed = 0;
       for (std::size_t v = 0; v < phenotype.materials().size(); ++v) {
@@ -126,6 +129,7 @@ DualGenome EsEvolution::mutate(const DualGenome& parent, const VoxelLayout& pare
       child.control_age = 0;
     }
   }
+  if (phenotype_out) *phenotype_out = std::move(phenotype);
   return child;
 }
 
@@ -154,8 +158,11 @@ std::vector<std::size_t> EsEvolution::select(const std::vector<double>& fitness,
 }
 
 const core::GenerationStats& EsEvolution::step() {
-  std::vector<VoxelLayout> phenotypes(population_.size());
-  evaluator_.parallel_for(population_.size(), [&](std::size_t k) { phenotypes[k] = decode(population_[k]); });
+  if (phenotypes_.size() != population_.size()) {  // the first generation, or a restored one
+    phenotypes_.resize(population_.size());
+    evaluator_.parallel_for(population_.size(), [&](std::size_t k) { phenotypes_[k] = decode(population_[k]); });
+  }
+  const std::vector<VoxelLayout>& phenotypes = phenotypes_;
   const std::vector<core::Evaluation> evaluations = evaluator_.evaluate(phenotypes);
   update_best(generation_, phenotypes, evaluations, [&](std::size_t k) {
     return nlohmann::json{{"body", cppn::to_json(population_[k].body)},
@@ -200,9 +207,12 @@ const core::GenerationStats& EsEvolution::step() {
   const std::size_t survivors = next.size();
   for (int m = 0; m < options_.offspring; ++m) {
     const std::size_t parent = static_cast<std::size_t>(m) % survivors;
-    next.push_back(mutate(next[parent], next_phenotypes[parent], nullptr));
+    VoxelLayout phenotype;
+    next.push_back(mutate(next[parent], next_phenotypes[parent], nullptr, &phenotype));
+    next_phenotypes.push_back(std::move(phenotype));
   }
   population_ = std::move(next);
+  phenotypes_ = std::move(next_phenotypes);
   ++generation_;
   return history_.back();
 }
@@ -278,6 +288,7 @@ void EsEvolution::restore(const nlohmann::json& doc, const std::string& origin) 
     rng_ = rng;
     generation_ = generation;
     population_ = std::move(population);
+    phenotypes_.clear();  // decoded at the next step
     best_body_age_ = std::move(best_ages);
   } catch (const nlohmann::json::exception& ex) {
     throw InputError(origin + ": field '/engine': " + ex.what());

@@ -96,8 +96,10 @@ class EsEvolution : public core::Evolution {
   // The best individual's body age at each generation (chapter 5's early convergence).
   const std::vector<int>& best_body_age() const { return best_body_age_; }
 
-  // One mutant of `parent` (exposed for tests): which network changed is in `body_changed`.
-  DualGenome mutate(const DualGenome& parent, const VoxelLayout& parent_phenotype, bool* body_changed);
+  // One mutant of `parent` (exposed for tests): which network changed is in `body_changed`, its
+  // phenotype (already decoded to compare it with the parent's) in `phenotype`.
+  DualGenome mutate(const DualGenome& parent, const VoxelLayout& parent_phenotype, bool* body_changed,
+                    VoxelLayout* phenotype = nullptr);
   // The survivors' indices among `fitness` / `ages` by the options' rule (exposed for tests).
   std::vector<std::size_t> select(const std::vector<double>& fitness, const std::vector<int>& ages) const;
 
@@ -115,6 +117,8 @@ class EsEvolution : public core::Evolution {
   std::mt19937_64 rng_;
   int generation_ = 0;
   std::vector<DualGenome> population_;  // the generation to evaluate: survivors, then mutants
+  // Their decoded robots, once each (survivors keep theirs; rebuilt on restore).
+  std::vector<VoxelLayout> phenotypes_;
   std::vector<int> best_body_age_;
 };
 
