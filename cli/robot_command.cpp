@@ -388,14 +388,6 @@ int simulate_electro_robot(const SimulateSettings& s, const CLI::App& command, c
   return kExitSuccess;
 }
 
-bool has_electro_cells(const MaterialLibrary& library) {
-  try {
-    electro::cell_palette(library);
-    return true;
-  } catch (const InputError&) {
-    return false;
-  }
-}
 
 int run_simulate(const SimulateSettings& s, const CLI::App& command) {
   LoadedLayout loaded = load_layout_or_vxa(s.robot, s.materials.empty() ? "soft-robot" : s.materials,
@@ -406,7 +398,7 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
   if (s.task == "electro") return simulate_electro_robot(s, command, layout, library);
   // Chapter 4's cells actuate only by their membrane model: heating their muscles would be
   // another robot.
-  if (has_electro_cells(library) && command.count("--task") == 0) {
+  if (electro::find_cell_palette(library) && command.count("--task") == 0) {
     throw InputError(s.robot + ": its palette '" + library.name() +
                      "' has chapter 4's cells; simulate it with --task electro (and the run's --pacemaker, --drive, "
                      "--pacemaker-rate, --evaluation-time, --first-stroke), or --task locomotion to heat its muscles");

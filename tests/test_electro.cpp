@@ -291,6 +291,9 @@ TEST(ElectroPalette, FindsTheCellsByTheirPropertiesAndRefusesAPaletteWithout) {
   EXPECT_TRUE(again.at(p.conductive_tissue).conductive);
   EXPECT_FALSE(again.at(p.insulating_tissue).conductive);
   EXPECT_INPUT_ERROR(electro::cell_palette(MaterialLibrary::builtin("soft-robot")), "lacks chapter 4's cells");
+  EXPECT_FALSE(electro::find_cell_palette(MaterialLibrary::builtin("soft-robot")));
+  ASSERT_TRUE(electro::find_cell_palette(library));
+  EXPECT_EQ(electro::find_cell_palette(library)->pacemaker, p.pacemaker);
   EXPECT_INPUT_ERROR(MaterialLibrary::from_json_text(
                          R"({"name": "x", "materials": [{"name": "a", "youngs_modulus_pa": 1, "poisson_ratio": 0.3,
                               "density_kg_per_m3": 1, "conductive": "yes"}]})",

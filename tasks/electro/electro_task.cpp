@@ -32,7 +32,10 @@ std::array<int, 3> pacemaker_cell(const std::string& placement, const GridSize& 
   return cell;
 }
 
-CellPalette cell_palette(const MaterialLibrary& library) {
+namespace {
+
+// The palette's roles, and what it lacks (empty when nothing).
+std::pair<CellPalette, std::string> palette_roles(const MaterialLibrary& library) {
   CellPalette p;
   for (std::size_t m = 1; m <= library.size(); ++m) {
     const Material& material = library.at(m);
@@ -56,11 +59,24 @@ CellPalette cell_palette(const MaterialLibrary& library) {
   need(p.insulating_muscle, "insulating muscle (a thermal expansion, not conductive)");
   need(p.conductive_muscle, "conductive muscle (a thermal expansion, \"conductive\": true)");
   need(p.pacemaker, "a material named \"pacemaker\"");
+  return {p, missing};
+}
+
+}  // namespace
+
+CellPalette cell_palette(const MaterialLibrary& library) {
+  const auto [palette, missing] = palette_roles(library);
   if (!missing.empty()) {
     throw InputError("material library '" + library.name() + "' lacks chapter 4's cells: " + missing +
                      " (the built-in 'electro' palette has them)");
   }
-  return p;
+  return palette;
+}
+
+std::optional<CellPalette> find_cell_palette(const MaterialLibrary& library) {
+  const auto [palette, missing] = palette_roles(library);
+  if (!missing.empty()) return std::nullopt;
+  return palette;
 }
 
 bool ElectroOptions::IsValid(std::string* error) const {

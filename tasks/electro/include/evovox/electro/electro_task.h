@@ -9,6 +9,7 @@
 
 #include <array>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,8 @@ struct CellPalette {
   MaterialIndex pacemaker = kEmptyVoxel;
 };
 CellPalette cell_palette(const MaterialLibrary& library);
+// The same, or nothing when the palette lacks a role (whether a library is chapter 4's).
+std::optional<CellPalette> find_cell_palette(const MaterialLibrary& library);
 
 struct ElectroOptions {
   // The soft-body model. The task drives the muscles itself: it sets driven_strain_amplitude to
