@@ -152,7 +152,9 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
     // Robots the rules refuse never enter the population (6.2.3).
     const softbody::RobotRules rules = options.rules;
     auto accept = [&library, rules](const VoxelLayout& robot) { return softbody::build_robot(robot, library, rules).valid; };
-    run = std::make_unique<engines::EsEvolution>(es, cppn::chapter2_inputs(), decoder, cppn::ControlDecoderSpec{}, grid,
+    cppn::ControlDecoderSpec control;
+    control.kind = settings.controller;
+    run = std::make_unique<engines::EsEvolution>(es, cppn::chapter2_inputs(), decoder, control, grid,
                                                  settings.voxel_size(), pool, static_cast<std::uint64_t>(settings.seed),
                                                  accept);
   } else if (settings.encoding == engines::Encoding::kDirect) {
@@ -218,7 +220,9 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
                                  ? electro::build_electro_robot(best->phenotype, library, problem.electro->options())
                                  : softbody::build_robot(best->phenotype, library, options.rules);
   body.body.set_library(std::make_shared<const MaterialLibrary>(library));  // read back without --materials
-  body.body.set_control(best->phenotype.control());  // a robot of engine es carries its controller
+  // A robot of engine es carries its controller (open or closed loop).
+  body.body.set_control(best->phenotype.control());
+  body.body.set_closed_loop(best->phenotype.closed_loop());
   body.body.save_file(dir / "best_robot.json");
   geometry::write_layout_png(body.body, library, dir / "best.png");
   // The best robot again: walking robots recorded (trajectory, VoxCad file); caged ones scored.
@@ -230,9 +234,9 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
   } else if (problem.locomotion) {
     locomotion::Recording rec;
     result = locomotion::simulate_locomotion(best->phenotype, library, options, &rec);
-    // VoxCad has one phase per material: a robot with its own per-voxel phases (engine es) has no
-    // .vxa; best_robot.json carries its controller and `evovox simulate` replays it.
-    if (!body.body.control()) {
+    // VoxCad has one phase per material and no neural controllers: a robot with its own
+    // controller (engine es) has no .vxa; best_robot.json carries it and `evovox simulate` replays it.
+    if (!body.body.has_controller()) {
       save_vxa_file(dir / "best_robot.vxa", body.body, library,
                     softbody::vxa_from_physics(options.physics, options.settle_time_s + settings.cycles / settings.frequency_hz,
                                                options.settle_time_s));
@@ -311,7 +315,7 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
                 dir.c_str(), settings.seed, result.displacement_voxels, best->evaluation.fitness, best->generation,
                 evolution.history().back().evaluations, seconds);
     std::printf("robot: %s, %s, %s\n",
-                (dir / (body.body.control() ? "best_robot.json" : "best_robot.vxa")).c_str(), (dir / "best.png").c_str(),
+                (dir / (body.body.has_controller() ? "best_robot.json" : "best_robot.vxa")).c_str(), (dir / "best.png").c_str(),
                 (dir / "best_trajectory.csv").c_str());
   }
   return kExitSuccess;
@@ -483,6 +487,9 @@ Action register_robot_command(CLI::App& app) {
                   "(mu = lambda = population / 2; each robot carries its own phases and frequency)")
       ->check(CLI::IsMember({"neat", "es"}))
       ->capture_default_str();
+  add_enum_option(*cmd, "--controller", s->controller,
+                  "es: open-loop (a phase per voxel, 5-10 Hz) or closed-loop (6.2.5: a recurrent network per muscle with "
+                  "touch and proprioception, 10 Hz clock, +-14 % strain)");
   add_enum_option(*cmd, "--protect", s->protect,
                   "es: innovation protection, Pareto selection on fitness and the body's (morphology) or controller's "
                   "(control) age (6.2.2, 6.2.9)");

@@ -131,6 +131,13 @@ std::string EvaluationPool::key_of(const VoxelLayout& layout) {
     key.append(reinterpret_cast<const char*>(control->phase_offsets_rad.data()),
                control->phase_offsets_rad.size() * sizeof(double));
   }
+  if (const auto& closed = layout.closed_loop()) {
+    key.push_back('n');
+    for (double v : {closed->clock_frequency_hz, closed->strain_amplitude, closed->update_interval_s}) {
+      key.append(reinterpret_cast<const char*>(&v), sizeof v);
+    }
+    for (const SynapseWeights& w : closed->synapses) key.append(reinterpret_cast<const char*>(w.data()), w.size());
+  }
   return key;
 }
 

@@ -46,7 +46,7 @@ EsOptions checked(const EsOptions& options) {
 }
 
 bool same_phenotype(const VoxelLayout& a, const VoxelLayout& b) {
-  return a.materials() == b.materials() && a.control() == b.control();
+  return a.materials() == b.materials() && a.control() == b.control() && a.closed_loop() == b.closed_loop();
 }
 
 }  // namespace
@@ -68,17 +68,23 @@ EsEvolution::EsEvolution(const EsOptions& options, std::vector<cppn::CppnInput> 
   body_decoder_.validate();
   control_decoder_.validate();
   if (body_decoder_.outputs_needed() != 2) throw InputError("es: the body decoder must read two outputs");
+  if (control_decoder_.outputs_needed() != 2) {
+    control_operators_.emplace(operator_options(options_), static_cast<int>(inputs_.size()), control_decoder_.outputs_needed(),
+                               seed ^ 0x5bd1e995c0ffee11ULL);
+  }
   // The first generation: mu + lambda robots of fresh networks, as NEAT starts them.
   const auto& first = operators_.population();
   for (int k = 0; k < options_.parents + options_.offspring; ++k) {
-    population_.push_back({first[static_cast<std::size_t>(2 * k)].genome, first[static_cast<std::size_t>(2 * k + 1)].genome, 0, 0});
+    const cppn::Genome& control = control_operators_ ? control_operators_->population()[static_cast<std::size_t>(k)].genome
+                                                     : first[static_cast<std::size_t>(2 * k + 1)].genome;
+    population_.push_back({first[static_cast<std::size_t>(2 * k)].genome, control, 0, 0});
   }
 }
 
 VoxelLayout EsEvolution::decode(const DualGenome& genome) const {
   VoxelLayout layout =
       cppn::decode(body_decoder_, cppn::CompiledNetwork(genome.body).evaluate(input_table_), grid_, voxel_size_m_);
-  layout.set_control(cppn::decode_control(control_decoder_, cppn::CompiledNetwork(genome.control).evaluate(input_table_)));
+  cppn::apply_control(control_decoder_, cppn::CompiledNetwork(genome.control).evaluate(input_table_), layout);
   return layout;
 }
 
@@ -93,17 +99,18 @@ DualGenome EsEvolution::mutate(const DualGenome& parent, const VoxelLayout& pare
            : options_.frozen == Frozen::kControl ? true
                                                  : std::uniform_int_distribution<int>(0, 1)(rng_) == 0;
     cppn::Genome& network = body ? child.body : child.control;
+    NeatEngine& ops = body ? operators_ : control_ops();
     // Structural and weight mutations equally likely; a structural one that cannot apply (no new
     // connection left, say) counts as a failed try.
     bool mutated = true;
     if (std::uniform_int_distribution<int>(0, 1)(rng_) == 0) {
-      operators_.mutate_weights(network);
+      ops.mutate_weights(network);
     } else {
       switch (std::uniform_int_distribution<int>(0, 3)(rng_)) {
-        case 0: mutated = operators_.mutate_add_node(network); break;
-        case 1: mutated = operators_.mutate_add_connection(network); break;
-        case 2: mutated = operators_.mutate_remove_connection(network); break;
-        default: mutated = operators_.mutate_activation(network); break;
+        case 0: mutated = ops.mutate_add_node(network); break;
+        case 1: mutated = ops.mutate_add_connection(network); break;
+        case 2: mutated = ops.mutate_remove_connection(network); break;
+        default: mutated = ops.mutate_activation(network); break;
       }
     }
     if (!mutated) continue;
@@ -236,6 +243,7 @@ nlohmann::json EsEvolution::checkpoint() const {
                    {"operators", operators_.checkpoint()},
                    {"population", population},
                    {"best_body_age", best_body_age_}};
+  if (control_operators_) doc["engine"]["control_operators"] = control_operators_->checkpoint();
   return doc;
 }
 
@@ -258,10 +266,19 @@ void EsEvolution::restore(const nlohmann::json& doc, const std::string& origin) 
     if (rng_text.fail()) throw bad("/engine/rng", "not a generator state");
     NeatEngine operators = NeatEngine::restore(e.at("operators"), operator_options(options_),
                                                static_cast<int>(inputs_.size()), 2, origin + ": /engine/operators");
+    std::optional<NeatEngine> control_operators;
+    if (control_decoder_.outputs_needed() != 2) {
+      if (!e.contains("control_operators")) throw bad("/engine/control_operators", "missing (a closed-loop run's)");
+      control_operators.emplace(NeatEngine::restore(e.at("control_operators"), operator_options(options_),
+                                                    static_cast<int>(inputs_.size()), control_decoder_.outputs_needed(),
+                                                    origin + ": /engine/control_operators"));
+    } else if (e.contains("control_operators")) {
+      throw bad("/engine/control_operators", "a closed-loop run's checkpoint: resume it with its controller");
+    }
     std::vector<DualGenome> population;
-    const auto genome = [&](const nlohmann::json& j, const std::string& field) {
+    const auto genome = [&](const nlohmann::json& j, const std::string& field, int outputs) {
       cppn::Genome g = cppn::genome_from_json(j, origin + ": field '" + field + "'");
-      if (g.input_count != static_cast<int>(inputs_.size()) || g.output_count != 2) {
+      if (g.input_count != static_cast<int>(inputs_.size()) || g.output_count != outputs) {
         throw bad(field, "its inputs and outputs do not match this run's networks");
       }
       return g;
@@ -273,7 +290,8 @@ void EsEvolution::restore(const nlohmann::json& doc, const std::string& origin) 
     }
     for (std::size_t k = 0; k < list.size(); ++k) {
       const std::string at = "/engine/population/" + std::to_string(k);
-      DualGenome g{genome(list[k].at("body"), at + "/body"), genome(list[k].at("control"), at + "/control"),
+      DualGenome g{genome(list[k].at("body"), at + "/body", 2),
+                   genome(list[k].at("control"), at + "/control", control_decoder_.outputs_needed()),
                    list[k].at("body_age").get<int>(), list[k].at("control_age").get<int>()};
       if (g.body_age < 0 || g.control_age < 0 || g.body_age > generation || g.control_age > generation) {
         throw bad(at, "ages must lie in 0..generation");
@@ -285,6 +303,7 @@ void EsEvolution::restore(const nlohmann::json& doc, const std::string& origin) 
       throw bad("/engine/best_body_age", "must hold one age per generation");
     }
     operators_ = std::move(operators);
+    control_operators_ = std::move(control_operators);
     rng_ = rng;
     generation_ = generation;
     population_ = std::move(population);

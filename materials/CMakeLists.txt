@@ -13,6 +13,7 @@ configure_file(builtin_libraries.cpp.in "${CMAKE_CURRENT_BINARY_DIR}/builtin_lib
 
 add_library(evovox_materials
   atomic_file.cpp
+  closed_loop_control.cpp
   grading.cpp
   json_input.cpp
   material_library.cpp

@@ -207,6 +207,35 @@ VoxelLayout VoxelLayout::from_json_text(const std::string& text, const std::stri
       throw InputError(where + ": " + std::string(e.what()).substr(std::string("layout: control ").size()));
     }
   }
+  if (auto closed = doc.find("closed_loop"); closed != doc.end()) {
+    const std::string where = origin + ": field 'closed_loop'";
+    if (!closed->is_object() || !closed->contains("synapses") || !closed->at("synapses").is_array()) {
+      throw InputError(where + " must be an object with an array 'synapses' (one string of 16 '+', '-', '0' per grid voxel)");
+    }
+    ClosedLoopControl c;
+    const auto number = [&](const char* name, double fallback) {
+      auto it = closed->find(name);
+      if (it == closed->end()) return fallback;
+      if (!it->is_number()) throw InputError(where + ": '" + name + "' must be a number");
+      return it->get<double>();
+    };
+    c.clock_frequency_hz = number("clock_frequency_hz", c.clock_frequency_hz);
+    c.strain_amplitude = number("strain_amplitude", c.strain_amplitude);
+    c.update_interval_s = number("update_interval_s", c.update_interval_s);
+    for (const json& entry : closed->at("synapses")) {
+      SynapseWeights w{};
+      if (!entry.is_string() || !synapses_from_text(entry.get<std::string>(), &w)) {
+        throw InputError(where + ": entry " + std::to_string(c.synapses.size()) + " of 'synapses' must be a string of " +
+                         std::to_string(kClosedLoopSynapses) + " characters '+', '-' or '0'");
+      }
+      c.synapses.push_back(w);
+    }
+    try {
+      layout.set_closed_loop(std::move(c));
+    } catch (const InputError& e) {
+      throw InputError(where + ": " + std::string(e.what()).substr(std::string("layout: closed_loop ").size()));
+    }
+  }
   return layout;
 }
 
@@ -225,7 +254,17 @@ void VoxelLayout::set_control(std::optional<ActuationControl> control) {
       }
     }
   }
+  if (control && closed_loop_) throw InputError("layout: control cannot join a closed_loop controller: a robot has one controller");
   control_ = std::move(control);
+}
+
+void VoxelLayout::set_closed_loop(std::optional<ClosedLoopControl> control) {
+  if (control) {
+    std::string error;
+    if (!control->IsValid(size_.count(), &error)) throw InputError("layout: closed_loop " + error);
+    if (control_) throw InputError("layout: closed_loop cannot join an open-loop control: a robot has one controller");
+  }
+  closed_loop_ = std::move(control);
 }
 
 MaterialLibrary library_for(const VoxelLayout& layout, const std::string& option, bool option_given) {
@@ -256,6 +295,17 @@ std::string VoxelLayout::to_json_text() const {
   }
   if (control_) {
     out << "  \"control\": " << json{{"frequency_hz", control_->frequency_hz}, {"phase_offsets_rad", control_->phase_offsets_rad}}.dump()
+        << ",\n";
+  }
+  if (closed_loop_) {
+    json synapses = json::array();
+    for (const SynapseWeights& w : closed_loop_->synapses) synapses.push_back(synapses_to_text(w));
+    out << "  \"closed_loop\": "
+        << json{{"clock_frequency_hz", closed_loop_->clock_frequency_hz},
+                {"strain_amplitude", closed_loop_->strain_amplitude},
+                {"update_interval_s", closed_loop_->update_interval_s},
+                {"synapses", synapses}}
+               .dump()
         << ",\n";
   }
   out << "  \"layers\": [\n";

@@ -46,6 +46,15 @@ std::string encode_layout(const VoxelLayout& layout) {
     put<double>(out, control->frequency_hz);
     for (double phase : control->phase_offsets_rad) put<double>(out, phase);
   }
+  // Or its closed-loop controller (a flag, clock, amplitude, interval, 16 weights per grid voxel).
+  const auto& closed = layout.closed_loop();
+  put<std::uint8_t>(out, closed ? 1 : 0);
+  if (closed) {
+    put<double>(out, closed->clock_frequency_hz);
+    put<double>(out, closed->strain_amplitude);
+    put<double>(out, closed->update_interval_s);
+    for (const SynapseWeights& w : closed->synapses) out.append(reinterpret_cast<const char*>(w.data()), w.size());
+  }
   return out;
 }
 
@@ -63,6 +72,19 @@ VoxelLayout decode_layout(const std::string& bytes) {
     control.phase_offsets_rad.resize(layout.materials().size());
     for (double& phase : control.phase_offsets_rad) phase = take<double>(bytes, at);
     layout.set_control(std::move(control));
+  }
+  if (take<std::uint8_t>(bytes, at) != 0) {
+    ClosedLoopControl closed;
+    closed.clock_frequency_hz = take<double>(bytes, at);
+    closed.strain_amplitude = take<double>(bytes, at);
+    closed.update_interval_s = take<double>(bytes, at);
+    closed.synapses.resize(layout.materials().size());
+    for (SynapseWeights& w : closed.synapses) {
+      if (bytes.size() - at < w.size()) throw std::runtime_error("distributed evaluation: layout size");
+      std::memcpy(w.data(), bytes.data() + at, w.size());
+      at += w.size();
+    }
+    layout.set_closed_loop(std::move(closed));
   }
   if (at != bytes.size()) throw std::runtime_error("distributed evaluation: layout size");
   return layout;

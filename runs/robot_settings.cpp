@@ -25,6 +25,7 @@ const SettingsTable<RobotSettings>& robot_settings_table() {
       optional_setting("decoder", "--decoder", &S::decoder),
       setting("encoding", "--encoding", &S::encoding),
       setting("engine", "--engine", &S::engine),
+      setting("controller", "--controller", &S::controller),
       setting("protect", "--protect", &S::protect),
       setting("change_threshold", "--change-threshold", &S::change_threshold),
       setting("freeze", "--freeze", &S::freeze),
@@ -81,8 +82,9 @@ bool RobotSettings::IsValid(std::string* error) const {
       return fail("engine = es has its own selection (--protect): leave encoding = cppn and selection = fitness");
     }
     if (decoder) return fail("engine = es decodes its body network itself (present, muscle or tissue): leave decoder unset");
-  } else if (protect != engines::Protection::kNone || freeze != engines::Frozen::kNone || comma || change_threshold != 0.0) {
-    return fail("protect, freeze, comma and change_threshold belong to engine = es");
+  } else if (protect != engines::Protection::kNone || freeze != engines::Frozen::kNone || comma || change_threshold != 0.0 ||
+             controller != cppn::ControllerKind::kOpenLoop) {
+    return fail("controller, protect, freeze, comma and change_threshold belong to engine = es");
   }
   if (!(change_threshold >= 0.0 && change_threshold <= 1.0)) {
     return fail("change_threshold = " + std::to_string(change_threshold) + " is outside [0, 1]");

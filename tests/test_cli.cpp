@@ -817,6 +817,43 @@ TEST(CliRobot, EvolvesBodiesAndControllersWithProtectionAndResumesExactly) {
   fs::remove_all(dir);
 }
 
+TEST(CliRobot, EvolvesClosedLoopControllersAndResumesExactly) {
+  const fs::path dir = fresh_dir("evovox_cli_closed_loop");
+  const std::string job = "robot --engine es --controller closed-loop --protect control --shape 4x4x4 --population 6 "
+                          "--min-fill 0.1 --min-muscle 0.05 --cycles 3 --settle 0.1 --threads 2 --quiet";
+  const CliRun whole = run(job + " --generations 3 --out " + (dir / "whole").string());
+  ASSERT_EQ(whole.exit_code, 0) << whole.output;
+  const CliRun part = run(job + " --generations 1 --out " + (dir / "part").string());
+  ASSERT_EQ(part.exit_code, 0) << part.output;
+  const CliRun resumed = run("robot --resume " + (dir / "part").string() + " --generations 3 --quiet");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_EQ(file_text(dir / "whole" / "best_robot.json"), file_text(dir / "part" / "best_robot.json"));
+  EXPECT_EQ(file_text(dir / "whole" / "ages.csv"), file_text(dir / "part" / "ages.csv"));
+  const auto config = nlohmann::json::parse(file_text(dir / "whole" / "config.json"));
+  EXPECT_EQ(config.at("controller"), "closed-loop") << config.dump();
+  // The best robot carries one network per voxel; `simulate` replays it to the same displacement.
+  const auto robot = nlohmann::json::parse(file_text(dir / "whole" / "best_robot.json"));
+  ASSERT_TRUE(robot.contains("closed_loop")) << robot.dump();
+  EXPECT_FALSE(robot.contains("control"));
+  EXPECT_EQ(robot["closed_loop"]["synapses"].size(), 64u);
+  EXPECT_EQ(robot["closed_loop"]["clock_frequency_hz"].get<double>(), 10.0);
+  EXPECT_FALSE(fs::exists(dir / "whole" / "best_robot.vxa"));  // VoxCad has no neural controllers
+  const CliRun replay = run("simulate " + (dir / "whole" / "best_robot.json").string() + " --cycles 3 --settle 0.1 --json");
+  ASSERT_EQ(replay.exit_code, 0) << replay.output;
+  const auto best = nlohmann::json::parse(file_text(dir / "whole" / "best.json"));
+  EXPECT_NEAR(nlohmann::json::parse(replay.output)["displacement_voxels"].get<double>(), best["fitness"].get<double>(),
+              1e-9);
+  // A controller is the es engine's; a name outside the list is refused.
+  const CliRun neat = run("robot --controller closed-loop --out " + (dir / "x").string());
+  EXPECT_EQ(neat.exit_code, 2);
+  EXPECT_NE(neat.output.find("controller, protect"), std::string::npos) << neat.output;
+  const CliRun bad = run("robot --engine es --controller spinal --out " + (dir / "x").string());
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.output.find("closed-loop"), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(dir / "x"));
+  fs::remove_all(dir);
+}
+
 TEST(CliRobot, SimulatesAnyBodyInTheChosenModel) {
   const fs::path dir = fresh_dir("evovox_cli_simulate_any");
   fs::create_directories(dir);

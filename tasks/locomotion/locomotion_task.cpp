@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include "evovox/materials/input_error.h"
+#include "evovox/softbody/muscle_networks.h"
 
 namespace evovox::locomotion {
 
@@ -77,7 +79,23 @@ LocomotionResult simulate_locomotion(const VoxelLayout& phenotype, const Materia
     physics.actuation_frequency_hz = control->frequency_hz;
     voxel_phases = control->phase_offsets_rad;
   }
+  // A closed-loop controller (6.2.5) drives each muscle's strain itself; the cycles counted are
+  // its clock's.
+  const auto& closed = phenotype.closed_loop();
+  if (closed) {
+    physics.driven_strain_amplitude = closed->strain_amplitude;
+    physics.actuation_frequency_hz = closed->clock_frequency_hz;
+  }
   softbody::SoftBody body(robot.body, library, physics, voxel_phases);
+  std::optional<softbody::MuscleNetworks> networks;
+  if (closed) {
+    std::vector<softbody::MuscleCell> cells(body.voxel_count());
+    for (std::size_t i = 0; i < cells.size(); ++i) {
+      const auto& c = body.grid_coordinates()[i];
+      cells[i] = {c, softbody::is_actuated(library.at(robot.body.at(c[0], c[1], c[2])))};
+    }
+    networks.emplace(*closed, robot.body.size(), std::move(cells));
+  }
   result.time_step_s = body.time_step_s();
   body.require_step_budget(options.settle_time_s + options.actuation_cycles / physics.actuation_frequency_hz);
   if (recording) {
@@ -87,9 +105,25 @@ LocomotionResult simulate_locomotion(const VoxelLayout& phenotype, const Materia
     recording->voxel_grid_coordinates = body.grid_coordinates();
   }
   double next_sample = 0.0, next_frame = 0.0;
+  // The networks' clock starts with actuation; each update k happens at clock time k x interval,
+  // applied at the first step at or after it.
+  const double clock_zero = options.physics.clock_from_zero ? 0.0 : options.settle_time_s;
+  long updates = 0;
+  std::vector<std::uint8_t> touching;
+  std::vector<double> strains;
+  const auto drive_muscles = [&]() {
+    const long due = networks->updates_until(body.time_s() - clock_zero + 1e-12);
+    if (updates >= due) return;
+    touching.resize(body.voxel_count());
+    for (std::size_t i = 0; i < touching.size(); ++i) touching[i] = body.touches_floor(i) ? 1 : 0;
+    for (; updates < due; ++updates) networks->update(static_cast<double>(updates) * closed->update_interval_s, touching);
+    networks->strains(strains);
+    body.set_actuation_strains(strains);
+  };
   const auto advance = [&](double until, bool actuate) {
     while (body.status() != softbody::SimulationStatus::kDiverged && body.time_s() + 0.5 * body.time_step_s() < until) {
       if (recording) record(body, *recording, next_sample, next_frame);
+      if (networks && actuate) drive_muscles();
       body.step(actuate);
     }
   };

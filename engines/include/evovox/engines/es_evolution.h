@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -41,6 +42,13 @@ struct evovox::core::EnumNames<evovox::engines::Frozen> {
   using F = evovox::engines::Frozen;
   static constexpr std::array<std::pair<F, std::string_view>, 3> pairs{
       {{F::kNone, "none"}, {F::kBody, "body"}, {F::kControl, "control"}}};
+};
+
+template <>
+struct evovox::core::EnumNames<evovox::cppn::ControllerKind> {
+  using K = evovox::cppn::ControllerKind;
+  static constexpr std::array<std::pair<K, std::string_view>, 2> pairs{
+      {{K::kOpenLoop, "open-loop"}, {K::kClosedLoop, "closed-loop"}}};
 };
 
 namespace evovox::engines {
@@ -80,7 +88,7 @@ struct DualGenome {
 class EsEvolution : public core::Evolution {
  public:
   // `body` decodes the body network (its materials: the robot's); `control` the control network
-  // (two outputs). `accept` says whether a robot may enter the population (6.2.3: at least 10 %
+  // (two outputs for an open-loop controller, 32 for a closed-loop one). `accept` says whether a robot may enter the population (6.2.3: at least 10 %
   // of the grid filled, 5 % muscle); empty accepts all. Throws InputError for invalid options.
   EsEvolution(const EsOptions& options, std::vector<cppn::CppnInput> inputs, cppn::DecoderSpec body,
               cppn::ControlDecoderSpec control, GridSize grid, double voxel_size_m, core::BatchEvaluator& evaluator,
@@ -114,6 +122,10 @@ class EsEvolution : public core::Evolution {
   core::BatchEvaluator& evaluator_;
   std::function<bool(const VoxelLayout&)> accept_;
   NeatEngine operators_;  // NEAT's mutation operators, innovations and their random numbers
+  // A closed-loop controller's networks have 32 outputs, so their node and innovation numbers are
+  // their own engine's; open-loop ones share operators_ (as they always have: same results).
+  std::optional<NeatEngine> control_operators_;
+  NeatEngine& control_ops() { return control_operators_ ? *control_operators_ : operators_; }
   std::mt19937_64 rng_;
   int generation_ = 0;
   std::vector<DualGenome> population_;  // the generation to evaluate: survivors, then mutants

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "evovox/materials/closed_loop_control.h"
+
 namespace evovox {
 
 class MaterialLibrary;
@@ -79,6 +81,12 @@ class VoxelLayout {
   // the offsets do not match the grid or a value is not finite, or the frequency is not > 0.
   const std::optional<ActuationControl>& control() const { return control_; }
   void set_control(std::optional<ActuationControl> control);
+  // Or its closed-loop controller (chapter 6.2.5, see ClosedLoopControl); a robot has at most one
+  // controller. Throws InputError when the control is not valid for this grid or the layout
+  // already carries the other kind.
+  const std::optional<ClosedLoopControl>& closed_loop() const { return closed_loop_; }
+  void set_closed_loop(std::optional<ClosedLoopControl> control);
+  bool has_controller() const { return control_.has_value() || closed_loop_.has_value(); }
 
   // JSON layout format, see docs/file-formats.md. `origin` names the source in errors.
   static VoxelLayout from_json_text(const std::string& text, const std::string& origin);
@@ -92,6 +100,7 @@ class VoxelLayout {
   std::vector<MaterialIndex> materials_;
   std::shared_ptr<const MaterialLibrary> library_;
   std::optional<ActuationControl> control_;
+  std::optional<ClosedLoopControl> closed_loop_;
 };
 
 // The library a command uses for `layout`: `option` (a built-in name or a JSON file) when the

@@ -72,8 +72,11 @@ struct RobotSettings {
   // controller; the population splits into mu = lambda = population / 2). For es: innovation
   // protection (none, morphology, control), the fraction of the grid a body mutation must change
   // to reset the age (6.2.10), a network kept frozen (none, body, control; chapter 5), and
-  // (mu, lambda) instead of (mu + lambda).
+  // (mu, lambda) instead of (mu + lambda). The es controller: open-loop (a phase per voxel and a
+  // global frequency) or closed-loop (6.2.5: a recurrent network per muscle voxel with touch
+  // and proprioception, clocked at 10 Hz; cycles count the clock's periods).
   std::string engine = "neat";
+  cppn::ControllerKind controller = cppn::ControllerKind::kOpenLoop;
   engines::Protection protect = engines::Protection::kNone;
   double change_threshold = 0.0;
   engines::Frozen freeze = engines::Frozen::kNone;
