@@ -11,6 +11,10 @@
 //     the electro palette) with the pacemaker at its centre, its muscles driven by the membrane
 //     model (electro = 1: events, strains, the step), or the same body stepped with its muscles'
 //     strains held (electro = 0). The goal: electrophysiology adds at most 10 % to a step.
+//   BM_ControllerEvaluation/N/closed: chapters 5-6, one whole robot evaluation (0.05 s settling,
+//     2 cycles of a 10 Hz clock) of an NxNxN robot of muscle and soft tissue carrying an open-loop
+//     controller (closed = 0: a phase per voxel) or a closed-loop one (closed = 1: a network per
+//     muscle, updated every 1 ms). The goal: closed loop costs at most 20 % more at 10^3.
 // Run: build/bench/bench_softbody --benchmark_counters_tabular=true
 
 #include <random>
@@ -153,6 +157,36 @@ void BM_MembraneUpdate(benchmark::State& state) {
 BENCHMARK(BM_MembraneUpdate)->Arg(10)->Arg(5)->Unit(benchmark::kMicrosecond);
 
 BENCHMARK(BM_ElectroSteps)->Args({10, 0})->Args({10, 1})->Args({5, 0})->Args({5, 1})->Unit(benchmark::kMicrosecond);
+
+void BM_ControllerEvaluation(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const bool closed = state.range(1) != 0;
+  const MaterialLibrary library = MaterialLibrary::builtin("soft-robot");
+  std::mt19937_64 rng(7);
+  VoxelLayout robot(GridSize{n, n, n}, 0.01);
+  for (MaterialIndex& m : robot.materials()) m = std::bernoulli_distribution(0.7)(rng) ? 1 : 2;  // muscle or soft
+  if (closed) {
+    ClosedLoopControl control;
+    std::uniform_int_distribution<int> weight(-1, 1);
+    control.synapses.resize(robot.materials().size());
+    for (SynapseWeights& w : control.synapses)
+      for (std::int8_t& s : w) s = static_cast<std::int8_t>(weight(rng));
+    robot.set_closed_loop(control);
+  } else {
+    ActuationControl control{10.0, {}};
+    std::uniform_real_distribution<double> phase(-3.14159, 3.14159);
+    for (std::size_t v = 0; v < robot.materials().size(); ++v) control.phase_offsets_rad.push_back(phase(rng));
+    robot.set_control(control);
+  }
+  LocomotionOptions options;
+  options.settle_time_s = 0.05;
+  options.actuation_cycles = 2;
+  LocomotionResult result;
+  for (auto _ : state) result = simulate_locomotion(robot, library, options);
+  if (result.status != SimulationStatus::kCompleted) state.SkipWithError(result.message.c_str());
+  state.counters["steps"] = static_cast<double>(result.steps);
+}
+BENCHMARK(BM_ControllerEvaluation)->Args({10, 0})->Args({10, 1})->Args({5, 0})->Args({5, 1})->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -4,14 +4,19 @@
 # against without, then `evovox stats` (Mann-Whitney U, medians with bootstrap intervals, fitness
 # over generations). Results: docs/soft-robots.md.
 #
-#   bash scripts/protection-evidence.sh [EVOVOX] [OUT] [RUNS] [GENERATIONS]
+#   bash scripts/protection-evidence.sh [EVOVOX] [OUT] [RUNS] [GENERATIONS] [SHAPE] [CONTROLLER]
+#
+# Defaults 6 runs x 150 generations of 4x4x4 open-loop robots (40 minutes on 2 cores); the
+# issue's scale is 8 runs x 300 generations of 5x5x5 open-loop (about 80 minutes).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 evovox=${1:-$here/build/cli/evovox}
 out=${2:-/tmp/evovox-protection}
 runs=${3:-6}
 generations=${4:-150}
-job=(robot --engine es --shape 4x4x4 --population 30 --generations "$generations" --runs "$runs" --min-fill 0.1
+shape=${5:-4x4x4}
+controller=${6:-open-loop}
+job=(robot --engine es --controller "$controller" --shape "$shape" --population 30 --generations "$generations" --runs "$runs" --min-fill 0.1
      --min-muscle 0.05 --cycles 10 --threads 2 --quiet)
 "$evovox" "${job[@]}" --protect morphology --out "$out/protected"
 "$evovox" "${job[@]}" --protect none --out "$out/unprotected"
