@@ -55,6 +55,10 @@ void write_trajectory_csv(const fs::path& path, const locomotion::Recording& rec
   write_file_atomically(path, out.str());
 }
 
+// Frames per second of the best robot's recorded gait (best_frames.csv): enough for a smooth
+// replay in the browser, small enough for a 10^3 robot (about 5 MB for 3 s).
+constexpr double kReplayFrameRateHz = 30.0;
+
 void write_frames_csv(const fs::path& path, const locomotion::Recording& rec) {
   std::ostringstream out;
   out << "frame,time_s,voxel,grid_x,grid_y,grid_z,x_m,y_m,z_m\n";
@@ -233,6 +237,7 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
     electrical = write_electro_files(dir, best->phenotype, library, problem.electro->options());
   } else if (problem.locomotion) {
     locomotion::Recording rec;
+    rec.frame_interval_s = 1.0 / kReplayFrameRateHz;  // best_frames.csv, for `evovox serve`
     result = locomotion::simulate_locomotion(best->phenotype, library, options, &rec);
     // VoxCad has one phase per material and no neural controllers: a robot with its own
     // controller (engine es) has no .vxa; best_robot.json carries it and `evovox simulate` replays it.
@@ -242,6 +247,7 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
                                                options.settle_time_s));
     }
     write_trajectory_csv(dir / "best_trajectory.csv", rec);
+    write_frames_csv(dir / "best_frames.csv", rec);
   } else {
     caged = cage::simulate_cage(best->phenotype, library, problem.cage->options());
     {
@@ -314,9 +320,9 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
                 "%.1f s\n",
                 dir.c_str(), settings.seed, result.displacement_voxels, best->evaluation.fitness, best->generation,
                 evolution.history().back().evaluations, seconds);
-    std::printf("robot: %s, %s, %s\n",
+    std::printf("robot: %s, %s, %s, %s\n",
                 (dir / (body.body.has_controller() ? "best_robot.json" : "best_robot.vxa")).c_str(), (dir / "best.png").c_str(),
-                (dir / "best_trajectory.csv").c_str());
+                (dir / "best_trajectory.csv").c_str(), (dir / "best_frames.csv").c_str());
   }
   return kExitSuccess;
 }

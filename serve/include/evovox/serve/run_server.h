@@ -1,0 +1,89 @@
+#pragma once
+// `evovox serve`: a small HTTP server (cpp-httplib) for the run viewer in the browser. It serves
+// the viewer's static files (HTML, JavaScript, three.js, copied next to the program at build
+// time) and, read-only, a fixed set of files of the run directories it was given. Nothing
+// outside the web root and those files is ever read; nothing is written.
+//
+// Routes (GET only):
+//   /                                the viewer (index.html)
+//   /static/<path>                   a file under the web root
+//   /api/runs                        the runs: id, group, name, kind, files present, rows
+//   /api/runs/<id>/files/<name>      one of kRunFiles of run <id>
+//   /api/runs/<id>/materials         the material library of the run's best layout (JSON)
+// Errors are JSON {"error": reason} with 400 (malformed path), 404 (no such run or file) or
+// 405 (another method).
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace evovox::serve {
+
+// The run files the server hands out; any other name is a 404.
+extern const std::vector<std::string> kRunFiles;
+
+struct ServedRun {
+  std::string id;     // "0", "1", ... in the order given
+  std::string group;  // the directory named on the command line (its runs side by side)
+  std::string name;   // group, or group/seed-N for one of several runs
+  std::string kind;   // "tune" or "robot"
+  std::filesystem::path dir;
+};
+
+// Each path is a run directory (it holds config.json) or a directory of runs (`--runs N`: its
+// subdirectories that hold config.json, in name order). Throws InputError naming the path
+// otherwise.
+std::vector<ServedRun> discover_runs(const std::vector<std::filesystem::path>& paths);
+
+struct ServeOptions {
+  // Localhost only by default: the viewer is for the person at the machine.
+  std::string host = "127.0.0.1";
+  int port = 8080;  // 0: any free port (the bound one is in RunServer::port())
+  // The viewer's files; empty: `web` next to the program (where the build puts them).
+  std::filesystem::path web_root;
+  std::vector<std::filesystem::path> run_dirs;
+  bool IsValid(std::string* error) const;
+};
+
+struct HttpReply {
+  int status = 200;
+  std::string content_type = "application/json";
+  std::string body;
+};
+
+class RunServer {
+ public:
+  // Throws InputError for invalid options, a missing web root or run directories that are not runs.
+  explicit RunServer(ServeOptions options);
+  ~RunServer();
+
+  // What a GET of `path` (already URL-decoded) answers; no sockets involved.
+  HttpReply get(const std::string& path) const;
+  const std::vector<ServedRun>& runs() const { return runs_; }
+  const std::filesystem::path& web_root() const { return web_root_; }
+
+  // Binds the socket (throws InputError when it cannot) and returns the port.
+  int bind();
+  // Serves until stop() (from another thread or a signal handler's thread).
+  void listen();
+  void stop();
+  int port() const { return port_; }
+
+ private:
+  HttpReply run_file(const ServedRun& run, const std::string& name) const;
+  HttpReply materials(const ServedRun& run) const;
+  HttpReply static_file(const std::string& relative) const;
+
+  ServeOptions options_;
+  std::filesystem::path web_root_;
+  std::vector<ServedRun> runs_;
+  struct Http;
+  std::unique_ptr<Http> http_;
+  int port_ = 0;
+};
+
+// The default web root: `web` beside the running program.
+std::filesystem::path default_web_root();
+
+}  // namespace evovox::serve

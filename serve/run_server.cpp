@@ -1,0 +1,261 @@
+#include "evovox/serve/run_server.h"
+
+#include <algorithm>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <system_error>
+
+#include <httplib.h>
+#include <nlohmann/json.hpp>
+
+#include "evovox/materials/input_error.h"
+#include "evovox/materials/material_library.h"
+#include "evovox/materials/voxel_layout.h"
+
+namespace evovox::serve {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+const std::vector<std::string> kRunFiles = {"config.json",        "summary.json",    "generations.csv",
+                                            "best.json",          "best_layout.json", "best_robot.json",
+                                            "best.vtu",           "best_trajectory.csv", "best_frames.csv",
+                                            "ages.csv"};
+
+namespace {
+
+bool is_run_dir(const fs::path& dir) { return fs::is_regular_file(dir / "config.json"); }
+
+std::string read_text(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream out;
+  out << in.rdbuf();
+  return out.str();
+}
+
+HttpReply error(int status, const std::string& reason) { return {status, "application/json", json{{"error", reason}}.dump()}; }
+
+std::string content_type_of(const std::string& name) {
+  const auto ends = [&](const char* suffix) {
+    const std::string s(suffix);
+    return name.size() >= s.size() && name.compare(name.size() - s.size(), s.size(), s) == 0;
+  };
+  if (ends(".html")) return "text/html; charset=utf-8";
+  if (ends(".js") || ends(".mjs")) return "text/javascript; charset=utf-8";
+  if (ends(".css")) return "text/css; charset=utf-8";
+  if (ends(".json")) return "application/json";
+  if (ends(".csv")) return "text/csv; charset=utf-8";
+  if (ends(".vtu")) return "application/xml";
+  if (ends(".png")) return "image/png";
+  return "text/plain; charset=utf-8";
+}
+
+// Rows of a CSV file after its header (a run's generations so far).
+long data_rows(const fs::path& csv) {
+  std::ifstream in(csv);
+  long lines = 0;
+  for (std::string line; std::getline(in, line);) lines += line.empty() ? 0 : 1;
+  return std::max(0L, lines - 1);
+}
+
+std::string kind_of(const fs::path& dir) {
+  try {
+    const json config = json::parse(read_text(dir / "config.json"));
+    // Tuning runs are the resonance task's (older ones say no task); robots are every other task's.
+    if (config.is_object() && config.contains("task") && config["task"].is_string() && config["task"] != "resonance") {
+      return "robot";
+    }
+  } catch (const json::exception&) {
+  }
+  return "tune";
+}
+
+// A relative path of plain segments: letters, digits, '.', '_', '-', no "." or ".." segment.
+bool is_plain_relative(const std::string& relative) {
+  static const std::regex segment_list("^[A-Za-z0-9_.-]+(/[A-Za-z0-9_.-]+)*$");
+  if (!std::regex_match(relative, segment_list)) return false;
+  std::istringstream parts(relative);
+  for (std::string part; std::getline(parts, part, '/');) {
+    if (part == "." || part == "..") return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+std::vector<ServedRun> discover_runs(const std::vector<fs::path>& paths) {
+  std::vector<ServedRun> runs;
+  for (const fs::path& path : paths) {
+    const std::string group = path.filename().empty() ? path.parent_path().filename().string() : path.filename().string();
+    if (!fs::is_directory(path)) throw InputError("serve: '" + path.string() + "' is not a directory");
+    const auto add = [&](const fs::path& dir, const std::string& name) {
+      runs.push_back({std::to_string(runs.size()), group, name, kind_of(dir), fs::canonical(dir)});
+    };
+    if (is_run_dir(path)) {
+      add(path, group);
+      continue;
+    }
+    std::vector<fs::path> children;
+    for (const auto& entry : fs::directory_iterator(path)) {
+      if (entry.is_directory() && is_run_dir(entry.path())) children.push_back(entry.path());
+    }
+    if (children.empty()) {
+      throw InputError("serve: '" + path.string() + "' is neither a run directory (no config.json) nor a directory of runs");
+    }
+    std::sort(children.begin(), children.end());
+    for (const fs::path& child : children) add(child, group + "/" + child.filename().string());
+  }
+  return runs;
+}
+
+bool ServeOptions::IsValid(std::string* error) const {
+  if (host.empty()) {
+    if (error) *error = "host must not be empty";
+    return false;
+  }
+  if (port < 0 || port > 65535) {
+    if (error) *error = "port = " + std::to_string(port) + " is outside 0..65535";
+    return false;
+  }
+  if (run_dirs.empty()) {
+    if (error) *error = "give at least one run directory";
+    return false;
+  }
+  return true;
+}
+
+fs::path default_web_root() {
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? fs::path("web") : exe.parent_path() / "web";
+}
+
+struct RunServer::Http {
+  httplib::Server server;
+};
+
+RunServer::RunServer(ServeOptions options) : options_(std::move(options)), http_(std::make_unique<Http>()) {
+  std::string why;
+  if (!options_.IsValid(&why)) throw InputError("serve: " + why);
+  web_root_ = options_.web_root.empty() ? default_web_root() : options_.web_root;
+  if (!fs::is_regular_file(web_root_ / "index.html")) {
+    throw InputError("serve: the viewer's files are missing: no index.html in '" + web_root_.string() +
+                     "' (the build puts them in web/ beside the program; or give --web-root)");
+  }
+  web_root_ = fs::canonical(web_root_);
+  runs_ = discover_runs(options_.run_dirs);
+
+  httplib::Server& s = http_->server;
+  const auto answer = [this](const httplib::Request& request, httplib::Response& response) {
+    const HttpReply reply = get(request.path);
+    response.status = reply.status;
+    response.set_content(reply.body, reply.content_type.c_str());
+    response.set_header("Cache-Control", "no-store");
+  };
+  s.Get(".*", answer);
+  const auto refuse = [](const httplib::Request&, httplib::Response& response) {
+    const HttpReply reply = error(405, "the viewer only reads: use GET");
+    response.status = reply.status;
+    response.set_content(reply.body, reply.content_type.c_str());
+  };
+  s.Post(".*", refuse);
+  s.Put(".*", refuse);
+  s.Delete(".*", refuse);
+  s.Patch(".*", refuse);
+}
+
+RunServer::~RunServer() = default;
+
+HttpReply RunServer::get(const std::string& path) const {
+  if (path.empty() || path[0] != '/' || path.find('\0') != std::string::npos) return error(400, "malformed path");
+  if (path == "/" || path == "/index.html") return static_file("index.html");
+  if (path.rfind("/static/", 0) == 0) return static_file(path.substr(8));
+  if (path == "/api/runs") {
+    json list = json::array();
+    for (const ServedRun& run : runs_) {
+      json files = json::array();
+      for (const std::string& name : kRunFiles) {
+        if (fs::is_regular_file(run.dir / name)) files.push_back(name);
+      }
+      list.push_back({{"id", run.id},
+                      {"group", run.group},
+                      {"name", run.name},
+                      {"kind", run.kind},
+                      {"files", files},
+                      {"generations", data_rows(run.dir / "generations.csv")},
+                      {"finished", fs::is_regular_file(run.dir / "summary.json")}});
+    }
+    return {200, "application/json", list.dump()};
+  }
+  static const std::regex run_route("^/api/runs/([0-9]+)/(files/([A-Za-z0-9_.-]+)|materials)$");
+  std::smatch m;
+  if (path.rfind("/api/", 0) == 0) {
+    if (!std::regex_match(path, m, run_route)) return error(404, "no such route: " + path);
+    const std::string id = m[1].str();
+    const auto run = std::find_if(runs_.begin(), runs_.end(), [&](const ServedRun& r) { return r.id == id; });
+    if (run == runs_.end()) return error(404, "no run " + id + " (this server has " + std::to_string(runs_.size()) + ")");
+    if (m[2].str() == "materials") return materials(*run);
+    return run_file(*run, m[3].str());
+  }
+  return error(404, "no such page: " + path);
+}
+
+HttpReply RunServer::run_file(const ServedRun& run, const std::string& name) const {
+  if (std::find(kRunFiles.begin(), kRunFiles.end(), name) == kRunFiles.end()) {
+    return error(404, "'" + name + "' is not a run file the viewer reads");
+  }
+  const fs::path file = run.dir / name;
+  if (!fs::is_regular_file(file)) return error(404, "run " + run.name + " has no " + name + (name == "summary.json" ? " yet" : ""));
+  return {200, content_type_of(name), read_text(file)};
+}
+
+HttpReply RunServer::materials(const ServedRun& run) const {
+  try {
+    for (const char* name : {"best_layout.json", "best_robot.json"}) {
+      if (!fs::is_regular_file(run.dir / name)) continue;
+      const VoxelLayout layout = VoxelLayout::load_file(run.dir / name);
+      if (layout.library()) return {200, "application/json", layout.library()->to_json_text()};
+    }
+    const json config = json::parse(read_text(run.dir / "config.json"));
+    if (config.is_object() && config.contains("materials") && config["materials"].is_string()) {
+      return {200, "application/json", MaterialLibrary::load(config["materials"].get<std::string>()).to_json_text()};
+    }
+  } catch (const InputError& e) {
+    return error(404, std::string("run ") + run.name + ": " + e.what());
+  } catch (const json::exception& e) {
+    return error(404, "run " + run.name + ": config.json: " + e.what());
+  }
+  return error(404, "run " + run.name + " names no material library");
+}
+
+HttpReply RunServer::static_file(const std::string& relative) const {
+  if (!is_plain_relative(relative)) return error(400, "malformed file name");
+  std::error_code ec;
+  const fs::path file = fs::weakly_canonical(web_root_ / relative, ec);
+  // Symbolic links inside the root must not lead out of it either.
+  const std::string root = web_root_.string() + "/";
+  if (ec || file.string().rfind(root, 0) != 0) return error(400, "outside the viewer's files");
+  if (!fs::is_regular_file(file)) return error(404, "no such file: " + relative);
+  return {200, content_type_of(relative), read_text(file)};
+}
+
+int RunServer::bind() {
+  httplib::Server& s = http_->server;
+  if (options_.port == 0) {
+    port_ = s.bind_to_any_port(options_.host.c_str());
+  } else {
+    port_ = s.bind_to_port(options_.host.c_str(), options_.port) ? options_.port : -1;
+  }
+  if (port_ < 0) {
+    throw InputError("serve: cannot listen on " + options_.host + ":" + std::to_string(options_.port) +
+                     " (in use, or not an address of this machine)");
+  }
+  return port_;
+}
+
+void RunServer::listen() { http_->server.listen_after_bind(); }
+
+void RunServer::stop() { http_->server.stop(); }
+
+}  // namespace evovox::serve

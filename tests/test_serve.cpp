@@ -1,0 +1,176 @@
+// `evovox serve`'s request handling without a browser: which runs it finds, which files it hands
+// out, and that malformed, traversing or unknown requests get a 4xx with a reason and never
+// reach a file outside the web root and the runs' listed files. One test goes over a real socket.
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <thread>
+
+#include <unistd.h>
+
+#include <httplib.h>
+#include <nlohmann/json.hpp>
+
+#include "evovox/materials/input_error.h"
+#include "evovox/materials/material_library.h"
+#include "evovox/materials/voxel_layout.h"
+#include "evovox/serve/run_server.h"
+#include "support/errors.h"
+#include "support/files.h"
+
+namespace evovox {
+namespace {
+
+namespace fs = std::filesystem;
+
+void write(const fs::path& path, const std::string& text) {
+  fs::create_directories(path.parent_path());
+  std::ofstream(path) << text;
+}
+
+// A web root, a tuning run, a directory of two robot runs and a secret beside them.
+struct Site {
+  fs::path root, web, tune, robots;
+  explicit Site(const std::string& name) {
+    root = test::fresh_directory(name);
+    web = root / "web";
+    write(web / "index.html", "<html>viewer</html>");
+    write(web / "three" / "three.module.js", "export const REVISION = 'test';");
+    write(root / "secret.txt", "do not serve");
+    tune = root / "tune";
+    write(tune / "config.json", R"({"task": "resonance", "materials": "paper-two"})");
+    write(tune / "generations.csv", "generation,best_fitness\n0,1\n1,2\n2,3\n");
+    write(tune / "checkpoint.json", "{}");
+    VoxelLayout layout(GridSize{4, 2, 1}, 0.001, MaterialIndex{2});
+    layout.set_library(std::make_shared<const MaterialLibrary>(MaterialLibrary::builtin("paper-two")));
+    layout.save_file(tune / "best_layout.json");
+    robots = root / "robots";
+    for (const char* seed : {"seed-2", "seed-1"}) {
+      write(robots / seed / "config.json", R"({"task": "locomotion", "materials": "soft-robot"})");
+      write(robots / seed / "generations.csv", "generation,best_fitness\n0,1\n");
+      write(robots / seed / "summary.json", "{}");
+    }
+    fs::create_directories(robots / "not-a-run");
+  }
+  serve::RunServer server() const {
+    serve::ServeOptions o;
+    o.web_root = web;
+    o.run_dirs = {tune, robots};
+    return serve::RunServer(o);
+  }
+};
+
+TEST(Serve, FindsRunsAndDirectoriesOfRuns) {
+  const Site site("evovox_serve_discover");
+  const auto runs = serve::discover_runs({site.tune, site.robots});
+  ASSERT_EQ(runs.size(), 3u);
+  EXPECT_EQ(runs[0].name, "tune");
+  EXPECT_EQ(runs[0].kind, "tune");
+  EXPECT_EQ(runs[1].name, "robots/seed-1");  // in name order
+  EXPECT_EQ(runs[2].name, "robots/seed-2");
+  EXPECT_EQ(runs[2].kind, "robot");
+  EXPECT_EQ(runs[2].id, "2");
+  EXPECT_NE(test::input_error_of([&] { serve::discover_runs({site.robots / "not-a-run"}); }).find("neither a run directory"),
+            std::string::npos);
+  EXPECT_NE(test::input_error_of([&] { serve::discover_runs({site.root / "missing"}); }).find("is not a directory"),
+            std::string::npos);
+  serve::ServeOptions no_web;
+  no_web.web_root = site.root / "nowhere";
+  no_web.run_dirs = {site.tune};
+  EXPECT_NE(test::input_error_of([&] { serve::RunServer s(no_web); }).find("no index.html"), std::string::npos);
+  serve::ServeOptions bad_port = no_web;
+  bad_port.port = 70000;
+  EXPECT_NE(test::input_error_of([&] { serve::RunServer s(bad_port); }).find("0..65535"), std::string::npos);
+}
+
+TEST(Serve, ListsRunsAndHandsOutTheirFiles) {
+  const Site site("evovox_serve_files");
+  const serve::RunServer server = site.server();
+  const serve::HttpReply index = server.get("/");
+  EXPECT_EQ(index.status, 200);
+  EXPECT_EQ(index.body, "<html>viewer</html>");
+  EXPECT_EQ(index.content_type.rfind("text/html", 0), 0u);
+  const serve::HttpReply three = server.get("/static/three/three.module.js");
+  EXPECT_EQ(three.status, 200);
+  EXPECT_EQ(three.content_type.rfind("text/javascript", 0), 0u);
+
+  const auto runs = nlohmann::json::parse(server.get("/api/runs").body);
+  ASSERT_EQ(runs.size(), 3u);
+  EXPECT_EQ(runs[0]["generations"], 3);
+  EXPECT_EQ(runs[0]["finished"], false);  // no summary.json yet: the viewer polls it
+  EXPECT_EQ(runs[1]["finished"], true);
+  EXPECT_EQ(runs[0]["files"], (nlohmann::json{"config.json", "generations.csv", "best_layout.json"}));
+
+  EXPECT_EQ(server.get("/api/runs/0/files/generations.csv").body, "generation,best_fitness\n0,1\n1,2\n2,3\n");
+  const auto library = nlohmann::json::parse(server.get("/api/runs/0/materials").body);
+  EXPECT_EQ(library["name"], "paper-two");
+  EXPECT_EQ(nlohmann::json::parse(server.get("/api/runs/1/materials").body)["name"], "soft-robot");  // from config.json
+}
+
+struct Refused {
+  std::string path;
+  int status;
+  std::string reason;
+};
+
+class ServeRefuses : public ::testing::TestWithParam<Refused> {};
+
+TEST_P(ServeRefuses, WithAReasonAndNoFileOutsideTheSite) {
+  // Each case may run in its own process beside the others (ctest -j): a directory of its own.
+  const Site site("evovox_serve_refuses_" + std::to_string(::getpid()));
+  const serve::RunServer server = site.server();
+  const serve::HttpReply reply = server.get(GetParam().path);
+  EXPECT_EQ(reply.status, GetParam().status) << GetParam().path << ": " << reply.body;
+  EXPECT_EQ(reply.content_type, "application/json");
+  const auto error = nlohmann::json::parse(reply.body);
+  EXPECT_NE(error.at("error").get<std::string>().find(GetParam().reason), std::string::npos) << reply.body;
+  EXPECT_EQ(reply.body.find("do not serve"), std::string::npos);
+  EXPECT_EQ(reply.body.find("root:"), std::string::npos);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Requests, ServeRefuses,
+    ::testing::Values(Refused{"/static/../secret.txt", 400, "malformed file name"},
+                      Refused{"/static/three/../../secret.txt", 400, "malformed file name"},
+                      Refused{"/static/../../../../etc/passwd", 400, "malformed file name"},
+                      Refused{"/static//etc/passwd", 400, "malformed file name"},
+                      Refused{"/static/./index.html", 400, "malformed file name"},
+                      Refused{"/static/a\\b", 400, "malformed file name"},
+                      Refused{"/static/", 400, "malformed file name"},
+                      Refused{"/static/missing.js", 404, "no such file"},
+                      Refused{"relative", 400, "malformed path"},
+                      Refused{"", 400, "malformed path"},
+                      Refused{std::string("/static/x\0y", 11), 400, "malformed path"},
+                      Refused{"/api/runs/7/files/config.json", 404, "no run 7"},
+                      Refused{"/api/runs/0/files/checkpoint.json", 404, "not a run file"},
+                      Refused{"/api/runs/0/files/../../secret.txt", 404, "no such route"},
+                      Refused{"/api/runs/0/files/summary.json", 404, "no summary.json yet"},
+                      Refused{"/api/runs/x/files/config.json", 404, "no such route"},
+                      Refused{"/api/runs/0/delete", 404, "no such route"},
+                      Refused{"/etc/passwd", 404, "no such page"}));
+
+TEST(Serve, AnswersOverHttpAndRefusesWrites) {
+  const Site site("evovox_serve_http");
+  serve::RunServer server = site.server();
+  const int port = server.bind();
+  ASSERT_GT(port, 0);
+  std::thread serving([&] { server.listen(); });
+  httplib::Client client("127.0.0.1", port);
+  const auto runs = client.Get("/api/runs");
+  ASSERT_TRUE(runs);
+  EXPECT_EQ(runs->status, 200);
+  EXPECT_EQ(nlohmann::json::parse(runs->body).size(), 3u);
+  // Percent-encoded dots are decoded before the check, so they are refused the same way.
+  const auto encoded = client.Get("/static/%2e%2e/secret.txt");
+  ASSERT_TRUE(encoded);
+  EXPECT_EQ(encoded->status, 400);
+  const auto post = client.Post("/api/runs", "{}", "application/json");
+  ASSERT_TRUE(post);
+  EXPECT_EQ(post->status, 405);
+  server.stop();
+  serving.join();
+}
+
+}  // namespace
+}  // namespace evovox
