@@ -25,7 +25,12 @@ packages=(
   libnlopt-cxx-dev         # MMA / CCSAQ / SLSQP for gradient frequency design
   libceres-dev             # least squares: lsq design and material calibration (with covariance)
   libopenmpi-dev openmpi-bin  # runs and evaluations across ranks and machines (mpirun, srun)
+  libcpp-httplib-dev       # evovox serve: the run viewer's HTTP server
+  chromium                 # headless browser for the viewer's tests (driven by playwright-core from npm)
 )
+# npm fetches three.js and playwright-core at build time (serve/web/package-lock.json); the
+# machine's Node.js when it has one, Debian's otherwise.
+if ! command -v npm >/dev/null 2>&1; then packages+=(nodejs npm); fi
 
 missing=()
 for p in "${packages[@]}"; do

@@ -34,21 +34,26 @@ std::string read_text(const fs::path& path) {
   return out.str();
 }
 
-HttpReply error(int status, const std::string& reason) { return {status, "application/json", json{{"error", reason}}.dump()}; }
+HttpReply error(int status, const std::string& reason) {
+  return {status, "application/json; charset=utf-8", json{{"error", reason}}.dump()};
+}
 
+// Debian's cpp-httplib compresses "text/*" and a few exact "application/..." types, and prefers
+// brotli at its highest quality: seconds per megabyte (three.js took 4 s to arrive). Large files
+// therefore go out with types it leaves alone (a charset parameter, or octet-stream for CSV);
+// only the small page and style sheet are compressed.
 std::string content_type_of(const std::string& name) {
   const auto ends = [&](const char* suffix) {
     const std::string s(suffix);
     return name.size() >= s.size() && name.compare(name.size() - s.size(), s.size(), s) == 0;
   };
   if (ends(".html")) return "text/html; charset=utf-8";
-  if (ends(".js") || ends(".mjs")) return "text/javascript; charset=utf-8";
   if (ends(".css")) return "text/css; charset=utf-8";
-  if (ends(".json")) return "application/json";
-  if (ends(".csv")) return "text/csv; charset=utf-8";
-  if (ends(".vtu")) return "application/xml";
+  if (ends(".js") || ends(".mjs")) return "application/javascript; charset=utf-8";
+  if (ends(".json")) return "application/json; charset=utf-8";
+  if (ends(".vtu")) return "application/xml; charset=utf-8";
   if (ends(".png")) return "image/png";
-  return "text/plain; charset=utf-8";
+  return "application/octet-stream";  // CSV and the rest: read by the viewer as text
 }
 
 // Rows of a CSV file after its header (a run's generations so far).
@@ -186,7 +191,7 @@ HttpReply RunServer::get(const std::string& path) const {
                       {"generations", data_rows(run.dir / "generations.csv")},
                       {"finished", fs::is_regular_file(run.dir / "summary.json")}});
     }
-    return {200, "application/json", list.dump()};
+    return {200, "application/json; charset=utf-8", list.dump()};
   }
   static const std::regex run_route("^/api/runs/([0-9]+)/(files/([A-Za-z0-9_.-]+)|materials)$");
   std::smatch m;
@@ -215,11 +220,12 @@ HttpReply RunServer::materials(const ServedRun& run) const {
     for (const char* name : {"best_layout.json", "best_robot.json"}) {
       if (!fs::is_regular_file(run.dir / name)) continue;
       const VoxelLayout layout = VoxelLayout::load_file(run.dir / name);
-      if (layout.library()) return {200, "application/json", layout.library()->to_json_text()};
+      if (layout.library()) return {200, "application/json; charset=utf-8", layout.library()->to_json_text()};
     }
     const json config = json::parse(read_text(run.dir / "config.json"));
     if (config.is_object() && config.contains("materials") && config["materials"].is_string()) {
-      return {200, "application/json", MaterialLibrary::load(config["materials"].get<std::string>()).to_json_text()};
+      return {200, "application/json; charset=utf-8",
+              MaterialLibrary::load(config["materials"].get<std::string>()).to_json_text()};
     }
   } catch (const InputError& e) {
     return error(404, std::string("run ") + run.name + ": " + e.what());

@@ -93,7 +93,7 @@ TEST(Serve, ListsRunsAndHandsOutTheirFiles) {
   EXPECT_EQ(index.content_type.rfind("text/html", 0), 0u);
   const serve::HttpReply three = server.get("/static/three/three.module.js");
   EXPECT_EQ(three.status, 200);
-  EXPECT_EQ(three.content_type.rfind("text/javascript", 0), 0u);
+  EXPECT_EQ(three.content_type, "application/javascript; charset=utf-8");
 
   const auto runs = nlohmann::json::parse(server.get("/api/runs").body);
   ASSERT_EQ(runs.size(), 3u);
@@ -122,7 +122,7 @@ TEST_P(ServeRefuses, WithAReasonAndNoFileOutsideTheSite) {
   const serve::RunServer server = site.server();
   const serve::HttpReply reply = server.get(GetParam().path);
   EXPECT_EQ(reply.status, GetParam().status) << GetParam().path << ": " << reply.body;
-  EXPECT_EQ(reply.content_type, "application/json");
+  EXPECT_EQ(reply.content_type, "application/json; charset=utf-8");
   const auto error = nlohmann::json::parse(reply.body);
   EXPECT_NE(error.at("error").get<std::string>().find(GetParam().reason), std::string::npos) << reply.body;
   EXPECT_EQ(reply.body.find("do not serve"), std::string::npos);
@@ -165,6 +165,14 @@ TEST(Serve, AnswersOverHttpAndRefusesWrites) {
   const auto encoded = client.Get("/static/%2e%2e/secret.txt");
   ASSERT_TRUE(encoded);
   EXPECT_EQ(encoded->status, 400);
+  // Scripts and run files are sent as they are: brotli at cpp-httplib's quality costs seconds a megabyte.
+  const auto script = client.Get("/static/three/three.module.js", {{"Accept-Encoding", "br, gzip"}});
+  ASSERT_TRUE(script);
+  EXPECT_EQ(script->status, 200);
+  EXPECT_FALSE(script->has_header("Content-Encoding")) << script->get_header_value("Content-Encoding");
+  const auto csv = client.Get("/api/runs/0/files/generations.csv", {{"Accept-Encoding", "br, gzip"}});
+  ASSERT_TRUE(csv);
+  EXPECT_FALSE(csv->has_header("Content-Encoding"));
   const auto post = client.Post("/api/runs", "{}", "application/json");
   ASSERT_TRUE(post);
   EXPECT_EQ(post->status, 405);

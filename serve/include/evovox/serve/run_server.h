@@ -48,7 +48,7 @@ struct ServeOptions {
 
 struct HttpReply {
   int status = 200;
-  std::string content_type = "application/json";
+  std::string content_type = "application/json; charset=utf-8";
   std::string body;
 };
 
