@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "evovox/materials/voxel_layout.h"
 #include "evovox/serve/run_server.h"
 
 namespace evovox::cli {
@@ -23,6 +24,8 @@ struct ServeArgs {
   std::vector<std::string> runs;
   serve::ServeOptions options;
   std::string web_root;
+  std::string session;
+  std::string grid = "12x12x12";
 };
 
 }  // namespace
@@ -30,19 +33,39 @@ struct ServeArgs {
 Action register_serve_command(CLI::App& app) {
   auto args = std::make_shared<ServeArgs>();
   CLI::App* cmd = app.add_subcommand("serve", "Look at runs in the browser: fitness curves, layouts, mode shapes, robots");
-  cmd->add_option("runs", args->runs, "Run directories (or directories of runs from --runs N)")->required()->check(CLI::ExistingDirectory);
+  cmd->add_option("runs", args->runs, "Run directories (or directories of runs from --runs N)")->check(CLI::ExistingDirectory);
   cmd->add_option("--host", args->options.host, "Address to listen on (localhost only by default)")->capture_default_str();
   cmd->add_option("--port", args->options.port, "Port (0: any free port, printed)")->check(CLI::Range(0, 65535))->capture_default_str();
   cmd->add_option("--web-root", args->web_root, "The viewer's files (default: web/ beside the program)");
+  cmd->add_option("--interactive", args->session,
+                  "Interactive evolution (chapter 8) in this session directory, at /interactive (resumed if it holds one)");
+  auto& session = args->options.session;
+  cmd->add_option("--goal", session.goal, "Interactive: what to design (goal-directed, 8.6.3); empty: open-ended");
+  cmd->add_option("--designs", session.designs, "Interactive: designs per iteration (3 x 5 in the seed)")
+      ->check(CLI::Range(2, 100))
+      ->capture_default_str();
+  cmd->add_option("--grid", args->grid, "Interactive: the design space NXxNYxNZ")->capture_default_str();
+  cmd->add_option("--seed", session.seed, "Interactive: random seed of the first run")->capture_default_str();
+  cmd->add_option("--dwell", session.dwell_limit_s, "Interactive: looking time (s) that ends an iteration")
+      ->check(CLI::Range(0.01, 60.0))
+      ->capture_default_str();
   return [cmd, args]() {
     if (!cmd->parsed()) return -1;
     serve::ServeOptions options = args->options;
     for (const std::string& r : args->runs) options.run_dirs.emplace_back(r);
     options.web_root = args->web_root;
+    if (!args->session.empty()) {
+      options.session_dir = args->session;
+      options.session.grid = parse_grid_size(args->grid, "--grid");
+    }
     serve::RunServer server(options);
     const int port = server.bind();
     std::printf("serving %zu run%s at http://%s:%d/ (Ctrl-C stops)\n", server.runs().size(),
                 server.runs().size() == 1 ? "" : "s", options.host.c_str(), port);
+    if (options.session_dir) {
+      std::printf("interactive evolution at http://%s:%d/interactive (session %s)\n", options.host.c_str(), port,
+                  options.session_dir->c_str());
+    }
     std::fflush(stdout);
     g_server = &server;
     std::signal(SIGINT, stop_server);

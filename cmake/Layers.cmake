@@ -48,7 +48,7 @@ endfunction()
 
 function(evovox_check_layers)
   # runs/ sits above the tasks: nothing below it may reach it.
-  set(tasks evovox_resonance evovox_locomotion evovox_cage evovox_electro evovox_runs evovox_serve)
+  set(tasks evovox_resonance evovox_locomotion evovox_cage evovox_electro evovox_runs evovox_interactive evovox_serve)
   set(domain_heavy evovox_fem evovox_softbody evovox_geometry)
   # Domain libraries know nothing of optimization, nor of each other beyond materials (geometry
   # draws FEM mode shapes, so it may use fem).
@@ -67,9 +67,12 @@ function(evovox_check_layers)
   evovox_forbid(TARGET evovox_locomotion NOT evovox_fem evovox_geometry evovox_engines evovox_gradient evovox_resonance evovox_cage evovox_electro evovox_runs)
   evovox_forbid(TARGET evovox_cage NOT evovox_fem evovox_geometry evovox_engines evovox_gradient evovox_resonance evovox_locomotion evovox_electro evovox_runs)
   evovox_forbid(TARGET evovox_electro NOT evovox_fem evovox_geometry evovox_engines evovox_gradient evovox_resonance evovox_locomotion evovox_cage evovox_runs)
-  # The viewer's server reads run files and libraries: no solver, simulator, engine or task.
-  evovox_forbid(TARGET evovox_serve NOT evovox_core ${domain_heavy} evovox_cppn evovox_engines evovox_gradient
-                evovox_resonance evovox_locomotion evovox_cage evovox_electro evovox_runs)
+  # Interactive evolution (chapter 8): the core, NEAT and the CPPNs; a person evaluates, so no
+  # solver, simulator or task. The server over it reads run files and drives sessions.
+  evovox_forbid(TARGET evovox_interactive NOT ${domain_heavy} evovox_gradient evovox_resonance evovox_locomotion
+                evovox_cage evovox_electro evovox_runs evovox_serve)
+  evovox_forbid(TARGET evovox_serve NOT ${domain_heavy} evovox_gradient evovox_resonance evovox_locomotion evovox_cage
+                evovox_electro evovox_runs)
   # Processes (MPI): no evovox library at all, so any layer above may share work through it.
   evovox_forbid(TARGET evovox_cluster NOT evovox_materials evovox_core ${domain_heavy} evovox_cppn evovox_engines
                 evovox_gradient ${tasks})

@@ -346,7 +346,7 @@ void NeatEngine::evolve() {
   next.reserve(population_.size());
   int slots = options_.population_size;
   if (by_fitness) {
-    next.push_back({population_[static_cast<std::size_t>(champion)].genome, 0.0, -1});
+    next.push_back({population_[static_cast<std::size_t>(champion)].genome, 0.0, -1, {}, {champion}});
     --slots;
   }
   // Offspring shares: explicit fitness sharing (sum of f / |species| = species mean), cut for
@@ -391,7 +391,7 @@ void NeatEngine::evolve() {
       for (int k : group) {
         if (score[static_cast<std::size_t>(k)] > score[static_cast<std::size_t>(best)]) best = k;
       }
-      next.push_back({population_[static_cast<std::size_t>(best)].genome, 0.0, -1});
+      next.push_back({population_[static_cast<std::size_t>(best)].genome, 0.0, -1, {}, {best}});
       --remaining;
     }
     auto select = [&]() {
@@ -399,8 +399,11 @@ void NeatEngine::evolve() {
     };
     for (; remaining > 0; --remaining) {
       Genome child;
+      std::vector<int> parents;
       if (group.size() == 1 || chance(options_.mutation_only_fraction)) {
-        child = population_[static_cast<std::size_t>(select())].genome;
+        const int p = select();
+        child = population_[static_cast<std::size_t>(p)].genome;
+        parents = {p};
       } else {
         const int p1 = select();
         int p2 = select();
@@ -410,9 +413,10 @@ void NeatEngine::evolve() {
         // The control treatment must not prefer the fitter parent either.
         child = by_fitness ? crossover(a.genome, score[static_cast<std::size_t>(p1)], b.genome, score[static_cast<std::size_t>(p2)])
                            : crossover(a.genome, 1.0, b.genome, 0.0);
+        parents = {p1, p2};
       }
       mutate(child);
-      next.push_back({std::move(child), 0.0, -1});
+      next.push_back({std::move(child), 0.0, -1, {}, std::move(parents)});
     }
   }
   assert(static_cast<int>(next.size()) == options_.population_size);

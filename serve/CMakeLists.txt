@@ -1,12 +1,13 @@
-# evovox::serve: the run viewer's HTTP server (cpp-httplib) and its browser files. Above runs/,
-# below cli/; reads run files and material libraries, links no solver or simulator.
+# evovox::serve: the HTTP server (cpp-httplib) of the run viewer and of interactive evolution, and
+# their browser files. Below cli/; reads run files and material libraries, drives sessions;
+# links no solver or simulator.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CPP_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 
 add_library(evovox_serve run_server.cpp)
 add_library(evovox::serve ALIAS evovox_serve)
 target_include_directories(evovox_serve PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
-target_link_libraries(evovox_serve PUBLIC evovox::materials PRIVATE PkgConfig::CPP_HTTPLIB nlohmann_json::nlohmann_json
+target_link_libraries(evovox_serve PUBLIC evovox::materials evovox::interactive PRIVATE PkgConfig::CPP_HTTPLIB nlohmann_json::nlohmann_json
                                                                     evovox_warnings)
 
 # The browser side: three.js from npm (package-lock.json pins it), installed at build time and
@@ -18,7 +19,7 @@ if(NOT NPM_EXECUTABLE)
 endif()
 set(EVOVOX_NPM_DIR "${CMAKE_BINARY_DIR}/web-npm" CACHE INTERNAL "")
 file(MAKE_DIRECTORY "${EVOVOX_NPM_DIR}")
-set(_web_sources index.html viewer.js viewer.css)
+set(_web_sources index.html viewer.js viewer.css interactive.html interactive.js)
 set(_web_out "${CMAKE_BINARY_DIR}/cli/web")
 add_custom_command(
   OUTPUT "${EVOVOX_NPM_DIR}/node_modules/.package-lock.json"
@@ -42,6 +43,7 @@ add_custom_command(
   COMMAND ${CMAKE_COMMAND} -E copy "${EVOVOX_NPM_DIR}/node_modules/three/build/three.module.js"
           "${EVOVOX_NPM_DIR}/node_modules/three/build/three.core.js"
           "${EVOVOX_NPM_DIR}/node_modules/three/examples/jsm/controls/OrbitControls.js"
+          "${EVOVOX_NPM_DIR}/node_modules/three/examples/jsm/objects/MarchingCubes.js"
           "${EVOVOX_NPM_DIR}/node_modules/three/LICENSE" "${_web_out}/three/"
   DEPENDS "${EVOVOX_NPM_DIR}/node_modules/.package-lock.json")
 list(APPEND _web_outputs "${_web_out}/three/three.module.js")

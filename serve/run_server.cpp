@@ -123,8 +123,13 @@ bool ServeOptions::IsValid(std::string* error) const {
     if (error) *error = "port = " + std::to_string(port) + " is outside 0..65535";
     return false;
   }
-  if (run_dirs.empty()) {
-    if (error) *error = "give at least one run directory";
+  if (run_dirs.empty() && !session_dir) {
+    if (error) *error = "give at least one run directory, or a session (--interactive)";
+    return false;
+  }
+  std::string why;
+  if (session_dir && !session.IsValid(&why)) {
+    if (error) *error = "session: " + why;
     return false;
   }
   return true;
@@ -150,6 +155,7 @@ RunServer::RunServer(ServeOptions options) : options_(std::move(options)), http_
   }
   web_root_ = fs::canonical(web_root_);
   runs_ = discover_runs(options_.run_dirs);
+  if (options_.session_dir) session_ = std::make_unique<interactive::Session>(*options_.session_dir, options_.session);
 
   httplib::Server& s = http_->server;
   const auto answer = [this](const httplib::Request& request, httplib::Response& response) {
@@ -160,11 +166,18 @@ RunServer::RunServer(ServeOptions options) : options_(std::move(options)), http_
   };
   s.Get(".*", answer);
   const auto refuse = [](const httplib::Request&, httplib::Response& response) {
-    const HttpReply reply = error(405, "the viewer only reads: use GET");
+    const HttpReply reply = error(405, "the viewer only reads (and a session takes POST on /api/session/...)");
     response.status = reply.status;
     response.set_content(reply.body, reply.content_type.c_str());
   };
-  s.Post(".*", refuse);
+  s.Post(".*", [this](const httplib::Request& request, httplib::Response& response) {
+    std::map<std::string, std::string> params;
+    for (const auto& [key, value] : request.params) params[key] = value;
+    const HttpReply reply = post(request.path, params, request.body);
+    response.status = reply.status;
+    response.set_content(reply.body, reply.content_type.c_str());
+    response.set_header("Cache-Control", "no-store");
+  });
   s.Put(".*", refuse);
   s.Delete(".*", refuse);
   s.Patch(".*", refuse);
@@ -175,6 +188,15 @@ RunServer::~RunServer() = default;
 HttpReply RunServer::get(const std::string& path) const {
   if (path.empty() || path[0] != '/' || path.find('\0') != std::string::npos) return error(400, "malformed path");
   if (path == "/" || path == "/index.html") return static_file("index.html");
+  if (path == "/interactive") {
+    if (!session_) return error(404, "this server runs no session (start it with --interactive DIR)");
+    return static_file("interactive.html");
+  }
+  if (path == "/api/session") {
+    if (!session_) return error(404, "this server runs no session (start it with --interactive DIR)");
+    const std::lock_guard<std::mutex> lock(session_mutex_);
+    return {200, "application/json; charset=utf-8", session_->state().dump()};
+  }
   if (path.rfind("/static/", 0) == 0) return static_file(path.substr(8));
   if (path == "/api/runs") {
     json list = json::array();
@@ -204,6 +226,56 @@ HttpReply RunServer::get(const std::string& path) const {
     return run_file(*run, m[3].str());
   }
   return error(404, "no such page: " + path);
+}
+
+HttpReply RunServer::post(const std::string& path, const std::map<std::string, std::string>& params,
+                           const std::string& body) {
+  if (path.rfind("/api/session/", 0) != 0) return error(405, "the viewer only reads (POST is for /api/session/...)");
+  if (!session_) return error(404, "this server runs no session (start it with --interactive DIR)");
+  const std::lock_guard<std::mutex> lock(session_mutex_);
+  const auto iteration_param = [&]() {
+    const auto it = params.find("iteration");
+    if (it == params.end() || it->second.empty() || it->second.size() > 9 ||
+        it->second.find_first_not_of("0123456789") != std::string::npos) {
+      throw InputError("the query must give iteration=N (the iteration on screen)");
+    }
+    return std::stoi(it->second);
+  };
+  try {
+    if (path == "/api/session/fitness") {
+      json doc;
+      try {
+        doc = json::parse(body);
+      } catch (const json::exception&) {
+        return error(400, "the body is not JSON");
+      }
+      if (!doc.is_object() || !doc.contains("iteration") || !doc["iteration"].is_number_integer() || !doc.contains("fitness") ||
+          !doc["fitness"].is_array()) {
+        return error(400, "the body must be {\"iteration\": N, \"fitness\": [numbers], \"signal\": name}");
+      }
+      std::vector<double> fitness;
+      for (const json& f : doc["fitness"]) {
+        if (!f.is_number()) return error(400, "'fitness' must hold numbers only");
+        fitness.push_back(f.get<double>());
+      }
+      const int iteration = doc["iteration"].get<int>();
+      if (iteration != session_->iteration()) return error(409, "iteration " + std::to_string(iteration) + " is no longer on screen");
+      session_->submit(iteration, fitness, doc.value("signal", std::string("dwell")));
+    } else if (path == "/api/session/save" || path == "/api/session/quit") {
+      const int iteration = iteration_param();
+      if (iteration != session_->iteration()) return error(409, "iteration " + std::to_string(iteration) + " is no longer on screen");
+      if (!body.empty() && body.rfind("\x89PNG\r\n\x1a\n", 0) != 0) return error(400, "the body must be a PNG picture (or empty)");
+      const std::string name = path == "/api/session/save" ? session_->save_set(iteration, body) : session_->quit(iteration, body);
+      json state = session_->state();
+      state["written"] = name;
+      return {200, "application/json; charset=utf-8", state.dump()};
+    } else {
+      return error(404, "no such route: " + path);
+    }
+  } catch (const InputError& e) {
+    return error(400, e.what());
+  }
+  return {200, "application/json; charset=utf-8", session_->state().dump()};
 }
 
 HttpReply RunServer::run_file(const ServedRun& run, const std::string& name) const {

@@ -49,16 +49,18 @@ if(EVOVOX_WITH_MPI)
                                               "$<TARGET_FILE:evovox>")
   set_tests_properties(mpi.runs_across_ranks PROPERTIES TIMEOUT 300)
 endif()
+evovox_test(test_interactive evovox::interactive evovox::cppn nlohmann_json::nlohmann_json)
 evovox_test(test_serve evovox::serve nlohmann_json::nlohmann_json)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(TEST_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 target_link_libraries(test_serve PRIVATE PkgConfig::TEST_HTTPLIB)
-# The run viewer in headless Chromium (Debian's), driven by playwright-core from the build's npm
-# install: runs made by the program, `evovox serve`, the page drawing them.
+# The run viewer and interactive evolution in headless Chromium (Debian's), driven by
+# playwright-core from the build's npm install: `evovox serve`, the pages, a simulated person.
 find_program(CHROMIUM_EXECUTABLE chromium REQUIRED)
 find_program(NODE_EXECUTABLE node REQUIRED)
 add_test(NAME web.viewer COMMAND ${NODE_EXECUTABLE} --test "${CMAKE_CURRENT_SOURCE_DIR}/web/viewer.test.mjs")
-set_tests_properties(web.viewer PROPERTIES TIMEOUT 300 ENVIRONMENT
+add_test(NAME web.interactive COMMAND ${NODE_EXECUTABLE} --test "${CMAKE_CURRENT_SOURCE_DIR}/web/interactive.test.mjs")
+set_tests_properties(web.viewer web.interactive PROPERTIES TIMEOUT 300 ENVIRONMENT
   "EVOVOX=$<TARGET_FILE:evovox>;PLAYWRIGHT=${EVOVOX_NPM_DIR}/node_modules/playwright-core/index.mjs;CHROMIUM=${CHROMIUM_EXECUTABLE}")
 evovox_test(test_cli nlohmann_json::nlohmann_json)
 add_dependencies(test_cli evovox)

@@ -150,6 +150,53 @@ INSTANTIATE_TEST_SUITE_P(
                       Refused{"/api/runs/0/delete", 404, "no such route"},
                       Refused{"/etc/passwd", 404, "no such page"}));
 
+TEST(Serve, DrivesAnInteractiveSessionAndRefusesBadAnswers) {
+  const Site site("evovox_serve_session");
+  write(site.web / "interactive.html", "<html>grid</html>");
+  serve::ServeOptions o;
+  o.web_root = site.web;
+  o.session_dir = site.root / "session";
+  o.session.grid = {5, 5, 5};
+  serve::RunServer server(o);  // no run directories: a session alone
+  EXPECT_EQ(server.get("/interactive").body, "<html>grid</html>");
+  auto state = nlohmann::json::parse(server.get("/api/session").body);
+  ASSERT_EQ(state["designs"].size(), 15u);
+  const auto answer = [&](const std::string& path, const std::map<std::string, std::string>& params, const std::string& body) {
+    return server.post(path, params, body);
+  };
+  std::vector<double> fitness(15, 0.0);
+  fitness[2] = 1.5;
+  const std::string good = nlohmann::json{{"iteration", 0}, {"fitness", fitness}, {"signal", "dwell"}}.dump();
+  EXPECT_EQ(answer("/api/session/fitness", {}, "{not json").status, 400);
+  EXPECT_EQ(answer("/api/session/fitness", {}, R"({"fitness": [1]})").status, 400);
+  EXPECT_EQ(answer("/api/session/fitness", {}, R"({"iteration": 0, "fitness": ["a"]})").status, 400);
+  const serve::HttpReply short_list = answer("/api/session/fitness", {}, R"({"iteration": 0, "fitness": [1, 2]})");
+  EXPECT_EQ(short_list.status, 400);
+  EXPECT_NE(short_list.body.find("must hold 15 values"), std::string::npos) << short_list.body;
+  EXPECT_EQ(answer("/api/session/fitness", {}, nlohmann::json{{"iteration", 4}, {"fitness", fitness}}.dump()).status, 409);
+  const serve::HttpReply next = answer("/api/session/fitness", {}, good);
+  ASSERT_EQ(next.status, 200) << next.body;
+  state = nlohmann::json::parse(next.body);
+  EXPECT_EQ(state["iteration"], 1);
+  EXPECT_EQ(state["designs"][0]["parents"], (nlohmann::json{"0-0-2"}));
+  EXPECT_EQ(answer("/api/session/fitness", {}, good).status, 409) << "the same answer twice is stale";
+  EXPECT_EQ(answer("/api/session/save", {}, "").status, 400) << "no iteration";
+  EXPECT_EQ(answer("/api/session/save", {{"iteration", "1"}}, "GIF89a").status, 400) << "not a PNG";
+  const serve::HttpReply saved = answer("/api/session/save", {{"iteration", "1"}}, "");
+  ASSERT_EQ(saved.status, 200) << saved.body;
+  EXPECT_EQ(nlohmann::json::parse(saved.body)["written"], "run-0-iteration-1.json");
+  EXPECT_TRUE(fs::exists(site.root / "session" / "saved" / "run-0-iteration-1.json"));
+  const serve::HttpReply quit = answer("/api/session/quit", {{"iteration", "1"}}, "");
+  ASSERT_EQ(quit.status, 200) << quit.body;
+  EXPECT_EQ(nlohmann::json::parse(quit.body)["run"], 1);
+  EXPECT_EQ(answer("/api/session/undo", {}, "").status, 404);
+  EXPECT_EQ(answer("/api/runs", {}, "").status, 405);
+  // A server without a session says so.
+  const serve::RunServer plain = site.server();
+  EXPECT_EQ(plain.get("/interactive").status, 404);
+  EXPECT_EQ(plain.get("/api/session").status, 404);
+}
+
 TEST(Serve, AnswersOverHttpAndRefusesWrites) {
   const Site site("evovox_serve_http");
   serve::RunServer server = site.server();

@@ -118,10 +118,12 @@ test('a robot run replays its recorded gait', async () => {
   const state = await viewer();
   assert.equal(state.view, 'robot');
   assert.equal(state.chartPoints, 2);
-  const first = (await viewer()).robotFrame;
-  await page.waitForTimeout(600);
-  const later = (await viewer()).robotFrame;
-  assert.notEqual(first, later, 'frames advance');
+  const seen = new Set();
+  for (let k = 0; k < 6; ++k) {
+    seen.add((await viewer()).robotFrame);
+    await page.waitForTimeout(170);
+  }
+  assert.ok(seen.size >= 3, `frames advance (seen ${[...seen]})`);
   assert.ok((await picture()).drawn > 0.02);
   // Frame timing in headless Chromium's own clock (reported, not a pass mark: docs/performance.md).
   const times = (await viewer()).frameTimes;

@@ -101,6 +101,9 @@ struct Individual {
   int species = -1;
   // Further objectives, each larger-is-better, for SelectionMode::kPareto (set with fitness).
   std::vector<double> objectives = {};
+  // Where evolve() got it: indices into the previous generation (one for a copy or a mutant, two
+  // for a crossover); empty in the first generation and after a restore. For lineage only.
+  std::vector<int> parents = {};
 };
 
 // Pareto fronts of `points` (each a vector of larger-is-better values of the same length): 0 for

@@ -4,19 +4,30 @@
 // time) and, read-only, a fixed set of files of the run directories it was given. Nothing
 // outside the web root and those files is ever read; nothing is written.
 //
-// Routes (GET only):
+// Routes (GET):
 //   /                                the viewer (index.html)
+//   /interactive                     interactive evolution (interactive.html), with a session
 //   /static/<path>                   a file under the web root
 //   /api/runs                        the runs: id, group, name, kind, files present, rows
 //   /api/runs/<id>/files/<name>      one of kRunFiles of run <id>
 //   /api/runs/<id>/materials         the material library of the run's best layout (JSON)
-// Errors are JSON {"error": reason} with 400 (malformed path), 404 (no such run or file) or
-// 405 (another method).
+//   /api/session                     the session's designs on screen (interactive::Session::state)
+// Routes (POST), only with a session; each answers with the new state:
+//   /api/session/fitness             {"iteration": i, "fitness": [one per design], "signal": "dwell"}
+//   /api/session/save?iteration=i    key S; the body is the screen's PNG (may be empty)
+//   /api/session/quit?iteration=i    key Q; the same, then a new run
+// Errors are JSON {"error": reason} with 400 (malformed path or body), 404 (no such run, file or
+// session), 405 (another method) or 409 (an iteration no longer on screen).
 
 #include <filesystem>
+#include <map>
 #include <memory>
+#include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
+
+#include "evovox/interactive/session.h"
 
 namespace evovox::serve {
 
@@ -43,6 +54,10 @@ struct ServeOptions {
   // The viewer's files; empty: `web` next to the program (where the build puts them).
   std::filesystem::path web_root;
   std::vector<std::filesystem::path> run_dirs;
+  // Interactive evolution: its directory (resumed when it holds a session) and settings.
+  std::optional<std::filesystem::path> session_dir;
+  interactive::SessionOptions session;
+  // Some run directories or a session; a valid port and host.
   bool IsValid(std::string* error) const;
 };
 
@@ -60,6 +75,8 @@ class RunServer {
 
   // What a GET of `path` (already URL-decoded) answers; no sockets involved.
   HttpReply get(const std::string& path) const;
+  // What a POST answers; `params` are the query's.
+  HttpReply post(const std::string& path, const std::map<std::string, std::string>& params, const std::string& body);
   const std::vector<ServedRun>& runs() const { return runs_; }
   const std::filesystem::path& web_root() const { return web_root_; }
 
@@ -78,6 +95,8 @@ class RunServer {
   ServeOptions options_;
   std::filesystem::path web_root_;
   std::vector<ServedRun> runs_;
+  std::unique_ptr<interactive::Session> session_;
+  mutable std::mutex session_mutex_;  // requests arrive on several threads
   struct Http;
   std::unique_ptr<Http> http_;
   int port_ = 0;

@@ -1,0 +1,186 @@
+// Chapter 8's interactive evolution in the browser: 15 CPPN designs in a 3 x 5 grid on black,
+// each a coloured voxel object smoothed by marching cubes and turning slowly. The time the
+// pointer rests on each design is its fitness; the iteration ends when one has gathered the
+// session's dwell limit (1.5 s), and the server's CPPN-NEAT breeds the next 15 (8.6.2). With
+// clicks (8.6.4), right-click adds a design to the preferred set and left-click chooses one and
+// advances: chosen and preferred designs get the maximal fitness, the others the minimal. Keys:
+// S saves the set (picture and genomes), Q ends the run and starts a new one.
+
+import * as THREE from 'three';
+import { MarchingCubes } from 'three/addons/MarchingCubes.js';
+
+const COLS = 5, ROWS = 3;
+const MAX_FITNESS = 1.0, MIN_FITNESS = 0.0;
+// What the browser tests read.
+const ui = { state: null, dwell: [], preferred: new Set(), ready: false, iterations: 0, timings: {}, hovered: -1 };
+window.evovoxInteractive = ui;
+
+const canvas = document.getElementById('designs');
+const renderer = new THREE.WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
+renderer.setPixelRatio(1);
+renderer.setScissorTest(true);
+const camera = new THREE.PerspectiveCamera(35, 1, 0.1, 20);
+camera.position.set(0, -4.2, 2.2);
+camera.up.set(0, 0, 1);
+camera.lookAt(0, 0, 0);
+let cells = [];  // per design: scene, mesh
+
+function resize() {
+  const w = canvas.clientWidth, h = canvas.clientHeight;
+  if (canvas.width !== w || canvas.height !== h) renderer.setSize(w, h, false);
+  camera.aspect = (w / COLS) / (h / ROWS);
+  camera.updateProjectionMatrix();
+}
+
+// One design's smoothed surface: the presence field padded with "absent" so every surface closes
+// (two cells a side: three's MarchingCubes skips the outermost layer of its field).
+function designMesh(design, grid, colours) {
+  const [nx, ny, nz] = grid;
+  const size = Math.max(nx, ny, nz) + 4;
+  const material = new THREE.MeshLambertMaterial({ vertexColors: true, side: THREE.DoubleSide });
+  const mc = new MarchingCubes(size, material, false, true, 60000);
+  mc.isolation = 0;
+  mc.field.fill(-1);
+  const palette = colours.map((c) => new THREE.Color(c));
+  for (let z = 0; z < nz; ++z) for (let y = 0; y < ny; ++y) for (let x = 0; x < nx; ++x) {
+    const v = x + nx * (y + ny * z);
+    const cell = (x + 2) + size * ((y + 2) + size * (z + 2));
+    mc.field[cell] = design.presence[v];
+    const c = palette[Number(design.tints[v]) - 1] || palette[0];
+    mc.palette.set([c.r, c.g, c.b], cell * 3);
+  }
+  mc.update();
+  return mc;
+}
+
+function build(state) {
+  const t0 = performance.now();
+  for (const c of cells) c.mesh.geometry.dispose();
+  cells = state.designs.map((design) => {
+    const scene = new THREE.Scene();
+    scene.add(new THREE.HemisphereLight(0xffffff, 0x444444, 2.2));
+    const sun = new THREE.DirectionalLight(0xffffff, 1.4);
+    sun.position.set(2, -3, 4);
+    scene.add(sun);
+    const mesh = designMesh(design, state.grid, state.colours);
+    scene.add(mesh);
+    return { scene, mesh };
+  });
+  ui.timings.lastBuildMs = performance.now() - t0;
+  ui.state = state;
+  ui.dwell = state.designs.map(() => 0);
+  ui.preferred = new Set();
+  document.getElementById('where').textContent = `run ${state.run}, iteration ${state.iteration}`;
+  document.getElementById('goal').textContent = state.goal ? `goal: ${state.goal}` : 'open-ended';
+}
+
+// The grid cell under a point of the canvas, or -1.
+function cellAt(px, py) {
+  const r = canvas.getBoundingClientRect();
+  const col = Math.floor(((px - r.left) / r.width) * COLS), row = Math.floor(((py - r.top) / r.height) * ROWS);
+  return col >= 0 && col < COLS && row >= 0 && row < ROWS ? row * COLS + col : -1;
+}
+
+let last = performance.now(), busy = false;
+function frame(now) {
+  const dt = Math.min(0.1, (now - last) / 1000);
+  last = now;
+  resize();
+  const w = canvas.width / COLS, h = canvas.height / ROWS;
+  cells.forEach((cell, k) => {
+    const row = Math.floor(k / COLS), col = k % COLS;
+    const x = col * w, y = (ROWS - 1 - row) * h;  // WebGL counts rows from the bottom
+    renderer.setViewport(x, y, w, h);
+    renderer.setScissor(x, y, w, h);
+    const picked = ui.preferred.has(k);
+    renderer.setClearColor(picked ? 0x203040 : 0x000000);
+    cell.mesh.rotation.z += dt * 0.35;  // turning slowly, so the shape reads
+    renderer.render(cell.scene, camera);
+  });
+  // Looking time: the pointer's cell gathers time while the page is visible (8.6.2).
+  const signal = document.getElementById('signal').value;
+  if (signal === 'dwell' && ui.hovered >= 0 && !busy && ui.state && document.visibilityState === 'visible') {
+    ui.dwell[ui.hovered] += dt;
+    if (ui.dwell[ui.hovered] >= ui.state.dwell_limit_s) submit(ui.dwell.slice(), 'dwell');
+  }
+  requestAnimationFrame(frame);
+}
+
+async function post(url, body, type) {
+  const r = await fetch(url, { method: 'POST', body, headers: { 'Content-Type': type } });
+  const reply = await r.json();
+  if (!r.ok) throw new Error(reply.error || r.status);
+  return reply;
+}
+
+async function submit(fitness, signal) {
+  if (busy) return;
+  busy = true;
+  const t0 = performance.now();
+  try {
+    const next = await post('/api/session/fitness', JSON.stringify({ iteration: ui.state.iteration, fitness, signal }),
+                            'application/json');
+    ui.timings.lastRequestMs = performance.now() - t0;
+    build(next);
+    ui.timings.lastIterationMs = performance.now() - t0;
+    ui.iterations += 1;
+  } catch (e) {
+    document.getElementById('note').textContent = e.message;
+    ui.state = await (await fetch('/api/session')).json();
+    build(ui.state);
+  } finally {
+    busy = false;
+  }
+}
+
+function picture() {
+  return new Promise((resolve) => canvas.toBlob((b) => resolve(b), 'image/png'));
+}
+
+async function saveOrQuit(route, verb) {
+  if (busy) return;
+  busy = true;
+  try {
+    const reply = await post(`/api/session/${route}?iteration=${ui.state.iteration}`, await picture(), 'image/png');
+    document.getElementById('note').textContent = `${verb} ${reply.written}`;
+    if (route === 'quit') build(reply);
+    else ui.state.saved = reply.saved;
+  } catch (e) {
+    document.getElementById('note').textContent = e.message;
+  } finally {
+    busy = false;
+  }
+}
+
+canvas.addEventListener('pointermove', (e) => { ui.hovered = cellAt(e.clientX, e.clientY); });
+canvas.addEventListener('pointerleave', () => { ui.hovered = -1; });
+canvas.addEventListener('contextmenu', (e) => {
+  e.preventDefault();
+  if (document.getElementById('signal').value !== 'clicks') return;
+  const k = cellAt(e.clientX, e.clientY);
+  if (k < 0) return;
+  if (ui.preferred.has(k)) ui.preferred.delete(k); else ui.preferred.add(k);
+});
+canvas.addEventListener('click', (e) => {
+  if (document.getElementById('signal').value !== 'clicks') return;
+  const k = cellAt(e.clientX, e.clientY);
+  if (k < 0) return;
+  const chosen = new Set(ui.preferred).add(k);
+  submit(ui.state.designs.map((_, i) => (chosen.has(i) ? MAX_FITNESS : MIN_FITNESS)), 'clicks');
+});
+window.addEventListener('keydown', (e) => {
+  if (e.key === 's' || e.key === 'S') saveOrQuit('save', 'saved');
+  if (e.key === 'q' || e.key === 'Q') saveOrQuit('quit', 'ended the run; saved');
+});
+
+(async () => {
+  const t0 = performance.now();
+  build(await (await fetch('/api/session')).json());
+  ui.timings.firstBuildMs = performance.now() - t0;
+  requestAnimationFrame((now) => {
+    last = now;
+    frame(now);
+    ui.timings.firstPaintMs = performance.now();  // ms since navigation started
+    ui.ready = true;
+  });
+})();

@@ -1,0 +1,147 @@
+// Chapter 8's interactive evolution in headless Chromium: the 3 x 5 grid, looking time (the
+// pointer's dwell) ending an iteration at 1.5 s, clicks, S and Q, and a session that survives a
+// page reload and a server restart. Run as viewer.test.mjs is (tests/CMakeLists.txt).
+
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { spawn } from 'node:child_process';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+
+const evovox = process.env.EVOVOX;
+const { chromium } = await import(process.env.PLAYWRIGHT);
+const work = fs.mkdtempSync(path.join(os.tmpdir(), 'evovox-interactive-'));
+const sessionDir = path.join(work, 'session');
+let server, base, browser, page;
+
+function startServer() {
+  server = spawn(evovox, ['serve', '--interactive', sessionDir, '--grid', '8x8x8', '--port', '0']);
+  return new Promise((resolve, reject) => {
+    let out = '';
+    server.stdout.on('data', (d) => {
+      out += d;
+      const m = out.match(/interactive evolution at (http:\/\/[0-9.]+:\d+)\//);
+      if (m) resolve(m[1]);
+    });
+    server.on('exit', (code) => reject(new Error(`evovox serve exited with ${code}: ${out}`)));
+  });
+}
+
+before(async () => {
+  base = await startServer();
+  browser = await chromium.launch({
+    executablePath: process.env.CHROMIUM,
+    args: ['--no-sandbox', '--use-gl=angle', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
+  });
+  page = await browser.newPage({ viewport: { width: 1200, height: 760 } });
+  page.on('pageerror', (e) => { throw e; });
+});
+
+after(async () => {
+  if (browser) await browser.close();
+  if (server) server.kill('SIGTERM');
+  fs.rmSync(work, { recursive: true, force: true });
+});
+
+async function open() {
+  await page.goto(`${base}/interactive`);
+  await page.waitForFunction(() => window.evovoxInteractive && window.evovoxInteractive.ready, null, { timeout: 30000 });
+}
+const ui = () => page.evaluate(() => {
+  const u = window.evovoxInteractive;
+  return { run: u.state.run, iteration: u.state.iteration, ids: u.state.designs.map((d) => d.id),
+           parents: u.state.designs.map((d) => d.parents), iterations: u.iterations, timings: u.timings };
+});
+const session = () => JSON.parse(fs.readFileSync(path.join(sessionDir, 'session.json'), 'utf8'));
+
+// The centre of grid cell k (row-major, 3 rows of 5) in page coordinates.
+async function cellCentre(k) {
+  const box = await page.locator('#designs').boundingBox();
+  return { x: box.x + ((k % 5) + 0.5) * box.width / 5, y: box.y + (Math.floor(k / 5) + 0.5) * box.height / 3 };
+}
+
+test('the grid shows 15 designs', async () => {
+  await open();
+  const state = await ui();
+  assert.equal(state.ids.length, 15);
+  assert.deepEqual(state.ids.slice(0, 2), ['0-0-0', '0-0-1']);
+  const drawn = await page.evaluate(() => {
+    const view = document.getElementById('designs');
+    const c = document.createElement('canvas');
+    c.width = view.width; c.height = view.height;
+    const g = c.getContext('2d');
+    g.drawImage(view, 0, 0);
+    const d = g.getImageData(0, 0, c.width, c.height).data;
+    let lit = 0;
+    for (let i = 0; i < d.length; i += 4) if (d[i] + d[i + 1] + d[i + 2] > 60) lit += 1;
+    return lit / (d.length / 4);
+  });
+  assert.ok(drawn > 0.03, `designs cover ${drawn} of the black grid`);
+  console.log(`# first paint ${state.timings.firstPaintMs.toFixed(0)} ms after navigation, 15 surfaces built in ${state.timings.firstBuildMs.toFixed(0)} ms`);
+});
+
+test('looking at one design for 1.5 s ends the iteration and the next descends from it', async () => {
+  const target = await cellCentre(7);
+  const t0 = Date.now();
+  await page.mouse.move(target.x, target.y);
+  await page.waitForFunction(() => window.evovoxInteractive.iterations === 1, null, { timeout: 15000 });
+  const elapsed = Date.now() - t0;
+  await page.mouse.move(5, 5);  // off the grid: no more looking time
+  assert.ok(elapsed >= 1400, `the iteration ended after ${elapsed} ms`);
+  const state = await ui();
+  assert.equal(state.iteration, 1);
+  assert.deepEqual(state.parents[0], ['0-0-7'], 'the looked-at design is kept');
+  const shown = session().history[0].designs;
+  assert.ok(shown[7].fitness >= 1.5, `its fitness is its looking time (${shown[7].fitness} s)`);
+  for (let k = 0; k < 15; ++k) if (k !== 7) assert.equal(shown[k].fitness, 0, `design ${k} was not looked at`);
+  console.log(`# next iteration on screen ${state.timings.lastIterationMs.toFixed(0)} ms after the dwell ended (server ${state.timings.lastRequestMs.toFixed(0)} ms)`);
+});
+
+test('clicks: right-click adds to the preferred set, left-click chooses and advances', async () => {
+  await page.selectOption('#signal', 'clicks');
+  for (const k of [1, 3]) {
+    const c = await cellCentre(k);
+    await page.mouse.click(c.x, c.y, { button: 'right' });
+  }
+  const chosen = await cellCentre(4);
+  await page.mouse.click(chosen.x, chosen.y);
+  await page.waitForFunction(() => window.evovoxInteractive.iterations === 2, null, { timeout: 15000 });
+  const entry = session().history[1];
+  assert.equal(entry.signal, 'clicks');
+  assert.deepEqual(entry.designs.map((d) => d.fitness), [0, 1, 0, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]);
+});
+
+test('S saves the set: its picture and every genome', async () => {
+  await page.keyboard.press('s');
+  const file = path.join(sessionDir, 'saved', 'run-0-iteration-2');
+  await page.waitForFunction(() => /saved run-0-iteration-2/.test(document.getElementById('note').textContent), null,
+                             { timeout: 10000 });
+  const png = fs.readFileSync(`${file}.png`);
+  assert.equal(png.subarray(1, 4).toString(), 'PNG');
+  assert.equal(JSON.parse(fs.readFileSync(`${file}.json`, 'utf8')).designs.length, 15);
+});
+
+test('a reload and a server restart resume the session', async () => {
+  const before = await ui();
+  await page.reload();
+  await page.waitForFunction(() => window.evovoxInteractive.ready, null, { timeout: 30000 });
+  assert.deepEqual((await ui()).ids, before.ids);
+  server.kill('SIGTERM');
+  await new Promise((resolve) => server.on('exit', resolve));
+  base = await startServer();
+  await open();
+  const after = await ui();
+  assert.equal(after.iteration, 2);
+  assert.deepEqual(after.ids, before.ids);
+  assert.deepEqual(after.parents, before.parents);
+});
+
+test('Q ends the run and starts a new one', async () => {
+  await page.keyboard.press('q');
+  await page.waitForFunction(() => window.evovoxInteractive.state.run === 1, null, { timeout: 10000 });
+  const state = await ui();
+  assert.equal(state.iteration, 0);
+  assert.equal(state.ids[0], '1-0-0');
+  assert.equal(session().history.at(-1).ended, true);
+});
