@@ -29,5 +29,6 @@ Action register_robot_command(CLI::App& app);
 Action register_simulate_command(CLI::App& app);
 Action register_calibrate_command(CLI::App& app);
 Action register_serve_command(CLI::App& app);
+Action register_report_command(CLI::App& app);
 
 }  // namespace evovox::cli

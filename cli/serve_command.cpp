@@ -76,4 +76,27 @@ Action register_serve_command(CLI::App& app) {
   };
 }
 
+Action register_report_command(CLI::App& app) {
+  struct ReportArgs {
+    std::vector<std::string> runs;
+    std::string html;
+    std::string web_root;
+  };
+  auto args = std::make_shared<ReportArgs>();
+  CLI::App* cmd = app.add_subcommand("report", "One self-contained HTML page of runs (the viewer of `evovox serve`, no server needed)");
+  cmd->add_option("runs", args->runs, "Run directories (or directories of runs)")->required()->check(CLI::ExistingDirectory);
+  cmd->add_option("--html", args->html, "The page to write")->required();
+  cmd->add_option("--web-root", args->web_root, "The viewer's files (default: web/ beside the program)");
+  return [cmd, args]() {
+    if (!cmd->parsed()) return -1;
+    serve::ServeOptions options;
+    for (const std::string& r : args->runs) options.run_dirs.emplace_back(r);
+    options.web_root = args->web_root;
+    const serve::RunServer server(options);
+    serve::write_report(server, args->html);
+    std::printf("report: %s (%zu run%s)\n", args->html.c_str(), server.runs().size(), server.runs().size() == 1 ? "" : "s");
+    return kExitSuccess;
+  };
+}
+
 }  // namespace evovox::cli

@@ -29,7 +29,7 @@ add_custom_command(
   COMMAND ${NPM_EXECUTABLE} ci --no-audit --no-fund --loglevel=error
   WORKING_DIRECTORY "${EVOVOX_NPM_DIR}"
   DEPENDS web/package.json web/package-lock.json
-  COMMENT "npm ci (three.js, playwright-core)")
+  COMMENT "npm ci (three.js, webgazer, playwright-core)")
 set(_web_outputs "")
 foreach(_file IN LISTS _web_sources)
   add_custom_command(OUTPUT "${_web_out}/${_file}"
@@ -47,4 +47,15 @@ add_custom_command(
           "${EVOVOX_NPM_DIR}/node_modules/three/LICENSE" "${_web_out}/three/"
   DEPENDS "${EVOVOX_NPM_DIR}/node_modules/.package-lock.json")
 list(APPEND _web_outputs "${_web_out}/three/three.module.js")
+# webgazer (webcam gaze, chapter 8's eye tracker replaced) with its face-mesh model files, so it
+# runs from this server alone.
+add_custom_command(
+  OUTPUT "${_web_out}/webgazer/webgazer.js"
+  COMMAND ${CMAKE_COMMAND} -E make_directory "${_web_out}/webgazer"
+  COMMAND ${CMAKE_COMMAND} -E copy "${EVOVOX_NPM_DIR}/node_modules/webgazer/dist/webgazer.js"
+          "${EVOVOX_NPM_DIR}/node_modules/webgazer/LICENSE.md" "${_web_out}/webgazer/"
+  COMMAND ${CMAKE_COMMAND} -E copy_directory "${EVOVOX_NPM_DIR}/node_modules/webgazer/dist/mediapipe"
+          "${_web_out}/webgazer/mediapipe"
+  DEPENDS "${EVOVOX_NPM_DIR}/node_modules/.package-lock.json")
+list(APPEND _web_outputs "${_web_out}/webgazer/webgazer.js")
 add_custom_target(evovox_web ALL DEPENDS ${_web_outputs})

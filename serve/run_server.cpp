@@ -9,6 +9,7 @@
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 
+#include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
 #include "evovox/materials/material_library.h"
 #include "evovox/materials/voxel_layout.h"
@@ -53,6 +54,7 @@ std::string content_type_of(const std::string& name) {
   if (ends(".json")) return "application/json; charset=utf-8";
   if (ends(".vtu")) return "application/xml; charset=utf-8";
   if (ends(".png")) return "image/png";
+  if (ends(".wasm")) return "application/wasm";  // compiled while it streams in
   return "application/octet-stream";  // CSV and the rest: read by the viewer as text
 }
 
@@ -335,5 +337,64 @@ int RunServer::bind() {
 void RunServer::listen() { http_->server.listen_after_bind(); }
 
 void RunServer::stop() { http_->server.stop(); }
+
+}  // namespace evovox::serve
+
+namespace evovox::serve {
+
+namespace {
+
+// JSON text that may sit inside a <script> element: "</" written as "<\/" (the same string).
+std::string script_safe(const json& value) {
+  std::string text = value.dump();
+  for (std::size_t at = text.find("</"); at != std::string::npos; at = text.find("</", at + 3)) text.replace(at, 2, "<\\/");
+  return text;
+}
+
+}  // namespace
+
+void write_report(const RunServer& server, const fs::path& html) {
+  const auto body_of = [&](const std::string& route) {
+    const HttpReply reply = server.get(route);
+    if (reply.status != 200) throw InputError("report: " + route + ": " + reply.body);
+    return reply.body;
+  };
+  json answers = json::object();
+  answers["/api/runs"] = body_of("/api/runs");
+  for (const ServedRun& run : server.runs()) {
+    const std::string base = "/api/runs/" + run.id;
+    if (server.get(base + "/materials").status == 200) answers[base + "/materials"] = body_of(base + "/materials");
+    for (const std::string& name : kRunFiles) {
+      const HttpReply reply = server.get(base + "/files/" + name);
+      if (reply.status == 200) answers[base + "/files/" + name] = reply.body;
+    }
+  }
+  json modules = {{"core", body_of("/static/three/three.core.js")},
+                  {"three", body_of("/static/three/three.module.js")},
+                  {"orbit", body_of("/static/three/OrbitControls.js")},
+                  {"viewer", body_of("/static/viewer.js")}};
+  std::string page = body_of("/");
+  const auto replace = [&](const std::string& from, const std::string& to) {
+    const std::size_t at = page.find(from);
+    if (at == std::string::npos) throw InputError("report: the viewer's index.html lacks '" + from + "'");
+    page.replace(at, from.size(), to);
+  };
+  const std::size_t map_start = page.find("<script type=\"importmap\">");
+  const std::size_t map_end = page.find("</script>", map_start);
+  if (map_start == std::string::npos || map_end == std::string::npos) throw InputError("report: index.html has no import map");
+  page.erase(map_start, map_end + 9 - map_start);
+  replace("<link rel=\"stylesheet\" href=\"/static/viewer.css\">", "<style>\n" + body_of("/static/viewer.css") + "</style>");
+  // The modules become blob URLs with their imports pointed at each other (no import map, no
+  // server, no CDN).
+  replace("<script type=\"module\" src=\"/static/viewer.js\"></script>",
+          "<script>\nwindow.EVOVOX_STATIC = " + script_safe(answers) + ";\nconst m = " + script_safe(modules) +
+              ";\nconst url = (text) => URL.createObjectURL(new Blob([text], {type: 'text/javascript'}));\n"
+              "const core = url(m.core);\n"
+              "const three = url(m.three.split(\"'./three.core.js'\").join(`'${core}'`));\n"
+              "const orbit = url(m.orbit.split(\"from 'three'\").join(`from '${three}'`));\n"
+              "import(url(m.viewer.split(\"'three/addons/OrbitControls.js'\").join(`'${orbit}'`)"
+              ".split(\"from 'three'\").join(`from '${three}'`)));\n</script>");
+  write_file_atomically(html, page);
+}
 
 }  // namespace evovox::serve

@@ -4,7 +4,9 @@
 // session's dwell limit (1.5 s), and the server's CPPN-NEAT breeds the next 15 (8.6.2). With
 // clicks (8.6.4), right-click adds a design to the preferred set and left-click chooses one and
 // advances: chosen and preferred designs get the maximal fitness, the others the minimal. Keys:
-// S saves the set (picture and genomes), Q ends the run and starts a new one.
+// S saves the set (picture and genomes), Q ends the run and starts a new one. Webcam gaze
+// (webgazer, opt-in) replaces the seed's eye tracker: a 9-point calibration, then the gaze
+// point's cell gathers the looking time instead of the pointer's.
 
 import * as THREE from 'three';
 import { MarchingCubes } from 'three/addons/MarchingCubes.js';
@@ -12,7 +14,8 @@ import { MarchingCubes } from 'three/addons/MarchingCubes.js';
 const COLS = 5, ROWS = 3;
 const MAX_FITNESS = 1.0, MIN_FITNESS = 0.0;
 // What the browser tests read.
-const ui = { state: null, dwell: [], preferred: new Set(), ready: false, iterations: 0, timings: {}, hovered: -1 };
+const ui = { state: null, dwell: [], preferred: new Set(), ready: false, iterations: 0, timings: {}, hovered: -1,
+             gazeCalibrated: false };
 window.evovoxInteractive = ui;
 
 const canvas = document.getElementById('designs');
@@ -83,7 +86,10 @@ function cellAt(px, py) {
 
 let last = performance.now(), busy = false;
 function frame(now) {
-  const dt = Math.min(0.1, (now - last) / 1000);
+  // Looking time is wall-clock time, even when frames come slowly (webgazer's face mesh is heavy);
+  // a gap of more than half a second (the tab was hidden) does not count.
+  const elapsed = (now - last) / 1000;
+  const dt = Math.min(0.1, elapsed);
   last = now;
   resize();
   const w = canvas.width / COLS, h = canvas.height / ROWS;
@@ -99,9 +105,10 @@ function frame(now) {
   });
   // Looking time: the pointer's cell gathers time while the page is visible (8.6.2).
   const signal = document.getElementById('signal').value;
-  if (signal === 'dwell' && ui.hovered >= 0 && !busy && ui.state && document.visibilityState === 'visible') {
-    ui.dwell[ui.hovered] += dt;
-    if (ui.dwell[ui.hovered] >= ui.state.dwell_limit_s) submit(ui.dwell.slice(), 'dwell');
+  const looking = signal === 'dwell' || (signal === 'gaze' && ui.gazeCalibrated);
+  if (looking && ui.hovered >= 0 && !busy && ui.state && document.visibilityState === 'visible') {
+    ui.dwell[ui.hovered] += Math.min(0.5, elapsed);
+    if (ui.dwell[ui.hovered] >= ui.state.dwell_limit_s) submit(ui.dwell.slice(), signal);
   }
   requestAnimationFrame(frame);
 }
@@ -152,8 +159,78 @@ async function saveOrQuit(route, verb) {
   }
 }
 
-canvas.addEventListener('pointermove', (e) => { ui.hovered = cellAt(e.clientX, e.clientY); });
-canvas.addEventListener('pointerleave', () => { ui.hovered = -1; });
+const signalNow = () => document.getElementById('signal').value;
+canvas.addEventListener('pointermove', (e) => { if (signalNow() === 'dwell') ui.hovered = cellAt(e.clientX, e.clientY); });
+canvas.addEventListener('pointerleave', () => { if (signalNow() === 'dwell') ui.hovered = -1; });
+
+// ---- Webcam gaze (webgazer, served by evovox with its face-mesh model: no CDN) ----------------
+
+// webgazer's prediction, in page coordinates, each frame it finds a face.
+function onGaze(data) {
+  if (signalNow() !== 'gaze') return;
+  ui.hovered = data ? cellAt(data.x, data.y) : -1;
+}
+ui.onGaze = onGaze;
+
+function loadScript(src) {
+  return new Promise((resolve, reject) => {
+    const s = document.createElement('script');
+    s.src = src;
+    s.onload = resolve;
+    s.onerror = () => reject(new Error(`cannot load ${src}`));
+    document.head.appendChild(s);
+  });
+}
+
+// The seed's calibration (8.6.2): nine positions; webgazer learns from each click where the eyes were.
+function calibrate() {
+  const box = document.getElementById('calibration');
+  box.querySelectorAll('.dot').forEach((d) => d.remove());
+  let remaining = 9;
+  for (const fy of [0.1, 0.5, 0.9]) for (const fx of [0.1, 0.5, 0.9]) {
+    const dot = document.createElement('div');
+    dot.className = 'dot';
+    dot.style.left = `${fx * 100}%`;
+    dot.style.top = `${fy * 100}%`;
+    let clicks = 0;
+    dot.addEventListener('click', () => {
+      if (++clicks === 5) {
+        dot.classList.add('done');
+        if (--remaining === 0) {
+          box.hidden = true;
+          ui.gazeCalibrated = true;
+          document.getElementById('note').textContent = 'gaze calibrated';
+        }
+      }
+    });
+    box.appendChild(dot);
+  }
+  box.hidden = false;
+}
+
+async function startGaze() {
+  ui.gazeCalibrated = false;
+  ui.hovered = -1;
+  try {
+    if (!window.webgazer) await loadScript('/static/webgazer/webgazer.js');
+    const wg = window.webgazer;
+    wg.params.faceMeshSolutionPath = '/static/webgazer/mediapipe/face_mesh';
+    wg.saveDataAcrossSessions(false);
+    wg.setGazeListener(onGaze);
+    await wg.begin();  // asks for the camera
+    wg.showVideoPreview(true).showPredictionPoints(true);
+    ui.gazeStarted = true;
+    calibrate();
+  } catch (e) {
+    document.getElementById('note').textContent = `webcam gaze unavailable: ${e.message || e}`;
+    document.getElementById('signal').value = 'dwell';
+  }
+}
+
+document.getElementById('signal').addEventListener('change', () => {
+  if (signalNow() === 'gaze') startGaze();
+  else if (window.webgazer && ui.gazeStarted) { window.webgazer.pause(); ui.hovered = -1; }
+});
 canvas.addEventListener('contextmenu', (e) => {
   e.preventDefault();
   if (document.getElementById('signal').value !== 'clicks') return;

@@ -12,12 +12,23 @@ const POLL_MS = 3000;
 const state = { runs: [], selected: null, chartPoints: 0, frames: 0, frameTimes: [], view: 'none', mode: 0, ready: false };
 window.evovoxViewer = state;
 
+// A static report (`evovox report --html`) carries every answer in the page itself.
+const STATIC = window.EVOVOX_STATIC || null;
+
 async function getJson(url) {
+  if (STATIC) {
+    if (!(url in STATIC)) throw new Error(`${url}: not in this report`);
+    return JSON.parse(STATIC[url]);
+  }
   const r = await fetch(url);
   if (!r.ok) throw new Error(`${url}: ${r.status} ${(await r.json().catch(() => ({}))).error || ''}`);
   return r.json();
 }
 async function getText(url) {
+  if (STATIC) {
+    if (!(url in STATIC)) throw new Error(`${url}: not in this report`);
+    return STATIC[url];
+  }
   const r = await fetch(url);
   if (!r.ok) throw new Error(`${url}: ${r.status}`);
   return r.text();
@@ -359,7 +370,7 @@ async function select(id) {
   if (!run) return;
   state.ready = false;
   state.selected = run;
-  history.replaceState(null, '', `?run=${id}`);
+  if (!STATIC) history.replaceState(null, '', `?run=${id}`);
   drawRunList();
   document.getElementById('title').textContent = `${run.name} (${run.kind})`;
   document.getElementById('progress').textContent = run.finished ? '' : 'in progress: updates live';
@@ -392,5 +403,5 @@ async function poll() {
   state.runs = await getJson('/api/runs');
   const wanted = new URLSearchParams(location.search).get('run');
   await select(wanted && state.runs.some((r) => r.id === wanted) ? wanted : (state.runs[0] || {}).id);
-  setInterval(poll, POLL_MS);
+  if (!STATIC) setInterval(poll, POLL_MS);
 })();

@@ -1,6 +1,7 @@
 // Chapter 8's interactive evolution in headless Chromium: the 3 x 5 grid, looking time (the
 // pointer's dwell) ending an iteration at 1.5 s, clicks, S and Q, and a session that survives a
-// page reload and a server restart. Run as viewer.test.mjs is (tests/CMakeLists.txt).
+// page reload and a server restart, and webcam gaze (webgazer over Chromium's fake camera) with its
+// calibration. Run as viewer.test.mjs is (tests/CMakeLists.txt).
 
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
@@ -14,6 +15,7 @@ const { chromium } = await import(process.env.PLAYWRIGHT);
 const work = fs.mkdtempSync(path.join(os.tmpdir(), 'evovox-interactive-'));
 const sessionDir = path.join(work, 'session');
 let server, base, browser, page;
+const outside = [];  // requests that left the machine (there must be none: no CDN)
 
 function startServer() {
   server = spawn(evovox, ['serve', '--interactive', sessionDir, '--grid', '8x8x8', '--port', '0']);
@@ -32,9 +34,13 @@ before(async () => {
   base = await startServer();
   browser = await chromium.launch({
     executablePath: process.env.CHROMIUM,
-    args: ['--no-sandbox', '--use-gl=angle', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
+    args: ['--no-sandbox', '--use-gl=angle', '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
+           '--use-fake-device-for-media-stream', '--use-fake-ui-for-media-stream'],
   });
-  page = await browser.newPage({ viewport: { width: 1200, height: 760 } });
+  const context = await browser.newContext({ viewport: { width: 1200, height: 760 } });
+  await context.grantPermissions(['camera']);
+  page = await context.newPage();
+  page.on('request', (r) => { if (!/^(http:\/\/127\.0\.0\.1|blob:|data:)/.test(r.url())) outside.push(r.url()); });
   page.on('pageerror', (e) => { throw e; });
 });
 
@@ -144,4 +150,30 @@ test('Q ends the run and starts a new one', async () => {
   assert.equal(state.iteration, 0);
   assert.equal(state.ids[0], '1-0-0');
   assert.equal(session().history.at(-1).ended, true);
+});
+
+test('webcam gaze: webgazer from this server, a 9-point calibration, then the gaze point gathers looking time', async () => {
+  await page.selectOption('#signal', 'gaze');
+  await page.waitForFunction(() => !document.getElementById('calibration').hidden ||
+                             /unavailable/.test(document.getElementById('note').textContent), null, { timeout: 60000 });
+  assert.equal(await page.locator('#calibration .dot').count(), 9, await page.textContent('#note'));
+  // Clicks dispatched straight to the dots: webgazer's face mesh over the fake camera slows every
+  // frame, and a pointer click would wait for the page to settle each time.
+  for (let k = 0; k < 9; ++k) {
+    for (let c = 0; c < 5; ++c) await page.locator('#calibration .dot').nth(k).dispatchEvent('click');
+  }
+  await page.waitForFunction(() => window.evovoxInteractive.gazeCalibrated, null, { timeout: 5000 });
+  assert.equal(await page.locator('#calibration').isHidden(), true);
+  // Chromium's fake camera shows no face, so webgazer predicts nothing: its loop is paused and the
+  // test gives the listener the predictions a tracker would, on design 2.
+  await page.evaluate(() => window.webgazer.pause());
+  const before = (await ui()).iterations;
+  const target = await cellCentre(2);
+  const feeding = setInterval(() => page.evaluate((p) => window.evovoxInteractive.onGaze(p), target).catch(() => {}), 50);
+  await page.waitForFunction((n) => window.evovoxInteractive.iterations === n + 1, before, { timeout: 15000 });
+  clearInterval(feeding);
+  const entry = session().history.at(-1);
+  assert.equal(entry.signal, 'gaze');
+  assert.ok(entry.designs[2].fitness >= 1.5);
+  assert.deepEqual(outside, [], 'nothing was fetched from outside this server');
 });

@@ -142,6 +142,21 @@ test('a run in progress updates live, and a reload keeps the run', async () => {
   assert.equal((await viewer()).selected, '3');
 });
 
+test('evovox report --html: the same viewer in one file, without a server', async () => {
+  run('report tune robot --html report.html');
+  await page.goto(`file://${path.join(work, 'report.html')}`);
+  await page.waitForFunction(() => window.evovoxViewer && window.evovoxViewer.ready, null, { timeout: 30000 });
+  let state = await viewer();
+  assert.equal(state.view, 'modes');
+  assert.equal(state.chartPoints, 6);
+  assert.equal(await page.locator('#mean-line').count(), 1);
+  assert.ok((await picture()).drawn > 0.02);
+  await page.click('#runs li:nth-child(3)');
+  await page.waitForFunction(() => window.evovoxViewer.ready && window.evovoxViewer.view === 'robot', null, { timeout: 30000 });
+  state = await viewer();
+  assert.equal(state.chartPoints, 2);
+});
+
 // A raw request, the path sent as it is (no client-side normalisation of "..").
 const raw = (method, url) => new Promise((resolve, reject) => {
   const u = new URL(base);

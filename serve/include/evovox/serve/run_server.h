@@ -102,6 +102,11 @@ class RunServer {
   int port_ = 0;
 };
 
+// `evovox report --html`: the viewer as one self-contained page (its scripts, three.js and every
+// answer the server would give for `server`'s runs inside it), viewable from the file system
+// without a server. Throws InputError when the file cannot be written.
+void write_report(const RunServer& server, const std::filesystem::path& html);
+
 // The default web root: `web` beside the running program.
 std::filesystem::path default_web_root();
 

@@ -1,0 +1,48 @@
+// Frame timing of the run viewer in headless Chromium: a robot run's recorded gait replayed
+// (issue 16's goal: 60 frames per second for a 10 x 10 x 10 robot), and the interactive grid's
+// first paint and next iteration. Chromium's own frame clock (requestAnimationFrame times).
+//
+//   node bench/web/frame_rate.mjs build/cli/evovox build/web-npm/node_modules/playwright-core/index.mjs /usr/bin/chromium
+import { execFileSync, spawn } from 'node:child_process';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+
+const [evovoxArg, playwright, chromiumPath] = process.argv.slice(2);
+const evovox = path.resolve(evovoxArg);
+const { chromium } = await import(path.resolve(playwright));
+const work = fs.mkdtempSync(path.join(os.tmpdir(), 'evovox-fps-'));
+execFileSync(evovox, 'robot --shape 10x10x10 --generations 1 --population 2 --cycles 4 --threads 2 --quiet --out robot'.split(' '),
+             { cwd: work });
+const server = spawn(evovox, ['serve', 'robot', '--interactive', 'session', '--port', '0'], { cwd: work });
+const base = await new Promise((resolve) => {
+  let out = '';
+  server.stdout.on('data', (d) => { out += d; const m = out.match(/at (http:\/\/[0-9.]+:\d+)\//); if (m) resolve(m[1]); });
+});
+const browser = await chromium.launch({ executablePath: chromiumPath,
+  args: ['--no-sandbox', '--use-gl=angle', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'] });
+const page = await browser.newPage({ viewport: { width: 1100, height: 900 } });
+await page.goto(`${base}/?run=0`);
+await page.waitForFunction(() => window.evovoxViewer && window.evovoxViewer.ready, null, { timeout: 60000 });
+await page.waitForTimeout(4000);
+const times = await page.evaluate(() => window.evovoxViewer.frameTimes);
+const gaps = times.slice(1).map((t, i) => t - times[i]).sort((a, b) => a - b);
+const voxels = (fs.readFileSync(path.join(work, 'robot', 'best_frames.csv'), 'utf8').match(/\n0,/g) || []).length;
+console.log(`robot replay, ${voxels} voxels: median frame interval ${gaps[gaps.length >> 1].toFixed(2)} ms ` +
+            `(${(1000 / gaps[gaps.length >> 1]).toFixed(1)} frames/s), 95th percentile ${gaps[Math.floor(gaps.length * 0.95)].toFixed(2)} ms`);
+for (let k = 0; k < 3; ++k) {
+  const page2 = await browser.newPage({ viewport: { width: 1200, height: 760 } });
+  await page2.goto(`${base}/interactive`);
+  await page2.waitForFunction(() => window.evovoxInteractive && window.evovoxInteractive.ready, null, { timeout: 60000 });
+  const first = await page2.evaluate(() => window.evovoxInteractive.timings);
+  await page2.mouse.move(600, 400);
+  await page2.waitForFunction(() => window.evovoxInteractive.iterations === 1, null, { timeout: 20000 });
+  const next = await page2.evaluate(() => window.evovoxInteractive.timings);
+  console.log(`interactive grid: first paint ${first.firstPaintMs.toFixed(0)} ms after navigation; next iteration ` +
+              `${next.lastIterationMs.toFixed(0)} ms after the dwell ended (server ${next.lastRequestMs.toFixed(0)} ms, ` +
+              `15 surfaces ${next.lastBuildMs.toFixed(0)} ms)`);
+  await page2.close();
+}
+await browser.close();
+server.kill('SIGTERM');
+fs.rmSync(work, { recursive: true, force: true });
