@@ -425,6 +425,26 @@ void NeatEngine::evolve() {
   innovations_.new_generation();
 }
 
+void NeatEngine::seed_population(const Genome& genome) {
+  const Genome& reference = population_.front().genome;
+  if (genome.input_count != reference.input_count || genome.output_count != reference.output_count) {
+    throw InputError("seed genome: " + std::to_string(genome.input_count) + " inputs and " +
+                     std::to_string(genome.output_count) + " outputs, this engine's networks have " +
+                     std::to_string(reference.input_count) + " and " + std::to_string(reference.output_count));
+  }
+  std::string why;
+  if (!cppn::is_valid(genome, &why)) throw InputError("seed genome: " + why);
+  int next_node = innovations_.next_node_id(), next_innovation = innovations_.next_innovation();
+  for (const cppn::NodeGene& n : genome.nodes) next_node = std::max(next_node, n.id + 1);
+  for (const ConnectionGene& c : genome.connections) next_innovation = std::max(next_innovation, c.innovation + 1);
+  innovations_ = cppn::InnovationRecord(next_node, next_innovation);
+  for (std::size_t k = 0; k < population_.size(); ++k) {
+    population_[k] = Individual{genome, 0.0, -1, {}, {}};
+    if (k > 0) mutate(population_[k].genome);
+  }
+  innovations_.new_generation();
+}
+
 nlohmann::json NeatEngine::checkpoint() const {
   nlohmann::json doc;
   std::ostringstream rng_state;

@@ -1,6 +1,7 @@
 #include "evovox/interactive/session.h"
 
 #include <cmath>
+#include <set>
 
 #include "evovox/cppn/decoder.h"
 #include "evovox/cppn/genome_io.h"
@@ -220,9 +221,19 @@ std::string Session::save_set(int iteration, const std::string& png) {
   return name + ".json";
 }
 
+json Session::shown_designs() const {
+  json shown = json::array();
+  const auto& population = evolution_->engine().population();
+  for (std::size_t k = 0; k < population.size(); ++k) {
+    shown.push_back({{"id", design_id(iteration(), k)}, {"parents", parents_[k]}, {"genome", cppn::to_json(population[k].genome)}});
+  }
+  return shown;
+}
+
 std::string Session::quit(int iteration, const std::string& png) {
   const std::string name = save_set(iteration, png);
-  history_.push_back({{"run", run_}, {"iteration", iteration}, {"ended", true}});
+  // The last set joins the history too (without fitness: nobody chose among it).
+  history_.push_back({{"run", run_}, {"iteration", iteration}, {"ended", true}, {"designs", shown_designs()}});
   ++run_;
   start_run();
   persist();
@@ -234,6 +245,74 @@ void Session::persist() const {
                     {"run", run_},               {"parents", parents_},   {"engine", evolution_->checkpoint()},
                     {"history", history_},        {"saved", saved_}};
   write_file_atomically(dir_ / "session.json", doc.dump());
+}
+
+}  // namespace evovox::interactive
+
+namespace evovox::interactive {
+
+std::map<std::string, json> Session::all_designs() const {
+  std::map<std::string, json> out;
+  for (const json& entry : history_) {
+    if (!entry.contains("designs")) continue;
+    for (const json& d : entry["designs"]) {
+      json copy = d;
+      copy["run"] = entry["run"];
+      copy["iteration"] = entry["iteration"];
+      out[d["id"].get<std::string>()] = std::move(copy);
+    }
+  }
+  const auto& population = evolution_->engine().population();
+  for (std::size_t k = 0; k < population.size(); ++k) {
+    out[design_id(iteration(), k)] = {{"id", design_id(iteration(), k)}, {"parents", parents_[k]},
+                                      {"genome", cppn::to_json(population[k].genome)}, {"run", run_},
+                                      {"iteration", iteration()}};
+  }
+  return out;
+}
+
+json Session::design(const std::string& id) const {
+  const auto designs = all_designs();
+  const auto it = designs.find(id);
+  if (it == designs.end()) throw InputError("no design '" + id + "' in this session");
+  json d = it->second;
+  const cppn::Genome genome = cppn::genome_from_json(d["genome"], "session design " + id);
+  VoxelLayout layout = evolution_->decode(genome);
+  layout.set_library(std::make_shared<const MaterialLibrary>(MaterialLibrary::builtin("shapes")));
+  d["layout"] = json::parse(layout.to_json_text());
+  return d;
+}
+
+json Session::lineage(const std::string& id) const {
+  const auto designs = all_designs();
+  if (!designs.count(id)) throw InputError("no design '" + id + "' in this session");
+  json out = json::array();
+  std::vector<std::string> queue{id};
+  std::set<std::string> seen{id};
+  for (std::size_t at = 0; at < queue.size() && out.size() < 1000; ++at) {
+    const auto it = designs.find(queue[at]);
+    if (it == designs.end()) continue;
+    const json& d = it->second;
+    if (at > 0) out.push_back({{"id", d["id"]}, {"parents", d["parents"]}, {"fitness", d.value("fitness", json())}});
+    for (const json& p : d["parents"]) {
+      if (seen.insert(p.get<std::string>()).second) queue.push_back(p.get<std::string>());
+    }
+  }
+  return out;
+}
+
+void Session::branch(const std::string& id) {
+  const auto designs = all_designs();
+  const auto it = designs.find(id);
+  if (it == designs.end()) throw InputError("no design '" + id + "' in this session to branch from");
+  const cppn::Genome genome = cppn::genome_from_json(it->second["genome"], "session design " + id);
+  history_.push_back(
+      {{"run", run_}, {"iteration", iteration()}, {"ended", true}, {"branched_from", id}, {"designs", shown_designs()}});
+  ++run_;
+  start_run();
+  evolution_->seed_population(genome);
+  parents_.assign(static_cast<std::size_t>(options_.designs), {id});
+  persist();
 }
 
 }  // namespace evovox::interactive

@@ -199,6 +199,18 @@ HttpReply RunServer::get(const std::string& path) const {
     const std::lock_guard<std::mutex> lock(session_mutex_);
     return {200, "application/json; charset=utf-8", session_->state().dump()};
   }
+  static const std::regex design_route("^/api/session/(design|lineage)/([0-9]{1,9}-[0-9]{1,9}-[0-9]{1,9})$");
+  std::smatch d;
+  if (std::regex_match(path, d, design_route)) {
+    if (!session_) return error(404, "this server runs no session (start it with --interactive DIR)");
+    const std::lock_guard<std::mutex> lock(session_mutex_);
+    try {
+      const json answer = d[1].str() == "design" ? session_->design(d[2].str()) : session_->lineage(d[2].str());
+      return {200, "application/json; charset=utf-8", answer.dump()};
+    } catch (const InputError& e) {
+      return error(404, e.what());
+    }
+  }
   if (path.rfind("/static/", 0) == 0) return static_file(path.substr(8));
   if (path == "/api/runs") {
     json list = json::array();
@@ -271,6 +283,10 @@ HttpReply RunServer::post(const std::string& path, const std::map<std::string, s
       json state = session_->state();
       state["written"] = name;
       return {200, "application/json; charset=utf-8", state.dump()};
+    } else if (path == "/api/session/branch") {
+      const auto it = params.find("id");
+      if (it == params.end()) throw InputError("the query must give id=RUN-ITERATION-INDEX (the design to branch from)");
+      session_->branch(it->second);
     } else {
       return error(404, "no such route: " + path);
     }

@@ -15,6 +15,7 @@
 #include "evovox/interactive/preference_evaluator.h"
 #include "evovox/interactive/session.h"
 #include "evovox/materials/input_error.h"
+#include "evovox/materials/material_library.h"
 #include "support/errors.h"
 #include "support/files.h"
 
@@ -152,6 +153,42 @@ TEST(Session, SavesSetsEndsRunsAndResumesExactly) {
   // A damaged session file is refused naming it.
   std::ofstream(dir / "session.json") << R"({"format": "evovox-session", "options": 3})";
   EXPECT_NE(test::input_error_of([&] { interactive::Session s(dir, small()); }).find("session.json"), std::string::npos);
+}
+
+TEST(Session, BranchesFromAnyDesignShownAndTracesLineage) {
+  const fs::path dir = test::fresh_directory("evovox_session_branch");
+  interactive::Session session(dir, small());
+  session.submit(0, dwell_on(6), "dwell");   // 0-1-0 is 0-0-6 kept
+  session.submit(1, dwell_on(0), "dwell");   // 0-2-0 is 0-1-0 kept
+  const auto ancestors = session.lineage("0-2-0");
+  ASSERT_GE(ancestors.size(), 2u);
+  EXPECT_EQ(ancestors[0]["id"], "0-1-0");
+  EXPECT_EQ(ancestors[0]["fitness"], 1.5);
+  EXPECT_EQ(ancestors[1]["id"], "0-0-6");
+  EXPECT_TRUE(session.lineage("0-0-3").empty()) << "a first design";
+  // A design of an earlier iteration, as a layout file `evovox export` reads.
+  const auto old = session.design("0-0-6");
+  EXPECT_EQ(old["iteration"], 0);
+  EXPECT_EQ(old["fitness"], 1.5);
+  const VoxelLayout layout = VoxelLayout::from_json_text(old["layout"].dump(), "design");
+  EXPECT_EQ(layout.size(), (GridSize{6, 6, 6}));
+  ASSERT_TRUE(layout.library());
+  EXPECT_EQ(layout.library()->name(), "shapes");
+  // Branching from it: a new run whose first design is that genome and the rest its mutants.
+  session.branch("0-0-6");
+  EXPECT_EQ(session.run(), 1);
+  EXPECT_EQ(session.iteration(), 0);
+  const auto state = session.state();
+  EXPECT_EQ(state["designs"][0]["parents"], (nlohmann::json{"0-0-6"}));
+  EXPECT_EQ(session.layouts()[0].materials(), layout.materials());
+  int differ = 0;
+  for (const VoxelLayout& l : session.layouts()) differ += l.materials() != layout.materials() ? 1 : 0;
+  EXPECT_GT(differ, 0) << "the others are mutants";
+  EXPECT_EQ(session.lineage("1-0-3")[0]["id"], "0-0-6");
+  session.submit(0, dwell_on(3), "dwell");  // the branched run evolves
+  EXPECT_NE(test::input_error_of([&] { session.branch("7-7-7"); }).find("no design '7-7-7'"), std::string::npos);
+  EXPECT_NE(test::input_error_of([&] { session.design("0-9-0"); }).find("no design"), std::string::npos);
+  EXPECT_TRUE(interactive::Session(dir, small()).state() == session.state()) << "resumed after a branch";
 }
 
 }  // namespace

@@ -189,6 +189,15 @@ TEST(Serve, DrivesAnInteractiveSessionAndRefusesBadAnswers) {
   const serve::HttpReply quit = answer("/api/session/quit", {{"iteration", "1"}}, "");
   ASSERT_EQ(quit.status, 200) << quit.body;
   EXPECT_EQ(nlohmann::json::parse(quit.body)["run"], 1);
+  EXPECT_EQ(server.get("/api/session/design/0-0-2").status, 200);
+  EXPECT_EQ(server.get("/api/session/design/9-9-9").status, 404);
+  EXPECT_EQ(server.get("/api/session/design/../x").status, 404);
+  EXPECT_EQ(nlohmann::json::parse(server.get("/api/session/lineage/0-1-0").body)[0]["id"], "0-0-2");
+  EXPECT_EQ(answer("/api/session/branch", {}, "").status, 400) << "no id";
+  EXPECT_EQ(answer("/api/session/branch", {{"id", "5-5-5"}}, "").status, 400);
+  const serve::HttpReply branched = answer("/api/session/branch", {{"id", "0-0-2"}}, "");
+  ASSERT_EQ(branched.status, 200) << branched.body;
+  EXPECT_EQ(nlohmann::json::parse(branched.body)["run"], 2);
   EXPECT_EQ(answer("/api/session/undo", {}, "").status, 404);
   EXPECT_EQ(answer("/api/runs", {}, "").status, 405);
   // A server without a session says so.

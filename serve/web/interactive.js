@@ -6,7 +6,9 @@
 // advances: chosen and preferred designs get the maximal fitness, the others the minimal. Keys:
 // S saves the set (picture and genomes), Q ends the run and starts a new one. Webcam gaze
 // (webgazer, opt-in) replaces the seed's eye tracker: a 9-point calibration, then the gaze
-// point's cell gathers the looking time instead of the pointer's.
+// point's cell gathers the looking time instead of the pointer's. With the pointer on a design:
+// L shows its lineage, E downloads it as a layout file (for `evovox export` to STL, 3MF, VXA),
+// B starts a new run from it and its mutants.
 
 import * as THREE from 'three';
 import { MarchingCubes } from 'three/addons/MarchingCubes.js';
@@ -245,9 +247,52 @@ canvas.addEventListener('click', (e) => {
   const chosen = new Set(ui.preferred).add(k);
   submit(ui.state.designs.map((_, i) => (chosen.has(i) ? MAX_FITNESS : MIN_FITNESS)), 'clicks');
 });
+// The design under the pointer (not the gaze: these keys are for the hand on the mouse).
+let pointed = -1;
+canvas.addEventListener('pointermove', (e) => { pointed = cellAt(e.clientX, e.clientY); });
+
+async function lineage(k) {
+  const id = ui.state.designs[k].id;
+  const ancestors = await (await fetch(`/api/session/lineage/${id}`)).json();
+  ui.lineage = ancestors;
+  const near = ancestors.slice(0, 8).map((a) => a.id).join(' <- ');
+  document.getElementById('note').textContent =
+    ancestors.length ? `${id} <- ${near}${ancestors.length > 8 ? ` ... (${ancestors.length} ancestors)` : ''}` : `${id}: a first design`;
+}
+
+async function download(k) {
+  const id = ui.state.designs[k].id;
+  const design = await (await fetch(`/api/session/design/${id}`)).json();
+  const a = document.createElement('a');
+  a.href = URL.createObjectURL(new Blob([JSON.stringify(design.layout, null, 1)], { type: 'application/json' }));
+  a.download = `design-${id}.json`;
+  document.body.appendChild(a);
+  a.click();
+  a.remove();
+  document.getElementById('note').textContent = `${a.download}: evovox export ${a.download} --format stl,3mf`;
+}
+
+async function branch(k) {
+  if (busy) return;
+  busy = true;
+  try {
+    const id = ui.state.designs[k].id;
+    build(await post(`/api/session/branch?id=${id}`, '', 'text/plain'));
+    document.getElementById('note').textContent = `run ${ui.state.run} starts from ${id}`;
+  } catch (e) {
+    document.getElementById('note').textContent = e.message;
+  } finally {
+    busy = false;
+  }
+}
+
 window.addEventListener('keydown', (e) => {
-  if (e.key === 's' || e.key === 'S') saveOrQuit('save', 'saved');
-  if (e.key === 'q' || e.key === 'Q') saveOrQuit('quit', 'ended the run; saved');
+  const key = e.key.toLowerCase();
+  if (key === 's') saveOrQuit('save', 'saved');
+  if (key === 'q') saveOrQuit('quit', 'ended the run; saved');
+  if (pointed >= 0 && ui.state && key === 'l') lineage(pointed);
+  if (pointed >= 0 && ui.state && key === 'e') download(pointed);
+  if (pointed >= 0 && ui.state && key === 'b') branch(pointed);
 });
 
 (async () => {

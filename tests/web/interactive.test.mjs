@@ -37,7 +37,7 @@ before(async () => {
     args: ['--no-sandbox', '--use-gl=angle', '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
            '--use-fake-device-for-media-stream', '--use-fake-ui-for-media-stream'],
   });
-  const context = await browser.newContext({ viewport: { width: 1200, height: 760 } });
+  const context = await browser.newContext({ viewport: { width: 1200, height: 760 }, acceptDownloads: true });
   await context.grantPermissions(['camera']);
   page = await context.newPage();
   page.on('request', (r) => { if (!/^(http:\/\/127\.0\.0\.1|blob:|data:)/.test(r.url())) outside.push(r.url()); });
@@ -150,6 +150,32 @@ test('Q ends the run and starts a new one', async () => {
   assert.equal(state.iteration, 0);
   assert.equal(state.ids[0], '1-0-0');
   assert.equal(session().history.at(-1).ended, true);
+});
+
+test('B branches from the pointed design, L shows its lineage, E downloads it as a layout', async () => {
+  await page.selectOption('#signal', 'clicks');  // pointing without gathering looking time
+  const c4 = await cellCentre(4);
+  await page.mouse.move(c4.x, c4.y);
+  const runBefore = (await ui()).run;
+  await page.keyboard.press('b');
+  await page.waitForFunction((r) => window.evovoxInteractive.state.run === r + 1, runBefore, { timeout: 10000 });
+  const state = await ui();
+  const origin = `${runBefore}-0-4`;
+  assert.ok(state.parents.every((p) => p.length === 1 && p[0] === origin), 'every design descends from the branch point');
+  const c0 = await cellCentre(0);
+  await page.mouse.move(c0.x, c0.y);
+  await page.waitForFunction((o) => document.getElementById('note').textContent.includes(`starts from ${o}`), origin,
+                             { timeout: 10000 });
+  await page.keyboard.press('l');
+  const expected = `${state.ids[0]} <- ${origin}`;
+  await page.waitForFunction((e) => document.getElementById('note').textContent.startsWith(e), expected, { timeout: 10000 });
+  const [download] = await Promise.all([page.waitForEvent('download'), page.keyboard.press('e')]);
+  assert.equal(download.suggestedFilename(), `design-${state.ids[0]}.json`);
+  const layout = JSON.parse(fs.readFileSync(await download.path(), 'utf8'));
+  assert.equal(layout.format, 'evovox-layout');
+  assert.equal(layout.materials, 'shapes');
+  assert.deepEqual(layout.size, [8, 8, 8]);
+  await page.mouse.move(5, 5);
 });
 
 test('webcam gaze: webgazer from this server, a 9-point calibration, then the gaze point gathers looking time', async () => {

@@ -34,6 +34,8 @@ class CppnEvolution : public core::Evolution {
   // The same, from the task's description.
   void set_objectives_of(const core::TaskDescription& task);
   VoxelLayout decode(const cppn::Genome& genome) const;
+  // The next generation starts from `genome` and its mutants (NeatEngine::seed_population).
+  void seed_population(const cppn::Genome& genome) { engine_.seed_population(genome); }
 
  private:
   NeatOptions options_;

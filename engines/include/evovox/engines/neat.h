@@ -151,6 +151,12 @@ class NeatEngine {
   void mutate_weights(cppn::Genome& genome);
   bool mutate_activation(cppn::Genome& genome);
 
+  // Restarts the population from one genome (a person's chosen design, a saved champion): the
+  // first individual is `genome` itself, every other a mutant of it. Node ids and innovation
+  // numbers continue past the genome's own. Throws InputError when its inputs or outputs differ
+  // from the engine's or it is not a valid genome.
+  void seed_population(const cppn::Genome& genome);
+
   // Everything needed to continue exactly where the engine stands (including the RNG).
   nlohmann::json checkpoint() const;
   // Validates the whole state against the run (`inputs`, `outputs`, the population size) and

@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -68,12 +69,25 @@ class Session {
   // Key Q: ends the run (its final set saved as with S) and starts the next one from a new
   // random set, as the seed's open-ended trials did.
   std::string quit(int iteration, const std::string& png);
+  // Branching: ends the run and starts a new one from the design `id` (any design ever shown in
+  // this session, "run-iteration-index") and its mutants. Throws InputError for an unknown id.
+  void branch(const std::string& id);
+  // One design ever shown: its run, iteration, parents, fitness (when given), genome and layout
+  // (the phenotype, a layout file that `evovox export` turns into STL, 3MF or VXA).
+  nlohmann::json design(const std::string& id) const;
+  // Its ancestors, nearest first (each with id, parents and fitness), back to the run's first
+  // iteration or the design a branch started from, at most 1000.
+  nlohmann::json lineage(const std::string& id) const;
 
  private:
   void start_run();
   void persist() const;
   void check_iteration(int iteration) const;
   std::string design_id(int iteration, std::size_t index) const;
+  // Every design ever shown, by id (from the history and the set on screen).
+  std::map<std::string, nlohmann::json> all_designs() const;
+  // The set on screen: ids, parents and genomes.
+  nlohmann::json shown_designs() const;
 
   std::filesystem::path dir_;
   SessionOptions options_;

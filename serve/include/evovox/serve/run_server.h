@@ -12,10 +12,13 @@
 //   /api/runs/<id>/files/<name>      one of kRunFiles of run <id>
 //   /api/runs/<id>/materials         the material library of the run's best layout (JSON)
 //   /api/session                     the session's designs on screen (interactive::Session::state)
+//   /api/session/design/<id>         one design ever shown: genome, parents, fitness, layout
+//   /api/session/lineage/<id>        its ancestors
 // Routes (POST), only with a session; each answers with the new state:
 //   /api/session/fitness             {"iteration": i, "fitness": [one per design], "signal": "dwell"}
 //   /api/session/save?iteration=i    key S; the body is the screen's PNG (may be empty)
 //   /api/session/quit?iteration=i    key Q; the same, then a new run
+//   /api/session/branch?id=<id>      a new run from that design and its mutants
 // Errors are JSON {"error": reason} with 400 (malformed path or body), 404 (no such run, file or
 // session), 405 (another method) or 409 (an iteration no longer on screen).
 
