@@ -26,6 +26,7 @@ await page.goto(`${base}/?run=0`);
 await page.waitForFunction(() => window.evovoxViewer && window.evovoxViewer.ready, null, { timeout: 60000 });
 await page.waitForTimeout(4000);
 const times = await page.evaluate(() => window.evovoxViewer.frameTimes);
+await page.close();  // its animation would share the browser with the grid's
 const gaps = times.slice(1).map((t, i) => t - times[i]).sort((a, b) => a - b);
 const voxels = (fs.readFileSync(path.join(work, 'robot', 'best_frames.csv'), 'utf8').match(/\n0,/g) || []).length;
 console.log(`robot replay, ${voxels} voxels: median frame interval ${gaps[gaps.length >> 1].toFixed(2)} ms ` +

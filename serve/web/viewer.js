@@ -133,7 +133,7 @@ function drawModeTable(summary) {
 // ---- 3-D view -------------------------------------------------------------------------------
 
 const canvas = document.getElementById('view');
-const renderer = new THREE.WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
+const renderer = new THREE.WebGLRenderer({ canvas, antialias: false, preserveDrawingBuffer: true });
 renderer.setPixelRatio(1);
 const scene = new THREE.Scene();
 scene.background = new THREE.Color(0xeef2f7);  // white and black materials both show
