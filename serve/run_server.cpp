@@ -11,6 +11,7 @@
 
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
+#include "evovox/materials/json_input.h"
 #include "evovox/materials/material_library.h"
 #include "evovox/materials/voxel_layout.h"
 
@@ -25,6 +26,9 @@ const std::vector<std::string> kRunFiles = {"config.json",        "summary.json"
                                             "ages.csv"};
 
 namespace {
+
+// The largest iteration number a client may name (a session never gets near it).
+constexpr int core_max_iteration = 1000000000;
 
 bool is_run_dir(const fs::path& dir) { return fs::is_regular_file(dir / "config.json"); }
 
@@ -160,6 +164,8 @@ RunServer::RunServer(ServeOptions options) : options_(std::move(options)), http_
   if (options_.session_dir) session_ = std::make_unique<interactive::Session>(*options_.session_dir, options_.session);
 
   httplib::Server& s = http_->server;
+  // The largest body a session takes: the grid's picture (a few MB) with room to spare.
+  s.set_payload_max_length(std::size_t{64} << 20);
   const auto answer = [this](const httplib::Request& request, httplib::Response& response) {
     const HttpReply reply = get(request.path);
     response.status = reply.status;
@@ -263,8 +269,7 @@ HttpReply RunServer::post(const std::string& path, const std::map<std::string, s
       } catch (const json::exception&) {
         return error(400, "the body is not JSON");
       }
-      if (!doc.is_object() || !doc.contains("iteration") || !doc["iteration"].is_number_integer() || !doc.contains("fitness") ||
-          !doc["fitness"].is_array()) {
+      if (!doc.is_object() || !doc.contains("iteration") || !doc.contains("fitness") || !doc["fitness"].is_array()) {
         return error(400, "the body must be {\"iteration\": N, \"fitness\": [numbers], \"signal\": name}");
       }
       std::vector<double> fitness;
@@ -272,7 +277,7 @@ HttpReply RunServer::post(const std::string& path, const std::map<std::string, s
         if (!f.is_number()) return error(400, "'fitness' must hold numbers only");
         fitness.push_back(f.get<double>());
       }
-      const int iteration = doc["iteration"].get<int>();
+      const int iteration = json_int(doc["iteration"], "field 'iteration'", 0, core_max_iteration);
       if (iteration != session_->iteration()) return error(409, "iteration " + std::to_string(iteration) + " is no longer on screen");
       session_->submit(iteration, fitness, doc.value("signal", std::string("dwell")));
     } else if (path == "/api/session/save" || path == "/api/session/quit") {
@@ -312,10 +317,16 @@ HttpReply RunServer::materials(const ServedRun& run) const {
       const VoxelLayout layout = VoxelLayout::load_file(run.dir / name);
       if (layout.library()) return {200, "application/json; charset=utf-8", layout.library()->to_json_text()};
     }
+    // Otherwise the library the run's settings name, if it is a built-in one: a library file
+    // named there lies outside the run directory, which the server never reads.
     const json config = json::parse(read_text(run.dir / "config.json"));
     if (config.is_object() && config.contains("materials") && config["materials"].is_string()) {
-      return {200, "application/json; charset=utf-8",
-              MaterialLibrary::load(config["materials"].get<std::string>()).to_json_text()};
+      const std::string name = config["materials"].get<std::string>();
+      const auto builtin = MaterialLibrary::builtin_names();
+      if (std::find(builtin.begin(), builtin.end(), name) != builtin.end()) {
+        return {200, "application/json; charset=utf-8", MaterialLibrary::builtin(name).to_json_text()};
+      }
+      return error(404, "run " + run.name + " names the library file '" + name + "', outside the run directory");
     }
   } catch (const InputError& e) {
     return error(404, std::string("run ") + run.name + ": " + e.what());

@@ -106,6 +106,11 @@ TEST(Serve, ListsRunsAndHandsOutTheirFiles) {
   const auto library = nlohmann::json::parse(server.get("/api/runs/0/materials").body);
   EXPECT_EQ(library["name"], "paper-two");
   EXPECT_EQ(nlohmann::json::parse(server.get("/api/runs/1/materials").body)["name"], "soft-robot");  // from config.json
+  // A library file named by a run's settings lies outside the run: not read.
+  write(site.robots / "seed-1" / "config.json", R"({"task": "locomotion", "materials": "/etc/passwd"})");
+  const serve::HttpReply outside = server.get("/api/runs/1/materials");
+  EXPECT_EQ(outside.status, 404);
+  EXPECT_EQ(outside.body.find("root:"), std::string::npos);
 }
 
 struct Refused {
@@ -170,6 +175,8 @@ TEST(Serve, DrivesAnInteractiveSessionAndRefusesBadAnswers) {
   EXPECT_EQ(answer("/api/session/fitness", {}, "{not json").status, 400);
   EXPECT_EQ(answer("/api/session/fitness", {}, R"({"fitness": [1]})").status, 400);
   EXPECT_EQ(answer("/api/session/fitness", {}, R"({"iteration": 0, "fitness": ["a"]})").status, 400);
+  EXPECT_EQ(answer("/api/session/fitness", {}, R"({"iteration": 4294967296, "fitness": []})").status, 400) << "no wrap to 0";
+  EXPECT_EQ(answer("/api/session/fitness", {}, R"({"iteration": "0", "fitness": []})").status, 400);
   const serve::HttpReply short_list = answer("/api/session/fitness", {}, R"({"iteration": 0, "fitness": [1, 2]})");
   EXPECT_EQ(short_list.status, 400);
   EXPECT_NE(short_list.body.find("must hold 15 values"), std::string::npos) << short_list.body;
