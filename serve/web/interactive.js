@@ -43,7 +43,8 @@ function designMesh(design, grid, colours) {
   const [nx, ny, nz] = grid;
   const size = Math.max(nx, ny, nz) + 4;
   const material = new THREE.MeshLambertMaterial({ vertexColors: true, side: THREE.DoubleSide });
-  const mc = new MarchingCubes(size, material, false, true, 60000);
+  // At most 5 triangles per cell of the field.
+  const mc = new MarchingCubes(size, material, false, true, 5 * size ** 3);
   mc.isolation = 0;
   mc.field.fill(-1);
   const palette = colours.map((c) => new THREE.Color(c));
