@@ -6,6 +6,12 @@
 #include <vector>
 
 #include "commands.h"
+#include <cmath>
+
+#include <nlohmann/json.hpp>
+
+#include "evovox/locomotion/locomotion_task.h"
+#include "evovox/materials/material_library.h"
 #include "evovox/materials/voxel_layout.h"
 #include "evovox/serve/run_server.h"
 
@@ -25,8 +31,29 @@ struct ServeArgs {
   serve::ServeOptions options;
   std::string web_root;
   std::string session;
-  std::string grid = "12x12x12";
+  std::string grid;
 };
+
+// A robot design's gait for the grid (chapter 2's setting, shortened so 15 robots take a few
+// seconds): its voxels, and every voxel's position 20 times a second.
+nlohmann::json robot_gait(const VoxelLayout& layout, const MaterialLibrary& library) {
+  locomotion::LocomotionOptions options;
+  options.settle_time_s = 0.3;
+  options.actuation_cycles = 4;
+  locomotion::Recording rec;
+  rec.frame_interval_s = 0.05;
+  const locomotion::LocomotionResult result = locomotion::simulate_locomotion(layout, library, options, &rec);
+  nlohmann::json voxels = nlohmann::json::array(), frames = nlohmann::json::array();
+  for (const auto& g : rec.voxel_grid_coordinates) voxels.push_back({g[0], g[1], g[2], layout.at(g[0], g[1], g[2])});
+  for (const auto& frame : rec.frames) {
+    nlohmann::json flat = nlohmann::json::array();
+    for (const auto& p : frame)
+      for (double v : p) flat.push_back(std::round(v * 1e5) / 1e5);  // 10 um is plenty on screen
+    frames.push_back(std::move(flat));
+  }
+  return {{"status", result.message}, {"displacement_voxels", result.displacement_voxels}, {"voxel_size_m", layout.voxel_size_m()},
+          {"voxels", voxels}, {"frame_interval_s", rec.frame_interval_s}, {"frames", frames}};
+}
 
 }  // namespace
 
@@ -44,7 +71,10 @@ Action register_serve_command(CLI::App& app) {
   cmd->add_option("--designs", session.designs, "Interactive: designs per iteration (3 x 5 in the seed)")
       ->check(CLI::Range(2, 100))
       ->capture_default_str();
-  cmd->add_option("--grid", args->grid, "Interactive: the design space NXxNYxNZ")->capture_default_str();
+  cmd->add_option("--kind", session.kind, "Interactive: shapes (chapter 8's objects) or robots (pick walking robots by their gait)")
+      ->check(CLI::IsMember({"shapes", "robots"}))
+      ->capture_default_str();
+  cmd->add_option("--grid", args->grid, "Interactive: the design space NXxNYxNZ (default 12x12x12; robots 5x5x5)");
   cmd->add_option("--seed", session.seed, "Interactive: random seed of the first run")->capture_default_str();
   cmd->add_option("--dwell", session.dwell_limit_s, "Interactive: looking time (s) that ends an iteration")
       ->check(CLI::Range(0.01, 60.0))
@@ -56,7 +86,12 @@ Action register_serve_command(CLI::App& app) {
     options.web_root = args->web_root;
     if (!args->session.empty()) {
       options.session_dir = args->session;
-      options.session.grid = parse_grid_size(args->grid, "--grid");
+      const bool robots = options.session.kind == "robots";
+      options.session.grid = parse_grid_size(args->grid.empty() ? (robots ? "5x5x5" : "12x12x12") : args->grid, "--grid");
+      if (robots) options.session.voxel_size_m = 0.01;  // evosoro's and `evovox robot`'s
+      // A session resumed from its directory keeps its recorded kind, so both are wired.
+      auto library = std::make_shared<const MaterialLibrary>(MaterialLibrary::builtin("soft-robot"));
+      options.describers["robots"] = [library](const VoxelLayout& layout) { return robot_gait(layout, *library); };
     }
     serve::RunServer server(options);
     const int port = server.bind();

@@ -1,6 +1,8 @@
 #include "evovox/interactive/session.h"
 
+#include <atomic>
 #include <cmath>
+#include <thread>
 #include <set>
 
 #include "evovox/cppn/decoder.h"
@@ -21,12 +23,18 @@ using nlohmann::json;
 
 namespace {
 
-// Chapter 8's palette: present where output 0 > 0, then red, yellow or blue by the largest of
-// outputs 1-3 (the built-in "shapes" library, printable in colour).
-cppn::DecoderSpec shapes_decoder() { return {cppn::DecoderKind::kPresenceArgmax, {1, 2, 3}, std::nullopt}; }
+// Present where output 0 > 0, then the material of the largest of the other outputs: for shapes
+// red, yellow or blue (the built-in "shapes" library, printable in colour); for robots chapter 2's
+// four soft-robot materials (two muscles, soft and stiff tissue), as `evovox robot` decodes them.
+cppn::DecoderSpec decoder_for(const std::string& kind) {
+  if (kind == "robots") return {cppn::DecoderKind::kPresenceArgmax, {1, 2, 3, 4}, std::nullopt};
+  return {cppn::DecoderKind::kPresenceArgmax, {1, 2, 3}, std::nullopt};
+}
+std::string library_of(const std::string& kind) { return kind == "robots" ? "soft-robot" : "shapes"; }
 
 json options_json(const SessionOptions& o) {
-  return {{"designs", o.designs},
+  return {{"kind", o.kind},
+          {"designs", o.designs},
           {"grid", {o.grid.nx, o.grid.ny, o.grid.nz}},
           {"voxel_size_m", o.voxel_size_m},
           {"seed", o.seed},
@@ -36,6 +44,7 @@ json options_json(const SessionOptions& o) {
 
 SessionOptions options_from(const json& j) {
   SessionOptions o;
+  o.kind = j.value("kind", std::string("shapes"));
   o.designs = j.at("designs").get<int>();
   const auto g = j.at("grid").get<std::vector<int>>();
   if (g.size() != 3) throw InputError("grid must have three sides");
@@ -60,6 +69,7 @@ bool SessionOptions::IsValid(std::string* error) const {
     if (error) *error = why;
     return false;
   };
+  if (kind != "shapes" && kind != "robots") return fail("kind = '" + kind + "' (allowed: shapes, robots)");
   if (designs < 2 || designs > 100) return fail("designs = " + std::to_string(designs) + " is outside 2..100");
   for (int side : {grid.nx, grid.ny, grid.nz}) {
     if (side < 2 || side > 32) return fail("every side of the grid must lie in 2..32");
@@ -108,7 +118,7 @@ Session::~Session() = default;
 
 void Session::start_run() {
   evaluator_ = std::make_unique<PreferenceEvaluator>();
-  evolution_ = std::make_unique<engines::CppnEvolution>(neat_options(options_), cppn::chapter2_inputs(), shapes_decoder(),
+  evolution_ = std::make_unique<engines::CppnEvolution>(neat_options(options_), cppn::chapter2_inputs(), decoder_for(options_.kind),
                                                         options_.grid, options_.voxel_size_m, *evaluator_,
                                                         options_.seed + static_cast<std::uint64_t>(run_));
   parents_.assign(static_cast<std::size_t>(options_.designs), {});
@@ -124,7 +134,7 @@ std::vector<VoxelLayout> Session::layouts() const {
   std::vector<VoxelLayout> out;
   for (const engines::Individual& individual : evolution_->engine().population()) {
     VoxelLayout layout = evolution_->decode(individual.genome);
-    layout.set_library(std::make_shared<const MaterialLibrary>(MaterialLibrary::builtin("shapes")));
+    layout.set_library(std::make_shared<const MaterialLibrary>(MaterialLibrary::builtin(library_of(options_.kind))));
     out.push_back(std::move(layout));
   }
   return out;
@@ -132,14 +142,15 @@ std::vector<VoxelLayout> Session::layouts() const {
 
 json Session::state() const {
   const Eigen::ArrayXXd inputs = cppn::input_table(options_.grid, cppn::chapter2_inputs());
-  const MaterialLibrary library = MaterialLibrary::builtin("shapes");
+  const MaterialLibrary library = MaterialLibrary::builtin(library_of(options_.kind));
+  const cppn::DecoderSpec decoder = decoder_for(options_.kind);
   json colours = json::array();
   for (std::size_t m = 1; m <= library.size(); ++m) colours.push_back(format_rgb(library.at(static_cast<MaterialIndex>(m)).color));
   json designs = json::array();
   const auto& population = evolution_->engine().population();
   for (std::size_t k = 0; k < population.size(); ++k) {
     const Eigen::ArrayXXd outputs = cppn::CompiledNetwork(population[k].genome).evaluate(inputs);
-    const VoxelLayout layout = cppn::decode(shapes_decoder(), outputs, options_.grid, options_.voxel_size_m);
+    const VoxelLayout layout = cppn::decode(decoder, outputs, options_.grid, options_.voxel_size_m);
     json presence = json::array();
     std::string materials(layout.materials().size(), '0');
     std::string tints(layout.materials().size(), '1');
@@ -149,13 +160,39 @@ json Session::state() const {
       // The colour a voxel would have if present, so a smoothed surface between a present and an
       // absent voxel keeps the present one's colour.
       Eigen::Index best = 1;
-      for (Eigen::Index c = 2; c <= 3; ++c) best = outputs(v, c) > outputs(v, best) ? c : best;
+      for (Eigen::Index c = 2; c < outputs.cols(); ++c) best = outputs(v, c) > outputs(v, best) ? c : best;
       tints[static_cast<std::size_t>(v)] = static_cast<char>('0' + best);
     }
     designs.push_back({{"id", design_id(iteration(), k)}, {"parents", parents_[k]}, {"presence", presence}, {"materials", materials},
                        {"tints", tints}, {"voxels", layout.occupied_count()}});
   }
-  return {{"run", run_},
+  if (describer_) {
+    const std::string key = std::to_string(run_) + "-" + std::to_string(iteration());
+    if (looks_of_ != key) {
+      // Simulating 15 robots is the slow part of an iteration: on every core.
+      const std::vector<VoxelLayout> shown = layouts();
+      looks_.assign(shown.size(), json());
+      std::atomic<std::size_t> next{0};
+      const auto work = [&]() {
+        for (std::size_t k = next++; k < shown.size(); k = next++) {
+          try {
+            looks_[k] = describer_(shown[k]);
+          } catch (const std::exception& e) {  // a design that cannot be shown is still a design
+            looks_[k] = {{"status", std::string("not shown: ") + e.what()}};
+          }
+        }
+      };
+      std::vector<std::thread> threads;
+      const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+      for (unsigned t = 1; t < cores; ++t) threads.emplace_back(work);
+      work();
+      for (std::thread& t : threads) t.join();
+      looks_of_ = key;
+    }
+    for (std::size_t k = 0; k < looks_.size(); ++k) designs[k]["look"] = looks_[k];
+  }
+  return {{"kind", options_.kind},
+          {"run", run_},
           {"iteration", iteration()},
           {"goal", options_.goal},
           {"dwell_limit_s", options_.dwell_limit_s},
@@ -278,7 +315,7 @@ json Session::design(const std::string& id) const {
   json d = it->second;
   const cppn::Genome genome = cppn::genome_from_json(d["genome"], "session design " + id);
   VoxelLayout layout = evolution_->decode(genome);
-  layout.set_library(std::make_shared<const MaterialLibrary>(MaterialLibrary::builtin("shapes")));
+  layout.set_library(std::make_shared<const MaterialLibrary>(MaterialLibrary::builtin(library_of(options_.kind))));
   d["layout"] = json::parse(layout.to_json_text());
   return d;
 }

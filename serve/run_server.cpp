@@ -161,7 +161,12 @@ RunServer::RunServer(ServeOptions options) : options_(std::move(options)), http_
   }
   web_root_ = fs::canonical(web_root_);
   runs_ = discover_runs(options_.run_dirs);
-  if (options_.session_dir) session_ = std::make_unique<interactive::Session>(*options_.session_dir, options_.session);
+  if (options_.session_dir) {
+    session_ = std::make_unique<interactive::Session>(*options_.session_dir, options_.session);
+    if (const auto it = options_.describers.find(session_->options().kind); it != options_.describers.end()) {
+      session_->set_describer(it->second);
+    }
+  }
 
   httplib::Server& s = http_->server;
   // The largest body a session takes: the grid's picture (a few MB) with room to spare.

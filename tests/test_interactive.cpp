@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <fstream>
 
 #include <nlohmann/json.hpp>
@@ -189,6 +190,39 @@ TEST(Session, BranchesFromAnyDesignShownAndTracesLineage) {
   EXPECT_NE(test::input_error_of([&] { session.branch("7-7-7"); }).find("no design '7-7-7'"), std::string::npos);
   EXPECT_NE(test::input_error_of([&] { session.design("0-9-0"); }).find("no design"), std::string::npos);
   EXPECT_TRUE(interactive::Session(dir, small()).state() == session.state()) << "resumed after a branch";
+}
+
+TEST(Session, RobotsAreChapterTwosAndEachSetIsDescribedOnce) {
+  interactive::SessionOptions o = small();
+  o.kind = "robots";
+  o.grid = {4, 4, 4};
+  interactive::Session session(test::fresh_directory("evovox_session_robots"), o);
+  std::atomic<int> calls{0};
+  session.set_describer([&](const VoxelLayout& layout) {
+    ++calls;
+    return nlohmann::json{{"voxels", layout.occupied_count()}};
+  });
+  auto state = session.state();
+  EXPECT_EQ(state["kind"], "robots");
+  EXPECT_EQ(calls.load(), 15);
+  EXPECT_EQ(state["designs"][4]["look"]["voxels"], state["designs"][4]["voxels"]);
+  session.state();
+  EXPECT_EQ(calls.load(), 15) << "the set on screen is described once";
+  session.submit(0, dwell_on(4), "dwell");
+  session.state();
+  EXPECT_EQ(calls.load(), 30);
+  const std::vector<VoxelLayout> robots = session.layouts();
+  EXPECT_EQ(robots[0].library()->name(), "soft-robot");
+  EXPECT_LE(robots[0].max_material_index(), 4);
+  // A describer that fails leaves the design shown without its look.
+  session.set_describer([](const VoxelLayout&) -> nlohmann::json { throw InputError("too many steps"); });
+  session.submit(1, dwell_on(0), "dwell");
+  EXPECT_NE(session.state()["designs"][0]["look"]["status"].get<std::string>().find("too many steps"), std::string::npos);
+  interactive::SessionOptions bad = small();
+  bad.kind = "beams";
+  EXPECT_NE(test::input_error_of([&] { interactive::Session s(test::fresh_directory("evovox_session_kind"), bad); })
+                .find("allowed: shapes, robots"),
+            std::string::npos);
 }
 
 }  // namespace

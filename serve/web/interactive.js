@@ -1,5 +1,6 @@
 // Chapter 8's interactive evolution in the browser: 15 CPPN designs in a 3 x 5 grid on black,
-// each a coloured voxel object smoothed by marching cubes and turning slowly. The time the
+// each a coloured voxel object smoothed by marching cubes and turning slowly (or, for a session
+// of robots, each robot walking through its simulated gait). The time the
 // pointer rests on each design is its fitness; the iteration ends when one has gathered the
 // session's dwell limit (1.5 s), and the server's CPPN-NEAT breeds the next 15 (8.6.2). With
 // clicks (8.6.4), right-click adds a design to the preferred set and left-click chooses one and
@@ -59,6 +60,52 @@ function designMesh(design, grid, colours) {
   return mc;
 }
 
+// A robot design (kind robots): its voxels as cubes moving through its simulated gait, on a floor,
+// scaled and centred so the grid's extent fills the cell.
+function robotMesh(design, grid, colours) {
+  const look = design.look || {};
+  const group = new THREE.Group();
+  const frames = look.frames || [];
+  const voxels = look.voxels || [];
+  const L = look.voxel_size_m || 0.01;
+  const scale = 1.2 / (Math.max(...grid) * L);
+  const mesh = new THREE.InstancedMesh(new THREE.BoxGeometry(L * 0.95, L * 0.95, L * 0.95), new THREE.MeshLambertMaterial(),
+                                       Math.max(1, voxels.length));
+  mesh.count = voxels.length;
+  voxels.forEach((v, i) => mesh.setColorAt(i, new THREE.Color(colours[v[3] - 1] || '#999')));
+  const floor = new THREE.GridHelper(L * 40, 40, 0x555555, 0x333333);
+  floor.rotation.x = Math.PI / 2;
+  group.add(floor, mesh);
+  group.scale.setScalar(scale);
+  const m4 = new THREE.Matrix4();
+  let cx = 0, cy = 0;
+  if (frames.length) {
+    for (let i = 0; i < voxels.length; ++i) { cx += frames[0][3 * i]; cy += frames[0][3 * i + 1]; }
+    cx /= Math.max(1, voxels.length); cy /= Math.max(1, voxels.length);
+  }
+  group.position.set(-cx * scale, -cy * scale, -0.5);
+  const show = (f) => {
+    const p = frames[f];
+    for (let i = 0; i < voxels.length; ++i) {
+      m4.makeTranslation(p[3 * i], p[3 * i + 1], p[3 * i + 2]);
+      mesh.setMatrixAt(i, m4);
+    }
+    mesh.instanceMatrix.needsUpdate = true;
+  };
+  if (frames.length) show(0);
+  let t = 0;
+  const interval = look.frame_interval_s || 0.05;
+  group.userData.advance = (dt) => {
+    if (frames.length < 2) return;
+    t = (t + dt) % (frames.length * interval);
+    const f = Math.min(frames.length - 1, Math.floor(t / interval));
+    show(f);
+    group.userData.frame = f;
+  };
+  group.geometry = mesh.geometry;  // for dispose()
+  return group;
+}
+
 function build(state) {
   const t0 = performance.now();
   for (const c of cells) c.mesh.geometry.dispose();
@@ -68,11 +115,12 @@ function build(state) {
     const sun = new THREE.DirectionalLight(0xffffff, 1.4);
     sun.position.set(2, -3, 4);
     scene.add(sun);
-    const mesh = designMesh(design, state.grid, state.colours);
+    const mesh = state.kind === 'robots' ? robotMesh(design, state.grid, state.colours) : designMesh(design, state.grid, state.colours);
     scene.add(mesh);
     return { scene, mesh };
   });
   ui.timings.lastBuildMs = performance.now() - t0;
+  ui.robotFrames = () => cells.map((c) => c.mesh.userData.frame);
   ui.state = state;
   ui.dwell = state.designs.map(() => 0);
   ui.preferred = new Set();
@@ -103,7 +151,8 @@ function frame(now) {
     renderer.setScissor(x, y, w, h);
     const picked = ui.preferred.has(k);
     renderer.setClearColor(picked ? 0x203040 : 0x000000);
-    cell.mesh.rotation.z += dt * 0.35;  // turning slowly, so the shape reads
+    if (cell.mesh.userData.advance) cell.mesh.userData.advance(dt);  // a robot walks
+    else cell.mesh.rotation.z += dt * 0.35;  // a shape turns slowly, so it reads
     renderer.render(cell.scene, camera);
   });
   // Looking time: the pointer's cell gathers time while the page is visible (8.6.2).

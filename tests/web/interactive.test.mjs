@@ -203,3 +203,36 @@ test('webcam gaze: webgazer from this server, a 9-point calibration, then the ga
   assert.ok(entry.designs[2].fitness >= 1.5);
   assert.deepEqual(outside, [], 'nothing was fetched from outside this server');
 });
+
+test('a session of robots: each design walks through its simulated gait, and looking time picks among them', async () => {
+  const robotsDir = path.join(work, 'robots');
+  const robots = spawn(evovox, ['serve', '--interactive', robotsDir, '--kind', 'robots', '--grid', '4x4x4', '--port', '0']);
+  try {
+    const url = await new Promise((resolve, reject) => {
+      let out = '';
+      robots.stdout.on('data', (d) => { out += d; const m = out.match(/interactive evolution at (http:\/\/[0-9.]+:\d+)\//); if (m) resolve(m[1]); });
+      robots.on('exit', (code) => reject(new Error(`evovox serve exited with ${code}: ${out}`)));
+    });
+    await page.goto(`${url}/interactive`);
+    await page.waitForFunction(() => window.evovoxInteractive && window.evovoxInteractive.ready, null, { timeout: 60000 });
+    const state = await page.evaluate(() => window.evovoxInteractive.state);
+    assert.equal(state.kind, 'robots');
+    assert.equal(state.designs.length, 15);
+    const walking = state.designs.filter((d) => d.look && d.look.frames.length > 1);
+    assert.ok(walking.length >= 10, `${walking.length} designs carry a simulated gait`);
+    const a = await page.evaluate(() => window.evovoxInteractive.robotFrames());
+    await page.waitForTimeout(400);
+    const b = await page.evaluate(() => window.evovoxInteractive.robotFrames());
+    assert.ok(a.some((f, k) => f !== undefined && f !== b[k]), 'the robots move');
+    const target = await cellCentre(3);
+    await page.mouse.move(target.x, target.y);
+    await page.waitForFunction(() => window.evovoxInteractive.iterations === 1, null, { timeout: 60000 });
+    await page.mouse.move(5, 5);
+    const next = await page.evaluate(() => window.evovoxInteractive.state);
+    assert.equal(next.iteration, 1);
+    assert.deepEqual(next.designs[0].parents, ['0-0-3']);
+    assert.ok(next.designs[0].look.frames.length > 1);
+  } finally {
+    robots.kill('SIGTERM');
+  }
+});

@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -25,7 +26,15 @@ namespace evovox::interactive {
 
 class PreferenceEvaluator;
 
+// What a design is shown with besides its voxels: for robots their gait, simulated by a caller
+// that knows the physics (the command wires the locomotion task's simulation in; this library
+// knows none).
+using DesignDescriber = std::function<nlohmann::json(const VoxelLayout&)>;
+
 struct SessionOptions {
+  // What the designs are: "shapes" (chapter 8's coloured objects, library shapes) or "robots"
+  // (chapter 2's walking robots, library soft-robot, picked by their gait).
+  std::string kind = "shapes";
   int designs = 15;  // a 3 x 5 grid (8.6.2)
   // The design space each CPPN is drawn in; 4 mm voxels make a 48 mm printable object.
   GridSize grid{12, 12, 12};
@@ -37,7 +46,8 @@ struct SessionOptions {
   // The iteration ends when one design has gathered this much looking time (8.6.2: 1.5 s).
   double dwell_limit_s = 1.5;
 
-  // designs in 2..100, every grid side in 2..32, voxel size > 0, dwell limit in (0, 60] s.
+  // kind shapes or robots, designs in 2..100, every grid side in 2..32, voxel size > 0, dwell
+  // limit in (0, 60] s.
   bool IsValid(std::string* error) const;
 };
 
@@ -49,6 +59,8 @@ class Session {
   ~Session();
 
   const SessionOptions& options() const { return options_; }
+  // Each design on screen is shown with describer(its layout) as "look" (computed once per set).
+  void set_describer(DesignDescriber describer) { describer_ = std::move(describer); }
   int run() const { return run_; }
   int iteration() const;
   // What the browser draws: per design its id ("run-iteration-index"), parents' ids, presence
@@ -98,6 +110,10 @@ class Session {
   std::vector<std::vector<std::string>> parents_;
   nlohmann::json history_ = nlohmann::json::array();  // every submitted iteration and every ended run
   nlohmann::json saved_ = nlohmann::json::array();
+  DesignDescriber describer_;
+  // The looks of the set on screen, and which set they are of ("run-iteration").
+  mutable std::vector<nlohmann::json> looks_;
+  mutable std::string looks_of_;
 };
 
 }  // namespace evovox::interactive

@@ -60,6 +60,9 @@ struct ServeOptions {
   // Interactive evolution: its directory (resumed when it holds a session) and settings.
   std::optional<std::filesystem::path> session_dir;
   interactive::SessionOptions session;
+  // What each design on screen is shown with, by the session's kind (for robots: their simulated
+  // gait); a kind without one shows the voxels alone. The session's recorded kind decides.
+  std::map<std::string, interactive::DesignDescriber> describers;
   // Some run directories or a session; a valid port and host.
   bool IsValid(std::string* error) const;
 };
