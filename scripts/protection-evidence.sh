@@ -7,7 +7,7 @@
 #   bash scripts/protection-evidence.sh [EVOVOX] [OUT] [RUNS] [GENERATIONS] [SHAPE] [CONTROLLER]
 #
 # Defaults 6 runs x 150 generations of 4x4x4 open-loop robots (40 minutes on 2 cores); the
-# issue's scale is 8 runs x 300 generations of 5x5x5 open-loop (about 80 minutes).
+# issue's scale is 8 runs x 300 generations of 5x5x5 open-loop (about 2 hours).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 evovox=${1:-$here/build/cli/evovox}
