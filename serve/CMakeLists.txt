@@ -7,7 +7,7 @@ pkg_check_modules(CPP_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 add_library(evovox_serve run_server.cpp)
 add_library(evovox::serve ALIAS evovox_serve)
 target_include_directories(evovox_serve PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
-target_link_libraries(evovox_serve PUBLIC evovox::materials evovox::interactive PRIVATE PkgConfig::CPP_HTTPLIB nlohmann_json::nlohmann_json
+target_link_libraries(evovox_serve PUBLIC evovox::materials evovox::interactive PRIVATE evovox::core PkgConfig::CPP_HTTPLIB nlohmann_json::nlohmann_json
                                                                     evovox_warnings)
 
 # The browser side: three.js from npm (package-lock.json pins it), installed at build time and

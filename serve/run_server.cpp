@@ -9,6 +9,7 @@
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 
+#include "evovox/core/statistics.h"
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
 #include "evovox/materials/json_input.h"
@@ -240,6 +241,7 @@ HttpReply RunServer::get(const std::string& path) const {
     }
     return {200, "application/json; charset=utf-8", list.dump()};
   }
+  if (path == "/api/stats") return statistics();
   static const std::regex run_route("^/api/runs/([0-9]+)/(files/([A-Za-z0-9_.-]+)|materials)$");
   std::smatch m;
   if (path.rfind("/api/", 0) == 0) {
@@ -304,6 +306,44 @@ HttpReply RunServer::post(const std::string& path, const std::map<std::string, s
     return error(400, e.what());
   }
   return {200, "application/json; charset=utf-8", session_->state().dump()};
+}
+
+HttpReply RunServer::statistics() const {
+  // Each group's finished runs (summary.json's best_fitness), as `evovox stats` compares them:
+  // medians with 95 % bootstrap intervals, and Mann-Whitney U between every two groups.
+  std::vector<std::string> groups;
+  std::map<std::string, std::vector<double>> best;
+  for (const ServedRun& run : runs_) {
+    if (std::find(groups.begin(), groups.end(), run.group) == groups.end()) groups.push_back(run.group);
+    try {
+      const json summary = json::parse(read_text(run.dir / "summary.json"));
+      if (summary.contains("best_fitness") && summary["best_fitness"].is_number()) {
+        best[run.group].push_back(summary["best_fitness"].get<double>());
+      }
+    } catch (const json::exception&) {  // unfinished or damaged: not counted
+    }
+  }
+  json out_groups = json::array(), comparisons = json::array();
+  for (const std::string& g : groups) {
+    const std::vector<double>& v = best[g];
+    json entry = {{"group", g}, {"runs", v.size()}, {"best_fitness", v}};
+    if (!v.empty()) {
+      const core::ConfidenceInterval ci = core::bootstrap_median_ci(v);
+      entry["median"] = core::median(v);
+      entry["ci"] = {ci.low, ci.high};
+    }
+    out_groups.push_back(entry);
+  }
+  for (std::size_t i = 0; i < groups.size(); ++i) {
+    for (std::size_t j = i + 1; j < groups.size(); ++j) {
+      const std::vector<double>& a = best[groups[i]];
+      const std::vector<double>& b = best[groups[j]];
+      if (a.size() < 2 || b.size() < 2) continue;
+      const core::MannWhitneyResult r = core::mann_whitney_u(b, a);  // b smaller: a greater
+      comparisons.push_back({{"a", groups[i]}, {"b", groups[j]}, {"p_a_greater", r.p_less}, {"p_two_sided", r.p_two_sided}});
+    }
+  }
+  return {200, "application/json; charset=utf-8", json{{"groups", out_groups}, {"comparisons", comparisons}}.dump()};
 }
 
 HttpReply RunServer::run_file(const ServedRun& run, const std::string& name) const {
@@ -393,6 +433,7 @@ void write_report(const RunServer& server, const fs::path& html) {
   };
   json answers = json::object();
   answers["/api/runs"] = body_of("/api/runs");
+  answers["/api/stats"] = body_of("/api/stats");
   for (const ServedRun& run : server.runs()) {
     const std::string base = "/api/runs/" + run.id;
     if (server.get(base + "/materials").status == 200) answers[base + "/materials"] = body_of(base + "/materials");

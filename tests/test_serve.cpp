@@ -155,6 +155,34 @@ INSTANTIATE_TEST_SUITE_P(
                       Refused{"/api/runs/0/delete", 404, "no such route"},
                       Refused{"/etc/passwd", 404, "no such page"}));
 
+TEST(Serve, ComparesTheDirectoriesAsEvovoxStatsDoes) {
+  const Site site("evovox_serve_stats");
+  const std::vector<double> a = {3.0, 5.0, 4.0}, b = {1.0, 2.0};
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    write(site.root / "a" / ("seed-" + std::to_string(k)) / "config.json", R"({"task": "locomotion"})");
+    write(site.root / "a" / ("seed-" + std::to_string(k)) / "summary.json", nlohmann::json{{"best_fitness", a[k]}}.dump());
+  }
+  for (std::size_t k = 0; k < b.size(); ++k) {
+    write(site.root / "b" / ("seed-" + std::to_string(k)) / "config.json", R"({"task": "locomotion"})");
+    write(site.root / "b" / ("seed-" + std::to_string(k)) / "summary.json", nlohmann::json{{"best_fitness", b[k]}}.dump());
+  }
+  write(site.root / "b" / "seed-9" / "config.json", R"({"task": "locomotion"})");  // still running: not counted
+  serve::ServeOptions o;
+  o.web_root = site.web;
+  o.run_dirs = {site.root / "a", site.root / "b"};
+  const serve::RunServer server(o);
+  const auto stats = nlohmann::json::parse(server.get("/api/stats").body);
+  ASSERT_EQ(stats["groups"].size(), 2u);
+  EXPECT_EQ(stats["groups"][0]["runs"], 3);
+  EXPECT_EQ(stats["groups"][1]["runs"], 2);
+  EXPECT_EQ(stats["groups"][0]["median"], 4.0);
+  EXPECT_EQ(stats["groups"][1]["median"], 1.5);
+  ASSERT_EQ(stats["comparisons"].size(), 1u);
+  // Exact U test, no ties: every a above every b, P = 1 / C(5, 2) = 0.1 one-sided.
+  EXPECT_NEAR(stats["comparisons"][0]["p_a_greater"].get<double>(), 0.1, 1e-12);
+  EXPECT_NEAR(stats["comparisons"][0]["p_two_sided"].get<double>(), 0.2, 1e-12);
+}
+
 TEST(Serve, DrivesAnInteractiveSessionAndRefusesBadAnswers) {
   const Site site("evovox_serve_session");
   write(site.web / "interactive.html", "<html>grid</html>");

@@ -110,6 +110,22 @@ async function refreshChart(run) {
   drawChart(curves, selected, run.kind === 'tune');
 }
 
+// ---- Statistics (the server's /api/stats: medians, bootstrap intervals, Mann-Whitney U) -----
+
+async function drawStats() {
+  const stats = await getJson('/api/stats');
+  const fmt = (v) => (v === undefined ? '' : Number(v).toPrecision(4));
+  document.getElementById('stats').innerHTML = '<tr><th>directory</th><th>finished runs</th><th>median best fitness</th>' +
+    '<th>95 % CI</th></tr>' + stats.groups.map((g) => `<tr><td>${g.group}</td><td>${g.runs}</td><td>${fmt(g.median)}</td>` +
+    `<td>${g.ci ? `[${fmt(g.ci[0])}, ${fmt(g.ci[1])}]` : ''}</td></tr>`).join('');
+  document.getElementById('comparisons').innerHTML = stats.comparisons.length
+    ? '<tr><th>A</th><th>B</th><th>p (A greater)</th><th>p two-sided</th></tr>' + stats.comparisons.map((c) =>
+      `<tr><td>${c.a}</td><td>${c.b}</td><td>${fmt(c.p_a_greater)}</td><td>${fmt(c.p_two_sided)}</td></tr>`).join('')
+    : '';
+  document.getElementById('stats-box').hidden = false;
+  state.statsRows = stats.groups.length;
+}
+
 // ---- Per-mode table -------------------------------------------------------------------------
 
 function drawModeTable(summary) {
@@ -375,6 +391,7 @@ async function select(id) {
   document.getElementById('title').textContent = `${run.name} (${run.kind})`;
   document.getElementById('progress').textContent = run.finished ? '' : 'in progress: updates live';
   await refreshChart(run);
+  await drawStats();
   if (run.files.includes('summary.json')) drawModeTable(await getJson(fileUrl(run, 'summary.json')));
   else document.getElementById('table-box').hidden = true;
   await showDesign(run);

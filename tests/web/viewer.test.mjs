@@ -93,6 +93,8 @@ test('a tuning run: fitness chart with a point per generation and the band of bo
   assert.equal(await page.locator('#mean-line').count(), 1, 'two runs: their mean and bootstrap band');
   assert.equal(await page.locator('canvas').count(), 1);
   assert.equal(await page.locator('#modes tr').count(), 11, 'a header and ten modes');
+  assert.equal(await page.locator('#stats tr').count(), 4, 'a header and the three directories');
+  assert.match(await page.textContent('#stats'), /tune\s*2/);
   const shot = await picture();
   assert.ok(shot.drawn > 0.02, `the layout covers ${shot.drawn} of the view`);
 });

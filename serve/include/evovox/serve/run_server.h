@@ -11,6 +11,8 @@
 //   /api/runs                        the runs: id, group, name, kind, files present, rows
 //   /api/runs/<id>/files/<name>      one of kRunFiles of run <id>
 //   /api/runs/<id>/materials         the material library of the run's best layout (JSON)
+//   /api/stats                       per group (directory given) its runs' best fitness: median,
+//                                    95 % bootstrap interval; Mann-Whitney U between groups
 //   /api/session                     the session's designs on screen (interactive::Session::state)
 //   /api/session/design/<id>         one design ever shown: genome, parents, fitness, layout
 //   /api/session/lineage/<id>        its ancestors
@@ -96,6 +98,7 @@ class RunServer {
  private:
   HttpReply run_file(const ServedRun& run, const std::string& name) const;
   HttpReply materials(const ServedRun& run) const;
+  HttpReply statistics() const;
   HttpReply static_file(const std::string& relative) const;
 
   ServeOptions options_;
