@@ -220,12 +220,8 @@ void Session::submit(int iteration, const std::vector<double>& fitness, const st
   }
   evaluator_->set_preferences(fitness);  // refuses negative or non-finite values
   // Every design shown is kept with its genome and fitness before the engine replaces them.
-  json shown = json::array();
-  const auto& before = evolution_->engine().population();
-  for (std::size_t k = 0; k < before.size(); ++k) {
-    shown.push_back({{"id", design_id(iteration, k)}, {"parents", parents_[k]}, {"genome", cppn::to_json(before[k].genome)},
-                     {"fitness", fitness[k]}});
-  }
+  json shown = shown_designs();
+  for (std::size_t k = 0; k < shown.size(); ++k) shown[k]["fitness"] = fitness[k];
   evolution_->step();
   history_.push_back({{"run", run_}, {"iteration", iteration}, {"signal", signal}, {"designs", shown}});
   const auto& after = evolution_->engine().population();
@@ -241,15 +237,9 @@ std::string Session::save_set(int iteration, const std::string& png) {
   const fs::path saved = dir_ / "saved";
   create_output_directory(saved);
   const std::string name = "run-" + std::to_string(run_) + "-iteration-" + std::to_string(iteration);
-  json designs = json::array();
-  const auto& population = evolution_->engine().population();
+  json designs = shown_designs();
   const std::vector<VoxelLayout> shown = layouts();
-  for (std::size_t k = 0; k < population.size(); ++k) {
-    designs.push_back({{"id", design_id(iteration, k)},
-                       {"parents", parents_[k]},
-                       {"genome", cppn::to_json(population[k].genome)},
-                       {"layout", json::parse(shown[k].to_json_text())}});
-  }
+  for (std::size_t k = 0; k < shown.size(); ++k) designs[k]["layout"] = json::parse(shown[k].to_json_text());
   write_file_atomically(saved / (name + ".json"),
                         json{{"run", run_}, {"iteration", iteration}, {"goal", options_.goal}, {"designs", designs}}.dump(1));
   if (!png.empty()) write_file_atomically(saved / (name + ".png"), png);

@@ -44,6 +44,8 @@ HttpReply error(int status, const std::string& reason) {
   return {status, "application/json; charset=utf-8", json{{"error", reason}}.dump()};
 }
 
+HttpReply no_session() { return error(404, "this server runs no session (start it with --interactive DIR)"); }
+
 // Debian's cpp-httplib compresses "text/*" and a few exact "application/..." types, and prefers
 // brotli at its highest quality: seconds per megabyte (three.js took 4 s to arrive). Large files
 // therefore go out with types it leaves alone (a charset parameter, or octet-stream for CSV);
@@ -172,26 +174,21 @@ RunServer::RunServer(ServeOptions options) : options_(std::move(options)), http_
   httplib::Server& s = http_->server;
   // The largest body a session takes: the grid's picture (a few MB) with room to spare.
   s.set_payload_max_length(std::size_t{64} << 20);
-  const auto answer = [this](const httplib::Request& request, httplib::Response& response) {
-    const HttpReply reply = get(request.path);
+  // Every answer is computed by get() or post(), so tests reach the same code without sockets.
+  const auto send = [](const HttpReply& reply, httplib::Response& response) {
     response.status = reply.status;
     response.set_content(reply.body, reply.content_type.c_str());
     response.set_header("Cache-Control", "no-store");
   };
-  s.Get(".*", answer);
-  const auto refuse = [](const httplib::Request&, httplib::Response& response) {
-    const HttpReply reply = error(405, "the viewer only reads (and a session takes POST on /api/session/...)");
-    response.status = reply.status;
-    response.set_content(reply.body, reply.content_type.c_str());
-  };
-  s.Post(".*", [this](const httplib::Request& request, httplib::Response& response) {
+  s.Get(".*", [this, send](const httplib::Request& request, httplib::Response& response) { send(get(request.path), response); });
+  s.Post(".*", [this, send](const httplib::Request& request, httplib::Response& response) {
     std::map<std::string, std::string> params;
     for (const auto& [key, value] : request.params) params[key] = value;
-    const HttpReply reply = post(request.path, params, request.body);
-    response.status = reply.status;
-    response.set_content(reply.body, reply.content_type.c_str());
-    response.set_header("Cache-Control", "no-store");
+    send(post(request.path, params, request.body), response);
   });
+  const auto refuse = [send](const httplib::Request&, httplib::Response& response) {
+    send(error(405, "the viewer only reads (and a session takes POST on /api/session/...)"), response);
+  };
   s.Put(".*", refuse);
   s.Delete(".*", refuse);
   s.Patch(".*", refuse);
@@ -203,18 +200,18 @@ HttpReply RunServer::get(const std::string& path) const {
   if (path.empty() || path[0] != '/' || path.find('\0') != std::string::npos) return error(400, "malformed path");
   if (path == "/" || path == "/index.html") return static_file("index.html");
   if (path == "/interactive") {
-    if (!session_) return error(404, "this server runs no session (start it with --interactive DIR)");
+    if (!session_) return no_session();
     return static_file("interactive.html");
   }
   if (path == "/api/session") {
-    if (!session_) return error(404, "this server runs no session (start it with --interactive DIR)");
+    if (!session_) return no_session();
     const std::lock_guard<std::mutex> lock(session_mutex_);
     return {200, "application/json; charset=utf-8", session_->state().dump()};
   }
   static const std::regex design_route("^/api/session/(design|lineage)/([0-9]{1,9}-[0-9]{1,9}-[0-9]{1,9})$");
   std::smatch d;
   if (std::regex_match(path, d, design_route)) {
-    if (!session_) return error(404, "this server runs no session (start it with --interactive DIR)");
+    if (!session_) return no_session();
     const std::lock_guard<std::mutex> lock(session_mutex_);
     try {
       const json answer = d[1].str() == "design" ? session_->design(d[2].str()) : session_->lineage(d[2].str());
@@ -258,7 +255,7 @@ HttpReply RunServer::get(const std::string& path) const {
 HttpReply RunServer::post(const std::string& path, const std::map<std::string, std::string>& params,
                            const std::string& body) {
   if (path.rfind("/api/session/", 0) != 0) return error(405, "the viewer only reads (POST is for /api/session/...)");
-  if (!session_) return error(404, "this server runs no session (start it with --interactive DIR)");
+  if (!session_) return no_session();
   const std::lock_guard<std::mutex> lock(session_mutex_);
   const auto iteration_param = [&]() {
     const auto it = params.find("iteration");
