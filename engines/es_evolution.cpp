@@ -39,6 +39,14 @@ NeatOptions operator_options(const EsOptions& options) {
   return o;
 }
 
+// A closed-loop run's control engine: one first controller per individual (no more genomes than
+// that to keep in every checkpoint).
+NeatOptions control_operator_options(const EsOptions& options) {
+  NeatOptions o = options.operators;
+  o.population_size = options.parents + options.offspring;
+  return o;
+}
+
 EsOptions checked(const EsOptions& options) {
   std::string error;
   if (!options.IsValid(&error)) throw InputError("es options: " + error);
@@ -69,7 +77,7 @@ EsEvolution::EsEvolution(const EsOptions& options, std::vector<cppn::CppnInput> 
   control_decoder_.validate();
   if (body_decoder_.outputs_needed() != 2) throw InputError("es: the body decoder must read two outputs");
   if (control_decoder_.outputs_needed() != 2) {
-    control_operators_.emplace(operator_options(options_), static_cast<int>(inputs_.size()), control_decoder_.outputs_needed(),
+    control_operators_.emplace(control_operator_options(options_), static_cast<int>(inputs_.size()), control_decoder_.outputs_needed(),
                                seed ^ 0x5bd1e995c0ffee11ULL);
   }
   // The first generation: mu + lambda robots of fresh networks, as NEAT starts them.
@@ -269,7 +277,7 @@ void EsEvolution::restore(const nlohmann::json& doc, const std::string& origin) 
     std::optional<NeatEngine> control_operators;
     if (control_decoder_.outputs_needed() != 2) {
       if (!e.contains("control_operators")) throw bad("/engine/control_operators", "missing (a closed-loop run's)");
-      control_operators.emplace(NeatEngine::restore(e.at("control_operators"), operator_options(options_),
+      control_operators.emplace(NeatEngine::restore(e.at("control_operators"), control_operator_options(options_),
                                                     static_cast<int>(inputs_.size()), control_decoder_.outputs_needed(),
                                                     origin + ": /engine/control_operators"));
     } else if (e.contains("control_operators")) {
