@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "commands.h"
-#include <cmath>
+#include "serve_designs.h"
 
 #include <nlohmann/json.hpp>
 
@@ -34,27 +34,6 @@ struct ServeArgs {
   std::string grid;
 };
 
-// A robot design's gait for the grid (chapter 2's setting, shortened so 15 robots take a few
-// seconds): its voxels, and every voxel's position 20 times a second.
-nlohmann::json robot_gait(const VoxelLayout& layout, const MaterialLibrary& library) {
-  locomotion::LocomotionOptions options;
-  options.settle_time_s = 0.3;
-  options.actuation_cycles = 4;
-  locomotion::Recording rec;
-  rec.frame_interval_s = 0.05;
-  const locomotion::LocomotionResult result = locomotion::simulate_locomotion(layout, library, options, &rec);
-  nlohmann::json voxels = nlohmann::json::array(), frames = nlohmann::json::array();
-  for (const auto& g : rec.voxel_grid_coordinates) voxels.push_back({g[0], g[1], g[2], layout.at(g[0], g[1], g[2])});
-  for (const auto& frame : rec.frames) {
-    nlohmann::json flat = nlohmann::json::array();
-    for (const auto& p : frame)
-      for (double v : p) flat.push_back(std::round(v * 1e5) / 1e5);  // 10 um is plenty on screen
-    frames.push_back(std::move(flat));
-  }
-  return {{"status", result.message}, {"displacement_voxels", result.displacement_voxels}, {"voxel_size_m", layout.voxel_size_m()},
-          {"voxels", voxels}, {"frame_interval_s", rec.frame_interval_s}, {"frames", frames}};
-}
-
 }  // namespace
 
 Action register_serve_command(CLI::App& app) {
@@ -71,10 +50,12 @@ Action register_serve_command(CLI::App& app) {
   cmd->add_option("--designs", session.designs, "Interactive: designs per iteration (3 x 5 in the seed)")
       ->check(CLI::Range(2, 100))
       ->capture_default_str();
-  cmd->add_option("--kind", session.kind, "Interactive: shapes (chapter 8's objects) or robots (pick walking robots by their gait)")
-      ->check(CLI::IsMember({"shapes", "robots"}))
+  cmd->add_option("--kind", session.kind,
+                  "Interactive: shapes (chapter 8's objects), robots (pick walking robots by their gait) or beams (pick "
+                  "chapter 7's beams by their mode shapes)")
+      ->check(CLI::IsMember({"shapes", "robots", "beams"}))
       ->capture_default_str();
-  cmd->add_option("--grid", args->grid, "Interactive: the design space NXxNYxNZ (default 12x12x12; robots 5x5x5)");
+  cmd->add_option("--grid", args->grid, "Interactive: the design space NXxNYxNZ (default 12x12x12; robots 5x5x5; beams 40x10x1)");
   cmd->add_option("--seed", session.seed, "Interactive: random seed of the first run")->capture_default_str();
   cmd->add_option("--dwell", session.dwell_limit_s, "Interactive: looking time (s) that ends an iteration")
       ->check(CLI::Range(0.01, 60.0))
@@ -86,12 +67,25 @@ Action register_serve_command(CLI::App& app) {
     options.web_root = args->web_root;
     if (!args->session.empty()) {
       options.session_dir = args->session;
-      const bool robots = options.session.kind == "robots";
-      options.session.grid = parse_grid_size(args->grid.empty() ? (robots ? "5x5x5" : "12x12x12") : args->grid, "--grid");
-      if (robots) options.session.voxel_size_m = 0.01;  // evosoro's and `evovox robot`'s
-      // A session resumed from its directory keeps its recorded kind, so both are wired.
-      auto library = std::make_shared<const MaterialLibrary>(MaterialLibrary::builtin("soft-robot"));
-      options.describers["robots"] = [library](const VoxelLayout& layout) { return robot_gait(layout, *library); };
+      const std::string& kind = options.session.kind;
+      const char* grid = kind == "robots" ? "5x5x5" : kind == "beams" ? "40x10x1" : "12x12x12";
+      options.session.grid = parse_grid_size(args->grid.empty() ? grid : args->grid, "--grid");
+      if (kind == "robots") options.session.voxel_size_m = 0.01;  // evosoro's and `evovox robot`'s
+      if (kind == "beams") options.session.voxel_size_m = 0.001;  // `evovox tune`'s
+      // A session resumed from its directory keeps its recorded kind, so every kind is wired.
+      // Robots on the grid: a short gait (0.3 s settling, 4 cycles, 20 frames/s) so 15 take
+      // seconds; their closer look: the locomotion task's whole evaluation at 30 frames/s.
+      auto robots = std::make_shared<const MaterialLibrary>(MaterialLibrary::builtin("soft-robot"));
+      options.describers["robots"] = [robots](const VoxelLayout& l) { return robot_gait(l, *robots, 0.3, 4, 0.05); };
+      options.detail_describers["robots"] = [robots](const VoxelLayout& l) {
+        const locomotion::LocomotionOptions task;
+        return robot_gait(l, *robots, task.settle_time_s, task.actuation_cycles, 1.0 / 30.0);
+      };
+      // Beams: three modes on the grid, ten in the closer look (chapter 7's count).
+      auto beams = std::make_shared<const MaterialLibrary>(MaterialLibrary::builtin("paper-two"));
+      options.describers["beams"] = [beams](const VoxelLayout& l) { return beam_modes(l, *beams, 3); };
+      options.detail_describers["beams"] = [beams](const VoxelLayout& l) { return beam_modes(l, *beams, 10); };
+      options.exporter = export_design;
     }
     serve::RunServer server(options);
     const int port = server.bind();

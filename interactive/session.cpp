@@ -23,14 +23,28 @@ using nlohmann::json;
 
 namespace {
 
+std::string library_of(const std::string& kind) {
+  return kind == "robots" ? "soft-robot" : kind == "beams" ? "paper-two" : "shapes";
+}
+
 // Present where output 0 > 0, then the material of the largest of the other outputs: for shapes
 // red, yellow or blue (the built-in "shapes" library, printable in colour); for robots chapter 2's
 // four soft-robot materials (two muscles, soft and stiff tissue), as `evovox robot` decodes them.
-cppn::DecoderSpec decoder_for(const std::string& kind) {
-  if (kind == "robots") return {cppn::DecoderKind::kPresenceArgmax, {1, 2, 3, 4}, std::nullopt};
+// Beams fill the whole grid and take the stiff material where the output is > 0, as `evovox tune`
+// decodes two materials.
+cppn::DecoderSpec decoder_for(const SessionOptions& o) {
+  if (o.kind == "robots") return {cppn::DecoderKind::kPresenceArgmax, {1, 2, 3, 4}, std::nullopt};
+  if (o.kind == "beams") {
+    VoxelLayout envelope(o.grid, o.voxel_size_m);
+    for (MaterialIndex& m : envelope.materials()) m = 1;
+    return {cppn::DecoderKind::kStiffOrSoft, {1, 2}, envelope};  // paper-two: 1 soft, 2 stiff
+  }
   return {cppn::DecoderKind::kPresenceArgmax, {1, 2, 3}, std::nullopt};
 }
-std::string library_of(const std::string& kind) { return kind == "robots" ? "soft-robot" : "shapes"; }
+// Chapter 7's inputs for beams (those of `evovox tune`), chapter 2's otherwise.
+std::vector<cppn::CppnInput> inputs_for(const std::string& kind) {
+  return kind == "beams" ? cppn::chapter7_inputs() : cppn::chapter2_inputs();
+}
 
 json options_json(const SessionOptions& o) {
   return {{"kind", o.kind},
@@ -69,10 +83,18 @@ bool SessionOptions::IsValid(std::string* error) const {
     if (error) *error = why;
     return false;
   };
-  if (kind != "shapes" && kind != "robots") return fail("kind = '" + kind + "' (allowed: shapes, robots)");
+  if (kind != "shapes" && kind != "robots" && kind != "beams") {
+    return fail("kind = '" + kind + "' (allowed: shapes, robots, beams)");
+  }
   if (designs < 2 || designs > 100) return fail("designs = " + std::to_string(designs) + " is outside 2..100");
-  for (int side : {grid.nx, grid.ny, grid.nz}) {
-    if (side < 2 || side > 32) return fail("every side of the grid must lie in 2..32");
+  if (kind == "beams") {
+    if (grid.nx < 2 || grid.nx > 64 || grid.ny < 2 || grid.ny > 64 || grid.nz < 1 || grid.nz > 32) {
+      return fail("a beam's grid must have x and y in 2..64 and z in 1..32 (1: a 2-D beam)");
+    }
+  } else {
+    for (int side : {grid.nx, grid.ny, grid.nz}) {
+      if (side < 2 || side > 32) return fail("every side of the grid must lie in 2..32");
+    }
   }
   if (!(voxel_size_m > 0.0 && voxel_size_m <= 1.0)) return fail("voxel_size_m must lie in (0, 1] m");
   if (!(dwell_limit_s > 0.0 && dwell_limit_s <= 60.0)) return fail("dwell_limit_s must lie in (0, 60] s");
@@ -118,7 +140,7 @@ Session::~Session() = default;
 
 void Session::start_run() {
   evaluator_ = std::make_unique<PreferenceEvaluator>();
-  evolution_ = std::make_unique<engines::CppnEvolution>(neat_options(options_), cppn::chapter2_inputs(), decoder_for(options_.kind),
+  evolution_ = std::make_unique<engines::CppnEvolution>(neat_options(options_), inputs_for(options_.kind), decoder_for(options_),
                                                         options_.grid, options_.voxel_size_m, *evaluator_,
                                                         options_.seed + static_cast<std::uint64_t>(run_));
   parents_.assign(static_cast<std::size_t>(options_.designs), {});
@@ -141,9 +163,10 @@ std::vector<VoxelLayout> Session::layouts() const {
 }
 
 json Session::state() const {
-  const Eigen::ArrayXXd inputs = cppn::input_table(options_.grid, cppn::chapter2_inputs());
+  const Eigen::ArrayXXd inputs = cppn::input_table(options_.grid, inputs_for(options_.kind));
   const MaterialLibrary library = MaterialLibrary::builtin(library_of(options_.kind));
-  const cppn::DecoderSpec decoder = decoder_for(options_.kind);
+  const cppn::DecoderSpec decoder = decoder_for(options_);
+  const bool beam = options_.kind == "beams";
   json colours = json::array();
   for (std::size_t m = 1; m <= library.size(); ++m) colours.push_back(format_rgb(library.at(static_cast<MaterialIndex>(m)).color));
   json designs = json::array();
@@ -155,8 +178,13 @@ json Session::state() const {
     std::string materials(layout.materials().size(), '0');
     std::string tints(layout.materials().size(), '1');
     for (Eigen::Index v = 0; v < outputs.rows(); ++v) {
-      presence.push_back(std::round(outputs(v, 0) * 1000.0) / 1000.0);  // 3 digits are plenty for a surface
+      // 3 digits are plenty for a surface; a beam fills its grid.
+      presence.push_back(beam ? 1.0 : std::round(outputs(v, 0) * 1000.0) / 1000.0);
       materials[static_cast<std::size_t>(v)] = static_cast<char>('0' + layout.materials()[static_cast<std::size_t>(v)]);
+      if (beam) {
+        tints[static_cast<std::size_t>(v)] = materials[static_cast<std::size_t>(v)];
+        continue;
+      }
       // The colour a voxel would have if present, so a smoothed surface between a present and an
       // absent voxel keeps the present one's colour.
       Eigen::Index best = 1;
@@ -303,11 +331,18 @@ json Session::design(const std::string& id) const {
   const auto it = designs.find(id);
   if (it == designs.end()) throw InputError("no design '" + id + "' in this session");
   json d = it->second;
-  const cppn::Genome genome = cppn::genome_from_json(d["genome"], "session design " + id);
+  d["layout"] = json::parse(design_layout(id).to_json_text());
+  return d;
+}
+
+VoxelLayout Session::design_layout(const std::string& id) const {
+  const auto designs = all_designs();
+  const auto it = designs.find(id);
+  if (it == designs.end()) throw InputError("no design '" + id + "' in this session");
+  const cppn::Genome genome = cppn::genome_from_json(it->second["genome"], "session design " + id);
   VoxelLayout layout = evolution_->decode(genome);
   layout.set_library(std::make_shared<const MaterialLibrary>(MaterialLibrary::builtin(library_of(options_.kind))));
-  d["layout"] = json::parse(layout.to_json_text());
-  return d;
+  return layout;
 }
 
 json Session::lineage(const std::string& id) const {

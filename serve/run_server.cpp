@@ -179,12 +179,21 @@ RunServer::RunServer(ServeOptions options) : options_(std::move(options)), http_
     response.status = reply.status;
     response.set_content(reply.body, reply.content_type.c_str());
     response.set_header("Cache-Control", "no-store");
+    // Download names are built from a checked design id and a fixed extension: nothing to quote.
+    if (!reply.download_name.empty()) {
+      response.set_header("Content-Disposition", "attachment; filename=\"" + reply.download_name + "\"");
+    }
   };
-  s.Get(".*", [this, send](const httplib::Request& request, httplib::Response& response) { send(get(request.path), response); });
-  s.Post(".*", [this, send](const httplib::Request& request, httplib::Response& response) {
+  const auto params_of = [](const httplib::Request& request) {
     std::map<std::string, std::string> params;
     for (const auto& [key, value] : request.params) params[key] = value;
-    send(post(request.path, params, request.body), response);
+    return params;
+  };
+  s.Get(".*", [this, send, params_of](const httplib::Request& request, httplib::Response& response) {
+    send(get(request.path, params_of(request)), response);
+  });
+  s.Post(".*", [this, send, params_of](const httplib::Request& request, httplib::Response& response) {
+    send(post(request.path, params_of(request), request.body), response);
   });
   const auto refuse = [send](const httplib::Request&, httplib::Response& response) {
     send(error(405, "the viewer only reads (and a session takes POST on /api/session/...)"), response);
@@ -196,7 +205,7 @@ RunServer::RunServer(ServeOptions options) : options_(std::move(options)), http_
 
 RunServer::~RunServer() = default;
 
-HttpReply RunServer::get(const std::string& path) const {
+HttpReply RunServer::get(const std::string& path, const std::map<std::string, std::string>& params) const {
   if (path.empty() || path[0] != '/' || path.find('\0') != std::string::npos) return error(400, "malformed path");
   if (path == "/" || path == "/index.html") return static_file("index.html");
   if (path == "/interactive") {
@@ -208,10 +217,12 @@ HttpReply RunServer::get(const std::string& path) const {
     const std::lock_guard<std::mutex> lock(session_mutex_);
     return {200, "application/json; charset=utf-8", session_->state().dump()};
   }
-  static const std::regex design_route("^/api/session/(design|lineage)/([0-9]{1,9}-[0-9]{1,9}-[0-9]{1,9})$");
+  static const std::regex design_route("^/api/session/(design|lineage|detail|export)/([0-9]{1,9}-[0-9]{1,9}-[0-9]{1,9})$");
   std::smatch d;
   if (std::regex_match(path, d, design_route)) {
     if (!session_) return no_session();
+    if (d[1].str() == "detail") return design_detail(d[2].str());
+    if (d[1].str() == "export") return design_export(d[2].str(), params);
     const std::lock_guard<std::mutex> lock(session_mutex_);
     try {
       const json answer = d[1].str() == "design" ? session_->design(d[2].str()) : session_->lineage(d[2].str());
@@ -341,6 +352,88 @@ HttpReply RunServer::statistics() const {
     }
   }
   return {200, "application/json; charset=utf-8", json{{"groups", out_groups}, {"comparisons", comparisons}}.dump()};
+}
+
+HttpReply RunServer::design_detail(const std::string& id) const {
+  VoxelLayout layout;
+  std::string kind;
+  {
+    const std::lock_guard<std::mutex> lock(session_mutex_);
+    try {
+      layout = session_->design_layout(id);
+    } catch (const InputError& e) {
+      return error(404, e.what());
+    }
+    kind = session_->options().kind;
+  }
+  // The simulation runs outside the lock: the grid stays answerable meanwhile.
+  json look;
+  const auto detail = options_.detail_describers.find(kind);
+  const auto grid = options_.describers.find(kind);
+  try {
+    if (detail != options_.detail_describers.end()) {
+      look = detail->second(layout);
+    } else if (grid != options_.describers.end()) {
+      look = grid->second(layout);
+    }
+  } catch (const std::exception& e) {
+    look = {{"status", std::string("not shown: ") + e.what()}};
+  }
+  const std::string base = "/api/session/export/" + id + "?format=";
+  json files = json::array({{{"label", "layout (JSON, for evovox export)"}, {"url", base + "json"}}});
+  if (options_.exporter) {
+    files.push_back({{"label", "3MF (one object per material)"}, {"url", base + "3mf"}});
+    const MaterialLibrary& library = *layout.library();
+    std::vector<bool> present(library.size() + 1, false);
+    for (MaterialIndex m : layout.materials()) present[m] = true;
+    for (std::size_t m = 1; m <= library.size(); ++m) {
+      if (!present[m]) continue;
+      files.push_back({{"label", "STL: " + library.at(static_cast<MaterialIndex>(m)).name},
+                       {"url", base + "stl&material=" + std::to_string(m)}});
+    }
+    files.push_back({{"label", "VXA (VoxCad, evosoro)"}, {"url", base + "vxa"}});
+  }
+  return {200, "application/json; charset=utf-8",
+          json{{"id", id}, {"kind", kind}, {"voxels", layout.occupied_count()}, {"look", look}, {"files", files}}.dump()};
+}
+
+HttpReply RunServer::design_export(const std::string& id, const std::map<std::string, std::string>& params) const {
+  VoxelLayout layout;
+  {
+    const std::lock_guard<std::mutex> lock(session_mutex_);
+    try {
+      layout = session_->design_layout(id);
+    } catch (const InputError& e) {
+      return error(404, e.what());
+    }
+  }
+  const auto format = params.find("format");
+  if (format == params.end()) return error(400, "the query must give format=json|3mf|stl|vxa");
+  if (format->second == "json") {
+    return {200, "application/json; charset=utf-8", layout.to_json_text(), "design-" + id + ".json"};
+  }
+  if (format->second != "3mf" && format->second != "stl" && format->second != "vxa") {
+    return error(400, "format = '" + format->second + "' (allowed: json, 3mf, stl, vxa)");
+  }
+  if (!options_.exporter) return error(404, "this server writes layouts only (format=json)");
+  int material = 0;
+  if (format->second == "stl") {
+    const auto m = params.find("material");
+    const std::size_t count = layout.library()->size();
+    if (m == params.end() || m->second.empty() || m->second.size() > 3 ||
+        m->second.find_first_not_of("0123456789") != std::string::npos || std::stoi(m->second) < 1 ||
+        static_cast<std::size_t>(std::stoi(m->second)) > count) {
+      return error(400, "format=stl needs material=K, a material of the library (1.." + std::to_string(count) + ")");
+    }
+    material = std::stoi(m->second);
+  }
+  try {
+    const DesignFile file = options_.exporter(layout, format->second, material);
+    const std::string suffix = material > 0 ? "-" + std::to_string(material) : "";
+    return {200, file.content_type, file.bytes, "design-" + id + suffix + "." + file.extension};
+  } catch (const InputError& e) {
+    return error(400, e.what());
+  }
 }
 
 HttpReply RunServer::run_file(const ServedRun& run, const std::string& name) const {

@@ -219,9 +219,57 @@ TEST(Session, RobotsAreChapterTwosAndEachSetIsDescribedOnce) {
   session.submit(1, dwell_on(0), "dwell");
   EXPECT_NE(session.state()["designs"][0]["look"]["status"].get<std::string>().find("too many steps"), std::string::npos);
   interactive::SessionOptions bad = small();
-  bad.kind = "beams";
+  bad.kind = "bridges";
   EXPECT_NE(test::input_error_of([&] { interactive::Session s(test::fresh_directory("evovox_session_kind"), bad); })
-                .find("allowed: shapes, robots"),
+                .find("allowed: shapes, robots, beams"),
+            std::string::npos);
+}
+
+// Beams (chapter 7's phenotype): the whole grid filled, soft or stiff as `evovox tune`'s CPPNs
+// place them (chapter 7's inputs, one output thresholded at 0), and a 2-D grid allowed.
+TEST(Session, BeamsFillTheirGridWithChapterSevensTwoMaterials) {
+  interactive::SessionOptions o = small();
+  o.kind = "beams";
+  o.grid = {40, 10, 1};
+  o.voxel_size_m = 0.001;
+  const fs::path dir = test::fresh_directory("evovox_session_beams");
+  interactive::Session session(dir, o);
+  const nlohmann::json state = session.state();
+  EXPECT_EQ(state["kind"], "beams");
+  const std::vector<VoxelLayout> beams = session.layouts();
+  ASSERT_EQ(beams.size(), 15u);
+  const Eigen::ArrayXXd inputs = cppn::input_table(o.grid, cppn::chapter7_inputs());
+  bool both = false;
+  for (std::size_t k = 0; k < beams.size(); ++k) {
+    EXPECT_EQ(beams[k].library()->name(), "paper-two");
+    EXPECT_EQ(beams[k].occupied_count(), 400u) << "a beam fills its grid";
+    EXPECT_EQ(state["designs"][k]["materials"].get<std::string>().find('0'), std::string::npos);
+    // Each voxel is stiff (2) exactly where the genome's output is > 0.
+    const cppn::Genome genome = cppn::genome_from_json(session.design("0-0-" + std::to_string(k))["genome"], "test");
+    const Eigen::ArrayXXd out = cppn::CompiledNetwork(genome).evaluate(inputs);
+    int stiff = 0;
+    for (Eigen::Index v = 0; v < out.rows(); ++v) {
+      const MaterialIndex expected = out(v, 0) > 0.0 ? 2 : 1;
+      ASSERT_EQ(beams[k].materials()[static_cast<std::size_t>(v)], expected) << "design " << k << " voxel " << v;
+      stiff += expected == 2;
+    }
+    both = both || (stiff > 0 && stiff < 400);
+  }
+  EXPECT_TRUE(both) << "some first beam mixes the two materials";
+  session.submit(0, dwell_on(7), "dwell");
+  EXPECT_EQ(session.design_layout("0-0-7").materials(), beams[7].materials()) << "any design shown can be recreated";
+  EXPECT_EQ(session.design_layout("0-1-0").library()->name(), "paper-two");
+  EXPECT_NE(test::input_error_of([&] { session.design_layout("3-0-0"); }).find("no design '3-0-0'"), std::string::npos);
+  // The grid rules of a beam: x and y 2..64, z 1..32; shapes keep 2..32 on every side.
+  interactive::SessionOptions wide = o;
+  wide.grid = {65, 10, 1};
+  EXPECT_NE(test::input_error_of([&] { interactive::Session s(test::fresh_directory("evovox_session_wide"), wide); })
+                .find("x and y in 2..64"),
+            std::string::npos);
+  interactive::SessionOptions flat = small();
+  flat.grid = {8, 8, 1};
+  EXPECT_NE(test::input_error_of([&] { interactive::Session s(test::fresh_directory("evovox_session_flat"), flat); })
+                .find("2..32"),
             std::string::npos);
 }
 

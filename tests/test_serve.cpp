@@ -235,6 +235,53 @@ TEST(Serve, DrivesAnInteractiveSessionAndRefusesBadAnswers) {
   EXPECT_EQ(nlohmann::json::parse(branched.body)["run"], 2);
   EXPECT_EQ(answer("/api/session/undo", {}, "").status, 404);
   EXPECT_EQ(answer("/api/runs", {}, "").status, 405);
+  // A design's closer look and files: the layout always; 3MF, STL and VXA only through an
+  // exporter (the command wires geometry's), with the material checked first.
+  const serve::HttpReply detail = server.get("/api/session/detail/0-0-2");
+  ASSERT_EQ(detail.status, 200) << detail.body;
+  const auto files = nlohmann::json::parse(detail.body)["files"];
+  ASSERT_EQ(files.size(), 1u) << "no exporter: the layout alone";
+  EXPECT_EQ(files[0]["url"], "/api/session/export/0-0-2?format=json");
+  const serve::HttpReply layout_file = server.get("/api/session/export/0-0-2", {{"format", "json"}});
+  ASSERT_EQ(layout_file.status, 200) << layout_file.body;
+  EXPECT_EQ(layout_file.download_name, "design-0-0-2.json");
+  EXPECT_EQ(nlohmann::json::parse(layout_file.body)["format"], "evovox-layout");
+  EXPECT_EQ(server.get("/api/session/detail/7-7-7").status, 404);
+  EXPECT_EQ(server.get("/api/session/export/7-7-7", {{"format", "json"}}).status, 404);
+  EXPECT_EQ(server.get("/api/session/export/0-0-2").status, 400) << "no format";
+  EXPECT_EQ(server.get("/api/session/export/0-0-2", {{"format", "obj"}}).status, 400);
+  EXPECT_EQ(server.get("/api/session/export/0-0-2", {{"format", "3mf"}}).status, 404) << "no exporter";
+  // A server with an exporter: every format reaches it with the checked material; the download
+  // is named after the design.
+  serve::ServeOptions with = o;
+  std::vector<std::pair<std::string, int>> asked;
+  with.exporter = [&](const VoxelLayout& layout, const std::string& format, int material) {
+    asked.emplace_back(format, material);
+    return serve::DesignFile{format, "model/" + format, std::to_string(layout.occupied_count())};
+  };
+  with.detail_describers["shapes"] = [](const VoxelLayout& layout) { return nlohmann::json{{"n", layout.occupied_count()}}; };
+  serve::RunServer exporting(with);  // resumes the same session
+  const auto described = nlohmann::json::parse(exporting.get("/api/session/detail/0-0-2").body);
+  EXPECT_EQ(described["look"]["n"], described["voxels"]);
+  EXPECT_GE(described["files"].size(), 4u) << described.dump();  // json, 3mf, >= 1 stl, vxa
+  for (const auto& f : described["files"]) {
+    if (f["label"].get<std::string>().rfind("STL: ", 0) == 0) {
+      EXPECT_NE(f["url"].get<std::string>().find("format=stl&material="), std::string::npos);
+    }
+  }
+  const serve::HttpReply three_mf = exporting.get("/api/session/export/0-0-2", {{"format", "3mf"}});
+  ASSERT_EQ(three_mf.status, 200) << three_mf.body;
+  EXPECT_EQ(three_mf.download_name, "design-0-0-2.3mf");
+  EXPECT_EQ(three_mf.content_type, "model/3mf");
+  EXPECT_EQ(three_mf.body, described["voxels"].dump());
+  EXPECT_EQ(exporting.get("/api/session/export/0-0-2", {{"format", "stl"}}).status, 400) << "no material";
+  EXPECT_EQ(exporting.get("/api/session/export/0-0-2", {{"format", "stl"}, {"material", "0"}}).status, 400);
+  EXPECT_EQ(exporting.get("/api/session/export/0-0-2", {{"format", "stl"}, {"material", "4"}}).status, 400) << "shapes has 3";
+  EXPECT_EQ(exporting.get("/api/session/export/0-0-2", {{"format", "stl"}, {"material", "1x"}}).status, 400);
+  const serve::HttpReply stl = exporting.get("/api/session/export/0-0-2", {{"format", "stl"}, {"material", "3"}});
+  ASSERT_EQ(stl.status, 200) << stl.body;
+  EXPECT_EQ(stl.download_name, "design-0-0-2-3.stl");
+  EXPECT_EQ(asked, (std::vector<std::pair<std::string, int>>{{"3mf", 0}, {"stl", 3}}));
   // A server without a session says so.
   const serve::RunServer plain = site.server();
   EXPECT_EQ(plain.get("/interactive").status, 404);

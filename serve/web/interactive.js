@@ -1,6 +1,7 @@
 // Chapter 8's interactive evolution in the browser: 15 CPPN designs in a 3 x 5 grid on black,
 // each a coloured voxel object smoothed by marching cubes and turning slowly (or, for a session
-// of robots, each robot walking through its simulated gait). The time the
+// of robots, each robot walking through its simulated gait; of beams, each beam vibrating in its
+// mode shapes). The time the
 // pointer rests on each design is its fitness; the iteration ends when one has gathered the
 // session's dwell limit (1.5 s), and the server's CPPN-NEAT breeds the next 15 (8.6.2). With
 // clicks (8.6.4), right-click adds a design to the preferred set and left-click chooses one and
@@ -9,7 +10,8 @@
 // (webgazer, opt-in) replaces the seed's eye tracker: a 9-point calibration, then the gaze
 // point's cell gathers the looking time instead of the pointer's. With the pointer on a design:
 // L shows its lineage, E downloads it as a layout file (for `evovox export` to STL, 3MF, VXA),
-// B starts a new run from it and its mutants.
+// B starts a new run from it and its mutants, D opens it for a closer look (a robot's whole
+// evaluation, a beam's ten modes) with its STL, 3MF and VXA files.
 
 import * as THREE from 'three';
 import { MarchingCubes } from 'three/addons/MarchingCubes.js';
@@ -106,6 +108,63 @@ function robotMesh(design, grid, colours) {
   return group;
 }
 
+// A beam design (kind beams): its voxels as cubes in the plane of the page's view (the beam's y
+// drawn upwards), vibrating in one of its mode shapes; `mode()` says which (0-based).
+function beamMesh(design, grid, colours, mode) {
+  const look = design.look || {};
+  const voxels = look.voxels || [];
+  const modes = look.modes || [];
+  const L = look.voxel_size_m || 0.001;
+  const [nx, ny, nz] = grid;
+  const group = new THREE.Group();
+  const mesh = new THREE.InstancedMesh(new THREE.BoxGeometry(L * 0.97, L * 0.97, L * 0.97), new THREE.MeshLambertMaterial(),
+                                       Math.max(1, voxels.length));
+  mesh.count = voxels.length;
+  voxels.forEach((v, i) => mesh.setColorAt(i, new THREE.Color(colours[v[3] - 1] || '#999')));
+  group.add(mesh);
+  const scale = 2.1 / (Math.max(nx, ny, nz) * L);
+  group.scale.setScalar(scale);
+  group.position.set(-0.5 * nx * L * scale, 0.5 * nz * L * scale, -0.5 * ny * L * scale);
+  // The largest displacement drawn: 7 % of the beam's length.
+  const amplitude = 0.07 * Math.max(nx, ny, nz) * L;
+  const m4 = new THREE.Matrix4();
+  const show = (k, phase) => {
+    const shape = modes[k] ? modes[k].shape : null;
+    const a = shape ? amplitude * Math.sin(phase) : 0;
+    for (let i = 0; i < voxels.length; ++i) {
+      const [x, y, z] = voxels[i];
+      const ux = shape ? shape[3 * i] : 0, uy = shape ? shape[3 * i + 1] : 0, uz = shape ? shape[3 * i + 2] : 0;
+      // grid (x, y, z) drawn at (x, -z, y): the beam's plane faces the camera.
+      m4.makeTranslation((x + 0.5) * L + a * ux, -((z + 0.5) * L + a * uz), (y + 0.5) * L + a * uy);
+      mesh.setMatrixAt(i, m4);
+    }
+    mesh.instanceMatrix.needsUpdate = true;
+  };
+  show(0, 0);
+  let t = 0;
+  group.userData.advance = (dt) => {
+    t += dt;
+    const k = Math.min(modes.length - 1, mode(t));
+    show(k, 2 * Math.PI * t);  // every mode at one oscillation per second, so its shape reads
+    group.userData.mode = k;
+  };
+  group.userData.background = 0x5a5a5a;  // black and white materials both read on grey
+  group.geometry = mesh.geometry;  // for dispose()
+  return group;
+}
+
+// The mode a beam cell shows at time t: the one chosen above the grid, or modes 1-3 in turn.
+function gridMode(t) {
+  const chosen = document.getElementById('mode').value;
+  return chosen === 'cycle' ? Math.floor(t / 2.5) % 3 : Number(chosen) - 1;
+}
+
+function meshFor(kind, design, grid, colours, mode) {
+  if (kind === 'robots') return robotMesh(design, grid, colours);
+  if (kind === 'beams') return beamMesh(design, grid, colours, mode);
+  return designMesh(design, grid, colours);
+}
+
 function build(state) {
   const t0 = performance.now();
   for (const c of cells) c.mesh.geometry.dispose();
@@ -115,12 +174,14 @@ function build(state) {
     const sun = new THREE.DirectionalLight(0xffffff, 1.4);
     sun.position.set(2, -3, 4);
     scene.add(sun);
-    const mesh = state.kind === 'robots' ? robotMesh(design, state.grid, state.colours) : designMesh(design, state.grid, state.colours);
+    const mesh = meshFor(state.kind, design, state.grid, state.colours, gridMode);
     scene.add(mesh);
     return { scene, mesh };
   });
   ui.timings.lastBuildMs = performance.now() - t0;
   ui.robotFrames = () => cells.map((c) => c.mesh.userData.frame);
+  ui.beamModes = () => cells.map((c) => c.mesh.userData.mode);
+  document.getElementById('modes').hidden = state.kind !== 'beams';
   ui.state = state;
   ui.dwell = state.designs.map(() => 0);
   ui.preferred = new Set();
@@ -150,14 +211,16 @@ function frame(now) {
     renderer.setViewport(x, y, w, h);
     renderer.setScissor(x, y, w, h);
     const picked = ui.preferred.has(k);
-    renderer.setClearColor(picked ? 0x203040 : 0x000000);
-    if (cell.mesh.userData.advance) cell.mesh.userData.advance(dt);  // a robot walks
+    renderer.setClearColor(picked ? 0x203040 : cell.mesh.userData.background || 0x000000);
+    if (cell.mesh.userData.advance) cell.mesh.userData.advance(dt);  // a robot walks, a beam vibrates
     else cell.mesh.rotation.z += dt * 0.35;  // a shape turns slowly, so it reads
     renderer.render(cell.scene, camera);
   });
-  // Looking time: the pointer's cell gathers time while the page is visible (8.6.2).
+  if (detail) renderDetail(dt);
+  // Looking time: the pointer's cell gathers time while the page is visible (8.6.2) and no
+  // design is open for a closer look.
   const signal = document.getElementById('signal').value;
-  const looking = signal === 'dwell' || (signal === 'gaze' && ui.gazeCalibrated);
+  const looking = !detail && (signal === 'dwell' || (signal === 'gaze' && ui.gazeCalibrated));
   if (looking && ui.hovered >= 0 && !busy && ui.state && document.visibilityState === 'visible') {
     ui.dwell[ui.hovered] += Math.min(0.5, elapsed);
     if (ui.dwell[ui.hovered] >= ui.state.dwell_limit_s) submit(ui.dwell.slice(), signal);
@@ -299,7 +362,15 @@ canvas.addEventListener('click', (e) => {
 });
 // The design under the pointer (not the gaze: these keys are for the hand on the mouse).
 let pointed = -1;
-canvas.addEventListener('pointermove', (e) => { pointed = cellAt(e.clientX, e.clientY); });
+canvas.addEventListener('pointermove', (e) => {
+  pointed = cellAt(e.clientX, e.clientY);
+  // A beam's frequencies, for the one under the pointer.
+  const design = pointed >= 0 && ui.state && ui.state.kind === 'beams' ? ui.state.designs[pointed] : null;
+  if (design && design.look && design.look.modes) {
+    document.getElementById('note').textContent =
+      `${design.id}: ${design.look.modes.map((m) => `${Math.round(m.frequency_hz)} Hz`).join(', ')}`;
+  }
+});
 
 async function lineage(k) {
   const id = ui.state.designs[k].id;
@@ -322,6 +393,75 @@ async function download(k) {
   document.getElementById('note').textContent = `${a.download}: evovox export ${a.download} --format stl,3mf`;
 }
 
+// ---- A closer look at one design (key D): larger, for robots the whole evaluation's gait, for
+// beams ten modes to choose from; and its files (layout, 3MF, STL per material, VXA). ----------
+let detail = null;  // { renderer, scene, mesh, camera }
+const detailCanvas = document.getElementById('detail-view');
+
+async function openDetail(k) {
+  const design = ui.state.designs[k];
+  const note = document.getElementById('note');
+  note.textContent = `${design.id}: ${ui.state.kind === 'robots' ? 'simulating' : 'preparing'} ...`;
+  const reply = await (await fetch(`/api/session/detail/${design.id}`)).json();
+  if (reply.error) { note.textContent = reply.error; return; }
+  closeDetail();
+  const panel = document.getElementById('detail');
+  panel.hidden = false;
+  const select = document.getElementById('detail-mode');
+  const modes = (reply.look && reply.look.modes) || [];
+  select.innerHTML = modes.map((m, i) => `<option value="${i}">mode ${m.mode}: ${m.frequency_hz.toFixed(1)} Hz</option>`).join('');
+  select.hidden = modes.length === 0;
+  const look = reply.look || {};
+  document.getElementById('detail-title').textContent = ui.state.kind === 'robots'
+    ? `${design.id}: ${look.status || ''}, ${(look.displacement_voxels || 0).toFixed(2)} voxel lengths`
+    : `${design.id}: ${reply.voxels} voxels`;
+  const files = document.getElementById('detail-files');
+  files.innerHTML = '';
+  for (const f of reply.files) {
+    const a = document.createElement('a');
+    a.href = f.url;
+    a.textContent = f.label;
+    a.setAttribute('download', '');
+    files.appendChild(a);
+  }
+  const r = new THREE.WebGLRenderer({ canvas: detailCanvas, antialias: true });
+  r.setPixelRatio(1);
+  r.setSize(detailCanvas.clientWidth, detailCanvas.clientHeight, false);
+  const scene = new THREE.Scene();
+  scene.add(new THREE.HemisphereLight(0xffffff, 0x444444, 2.2));
+  const sun = new THREE.DirectionalLight(0xffffff, 1.4);
+  sun.position.set(2, -3, 4);
+  scene.add(sun);
+  const shown = { ...design, look: reply.look };
+  const mesh = meshFor(ui.state.kind, shown, ui.state.grid, ui.state.colours, () => Number(select.value || 0));
+  scene.add(mesh);
+  const cam = camera.clone();
+  cam.aspect = detailCanvas.clientWidth / detailCanvas.clientHeight;
+  cam.updateProjectionMatrix();
+  detail = { renderer: r, scene, mesh, camera: cam, id: design.id, files: reply.files };
+  ui.detail = { id: design.id, files: reply.files.map((f) => f.label), modes: modes.length,
+                frames: (look.frames || []).length, frame: () => detail && detail.mesh.userData.frame,
+                mode: () => detail && detail.mesh.userData.mode };
+  note.textContent = `${design.id}: Esc closes`;
+}
+
+function renderDetail(dt) {
+  const { renderer: r, scene, mesh, camera: cam } = detail;
+  if (mesh.userData.advance) mesh.userData.advance(dt); else mesh.rotation.z += dt * 0.35;
+  r.setClearColor(mesh.userData.background || 0x000000);
+  r.render(scene, cam);
+}
+
+function closeDetail() {
+  if (!detail) return;
+  detail.mesh.geometry.dispose();
+  detail.renderer.dispose();
+  detail = null;
+  ui.detail = null;
+  document.getElementById('detail').hidden = true;
+}
+document.getElementById('detail-close').addEventListener('click', closeDetail);
+
 async function branch(k) {
   if (busy) return;
   busy = true;
@@ -343,6 +483,8 @@ window.addEventListener('keydown', (e) => {
   if (pointed >= 0 && ui.state && key === 'l') lineage(pointed);
   if (pointed >= 0 && ui.state && key === 'e') download(pointed);
   if (pointed >= 0 && ui.state && key === 'b') branch(pointed);
+  if (pointed >= 0 && ui.state && key === 'd' && !detail) openDetail(pointed);
+  if (key === 'escape') closeDetail();
 });
 
 (async () => {

@@ -1,7 +1,7 @@
 // Chapter 8's interactive evolution in headless Chromium: the 3 x 5 grid, looking time (the
 // pointer's dwell) ending an iteration at 1.5 s, clicks, S and Q, and a session that survives a
-// page reload and a server restart, and webcam gaze (webgazer over Chromium's fake camera) with its
-// calibration. Run as viewer.test.mjs is (tests/CMakeLists.txt).
+// page reload and a server restart, webcam gaze (webgazer over Chromium's fake camera) with its
+// calibration, sessions of robots and beams, and a design's closer look with its files. Run as viewer.test.mjs is (tests/CMakeLists.txt).
 
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
@@ -204,15 +204,34 @@ test('webcam gaze: webgazer from this server, a 9-point calibration, then the ga
   assert.deepEqual(outside, [], 'nothing was fetched from outside this server');
 });
 
+// A second server with a session of another kind; resolves to [process, its address].
+function startKind(kind, grid) {
+  const proc = spawn(evovox, ['serve', '--interactive', path.join(work, kind), '--kind', kind, '--grid', grid, '--port', '0']);
+  return new Promise((resolve, reject) => {
+    let out = '';
+    proc.stdout.on('data', (d) => { out += d; const m = out.match(/interactive evolution at (http:\/\/[0-9.]+:\d+)\//); if (m) resolve([proc, m[1]]); });
+    proc.on('exit', (code) => reject(new Error(`evovox serve exited with ${code}: ${out}`)));
+  });
+}
+
+// D on a design: the closer look opens with its files; returns what the page reports of it.
+async function openDetail(k) {
+  const c = await cellCentre(k);
+  await page.mouse.move(c.x, c.y);
+  await page.keyboard.press('d');
+  await page.waitForFunction(() => window.evovoxInteractive.detail, null, { timeout: 60000 });
+  return page.evaluate(() => { const d = window.evovoxInteractive.detail; return { id: d.id, files: d.files, modes: d.modes, frames: d.frames }; });
+}
+
+// Clicks the detail panel's link `label` and returns the downloaded file's name and bytes.
+async function downloadFile(label) {
+  const [download] = await Promise.all([page.waitForEvent('download'), page.locator('#detail-files a', { hasText: label }).click()]);
+  return { name: download.suggestedFilename(), bytes: fs.readFileSync(await download.path()) };
+}
+
 test('a session of robots: each design walks through its simulated gait, and looking time picks among them', async () => {
-  const robotsDir = path.join(work, 'robots');
-  const robots = spawn(evovox, ['serve', '--interactive', robotsDir, '--kind', 'robots', '--grid', '4x4x4', '--port', '0']);
+  const [robots, url] = await startKind('robots', '4x4x4');
   try {
-    const url = await new Promise((resolve, reject) => {
-      let out = '';
-      robots.stdout.on('data', (d) => { out += d; const m = out.match(/interactive evolution at (http:\/\/[0-9.]+:\d+)\//); if (m) resolve(m[1]); });
-      robots.on('exit', (code) => reject(new Error(`evovox serve exited with ${code}: ${out}`)));
-    });
     await page.goto(`${url}/interactive`);
     await page.waitForFunction(() => window.evovoxInteractive && window.evovoxInteractive.ready, null, { timeout: 60000 });
     const state = await page.evaluate(() => window.evovoxInteractive.state);
@@ -232,7 +251,77 @@ test('a session of robots: each design walks through its simulated gait, and loo
     assert.equal(next.iteration, 1);
     assert.deepEqual(next.designs[0].parents, ['0-0-3']);
     assert.ok(next.designs[0].look.frames.length > 1);
+
+    // D: the robot simulated for the whole evaluation (0.5 s settling, 10 cycles at 4 Hz, 30
+    // frames/s: 91 frames, against 27 on the grid) walks in the panel, and its 3MF and VXA files
+    // download.
+    await page.selectOption('#signal', 'clicks');
+    const walker = next.designs.findIndex((d) => d.look && d.look.frames.length > 1);
+    const detail = await openDetail(walker);
+    assert.equal(detail.id, next.designs[walker].id);
+    assert.ok(detail.frames >= 85, `${detail.frames} frames`);
+    const f0 = await page.evaluate(() => window.evovoxInteractive.detail.frame());
+    await page.waitForTimeout(400);
+    assert.notEqual(await page.evaluate(() => window.evovoxInteractive.detail.frame()), f0, 'the robot walks in the panel');
+    assert.ok(detail.files.includes('3MF (one object per material)') && detail.files.includes('VXA (VoxCad, evosoro)'));
+    const threeMf = await downloadFile('3MF');
+    assert.equal(threeMf.name, `design-${detail.id}.3mf`);
+    assert.equal(threeMf.bytes.subarray(0, 2).toString(), 'PK', '3MF is a zip package');
+    const vxa = await downloadFile('VXA');
+    assert.match(vxa.bytes.toString(), /<VXA Version=/);
+    await page.keyboard.press('Escape');
+    assert.equal(await page.evaluate(() => window.evovoxInteractive.detail), null);
   } finally {
     robots.kill('SIGTERM');
+  }
+});
+
+test('a session of beams: each beam vibrates in its mode shapes, a mode can be chosen, and D shows ten with its STL files', async () => {
+  const [beams, url] = await startKind('beams', '20x5x1');
+  try {
+    await page.goto(`${url}/interactive`);
+    await page.waitForFunction(() => window.evovoxInteractive && window.evovoxInteractive.ready, null, { timeout: 60000 });
+    const state = await page.evaluate(() => window.evovoxInteractive.state);
+    assert.equal(state.kind, 'beams');
+    assert.deepEqual(state.grid, [20, 5, 1]);
+    for (const d of state.designs) {
+      assert.equal(d.voxels, 100, 'a beam fills its grid');
+      assert.equal(d.look.modes.length, 3);
+      assert.equal(d.look.modes[0].shape.length, 300);
+      const f = d.look.modes.map((m) => m.frequency_hz);
+      assert.ok(f[0] > 0 && f[0] <= f[1] && f[1] <= f[2], `ascending frequencies ${f}`);
+    }
+    // Different layouts, different frequencies: the grid offers a choice.
+    assert.ok(new Set(state.designs.map((d) => d.look.modes[0].frequency_hz.toFixed(3))).size > 1);
+    // The mode animation changes the picture; choosing mode 2 shows it in every cell.
+    const shot = async () => (await page.locator('#designs').screenshot()).toString('base64');
+    const a = await shot();
+    await page.waitForTimeout(300);
+    assert.notEqual(await shot(), a, 'the beams vibrate');
+    await page.selectOption('#mode', '2');
+    await page.waitForFunction(() => window.evovoxInteractive.beamModes().every((m) => m === 1), null, { timeout: 5000 });
+    // Looking time picks the parent of the next set, as for shapes.
+    const target = await cellCentre(6);
+    await page.mouse.move(target.x, target.y);
+    await page.waitForFunction(() => window.evovoxInteractive.iterations === 1, null, { timeout: 30000 });
+    await page.mouse.move(5, 5);
+    assert.deepEqual((await page.evaluate(() => window.evovoxInteractive.state)).designs[0].parents, ['0-0-6']);
+
+    await page.selectOption('#signal', 'clicks');
+    const detail = await openDetail(0);
+    assert.equal(detail.modes, 10);
+    await page.selectOption('#detail-mode', '4');
+    await page.waitForFunction(() => window.evovoxInteractive.detail.mode() === 4, null, { timeout: 5000 });
+    // Binary STL: 80-byte header, a triangle count, 50 bytes per triangle.
+    const stl = detail.files.filter((f) => f.startsWith('STL: '));
+    assert.ok(stl.length >= 1 && stl.length <= 2, stl.join(', '));
+    const file = await downloadFile(stl[0]);
+    assert.match(file.name, /^design-0-1-0-[12]\.stl$/);
+    const triangles = file.bytes.readUInt32LE(80);
+    assert.ok(triangles > 0);
+    assert.equal(file.bytes.length, 84 + 50 * triangles);
+    await page.keyboard.press('Escape');
+  } finally {
+    beams.kill('SIGTERM');
   }
 });

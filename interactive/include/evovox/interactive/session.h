@@ -26,14 +26,16 @@ namespace evovox::interactive {
 
 class PreferenceEvaluator;
 
-// What a design is shown with besides its voxels: for robots their gait, simulated by a caller
-// that knows the physics (the command wires the locomotion task's simulation in; this library
-// knows none).
+// What a design is shown with besides its voxels: for robots their gait, for beams their mode
+// shapes, computed by a caller that knows the physics (the command wires the locomotion task's
+// simulation and the modal solver in; this library knows neither).
 using DesignDescriber = std::function<nlohmann::json(const VoxelLayout&)>;
 
 struct SessionOptions {
-  // What the designs are: "shapes" (chapter 8's coloured objects, library shapes) or "robots"
-  // (chapter 2's walking robots, library soft-robot, picked by their gait).
+  // What the designs are: "shapes" (chapter 8's coloured objects, library shapes), "robots"
+  // (chapter 2's walking robots, library soft-robot, picked by their gait) or "beams" (chapter
+  // 7's beams, library paper-two: every voxel of the grid filled, soft or stiff as tune's CPPNs
+  // place them, with chapter 7's inputs; picked by their mode shapes).
   std::string kind = "shapes";
   int designs = 15;  // a 3 x 5 grid (8.6.2)
   // The design space each CPPN is drawn in; 4 mm voxels make a 48 mm printable object.
@@ -46,8 +48,8 @@ struct SessionOptions {
   // The iteration ends when one design has gathered this much looking time (8.6.2: 1.5 s).
   double dwell_limit_s = 1.5;
 
-  // kind shapes or robots, designs in 2..100, every grid side in 2..32, voxel size > 0, dwell
-  // limit in (0, 60] s.
+  // kind shapes, robots or beams; designs in 2..100; every grid side in 2..32 (beams: x and y in
+  // 2..64, z in 1..32, 1 being a 2-D beam); voxel size in (0, 1] m; dwell limit in (0, 60] s.
   bool IsValid(std::string* error) const;
 };
 
@@ -87,6 +89,8 @@ class Session {
   // One design ever shown: its run, iteration, parents, fitness (when given), genome and layout
   // (the phenotype, a layout file that `evovox export` turns into STL, 3MF or VXA).
   nlohmann::json design(const std::string& id) const;
+  // That design's layout alone (with its library). Throws InputError for an unknown id.
+  VoxelLayout design_layout(const std::string& id) const;
   // Its ancestors, nearest first (each with id, parents and fitness), back to the run's first
   // iteration or the design a branch started from, at most 1000.
   nlohmann::json lineage(const std::string& id) const;

@@ -16,6 +16,12 @@
 //   /api/session                     the session's designs on screen (interactive::Session::state)
 //   /api/session/design/<id>         one design ever shown: genome, parents, fitness, layout
 //   /api/session/lineage/<id>        its ancestors
+//   /api/session/detail/<id>         a closer look: for robots a full-length simulation, for beams
+//                                    more modes (ServeOptions::detail_describers), and the files
+//                                    it can be downloaded as
+//   /api/session/export/<id>?format=F[&material=K]
+//                                    the design as a file: json (its layout), 3mf, vxa, stl (the
+//                                    body of material K, 1-based), as an attachment
 // Routes (POST), only with a session; each answers with the new state:
 //   /api/session/fitness             {"iteration": i, "fitness": [one per design], "signal": "dwell"}
 //   /api/session/save?iteration=i    key S; the body is the screen's PNG (may be empty)
@@ -25,6 +31,7 @@
 // session), 405 (another method) or 409 (an iteration no longer on screen).
 
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -52,6 +59,17 @@ struct ServedRun {
 // otherwise.
 std::vector<ServedRun> discover_runs(const std::vector<std::filesystem::path>& paths);
 
+// A design written as a downloadable file.
+struct DesignFile {
+  std::string extension;  // "3mf", "vxa", "stl": the download is design-<id>[-<material>].<extension>
+  std::string content_type;
+  std::string bytes;
+};
+// Writes a design as `format` ("3mf": one object per material; "vxa": VoxCad's file with the
+// environment evovox simulates robots in; "stl": the body of library material `material`,
+// 1-based). Throws InputError for a format it does not write or a material the design lacks.
+using DesignExporter = std::function<DesignFile(const VoxelLayout& layout, const std::string& format, int material)>;
+
 struct ServeOptions {
   // Localhost only by default: the viewer is for the person at the machine.
   std::string host = "127.0.0.1";
@@ -65,14 +83,25 @@ struct ServeOptions {
   // What each design on screen is shown with, by the session's kind (for robots: their simulated
   // gait); a kind without one shows the voxels alone. The session's recorded kind decides.
   std::map<std::string, interactive::DesignDescriber> describers;
+  // The closer look of /api/session/detail, by kind (robots: the whole evaluation's gait; beams:
+  // ten modes); a kind without one gets the grid's look.
+  std::map<std::string, interactive::DesignDescriber> detail_describers;
+  // Writes designs as 3MF, STL and VXA files (the geometry exporters, wired by the command);
+  // without one only the layout file (json) can be downloaded.
+  DesignExporter exporter;
   // Some run directories or a session; a valid port and host.
   bool IsValid(std::string* error) const;
 };
 
 struct HttpReply {
+  HttpReply() = default;
+  HttpReply(int status_code, std::string type, std::string content, std::string attachment = {})
+      : status(status_code), content_type(std::move(type)), body(std::move(content)), download_name(std::move(attachment)) {}
+
   int status = 200;
   std::string content_type = "application/json; charset=utf-8";
   std::string body;
+  std::string download_name;  // non-empty: sent as an attachment of this file name
 };
 
 class RunServer {
@@ -81,8 +110,8 @@ class RunServer {
   explicit RunServer(ServeOptions options);
   ~RunServer();
 
-  // What a GET of `path` (already URL-decoded) answers; no sockets involved.
-  HttpReply get(const std::string& path) const;
+  // What a GET of `path` (already URL-decoded) with the query `params` answers; no sockets involved.
+  HttpReply get(const std::string& path, const std::map<std::string, std::string>& params = {}) const;
   // What a POST answers; `params` are the query's.
   HttpReply post(const std::string& path, const std::map<std::string, std::string>& params, const std::string& body);
   const std::vector<ServedRun>& runs() const { return runs_; }
@@ -100,6 +129,8 @@ class RunServer {
   HttpReply materials(const ServedRun& run) const;
   HttpReply statistics() const;
   HttpReply static_file(const std::string& relative) const;
+  HttpReply design_detail(const std::string& id) const;
+  HttpReply design_export(const std::string& id, const std::map<std::string, std::string>& params) const;
 
   ServeOptions options_;
   std::filesystem::path web_root_;
