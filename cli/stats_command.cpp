@@ -21,6 +21,7 @@
 #include "evovox/materials/json_input.h"
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
+#include "evovox/core/objective_comparison.h"
 #include "evovox/core/quantity.h"
 #include "evovox/core/statistics.h"
 
@@ -164,10 +165,10 @@ std::string percent(double v) {
   return buffer;
 }
 
-// One row per objective of a group: medians with bootstrapped CIs and Mann-Whitney p-values,
-// the one-sided test in the direction the objective's goal calls better.
-void compare(const std::vector<std::size_t>& group, const Treatment& a, const Treatment& b, std::ostream& md,
-             std::ostream& csv) {
+// One table per group of objectives (a series, such as tuning's modes, or one objective): the
+// rows of core::compare_objectives.
+void print_group(const std::vector<std::size_t>& group, const std::vector<core::ObjectiveComparison>& rows,
+                 const Treatment& a, const Treatment& b, std::ostream& md, std::ostream& csv) {
   const std::vector<core::Quantity>& q = a.runs.front().objectives;
   const core::Quantity& first = q[group.front()];
   const bool series = !first.series.empty();
@@ -183,22 +184,14 @@ void compare(const std::vector<std::size_t>& group, const Treatment& a, const Tr
   csv << (series ? first.series : "metric") << ",median_" << a.name << ",ci_low_" << a.name << ",ci_high_" << a.name
       << ",median_" << b.name << ",ci_low_" << b.name << ",ci_high_" << b.name << ",u,p_one_sided,p_two_sided,exact\n";
   for (std::size_t k : group) {
-    std::vector<double> va, vb;
-    // Toward zero: the magnitude is what is compared.
-    const auto value = [&](const Run& r) { return q[k].goal == core::Goal::kTowardZero ? std::abs(r.values[k]) : r.values[k]; };
-    for (const Run& r : a.runs) va.push_back(value(r));
-    for (const Run& r : b.runs) vb.push_back(value(r));
-    const double ma = core::median(va), mb = core::median(vb);
-    const auto ca = core::bootstrap_median_ci(va, 0.95, 10000, 1 + k);
-    const auto cb = core::bootstrap_median_ci(vb, 0.95, 10000, 101 + k);
-    const auto test = larger_better ? core::mann_whitney_u(vb, va) : core::mann_whitney_u(va, vb);
+    const core::ObjectiveComparison& r = rows[k];
     const std::string row = series ? std::to_string(q[k].series_index) : "best " + q[k].label + " (" + q[k].unit + ")";
-    md << "| " << row << " | " << show(ma) << " [" << show(ca.low) << ", " << show(ca.high) << "] | " << show(mb) << " ["
-       << show(cb.low) << ", " << show(cb.high) << "] | " << scientific(test.p_less) << " | "
-       << scientific(test.p_two_sided) << " |\n";
-    csv << (series ? std::to_string(q[k].series_index) : "best_" + q[k].name) << "," << ma << "," << ca.low << ","
-        << ca.high << "," << mb << "," << cb.low << "," << cb.high << "," << test.u << "," << test.p_less << ","
-        << test.p_two_sided << "," << (test.exact ? "yes" : "no") << "\n";
+    md << "| " << row << " | " << show(r.median_a) << " [" << show(r.ci_a.low) << ", " << show(r.ci_a.high) << "] | "
+       << show(r.median_b) << " [" << show(r.ci_b.low) << ", " << show(r.ci_b.high) << "] | " << scientific(r.test.p_less)
+       << " | " << scientific(r.test.p_two_sided) << " |\n";
+    csv << (series ? std::to_string(q[k].series_index) : "best_" + q[k].name) << "," << r.median_a << "," << r.ci_a.low
+        << "," << r.ci_a.high << "," << r.median_b << "," << r.ci_b.low << "," << r.ci_b.high << "," << r.test.u << ","
+        << r.test.p_less << "," << r.test.p_two_sided << "," << (r.test.exact ? "yes" : "no") << "\n";
   }
 }
 
@@ -229,11 +222,15 @@ int run_stats(const std::vector<std::string>& dirs, const std::string& out_dir, 
       groups.push_back({k});
     }
   }
+  std::vector<std::vector<double>> values_a, values_b;
+  for (const Run& r : a.runs) values_a.push_back(r.values);
+  for (const Run& r : b.runs) values_b.push_back(r.values);
+  const std::vector<core::ObjectiveComparison> rows = core::compare_objectives(objectives, values_a, values_b);
   std::ostringstream md, csv;
   csv.precision(10);
   for (std::size_t g = 0; g < groups.size(); ++g) {
     if (g > 0) md << "\n";
-    compare(groups[g], a, b, md, csv);
+    print_group(groups[g], rows, a, b, md, csv);
   }
   md << "\n" << a.name << ": " << a.runs.size() << " runs; " << b.name << ": " << b.runs.size() << " runs. Values are "
      << (measured == Measured::kBestEver ? "of each run's best individual ever evaluated"

@@ -9,6 +9,8 @@
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 
+#include "evovox/core/objective_comparison.h"
+#include "evovox/core/quantity.h"
 #include "evovox/core/statistics.h"
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
@@ -317,38 +319,85 @@ HttpReply RunServer::post(const std::string& path, const std::map<std::string, s
 }
 
 HttpReply RunServer::statistics() const {
-  // Each group's finished runs (summary.json's best_fitness), as `evovox stats` compares them:
-  // medians with 95 % bootstrap intervals, and Mann-Whitney U between every two groups.
-  std::vector<std::string> groups;
-  std::map<std::string, std::vector<double>> best;
+  // Each group's finished runs (summary.json), as `evovox stats` compares them: best fitness and
+  // every named objective (the best individual's value), medians with 95 % bootstrap intervals,
+  // and Mann-Whitney U between every two groups (per objective when their objectives agree).
+  struct Group {
+    std::vector<double> best;
+    std::vector<core::Quantity> objectives;
+    std::vector<std::vector<double>> values;  // per run with objectives, one value each
+    bool consistent = true;                   // every run names the same objectives
+  };
+  std::vector<std::string> order;
+  std::map<std::string, Group> groups;
   for (const ServedRun& run : runs_) {
-    if (std::find(groups.begin(), groups.end(), run.group) == groups.end()) groups.push_back(run.group);
+    if (std::find(order.begin(), order.end(), run.group) == order.end()) order.push_back(run.group);
+    Group& g = groups[run.group];
     try {
       const json summary = json::parse(read_text(run.dir / "summary.json"));
-      if (summary.contains("best_fitness") && summary["best_fitness"].is_number()) {
-        best[run.group].push_back(summary["best_fitness"].get<double>());
-      }
-    } catch (const json::exception&) {  // unfinished or damaged: not counted
+      if (!summary.contains("best_fitness") || !summary["best_fitness"].is_number()) continue;
+      g.best.push_back(summary["best_fitness"].get<double>());
+      if (!summary.contains("objectives")) continue;
+      const auto objectives = summary["objectives"].get<std::vector<core::Quantity>>();
+      std::vector<double> values;
+      for (const core::Quantity& q : objectives) values.push_back(summary.at("best_" + q.name).get<double>());
+      if (g.values.empty()) g.objectives = objectives;
+      if (objectives != g.objectives) g.consistent = false;
+      g.values.push_back(std::move(values));
+    } catch (const std::exception&) {  // unfinished or damaged (json or a goal's name): not counted
     }
   }
+  const auto quantity_json = [](const core::Quantity& q) {
+    return json{{"name", q.name}, {"label", q.label}, {"unit", q.unit}, {"goal", json(q.goal)}, {"series", q.series},
+                {"series_index", q.series_index}};
+  };
   json out_groups = json::array(), comparisons = json::array();
-  for (const std::string& g : groups) {
-    const std::vector<double>& v = best[g];
-    json entry = {{"group", g}, {"runs", v.size()}, {"best_fitness", v}};
-    if (!v.empty()) {
-      const core::ConfidenceInterval ci = core::bootstrap_median_ci(v);
-      entry["median"] = core::median(v);
+  for (const std::string& name : order) {
+    const Group& g = groups[name];
+    json entry = {{"group", name}, {"runs", g.best.size()}, {"best_fitness", g.best}};
+    if (!g.best.empty()) {
+      const core::ConfidenceInterval ci = core::bootstrap_median_ci(g.best);
+      entry["median"] = core::median(g.best);
       entry["ci"] = {ci.low, ci.high};
+    }
+    if (g.consistent && !g.values.empty()) {
+      json objectives = json::array();
+      for (std::size_t k = 0; k < g.objectives.size(); ++k) {
+        std::vector<double> v;
+        for (const auto& run : g.values) v.push_back(core::compared_value(g.objectives[k], run[k]));
+        const core::ConfidenceInterval ci = core::bootstrap_median_ci(v, 0.95, 10000, 1 + k);
+        json q = quantity_json(g.objectives[k]);
+        q["median"] = core::median(v);
+        q["ci"] = {ci.low, ci.high};
+        objectives.push_back(q);
+      }
+      entry["objectives"] = objectives;
     }
     out_groups.push_back(entry);
   }
-  for (std::size_t i = 0; i < groups.size(); ++i) {
-    for (std::size_t j = i + 1; j < groups.size(); ++j) {
-      const std::vector<double>& a = best[groups[i]];
-      const std::vector<double>& b = best[groups[j]];
-      if (a.size() < 2 || b.size() < 2) continue;
-      const core::MannWhitneyResult r = core::mann_whitney_u(b, a);  // b smaller: a greater
-      comparisons.push_back({{"a", groups[i]}, {"b", groups[j]}, {"p_a_greater", r.p_less}, {"p_two_sided", r.p_two_sided}});
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    for (std::size_t j = i + 1; j < order.size(); ++j) {
+      const Group& a = groups[order[i]];
+      const Group& b = groups[order[j]];
+      if (a.best.size() < 2 || b.best.size() < 2) continue;
+      const core::MannWhitneyResult r = core::mann_whitney_u(b.best, a.best);  // b smaller: a greater
+      json c = {{"a", order[i]}, {"b", order[j]}, {"p_a_greater", r.p_less}, {"p_two_sided", r.p_two_sided}};
+      // Objective by objective, as `evovox stats A B` prints them (p: A better, in the goal's direction).
+      if (a.consistent && b.consistent && a.values.size() >= 2 && b.values.size() >= 2 && a.objectives == b.objectives) {
+        json rows = json::array();
+        for (const core::ObjectiveComparison& row : core::compare_objectives(a.objectives, a.values, b.values)) {
+          json q = quantity_json(a.objectives[row.objective]);
+          q["median_a"] = row.median_a;
+          q["ci_a"] = {row.ci_a.low, row.ci_a.high};
+          q["median_b"] = row.median_b;
+          q["ci_b"] = {row.ci_b.low, row.ci_b.high};
+          q["p_a_better"] = row.test.p_less;
+          q["p_two_sided"] = row.test.p_two_sided;
+          rows.push_back(q);
+        }
+        c["objectives"] = rows;
+      }
+      comparisons.push_back(c);
     }
   }
   return {200, "application/json; charset=utf-8", json{{"groups", out_groups}, {"comparisons", comparisons}}.dump()};

@@ -15,6 +15,8 @@
 #include "evovox/materials/input_error.h"
 #include "evovox/materials/material_library.h"
 #include "evovox/materials/voxel_layout.h"
+#include "evovox/core/objective_comparison.h"
+#include "evovox/core/quantity.h"
 #include "evovox/serve/run_server.h"
 #include "support/errors.h"
 #include "support/files.h"
@@ -158,13 +160,24 @@ INSTANTIATE_TEST_SUITE_P(
 TEST(Serve, ComparesTheDirectoriesAsEvovoxStatsDoes) {
   const Site site("evovox_serve_stats");
   const std::vector<double> a = {3.0, 5.0, 4.0}, b = {1.0, 2.0};
+  // Two named objectives, as a run's summary.json records them: one maximised (the fitness's
+  // measure), one toward zero (compared by magnitude, so b's -9 is worse than a's 0.5).
+  const nlohmann::json objectives = nlohmann::json::parse(R"([
+      {"name": "displacement_voxels", "label": "displacement", "unit": "voxel lengths", "goal": "maximize"},
+      {"name": "error_mode_1", "label": "error", "unit": "1", "goal": "toward_zero", "series": "mode", "series_index": 1}])");
+  const auto summary = [&](double fitness, double error) {
+    return nlohmann::json{{"best_fitness", fitness}, {"objectives", objectives}, {"best_displacement_voxels", fitness},
+                          {"best_error_mode_1", error}}
+        .dump();
+  };
+  const std::vector<double> error_a = {0.5, -0.25, 0.75}, error_b = {-9.0, 2.0};
   for (std::size_t k = 0; k < a.size(); ++k) {
     write(site.root / "a" / ("seed-" + std::to_string(k)) / "config.json", R"({"task": "locomotion"})");
-    write(site.root / "a" / ("seed-" + std::to_string(k)) / "summary.json", nlohmann::json{{"best_fitness", a[k]}}.dump());
+    write(site.root / "a" / ("seed-" + std::to_string(k)) / "summary.json", summary(a[k], error_a[k]));
   }
   for (std::size_t k = 0; k < b.size(); ++k) {
     write(site.root / "b" / ("seed-" + std::to_string(k)) / "config.json", R"({"task": "locomotion"})");
-    write(site.root / "b" / ("seed-" + std::to_string(k)) / "summary.json", nlohmann::json{{"best_fitness", b[k]}}.dump());
+    write(site.root / "b" / ("seed-" + std::to_string(k)) / "summary.json", summary(b[k], error_b[k]));
   }
   write(site.root / "b" / "seed-9" / "config.json", R"({"task": "locomotion"})");  // still running: not counted
   serve::ServeOptions o;
@@ -181,6 +194,26 @@ TEST(Serve, ComparesTheDirectoriesAsEvovoxStatsDoes) {
   // Exact U test, no ties: every a above every b, P = 1 / C(5, 2) = 0.1 one-sided.
   EXPECT_NEAR(stats["comparisons"][0]["p_a_greater"].get<double>(), 0.1, 1e-12);
   EXPECT_NEAR(stats["comparisons"][0]["p_two_sided"].get<double>(), 0.2, 1e-12);
+  // Objective by objective, as `evovox stats a b`: a better on both (larger displacement, smaller
+  // |error|), every a beyond every b, so again the exact P = 0.1 one-sided.
+  const auto& rows = stats["comparisons"][0]["objectives"];
+  ASSERT_EQ(rows.size(), 2u) << stats.dump();
+  EXPECT_EQ(rows[0]["name"], "displacement_voxels");
+  EXPECT_EQ(rows[0]["goal"], "maximize");
+  EXPECT_EQ(rows[0]["median_a"], 4.0);
+  EXPECT_EQ(rows[1]["series"], "mode");
+  EXPECT_EQ(rows[1]["median_a"], 0.5) << "magnitudes of an error";
+  EXPECT_EQ(rows[1]["median_b"], 5.5);
+  for (const auto& row : rows) {
+    EXPECT_NEAR(row["p_a_better"].get<double>(), 0.1, 1e-12) << row.dump();
+    EXPECT_NEAR(row["p_two_sided"].get<double>(), 0.2, 1e-12) << row.dump();
+  }
+  // The same rows the library gives `evovox stats` (its bootstrap seeds included).
+  const auto library = core::compare_objectives(objectives.get<std::vector<core::Quantity>>(),
+                                                {{3.0, 0.5}, {5.0, -0.25}, {4.0, 0.75}}, {{1.0, -9.0}, {2.0, 2.0}});
+  EXPECT_EQ(rows[1]["ci_b"][0], library[1].ci_b.low);
+  EXPECT_EQ(rows[1]["ci_b"][1], library[1].ci_b.high);
+  EXPECT_EQ(stats["groups"][1]["objectives"][1]["median"], 5.5);
 }
 
 TEST(Serve, DrivesAnInteractiveSessionAndRefusesBadAnswers) {

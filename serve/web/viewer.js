@@ -122,6 +122,28 @@ async function drawStats() {
     ? '<tr><th>A</th><th>B</th><th>p (A greater)</th><th>p two-sided</th></tr>' + stats.comparisons.map((c) =>
       `<tr><td>${c.a}</td><td>${c.b}</td><td>${fmt(c.p_a_greater)}</td><td>${fmt(c.p_two_sided)}</td></tr>`).join('')
     : '';
+  // Objective by objective, as `evovox stats A B` prints them: between two directories when their
+  // runs name the same objectives, else each directory's medians alone.
+  const name = (q) => (q.series ? `${q.series} ${q.series_index} ${q.label}` : `best ${q.label}`) + (q.unit === '1' ? '' : ` (${q.unit})`);
+  const value = (q, v) => (q.unit === '1' && q.goal === 'toward_zero' ? `${(100 * v).toFixed(3)} %` : fmt(v));
+  const interval = (q, ci) => `[${value(q, ci[0])}, ${value(q, ci[1])}]`;
+  const better = (q) => (q.goal === 'maximize' ? 'larger is better' : q.goal === 'toward_zero' ? 'magnitudes; smaller is better' : 'smaller is better');
+  const tables = [];
+  for (const c of stats.comparisons.filter((c) => c.objectives)) {
+    tables.push(`<h4>${c.a} against ${c.b}, objective by objective</h4><table class="objectives">` +
+      `<tr><th>objective</th><th>median ${c.a} [95 % CI]</th><th>median ${c.b} [95 % CI]</th><th>p one-sided (${c.a} better)</th>` +
+      '<th>p two-sided</th></tr>' + c.objectives.map((q) => `<tr><td title="${better(q)}">${name(q)}</td><td>${value(q, q.median_a)} ` +
+      `${interval(q, q.ci_a)}</td><td>${value(q, q.median_b)} ${interval(q, q.ci_b)}</td><td>${fmt(q.p_a_better)}</td>` +
+      `<td>${fmt(q.p_two_sided)}</td></tr>`).join('') + '</table>');
+  }
+  const compared = new Set(stats.comparisons.filter((c) => c.objectives).flatMap((c) => [c.a, c.b]));
+  for (const g of stats.groups.filter((g) => g.objectives && !compared.has(g.group))) {
+    tables.push(`<h4>${g.group}: the best individual's objectives (${g.runs} run${g.runs === 1 ? '' : 's'})</h4>` +
+      '<table class="objectives"><tr><th>objective</th><th>median [95 % CI]</th></tr>' +
+      g.objectives.map((q) => `<tr><td>${name(q)}</td><td>${value(q, q.median)} ${interval(q, q.ci)}</td></tr>`).join('') + '</table>');
+  }
+  document.getElementById('objective-tables').innerHTML = tables.join('');
+  state.objectiveTables = tables.length;
   document.getElementById('stats-box').hidden = false;
   state.statsRows = stats.groups.length;
 }

@@ -95,6 +95,11 @@ test('a tuning run: fitness chart with a point per generation and the band of bo
   assert.equal(await page.locator('#modes tr').count(), 11, 'a header and ten modes');
   assert.equal(await page.locator('#stats tr').count(), 4, 'a header and the three directories');
   assert.match(await page.textContent('#stats'), /tune\s*2/);
+  // The per-objective medians `evovox stats` gives: ten modes' errors of the tuning directory.
+  const tables = page.locator('#objective-tables table');
+  assert.equal(await tables.count(), 2, 'tune and robot (live has no finished run)');
+  assert.equal(await tables.nth(0).locator('tr').count(), 11, 'a header and ten modes');
+  assert.match(await tables.nth(0).locator('tr').nth(1).textContent(), /^mode 1 error\s*[0-9.]+ % \[/);
   const shot = await picture();
   assert.ok(shot.drawn > 0.02, `the layout covers ${shot.drawn} of the view`);
 });

@@ -11,8 +11,9 @@
 //   /api/runs                        the runs: id, group, name, kind, files present, rows
 //   /api/runs/<id>/files/<name>      one of kRunFiles of run <id>
 //   /api/runs/<id>/materials         the material library of the run's best layout (JSON)
-//   /api/stats                       per group (directory given) its runs' best fitness: median,
-//                                    95 % bootstrap interval; Mann-Whitney U between groups
+//   /api/stats                       per group (directory given) its runs' best fitness and named
+//                                    objectives: median, 95 % bootstrap interval; Mann-Whitney U
+//                                    between groups, per objective as `evovox stats` gives it
 //   /api/session                     the session's designs on screen (interactive::Session::state)
 //   /api/session/design/<id>         one design ever shown: genome, parents, fitness, layout
 //   /api/session/lineage/<id>        its ancestors
