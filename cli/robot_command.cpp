@@ -59,7 +59,7 @@ void write_trajectory_csv(const fs::path& path, const locomotion::Recording& rec
 // replay in the browser, small enough for a 10^3 robot (about 5 MB for 3 s).
 constexpr double kReplayFrameRateHz = 30.0;
 
-void write_frames_csv(const fs::path& path, const locomotion::Recording& rec) {
+void write_frames_csv(const fs::path& path, const softbody::FrameRecording& rec) {
   std::ostringstream out;
   out << "frame,time_s,voxel,grid_x,grid_y,grid_z,x_m,y_m,z_m\n";
   out.precision(10);
@@ -249,7 +249,10 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
     write_trajectory_csv(dir / "best_trajectory.csv", rec);
     write_frames_csv(dir / "best_frames.csv", rec);
   } else {
-    caged = cage::simulate_cage(best->phenotype, library, problem.cage->options());
+    softbody::FrameRecording frames;
+    frames.frame_interval_s = 1.0 / kReplayFrameRateHz;  // best_frames.csv: the replay in `evovox serve`
+    caged = cage::simulate_cage(best->phenotype, library, problem.cage->options(), &frames);
+    write_frames_csv(dir / "best_frames.csv", frames);
     {
       // The robot standing in its cage (gold, as the seed's figures draw it).
       std::vector<Material> with_cage = library.materials();
@@ -278,6 +281,17 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
     }
     json positions = json::array();
     for (const auto& p : caged->final_positions_m) positions.push_back({p[0], p[1], p[2]});
+    // The walls where the simulator has them, for replays with the cage (`evovox serve`).
+    const double L = settings.voxel_size();
+    const VoxelLayout walls = cage::cage_layout(problem.cage->options().geometry, L);
+    const softbody::Vec3 origin = cage::cage_origin_m(problem.cage->options().geometry, best->phenotype.size(), L);
+    json wall_centres = json::array();
+    for (int z = 0; z < walls.size().nz; ++z)
+      for (int y = 0; y < walls.size().ny; ++y)
+        for (int x = 0; x < walls.size().nx; ++x)
+          if (walls.at(x, y, z) != 0) {
+            wall_centres.push_back({origin[0] + (x + 0.5) * L, origin[1] + (y + 0.5) * L, origin[2] + (z + 0.5) * L});
+          }
     write_file_atomically(dir / "best_cage.json",
                           json{{"task", task.name()},
                                {"reach_voxels", caged->reach_voxels},
@@ -286,7 +300,9 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
                                {"spans_full_face", caged->spans_full_face},
                                {"cage_layout", json::parse(cage::cage_layout(problem.cage->options().geometry,
                                                                               settings.voxel_size()).to_json_text())},
-                               {"final_positions_m", positions}}
+                               {"final_positions_m", positions},
+                               {"voxel_size_m", L},
+                               {"cage_voxel_centres_m", wall_centres}}
                                   .dump(1) +
                               "\n");
   }
@@ -313,8 +329,9 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
                 dir.c_str(), settings.seed, task.name().c_str(), caged->voxels, caged->reach_voxels, caged->voxels_outside,
                 best->evaluation.fitness, best->generation, caged->spans_full_face ? "yes" : "no",
                 evolution.history().back().evaluations, seconds);
-    std::printf("robot: %s, %s, %s, %s, %s\n", (dir / "best_robot.json").c_str(), (dir / "best.png").c_str(),
-                (dir / "best_in_cage.png").c_str(), (dir / "best_in_cage.vxa").c_str(), (dir / "best_cage.json").c_str());
+    std::printf("robot: %s, %s, %s, %s, %s, %s\n", (dir / "best_robot.json").c_str(), (dir / "best.png").c_str(),
+                (dir / "best_in_cage.png").c_str(), (dir / "best_in_cage.vxa").c_str(), (dir / "best_cage.json").c_str(),
+                (dir / "best_frames.csv").c_str());
   } else if (!settings.quiet) {
     std::printf("run %s (seed %ld): best robot moved %.4f voxel lengths (fitness %.4f) at generation %d; %ld simulations, "
                 "%.1f s\n",

@@ -26,7 +26,7 @@ using nlohmann::json;
 const std::vector<std::string> kRunFiles = {"config.json",        "summary.json",    "generations.csv",
                                             "best.json",          "best_layout.json", "best_robot.json",
                                             "best.vtu",           "best_trajectory.csv", "best_frames.csv",
-                                            "ages.csv"};
+                                            "ages.csv",           "best_cage.json"};
 
 namespace {
 

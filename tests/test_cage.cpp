@@ -167,6 +167,40 @@ TEST(CageScores, APassiveRobotStaysInsideAndReachesItsOwnCorner) {
   EXPECT_NE(message.find("footprint 15"), std::string::npos) << message;
 }
 
+// The replay of a cage run: frames at the asked interval from t = 0 to the end, the first the
+// robot as built, the last its final positions; recording takes the same steps, so the result
+// is bit for bit the one without it.
+TEST(CageScores, RecordingFramesLeavesTheResultUnchanged) {
+  const MaterialLibrary library = MaterialLibrary::builtin("soft-robot");
+  CageOptions options;
+  options.actuation_cycles = 2;
+  VoxelLayout robot(GridSize{4, 4, 3}, kL, MaterialIndex{3});
+  for (int x = 0; x < 2; ++x)
+    for (int y = 0; y < 4; ++y) robot.set(x, y, 0, 1);  // a muscle layer, so it moves
+  const CageResult plain = simulate_cage(robot, library, options);
+  softbody::FrameRecording frames;
+  frames.frame_interval_s = 1.0 / 30.0;
+  const CageResult recorded = simulate_cage(robot, library, options, &frames);
+  ASSERT_EQ(plain.status, softbody::SimulationStatus::kCompleted) << plain.message;
+  EXPECT_EQ(recorded.steps, plain.steps);
+  EXPECT_EQ(recorded.final_positions_m, plain.final_positions_m);
+  EXPECT_EQ(recorded.reach_voxels, plain.reach_voxels);
+  const double end = options.settle_time_s + options.actuation_cycles / options.physics.actuation_frequency_hz;
+  // One frame every 1/30 s from 0 (0.6 s: 18 of them before the end, the last step landing just
+  // short of 0.6 s), and the final state.
+  ASSERT_EQ(frames.frames.size(), 19u);
+  EXPECT_EQ(frames.frame_times_s.front(), 0.0);
+  EXPECT_NEAR(frames.frame_times_s.back(), end, plain.time_step_s);
+  EXPECT_EQ(frames.voxel_grid_coordinates.size(), recorded.voxels);
+  EXPECT_EQ(frames.frames.back(), recorded.final_positions_m);
+  EXPECT_NE(frames.frames.front(), frames.frames.back()) << "the robot moved";
+  // The walls stand centred on the grid's axis: a 15-voxel footprint around a 4-voxel grid.
+  const softbody::Vec3 origin = cage_origin_m(options.geometry, robot.size(), kL);
+  EXPECT_NEAR(origin[0], (2.0 - 7.5) * kL, 1e-15);
+  EXPECT_NEAR(origin[1], (2.0 - 7.5) * kL, 1e-15);
+  EXPECT_EQ(origin[2], 0.0);
+}
+
 TEST(CageScores, ReachIsTheFarthestHorizontalDistanceAndOutsideCountsPastTheFootprint) {
   // A 11 x 11 grid in the seed's cage: its axis at (5.5, 5.5) voxels, the footprint's faces 7.5
   // voxels from it.

@@ -193,6 +193,7 @@ function clearView() {
   scene.add(content);
   animate = null;
   state.frames = 0;
+  state.cageVoxels = 0;
 }
 
 function frameCamera(box) {
@@ -301,7 +302,24 @@ function layoutVoxels(layout) {
   return { voxels, nx, ny };
 }
 
-function showRobot(layout, framesCsv, colours) {
+// A cage run's walls (best_cage.json: their voxel centres where the simulator has them), drawn
+// translucent gold so the robot inside stays visible.
+function showCage(cage) {
+  const L = cage.voxel_size_m;
+  const centres = cage.cage_voxel_centres_m || [];
+  const walls = new THREE.InstancedMesh(new THREE.BoxGeometry(L, L, L),
+    new THREE.MeshLambertMaterial({ color: 0xd4a017, transparent: true, opacity: 0.35, depthWrite: false }), Math.max(1, centres.length));
+  walls.count = centres.length;
+  const m4 = new THREE.Matrix4();
+  centres.forEach((p, i) => { m4.makeTranslation(p[0], p[1], p[2]); walls.setMatrixAt(i, m4); });
+  walls.instanceMatrix.needsUpdate = true;
+  walls.name = 'cage';
+  content.add(walls);
+  state.cageVoxels = centres.length;
+  return walls;
+}
+
+function showRobot(layout, framesCsv, colours, cage) {
   const L = layout.voxel_size_m;
   const { voxels } = layoutVoxels(layout);
   const materialAt = new Map(voxels.map((v) => [`${v.x},${v.y},${v.z}`, v.m]));
@@ -336,6 +354,7 @@ function showRobot(layout, framesCsv, colours) {
   content.add(floor);
   mesh.computeBoundingBox();
   const box = new THREE.Box3().setFromObject(mesh);
+  if (cage) box.union(new THREE.Box3().setFromObject(showCage(cage)));
   box.expandByScalar(L * 4);
   frameCamera(box);
   if (csv && frames.length > 1) {
@@ -365,8 +384,9 @@ async function showDesign(run) {
   } else if (run.files.includes('best_robot.json') || run.files.includes('best_layout.json')) {
     const name = run.files.includes('best_robot.json') ? 'best_robot.json' : 'best_layout.json';
     const frames = run.files.includes('best_frames.csv') ? await getText(fileUrl(run, 'best_frames.csv')) : null;
-    document.getElementById('view-title').textContent = frames ? 'Best robot walking' : 'Best design';
-    showRobot(await getJson(fileUrl(run, name)), frames, colours);
+    const cage = run.files.includes('best_cage.json') ? await getJson(fileUrl(run, 'best_cage.json')) : null;
+    document.getElementById('view-title').textContent = cage ? 'Best robot in its cage' : frames ? 'Best robot walking' : 'Best design';
+    showRobot(await getJson(fileUrl(run, name)), frames, colours, cage);
   }
 }
 

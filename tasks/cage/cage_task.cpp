@@ -137,7 +137,15 @@ bool spans_full_face(const VoxelLayout& robot) {
   return false;
 }
 
-CageResult simulate_cage(const VoxelLayout& phenotype, const MaterialLibrary& library, const CageOptions& options) {
+softbody::Vec3 cage_origin_m(const CageGeometry& geometry, GridSize grid, double voxel_size_m) {
+  // The simulator puts the grid's voxel (x, y) at ((x + 1/2) L, (y + 1/2) L): the cage is centred
+  // on the grid, so its centre axis is the grid's.
+  const double L = voxel_size_m, F = geometry.footprint;
+  return {0.5 * grid.nx * L - 0.5 * F * L, 0.5 * grid.ny * L - 0.5 * F * L, 0.0};
+}
+
+CageResult simulate_cage(const VoxelLayout& phenotype, const MaterialLibrary& library, const CageOptions& options,
+                         softbody::FrameRecording* recording) {
   std::string error;
   if (!options.IsValid(&error)) throw InputError("cage options: " + error);
   if (!options.geometry.fits(phenotype.size(), &error)) throw InputError("cage: " + error);
@@ -156,18 +164,23 @@ CageResult simulate_cage(const VoxelLayout& phenotype, const MaterialLibrary& li
   result.time_step_s = body.time_step_s();
   const double L = phenotype.voxel_size_m();
   const GridSize g = phenotype.size();
-  const int F = options.geometry.footprint;
-  // The simulator puts the grid's voxel (x, y) at ((x + 1/2) L, (y + 1/2) L): the cage is centred
-  // on the grid, so its centre axis is the grid's.
-  const double centre_x = 0.5 * g.nx * L, centre_y = 0.5 * g.ny * L;
-  softbody::Obstacle walls{cage_layout(options.geometry, L), {centre_x - 0.5 * F * L, centre_y - 0.5 * F * L, 0.0},
+  softbody::Obstacle walls{cage_layout(options.geometry, L), cage_origin_m(options.geometry, g, L),
                            options.wall_youngs_modulus_pa};
   body.add_obstacle(walls);
   const double end = options.settle_time_s + options.actuation_cycles / options.physics.actuation_frequency_hz;
   body.require_step_budget(end);
-  body.run_until(options.settle_time_s, options.physics.clock_from_zero);
-  body.run_until(end, true);
+  // Step by step as SoftBody::run_until does, a frame recorded before each step when due.
+  const auto advance = [&](double until, bool actuate) {
+    while (body.status() != softbody::SimulationStatus::kDiverged && body.time_s() + 0.5 * body.time_step_s() < until) {
+      if (recording) recording->record_frame_if_due(body);
+      body.step(actuate);
+    }
+  };
+  if (recording) recording->start_frames(body);
+  advance(options.settle_time_s, options.physics.clock_from_zero);
+  advance(end, true);
   body.check_divergence();
+  if (recording && body.status() != softbody::SimulationStatus::kDiverged) recording->record_final_frame(body);
   result.simulated_time_s = body.time_s();
   result.steps = body.steps();
   if (body.status() == softbody::SimulationStatus::kDiverged) {

@@ -40,18 +40,12 @@ bool LocomotionOptions::IsValid(std::string* error) const {
 
 namespace {
 
-void record(const softbody::SoftBody& body, Recording& rec, double& next_sample, double& next_frame) {
+void record(const softbody::SoftBody& body, Recording& rec, double& next_sample) {
   if (body.time_s() + 1e-12 >= next_sample) {
     rec.trajectory.push_back({body.time_s(), body.centre_of_mass(), body.kinetic_energy_j(), body.potential_energy_j()});
     next_sample += rec.sample_interval_s;
   }
-  if (rec.frame_interval_s > 0.0 && body.time_s() + 1e-12 >= next_frame) {
-    std::vector<softbody::Vec3> frame(body.voxel_count());
-    for (std::size_t i = 0; i < body.voxel_count(); ++i) frame[i] = body.position(i);
-    rec.frame_times_s.push_back(body.time_s());
-    rec.frames.push_back(std::move(frame));
-    next_frame += rec.frame_interval_s;
-  }
+  rec.record_frame_if_due(body);
 }
 
 }  // namespace
@@ -100,11 +94,9 @@ LocomotionResult simulate_locomotion(const VoxelLayout& phenotype, const Materia
   body.require_step_budget(options.settle_time_s + options.actuation_cycles / physics.actuation_frequency_hz);
   if (recording) {
     recording->trajectory.clear();
-    recording->frames.clear();
-    recording->frame_times_s.clear();
-    recording->voxel_grid_coordinates = body.grid_coordinates();
+    recording->start_frames(body);
   }
-  double next_sample = 0.0, next_frame = 0.0;
+  double next_sample = 0.0;
   // The networks' clock starts with actuation; each update k happens at clock time k x interval,
   // applied at the first step at or after it.
   const double clock_zero = options.physics.clock_from_zero ? 0.0 : options.settle_time_s;
@@ -122,7 +114,7 @@ LocomotionResult simulate_locomotion(const VoxelLayout& phenotype, const Materia
   };
   const auto advance = [&](double until, bool actuate) {
     while (body.status() != softbody::SimulationStatus::kDiverged && body.time_s() + 0.5 * body.time_step_s() < until) {
-      if (recording) record(body, *recording, next_sample, next_frame);
+      if (recording) record(body, *recording, next_sample);
       if (networks && actuate) drive_muscles();
       body.step(actuate);
     }
@@ -134,7 +126,10 @@ LocomotionResult simulate_locomotion(const VoxelLayout& phenotype, const Materia
   const double end = options.settle_time_s + options.actuation_cycles / physics.actuation_frequency_hz;
   advance(end, true);
   body.check_divergence();
-  if (recording && body.status() != softbody::SimulationStatus::kDiverged) record(body, *recording, next_sample, next_frame);
+  if (recording && body.status() != softbody::SimulationStatus::kDiverged) {
+    record(body, *recording, next_sample);
+    recording->record_final_frame(body);
+  }
   result.simulated_time_s = body.time_s();
   result.steps = body.steps();
   result.end_m = body.centre_of_mass();

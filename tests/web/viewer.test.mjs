@@ -24,13 +24,16 @@ before(async () => {
   // two generations without its summary: a run "in progress".
   run('tune --generations 6 --population 8 --threads 1 --quiet --runs 2 --out tune');
   run('robot --shape 4x4x4 --generations 2 --population 4 --cycles 2 --settle 0.1 --threads 1 --quiet --out robot');
+  // A cage run (chapter 3): its replay carries the walls.
+  run('robot --task cage-move --shape 4x4x4 --cage 8x8x5 --aperture 3 --generations 2 --population 4 --cycles 2 --settle 0.1 ' +
+      '--threads 1 --quiet --out cage');
   fs.cpSync(path.join(work, 'tune', 'seed-1'), path.join(work, 'live'), { recursive: true });
   const lines = fs.readFileSync(path.join(work, 'live', 'generations.csv'), 'utf8').trim().split('\n');
   fs.writeFileSync(path.join(work, 'live', 'generations.csv'), lines.slice(0, 3).join('\n') + '\n');
   fs.rmSync(path.join(work, 'live', 'summary.json'));
   fs.writeFileSync(path.join(work, 'rest.csv'), lines.slice(3).join('\n') + '\n');
 
-  server = spawn(evovox, ['serve', 'tune', 'robot', 'live', '--port', '0'], { cwd: work });
+  server = spawn(evovox, ['serve', 'tune', 'robot', 'live', 'cage', '--port', '0'], { cwd: work });
   base = await new Promise((resolve, reject) => {
     let out = '';
     server.stdout.on('data', (d) => {
@@ -81,7 +84,7 @@ const viewer = () => page.evaluate(() => ({ ...window.evovoxViewer, selected: wi
 test('lists every run the server was given', async () => {
   await open('0');
   const names = await page.$$eval('#runs li', (items) => items.map((li) => li.firstChild.textContent));
-  assert.deepEqual(names, ['tune/seed-1', 'tune/seed-2', 'robot', 'live']);
+  assert.deepEqual(names, ['tune/seed-1', 'tune/seed-2', 'robot', 'live', 'cage']);
 });
 
 test('a tuning run: fitness chart with a point per generation and the band of both runs, errors, layout', async () => {
@@ -93,11 +96,11 @@ test('a tuning run: fitness chart with a point per generation and the band of bo
   assert.equal(await page.locator('#mean-line').count(), 1, 'two runs: their mean and bootstrap band');
   assert.equal(await page.locator('canvas').count(), 1);
   assert.equal(await page.locator('#modes tr').count(), 11, 'a header and ten modes');
-  assert.equal(await page.locator('#stats tr').count(), 4, 'a header and the three directories');
+  assert.equal(await page.locator('#stats tr').count(), 5, 'a header and the four directories');
   assert.match(await page.textContent('#stats'), /tune\s*2/);
   // The per-objective medians `evovox stats` gives: ten modes' errors of the tuning directory.
   const tables = page.locator('#objective-tables table');
-  assert.equal(await tables.count(), 2, 'tune and robot (live has no finished run)');
+  assert.equal(await tables.count(), 3, 'tune, robot and cage (live has no finished run)');
   assert.equal(await tables.nth(0).locator('tr').count(), 11, 'a header and ten modes');
   assert.match(await tables.nth(0).locator('tr').nth(1).textContent(), /^mode 1 error\s*[0-9.]+ % \[/);
   const shot = await picture();
@@ -136,6 +139,23 @@ test('a robot run replays its recorded gait', async () => {
   const times = (await viewer()).frameTimes;
   const gaps = times.slice(1).map((t, i) => t - times[i]).sort((x, y) => x - y);
   console.log(`# robot replay: median frame interval ${gaps[gaps.length >> 1].toFixed(1)} ms`);
+});
+
+test('a cage run replays its robot inside the walls of its cage', async () => {
+  await open('4');
+  const state = await viewer();
+  assert.equal(state.view, 'robot');
+  const cage = JSON.parse(fs.readFileSync(path.join(work, 'cage', 'best_cage.json'), 'utf8'));
+  assert.ok(cage.cage_voxel_centres_m.length > 0);
+  assert.equal(state.cageVoxels, cage.cage_voxel_centres_m.length, 'every wall voxel drawn');
+  assert.equal(await page.textContent('#view-title'), 'Best robot in its cage');
+  const seen = new Set();
+  for (let k = 0; k < 5; ++k) {
+    seen.add((await viewer()).robotFrame);
+    await page.waitForTimeout(120);
+  }
+  assert.ok(seen.size >= 2, `frames advance (seen ${[...seen]})`);
+  assert.ok((await picture()).drawn > 0.02);
 });
 
 test('a run in progress updates live, and a reload keeps the run', async () => {

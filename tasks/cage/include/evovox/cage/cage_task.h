@@ -20,6 +20,7 @@
 #include "evovox/core/enum_names.h"
 #include "evovox/core/task.h"
 #include "evovox/materials/vxa.h"
+#include "evovox/softbody/frame_recording.h"
 #include "evovox/softbody/robot.h"
 #include "evovox/softbody/soft_body.h"
 
@@ -103,9 +104,15 @@ struct CageScore {
 CageScore score_positions(const std::vector<softbody::Vec3>& positions_m, const CageGeometry& geometry, GridSize grid,
                           double voxel_size_m);
 
-// Builds the robot (largest patch, rules), puts it in the cage, simulates and scores it.
+// Builds the robot (largest patch, rules), puts it in the cage, simulates and scores it; with a
+// recording, every voxel's position at its frame interval as well (the result is the same).
 // Numerical trouble is a status; invalid options throw InputError.
-CageResult simulate_cage(const VoxelLayout& phenotype, const MaterialLibrary& library, const CageOptions& options);
+CageResult simulate_cage(const VoxelLayout& phenotype, const MaterialLibrary& library, const CageOptions& options,
+                         softbody::FrameRecording* recording = nullptr);
+
+// Where the cage stands in the simulator's frame for a robot grid of `grid` (the walls' voxel
+// (0, 0, 0) has its lower corner there): centred on the grid's centre axis, on the floor.
+softbody::Vec3 cage_origin_m(const CageGeometry& geometry, GridSize grid, double voxel_size_m);
 
 class CageTask : public core::Task {
  public:

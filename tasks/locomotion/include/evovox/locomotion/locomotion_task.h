@@ -10,6 +10,7 @@
 
 #include "evovox/core/task.h"
 #include "evovox/softbody/robot.h"
+#include "evovox/softbody/frame_recording.h"
 #include "evovox/softbody/soft_body.h"
 
 namespace evovox::locomotion {
@@ -76,13 +77,10 @@ struct LocomotionResult {
   double time_step_s = 0.0;
 };
 
-struct Recording {
-  double sample_interval_s = 0.01;          // trajectory rows (centre of mass, energy)
-  double frame_interval_s = 0.0;            // > 0: also record every voxel's position
+// The trajectory, and with frame_interval_s > 0 every voxel's position (the frames).
+struct Recording : softbody::FrameRecording {
+  double sample_interval_s = 0.01;  // trajectory rows (centre of mass, energy)
   std::vector<TrajectorySample> trajectory;
-  std::vector<double> frame_times_s;
-  std::vector<std::vector<softbody::Vec3>> frames;    // per frame, per simulated voxel
-  std::vector<std::array<int, 3>> voxel_grid_coordinates;
 };
 
 // Builds the robot (largest patch, rules), simulates it and scores it. Never throws for
