@@ -29,8 +29,30 @@ const times = await page.evaluate(() => window.evovoxViewer.frameTimes);
 await page.close();  // its animation would share the browser with the grid's
 const gaps = times.slice(1).map((t, i) => t - times[i]).sort((a, b) => a - b);
 const voxels = (fs.readFileSync(path.join(work, 'robot', 'best_frames.csv'), 'utf8').match(/\n0,/g) || []).length;
+const mean = (1000 * (times.length - 1)) / (times[times.length - 1] - times[0]);
 console.log(`robot replay, ${voxels} voxels: median frame interval ${gaps[gaps.length >> 1].toFixed(2)} ms ` +
-            `(${(1000 / gaps[gaps.length >> 1]).toFixed(1)} frames/s), 95th percentile ${gaps[Math.floor(gaps.length * 0.95)].toFixed(2)} ms`);
+            `(${(1000 / gaps[gaps.length >> 1]).toFixed(1)} frames/s), 95th percentile ${gaps[Math.floor(gaps.length * 0.95)].toFixed(2)} ms, ` +
+            `${mean.toFixed(1)} frames/s over the last ${times.length} frames`);
+// The ceiling this browser sets: a bare WebGL canvas of the same size that only clears itself
+// each frame (no three.js, no scene), on the same clock.
+const bare = await browser.newPage({ viewport: { width: 1100, height: 900 } });
+await bare.goto(`${base}/static/viewer.css`);  // any page of the server: a blank document to draw in
+const bareGaps = await bare.evaluate(() => new Promise((resolve) => {
+  document.body.innerHTML = '<canvas width="720" height="420"></canvas>';
+  const gl = document.querySelector('canvas').getContext('webgl2');
+  const times = [];
+  const tick = (now) => {
+    gl.clearColor((times.length % 60) / 60, 0.5, 0.5, 1);
+    gl.clear(gl.COLOR_BUFFER_BIT);
+    times.push(now);
+    if (times.length < 150) requestAnimationFrame(tick);
+    else resolve(times.slice(1).map((t, i) => t - times[i]).sort((a, b) => a - b));
+  };
+  requestAnimationFrame(tick);
+}));
+await bare.close();
+console.log(`bare WebGL canvas (clears only): median frame interval ${bareGaps[bareGaps.length >> 1].toFixed(2)} ms ` +
+            `(${(1000 / bareGaps[bareGaps.length >> 1]).toFixed(1)} frames/s)`);
 for (let k = 0; k < 3; ++k) {
   const page2 = await browser.newPage({ viewport: { width: 1200, height: 760 } });
   await page2.goto(`${base}/interactive`);

@@ -336,23 +336,80 @@ function showRobot(layout, framesCsv, colours, cage) {
     }
   }
   const count = csv ? order.length : voxels.length;
-  const mesh = new THREE.InstancedMesh(new THREE.BoxGeometry(L * 0.95, L * 0.95, L * 0.95), new THREE.MeshLambertMaterial(), count);
-  const m4 = new THREE.Matrix4();
-  for (let i = 0; i < count; ++i) mesh.setColorAt(i, colours[(csv ? order[i] : voxels[i].m) - 1] || new THREE.Color('#999'));
-  const setFrame = (f) => {
-    for (let i = 0; i < count; ++i) {
-      const p = csv ? frames[f][i] : [(voxels[i].x + 0.5) * L, (voxels[i].y + 0.5) * L, (voxels[i].z + 0.5) * L];
-      m4.makeTranslation(p[0], p[1], p[2]);
-      mesh.setMatrixAt(i, m4);
+  // Only the faces open to the outside are drawn, each a square moving with its voxel: a face
+  // between two voxels stays hidden as the body deforms, and software WebGL (SwiftShader, where
+  // there is no GPU) pays for every triangle it rasterises (a 10^3 robot: 600 squares instead of
+  // 1000 cubes; docs/performance.md).
+  const grid = [];
+  if (csv) {
+    const [fi, vi, gx, gy, gz] = ['frame', 'voxel', 'grid_x', 'grid_y', 'grid_z'].map((n) => csv.header.indexOf(n));
+    for (const r of csv.rows) if (r[fi] === 0) grid[r[vi]] = [r[gx], r[gy], r[gz]];
+  } else {
+    voxels.forEach((v, i) => { grid[i] = [v.x, v.y, v.z]; });
+  }
+  const present = new Set(grid.map((g) => g.join(',')));
+  // A little over half a voxel: actuated voxels grow by up to 14 %, and the squares of two
+  // neighbours must still meet, leaving no crack to see through.
+  const h = 0.57 * L;
+  const faces = [];     // [voxel, normal axis, sign]
+  for (let i = 0; i < count; ++i) {
+    const [x, y, z] = grid[i];
+    for (let axis = 0; axis < 3; ++axis) for (const sign of [1, -1]) {
+      const n = [x, y, z];
+      n[axis] += sign;
+      if (!present.has(n.join(','))) faces.push([i, axis, sign]);
     }
-    mesh.instanceMatrix.needsUpdate = true;
+  }
+  const positions = new Float32Array(faces.length * 12), offsets = new Float32Array(faces.length * 12);
+  const tints = new Float32Array(faces.length * 12);
+  const index = [];
+  faces.forEach(([i, axis, sign], k) => {
+    const u = (axis + 1) % 3, v = (axis + 2) % 3;
+    // Corners counter-clockwise seen from outside, so the square faces outward.
+    const corners = sign > 0 ? [[-1, -1], [1, -1], [1, 1], [-1, 1]] : [[-1, -1], [-1, 1], [1, 1], [1, -1]];
+    // The squares never turn, so their shading is fixed: the scene's sky and sun worked out once
+    // per face (an unlit material then costs SwiftShader least per pixel).
+    const normal = [0, 0, 0];
+    normal[axis] = sign;
+    const sunDir = sun.position.clone().normalize();
+    const light = 0.5 + 0.2 * normal[2] + 0.4 * Math.max(0, normal[0] * sunDir.x + normal[1] * sunDir.y + normal[2] * sunDir.z);
+    const colour = (colours[(csv ? order[i] : voxels[i].m) - 1] || new THREE.Color('#999')).clone().multiplyScalar(light);
+    corners.forEach(([a, b], c) => {
+      const o = (4 * k + c) * 3;
+      offsets[o + axis] = sign * h;
+      offsets[o + u] = a * h;
+      offsets[o + v] = b * h;
+      tints.set([colour.r, colour.g, colour.b], o);
+    });
+    index.push(4 * k, 4 * k + 1, 4 * k + 2, 4 * k, 4 * k + 2, 4 * k + 3);
+  });
+  const geometry = new THREE.BufferGeometry();
+  const position = new THREE.BufferAttribute(positions, 3);
+  position.setUsage(THREE.DynamicDrawUsage);
+  geometry.setAttribute('position', position);
+  geometry.setAttribute('color', new THREE.BufferAttribute(tints, 3));
+  geometry.setIndex(index);
+  const mesh = new THREE.Mesh(geometry, new THREE.MeshBasicMaterial({ vertexColors: true }));
+  const setFrame = (f) => {
+    for (let k = 0; k < faces.length; ++k) {
+      const i = faces[k][0];
+      const p = csv ? frames[f][i] : [(voxels[i].x + 0.5) * L, (voxels[i].y + 0.5) * L, (voxels[i].z + 0.5) * L];
+      for (let c = 0; c < 4; ++c) {
+        const o = (4 * k + c) * 3;
+        positions[o] = p[0] + offsets[o];
+        positions[o + 1] = p[1] + offsets[o + 1];
+        positions[o + 2] = p[2] + offsets[o + 2];
+      }
+    }
+    position.needsUpdate = true;
+    geometry.computeBoundingSphere();
   };
+  state.drawnFaces = faces.length;
   setFrame(0);
   content.add(mesh);
   const floor = new THREE.GridHelper(L * 60, 60, 0x999999, 0xdddddd);
   floor.rotation.x = Math.PI / 2;
   content.add(floor);
-  mesh.computeBoundingBox();
   const box = new THREE.Box3().setFromObject(mesh);
   if (cage) box.union(new THREE.Box3().setFromObject(showCage(cage)));
   box.expandByScalar(L * 4);
