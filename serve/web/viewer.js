@@ -407,7 +407,8 @@ function showRobot(layout, framesCsv, colours, cage) {
   state.drawnFaces = faces.length;
   setFrame(0);
   content.add(mesh);
-  const floor = new THREE.GridHelper(L * 60, 60, 0x999999, 0xdddddd);
+  // One line every 3 voxels: enough to read the motion by, and each line costs software WebGL.
+  const floor = new THREE.GridHelper(L * 60, 20, 0x999999, 0xdddddd);
   floor.rotation.x = Math.PI / 2;
   content.add(floor);
   const box = new THREE.Box3().setFromObject(mesh);
