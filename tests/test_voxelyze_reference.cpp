@@ -130,11 +130,10 @@ TEST(VoxelyzeReference, LargeDeflectionCantilever) {
   }
   const double tip_z_mm = 1e3 * sum_z / samples, tip_x_mm = 1e3 * sum_x / samples;
   EXPECT_NEAR(tip_z_mm / -21.29, 1.0, 0.005) << tip_z_mm << " mm";
-  // Not within 0.5 %: -2.91 mm against -3.05 (4.6 % short). The shortening of a strongly bent
-  // beam is second order in its rotation, where evovox's link frame (halfway between the two
-  // voxels) and Voxelyze's large-angle mode (the frame turned onto the chord, switched on above
-  // 0.05 rad with hysteresis) differ. Held here so that it cannot grow.
-  EXPECT_NEAR(tip_x_mm / -3.05, 1.0, 0.05) << tip_x_mm << " mm";
+  // Voxelyze's mean over the same 5 s: -2.8982 mm (scripts/voxelyze-reference/cantilever.cpp;
+  // the tip still swings, from -2.59 to -3.05 mm over those seconds, and -3.05 mm, once given
+  // here, is Voxelyze's value at t = 20 s alone).
+  EXPECT_NEAR(tip_x_mm / -2.8982, 1.0, 0.005) << tip_x_mm << " mm";
 }
 
 // The 4x4x4 walker: x < 2 counter-phase muscle, x >= 2 muscle; settle 0.5 s, 10 cycles at 4 Hz.
