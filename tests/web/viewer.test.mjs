@@ -109,9 +109,14 @@ test('a tuning run: fitness chart with a point per generation and the band of bo
 
 test('the mode shapes animate, and another mode can be chosen', async () => {
   await open('0');
+  // The picture changes while the mode plays (one oscillation per 1.5 s); looked at again until
+  // it does, for up to 10 s, since a loaded machine may draw few frames.
   const a = await picture();
-  await page.waitForTimeout(300);
-  const b = await picture();
+  let b = a;
+  for (let k = 0; k < 50 && b.sum === a.sum; ++k) {
+    await page.waitForTimeout(200);
+    b = await picture();
+  }
   assert.notEqual(a.sum, b.sum, 'the picture changes while the mode plays');
   await page.selectOption('#mode-select', '3');
   assert.equal((await viewer()).mode, 3);
