@@ -239,10 +239,10 @@ test('a session of robots: each design walks through its simulated gait, and loo
     assert.equal(state.designs.length, 15);
     const walking = state.designs.filter((d) => d.look && d.look.frames.length > 1);
     assert.ok(walking.length >= 10, `${walking.length} designs carry a simulated gait`);
+    // The robots move: some robot's frame changes (waited for, as a loaded machine draws slowly).
     const a = await page.evaluate(() => window.evovoxInteractive.robotFrames());
-    await page.waitForTimeout(400);
-    const b = await page.evaluate(() => window.evovoxInteractive.robotFrames());
-    assert.ok(a.some((f, k) => f !== undefined && f !== b[k]), 'the robots move');
+    await page.waitForFunction((before) => window.evovoxInteractive.robotFrames().some((f, k) => f !== undefined && f !== before[k]),
+                               a, { timeout: 10000 });
     const target = await cellCentre(3);
     await page.mouse.move(target.x, target.y);
     await page.waitForFunction(() => window.evovoxInteractive.iterations === 1, null, { timeout: 60000 });
@@ -261,8 +261,7 @@ test('a session of robots: each design walks through its simulated gait, and loo
     assert.equal(detail.id, next.designs[walker].id);
     assert.ok(detail.frames >= 85, `${detail.frames} frames`);
     const f0 = await page.evaluate(() => window.evovoxInteractive.detail.frame());
-    await page.waitForTimeout(400);
-    assert.notEqual(await page.evaluate(() => window.evovoxInteractive.detail.frame()), f0, 'the robot walks in the panel');
+    await page.waitForFunction((f) => window.evovoxInteractive.detail.frame() !== f, f0, { timeout: 10000 });  // it walks
     assert.ok(detail.files.includes('3MF (one object per material)') && detail.files.includes('VXA (VoxCad, evosoro)'));
     const threeMf = await downloadFile('3MF');
     assert.equal(threeMf.name, `design-${detail.id}.3mf`);
@@ -296,8 +295,12 @@ test('a session of beams: each beam vibrates in its mode shapes, a mode can be c
     // The mode animation changes the picture; choosing mode 2 shows it in every cell.
     const shot = async () => (await page.locator('#designs').screenshot()).toString('base64');
     const a = await shot();
-    await page.waitForTimeout(300);
-    assert.notEqual(await shot(), a, 'the beams vibrate');
+    let b = a;
+    for (let k = 0; k < 30 && b === a; ++k) {
+      await page.waitForTimeout(300);
+      b = await shot();
+    }
+    assert.notEqual(b, a, 'the beams vibrate');
     await page.selectOption('#mode', '2');
     await page.waitForFunction(() => window.evovoxInteractive.beamModes().every((m) => m === 1), null, { timeout: 5000 });
     // Looking time picks the parent of the next set, as for shapes.

@@ -133,8 +133,9 @@ test('a robot run replays its recorded gait', async () => {
   const state = await viewer();
   assert.equal(state.view, 'robot');
   assert.equal(state.chartPoints, 2);
+  // Frames advance (looked at until three have been seen, for up to 10 s on a loaded machine).
   const seen = new Set();
-  for (let k = 0; k < 6; ++k) {
+  for (let k = 0; k < 60 && seen.size < 3; ++k) {
     seen.add((await viewer()).robotFrame);
     await page.waitForTimeout(170);
   }
@@ -155,7 +156,7 @@ test('a cage run replays its robot inside the walls of its cage', async () => {
   assert.equal(state.cageVoxels, cage.cage_voxel_centres_m.length, 'every wall voxel drawn');
   assert.equal(await page.textContent('#view-title'), 'Best robot in its cage');
   const seen = new Set();
-  for (let k = 0; k < 5; ++k) {
+  for (let k = 0; k < 80 && seen.size < 2; ++k) {
     seen.add((await viewer()).robotFrame);
     await page.waitForTimeout(120);
   }
