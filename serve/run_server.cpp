@@ -347,10 +347,6 @@ HttpReply RunServer::statistics() const {
     } catch (const std::exception&) {  // unfinished or damaged (json or a goal's name): not counted
     }
   }
-  const auto quantity_json = [](const core::Quantity& q) {
-    return json{{"name", q.name}, {"label", q.label}, {"unit", q.unit}, {"goal", json(q.goal)}, {"series", q.series},
-                {"series_index", q.series_index}};
-  };
   json out_groups = json::array(), comparisons = json::array();
   for (const std::string& name : order) {
     const Group& g = groups[name];
@@ -366,7 +362,7 @@ HttpReply RunServer::statistics() const {
         std::vector<double> v;
         for (const auto& run : g.values) v.push_back(core::compared_value(g.objectives[k], run[k]));
         const core::ConfidenceInterval ci = core::bootstrap_median_ci(v, 0.95, 10000, 1 + k);
-        json q = quantity_json(g.objectives[k]);
+        json q = g.objectives[k];  // name, label, unit, goal, series
         q["median"] = core::median(v);
         q["ci"] = {ci.low, ci.high};
         objectives.push_back(q);
@@ -386,7 +382,7 @@ HttpReply RunServer::statistics() const {
       if (a.consistent && b.consistent && a.values.size() >= 2 && b.values.size() >= 2 && a.objectives == b.objectives) {
         json rows = json::array();
         for (const core::ObjectiveComparison& row : core::compare_objectives(a.objectives, a.values, b.values)) {
-          json q = quantity_json(a.objectives[row.objective]);
+          json q = a.objectives[row.objective];
           q["median_a"] = row.median_a;
           q["ci_a"] = {row.ci_a.low, row.ci_a.high};
           q["median_b"] = row.median_b;
