@@ -87,13 +87,14 @@ bool SessionOptions::IsValid(std::string* error) const {
     return fail("kind = '" + kind + "' (allowed: shapes, robots, beams)");
   }
   if (designs < 2 || designs > 100) return fail("designs = " + std::to_string(designs) + " is outside 2..100");
+  const std::string given = "grid " + std::to_string(grid.nx) + "x" + std::to_string(grid.ny) + "x" + std::to_string(grid.nz);
   if (kind == "beams") {
     if (grid.nx < 2 || grid.nx > 64 || grid.ny < 2 || grid.ny > 64 || grid.nz < 1 || grid.nz > 32) {
-      return fail("a beam's grid must have x and y in 2..64 and z in 1..32 (1: a 2-D beam)");
+      return fail(given + ": a beam's grid must have x and y in 2..64 and z in 1..32 (1: a 2-D beam)");
     }
   } else {
     for (int side : {grid.nx, grid.ny, grid.nz}) {
-      if (side < 2 || side > 32) return fail("every side of the grid must lie in 2..32");
+      if (side < 2 || side > 32) return fail(given + ": every side of the grid must lie in 2..32");
     }
   }
   if (!(voxel_size_m > 0.0 && voxel_size_m <= 1.0)) return fail("voxel_size_m must lie in (0, 1] m");
