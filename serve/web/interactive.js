@@ -480,11 +480,13 @@ window.addEventListener('keydown', (e) => {
   const key = e.key.toLowerCase();
   if (key === 's') saveOrQuit('save', 'saved');
   if (key === 'q') saveOrQuit('quit', 'ended the run; saved');
-  if (pointed >= 0 && ui.state && key === 'l') lineage(pointed);
-  if (pointed >= 0 && ui.state && key === 'e') download(pointed);
-  if (pointed >= 0 && ui.state && key === 'b') branch(pointed);
-  if (pointed >= 0 && ui.state && key === 'd' && !detail) openDetail(pointed);
   if (key === 'escape') closeDetail();
+  // The keys for the design under the pointer wait while a closer look covers the grid.
+  if (pointed < 0 || !ui.state || detail) return;
+  if (key === 'l') lineage(pointed);
+  if (key === 'e') download(pointed);
+  if (key === 'b') branch(pointed);
+  if (key === 'd') openDetail(pointed);
 });
 
 (async () => {

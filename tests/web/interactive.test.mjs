@@ -323,6 +323,10 @@ test('a session of beams: each beam vibrates in its mode shapes, a mode can be c
     const triangles = file.bytes.readUInt32LE(80);
     assert.ok(triangles > 0);
     assert.equal(file.bytes.length, 84 + 50 * triangles);
+    // While the panel covers the grid, the keys for a design under the pointer do nothing.
+    await page.keyboard.press('b');
+    await page.waitForTimeout(500);
+    assert.equal(await page.evaluate(() => window.evovoxInteractive.state.run), 0, 'B did not branch behind the panel');
     await page.keyboard.press('Escape');
   } finally {
     beams.kill('SIGTERM');
