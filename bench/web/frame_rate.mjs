@@ -1,6 +1,6 @@
 // Frame timing of the run viewer in headless Chromium: a robot run's recorded gait replayed
 // (issue 16's goal: 60 frames per second for a 10 x 10 x 10 robot), and the interactive grid's
-// first paint and next iteration. Chromium's own frame clock (requestAnimationFrame times).
+// first paint and next iteration, for shapes and for beams. Chromium's own frame clock (requestAnimationFrame times).
 //
 //   node bench/web/frame_rate.mjs build/cli/evovox build/web-npm/node_modules/playwright-core/index.mjs /usr/bin/chromium
 import { execFileSync, spawn } from 'node:child_process';
@@ -66,6 +66,26 @@ for (let k = 0; k < 3; ++k) {
               `15 surfaces ${next.lastBuildMs.toFixed(0)} ms)`);
   await page2.close();
 }
+// A session of beams: each set needs 15 modal solves (40 x 10, 3 modes) on the server.
+const beams = spawn(evovox, ['serve', '--interactive', 'beams', '--kind', 'beams', '--port', '0'], { cwd: work });
+const beamsBase = await new Promise((resolve) => {
+  let out = '';
+  beams.stdout.on('data', (d) => { out += d; const m = out.match(/interactive evolution at (http:\/\/[0-9.]+:\d+)\//); if (m) resolve(m[1]); });
+});
+for (let k = 0; k < 3; ++k) {
+  const page3 = await browser.newPage({ viewport: { width: 1200, height: 760 } });
+  await page3.goto(`${beamsBase}/interactive`);
+  await page3.waitForFunction(() => window.evovoxInteractive && window.evovoxInteractive.ready, null, { timeout: 60000 });
+  const first = await page3.evaluate(() => window.evovoxInteractive.timings);
+  await page3.mouse.move(600, 400);
+  await page3.waitForFunction(() => window.evovoxInteractive.iterations === 1, null, { timeout: 20000 });
+  const next = await page3.evaluate(() => window.evovoxInteractive.timings);
+  console.log(`interactive beams: first paint ${first.firstPaintMs.toFixed(0)} ms after navigation; next iteration ` +
+              `${next.lastIterationMs.toFixed(0)} ms after the dwell ended (server, 15 modal solves: ` +
+              `${next.lastRequestMs.toFixed(0)} ms)`);
+  await page3.close();
+}
+beams.kill('SIGTERM');
 await browser.close();
 server.kill('SIGTERM');
 fs.rmSync(work, { recursive: true, force: true });
