@@ -98,6 +98,7 @@ json beam_modes(const VoxelLayout& layout, const MaterialLibrary& library, int m
       const double norm = std::hypot(u[3 * s], u[3 * s + 1], u[3 * s + 2]) / std::max(1, hits[s]);
       largest = std::max(largest, norm);
     }
+    if (largest == 0.0) largest = 1.0;  // a mode that moves no voxel centre (never for a converged one): drawn still
     json shape = json::array();
     for (long s = 0; s < count; ++s)
       for (int c = 0; c < 3; ++c) shape.push_back(rounded(u[3 * s + c] / std::max(1, hits[s]) / largest, 1e-3));
