@@ -53,38 +53,30 @@ const bareGaps = await bare.evaluate(() => new Promise((resolve) => {
 await bare.close();
 console.log(`bare WebGL canvas (clears only): median frame interval ${bareGaps[bareGaps.length >> 1].toFixed(2)} ms ` +
             `(${(1000 / bareGaps[bareGaps.length >> 1]).toFixed(1)} frames/s)`);
-for (let k = 0; k < 3; ++k) {
-  const page2 = await browser.newPage({ viewport: { width: 1200, height: 760 } });
-  await page2.goto(`${base}/interactive`);
-  await page2.waitForFunction(() => window.evovoxInteractive && window.evovoxInteractive.ready, null, { timeout: 60000 });
-  const first = await page2.evaluate(() => window.evovoxInteractive.timings);
-  await page2.mouse.move(600, 400);
-  await page2.waitForFunction(() => window.evovoxInteractive.iterations === 1, null, { timeout: 20000 });
-  const next = await page2.evaluate(() => window.evovoxInteractive.timings);
-  console.log(`interactive grid: first paint ${first.firstPaintMs.toFixed(0)} ms after navigation; next iteration ` +
-              `${next.lastIterationMs.toFixed(0)} ms after the dwell ended (server ${next.lastRequestMs.toFixed(0)} ms, ` +
-              `15 surfaces ${next.lastBuildMs.toFixed(0)} ms)`);
-  await page2.close();
+// Three sessions' first paint and first iteration (the pointer resting on the middle design).
+async function iterations(url, label) {
+  for (let k = 0; k < 3; ++k) {
+    const p = await browser.newPage({ viewport: { width: 1200, height: 760 } });
+    await p.goto(`${url}/interactive`);
+    await p.waitForFunction(() => window.evovoxInteractive && window.evovoxInteractive.ready, null, { timeout: 60000 });
+    const first = await p.evaluate(() => window.evovoxInteractive.timings);
+    await p.mouse.move(600, 400);
+    await p.waitForFunction(() => window.evovoxInteractive.iterations === 1, null, { timeout: 20000 });
+    const next = await p.evaluate(() => window.evovoxInteractive.timings);
+    console.log(`${label}: first paint ${first.firstPaintMs.toFixed(0)} ms after navigation; next iteration ` +
+                `${next.lastIterationMs.toFixed(0)} ms after the dwell ended (server ${next.lastRequestMs.toFixed(0)} ms, ` +
+                `drawing ${next.lastBuildMs.toFixed(0)} ms)`);
+    await p.close();
+  }
 }
+await iterations(base, 'interactive grid of shapes (15 surfaces)');
 // A session of beams: each set needs 15 modal solves (40 x 10, 3 modes) on the server.
 const beams = spawn(evovox, ['serve', '--interactive', 'beams', '--kind', 'beams', '--port', '0'], { cwd: work });
 const beamsBase = await new Promise((resolve) => {
   let out = '';
   beams.stdout.on('data', (d) => { out += d; const m = out.match(/interactive evolution at (http:\/\/[0-9.]+:\d+)\//); if (m) resolve(m[1]); });
 });
-for (let k = 0; k < 3; ++k) {
-  const page3 = await browser.newPage({ viewport: { width: 1200, height: 760 } });
-  await page3.goto(`${beamsBase}/interactive`);
-  await page3.waitForFunction(() => window.evovoxInteractive && window.evovoxInteractive.ready, null, { timeout: 60000 });
-  const first = await page3.evaluate(() => window.evovoxInteractive.timings);
-  await page3.mouse.move(600, 400);
-  await page3.waitForFunction(() => window.evovoxInteractive.iterations === 1, null, { timeout: 20000 });
-  const next = await page3.evaluate(() => window.evovoxInteractive.timings);
-  console.log(`interactive beams: first paint ${first.firstPaintMs.toFixed(0)} ms after navigation; next iteration ` +
-              `${next.lastIterationMs.toFixed(0)} ms after the dwell ended (server, 15 modal solves: ` +
-              `${next.lastRequestMs.toFixed(0)} ms)`);
-  await page3.close();
-}
+await iterations(beamsBase, 'interactive beams (15 modal solves on the server)');
 beams.kill('SIGTERM');
 await browser.close();
 server.kill('SIGTERM');
