@@ -17,17 +17,24 @@ const sessionDir = path.join(work, 'session');
 let server, base, browser, page;
 const outside = [];  // requests that left the machine (there must be none: no CDN)
 
-function startServer() {
-  server = spawn(evovox, ['serve', '--interactive', sessionDir, '--grid', '8x8x8', '--port', '0']);
+// `evovox serve --interactive` with `args`; resolves to [process, its address].
+function spawnSession(args) {
+  const proc = spawn(evovox, ['serve', '--interactive', ...args, '--port', '0']);
   return new Promise((resolve, reject) => {
     let out = '';
-    server.stdout.on('data', (d) => {
+    proc.stdout.on('data', (d) => {
       out += d;
       const m = out.match(/interactive evolution at (http:\/\/[0-9.]+:\d+)\//);
-      if (m) resolve(m[1]);
+      if (m) resolve([proc, m[1]]);
     });
-    server.on('exit', (code) => reject(new Error(`evovox serve exited with ${code}: ${out}`)));
+    proc.on('exit', (code) => reject(new Error(`evovox serve exited with ${code}: ${out}`)));
   });
+}
+
+async function startServer() {
+  let url;
+  [server, url] = await spawnSession([sessionDir, '--grid', '8x8x8']);
+  return url;
 }
 
 before(async () => {
@@ -205,14 +212,7 @@ test('webcam gaze: webgazer from this server, a 9-point calibration, then the ga
 });
 
 // A second server with a session of another kind; resolves to [process, its address].
-function startKind(kind, grid) {
-  const proc = spawn(evovox, ['serve', '--interactive', path.join(work, kind), '--kind', kind, '--grid', grid, '--port', '0']);
-  return new Promise((resolve, reject) => {
-    let out = '';
-    proc.stdout.on('data', (d) => { out += d; const m = out.match(/interactive evolution at (http:\/\/[0-9.]+:\d+)\//); if (m) resolve([proc, m[1]]); });
-    proc.on('exit', (code) => reject(new Error(`evovox serve exited with ${code}: ${out}`)));
-  });
-}
+const startKind = (kind, grid) => spawnSession([path.join(work, kind), '--kind', kind, '--grid', grid]);
 
 // D on a design: the closer look opens with its files; returns what the page reports of it.
 async function openDetail(k) {

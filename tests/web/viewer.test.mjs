@@ -128,18 +128,23 @@ test('the mode shapes animate, and another mode can be chosen', async () => {
   assert.equal((await picture()).sum, c.sum);
 });
 
+// A replay's frames advance: looked at until `count` different frames have been seen, for up to
+// 10 s (a loaded machine draws few frames).
+async function framesAdvance(count) {
+  const seen = new Set();
+  for (let k = 0; k < 60 && seen.size < count; ++k) {
+    seen.add((await viewer()).robotFrame);
+    await page.waitForTimeout(170);
+  }
+  assert.ok(seen.size >= count, `frames advance (seen ${[...seen]})`);
+}
+
 test('a robot run replays its recorded gait', async () => {
   await open('2');
   const state = await viewer();
   assert.equal(state.view, 'robot');
   assert.equal(state.chartPoints, 2);
-  // Frames advance (looked at until three have been seen, for up to 10 s on a loaded machine).
-  const seen = new Set();
-  for (let k = 0; k < 60 && seen.size < 3; ++k) {
-    seen.add((await viewer()).robotFrame);
-    await page.waitForTimeout(170);
-  }
-  assert.ok(seen.size >= 3, `frames advance (seen ${[...seen]})`);
+  await framesAdvance(3);
   assert.ok((await picture()).drawn > 0.02);
   // Frame timing in headless Chromium's own clock (reported, not a pass mark: docs/performance.md).
   const times = (await viewer()).frameTimes;
@@ -155,12 +160,7 @@ test('a cage run replays its robot inside the walls of its cage', async () => {
   assert.ok(cage.cage_voxel_centres_m.length > 0);
   assert.equal(state.cageVoxels, cage.cage_voxel_centres_m.length, 'every wall voxel drawn');
   assert.equal(await page.textContent('#view-title'), 'Best robot in its cage');
-  const seen = new Set();
-  for (let k = 0; k < 80 && seen.size < 2; ++k) {
-    seen.add((await viewer()).robotFrame);
-    await page.waitForTimeout(120);
-  }
-  assert.ok(seen.size >= 2, `frames advance (seen ${[...seen]})`);
+  await framesAdvance(2);
   assert.ok((await picture()).drawn > 0.02);
 });
 
