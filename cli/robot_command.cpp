@@ -35,6 +35,7 @@
 #include "evovox/engines/es_evolution.h"
 #include "evovox/cage/cage_task.h"
 #include "electro_files.h"
+#include "evovox/locomotion/ensemble.h"
 #include "evovox/locomotion/locomotion_task.h"
 #include "evovox/softbody/vxa_physics.h"
 
@@ -80,6 +81,39 @@ void print_result(const locomotion::LocomotionResult& r) {
   std::printf("settled centre of mass: (%.6f, %.6f, %.6f) m\n", r.start_m[0], r.start_m[1], r.start_m[2]);
   std::printf("displacement: %.4f voxel lengths (centre of mass from (%.4f, %.4f) m to (%.4f, %.4f) m); fitness %.4f\n",
               r.displacement_voxels, r.start_m[0], r.start_m[1], r.end_m[0], r.end_m[1], r.fitness);
+}
+
+json ensemble_json(const locomotion::EnsembleSummary& e, double jitter_m_per_s) {
+  return json{{"members", e.members.size()},
+              {"velocity_jitter_m_per_s", jitter_m_per_s},
+              {"displacements_voxels", e.displacements_voxels},
+              {"mean_voxels", e.mean_voxels},
+              {"mean_ci_95_voxels", {e.mean_ci_low_voxels, e.mean_ci_high_voxels}},
+              {"standard_deviation_voxels", e.standard_deviation_voxels},
+              {"relative_spread", e.relative_spread},
+              {"median_voxels", e.median_voxels},
+              {"median_ci_95_voxels", {e.median_ci.low, e.median_ci.high}},
+              {"min_voxels", e.min_voxels},
+              {"max_voxels", e.max_voxels},
+              {"diverged", e.diverged},
+              {"invalid", e.invalid}};
+}
+
+void print_ensemble(const locomotion::EnsembleSummary& e, double jitter_m_per_s) {
+  std::printf("ensemble: %zu starts perturbed by up to %.3g m/s per voxel", e.members.size(), jitter_m_per_s);
+  if (e.diverged > 0 || e.invalid > 0) std::printf(" (%d diverged, %d invalid, left out)", e.diverged, e.invalid);
+  std::printf("\n");
+  if (e.displacements_voxels.empty()) return;
+  std::printf("  displacement: mean %.4f [%.4f, %.4f] voxel lengths, sd %.4f (%.2f %% of the mean), median %.4f "
+              "[%.4f, %.4f], range %.4f .. %.4f\n",
+              e.mean_voxels, e.mean_ci_low_voxels, e.mean_ci_high_voxels, e.standard_deviation_voxels,
+              100.0 * e.relative_spread, e.median_voxels, e.median_ci.low, e.median_ci.high, e.min_voxels,
+              e.max_voxels);
+  // Below 1 % the gait is deterministic for practical purposes; above, one run is a sample.
+  if (e.relative_spread >= 0.01) {
+    std::printf("  chaotic: one run's displacement is a sample of this distribution; compare robots or time steps by "
+                "their ensembles\n");
+  }
 }
 
 int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem& problem, bool resume,
@@ -357,6 +391,10 @@ struct SimulateSettings {
   std::string physics = "voxelyze";
   double dt_fraction = 0.0;  // read only when --dt-fraction is given; otherwise the model's (or the .vxa's)
   bool json_output = false;
+  // Ensemble of perturbed starts (locomotion/ensemble.h); 0 = the single run only.
+  int ensemble = 0;
+  double jitter_m_per_s = locomotion::EnsembleOptions{}.velocity_jitter_m_per_s;
+  int threads = 0;
   // Chapter 4's robots: simulated with their membrane model (settings as for `robot --task electro`).
   std::string task = "locomotion";
   std::string pacemaker = "centre";
@@ -422,6 +460,9 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
   const VoxelLayout& layout = loaded.layout;
   const MaterialLibrary& library = loaded.library;
   const std::optional<VxaEnvironment>& environment = loaded.environment;
+  if (s.task == "electro" && s.ensemble > 0) {
+    throw InputError("--ensemble: simulates locomotion robots only (not --task electro)");
+  }
   if (s.task == "electro") return simulate_electro_robot(s, command, layout, library);
   // Chapter 4's cells actuate only by their membrane model: heating their muscles would be
   // another robot.
@@ -459,6 +500,14 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
   const locomotion::LocomotionResult result = locomotion::simulate_locomotion(layout, library, options, &rec);
   if (!s.trajectory.empty()) write_trajectory_csv(s.trajectory, rec);
   if (!s.frames.empty()) write_frames_csv(s.frames, rec);
+  std::optional<locomotion::EnsembleSummary> ensemble;
+  if (s.ensemble > 0) {
+    locomotion::EnsembleOptions e;
+    e.members = s.ensemble;
+    e.velocity_jitter_m_per_s = s.jitter_m_per_s;
+    e.threads = s.threads;
+    ensemble = locomotion::simulate_ensemble(layout, library, options, e);
+  }
   if (s.json_output) {
     json out{{"status", std::string(softbody::to_string(result.status))},
              {"message", result.message},
@@ -475,11 +524,13 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
              {"time_step_s", result.time_step_s},
              {"steps", result.steps},
              {"simulated_time_s", result.simulated_time_s}};
+    if (ensemble) out["ensemble"] = ensemble_json(*ensemble, s.jitter_m_per_s);
     std::printf("%s\n", out.dump(2).c_str());
   } else {
     print_result(result);
     if (!s.trajectory.empty()) std::printf("trajectory: %s\n", s.trajectory.c_str());
     if (!s.frames.empty()) std::printf("frames: %s (%zu frames)\n", s.frames.c_str(), rec.frames.size());
+    if (ensemble) print_ensemble(*ensemble, s.jitter_m_per_s);
   }
   if (result.status == softbody::SimulationStatus::kDiverged) {
     std::fprintf(stderr, "evovox: %s: the simulation diverged (%s)\n", s.robot.c_str(), result.message.c_str());
@@ -613,10 +664,20 @@ Action register_simulate_command(CLI::App& app) {
                   "friction made physical) or classic (evovox's first); a .vxa from evovox names its own")
       ->capture_default_str();
   cmd->add_option("--dt-fraction", s->dt_fraction,
-                  "Time step as a fraction of the stable step (default 0.9, or the .vxa's DtFrac); halve it to check "
-                  "that a result has converged")
+                  "Time step as a fraction of the stable step (default: the model's, 0.45 voxelyze, 0.225 "
+                  "voxelyze-corrected, 0.9 classic, or the .vxa's DtFrac); halve it to check that a result has converged")
       ->check(CLI::Range(1e-6, 1.0));
   cmd->add_flag("--json", s->json_output, "Machine-readable output");
+  cmd->add_option("--ensemble", s->ensemble,
+                  "Also simulate N starts perturbed by --jitter and report the displacement's distribution (a "
+                  "chaotic gait's single run is one sample of it)")
+      ->check(CLI::Range(2, 100000));
+  cmd->add_option("--jitter", s->jitter_m_per_s, "Ensemble: largest velocity component given to each voxel at the start, m/s")
+      ->check(CLI::Range(1e-12, 1.0))
+      ->capture_default_str();
+  cmd->add_option("--threads", s->threads, "Ensemble: simulation threads (0 = all cores; the result does not depend on it)")
+      ->check(CLI::Range(0, 1024))
+      ->capture_default_str();
   cmd->add_option("--task", s->task,
                   "locomotion: actuate by the temperature (chapter 2); electro: by chapter 4's membrane model")
       ->check(CLI::IsMember({"locomotion", "electro"}))

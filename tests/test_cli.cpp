@@ -854,6 +854,32 @@ TEST(CliRobot, EvolvesClosedLoopControllersAndResumesExactly) {
   fs::remove_all(dir);
 }
 
+// `simulate --ensemble`: of two evolved robots (docs/evidence/robots/voxelyze), at a step a
+// quarter of the corrected model's default, seed 5's gait shrugs off a 1 mm/s nudge and seed 2's
+// tips differently each time (a spread of 5 %, as wide as its single runs' scatter over time
+// steps from 1/2 to 1/128 of the default: docs/soft-robots.md).
+TEST(CliRobot, EnsembleTellsAStableGaitFromAnUnstableOne) {
+  const std::string robots = std::string(EVOVOX_SOURCE_DIR) + "/docs/evidence/robots/voxelyze/";
+  const std::string options = " --physics voxelyze-corrected --dt-fraction 0.05625 --ensemble 8 --threads 2";
+  const CliRun stable = run("simulate " + robots + "best-seed-5.vxa" + options + " --json");
+  const CliRun unstable = run("simulate " + robots + "best-seed-2.vxa" + options);
+  ASSERT_EQ(stable.exit_code, 0) << stable.output;
+  ASSERT_EQ(unstable.exit_code, 0) << unstable.output;
+  const auto e = nlohmann::json::parse(stable.output)["ensemble"];
+  EXPECT_EQ(e["members"], 8);
+  EXPECT_EQ(e["velocity_jitter_m_per_s"], 1e-3);
+  EXPECT_EQ(e["displacements_voxels"].size(), 8u);
+  EXPECT_LT(e["relative_spread"].get<double>(), 0.005) << stable.output;
+  EXPECT_EQ(stable.output.find("chaotic"), std::string::npos);
+  EXPECT_NE(unstable.output.find("ensemble: 8 starts perturbed by up to 0.001 m/s per voxel"), std::string::npos)
+      << unstable.output;
+  EXPECT_NE(unstable.output.find("chaotic: one run's displacement is a sample"), std::string::npos) << unstable.output;
+  // An electro robot is not simulated as an ensemble (its model is another task's).
+  const CliRun electro = run("simulate " + robots + "best-seed-5.vxa --task electro --ensemble 4");
+  EXPECT_EQ(electro.exit_code, 2);
+  EXPECT_NE(electro.output.find("--ensemble: simulates locomotion robots only"), std::string::npos) << electro.output;
+}
+
 TEST(CliRobot, SimulatesAnyBodyInTheChosenModel) {
   const fs::path dir = fresh_dir("evovox_cli_simulate_any");
   fs::create_directories(dir);

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -12,6 +13,7 @@
 #include "evovox/materials/input_error.h"
 #include "evovox/core/evaluation_pool.h"
 #include "evovox/engines/cppn_evolution.h"
+#include "evovox/locomotion/ensemble.h"
 #include "evovox/locomotion/locomotion_task.h"
 #include <Eigen/Geometry>
 
@@ -333,6 +335,82 @@ TEST_P(SoftBodyModel, MirrorSymmetricRobotDoesNotDriftSideways) {
     for (const TrajectorySample& s : rec.trajectory) ASSERT_NEAR(s.centre_of_mass_m[1], 2 * kL, 1e-12) << s.time_s;
   }
   EXPECT_GT(std::abs(r.end_m[0] - r.start_m[0]), 1e-4);  // it does move along x
+}
+
+// Ensembles (locomotion/ensemble.h): a member is the robot simulated with its own nudge, the
+// statistics are those of the members, and neither depends on the thread count.
+TEST(Ensemble, MembersAreNudgedRunsAndTheSummaryIsTheirs) {
+  const MaterialLibrary lib = MaterialLibrary::builtin("soft-robot");
+  LocomotionOptions o;
+  o.physics.model = PhysicsModel::kVoxelyzeCorrected;
+  o.actuation_cycles = 4;
+  EnsembleOptions e;
+  e.members = 5;
+  e.first_seed = 11;
+  e.threads = 2;
+  const EnsembleSummary two = simulate_ensemble(walker(3), lib, o, e);
+  e.threads = 1;
+  const EnsembleSummary one = simulate_ensemble(walker(3), lib, o, e);
+  ASSERT_EQ(two.displacements_voxels.size(), 5u);
+  EXPECT_EQ(two.displacements_voxels, one.displacements_voxels);
+
+  const LocomotionResult plain = simulate_locomotion(walker(3), lib, o);
+  std::vector<double> ys;
+  for (int k = 0; k < e.members; ++k) {
+    LocomotionOptions member = o;
+    member.initial_velocity_jitter_m_per_s = e.velocity_jitter_m_per_s;
+    member.perturbation_seed = 11 + static_cast<std::uint64_t>(k);
+    const LocomotionResult r = simulate_locomotion(walker(3), lib, member);
+    EXPECT_EQ(r.displacement_voxels, two.displacements_voxels[static_cast<std::size_t>(k)]);
+    // The nudge is applied after settling: the settled pose is the plain run's, and the nudge
+    // breaks the mirror symmetry that keeps the plain run on its line.
+    EXPECT_EQ(r.start_m, plain.start_m);
+    EXPECT_NE(r.end_m[1], plain.end_m[1]);
+    ys.push_back(r.end_m[1]);
+  }
+  EXPECT_NE(ys[0], ys[1]);  // different seeds, different nudges
+
+  const std::vector<double>& d = two.displacements_voxels;
+  double mean = 0.0;
+  for (double x : d) mean += x / 5.0;
+  double ss = 0.0;
+  for (double x : d) ss += (x - mean) * (x - mean);
+  EXPECT_NEAR(two.mean_voxels, mean, 1e-12);
+  EXPECT_NEAR(two.standard_deviation_voxels, std::sqrt(ss / 4.0), 1e-12);
+  EXPECT_NEAR(two.mean_ci_high_voxels - two.mean_voxels, 1.96 * std::sqrt(ss / 4.0) / std::sqrt(5.0), 1e-12);
+  EXPECT_NEAR(two.relative_spread, two.standard_deviation_voxels / mean, 1e-12);
+  EXPECT_EQ(two.min_voxels, *std::min_element(d.begin(), d.end()));
+  EXPECT_EQ(two.max_voxels, *std::max_element(d.begin(), d.end()));
+  EXPECT_LE(two.median_ci.low, two.median_voxels);
+  EXPECT_GE(two.median_ci.high, two.median_voxels);
+  // A symmetric two-legged walker is a stable gait: nudged by 1 mm/s it walks as far, within 1 %.
+  EXPECT_LT(two.relative_spread, 0.01);
+  EXPECT_NEAR(two.mean_voxels, plain.displacement_voxels, 0.01 * plain.displacement_voxels);
+}
+
+TEST(Ensemble, InvalidOptionsNameTheField) {
+  const MaterialLibrary lib = MaterialLibrary::builtin("soft-robot");
+  const auto message = [&](EnsembleOptions e) {
+    try {
+      simulate_ensemble(walker(2), lib, LocomotionOptions{}, e);
+    } catch (const InputError& error) {
+      return std::string(error.what());
+    }
+    return std::string();
+  };
+  EnsembleOptions e;
+  e.members = 0;
+  EXPECT_NE(message(e).find("members must lie in 1..100000"), std::string::npos);
+  e = EnsembleOptions{};
+  e.velocity_jitter_m_per_s = 0.0;
+  EXPECT_NE(message(e).find("velocity_jitter_m_per_s must lie in (0, 1] m/s"), std::string::npos);
+  e.velocity_jitter_m_per_s = std::nan("");
+  EXPECT_NE(message(e).find("velocity_jitter_m_per_s"), std::string::npos);
+  LocomotionOptions o;
+  o.initial_velocity_jitter_m_per_s = -1.0;
+  std::string error;
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_NE(error.find("initial_velocity_jitter_m_per_s must lie in 0..1 m/s"), std::string::npos);
 }
 
 TEST(SoftBody, DivergenceIsAStatusNotACrash) {

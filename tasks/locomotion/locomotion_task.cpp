@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <optional>
+#include <random>
 
 #include "evovox/materials/input_error.h"
 #include "evovox/softbody/muscle_networks.h"
@@ -19,6 +20,10 @@ bool LocomotionOptions::IsValid(std::string* error) const {
   }
   if (actuation_cycles < 1 || actuation_cycles > 100000) {
     if (error) *error = "actuation_cycles must lie in 1..100000";
+    return false;
+  }
+  if (!(initial_velocity_jitter_m_per_s >= 0.0 && initial_velocity_jitter_m_per_s <= kMaxVelocityJitterMPerS)) {
+    if (error) *error = "initial_velocity_jitter_m_per_s must lie in 0..1 m/s";
     return false;
   }
   // Bounded work: the run's simulated time, known before any step (a frequency of 1e-300 Hz
@@ -46,6 +51,19 @@ void record(const softbody::SoftBody& body, Recording& rec, double& next_sample)
     next_sample += rec.sample_interval_s;
   }
   rec.record_frame_if_due(body);
+}
+
+// Uniform in +-jitter from the top 53 bits of each draw, so that an ensemble is the same on every
+// standard library (std::uniform_real_distribution is not).
+void perturb_velocities(softbody::SoftBody& body, const LocomotionOptions& options) {
+  std::mt19937_64 rng(options.perturbation_seed);
+  const double jitter = options.initial_velocity_jitter_m_per_s;
+  const auto draw = [&]() { return jitter * (2.0 * static_cast<double>(rng() >> 11) * 0x1.0p-53 - 1.0); };
+  for (std::size_t i = 0; i < body.voxel_count(); ++i) {
+    const softbody::Vec3 v = body.velocity(i);
+    const double dx = draw(), dy = draw(), dz = draw();
+    body.set_velocity(i, {v[0] + dx, v[1] + dy, v[2] + dz});
+  }
 }
 
 }  // namespace
@@ -123,6 +141,7 @@ LocomotionResult simulate_locomotion(const VoxelLayout& phenotype, const Materia
   // settling time only delays the measurement; otherwise the body settles unactuated.
   advance(options.settle_time_s, options.physics.clock_from_zero);
   result.start_m = body.centre_of_mass();
+  if (options.initial_velocity_jitter_m_per_s > 0.0) perturb_velocities(body, options);
   const double end = options.settle_time_s + options.actuation_cycles / physics.actuation_frequency_hz;
   advance(end, true);
   body.check_divergence();

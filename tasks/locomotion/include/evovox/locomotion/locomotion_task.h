@@ -3,6 +3,7 @@
 // actuates for a number of cycles; its fitness is how far its centre of mass moved horizontally,
 // in voxel lengths, optionally multiplied by a penalty (section 2.4.2).
 
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
@@ -39,6 +40,9 @@ inline Penalty parse_penalty(const std::string& text, const std::string& field) 
 
 // The longest simulation one evaluation may ask for (settling plus actuation), in seconds.
 inline constexpr double kMaxSimulatedTimeS = 600.0;
+// Largest ensemble perturbation (LocomotionOptions::initial_velocity_jitter_m_per_s): beyond
+// this it is a push, not a perturbation.
+inline constexpr double kMaxVelocityJitterMPerS = 1.0;
 // (and at most softbody::kMaxSimulationSteps integration steps).
 
 struct LocomotionOptions {
@@ -51,6 +55,11 @@ struct LocomotionOptions {
   int actuation_cycles = 10;
   softbody::RobotRules rules;
   Penalty penalty = Penalty::kNone;
+  // Ensembles of one robot (locomotion/ensemble.h): when actuation starts, each component of every
+  // voxel's velocity gets a nudge drawn uniformly from +-this speed (m/s) by perturbation_seed.
+  // 0 (the default) simulates the robot as it is.
+  double initial_velocity_jitter_m_per_s = 0.0;
+  std::uint64_t perturbation_seed = 0;
 
   bool IsValid(std::string* error) const;
 };
