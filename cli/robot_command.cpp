@@ -100,7 +100,7 @@ json ensemble_json(const locomotion::EnsembleSummary& e, double jitter_m_per_s) 
 }
 
 void print_ensemble(const locomotion::EnsembleSummary& e, double jitter_m_per_s) {
-  std::printf("ensemble: %zu starts perturbed by up to %.3g m/s per voxel", e.members.size(), jitter_m_per_s);
+  std::printf("ensemble: %zu runs nudged by up to %.3g m/s per voxel", e.members.size(), jitter_m_per_s);
   if (e.diverged > 0 || e.invalid > 0) std::printf(" (%d diverged, %d invalid, left out)", e.diverged, e.invalid);
   std::printf("\n");
   if (e.displacements_voxels.empty()) return;
@@ -109,10 +109,10 @@ void print_ensemble(const locomotion::EnsembleSummary& e, double jitter_m_per_s)
               e.mean_voxels, e.mean_ci_low_voxels, e.mean_ci_high_voxels, e.standard_deviation_voxels,
               100.0 * e.relative_spread, e.median_voxels, e.median_ci.low, e.median_ci.high, e.min_voxels,
               e.max_voxels);
-  // Below 1 % the gait is deterministic for practical purposes; above, one run is a sample.
+  // Below 1 % the gait is stable to nudges and one run is a measurement; above, it is a sample.
   if (e.relative_spread >= 0.01) {
-    std::printf("  chaotic: one run's displacement is a sample of this distribution; compare robots or time steps by "
-                "their ensembles\n");
+    std::printf("  unstable gait: one run's displacement is a sample of this distribution; compare robots or time steps "
+                "by their ensembles\n");
   }
 }
 
@@ -391,7 +391,7 @@ struct SimulateSettings {
   std::string physics = "voxelyze";
   double dt_fraction = 0.0;  // read only when --dt-fraction is given; otherwise the model's (or the .vxa's)
   bool json_output = false;
-  // Ensemble of perturbed starts (locomotion/ensemble.h); 0 = the single run only.
+  // Ensemble of nudged runs (locomotion/ensemble.h); 0 = the single run only.
   int ensemble = 0;
   double jitter_m_per_s = locomotion::EnsembleOptions{}.velocity_jitter_m_per_s;
   int threads = 0;
@@ -669,10 +669,10 @@ Action register_simulate_command(CLI::App& app) {
       ->check(CLI::Range(1e-6, 1.0));
   cmd->add_flag("--json", s->json_output, "Machine-readable output");
   cmd->add_option("--ensemble", s->ensemble,
-                  "Also simulate N starts perturbed by --jitter and report the displacement's distribution (a "
-                  "chaotic gait's single run is one sample of it)")
+                  "Also simulate N runs nudged by --jitter and report the displacement's distribution (an unstable "
+                  "gait's single run is one sample of it)")
       ->check(CLI::Range(2, 100000));
-  cmd->add_option("--jitter", s->jitter_m_per_s, "Ensemble: largest velocity component given to each voxel at the start, m/s")
+  cmd->add_option("--jitter", s->jitter_m_per_s, "Ensemble: largest nudge to each velocity component of every voxel when actuation starts, m/s")
       ->check(CLI::Range(1e-12, 1.0))
       ->capture_default_str();
   cmd->add_option("--threads", s->threads, "Ensemble: simulation threads (0 = all cores; the result does not depend on it)")

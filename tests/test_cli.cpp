@@ -870,10 +870,10 @@ TEST(CliRobot, EnsembleTellsAStableGaitFromAnUnstableOne) {
   EXPECT_EQ(e["velocity_jitter_m_per_s"], 1e-3);
   EXPECT_EQ(e["displacements_voxels"].size(), 8u);
   EXPECT_LT(e["relative_spread"].get<double>(), 0.005) << stable.output;
-  EXPECT_EQ(stable.output.find("chaotic"), std::string::npos);
-  EXPECT_NE(unstable.output.find("ensemble: 8 starts perturbed by up to 0.001 m/s per voxel"), std::string::npos)
+  EXPECT_EQ(stable.output.find("unstable"), std::string::npos);
+  EXPECT_NE(unstable.output.find("ensemble: 8 runs nudged by up to 0.001 m/s per voxel"), std::string::npos)
       << unstable.output;
-  EXPECT_NE(unstable.output.find("chaotic: one run's displacement is a sample"), std::string::npos) << unstable.output;
+  EXPECT_NE(unstable.output.find("unstable gait: one run's displacement is a sample"), std::string::npos) << unstable.output;
   // An electro robot is not simulated as an ensemble (its model is another task's).
   const CliRun electro = run("simulate " + robots + "best-seed-5.vxa --task electro --ensemble 4");
   EXPECT_EQ(electro.exit_code, 2);

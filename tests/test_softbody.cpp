@@ -406,6 +406,14 @@ TEST(Ensemble, InvalidOptionsNameTheField) {
   EXPECT_NE(message(e).find("velocity_jitter_m_per_s must lie in (0, 1] m/s"), std::string::npos);
   e.velocity_jitter_m_per_s = std::nan("");
   EXPECT_NE(message(e).find("velocity_jitter_m_per_s"), std::string::npos);
+  // An error found only when a member simulates (too many steps) reaches the caller as itself,
+  // from whichever thread met it.
+  LocomotionOptions tiny_step;
+  tiny_step.physics.fixed_time_step_s = 1e-9;
+  EnsembleOptions two_threads;
+  two_threads.members = 4;
+  two_threads.threads = 2;
+  EXPECT_THROW(simulate_ensemble(walker(2), lib, tiny_step, two_threads), InputError);
   LocomotionOptions o;
   o.initial_velocity_jitter_m_per_s = -1.0;
   std::string error;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <exception>
 #include <numeric>
 #include <string>
 #include <thread>
@@ -39,13 +40,21 @@ EnsembleSummary simulate_ensemble(const VoxelLayout& phenotype, const MaterialLi
   EnsembleSummary summary;
   summary.members.resize(static_cast<std::size_t>(ensemble.members));
   // Members are independent; each writes its own slot, so the order of work does not matter.
+  // A member's exception (an input error found only when simulating) stops the others and is
+  // rethrown here, the first one by member order.
   std::atomic<int> next{0};
+  std::vector<std::exception_ptr> failures(static_cast<std::size_t>(ensemble.members));
   const auto work = [&]() {
     for (int k = next++; k < ensemble.members; k = next++) {
       LocomotionOptions member = options;
       member.initial_velocity_jitter_m_per_s = ensemble.velocity_jitter_m_per_s;
       member.perturbation_seed = ensemble.first_seed + static_cast<std::uint64_t>(k);
-      summary.members[static_cast<std::size_t>(k)] = simulate_locomotion(phenotype, library, member, nullptr);
+      try {
+        summary.members[static_cast<std::size_t>(k)] = simulate_locomotion(phenotype, library, member, nullptr);
+      } catch (...) {
+        failures[static_cast<std::size_t>(k)] = std::current_exception();
+        next = ensemble.members;
+      }
     }
   };
   const int hardware = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
@@ -54,6 +63,9 @@ EnsembleSummary simulate_ensemble(const VoxelLayout& phenotype, const MaterialLi
   for (int t = 1; t < threads; ++t) helpers.emplace_back(work);
   work();
   for (std::thread& h : helpers) h.join();
+  for (const std::exception_ptr& failure : failures) {
+    if (failure) std::rethrow_exception(failure);
+  }
 
   for (const LocomotionResult& r : summary.members) {
     if (!r.valid_robot) {
