@@ -37,6 +37,7 @@
 #include "electro_files.h"
 #include "evovox/locomotion/ensemble.h"
 #include "evovox/locomotion/locomotion_task.h"
+#include "evovox/locomotion/step_check.h"
 #include "evovox/softbody/vxa_physics.h"
 
 namespace evovox::cli {
@@ -265,6 +266,7 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
   geometry::write_layout_png(body.body, library, dir / "best.png");
   // The best robot again: walking robots recorded (trajectory, VoxCad file); caged ones scored.
   locomotion::LocomotionResult result;
+  std::optional<locomotion::StepCheck> step_check;
   std::optional<cage::CageResult> caged;
   std::optional<electro::ElectroResult> electrical;
   if (problem.electro) {
@@ -273,6 +275,7 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
     locomotion::Recording rec;
     rec.frame_interval_s = 1.0 / kReplayFrameRateHz;  // best_frames.csv, for `evovox serve`
     result = locomotion::simulate_locomotion(best->phenotype, library, options, &rec);
+    step_check = locomotion::check_time_step(best->phenotype, library, options, result);
     // VoxCad has one phase per material and no neural controllers: a robot with its own
     // controller (engine es) has no .vxa; best_robot.json carries it and `evovox simulate` replays it.
     if (!body.body.has_controller()) {
@@ -344,10 +347,17 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
   json best_doc = core::best_record(task, *best);
   best_doc["layout"] = json::parse(body.body.to_json_text());
   write_file_atomically(dir / "best.json", best_doc.dump(2) + "\n");
-  const json summary = core::run_summary(task, evolution,
-                                         {settings.seed, settings.generations, settings.population,
-                                          std::string(core::name_of(settings.selection)),
-                                          std::string(core::name_of(settings.encoding)), pool.workers(), seconds});
+  json summary = core::run_summary(task, evolution,
+                                   {settings.seed, settings.generations, settings.population,
+                                    std::string(core::name_of(settings.selection)),
+                                    std::string(core::name_of(settings.encoding)), pool.workers(), seconds});
+  if (step_check) {
+    summary["best_time_step_check"] = {{"time_step_s", step_check->time_step_s},
+                                       {"displacement_voxels", step_check->displacement_voxels},
+                                       {"half_step_displacement_voxels", step_check->half_step_displacement_voxels},
+                                       {"relative_change", step_check->relative_change},
+                                       {"completed", step_check->completed}};
+  }
   write_file_atomically(dir / "summary.json", summary.dump(2) + "\n");
   if (!settings.quiet && electrical) {
     std::printf("run %s (seed %ld, electro): best robot of %zu voxels (%zu conductive) moved %.4f voxel lengths with "
@@ -371,6 +381,15 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
                 "%.1f s\n",
                 dir.c_str(), settings.seed, result.displacement_voxels, best->evaluation.fitness, best->generation,
                 evolution.history().back().evaluations, seconds);
+    if (step_check && step_check->completed) {
+      // Over 2 % the distance owes something to the step (docs/soft-robots.md).
+      std::printf("time step %.3g s; at half of it the best robot moves %.4f voxel lengths, a change of %.2f %% (%s)\n",
+                  step_check->time_step_s, step_check->half_step_displacement_voxels,
+                  100.0 * step_check->relative_change,
+                  step_check->relative_change < 0.02
+                      ? "converged"
+                      : "over 2 %: the distance owes something to the step; check it with simulate --dt-fraction and --ensemble");
+    }
     std::printf("robot: %s, %s, %s, %s\n",
                 (dir / (body.body.has_controller() ? "best_robot.json" : "best_robot.vxa")).c_str(), (dir / "best.png").c_str(),
                 (dir / "best_trajectory.csv").c_str(), (dir / "best_frames.csv").c_str());

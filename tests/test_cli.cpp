@@ -615,6 +615,26 @@ TEST(CliRobot, EvolvesSimulatesAndRoundTripsThroughVoxCad) {
   EXPECT_DOUBLE_EQ(a["displacement_voxels"].get<double>(), b["displacement_voxels"].get<double>());
   EXPECT_DOUBLE_EQ(a["displacement_voxels"].get<double>(), summary["best_displacement_voxels"].get<double>());
   EXPECT_NE(file_text(dir / "traj.csv").find("time_s,com_x_m"), std::string::npos);
+  // The run checked its best robot at half the step: what `simulate --dt-fraction` at half the
+  // model's fraction gives.
+  {
+    const auto check = summary["best_time_step_check"];
+    ASSERT_TRUE(check.is_object()) << summary.dump();
+    EXPECT_TRUE(check["completed"].get<bool>());
+    EXPECT_DOUBLE_EQ(check["time_step_s"].get<double>(), a["time_step_s"].get<double>());
+    EXPECT_DOUBLE_EQ(check["displacement_voxels"].get<double>(), a["displacement_voxels"].get<double>());
+    const CliRun half = run("simulate " + (dir / "run" / "best_robot.json").string() + sim + " --dt-fraction 0.225");
+    ASSERT_EQ(half.exit_code, 0) << half.output;
+    const auto h = nlohmann::json::parse(half.output);
+    EXPECT_NEAR(h["time_step_s"].get<double>(), 0.5 * a["time_step_s"].get<double>(), 1e-15);
+    const double fine = check["half_step_displacement_voxels"].get<double>();
+    EXPECT_NEAR(fine, h["displacement_voxels"].get<double>(), 1e-9 * fine);
+    EXPECT_NEAR(check["relative_change"].get<double>(),
+                std::abs(a["displacement_voxels"].get<double>() - fine) / std::abs(fine), 1e-12);
+    const CliRun loud = run("robot --shape 3x3x3 --population 4 --cycles 1 --settle 0.1 --generations 1 --threads 2 --out " +
+                            (dir / "loud").string());
+    EXPECT_NE(loud.output.find("at half of it the best robot moves"), std::string::npos) << loud.output;
+  }
   // The .vxa's environment applies: half the actuation frequency, twice the actuated time.
   {
     std::string vxa = file_text(dir / "run" / "best_robot.vxa");

@@ -15,6 +15,7 @@
 #include "evovox/engines/cppn_evolution.h"
 #include "evovox/locomotion/ensemble.h"
 #include "evovox/locomotion/locomotion_task.h"
+#include "evovox/locomotion/step_check.h"
 #include <Eigen/Geometry>
 
 #include "evovox/softbody/rotation.h"
@@ -386,6 +387,31 @@ TEST(Ensemble, MembersAreNudgedRunsAndTheSummaryIsTheirs) {
   // A symmetric two-legged walker is a stable gait: nudged by 1 mm/s it walks as far, within 1 %.
   EXPECT_LT(two.relative_spread, 0.01);
   EXPECT_NEAR(two.mean_voxels, plain.displacement_voxels, 0.01 * plain.displacement_voxels);
+}
+
+TEST(StepCheck, HalvesTheStepTheRobotWasScoredWith) {
+  const MaterialLibrary lib = MaterialLibrary::builtin("soft-robot");
+  LocomotionOptions o;
+  o.actuation_cycles = 3;
+  const LocomotionResult scored = simulate_locomotion(walker(3), lib, o);
+  const StepCheck check = check_time_step(walker(3), lib, o, scored);
+  ASSERT_TRUE(check.completed);
+  EXPECT_EQ(check.time_step_s, scored.time_step_s);
+  EXPECT_EQ(check.displacement_voxels, scored.displacement_voxels);
+  LocomotionOptions half = o;
+  half.physics.fixed_time_step_s = scored.time_step_s / 2;
+  const LocomotionResult fine = simulate_locomotion(walker(3), lib, half);
+  EXPECT_EQ(fine.time_step_s, scored.time_step_s / 2);
+  EXPECT_EQ(check.half_step_displacement_voxels, fine.displacement_voxels);
+  EXPECT_NE(check.half_step_displacement_voxels, check.displacement_voxels);  // another step, another result
+  EXPECT_DOUBLE_EQ(check.relative_change,
+                   std::abs(scored.displacement_voxels - fine.displacement_voxels) / fine.displacement_voxels);
+  // A robot the rules refuse is not simulated again.
+  LocomotionOptions strict = o;
+  strict.rules.min_muscle_fraction = 1.0;  // the walker's deck is passive
+  const LocomotionResult refused = simulate_locomotion(walker(3), lib, strict);
+  ASSERT_FALSE(refused.valid_robot);
+  EXPECT_FALSE(check_time_step(walker(3), lib, strict, refused).completed);
 }
 
 TEST(Ensemble, InvalidOptionsNameTheField) {

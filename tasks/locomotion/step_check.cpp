@@ -1,0 +1,28 @@
+#include "evovox/locomotion/step_check.h"
+
+#include <cmath>
+
+namespace evovox::locomotion {
+
+StepCheck check_time_step(const VoxelLayout& phenotype, const MaterialLibrary& library,
+                          const LocomotionOptions& options, const LocomotionResult& full) {
+  StepCheck check;
+  check.time_step_s = full.time_step_s;
+  check.displacement_voxels = full.displacement_voxels;
+  if (!full.valid_robot || full.status != softbody::SimulationStatus::kCompleted) return check;
+  // A fixed step of exactly half: the rule's cap (1/50 of an actuation period) could otherwise
+  // keep a halved fraction from halving the step.
+  LocomotionOptions half = options;
+  half.physics.fixed_time_step_s = 0.5 * full.time_step_s;
+  const LocomotionResult fine = simulate_locomotion(phenotype, library, half);
+  check.half_step_displacement_voxels = fine.displacement_voxels;
+  if (fine.status != softbody::SimulationStatus::kCompleted) return check;
+  check.completed = true;
+  const double scale = std::abs(fine.displacement_voxels);
+  check.relative_change = scale > 0.0 ? std::abs(full.displacement_voxels - fine.displacement_voxels) / scale
+                          : full.displacement_voxels == 0.0 ? 0.0
+                                                            : 1.0;
+  return check;
+}
+
+}  // namespace evovox::locomotion
