@@ -1,10 +1,9 @@
 #include "evovox/interactive/session.h"
 
-#include <atomic>
 #include <cmath>
-#include <thread>
 #include <set>
 
+#include "evovox/core/parallel_for.h"
 #include "evovox/cppn/decoder.h"
 #include "evovox/cppn/genome_io.h"
 #include "evovox/cppn/inputs.h"
@@ -201,21 +200,13 @@ json Session::state() const {
       // Simulating 15 robots is the slow part of an iteration: on every core.
       const std::vector<VoxelLayout> shown = layouts();
       looks_.assign(shown.size(), json());
-      std::atomic<std::size_t> next{0};
-      const auto work = [&]() {
-        for (std::size_t k = next++; k < shown.size(); k = next++) {
-          try {
-            looks_[k] = describer_(shown[k]);
-          } catch (const std::exception& e) {  // a design that cannot be shown is still a design
-            looks_[k] = {{"status", std::string("not shown: ") + e.what()}};
-          }
+      core::parallel_for(shown.size(), 0, [&](std::size_t k) {
+        try {
+          looks_[k] = describer_(shown[k]);
+        } catch (const std::exception& e) {  // a design that cannot be shown is still a design
+          looks_[k] = {{"status", std::string("not shown: ") + e.what()}};
         }
-      };
-      std::vector<std::thread> threads;
-      const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
-      for (unsigned t = 1; t < cores; ++t) threads.emplace_back(work);
-      work();
-      for (std::thread& t : threads) t.join();
+      });
       looks_of_ = key;
     }
     for (std::size_t k = 0; k < looks_.size(); ++k) designs[k]["look"] = looks_[k];

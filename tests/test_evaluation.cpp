@@ -5,10 +5,14 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <mutex>
+#include <stdexcept>
+#include <string>
 #include <set>
 #include <thread>
 
 #include "evovox/core/evaluation_pool.h"
+#include "evovox/core/parallel_for.h"
 #include "evovox/core/run_files.h"
 #include "support/layouts.h"
 
@@ -118,6 +122,38 @@ TEST(BatchEvaluator, DefaultParallelForRunsEveryIndexOnTheCaller) {
   serial.parallel_for(5, [&](std::size_t i) { order.push_back(static_cast<int>(i)); });
   EXPECT_EQ(order, (std::vector<int>{0, 1, 2, 3, 4}));
   EXPECT_EQ(serial.workers(), 1);
+}
+
+// core::parallel_for: every item once, on up to the threads asked for, and the first failing
+// item's error (by index) reaches the caller after every thread has stopped.
+TEST(ParallelFor, RunsEveryItemOnceAndRethrowsTheLowestFailure) {
+  for (const int threads : {0, 1, 2, 5}) {
+    std::vector<int> hits(37, 0);
+    std::mutex mutex;
+    std::set<std::thread::id> ids;
+    evovox::core::parallel_for(hits.size(), threads, [&](std::size_t k) {
+      ++hits[k];
+      const std::lock_guard lock(mutex);
+      ids.insert(std::this_thread::get_id());
+    });
+    EXPECT_EQ(hits, std::vector<int>(37, 1)) << threads;
+    if (threads > 0) {
+      EXPECT_LE(ids.size(), static_cast<std::size_t>(threads));
+    }
+  }
+  evovox::core::parallel_for(0, 2, [](std::size_t) { FAIL() << "no items, no calls"; });
+  try {
+    evovox::core::parallel_for(8, 1, [](std::size_t k) {
+      if (k >= 3) throw std::runtime_error("item " + std::to_string(k));
+    });
+    FAIL() << "expected an exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "item 3");  // one thread: item 3 fails first and the rest are skipped
+  }
+  EXPECT_THROW(evovox::core::parallel_for(6, 2, [](std::size_t k) {
+                 if (k == 5) throw std::invalid_argument("last");
+               }),
+               std::invalid_argument);
 }
 
 TEST(Quantities, NamedValuesAndTheirJson) {

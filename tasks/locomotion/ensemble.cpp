@@ -1,13 +1,11 @@
 #include "evovox/locomotion/ensemble.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <exception>
 #include <numeric>
 #include <string>
-#include <thread>
 
+#include "evovox/core/parallel_for.h"
 #include "evovox/materials/input_error.h"
 
 namespace evovox::locomotion {
@@ -40,32 +38,13 @@ EnsembleSummary simulate_ensemble(const VoxelLayout& phenotype, const MaterialLi
   EnsembleSummary summary;
   summary.members.resize(static_cast<std::size_t>(ensemble.members));
   // Members are independent; each writes its own slot, so the order of work does not matter.
-  // A member's exception (an input error found only when simulating) stops the others and is
-  // rethrown here, the first one by member order.
-  std::atomic<int> next{0};
-  std::vector<std::exception_ptr> failures(static_cast<std::size_t>(ensemble.members));
-  const auto work = [&]() {
-    for (int k = next++; k < ensemble.members; k = next++) {
-      LocomotionOptions member = options;
-      member.initial_velocity_jitter_m_per_s = ensemble.velocity_jitter_m_per_s;
-      member.perturbation_seed = ensemble.first_seed + static_cast<std::uint64_t>(k);
-      try {
-        summary.members[static_cast<std::size_t>(k)] = simulate_locomotion(phenotype, library, member, nullptr);
-      } catch (...) {
-        failures[static_cast<std::size_t>(k)] = std::current_exception();
-        next = ensemble.members;
-      }
-    }
-  };
-  const int hardware = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const int threads = std::min(ensemble.members, ensemble.threads == 0 ? hardware : ensemble.threads);
-  std::vector<std::thread> helpers;
-  for (int t = 1; t < threads; ++t) helpers.emplace_back(work);
-  work();
-  for (std::thread& h : helpers) h.join();
-  for (const std::exception_ptr& failure : failures) {
-    if (failure) std::rethrow_exception(failure);
-  }
+  // A member's error (found only when simulating) reaches the caller.
+  core::parallel_for(summary.members.size(), ensemble.threads, [&](std::size_t k) {
+    LocomotionOptions member = options;
+    member.initial_velocity_jitter_m_per_s = ensemble.velocity_jitter_m_per_s;
+    member.perturbation_seed = ensemble.first_seed + k;
+    summary.members[k] = simulate_locomotion(phenotype, library, member, nullptr);
+  });
 
   for (const LocomotionResult& r : summary.members) {
     if (!r.valid_robot) {
