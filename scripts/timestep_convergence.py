@@ -4,13 +4,18 @@ at the default step fraction (or --fraction F) and at half of it; prints both di
 their relative change. A fitness that changes by more than a few per cent with the integrator
 step is not a measurement (docs/soft-robots.md, "Time-step convergence"). With --ensemble N each
 step also simulates N nudged starts (`simulate --ensemble`), and the spread says whether the
-robot's gait is stable enough for one run to mean anything.
+robot's gait is stable enough for one run to mean anything. With --fractions F1,F2,... it sweeps:
+every robot at every F and F/2, a table of the changes on halving, and the largest change per F
+(whether some step meets a tolerance on all the robots); --csv writes every displacement.
 
     python3 scripts/timestep_convergence.py ROBOT.vxa|ROBOT.json... [--fraction 0.45] [--physics voxelyze]
         [--ensemble N] [--evovox build/cli/evovox] [-- extra simulate options]
+    python3 scripts/timestep_convergence.py ROBOT... --fractions 0.3,0.2,0.1 [--tolerance 0.02] [--csv OUT.csv]
 """
 import argparse
+import csv
 import json
+import os
 import subprocess
 import sys
 
@@ -39,7 +44,12 @@ def main():
     parser.add_argument("--physics", default="", help="physics model (default: the file's or voxelyze)")
     parser.add_argument("--ensemble", type=int, default=0, help="also N nudged starts at each step (simulate --ensemble)")
     parser.add_argument("--evovox", default="build/cli/evovox")
+    parser.add_argument("--fractions", default="", help="sweep: comma-separated step fractions, each against its half")
+    parser.add_argument("--tolerance", type=float, default=0.02, help="sweep: the change on halving to meet (default 2 %%)")
+    parser.add_argument("--csv", default="", help="sweep: write robot, fraction, time step, displacement rows here")
     args = parser.parse_args(argv)
+    if args.fractions:
+        sys.exit(sweep(args, extra))
     header = f"{'robot':40s} {'dt (s)':>10s} {'displacement':>13s} {'at dt/2':>10s} {'change':>8s}"
     if args.ensemble:
         header += f" {'ensemble mean':>14s} {'at dt/2':>10s} {'change':>8s} {'spreads':>16s}"
@@ -59,6 +69,46 @@ def main():
             line += f" {m1:14.4f} {m2:10.4f} {100 * abs(m1 - m2) / max(abs(m2), 1e-12):7.2f}% {spreads:>16s}"
         print(line)
     print(f"largest change: {100 * worst:.2f} %")
+
+
+def sweep(args, extra):
+    """Each robot at each fraction and its half; returns 0 when some fraction meets the tolerance
+    on every robot, 1 otherwise (the table says which)."""
+    try:
+        fractions = [float(f) for f in args.fractions.split(",")]
+    except ValueError:
+        sys.exit(f"--fractions: {args.fractions!r} is not a comma-separated list of numbers")
+    if not fractions or any(not 0 < f <= 1 for f in fractions):
+        sys.exit("--fractions: every fraction must lie in (0, 1]")
+    steps = sorted(set(fractions + [f / 2 for f in fractions]), reverse=True)
+    runs = {}
+    for robot in args.robots:
+        for f in steps:
+            runs[(robot, f)] = simulate(args.evovox, robot, f, args.physics, 0, extra)
+    if args.csv:
+        with open(args.csv, "w", newline="") as out:
+            writer = csv.writer(out)
+            writer.writerow(["robot", "fraction", "time_step_s", "displacement_voxels"])
+            for (robot, f), r in runs.items():
+                writer.writerow([robot, f"{f:g}", f"{r['time_step_s']:.6g}", f"{r['displacement_voxels']:.6f}"])
+    names = [os.path.basename(robot)[-16:] for robot in args.robots]
+    print(f"{'fraction':>9s} " + " ".join(f"{n:>16s}" for n in names) + f" {'largest':>8s}")
+    met = []
+    for f in fractions:
+        changes = []
+        for robot in args.robots:
+            d1 = runs[(robot, f)]["displacement_voxels"]
+            d2 = runs[(robot, f / 2)]["displacement_voxels"]
+            changes.append(abs(d1 - d2) / max(abs(d2), 1e-12))
+        largest = max(changes)
+        if largest < args.tolerance:
+            met.append(f)
+        print(f"{f:9.4g} " + " ".join(f"{100 * c:15.2f}%" for c in changes) + f" {100 * largest:7.2f}%")
+    if met:
+        print(f"under {100 * args.tolerance:g} % on every robot at: " + ", ".join(f"{f:g}" for f in met))
+        return 0
+    print(f"no fraction keeps every robot under {100 * args.tolerance:g} % on halving")
+    return 1
 
 
 if __name__ == "__main__":

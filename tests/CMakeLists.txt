@@ -76,3 +76,18 @@ add_test(NAME FuzzCorpus.FixedMutantsAreRefusedCleanly
          COMMAND ${Python3_EXECUTABLE} "${PROJECT_SOURCE_DIR}/scripts/fuzz.py" --binary "$<TARGET_FILE:evovox>"
                  --count 10 --seed 7 --jobs 1 --timeout 120 --out "${CMAKE_CURRENT_BINARY_DIR}/fuzz-findings")
 set_tests_properties(FuzzCorpus.FixedMutantsAreRefusedCleanly PROPERTIES TIMEOUT 600)
+
+# The step sweep of docs/soft-robots.md on its most regular robot (seed 5 of the evidence, 0.5 %
+# on halving the corrected model's default step): the script exits 0 only when the tolerance is
+# met, and its CSV holds both steps.
+add_test(NAME TimestepSweep.RegularGaitMeetsTwoPercent
+         COMMAND ${Python3_EXECUTABLE} "${PROJECT_SOURCE_DIR}/scripts/timestep_convergence.py"
+                 "${PROJECT_SOURCE_DIR}/docs/evidence/robots/timestep/seed-5.vxa" --physics voxelyze-corrected
+                 --fractions 0.225 --tolerance 0.02 --evovox "$<TARGET_FILE:evovox>"
+                 --csv "${CMAKE_CURRENT_BINARY_DIR}/timestep-sweep.csv")
+add_test(NAME TimestepSweep.SaysWhenNoStepMeetsTheTolerance
+         COMMAND ${Python3_EXECUTABLE} "${PROJECT_SOURCE_DIR}/scripts/timestep_convergence.py"
+                 "${PROJECT_SOURCE_DIR}/docs/evidence/robots/timestep/seed-5.vxa" --physics voxelyze-corrected
+                 --fractions 0.225 --tolerance 0.0001 --evovox "$<TARGET_FILE:evovox>")
+set_tests_properties(TimestepSweep.SaysWhenNoStepMeetsTheTolerance PROPERTIES
+  PASS_REGULAR_EXPRESSION "no fraction keeps every robot under 0.01 % on halving")

@@ -55,6 +55,13 @@ struct Site {
     }
     fs::create_directories(robots / "not-a-run");
   }
+  // A site named per process would otherwise pile up in the temporary directory run after run.
+  ~Site() {
+    std::error_code ignored;
+    fs::remove_all(root, ignored);
+  }
+  Site(const Site&) = delete;
+  Site& operator=(const Site&) = delete;
   serve::RunServer server() const {
     serve::ServeOptions o;
     o.web_root = web;
