@@ -15,12 +15,18 @@
 //     2 cycles of a 10 Hz clock) of an NxNxN robot of muscle and soft tissue carrying an open-loop
 //     controller (closed = 0: a phase per voxel) or a closed-loop one (closed = 1: a network per
 //     muscle, updated every 1 ms). The goal: closed loop costs at most 20 % more at 10^3.
+//   BM_CageSteps/N/caged: chapter 3's cost per step: an NxNxN robot of muscle and soft tissue
+//     (random, equal shares) standing in its cage (caged = 1: every robot voxel tested against
+//     the wall voxels each step, with contact and friction; N = 11 in the seed's 15 x 15 x 11 cage
+//     with apertures of 10, N = 5 in the 9 x 9 x 6 cage of the section 3.4 evidence), or the same
+//     robot on the open floor (caged = 0). The goal: the cage costs at most 3 times the step.
 // Run: build/bench/bench_softbody --benchmark_counters_tabular=true
 
 #include <random>
 
 #include <benchmark/benchmark.h>
 
+#include "evovox/cage/cage_task.h"
 #include "evovox/core/evaluation_pool.h"
 #include "evovox/locomotion/locomotion_task.h"
 #include "evovox/softbody/electrophysiology.h"
@@ -189,5 +195,33 @@ void BM_ControllerEvaluation(benchmark::State& state) {
 BENCHMARK(BM_ControllerEvaluation)->Args({10, 0})->Args({10, 1})->Args({5, 0})->Args({5, 1})->Unit(benchmark::kMillisecond);
 
 }  // namespace
+
+void BM_CageSteps(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const bool caged = state.range(1) != 0;
+  const MaterialLibrary library = MaterialLibrary::builtin("soft-robot");
+  VoxelLayout robot(GridSize{n, n, n}, 0.01);
+  std::mt19937 rng(3);
+  for (auto& m : robot.materials()) m = static_cast<MaterialIndex>(1 + rng() % 2);  // muscle or soft tissue
+  cage::CageGeometry geometry;  // the seed's 15 x 15 x 11, aperture 10
+  if (n < 11) geometry = cage::CageGeometry{9, 6, 4, 1, 2};
+  softbody::PhysicsOptions physics;
+  physics.actuation_frequency_hz = 4.0;  // the cage runs' clock
+  SoftBody body(robot, library, physics);
+  if (caged) {
+    body.add_obstacle({cage::cage_layout(geometry, 0.01), cage::cage_origin_m(geometry, robot.size(), 0.01), 5e8});
+  }
+  body.run_until(0.1, true);  // settled and moving, the muscles pushing towards the walls
+  for (auto _ : state) {
+    body.step(true);
+  }
+  benchmark::DoNotOptimize(body.centre_of_mass());
+  if (body.status() == SimulationStatus::kDiverged) state.SkipWithError("the robot diverged");
+  state.counters["voxel_steps_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) * static_cast<double>(body.voxel_count()),
+                         benchmark::Counter::kIsRate);
+  state.counters["wall_voxels"] = static_cast<double>(body.obstacle_voxel_count());
+}
+BENCHMARK(BM_CageSteps)->Args({11, 0})->Args({11, 1})->Args({5, 0})->Args({5, 1})->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();

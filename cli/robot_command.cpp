@@ -421,6 +421,9 @@ struct SimulateSettings {
   double pacemaker_rate_hz = 40.0;
   double evaluation_s = 0.5;
   std::string first_stroke = "contraction";
+  // Chapter 3's robots: simulated in their cage (settings as for `robot --task cage-reach|cage-move`).
+  std::string cage = runs::RobotSettings{}.cage;
+  int aperture = runs::RobotSettings{}.aperture;
 };
 
 // `simulate --task electro`: the robot's waves and walk, as the electro task scores them.
@@ -472,6 +475,64 @@ int simulate_electro_robot(const SimulateSettings& s, const CLI::App& command, c
   return kExitSuccess;
 }
 
+// `simulate --task cage-reach|cage-move`: the robot standing in its cage, scored as the cage task
+// scores it (both behaviours are reported; the task names which one is the fitness).
+int simulate_caged_robot(const SimulateSettings& s, const CLI::App& command, const VoxelLayout& layout,
+                         const MaterialLibrary& library) {
+  runs::RobotSettings r;
+  r.task = s.task;
+  r.cage = s.cage;
+  r.aperture = s.aperture;
+  r.cycles = s.cycles;
+  r.frequency_hz = s.frequency_hz;
+  r.settle_s = s.settle_s;
+  r.self_collision = s.self_collision;
+  r.physics = s.physics;
+  r.min_fill = 0.0;
+  r.min_muscle = 0.0;  // simulation takes any body
+  cage::CageOptions options = runs::cage_options(r);
+  if (command.count("--dt-fraction") > 0) options.physics.time_step_safety = s.dt_fraction;
+  std::string error;
+  if (!options.geometry.fits(layout.size(), &error)) throw InputError(s.robot + ": --cage " + s.cage + ": " + error);
+  softbody::FrameRecording rec;
+  rec.frame_interval_s = s.frames.empty() ? 0.0 : 1.0 / s.frame_rate_hz;
+  const cage::CageResult result = cage::simulate_cage(layout, library, options, s.frames.empty() ? nullptr : &rec);
+  if (!s.frames.empty()) write_frames_csv(s.frames, rec);
+  if (s.json_output) {
+    const json out{{"status", std::string(softbody::to_string(result.status))},
+                   {"message", result.message},
+                   {"valid_robot", result.valid_robot},
+                   {"task", s.task},
+                   {"reach_voxels", result.reach_voxels},
+                   {"voxels_outside", result.voxels_outside},
+                   {"spans_full_face", result.spans_full_face},
+                   {"voxels", result.voxels},
+                   {"actuated_voxels", result.actuated_voxels},
+                   {"cage", s.cage},
+                   {"aperture", s.aperture},
+                   {"physics", std::string(softbody::to_string(options.physics.model))},
+                   {"time_step_s", result.time_step_s},
+                   {"steps", result.steps},
+                   {"simulated_time_s", result.simulated_time_s}};
+    std::printf("%s\n", out.dump(2).c_str());
+  } else {
+    std::printf("status: %s (%s)\n", std::string(softbody::to_string(result.status)).c_str(), result.message.c_str());
+    std::printf("robot: %zu voxels, %zu actuated, in a %s cage with apertures of %d; time step %.3g s, %ld steps, %.3f s "
+                "simulated\n",
+                result.voxels, result.actuated_voxels, s.cage.c_str(), s.aperture, result.time_step_s, result.steps,
+                result.simulated_time_s);
+    std::printf("reach: %.4f voxel lengths from the cage's centre axis; %ld voxels outside the cage (%s is the fitness); "
+                "spans a full face: %s\n",
+                result.reach_voxels, result.voxels_outside, s.task == "cage-reach" ? "reach" : "voxels outside",
+                result.spans_full_face ? "yes" : "no");
+    if (!s.frames.empty()) std::printf("frames: %s (%zu frames)\n", s.frames.c_str(), rec.frames.size());
+  }
+  if (result.status == softbody::SimulationStatus::kDiverged) {
+    std::fprintf(stderr, "evovox: %s: the simulation diverged (%s)\n", s.robot.c_str(), result.message.c_str());
+    return kExitComputationFailed;
+  }
+  return kExitSuccess;
+}
 
 int run_simulate(const SimulateSettings& s, const CLI::App& command) {
   LoadedLayout loaded = load_layout_or_vxa(s.robot, s.materials.empty() ? "soft-robot" : s.materials,
@@ -479,10 +540,11 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
   const VoxelLayout& layout = loaded.layout;
   const MaterialLibrary& library = loaded.library;
   const std::optional<VxaEnvironment>& environment = loaded.environment;
-  if (s.task == "electro" && s.ensemble > 0) {
-    throw InputError("--ensemble: simulates locomotion robots only (not --task electro)");
+  if (s.task != "locomotion" && s.ensemble > 0) {
+    throw InputError("--ensemble: simulates locomotion robots only (not --task " + s.task + ")");
   }
   if (s.task == "electro") return simulate_electro_robot(s, command, layout, library);
+  if (s.task == "cage-reach" || s.task == "cage-move") return simulate_caged_robot(s, command, layout, library);
   // Chapter 4's cells actuate only by their membrane model: heating their muscles would be
   // another robot.
   if (electro::find_cell_palette(library) && command.count("--task") == 0) {
@@ -698,8 +760,13 @@ Action register_simulate_command(CLI::App& app) {
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();
   cmd->add_option("--task", s->task,
-                  "locomotion: actuate by the temperature (chapter 2); electro: by chapter 4's membrane model")
-      ->check(CLI::IsMember({"locomotion", "electro"}))
+                  "locomotion: actuate by the temperature (chapter 2); cage-reach or cage-move: the same in its cage, "
+                  "scored as chapter 3's tasks; electro: by chapter 4's membrane model")
+      ->check(CLI::IsMember({"locomotion", "cage-reach", "cage-move", "electro"}))
+      ->capture_default_str();
+  cmd->add_option("--cage", s->cage, "Cage tasks: footprint x footprint x height, voxels")->capture_default_str();
+  cmd->add_option("--aperture", s->aperture, "Cage tasks: diameter of the hole in each wall, voxels")
+      ->check(CLI::Range(1, 200))
       ->capture_default_str();
   cmd->add_option("--pacemaker", s->pacemaker, "Electro: the pacemaker's cell (centre, top-centre, top-corner, X,Y,Z)")
       ->capture_default_str();

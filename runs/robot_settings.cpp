@@ -172,6 +172,29 @@ electro::ElectroOptions electro_options(const RobotSettings& asked, const GridSi
   return e;
 }
 
+cage::CageOptions cage_options(const RobotSettings& asked) {
+  const RobotSettings s = asked.task_defaults();
+  const locomotion::LocomotionOptions walking = locomotion_options(s);
+  cage::CageOptions c;
+  c.physics = walking.physics;
+  c.settle_time_s = walking.settle_time_s;
+  c.actuation_cycles = walking.actuation_cycles;
+  c.rules = walking.rules;
+  c.behaviour = s.task == "cage-reach" ? cage::Behaviour::kReach : cage::Behaviour::kMove;
+  const GridSize box = parse_grid_size(s.cage, "cage");
+  if (box.nx != box.ny) throw InputError("cage = " + s.cage + ": the footprint must be square (N x N x height)");
+  c.geometry.footprint = box.nx;
+  c.geometry.height = box.nz;
+  c.geometry.aperture_diameter = s.aperture;
+  // The seed's placement, scaled: one wall voxel above the hole, the hole centred along the wall
+  // (an odd remainder puts the extra voxel on the far side: 2 and 3 of 15).
+  c.geometry.aperture_side = std::max(1, (box.nx - s.aperture) / 2);
+  c.geometry.aperture_above = std::min(1, box.nz - s.aperture);
+  std::string error;
+  if (!c.geometry.IsValid(&error)) throw InputError("cage = " + s.cage + ", aperture = " + std::to_string(s.aperture) + ": " + error);
+  return c;
+}
+
 RobotProblem build_problem(const RobotSettings& asked) {
   std::string error;
   if (!asked.IsValid(&error)) throw InputError(error);
@@ -210,23 +233,7 @@ RobotProblem build_problem(const RobotSettings& asked) {
     p.task = p.electro;
     return p;
   }
-  cage::CageOptions c;
-  c.physics = p.options.physics;
-  c.settle_time_s = p.options.settle_time_s;
-  c.actuation_cycles = p.options.actuation_cycles;
-  c.rules = p.options.rules;
-  c.behaviour = s.task == "cage-reach" ? cage::Behaviour::kReach : cage::Behaviour::kMove;
-  const GridSize box = parse_grid_size(s.cage, "cage");
-  if (box.nx != box.ny) throw InputError("cage = " + s.cage + ": the footprint must be square (N x N x height)");
-  c.geometry.footprint = box.nx;
-  c.geometry.height = box.nz;
-  c.geometry.aperture_diameter = s.aperture;
-  // The seed's placement, scaled: one wall voxel above the hole, the hole centred along the wall
-  // (an odd remainder puts the extra voxel on the far side: 2 and 3 of 15).
-  c.geometry.aperture_side = std::max(1, (box.nx - s.aperture) / 2);
-  c.geometry.aperture_above = std::min(1, box.nz - s.aperture);
-  if (!c.geometry.IsValid(&error)) throw InputError("cage = " + s.cage + ", aperture = " + std::to_string(s.aperture) + ": " + error);
-  p.cage = std::make_shared<cage::CageTask>(p.library, c, p.grid);
+  p.cage = std::make_shared<cage::CageTask>(p.library, cage_options(s), p.grid);
   p.task = p.cage;
   return p;
 }

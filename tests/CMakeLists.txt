@@ -82,12 +82,12 @@ set_tests_properties(FuzzCorpus.FixedMutantsAreRefusedCleanly PROPERTIES TIMEOUT
 # met, and its CSV holds both steps.
 add_test(NAME TimestepSweep.RegularGaitMeetsTwoPercent
          COMMAND ${Python3_EXECUTABLE} "${PROJECT_SOURCE_DIR}/scripts/timestep_convergence.py"
-                 "${PROJECT_SOURCE_DIR}/docs/evidence/robots/timestep/seed-5.vxa" --physics voxelyze-corrected
+                 "${PROJECT_SOURCE_DIR}/docs/evidence/robots/voxelyze/best-seed-5.vxa" --physics voxelyze-corrected
                  --fractions 0.225 --tolerance 0.02 --evovox "$<TARGET_FILE:evovox>"
                  --csv "${CMAKE_CURRENT_BINARY_DIR}/timestep-sweep.csv")
 add_test(NAME TimestepSweep.SaysWhenNoStepMeetsTheTolerance
          COMMAND ${Python3_EXECUTABLE} "${PROJECT_SOURCE_DIR}/scripts/timestep_convergence.py"
-                 "${PROJECT_SOURCE_DIR}/docs/evidence/robots/timestep/seed-5.vxa" --physics voxelyze-corrected
+                 "${PROJECT_SOURCE_DIR}/docs/evidence/robots/voxelyze/best-seed-5.vxa" --physics voxelyze-corrected
                  --fractions 0.225 --tolerance 0.0001 --evovox "$<TARGET_FILE:evovox>")
 set_tests_properties(TimestepSweep.SaysWhenNoStepMeetsTheTolerance PROPERTIES
   PASS_REGULAR_EXPRESSION "no fraction keeps every robot under 0.01 % on halving")

@@ -743,6 +743,31 @@ TEST(CliRobot, EvolvesRobotsThatGetOutOfACageAndResumes) {
   fs::remove_all(dir);
 }
 
+TEST(CliRobot, SimulatesACagedRobotAsTheCageTaskScoresIt) {
+  // The best soft robot of the section 3.4 evidence (docs/soft-robots.md): 81 voxels, 5 of them
+  // outside its 9 x 9 x 6 cage after 20 cycles at 4 Hz.
+  const std::string evidence = std::string(EVOVOX_SOURCE_DIR) + "/docs/evidence/cage/";
+  const std::string robot = evidence + "soft-seed-3-robot.json --materials " + evidence + "cage-soft.json";
+  const CliRun caged = run("simulate " + robot + " --task cage-move --cage 9x9x6 --aperture 4 --cycles 20 --json");
+  ASSERT_EQ(caged.exit_code, 0) << caged.output;
+  const auto c = nlohmann::json::parse(caged.output);
+  EXPECT_EQ(c["voxels"], 81);
+  EXPECT_EQ(c["voxels_outside"], 5);
+  EXPECT_TRUE(c["spans_full_face"].get<bool>());
+  EXPECT_GT(c["reach_voxels"].get<double>(), 4.5);  // the cage's half-width
+  // The same robot without its cage: the same steps (walls change the forces, not the step).
+  const CliRun open = run("simulate " + robot + " --cycles 20 --json");
+  ASSERT_EQ(open.exit_code, 0) << open.output;
+  EXPECT_EQ(nlohmann::json::parse(open.output)["steps"], c["steps"]);
+  const CliRun text = run("simulate " + robot + " --task cage-reach --cage 9x9x6 --aperture 4 --cycles 20");
+  EXPECT_NE(text.output.find("5 voxels outside the cage (reach is the fitness)"), std::string::npos) << text.output;
+  // A robot too large for the cage is refused, naming the file, the cage and the limit.
+  const CliRun small = run("simulate " + robot + " --task cage-move --cage 6x6x4 --aperture 2");
+  EXPECT_EQ(small.exit_code, 2);
+  EXPECT_NE(small.output.find("--cage 6x6x4"), std::string::npos) << small.output;
+  EXPECT_NE(small.output.find("at most 2"), std::string::npos) << small.output;
+}
+
 TEST(CliRobot, EvolvesElectrophysiologicalRobotsWithTheTaskDefaultsAndResumes) {
   const fs::path dir = fresh_dir("evovox_cli_electro");
   const std::string job = "robot --task electro --shape 4x4x4 --population 4 --evaluation-time 0.1 --threads 2 --quiet";

@@ -135,5 +135,8 @@ locomotion::LocomotionOptions locomotion_options(const RobotSettings& settings);
 // The electro task's options the settings describe for a robot grid (the pacemaker's cell is
 // placed in it); throws InputError naming the setting.
 electro::ElectroOptions electro_options(const RobotSettings& settings, const GridSize& grid);
+// The cage task's options the settings describe (cage, aperture, behaviour, cycles, physics);
+// throws InputError naming the setting.
+cage::CageOptions cage_options(const RobotSettings& settings);
 
 }  // namespace evovox::runs
