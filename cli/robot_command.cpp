@@ -426,39 +426,67 @@ struct SimulateSettings {
   int aperture = runs::RobotSettings{}.aperture;
 };
 
-// `simulate --task electro`: the robot's waves and walk, as the electro task scores them.
-int simulate_electro_robot(const SimulateSettings& s, const CLI::App& command, const VoxelLayout& layout,
-                           const MaterialLibrary& library) {
+// What every `simulate --json` report holds, whichever task scored the robot (its result type
+// has these fields).
+template <typename Result>
+json simulation_json(const Result& result) {
+  return json{{"status", std::string(softbody::to_string(result.status))},
+              {"message", result.message},
+              {"valid_robot", result.valid_robot},
+              {"voxels", result.voxels},
+              {"time_step_s", result.time_step_s},
+              {"steps", result.steps},
+              {"simulated_time_s", result.simulated_time_s}};
+}
+
+// A diverged simulation is a numerical failure: said on stderr and in the exit code.
+int simulation_exit_code(const std::string& robot, softbody::SimulationStatus status, const std::string& message) {
+  if (status == softbody::SimulationStatus::kDiverged) {
+    std::fprintf(stderr, "evovox: %s: the simulation diverged (%s)\n", robot.c_str(), message.c_str());
+    return kExitComputationFailed;
+  }
+  return kExitSuccess;
+}
+
+// The robot-run settings a simulation stands for: the task's as `evovox robot` would use them,
+// with no muscle or fill rule (simulation takes any body; the rules belong to a fitness). The
+// settling time only when given, so that each task keeps its own default.
+runs::RobotSettings robot_settings_of(const SimulateSettings& s, const CLI::App& command) {
   runs::RobotSettings r;
-  r.task = "electro";
+  r.task = s.task;
+  r.cycles = s.cycles;
+  r.frequency_hz = s.frequency_hz;
+  if (command.count("--settle") > 0) r.settle_s = s.settle_s;
+  r.self_collision = s.self_collision;
+  r.physics = s.physics;
+  r.min_fill = 0.0;
+  r.min_muscle = 0.0;
   r.pacemaker = s.pacemaker;
   r.drive = s.drive;
   r.pacemaker_rate_hz = s.pacemaker_rate_hz;
   r.evaluation_s = s.evaluation_s;
   r.first_stroke = s.first_stroke;
-  r.physics = s.physics;
-  r.self_collision = s.self_collision;
-  if (command.count("--settle") > 0) r.settle_s = s.settle_s;
-  electro::ElectroOptions options = runs::electro_options(r, layout.size());
-  options.rules.min_muscle_fraction = 0.0;  // simulation takes any body
+  r.cage = s.cage;
+  r.aperture = s.aperture;
+  return r;
+}
+
+// `simulate --task electro`: the robot's waves and walk, as the electro task scores them.
+int simulate_electro_robot(const SimulateSettings& s, const CLI::App& command, const VoxelLayout& layout,
+                           const MaterialLibrary& library) {
+  electro::ElectroOptions options = runs::electro_options(robot_settings_of(s, command), layout.size());
   if (command.count("--dt-fraction") > 0) options.physics.time_step_safety = s.dt_fraction;
   electro::ElectroRecording rec;
   rec.frame_interval_s = s.frames.empty() ? 0.0 : 1.0 / s.frame_rate_hz;
   const electro::ElectroResult result = electro::simulate_electro(layout, library, options, &rec);
   if (!s.frames.empty()) write_electro_frames_csv(s.frames, rec);
   if (s.json_output) {
-    const json out{{"status", std::string(softbody::to_string(result.status))},
-                   {"message", result.message},
-                   {"valid_robot", result.valid_robot},
-                   {"displacement_voxels", result.displacement_voxels},
-                   {"fitness", result.fitness},
-                   {"conductive_cells", result.conductive_cells},
-                   {"firings", result.firings},
-                   {"pacemaker_beats", result.beats},
-                   {"voxels", result.voxels},
-                   {"time_step_s", result.time_step_s},
-                   {"steps", result.steps},
-                   {"simulated_time_s", result.simulated_time_s}};
+    json out = simulation_json(result);
+    out.update(json{{"displacement_voxels", result.displacement_voxels},
+                    {"fitness", result.fitness},
+                    {"conductive_cells", result.conductive_cells},
+                    {"firings", result.firings},
+                    {"pacemaker_beats", result.beats}});
     std::printf("%s\n", out.dump(2).c_str());
   } else {
     std::printf("status: %s (%s)\n", std::string(softbody::to_string(result.status)).c_str(), result.message.c_str());
@@ -468,29 +496,14 @@ int simulate_electro_robot(const SimulateSettings& s, const CLI::App& command, c
     std::printf("displacement: %.4f voxel lengths; fitness %.4f\n", result.displacement_voxels, result.fitness);
     if (!s.frames.empty()) std::printf("frames: %s (%zu frames)\n", s.frames.c_str(), rec.frames.size());
   }
-  if (result.status == softbody::SimulationStatus::kDiverged) {
-    std::fprintf(stderr, "evovox: %s: the simulation diverged (%s)\n", s.robot.c_str(), result.message.c_str());
-    return kExitComputationFailed;
-  }
-  return kExitSuccess;
+  return simulation_exit_code(s.robot, result.status, result.message);
 }
 
 // `simulate --task cage-reach|cage-move`: the robot standing in its cage, scored as the cage task
 // scores it (both behaviours are reported; the task names which one is the fitness).
 int simulate_caged_robot(const SimulateSettings& s, const CLI::App& command, const VoxelLayout& layout,
                          const MaterialLibrary& library) {
-  runs::RobotSettings r;
-  r.task = s.task;
-  r.cage = s.cage;
-  r.aperture = s.aperture;
-  r.cycles = s.cycles;
-  r.frequency_hz = s.frequency_hz;
-  r.settle_s = s.settle_s;
-  r.self_collision = s.self_collision;
-  r.physics = s.physics;
-  r.min_fill = 0.0;
-  r.min_muscle = 0.0;  // simulation takes any body
-  cage::CageOptions options = runs::cage_options(r);
+  cage::CageOptions options = runs::cage_options(robot_settings_of(s, command));
   if (command.count("--dt-fraction") > 0) options.physics.time_step_safety = s.dt_fraction;
   std::string error;
   if (!options.geometry.fits(layout.size(), &error)) throw InputError(s.robot + ": --cage " + s.cage + ": " + error);
@@ -499,21 +512,15 @@ int simulate_caged_robot(const SimulateSettings& s, const CLI::App& command, con
   const cage::CageResult result = cage::simulate_cage(layout, library, options, s.frames.empty() ? nullptr : &rec);
   if (!s.frames.empty()) write_frames_csv(s.frames, rec);
   if (s.json_output) {
-    const json out{{"status", std::string(softbody::to_string(result.status))},
-                   {"message", result.message},
-                   {"valid_robot", result.valid_robot},
-                   {"task", s.task},
-                   {"reach_voxels", result.reach_voxels},
-                   {"voxels_outside", result.voxels_outside},
-                   {"spans_full_face", result.spans_full_face},
-                   {"voxels", result.voxels},
-                   {"actuated_voxels", result.actuated_voxels},
-                   {"cage", s.cage},
-                   {"aperture", s.aperture},
-                   {"physics", std::string(softbody::to_string(options.physics.model))},
-                   {"time_step_s", result.time_step_s},
-                   {"steps", result.steps},
-                   {"simulated_time_s", result.simulated_time_s}};
+    json out = simulation_json(result);
+    out.update(json{{"task", s.task},
+                    {"reach_voxels", result.reach_voxels},
+                    {"voxels_outside", result.voxels_outside},
+                    {"spans_full_face", result.spans_full_face},
+                    {"actuated_voxels", result.actuated_voxels},
+                    {"cage", s.cage},
+                    {"aperture", s.aperture},
+                    {"physics", std::string(softbody::to_string(options.physics.model))}});
     std::printf("%s\n", out.dump(2).c_str());
   } else {
     std::printf("status: %s (%s)\n", std::string(softbody::to_string(result.status)).c_str(), result.message.c_str());
@@ -527,11 +534,7 @@ int simulate_caged_robot(const SimulateSettings& s, const CLI::App& command, con
                 result.spans_full_face ? "yes" : "no");
     if (!s.frames.empty()) std::printf("frames: %s (%zu frames)\n", s.frames.c_str(), rec.frames.size());
   }
-  if (result.status == softbody::SimulationStatus::kDiverged) {
-    std::fprintf(stderr, "evovox: %s: the simulation diverged (%s)\n", s.robot.c_str(), result.message.c_str());
-    return kExitComputationFailed;
-  }
-  return kExitSuccess;
+  return simulation_exit_code(s.robot, result.status, result.message);
 }
 
 int run_simulate(const SimulateSettings& s, const CLI::App& command) {
@@ -552,21 +555,14 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
                      "' has chapter 4's cells; simulate it with --task electro (and the run's --pacemaker, --drive, "
                      "--pacemaker-rate, --evaluation-time, --first-stroke), or --task locomotion to heat its muscles");
   }
-  runs::RobotSettings r;
-  r.cycles = s.cycles;
-  r.settle_s = s.settle_s;
-  r.frequency_hz = s.frequency_hz;
-  r.self_collision = s.self_collision;
-  r.physics = s.physics;
+  runs::RobotSettings r = robot_settings_of(s, command);
+  r.settle_s = s.settle_s;  // the default settling of walking robots, unless a .vxa says otherwise
   // A .vxa file carries its environment: it applies unless the command line says otherwise. One
   // written by evovox settles for its Evovox/SettleTime; another tool's runs its clock from t = 0
   // and is measured from there (VoxCad has no settling phase).
   if (environment && command.count("--frequency") == 0) r.frequency_hz = environment->actuation_frequency_hz;
   if (environment && command.count("--settle") == 0) r.settle_s = environment->evovox_settle_time_s.value_or(0.0);
   locomotion::LocomotionOptions options = runs::locomotion_options(r);
-  // Simulation takes any body; muscle and fill rules belong to a fitness (evovox robot).
-  options.rules.min_muscle_fraction = 0.0;
-  options.rules.min_fill_fraction = 0.0;
   if (environment) {
     options.physics = softbody::physics_from_vxa(*environment, options.physics);
     // The command line's frequency and model win over the file's.
@@ -590,21 +586,15 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
     ensemble = locomotion::simulate_ensemble(layout, library, options, e);
   }
   if (s.json_output) {
-    json out{{"status", std::string(softbody::to_string(result.status))},
-             {"message", result.message},
-             {"valid_robot", result.valid_robot},
-             {"displacement_voxels", result.displacement_voxels},
-             {"fitness", result.fitness},
-             {"start_m", result.start_m},
-             {"settled_centre_of_mass_m", result.start_m},
-             {"physics", std::string(softbody::to_string(options.physics.model))},
-             {"end_m", result.end_m},
-             {"voxels", result.voxels},
-             {"actuated_voxels", result.actuated_voxels},
-             {"links", result.links},
-             {"time_step_s", result.time_step_s},
-             {"steps", result.steps},
-             {"simulated_time_s", result.simulated_time_s}};
+    json out = simulation_json(result);
+    out.update(json{{"displacement_voxels", result.displacement_voxels},
+                    {"fitness", result.fitness},
+                    {"start_m", result.start_m},
+                    {"settled_centre_of_mass_m", result.start_m},
+                    {"physics", std::string(softbody::to_string(options.physics.model))},
+                    {"end_m", result.end_m},
+                    {"actuated_voxels", result.actuated_voxels},
+                    {"links", result.links}});
     if (ensemble) out["ensemble"] = ensemble_json(*ensemble, s.jitter_m_per_s);
     std::printf("%s\n", out.dump(2).c_str());
   } else {
@@ -613,11 +603,7 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
     if (!s.frames.empty()) std::printf("frames: %s (%zu frames)\n", s.frames.c_str(), rec.frames.size());
     if (ensemble) print_ensemble(*ensemble, s.jitter_m_per_s);
   }
-  if (result.status == softbody::SimulationStatus::kDiverged) {
-    std::fprintf(stderr, "evovox: %s: the simulation diverged (%s)\n", s.robot.c_str(), result.message.c_str());
-    return kExitComputationFailed;
-  }
-  return kExitSuccess;
+  return simulation_exit_code(s.robot, result.status, result.message);
 }
 
 }  // namespace
