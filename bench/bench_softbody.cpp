@@ -194,8 +194,6 @@ void BM_ControllerEvaluation(benchmark::State& state) {
 }
 BENCHMARK(BM_ControllerEvaluation)->Args({10, 0})->Args({10, 1})->Args({5, 0})->Args({5, 1})->Unit(benchmark::kMillisecond);
 
-}  // namespace
-
 void BM_CageSteps(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   const bool caged = state.range(1) != 0;
@@ -223,5 +221,7 @@ void BM_CageSteps(benchmark::State& state) {
   state.counters["wall_voxels"] = static_cast<double>(body.obstacle_voxel_count());
 }
 BENCHMARK(BM_CageSteps)->Args({11, 0})->Args({11, 1})->Args({5, 0})->Args({5, 1})->Unit(benchmark::kMicrosecond);
+
+}  // namespace
 
 BENCHMARK_MAIN();
