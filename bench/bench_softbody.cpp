@@ -19,7 +19,8 @@
 //     (random, equal shares) standing in its cage (caged = 1: every robot voxel tested against
 //     the wall voxels each step, with contact and friction; N = 11 in the seed's 15 x 15 x 11 cage
 //     with apertures of 10, N = 5 in the 9 x 9 x 6 cage of the section 3.4 evidence), or the same
-//     robot on the open floor (caged = 0). The goal: the cage costs at most 3 times the step.
+//     robot on the open floor (caged = 0); 2000 actuated steps from rest each iteration. The
+//     goal: the cage costs at most 3 times the step.
 // Run: build/bench/bench_softbody --benchmark_counters_tabular=true
 
 #include <random>
@@ -205,22 +206,27 @@ void BM_CageSteps(benchmark::State& state) {
   if (n < 11) geometry = cage::CageGeometry{9, 6, 4, 1, 2};
   softbody::PhysicsOptions physics;
   physics.actuation_frequency_hz = 4.0;  // the cage runs' clock
-  SoftBody body(robot, library, physics);
-  if (caged) {
-    body.add_obstacle({cage::cage_layout(geometry, 0.01), cage::cage_origin_m(geometry, robot.size(), 0.01), 5e8});
-  }
-  body.run_until(0.1, true);  // settled and moving, the muscles pushing towards the walls
+  // Each iteration the same span from the same start (a step's cost depends on the state: the
+  // contacts it has), so both variants time identical work but for the walls.
+  constexpr long kSteps = 2000;
+  std::size_t voxels = 0, walls = 0;
   for (auto _ : state) {
-    body.step(true);
+    SoftBody body(robot, library, physics);
+    if (caged) {
+      body.add_obstacle({cage::cage_layout(geometry, 0.01), cage::cage_origin_m(geometry, robot.size(), 0.01), 5e8});
+    }
+    for (long k = 0; k < kSteps; ++k) body.step(true);
+    if (body.status() == SimulationStatus::kDiverged) state.SkipWithError("the robot diverged");
+    benchmark::DoNotOptimize(body.centre_of_mass());
+    voxels = body.voxel_count();
+    walls = body.obstacle_voxel_count();
   }
-  benchmark::DoNotOptimize(body.centre_of_mass());
-  if (body.status() == SimulationStatus::kDiverged) state.SkipWithError("the robot diverged");
-  state.counters["voxel_steps_per_s"] =
-      benchmark::Counter(static_cast<double>(state.iterations()) * static_cast<double>(body.voxel_count()),
-                         benchmark::Counter::kIsRate);
-  state.counters["wall_voxels"] = static_cast<double>(body.obstacle_voxel_count());
+  const double steps = static_cast<double>(state.iterations()) * static_cast<double>(kSteps);
+  state.counters["steps"] = static_cast<double>(kSteps);  // per iteration: a step is Time / steps
+  state.counters["voxel_steps_per_s"] = benchmark::Counter(steps * static_cast<double>(voxels), benchmark::Counter::kIsRate);
+  state.counters["wall_voxels"] = static_cast<double>(walls);
 }
-BENCHMARK(BM_CageSteps)->Args({11, 0})->Args({11, 1})->Args({5, 0})->Args({5, 1})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_CageSteps)->Args({11, 0})->Args({11, 1})->Args({5, 0})->Args({5, 1})->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
