@@ -123,13 +123,10 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
 int run_robot(runs::RobotSettings settings, Distribution distribution, const CLI::App& command) {
   const bool resume = settings_for_run(runs::robot_settings_table(), settings, command);
   if (resume) settings.runs = 1;  // a resumed directory holds one run
+  // A resumed run continues as it was made, settings newer than it included.
+  if (resume) runs::keep_saved_run_semantics(settings, read_json_file(fs::path(settings.resume_dir) / "config.json"));
   // config.json records what the run used: the task's defaults for what was left unset.
   settings = settings.task_defaults();
-  // Runs made before the physics setting existed simulated with the first model: resuming one
-  // continues with it, so the result is the one the run would have reached.
-  if (resume && !read_json_file(fs::path(settings.resume_dir) / "config.json").contains("physics")) {
-    settings.physics = std::string(softbody::to_string(softbody::PhysicsModel::kClassic));
-  }
   const runs::RobotProblem problem =
       with_settings_origin(settings_origin(settings), [&]() { return runs::build_problem(settings); });
   // Run r of --runs K: its seed and directory (out/seed-N; out itself for one run).
@@ -182,8 +179,8 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
   std::unique_ptr<core::Evolution> run;
   if (settings.engine == "es") {
     engines::EsOptions es;
-    es.parents = settings.population / 2;
-    es.offspring = settings.population / 2;
+    es.parents = settings.population_size() / 2;
+    es.offspring = settings.population_size() / 2;
     es.plus = !settings.comma;
     es.protection = settings.protect;
     es.change_threshold = settings.change_threshold;
@@ -198,13 +195,13 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
                                                  accept);
   } else if (settings.encoding == engines::Encoding::kDirect) {
     engines::DirectOptions direct;
-    direct.population_size = settings.population;
+    direct.population_size = settings.population_size();
     direct.selection = settings.selection;
     run = std::make_unique<engines::DirectEvolution>(direct, decoder, grid, settings.voxel_size(), pool,
                                                       static_cast<std::uint64_t>(settings.seed));
   } else {
     engines::NeatOptions neat;
-    neat.population_size = settings.population;
+    neat.population_size = settings.population_size();
     neat.selection = settings.selection;
     auto cppn = std::make_unique<engines::CppnEvolution>(neat, cppn::chapter2_inputs(), decoder, grid, settings.voxel_size(),
                                                          pool, static_cast<std::uint64_t>(settings.seed));
@@ -280,7 +277,7 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
     // controller (engine es) has no .vxa; best_robot.json carries it and `evovox simulate` replays it.
     if (!body.body.has_controller()) {
       save_vxa_file(dir / "best_robot.vxa", body.body, library,
-                    softbody::vxa_from_physics(options.physics, options.settle_time_s + settings.cycles / settings.frequency_hz,
+                    softbody::vxa_from_physics(options.physics, options.settle_time_s + settings.actuation_cycles() / settings.frequency_hz,
                                                options.settle_time_s));
     }
     write_trajectory_csv(dir / "best_trajectory.csv", rec);
@@ -348,7 +345,7 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
   best_doc["layout"] = json::parse(body.body.to_json_text());
   write_file_atomically(dir / "best.json", best_doc.dump(2) + "\n");
   json summary = core::run_summary(task, evolution,
-                                   {settings.seed, settings.generations, settings.population,
+                                   {settings.seed, settings.generations, settings.population_size(),
                                     std::string(core::name_of(settings.selection)),
                                     std::string(core::name_of(settings.encoding)), pool.workers(), seconds});
   if (step_check) {
@@ -461,6 +458,7 @@ runs::RobotSettings robot_settings_of(const SimulateSettings& s, const CLI::App&
   r.physics = s.physics;
   r.min_fill = 0.0;
   r.min_muscle = 0.0;
+  r.min_muscle_grid = 0.0;
   r.pacemaker = s.pacemaker;
   r.drive = s.drive;
   r.pacemaker_rate_hz = s.pacemaker_rate_hz;
@@ -641,20 +639,25 @@ Action register_robot_command(CLI::App& app) {
   add_enum_option(*cmd, "--freeze", s->freeze, "es: keep one network as it started (chapter 5)");
   cmd->add_flag("--comma", s->comma, "es: (mu, lambda) selection, parents die each generation");
   cmd->add_option("--generations", s->generations, "Generations")->check(CLI::Range(1, 10000000))->capture_default_str();
-  cmd->add_option("--population", s->population, "Population size")->check(CLI::Range(2, 100000))->capture_default_str();
+  cmd->add_option("--population", s->population,
+                  "Population size (default 30; engine es 50: 25 parents and 25 mutants, chapter 6)")
+      ->check(CLI::Range(2, 100000));
   cmd->add_option("--seed", s->seed, "Random seed")->capture_default_str();
   cmd->add_option("--threads", s->threads, "Simulation threads (0 = all cores)")->check(CLI::Range(0, 1024))->capture_default_str();
-  cmd->add_option("--cycles", s->cycles, "Actuation cycles measured")->check(CLI::Range(1, 100000))->capture_default_str();
+  cmd->add_option("--cycles", s->cycles, "Actuation cycles measured (default 10; cage tasks and engine es 20)")
+      ->check(CLI::Range(1, 100000));
   cmd->add_option("--settle", s->settle_s, "Settling time before actuation, s (default 0.5; electro 0.05)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--frequency", s->frequency_hz, "Actuation frequency, Hz")->check(CLI::PositiveNumber)->capture_default_str();
   add_enum_option(*cmd, "--penalty", s->penalty, "Fitness penalty (section 2.4.2)");
-  cmd->add_option("--min-fill", s->min_fill, "Smallest fraction of the grid a valid robot fills")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  cmd->add_option("--min-muscle", s->min_muscle, "Smallest fraction of actuated voxels in a valid robot")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
+  cmd->add_option("--min-fill", s->min_fill, "Smallest fraction of the grid a valid robot fills (default 0; engine es 0.1)")
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--min-muscle", s->min_muscle,
+                  "Smallest fraction of a valid robot's voxels that are actuated (default: one voxel)")
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--min-muscle-grid", s->min_muscle_grid,
+                  "Smallest fraction of the grid a valid robot has actuated (default 0; engine es 0.05, 5.3.3)")
+      ->check(CLI::Range(0.0, 1.0));
   cmd->add_flag("--self-collision", s->self_collision, "Surface voxels collide with each other (off, as in Voxelyze)");
   cmd->add_option("--physics", s->physics,
                   "Soft-body model: voxelyze (Voxelyze's, term by term), voxelyze-corrected (its floor, damping and "

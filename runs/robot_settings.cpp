@@ -32,15 +32,16 @@ const SettingsTable<RobotSettings>& robot_settings_table() {
       setting("comma", "--comma", &S::comma),
       setting("selection", "--selection", &S::selection),
       setting("generations", "--generations", &S::generations),
-      setting("population", "--population", &S::population),
+      optional_setting("population", "--population", &S::population),
       setting("seed", "--seed", &S::seed),
       setting("threads", "--threads", &S::threads),
-      setting("cycles", "--cycles", &S::cycles),
+      optional_setting("cycles", "--cycles", &S::cycles),
       optional_setting("settle_s", "--settle", &S::settle_s),
       setting("frequency_hz", "--frequency", &S::frequency_hz),
       setting("penalty", "--penalty", &S::penalty),
-      setting("min_fill", "--min-fill", &S::min_fill),
-      setting("min_muscle", "--min-muscle", &S::min_muscle),
+      optional_setting("min_fill", "--min-fill", &S::min_fill),
+      optional_setting("min_muscle", "--min-muscle", &S::min_muscle),
+      optional_setting("min_muscle_grid", "--min-muscle-grid", &S::min_muscle_grid),
       setting("self_collision", "--self-collision", &S::self_collision),
       setting("physics", "--physics", &S::physics),
       setting("checkpoint_every", "--checkpoint-every", &S::checkpoint_every),
@@ -51,6 +52,10 @@ const SettingsTable<RobotSettings>& robot_settings_table() {
 }
 
 bool RobotSettings::IsValid(std::string* error) const {
+  // The values a run would use: unset ones are the task's defaults.
+  if (!population || !cycles || !min_fill || !min_muscle || !min_muscle_grid || !settle_s || !voxel_size_m) {
+    return task_defaults().IsValid(error);
+  }
   auto fail = [&](const std::string& what) {
     if (error) *error = what;
     return false;
@@ -71,11 +76,16 @@ bool RobotSettings::IsValid(std::string* error) const {
   if (!(evaluation_s > 0.0 && evaluation_s <= 60.0)) {
     return fail("evaluation_s = " + std::to_string(evaluation_s) + " is outside (0, 60] s");
   }
-  if (!core::run_size_is_valid(generations, population, error)) return false;
+  if (!core::run_size_is_valid(generations, *population, error)) return false;
+  if (*cycles < 1 || *cycles > 100000) return fail("cycles = " + std::to_string(*cycles) + " is outside the allowed range 1..100000");
+  for (const auto& [name, value] : {std::pair{"min_fill", *min_fill}, std::pair{"min_muscle", *min_muscle},
+                                    std::pair{"min_muscle_grid", *min_muscle_grid}}) {
+    if (!(value >= 0.0 && value <= 1.0)) return fail(std::string(name) + " = " + std::to_string(value) + " is outside [0, 1]");
+  }
   if (engine != "neat" && engine != "es") return fail("engine = '" + engine + "' (allowed: neat, es)");
   if (engine == "es") {
-    if (population % 2 != 0) {
-      return fail("population = " + std::to_string(population) + ": engine es needs an even population (mu = lambda = half)");
+    if (*population % 2 != 0) {
+      return fail("population = " + std::to_string(*population) + ": engine es needs an even population (mu = lambda = half)");
     }
     if (task != "locomotion") return fail("engine = es evolves walking robots with their controllers: task must be locomotion");
     if (encoding != engines::Encoding::kCppn || selection != engines::SelectionMode::kFitness) {
@@ -107,17 +117,26 @@ RobotSettings RobotSettings::task_defaults() const {
   if (!s.materials) s.materials = electro ? "electro" : "soft-robot";
   if (!s.decoder && engine != "es") s.decoder = electro ? RobotDecoder::kTwoTraits : RobotDecoder::kPresence;
   if (!s.settle_s) s.settle_s = electro ? 0.05 : 0.5;
+  const bool es = engine == "es";
+  const bool caged = task == "cage-reach" || task == "cage-move";
+  if (!s.population) s.population = es ? 50 : 30;
+  if (!s.cycles) s.cycles = es || caged ? 20 : 10;
+  if (!s.min_fill) s.min_fill = es ? 0.1 : 0.0;
+  if (!s.min_muscle) s.min_muscle = 1e-9;  // a muscle voxel
+  if (!s.min_muscle_grid) s.min_muscle_grid = es ? 0.05 : 0.0;
   return s;
 }
 
-locomotion::LocomotionOptions locomotion_options(const RobotSettings& s) {
+locomotion::LocomotionOptions locomotion_options(const RobotSettings& asked) {
+  const RobotSettings s = asked.task_defaults();
   locomotion::LocomotionOptions o;
-  o.actuation_cycles = s.cycles;
+  o.actuation_cycles = *s.cycles;
   o.settle_time_s = s.settle_time();
   o.physics.actuation_frequency_hz = s.frequency_hz;
   o.penalty = s.penalty;
-  o.rules.min_fill_fraction = s.min_fill;
-  o.rules.min_muscle_fraction = s.min_muscle;
+  o.rules.min_fill_fraction = *s.min_fill;
+  o.rules.min_muscle_fraction = *s.min_muscle;
+  o.rules.min_muscle_grid_fraction = *s.min_muscle_grid;
   o.physics.self_collision = s.self_collision;
   o.physics.model = softbody::parse_physics_model(s.physics, "physics");
   std::string error;
@@ -193,6 +212,11 @@ cage::CageOptions cage_options(const RobotSettings& asked) {
   std::string error;
   if (!c.geometry.IsValid(&error)) throw InputError("cage = " + s.cage + ", aperture = " + std::to_string(s.aperture) + ": " + error);
   return c;
+}
+
+void keep_saved_run_semantics(RobotSettings& settings, const nlohmann::json& saved) {
+  if (!saved.contains("physics")) settings.physics = std::string(softbody::to_string(softbody::PhysicsModel::kClassic));
+  if (!saved.contains("min_muscle_grid")) settings.min_muscle_grid = 0.0;
 }
 
 RobotProblem build_problem(const RobotSettings& asked) {

@@ -12,6 +12,21 @@ namespace {
 
 using nlohmann::json;
 
+json optional_literal(const std::string& text) {
+  std::size_t used = 0;
+  try {
+    const long integer = std::stol(text, &used);
+    if (used == text.size()) return integer;
+  } catch (const std::logic_error&) {
+  }
+  try {
+    const double number = std::stod(text, &used);
+    if (used == text.size()) return number;
+  } catch (const std::logic_error&) {
+  }
+  return text;
+}
+
 // TOML through CLI11's parser; each value takes the type of the setting's default.
 json read_toml_object(const std::filesystem::path& path, const json& defaults) {
   std::vector<CLI::ConfigItem> items;
@@ -46,10 +61,14 @@ json read_toml_object(const std::filesystem::path& path, const json& defaults) {
         std::size_t used = 0;
         doc[key] = std::stol(item.inputs[0], &used);
         if (used != item.inputs[0].size()) throw std::invalid_argument("trailing characters");
-      } else if (kind.is_number() || kind.is_null()) {  // null: an optional number, absent by default
+      } else if (kind.is_number()) {
         std::size_t used = 0;
         doc[key] = std::stod(item.inputs[0], &used);
         if (used != item.inputs[0].size()) throw std::invalid_argument("trailing characters");
+      } else if (kind.is_null()) {
+        // An optional setting, absent by default: its literal says its type (an integer, another
+        // number, or text); the setting then refuses a type it does not take, naming the field.
+        doc[key] = optional_literal(item.inputs[0]);
       } else {
         doc[key] = item.inputs[0];
       }

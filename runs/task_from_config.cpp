@@ -1,6 +1,7 @@
 #include "evovox/runs/task_from_config.h"
 
 #include <functional>
+#include <type_traits>
 #include <utility>
 
 #include "evovox/materials/atomic_file.h"
@@ -19,6 +20,7 @@ std::shared_ptr<core::Task> build_from(const SettingsTable<Settings>& table, con
                                        const std::string& origin) {
   Settings settings;
   table.apply(settings, config, origin);
+  if constexpr (std::is_same_v<Settings, RobotSettings>) keep_saved_run_semantics(settings, config);
   return build_problem(settings).task;
 }
 

@@ -16,8 +16,10 @@ runs=${3:-6}
 generations=${4:-150}
 shape=${5:-4x4x4}
 controller=${6:-open-loop}
+# The settings the documented evidence ran with (15 + 15 robots, 10 cycles, 5 % of the body muscle);
+# without them the engine's defaults are the seed's (25 + 25, 20 cycles, 5 % of the grid muscle).
 job=(robot --engine es --controller "$controller" --shape "$shape" --population 30 --generations "$generations" --runs "$runs" --min-fill 0.1
-     --min-muscle 0.05 --cycles 10 --threads 2 --quiet)
+     --min-muscle 0.05 --min-muscle-grid 0 --cycles 10 --threads 2 --quiet)
 "$evovox" "${job[@]}" --protect morphology --out "$out/protected"
 "$evovox" "${job[@]}" --protect none --out "$out/unprotected"
 "$evovox" stats "$out/protected" "$out/unprotected" --out "$out/stats" --no-plot

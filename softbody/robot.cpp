@@ -11,8 +11,9 @@ namespace evovox::softbody {
 
 bool RobotRules::IsValid(std::string* error) const {
   if (!(min_fill_fraction >= 0.0 && min_fill_fraction <= 1.0) ||
-      !(min_muscle_fraction >= 0.0 && min_muscle_fraction <= 1.0)) {
-    if (error) *error = "min_fill_fraction and min_muscle_fraction must lie in [0, 1]";
+      !(min_muscle_fraction >= 0.0 && min_muscle_fraction <= 1.0) ||
+      !(min_muscle_grid_fraction >= 0.0 && min_muscle_grid_fraction <= 1.0)) {
+    if (error) *error = "min_fill_fraction, min_muscle_fraction and min_muscle_grid_fraction must lie in [0, 1]";
     return false;
   }
   return true;
@@ -113,6 +114,9 @@ RobotBody build_robot(const VoxelLayout& phenotype, const MaterialLibrary& libra
                    " voxels, below the minimum fill fraction";
   } else if (static_cast<double>(robot.actuated_voxels) < rules.min_muscle_fraction * static_cast<double>(robot.voxels)) {
     robot.reason = "has " + std::to_string(robot.actuated_voxels) + " actuated voxels, below the minimum muscle fraction";
+  } else if (static_cast<double>(robot.actuated_voxels) < rules.min_muscle_grid_fraction * static_cast<double>(g.count())) {
+    robot.reason = "has " + std::to_string(robot.actuated_voxels) + " actuated voxels of a grid of " +
+                   std::to_string(g.count()) + ", below the minimum muscle fraction of the grid";
   } else {
     robot.valid = true;
     robot.reason = "ok";

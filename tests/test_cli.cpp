@@ -862,6 +862,48 @@ TEST(CliRobot, EvolvesBodiesAndControllersWithProtectionAndResumesExactly) {
   fs::remove_all(dir);
 }
 
+TEST(CliRobot, EngineEsTakesChapterSixSetupByDefault) {
+  const fs::path dir = fresh_dir("evovox_cli_es_defaults");
+  const std::string job = "robot --engine es --shape 3x3x3 --settle 0.05 --threads 2 --quiet";
+  const CliRun r = run(job + " --generations 1 --out " + (dir / "es").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  // 25 parents + 25 mutants over 20 cycles; robots under 10 % of the grid filled or 5 % of it
+  // muscle refused (5.3.3, 6.2.3), recorded as used.
+  const auto config = nlohmann::json::parse(file_text(dir / "es" / "config.json"));
+  EXPECT_EQ(config["population"], 50);
+  EXPECT_EQ(config["cycles"], 20);
+  EXPECT_EQ(config["min_fill"], 0.1);
+  EXPECT_EQ(config["min_muscle_grid"], 0.05);
+  EXPECT_EQ(nlohmann::json::parse(file_text(dir / "es" / "summary.json"))["population"], 50);
+  const evovox::VoxelLayout best = evovox::VoxelLayout::load_file(dir / "es" / "best_robot.json");
+  const auto voxels = std::count_if(best.materials().begin(), best.materials().end(), [](evovox::MaterialIndex m) { return m != 0; });
+  const auto muscle = std::count(best.materials().begin(), best.materials().end(), evovox::MaterialIndex{1});
+  EXPECT_GE(voxels, 3);  // 10 % of 27
+  EXPECT_GE(muscle, 2);  // 5 % of 27
+  // A run saved before the grid's muscle rule existed resumes without it: the same robots as a
+  // run made without it from the start.
+  const CliRun before = run(job + " --min-muscle-grid 0 --generations 2 --out " + (dir / "before").string());
+  ASSERT_EQ(before.exit_code, 0) << before.output;
+  const CliRun first = run(job + " --min-muscle-grid 0 --generations 1 --out " + (dir / "old").string());
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  nlohmann::json saved = nlohmann::json::parse(file_text(dir / "old" / "config.json"));
+  saved.erase("min_muscle_grid");
+  std::ofstream(dir / "old" / "config.json") << saved.dump(2);
+  const CliRun resumed = run("robot --resume " + (dir / "old").string() + " --generations 2 --quiet");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_EQ(nlohmann::json::parse(file_text(dir / "old" / "config.json"))["min_muscle_grid"], 0.0);
+  EXPECT_EQ(file_text(dir / "old" / "best_robot.json"), file_text(dir / "before" / "best_robot.json"));
+  // Chapter 2's NEAT keeps its 30 robots and 10 cycles; a cage run measures 20 cycles (3.3.1).
+  const CliRun cage = run("robot --task cage-move --shape 4x4x3 --cage 8x8x5 --aperture 4 --population 2 --generations 1 "
+                          "--settle 0.05 --threads 2 --quiet --out " + (dir / "cage").string());
+  ASSERT_EQ(cage.exit_code, 0) << cage.output;
+  EXPECT_EQ(nlohmann::json::parse(file_text(dir / "cage" / "config.json"))["cycles"], 20);
+  const CliRun bad = run("robot --engine es --min-muscle-grid 1.5 --out " + (dir / "x").string());
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.output.find("--min-muscle-grid"), std::string::npos) << bad.output;
+  fs::remove_all(dir);
+}
+
 TEST(CliRobot, EvolvesClosedLoopControllersAndResumesExactly) {
   const fs::path dir = fresh_dir("evovox_cli_closed_loop");
   const std::string job = "robot --engine es --controller closed-loop --protect control --shape 4x4x4 --population 6 "

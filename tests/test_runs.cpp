@@ -61,12 +61,21 @@ TEST(RunSettings, UnknownNamesAndKeysNameTheFileFieldAndChoices) {
 
 TEST(RunSettings, TomlFilesTakeEachSettingsType) {
   const auto dir = test::fresh_directory("evovox_runs_toml");
-  std::ofstream(dir / "r.toml") << "shape = \"3x3x3\"\nself_collision = true\ncycles = 4\npenalty = \"links\"\n";
+  // Optional settings (unset by default) take the type their literal has: an integer, a number, text.
+  std::ofstream(dir / "r.toml") << "shape = \"3x3x3\"\nself_collision = true\ncycles = 4\npenalty = \"links\"\n"
+                                   "min_muscle_grid = 0.05\nmin_fill = 1\nmaterials = \"electro\"\n";
   const RobotSettings r = robot_settings_table().from_file(dir / "r.toml", RobotSettings{});
   EXPECT_EQ(r.shape, "3x3x3");
   EXPECT_TRUE(r.self_collision);
   EXPECT_EQ(r.cycles, 4);
   EXPECT_EQ(r.penalty, locomotion::Penalty::kLinks);
+  EXPECT_EQ(r.min_muscle_grid, 0.05);
+  EXPECT_EQ(r.min_fill, 1.0);
+  EXPECT_EQ(r.materials, "electro");
+  std::ofstream(dir / "fraction.toml") << "population = 2.5\n";
+  EXPECT_NE(input_error_of([&] { robot_settings_table().from_file(dir / "fraction.toml", RobotSettings{}); })
+                .find("field 'population' = 2.5 is not an integer"),
+            std::string::npos);
   std::ofstream(dir / "bad.toml") << "self_collision = maybe\n";
   EXPECT_NE(input_error_of([&] { robot_settings_table().from_file(dir / "bad.toml", RobotSettings{}); })
                 .find("is not a boolean (true, false)"),
@@ -156,6 +165,22 @@ TEST(TaskFromConfig, RebuildsTheLocomotionTaskAndRefusesUnknownTasks) {
   s.cage = "9x9x6";
   s.aperture = 8;
   EXPECT_NE(input_error_of([&] { build_problem(s); }).find("aperture"), std::string::npos);
+
+  // A saved run's config is rebuilt as it was run: without the grid's muscle rule (and in the
+  // first physics model) when it predates them, with the engine's defaults otherwise.
+  RobotSettings es;
+  es.engine = "es";
+  nlohmann::json saved = robot_settings_table().to_json(es.task_defaults());
+  const auto rules_of = [](const std::shared_ptr<core::Task>& task) {
+    return std::dynamic_pointer_cast<locomotion::LocomotionTask>(task)->options();
+  };
+  EXPECT_EQ(rules_of(task_from_config(saved, "config.json")).rules.min_muscle_grid_fraction, 0.05);
+  saved.erase("min_muscle_grid");
+  saved.erase("physics");
+  const locomotion::LocomotionOptions old = rules_of(task_from_config(saved, "config.json"));
+  EXPECT_EQ(old.rules.min_muscle_grid_fraction, 0.0);
+  EXPECT_EQ(old.rules.min_fill_fraction, 0.1);
+  EXPECT_EQ(old.physics.model, softbody::PhysicsModel::kClassic);
 
   EXPECT_EQ(input_error_of([] { task_from_config({{"task", "juggling"}}, "c.json"); }),
             "c.json: field 'task' = 'juggling' (allowed: resonance, locomotion, cage-reach, cage-move, electro)");

@@ -650,6 +650,19 @@ TEST(Robot, KeepsTheLargestPatchAndChecksRules) {
   RobotRules fill;
   fill.min_fill_fraction = 0.7;  // the patch fills 3 of 5
   EXPECT_FALSE(build_robot(layout, lib, fill).valid);
+  // Chapters 5-6 count muscle against the grid (5 % of the available voxels), not the body: a
+  // body all muscle is still refused when it is small beside its grid.
+  VoxelLayout grid(GridSize{5, 4, 1}, kL);  // 20 cells
+  grid.set(0, 0, 0, 1);                     // one muscle voxel: 5 % of the grid, 100 % of the body
+  RobotRules of_grid;
+  of_grid.min_muscle_grid_fraction = 0.05;
+  EXPECT_TRUE(build_robot(grid, lib, of_grid).valid);
+  of_grid.min_muscle_grid_fraction = 0.06;
+  const RobotBody refused = build_robot(grid, lib, of_grid);
+  EXPECT_FALSE(refused.valid);
+  EXPECT_NE(refused.reason.find("1 actuated voxels of a grid of 20"), std::string::npos) << refused.reason;
+  of_grid.min_muscle_grid_fraction = 1.5;
+  EXPECT_THROW(build_robot(grid, lib, of_grid), InputError);
 }
 
 TEST(Locomotion, PenaltiesScaleTheDisplacement) {

@@ -85,14 +85,20 @@ struct RobotSettings {
   // size); random: parents drawn at random (the control treatment).
   engines::SelectionMode selection = engines::SelectionMode::kFitness;
   int generations = 20;
-  int population = 30;
+  // Unset, these take the engine's and task's defaults (task_defaults()), the seed's setups:
+  // chapter 2's NEAT 30 robots measured over 10 cycles, any body with a muscle voxel; chapter 3's
+  // cages 20 cycles (3.3.1); chapters 5-6's es 25 parents + 25 mutants over 20 cycles, robots
+  // refused below 10 % of the grid filled or 5 % of it muscle (5.3.3, 6.2.3). min_muscle counts
+  // the body's voxels, min_muscle_grid the grid's.
+  std::optional<int> population;
   long seed = 1;
   int threads = 0;
-  int cycles = 10;
+  std::optional<int> cycles;
   double frequency_hz = 4.0;
   locomotion::Penalty penalty = locomotion::Penalty::kNone;
-  double min_fill = 0.0;
-  double min_muscle = 1e-9;
+  std::optional<double> min_fill;
+  std::optional<double> min_muscle;
+  std::optional<double> min_muscle_grid;
   bool self_collision = false;
   // The soft-body model (softbody::PhysicsModel): voxelyze, voxelyze-corrected or classic. A run
   // directory from before this setting existed resumes with classic, the model it was made with.
@@ -112,6 +118,8 @@ struct RobotSettings {
   RobotSettings task_defaults() const;
   double voxel_size() const { return *task_defaults().voxel_size_m; }
   double settle_time() const { return *task_defaults().settle_s; }
+  int population_size() const { return *task_defaults().population; }
+  int actuation_cycles() const { return *task_defaults().cycles; }
 };
 
 // config.json, --config and resume: every saved setting of RobotSettings.
@@ -135,6 +143,11 @@ locomotion::LocomotionOptions locomotion_options(const RobotSettings& settings);
 // The electro task's options the settings describe for a robot grid (the pacemaker's cell is
 // placed in it); throws InputError naming the setting.
 electro::ElectroOptions electro_options(const RobotSettings& settings, const GridSize& grid);
+// Settings newer than a saved run (its config.json) take the value the run was made with, so a
+// resumed or rebuilt run is the one it was: the first physics model (classic) when the file names
+// none, no muscle rule on the grid when it has no min_muscle_grid.
+void keep_saved_run_semantics(RobotSettings& settings, const nlohmann::json& saved_config);
+
 // The cage task's options the settings describe (cage, aperture, behaviour, cycles, physics);
 // throws InputError naming the setting.
 cage::CageOptions cage_options(const RobotSettings& settings);

@@ -18,6 +18,10 @@ struct RobotRules {
   // Fraction of the body's voxels that must be actuated (materials with a non-zero CTE); a body
   // without muscle cannot move by itself, so by default one muscle voxel is required.
   double min_muscle_fraction = 1e-9;
+  // Fraction of the design grid that must be actuated: chapters 5-6 refuse robots that employ
+  // "less than 5% of the available voxels as actuated muscle cells" (5.3.3), a count of the grid,
+  // not of the body (0: no such rule).
+  double min_muscle_grid_fraction = 0.0;
   // Keep the patch holding this grid cell (x, y, z) instead of the largest: chapter 4's pacemaker
   // is part of every robot. A phenotype with the cell empty has no body. Unset: the largest.
   std::optional<std::array<int, 3>> keep_patch_of;
