@@ -20,6 +20,10 @@ job=(robot --task electro --shape 5x5x5 --population 20 --generations "$generati
 "$evovox" "${job[@]}" --pacemaker-rate 80 --evaluation-time 0.25 --out "$out/fast-half-time"
 "$evovox" "${job[@]}" --pacemaker-rate 80 --out "$out/fast"
 "$evovox" "${job[@]}" --drive touch --out "$out/touch"
+# Random search with the evolved runs' budget (about 820 distinct robots each: 20 x 50 less the
+# cache's repeats), the control for the baseline.
+"$evovox" robot --task electro --shape 5x5x5 --population 820 --generations 1 --runs "$runs" --threads 2 --quiet --out "$out/random"
+"$evovox" stats "$out/centre" "$out/random" --out "$out/stats-evolved-vs-random" --no-plot
 "$evovox" stats "$out/centre" "$out/top-corner" --out "$out/stats-placement" --no-plot
 "$evovox" stats "$out/centre" "$out/expansion" --out "$out/stats-stroke" --no-plot
 "$evovox" stats "$out/centre" "$out/fast-half-time" --out "$out/stats-speed-per-beat" --no-plot
