@@ -447,11 +447,11 @@ int simulation_exit_code(const std::string& robot, softbody::SimulationStatus st
 
 // The robot-run settings a simulation stands for: the task's as `evovox robot` would use them,
 // with no muscle or fill rule (simulation takes any body; the rules belong to a fitness). The
-// settling time only when given, so that each task keeps its own default.
+// cycles and the settling time only when given, so that each task keeps its own defaults.
 runs::RobotSettings robot_settings_of(const SimulateSettings& s, const CLI::App& command) {
   runs::RobotSettings r;
   r.task = s.task;
-  r.cycles = s.cycles;
+  if (command.count("--cycles") > 0) r.cycles = s.cycles;
   r.frequency_hz = s.frequency_hz;
   if (command.count("--settle") > 0) r.settle_s = s.settle_s;
   r.self_collision = s.self_collision;
@@ -722,7 +722,8 @@ Action register_simulate_command(CLI::App& app) {
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("--materials", s->materials, "Material palette (default: soft-robot, or the .vxa's own)");
-  cmd->add_option("--cycles", s->cycles, "Actuation cycles")->check(CLI::Range(1, 100000))->capture_default_str();
+  cmd->add_option("--cycles", s->cycles, "Actuation cycles (default 10; cage tasks 20, as `robot` measures them)")
+      ->check(CLI::Range(1, 100000));
   cmd->add_option("--settle", s->settle_s, "Settling time before actuation, s")->check(CLI::NonNegativeNumber)->capture_default_str();
   cmd->add_option("--frequency", s->frequency_hz, "Actuation frequency, Hz")->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--trajectory", s->trajectory, "Write time, centre of mass and energy as CSV (100 rows per second)");

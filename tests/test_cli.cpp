@@ -755,6 +755,11 @@ TEST(CliRobot, SimulatesACagedRobotAsTheCageTaskScoresIt) {
   EXPECT_EQ(c["voxels_outside"], 5);
   EXPECT_TRUE(c["spans_full_face"].get<bool>());
   EXPECT_GT(c["reach_voxels"].get<double>(), 4.5);  // the cage's half-width
+  // Without --cycles a cage replay measures the cage task's 20 cycles, as the run did.
+  const CliRun defaults = run("simulate " + robot + " --task cage-move --cage 9x9x6 --aperture 4 --json");
+  ASSERT_EQ(defaults.exit_code, 0) << defaults.output;
+  EXPECT_EQ(nlohmann::json::parse(defaults.output)["voxels_outside"], 5);
+  EXPECT_EQ(nlohmann::json::parse(defaults.output)["steps"], c["steps"]);
   // The same robot without its cage: the same steps (walls change the forces, not the step).
   const CliRun open = run("simulate " + robot + " --cycles 20 --json");
   ASSERT_EQ(open.exit_code, 0) << open.output;
