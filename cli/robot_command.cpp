@@ -75,8 +75,13 @@ void write_frames_csv(const fs::path& path, const softbody::FrameRecording& rec)
   write_file_atomically(path, out.str());
 }
 
+// The first line of every simulation's report, whichever task scored the robot.
+void print_status(softbody::SimulationStatus status, const std::string& message) {
+  std::printf("status: %s (%s)\n", std::string(softbody::to_string(status)).c_str(), message.c_str());
+}
+
 void print_result(const locomotion::LocomotionResult& r) {
-  std::printf("status: %s (%s)\n", std::string(softbody::to_string(r.status)).c_str(), r.message.c_str());
+  print_status(r.status, r.message);
   std::printf("robot: %zu voxels, %zu actuated, %zu links; time step %.3g s, %ld steps, %.3f s simulated\n", r.voxels,
               r.actuated_voxels, r.links, r.time_step_s, r.steps, r.simulated_time_s);
   std::printf("settled centre of mass: (%.6f, %.6f, %.6f) m\n", r.start_m[0], r.start_m[1], r.start_m[2]);
@@ -487,7 +492,7 @@ int simulate_electro_robot(const SimulateSettings& s, const CLI::App& command, c
                     {"pacemaker_beats", result.beats}});
     std::printf("%s\n", out.dump(2).c_str());
   } else {
-    std::printf("status: %s (%s)\n", std::string(softbody::to_string(result.status)).c_str(), result.message.c_str());
+    print_status(result.status, result.message);
     std::printf("robot: %zu voxels, %zu conductive; time step %.3g s, %ld steps, %.3f s simulated\n", result.voxels,
                 result.conductive_cells, result.time_step_s, result.steps, result.simulated_time_s);
     std::printf("waves: %ld action potentials, %ld pacemaker beats\n", result.firings, result.beats);
@@ -521,7 +526,7 @@ int simulate_caged_robot(const SimulateSettings& s, const CLI::App& command, con
                     {"physics", std::string(softbody::to_string(options.physics.model))}});
     std::printf("%s\n", out.dump(2).c_str());
   } else {
-    std::printf("status: %s (%s)\n", std::string(softbody::to_string(result.status)).c_str(), result.message.c_str());
+    print_status(result.status, result.message);
     std::printf("robot: %zu voxels, %zu actuated, in a %s cage with apertures of %d; time step %.3g s, %ld steps, %.3f s "
                 "simulated\n",
                 result.voxels, result.actuated_voxels, s.cage.c_str(), s.aperture, result.time_step_s, result.steps,
