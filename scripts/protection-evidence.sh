@@ -4,10 +4,11 @@
 # against without, then `evovox stats` (Mann-Whitney U, medians with bootstrap intervals, fitness
 # over generations). Results: docs/soft-robots.md.
 #
-#   bash scripts/protection-evidence.sh [EVOVOX] [OUT] [RUNS] [GENERATIONS] [SHAPE] [CONTROLLER]
+#   bash scripts/protection-evidence.sh [EVOVOX] [OUT] [RUNS] [GENERATIONS] [SHAPE] [CONTROLLER] [THRESHOLD]
 #
 # Defaults 6 runs x 150 generations of 4x4x4 open-loop robots (40 minutes on 2 cores); the
-# issue's scale is 8 runs x 300 generations of 5x5x5 open-loop (about 2 hours).
+# issue's scale is 8 runs x 300 generations of 5x5x5 open-loop (about 2 hours). THRESHOLD is the
+# protected treatment's --change-threshold (6.2.10; default 0: every body change resets the age).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 evovox=${1:-$here/build/cli/evovox}
@@ -16,10 +17,11 @@ runs=${3:-6}
 generations=${4:-150}
 shape=${5:-4x4x4}
 controller=${6:-open-loop}
+threshold=${7:-0}
 # The settings the documented evidence ran with (15 + 15 robots, 10 cycles, 5 % of the body muscle);
 # without them the engine's defaults are the seed's (25 + 25, 20 cycles, 5 % of the grid muscle).
 job=(robot --engine es --controller "$controller" --shape "$shape" --population 30 --generations "$generations" --runs "$runs" --min-fill 0.1
      --min-muscle 0.05 --min-muscle-grid 0 --cycles 10 --threads 2 --quiet)
-"$evovox" "${job[@]}" --protect morphology --out "$out/protected"
+"$evovox" "${job[@]}" --protect morphology --change-threshold "$threshold" --out "$out/protected"
 "$evovox" "${job[@]}" --protect none --out "$out/unprotected"
 "$evovox" stats "$out/protected" "$out/unprotected" --out "$out/stats" --no-plot
