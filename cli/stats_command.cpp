@@ -4,6 +4,7 @@
 // goal calls better (a numbered series, such as tuning's modes, as one table); and a plot of best
 // fitness over generations with confidence bands.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -11,6 +12,7 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -46,9 +48,17 @@ struct Treatment {
   std::vector<Run> runs;
 };
 
-// Which individual of a run is compared: the best ever evaluated, or the best of the last
-// generation (the seed's "resulting structure" at the end of a run, 7.3.5).
-enum class Measured { kBestEver, kFinalGeneration };
+// Which individual of a run is compared, and how it is measured: the best ever evaluated, the
+// best of the last generation (the seed's "resulting structure" at the end of a run, 7.3.5), the
+// best ever up to an earlier generation (a look part-way through, from generations.csv), or the
+// best ever re-measured at half the time step (a walking run's check of a step-dependent model).
+enum class Measured { kBestEver, kFinalGeneration, kBestEverAtGeneration, kHalfStep };
+
+struct Comparison {
+  Measured measured = Measured::kBestEver;
+  long generation = 0;  // kBestEverAtGeneration
+  std::string require;  // empty: every run
+};
 
 // The column called `name` of a CSV file, by its header.
 std::vector<double> csv_column(const fs::path& path, const std::string& name) {
@@ -77,7 +87,34 @@ std::vector<double> csv_column(const fs::path& path, const std::string& name) {
   return values;
 }
 
-Run load_run(const fs::path& dir, Measured measured, const std::string& require) {
+// The best ever of each objective up to `generation`: the row of that generation in the run's
+// generations.csv, column best_<objective> (robot runs record their objective there).
+std::vector<double> values_at_generation(const fs::path& dir, const std::vector<core::Quantity>& objectives,
+                                         long generation) {
+  const fs::path csv = dir / "generations.csv";
+  if (!fs::exists(csv)) {
+    throw InputError(dir.string() + ": --generation: the run has no generations.csv (a gradient run has no generations)");
+  }
+  const std::vector<double> generations = csv_column(csv, "generation");
+  const auto row = std::find(generations.begin(), generations.end(), static_cast<double>(generation));
+  if (row == generations.end()) {
+    throw InputError(csv.string() + ": --generation " + std::to_string(generation) + ": no such generation (the run has " +
+                     (generations.empty() ? std::string("none")
+                                          : std::to_string(static_cast<long>(generations.front())) + " .. " +
+                                                std::to_string(static_cast<long>(generations.back()))) +
+                     ")");
+  }
+  std::vector<double> values;
+  for (const core::Quantity& q : objectives) {
+    const std::vector<double> column = csv_column(csv, "best_" + q.name);  // names the file and column if absent
+    values.push_back(column.at(static_cast<std::size_t>(row - generations.begin())));
+  }
+  return values;
+}
+
+Run load_run(const fs::path& dir, const Comparison& how) {
+  const Measured measured = how.measured;
+  const std::string& require = how.require;
   Run run;
   run.dir = dir;
   const fs::path summary_path = dir / "summary.json";
@@ -95,14 +132,30 @@ Run load_run(const fs::path& dir, Measured measured, const std::string& require)
                        ": has no final_generation record (no valid individual in its last generation); compare "
                        "with --layout best-ever");
     }
-    for (const core::Quantity& q : run.objectives) {
-      run.values.push_back(measured == Measured::kBestEver
-                               ? summary.at("best_" + q.name).get<double>()
-                               : summary.at("final_generation").at("objectives").at(q.name).get<double>());
+    if (measured == Measured::kHalfStep) {
+      // Only a walking run's one objective, the displacement, has a half-step re-measurement.
+      if (run.objectives.size() != 1 || run.objectives.front().name != "displacement_voxels" ||
+          !summary.contains("best_time_step_check")) {
+        throw InputError(summary_path.string() +
+                         ": --at-half-step: not a walking run with a time-step check (best_time_step_check)");
+      }
+      const json& check = summary.at("best_time_step_check");
+      if (!check.at("completed").get<bool>()) {
+        throw InputError(summary_path.string() +
+                         ": --at-half-step: the champion's half-step simulation did not complete "
+                         "(best_time_step_check.completed is false)");
+      }
+      run.values.push_back(check.at("half_step_displacement_voxels").get<double>());
+    } else if (measured != Measured::kBestEverAtGeneration) {  // that one is read from generations.csv below
+      for (const core::Quantity& q : run.objectives) {
+        run.values.push_back(measured == Measured::kFinalGeneration
+                                 ? summary.at("final_generation").at("objectives").at(q.name).get<double>()
+                                 : summary.at("best_" + q.name).get<double>());
+      }
     }
     if (!require.empty()) {
-      const json& m = measured == Measured::kBestEver ? summary.at("best_measurements")
-                                                      : summary.at("final_generation").at("measurements");
+      const json& m = measured == Measured::kFinalGeneration ? summary.at("final_generation").at("measurements")
+                                                             : summary.at("best_measurements");
       if (!m.contains(require)) {
         throw InputError(summary_path.string() + ": --require " + require + ": the task measures no such quantity (" +
                          m.dump() + ")");
@@ -116,25 +169,27 @@ Run load_run(const fs::path& dir, Measured measured, const std::string& require)
     if (what.rfind(summary_path.string(), 0) == 0) throw;
     throw InputError(summary_path.string() + ": field 'objectives': " + what);  // a goal's name
   }
+  if (measured == Measured::kBestEverAtGeneration) run.values = values_at_generation(dir, run.objectives, how.generation);
   // Runs of the gradient methods end in one design and have no generations to plot.
   if (fs::exists(dir / "generations.csv")) run.best_ever_fitness = csv_column(dir / "generations.csv", "best_ever_fitness");
   return run;
 }
 
-Treatment load_treatment(const fs::path& dir, Measured measured, const std::string& require, long* left_out) {
+Treatment load_treatment(const fs::path& dir, const Comparison& how, long* left_out) {
+  const std::string& require = how.require;
   if (!fs::is_directory(dir)) throw InputError(dir.string() + ": not a directory");
   Treatment t;
   t.name = dir.filename().string();
   if (t.name.empty()) t.name = dir.parent_path().filename().string();
   if (fs::exists(dir / "summary.json")) {
-    t.runs.push_back(load_run(dir, measured, require));
+    t.runs.push_back(load_run(dir, how));
   } else {
     std::vector<fs::path> dirs;
     for (const auto& entry : fs::directory_iterator(dir)) {
       if (entry.is_directory() && fs::exists(entry.path() / "summary.json")) dirs.push_back(entry.path());
     }
     std::sort(dirs.begin(), dirs.end());
-    for (const auto& d : dirs) t.runs.push_back(load_run(d, measured, require));
+    for (const auto& d : dirs) t.runs.push_back(load_run(d, how));
   }
   if (t.runs.empty()) throw InputError(dir.string() + ": holds no finished run (no summary.json below it)");
   // Section 3.3.5's way: runs whose champion breaks the rule are left out of the comparison.
@@ -196,12 +251,30 @@ void print_group(const std::vector<std::size_t>& group, const std::vector<core::
 }
 
 int run_stats(const std::vector<std::string>& dirs, const std::string& out_dir, bool no_plot,
-              const std::string& layout_choice, const std::string& require) {
-  // CLI11 has checked the value against best-ever and final.
-  const Measured measured = layout_choice == "final" ? Measured::kFinalGeneration : Measured::kBestEver;
+              const std::string& layout_choice, const std::string& require, std::optional<long> generation,
+              bool at_half_step) {
+  // CLI11 has checked the layout against best-ever and final, the generation against >= 0; the
+  // three ways of choosing what is compared exclude each other.
+  Comparison how;
+  how.require = require;
+  if (static_cast<int>(layout_choice == "final") + static_cast<int>(generation.has_value()) +
+          static_cast<int>(at_half_step) >
+      1) {
+    throw InputError("--layout final, --generation and --at-half-step choose what is compared: give one of them");
+  }
+  if (generation && !require.empty()) {
+    throw InputError("--require and --generation: a run records the measurements of its final champion only");
+  }
+  if (layout_choice == "final") how.measured = Measured::kFinalGeneration;
+  if (generation) {
+    how.measured = Measured::kBestEverAtGeneration;
+    how.generation = *generation;
+  }
+  if (at_half_step) how.measured = Measured::kHalfStep;
+  const Measured measured = how.measured;
   long left_out_a = 0, left_out_b = 0;
-  const Treatment a = load_treatment(dirs[0], measured, require, &left_out_a);
-  const Treatment b = load_treatment(dirs[1], measured, require, &left_out_b);
+  const Treatment a = load_treatment(dirs[0], how, &left_out_a);
+  const Treatment b = load_treatment(dirs[1], how, &left_out_b);
   if (a.runs.front().task != b.runs.front().task) {
     throw InputError(dirs[0] + " holds " + a.runs.front().task + " runs, " + dirs[1] + " " + b.runs.front().task + " runs");
   }
@@ -233,8 +306,12 @@ int run_stats(const std::vector<std::string>& dirs, const std::string& out_dir, 
     print_group(groups[g], rows, a, b, md, csv);
   }
   md << "\n" << a.name << ": " << a.runs.size() << " runs; " << b.name << ": " << b.runs.size() << " runs. Values are "
-     << (measured == Measured::kBestEver ? "of each run's best individual ever evaluated"
-                                          : "of each run's best layout of its last generation")
+     << (measured == Measured::kFinalGeneration ? std::string("of each run's best layout of its last generation")
+         : measured == Measured::kBestEverAtGeneration
+             ? "of each run's best individual evaluated up to generation " + std::to_string(how.generation)
+         : measured == Measured::kHalfStep
+             ? std::string("of each run's best individual ever evaluated, re-measured at half the time step")
+             : std::string("of each run's best individual ever evaluated"))
      << (std::any_of(objectives.begin(), objectives.end(),
                      [](const core::Quantity& q) { return q.goal == core::Goal::kTowardZero; })
              ? " (errors as |f - target| / target)"
@@ -316,7 +393,18 @@ Action register_stats_command(CLI::App& app) {
   cmd->add_option("--require", *require,
                   "Compare only runs whose compared individual has this measurement non-zero (chapter 3's champions: "
                   "spans_full_face)");
-  return [dirs, out, no_plot, layout, require]() { return run_stats(*dirs, *out, *no_plot, *layout, *require); };
+  auto generation = std::make_shared<std::optional<long>>();
+  cmd->add_option("--generation", *generation,
+                  "Compare each run's best ever up to generation G (its row of generations.csv): a look part-way "
+                  "through the runs")
+      ->check(CLI::NonNegativeNumber);
+  auto at_half_step = std::make_shared<bool>(false);
+  cmd->add_flag("--at-half-step", *at_half_step,
+                "Walking runs: compare each champion's displacement re-measured at half the time step "
+                "(summary.json best_time_step_check), for models whose result depends on the step");
+  return [dirs, out, no_plot, layout, require, generation, at_half_step]() {
+    return run_stats(*dirs, *out, *no_plot, *layout, *require, *generation, *at_half_step);
+  };
 }
 
 }  // namespace evovox::cli

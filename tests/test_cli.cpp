@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -491,6 +492,106 @@ TEST(CliProfileAndStats, ProfileBoundsAndAComparison) {
                              " --require spans_full_face --no-plot --out " + (dir / "unknown").string());
   EXPECT_EQ(unknown.exit_code, 2);
   EXPECT_NE(unknown.output.find("--require spans_full_face"), std::string::npos) << unknown.output;
+  fs::remove_all(dir);
+}
+
+namespace {
+
+// A walking run's files as `robot` writes them, with chosen values: its best displacement at
+// generations 0..2 (the last is the run's best ever) and its champion at half the step.
+void write_walking_run(const fs::path& dir, const std::vector<double>& best_by_generation, double half_step,
+                       bool half_step_completed = true) {
+  fs::create_directories(dir);
+  std::ofstream csv(dir / "generations.csv");
+  csv << "generation,best_fitness,median_fitness,species,best_ever_fitness,evaluations,cache_hits,"
+         "best_displacement_voxels,generation_best_displacement_voxels\n";
+  for (std::size_t g = 0; g < best_by_generation.size(); ++g) {
+    const double b = best_by_generation[g];
+    csv << g << "," << b << "," << b / 2 << ",1," << b << ",10,0," << b << "," << b << "\n";
+  }
+  const double best = best_by_generation.back();
+  const nlohmann::json summary = {
+      {"task", "locomotion"},
+      {"fitness_scale", "linear"},
+      {"objectives",
+       {{{"goal", "maximize"}, {"label", "displacement"}, {"name", "displacement_voxels"}, {"series", ""},
+         {"series_index", 0}, {"unit", "voxel lengths"}}}},
+      {"best_displacement_voxels", best},
+      {"best_measurements", {{"voxels", 20.0}}},
+      {"best_time_step_check",
+       {{"completed", half_step_completed}, {"displacement_voxels", best}, {"half_step_displacement_voxels", half_step},
+        {"relative_change", std::abs(best - half_step) / half_step}, {"time_step_s", 1e-4}}}};
+  std::ofstream(dir / "summary.json") << summary.dump(2) << "\n";
+}
+
+// Median of the first treatment, of the second, and the one-sided p-value, from stats.csv.
+std::vector<double> stats_row(const fs::path& out) {
+  std::istringstream csv(file_text(out / "stats.csv"));
+  std::string header, row, cell;
+  std::getline(csv, header);
+  std::getline(csv, row);
+  std::vector<std::string> cells;
+  std::istringstream fields(row);
+  while (std::getline(fields, cell, ',')) cells.push_back(cell);
+  EXPECT_EQ(cells.size(), 11u) << row;
+  if (cells.size() != 11u) return {};
+  return {std::stod(cells[1]), std::stod(cells[4]), std::stod(cells[8])};
+}
+
+}  // namespace
+
+TEST(CliStats, AnEarlierGenerationAndTheHalfStep) {
+  // Treatment a is ahead at the end, behind at generation 1, far behind at half the step: the
+  // three ways of comparing give three different answers, so each reads its own numbers.
+  const fs::path dir = fresh_dir("evovox_cli_stats_looks");
+  const std::vector<std::vector<double>> a = {{0.5, 1, 10}, {0.5, 2, 11}, {0.5, 3, 12}};
+  const std::vector<std::vector<double>> b = {{0.5, 4, 7}, {0.5, 5, 8}, {0.5, 6, 9}};
+  for (int k = 0; k < 3; ++k) {
+    write_walking_run(dir / "a" / ("seed-" + std::to_string(k + 1)), a[k], 0.5 + 0.1 * k);
+    write_walking_run(dir / "b" / ("seed-" + std::to_string(k + 1)), b[k], 20.0 + k);
+  }
+  const std::string both = "stats " + (dir / "a").string() + " " + (dir / "b").string() + " --no-plot";
+  const CliRun end = run(both + " --out " + (dir / "end").string());
+  ASSERT_EQ(end.exit_code, 0) << end.output;
+  std::vector<double> r = stats_row(dir / "end");
+  ASSERT_EQ(r.size(), 3u);
+  EXPECT_DOUBLE_EQ(r[0], 11.0);
+  EXPECT_DOUBLE_EQ(r[1], 8.0);
+  EXPECT_NEAR(r[2], 1.0 / 20.0, 1e-12);  // exact: 1 of the C(6, 3) orderings puts all of a above b
+
+  const CliRun early = run(both + " --generation 1 --out " + (dir / "early").string());
+  ASSERT_EQ(early.exit_code, 0) << early.output;
+  EXPECT_NE(early.output.find("up to generation 1"), std::string::npos) << early.output;
+  r = stats_row(dir / "early");
+  ASSERT_EQ(r.size(), 3u);
+  EXPECT_DOUBLE_EQ(r[0], 2.0);
+  EXPECT_DOUBLE_EQ(r[1], 5.0);
+  EXPECT_GT(r[2], 0.9);
+
+  const CliRun half = run(both + " --at-half-step --out " + (dir / "half").string());
+  ASSERT_EQ(half.exit_code, 0) << half.output;
+  EXPECT_NE(half.output.find("re-measured at half the time step"), std::string::npos) << half.output;
+  r = stats_row(dir / "half");
+  ASSERT_EQ(r.size(), 3u);
+  EXPECT_DOUBLE_EQ(r[0], 0.6);
+  EXPECT_DOUBLE_EQ(r[1], 21.0);
+
+  // Bad requests: a generation the runs do not have, two ways at once, a check that failed.
+  const CliRun beyond = run(both + " --generation 3 --out " + (dir / "beyond").string());
+  EXPECT_EQ(beyond.exit_code, 2);
+  EXPECT_NE(beyond.output.find("generations.csv: --generation 3: no such generation (the run has 0 .. 2)"),
+            std::string::npos)
+      << beyond.output;
+  const CliRun two = run(both + " --generation 1 --at-half-step --out " + (dir / "two").string());
+  EXPECT_EQ(two.exit_code, 2);
+  EXPECT_NE(two.output.find("give one of them"), std::string::npos) << two.output;
+  EXPECT_EQ(run(both + " --generation -1").exit_code, 2);
+  write_walking_run(dir / "b" / "seed-4", {0.5, 1, 2}, 1.0, false);
+  const CliRun failed = run(both + " --at-half-step --out " + (dir / "failed").string());
+  EXPECT_EQ(failed.exit_code, 2);
+  EXPECT_NE(failed.output.find("seed-4/summary.json: --at-half-step: the champion's half-step simulation did not complete"),
+            std::string::npos)
+      << failed.output;
   fs::remove_all(dir);
 }
 
