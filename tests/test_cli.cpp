@@ -551,27 +551,26 @@ TEST(CliStats, AnEarlierGenerationAndTheHalfStep) {
     write_walking_run(dir / "b" / ("seed-" + std::to_string(k + 1)), b[k], 20.0 + k);
   }
   const std::string both = "stats " + (dir / "a").string() + " " + (dir / "b").string() + " --no-plot";
-  const CliRun end = run(both + " --out " + (dir / "end").string());
-  ASSERT_EQ(end.exit_code, 0) << end.output;
-  std::vector<double> r = stats_row(dir / "end");
+  // stats with `options`: it must succeed and say what it compared; its row of stats.csv.
+  int outputs = 0;
+  const auto compare = [&](const std::string& options, const std::string& says) {
+    const fs::path out = dir / ("stats-" + std::to_string(++outputs));
+    const CliRun r = run(both + options + " --out " + out.string());
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    EXPECT_NE(r.output.find(says), std::string::npos) << r.output;
+    return stats_row(out);
+  };
+  std::vector<double> r = compare("", "of each run's best individual ever evaluated;");
   ASSERT_EQ(r.size(), 3u);
   EXPECT_DOUBLE_EQ(r[0], 11.0);
   EXPECT_DOUBLE_EQ(r[1], 8.0);
   EXPECT_NEAR(r[2], 1.0 / 20.0, 1e-12);  // exact: 1 of the C(6, 3) orderings puts all of a above b
-
-  const CliRun early = run(both + " --generation 1 --out " + (dir / "early").string());
-  ASSERT_EQ(early.exit_code, 0) << early.output;
-  EXPECT_NE(early.output.find("up to generation 1"), std::string::npos) << early.output;
-  r = stats_row(dir / "early");
+  r = compare(" --generation 1", "up to generation 1");
   ASSERT_EQ(r.size(), 3u);
   EXPECT_DOUBLE_EQ(r[0], 2.0);
   EXPECT_DOUBLE_EQ(r[1], 5.0);
   EXPECT_GT(r[2], 0.9);
-
-  const CliRun half = run(both + " --at-half-step --out " + (dir / "half").string());
-  ASSERT_EQ(half.exit_code, 0) << half.output;
-  EXPECT_NE(half.output.find("re-measured at half the time step"), std::string::npos) << half.output;
-  r = stats_row(dir / "half");
+  r = compare(" --at-half-step", "re-measured at half the time step");
   ASSERT_EQ(r.size(), 3u);
   EXPECT_DOUBLE_EQ(r[0], 0.6);
   EXPECT_DOUBLE_EQ(r[1], 21.0);
