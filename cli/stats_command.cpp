@@ -88,7 +88,7 @@ std::vector<double> csv_column(const fs::path& path, const std::string& name) {
 }
 
 // The best ever of each objective up to `generation`: the row of that generation in the run's
-// generations.csv, column best_<objective> (robot runs record their objective there).
+// generations.csv, column best_<objective> (every evolution run records its objectives there).
 std::vector<double> values_at_generation(const fs::path& dir, const std::vector<core::Quantity>& objectives,
                                          long generation) {
   const fs::path csv = dir / "generations.csv";
