@@ -2,7 +2,7 @@
 # The pre-registered confirmation of chapter 6's headline at this machine's scale
 # (docs/evidence/es/5x5x5/confirmation-plan.md): seeds 9-16, protection with the 20 % change
 # threshold against none, 5x5x5 open loop, 15 + 15, 10 cycles, 1000 generations: 16 runs, two at a
-# time on one thread each (40-50 minutes a run on this 2-core machine, about 6 hours in all).
+# time on one thread each (45-65 minutes a run on this 2-core machine, about 7 hours in all).
 # Stopped runs resume exactly where their checkpoint left them; finished runs are skipped, so the
 # script can be run again until every run is done, then it prints the test.
 #
