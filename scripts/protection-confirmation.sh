@@ -13,8 +13,8 @@ evovox=${1:-$here/build/cli/evovox}
 out=${2:-/tmp/evovox-confirmation}
 first=${3:-9}
 last=${4:-16}
-job=(robot --engine es --controller open-loop --shape 5x5x5 --population 30 --generations 1000 --min-fill 0.1
-     --min-muscle 0.05 --min-muscle-grid 0 --cycles 10 --threads 1 --quiet)
+source "$here/scripts/protection-settings.sh"
+job=("${protection_settings[@]}" --controller open-loop --shape 5x5x5 --generations 1000 --threads 1)
 one() {  # TREATMENT SEED EXTRA-OPTIONS...
   local dir=$out/$1/seed-$2 seed=$2
   shift 2

@@ -18,10 +18,9 @@ generations=${4:-150}
 shape=${5:-4x4x4}
 controller=${6:-open-loop}
 threshold=${7:-0}
-# The settings the documented evidence ran with (15 + 15 robots, 10 cycles, 5 % of the body muscle);
-# without them the engine's defaults are the seed's (25 + 25, 20 cycles, 5 % of the grid muscle).
-job=(robot --engine es --controller "$controller" --shape "$shape" --population 30 --generations "$generations" --runs "$runs" --min-fill 0.1
-     --min-muscle 0.05 --min-muscle-grid 0 --cycles 10 --threads 2 --quiet)
+source "$here/scripts/protection-settings.sh"
+job=("${protection_settings[@]}" --controller "$controller" --shape "$shape" --generations "$generations" --runs "$runs"
+     --threads 2)
 "$evovox" "${job[@]}" --protect morphology --change-threshold "$threshold" --out "$out/protected"
 "$evovox" "${job[@]}" --protect none --out "$out/unprotected"
 "$evovox" stats "$out/protected" "$out/unprotected" --out "$out/stats" --no-plot
