@@ -17,6 +17,7 @@ import argparse
 import csv
 import json
 import os
+import statistics
 import sys
 
 from scipy.stats import mannwhitneyu
@@ -39,8 +40,11 @@ def confirmation_values(out):
             check = summary.get("best_time_step_check", {})
             if not check.get("completed", False):
                 sys.exit(f"{path}: best_time_step_check.completed is not true; no half-step value")
-            values[treatment]["step"].append(summary["best_displacement_voxels"])
-            values[treatment]["half"].append(check["half_step_displacement_voxels"])
+            try:
+                values[treatment]["step"].append(float(summary["best_displacement_voxels"]))
+                values[treatment]["half"].append(float(check["half_step_displacement_voxels"]))
+            except (KeyError, TypeError, ValueError) as e:
+                sys.exit(f"{path}: field {e} missing or not a number")
     if missing:
         sys.exit("not all 16 runs have finished (the plan allows one look, at the end); missing:\n  "
                  + "\n  ".join(missing))
@@ -50,11 +54,15 @@ def confirmation_values(out):
 def exploratory_values(path):
     values = {t: {"step": [], "half": []} for t in TREATMENTS}
     with open(path) as f:
-        for row in csv.DictReader(f):
-            if row["treatment"] not in values:
-                sys.exit(f"{path}: treatment '{row['treatment']}' is not one of {', '.join(TREATMENTS)}")
-            values[row["treatment"]]["step"].append(float(row["best_displacement_voxels"]))
-            values[row["treatment"]]["half"].append(float(row["half_step_displacement_voxels"]))
+        for line, row in enumerate(csv.DictReader(f), start=2):
+            try:
+                treatment = row["treatment"]
+                if treatment not in values:
+                    sys.exit(f"{path}:{line}: treatment '{treatment}' is not one of {', '.join(TREATMENTS)}")
+                values[treatment]["step"].append(float(row["best_displacement_voxels"]))
+                values[treatment]["half"].append(float(row["half_step_displacement_voxels"]))
+            except (KeyError, TypeError, ValueError) as e:
+                sys.exit(f"{path}:{line}: field {e} missing or not a number")
     return values
 
 
@@ -63,12 +71,6 @@ def test(protected, unprotected):
     method = "asymptotic" if tied else "exact"
     r = mannwhitneyu(protected, unprotected, alternative="greater", method=method)
     return r.statistic, r.pvalue, method
-
-
-def median(xs):
-    s = sorted(xs)
-    n = len(s)
-    return s[n // 2] if n % 2 else 0.5 * (s[n // 2 - 1] + s[n // 2])
 
 
 def main():
@@ -87,7 +89,7 @@ def main():
             p = [v for s in sets for v in s["protected"][key]]
             u = [v for s in sets for v in s["unprotected"][key]]
             statistic, pvalue, method = test(p, u)
-            print(f"| {label} ({len(p)} + {len(u)}) | {where} | {median(p):.1f} | {median(u):.1f} | "
+            print(f"| {label} ({len(p)} + {len(u)}) | {where} | {statistics.median(p):.1f} | {statistics.median(u):.1f} | "
                   f"{statistic:g} | {pvalue:.3g} | {method} |")
 
 
