@@ -175,6 +175,8 @@ int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& prob
            {"budget", settings.budget},
            {"filter_radius", options.filter_radius},
            {"penalty", options.penalty},
+           {"polish", std::string(core::name_of(options.polish))},
+           {"polish_share", options.polish_share},
            {"threads", pool.workers()},
            {"evaluations", summary.solves + (hybrid_record.is_null() ? 0L : hybrid_record["neat_solves"].get<long>())},
            {"wall_seconds_this_session", seconds},

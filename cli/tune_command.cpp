@@ -221,6 +221,15 @@ Action register_tune_command(CLI::App& app) {
   cmd->add_option("--penalty", settings->penalty, "Gradient methods: SIMP exponent of the continuation")
       ->check(CLI::Range(1.0, 10.0))
       ->capture_default_str();
+  add_enum_option(*cmd, "--polish", settings->polish,
+                  "Gradient methods: the discrete polish's moves; single: one voxel at a time, ranked by the gradient; "
+                  "pairs: then, when the budget has a solve for every voxel left, every single change exactly and pairs "
+                  "of them ranked by their combined effect on each mode");
+  cmd->add_option("--polish-share", settings->polish_share,
+                  "Gradient methods: share of the budget kept for the discrete polish (it also gets what the starts "
+                  "leave)")
+      ->check(CLI::Range(0.0, 0.75))
+      ->capture_default_str();
   cmd->add_option("--hybrid-share", settings->hybrid_share, "Hybrid: share of the budget for CPPN-NEAT")
       ->check(CLI::Range(0.01, 0.99))
       ->capture_default_str();

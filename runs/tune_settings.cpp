@@ -51,6 +51,8 @@ const SettingsTable<TuneSettings>& tune_settings_table() {
       setting("budget", "--budget", &S::budget),
       setting("filter_radius", "--filter-radius", &S::filter_radius),
       setting("penalty", "--penalty", &S::penalty),
+      setting("polish", "--polish", &S::polish),
+      setting("polish_share", "--polish-share", &S::polish_share),
       setting("hybrid_share", "--hybrid-share", &S::hybrid_share),
       setting("out", "--out", &S::out),
   });
@@ -101,6 +103,8 @@ gradient::GradientOptions TuneSettings::gradient_options() const {
   o.budget = budget;
   o.filter_radius = filter_radius;
   o.penalty = penalty;
+  o.polish = polish;
+  o.polish_share = polish_share;
   return o;
 }
 

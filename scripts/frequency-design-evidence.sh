@@ -11,7 +11,7 @@ out=${1:?usage: frequency-design-evidence.sh OUT_DIR [PART...]}
 shift || true
 parts=${*:-neat gradient hybrid lsq quadratic 3d blade calibration}
 here=$(cd "$(dirname "$0")/.." && pwd)
-evovox="$here/build/cli/evovox"
+evovox="${EVOVOX:-$here/build/cli/evovox}"  # EVOVOX: another build (a frozen copy while rebuilding)
 mkdir -p "$out"
 has() { [[ " $parts " == *" $1 "* ]]; }
 

@@ -77,3 +77,39 @@ with open(os.path.join(out, "methods.csv"), "w", newline="") as f:
             r = row.get(m)
             if r:
                 w.writerow([row["profile"], m, r["loss"], r["solves"], r["seconds"], r["continuous"]] + r["errors"])
+
+
+# The other runs: the 3-D beam, the blade, and the quadratic-weighting first-mode experiments
+# (every run directory with a summary.json under them), written to OUT_DIR/other-runs.csv with
+# the first-mode summary printed.
+def other_runs():
+    found = []
+    for name in sorted(os.listdir(out)):
+        top = os.path.join(out, name)
+        if name in methods or not os.path.isdir(top):
+            continue
+        if os.path.exists(os.path.join(top, "summary.json")):
+            found.append(name)
+        for sub in sorted(os.listdir(top), key=lambda s: (len(s), s)):
+            if os.path.exists(os.path.join(top, sub, "summary.json")):
+                found.append(f"{name}/{sub}")
+    return found
+
+
+with open(os.path.join(out, "other-runs.csv"), "w", newline="") as f:
+    w = csv.writer(f)
+    w.writerow(["run", "weighted_squared_error", "modal_solves", "wall_seconds", "continuous_loss"] +
+               [f"error_mode_{i}" for i in range(1, 11)])
+    first_mode = {}
+    for run in other_runs():
+        s = json.load(open(os.path.join(out, run, "summary.json")))
+        errors = [m["relative_error"] for m in s["modes"]]
+        w.writerow([run, 1.0 / s["best_fitness"], s["evaluations"], round(s.get("wall_seconds_this_session", 0.0), 1),
+                    s.get("reachability", {}).get("best_continuous_loss", "")] + errors)
+        if run.startswith("quadratic") and "/" in run:
+            first_mode.setdefault(run.split("/")[0], []).append(abs(errors[0]) * 100)
+print()
+for group, values in first_mode.items():
+    print(f"- {group}: first-mode error over {len(values)} runs mean {statistics.mean(values):.3f} %, "
+          f"median {statistics.median(values):.3f} %, range {min(values):.4f} .. {max(values):.4f} %, "
+          f"{sum(v < 0.106 for v in values)} below the seed's 0.106 %")

@@ -288,6 +288,8 @@ TEST(CliDesign, GradientRunWritesAPrintableLayoutAndItsContinuousOptimum) {
   EXPECT_EQ(summary["task"], "resonance");
   EXPECT_EQ(summary["method"], "gradient");
   EXPECT_EQ(summary["optimizer"], "mma");
+  EXPECT_EQ(summary["polish"], "pairs");
+  EXPECT_EQ(nlohmann::json::parse(file_text(dir / "config.json"))["polish_share"], 0.25);
   EXPECT_LE(summary["evaluations"].get<long>(), 240);
   const auto& reach = summary["reachability"];
   EXPECT_NEAR(reach["lost_to_printability"].get<double>(),
@@ -360,6 +362,15 @@ TEST(CliDesign, HybridLeastSquaresBandsAndLimits) {
   EXPECT_EQ(band.exit_code, 2);
   EXPECT_NE(band.output.find("LOW:HIGH"), std::string::npos) << band.output;
   EXPECT_EQ(run(kSmallDesign + "--max-stiff-fraction 1.5 --out " + (dir / "c").string()).exit_code, 2);
+  const CliRun polish = run(kSmallDesign + "--method gradient --polish triples --out " + (dir / "p").string());
+  EXPECT_EQ(polish.exit_code, 2);
+  EXPECT_NE(polish.output.find("pairs"), std::string::npos) << polish.output;  // the allowed names
+  EXPECT_EQ(run(kSmallDesign + "--method gradient --polish-share 0.9 --out " + (dir / "p").string()).exit_code, 2);
+  // A config file bypasses the option's range: the settings' own check names the field.
+  std::ofstream(dir / "share.json") << R"({"method": "gradient", "polish_share": 0.85})";
+  const CliRun share = run(kSmallDesign + "--config " + (dir / "share.json").string() + " --out " + (dir / "p").string());
+  EXPECT_EQ(share.exit_code, 2);
+  EXPECT_NE(share.output.find("polish_share"), std::string::npos) << share.output;
   // Mode tracking by shape runs, and its reference must fit the envelope.
   const CliRun shape = run(kSmallDesign + "--method gradient --match shape --out " + (dir / "s").string());
   ASSERT_EQ(shape.exit_code, 0) << shape.output;

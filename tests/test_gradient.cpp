@@ -1,9 +1,11 @@
 // Gradient design: the filter and projection, the resonance task's continuous relaxation
 // (gradient, residuals, bands, clusters) against finite differences, and the engine itself
-// (reaching a reachable profile, limits, bands, determinism, exact resume, least squares).
+// (reaching a reachable profile, limits, bands, determinism, exact resume, least squares, the
+// pair polish).
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <future>
@@ -439,6 +441,83 @@ TEST(GradientDesign, LeastSquaresWithCeresAndAnInitialDesignThatIsNeverWorsened)
   // A good discrete initial design (the hybrid method's) is kept or improved.
   const GradientSummary hybrid = GradientDesign(task, pool, quick_options(60), lsq.final_design).run();
   EXPECT_LE(hybrid.final_loss, lsq.final_loss);
+}
+
+// Residuals of a discrete evaluation, the pair polish's model: their squares sum to the loss.
+TEST(Relaxation, DiscreteResidualsSumToTheLoss) {
+  for (auto weighting : {resonance::ErrorWeighting::kLinear, resonance::ErrorWeighting::kQuadratic,
+                         resonance::ErrorWeighting::kUniform}) {
+    ResonanceSetup s = reachable_setup(3);
+    s.weighting = weighting;
+    const ResonanceTask task(s);
+    for (unsigned seed : {1u, 2u, 3u}) {
+      const core::Evaluation e = task.make_evaluator()->evaluate(test::random_layout({12, 3, 1}, 20 + seed, {2}));
+      const std::vector<double> r = task.residuals(e);
+      ASSERT_EQ(r.size(), 4u);
+      EXPECT_NEAR(dot(r, r), task.loss(e), 1e-12 * task.loss(e)) << core::name_of(weighting) << ", layout " << seed;
+    }
+  }
+  // With bands the loss needs modes an evaluation does not keep: no residuals, no pair model.
+  ResonanceSetup banded = reachable_setup(3);
+  banded.bands = {{banded.targets_hz[1] * 0.97, banded.targets_hz[1] * 1.03}};
+  const ResonanceTask task(banded);
+  EXPECT_TRUE(task.residuals(task.make_evaluator()->evaluate(test::random_layout({12, 3, 1}, 21, {2}))).empty());
+}
+
+// Targets no two-material layout meets (a random layout's frequencies, moved by a few %), so
+// the polish ends where no change helps rather than at zero.
+ResonanceSetup unreachable_setup(unsigned seed) {
+  ResonanceSetup s = reachable_setup(seed);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-0.04, 0.04);
+  for (double& t : s.targets_hz) t *= 1.0 + u(rng);
+  std::sort(s.targets_hz.begin(), s.targets_hz.end());
+  return s;
+}
+
+class PolishSweep : public ::testing::TestWithParam<unsigned> {};
+
+// The pair polish continues the single polish's course with improving moves only, so it is
+// never worse, and it ends where no single change improves (every one solved exactly).
+TEST_P(PolishSweep, PairsAreNeverWorseAndEndAtASingleChangeOptimum) {
+  const ResonanceTask task(unreachable_setup(GetParam()));
+  core::EvaluationPool pool(task, 2);
+  GradientOptions o = quick_options(600);
+  o.polish = PolishMoves::kSingle;
+  const GradientSummary single = GradientDesign(task, pool, o).run();
+  o.polish = PolishMoves::kPairs;
+  const GradientSummary pairs = GradientDesign(task, pool, o).run();
+  ASSERT_NE(pairs.termination, Termination::kFailed) << pairs.message;
+  EXPECT_EQ(single.polish_pairs, 0);
+  EXPECT_EQ(single.polish_exact_passes, 0);
+  EXPECT_GE(pairs.polish_exact_passes, 1);  // 36 voxels: the budget allows it
+  EXPECT_EQ(pairs.thresholded_loss, single.thresholded_loss);
+  EXPECT_LE(pairs.final_loss, single.final_loss);
+  EXPECT_LE(pairs.solves, 600);
+  EXPECT_GE(pairs.polish_changes, 2 * pairs.polish_pairs);
+  ASSERT_EQ(pairs.termination, Termination::kConverged) << pairs.message;
+  auto exact = task.make_evaluator();
+  for (std::size_t v = 0; v < pairs.final_design.size(); ++v) {
+    std::vector<double> flipped = pairs.final_design;
+    flipped[v] = 1.0 - flipped[v];
+    EXPECT_GE(task.loss(exact->evaluate(task.phenotype(flipped))), pairs.final_loss * (1.0 - 1e-12)) << "voxel " << v;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Profiles, PolishSweep, ::testing::Values(1u, 2u, 3u, 4u, 5u, 6u));
+
+// Where the single polish stops (profile 2 of the sweep), two changes together still help: the
+// pairs' model finds them (two pairs, 40 % lower loss when this test was written).
+TEST(GradientDesign, PairsImproveWhereNoSingleChangeDoes) {
+  const ResonanceTask task(unreachable_setup(2));
+  core::EvaluationPool pool(task, 2);
+  GradientOptions o = quick_options(600);
+  o.polish = PolishMoves::kSingle;
+  const GradientSummary single = GradientDesign(task, pool, o).run();
+  o.polish = PolishMoves::kPairs;
+  const GradientSummary pairs = GradientDesign(task, pool, o).run();
+  EXPECT_GE(pairs.polish_pairs, 1);
+  EXPECT_LT(pairs.final_loss, 0.8 * single.final_loss);
 }
 
 TEST(GradientDesign, RefusesBadOptionsAndCheckpoints) {

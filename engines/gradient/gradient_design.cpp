@@ -28,8 +28,14 @@ bool GradientOptions::IsValid(std::string* error) const {
   if (budget < 10 || budget > 100000000) {
     return fail("budget = " + std::to_string(budget) + " modal solves is outside the allowed range 10..100000000");
   }
-  if (!(polish_share >= 0.0 && refine_share >= 0.0 && polish_share + refine_share < 0.9)) {
-    return fail("polish_share and refine_share must be >= 0 with a sum below 0.9");
+  // At least a tenth of the budget is left for the starts.
+  if (!(refine_share >= 0.0 && refine_share < 0.9)) {
+    return fail("refine_share = " + std::to_string(refine_share) + " is outside the allowed range [0, 0.9)");
+  }
+  if (!(polish_share >= 0.0 && polish_share + refine_share < 0.9)) {
+    return fail("polish_share = " + std::to_string(polish_share) + " is outside the allowed range [0, " +
+                std::to_string(0.9 - refine_share) + ") (with refine_share " + std::to_string(refine_share) +
+                ", the two below 0.9)");
   }
   if (!(filter_radius >= 0.0 && filter_radius <= 20.0)) {
     return fail("filter_radius = " + std::to_string(filter_radius) + " voxels is outside the allowed range 0..20");
@@ -81,6 +87,70 @@ bool feasible(const std::vector<core::LinearConstraint>& constraints, std::span<
   return true;
 }
 
+// A single-level change of one variable, with its effect on the task's residuals.
+struct Move {
+  std::size_t voxel;
+  double level;
+  std::vector<double> d;
+};
+
+// The `limit` most promising feasible pairs of moves at x by the least-squares model
+// |r + d_a + d_b|^2: it sees two changes cancel in a mode, which the gradient alone cannot.
+std::vector<std::vector<double>> rank_pairs(const std::vector<double>& r, std::vector<Move> moves, const std::vector<double>& x,
+                                            const std::vector<core::LinearConstraint>& constraints, std::size_t limit) {
+  const std::size_t rows = r.size();
+  auto model = [&](const Move& a, const Move* b) {
+    double sum = 0.0;
+    for (std::size_t k = 0; k < rows; ++k) {
+      const double v = r[k] + a.d[k] + (b ? b->d[k] : 0.0);
+      sum += v * v;
+    }
+    return sum;
+  };
+  // Pairs among the 2 000 best single moves by the same model at most (2 million pairs): a move
+  // whose own prediction is far worse is rarely rescued by one partner.
+  constexpr std::size_t kPool = 2000;
+  if (moves.size() > kPool) {
+    std::vector<double> single(moves.size());
+    for (std::size_t i = 0; i < moves.size(); ++i) single[i] = model(moves[i], nullptr);
+    std::vector<std::size_t> order(moves.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return single[a] < single[b]; });
+    std::vector<Move> kept;
+    for (std::size_t i = 0; i < kPool; ++i) kept.push_back(std::move(moves[order[i]]));
+    moves = std::move(kept);
+  }
+  if (moves.size() < 2) return {};
+  struct Scored {
+    double predicted;
+    std::size_t a, b;
+  };
+  std::vector<Scored> scored;
+  scored.reserve(moves.size() * (moves.size() - 1) / 2);
+  for (std::size_t a = 0; a < moves.size(); ++a) {
+    for (std::size_t b = a + 1; b < moves.size(); ++b) {
+      if (moves[a].voxel != moves[b].voxel) scored.push_back({model(moves[a], &moves[b]), a, b});
+    }
+  }
+  // Ties broken by the pair's indices, so the order never depends on the sort's implementation.
+  auto before = [](const Scored& p, const Scored& q) {
+    return p.predicted < q.predicted || (p.predicted == q.predicted && (p.a < q.a || (p.a == q.a && p.b < q.b)));
+  };
+  std::vector<std::vector<double>> result;
+  // Infeasible pairs are skipped, so sort a few times more than needed first.
+  for (std::size_t want = std::min(scored.size(), 4 * limit);; want = std::min(scored.size(), 4 * want)) {
+    std::partial_sort(scored.begin(), scored.begin() + static_cast<std::ptrdiff_t>(want), scored.end(), before);
+    result.clear();
+    for (std::size_t i = 0; i < want && result.size() < limit; ++i) {
+      std::vector<double> trial = x;
+      trial[moves[scored[i].a].voxel] = moves[scored[i].a].level;
+      trial[moves[scored[i].b].voxel] = moves[scored[i].b].level;
+      if (feasible(constraints, trial)) result.push_back(std::move(trial));
+    }
+    if (result.size() >= limit || want == scored.size()) return result;
+  }
+}
+
 }  // namespace
 
 nlohmann::json GradientSummary::to_json() const {
@@ -105,6 +175,8 @@ nlohmann::json GradientSummary::to_json() const {
           {"final_loss", final_loss},
           {"loss_lost_to_printability", final_loss - best_continuous_loss},
           {"polish_changes", polish_changes},
+          {"polish_pairs", polish_pairs},
+          {"polish_exact_passes", polish_exact_passes},
           {"solves", solves},
           {"seconds", seconds}};
 }
@@ -514,6 +586,95 @@ GradientSummary GradientDesign::run(const ProgressCallback& progress, const Chec
         ++summary.polish_changes;
         improved = true;
         break;
+      }
+    }
+    // At a single-change optimum, two changes together: one that overshoots a mode paired with
+    // one that brings it back. When the budget allows a solve per single change (which also
+    // finds any the gradient ranked too low), each change's exact effect on the task's
+    // residuals gives the pairs' model |r + d_a + d_b|^2; exact re-solves decide. (The gradient's
+    // linear model of a whole change is too coarse for this: tried, it found no pair.)
+    std::vector<std::vector<double>> pairs;
+    const bool try_pairs = !improved && !budget_hit && options_.polish == PolishMoves::kPairs;
+    const std::vector<double> r = try_pairs ? task_.residuals(current) : std::vector<double>{};
+    std::vector<Move> moves;
+    if (!r.empty()) {
+      for (std::size_t v = 0; v < n; ++v) {
+        for (double change : {step_size, -step_size}) {
+          const double moved = x[v] + change;
+          if (moved < -1e-12 || moved > 1.0 + 1e-12) continue;
+          moves.push_back({v, nearest_level(moved, space_.levels), {}});
+        }
+      }
+    }
+    const long pair_rounds = static_cast<long>(options_.polish_batch) * options_.polish_rounds_without_gain;
+    if (!moves.empty() && polish_limit - solves >= static_cast<long>(moves.size()) + pair_rounds) {
+      std::vector<VoxelLayout> trials;
+      for (const Move& m : moves) {
+        std::vector<double> trial = x;
+        trial[m.voxel] = m.level;
+        trials.push_back(task_.phenotype(trial));
+      }
+      const long before = evaluator_.evaluations();
+      const std::vector<core::Evaluation> results = evaluator_.evaluate(trials);
+      solves += evaluator_.evaluations() - before;
+      ++summary.polish_exact_passes;
+      std::optional<std::size_t> best;
+      std::vector<Move> usable_moves;
+      for (std::size_t k = 0; k < moves.size(); ++k) {
+        const std::vector<double> rk = task_.residuals(results[k]);
+        if (rk.size() != r.size()) continue;  // invalid
+        std::vector<double> trial = x;
+        trial[moves[k].voxel] = moves[k].level;
+        if (!feasible(constraints_, trial)) continue;
+        moves[k].d.resize(r.size());
+        for (std::size_t i = 0; i < r.size(); ++i) moves[k].d[i] = rk[i] - r[i];
+        const double l = task_.loss(results[k]);
+        if (l < current_loss * (1.0 - 1e-12) && (!best || l < task_.loss(results[*best]))) best = k;
+        usable_moves.push_back(moves[k]);
+      }
+      if (best) {
+        x[moves[*best].voxel] = moves[*best].level;
+        current = results[*best];
+        current_loss = task_.loss(current);
+        ++summary.polish_changes;
+        continue;
+      }
+      pairs = rank_pairs(r, std::move(usable_moves), x, constraints_, static_cast<std::size_t>(pair_rounds));
+    }
+    if (!pairs.empty()) {
+      for (std::size_t offset = 0, rounds = 0;
+           offset < pairs.size() && rounds < static_cast<std::size_t>(options_.polish_rounds_without_gain); ++rounds) {
+        const long left = polish_limit - solves;
+        if (left <= 0) {
+          budget_hit = true;
+          break;
+        }
+        const std::size_t count = std::min({static_cast<std::size_t>(options_.polish_batch), pairs.size() - offset,
+                                            static_cast<std::size_t>(left)});
+        std::vector<VoxelLayout> trials;
+        std::vector<std::vector<double>> designs;
+        for (std::size_t k = 0; k < count; ++k) {
+          designs.push_back(pairs[offset + k]);
+          trials.push_back(task_.phenotype(designs.back()));
+        }
+        const long before = evaluator_.evaluations();
+        const std::vector<core::Evaluation> results = evaluator_.evaluate(trials);
+        solves += evaluator_.evaluations() - before;
+        std::optional<std::size_t> best;
+        for (std::size_t k = 0; k < count; ++k) {
+          const double l = task_.loss(results[k]);
+          if (l < current_loss * (1.0 - 1e-12) && (!best || l < task_.loss(results[*best]))) best = k;
+        }
+        offset += count;
+        if (best) {
+          x = designs[*best];
+          current = results[*best];
+          current_loss = task_.loss(current);
+          summary.polish_changes += 2;
+          ++summary.polish_pairs;
+          improved = true;
+          break;
+        }
       }
     }
     if (!improved) break;

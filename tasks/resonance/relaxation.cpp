@@ -153,6 +153,11 @@ double ResonanceTask::loss(const core::Evaluation& evaluation) const {
   return 1.0 / evaluation.fitness;
 }
 
+std::vector<double> ResonanceTask::residuals(const core::Evaluation& evaluation) const {
+  if (!evaluation.valid || !objective().bands().empty()) return {};
+  return objective().residuals(evaluation.measurements);
+}
+
 std::vector<core::LinearConstraint> ResonanceTask::constraints() const {
   std::vector<core::LinearConstraint> list;
   const std::size_t n = design_voxels_.size();

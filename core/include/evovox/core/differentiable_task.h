@@ -76,6 +76,12 @@ class DifferentiableTask : public Task {
   // The loss of a discrete evaluation: what evaluate() gives at phenotype(x) when x is on the
   // levels. Infinite for an invalid evaluation.
   virtual double loss(const Evaluation& evaluation) const = 0;
+  // The least-squares residuals of a valid discrete evaluation (loss() = their sum of squares),
+  // or empty when the task cannot give them from an evaluation alone.
+  virtual std::vector<double> residuals(const Evaluation& evaluation) const {
+    (void)evaluation;
+    return {};
+  }
 };
 
 }  // namespace evovox::core

@@ -95,6 +95,8 @@ struct TuneSettings {
   long budget = 2000;           // modal solves of a gradient, hybrid or lsq run
   double filter_radius = 1.5;   // voxel edges
   double penalty = 3.0;         // SIMP exponent of the continuation
+  gradient::PolishMoves polish = gradient::PolishMoves::kPairs;
+  double polish_share = 0.25;   // of the budget kept for the discrete polish
   double hybrid_share = 0.5;    // of the budget spent by CPPN-NEAT in a hybrid run
   // The evolution.
   int generations = 1000;

@@ -33,6 +33,12 @@ enum class Algorithm {
   kLeastSquares,  // Ceres: bounded trust-region least squares on the residuals
 };
 
+// The discrete polish's moves.
+enum class PolishMoves {
+  kSingle,  // single-level changes of one voxel, ranked by the gradient
+  kPairs,   // then, at a single-change optimum, pairs of changes (see GradientOptions::polish)
+};
+
 }  // namespace evovox::gradient
 
 template <>
@@ -40,6 +46,12 @@ struct evovox::core::EnumNames<evovox::gradient::Algorithm> {
   using A = evovox::gradient::Algorithm;
   static constexpr std::array<std::pair<A, std::string_view>, 4> pairs{
       {{A::kMma, "mma"}, {A::kCcsaq, "ccsaq"}, {A::kSlsqp, "slsqp"}, {A::kLeastSquares, "lsq"}}};
+};
+
+template <>
+struct evovox::core::EnumNames<evovox::gradient::PolishMoves> {
+  using P = evovox::gradient::PolishMoves;
+  static constexpr std::array<std::pair<P, std::string_view>, 2> pairs{{{P::kSingle, "single"}, {P::kPairs, "pairs"}}};
 };
 
 namespace evovox::gradient {
@@ -72,6 +84,13 @@ struct GradientOptions {
   // stops after `polish_rounds_without_gain` batches without improvement.
   int polish_batch = 8;
   int polish_rounds_without_gain = 6;
+  // kPairs: when no single change ranked by the gradient improves and the polish has a solve
+  // left for every single change (plus a pair round), solve them all: the best improving one is
+  // taken, or, if none improves, pairs of them are ranked by the least-squares model of the
+  // task's residuals |r + d_a + d_b|^2 (each d exact) and tried in the same batches and rounds;
+  // then single changes again. Tasks without residuals, and runs short of solves, polish as
+  // kSingle does, so the default budget's results do not depend on this.
+  PolishMoves polish = PolishMoves::kPairs;
 
   bool IsValid(std::string* error) const;
 };
@@ -113,6 +132,8 @@ struct GradientSummary {
   double thresholded_loss = 0.0;     // the polished start's threshold, before the polish
   double final_loss = 0.0;           // the printable result
   int polish_changes = 0;            // voxels changed by the polish
+  int polish_pairs = 0;              // of them, changes made two at a time
+  int polish_exact_passes = 0;       // times every single change was solved (kPairs, budget allowing)
   long solves = 0;                   // every task evaluation, cache hits not counted
   double seconds = 0.0;
   std::vector<double> final_design;

@@ -113,6 +113,8 @@ class ResonanceTask : public core::DifferentiableTask {
   VoxelLayout phenotype(std::span<const double> x) const override;
   std::vector<double> design_of(const VoxelLayout& phenotype) const override;
   double loss(const core::Evaluation& evaluation) const override;
+  // sqrt(w_i) (f_i / t_i - 1); none with frequency bands (their modes are not in an evaluation).
+  std::vector<double> residuals(const core::Evaluation& evaluation) const override;
   // The material blend of a design (for pictures and direct solves).
   fem::MaterialBlend blend_of(std::span<const double> x, double penalty) const;
   // Modes solved per evaluation: max(targets, band_modes, and 2 x targets with shape matching).
