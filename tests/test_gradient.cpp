@@ -475,18 +475,27 @@ ResonanceSetup unreachable_setup(unsigned seed) {
   return s;
 }
 
+// The same run with single changes only and with the pair polish.
+struct PolishRuns {
+  GradientSummary single, pairs;
+};
+PolishRuns polish_both(const ResonanceTask& task) {
+  core::EvaluationPool pool(task, 2);
+  GradientOptions o = quick_options(600);
+  o.polish = PolishMoves::kSingle;
+  PolishRuns runs{GradientDesign(task, pool, o).run(), {}};
+  o.polish = PolishMoves::kPairs;
+  runs.pairs = GradientDesign(task, pool, o).run();
+  return runs;
+}
+
 class PolishSweep : public ::testing::TestWithParam<unsigned> {};
 
 // The pair polish continues the single polish's course with improving moves only, so it is
 // never worse, and it ends where no single change improves (every one solved exactly).
 TEST_P(PolishSweep, PairsAreNeverWorseAndEndAtASingleChangeOptimum) {
   const ResonanceTask task(unreachable_setup(GetParam()));
-  core::EvaluationPool pool(task, 2);
-  GradientOptions o = quick_options(600);
-  o.polish = PolishMoves::kSingle;
-  const GradientSummary single = GradientDesign(task, pool, o).run();
-  o.polish = PolishMoves::kPairs;
-  const GradientSummary pairs = GradientDesign(task, pool, o).run();
+  const auto [single, pairs] = polish_both(task);
   ASSERT_NE(pairs.termination, Termination::kFailed) << pairs.message;
   EXPECT_EQ(single.polish_pairs, 0);
   EXPECT_EQ(single.polish_exact_passes, 0);
@@ -509,13 +518,7 @@ INSTANTIATE_TEST_SUITE_P(Profiles, PolishSweep, ::testing::Values(1u, 2u, 3u, 4u
 // Where the single polish stops (profile 2 of the sweep), two changes together still help: the
 // pairs' model finds them (two pairs, 40 % lower loss when this test was written).
 TEST(GradientDesign, PairsImproveWhereNoSingleChangeDoes) {
-  const ResonanceTask task(unreachable_setup(2));
-  core::EvaluationPool pool(task, 2);
-  GradientOptions o = quick_options(600);
-  o.polish = PolishMoves::kSingle;
-  const GradientSummary single = GradientDesign(task, pool, o).run();
-  o.polish = PolishMoves::kPairs;
-  const GradientSummary pairs = GradientDesign(task, pool, o).run();
+  const auto [single, pairs] = polish_both(ResonanceTask(unreachable_setup(2)));
   EXPECT_GE(pairs.polish_pairs, 1);
   EXPECT_LT(pairs.final_loss, 0.8 * single.final_loss);
 }

@@ -526,6 +526,51 @@ GradientSummary GradientDesign::run(const ProgressCallback& progress, const Chec
   auto linear = task_.make_continuous_evaluator({1.0});
   const double step_size = 1.0 / (space_.levels - 1);
   const std::size_t n = x.size();
+  auto solve = [&](const std::vector<std::vector<double>>& designs) {
+    std::vector<VoxelLayout> trials;
+    for (const auto& d : designs) trials.push_back(task_.phenotype(d));
+    const long before = evaluator_.evaluations();
+    std::vector<core::Evaluation> results = evaluator_.evaluate(trials);
+    solves += evaluator_.evaluations() - before;
+    return results;
+  };
+  auto best_improving = [&](const std::vector<core::Evaluation>& results) {
+    std::optional<std::size_t> best;
+    for (std::size_t k = 0; k < results.size(); ++k) {
+      const double l = task_.loss(results[k]);
+      if (l < current_loss * (1.0 - 1e-12) && (!best || l < task_.loss(results[*best]))) best = k;
+    }
+    return best;
+  };
+  auto take = [&](std::vector<double> design, const core::Evaluation& evaluation) {
+    x = std::move(design);
+    current = evaluation;
+    current_loss = task_.loss(current);
+  };
+  // Candidates design_at(0 .. count - 1), best first, solved polish_batch at a time; the best
+  // improving one of the first batch that has one is taken. Gives up after
+  // polish_rounds_without_gain batches, or at the budget.
+  auto improve_in_batches = [&](std::size_t count, const std::function<std::vector<double>(std::size_t)>& design_at) {
+    for (std::size_t offset = 0, rounds = 0;
+         offset < count && rounds < static_cast<std::size_t>(options_.polish_rounds_without_gain); ++rounds) {
+      const long left = polish_limit - solves;
+      if (left <= 0) {
+        budget_hit = true;
+        return false;
+      }
+      const std::size_t batch =
+          std::min({static_cast<std::size_t>(options_.polish_batch), count - offset, static_cast<std::size_t>(left)});
+      std::vector<std::vector<double>> designs;
+      for (std::size_t k = 0; k < batch; ++k) designs.push_back(design_at(offset + k));
+      const std::vector<core::Evaluation> results = solve(designs);
+      offset += batch;
+      if (const auto best = best_improving(results)) {
+        take(std::move(designs[*best]), results[*best]);
+        return true;
+      }
+    }
+    return false;
+  };
   while (true) {
     if (solves >= polish_limit) {
       budget_hit = true;
@@ -552,132 +597,58 @@ GradientSummary GradientDesign::run(const ProgressCallback& progress, const Chec
     }
     std::stable_sort(candidates.begin(), candidates.end(),
                      [](const Candidate& a, const Candidate& b) { return a.predicted < b.predicted; });
-    bool improved = false;
-    int rounds = 0;
-    for (std::size_t offset = 0; offset < candidates.size() && rounds < options_.polish_rounds_without_gain; ++rounds) {
-      const long left = polish_limit - solves;
-      if (left <= 0) {
-        budget_hit = true;
-        break;
-      }
-      const std::size_t count = std::min({static_cast<std::size_t>(options_.polish_batch), candidates.size() - offset,
-                                          static_cast<std::size_t>(left)});
-      std::vector<VoxelLayout> trials;
-      std::vector<std::vector<double>> designs;
-      for (std::size_t k = 0; k < count; ++k) {
-        std::vector<double> trial = x;
-        trial[candidates[offset + k].voxel] = nearest_level(x[candidates[offset + k].voxel] + candidates[offset + k].change, space_.levels);
-        trials.push_back(task_.phenotype(trial));
-        designs.push_back(std::move(trial));
-      }
-      const long before = evaluator_.evaluations();
-      const std::vector<core::Evaluation> results = evaluator_.evaluate(trials);
-      solves += evaluator_.evaluations() - before;
-      std::optional<std::size_t> best;
-      for (std::size_t k = 0; k < count; ++k) {
-        const double l = task_.loss(results[k]);
-        if (l < current_loss * (1.0 - 1e-12) && (!best || l < task_.loss(results[*best]))) best = k;
-      }
-      offset += count;
-      if (best) {
-        x = designs[*best];
-        current = results[*best];
-        current_loss = task_.loss(current);
-        ++summary.polish_changes;
-        improved = true;
-        break;
-      }
+    if (improve_in_batches(candidates.size(), [&](std::size_t k) {
+          std::vector<double> trial = x;
+          trial[candidates[k].voxel] = nearest_level(x[candidates[k].voxel] + candidates[k].change, space_.levels);
+          return trial;
+        })) {
+      ++summary.polish_changes;
+      continue;
     }
     // At a single-change optimum, two changes together: one that overshoots a mode paired with
     // one that brings it back. When the budget allows a solve per single change (which also
     // finds any the gradient ranked too low), each change's exact effect on the task's
     // residuals gives the pairs' model |r + d_a + d_b|^2; exact re-solves decide. (The gradient's
     // linear model of a whole change is too coarse for this: tried, it found no pair.)
-    std::vector<std::vector<double>> pairs;
-    const bool try_pairs = !improved && !budget_hit && options_.polish == PolishMoves::kPairs;
-    const std::vector<double> r = try_pairs ? task_.residuals(current) : std::vector<double>{};
+    if (budget_hit || options_.polish != PolishMoves::kPairs) break;
+    const std::vector<double> r = task_.residuals(current);
+    if (r.empty()) break;
     std::vector<Move> moves;
-    if (!r.empty()) {
-      for (std::size_t v = 0; v < n; ++v) {
-        for (double change : {step_size, -step_size}) {
-          const double moved = x[v] + change;
-          if (moved < -1e-12 || moved > 1.0 + 1e-12) continue;
-          moves.push_back({v, nearest_level(moved, space_.levels), {}});
-        }
+    std::vector<std::vector<double>> singles;
+    for (std::size_t v = 0; v < n; ++v) {
+      for (double change : {step_size, -step_size}) {
+        const double moved = x[v] + change;
+        if (moved < -1e-12 || moved > 1.0 + 1e-12) continue;
+        std::vector<double> trial = x;
+        trial[v] = nearest_level(moved, space_.levels);
+        // Beyond a limit: skipped, as half of a pair too (a task may not evaluate it).
+        if (!feasible(constraints_, trial)) continue;
+        moves.push_back({v, trial[v], {}});
+        singles.push_back(std::move(trial));
       }
     }
     const long pair_rounds = static_cast<long>(options_.polish_batch) * options_.polish_rounds_without_gain;
-    if (!moves.empty() && polish_limit - solves >= static_cast<long>(moves.size()) + pair_rounds) {
-      std::vector<VoxelLayout> trials;
-      for (const Move& m : moves) {
-        std::vector<double> trial = x;
-        trial[m.voxel] = m.level;
-        trials.push_back(task_.phenotype(trial));
-      }
-      const long before = evaluator_.evaluations();
-      const std::vector<core::Evaluation> results = evaluator_.evaluate(trials);
-      solves += evaluator_.evaluations() - before;
-      ++summary.polish_exact_passes;
-      std::optional<std::size_t> best;
-      std::vector<Move> usable_moves;
-      for (std::size_t k = 0; k < moves.size(); ++k) {
-        const std::vector<double> rk = task_.residuals(results[k]);
-        if (rk.size() != r.size()) continue;  // invalid
-        std::vector<double> trial = x;
-        trial[moves[k].voxel] = moves[k].level;
-        if (!feasible(constraints_, trial)) continue;
-        moves[k].d.resize(r.size());
-        for (std::size_t i = 0; i < r.size(); ++i) moves[k].d[i] = rk[i] - r[i];
-        const double l = task_.loss(results[k]);
-        if (l < current_loss * (1.0 - 1e-12) && (!best || l < task_.loss(results[*best]))) best = k;
-        usable_moves.push_back(moves[k]);
-      }
-      if (best) {
-        x[moves[*best].voxel] = moves[*best].level;
-        current = results[*best];
-        current_loss = task_.loss(current);
-        ++summary.polish_changes;
-        continue;
-      }
-      pairs = rank_pairs(r, std::move(usable_moves), x, constraints_, static_cast<std::size_t>(pair_rounds));
+    if (polish_limit - solves < static_cast<long>(moves.size()) + pair_rounds) break;
+    const std::vector<core::Evaluation> results = solve(singles);
+    ++summary.polish_exact_passes;
+    if (const auto best = best_improving(results)) {
+      take(std::move(singles[*best]), results[*best]);
+      ++summary.polish_changes;
+      continue;
     }
-    if (!pairs.empty()) {
-      for (std::size_t offset = 0, rounds = 0;
-           offset < pairs.size() && rounds < static_cast<std::size_t>(options_.polish_rounds_without_gain); ++rounds) {
-        const long left = polish_limit - solves;
-        if (left <= 0) {
-          budget_hit = true;
-          break;
-        }
-        const std::size_t count = std::min({static_cast<std::size_t>(options_.polish_batch), pairs.size() - offset,
-                                            static_cast<std::size_t>(left)});
-        std::vector<VoxelLayout> trials;
-        std::vector<std::vector<double>> designs;
-        for (std::size_t k = 0; k < count; ++k) {
-          designs.push_back(pairs[offset + k]);
-          trials.push_back(task_.phenotype(designs.back()));
-        }
-        const long before = evaluator_.evaluations();
-        const std::vector<core::Evaluation> results = evaluator_.evaluate(trials);
-        solves += evaluator_.evaluations() - before;
-        std::optional<std::size_t> best;
-        for (std::size_t k = 0; k < count; ++k) {
-          const double l = task_.loss(results[k]);
-          if (l < current_loss * (1.0 - 1e-12) && (!best || l < task_.loss(results[*best]))) best = k;
-        }
-        offset += count;
-        if (best) {
-          x = designs[*best];
-          current = results[*best];
-          current_loss = task_.loss(current);
-          summary.polish_changes += 2;
-          ++summary.polish_pairs;
-          improved = true;
-          break;
-        }
-      }
+    std::vector<Move> usable;
+    for (std::size_t k = 0; k < moves.size(); ++k) {
+      const std::vector<double> rk = task_.residuals(results[k]);
+      if (rk.size() != r.size()) continue;  // invalid
+      moves[k].d.resize(r.size());
+      for (std::size_t i = 0; i < r.size(); ++i) moves[k].d[i] = rk[i] - r[i];
+      usable.push_back(std::move(moves[k]));
     }
-    if (!improved) break;
+    const std::vector<std::vector<double>> pairs =
+        rank_pairs(r, std::move(usable), x, constraints_, static_cast<std::size_t>(pair_rounds));
+    if (!improve_in_batches(pairs.size(), [&](std::size_t k) { return pairs[k]; })) break;
+    summary.polish_changes += 2;
+    ++summary.polish_pairs;
   }
 
   summary.final_design = x;
