@@ -579,29 +579,34 @@ GradientSummary GradientDesign::run(const ProgressCallback& progress, const Chec
     const core::ContinuousEvaluation at = linear->evaluate(x, true);
     solves += at.solves;
     if (!at.ok) break;
-    struct Candidate {
+    // Every single-level change within the limits, in voxel order.
+    struct Change {
       std::size_t voxel;
-      double change;
-      double predicted;
+      double level;
+      double predicted;  // the gradient's first-order change of the loss
     };
-    std::vector<Candidate> candidates;
+    std::vector<Change> changes;
     for (std::size_t v = 0; v < n; ++v) {
-      for (double change : {step_size, -step_size}) {
-        const double moved = x[v] + change;
+      for (double step : {step_size, -step_size}) {
+        const double moved = x[v] + step;
         if (moved < -1e-12 || moved > 1.0 + 1e-12) continue;
         std::vector<double> trial = x;
         trial[v] = nearest_level(moved, space_.levels);
+        // Beyond a limit: skipped, as half of a pair too (a task may not evaluate it).
         if (!feasible(constraints_, trial)) continue;
-        candidates.push_back({v, change, at.gradient[v] * change});
+        changes.push_back({v, trial[v], at.gradient[v] * step});
       }
     }
-    std::stable_sort(candidates.begin(), candidates.end(),
-                     [](const Candidate& a, const Candidate& b) { return a.predicted < b.predicted; });
-    if (improve_in_batches(candidates.size(), [&](std::size_t k) {
-          std::vector<double> trial = x;
-          trial[candidates[k].voxel] = nearest_level(x[candidates[k].voxel] + candidates[k].change, space_.levels);
-          return trial;
-        })) {
+    auto changed = [&](const Change& c) {
+      std::vector<double> trial = x;
+      trial[c.voxel] = c.level;
+      return trial;
+    };
+    std::vector<std::size_t> ranked(changes.size());
+    std::iota(ranked.begin(), ranked.end(), 0);
+    std::stable_sort(ranked.begin(), ranked.end(),
+                     [&](std::size_t a, std::size_t b) { return changes[a].predicted < changes[b].predicted; });
+    if (improve_in_batches(ranked.size(), [&](std::size_t k) { return changed(changes[ranked[k]]); })) {
       ++summary.polish_changes;
       continue;
     }
@@ -615,17 +620,9 @@ GradientSummary GradientDesign::run(const ProgressCallback& progress, const Chec
     if (r.empty()) break;
     std::vector<Move> moves;
     std::vector<std::vector<double>> singles;
-    for (std::size_t v = 0; v < n; ++v) {
-      for (double change : {step_size, -step_size}) {
-        const double moved = x[v] + change;
-        if (moved < -1e-12 || moved > 1.0 + 1e-12) continue;
-        std::vector<double> trial = x;
-        trial[v] = nearest_level(moved, space_.levels);
-        // Beyond a limit: skipped, as half of a pair too (a task may not evaluate it).
-        if (!feasible(constraints_, trial)) continue;
-        moves.push_back({v, trial[v], {}});
-        singles.push_back(std::move(trial));
-      }
+    for (const Change& c : changes) {
+      moves.push_back({c.voxel, c.level, {}});
+      singles.push_back(changed(c));
     }
     const long pair_rounds = static_cast<long>(options_.polish_batch) * options_.polish_rounds_without_gain;
     if (polish_limit - solves < static_cast<long>(moves.size()) + pair_rounds) break;
