@@ -38,6 +38,7 @@
 #include "evovox/locomotion/ensemble.h"
 #include "evovox/locomotion/locomotion_task.h"
 #include "evovox/locomotion/step_check.h"
+#include "evovox/locomotion/step_convergence.h"
 #include "evovox/softbody/vxa_physics.h"
 
 namespace evovox::cli {
@@ -120,6 +121,34 @@ void print_ensemble(const locomotion::EnsembleSummary& e, double jitter_m_per_s)
     std::printf("  unstable gait: one run's displacement is a sample of this distribution; compare robots or time steps "
                 "by their ensembles\n");
   }
+}
+
+json step_convergence_json(const locomotion::StepConvergence& c, const locomotion::StepConvergenceOptions& o) {
+  json trials = json::array();
+  for (const locomotion::StepTrial& t : c.trials) {
+    trials.push_back({{"time_step_s", t.time_step_s},
+                      {"displacement_voxels", t.displacement_voxels},
+                      {"status", std::string(softbody::to_string(t.status))},
+                      {"valid_robot", t.valid_robot},
+                      {"change_on_halving", t.change_on_halving}});
+  }
+  return json{{"tolerance", o.tolerance},         {"agreeing_halvings", o.agreeing_halvings},
+              {"max_halvings", o.max_halvings},   {"converged", c.converged},
+              {"time_step_s", c.chosen_time_step_s()}, {"chosen_trial", c.chosen},
+              {"message", c.message},
+              {"trials", trials}};
+}
+
+void print_step_convergence(const locomotion::StepConvergence& c) {
+  std::printf("time-step search:\n");
+  for (std::size_t i = 0; i < c.trials.size(); ++i) {
+    const locomotion::StepTrial& t = c.trials[i];
+    std::printf("  %s step %.4g s: %.4f voxel lengths", i == c.chosen && c.converged ? "*" : " ", t.time_step_s,
+                t.displacement_voxels);
+    if (i + 1 < c.trials.size()) std::printf(", %.2f %% from its half", 100.0 * t.change_on_halving);
+    std::printf("\n");
+  }
+  std::printf("  %s\n", c.message.c_str());
 }
 
 int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem& problem, bool resume,
@@ -390,7 +419,8 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
                   100.0 * step_check->relative_change,
                   step_check->relative_change < 0.02
                       ? "converged"
-                      : "over 2 %: the distance owes something to the step; check it with simulate --dt-fraction and --ensemble");
+                      : "over 2 %: the distance owes something to the step; find a step for it with simulate --converge 0.02, "
+                        "and its spread with --ensemble");
     }
     std::printf("robot: %s, %s, %s, %s\n",
                 (dir / (body.body.has_controller() ? "best_robot.json" : "best_robot.vxa")).c_str(), (dir / "best.png").c_str(),
@@ -416,6 +446,9 @@ struct SimulateSettings {
   int ensemble = 0;
   double jitter_m_per_s = locomotion::EnsembleOptions{}.velocity_jitter_m_per_s;
   int threads = 0;
+  // Time-step search (locomotion/step_convergence.h); the tolerance is read only when --converge
+  // is given.
+  locomotion::StepConvergenceOptions converge;
   // Chapter 4's robots: simulated with their membrane model (settings as for `robot --task electro`).
   std::string task = "locomotion";
   std::string pacemaker = "centre";
@@ -549,6 +582,13 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
   if (s.task != "locomotion" && s.ensemble > 0) {
     throw InputError("--ensemble: simulates locomotion robots only (not --task " + s.task + ")");
   }
+  const bool converge = command.count("--converge") > 0;
+  if (s.task != "locomotion" && converge) {
+    throw InputError("--converge: searches the step of locomotion robots only (not --task " + s.task + ")");
+  }
+  if (!converge && (command.count("--max-halvings") > 0 || command.count("--agreeing-halvings") > 0)) {
+    throw InputError("--max-halvings and --agreeing-halvings: set the search of --converge, which is not given");
+  }
   if (s.task == "electro") return simulate_electro_robot(s, command, layout, library);
   if (s.task == "cage-reach" || s.task == "cage-move") return simulate_caged_robot(s, command, layout, library);
   // Chapter 4's cells actuate only by their membrane model: heating their muscles would be
@@ -575,6 +615,14 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
     if (!options.IsValid(&error)) throw InputError(s.robot + ": environment: " + error);
   }
   if (command.count("--dt-fraction") > 0) options.physics.time_step_safety = s.dt_fraction;
+  std::optional<locomotion::StepConvergence> convergence;
+  if (converge) {
+    std::string error;
+    if (!s.converge.IsValid(&error)) throw InputError("--converge, --max-halvings, --agreeing-halvings: " + error);
+    convergence = locomotion::converge_time_step(layout, library, options, s.converge);
+    // What follows (result, trajectory, frames, ensemble) is at the step found.
+    if (convergence->converged) options.physics.fixed_time_step_s = convergence->chosen_time_step_s();
+  }
   locomotion::Recording rec;
   rec.frame_interval_s = s.frames.empty() ? 0.0 : 1.0 / s.frame_rate_hz;
   const locomotion::LocomotionResult result = locomotion::simulate_locomotion(layout, library, options, &rec);
@@ -599,14 +647,23 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
                     {"actuated_voxels", result.actuated_voxels},
                     {"links", result.links}});
     if (ensemble) out["ensemble"] = ensemble_json(*ensemble, s.jitter_m_per_s);
+    if (convergence) out["time_step_convergence"] = step_convergence_json(*convergence, s.converge);
     std::printf("%s\n", out.dump(2).c_str());
   } else {
+    if (convergence) print_step_convergence(*convergence);
     print_result(result);
     if (!s.trajectory.empty()) std::printf("trajectory: %s\n", s.trajectory.c_str());
     if (!s.frames.empty()) std::printf("frames: %s (%zu frames)\n", s.frames.c_str(), rec.frames.size());
     if (ensemble) print_ensemble(*ensemble, s.jitter_m_per_s);
   }
-  return simulation_exit_code(s.robot, result.status, result.message);
+  if (const int code = simulation_exit_code(s.robot, result.status, result.message); code != kExitSuccess) return code;
+  // Asked for a converged step and none was found: a numerical outcome, said and in the exit code.
+  if (convergence && !convergence->converged) {
+    std::fflush(stdout);  // the report first, then why the exit code
+    std::fprintf(stderr, "evovox: %s: --converge: %s\n", s.robot.c_str(), convergence->message.c_str());
+    return kExitComputationFailed;
+  }
+  return kExitSuccess;
 }
 
 }  // namespace
@@ -753,6 +810,19 @@ Action register_simulate_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--threads", s->threads, "Ensemble: simulation threads (0 = all cores; the result does not depend on it)")
       ->check(CLI::Range(0, 1024))
+      ->capture_default_str();
+  cmd->add_option("--converge", s->converge.tolerance,
+                  "Choose the step for this robot: halve it from --dt-fraction's (or the model's) until each of "
+                  "--agreeing-halvings halvings changes the displacement by less than this fraction (e.g. 0.02); "
+                  "report every step tried and simulate at the one found; exit 1 if none is")
+      ->check(CLI::Range(1e-6, 1.0));
+  cmd->add_option("--max-halvings", s->converge.max_halvings,
+                  "--converge: halvings tried at most (each doubles a run's cost)")
+      ->check(CLI::Range(1, 10))
+      ->capture_default_str();
+  cmd->add_option("--agreeing-halvings", s->converge.agreeing_halvings,
+                  "--converge: consecutive halvings that must each stay within the tolerance")
+      ->check(CLI::Range(1, 10))
       ->capture_default_str();
   cmd->add_option("--task", s->task,
                   "locomotion: actuate by the temperature (chapter 2); cage-reach or cage-move: the same in its cage, "

@@ -6,11 +6,14 @@ step is not a measurement (docs/soft-robots.md, "Time-step convergence"). With -
 step also simulates N nudged starts (`simulate --ensemble`), and the spread says whether the
 robot's gait is stable enough for one run to mean anything. With --fractions F1,F2,... it sweeps:
 every robot at every F and F/2, a table of the changes on halving, and the largest change per F
-(whether some step meets a tolerance on all the robots); --csv writes every displacement.
+(whether some step meets a tolerance on all the robots); --csv writes every displacement. With
+--search it lets `simulate --converge` choose each robot's step (halving from --fraction until
+two halvings each change the displacement by less than --tolerance) and tabulates the steps found.
 
     python3 scripts/timestep_convergence.py ROBOT.vxa|ROBOT.json... [--fraction 0.45] [--physics voxelyze]
         [--ensemble N] [--evovox build/cli/evovox] [-- extra simulate options]
     python3 scripts/timestep_convergence.py ROBOT... --fractions 0.3,0.2,0.1 [--tolerance 0.02] [--csv OUT.csv]
+    python3 scripts/timestep_convergence.py ROBOT... --search [--fraction F] [--tolerance 0.02] [--csv OUT.csv]
 """
 import argparse
 import csv
@@ -18,6 +21,7 @@ import json
 import os
 import subprocess
 import sys
+import time
 
 
 def simulate(evovox, robot, fraction, physics, ensemble, extra):
@@ -46,10 +50,15 @@ def main():
     parser.add_argument("--evovox", default="build/cli/evovox")
     parser.add_argument("--fractions", default="", help="sweep: comma-separated step fractions, each against its half")
     parser.add_argument("--tolerance", type=float, default=0.02, help="sweep: the change on halving to meet (default 2 %%)")
-    parser.add_argument("--csv", default="", help="sweep: write robot, fraction, time step, displacement rows here")
+    parser.add_argument("--csv", default="", help="sweep or search: write one row per simulation (sweep) or robot (search)")
+    parser.add_argument("--search", action="store_true", help="let simulate --converge choose each robot's step")
     args = parser.parse_args(argv)
+    if args.fractions and args.search:
+        sys.exit("--fractions and --search: choose one")
     if args.fractions:
         sys.exit(sweep(args, extra))
+    if args.search:
+        sys.exit(search(args, extra))
     header = f"{'robot':40s} {'dt (s)':>10s} {'displacement':>13s} {'at dt/2':>10s} {'change':>8s}"
     if args.ensemble:
         header += f" {'ensemble mean':>14s} {'at dt/2':>10s} {'change':>8s} {'spreads':>16s}"
@@ -69,6 +78,51 @@ def main():
             line += f" {m1:14.4f} {m2:10.4f} {100 * abs(m1 - m2) / max(abs(m2), 1e-12):7.2f}% {spreads:>16s}"
         print(line)
     print(f"largest change: {100 * worst:.2f} %")
+
+
+def search(args, extra):
+    """Each robot's step chosen by `simulate --converge`; returns 0 when every robot has one, 1
+    otherwise."""
+    rows = []
+    print(f"{'robot':40s} {'converged':>9s} {'fraction':>9s} {'dt (s)':>10s} {'displacement':>13s} {'runs':>5s} "
+          f"{'largest change':>15s} {'seconds':>8s}")
+    for robot in args.robots:
+        command = [args.evovox, "simulate", robot, "--json", "--dt-fraction", str(args.fraction),
+                   "--converge", str(args.tolerance)] + extra
+        if args.physics:
+            command += ["--physics", args.physics]
+        start = time.monotonic()
+        out = subprocess.run(command, capture_output=True, text=True)
+        seconds = time.monotonic() - start
+        # Exit 1 with a report is "no step converged"; anything else without one is a failure.
+        try:
+            report = json.loads(out.stdout)["time_step_convergence"]
+        except (ValueError, KeyError):
+            sys.exit(f"{' '.join(command)} failed:\n{out.stdout}{out.stderr}")
+        trials = report["trials"]
+        chosen = report["chosen_trial"]
+        fraction = args.fraction / 2 ** chosen if report["converged"] else float("nan")
+        largest = max(t["change_on_halving"] for t in trials)
+        displacement = trials[chosen]["displacement_voxels"] if report["converged"] else float("nan")
+        rows.append([robot, report["converged"], fraction, report["time_step_s"] if report["converged"] else float("nan"),
+                     displacement, len(trials), largest, seconds,
+                     " ".join(f"{t['displacement_voxels']:.4f}" for t in trials)])
+        print(f"{robot[-40:]:40s} {str(report['converged']):>9s} {fraction:9.4g} {rows[-1][3]:10.3g} "
+              f"{displacement:13.4f} {len(trials):5d} {100 * largest:14.2f}% {seconds:8.1f}")
+    if args.csv:
+        with open(args.csv, "w", newline="") as out:
+            writer = csv.writer(out)
+            writer.writerow(["robot", "converged", "fraction", "time_step_s", "displacement_voxels", "simulations",
+                             "largest_change_on_halving", "seconds", "displacements_by_halving"])
+            for r in rows:
+                writer.writerow([r[0], r[1], f"{r[2]:g}", f"{r[3]:.6g}", f"{r[4]:.6f}", r[5], f"{r[6]:.6f}",
+                                 f"{r[7]:.1f}", r[8]])
+    missing = [r[0] for r in rows if not r[1]]
+    if missing:
+        print(f"no step found for {len(missing)} of {len(rows)} robots: " + ", ".join(missing))
+        return 1
+    print(f"every robot has a step at which {args.tolerance:g} holds on halving")
+    return 0
 
 
 def sweep(args, extra):

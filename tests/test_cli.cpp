@@ -1083,6 +1083,48 @@ TEST(CliRobot, EnsembleTellsAStableGaitFromAnUnstableOne) {
   EXPECT_NE(electro.output.find("--ensemble: simulates locomotion robots only"), std::string::npos) << electro.output;
 }
 
+// `simulate --converge`: seed 3's sliding gait (docs/soft-robots.md) agrees on its first halving
+// from the .vxa's 0.45, then changes by 3 % at the next; two agreeing halvings in a row find 1/4
+// of the file's step, and the result is simulated there. Seed 2 tips: from the corrected model's
+// 0.225, 0.8 % then 8 % on halving, so no step is found in two halvings, and the exit code says so.
+TEST(CliRobot, ConvergeChoosesAStepOrSaysThereIsNone) {
+  const std::string robots = std::string(EVOVOX_SOURCE_DIR) + "/docs/evidence/robots/voxelyze/";
+  const CliRun sliding = run("simulate " + robots + "best-seed-3.vxa --physics voxelyze-corrected --converge 0.02 --json");
+  ASSERT_EQ(sliding.exit_code, 0) << sliding.output;
+  const auto out = nlohmann::json::parse(sliding.output);
+  const auto c = out["time_step_convergence"];
+  EXPECT_TRUE(c["converged"].get<bool>());
+  EXPECT_EQ(c["chosen_trial"], 2);
+  ASSERT_EQ(c["trials"].size(), 5u);
+  EXPECT_LT(c["trials"][0]["change_on_halving"].get<double>(), 0.02);
+  EXPECT_GT(c["trials"][1]["change_on_halving"].get<double>(), 0.02);
+  EXPECT_NEAR(c["time_step_s"].get<double>() / c["trials"][0]["time_step_s"].get<double>(), 0.25, 1e-12);
+  EXPECT_EQ(out["time_step_s"], c["time_step_s"]);
+  EXPECT_EQ(out["displacement_voxels"], c["trials"][2]["displacement_voxels"]);
+  const CliRun tipping = run("simulate " + robots +
+                             "best-seed-2.vxa --physics voxelyze-corrected --dt-fraction 0.225 --converge 0.02 "
+                             "--max-halvings 2");
+  EXPECT_EQ(tipping.exit_code, 1) << tipping.output;
+  EXPECT_NE(tipping.output.find("--converge: no step converged in 2 halvings"), std::string::npos) << tipping.output;
+  EXPECT_NE(tipping.output.find("time-step search:"), std::string::npos) << tipping.output;
+  // Settings of the search without the search, an impossible one, or another task are refused.
+  const std::string robot = robots + "best-seed-5.vxa";
+  const CliRun orphan = run("simulate " + robot + " --max-halvings 3");
+  EXPECT_EQ(orphan.exit_code, 2);
+  EXPECT_NE(orphan.output.find("--converge, which is not given"), std::string::npos) << orphan.output;
+  const CliRun impossible = run("simulate " + robot + " --converge 0.02 --max-halvings 2 --agreeing-halvings 3");
+  EXPECT_EQ(impossible.exit_code, 2);
+  EXPECT_NE(impossible.output.find("agreeing_halvings must lie in 1..max_halvings (2)"), std::string::npos)
+      << impossible.output;
+  const CliRun caged = run("simulate " + robot + " --task cage-reach --converge 0.02");
+  EXPECT_EQ(caged.exit_code, 2);
+  EXPECT_NE(caged.output.find("--converge: searches the step of locomotion robots only"), std::string::npos)
+      << caged.output;
+  const CliRun zero = run("simulate " + robot + " --converge 0");
+  EXPECT_EQ(zero.exit_code, 2);
+  EXPECT_NE(zero.output.find("--converge"), std::string::npos) << zero.output;
+}
+
 TEST(CliRobot, SimulatesAnyBodyInTheChosenModel) {
   const fs::path dir = fresh_dir("evovox_cli_simulate_any");
   fs::create_directories(dir);

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <random>
 
 #include "evovox/cppn/inputs.h"
@@ -16,6 +17,7 @@
 #include "evovox/locomotion/ensemble.h"
 #include "evovox/locomotion/locomotion_task.h"
 #include "evovox/locomotion/step_check.h"
+#include "evovox/locomotion/step_convergence.h"
 #include <Eigen/Geometry>
 
 #include "evovox/softbody/rotation.h"
@@ -412,6 +414,94 @@ TEST(StepCheck, HalvesTheStepTheRobotWasScoredWith) {
   const LocomotionResult refused = simulate_locomotion(walker(3), lib, strict);
   ASSERT_FALSE(refused.valid_robot);
   EXPECT_FALSE(check_time_step(walker(3), lib, strict, refused).completed);
+}
+
+// The search simulates at the first step and at exact halvings of it, each trial the run
+// simulate_locomotion gives at that fixed step, and stops at the coarsest step from which the
+// required halvings in a row stayed within the tolerance.
+TEST(StepConvergence, ChoosesTheCoarsestStepWhoseHalvingsAgree) {
+  const MaterialLibrary lib = MaterialLibrary::builtin("soft-robot");
+  LocomotionOptions o;
+  o.actuation_cycles = 3;
+  // Every halving recorded: a tolerance no change meets.
+  StepConvergenceOptions all;
+  all.tolerance = 1e-12;
+  all.max_halvings = 4;
+  all.agreeing_halvings = 1;
+  const StepConvergence full = converge_time_step(walker(3), lib, o, all);
+  ASSERT_EQ(full.trials.size(), 5u);
+  EXPECT_FALSE(full.converged);
+  EXPECT_NE(full.message.find("no step converged in 4 halvings"), std::string::npos) << full.message;
+  const LocomotionResult first = simulate_locomotion(walker(3), lib, o);
+  EXPECT_EQ(full.trials[0].time_step_s, first.time_step_s);
+  EXPECT_EQ(full.trials[0].displacement_voxels, first.displacement_voxels);
+  LocomotionOptions eighth = o;
+  eighth.physics.fixed_time_step_s = first.time_step_s / 8;
+  EXPECT_EQ(full.trials[3].displacement_voxels, simulate_locomotion(walker(3), lib, eighth).displacement_voxels);
+  std::vector<double> changes;
+  for (std::size_t k = 0; k + 1 < full.trials.size(); ++k) {
+    EXPECT_EQ(full.trials[k + 1].time_step_s, full.trials[0].time_step_s / std::ldexp(1.0, static_cast<int>(k) + 1));
+    EXPECT_DOUBLE_EQ(full.trials[k].change_on_halving,
+                     relative_change_on_halving(full.trials[k].displacement_voxels, full.trials[k + 1].displacement_voxels));
+    changes.push_back(full.trials[k].change_on_halving);
+  }
+  EXPECT_EQ(full.trials.back().change_on_halving, 0.0);
+  // For a tolerance just above each recorded change, and one or two agreeing halvings, the
+  // choice is the first k with the next `agreeing` changes all below it.
+  for (int agreeing = 1; agreeing <= 2; ++agreeing) {
+    for (const double change : changes) {
+      StepConvergenceOptions search = all;
+      search.tolerance = change * (1 + 1e-9);
+      search.agreeing_halvings = agreeing;
+      std::optional<std::size_t> expected;
+      for (std::size_t k = 0; !expected && k + agreeing <= changes.size(); ++k) {
+        if (std::all_of(changes.begin() + k, changes.begin() + k + agreeing,
+                        [&](double c) { return c < search.tolerance; })) {
+          expected = k;
+        }
+      }
+      const StepConvergence found = converge_time_step(walker(3), lib, o, search);
+      ASSERT_EQ(found.converged, expected.has_value()) << "tolerance " << search.tolerance << ", " << agreeing;
+      if (!expected) continue;
+      EXPECT_EQ(found.chosen, *expected);
+      EXPECT_EQ(found.chosen_time_step_s(), full.trials[*expected].time_step_s);
+      // It stops as soon as it knows.
+      EXPECT_EQ(found.trials.size(), *expected + agreeing + 1);
+      EXPECT_NE(found.message.find("converged: from"), std::string::npos) << found.message;
+    }
+  }
+}
+
+TEST(StepConvergence, RefusesInvalidSearchesAndStopsAtAnInvalidRobot) {
+  const MaterialLibrary lib = MaterialLibrary::builtin("soft-robot");
+  const auto message = [&](StepConvergenceOptions search) {
+    try {
+      converge_time_step(walker(2), lib, LocomotionOptions{}, search);
+    } catch (const InputError& error) {
+      return std::string(error.what());
+    }
+    return std::string();
+  };
+  StepConvergenceOptions s;
+  s.tolerance = 0.0;
+  EXPECT_NE(message(s).find("tolerance must lie in (0, 1]"), std::string::npos);
+  s.tolerance = std::nan("");
+  EXPECT_NE(message(s).find("tolerance must lie in (0, 1]"), std::string::npos);
+  s = StepConvergenceOptions{};
+  s.max_halvings = 11;
+  EXPECT_NE(message(s).find("max_halvings must lie in 1..10"), std::string::npos);
+  s = StepConvergenceOptions{};
+  s.max_halvings = 3;
+  s.agreeing_halvings = 4;
+  EXPECT_NE(message(s).find("agreeing_halvings must lie in 1..max_halvings (3)"), std::string::npos);
+  LocomotionOptions strict;
+  strict.actuation_cycles = 1;
+  strict.rules.min_muscle_fraction = 1.0;  // the walker's deck is passive
+  const StepConvergence refused = converge_time_step(walker(3), lib, strict, StepConvergenceOptions{});
+  EXPECT_FALSE(refused.converged);
+  EXPECT_EQ(refused.trials.size(), 1u);
+  EXPECT_FALSE(refused.trials[0].valid_robot);
+  EXPECT_NE(refused.message.find("no step converged: the robot is invalid ("), std::string::npos) << refused.message;
 }
 
 TEST(Ensemble, InvalidOptionsNameTheField) {

@@ -1,6 +1,6 @@
 #include "evovox/locomotion/step_check.h"
 
-#include <cmath>
+#include "evovox/locomotion/step_convergence.h"
 
 namespace evovox::locomotion {
 
@@ -18,10 +18,7 @@ StepCheck check_time_step(const VoxelLayout& phenotype, const MaterialLibrary& l
   check.half_step_displacement_voxels = fine.displacement_voxels;
   if (fine.status != softbody::SimulationStatus::kCompleted) return check;
   check.completed = true;
-  const double scale = std::abs(fine.displacement_voxels);
-  check.relative_change = scale > 0.0 ? std::abs(full.displacement_voxels - fine.displacement_voxels) / scale
-                          : full.displacement_voxels == 0.0 ? 0.0
-                                                            : 1.0;
+  check.relative_change = relative_change_on_halving(full.displacement_voxels, fine.displacement_voxels);
   return check;
 }
 

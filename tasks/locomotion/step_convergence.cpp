@@ -1,0 +1,102 @@
+#include "evovox/locomotion/step_convergence.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "evovox/materials/input_error.h"
+
+namespace evovox::locomotion {
+
+namespace {
+// 2^10 of the starting step's cost for the finest run: beyond it a search is better done at a
+// smaller starting --dt-fraction.
+constexpr int kMaxHalvings = 10;
+
+std::string percent(double fraction) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.2f %%", 100.0 * fraction);
+  return text;
+}
+
+std::string seconds(double s) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.4g s", s);
+  return text;
+}
+}  // namespace
+
+bool StepConvergenceOptions::IsValid(std::string* error) const {
+  if (!(tolerance > 0.0 && tolerance <= 1.0)) {
+    if (error) *error = "tolerance must lie in (0, 1] (a relative change; 0.02 is 2 %)";
+    return false;
+  }
+  if (max_halvings < 1 || max_halvings > kMaxHalvings) {
+    if (error) *error = "max_halvings must lie in 1.." + std::to_string(kMaxHalvings);
+    return false;
+  }
+  if (agreeing_halvings < 1 || agreeing_halvings > max_halvings) {
+    if (error) *error = "agreeing_halvings must lie in 1..max_halvings (" + std::to_string(max_halvings) + ")";
+    return false;
+  }
+  return true;
+}
+
+double relative_change_on_halving(double coarse_voxels, double fine_voxels) {
+  const double scale = std::abs(fine_voxels);
+  if (scale > 0.0) return std::abs(coarse_voxels - fine_voxels) / scale;
+  return coarse_voxels == 0.0 ? 0.0 : 1.0;
+}
+
+StepConvergence converge_time_step(const VoxelLayout& phenotype, const MaterialLibrary& library,
+                                   const LocomotionOptions& options, const StepConvergenceOptions& search) {
+  std::string error;
+  if (!search.IsValid(&error)) throw InputError("time-step convergence options: " + error);
+  if (!options.IsValid(&error)) throw InputError("locomotion options: " + error);
+  StepConvergence out;
+  LocomotionOptions trial_options = options;
+  // Consecutive halvings so far that stayed within the tolerance.
+  int agreeing = 0;
+  for (int k = 0; k <= search.max_halvings; ++k) {
+    // Fixed steps of exactly 1/2^k of the first: the rule's cap (1/50 of an actuation period)
+    // could otherwise keep a halved fraction from halving the step.
+    if (k > 0) trial_options.physics.fixed_time_step_s = out.trials.front().time_step_s / std::ldexp(1.0, k);
+    const LocomotionResult result = simulate_locomotion(phenotype, library, trial_options);
+    StepTrial trial;
+    trial.time_step_s = result.time_step_s;
+    trial.displacement_voxels = result.displacement_voxels;
+    trial.status = result.status;
+    trial.valid_robot = result.valid_robot;
+    out.trials.push_back(trial);
+    if (!result.valid_robot) {
+      out.message = "no step converged: the robot is invalid (" + result.message + ")";
+      return out;
+    }
+    if (result.status != softbody::SimulationStatus::kCompleted) {
+      out.message = "no step converged: the simulation at " + seconds(result.time_step_s) + " ended " +
+                    std::string(softbody::to_string(result.status)) + " (" + result.message + ")";
+      return out;
+    }
+    if (k == 0) continue;
+    StepTrial& coarser = out.trials[out.trials.size() - 2];
+    coarser.change_on_halving = relative_change_on_halving(coarser.displacement_voxels, trial.displacement_voxels);
+    agreeing = coarser.change_on_halving < search.tolerance ? agreeing + 1 : 0;
+    if (agreeing == search.agreeing_halvings) {
+      out.converged = true;
+      out.chosen = out.trials.size() - 1 - static_cast<std::size_t>(search.agreeing_halvings);
+      out.message = "converged: from " + seconds(out.chosen_time_step_s()) + ", " +
+                    std::to_string(search.agreeing_halvings) + " halving(s) each changed the displacement by less than " +
+                    percent(search.tolerance);
+      return out;
+    }
+  }
+  double largest = 0.0;
+  for (const StepTrial& t : out.trials) largest = std::max(largest, t.change_on_halving);
+  out.message = "no step converged in " + std::to_string(search.max_halvings) + " halvings (largest change " +
+                percent(largest) + "; tolerance " + percent(search.tolerance) +
+                "): the displacement is not a continuous function of the step here (a gait that tips or sticks and "
+                "slips); --ensemble gives its distribution";
+  return out;
+}
+
+}  // namespace evovox::locomotion
