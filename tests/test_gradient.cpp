@@ -523,6 +523,27 @@ TEST(GradientDesign, PairsImproveWhereNoSingleChangeDoes) {
   EXPECT_LT(pairs.final_loss, 0.8 * single.final_loss);
 }
 
+// The polish share is taken from the starts: each start gets (budget - polish - refine) / starts
+// solves, so a larger share leaves the starts fewer, and the whole run stays within the budget.
+TEST(GradientDesign, ThePolishShareComesOutOfTheStarts) {
+  const ResonanceTask task(unreachable_setup(1));
+  core::EvaluationPool pool(task, 2);
+  const auto run = [&](double share) {
+    GradientOptions o = quick_options(400);
+    o.polish_share = share;
+    return GradientDesign(task, pool, o).run();
+  };
+  const GradientSummary none = run(0.0), half = run(0.5);
+  long most_none = 0, most_half = 0;
+  for (const StartRecord& r : none.starts) most_none = std::max(most_none, r.solves);
+  for (const StartRecord& r : half.starts) most_half = std::max(most_half, r.solves);
+  EXPECT_LE(most_none, (400 - 40) / 2);
+  EXPECT_LE(most_half, (400 - 200 - 40) / 2);
+  EXPECT_GT(most_none, most_half) << most_none << " " << most_half;  // the starts use what they are given
+  EXPECT_LE(none.solves, 400);
+  EXPECT_LE(half.solves, 400);
+}
+
 TEST(GradientDesign, RefusesBadOptionsAndCheckpoints) {
   const ResonanceTask task(reachable_setup(5));
   core::EvaluationPool pool(task, 1);
