@@ -3,14 +3,16 @@
 // Shows the pieces `evovox robot` wires together: the soft-robot palette (tissue, bone, two
 // muscles in antiphase), the locomotion task (settle, actuate, measure the centre of mass), the
 // chapter-2 CPPN decoder (presence, then one output per material) and CPPN-NEAT driving it;
-// then the best robot simulated again with its trajectory recorded, and the energy bookkeeping
-// that lets a user trust the run.
+// then the best robot simulated again with its trajectory recorded, the energy bookkeeping that
+// lets a user trust the run, and a search for the time step at which its distance is a
+// measurement (halving the step no longer changes it; docs/soft-robots.md).
 //
 // Sample runs:
 //   build/examples/ex5_walking_robot            # 3x3x3 robots, population 8, 4 generations
 //   build/examples/ex5_walking_robot 12         # 12 generations
-// Exit code 0 when the best robot moved, its re-simulation reproduces the recorded
-// displacement exactly, and the best-ever displacement never decreased.
+// Exit code 0 when the best robot moved, its re-simulation (and the step search's first run, at
+// the same step) reproduces the recorded displacement exactly, and the best-ever displacement
+// never decreased.
 
 #include <cmath>
 #include <cstdio>
@@ -19,6 +21,7 @@
 #include "evovox/core/evaluation_pool.h"
 #include "evovox/engines/cppn_evolution.h"
 #include "evovox/locomotion/locomotion_task.h"
+#include "evovox/locomotion/step_convergence.h"
 #include "evovox/softbody/robot.h"
 
 int main(int argc, char** argv) {
@@ -70,12 +73,23 @@ int main(int argc, char** argv) {
   std::printf("energy: kinetic %.3g J -> %.3g J, potential %.3g J -> %.3g J\n", first.kinetic_energy_j,
               last.kinetic_energy_j, first.potential_energy_j, last.potential_energy_j);
 
-  // 6. Checks: it moved, the simulation is deterministic, the best ever never got worse.
+  // 6. The step: halve it until two halvings in a row each change the distance by under 2 %.
+  //    Evolution selects among other things what one step rewards; a champion's distance is
+  //    quoted at a step where it has converged, or as a distribution when there is none.
+  const locomotion::StepConvergence search =
+      locomotion::converge_time_step(best.phenotype, palette, options, locomotion::StepConvergenceOptions{});
+  for (const locomotion::StepTrial& t : search.trials) {
+    std::printf("  step %.3g s: %.4f voxel lengths\n", t.time_step_s, t.displacement_voxels);
+  }
+  std::printf("%s\n", search.message.c_str());
+
+  // 7. Checks: it moved, the simulation is deterministic, the best ever never got worse.
   bool monotone = true;
   const auto& history = evolution.history();
   for (std::size_t g = 1; g < history.size(); ++g) {
     monotone = monotone && history[g].best_ever_fitness >= history[g - 1].best_ever_fitness;
   }
-  const bool reproduced = again.displacement_voxels == best.evaluation.objectives.at(0);
+  const bool reproduced = again.displacement_voxels == best.evaluation.objectives.at(0) &&
+                          search.trials.front().displacement_voxels == again.displacement_voxels;
   return again.displacement_voxels > 0.0 && reproduced && monotone ? 0 : 1;
 }
