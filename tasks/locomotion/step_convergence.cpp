@@ -13,17 +13,14 @@ namespace {
 // smaller starting --dt-fraction.
 constexpr int kMaxHalvings = 10;
 
-std::string percent(double fraction) {
+// One number in a message: percent(0.02) is "2.00 %", seconds(1e-4) is "0.0001 s".
+std::string printed(const char* format, double value) {
   char text[32];
-  std::snprintf(text, sizeof text, "%.2f %%", 100.0 * fraction);
+  std::snprintf(text, sizeof text, format, value);
   return text;
 }
-
-std::string seconds(double s) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.4g s", s);
-  return text;
-}
+std::string percent(double fraction) { return printed("%.2f %%", 100.0 * fraction); }
+std::string seconds(double s) { return printed("%.4g s", s); }
 }  // namespace
 
 bool StepConvergenceOptions::IsValid(std::string* error) const {
