@@ -814,7 +814,7 @@ Action register_simulate_command(CLI::App& app) {
   cmd->add_option("--converge", s->converge.tolerance,
                   "Choose the step for this robot: halve it from --dt-fraction's (or the model's) until each of "
                   "--agreeing-halvings halvings changes the displacement by less than this fraction (e.g. 0.02); "
-                  "report every step tried and simulate at the one found; exit 1 if none is")
+                  "report every step tried and simulate at the one found (at the starting step, with exit 1, if none is)")
       ->check(CLI::Range(1e-6, 1.0));
   cmd->add_option("--max-halvings", s->converge.max_halvings,
                   "--converge: halvings tried at most (each doubles a run's cost)")
