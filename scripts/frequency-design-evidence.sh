@@ -28,9 +28,11 @@ for method in gradient hybrid lsq; do
   fi
 done
 if has quadratic; then
-  [ -f "$out/quadratic-gradient/seed-16/summary.json" ] ||
-    "$evovox" tune --method gradient --weights quadratic --runs 16 --seed 1 --profile-seed 1 --threads 2 --quiet \
-      --out "$out/quadratic-gradient"
+  for method in gradient hybrid lsq; do
+    [ -f "$out/quadratic-$method/seed-16/summary.json" ] ||
+      "$evovox" tune --method $method --weights quadratic --runs 16 --seed 1 --profile-seed 1 --threads 2 --quiet \
+        --out "$out/quadratic-$method"
+  done
 fi
 if has 3d; then
   [ -f "$out/3d-gradient/summary.json" ] ||
