@@ -49,7 +49,7 @@ def main():
     parser.add_argument("--ensemble", type=int, default=0, help="also N nudged starts at each step (simulate --ensemble)")
     parser.add_argument("--evovox", default="build/cli/evovox")
     parser.add_argument("--fractions", default="", help="sweep: comma-separated step fractions, each against its half")
-    parser.add_argument("--tolerance", type=float, default=0.02, help="sweep: the change on halving to meet (default 2 %%)")
+    parser.add_argument("--tolerance", type=float, default=0.02, help="sweep or search: the change on halving to meet (default 2 %%)")
     parser.add_argument("--csv", default="", help="sweep or search: write one row per simulation (sweep) or robot (search)")
     parser.add_argument("--search", action="store_true", help="let simulate --converge choose each robot's step")
     args = parser.parse_args(argv)
