@@ -23,6 +23,7 @@
 #include "evovox/softbody/rotation.h"
 #include "evovox/softbody/soft_body.h"
 #include "evovox/softbody/vxa_physics.h"
+#include "support/errors.h"
 #include "support/layouts.h"
 
 namespace evovox::softbody {
@@ -475,12 +476,7 @@ TEST(StepConvergence, ChoosesTheCoarsestStepWhoseHalvingsAgree) {
 TEST(StepConvergence, RefusesInvalidSearchesAndStopsAtAnInvalidRobot) {
   const MaterialLibrary lib = MaterialLibrary::builtin("soft-robot");
   const auto message = [&](StepConvergenceOptions search) {
-    try {
-      converge_time_step(walker(2), lib, LocomotionOptions{}, search);
-    } catch (const InputError& error) {
-      return std::string(error.what());
-    }
-    return std::string();
+    return test::input_error_of([&] { converge_time_step(walker(2), lib, LocomotionOptions{}, search); });
   };
   StepConvergenceOptions s;
   s.tolerance = 0.0;
@@ -507,12 +503,7 @@ TEST(StepConvergence, RefusesInvalidSearchesAndStopsAtAnInvalidRobot) {
 TEST(Ensemble, InvalidOptionsNameTheField) {
   const MaterialLibrary lib = MaterialLibrary::builtin("soft-robot");
   const auto message = [&](EnsembleOptions e) {
-    try {
-      simulate_ensemble(walker(2), lib, LocomotionOptions{}, e);
-    } catch (const InputError& error) {
-      return std::string(error.what());
-    }
-    return std::string();
+    return test::input_error_of([&] { simulate_ensemble(walker(2), lib, LocomotionOptions{}, e); });
   };
   EnsembleOptions e;
   e.members = 0;
