@@ -615,17 +615,21 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
     if (!options.IsValid(&error)) throw InputError(s.robot + ": environment: " + error);
   }
   if (command.count("--dt-fraction") > 0) options.physics.time_step_safety = s.dt_fraction;
+  locomotion::Recording rec;
+  rec.frame_interval_s = s.frames.empty() ? 0.0 : 1.0 / s.frame_rate_hz;
   std::optional<locomotion::StepConvergence> convergence;
+  locomotion::LocomotionResult result;
   if (converge) {
     std::string error;
     if (!s.converge.IsValid(&error)) throw InputError("--converge, --max-halvings, --agreeing-halvings: " + error);
-    convergence = locomotion::converge_time_step(layout, library, options, s.converge);
-    // What follows (result, trajectory, frames, ensemble) is at the step found.
+    // The search's own run at the step it found (the starting step's if none) is the result, with
+    // its trajectory and frames; the ensemble below is simulated at that step too.
+    convergence = locomotion::converge_time_step(layout, library, options, s.converge, &rec);
     if (convergence->converged) options.physics.fixed_time_step_s = convergence->chosen_time_step_s();
+    result = convergence->result;
+  } else {
+    result = locomotion::simulate_locomotion(layout, library, options, &rec);
   }
-  locomotion::Recording rec;
-  rec.frame_interval_s = s.frames.empty() ? 0.0 : 1.0 / s.frame_rate_hz;
-  const locomotion::LocomotionResult result = locomotion::simulate_locomotion(layout, library, options, &rec);
   if (!s.trajectory.empty()) write_trajectory_csv(s.trajectory, rec);
   if (!s.frames.empty()) write_frames_csv(s.frames, rec);
   std::optional<locomotion::EnsembleSummary> ensemble;

@@ -9,6 +9,7 @@
 #include <numbers>
 #include <optional>
 #include <random>
+#include <set>
 
 #include "evovox/cppn/inputs.h"
 #include "evovox/materials/input_error.h"
@@ -469,8 +470,71 @@ TEST(StepConvergence, ChoosesTheCoarsestStepWhoseHalvingsAgree) {
       // It stops as soon as it knows.
       EXPECT_EQ(found.trials.size(), *expected + agreeing + 1);
       EXPECT_NE(found.message.find("converged: from"), std::string::npos) << found.message;
+      // The search's run at the chosen step is the one it returns.
+      EXPECT_EQ(found.result.time_step_s, found.chosen_time_step_s());
+      EXPECT_EQ(found.result.displacement_voxels, full.trials[*expected].displacement_voxels);
     }
   }
+  // None converged: the starting step's run.
+  EXPECT_EQ(full.result.time_step_s, first.time_step_s);
+  EXPECT_EQ(full.result.displacement_voxels, first.displacement_voxels);
+}
+
+TEST(StepConvergence, ItsRecordingIsThePlainSimulationsAtTheChosenStep) {
+  const MaterialLibrary lib = MaterialLibrary::builtin("soft-robot");
+  LocomotionOptions o;
+  o.actuation_cycles = 2;
+  const auto recorded = [&](const LocomotionOptions& at) {
+    Recording r;
+    r.frame_interval_s = 0.05;
+    r.sample_interval_s = 0.02;
+    simulate_locomotion(walker(3), lib, at, &r);
+    return r;
+  };
+  const auto expect_same = [](const Recording& a, const Recording& b) {
+    ASSERT_EQ(a.trajectory.size(), b.trajectory.size());
+    ASSERT_GT(a.trajectory.size(), 10u);
+    for (std::size_t i = 0; i < a.trajectory.size(); ++i) {
+      EXPECT_EQ(a.trajectory[i].time_s, b.trajectory[i].time_s);
+      EXPECT_EQ(a.trajectory[i].centre_of_mass_m, b.trajectory[i].centre_of_mass_m);
+    }
+    ASSERT_EQ(a.frames.size(), b.frames.size());
+    EXPECT_EQ(a.frame_times_s, b.frame_times_s);
+    EXPECT_EQ(a.frames.back(), b.frames.back());
+  };
+  // Chosen at the first halving or later (a window of agreeing + 1 trials is kept), at the start
+  // (agreeing with a tolerance every change meets), and none (a tolerance none meets).
+  StepConvergenceOptions every;
+  every.max_halvings = 4;
+  every.agreeing_halvings = 1;
+  every.tolerance = 1e-12;
+  const StepConvergence all = converge_time_step(walker(3), lib, o, every);
+  ASSERT_EQ(all.trials.size(), 5u);
+  std::vector<StepConvergenceOptions> searches;
+  for (int agreeing = 1; agreeing <= 2; ++agreeing) {
+    for (std::size_t k = 0; k + 1 < all.trials.size(); ++k) {
+      StepConvergenceOptions s = every;
+      s.agreeing_halvings = agreeing;
+      s.tolerance = all.trials[k].change_on_halving * (1 + 1e-9);
+      searches.push_back(s);
+    }
+  }
+  searches.push_back(every);
+  std::set<std::size_t> chosen_steps;
+  for (const StepConvergenceOptions& s : searches) {
+    Recording r;
+    r.frame_interval_s = 0.05;
+    r.sample_interval_s = 0.02;
+    const StepConvergence c = converge_time_step(walker(3), lib, o, s, &r);
+    LocomotionOptions at = o;
+    if (c.converged && c.chosen > 0) at.physics.fixed_time_step_s = c.chosen_time_step_s();
+    SCOPED_TRACE("tolerance " + std::to_string(s.tolerance) + ", chosen " + std::to_string(c.chosen));
+    expect_same(r, recorded(at));
+    if (c.converged) chosen_steps.insert(c.chosen);
+  }
+  // The sweep did reach chosen steps inside the window, not only the first trial.
+  EXPECT_GE(chosen_steps.size(), 2u);
+  EXPECT_GT(*chosen_steps.rbegin(), 0u);
 }
 
 TEST(StepConvergence, RefusesInvalidSearchesAndStopsAtAnInvalidRobot) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <deque>
 
 #include "evovox/materials/input_error.h"
 
@@ -46,19 +47,40 @@ double relative_change_on_halving(double coarse_voxels, double fine_voxels) {
 }
 
 StepConvergence converge_time_step(const VoxelLayout& phenotype, const MaterialLibrary& library,
-                                   const LocomotionOptions& options, const StepConvergenceOptions& search) {
+                                   const LocomotionOptions& options, const StepConvergenceOptions& search,
+                                   Recording* recording) {
   std::string error;
   if (!search.IsValid(&error)) throw InputError("time-step convergence options: " + error);
   if (!options.IsValid(&error)) throw InputError("locomotion options: " + error);
   StepConvergence out;
   LocomotionOptions trial_options = options;
+  // The first trial (reported when none converges) and the last agreeing_halvings + 1 (the oldest
+  // of which is the chosen one when the search converges): results and, if asked, recordings.
+  struct Kept {
+    LocomotionResult result;
+    Recording recording;
+  };
+  Kept first;
+  std::deque<Kept> window;
+  const auto finish = [&](const Kept& kept) {
+    out.result = kept.result;
+    if (recording) *recording = kept.recording;
+    return out;
+  };
   // Consecutive halvings so far that stayed within the tolerance.
   int agreeing = 0;
   for (int k = 0; k <= search.max_halvings; ++k) {
     // Fixed steps of exactly 1/2^k of the first: the rule's cap (1/50 of an actuation period)
     // could otherwise keep a halved fraction from halving the step.
-    if (k > 0) trial_options.physics.fixed_time_step_s = out.trials.front().time_step_s / std::ldexp(1.0, k);
-    const LocomotionResult result = simulate_locomotion(phenotype, library, trial_options);
+    if (k > 0) {
+      trial_options.physics.fixed_time_step_s = out.trials.front().time_step_s / std::ldexp(1.0, k);
+      window.emplace_back();  // references to the others stay valid (std::deque)
+      if (window.size() > static_cast<std::size_t>(search.agreeing_halvings) + 1) window.pop_front();
+    }
+    Kept& kept = k == 0 ? first : window.back();
+    if (recording) kept.recording = *recording;  // its intervals; simulate_locomotion clears the rest
+    kept.result = simulate_locomotion(phenotype, library, trial_options, recording ? &kept.recording : nullptr);
+    const LocomotionResult& result = kept.result;
     StepTrial trial;
     trial.time_step_s = result.time_step_s;
     trial.displacement_voxels = result.displacement_voxels;
@@ -67,12 +89,12 @@ StepConvergence converge_time_step(const VoxelLayout& phenotype, const MaterialL
     out.trials.push_back(trial);
     if (!result.valid_robot) {
       out.message = "no step converged: the robot is invalid (" + result.message + ")";
-      return out;
+      return finish(first);
     }
     if (result.status != softbody::SimulationStatus::kCompleted) {
       out.message = "no step converged: the simulation at " + seconds(result.time_step_s) + " ended " +
                     std::string(softbody::to_string(result.status)) + " (" + result.message + ")";
-      return out;
+      return finish(first);
     }
     if (k == 0) continue;
     StepTrial& coarser = out.trials[out.trials.size() - 2];
@@ -84,7 +106,8 @@ StepConvergence converge_time_step(const VoxelLayout& phenotype, const MaterialL
       out.message = "converged: from " + seconds(out.chosen_time_step_s()) + ", " +
                     std::to_string(search.agreeing_halvings) + " halving(s) each changed the displacement by less than " +
                     percent(search.tolerance);
-      return out;
+      // The chosen trial is agreeing_halvings before the last: the first, or the window's oldest.
+      return finish(out.chosen == 0 ? first : window.front());
     }
   }
   double largest = 0.0;
@@ -93,7 +116,7 @@ StepConvergence converge_time_step(const VoxelLayout& phenotype, const MaterialL
                 percent(largest) + "; tolerance " + percent(search.tolerance) +
                 "): the displacement is not a continuous function of the step here (a gait that tips or sticks and "
                 "slips); --ensemble gives its distribution";
-  return out;
+  return finish(first);
 }
 
 }  // namespace evovox::locomotion

@@ -50,13 +50,20 @@ struct StepConvergence {
   std::size_t chosen = 0;
   // How the search ended, in words (the step found, or why none was).
   std::string message;
+  // The simulation at the chosen step, or at the starting step when none converged: the result to
+  // report, kept so that a caller need not simulate the robot once more.
+  LocomotionResult result;
   double chosen_time_step_s() const { return trials.empty() ? 0.0 : trials[chosen].time_step_s; }
 };
 
 // Simulates the robot under `options`, then at half, a quarter, ... of the step that used, until
 // `search` is satisfied or its halvings run out. Stops early if a simulation diverges or the
-// robot is invalid (no step converges then). Throws InputError for invalid options (either kind).
+// robot is invalid (no step converges then). With `recording`, every trial is recorded at its
+// intervals and `recording` ends as the trial of `result` (the search keeps the last
+// agreeing_halvings + 1 trials' recordings and the first's). Throws InputError for invalid options
+// (either kind).
 StepConvergence converge_time_step(const VoxelLayout& phenotype, const MaterialLibrary& library,
-                                   const LocomotionOptions& options, const StepConvergenceOptions& search);
+                                   const LocomotionOptions& options, const StepConvergenceOptions& search,
+                                   Recording* recording = nullptr);
 
 }  // namespace evovox::locomotion
