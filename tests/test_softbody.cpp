@@ -502,8 +502,9 @@ TEST(StepConvergence, ItsRecordingIsThePlainSimulationsAtTheChosenStep) {
     EXPECT_EQ(a.frame_times_s, b.frame_times_s);
     EXPECT_EQ(a.frames.back(), b.frames.back());
   };
-  // Chosen at the first halving or later (a window of agreeing + 1 trials is kept), at the start
-  // (agreeing with a tolerance every change meets), and none (a tolerance none meets).
+  // Tolerances just above each recorded change, with one or two agreeing halvings, choose the
+  // first trial or one inside the kept window (the last agreeing + 1); a tolerance no change meets
+  // chooses none (the first trial's recording).
   StepConvergenceOptions every;
   every.max_halvings = 4;
   every.agreeing_halvings = 1;
@@ -533,7 +534,7 @@ TEST(StepConvergence, ItsRecordingIsThePlainSimulationsAtTheChosenStep) {
     if (c.converged) chosen_steps.insert(c.chosen);
   }
   // The sweep did reach chosen steps inside the window, not only the first trial.
-  EXPECT_GE(chosen_steps.size(), 2u);
+  ASSERT_GE(chosen_steps.size(), 2u);
   EXPECT_GT(*chosen_steps.rbegin(), 0u);
 }
 
