@@ -87,6 +87,7 @@ add_subdirectory(serve)
 add_subdirectory(cli)
 include(Layers)
 evovox_check_layers()
+evovox_write_links("${PROJECT_BINARY_DIR}/architecture-links.txt")
 
 if(EVOVOX_BUILD_TESTS)
   enable_testing()

@@ -100,3 +100,9 @@ add_test(NAME TimestepSearch.TellsRobotsWithAStepFromThoseWithout
                  --fraction 0.225 --search --evovox "$<TARGET_FILE:evovox>" -- --max-halvings 2)
 set_tests_properties(TimestepSearch.TellsRobotsWithAStepFromThoseWithout PROPERTIES
   PASS_REGULAR_EXPRESSION "no step found for 1 of 2 robots: [^\n]*best-seed-2.vxa")
+
+# docs/architecture.md's edge list against the links the build was configured with
+# (cmake/Layers.cmake writes them), so the page cannot fall behind a CMakeLists.txt.
+add_test(NAME Architecture.DocumentedEdgesAreTheBuilds
+         COMMAND ${Python3_EXECUTABLE} "${CMAKE_CURRENT_SOURCE_DIR}/architecture_doc.py"
+                 "${PROJECT_BINARY_DIR}/architecture-links.txt" "${PROJECT_SOURCE_DIR}/docs/architecture.md")
