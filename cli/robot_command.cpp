@@ -126,26 +126,43 @@ void print_ensemble(const locomotion::EnsembleSummary& e, double jitter_m_per_s)
 json step_convergence_json(const locomotion::StepConvergence& c, const locomotion::StepConvergenceOptions& o) {
   json trials = json::array();
   for (const locomotion::StepTrial& t : c.trials) {
-    trials.push_back({{"time_step_s", t.time_step_s},
-                      {"displacement_voxels", t.displacement_voxels},
-                      {"status", std::string(softbody::to_string(t.status))},
-                      {"valid_robot", t.valid_robot},
-                      {"change_on_halving", t.change_on_halving}});
+    json trial{{"time_step_s", t.time_step_s},
+               {"displacement_voxels", t.displacement_voxels},
+               {"status", std::string(softbody::to_string(t.status))},
+               {"valid_robot", t.valid_robot},
+               {"compared_voxels", t.compared_voxels},
+               {"change_on_halving", t.change_on_halving}};
+    if (o.ensemble) {
+      trial["ensemble_mean_voxels"] = t.ensemble_mean_voxels;
+      trial["ensemble_standard_error_voxels"] = t.ensemble_standard_error_voxels;
+      trial["ensemble_relative_spread"] = t.ensemble_relative_spread;
+      trial["change_standard_error"] = t.change_standard_error;
+    }
+    trials.push_back(trial);
   }
   return json{{"tolerance", o.tolerance},         {"agreeing_halvings", o.agreeing_halvings},
               {"max_halvings", o.max_halvings},   {"converged", c.converged},
+              {"compared", o.ensemble ? "ensemble mean" : "single run"},
               {"time_step_s", c.chosen_time_step_s()}, {"chosen_trial", c.chosen},
               {"message", c.message},
               {"trials", trials}};
 }
 
-void print_step_convergence(const locomotion::StepConvergence& c) {
+void print_step_convergence(const locomotion::StepConvergence& c, bool ensemble) {
   std::printf("time-step search:\n");
   for (std::size_t i = 0; i < c.trials.size(); ++i) {
     const locomotion::StepTrial& t = c.trials[i];
     std::printf("  %s step %.4g s: %.4f voxel lengths", i == c.chosen && c.converged ? "*" : " ", t.time_step_s,
                 t.displacement_voxels);
-    if (i + 1 < c.trials.size()) std::printf(", %.2f %% from its half", 100.0 * t.change_on_halving);
+    if (ensemble) {
+      std::printf("; ensemble mean %.4f +- %.4f (95 %%), spread %.2f %%", t.ensemble_mean_voxels,
+                  1.96 * t.ensemble_standard_error_voxels, 100.0 * t.ensemble_relative_spread);
+    }
+    if (i + 1 < c.trials.size()) {
+      std::printf(", %.2f %%", 100.0 * t.change_on_halving);
+      if (ensemble) std::printf(" +- %.2f %%", 196.0 * t.change_standard_error);
+      std::printf(" from its half");
+    }
     std::printf("\n");
   }
   std::printf("  %s\n", c.message.c_str());
@@ -617,29 +634,34 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
   if (command.count("--dt-fraction") > 0) options.physics.time_step_safety = s.dt_fraction;
   locomotion::Recording rec;
   rec.frame_interval_s = s.frames.empty() ? 0.0 : 1.0 / s.frame_rate_hz;
+  std::optional<locomotion::EnsembleOptions> ensemble_options;
+  if (s.ensemble > 0) {
+    ensemble_options.emplace();
+    ensemble_options->members = s.ensemble;
+    ensemble_options->velocity_jitter_m_per_s = s.jitter_m_per_s;
+    ensemble_options->threads = s.threads;
+  }
+  // With --ensemble the search compares the ensembles' means: asking for one says the robot's
+  // displacement is a distribution, and the step is chosen for it.
+  locomotion::StepConvergenceOptions search = s.converge;
+  search.ensemble = ensemble_options;
   std::optional<locomotion::StepConvergence> convergence;
+  std::optional<locomotion::EnsembleSummary> ensemble;
   locomotion::LocomotionResult result;
   if (converge) {
     std::string error;
-    if (!s.converge.IsValid(&error)) throw InputError("--converge, --max-halvings, --agreeing-halvings: " + error);
-    // The search's own run at the step it found (the starting step's if none) is the result, with
-    // its trajectory and frames; the ensemble below is simulated at that step too.
-    convergence = locomotion::converge_time_step(layout, library, options, s.converge, &rec);
-    if (convergence->converged) options.physics.fixed_time_step_s = convergence->chosen_time_step_s();
+    if (!search.IsValid(&error)) throw InputError("--converge, --max-halvings, --agreeing-halvings, --ensemble: " + error);
+    // The search's own run and ensemble at the step it found (the starting step's if none) are
+    // the result, with the run's trajectory and frames: nothing is simulated again.
+    convergence = locomotion::converge_time_step(layout, library, options, search, &rec);
     result = convergence->result;
+    ensemble = convergence->ensemble;
   } else {
     result = locomotion::simulate_locomotion(layout, library, options, &rec);
+    if (ensemble_options) ensemble = locomotion::simulate_ensemble(layout, library, options, *ensemble_options);
   }
   if (!s.trajectory.empty()) write_trajectory_csv(s.trajectory, rec);
   if (!s.frames.empty()) write_frames_csv(s.frames, rec);
-  std::optional<locomotion::EnsembleSummary> ensemble;
-  if (s.ensemble > 0) {
-    locomotion::EnsembleOptions e;
-    e.members = s.ensemble;
-    e.velocity_jitter_m_per_s = s.jitter_m_per_s;
-    e.threads = s.threads;
-    ensemble = locomotion::simulate_ensemble(layout, library, options, e);
-  }
   if (s.json_output) {
     json out = simulation_json(result);
     out.update(json{{"displacement_voxels", result.displacement_voxels},
@@ -651,10 +673,10 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
                     {"actuated_voxels", result.actuated_voxels},
                     {"links", result.links}});
     if (ensemble) out["ensemble"] = ensemble_json(*ensemble, s.jitter_m_per_s);
-    if (convergence) out["time_step_convergence"] = step_convergence_json(*convergence, s.converge);
+    if (convergence) out["time_step_convergence"] = step_convergence_json(*convergence, search);
     std::printf("%s\n", out.dump(2).c_str());
   } else {
-    if (convergence) print_step_convergence(*convergence);
+    if (convergence) print_step_convergence(*convergence, ensemble_options.has_value());
     print_result(result);
     if (!s.trajectory.empty()) std::printf("trajectory: %s\n", s.trajectory.c_str());
     if (!s.frames.empty()) std::printf("frames: %s (%zu frames)\n", s.frames.c_str(), rec.frames.size());
@@ -807,7 +829,8 @@ Action register_simulate_command(CLI::App& app) {
   cmd->add_flag("--json", s->json_output, "Machine-readable output");
   cmd->add_option("--ensemble", s->ensemble,
                   "Also simulate N runs nudged by --jitter and report the displacement's distribution (an unstable "
-                  "gait's single run is one sample of it)")
+                  "gait's single run is one sample of it); with --converge, at every step tried, and the search "
+                  "compares their means")
       ->check(CLI::Range(2, 100000));
   cmd->add_option("--jitter", s->jitter_m_per_s, "Ensemble: largest nudge to each velocity component of every voxel when actuation starts, m/s")
       ->check(CLI::Range(1e-12, 1.0))
@@ -817,8 +840,9 @@ Action register_simulate_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--converge", s->converge.tolerance,
                   "Choose the step for this robot: halve it from --dt-fraction's (or the model's) until each of "
-                  "--agreeing-halvings halvings changes the displacement by less than this fraction (e.g. 0.02); "
-                  "report every step tried and simulate at the one found (at the starting step, with exit 1, if none is)")
+                  "--agreeing-halvings halvings changes the displacement (with --ensemble, the ensemble's mean, "
+                  "within its 95 % interval) by less than this fraction (e.g. 0.02); report every step tried and simulate at the one found (at the "
+                  "starting step, with exit 1, if none is)")
       ->check(CLI::Range(1e-6, 1.0));
   cmd->add_option("--max-halvings", s->converge.max_halvings,
                   "--converge: halvings tried at most (each doubles a run's cost)")

@@ -8,12 +8,14 @@ robot's gait is stable enough for one run to mean anything. With --fractions F1,
 every robot at every F and F/2, a table of the changes on halving, and the largest change per F
 (whether some step meets a tolerance on all the robots); --csv writes every displacement. With
 --search it lets `simulate --converge` choose each robot's step (halving from --fraction until
-two halvings each change the displacement by less than --tolerance) and tabulates the steps found.
+two halvings each change the displacement by less than --tolerance) and tabulates the steps found;
+with --ensemble N as well, the search compares each step's ensemble mean instead of its one run.
 
     python3 scripts/timestep_convergence.py ROBOT.vxa|ROBOT.json... [--fraction 0.45] [--physics voxelyze]
         [--ensemble N] [--evovox build/cli/evovox] [-- extra simulate options]
     python3 scripts/timestep_convergence.py ROBOT... --fractions 0.3,0.2,0.1 [--tolerance 0.02] [--csv OUT.csv]
-    python3 scripts/timestep_convergence.py ROBOT... --search [--fraction F] [--tolerance 0.02] [--csv OUT.csv]
+    python3 scripts/timestep_convergence.py ROBOT... --search [--fraction F] [--tolerance 0.02] [--ensemble N]
+        [--csv OUT.csv]
 """
 import argparse
 import csv
@@ -91,6 +93,9 @@ def search(args, extra):
                    "--converge", str(args.tolerance)] + extra
         if args.physics:
             command += ["--physics", args.physics]
+        if args.ensemble:
+            # The search then compares the ensembles' means (simulate --converge --ensemble).
+            command += ["--ensemble", str(args.ensemble)]
         start = time.monotonic()
         out = subprocess.run(command, capture_output=True, text=True)
         seconds = time.monotonic() - start
@@ -103,10 +108,11 @@ def search(args, extra):
         chosen = report["chosen_trial"]
         fraction = args.fraction / 2 ** chosen if report["converged"] else float("nan")
         largest = max(t["change_on_halving"] for t in trials)
-        displacement = trials[chosen]["displacement_voxels"] if report["converged"] else float("nan")
+        # What the search compared: the single run's displacement or the ensemble's mean.
+        displacement = trials[chosen]["compared_voxels"] if report["converged"] else float("nan")
         rows.append([robot, report["converged"], fraction, report["time_step_s"] if report["converged"] else float("nan"),
                      displacement, len(trials), largest, seconds,
-                     " ".join(f"{t['displacement_voxels']:.4f}" for t in trials)])
+                     " ".join(f"{t['compared_voxels']:.4f}" for t in trials)])
         print(f"{robot[-40:]:40s} {str(report['converged']):>9s} {fraction:9.4g} {rows[-1][3]:10.3g} "
               f"{displacement:13.4f} {len(trials):5d} {100 * largest:14.2f}% {seconds:8.1f}")
     if args.csv:

@@ -1107,6 +1107,22 @@ TEST(CliRobot, ConvergeChoosesAStepOrSaysThereIsNone) {
   EXPECT_EQ(tipping.exit_code, 1) << tipping.output;
   EXPECT_NE(tipping.output.find("--converge: no step converged in 2 halvings"), std::string::npos) << tipping.output;
   EXPECT_NE(tipping.output.find("time-step search:"), std::string::npos) << tipping.output;
+  // With --ensemble the search compares the ensembles' means and reports the one at the chosen
+  // step, not simulated again (seed 5 is stable: it agrees from the file's step).
+  const CliRun averaged = run("simulate " + robots +
+                              "best-seed-5.vxa --physics voxelyze-corrected --converge 0.02 --max-halvings 2 "
+                              "--ensemble 3 --json");
+  ASSERT_EQ(averaged.exit_code, 0) << averaged.output;
+  const auto a = nlohmann::json::parse(averaged.output);
+  const auto ac = a["time_step_convergence"];
+  EXPECT_EQ(ac["compared"], "ensemble mean");
+  ASSERT_TRUE(ac["converged"].get<bool>());
+  const auto& chosen = ac["trials"][ac["chosen_trial"].get<std::size_t>()];
+  EXPECT_EQ(chosen["compared_voxels"], chosen["ensemble_mean_voxels"]);
+  EXPECT_EQ(a["ensemble"]["mean_voxels"], chosen["ensemble_mean_voxels"]);
+  EXPECT_EQ(a["ensemble"]["members"], 3);
+  EXPECT_EQ(a["displacement_voxels"], chosen["displacement_voxels"]);
+  EXPECT_EQ(c["compared"], "single run");
   // Settings of the search without the search, an impossible one, or another task are refused.
   const std::string robot = robots + "best-seed-5.vxa";
   const CliRun orphan = run("simulate " + robot + " --max-halvings 3");

@@ -538,6 +538,88 @@ TEST(StepConvergence, ItsRecordingIsThePlainSimulationsAtTheChosenStep) {
   EXPECT_GT(*chosen_steps.rbegin(), 0u);
 }
 
+// With an ensemble, each trial also simulates it at the trial's step and the search compares the
+// ensembles' means (a tipping gait's single run is one sample of a distribution); what it returns
+// is the run and the ensemble at the chosen step, as simulated at that step directly.
+TEST(StepConvergence, WithAnEnsembleComparesTheMeans) {
+  const MaterialLibrary lib = MaterialLibrary::builtin("soft-robot");
+  LocomotionOptions o;
+  o.physics.model = PhysicsModel::kVoxelyzeCorrected;
+  o.actuation_cycles = 2;
+  EnsembleOptions e;
+  e.members = 3;
+  e.first_seed = 5;
+  e.threads = 2;
+  StepConvergenceOptions every;
+  every.tolerance = 1e-12;
+  every.max_halvings = 2;
+  every.agreeing_halvings = 1;
+  every.ensemble = e;
+  const StepConvergence all = converge_time_step(walker(3), lib, o, every);
+  ASSERT_EQ(all.trials.size(), 3u);
+  std::vector<EnsembleSummary> direct;
+  for (std::size_t k = 0; k < all.trials.size(); ++k) {
+    LocomotionOptions at = o;
+    if (k > 0) at.physics.fixed_time_step_s = all.trials[0].time_step_s / std::ldexp(1.0, static_cast<int>(k));
+    direct.push_back(simulate_ensemble(walker(3), lib, at, e));
+    const StepTrial& t = all.trials[k];
+    EXPECT_EQ(t.displacement_voxels, simulate_locomotion(walker(3), lib, at).displacement_voxels);
+    EXPECT_EQ(t.ensemble_mean_voxels, direct[k].mean_voxels);
+    EXPECT_DOUBLE_EQ(t.ensemble_standard_error_voxels, direct[k].standard_deviation_voxels / std::sqrt(3.0));
+    EXPECT_EQ(t.ensemble_relative_spread, direct[k].relative_spread);
+    EXPECT_EQ(t.compared_voxels, direct[k].mean_voxels);
+    // The nudged runs are not the plain one, so comparing runs would give other changes.
+    EXPECT_NE(t.ensemble_mean_voxels, t.displacement_voxels);
+  }
+  for (std::size_t k = 0; k + 1 < all.trials.size(); ++k) {
+    EXPECT_DOUBLE_EQ(all.trials[k].change_on_halving,
+                     relative_change_on_halving(direct[k].mean_voxels, direct[k + 1].mean_voxels));
+    EXPECT_DOUBLE_EQ(all.trials[k].change_standard_error,
+                     std::hypot(all.trials[k].ensemble_standard_error_voxels,
+                                all.trials[k + 1].ensemble_standard_error_voxels) /
+                         direct[k + 1].mean_voxels);
+  }
+  // None converged: the starting step's run and ensemble.
+  ASSERT_TRUE(all.ensemble.has_value());
+  EXPECT_EQ(all.ensemble->displacements_voxels, direct[0].displacements_voxels);
+  // A tolerance no change meets: the means still move.
+  EXPECT_NE(all.message.find("the ensemble's mean still changes by more than the tolerance at the finest halvings"),
+            std::string::npos)
+      << all.message;
+  // A halving agrees when its change's 95 % interval is within the tolerance: a tolerance just
+  // above the second change's upper bound chooses the second step, with its ensemble; one just
+  // below it, or just above the change alone, does not.
+  const auto upper = [&](std::size_t k) {
+    return all.trials[k].change_on_halving + 1.96 * all.trials[k].change_standard_error;
+  };
+  ASSERT_GT(all.trials[1].change_standard_error, 0.0);
+  StepConvergenceOptions second = every;
+  second.tolerance = upper(1) * (1 + 1e-9);
+  ASSERT_GT(upper(0), second.tolerance) << "the test needs the first change to be the larger";
+  StepConvergenceOptions short_of_it = every;
+  short_of_it.tolerance = upper(1) * (1 - 1e-9);
+  EXPECT_FALSE(converge_time_step(walker(3), lib, o, short_of_it).converged);
+  short_of_it.tolerance = all.trials[1].change_on_halving * (1 + 1e-9);
+  const StepConvergence unresolved = converge_time_step(walker(3), lib, o, short_of_it);
+  EXPECT_FALSE(unresolved.converged);
+  // The finest halving is within that tolerance, but its interval is not.
+  EXPECT_NE(unresolved.message.find("change the ensemble's mean by less than the tolerance, but not with 95 % confidence"),
+            std::string::npos)
+      << unresolved.message;
+  const StepConvergence found = converge_time_step(walker(3), lib, o, second);
+  ASSERT_TRUE(found.converged);
+  EXPECT_EQ(found.chosen, 1u);
+  ASSERT_TRUE(found.ensemble.has_value());
+  EXPECT_EQ(found.ensemble->displacements_voxels, direct[1].displacements_voxels);
+  EXPECT_EQ(found.result.displacement_voxels, all.trials[1].displacement_voxels);
+  EXPECT_NE(found.message.find("changed the ensemble's mean displacement by less than"), std::string::npos)
+      << found.message;
+  // Without one, no ensemble is simulated.
+  StepConvergenceOptions plain = second;
+  plain.ensemble.reset();
+  EXPECT_FALSE(converge_time_step(walker(3), lib, o, plain).ensemble.has_value());
+}
+
 TEST(StepConvergence, RefusesInvalidSearchesAndStopsAtAnInvalidRobot) {
   const MaterialLibrary lib = MaterialLibrary::builtin("soft-robot");
   const auto message = [&](StepConvergenceOptions search) {
@@ -555,6 +637,12 @@ TEST(StepConvergence, RefusesInvalidSearchesAndStopsAtAnInvalidRobot) {
   s.max_halvings = 3;
   s.agreeing_halvings = 4;
   EXPECT_NE(message(s).find("agreeing_halvings must lie in 1..max_halvings (3)"), std::string::npos);
+  s = StepConvergenceOptions{};
+  s.ensemble = EnsembleOptions{};
+  s.ensemble->members = 0;
+  EXPECT_NE(message(s).find("time-step convergence options: ensemble: members must lie in 1..100000"),
+            std::string::npos)
+      << message(s);
   LocomotionOptions strict;
   strict.actuation_cycles = 1;
   strict.rules.min_muscle_fraction = 1.0;  // the walker's deck is passive
