@@ -1117,6 +1117,7 @@ TEST(CliRobot, ConvergeChoosesAStepOrSaysThereIsNone) {
   const auto ac = a["time_step_convergence"];
   EXPECT_EQ(ac["compared"], "ensemble mean");
   ASSERT_TRUE(ac["converged"].get<bool>());
+  EXPECT_EQ(ac["chosen_trial"], 0);
   const auto& chosen = ac["trials"][ac["chosen_trial"].get<std::size_t>()];
   EXPECT_EQ(chosen["compared_voxels"], chosen["ensemble_mean_voxels"]);
   EXPECT_EQ(a["ensemble"]["mean_voxels"], chosen["ensemble_mean_voxels"]);

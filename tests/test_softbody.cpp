@@ -484,10 +484,14 @@ TEST(StepConvergence, ItsRecordingIsThePlainSimulationsAtTheChosenStep) {
   const MaterialLibrary lib = MaterialLibrary::builtin("soft-robot");
   LocomotionOptions o;
   o.actuation_cycles = 2;
-  const auto recorded = [&](const LocomotionOptions& at) {
+  const auto intervals = [] {
     Recording r;
     r.frame_interval_s = 0.05;
     r.sample_interval_s = 0.02;
+    return r;
+  };
+  const auto recorded = [&](const LocomotionOptions& at) {
+    Recording r = intervals();
     simulate_locomotion(walker(3), lib, at, &r);
     return r;
   };
@@ -523,9 +527,7 @@ TEST(StepConvergence, ItsRecordingIsThePlainSimulationsAtTheChosenStep) {
   searches.push_back(every);
   std::set<std::size_t> chosen_steps;
   for (const StepConvergenceOptions& s : searches) {
-    Recording r;
-    r.frame_interval_s = 0.05;
-    r.sample_interval_s = 0.02;
+    Recording r = intervals();
     const StepConvergence c = converge_time_step(walker(3), lib, o, s, &r);
     LocomotionOptions at = o;
     if (c.converged && c.chosen > 0) at.physics.fixed_time_step_s = c.chosen_time_step_s();
