@@ -645,6 +645,8 @@ TEST(StepConvergence, RefusesInvalidSearchesAndStopsAtAnInvalidRobot) {
   EXPECT_NE(message(s).find("time-step convergence options: ensemble: members must lie in 1..100000"),
             std::string::npos)
       << message(s);
+  s.ensemble->members = 1;
+  EXPECT_NE(message(s).find("ensemble: members must be at least 2 for the search"), std::string::npos) << message(s);
   LocomotionOptions strict;
   strict.actuation_cycles = 1;
   strict.rules.min_muscle_fraction = 1.0;  // the walker's deck is passive

@@ -45,6 +45,11 @@ bool StepConvergenceOptions::IsValid(std::string* error) const {
     if (error) *error = "ensemble: " + *error;
     return false;
   }
+  // One member has no standard error, and its change would look certain.
+  if (ensemble && ensemble->members < 2) {
+    if (error) *error = "ensemble: members must be at least 2 for the search (a mean's standard error)";
+    return false;
+  }
   return true;
 }
 
