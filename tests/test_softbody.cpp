@@ -321,6 +321,22 @@ VoxelLayout walker(int n) {
   return layout;
 }
 
+// The walker's settings in the corrected model, and an ensemble of it on two threads (the
+// ensemble tests below).
+LocomotionOptions corrected_walk(int cycles) {
+  LocomotionOptions o;
+  o.physics.model = PhysicsModel::kVoxelyzeCorrected;
+  o.actuation_cycles = cycles;
+  return o;
+}
+EnsembleOptions two_thread_ensemble(int members, std::uint64_t first_seed) {
+  EnsembleOptions e;
+  e.members = members;
+  e.first_seed = first_seed;
+  e.threads = 2;
+  return e;
+}
+
 TEST_P(SoftBodyModel, MirrorSymmetricRobotDoesNotDriftSideways) {
   LocomotionOptions o;
   o.physics = options();
@@ -346,13 +362,8 @@ TEST_P(SoftBodyModel, MirrorSymmetricRobotDoesNotDriftSideways) {
 // statistics are those of the members, and neither depends on the thread count.
 TEST(Ensemble, MembersAreNudgedRunsAndTheSummaryIsTheirs) {
   const MaterialLibrary lib = MaterialLibrary::builtin("soft-robot");
-  LocomotionOptions o;
-  o.physics.model = PhysicsModel::kVoxelyzeCorrected;
-  o.actuation_cycles = 4;
-  EnsembleOptions e;
-  e.members = 5;
-  e.first_seed = 11;
-  e.threads = 2;
+  const LocomotionOptions o = corrected_walk(4);
+  EnsembleOptions e = two_thread_ensemble(5, 11);
   const EnsembleSummary two = simulate_ensemble(walker(3), lib, o, e);
   e.threads = 1;
   const EnsembleSummary one = simulate_ensemble(walker(3), lib, o, e);
@@ -545,13 +556,8 @@ TEST(StepConvergence, ItsRecordingIsThePlainSimulationsAtTheChosenStep) {
 // is the run and the ensemble at the chosen step, as simulated at that step directly.
 TEST(StepConvergence, WithAnEnsembleComparesTheMeans) {
   const MaterialLibrary lib = MaterialLibrary::builtin("soft-robot");
-  LocomotionOptions o;
-  o.physics.model = PhysicsModel::kVoxelyzeCorrected;
-  o.actuation_cycles = 2;
-  EnsembleOptions e;
-  e.members = 3;
-  e.first_seed = 5;
-  e.threads = 2;
+  const LocomotionOptions o = corrected_walk(2);
+  const EnsembleOptions e = two_thread_ensemble(3, 5);
   StepConvergenceOptions every;
   every.tolerance = 1e-12;
   every.max_halvings = 2;
