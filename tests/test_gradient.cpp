@@ -443,6 +443,33 @@ TEST(GradientDesign, LeastSquaresWithCeresAndAnInitialDesignThatIsNeverWorsened)
   EXPECT_LE(hybrid.final_loss, lsq.final_loss);
 }
 
+// The printable layout is a point of the relaxation, so the continuous optimum reported is never
+// above it. Here the continuous loss cannot reach the discrete one: the targets are the stiff
+// square-section beam's own frequencies, whose first bending pair is repeated, and the smoothed
+// pair of the continuous loss stays delta / 2 apart near a crossing, so every continuous design
+// is above the exact layout's loss (about 0). Started from that layout, the run keeps it, and
+// the optimum reported is the layout itself, with nothing lost to printability.
+TEST(GradientDesign, TheContinuousOptimumIsNeverAboveThePrintableLayout) {
+  ResonanceSetup s = beam_setup({8, 2, 2}, MaterialLibrary::builtin("paper-two"), 4);
+  const std::vector<double> stiff(32, 1.0);
+  {
+    const ResonanceTask probe(s);
+    const core::Evaluation e = probe.make_evaluator()->evaluate(probe.phenotype(stiff));
+    ASSERT_TRUE(e.valid);
+    ASSERT_NEAR(e.measurements[0], e.measurements[1], 1e-6 * e.measurements[0]);  // the repeated pair
+    s.targets_hz = e.measurements;
+  }
+  const ResonanceTask task(s);
+  const double relaxed_at_layout = task.make_continuous_evaluator({1.0})->evaluate(stiff, false).loss;
+  core::EvaluationPool pool(task, 2);
+  const GradientSummary run = GradientDesign(task, pool, quick_options(120), stiff).run();
+  ASSERT_NE(run.termination, Termination::kFailed) << run.message;
+  EXPECT_LT(run.final_loss, 1e-3 * relaxed_at_layout);  // the exact layout, kept
+  EXPECT_LE(run.best_continuous_loss, run.final_loss) << run.message;
+  EXPECT_EQ(run.continuous_design, run.final_design);
+  EXPECT_EQ(run.continuous_source, "the printable layout itself, none found lower");
+}
+
 // Residuals of a discrete evaluation, the pair polish's model: their squares sum to the loss.
 TEST(Relaxation, DiscreteResidualsSumToTheLoss) {
   for (auto weighting : {resonance::ErrorWeighting::kLinear, resonance::ErrorWeighting::kQuadratic,
@@ -502,6 +529,9 @@ TEST_P(PolishSweep, PairsAreNeverWorseAndEndAtASingleChangeOptimum) {
   EXPECT_GE(pairs.polish_exact_passes, 1);  // 36 voxels: the budget allows it
   EXPECT_EQ(pairs.thresholded_loss, single.thresholded_loss);
   EXPECT_LE(pairs.final_loss, single.final_loss);
+  // The printable layout is a point of the relaxation: the continuous optimum reported is never
+  // above it, so the loss lost to printability is never negative (not even by rounding).
+  for (const GradientSummary* s : {&single, &pairs}) EXPECT_LE(s->best_continuous_loss, s->final_loss) << s->message;
   EXPECT_LE(pairs.solves, 600);
   EXPECT_GE(pairs.polish_changes, 2 * pairs.polish_pairs);
   ASSERT_EQ(pairs.termination, Termination::kConverged) << pairs.message;

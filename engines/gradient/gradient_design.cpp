@@ -667,6 +667,16 @@ GradientSummary GradientDesign::run(const ProgressCallback& progress, const Chec
       summary.continuous_source = "refined from the printable layout";
     }
   }
+  // The printable layout is itself a point of the relaxation. When no continuous design found
+  // is below its exact loss (a refinement that finds nothing lower ends at it, where the blend
+  // solve's loss differs from the discrete one by rounding), it is the best continuous design
+  // known, and the loss lost to printability is zero, not a rounding error below it.
+  if (!(summary.best_continuous_loss < summary.final_loss)) {
+    summary.best_continuous_loss = summary.final_loss;
+    summary.continuous_design = x;
+    summary.continuous_objectives = current.objectives;
+    summary.continuous_source = "the printable layout itself, none found lower";
+  }
   summary.solves = solves;
   // How the design itself ended: the polish converged, or the budget cut it short (the last
   // continuous step always takes what is left and does not count).

@@ -123,12 +123,13 @@ struct GradientSummary {
   int best_start = -1;               // of the best continuous optimum among the starts
   int polished_start = -1;           // whose discrete design was polished (when not the initial one)
   bool polished_initial = false;     // the initial design itself (on the levels) was the best to polish
-  // The best continuous optimum found (linear rule, no filter): the best start's, or the one
-  // refined from the printable layout when lower.
+  // The best continuous optimum found (linear rule, no filter): the best start's, the one
+  // refined from the printable layout when lower, or the printable layout itself when neither
+  // is below it, so that best_continuous_loss <= final_loss always.
   double best_continuous_loss = 0.0;
   std::vector<double> continuous_design;  // physical variables
   std::vector<double> continuous_objectives;
-  std::string continuous_source;          // "start 2", "refined from the printable layout"
+  std::string continuous_source;          // "start 2", "refined from the printable layout", ...
   double thresholded_loss = 0.0;     // the polished start's threshold, before the polish
   double final_loss = 0.0;           // the printable result
   int polish_changes = 0;            // voxels changed by the polish
