@@ -33,6 +33,22 @@ if has quadratic; then
       "$evovox" tune --method $method --weights quadratic --runs 16 --seed 1 --profile-seed 1 --threads 2 --quiet \
         --out "$out/quadratic-$method"
   done
+  # The same 16 seeds with larger budgets: 8 000 solves with either polish, and NEAT's kind of
+  # budget (its default run takes about 20 000 solves).
+  for polish in single pairs; do
+    [ -f "$out/quadratic-8000-$polish/seed-16/summary.json" ] ||
+      "$evovox" tune --method gradient --weights quadratic --runs 16 --seed 1 --profile-seed 1 --budget 8000 \
+        --starts 8 --polish $polish --threads 2 --quiet --out "$out/quadratic-8000-$polish"
+  done
+  [ -f "$out/quadratic-20000-pairs/seed-16/summary.json" ] ||
+    "$evovox" tune --method gradient --weights quadratic --runs 16 --seed 1 --profile-seed 1 --budget 20000 \
+      --starts 20 --threads 2 --quiet --out "$out/quadratic-20000-pairs"
+  # One run for each of profiles 1-16.
+  for p in $(seq 1 16); do
+    [ -f "$out/quadratic-profiles/profile-$p/summary.json" ] ||
+      "$evovox" tune --method gradient --weights quadratic --profile-seed $p --seed 1 --threads 1 --quiet \
+        --out "$out/quadratic-profiles/profile-$p"
+  done
 fi
 if has 3d; then
   [ -f "$out/3d-gradient/summary.json" ] ||

@@ -3,7 +3,8 @@
 
 Usage: python3 scripts/frequency-design-table.py OUT_DIR
 Prints markdown: per target profile, each method's weighted squared error, modal solves and
-wall time; how often each method beats NEAT; and writes OUT_DIR/methods.csv.
+wall time; how often each method beats NEAT; and writes OUT_DIR/methods.csv, other-runs.csv
+(the 3-D beam, the blade, the quadratic-weighting runs) and quadratic-profiles.csv.
 """
 import csv
 import json
@@ -86,7 +87,7 @@ def other_runs():
     found = []
     for name in sorted(os.listdir(out)):
         top = os.path.join(out, name)
-        if name in methods or not os.path.isdir(top):
+        if name in methods or name == "quadratic-profiles" or not os.path.isdir(top):
             continue
         if os.path.exists(os.path.join(top, "summary.json")):
             found.append(name)
@@ -113,3 +114,26 @@ for group, values in first_mode.items():
     print(f"- {group}: first-mode error over {len(values)} runs mean {statistics.mean(values):.3f} %, "
           f"median {statistics.median(values):.3f} %, range {min(values):.4f} .. {max(values):.4f} %, "
           f"{sum(v < 0.106 for v in values)} below the seed's 0.106 %")
+
+
+# The quadratic weighting on every profile, one run each: OUT_DIR/quadratic-profiles.csv.
+profiles_dir = os.path.join(out, "quadratic-profiles")
+if os.path.isdir(profiles_dir):
+    with open(os.path.join(out, "quadratic-profiles.csv"), "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["profile_seed", "first_mode_error_percent", "continuous_first_mode_error_percent",
+                    "weighted_squared_error", "continuous_weighted_squared_error", "modal_solves"])
+        values = []
+        for p in range(1, 17):
+            path = os.path.join(profiles_dir, f"profile-{p}", "summary.json")
+            if not os.path.exists(path):
+                continue
+            s = json.load(open(path))
+            reach = s["reachability"]
+            first = abs(s["modes"][0]["relative_error"]) * 100
+            values.append(first)
+            w.writerow([p, f"{first:.4f}", f"{abs(reach['continuous_objectives']['error_mode_1']) * 100:.4f}",
+                        f"{1.0 / s['best_fitness']:.6g}", f"{reach['best_continuous_loss']:.6g}", s["evaluations"]])
+    if values:
+        print(f"- quadratic-profiles: first-mode error over {len(values)} profiles mean {statistics.mean(values):.3f} %, "
+              f"median {statistics.median(values):.3f} %, {sum(v < 0.106 for v in values)} below the seed's 0.106 %")
