@@ -669,8 +669,8 @@ GradientSummary GradientDesign::run(const ProgressCallback& progress, const Chec
   }
   // The printable layout is itself a point of the relaxation. When no continuous design found
   // is below its exact loss (a refinement that finds nothing lower ends at it, where the blend
-  // solve's loss differs from the discrete one by rounding), it is the best continuous design
-  // known, and the loss lost to printability is zero, not a rounding error below it.
+  // solve's loss differs from the discrete one by rounding, or by a close pair's smoothing), it
+  // is the best continuous design known, and the loss lost to printability is zero, not below.
   if (!(summary.best_continuous_loss < summary.final_loss)) {
     summary.best_continuous_loss = summary.final_loss;
     summary.continuous_design = x;
