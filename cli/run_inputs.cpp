@@ -12,6 +12,16 @@
 
 namespace evovox::cli {
 
+bool names_origin_or_a_file_beside_it(const std::string& message, const std::string& origin) {
+  if (message.rfind(origin, 0) == 0) return true;
+  const std::size_t colon = message.find(": ");
+  if (colon == std::string::npos || colon == 0) return false;
+  const std::filesystem::path named(message.substr(0, colon));
+  std::error_code error;
+  return named.has_parent_path() && named.parent_path() == std::filesystem::path(origin).parent_path() &&
+         std::filesystem::is_regular_file(named, error);
+}
+
 nlohmann::json read_checkpoint_json(const std::filesystem::path& checkpoint) {
   nlohmann::json doc;
   try {

@@ -59,6 +59,11 @@ std::string settings_origin(const Settings& settings) {
   return settings.config_file;
 }
 
+// Whether `message` already begins by naming `origin` or another file beside it (a resumed run's
+// checkpoint.json beside its config.json): such a message says where it comes from, and a second
+// file name in front would point at the wrong one.
+bool names_origin_or_a_file_beside_it(const std::string& message, const std::string& origin);
+
 // build(), with an InputError about a setting (or a computation's failure) prefixed by the
 // settings file it may come from: the checks run once the file and the command line are merged,
 // when a value's source is no longer known (option checks have already refused bad
@@ -69,11 +74,11 @@ auto with_settings_origin(const std::string& origin, Build&& build) -> decltype(
     return build();
   } catch (const InputError& e) {
     const std::string what = e.what();
-    if (origin.empty() || what.rfind(origin, 0) == 0) throw;
+    if (origin.empty() || names_origin_or_a_file_beside_it(what, origin)) throw;
     throw InputError(origin + ": " + what);
   } catch (const std::runtime_error& e) {  // a computation that failed on these settings: name them too
     const std::string what = e.what();
-    if (origin.empty() || what.rfind(origin, 0) == 0) throw;
+    if (origin.empty() || names_origin_or_a_file_beside_it(what, origin)) throw;
     throw std::runtime_error(origin + ": " + what);
   }
 }

@@ -7,6 +7,7 @@
 #include "evovox/cppn/genome_io.h"
 #include "evovox/cppn/network.h"
 #include "evovox/materials/input_error.h"
+#include "evovox/materials/json_input.h"
 
 namespace evovox::engines {
 
@@ -318,7 +319,7 @@ void EsEvolution::restore(const nlohmann::json& doc, const std::string& origin) 
     phenotypes_.clear();  // decoded at the next step
     best_body_age_ = std::move(best_ages);
   } catch (const nlohmann::json::exception& ex) {
-    throw InputError(origin + ": field '/engine': " + ex.what());
+    throw InputError(origin + ": corrupt checkpoint: " + describe_json_error(ex));
   }
   restore_history_and_best(doc, generation_, origin, evaluator_.evaluations(), evaluator_.cache_hits());
   if (best_) {
@@ -331,7 +332,7 @@ void EsEvolution::restore(const nlohmann::json& doc, const std::string& origin) 
       }
       best_->phenotype = decode(g);
     } catch (const nlohmann::json::exception& ex) {
-      throw InputError(origin + ": field '/best/genome': " + ex.what());
+      throw InputError(origin + ": corrupt checkpoint: " + describe_json_error(ex));
     }
   }
 }

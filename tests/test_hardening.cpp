@@ -64,7 +64,8 @@ TEST_P(DamagedRun, ResumeRefusesTheCheckpointAndKeepsIt) {
   const std::string history_before = evovox::test::read_file(dir / "generations.csv");
   const auto r = run_cli(c.command + " --resume " + dir.string() + " --quiet");
   EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find((dir / "checkpoint.json").string()), std::string::npos) << r.output;
+  // The checkpoint is the file named first: not the config.json beside it.
+  EXPECT_NE(r.output.find("error: " + (dir / "checkpoint.json").string() + ": "), std::string::npos) << r.output;
   for (const std::string& word : c.expected) EXPECT_NE(r.output.find(word), std::string::npos) << word << "\n" << r.output;
   EXPECT_EQ(r.output.find("json.exception"), std::string::npos) << "the library's raw text: " << r.output;
   // No lost work: the refused run is left as it was.
@@ -84,7 +85,10 @@ INSTANTIATE_TEST_SUITE_P(
         RunCase{"r4_emptyhist_robot", "robot", {"/history", "holds 0 generations"}},
         RunCase{"r5_direct_genes", "tune", {"genes", "this grid needs 32"}},
         RunCase{"r6_neggen", "tune", {"/engine/generation", "out of range"}},
-        RunCase{"r14_ids", "tune", {"genome", "id"}}, RunCase{"r15_direct_null", "tune", {"/best/genome/genes/3", "null"}}),
+        RunCase{"r14_ids", "tune", {"genome", "id"}}, RunCase{"r15_direct_null", "tune", {"/best/genome/genes/3", "null"}},
+        // an evolution-strategy checkpoint's age is an object: the library's raw text once, after
+        // the run's config.json's name (the wrong file)
+        RunCase{"r17_es_age", "robot", {"corrupt checkpoint: field '/engine/population/2/body_age'", "must be number"}}),
     [](const auto& info) { return info.param.name; });
 
 TEST(DamagedRun, DeeplyNestedCheckpointIsRefused) {
