@@ -59,12 +59,22 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
   }
 
   // 3. The fit, then the calibrated library and the report.
-  const resonance::CalibrationResult r = resonance::calibrate(setup, options);
+  const resonance::CalibrationResult r = [&]() {
+    try {
+      return resonance::calibrate(setup, options);
+    } catch (const InputError& e) {  // the library names the option; the file is known here
+      const std::string what = e.what(), option = "--measured: ";
+      if (what.rfind(option, 0) != 0) throw;
+      throw InputError("--measured " + s.measured + ": " + what.substr(option.size()));
+    }
+  }();
   if (r.status == resonance::CalibrationStatus::kFailed) {
     std::fprintf(stderr, "evovox: calibration failed: %s\n", r.message.c_str());
     return kExitComputationFailed;
   }
-  write_file_atomically(s.out, r.calibrated.to_json_text());
+  // An estimate at the edge of its range is not a fit: no library to be used by mistake.
+  const bool write_library = r.status != resonance::CalibrationStatus::kAtBound;
+  if (write_library) write_file_atomically(s.out, r.calibrated.to_json_text());
   nlohmann::json parameters = nlohmann::json::array();
   for (const auto& p : r.parameters) {
     parameters.push_back({{"material", p.material_name},
@@ -72,7 +82,10 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
                           {"unit", p.unit},
                           {"nominal", p.nominal},
                           {"estimate", p.estimate},
-                          {"standard_error", p.standard_error ? nlohmann::json(*p.standard_error) : nlohmann::json(nullptr)}});
+                          {"standard_error", p.standard_error ? nlohmann::json(*p.standard_error) : nlohmann::json(nullptr)},
+                          {"lower_bound", p.lower_bound},
+                          {"upper_bound", p.upper_bound},
+                          {"at_bound", std::string(resonance::to_string(p.bound))}});
   }
   nlohmann::json modes = nlohmann::json::array();
   for (std::size_t i = 0; i < r.model_hz.size(); ++i) {
@@ -92,7 +105,7 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
                            {"iterations", r.iterations},
                            {"modal_solves", r.solves},
                            {"seconds", r.seconds},
-                           {"calibrated_library", s.out}};
+                           {"calibrated_library", write_library ? nlohmann::json(s.out) : nlohmann::json(nullptr)}};
   if (s.json) {
     std::cout << doc.dump(2) << "\n";
   } else {
@@ -102,15 +115,22 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
     for (const auto& p : r.parameters) {
       char se[32] = "-";
       if (p.standard_error) std::snprintf(se, sizeof se, "%.6g", *p.standard_error);
-      std::printf("%-16s %-8s %16.6g %16.6g %16s  %s\n", p.material_name.c_str(),
-                  std::string(resonance::to_string(p.field)).c_str(), p.nominal, p.estimate, se, p.unit.c_str());
+      std::printf("%-16s %-8s %16.6g %16.6g %16s  %s%s\n", p.material_name.c_str(),
+                  std::string(resonance::to_string(p.field)).c_str(), p.nominal, p.estimate, se, p.unit.c_str(),
+                  p.bound == resonance::BoundReached::kNone ? ""
+                  : p.bound == resonance::BoundReached::kLower ? "  (at its lower bound)"
+                                                                : "  (at its upper bound)");
     }
     std::printf("%4s  %14s  %14s  %10s\n", "mode", "measured (Hz)", "model (Hz)", "residual");
     for (std::size_t i = 0; i < r.model_hz.size(); ++i) {
       std::printf("%4zu  %14.3f  %14.3f  %9.4f%%\n", i + 1, setup.measured_hz[i], r.model_hz[i], 100.0 * r.relative_residuals[i]);
     }
-    std::printf("standard errors: %s\ncalibrated library: %s (use it with --materials)\n", r.covariance_note.c_str(),
-                s.out.c_str());
+    std::printf("standard errors: %s\n", r.covariance_note.c_str());
+    if (write_library) {
+      std::printf("calibrated library: %s (use it with --materials)\n", s.out.c_str());
+    } else {
+      std::printf("no calibrated library written: an estimate at its bound is not a fit\n");
+    }
   }
   return r.status == resonance::CalibrationStatus::kConverged ? kExitSuccess : kExitComputationFailed;
 }

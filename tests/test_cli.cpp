@@ -438,6 +438,21 @@ TEST(CliDesign, ProfileCheckAndCalibrateAsAUserRunsThem) {
   EXPECT_EQ(few.exit_code, 2);
   EXPECT_NE(few.output.find("at least as many measurements"), std::string::npos) << few.output;
   EXPECT_FALSE(fs::exists(dir / "y.json"));
+  // Measured 30 times below the model: E would need 1/900 of nominal, beyond the factor 100 a
+  // fit allows. Exit 1 (a computation that did not find a fit), and no library to misuse.
+  {
+    std::ofstream out(dir / "low.txt");
+    const auto solved = nlohmann::json::parse(measured.output);
+    for (const auto& f : solved["frequencies_hz"]) out << f.get<double>() / 30.0 << "\n";
+  }
+  const CliRun low = run("calibrate --json --layout " + layout.string() + " --measured " + (dir / "low.txt").string() +
+                         " --fit E --fit-materials stiff --out " + (dir / "z.json").string());
+  EXPECT_EQ(low.exit_code, 1) << low.output;
+  const auto at_bound = nlohmann::json::parse(low.output);
+  EXPECT_EQ(at_bound["status"], "at_bound");
+  EXPECT_EQ(at_bound["parameters"][0]["at_bound"], "lower");
+  EXPECT_TRUE(at_bound["calibrated_library"].is_null());
+  EXPECT_FALSE(fs::exists(dir / "z.json"));
   fs::remove_all(dir);
 }
 

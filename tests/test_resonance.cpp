@@ -338,6 +338,33 @@ TEST(Calibration, FitsEAndDensityWhenTheMassIsGiven) {
   }
 }
 
+TEST(Calibration, AnEstimateAtItsBoundIsNotAFit) {
+  // The part was measured 25 times below its nominal frequencies: E would have to fall by 625,
+  // beyond the factor 100 a fit allows. The solver stops at the bound; that is no calibration.
+  CalibrationSetup setup = synthetic_part(perturbed(1.0, 1.0), 0.0, 3, 6);
+  for (double& f : setup.measured_hz) f /= 25.0;
+  const CalibrationResult r = calibrate(setup, CalibrationOptions{});
+  EXPECT_EQ(r.status, CalibrationStatus::kAtBound) << r.message;
+  EXPECT_NE(r.message.find("soft E at its lower bound 1e+07 Pa"), std::string::npos) << r.message;
+  ASSERT_EQ(r.parameters.size(), 2u);
+  for (const FittedParameter& p : r.parameters) {
+    EXPECT_EQ(p.bound, BoundReached::kLower) << p.material_name;
+    EXPECT_DOUBLE_EQ(p.lower_bound, p.nominal / kCalibrationRangeFactor);
+    EXPECT_DOUBLE_EQ(p.upper_bound, p.nominal * kCalibrationRangeFactor);
+    EXPECT_NEAR(p.estimate / p.lower_bound, 1.0, 1e-6);
+    EXPECT_FALSE(p.standard_error.has_value()) << "a standard error at a bound means nothing";
+  }
+  // Within reach (a factor 5 below: E / 25), the same fit converges inside its range.
+  CalibrationSetup reachable = synthetic_part(perturbed(1.0, 1.0), 0.0, 3, 6);
+  for (double& f : reachable.measured_hz) f /= 5.0;
+  const CalibrationResult ok = calibrate(reachable, CalibrationOptions{});
+  EXPECT_EQ(ok.status, CalibrationStatus::kConverged) << ok.message;
+  for (const FittedParameter& p : ok.parameters) {
+    EXPECT_EQ(p.bound, BoundReached::kNone);
+    EXPECT_NEAR(p.estimate / p.nominal, 1.0 / 25.0, 1e-6);
+  }
+}
+
 TEST(Calibration, RefusesWhatCannotBeFitted) {
   const CalibrationSetup setup = synthetic_part(perturbed(1.0, 1.0), 0.0, 5, 3);
   auto message = [&](CalibrationSetup s, CalibrationOptions o) {
@@ -367,6 +394,17 @@ TEST(Calibration, RefusesWhatCannotBeFitted) {
   too_many.measured_hz.assign(700, 1.0);
   for (std::size_t i = 0; i < too_many.measured_hz.size(); ++i) too_many.measured_hz[i] = 100.0 + static_cast<double>(i);
   EXPECT_NE(message(too_many, {}).find("cannot be solved"), std::string::npos) << message(too_many, {});
+  CalibrationSetup kilohertz = setup;  // measured in kHz, read as Hz: beyond any fit
+  for (double& f : kilohertz.measured_hz) f *= 1e-3;
+  EXPECT_NE(message(kilohertz, {}).find("mode 1 = "), std::string::npos) << message(kilohertz, {});
+  EXPECT_NE(message(kilohertz, {}).find("times away from the nominal model's"), std::string::npos);
+  CalibrationSetup denormal = setup;  // once: a residual that overflowed, "calibration failed"
+  denormal.measured_hz[0] = 1e-320;
+  EXPECT_NE(message(denormal, {}).find("times away"), std::string::npos) << message(denormal, {});
+  CalibrationSetup light = setup;
+  light.measured_mass_kg = 1e-12;
+  EXPECT_NE(message(light, {}).find("--mass 1e-12 kg is more than 1000 times away"), std::string::npos)
+      << message(light, {});
   CalibrationOptions unused;
   unused.materials = {3};
   EXPECT_NE(message(setup, unused).find("not used"), std::string::npos) << message(setup, unused);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <mutex>
 #include <numbers>
@@ -35,12 +36,29 @@ std::string_view to_string(CalibrationStatus status) {
   switch (status) {
     case CalibrationStatus::kConverged: return "converged";
     case CalibrationStatus::kNotConverged: return "not_converged";
+    case CalibrationStatus::kAtBound: return "at_bound";
     case CalibrationStatus::kFailed: return "failed";
   }
   return "?";
 }
 
+std::string_view to_string(BoundReached bound) {
+  switch (bound) {
+    case BoundReached::kNone: return "none";
+    case BoundReached::kLower: return "lower";
+    case BoundReached::kUpper: return "upper";
+  }
+  return "?";
+}
+
 namespace {
+
+// Six significant digits, for messages.
+std::string format_number(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.6g", value);
+  return text;
+}
 
 // The materials a layout uses, ascending.
 std::vector<MaterialIndex> used_materials(const VoxelLayout& layout) {
@@ -402,6 +420,25 @@ CalibrationResult calibrate(const CalibrationSetup& setup, const CalibrationOpti
     };
     const CalibrationModel::Values first = nominal();
     if (!first.ok) throw InputError("--layout: the nominal model cannot be solved for " + std::to_string(setup.measured_hz.size()) + " modes: " + first.status);
+    // A measurement no fit within the ranges can approach is a wrong unit, mode list or part,
+    // not a material property; refused before its residual overflows.
+    const double beyond = 10.0 * kCalibrationRangeFactor;
+    const auto far = [&](double measured, double model) { return measured > beyond * model || measured * beyond < model; };
+    for (std::size_t i = 0; i < setup.measured_hz.size(); ++i) {
+      if (far(setup.measured_hz[i], first.frequencies_hz[i])) {
+        throw InputError("--measured: mode " + std::to_string(i + 1) + " = " + format_number(setup.measured_hz[i]) +
+                         " Hz is more than " + format_number(beyond) + " times away from the nominal model's " +
+                         format_number(first.frequencies_hz[i]) + " Hz, and a fit moves a frequency by at most a factor " +
+                         format_number(kCalibrationRangeFactor) +
+                         " (E and density each within a factor 100 of nominal, frequencies as sqrt(E / density)); check "
+                         "the unit (Hz), the modes (lowest first) and the part's layout and clamps");
+      }
+    }
+    if (setup.measured_mass_kg && far(*setup.measured_mass_kg, first.mass_kg)) {
+      throw InputError("--mass " + format_number(*setup.measured_mass_kg) + " kg is more than " + format_number(beyond) +
+                       " times away from the nominal model's " + format_number(first.mass_kg) +
+                       " kg, beyond any density within a factor 100 of nominal; check the unit (kg) and the part");
+    }
   }
   static std::once_flag quiet_logging;
   std::call_once(quiet_logging, [] {
@@ -410,15 +447,18 @@ CalibrationResult calibrate(const CalibrationSetup& setup, const CalibrationOpti
   });
   ceres::Problem problem;
   problem.AddResidualBlock(new FrequencyCost(model, setup), nullptr, p.data());
+  std::vector<double> lower(p.size()), upper(p.size());  // internal form
   for (std::size_t k = 0; k < parameters.size(); ++k) {
     const int i = static_cast<int>(k);
     if (parameters[k].field == MaterialField::kPoissonRatio) {
-      problem.SetParameterLowerBound(p.data(), i, -0.9);
-      problem.SetParameterUpperBound(p.data(), i, 0.49);
-    } else {  // within a factor of 100 of the nominal value
-      problem.SetParameterLowerBound(p.data(), i, p[k] - std::log(100.0));
-      problem.SetParameterUpperBound(p.data(), i, p[k] + std::log(100.0));
+      lower[k] = kCalibrationPoissonMin;
+      upper[k] = kCalibrationPoissonMax;
+    } else {
+      lower[k] = p[k] - std::log(kCalibrationRangeFactor);
+      upper[k] = p[k] + std::log(kCalibrationRangeFactor);
     }
+    problem.SetParameterLowerBound(p.data(), i, lower[k]);
+    problem.SetParameterUpperBound(p.data(), i, upper[k]);
   }
   ceres::Solver::Options solver;
   solver.linear_solver_type = ceres::DENSE_QR;
@@ -491,12 +531,32 @@ CalibrationResult calibrate(const CalibrationSetup& setup, const CalibrationOpti
         f.estimate = fitted.poisson_ratio;
         break;
     }
-    if (have_covariance) {
+    // At a bound (to within the solver's parameter tolerance) the estimate is the range's edge.
+    const double slack = 10.0 * options.parameter_tolerance * std::max(1.0, std::abs(p[k]));
+    f.bound = p[k] <= lower[k] + slack ? BoundReached::kLower : p[k] >= upper[k] - slack ? BoundReached::kUpper : BoundReached::kNone;
+    const bool log_form = f.field != MaterialField::kPoissonRatio;
+    f.lower_bound = log_form ? f.nominal / kCalibrationRangeFactor : lower[k];
+    f.upper_bound = log_form ? f.nominal * kCalibrationRangeFactor : upper[k];
+    if (have_covariance && f.bound == BoundReached::kNone) {
       const double se = std::sqrt(std::max(0.0, variance * covariance[k * parameters.size() + k]));
       // Log parameters: the delta method carries the error to the value itself.
       f.standard_error = f.field == MaterialField::kPoissonRatio ? se : f.estimate * se;
     }
     result.parameters.push_back(f);
+  }
+  std::string at_bounds;
+  for (const FittedParameter& f : result.parameters) {
+    if (f.bound == BoundReached::kNone) continue;
+    at_bounds += std::string(at_bounds.empty() ? "" : ", ") + f.material_name + " " + std::string(to_string(f.field)) + " at its " +
+                 std::string(to_string(f.bound)) + " bound " +
+                 format_number(f.bound == BoundReached::kLower ? f.lower_bound : f.upper_bound) + " " + f.unit;
+  }
+  if (!at_bounds.empty() && result.status != CalibrationStatus::kFailed) {
+    result.status = CalibrationStatus::kAtBound;
+    result.message = "ended with " + at_bounds +
+                     ": the measurements lie beyond what the allowed materials give (or other modes, units or "
+                     "clamps than the part's were given); the solver said: " + result.message;
+    result.covariance_note += "; none for an estimate at its bound";
   }
   result.solves = model.solves;
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();

@@ -56,6 +56,17 @@ struct CalibrationOptions {
   bool IsValid(const CalibrationSetup& setup, std::string* error) const;
 };
 
+// Where an estimate ended within the range the fit allows it.
+enum class BoundReached { kNone, kLower, kUpper };
+std::string_view to_string(BoundReached bound);  // "none", "lower", "upper"
+
+// The range each kind of parameter may take during a fit: E and density within a factor
+// kCalibrationRangeFactor of their nominal values (frequencies go as sqrt(E / density), so a fit
+// moves them by at most that factor), Poisson's ratio in [-0.9, 0.49].
+inline constexpr double kCalibrationRangeFactor = 100.0;
+inline constexpr double kCalibrationPoissonMin = -0.9;
+inline constexpr double kCalibrationPoissonMax = 0.49;
+
 struct FittedParameter {
   MaterialIndex material = 0;
   std::string material_name;
@@ -63,13 +74,19 @@ struct FittedParameter {
   std::string unit;  // Pa, kg/m^3, 1
   double nominal = 0.0;
   double estimate = 0.0;
+  double lower_bound = 0.0, upper_bound = 0.0;  // the range the fit allowed, in `unit`
+  BoundReached bound = BoundReached::kNone;
   // One standard error from the covariance of the estimate, scaled by the residual variance
   // when there are more residuals than parameters; absent when it could not be computed (as
-  // many residuals as parameters, or a rank-deficient Jacobian).
+  // many residuals as parameters, a rank-deficient Jacobian, or an estimate at its bound, where
+  // the covariance of the unconstrained problem says nothing).
   std::optional<double> standard_error;
 };
 
-enum class CalibrationStatus { kConverged, kNotConverged, kFailed };
+// kAtBound: the solver stopped, but with an estimate at the edge of its range: not a fit of the
+// measurements (they lie beyond what the allowed materials give, or the wrong modes, unit or
+// clamps were given), so no calibrated library should be trusted.
+enum class CalibrationStatus { kConverged, kNotConverged, kAtBound, kFailed };
 std::string_view to_string(CalibrationStatus status);
 
 struct CalibrationResult {
@@ -100,7 +117,8 @@ CalibrationResiduals calibration_residuals(const CalibrationSetup& setup, const 
 
 // Throws InputError when the setup or the options are invalid (fewer residuals than
 // parameters, unsorted or non-positive frequencies, more measured modes than the model can
-// give, ...).
+// give, a measured frequency or mass more than 10 kCalibrationRangeFactor times away from the
+// nominal model's, which no fit can reach, ...).
 CalibrationResult calibrate(const CalibrationSetup& setup, const CalibrationOptions& options);
 
 }  // namespace evovox::resonance
