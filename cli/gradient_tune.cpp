@@ -94,7 +94,8 @@ int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& prob
     save();
     const long neat_solves = neat.history().back().evaluations;
     initial = task.design_of(neat.best()->phenotype);
-    options.budget = std::max<long>(10, settings.budget - neat_solves);
+    // What NEAT left (validated to hold the gradient method's starts: TuneSettings::IsValid).
+    options.budget = settings.budget - neat_solves;
     hybrid_record = {{"neat_generations", neat.generation()},
                      {"neat_solves", neat_solves},
                      {"neat_best_loss", task.loss(neat.best()->evaluation)},

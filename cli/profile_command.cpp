@@ -33,6 +33,13 @@ int run_check(const runs::TuneSettings& settings, const CheckSettings& check, bo
   s.method = runs::TuneMethod::kGradient;
   s.budget = check.budget;
   s.starts = check.starts;
+  {
+    std::string error;  // the design's own limits, in this command's option names
+    if (!s.gradient_options().IsValid(&error)) {
+      throw InputError("--check-budget " + std::to_string(check.budget) + " with --check-starts " +
+                       std::to_string(check.starts) + ": " + error);
+    }
+  }
   const runs::TuneProblem problem = runs::build_problem(s);
   core::EvaluationPool pool(*problem.task, check.threads);
   gradient::GradientDesign design(*problem.task, pool, problem.gradient);

@@ -129,8 +129,33 @@ int run_one(const runs::TuneSettings& settings, const runs::TuneProblem& problem
   return kExitSuccess;
 }
 
+// An option of another method than the run's would be ignored without a word: refused.
+void refuse_options_of_other_methods(runs::TuneMethod method, const CLI::App& command) {
+  using M = runs::TuneMethod;
+  const std::string name(core::name_of(method));
+  const auto refuse = [&](const std::vector<std::string>& options, const std::string& which) {
+    for (const std::string& option : options) {
+      if (command.count(option) > 0) {
+        throw InputError(option + ": applies to " + which + ", and this run's --method is " + name);
+      }
+    }
+  };
+  if (method == M::kEvolution) {
+    refuse({"--optimizer", "--starts", "--budget", "--filter-radius", "--penalty", "--polish", "--polish-share"},
+           "the gradient methods (--method gradient, hybrid or lsq)");
+  }
+  if (method != M::kHybrid) refuse({"--hybrid-share"}, "--method hybrid");
+  if (method == M::kGradient || method == M::kLeastSquares) {
+    refuse({"--generations", "--population", "--selection", "--encoding"},
+           "CPPN-NEAT (--method evolution, and the first part of hybrid)");
+    refuse({"--checkpoint-every"}, "CPPN-NEAT's generations (a gradient run checkpoints after every start)");
+  }
+  if (method == M::kLeastSquares) refuse({"--optimizer"}, "--method gradient and hybrid (lsq is Ceres)");
+}
+
 int run_tune(runs::TuneSettings settings, Distribution distribution, const CLI::App& command) {
   const bool resume = settings_for_run(runs::tune_settings_table(), settings, command);
+  refuse_options_of_other_methods(settings.method, command);
   if (resume) settings.runs = 1;  // a resumed directory holds one run
   const runs::TuneProblem problem =
       with_settings_origin(settings_origin(settings), [&]() { return runs::build_problem(settings); });

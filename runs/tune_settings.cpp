@@ -92,7 +92,23 @@ bool TuneSettings::IsValid(std::string* error) const {
   if (selection == engines::SelectionMode::kPareto && encoding == engines::Encoding::kDirect) {
     return fail("selection = pareto needs encoding = cppn (multi-objective NEAT)");
   }
-  return gradient_options().IsValid(error);
+  if (method == TuneMethod::kEvolution) return true;  // the gradient settings are not used
+  const gradient::GradientOptions gradient = gradient_options();
+  if (!gradient.IsValid(error)) return false;
+  if (method == TuneMethod::kHybrid) {
+    // CPPN-NEAT stops after the generation that reaches its share, so it may take up to one
+    // population more; the gradient method gets what is left, and that must hold its starts.
+    const long neat_at_most = static_cast<long>(hybrid_share * static_cast<double>(budget)) + population - 1;
+    const long left = budget - neat_at_most;
+    if (left < gradient.minimum_budget()) {
+      return fail("budget = " + std::to_string(budget) + " modal solves with hybrid_share = " + nlohmann::json(hybrid_share).dump() +
+                  " leaves the gradient method as few as " + std::to_string(left) + " after CPPN-NEAT's share (and up to one " +
+                  "generation of " + std::to_string(population) + " more), below the " +
+                  std::to_string(gradient.minimum_budget()) + " that its " + std::to_string(starts) +
+                  " start(s) need; raise the budget, or lower hybrid_share or the starts");
+    }
+  }
+  return true;
 }
 
 gradient::GradientOptions TuneSettings::gradient_options() const {

@@ -323,12 +323,36 @@ TEST(CliDesign, GradientRunWritesAPrintableLayoutAndItsContinuousOptimum) {
   for (const fs::path& d : {dir, again, neat}) fs::remove_all(d);
 }
 
+TEST(CliDesign, OptionsOfAnotherMethodAreRefusedNotIgnored) {
+  // Each would have been ignored without a word (--budget 100 on a NEAT run ran its 1000
+  // generations), or, for budgets too small, overrun (--budget 10: 124 solves).
+  const std::string out = " --out " + fresh_dir("evovox_cli_other_method").string();
+  const std::vector<std::pair<std::string, std::string>> cases{
+      {"tune --budget 100", "--budget: applies to the gradient methods"},
+      {"tune --starts 8", "--starts: applies to the gradient methods"},
+      {"tune --method gradient --generations 5", "--generations: applies to CPPN-NEAT"},
+      {"tune --method lsq --population 8", "--population: applies to CPPN-NEAT"},
+      {"tune --method gradient --hybrid-share 0.3", "--hybrid-share: applies to --method hybrid"},
+      {"tune --method lsq --optimizer ccsaq", "--optimizer: applies to --method gradient and hybrid"},
+      {"tune --method gradient --budget 100", "budget = 100 modal solves is below the 169 that 4 start(s) need"},
+      {"tune --method hybrid --budget 350", "leaves the gradient method as few as 146 after CPPN-NEAT's share"},
+  };
+  for (const auto& [command, expected] : cases) {
+    const CliRun r = run(command + " --quiet" + out);
+    EXPECT_EQ(r.exit_code, 2) << command << "\n" << r.output;
+    EXPECT_NE(r.output.find(expected), std::string::npos) << command << "\n" << r.output;
+  }
+}
+
 TEST(CliDesign, HybridLeastSquaresBandsAndLimits) {
   const fs::path dir = fresh_dir("evovox_cli_hybrid");
   const CliRun hybrid = run(kSmallDesign + "--method hybrid --population 8 --out " + (dir / "h").string());
   ASSERT_EQ(hybrid.exit_code, 0) << hybrid.output;
   const auto h = nlohmann::json::parse(file_text(dir / "h" / "summary.json"));
   EXPECT_EQ(h["method"], "hybrid");
+  // NEAT's share and the gradient method's rest together within the budget (kSmallDesign: 240).
+  EXPECT_LE(h["evaluations"].get<long>(), 240) << h.dump();
+  EXPECT_EQ(h["hybrid"]["gradient_budget"].get<long>(), 240 - h["hybrid"]["neat_solves"].get<long>());
   // Never worse than the evolved layout it started from.
   EXPECT_LE(h["reachability"]["printable_loss"].get<double>(), h["hybrid"]["neat_best_loss"].get<double>());
   // Resumed from its checkpoint (NEAT stage and every start finished) it ends the same.
@@ -375,7 +399,7 @@ TEST(CliDesign, HybridLeastSquaresBandsAndLimits) {
   const CliRun shape = run(kSmallDesign + "--method gradient --match shape --out " + (dir / "s").string());
   ASSERT_EQ(shape.exit_code, 0) << shape.output;
   const CliRun wrong_reference =
-      run(kSmallDesign + "--match shape --match-reference " + (fs::path(EVOVOX_SOURCE_DIR) / "data/layouts/checker-40x10.json").string() +
+      run(kSmallDesign + "--method gradient --match shape --match-reference " + (fs::path(EVOVOX_SOURCE_DIR) / "data/layouts/checker-40x10.json").string() +
           " --out " + (dir / "r").string());
   EXPECT_EQ(wrong_reference.exit_code, 2);
   EXPECT_NE(wrong_reference.output.find("not the envelope's"), std::string::npos) << wrong_reference.output;

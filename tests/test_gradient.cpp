@@ -375,7 +375,7 @@ TEST(GradientDesign, StartsSharedWithAnotherEngineGiveTheSameResult) {
   core::EvaluationPool local(task, 1), worker_pool(task, 1);
   // The worker's engine is built with another budget and seed: the requests carry both.
   GradientOptions worker_options = options;
-  worker_options.budget = 50;
+  worker_options.budget = 200;
   worker_options.seed = 99;
   const GradientDesign worker(task, worker_pool, worker_options);
   StartsOnAThread remote(worker);
@@ -439,7 +439,7 @@ TEST(GradientDesign, LeastSquaresWithCeresAndAnInitialDesignThatIsNeverWorsened)
   const double start_loss = task.make_continuous_evaluator({1.0})->evaluate(std::vector<double>(36, 0.5), false).loss;
   EXPECT_LT(lsq.final_loss, 0.1 * start_loss);
   // A good discrete initial design (the hybrid method's) is kept or improved.
-  const GradientSummary hybrid = GradientDesign(task, pool, quick_options(60), lsq.final_design).run();
+  const GradientSummary hybrid = GradientDesign(task, pool, quick_options(90), lsq.final_design).run();
   EXPECT_LE(hybrid.final_loss, lsq.final_loss);
 }
 
@@ -573,6 +573,54 @@ TEST(GradientDesign, ThePolishShareComesOutOfTheStarts) {
   EXPECT_LE(none.solves, 400);
   EXPECT_LE(half.solves, 400);
 }
+
+// A budget is a limit, never a target to overshoot: from the smallest valid budget up, with one
+// or several starts and either optimizer, a run uses at most its budget. (Before the minimum
+// was refused, the steps' floors of 5 solves made --budget 10 with 4 starts use 124.)
+struct BudgetCase {
+  int starts;
+  Algorithm algorithm;
+  long above_minimum;  // solves more than the minimum
+};
+
+std::ostream& operator<<(std::ostream& out, const BudgetCase& c) {
+  return out << c.starts << "starts_" << core::name_of(c.algorithm) << "_plus" << c.above_minimum;
+}
+
+class BudgetSweep : public ::testing::TestWithParam<BudgetCase> {};
+
+TEST_P(BudgetSweep, ARunNeverUsesMoreSolvesThanItsBudget) {
+  const ResonanceTask task(reachable_setup(5));
+  core::EvaluationPool pool(task, 2);
+  GradientOptions o = quick_options();
+  o.starts = GetParam().starts;
+  o.algorithm = GetParam().algorithm;
+  o.budget = o.minimum_budget() + GetParam().above_minimum;
+  const GradientSummary s = GradientDesign(task, pool, o).run();
+  ASSERT_NE(s.termination, Termination::kFailed) << s.message;
+  EXPECT_LE(s.solves, o.budget) << s.message;
+  EXPECT_LE(pool.evaluations(), s.solves);  // the exact solves are among those counted
+  // One solve fewer than the minimum is refused, naming what the starts need.
+  GradientOptions less = o;
+  less.budget = o.minimum_budget() - 1;
+  std::string error;
+  EXPECT_FALSE(less.IsValid(&error));
+  EXPECT_NE(error.find("is below the " + std::to_string(o.minimum_budget()) + " that " + std::to_string(o.starts) + " start(s) need"),
+            std::string::npos)
+      << error;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    StartsAndOptimizers, BudgetSweep,
+    ::testing::Values(BudgetCase{1, Algorithm::kMma, 0}, BudgetCase{2, Algorithm::kMma, 0}, BudgetCase{4, Algorithm::kMma, 0},
+                      BudgetCase{4, Algorithm::kMma, 7}, BudgetCase{3, Algorithm::kCcsaq, 13},
+                      BudgetCase{2, Algorithm::kLeastSquares, 0}, BudgetCase{4, Algorithm::kLeastSquares, 31},
+                      BudgetCase{2, Algorithm::kMma, 200}),
+    [](const auto& info) {
+      std::ostringstream name;
+      name << info.param;
+      return name.str();
+    });
 
 TEST(GradientDesign, RefusesBadOptionsAndCheckpoints) {
   const ResonanceTask task(reachable_setup(5));

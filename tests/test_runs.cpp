@@ -117,6 +117,7 @@ TEST(RunSettings, GradientSettingsAndOptionalLimitsRoundTrip) {
   bad.max_stiff_fraction = 1.5;
   EXPECT_NE(input_error_of([&] { build_problem(bad); }).find("max_stiff_fraction = 1.5"), std::string::npos);
   bad = small_tune();
+  bad.method = TuneMethod::kGradient;  // a NEAT run does not read the gradient settings
   bad.starts = 0;
   EXPECT_NE(input_error_of([&] { build_problem(bad); }).find("starts = 0"), std::string::npos);
   bad = small_tune();

@@ -18,6 +18,36 @@
 #include "evovox/materials/json_input.h"
 
 namespace evovox::gradient {
+namespace {
+
+// How a start's solves are shared: 60 % for the continuous optimum, the rest evenly over the
+// continuation steps, each at least kMinSolvesPerStep.
+long first_step_solves(long start_budget) {
+  return std::max<long>(kMinSolvesPerStep, static_cast<long>(0.6 * static_cast<double>(start_budget)));
+}
+long continuation_step_solves(long start_budget, std::size_t steps) {
+  if (steps == 0) return 0;
+  return std::max<long>(kMinSolvesPerStep, (start_budget - first_step_solves(start_budget)) / static_cast<long>(steps));
+}
+long share_of(double share, long budget) { return static_cast<long>(share * static_cast<double>(budget)); }
+long start_budget_of(const GradientOptions& o, long budget) {
+  return (budget - share_of(o.polish_share, budget) - share_of(o.refine_share, budget)) / o.starts;
+}
+
+}  // namespace
+
+long GradientOptions::minimum_budget() const {
+  constexpr long kLargest = 100000000;
+  for (long b = 10; b <= kLargest; ++b) {
+    const long per_start = start_budget_of(*this, b);
+    const long used = first_step_solves(per_start) + static_cast<long>(betas.size()) * continuation_step_solves(per_start, betas.size());
+    // The starts (which may exceed their share by the steps' floors), their thresholds and a
+    // hybrid's initial layout within the budget: the polish and the refinement take only what
+    // is left.
+    if (per_start >= 1 && starts * used + starts + 1 <= b) return b;
+  }
+  return kLargest + 1;
+}
 
 bool GradientOptions::IsValid(std::string* error) const {
   auto fail = [&](const std::string& what) {
@@ -48,6 +78,12 @@ bool GradientOptions::IsValid(std::string* error) const {
   if (!(relative_tolerance > 0.0 && relative_tolerance < 1.0)) return fail("relative_tolerance must be in (0, 1)");
   if (polish_batch < 1 || polish_batch > 10000) return fail("polish_batch must be in 1..10000");
   if (polish_rounds_without_gain < 1) return fail("polish_rounds_without_gain must be >= 1");
+  if (const long least = minimum_budget(); budget < least) {
+    return fail("budget = " + std::to_string(budget) + " modal solves is below the " + std::to_string(least) + " that " +
+                std::to_string(starts) + " start(s) need (each at least " + std::to_string(kMinSolvesPerStep) +
+                " solves for its continuous optimum and for each of its " + std::to_string(betas.size()) +
+                " projection steps, and one for its threshold); raise the budget or lower the starts");
+  }
   return true;
 }
 
@@ -221,10 +257,8 @@ StartRecord GradientDesign::run_start(int start, std::vector<double> x, const Pr
   // The continuous optimum: per-voxel graded materials (linear rule, no filter, no projection),
   // the relaxation that contains every discrete design; 60 % of the start's solves.
   const DesignFilter identity(space_, 0.0);
-  const long first = std::max<long>(5, static_cast<long>(0.6 * static_cast<double>(budget)));
-  const long per_step = options_.betas.empty()
-                            ? 0
-                            : std::max<long>(5, (budget - first) / static_cast<long>(options_.betas.size()));
+  const long first = first_step_solves(budget);
+  const long per_step = continuation_step_solves(budget, options_.betas.size());
   auto linear = task_.make_continuous_evaluator({1.0});
   StepProblem problem{space_, identity, constraints_, *linear, Projection{0.0, options_.eta}, progress};
   StepResult step = run_step(options_.algorithm, problem, x, first, options_.relative_tolerance);
@@ -346,11 +380,7 @@ void GradientDesign::restore(const nlohmann::json& doc, const std::string& origi
   }
 }
 
-long GradientDesign::start_budget() const {
-  const long polish_budget = static_cast<long>(options_.polish_share * static_cast<double>(options_.budget));
-  const long refine_budget = static_cast<long>(options_.refine_share * static_cast<double>(options_.budget));
-  return (options_.budget - polish_budget - refine_budget) / options_.starts;
-}
+long GradientDesign::start_budget() const { return start_budget_of(options_, options_.budget); }
 
 // The wire format of a remote start: the request names the start and carries its design and
 // solves (so a worker needs neither the hybrid's NEAT result nor its remaining budget); the reply

@@ -65,7 +65,9 @@ for f in best.json generations.csv checkpoint.json; do
 done
 # A gradient run's starts (and its polish's evaluations) across 2 ranks, a hybrid run across 3.
 for method in gradient hybrid; do
-  g=(tune --method $method --shape 20x5 --modes 4 --starts 4 --budget 300 --population 12 --threads 1 --quiet)
+  g=(tune --method $method --shape 20x5 --modes 4 --starts 4 --threads 1 --quiet)
+  # The hybrid's gradient part gets what NEAT leaves of the budget, and must hold 4 starts.
+  if [ $method = hybrid ]; then g+=(--budget 400 --population 12); else g+=(--budget 300); fi
   "$evovox" "${g[@]}" --out "$work/$method-single"
   ranks=2; [ $method = hybrid ] && ranks=3
   "${mpi[@]}" -np $ranks "$evovox" "${g[@]}" --out "$work/$method-ranks"

@@ -92,8 +92,18 @@ struct GradientOptions {
   // kSingle does, so the default budget's results do not depend on this.
   PolishMoves polish = PolishMoves::kPairs;
 
+  // The smallest budget that holds the starts: every start's continuous step and each of its
+  // continuation steps take at least kMinSolvesPerStep solves (more than the starts' share of a
+  // small budget), and each start's threshold one more; the polish and the refinement take only
+  // what is left. IsValid refuses a smaller budget, so that no run uses more solves than its
+  // budget.
+  long minimum_budget() const;
+
   bool IsValid(std::string* error) const;
 };
+
+// The fewest solves a continuous step (the first of a start, or a continuation step) is given.
+inline constexpr long kMinSolvesPerStep = 5;
 
 enum class Termination {
   kConverged,        // every step met its tolerance and the polish found no better change
