@@ -1287,6 +1287,11 @@ TEST(CliExport, SlicesForAPolyJetPrinterWithTheirManifest) {
 TEST(CliExport, SlicesStreamWithMemoryFarBelowOneSlice) {
   // 200 x 200 x 5 mm at 600 dpi: slices of 4724 x 4724 printer voxels, 67 MB each as RGB, 335 MB
   // for the stack. Written row by row, the program's peak stays near its size at rest.
+#if defined(__SANITIZE_ADDRESS__)
+  // scripts/sanitize.sh: the shadow memory and the quarantine of freed rows (up to 256 MB) are
+  // in the resident size, which then measures AddressSanitizer, not the program.
+  GTEST_SKIP() << "resident size is not the program's under AddressSanitizer";
+#endif
   const fs::path dir = fresh_dir("evovox_cli_big_slices");
   const fs::path layout = checker_layout(dir, 40, 40, 1, 5e-3);
   long peak_kb = 0;

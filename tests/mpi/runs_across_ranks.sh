@@ -7,6 +7,13 @@ evovox=$1
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 mpi=(mpirun --oversubscribe --allow-run-as-root)
+# Under AddressSanitizer (scripts/sanitize.sh) Open MPI's ranks report the allocations its
+# plugins keep (ompi_op_base_op_select and frames in plugins unloaded at exit, which no
+# suppression can name): leak checks are off here; every other test checks evovox's own.
+if ldd "$evovox" 2>/dev/null | grep -q libasan; then
+  export ASAN_OPTIONS="${ASAN_OPTIONS:-}:detect_leaks=0"
+  mpi+=(-x ASAN_OPTIONS)
+fi
 job=(tune --shape 20x5 --modes 4 --population 12 --generations 6 --runs 3 --threads 1 --quiet)
 
 "$evovox" "${job[@]}" --out "$work/single"
