@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "number_checks.h"
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
 #include "evovox/resonance/calibration.h"
@@ -149,7 +150,7 @@ Action register_calibrate_command(CLI::App& app) {
   cmd->add_option("--fit-materials", s->fit_materials, "Materials to fit, by name (default: every material the part uses)")
       ->delimiter(',');
   cmd->add_option("--mass", s->mass_kg, "Measured mass of the part (kg); needed to fit E and density of every material")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   cmd->add_option("--clamp", s->clamp, "How the part was held: grid faces, boxes, or none (free, on soft supports)")
       ->capture_default_str();
   cmd->add_flag("--plane-strain", s->plane_strain, "2-D plane strain instead of plane stress");

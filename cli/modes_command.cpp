@@ -11,6 +11,7 @@
 
 #include "evovox/runs/clamp_spec.h"
 #include "commands.h"
+#include "number_checks.h"
 #include "evovox/geometry/picture.h"
 #include "evovox/geometry/vtu.h"
 #include "evovox/fem/calculix.h"
@@ -155,7 +156,7 @@ Action register_modes_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--modes", settings->modes, "Number of modes")->check(CLI::Range(1, 1000))->capture_default_str();
   cmd->add_option("--voxel-size", settings->voxel_size_m, "Voxel edge length in metres")
-      ->check(CLI::PositiveNumber)
+      ->check(kPositive)
       ->capture_default_str();
   cmd->add_option("--clamp", settings->clamp,
                   "Clamped region(s): grid faces x-min, x-max, y-min, y-max, z-min, z-max, boxes "

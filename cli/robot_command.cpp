@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "number_checks.h"
 #include "evovox/cluster/job.h"
 #include "evovox/cluster/run_queue.h"
 #include "generation_loop.h"
@@ -701,7 +702,7 @@ Action register_robot_command(CLI::App& app) {
       "robot", "Evolve soft robots that walk (chapter 2), squeeze out of a cage (3) or walk by action potentials (4)");
   cmd->add_option("--shape", s->shape, "Design grid NXxNYxNZ")->capture_default_str();
   cmd->add_option("--voxel-size", s->voxel_size_m, "Voxel edge in metres (default 0.01; electro 0.001)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   cmd->add_option("--materials", s->materials,
                   "Material palette: built-in name or JSON file (default soft-robot; electro: electro)");
   add_enum_option(*cmd, "--decoder", s->decoder,
@@ -735,8 +736,8 @@ Action register_robot_command(CLI::App& app) {
   cmd->add_option("--cycles", s->cycles, "Actuation cycles measured (default 10; cage tasks and engine es 20)")
       ->check(CLI::Range(1, 100000));
   cmd->add_option("--settle", s->settle_s, "Settling time before actuation, s (default 0.5; electro 0.05)")
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--frequency", s->frequency_hz, "Actuation frequency, Hz")->check(CLI::PositiveNumber)->capture_default_str();
+      ->check(kNonNegative);
+  cmd->add_option("--frequency", s->frequency_hz, "Actuation frequency, Hz")->check(kPositive)->capture_default_str();
   add_enum_option(*cmd, "--penalty", s->penalty, "Fitness penalty (section 2.4.2)");
   cmd->add_option("--min-fill", s->min_fill, "Smallest fraction of the grid a valid robot fills (default 0; engine es 0.1)")
       ->check(CLI::Range(0.0, 1.0));
@@ -774,7 +775,7 @@ Action register_robot_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--pacemaker-rate", s->pacemaker_rate_hz,
                   "Electro: pacemaker beats per second (4.3.2: 40, or 80, one per refractory period)")
-      ->check(CLI::PositiveNumber)
+      ->check(kPositive)
       ->capture_default_str();
   cmd->add_option("--evaluation-time", s->evaluation_s, "Electro: simulated time after settling, s (0.5: 20 beats at 40)")
       ->check(CLI::Range(1e-6, 60.0))
@@ -812,11 +813,11 @@ Action register_simulate_command(CLI::App& app) {
   cmd->add_option("--materials", s->materials, "Material palette (default: soft-robot, or the .vxa's own)");
   cmd->add_option("--cycles", s->cycles, "Actuation cycles (default 10; cage tasks 20, as `robot` measures them)")
       ->check(CLI::Range(1, 100000));
-  cmd->add_option("--settle", s->settle_s, "Settling time before actuation, s")->check(CLI::NonNegativeNumber)->capture_default_str();
-  cmd->add_option("--frequency", s->frequency_hz, "Actuation frequency, Hz")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--settle", s->settle_s, "Settling time before actuation, s")->check(kNonNegative)->capture_default_str();
+  cmd->add_option("--frequency", s->frequency_hz, "Actuation frequency, Hz")->check(kPositive)->capture_default_str();
   cmd->add_option("--trajectory", s->trajectory, "Write time, centre of mass and energy as CSV (100 rows per second)");
   cmd->add_option("--frames", s->frames, "Write every voxel's position as CSV at --frame-rate");
-  cmd->add_option("--frame-rate", s->frame_rate_hz, "Frames per second for --frames")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--frame-rate", s->frame_rate_hz, "Frames per second for --frames")->check(kPositive)->capture_default_str();
   cmd->add_flag("--self-collision", s->self_collision, "Surface voxels collide with each other");
   cmd->add_option("--physics", s->physics,
                   "Soft-body model: voxelyze (Voxelyze's, term by term), voxelyze-corrected (its floor, damping and "
@@ -867,7 +868,7 @@ Action register_simulate_command(CLI::App& app) {
       ->check(CLI::IsMember({"pacemaker", "touch"}))
       ->capture_default_str();
   cmd->add_option("--pacemaker-rate", s->pacemaker_rate_hz, "Electro: beats per second")
-      ->check(CLI::PositiveNumber)
+      ->check(kPositive)
       ->capture_default_str();
   cmd->add_option("--evaluation-time", s->evaluation_s, "Electro: simulated time after settling, s")
       ->check(CLI::Range(1e-6, 60.0))

@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "number_checks.h"
 #include "evovox/materials/json_input.h"
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
@@ -397,7 +398,7 @@ Action register_stats_command(CLI::App& app) {
   cmd->add_option("--generation", *generation,
                   "Compare each run's best ever up to generation G (its row of generations.csv): a look part-way "
                   "through the runs")
-      ->check(CLI::NonNegativeNumber);
+      ->check(kNonNegative);
   auto at_half_step = std::make_shared<bool>(false);
   cmd->add_flag("--at-half-step", *at_half_step,
                 "Walking runs: compare each champion's displacement re-measured at half the time step "

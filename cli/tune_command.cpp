@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "number_checks.h"
 #include "evovox/cluster/job.h"
 #include "evovox/cluster/run_queue.h"
 #include "generation_loop.h"
@@ -261,7 +262,7 @@ Action register_tune_command(CLI::App& app) {
   cmd->add_option("--threads", settings->threads, "Evaluation threads (0 = all cores)")->check(CLI::Range(0, 1024))->capture_default_str();
   cmd->add_option("--max-memory", settings->max_memory_gib,
                   "Memory (GiB) all threads' models may take, estimated before anything is allocated (0 = the machine's)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(kNonNegative)
       ->capture_default_str();
   cmd->add_option("--checkpoint-every", settings->checkpoint_every, "Write checkpoint.json every K generations")
       ->check(CLI::Range(1, 1000000))

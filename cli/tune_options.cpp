@@ -1,6 +1,7 @@
 #include "tune_options.h"
 
 #include "enum_option.h"
+#include "number_checks.h"
 
 namespace evovox::cli {
 
@@ -18,7 +19,7 @@ void add_problem_options(CLI::App& cmd, runs::TuneSettings& s) {
   cmd.add_option("--materials", s.materials,
                  "Material library: built-in name or JSON file (default: a --layout file's own, else paper-two)");
   cmd.add_option("--voxel-size", s.voxel_size_m, "Voxel edge in metres (for --shape)")
-      ->check(CLI::PositiveNumber)
+      ->check(kPositive)
       ->capture_default_str();
   cmd.add_option("--clamp", s.clamp,
                  "Clamped region(s): grid faces x-min ... z-max, boxes box:X0,Y0,Z0,X1,Y1,Z1 in metres (in the "
@@ -42,7 +43,7 @@ void add_problem_options(CLI::App& cmd, runs::TuneSettings& s) {
       ->capture_default_str();
   cmd.add_option("--max-stiff-fraction", s.max_stiff_fraction, "Largest share of the stiffest material (0..1)")
       ->check(CLI::Range(0.0, 1.0));
-  cmd.add_option("--max-mass", s.max_mass_kg, "Largest mass of the part (kg)")->check(CLI::PositiveNumber);
+  cmd.add_option("--max-mass", s.max_mass_kg, "Largest mass of the part (kg)")->check(kPositive);
   add_enum_option(cmd, "--match", s.match,
                   "sorted: target i is the i-th lowest frequency; shape: the mode most like reference mode i (MAC)");
   cmd.add_option("--match-reference", s.match_reference,

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "commands.h"
+#include "number_checks.h"
 #include "evovox/materials/atomic_file.h"
 #include "evovox/geometry/picture.h"
 #include "evovox/geometry/voxelize.h"
@@ -62,7 +63,7 @@ Action register_voxelize_command(CLI::App& app) {
       ->check(CLI::Range(1, 2000))
       ->capture_default_str();
   cmd->add_option("--voxel-size", settings->voxel_size_m, "Voxel edge in metres (overrides --resolution)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   cmd->add_option("--unit", settings->unit, "Unit of the mesh file's coordinates")
       ->check(CLI::IsMember({"mm", "m"}))
       ->capture_default_str();

@@ -83,6 +83,18 @@ TEST(Cli, BadUsageExitsWithTwoAndSaysWhy) {
   EXPECT_EQ(bad_library.exit_code, 2);
   EXPECT_NE(bad_library.output.find("unknown material library"), std::string::npos) << bad_library.output;
 
+  // Signs and finiteness say what is allowed (CLI11's own checks wrote DBL_MAX out in full and
+  // refused 0 as "not in range 0.000000 to ...").
+  for (const auto& [command, expected] : std::vector<std::pair<std::string, std::string>>{
+           {"modes --voxel-size 0", "--voxel-size: Value 0 is outside the allowed range (a finite number > 0)"},
+           {"modes --voxel-size 1e400", "a finite number > 0"},
+           {"modes --voxel-size abc", "--voxel-size: 'abc' is not a number"},
+           {"tune --max-memory -1", "--max-memory: Value -1 is outside the allowed range (a finite number >= 0)"}}) {
+    const CliRun r = run(command);
+    EXPECT_EQ(r.exit_code, 2) << command << "\n" << r.output;
+    EXPECT_NE(r.output.find(expected), std::string::npos) << command << "\n" << r.output;
+    EXPECT_EQ(r.output.find("179769"), std::string::npos) << r.output;
+  }
   EXPECT_EQ(run("modes --modes 0").exit_code, 2);
   EXPECT_EQ(run("frobnicate").exit_code, 2);
   EXPECT_EQ(run("modes --help").exit_code, 0);
