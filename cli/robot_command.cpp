@@ -172,8 +172,25 @@ void print_step_convergence(const locomotion::StepConvergence& c, bool ensemble)
 int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem& problem, bool resume,
                   core::RemoteWorkers* remote = nullptr);
 
+// An option of another task than the one simulated would be ignored without a word: refused.
+void refuse_options_of_other_tasks(const std::string& task, const CLI::App& command) {
+  const auto refuse = [&](const std::vector<std::string>& options, const std::string& which) {
+    for (const std::string& option : options) {
+      if (command.count(option) > 0) throw InputError(option + ": applies to " + which + ", not --task " + task);
+    }
+  };
+  const bool electro = task == "electro", caged = task == "cage-reach" || task == "cage-move";
+  if (!electro) {
+    refuse({"--pacemaker", "--drive", "--pacemaker-rate", "--evaluation-time", "--first-stroke"}, "--task electro");
+  }
+  if (!caged) refuse({"--cage", "--aperture"}, "the cage tasks (--task cage-reach or cage-move)");
+  // Chapter 4's muscles contract when their cells fire, not at a driving frequency.
+  if (electro) refuse({"--frequency"}, "robots whose muscles are driven at a frequency (locomotion and the cage tasks)");
+}
+
 int run_robot(runs::RobotSettings settings, Distribution distribution, const CLI::App& command) {
   const bool resume = settings_for_run(runs::robot_settings_table(), settings, command);
+  refuse_options_of_other_tasks(settings.task, command);
   if (resume) settings.runs = 1;  // a resumed directory holds one run
   // A resumed run continues as it was made, settings newer than it included.
   if (resume) runs::keep_saved_run_semantics(settings, read_json_file(fs::path(settings.resume_dir) / "config.json"));
@@ -607,6 +624,9 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
   if (!converge && (command.count("--max-halvings") > 0 || command.count("--agreeing-halvings") > 0)) {
     throw InputError("--max-halvings and --agreeing-halvings: set the search of --converge, which is not given");
   }
+  if (s.ensemble == 0 && command.count("--jitter") > 0) throw InputError("--jitter: nudges the members of --ensemble, which is not given");
+  if (s.frames.empty() && command.count("--frame-rate") > 0) throw InputError("--frame-rate: sets the rate of --frames, which is not given");
+  refuse_options_of_other_tasks(s.task, command);
   if (s.task == "electro") return simulate_electro_robot(s, command, layout, library);
   if (s.task == "cage-reach" || s.task == "cage-move") return simulate_caged_robot(s, command, layout, library);
   // Chapter 4's cells actuate only by their membrane model: heating their muscles would be

@@ -356,6 +356,26 @@ TEST(CliDesign, OptionsOfAnotherMethodAreRefusedNotIgnored) {
   }
 }
 
+TEST(CliRobot, OptionsOfAnotherTaskAreRefusedNotIgnored) {
+  // Each was ignored without a word: a walking robot "in" an 8x8x5 cage, an electro robot
+  // "driven" at 3 Hz, a single run "nudged".
+  const std::string robot = (fs::path(EVOVOX_SOURCE_DIR) / "docs/evidence/robots/best-seed-4.vxa").string();
+  const std::string out = " --quiet --out " + fresh_dir("evovox_cli_other_task").string();
+  const std::vector<std::pair<std::string, std::string>> cases{
+      {"robot --cage 8x8x5" + out, "--cage: applies to the cage tasks (--task cage-reach or cage-move), not --task locomotion"},
+      {"robot --task cage-move --pacemaker top-corner" + out, "--pacemaker: applies to --task electro, not --task cage-move"},
+      {"robot --task electro --frequency 3" + out, "--frequency: applies to robots whose muscles are driven at a frequency"},
+      {"simulate " + robot + " --aperture 3", "--aperture: applies to the cage tasks"},
+      {"simulate " + robot + " --jitter 0.01", "--jitter: nudges the members of --ensemble, which is not given"},
+      {"simulate " + robot + " --frame-rate 10", "--frame-rate: sets the rate of --frames, which is not given"},
+  };
+  for (const auto& [command, expected] : cases) {
+    const CliRun r = run(command);
+    EXPECT_EQ(r.exit_code, 2) << command << "\n" << r.output;
+    EXPECT_NE(r.output.find(expected), std::string::npos) << command << "\n" << r.output;
+  }
+}
+
 TEST(CliDesign, HybridLeastSquaresBandsAndLimits) {
   const fs::path dir = fresh_dir("evovox_cli_hybrid");
   const CliRun hybrid = run(kSmallDesign + "--method hybrid --population 8 --out " + (dir / "h").string());
