@@ -112,6 +112,26 @@ int run_export(const ExportSettings& s, const CLI::App& command) {
                      " is outside the library '" + library.name() + "' (allowed 1.." + std::to_string(library.size()) + ")");
   }
   const std::vector<std::string> formats = split_formats(s.formats);
+  {
+    // An option of a format not written would be ignored without a word: refused.
+    const auto writes = [&](std::initializer_list<const char*> any) {
+      return std::any_of(any.begin(), any.end(),
+                         [&](const char* f) { return std::find(formats.begin(), formats.end(), f) != formats.end(); });
+    };
+    std::string listed;
+    for (const std::string& f : formats) listed += (listed.empty() ? "" : ",") + f;
+    const auto refuse_unless = [&](bool written, std::initializer_list<const char*> options, const std::string& which) {
+      for (const char* option : options) {
+        if (!written && command.count(option) > 0) {
+          throw InputError(std::string(option) + ": applies to --format " + which + ", which is not among the formats written (" + listed + ")");
+        }
+      }
+    };
+    refuse_unless(writes({"slices"}), {"--printer", "--dpi-x", "--dpi-y", "--layer", "--palette", "--compression"}, "slices");
+    refuse_unless(writes({"stl"}), {"--ascii"}, "stl");
+    refuse_unless(writes({"stl", "3mf"}), {"--unit", "--no-merge", "--mix-levels", "--check"}, "stl or 3mf");
+    refuse_unless(writes({"vtu"}), {"--modes", "--clamp"}, "vtu");
+  }
   const fs::path stem = s.out.empty() ? fs::path(s.layout_file).stem() : fs::path(s.out);
   if (stem.has_parent_path()) create_output_directory(stem.parent_path());
   const auto with_suffix = [&stem](const std::string& suffix) {

@@ -678,6 +678,25 @@ TEST(CliStats, AnEarlierGenerationAndTheHalfStep) {
 
 // ---- Exports, voxelisation and envelopes from meshes -----------------------------------------
 
+TEST(CliExport, OptionsOfAFormatNotWrittenAreRefused) {
+  // Each was ignored without a word: slices' resolution on an STL, mode shapes on a picture.
+  const fs::path dir = fresh_dir("evovox_cli_export_options");
+  const std::string layout = std::string(EVOVOX_SOURCE_DIR) + "/data/layouts/checker-40x10.json";
+  const std::vector<std::pair<std::string, std::string>> cases{
+      {"--format stl --dpi-x 300", "--dpi-x: applies to --format slices, which is not among the formats written (stl)"},
+      {"--format png --modes 3", "--modes: applies to --format vtu, which is not among the formats written (png)"},
+      {"--format 3mf --ascii", "--ascii: applies to --format stl"},
+      {"--format vtu,json --unit m", "--unit: applies to --format stl or 3mf, which is not among the formats written (vtu,json)"},
+  };
+  for (const auto& [options, expected] : cases) {
+    const CliRun r = run("export " + layout + " " + options + " --out " + (dir / "x").string());
+    EXPECT_EQ(r.exit_code, 2) << options << "\n" << r.output;
+    EXPECT_NE(r.output.find(expected), std::string::npos) << options << "\n" << r.output;
+  }
+  EXPECT_FALSE(fs::exists(dir / "x.png"));  // refused before anything is written
+  fs::remove_all(dir);
+}
+
 TEST(CliExport, PrintableBodiesPassTheCheck) {
   const fs::path dir = fresh_dir("evovox_cli_export");
   const std::string layout = std::string(EVOVOX_SOURCE_DIR) + "/data/layouts/checker-40x10.json";
