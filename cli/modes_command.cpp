@@ -45,6 +45,12 @@ struct ModesSettings {
 };
 
 int run_modes(const ModesSettings& s, const CLI::App& command) {
+  for (const char* option : {"--shape", "--fill"}) {  // they make the layout a --layout file already is
+    if (!s.layout_file.empty() && command.count(option) > 0) {
+      throw InputError(std::string(option) + ": describes a filled built-in shape, and --layout " + s.layout_file +
+                       " gives the layout; use one or the other");
+    }
+  }
   VoxelLayout layout;
   if (!s.layout_file.empty()) layout = VoxelLayout::load_file(s.layout_file);
   // A layout file's own library, unless --materials says otherwise.

@@ -95,6 +95,9 @@ TEST(Cli, BadUsageExitsWithTwoAndSaysWhy) {
     EXPECT_NE(r.output.find(expected), std::string::npos) << command << "\n" << r.output;
     EXPECT_EQ(r.output.find("179769"), std::string::npos) << r.output;
   }
+  const CliRun shape_and_layout = run("modes --layout " + std::string(EVOVOX_SOURCE_DIR) + "/data/layouts/checker-40x10.json --fill soft");
+  EXPECT_EQ(shape_and_layout.exit_code, 2);  // --fill was ignored
+  EXPECT_NE(shape_and_layout.output.find("--fill: describes a filled built-in shape"), std::string::npos) << shape_and_layout.output;
   EXPECT_EQ(run("modes --modes 0").exit_code, 2);
   EXPECT_EQ(run("frobnicate").exit_code, 2);
   EXPECT_EQ(run("modes --help").exit_code, 0);
