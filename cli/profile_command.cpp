@@ -102,7 +102,16 @@ Action register_profile_command(CLI::App& app) {
   cmd->add_option("--check-starts", check->starts, "Starts for --check")->check(CLI::Range(1, 100))->capture_default_str();
   cmd->add_option("--threads", check->threads, "Threads for --check (0 = all cores)")->check(CLI::Range(0, 1024));
   cmd->add_flag("--json", *json_output, "Machine-readable output");
-  return [settings, check, json_output]() {
+  return [settings, check, json_output, cmd]() {
+    refuse_unused_problem_options(*settings, *cmd);
+    if (!check->file.empty() && cmd->count("--targets") > 0) {
+      throw InputError("--targets: --check " + check->file + " gives the targets to check; give one of them");
+    }
+    for (const char* option : {"--check-budget", "--check-starts", "--threads"}) {
+      if (check->file.empty() && cmd->count(option) > 0) {
+        throw InputError(std::string(option) + ": sets the design of --check, which is not given");
+      }
+    }
     if (!check->file.empty()) return run_check(*settings, *check, *json_output);
     const runs::TuneProblem problem = runs::build_problem(*settings);
     const auto& targets = problem.task->setup().targets_hz;

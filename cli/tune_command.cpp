@@ -157,6 +157,7 @@ void refuse_options_of_other_methods(runs::TuneMethod method, const CLI::App& co
 int run_tune(runs::TuneSettings settings, Distribution distribution, const CLI::App& command) {
   const bool resume = settings_for_run(runs::tune_settings_table(), settings, command);
   refuse_options_of_other_methods(settings.method, command);
+  refuse_unused_problem_options(settings, command);
   if (resume) settings.runs = 1;  // a resumed directory holds one run
   const runs::TuneProblem problem =
       with_settings_origin(settings_origin(settings), [&]() { return runs::build_problem(settings); });

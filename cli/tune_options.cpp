@@ -2,6 +2,7 @@
 
 #include "enum_option.h"
 #include "number_checks.h"
+#include "evovox/materials/input_error.h"
 
 namespace evovox::cli {
 
@@ -49,6 +50,22 @@ void add_problem_options(CLI::App& cmd, runs::TuneSettings& s) {
   cmd.add_option("--match-reference", s.match_reference,
                  "Layout whose mode shapes the targets follow with --match shape (default: the all-stiff envelope)")
       ->check(CLI::ExistingFile);
+}
+
+void refuse_unused_problem_options(const runs::TuneSettings& s, const CLI::App& command) {
+  const auto refuse = [&](const char* option, bool unused, const std::string& why) {
+    if (unused && command.count(option) > 0) throw InputError(std::string(option) + ": " + why);
+  };
+  const std::string given = !s.envelope.empty() ? "--envelope " + s.envelope : "--layout " + s.layout;
+  const bool from_file = !s.envelope.empty() || !s.layout.empty();
+  refuse("--shape", from_file, "the envelope is " + given + "'s; give one of --shape, --layout and --envelope");
+  refuse("--layout", !s.envelope.empty(), "the envelope is " + given + "'s; give one of --shape, --layout and --envelope");
+  refuse("--voxel-size", from_file,
+         "sets the voxels of --shape; " + given + " has its own" + (s.envelope.empty() ? "" : " (from --resolution)"));
+  refuse("--resolution", s.envelope.empty(), "sets how an --envelope mesh is voxelised, and none is given");
+  refuse("--envelope-unit", s.envelope.empty(), "is the unit of an --envelope mesh, and none is given");
+  refuse("--profile-seed", !s.targets.empty(), "generates targets, and --targets " + s.targets + " gives them");
+  refuse("--band-modes", s.avoid.empty(), "sets the modes checked against --avoid bands, and none is given");
 }
 
 }  // namespace evovox::cli

@@ -351,9 +351,16 @@ TEST(CliDesign, OptionsOfAnotherMethodAreRefusedNotIgnored) {
       {"tune --method lsq --optimizer ccsaq", "--optimizer: applies to --method gradient and hybrid"},
       {"tune --method gradient --budget 100", "budget = 100 modal solves is below the 169 that 4 start(s) need"},
       {"tune --method hybrid --budget 350", "leaves the gradient method as few as 146 after CPPN-NEAT's share"},
+      // and options the problem's other settings leave unused
+      {"tune --layout " + std::string(EVOVOX_SOURCE_DIR) + "/data/layouts/checker-40x10.json --shape 3x3",
+       "--shape: the envelope is --layout"},
+      {"tune --targets " + std::string(EVOVOX_SOURCE_DIR) + "/tests/fuzz-corpus/targets/targets.csv --modes 3 --profile-seed 5",
+       "--profile-seed: generates targets, and --targets"},
+      {"profile --resolution 8", "--resolution: sets how an --envelope mesh is voxelised, and none is given"},
+      {"profile --check-budget 300", "--check-budget: sets the design of --check, which is not given"},
   };
   for (const auto& [command, expected] : cases) {
-    const CliRun r = run(command + " --quiet" + out);
+    const CliRun r = run(command + (command.rfind("tune", 0) == 0 ? " --quiet" + out : std::string()));
     EXPECT_EQ(r.exit_code, 2) << command << "\n" << r.output;
     EXPECT_NE(r.output.find(expected), std::string::npos) << command << "\n" << r.output;
   }
