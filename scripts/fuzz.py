@@ -57,6 +57,8 @@ KINDS = {
                        "robot --config {in} --generations 1 --population 2 --threads 1 --quiet --out {tmp}"),
     "targets-csv": (["targets/targets.csv"], None, "profile --shape 8x4 --modes 3 --targets {in}"),
     "targets-json": (["targets/targets.json"], None, "profile --shape 8x4 --modes 3 --targets {in}"),
+    "measured": (["measured/measured.txt"], None,
+                 "calibrate --layout " + os.path.join(CORPUS, "layout/beam.json") + " --measured {in} --fit E --out {tmp}.json"),
     "vxa": (["vxa/robot.vxa"], None, "simulate {in} --cycles 1"),
     "stl": (["mesh/beam_stiff.stl", "mesh/ascii_soft.stl"], None, "voxelize {in} --resolution 6 --out {tmp}.json"),
     "obj": (["mesh/cube.obj"], None, "voxelize {in} --resolution 6 --out {tmp}.json"),
