@@ -19,6 +19,7 @@
 #include "evovox/runs/clamp_spec.h"
 #include "evovox/runs/robot_settings.h"
 #include "commands.h"
+#include "option_use.h"
 #include "run_inputs.h"
 #include "evovox/fem/modal_model.h"
 #include "evovox/geometry/layout_export.h"
@@ -120,17 +121,13 @@ int run_export(const ExportSettings& s, const CLI::App& command) {
     };
     std::string listed;
     for (const std::string& f : formats) listed += (listed.empty() ? "" : ",") + f;
-    const auto refuse_unless = [&](bool written, std::initializer_list<const char*> options, const std::string& which) {
-      for (const char* option : options) {
-        if (!written && command.count(option) > 0) {
-          throw InputError(std::string(option) + ": applies to --format " + which + ", which is not among the formats written (" + listed + ")");
-        }
-      }
-    };
-    refuse_unless(writes({"slices"}), {"--printer", "--dpi-x", "--dpi-y", "--layer", "--palette", "--compression"}, "slices");
-    refuse_unless(writes({"stl"}), {"--ascii"}, "stl");
-    refuse_unless(writes({"stl", "3mf"}), {"--unit", "--no-merge", "--mix-levels", "--check"}, "stl or 3mf");
-    refuse_unless(writes({"vtu"}), {"--modes", "--clamp"}, "vtu");
+    const std::string not_written = ", which is not among the formats written (" + listed + ")";
+    refuse_if_given(command, {"--printer", "--dpi-x", "--dpi-y", "--layer", "--palette", "--compression"}, !writes({"slices"}),
+                    "applies to --format slices" + not_written);
+    refuse_if_given(command, {"--ascii"}, !writes({"stl"}), "applies to --format stl" + not_written);
+    refuse_if_given(command, {"--unit", "--no-merge", "--mix-levels", "--check"}, !writes({"stl", "3mf"}),
+                    "applies to --format stl or 3mf" + not_written);
+    refuse_if_given(command, {"--modes", "--clamp"}, !writes({"vtu"}), "applies to --format vtu" + not_written);
   }
   const fs::path stem = s.out.empty() ? fs::path(s.layout_file).stem() : fs::path(s.out);
   if (stem.has_parent_path()) create_output_directory(stem.parent_path());

@@ -12,6 +12,7 @@
 #include "evovox/runs/clamp_spec.h"
 #include "commands.h"
 #include "number_checks.h"
+#include "option_use.h"
 #include "evovox/geometry/picture.h"
 #include "evovox/geometry/vtu.h"
 #include "evovox/fem/calculix.h"
@@ -45,12 +46,8 @@ struct ModesSettings {
 };
 
 int run_modes(const ModesSettings& s, const CLI::App& command) {
-  for (const char* option : {"--shape", "--fill"}) {  // they make the layout a --layout file already is
-    if (!s.layout_file.empty() && command.count(option) > 0) {
-      throw InputError(std::string(option) + ": describes a filled built-in shape, and --layout " + s.layout_file +
-                       " gives the layout; use one or the other");
-    }
-  }
+  refuse_if_given(command, {"--shape", "--fill"}, !s.layout_file.empty(),
+                  "describes a filled built-in shape, and --layout " + s.layout_file + " gives the layout; use one or the other");
   VoxelLayout layout;
   if (!s.layout_file.empty()) layout = VoxelLayout::load_file(s.layout_file);
   // A layout file's own library, unless --materials says otherwise.

@@ -13,6 +13,7 @@
 #include "evovox/core/evaluation_pool.h"
 #include "evovox/gradient/gradient_design.h"
 #include "evovox/runs/tune_settings.h"
+#include "option_use.h"
 #include "tune_options.h"
 #include "tune_runs.h"
 
@@ -104,14 +105,10 @@ Action register_profile_command(CLI::App& app) {
   cmd->add_flag("--json", *json_output, "Machine-readable output");
   return [settings, check, json_output, cmd]() {
     refuse_unused_problem_options(*settings, *cmd);
-    if (!check->file.empty() && cmd->count("--targets") > 0) {
-      throw InputError("--targets: --check " + check->file + " gives the targets to check; give one of them");
-    }
-    for (const char* option : {"--check-budget", "--check-starts", "--threads"}) {
-      if (check->file.empty() && cmd->count(option) > 0) {
-        throw InputError(std::string(option) + ": sets the design of --check, which is not given");
-      }
-    }
+    refuse_if_given(*cmd, {"--targets"}, !check->file.empty(),
+                    "--check " + check->file + " gives the targets to check; give one of them");
+    refuse_if_given(*cmd, {"--check-budget", "--check-starts", "--threads"}, check->file.empty(),
+                    "sets the design of --check, which is not given");
     if (!check->file.empty()) return run_check(*settings, *check, *json_output);
     const runs::TuneProblem problem = runs::build_problem(*settings);
     const auto& targets = problem.task->setup().targets_hz;

@@ -14,6 +14,7 @@
 
 #include "commands.h"
 #include "number_checks.h"
+#include "option_use.h"
 #include "evovox/cluster/job.h"
 #include "evovox/cluster/run_queue.h"
 #include "generation_loop.h"
@@ -174,18 +175,14 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
 
 // An option of another task than the one simulated would be ignored without a word: refused.
 void refuse_options_of_other_tasks(const std::string& task, const CLI::App& command) {
-  const auto refuse = [&](const std::vector<std::string>& options, const std::string& which) {
-    for (const std::string& option : options) {
-      if (command.count(option) > 0) throw InputError(option + ": applies to " + which + ", not --task " + task);
-    }
-  };
+  const std::string not_this = ", not --task " + task;
   const bool electro = task == "electro", caged = task == "cage-reach" || task == "cage-move";
-  if (!electro) {
-    refuse({"--pacemaker", "--drive", "--pacemaker-rate", "--evaluation-time", "--first-stroke"}, "--task electro");
-  }
-  if (!caged) refuse({"--cage", "--aperture"}, "the cage tasks (--task cage-reach or cage-move)");
+  refuse_if_given(command, {"--pacemaker", "--drive", "--pacemaker-rate", "--evaluation-time", "--first-stroke"}, !electro,
+                  "applies to --task electro" + not_this);
+  refuse_if_given(command, {"--cage", "--aperture"}, !caged, "applies to the cage tasks (--task cage-reach or cage-move)" + not_this);
   // Chapter 4's muscles contract when their cells fire, not at a driving frequency.
-  if (electro) refuse({"--frequency"}, "robots whose muscles are driven at a frequency (locomotion and the cage tasks)");
+  refuse_if_given(command, {"--frequency"}, electro,
+                  "applies to robots whose muscles are driven at a frequency (locomotion and the cage tasks)" + not_this);
 }
 
 int run_robot(runs::RobotSettings settings, Distribution distribution, const CLI::App& command) {
@@ -624,8 +621,8 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
   if (!converge && (command.count("--max-halvings") > 0 || command.count("--agreeing-halvings") > 0)) {
     throw InputError("--max-halvings and --agreeing-halvings: set the search of --converge, which is not given");
   }
-  if (s.ensemble == 0 && command.count("--jitter") > 0) throw InputError("--jitter: nudges the members of --ensemble, which is not given");
-  if (s.frames.empty() && command.count("--frame-rate") > 0) throw InputError("--frame-rate: sets the rate of --frames, which is not given");
+  refuse_if_given(command, {"--jitter"}, s.ensemble == 0, "nudges the members of --ensemble, which is not given");
+  refuse_if_given(command, {"--frame-rate"}, s.frames.empty(), "sets the rate of --frames, which is not given");
   refuse_options_of_other_tasks(s.task, command);
   if (s.task == "electro") return simulate_electro_robot(s, command, layout, library);
   if (s.task == "cage-reach" || s.task == "cage-move") return simulate_caged_robot(s, command, layout, library);

@@ -32,6 +32,7 @@
 #include "evovox/engines/direct_evolution.h"
 #include "evovox/gradient/gradient_design.h"
 #include "evovox/resonance/resonance_task.h"
+#include "option_use.h"
 #include "progress.h"
 #include "run_inputs.h"
 #include "shared_run.h"
@@ -133,25 +134,17 @@ int run_one(const runs::TuneSettings& settings, const runs::TuneProblem& problem
 // An option of another method than the run's would be ignored without a word: refused.
 void refuse_options_of_other_methods(runs::TuneMethod method, const CLI::App& command) {
   using M = runs::TuneMethod;
-  const std::string name(core::name_of(method));
-  const auto refuse = [&](const std::vector<std::string>& options, const std::string& which) {
-    for (const std::string& option : options) {
-      if (command.count(option) > 0) {
-        throw InputError(option + ": applies to " + which + ", and this run's --method is " + name);
-      }
-    }
-  };
-  if (method == M::kEvolution) {
-    refuse({"--optimizer", "--starts", "--budget", "--filter-radius", "--penalty", "--polish", "--polish-share"},
-           "the gradient methods (--method gradient, hybrid or lsq)");
-  }
-  if (method != M::kHybrid) refuse({"--hybrid-share"}, "--method hybrid");
-  if (method == M::kGradient || method == M::kLeastSquares) {
-    refuse({"--generations", "--population", "--selection", "--encoding"},
-           "CPPN-NEAT (--method evolution, and the first part of hybrid)");
-    refuse({"--checkpoint-every"}, "CPPN-NEAT's generations (a gradient run checkpoints after every start)");
-  }
-  if (method == M::kLeastSquares) refuse({"--optimizer"}, "--method gradient and hybrid (lsq is Ceres)");
+  const std::string run = ", and this run's --method is " + std::string(core::name_of(method));
+  const bool gradient_only = method == M::kGradient || method == M::kLeastSquares;
+  refuse_if_given(command, {"--optimizer", "--starts", "--budget", "--filter-radius", "--penalty", "--polish", "--polish-share"},
+                  method == M::kEvolution, "applies to the gradient methods (--method gradient, hybrid or lsq)" + run);
+  refuse_if_given(command, {"--hybrid-share"}, method != M::kHybrid, "applies to --method hybrid" + run);
+  refuse_if_given(command, {"--generations", "--population", "--selection", "--encoding"}, gradient_only,
+                  "applies to CPPN-NEAT (--method evolution, and the first part of hybrid)" + run);
+  refuse_if_given(command, {"--checkpoint-every"}, gradient_only,
+                  "applies to CPPN-NEAT's generations (a gradient run checkpoints after every start)" + run);
+  refuse_if_given(command, {"--optimizer"}, method == M::kLeastSquares,
+                  "applies to --method gradient and hybrid (lsq is Ceres)" + run);
 }
 
 int run_tune(runs::TuneSettings settings, Distribution distribution, const CLI::App& command) {

@@ -2,7 +2,7 @@
 
 #include "enum_option.h"
 #include "number_checks.h"
-#include "evovox/materials/input_error.h"
+#include "option_use.h"
 
 namespace evovox::cli {
 
@@ -53,9 +53,7 @@ void add_problem_options(CLI::App& cmd, runs::TuneSettings& s) {
 }
 
 void refuse_unused_problem_options(const runs::TuneSettings& s, const CLI::App& command) {
-  const auto refuse = [&](const char* option, bool unused, const std::string& why) {
-    if (unused && command.count(option) > 0) throw InputError(std::string(option) + ": " + why);
-  };
+  const auto refuse = [&](const char* option, bool unused, const std::string& why) { refuse_if_given(command, {option}, unused, why); };
   const std::string given = !s.envelope.empty() ? "--envelope " + s.envelope : "--layout " + s.layout;
   const bool from_file = !s.envelope.empty() || !s.layout.empty();
   refuse("--shape", from_file, "the envelope is " + given + "'s; give one of --shape, --layout and --envelope");
