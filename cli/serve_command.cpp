@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "option_use.h"
 #include "serve_designs.h"
 
 #include <nlohmann/json.hpp>
@@ -62,6 +63,8 @@ Action register_serve_command(CLI::App& app) {
       ->capture_default_str();
   return [cmd, args]() {
     if (!cmd->parsed()) return -1;
+    refuse_if_given(*cmd, {"--goal", "--designs", "--kind", "--grid", "--seed", "--dwell"}, args->session.empty(),
+                    "sets the interactive session of --interactive DIR, which is not given");
     serve::ServeOptions options = args->options;
     for (const std::string& r : args->runs) options.run_dirs.emplace_back(r);
     options.web_root = args->web_root;

@@ -358,6 +358,7 @@ TEST(CliDesign, OptionsOfAnotherMethodAreRefusedNotIgnored) {
        "--profile-seed: generates targets, and --targets"},
       {"profile --resolution 8", "--resolution: sets how an --envelope mesh is voxelised, and none is given"},
       {"profile --check-budget 300", "--check-budget: sets the design of --check, which is not given"},
+      {"serve --kind beams --port 0", "--kind: sets the interactive session of --interactive DIR, which is not given"},
   };
   for (const auto& [command, expected] : cases) {
     const CliRun r = run(command + (command.rfind("tune", 0) == 0 ? " --quiet" + out : std::string()));
