@@ -65,6 +65,26 @@ Action register_serve_command(CLI::App& app) {
     if (!cmd->parsed()) return -1;
     refuse_if_given(*cmd, {"--goal", "--designs", "--kind", "--grid", "--seed", "--dwell"}, args->session.empty(),
                     "sets the interactive session of --interactive DIR, which is not given");
+    if (!args->session.empty()) {
+      if (const auto recorded = interactive::Session::recorded_options(args->session)) {
+        // A resumed session keeps the settings it was started with: another one asked for is refused.
+        const interactive::SessionOptions& given = args->options.session;
+        const auto refuse_other = [&](const char* option, bool differs, const std::string& value) {
+          refuse_if_given(*cmd, {option}, differs,
+                          "the session in " + args->session + " was started with " + value +
+                              " and resumes with its own settings; start a new one in another directory");
+        };
+        const std::string g = std::to_string(recorded->grid.nx) + "x" + std::to_string(recorded->grid.ny) + "x" +
+                              std::to_string(recorded->grid.nz);
+        refuse_other("--kind", given.kind != recorded->kind, recorded->kind);
+        refuse_other("--designs", given.designs != recorded->designs, std::to_string(recorded->designs) + " designs");
+        refuse_other("--goal", given.goal != recorded->goal, "the goal '" + recorded->goal + "'");
+        refuse_other("--seed", given.seed != recorded->seed, "seed " + std::to_string(recorded->seed));
+        refuse_other("--dwell", given.dwell_limit_s != recorded->dwell_limit_s,
+                     "a dwell of " + nlohmann::json(recorded->dwell_limit_s).dump() + " s");
+        refuse_other("--grid", !args->grid.empty() && !(parse_grid_size(args->grid, "--grid") == recorded->grid), "grid " + g);
+      }
+    }
     serve::ServeOptions options = args->options;
     for (const std::string& r : args->runs) options.run_dirs.emplace_back(r);
     options.web_root = args->web_root;

@@ -10,6 +10,7 @@
 #include "evovox/cppn/network.h"
 #include "evovox/engines/cppn_evolution.h"
 #include "evovox/interactive/preference_evaluator.h"
+#include "evovox/materials/json_input.h"
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
 #include "evovox/materials/material.h"
@@ -125,7 +126,7 @@ Session::Session(fs::path dir, SessionOptions options) : dir_(std::move(dir)), o
       }
       parents_ = std::move(parents);
     } catch (const json::exception& e) {
-      throw InputError(origin + ": damaged session: " + e.what());
+      throw InputError(origin + ": damaged session: " + describe_json_error(e));
     }
     return;
   }
@@ -137,6 +138,20 @@ Session::Session(fs::path dir, SessionOptions options) : dir_(std::move(dir)), o
 }
 
 Session::~Session() = default;
+
+std::optional<SessionOptions> Session::recorded_options(const fs::path& dir) {
+  const fs::path file = dir / "session.json";
+  if (!fs::exists(file)) return std::nullopt;
+  try {
+    const json doc = json::parse(read_text_file(file));
+    if (!doc.is_object() || doc.value("format", std::string()) != "evovox-session") {
+      throw InputError(file.string() + ": not an evovox session (field 'format')");
+    }
+    return options_from(doc.at("options"));
+  } catch (const json::exception& e) {
+    throw InputError(file.string() + ": damaged session: " + describe_json_error(e));
+  }
+}
 
 void Session::start_run() {
   evaluator_ = std::make_unique<PreferenceEvaluator>();

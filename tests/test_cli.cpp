@@ -342,7 +342,7 @@ TEST(CliDesign, OptionsOfAnotherMethodAreRefusedNotIgnored) {
   // Each would have been ignored without a word (--budget 100 on a NEAT run ran its 1000
   // generations), or, for budgets too small, overrun (--budget 10: 124 solves).
   const std::string out = " --out " + fresh_dir("evovox_cli_other_method").string();
-  const std::vector<std::pair<std::string, std::string>> cases{
+  std::vector<std::pair<std::string, std::string>> cases{
       {"tune --budget 100", "--budget: applies to the gradient methods"},
       {"tune --starts 8", "--starts: applies to the gradient methods"},
       {"tune --method gradient --generations 5", "--generations: applies to CPPN-NEAT"},
@@ -360,6 +360,14 @@ TEST(CliDesign, OptionsOfAnotherMethodAreRefusedNotIgnored) {
       {"profile --check-budget 300", "--check-budget: sets the design of --check, which is not given"},
       {"serve --kind beams --port 0", "--kind: sets the interactive session of --interactive DIR, which is not given"},
   };
+  // A resumed interactive session keeps the settings it was started with: others are refused.
+  const fs::path session = fresh_dir("evovox_cli_session");
+  fs::create_directories(session);
+  std::ofstream(session / "session.json") << R"({"format": "evovox-session", "options": {"kind": "shapes", "designs": 15,
+      "grid": [12, 12, 12], "voxel_size_m": 0.004, "seed": 1, "goal": "", "dwell_limit_s": 1.5}})";
+  cases.push_back({"serve --interactive " + session.string() + " --kind beams --port 0",
+                   "--kind: the session in " + session.string() + " was started with shapes and resumes with its own settings"});
+  cases.push_back({"serve --interactive " + session.string() + " --grid 8x8x8 --port 0", "--grid: the session in"});
   for (const auto& [command, expected] : cases) {
     const CliRun r = run(command + (command.rfind("tune", 0) == 0 ? " --quiet" + out : std::string()));
     EXPECT_EQ(r.exit_code, 2) << command << "\n" << r.output;

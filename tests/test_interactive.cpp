@@ -154,6 +154,13 @@ TEST(Session, SavesSetsEndsRunsAndResumesExactly) {
   // A damaged session file is refused naming it.
   std::ofstream(dir / "session.json") << R"({"format": "evovox-session", "options": 3})";
   EXPECT_NE(test::input_error_of([&] { interactive::Session s(dir, small()); }).find("session.json"), std::string::npos);
+  // A wrongly typed field is named by its pointer, not by the JSON library's raw text.
+  auto typed = doc;
+  typed["run"] = nlohmann::json::object();
+  std::ofstream(dir / "session.json") << typed.dump();
+  const std::string typed_error = test::input_error_of([&] { interactive::Session s(dir, small()); });
+  EXPECT_NE(typed_error.find("damaged session: field '/run': type must be number"), std::string::npos) << typed_error;
+  EXPECT_EQ(typed_error.find("json.exception"), std::string::npos) << typed_error;
 }
 
 TEST(Session, BranchesFromAnyDesignShownAndTracesLineage) {

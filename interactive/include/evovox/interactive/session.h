@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <functional>
 #include <map>
 #include <memory>
@@ -59,6 +60,10 @@ class Session {
   // Throws InputError for invalid options or a damaged session.json (naming the file).
   Session(std::filesystem::path dir, SessionOptions options);
   ~Session();
+
+  // The options a session in `dir` was started with, or none when `dir` holds no session; throws
+  // InputError naming session.json when it is damaged.
+  static std::optional<SessionOptions> recorded_options(const std::filesystem::path& dir);
 
   const SessionOptions& options() const { return options_; }
   // Each design on screen is shown with describer(its layout) as "look" (computed once per set).
