@@ -37,6 +37,19 @@ bool settings_for_run(const runs::SettingsTable<Settings>& table, Settings& sett
   if (!std::filesystem::exists(config)) {
     throw InputError(config.string() + ": no run to resume here (config.json missing)");
   }
+  // Any other setting would be ignored: the run continues as it was started.
+  for (const std::string& option : table.options()) {
+    if (option == "--generations" || option == "--threads" || option == "--max-memory") continue;
+    if (command.count(option) > 0) {
+      throw InputError(option + ": a resumed run keeps the settings it was started with (" + config.string() +
+                       "); with --resume only --generations (to extend it), --threads, --max-memory and --quiet may be given");
+    }
+  }
+  for (const char* option : {"--config", "--out"}) {
+    if (command.count(option) > 0) {
+      throw InputError(std::string(option) + ": a resumed run keeps its settings and directory (" + config.string() + ")");
+    }
+  }
   Settings saved = table.from_file(config, Settings{});
   saved.quiet = settings.quiet;
   saved.threads = settings.threads;

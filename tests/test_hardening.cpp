@@ -288,6 +288,11 @@ TEST(RunDirectory, ResumeNeedsACheckpointAndEnoughGenerations) {
   ASSERT_EQ(run_cli(kSmallRun + " --out " + dir.string()).exit_code, 0);
   const std::string checkpoint = evovox::test::read_file(dir / "checkpoint.json");
   expect_refused("tune --resume " + dir.string() + " --generations 2 --quiet", "--generations 2 is below the 3 generations");
+  // A setting other than how the run executes would be ignored: refused, the run left as it was.
+  expect_refused("tune --resume " + dir.string() + " --modes 5 --quiet",
+                 "--modes: a resumed run keeps the settings it was started with (" + (dir / "config.json").string() + ")");
+  expect_refused("tune --resume " + dir.string() + " --config " + (dir / "config.json").string() + " --quiet",
+                 "--config: a resumed run keeps its settings and directory");
   EXPECT_EQ(evovox::test::read_file(dir / "checkpoint.json"), checkpoint);
   EXPECT_EQ(run_cli("tune --resume " + dir.string() + " --generations 3 --quiet").exit_code, 0);
   // Without a checkpoint there is nothing to resume: an error, not a silent new run.

@@ -76,6 +76,15 @@ class SettingsTable {
  public:
   explicit SettingsTable(std::vector<SettingField<Settings>> fields) : fields_(std::move(fields)) {}
 
+  // The command-line option of every setting (those that have one).
+  std::vector<std::string> options() const {
+    std::vector<std::string> all;
+    for (const auto& f : fields_) {
+      if (!f.option.empty()) all.push_back(f.option);
+    }
+    return all;
+  }
+
   nlohmann::json to_json(const Settings& settings) const {
     nlohmann::json doc = nlohmann::json::object();
     for (const auto& f : fields_) doc[f.key] = f.get(settings);
