@@ -7,6 +7,7 @@
 
 #include "commands.h"
 #include "number_checks.h"
+#include "option_use.h"
 #include "evovox/materials/atomic_file.h"
 #include "evovox/geometry/picture.h"
 #include "evovox/geometry/voxelize.h"
@@ -62,14 +63,18 @@ Action register_voxelize_command(CLI::App& app) {
   cmd->add_option("--resolution", settings->resolution, "Voxels along the longest side of the part")
       ->check(CLI::Range(1, 2000))
       ->capture_default_str();
-  cmd->add_option("--voxel-size", settings->voxel_size_m, "Voxel edge in metres (overrides --resolution)")
+  cmd->add_option("--voxel-size", settings->voxel_size_m, "Voxel edge in metres (instead of --resolution)")
       ->check(kPositive);
   cmd->add_option("--unit", settings->unit, "Unit of the mesh file's coordinates")
       ->check(CLI::IsMember({"mm", "m"}))
       ->capture_default_str();
   cmd->add_option("--out", settings->out, "Layout JSON to write (default: MESH_layout.json)");
   cmd->add_option("--picture", settings->picture, "Also draw the envelope as a PNG");
-  return [settings]() { return run_voxelize(*settings); };
+  return [settings, cmd]() {
+    refuse_if_given(*cmd, {"--resolution"}, cmd->count("--voxel-size") > 0,
+                    "--voxel-size sets the grid instead; give one of them");
+    return run_voxelize(*settings);
+  };
 }
 
 }  // namespace evovox::cli

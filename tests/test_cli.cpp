@@ -359,6 +359,8 @@ TEST(CliDesign, OptionsOfAnotherMethodAreRefusedNotIgnored) {
       {"profile --resolution 8", "--resolution: sets how an --envelope mesh is voxelised, and none is given"},
       {"profile --check-budget 300", "--check-budget: sets the design of --check, which is not given"},
       {"serve --kind beams --port 0", "--kind: sets the interactive session of --interactive DIR, which is not given"},
+      {"voxelize " + std::string(EVOVOX_SOURCE_DIR) + "/data/parts/blade.stl --resolution 10 --voxel-size 0.002",
+       "--resolution: --voxel-size sets the grid instead; give one of them"},
   };
   // A resumed interactive session keeps the settings it was started with: others are refused.
   const fs::path session = fresh_dir("evovox_cli_session");
