@@ -48,6 +48,7 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
   setup.mesh.plane_model = s.plane_strain ? fem::PlaneModel::kPlaneStrain : fem::PlaneModel::kPlaneStress;
   setup.measured_hz = resonance::load_targets(s.measured, "measured frequency");
   setup.measured_mass_kg = s.mass_kg;
+  setup.measured_origin = "--measured " + s.measured;
 
   // 2. What to fit.
   resonance::CalibrationOptions options;
@@ -60,15 +61,7 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
   }
 
   // 3. The fit, then the calibrated library and the report.
-  const resonance::CalibrationResult r = [&]() {
-    try {
-      return resonance::calibrate(setup, options);
-    } catch (const InputError& e) {  // the library names the option; the file is known here
-      const std::string what = e.what(), option = "--measured: ";
-      if (what.rfind(option, 0) != 0) throw;
-      throw InputError("--measured " + s.measured + ": " + what.substr(option.size()));
-    }
-  }();
+  const resonance::CalibrationResult r = resonance::calibrate(setup, options);
   if (r.status == resonance::CalibrationStatus::kFailed) {
     std::fprintf(stderr, "evovox: calibration failed: %s\n", r.message.c_str());
     return kExitComputationFailed;
@@ -86,7 +79,7 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
                           {"standard_error", p.standard_error ? nlohmann::json(*p.standard_error) : nlohmann::json(nullptr)},
                           {"lower_bound", p.lower_bound},
                           {"upper_bound", p.upper_bound},
-                          {"at_bound", std::string(resonance::to_string(p.bound))}});
+                          {"at_bound", std::string(core::name_of(p.bound))}});
   }
   nlohmann::json modes = nlohmann::json::array();
   for (std::size_t i = 0; i < r.model_hz.size(); ++i) {
@@ -95,7 +88,7 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
                      {"model_hz", r.model_hz[i]},
                      {"relative_residual", r.relative_residuals[i]}});
   }
-  const nlohmann::json doc{{"status", std::string(resonance::to_string(r.status))},
+  const nlohmann::json doc{{"status", std::string(core::name_of(r.status))},
                            {"message", r.message},
                            {"parameters", parameters},
                            {"modes", modes},
@@ -111,7 +104,7 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
     std::cout << doc.dump(2) << "\n";
   } else {
     std::printf("calibration %s after %d iterations, %d modal solves, %.2f s (%s)\n",
-                std::string(resonance::to_string(r.status)).c_str(), r.iterations, r.solves, r.seconds, r.message.c_str());
+                std::string(core::name_of(r.status)).c_str(), r.iterations, r.solves, r.seconds, r.message.c_str());
     std::printf("%-16s %-8s %16s %16s %16s\n", "material", "field", "nominal", "estimate", "std. error");
     for (const auto& p : r.parameters) {
       char se[32] = "-";

@@ -32,25 +32,6 @@ MaterialField parse_material_field(const std::string& text, const std::string& o
   throw InputError(option + ": '" + text + "' is not a material field (allowed: E, density, poisson)");
 }
 
-std::string_view to_string(CalibrationStatus status) {
-  switch (status) {
-    case CalibrationStatus::kConverged: return "converged";
-    case CalibrationStatus::kNotConverged: return "not_converged";
-    case CalibrationStatus::kAtBound: return "at_bound";
-    case CalibrationStatus::kFailed: return "failed";
-  }
-  return "?";
-}
-
-std::string_view to_string(BoundReached bound) {
-  switch (bound) {
-    case BoundReached::kNone: return "none";
-    case BoundReached::kLower: return "lower";
-    case BoundReached::kUpper: return "upper";
-  }
-  return "?";
-}
-
 namespace {
 
 // Six significant digits, for messages.
@@ -317,18 +298,18 @@ bool CalibrationOptions::IsValid(const CalibrationSetup& setup, std::string* err
   if (fields.empty()) return fail("--fit: name at least one field (E, density, poisson)");
   std::set<MaterialField> distinct(fields.begin(), fields.end());
   if (distinct.size() != fields.size()) return fail("--fit: a field is named twice");
-  if (setup.measured_hz.empty()) return fail("--measured: no frequencies");
+  if (setup.measured_hz.empty()) return fail(setup.measured_origin + ": no frequencies");
   if (setup.measured_hz.size() > 1000) {
-    return fail("--measured: " + std::to_string(setup.measured_hz.size()) + " frequencies, at most 1000 allowed");
+    return fail(setup.measured_origin + ": " + std::to_string(setup.measured_hz.size()) + " frequencies, at most 1000 allowed");
   }
   for (std::size_t i = 0; i < setup.measured_hz.size(); ++i) {
     const double f = setup.measured_hz[i];
     if (!std::isfinite(f) || f <= 0.0) {
-      return fail("--measured: frequency " + std::to_string(i + 1) + " = " + std::to_string(f) +
+      return fail(setup.measured_origin + ": frequency " + std::to_string(i + 1) + " = " + std::to_string(f) +
                   " Hz is outside the allowed range > 0");
     }
     if (i > 0 && f < setup.measured_hz[i - 1]) {
-      return fail("--measured: frequencies must be ascending (modes 1, 2, ...), but frequency " + std::to_string(i + 1) +
+      return fail(setup.measured_origin + ": frequencies must be ascending (modes 1, 2, ...), but frequency " + std::to_string(i + 1) +
                   " is below frequency " + std::to_string(i));
     }
   }
@@ -346,7 +327,7 @@ bool CalibrationOptions::IsValid(const CalibrationSetup& setup, std::string* err
   const std::size_t parameters = fitted.size() * fields.size();
   const std::size_t residuals = setup.measured_hz.size() + (setup.measured_mass_kg ? 1 : 0);
   if (residuals < parameters) {
-    return fail("--measured: " + std::to_string(residuals) + " measurement(s) for " + std::to_string(parameters) +
+    return fail(setup.measured_origin + ": " + std::to_string(residuals) + " measurement(s) for " + std::to_string(parameters) +
                 " parameters; a fit needs at least as many measurements as parameters");
   }
   const bool all_materials = fitted.size() == used.size();
@@ -426,7 +407,7 @@ CalibrationResult calibrate(const CalibrationSetup& setup, const CalibrationOpti
     const auto far = [&](double measured, double model) { return measured > beyond * model || measured * beyond < model; };
     for (std::size_t i = 0; i < setup.measured_hz.size(); ++i) {
       if (far(setup.measured_hz[i], first.frequencies_hz[i])) {
-        throw InputError("--measured: mode " + std::to_string(i + 1) + " = " + format_number(setup.measured_hz[i]) +
+        throw InputError(setup.measured_origin + ": mode " + std::to_string(i + 1) + " = " + format_number(setup.measured_hz[i]) +
                          " Hz is more than " + format_number(beyond) + " times away from the nominal model's " +
                          format_number(first.frequencies_hz[i]) + " Hz, and a fit moves a frequency by at most a factor " +
                          format_number(kCalibrationRangeFactor) +
@@ -548,7 +529,7 @@ CalibrationResult calibrate(const CalibrationSetup& setup, const CalibrationOpti
   for (const FittedParameter& f : result.parameters) {
     if (f.bound == BoundReached::kNone) continue;
     at_bounds += std::string(at_bounds.empty() ? "" : ", ") + f.material_name + " " + std::string(to_string(f.field)) + " at its " +
-                 std::string(to_string(f.bound)) + " bound " +
+                 std::string(core::name_of(f.bound)) + " bound " +
                  format_number(f.bound == BoundReached::kLower ? f.lower_bound : f.upper_bound) + " " + f.unit;
   }
   if (!at_bounds.empty() && result.status != CalibrationStatus::kFailed) {

@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "evovox/core/enum_names.h"
 #include "evovox/fem/boundary_conditions.h"
 #include "evovox/fem/mesh.h"
 #include "evovox/fem/modal_model.h"
@@ -42,6 +43,8 @@ struct CalibrationSetup {
   fem::BoundaryConditions conditions;  // how the part was held when measured
   std::vector<double> measured_hz;     // modes 1..n, ascending, > 0
   std::optional<double> measured_mass_kg;
+  // How messages about the measured frequencies name them (the command: "--measured FILE").
+  std::string measured_origin = "--measured";
 };
 
 struct CalibrationOptions {
@@ -56,9 +59,8 @@ struct CalibrationOptions {
   bool IsValid(const CalibrationSetup& setup, std::string* error) const;
 };
 
-// Where an estimate ended within the range the fit allows it.
+// Where an estimate ended within the range the fit allows it (named by core::EnumNames below).
 enum class BoundReached { kNone, kLower, kUpper };
-std::string_view to_string(BoundReached bound);  // "none", "lower", "upper"
 
 // The range each kind of parameter may take during a fit: E and density within a factor
 // kCalibrationRangeFactor of their nominal values (frequencies go as sqrt(E / density), so a fit
@@ -87,7 +89,6 @@ struct FittedParameter {
 // measurements (they lie beyond what the allowed materials give, or the wrong modes, unit or
 // clamps were given), so no calibrated library should be trusted.
 enum class CalibrationStatus { kConverged, kNotConverged, kAtBound, kFailed };
-std::string_view to_string(CalibrationStatus status);
 
 struct CalibrationResult {
   CalibrationStatus status = CalibrationStatus::kFailed;
@@ -122,3 +123,16 @@ CalibrationResiduals calibration_residuals(const CalibrationSetup& setup, const 
 CalibrationResult calibrate(const CalibrationSetup& setup, const CalibrationOptions& options);
 
 }  // namespace evovox::resonance
+
+template <>
+struct evovox::core::EnumNames<evovox::resonance::BoundReached> {
+  using B = evovox::resonance::BoundReached;
+  static constexpr std::array<std::pair<B, std::string_view>, 3> pairs{{{B::kNone, "none"}, {B::kLower, "lower"}, {B::kUpper, "upper"}}};
+};
+
+template <>
+struct evovox::core::EnumNames<evovox::resonance::CalibrationStatus> {
+  using S = evovox::resonance::CalibrationStatus;
+  static constexpr std::array<std::pair<S, std::string_view>, 4> pairs{
+      {{S::kConverged, "converged"}, {S::kNotConverged, "not_converged"}, {S::kAtBound, "at_bound"}, {S::kFailed, "failed"}}};
+};
