@@ -190,10 +190,13 @@ int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& prob
     std::printf("run %s (%s, %s, seed %ld): weighted squared error %.6g, %ld modal solves, %.1f s (%s)\n", dir.c_str(),
                 method.c_str(), summary.algorithm.c_str(), static_cast<long>(settings.seed), summary.final_loss,
                 run["evaluations"].get<long>(), seconds, std::string(gradient::to_string(summary.termination)).c_str());
-    print_mode_table(setup.targets_hz, summary.final_evaluation);
+    print_mode_table(setup.targets_hz, summary.final_evaluation, summary.continuous_objectives);
     std::printf("continuous optimum (%s): %.6g; printing it costs %.6g\n", summary.continuous_source.c_str(), summary.best_continuous_loss,
                 summary.final_loss - summary.best_continuous_loss);
-    if (!out_of_reach.empty()) std::printf("modes out of reach even with graded materials: %s\n", out_of_reach.dump().c_str());
+    if (!out_of_reach.empty()) {
+      std::printf("out of reach (graded error above %s, at the continuous optimum found): modes %s\n",
+                  format_percent(reachability["reach_tolerance"]).c_str(), out_of_reach.dump().c_str());
+    }
     std::printf("layout: %s (picture %s); continuous optimum: %s, %s%s\n", (dir / "best_layout.json").c_str(),
                 (dir / "best.png").c_str(), (dir / "continuous.json").c_str(), (dir / "continuous.png").c_str(),
                 space.levels == 2 ? (", as a graded layout " + (dir / "continuous_layout.json").string()).c_str() : "");

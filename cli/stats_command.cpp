@@ -42,6 +42,11 @@ struct Run {
   std::vector<double> best_ever_fitness;  // per generation
   bool fitness_log_scale = false;         // summary.json "fitness_scale"
   bool meets_requirement = true;          // --require: the compared individual's measurement is non-zero
+  // What the run itself reports beside its objectives, when it does: the compared individual's
+  // fitness (what the engine maximised: 1 / weighted squared error for tuning) and the evaluations
+  // spent (modal solves or simulations) up to the compared point.
+  std::optional<double> fitness;
+  std::optional<double> evaluations;
 };
 
 struct Treatment {
@@ -89,9 +94,10 @@ std::vector<double> csv_column(const fs::path& path, const std::string& name) {
 }
 
 // The best ever of each objective up to `generation`: the row of that generation in the run's
-// generations.csv, column best_<objective> (every evolution run records its objectives there).
+// generations.csv, column best_<objective> (every evolution run records its objectives there);
+// the run's best-ever fitness and evaluations at that row beside them.
 std::vector<double> values_at_generation(const fs::path& dir, const std::vector<core::Quantity>& objectives,
-                                         long generation) {
+                                         long generation, Run* run) {
   const fs::path csv = dir / "generations.csv";
   if (!fs::exists(csv)) {
     throw InputError(dir.string() + ": --generation: the run has no generations.csv (a gradient run has no generations)");
@@ -105,11 +111,14 @@ std::vector<double> values_at_generation(const fs::path& dir, const std::vector<
                                                 std::to_string(static_cast<long>(generations.back()))) +
                      ")");
   }
+  const auto at = static_cast<std::size_t>(row - generations.begin());
   std::vector<double> values;
   for (const core::Quantity& q : objectives) {
     const std::vector<double> column = csv_column(csv, "best_" + q.name);  // names the file and column if absent
-    values.push_back(column.at(static_cast<std::size_t>(row - generations.begin())));
+    values.push_back(column.at(at));
   }
+  run->fitness = csv_column(csv, "best_ever_fitness").at(at);
+  run->evaluations = csv_column(csv, "evaluations").at(at);
   return values;
 }
 
@@ -147,12 +156,18 @@ Run load_run(const fs::path& dir, const Comparison& how) {
                          "(best_time_step_check.completed is false)");
       }
       run.values.push_back(check.at("half_step_displacement_voxels").get<double>());
+      // The re-measured champion has no fitness of its own at half the step.
     } else if (measured != Measured::kBestEverAtGeneration) {  // that one is read from generations.csv below
       for (const core::Quantity& q : run.objectives) {
         run.values.push_back(measured == Measured::kFinalGeneration
                                  ? summary.at("final_generation").at("objectives").at(q.name).get<double>()
                                  : summary.at("best_" + q.name).get<double>());
       }
+      const json& fitness = measured == Measured::kFinalGeneration ? summary.at("final_generation") : summary;
+      if (fitness.contains("best_fitness")) run.fitness = fitness.at("best_fitness").get<double>();
+    }
+    if (measured != Measured::kBestEverAtGeneration && summary.contains("evaluations")) {
+      run.evaluations = summary.at("evaluations").get<double>();
     }
     if (!require.empty()) {
       const json& m = measured == Measured::kFinalGeneration ? summary.at("final_generation").at("measurements")
@@ -170,7 +185,7 @@ Run load_run(const fs::path& dir, const Comparison& how) {
     if (what.rfind(summary_path.string(), 0) == 0) throw;
     throw InputError(summary_path.string() + ": field 'objectives': " + what);  // a goal's name
   }
-  if (measured == Measured::kBestEverAtGeneration) run.values = values_at_generation(dir, run.objectives, how.generation);
+  if (measured == Measured::kBestEverAtGeneration) run.values = values_at_generation(dir, run.objectives, how.generation, &run);
   // Runs of the gradient methods end in one design and have no generations to plot.
   if (fs::exists(dir / "generations.csv")) run.best_ever_fitness = csv_column(dir / "generations.csv", "best_ever_fitness");
   return run;
@@ -209,11 +224,13 @@ Treatment load_treatment(const fs::path& dir, const Comparison& how, long* left_
   return t;
 }
 
-std::string scientific(double v) {
+std::string significant(double v, int digits) {
   char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.3g", v);
+  std::snprintf(buffer, sizeof buffer, "%.*g", digits, v);
   return buffer;
 }
+
+std::string scientific(double v) { return significant(v, 3); }
 
 std::string percent(double v) {
   char buffer[32];
@@ -223,15 +240,17 @@ std::string percent(double v) {
 
 // One table per group of objectives (a series, such as tuning's modes, or one objective): the
 // rows of core::compare_objectives.
-void print_group(const std::vector<std::size_t>& group, const std::vector<core::ObjectiveComparison>& rows,
-                 const Treatment& a, const Treatment& b, std::ostream& md, std::ostream& csv) {
-  const std::vector<core::Quantity>& q = a.runs.front().objectives;
+// `run_level`: the rows are the runs' own figures (fitness, evaluations), named without "best".
+void print_group(const std::vector<core::Quantity>& q, const std::vector<std::size_t>& group,
+                 const std::vector<core::ObjectiveComparison>& rows, const Treatment& a, const Treatment& b,
+                 std::ostream& md, std::ostream& csv, bool run_level = false) {
   const core::Quantity& first = q[group.front()];
   const bool series = !first.series.empty();
   const bool larger_better = first.goal == core::Goal::kMaximize;
   // A signed relative error (goal: toward zero) reads best in percent; counts and others as numbers.
   const auto show = [&](double v) {
-    return first.unit == "1" && first.goal == core::Goal::kTowardZero ? percent(v) : scientific(v);
+    if (first.unit == "1" && first.goal == core::Goal::kTowardZero) return percent(v);
+    return run_level ? significant(v, 6) : significant(v, 3);  // a count of solves reads whole
   };
   const std::string what = series ? first.label : "";
   md << "| " << (series ? first.series : "metric") << " | median " << what << (series ? " " : "") << a.name
@@ -241,11 +260,13 @@ void print_group(const std::vector<std::size_t>& group, const std::vector<core::
       << ",median_" << b.name << ",ci_low_" << b.name << ",ci_high_" << b.name << ",u,p_one_sided,p_two_sided,exact\n";
   for (std::size_t k : group) {
     const core::ObjectiveComparison& r = rows[k];
-    const std::string row = series ? std::to_string(q[k].series_index) : "best " + q[k].label + " (" + q[k].unit + ")";
+    const std::string row = series      ? std::to_string(q[k].series_index)
+                            : run_level ? q[k].label
+                                        : "best " + q[k].label + " (" + q[k].unit + ")";
     md << "| " << row << " | " << show(r.median_a) << " [" << show(r.ci_a.low) << ", " << show(r.ci_a.high) << "] | "
        << show(r.median_b) << " [" << show(r.ci_b.low) << ", " << show(r.ci_b.high) << "] | " << scientific(r.test.p_less)
        << " | " << scientific(r.test.p_two_sided) << " |\n";
-    csv << (series ? std::to_string(q[k].series_index) : "best_" + q[k].name) << "," << r.median_a << "," << r.ci_a.low
+    csv << (series ? std::to_string(q[k].series_index) : run_level ? q[k].name : "best_" + q[k].name) << "," << r.median_a << "," << r.ci_a.low
         << "," << r.ci_a.high << "," << r.median_b << "," << r.ci_b.low << "," << r.ci_b.high << "," << r.test.u << ","
         << r.test.p_less << "," << r.test.p_two_sided << "," << (r.test.exact ? "yes" : "no") << "\n";
   }
@@ -304,7 +325,31 @@ int run_stats(const std::vector<std::string>& dirs, const std::string& out_dir, 
   csv.precision(10);
   for (std::size_t g = 0; g < groups.size(); ++g) {
     if (g > 0) md << "\n";
-    print_group(groups[g], rows, a, b, md, csv);
+    print_group(objectives, groups[g], rows, a, b, md, csv);
+  }
+  // The runs' own figures, where every run of both treatments records them: runs of different
+  // methods (NEAT against gradient design) differ in what they cost as much as in what they reach.
+  std::vector<core::Quantity> figures;
+  std::vector<std::vector<double>> figures_a(a.runs.size()), figures_b(b.runs.size());
+  const auto add_figure = [&](core::Quantity q, std::optional<double> Run::*field) {
+    const auto has = [&](const Run& r) { return (r.*field).has_value(); };
+    if (!std::all_of(a.runs.begin(), a.runs.end(), has) || !std::all_of(b.runs.begin(), b.runs.end(), has)) return;
+    figures.push_back(std::move(q));
+    for (std::size_t i = 0; i < a.runs.size(); ++i) figures_a[i].push_back(*(a.runs[i].*field));
+    for (std::size_t i = 0; i < b.runs.size(); ++i) figures_b[i].push_back(*(b.runs[i].*field));
+  };
+  const auto figure = [](const std::string& name, core::Goal goal) {
+    core::Quantity q;
+    q.name = q.label = name;
+    q.unit = "1";
+    q.goal = goal;
+    return q;
+  };
+  add_figure(figure("fitness", core::Goal::kMaximize), &Run::fitness);
+  add_figure(figure("evaluations", core::Goal::kMinimize), &Run::evaluations);
+  for (std::size_t k = 0; k < figures.size(); ++k) {
+    md << "\n";
+    print_group(figures, {k}, core::compare_objectives(figures, figures_a, figures_b), a, b, md, csv, true);
   }
   md << "\n" << a.name << ": " << a.runs.size() << " runs; " << b.name << ": " << b.runs.size() << " runs. Values are "
      << (measured == Measured::kFinalGeneration ? std::string("of each run's best layout of its last generation")
@@ -317,7 +362,12 @@ int run_stats(const std::vector<std::string>& dirs, const std::string& out_dir, 
                      [](const core::Quantity& q) { return q.goal == core::Goal::kTowardZero; })
              ? " (errors as |f - target| / target)"
              : "")
-     << "; CIs are percentile bootstraps of the median (10 000 resamples); p-values from the Mann-Whitney U test.\n";
+     << "; CIs are percentile bootstraps of the median (10 000 resamples); p-values from the Mann-Whitney U test."
+     << (figures.empty() ? ""
+                         : " Fitness is what the run maximised (tuning: 1 / weighted squared error); evaluations are "
+                           "its modal solves or simulations up to the compared individual's point (the whole run but "
+                           "for --generation).")
+     << "\n";
   if (!require.empty()) {
     md << "Only runs whose compared individual has a non-zero " << require << ": left out " << left_out_a << " of "
        << a.name << ", " << left_out_b << " of " << b.name << ".\n";

@@ -66,11 +66,16 @@ nlohmann::json reachability_report(const resonance::ResonanceTask& task, const g
           {"modes_in_avoided_bands", task.objective().modes_in_bands(summary.final_evaluation.measurements)}};
 }
 
-void print_mode_table(const std::vector<double>& targets_hz, const core::Evaluation& evaluation) {
-  std::printf("%4s  %14s  %14s  %10s\n", "mode", "target (Hz)", "achieved (Hz)", "error");
+void print_mode_table(const std::vector<double>& targets_hz, const core::Evaluation& evaluation,
+                      const std::vector<double>& graded_errors) {
+  // The graded column sits beside the printable one so that what printing costs is read per mode.
+  const bool graded = graded_errors.size() == evaluation.objectives.size();
+  std::printf("%4s  %14s  %14s  %10s%s\n", "mode", "target (Hz)", "achieved (Hz)", "error", graded ? "  graded err" : "");
   for (std::size_t i = 0; i < evaluation.objectives.size(); ++i) {
-    std::printf("%4zu  %14.3f  %14.3f  %10s\n", i + 1, targets_hz[i], evaluation.measurements[i],
+    std::printf("%4zu  %14.3f  %14.3f  %10s", i + 1, targets_hz[i], evaluation.measurements[i],
                 format_percent(evaluation.objectives[i]).c_str());
+    if (graded) std::printf("  %10s", format_percent(graded_errors[i]).c_str());
+    std::printf("\n");
   }
 }
 

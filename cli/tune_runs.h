@@ -30,8 +30,10 @@ void record_run_config(const std::filesystem::path& dir, const runs::TuneSetting
 // shapes at the default tight tolerances) of a run's resulting layout.
 void write_layout_files(const std::filesystem::path& dir, const resonance::ResonanceSetup& setup, const VoxelLayout& layout);
 
-// The per-mode table: target, achieved, error.
-void print_mode_table(const std::vector<double>& targets_hz, const core::Evaluation& evaluation);
+// The per-mode table: target, achieved, error, and, when `graded_errors` holds one per mode, the
+// continuous optimum's error beside it.
+void print_mode_table(const std::vector<double>& targets_hz, const core::Evaluation& evaluation,
+                      const std::vector<double>& graded_errors = {});
 
 // What a gradient run tells about the targets: the best continuous optimum over the starts, the
 // loss lost by making it printable, the modes whose error at the continuous optimum exceeds

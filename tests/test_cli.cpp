@@ -11,8 +11,10 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <sstream>
 #include <iterator>
@@ -323,7 +325,20 @@ TEST(CliDesign, GradientRunWritesAPrintableLayoutAndItsContinuousOptimum) {
   EXPECT_EQ(continuous["fractions"].size(), 36u);
   // The same run again with one thread, and one resumed from its checkpoint, end identically.
   const fs::path again = fresh_dir("evovox_cli_gradient_again");
-  ASSERT_EQ(run(kSmallDesign + "--method gradient --threads 1 --out " + again.string()).exit_code, 0);
+  // (Not quiet: the mode table shows the continuous optimum's error beside the printable one.)
+  const std::string loud = kSmallDesign.substr(0, kSmallDesign.find("--quiet"));
+  const CliRun shown = run(loud + "--method gradient --threads 1 --out " + again.string());
+  ASSERT_EQ(shown.exit_code, 0) << shown.output;
+  ASSERT_NE(shown.output.find("error  graded err\n"), std::string::npos) << shown.output;
+  for (int mode = 1; mode <= 4; ++mode) {
+    char graded[32];
+    std::snprintf(graded, sizeof graded, "%.3f%%\n",
+                  100 * reach["continuous_objectives"]["error_mode_" + std::to_string(mode)].get<double>());
+    const std::size_t row = shown.output.find("\n   " + std::to_string(mode) + "  ", shown.output.find("graded err"));
+    ASSERT_NE(row, std::string::npos) << shown.output;
+    EXPECT_EQ(shown.output.find(graded, row), shown.output.find('\n', row + 1) - std::strlen(graded) + 1)
+        << mode << shown.output;
+  }
   EXPECT_EQ(nlohmann::json::parse(file_text(again / "best.json"))["genome"],
             nlohmann::json::parse(file_text(dir / "best.json"))["genome"]);
   const CliRun resumed = run("tune --resume " + dir.string() + " --quiet");
@@ -335,6 +350,27 @@ TEST(CliDesign, GradientRunWritesAPrintableLayoutAndItsContinuousOptimum) {
   ASSERT_EQ(run(kSmallTune + "--generations 3 --out " + neat.string()).exit_code, 0);
   const CliRun stats = run("stats " + dir.string() + " " + neat.string() + " --out " + (neat / "stats").string());
   EXPECT_EQ(stats.exit_code, 0) << stats.output;
+  // ... and beside the objectives, what each run reached and spent: its fitness and its solves.
+  const auto design_summary = nlohmann::json::parse(file_text(dir / "summary.json"));
+  const auto neat_summary = nlohmann::json::parse(file_text(neat / "summary.json"));
+  std::map<std::string, std::pair<double, double>> medians;  // stats.csv row name -> (median a, median b)
+  std::istringstream csv(file_text(neat / "stats" / "stats.csv"));
+  for (std::string line; std::getline(csv, line);) {
+    std::vector<std::string> cells;
+    std::istringstream fields(line);
+    for (std::string cell; std::getline(fields, cell, ',');) cells.push_back(cell);
+    if (cells.size() == 11u && cells[0] != "metric" && cells[0] != "mode") {
+      medians[cells[0]] = {std::stod(cells[1]), std::stod(cells[4])};
+    }
+  }
+  ASSERT_TRUE(medians.count("evaluations") && medians.count("fitness")) << file_text(neat / "stats" / "stats.csv");
+  EXPECT_DOUBLE_EQ(medians["evaluations"].first, design_summary["evaluations"].get<double>());
+  EXPECT_DOUBLE_EQ(medians["evaluations"].second, neat_summary["evaluations"].get<double>());
+  EXPECT_NEAR(medians["fitness"].first, design_summary["best_fitness"].get<double>(),
+              1e-9 * design_summary["best_fitness"].get<double>());
+  EXPECT_NEAR(medians["fitness"].second, neat_summary["best_fitness"].get<double>(),
+              1e-9 * neat_summary["best_fitness"].get<double>());
+  EXPECT_NE(stats.output.find("| evaluations | "), std::string::npos) << stats.output;
   for (const fs::path& d : {dir, again, neat}) fs::remove_all(d);
 }
 
