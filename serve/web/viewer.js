@@ -157,12 +157,17 @@ function drawModeTable(summary) {
     .sort((a, b) => a - b);
   if (!modes.length) { box.hidden = true; return; }
   const f = summary.best_measurements || {};
-  let html = '<tr><th>mode</th><th>frequency (Hz)</th><th>target (Hz)</th><th>error (%)</th></tr>';
+  // A gradient run's continuous optimum (graded materials), beside the printable layout's error.
+  const graded = summary.reachability?.continuous_objectives;
+  let html = '<tr><th>mode</th><th>frequency (Hz)</th><th>target (Hz)</th><th>error (%)</th>' +
+             (graded ? '<th>graded error (%)</th>' : '') + '</tr>';
   for (const m of modes) {
     const err = summary[`best_error_mode_${m}`];
     const hz = f[`frequency_mode_${m}`];
+    const g = graded?.[`error_mode_${m}`];
     html += `<tr><td>${m}</td><td>${hz ? hz.toFixed(1) : ''}</td><td>${hz ? (hz / (1 + err)).toFixed(1) : ''}</td>` +
-            `<td>${(100 * err).toFixed(2)}</td></tr>`;
+            `<td>${(100 * err).toFixed(2)}</td>` + (graded ? `<td>${g === undefined ? '' : (100 * g).toFixed(2)}</td>` : '') +
+            '</tr>';
   }
   table.innerHTML = html;
   box.hidden = false;

@@ -190,6 +190,23 @@ test('evovox report --html: the same viewer in one file, without a server', asyn
   assert.equal(state.chartPoints, 2);
 });
 
+test('a gradient run: the per-mode table has the continuous optimum\'s error beside the printable one', async () => {
+  run('tune --method gradient --shape 12x3 --modes 4 --budget 240 --starts 2 --threads 1 --quiet --out design');
+  run('report design --html design.html');
+  await page.goto(`file://${path.join(work, 'design.html')}`);
+  await page.waitForFunction(() => window.evovoxViewer && window.evovoxViewer.ready, null, { timeout: 30000 });
+  const summary = JSON.parse(fs.readFileSync(path.join(work, 'design', 'summary.json'), 'utf8'));
+  const rows = page.locator('#modes tr');
+  assert.equal(await rows.count(), 5, 'a header and four modes');
+  assert.match(await rows.nth(0).textContent(), /graded error \(%\)$/);
+  for (let m = 1; m <= 4; ++m) {
+    const cells = await rows.nth(m).locator('td').allTextContents();
+    assert.equal(cells.length, 5);
+    assert.equal(cells[3], (100 * summary[`best_error_mode_${m}`]).toFixed(2));
+    assert.equal(cells[4], (100 * summary.reachability.continuous_objectives[`error_mode_${m}`]).toFixed(2));
+  }
+});
+
 // A raw request, the path sent as it is (no client-side normalisation of "..").
 const raw = (method, url) => new Promise((resolve, reject) => {
   const u = new URL(base);
