@@ -301,7 +301,7 @@ int run_export(const ExportSettings& s, const CLI::App& command) {
 
 Action register_export_command(CLI::App& app) {
   auto settings = std::make_shared<ExportSettings>();
-  CLI::App* cmd = app.add_subcommand("export", "Write a layout for printers (STL, 3MF), ParaView (VTU) or people (PNG)");
+  CLI::App* cmd = app.add_subcommand("export", "Write a layout for printers (STL, 3MF, PolyJet slices), ParaView (VTU), VoxCad (VXA), JSON or people (PNG)");
   cmd->add_option("layout", settings->layout_file, "Layout JSON file (e.g. a run's best_layout.json) or VoxCad .vxa")
       ->required()
       ->check(CLI::ExistingFile);

@@ -716,7 +716,8 @@ Action register_robot_command(CLI::App& app) {
   auto s = std::make_shared<runs::RobotSettings>();
   auto distribution = std::make_shared<Distribution>(Distribution::kAuto);
   CLI::App* cmd = app.add_subcommand(
-      "robot", "Evolve soft robots that walk (chapter 2), squeeze out of a cage (3) or walk by action potentials (4)");
+      "robot", "Evolve soft robots that walk (chapter 2), squeeze out of a cage (3) or walk by action potentials (4), "
+               "and their controllers with them (5-6, --engine es)");
   cmd->add_option("--shape", s->shape, "Design grid NXxNYxNZ")->capture_default_str();
   cmd->add_option("--voxel-size", s->voxel_size_m, "Voxel edge in metres (default 0.01; electro 0.001)")
       ->check(kPositive);

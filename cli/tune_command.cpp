@@ -210,7 +210,7 @@ int run_tune(runs::TuneSettings settings, Distribution distribution, const CLI::
 Action register_tune_command(CLI::App& app) {
   auto settings = std::make_shared<runs::TuneSettings>();
   auto distribution = std::make_shared<Distribution>(Distribution::kAuto);
-  CLI::App* cmd = app.add_subcommand("tune", "Evolve a layout whose natural frequencies match target frequencies");
+  CLI::App* cmd = app.add_subcommand("tune", "Design a layout whose natural frequencies match target frequencies (CPPN-NEAT, or --method gradient, hybrid, lsq)");
   add_problem_options(*cmd, *settings);
   cmd->add_option("--generations", settings->generations, "Generations")->check(CLI::Range(1, 10000000))->capture_default_str();
   cmd->add_option("--population", settings->population, "Population size")->check(CLI::Range(2, 100000))->capture_default_str();
