@@ -136,7 +136,7 @@ Action register_calibrate_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("calibrate", "Fit material parameters to natural frequencies measured on a printed part");
   cmd->add_option("--layout", s->layout, "Layout JSON of the printed part")->required()->check(CLI::ExistingFile);
   cmd->add_option("--materials", s->materials, "Nominal library (default: the layout's own)");
-  cmd->add_option("--measured", s->measured, "Measured frequencies (Hz) of modes 1..n: CSV/text or a JSON list")
+  cmd->add_option("--measured", s->measured, "Measured frequencies (Hz) of modes 1..n: CSV/text (a list, or a table with a header naming a Hz column and optionally a mode column) or a JSON list")
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("--fit", s->fit, "Fields to fit, comma separated: E, density, poisson")->delimiter(',')->capture_default_str();

@@ -28,7 +28,7 @@ void add_problem_options(CLI::App& cmd, runs::TuneSettings& s) {
       ->capture_default_str();
   cmd.add_option("--modes", s.modes, "Number of frequencies to match")->check(CLI::Range(1, 100))->capture_default_str();
   add_enum_option(cmd, "--weights", s.weights, "Error weighting");
-  cmd.add_option("--targets", s.targets, "Target frequencies (Hz): CSV/text or JSON list; default a generated profile")
+  cmd.add_option("--targets", s.targets, "Target frequencies (Hz): CSV/text (a list, or a table with a header naming a Hz column and optionally a mode column) or a JSON list; default a generated profile")
       ->check(CLI::ExistingFile);
   cmd.add_option("--profile-seed", s.profile_seed, "Seed of the generated target profile (section 7.3.4)")
       ->capture_default_str();

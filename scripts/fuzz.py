@@ -55,7 +55,7 @@ KINDS = {
     "closed-loop-layout": (["layout/robot-with-closed-loop.json"], None, "simulate {in} --cycles 1 --settle 0.05"),
     "electro-config": (["config/electro.json"], None,
                        "robot --config {in} --generations 1 --population 2 --threads 1 --quiet --out {tmp}"),
-    "targets-csv": (["targets/targets.csv"], None, "profile --shape 8x4 --modes 3 --targets {in}"),
+    "targets-csv": (["targets/targets.csv", "targets/targets-table.csv"], None, "profile --shape 8x4 --modes 3 --targets {in}"),
     "targets-json": (["targets/targets.json"], None, "profile --shape 8x4 --modes 3 --targets {in}"),
     "measured": (["measured/measured.txt"], None,
                  "calibrate --layout " + os.path.join(CORPUS, "layout/beam.json") + " --measured {in} --fit E --out {tmp}.json"),

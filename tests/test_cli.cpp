@@ -565,6 +565,10 @@ TEST(CliDesign, ProfileCheckAndCalibrateAsAUserRunsThem) {
   EXPECT_EQ(at_bound["status"], "at_bound");
   EXPECT_EQ(at_bound["parameters"][0]["at_bound"], "lower");
   EXPECT_TRUE(at_bound["calibrated_library"].is_null());
+  EXPECT_NE(at_bound["message"].get<std::string>().find("the measurements (--measured " + (dir / "low.txt").string() +
+                                                        ") lie beyond"),
+            std::string::npos)
+      << at_bound["message"];
   EXPECT_FALSE(fs::exists(dir / "z.json"));
   fs::remove_all(dir);
 }

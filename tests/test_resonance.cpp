@@ -87,6 +87,30 @@ TEST(Resonance, TargetFilesAndTheirErrors) {
   EXPECT_NE(message(write("negative.csv", "-5 200")).find("> 0"), std::string::npos);
   EXPECT_NE(message(write("text.csv", "100 abc")).find("'abc' is not a number"), std::string::npos);
   EXPECT_NE(message(write("empty.csv", "# nothing\n")).find("no target"), std::string::npos);
+  // Tables with a header row, as a spreadsheet or an FFT tool writes them: the frequency column
+  // by its name, rows ordered by a mode column when there is one.
+  const std::vector<double> three{100, 200, 300};
+  EXPECT_EQ(load_targets(write("column.csv", "frequency\n100\n200\n300\n")), three);
+  EXPECT_EQ(load_targets(write("modes.csv", "mode,frequency_hz\n1,100\n2,200\n3,300\n")), three);
+  EXPECT_EQ(load_targets(write("any-order.csv", "# peaks\nMode, amplitude, Hz\n3, 0.1, 300\n1, 0.7, 100\n2, 0.2, 200\n")),
+            three);
+  EXPECT_EQ(load_targets(write("no-mode.csv", "peak_freq amplitude\n100 5\n200 4\n300 3\n")), three);
+  const std::vector<std::pair<std::string, std::string>> refused{
+      {"mode,a,b\n1,2,3\n", "line 1: a table with columns mode, a, b: none of them names the frequency"},
+      {"f_hz,freq\n1,2\n", "more than one of them names the frequency"},
+      {"mode,hz\n1,100\n1,200\n", "column 'mode': mode 1 is given twice"},
+      {"mode,hz\n1,100\n3,200\n", "line 3: column 'mode': 3 is not a mode number of this table (allowed: whole "
+                                    "numbers 1..2, each once)"},
+      {"mode,hz\n1.5,100\n", "1.5 is not a mode number"},
+      {"mode,hz\n1,100\n2\n", "line 3: 1 fields, the header names 2"},
+      {"mode,hz\n1,abc\n", "line 2: column 'hz': 'abc' is not a number"},
+      {"mode,hz\n1,300\n2,200\n", "ascending"},
+      // Without a header, mode numbers are read as frequencies: the message says how to name them.
+      {"1,100\n2,200\n3,300\n", "if the file is a table, name its columns in a first line"},
+  };
+  for (const auto& [text, says] : refused) {
+    EXPECT_NE(message(write("refused.csv", text)).find(says), std::string::npos) << text << message(write("refused.csv", text));
+  }
   try {
     validate_targets({100, 200}, 3, "few.csv");
     ADD_FAILURE() << "too few targets accepted";

@@ -535,7 +535,8 @@ CalibrationResult calibrate(const CalibrationSetup& setup, const CalibrationOpti
   if (!at_bounds.empty() && result.status != CalibrationStatus::kFailed) {
     result.status = CalibrationStatus::kAtBound;
     result.message = "ended with " + at_bounds +
-                     ": the measurements lie beyond what the allowed materials give (or other modes, units or "
+                     ": the measurements (" + setup.measured_origin +
+                     ") lie beyond what the allowed materials give (or other modes, units or "
                      "clamps than the part's were given); the solver said: " + result.message;
     result.covariance_note += "; none for an estimate at its bound";
   }

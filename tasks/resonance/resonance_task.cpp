@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cassert>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -269,10 +270,117 @@ std::vector<double> generate_profile(const FrequencyBounds& bounds, std::uint64_
   return profile;
 }
 
+namespace {
+
+bool is_number(const std::string& field, double* value) {
+  char* end = nullptr;
+  *value = std::strtod(field.c_str(), &end);
+  return end != field.c_str() && *end == '\0';
+}
+
+std::string lower_case(std::string text) {
+  std::transform(text.begin(), text.end(), text.begin(), [](unsigned char c) { return std::tolower(c); });
+  return text;
+}
+
+// CSV or whitespace-separated text. Without a header every number is a frequency, in reading
+// order. A first line of names makes it a table (a spreadsheet's or an FFT tool's export): the
+// frequency column is the only one, or the one whose name says Hz or freq; a `mode` column, if
+// there is one, gives each row's mode number (1..n, each once), so rows may come in any order.
+// `headerless_table`: set when there is no header but every line has the same two or more
+// fields, a table whose columns the reader cannot tell apart (a hint for an error message).
+std::vector<double> load_target_text(const std::string& text, const std::string& origin, bool* headerless_table) {
+  std::istringstream lines(text);
+  std::vector<std::pair<int, std::vector<std::string>>> rows;  // line number, fields (lines with any)
+  int line_number = 0;
+  for (std::string line; std::getline(lines, line);) {
+    ++line_number;
+    line = line.substr(0, line.find('#'));
+    std::replace(line.begin(), line.end(), ',', ' ');
+    std::istringstream fields(line);
+    std::vector<std::string> cells;
+    for (std::string field; fields >> field;) cells.push_back(field);
+    if (!cells.empty()) rows.emplace_back(line_number, std::move(cells));
+  }
+  const auto at_line = [&](int line) { return origin + ": line " + std::to_string(line) + ": "; };
+  double value = 0.0;
+  const bool header = !rows.empty() && std::none_of(rows.front().second.begin(), rows.front().second.end(),
+                                                    [&](const std::string& f) { return is_number(f, &value); });
+  std::vector<double> targets;
+  *headerless_table = !header && rows.size() >= 2 && rows.front().second.size() >= 2 &&
+                      std::all_of(rows.begin(), rows.end(),
+                                  [&](const auto& row) { return row.second.size() == rows.front().second.size(); });
+  if (!header) {
+    for (const auto& [line, cells] : rows) {
+      for (const std::string& field : cells) {
+        if (!is_number(field, &value)) throw InputError(at_line(line) + "'" + field + "' is not a number");
+        targets.push_back(value);
+      }
+    }
+    return targets;
+  }
+  const std::vector<std::string>& names = rows.front().second;
+  int frequency = -1, mode = -1;
+  std::vector<int> named_frequency;
+  for (int c = 0; c < static_cast<int>(names.size()); ++c) {
+    const std::string name = lower_case(names[c]);
+    if (name == "mode") mode = c;
+    if (name.find("hz") != std::string::npos || name.find("freq") != std::string::npos) named_frequency.push_back(c);
+  }
+  if (names.size() == 1) {
+    frequency = 0;
+  } else if (named_frequency.size() == 1) {
+    frequency = named_frequency.front();
+  } else {
+    std::string listed;
+    for (const std::string& n : names) listed += (listed.empty() ? "" : ", ") + n;
+    throw InputError(at_line(rows.front().first) + "a table with columns " + listed + ": " +
+                     (named_frequency.empty() ? "none" : "more than one") +
+                     " of them names the frequency (a name containing 'Hz' or 'freq'; allowed: exactly one)");
+  }
+  std::vector<std::pair<long, double>> by_mode;
+  for (std::size_t r = 1; r < rows.size(); ++r) {
+    const auto& [line, cells] = rows[r];
+    if (cells.size() != names.size()) {
+      throw InputError(at_line(line) + std::to_string(cells.size()) + " fields, the header names " +
+                       std::to_string(names.size()));
+    }
+    for (std::size_t c = 0; c < cells.size(); ++c) {
+      const bool needed = static_cast<int>(c) == frequency || static_cast<int>(c) == mode;
+      if (needed && !is_number(cells[c], &value)) {
+        throw InputError(at_line(line) + "column '" + names[c] + "': '" + cells[c] + "' is not a number");
+      }
+    }
+    is_number(cells[frequency], &value);
+    double m = static_cast<double>(r);
+    if (mode >= 0) {
+      is_number(cells[mode], &m);
+      if (m != std::floor(m) || m < 1 || m > static_cast<double>(rows.size() - 1)) {
+        throw InputError(at_line(line) + "column '" + names[mode] + "': " + cells[mode] +
+                         " is not a mode number of this table (allowed: whole numbers 1.." +
+                         std::to_string(rows.size() - 1) + ", each once)");
+      }
+    }
+    by_mode.emplace_back(static_cast<long>(m), value);
+  }
+  std::sort(by_mode.begin(), by_mode.end());
+  for (std::size_t i = 1; i < by_mode.size(); ++i) {
+    if (by_mode[i].first == by_mode[i - 1].first) {
+      throw InputError(origin + ": column '" + names[mode] + "': mode " + std::to_string(by_mode[i].first) +
+                       " is given twice (allowed: each of 1.." + std::to_string(by_mode.size()) + " once)");
+    }
+  }
+  for (const auto& [m, hz] : by_mode) targets.push_back(hz);
+  return targets;
+}
+
+}  // namespace
+
 std::vector<double> load_targets(const std::filesystem::path& path, const std::string& what) {
   const std::string text = read_text_file(path);
   const std::string origin = path.string();
   std::vector<double> targets;
+  bool headerless_table = false;
   const auto first = text.find_first_not_of(" \t\r\n");
   if (first != std::string::npos && (text[first] == '[' || text[first] == '{')) {
     const nlohmann::json doc = parse_json_text(text, origin);
@@ -283,27 +391,16 @@ std::vector<double> load_targets(const std::filesystem::path& path, const std::s
       targets.push_back(v.get<double>());
     }
   } else {
-    std::istringstream lines(text);
-    std::string line;
-    int line_number = 0;
-    while (std::getline(lines, line)) {
-      ++line_number;
-      line = line.substr(0, line.find('#'));
-      std::replace(line.begin(), line.end(), ',', ' ');
-      std::istringstream fields(line);
-      std::string field;
-      while (fields >> field) {
-        char* end = nullptr;
-        const double value = std::strtod(field.c_str(), &end);
-        if (end == field.c_str() || *end != '\0') {
-          throw InputError(origin + ": line " + std::to_string(line_number) + ": '" + field + "' is not a number");
-        }
-        targets.push_back(value);
-      }
-    }
+    targets = load_target_text(text, origin, &headerless_table);
   }
   if (targets.empty()) throw InputError(origin + ": no " + what + " values found");
-  validate_targets(targets, 1, origin, what);
+  try {
+    validate_targets(targets, 1, origin, what);
+  } catch (const InputError& e) {
+    if (!headerless_table) throw;
+    throw InputError(std::string(e.what()) + " (read in order, line by line; if the file is a table, name its "
+                     "columns in a first line, e.g. mode,frequency_hz)");
+  }
   return targets;
 }
 
