@@ -13,6 +13,7 @@
 #include "commands.h"
 #include "number_checks.h"
 #include "evovox/materials/atomic_file.h"
+#include "evovox/materials/grading.h"
 #include "evovox/materials/input_error.h"
 #include "evovox/resonance/calibration.h"
 #include "evovox/resonance/resonance_task.h"
@@ -44,6 +45,8 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
                      " is outside the library '" + setup.library.name() + "' (allowed 1.." +
                      std::to_string(setup.library.size()) + ")");
   }
+  refuse_graded_layout(s.layout, setup.layout, setup.library.size(),
+                       "calibrate fits the materials of a part printed with one material per voxel");
   setup.conditions = runs::parse_clamps(s.clamp, {0.0, 0.0, 0.0}, "--clamp");
   setup.mesh.plane_model = s.plane_strain ? fem::PlaneModel::kPlaneStrain : fem::PlaneModel::kPlaneStress;
   setup.measured_hz = resonance::load_targets(s.measured, "measured frequency");

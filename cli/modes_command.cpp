@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -19,6 +20,7 @@
 #include "evovox/fem/modal_model.h"
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
+#include "evovox/materials/grading.h"
 #include "evovox/materials/material_library.h"
 #include "evovox/materials/voxel_layout.h"
 
@@ -58,7 +60,21 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
       throw InputError(s.layout_file + ": material index " + std::to_string(layout.max_material_index()) +
                        " is outside the library '" + library.name() + "' (allowed 1.." + std::to_string(library.size()) + ")");
     }
-  } else {
+  }
+  // A graded layout (a gradient run's continuous_layout.json, or any with a "grading" field) is
+  // solved graded, by the rule of the gradient methods' continuous optimum: E and density each
+  // (1 - f) of the voxel's material plus f of the second. Read as discrete it would be another part.
+  std::optional<Grading> grading;
+  if (!s.layout_file.empty() && std::filesystem::path(s.layout_file).extension() == ".json") {
+    grading = load_grading(s.layout_file, layout, library.size());
+  }
+  // Voxels holding any of the second material (a fraction of 1 is all of it).
+  const std::size_t graded_voxels = grading ? grading->graded_count(layout) : 0;
+  if (graded_voxels == 0) grading.reset();  // fractions all 0: the discrete layout itself
+  refuse_if_given(command, {"--write-ccx"}, grading.has_value(),
+                  "writes one material per voxel, and " + s.layout_file +
+                      " grades its voxels (CalculiX would solve another part); modes without --write-ccx solves it graded");
+  if (s.layout_file.empty()) {
     const GridSize size = parse_grid_size(s.shape, "--shape");
     std::size_t fill = library.indices_by_stiffness().back();
     if (!s.fill.empty()) {
@@ -87,7 +103,17 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
   const auto start = std::chrono::steady_clock::now();
   fem::ModalModel model(layout, library, mesh_options, conditions, options);
   const auto built = std::chrono::steady_clock::now();
-  const fem::ModalResult result = model.solve(layout);
+  fem::MaterialBlend blend;
+  if (grading) {
+    blend.penalty = 1.0;  // linear in E, as the continuous optimum
+    blend.from.assign(layout.materials().begin(), layout.materials().end());
+    blend.to.assign(layout.materials().size(), grading->to);
+    blend.fraction = grading->fractions;
+    for (std::size_t v = 0; v < blend.from.size(); ++v) {
+      if (blend.from[v] == kEmptyVoxel) blend.to[v] = kEmptyVoxel;  // outside the envelope: ignored
+    }
+  }
+  const fem::ModalResult result = grading ? model.solve(blend) : model.solve(layout);
   const auto solved = std::chrono::steady_clock::now();
   const double setup_ms = std::chrono::duration<double, std::milli>(built - start).count();
   const double solve_ms = std::chrono::duration<double, std::milli>(solved - built).count();
@@ -113,6 +139,12 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
     out["grid"] = {layout.size().nx, layout.size().ny, layout.size().nz};
     out["voxel_size_m"] = layout.voxel_size_m();
     out["material_library"] = library.name();
+    if (grading) {
+      out["graded"] = {{"graded_voxels", graded_voxels},
+                       {"mixed_voxels", grading->mixed_count(layout)},
+                       {"to", library.at(grading->to).name},
+                       {"rule", "linear: E and density (1 - f) own + f second material"}};
+    }
     out["element_type"] = std::string(fem::to_string(mesh.element_type));
     out["elements"] = mesh.element_count();
     out["nodes"] = mesh.node_count();
@@ -131,6 +163,12 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
                 layout.size().nx, layout.size().ny, layout.size().nz, layout.voxel_size_m(), library.name().c_str(),
                 mesh.element_count(), std::string(fem::to_string(mesh.element_type)).c_str(), mesh.node_count(),
                 model.free_dof_count());
+    if (grading) {
+      std::printf("graded: %zu voxels hold some '%s' (%zu of them mixed), E and density linear in the fraction, as "
+                  "the gradient methods' continuous optimum%s\n",
+                  graded_voxels, library.at(grading->to).name.c_str(), grading->mixed_count(layout),
+                  s.vtu_file.empty() && s.pictures_dir.empty() ? "" : "; the pictures colour each voxel by its own material");
+    }
     std::printf("%4s  %16s  %12s  %14s\n", "mode", "frequency (Hz)", "residual", "backward error");
     for (std::size_t i = 0; i < result.frequencies_hz.size(); ++i) {
       std::printf("%4zu  %16.6f  %12.2e  %14.2e%s\n", i + 1, result.frequencies_hz[i], result.relative_residuals[i],

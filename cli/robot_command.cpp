@@ -27,6 +27,7 @@
 #include "evovox/cppn/inputs.h"
 #include "evovox/geometry/picture.h"
 #include "evovox/materials/atomic_file.h"
+#include "evovox/materials/grading.h"
 #include "evovox/materials/input_error.h"
 #include "evovox/materials/json_input.h"
 #include "evovox/materials/vxa.h"
@@ -611,6 +612,7 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
   const VoxelLayout& layout = loaded.layout;
   const MaterialLibrary& library = loaded.library;
   const std::optional<VxaEnvironment>& environment = loaded.environment;
+  refuse_graded_layout(s.robot, layout, library.size(), "the soft-body model holds one material per voxel");
   if (s.task != "locomotion" && s.ensemble > 0) {
     throw InputError("--ensemble: simulates locomotion robots only (not --task " + s.task + ")");
   }

@@ -17,6 +17,24 @@ std::size_t Grading::mixed_count(const VoxelLayout& layout) const {
   return mixed;
 }
 
+std::size_t Grading::graded_count(const VoxelLayout& layout) const {
+  std::size_t graded = 0;
+  for (std::size_t v = 0; v < fractions.size(); ++v) {
+    const MaterialIndex m = layout.materials()[v];
+    if (m != kEmptyVoxel && m != to && fractions[v] > 0.0) ++graded;
+  }
+  return graded;
+}
+
+void refuse_graded_layout(const std::filesystem::path& path, const VoxelLayout& layout, std::size_t library_size,
+                          const std::string& why) {
+  if (path.extension() != ".json") return;  // only the JSON layout format carries a grading
+  const std::optional<Grading> grading = load_grading(path, layout, library_size);
+  if (!grading || grading->graded_count(layout) == 0) return;
+  throw InputError(path.string() + ": field 'grading' grades " + std::to_string(grading->graded_count(layout)) +
+                   " voxels, and " + why + " (read as its voxels' own materials it would be another part)");
+}
+
 std::optional<Grading> grading_from_json_text(const std::string& text, const std::string& origin,
                                               const VoxelLayout& layout, std::size_t library_size) {
   const nlohmann::json doc = parse_json_text(text, origin);

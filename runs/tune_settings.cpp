@@ -7,6 +7,7 @@
 #include "evovox/fem/boundary_conditions.h"
 #include "evovox/fem/memory_estimate.h"
 #include "evovox/geometry/voxelize.h"
+#include "evovox/materials/grading.h"
 #include "evovox/materials/input_error.h"
 #include "evovox/runs/clamp_spec.h"
 
@@ -173,6 +174,8 @@ TuneProblem build_problem(const TuneSettings& s) {
   if (!s.match_reference.empty()) {
     if (s.match != resonance::ModeMatching::kShape) throw InputError("--match-reference needs --match shape");
     const VoxelLayout reference = VoxelLayout::load_file(s.match_reference);
+    refuse_graded_layout(s.match_reference, reference, setup.library.size(),
+                         "--match-reference solves the reference with one material per voxel");
     if (!(reference.size() == setup.envelope.size())) {
       throw InputError(s.match_reference + ": the reference layout's grid is not the envelope's");
     }

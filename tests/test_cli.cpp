@@ -323,6 +323,45 @@ TEST(CliDesign, GradientRunWritesAPrintableLayoutAndItsContinuousOptimum) {
   }
   const auto continuous = nlohmann::json::parse(file_text(dir / "continuous.json"));
   EXPECT_EQ(continuous["fractions"].size(), 36u);
+  // The continuous optimum as a graded layout: `modes` solves it graded, at the frequencies the
+  // run recorded for it (read as discrete, its voxels are all the soft material).
+  const fs::path graded_file = dir / "continuous_layout.json";
+  const CliRun graded = run("modes --modes 4 --json --layout " + graded_file.string());
+  ASSERT_EQ(graded.exit_code, 0) << graded.output;
+  const auto graded_doc = nlohmann::json::parse(graded.output);
+  EXPECT_GT(graded_doc["graded"]["graded_voxels"].get<int>(), 0);
+  for (std::size_t i = 0; i < 4; ++i) {
+    const double target = summary["modes"][i]["target_hz"].get<double>();
+    const double expected = target * (1 + reach["continuous_objectives"]["error_mode_" + std::to_string(i + 1)].get<double>());
+    EXPECT_NEAR(graded_doc["frequencies_hz"][i].get<double>(), expected, 1e-7 * expected) << "mode " << i + 1;
+  }
+  const CliRun deck = run("modes --modes 4 --layout " + graded_file.string() + " --write-ccx " + (dir / "g.inp").string());
+  EXPECT_EQ(deck.exit_code, 2);
+  EXPECT_NE(deck.output.find("--write-ccx: writes one material per voxel"), std::string::npos) << deck.output;
+  EXPECT_FALSE(fs::exists(dir / "g.inp"));
+  // With every fraction 0 the file is its discrete layout again, and a CalculiX deck may be written.
+  {
+    auto zero = nlohmann::json::parse(file_text(graded_file));
+    for (auto& f : zero["grading"]["fractions"]) f = 0.0;
+    std::ofstream(dir / "zero.json") << zero.dump();
+  }
+  const CliRun discrete = run("modes --modes 4 --json --layout " + (dir / "zero.json").string() + " --write-ccx " +
+                              (dir / "z.inp").string());
+  ASSERT_EQ(discrete.exit_code, 0) << discrete.output;
+  EXPECT_FALSE(nlohmann::json::parse(discrete.output).contains("graded"));
+  EXPECT_TRUE(fs::exists(dir / "z.inp"));
+  // Commands with one material per voxel refuse the graded file instead of reading another part.
+  for (const std::string& command :
+       {"simulate " + graded_file.string(), "calibrate --layout " + graded_file.string() + " --measured " +
+                                                (dir / "zero.json").string() + " --fit E --out " + (dir / "c.json").string(),
+        kSmallDesign + "--method gradient --match shape --match-reference " + graded_file.string() + " --out " +
+            (dir / "ref").string()}) {
+    const CliRun refused = run(command);
+    EXPECT_EQ(refused.exit_code, 2) << command << "\n" << refused.output;
+    EXPECT_NE(refused.output.find(graded_file.string() + ": field 'grading' grades "), std::string::npos)
+        << command << "\n" << refused.output;
+  }
+  EXPECT_FALSE(fs::exists(dir / "c.json"));
   // The same run again with one thread, and one resumed from its checkpoint, end identically.
   const fs::path again = fresh_dir("evovox_cli_gradient_again");
   // (Not quiet: the mode table shows the continuous optimum's error beside the printable one.)

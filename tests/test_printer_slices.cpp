@@ -282,7 +282,20 @@ TEST(Gradings, LayoutFilesCarryThemAndBadOnesAreRefused) {
   EXPECT_EQ(read->to, 2);
   EXPECT_EQ(read->fractions, g.fractions);
   EXPECT_EQ(read->mixed_count(layout), 1u);
+  EXPECT_EQ(read->graded_count(layout), 2u);  // a fraction of 1 is graded (all of `to`), not mixed
+  EXPECT_EQ((Grading{1, {0.5, 0.5, 0.0}}.graded_count(layout)), 0u);  // grading towards its own material
   EXPECT_FALSE(grading_from_json_text(layout.to_json_text(), "plain.json", layout, 2).has_value());
+  // Commands with one material per voxel refuse a file that grades any voxel, and only those.
+  const fs::path dir = own_directory("evovox_graded_refusal");
+  const fs::path graded = dir / "graded.json", flat = dir / "flat.json", zero = dir / "zero.json";
+  std::ofstream(graded) << text;
+  std::ofstream(flat) << layout.to_json_text();
+  std::ofstream(zero) << graded_layout_json_text(layout, Grading{2, {0.0, 0.0, 0.0}});
+  expect_refused([&] { refuse_graded_layout(graded, back, 2, "this command reads one material per voxel"); },
+                 {"graded.json: field 'grading' grades 2 voxels, and this command reads one material per voxel"});
+  EXPECT_NO_THROW(refuse_graded_layout(flat, back, 2, "-"));
+  EXPECT_NO_THROW(refuse_graded_layout(zero, back, 2, "-"));
+  fs::remove_all(dir);
   auto with = [&](const std::string& grading) {
     nlohmann::json doc = nlohmann::json::parse(layout.to_json_text());
     doc["grading"] = nlohmann::json::parse(grading);
