@@ -144,6 +144,15 @@ int run_export(const ExportSettings& s, const CLI::App& command) {
   // continuous_layout.json): the slices dither them, STL and 3MF write one body per mixture.
   std::optional<Grading> grading;
   if (fs::path(s.layout_file).extension() == ".json") grading = load_grading(s.layout_file, layout, library.size());
+  if (grading && grading->graded_count(layout) == 0) grading.reset();  // every fraction 0: the layout itself
+  for (const char* format : {"png", "vxa"}) {
+    // One colour (a picture) or one palette entry (VoxCad) per voxel: the grading would be lost.
+    if (grading && std::find(formats.begin(), formats.end(), format) != formats.end()) {
+      throw InputError(s.layout_file + ": field 'grading' grades " + std::to_string(grading->graded_count(layout)) +
+                       " voxels, and --format " + format + " holds one material per voxel (a gradient run's "
+                       "continuous.png pictures its graded optimum; slices, stl, 3mf, vtu and json keep the grading)");
+    }
+  }
   std::vector<geometry::MaterialBody> bodies;
   const auto need_bodies = [&]() -> const std::vector<geometry::MaterialBody>& {
     if (bodies.empty()) {
@@ -247,8 +256,13 @@ int run_export(const ExportSettings& s, const CLI::App& command) {
       const fs::path path = with_suffix(".json");
       VoxelLayout recorded = layout;
       recorded.set_library(std::make_shared<const MaterialLibrary>(library));
-      recorded.save_file(path);
-      std::printf("%s: layout (with its library '%s')\n", path.c_str(), library.name().c_str());
+      if (grading) {
+        write_file_atomically(path, graded_layout_json_text(recorded, *grading));
+      } else {
+        recorded.save_file(path);
+      }
+      std::printf("%s: layout (with its library '%s'%s)\n", path.c_str(), library.name().c_str(),
+                  grading ? " and its grading" : "");
     } else if (format == "vxa") {
       const fs::path path = with_suffix(".vxa");
       // The environment evovox simulates robots in, so the file simulates as `evovox simulate` does.
@@ -276,7 +290,8 @@ int run_export(const ExportSettings& s, const CLI::App& command) {
       const fem::BoundaryConditions conditions = runs::parse_clamps(s.clamp, {0.0, 0.0, 0.0}, "--clamp");
       options.skip_rigid_body_modes = !runs::clamps_anything(conditions);
       fem::ModalModel model(layout, library, {}, conditions, options);
-      const fem::ModalResult modes = model.solve(layout);
+      // A graded layout vibrates as graded (modes solves it the same way).
+      const fem::ModalResult modes = grading ? model.solve(fem::MaterialBlend::graded(layout, *grading)) : model.solve(layout);
       if (!modes.ok()) {
         std::fprintf(stderr, "evovox: the modal solve failed (%s); no VTU written\n", modes.message.c_str());
         return kExitComputationFailed;
@@ -286,8 +301,9 @@ int run_export(const ExportSettings& s, const CLI::App& command) {
       const fs::path pictures = with_suffix("_modes");
       create_output_directory(pictures);
       geometry::write_mode_shape_pngs(model.mesh(), layout.materials(), library, modes, pictures);
-      std::printf("%s: mesh, materials and %zu mode shapes; pictures in %s\n", path.c_str(), modes.frequencies_hz.size(),
-                  pictures.c_str());
+      std::printf("%s: mesh, materials and %zu mode shapes%s; pictures in %s\n", path.c_str(),
+                  modes.frequencies_hz.size(),
+                  grading ? " of the graded part (cells coloured by their own material)" : "", pictures.c_str());
     }
   }
   if (s.check && !all_valid) {

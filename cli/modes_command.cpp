@@ -103,17 +103,7 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
   const auto start = std::chrono::steady_clock::now();
   fem::ModalModel model(layout, library, mesh_options, conditions, options);
   const auto built = std::chrono::steady_clock::now();
-  fem::MaterialBlend blend;
-  if (grading) {
-    blend.penalty = 1.0;  // linear in E, as the continuous optimum
-    blend.from.assign(layout.materials().begin(), layout.materials().end());
-    blend.to.assign(layout.materials().size(), grading->to);
-    blend.fraction = grading->fractions;
-    for (std::size_t v = 0; v < blend.from.size(); ++v) {
-      if (blend.from[v] == kEmptyVoxel) blend.to[v] = kEmptyVoxel;  // outside the envelope: ignored
-    }
-  }
-  const fem::ModalResult result = grading ? model.solve(blend) : model.solve(layout);
+  const fem::ModalResult result = grading ? model.solve(fem::MaterialBlend::graded(layout, *grading)) : model.solve(layout);
   const auto solved = std::chrono::steady_clock::now();
   const double setup_ms = std::chrono::duration<double, std::milli>(built - start).count();
   const double solve_ms = std::chrono::duration<double, std::milli>(solved - built).count();

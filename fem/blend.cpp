@@ -1,5 +1,6 @@
 #include "evovox/fem/blend.h"
 
+#include <cassert>
 #include <cmath>
 
 namespace evovox::fem {
@@ -10,6 +11,21 @@ MaterialBlend MaterialBlend::uniform(GridSize grid, MaterialIndex from, Material
   blend.to.assign(grid.count(), to);
   blend.fraction.assign(grid.count(), fraction);
   blend.penalty = penalty;
+  return blend;
+}
+
+MaterialBlend MaterialBlend::graded(const VoxelLayout& layout, const Grading& grading) {
+  assert(grading.fractions.size() == layout.materials().size() && "a grading has one fraction per grid voxel");
+  MaterialBlend blend;
+  blend.penalty = 1.0;
+  blend.from.assign(layout.materials().begin(), layout.materials().end());
+  blend.to.assign(blend.from.size(), grading.to);
+  blend.fraction = grading.fractions;
+  for (std::size_t v = 0; v < blend.from.size(); ++v) {
+    if (blend.from[v] != kEmptyVoxel) continue;
+    blend.from[v] = blend.to[v] = 1;
+    blend.fraction[v] = 0.0;
+  }
   return blend;
 }
 

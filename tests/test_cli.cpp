@@ -362,6 +362,29 @@ TEST(CliDesign, GradientRunWritesAPrintableLayoutAndItsContinuousOptimum) {
         << command << "\n" << refused.output;
   }
   EXPECT_FALSE(fs::exists(dir / "c.json"));
+  // export keeps the grading: the VTU's mode shapes are the graded part's, the JSON still grades;
+  // a picture or a VoxCad file (one material per voxel) is refused.
+  const CliRun exported = run("export " + graded_file.string() + " --format vtu,json --modes 2 --out " +
+                              (dir / "exported").string());
+  ASSERT_EQ(exported.exit_code, 0) << exported.output;
+  const std::string vtu = file_text(dir / "exported.vtu");
+  const std::size_t at = vtu.find("Name=\"frequencies_hz\"");
+  ASSERT_NE(at, std::string::npos);
+  std::istringstream values(vtu.substr(vtu.find('>', at) + 1));
+  for (std::size_t i = 0; i < 2; ++i) {
+    double hz = 0;
+    values >> hz;
+    const double expected = graded_doc["frequencies_hz"][i].get<double>();
+    EXPECT_NEAR(hz, expected, 1e-7 * expected) << "mode " << i + 1;
+  }
+  EXPECT_EQ(nlohmann::json::parse(file_text(dir / "exported.json"))["grading"],
+            nlohmann::json::parse(file_text(graded_file))["grading"]);
+  for (const char* format : {"png", "vxa"}) {
+    const CliRun picture = run("export " + graded_file.string() + " --format " + format + " --out " + (dir / "p").string());
+    EXPECT_EQ(picture.exit_code, 2) << picture.output;
+    EXPECT_NE(picture.output.find(std::string("--format ") + format + " holds one material per voxel"), std::string::npos)
+        << picture.output;
+  }
   // The same run again with one thread, and one resumed from its checkpoint, end identically.
   const fs::path again = fresh_dir("evovox_cli_gradient_again");
   // (Not quiet: the mode table shows the continuous optimum's error beside the printable one.)

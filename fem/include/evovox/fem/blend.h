@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "evovox/materials/grading.h"
 #include "evovox/materials/voxel_layout.h"
 
 namespace evovox::fem {
@@ -28,6 +29,11 @@ struct MaterialBlend {
 
   // A blend between two materials for every voxel of `grid`, all at `fraction`.
   static MaterialBlend uniform(GridSize grid, MaterialIndex from, MaterialIndex to, double fraction, double penalty = 3.0);
+
+  // A graded layout (materials/grading.h) as the gradient methods' continuous optimum reads it:
+  // each voxel from its own material towards `grading.to`, linearly (penalty 1). Voxels outside
+  // the envelope get material 1 at fraction 0 (ignored by the solve).
+  static MaterialBlend graded(const VoxelLayout& layout, const Grading& grading);
 
   // Sizes, indices (1..library_size) and ranges; the message names the voxel.
   bool IsValid(std::size_t voxel_count, std::size_t library_size, std::string* error) const;
