@@ -291,7 +291,8 @@ int run_export(const ExportSettings& s, const CLI::App& command) {
       options.skip_rigid_body_modes = !runs::clamps_anything(conditions);
       fem::ModalModel model(layout, library, {}, conditions, options);
       // A graded layout vibrates as graded (modes solves it the same way).
-      const fem::ModalResult modes = grading ? model.solve(fem::MaterialBlend::graded(layout, *grading)) : model.solve(layout);
+      const fem::ModalResult modes =
+          grading ? model.solve(fem::MaterialBlend::graded(layout, *grading)) : model.solve(layout);
       if (!modes.ok()) {
         std::fprintf(stderr, "evovox: the modal solve failed (%s); no VTU written\n", modes.message.c_str());
         return kExitComputationFailed;

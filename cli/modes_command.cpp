@@ -103,7 +103,8 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
   const auto start = std::chrono::steady_clock::now();
   fem::ModalModel model(layout, library, mesh_options, conditions, options);
   const auto built = std::chrono::steady_clock::now();
-  const fem::ModalResult result = grading ? model.solve(fem::MaterialBlend::graded(layout, *grading)) : model.solve(layout);
+  const fem::ModalResult result =
+      grading ? model.solve(fem::MaterialBlend::graded(layout, *grading)) : model.solve(layout);
   const auto solved = std::chrono::steady_clock::now();
   const double setup_ms = std::chrono::duration<double, std::milli>(built - start).count();
   const double solve_ms = std::chrono::duration<double, std::milli>(solved - built).count();

@@ -185,7 +185,9 @@ Run load_run(const fs::path& dir, const Comparison& how) {
     if (what.rfind(summary_path.string(), 0) == 0) throw;
     throw InputError(summary_path.string() + ": field 'objectives': " + what);  // a goal's name
   }
-  if (measured == Measured::kBestEverAtGeneration) run.values = values_at_generation(dir, run.objectives, how.generation, &run);
+  if (measured == Measured::kBestEverAtGeneration) {
+    run.values = values_at_generation(dir, run.objectives, how.generation, &run);
+  }
   // Runs of the gradient methods end in one design and have no generations to plot.
   if (fs::exists(dir / "generations.csv")) run.best_ever_fitness = csv_column(dir / "generations.csv", "best_ever_fitness");
   return run;
@@ -266,9 +268,9 @@ void print_group(const std::vector<core::Quantity>& q, const std::vector<std::si
     md << "| " << row << " | " << show(r.median_a) << " [" << show(r.ci_a.low) << ", " << show(r.ci_a.high) << "] | "
        << show(r.median_b) << " [" << show(r.ci_b.low) << ", " << show(r.ci_b.high) << "] | " << scientific(r.test.p_less)
        << " | " << scientific(r.test.p_two_sided) << " |\n";
-    csv << (series ? std::to_string(q[k].series_index) : run_level ? q[k].name : "best_" + q[k].name) << "," << r.median_a << "," << r.ci_a.low
-        << "," << r.ci_a.high << "," << r.median_b << "," << r.ci_b.low << "," << r.ci_b.high << "," << r.test.u << ","
-        << r.test.p_less << "," << r.test.p_two_sided << "," << (r.test.exact ? "yes" : "no") << "\n";
+    const std::string csv_row = series ? std::to_string(q[k].series_index) : run_level ? q[k].name : "best_" + q[k].name;
+    csv << csv_row << "," << r.median_a << "," << r.ci_a.low << "," << r.ci_a.high << "," << r.median_b << ","
+        << r.ci_b.low << "," << r.ci_b.high << "," << r.test.u << "," << r.test.p_less << "," << r.test.p_two_sided << "," << (r.test.exact ? "yes" : "no") << "\n";
   }
 }
 
@@ -347,9 +349,10 @@ int run_stats(const std::vector<std::string>& dirs, const std::string& out_dir, 
   };
   add_figure(figure("fitness", core::Goal::kMaximize), &Run::fitness);
   add_figure(figure("evaluations", core::Goal::kMinimize), &Run::evaluations);
+  const std::vector<core::ObjectiveComparison> figure_rows = core::compare_objectives(figures, figures_a, figures_b);
   for (std::size_t k = 0; k < figures.size(); ++k) {
     md << "\n";
-    print_group(figures, {k}, core::compare_objectives(figures, figures_a, figures_b), a, b, md, csv, true);
+    print_group(figures, {k}, figure_rows, a, b, md, csv, true);
   }
   md << "\n" << a.name << ": " << a.runs.size() << " runs; " << b.name << ": " << b.runs.size() << " runs. Values are "
      << (measured == Measured::kFinalGeneration ? std::string("of each run's best layout of its last generation")
