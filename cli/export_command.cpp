@@ -31,6 +31,7 @@
 #include "evovox/geometry/vtu.h"
 #include "evovox/materials/grading.h"
 #include "evovox/materials/input_error.h"
+#include "evovox/materials/json_input.h"
 #include "evovox/materials/material_library.h"
 #include "evovox/materials/voxel_layout.h"
 #include "evovox/materials/vxa.h"
@@ -256,13 +257,19 @@ int run_export(const ExportSettings& s, const CLI::App& command) {
       const fs::path path = with_suffix(".json");
       VoxelLayout recorded = layout;
       recorded.set_library(std::make_shared<const MaterialLibrary>(library));
-      if (grading) {
-        write_file_atomically(path, graded_layout_json_text(recorded, *grading));
-      } else {
-        recorded.save_file(path);
+      // What the layout file says beside the layout goes with it: its grading, and a run's record
+      // of how it simulated the robot (which `evovox simulate` replays).
+      std::vector<std::pair<std::string, std::string>> fields;
+      if (grading) fields.emplace_back("grading", grading->to_json_text());
+      if (fs::path(s.layout_file).extension() == ".json") {
+        if (const nlohmann::json doc = read_json_file(s.layout_file); doc.is_object() && doc.contains("simulation")) {
+          fields.emplace_back("simulation", doc.at("simulation").dump());
+        }
       }
-      std::printf("%s: layout (with its library '%s'%s)\n", path.c_str(), library.name().c_str(),
-                  grading ? " and its grading" : "");
+      write_file_atomically(path, recorded.to_json_text_with(fields));
+      const bool simulation = fields.size() > (grading ? 1u : 0u);
+      std::printf("%s: layout (with its library '%s'%s%s)\n", path.c_str(), library.name().c_str(),
+                  grading ? " and its grading" : "", simulation ? ", and its run's simulation settings" : "");
     } else if (format == "vxa") {
       const fs::path path = with_suffix(".vxa");
       // The environment evovox simulates robots in, so the file simulates as `evovox simulate` does.

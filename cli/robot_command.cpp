@@ -326,7 +326,9 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
   // A robot of engine es carries its controller (open or closed loop).
   body.body.set_control(best->phenotype.control());
   body.body.set_closed_loop(best->phenotype.closed_loop());
-  body.body.save_file(dir / "best_robot.json");
+  // With how the run simulated it, so that `evovox simulate best_robot.json` measures what it measured.
+  write_file_atomically(dir / "best_robot.json",
+                        body.body.to_json_text_with({{"simulation", runs::simulation_record(settings).dump()}}));
   geometry::write_layout_png(body.body, library, dir / "best.png");
   // The best robot again: walking robots recorded (trajectory, VoxCad file); caged ones scored.
   locomotion::LocomotionResult result;
@@ -492,13 +494,79 @@ struct SimulateSettings {
   // Chapter 3's robots: simulated in their cage (settings as for `robot --task cage-reach|cage-move`).
   std::string cage = runs::RobotSettings{}.cage;
   int aperture = runs::RobotSettings{}.aperture;
+  // The cycles and the settling time apply only when set (by the command line or the file's
+  // recorded run), so that each task keeps its own defaults otherwise.
+  bool cycles_set = false;
+  bool settle_set = false;
+  // Settings taken from the robot file's "simulation" record (a run's best_robot.json).
+  std::vector<std::string> recorded;
 };
+
+// A run's best_robot.json records how the run simulated it (runs::simulation_record): each
+// setting the command line leaves out is taken from there, so the replay measures what the run
+// measured. Returns the settings with what was taken listed in `recorded`.
+SimulateSettings with_recorded_simulation(SimulateSettings s, const CLI::App& command) {
+  s.cycles_set = command.count("--cycles") > 0;
+  s.settle_set = command.count("--settle") > 0;
+  if (fs::path(s.robot).extension() != ".json") return s;
+  const json doc = read_json_file(s.robot);
+  if (!doc.is_object() || !doc.contains("simulation")) return s;
+  const json& r = doc.at("simulation");
+  const std::string origin = s.robot + ": field 'simulation";
+  if (!r.is_object()) throw InputError(origin + "' must be an object of simulation settings");
+  const auto take = [&](const char* key, const char* option, auto apply) {
+    if (!r.contains(key) || command.count(option) > 0) return;
+    apply(r.at(key), origin + "/" + key + "'");
+    s.recorded.push_back(option);
+  };
+  const auto text = [](const json& v, const std::string& where) {
+    if (!v.is_string()) throw InputError(where + " must be a string");
+    return v.get<std::string>();
+  };
+  take("task", "--task", [&](const json& v, const std::string& where) {
+    s.task = text(v, where);
+    if (s.task != "locomotion" && s.task != "cage-reach" && s.task != "cage-move" && s.task != "electro") {
+      throw InputError(where + " = '" + s.task + "' (allowed: locomotion, cage-reach, cage-move, electro)");
+    }
+  });
+  take("cycles", "--cycles", [&](const json& v, const std::string& where) {
+    s.cycles = json_int(v, where, 1, 100000);
+    s.cycles_set = true;
+  });
+  take("settle_s", "--settle", [&](const json& v, const std::string& where) {
+    s.settle_s = json_number(v, where, 0.0, 1e4);
+    s.settle_set = true;
+  });
+  take("frequency_hz", "--frequency",
+       [&](const json& v, const std::string& where) { s.frequency_hz = json_number(v, where, 1e-6, 1e6); });
+  take("physics", "--physics", [&](const json& v, const std::string& where) {
+    s.physics = text(v, where);
+    softbody::parse_physics_model(s.physics, where);  // names the allowed models
+  });
+  take("self_collision", "--self-collision", [&](const json& v, const std::string& where) {
+    if (!v.is_boolean()) throw InputError(where + " must be true or false");
+    s.self_collision = v.get<bool>();
+  });
+  take("pacemaker", "--pacemaker", [&](const json& v, const std::string& where) { s.pacemaker = text(v, where); });
+  take("drive", "--drive", [&](const json& v, const std::string& where) { s.drive = text(v, where); });
+  take("pacemaker_rate_hz", "--pacemaker-rate",
+       [&](const json& v, const std::string& where) { s.pacemaker_rate_hz = json_number(v, where, 1e-6, 1e4); });
+  take("evaluation_s", "--evaluation-time",
+       [&](const json& v, const std::string& where) { s.evaluation_s = json_number(v, where, 1e-6, 60.0); });
+  take("first_stroke", "--first-stroke",
+       [&](const json& v, const std::string& where) { s.first_stroke = text(v, where); });
+  take("cage", "--cage", [&](const json& v, const std::string& where) { s.cage = text(v, where); });
+  take("aperture", "--aperture",
+       [&](const json& v, const std::string& where) { s.aperture = json_int(v, where, 1, 1000000); });
+  return s;
+}
 
 // What every `simulate --json` report holds, whichever task scored the robot (its result type
 // has these fields).
 template <typename Result>
-json simulation_json(const Result& result) {
-  return json{{"status", std::string(softbody::to_string(result.status))},
+json simulation_json(const Result& result, const SimulateSettings& settings) {
+  return json{{"settings_from_file", settings.recorded},  // the options taken from the robot file's run
+              {"status", std::string(softbody::to_string(result.status))},
               {"message", result.message},
               {"valid_robot", result.valid_robot},
               {"voxels", result.voxels},
@@ -522,9 +590,9 @@ int simulation_exit_code(const std::string& robot, softbody::SimulationStatus st
 runs::RobotSettings robot_settings_of(const SimulateSettings& s, const CLI::App& command) {
   runs::RobotSettings r;
   r.task = s.task;
-  if (command.count("--cycles") > 0) r.cycles = s.cycles;
+  if (s.cycles_set) r.cycles = s.cycles;
   r.frequency_hz = s.frequency_hz;
-  if (command.count("--settle") > 0) r.settle_s = s.settle_s;
+  if (s.settle_set) r.settle_s = s.settle_s;
   r.self_collision = s.self_collision;
   r.physics = s.physics;
   r.min_fill = 0.0;
@@ -550,7 +618,7 @@ int simulate_electro_robot(const SimulateSettings& s, const CLI::App& command, c
   const electro::ElectroResult result = electro::simulate_electro(layout, library, options, &rec);
   if (!s.frames.empty()) write_electro_frames_csv(s.frames, rec);
   if (s.json_output) {
-    json out = simulation_json(result);
+    json out = simulation_json(result, s);
     out.update(json{{"displacement_voxels", result.displacement_voxels},
                     {"fitness", result.fitness},
                     {"conductive_cells", result.conductive_cells},
@@ -581,7 +649,7 @@ int simulate_caged_robot(const SimulateSettings& s, const CLI::App& command, con
   const cage::CageResult result = cage::simulate_cage(layout, library, options, s.frames.empty() ? nullptr : &rec);
   if (!s.frames.empty()) write_frames_csv(s.frames, rec);
   if (s.json_output) {
-    json out = simulation_json(result);
+    json out = simulation_json(result, s);
     out.update(json{{"task", s.task},
                     {"reach_voxels", result.reach_voxels},
                     {"voxels_outside", result.voxels_outside},
@@ -606,7 +674,13 @@ int simulate_caged_robot(const SimulateSettings& s, const CLI::App& command, con
   return simulation_exit_code(s.robot, result.status, result.message);
 }
 
-int run_simulate(const SimulateSettings& s, const CLI::App& command) {
+int run_simulate(const SimulateSettings& asked, const CLI::App& command) {
+  const SimulateSettings s = with_recorded_simulation(asked, command);
+  if (!s.recorded.empty() && !s.json_output) {
+    std::string taken;
+    for (const std::string& option : s.recorded) taken += (taken.empty() ? "" : ", ") + option;
+    std::printf("as its run simulated it (%s's simulation record): %s\n", s.robot.c_str(), taken.c_str());
+  }
   LoadedLayout loaded = load_layout_or_vxa(s.robot, s.materials.empty() ? "soft-robot" : s.materials,
                                            command.count("--materials") > 0);
   const VoxelLayout& layout = loaded.layout;
@@ -630,7 +704,9 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
   if (s.task == "cage-reach" || s.task == "cage-move") return simulate_caged_robot(s, command, layout, library);
   // Chapter 4's cells actuate only by their membrane model: heating their muscles would be
   // another robot.
-  if (electro::find_cell_palette(library) && command.count("--task") == 0) {
+  const bool task_given = command.count("--task") > 0 ||
+                          std::find(s.recorded.begin(), s.recorded.end(), "--task") != s.recorded.end();
+  if (electro::find_cell_palette(library) && !task_given) {
     throw InputError(s.robot + ": its palette '" + library.name() +
                      "' has chapter 4's cells; simulate it with --task electro (and the run's --pacemaker, --drive, "
                      "--pacemaker-rate, --evaluation-time, --first-stroke), or --task locomotion to heat its muscles");
@@ -683,7 +759,7 @@ int run_simulate(const SimulateSettings& s, const CLI::App& command) {
   if (!s.trajectory.empty()) write_trajectory_csv(s.trajectory, rec);
   if (!s.frames.empty()) write_frames_csv(s.frames, rec);
   if (s.json_output) {
-    json out = simulation_json(result);
+    json out = simulation_json(result, s);
     out.update(json{{"displacement_voxels", result.displacement_voxels},
                     {"fitness", result.fitness},
                     {"start_m", result.start_m},

@@ -26,6 +26,8 @@ std::size_t Grading::graded_count(const VoxelLayout& layout) const {
   return graded;
 }
 
+std::string Grading::to_json_text() const { return nlohmann::json{{"to", to}, {"fractions", fractions}}.dump(); }
+
 void refuse_graded_layout(const std::filesystem::path& path, const VoxelLayout& layout, std::size_t library_size,
                           const std::string& why) {
   if (path.extension() != ".json") return;  // only the JSON layout format carries a grading
@@ -71,11 +73,7 @@ std::optional<Grading> load_grading(const std::filesystem::path& path, const Vox
 
 std::string graded_layout_json_text(const VoxelLayout& layout, const Grading& grading) {
   // The layout's own text (rows that look like the part), then the grading on one line.
-  std::string text = layout.to_json_text();
-  text.erase(text.find_last_not_of(" \n"));  // the closing brace
-  text.erase(text.find_last_not_of(" \n") + 1);
-  const nlohmann::json g{{"to", grading.to}, {"fractions", grading.fractions}};
-  return text + ",\n  \"grading\": " + g.dump() + "\n}\n";
+  return layout.to_json_text_with({{"grading", grading.to_json_text()}});
 }
 
 }  // namespace evovox

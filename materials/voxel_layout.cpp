@@ -323,6 +323,14 @@ std::string VoxelLayout::to_json_text() const {
   return out.str();
 }
 
+std::string VoxelLayout::to_json_text_with(const std::vector<std::pair<std::string, std::string>>& fields) const {
+  std::string text = to_json_text();
+  text.erase(text.find_last_not_of(" \n"));  // the closing brace
+  text.erase(text.find_last_not_of(" \n") + 1);
+  for (const auto& [key, value] : fields) text += ",\n  " + json(key).dump() + ": " + value;
+  return text + "\n}\n";
+}
+
 void VoxelLayout::save_file(const std::filesystem::path& path) const { write_file_atomically(path, to_json_text()); }
 
 GridSize parse_grid_size(const std::string& text, const std::string& field) {

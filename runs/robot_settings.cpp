@@ -127,6 +127,23 @@ RobotSettings RobotSettings::task_defaults() const {
   return s;
 }
 
+nlohmann::json simulation_record(const RobotSettings& asked) {
+  const RobotSettings s = asked.task_defaults();
+  nlohmann::json r{{"task", s.task},           {"cycles", *s.cycles},         {"settle_s", *s.settle_s},
+                   {"frequency_hz", s.frequency_hz}, {"physics", s.physics}, {"self_collision", s.self_collision}};
+  if (s.task == "electro") {
+    r.erase("frequency_hz");  // its muscles contract when their cells fire, for evaluation_s
+    r.erase("cycles");
+    r.update({{"pacemaker", s.pacemaker},
+              {"drive", s.drive},
+              {"pacemaker_rate_hz", s.pacemaker_rate_hz},
+              {"evaluation_s", s.evaluation_s},
+              {"first_stroke", s.first_stroke}});
+  }
+  if (s.task == "cage-reach" || s.task == "cage-move") r.update({{"cage", s.cage}, {"aperture", s.aperture}});
+  return r;
+}
+
 locomotion::LocomotionOptions locomotion_options(const RobotSettings& asked) {
   const RobotSettings s = asked.task_defaults();
   locomotion::LocomotionOptions o;

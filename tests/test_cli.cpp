@@ -1123,14 +1123,28 @@ TEST(CliRobot, EvolvesElectrophysiologicalRobotsWithTheTaskDefaultsAndResumes) {
   EXPECT_NE(frames.find(",depolarizing\n"), std::string::npos);
   EXPECT_TRUE(fs::exists(dir / "best_membrane.png"));
   EXPECT_NE(file_text(dir / "generations.csv").find("conductive_cells"), std::string::npos);
-  // `simulate --task electro` replays the best robot as the run scored it; without --task a
-  // robot of chapter 4's cells is refused rather than heated.
+  // `simulate --task electro` replays the best robot as the run scored it, and so does a plain
+  // `simulate`, from the file's record of the run's settings; a robot of chapter 4's cells
+  // without that record and without --task is refused rather than heated.
   const std::string robot = (dir / "best_robot.json").string();
   const CliRun replay = run("simulate " + robot + " --task electro --evaluation-time 0.1 --json");
   ASSERT_EQ(replay.exit_code, 0) << replay.output;
   EXPECT_NEAR(nlohmann::json::parse(replay.output)["displacement_voxels"].get<double>(),
               electro["displacement_voxels"].get<double>(), 1e-9);
-  const CliRun heated = run("simulate " + robot);
+  const CliRun recorded = run("simulate " + robot + " --json");
+  ASSERT_EQ(recorded.exit_code, 0) << recorded.output;
+  const auto recorded_doc = nlohmann::json::parse(recorded.output);
+  EXPECT_NEAR(recorded_doc["displacement_voxels"].get<double>(), electro["displacement_voxels"].get<double>(), 1e-9);
+  EXPECT_NE(std::find(recorded_doc["settings_from_file"].begin(), recorded_doc["settings_from_file"].end(),
+                      "--evaluation-time"),
+            recorded_doc["settings_from_file"].end())
+      << recorded.output;
+  {
+    auto bare = nlohmann::json::parse(file_text(dir / "best_robot.json"));
+    bare.erase("simulation");
+    std::ofstream(dir / "bare_robot.json") << bare.dump();
+  }
+  const CliRun heated = run("simulate " + (dir / "bare_robot.json").string());
   EXPECT_EQ(heated.exit_code, 2);
   EXPECT_NE(heated.output.find("--task electro"), std::string::npos) << heated.output;
   const CliRun resumed = run("robot --resume " + dir.string() + " --generations 3 --quiet");
@@ -1177,6 +1191,33 @@ TEST(CliRobot, EvolvesBodiesAndControllersWithProtectionAndResumesExactly) {
   const auto best = nlohmann::json::parse(file_text(dir / "whole" / "best.json"));
   EXPECT_NEAR(nlohmann::json::parse(replay.output)["displacement_voxels"].get<double>(), best["fitness"].get<double>(),
               1e-9);
+  // ... and so does a plain `simulate`: the file records the run's --cycles 2 --settle 0.1 (the
+  // engine's default is 20 cycles, simulate's 10). The command line still wins over the record.
+  const CliRun plain = run("simulate " + (dir / "whole" / "best_robot.json").string() + " --json");
+  ASSERT_EQ(plain.exit_code, 0) << plain.output;
+  const auto plain_doc = nlohmann::json::parse(plain.output);
+  EXPECT_NEAR(plain_doc["displacement_voxels"].get<double>(), best["fitness"].get<double>(), 1e-9);
+  const auto& taken = plain_doc["settings_from_file"];
+  for (const char* option : {"--cycles", "--settle", "--frequency", "--physics", "--task"}) {
+    EXPECT_NE(std::find(taken.begin(), taken.end(), option), taken.end()) << option << plain.output;
+  }
+  const CliRun longer = run("simulate " + (dir / "whole" / "best_robot.json").string() + " --cycles 4 --json");
+  ASSERT_EQ(longer.exit_code, 0) << longer.output;
+  const auto longer_doc = nlohmann::json::parse(longer.output);
+  EXPECT_GT(longer_doc["simulated_time_s"].get<double>(), plain_doc["simulated_time_s"].get<double>());
+  const auto& kept = longer_doc["settings_from_file"];
+  EXPECT_EQ(std::find(kept.begin(), kept.end(), "--cycles"), kept.end()) << longer.output;
+  // A damaged record is refused, naming the file and the field.
+  for (const auto& [field, value] : std::vector<std::pair<std::string, nlohmann::json>>{
+           {"cycles", 0}, {"physics", "rigid"}, {"task", 3}, {"settle_s", -1.0}}) {
+    auto damaged = nlohmann::json::parse(file_text(dir / "whole" / "best_robot.json"));
+    damaged["simulation"][field] = value;
+    std::ofstream(dir / "damaged.json") << damaged.dump();
+    const CliRun refused = run("simulate " + (dir / "damaged.json").string());
+    EXPECT_EQ(refused.exit_code, 2) << field << refused.output;
+    EXPECT_NE(refused.output.find("damaged.json: field 'simulation/" + field + "'"), std::string::npos)
+        << field << refused.output;
+  }
   // The engine's settings belong to it, and it walks robots only.
   const CliRun cage = run("robot --engine es --task cage-move --shape 4x4x3 --cage 8x8x5 --aperture 4 --out " +
                           (dir / "x").string());

@@ -23,6 +23,8 @@ struct Grading {
   // Voxels holding any of `to` beside their own material (f > 0, f = 1 included): 0 means the
   // layout's own materials describe the part.
   std::size_t graded_count(const VoxelLayout& layout) const;
+  // The "grading" field's value, as JSON text on one line.
+  std::string to_json_text() const;
 };
 
 // The "grading" field of a layout document, if it has one, checked against `layout` and a

@@ -92,6 +92,9 @@ class VoxelLayout {
   static VoxelLayout from_json_text(const std::string& text, const std::string& origin);
   static VoxelLayout load_file(const std::filesystem::path& path);
   std::string to_json_text() const;
+  // The same document with more top-level fields, each a key and its value as JSON text, after
+  // the rows (the layout reader ignores fields it does not know: a grading, a run's simulation).
+  std::string to_json_text_with(const std::vector<std::pair<std::string, std::string>>& fields) const;
   void save_file(const std::filesystem::path& path) const;
 
  private:

@@ -140,6 +140,12 @@ RobotProblem build_problem(const RobotSettings& settings);
 
 // The locomotion options the settings describe (cycles, settling, frequency, penalty, rules).
 locomotion::LocomotionOptions locomotion_options(const RobotSettings& settings);
+// How a run simulates its robots, for its best_robot.json ("simulation"), so that `evovox
+// simulate` replays a robot as the run measured it: task, cycles, settle_s, frequency_hz, physics,
+// self_collision, and the task's own (electro: pacemaker, drive, pacemaker_rate_hz, evaluation_s,
+// first_stroke; cage tasks: cage, aperture). Task defaults resolved.
+nlohmann::json simulation_record(const RobotSettings& settings);
+
 // The electro task's options the settings describe for a robot grid (the pacemaker's cell is
 // placed in it); throws InputError naming the setting.
 electro::ElectroOptions electro_options(const RobotSettings& settings, const GridSize& grid);
