@@ -52,6 +52,8 @@ KINDS = {
     "robot-config": (["config/robot.json"], None,
                      "robot --config {in} --generations 1 --population 2 --threads 1 --quiet --out {tmp}"),
     "control-layout": (["layout/robot-with-control.json"], None, "simulate {in} --cycles 1"),
+    "recorded-layout": (["layout/robot-with-record.json"], None, "simulate {in}"),
+    "graded-modes": (["layout/graded.json"], None, "modes --layout {in} --modes 3"),
     "closed-loop-layout": (["layout/robot-with-closed-loop.json"], None, "simulate {in} --cycles 1 --settle 0.05"),
     "electro-config": (["config/electro.json"], None,
                        "robot --config {in} --generations 1 --population 2 --threads 1 --quiet --out {tmp}"),
