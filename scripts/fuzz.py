@@ -170,10 +170,13 @@ def classify(code, output, names):
     return "ok"
 
 
-def one_case(args, kind, index):
+def one_case(args, kind, index, seed_input=None):
+    """A mutant of one of the kind's seed inputs; with `seed_input`, that seed itself, unmutated,
+    which must be accepted (exit 0): a seed the program refuses tests only that refusal, so a
+    corpus that no longer fits the program (a new limit, a renamed field) is a finding, "stale"."""
     rng = random.Random(f"{args.seed}:{kind}:{index}")
     seeds, run_file, command = KINDS[kind]
-    seed = rng.choice(seeds)
+    seed = seed_input or rng.choice(seeds)
     scratch = tempfile.mkdtemp(prefix=f"evovox-fuzz-{kind}-")
     try:
         source = os.path.join(CORPUS, seed)
@@ -187,10 +190,11 @@ def one_case(args, kind, index):
             shutil.copy(source, target)
         with open(target, "rb") as f:
             data = f.read()
-        is_json = target.endswith(".json")
-        mutant = mutate_json(data, rng) if is_json and rng.random() < 0.7 else mutate_bytes(data, rng)
-        with open(target, "wb") as f:
-            f.write(mutant)
+        if not seed_input:
+            is_json = target.endswith(".json")
+            mutant = mutate_json(data, rng) if is_json and rng.random() < 0.7 else mutate_bytes(data, rng)
+            with open(target, "wb") as f:
+                f.write(mutant)
         line = command.format(**{"in": target, "dir": run_dir, "tmp": os.path.join(scratch, "out")})
         env = dict(os.environ)
         env.setdefault("ASAN_OPTIONS", "halt_on_error=1:detect_leaks=1:exitcode=99")
@@ -202,12 +206,14 @@ def one_case(args, kind, index):
             output = (done.stdout + done.stderr).decode("utf-8", "replace")
             verdict = classify(done.returncode, output, [target, run_dir, os.path.basename(target)])
             code = done.returncode
+            if seed_input and verdict == "ok" and code != 0:
+                verdict = "stale"
         except subprocess.TimeoutExpired as e:
             output = ((e.stdout or b"") + (e.stderr or b"")).decode("utf-8", "replace")
             verdict, code = "hang", None
         seconds = time.monotonic() - began
         if verdict != "ok":
-            keep = os.path.join(args.out, f"{verdict}-{kind}-{index}")
+            keep = os.path.join(args.out, f"{verdict}-{kind}-{'seed-' + str(-index) if seed_input else index}")
             os.makedirs(keep, exist_ok=True)
             shutil.copy(target, os.path.join(keep, os.path.basename(target)))
             with open(os.path.join(keep, "report.txt"), "w") as f:
@@ -238,20 +244,25 @@ def main():
     tally = {}
     with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
         futures = [pool.submit(one_case, args, k, i) for k in kinds for i in range(args.count)]
+        # Every seed input as it is, first of all (index -1, -2, ...: not counted as mutants).
+        futures += [pool.submit(one_case, args, k, -(j + 1), seed) for k in kinds for j, seed in enumerate(KINDS[k][0])]
         for future in concurrent.futures.as_completed(futures):
             kind, verdict, seconds, accepted = future.result()
-            entry = tally.setdefault(kind, {"ok": 0, "crash": 0, "hang": 0, "unclear": 0, "seconds": 0.0, "accepted": 0})
+            entry = tally.setdefault(kind, {"ok": 0, "crash": 0, "hang": 0, "unclear": 0, "seconds": 0.0, "accepted": 0,
+                                            "stale": 0})
             entry[verdict] += 1
             entry["accepted"] += accepted
             entry["seconds"] += seconds
     # "accepted": exit 0 (the mutant was still a valid input); the other "ok" runs were refused.
-    print(f"{'kind':20} {'runs':>5} {'ok':>5} {'accepted':>8} {'crash':>5} {'hang':>5} {'unclear':>7} {'s/run':>6}")
+    # "stale": a seed input itself refused (the runs include the kind's seeds, run unmutated).
+    print(f"{'kind':20} {'runs':>5} {'ok':>5} {'accepted':>8} {'crash':>5} {'hang':>5} {'unclear':>7} {'stale':>5} {'s/run':>6}")
     bad = 0
     for kind in kinds:
         e = tally[kind]
-        runs = e["ok"] + e["crash"] + e["hang"] + e["unclear"]
+        runs = e["ok"] + e["crash"] + e["hang"] + e["unclear"] + e["stale"]
         bad += runs - e["ok"]
-        print(f"{kind:20} {runs:5d} {e['ok']:5d} {e['accepted']:8d} {e['crash']:5d} {e['hang']:5d} {e['unclear']:7d} {e['seconds'] / runs:6.2f}")
+        print(f"{kind:20} {runs:5d} {e['ok']:5d} {e['accepted']:8d} {e['crash']:5d} {e['hang']:5d} {e['unclear']:7d} "
+              f"{e['stale']:5d} {e['seconds'] / runs:6.2f}")
     print(f"{sum(len(range(args.count)) for _ in kinds)} mutants in {time.monotonic() - began:.0f} s; "
           f"{bad} findings in {args.out}")
     return 1 if bad else 0

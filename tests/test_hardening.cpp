@@ -60,8 +60,10 @@ class DamagedRun : public ::testing::TestWithParam<RunCase> {};
 TEST_P(DamagedRun, ResumeRefusesTheCheckpointAndKeepsIt) {
   const RunCase& c = GetParam();
   const fs::path dir = copy_run(c.name);
+  // (A gradient run has no generations.csv.)
+  const auto read_if_there = [](const fs::path& p) { return fs::exists(p) ? evovox::test::read_file(p) : std::string(); };
   const std::string checkpoint_before = evovox::test::read_file(dir / "checkpoint.json");
-  const std::string history_before = evovox::test::read_file(dir / "generations.csv");
+  const std::string history_before = read_if_there(dir / "generations.csv");
   const auto r = run_cli(c.command + " --resume " + dir.string() + " --quiet");
   EXPECT_EQ(r.exit_code, 2) << r.output;
   // The checkpoint is the file named first: not the config.json beside it.
@@ -70,7 +72,7 @@ TEST_P(DamagedRun, ResumeRefusesTheCheckpointAndKeepsIt) {
   EXPECT_EQ(r.output.find("json.exception"), std::string::npos) << "the library's raw text: " << r.output;
   // No lost work: the refused run is left as it was.
   EXPECT_EQ(evovox::test::read_file(dir / "checkpoint.json"), checkpoint_before);
-  EXPECT_EQ(evovox::test::read_file(dir / "generations.csv"), history_before);
+  EXPECT_EQ(read_if_there(dir / "generations.csv"), history_before);
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -88,7 +90,10 @@ INSTANTIATE_TEST_SUITE_P(
         RunCase{"r14_ids", "tune", {"genome", "id"}}, RunCase{"r15_direct_null", "tune", {"/best/genome/genes/3", "null"}},
         // an evolution-strategy checkpoint's age is an object: the library's raw text once, after
         // the run's config.json's name (the wrong file)
-        RunCase{"r17_es_age", "robot", {"corrupt checkpoint: field '/engine/population/2/body_age'", "must be number"}}),
+        RunCase{"r17_es_age", "robot", {"corrupt checkpoint: field '/engine/population/2/body_age'", "must be number"}},
+        // a finished gradient start with its continuous design but an empty discrete one: taken
+        // for a failed start, the run ended "failed: no start produced a design" without a file
+        RunCase{"r18_gradient_start", "tune", {"finished_starts[0]: start 0 has a continuous design without a discrete one"}}),
     [](const auto& info) { return info.param.name; });
 
 TEST(DamagedRun, DeeplyNestedCheckpointIsRefused) {

@@ -352,6 +352,13 @@ StartRecord GradientDesign::parse_start(const nlohmann::json& s, const std::stri
     r.solves = static_cast<long>(json_integer(s.at("solves"), origin + ": " + at + ".solves", 0, std::numeric_limits<long>::max()));
     r.status = s.at("status").get<std::string>();
     const bool failed = r.discrete_design.empty();
+    // A start that failed before its continuous optimum keeps neither design; one that got there
+    // always has a threshold of it.
+    if (failed != r.continuous_design.empty()) {
+      throw bad(at + ": start " + std::to_string(r.start) + " has a " + (failed ? "continuous" : "discrete") +
+                " design without a " + (failed ? "discrete" : "continuous") +
+                " one (a start either failed before its continuous optimum, both empty, or has both)");
+    }
     if (!failed && (r.continuous_design.size() != n || r.discrete_design.size() != n)) {
       throw bad(at + ": start " + std::to_string(r.start) + " has designs of " + std::to_string(r.discrete_design.size()) +
                 " values but the run has " + std::to_string(n) + " design voxels");
