@@ -586,8 +586,9 @@ int simulation_exit_code(const std::string& robot, softbody::SimulationStatus st
 
 // The robot-run settings a simulation stands for: the task's as `evovox robot` would use them,
 // with no muscle or fill rule (simulation takes any body; the rules belong to a fitness). The
-// cycles and the settling time only when given, so that each task keeps its own defaults.
-runs::RobotSettings robot_settings_of(const SimulateSettings& s, const CLI::App& command) {
+// cycles and the settling time only when set (given, or recorded in the robot file), so that each
+// task keeps its own defaults.
+runs::RobotSettings robot_settings_of(const SimulateSettings& s) {
   runs::RobotSettings r;
   r.task = s.task;
   if (s.cycles_set) r.cycles = s.cycles;
@@ -611,7 +612,7 @@ runs::RobotSettings robot_settings_of(const SimulateSettings& s, const CLI::App&
 // `simulate --task electro`: the robot's waves and walk, as the electro task scores them.
 int simulate_electro_robot(const SimulateSettings& s, const CLI::App& command, const VoxelLayout& layout,
                            const MaterialLibrary& library) {
-  electro::ElectroOptions options = runs::electro_options(robot_settings_of(s, command), layout.size());
+  electro::ElectroOptions options = runs::electro_options(robot_settings_of(s), layout.size());
   if (command.count("--dt-fraction") > 0) options.physics.time_step_safety = s.dt_fraction;
   electro::ElectroRecording rec;
   rec.frame_interval_s = s.frames.empty() ? 0.0 : 1.0 / s.frame_rate_hz;
@@ -640,7 +641,7 @@ int simulate_electro_robot(const SimulateSettings& s, const CLI::App& command, c
 // scores it (both behaviours are reported; the task names which one is the fitness).
 int simulate_caged_robot(const SimulateSettings& s, const CLI::App& command, const VoxelLayout& layout,
                          const MaterialLibrary& library) {
-  cage::CageOptions options = runs::cage_options(robot_settings_of(s, command));
+  cage::CageOptions options = runs::cage_options(robot_settings_of(s));
   if (command.count("--dt-fraction") > 0) options.physics.time_step_safety = s.dt_fraction;
   std::string error;
   if (!options.geometry.fits(layout.size(), &error)) throw InputError(s.robot + ": --cage " + s.cage + ": " + error);
@@ -711,7 +712,7 @@ int run_simulate(const SimulateSettings& asked, const CLI::App& command) {
                      "' has chapter 4's cells; simulate it with --task electro (and the run's --pacemaker, --drive, "
                      "--pacemaker-rate, --evaluation-time, --first-stroke), or --task locomotion to heat its muscles");
   }
-  runs::RobotSettings r = robot_settings_of(s, command);
+  runs::RobotSettings r = robot_settings_of(s);
   r.settle_s = s.settle_s;  // the default settling of walking robots, unless a .vxa says otherwise
   // A .vxa file carries its environment: it applies unless the command line says otherwise. One
   // written by evovox settles for its Evovox/SettleTime; another tool's runs its clock from t = 0
@@ -902,12 +903,14 @@ Action register_simulate_command(CLI::App& app) {
   auto s = std::make_shared<SimulateSettings>();
   CLI::App* cmd = app.add_subcommand("simulate", "Simulate one soft body or robot: settled pose, displacement, status, trajectory");
   cmd->add_option("robot", s->robot,
-                  "Robot: a layout JSON (e.g. a run's best_robot.json) or a VoxCad .vxa (whose palette and environment "
-                  "apply)")
+                  "Robot: a layout JSON (e.g. a run's best_robot.json, whose recorded run settings apply where the "
+                  "command line is silent) or a VoxCad .vxa (whose palette and environment apply)")
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("--materials", s->materials, "Material palette (default: soft-robot, or the .vxa's own)");
-  cmd->add_option("--cycles", s->cycles, "Actuation cycles (default 10; cage tasks 20, as `robot` measures them)")
+  cmd->add_option("--cycles", s->cycles,
+                  "Actuation cycles (default: the robot file's recorded run, else 10; cage tasks 20, as `robot` "
+                  "measures them)")
       ->check(CLI::Range(1, 100000));
   cmd->add_option("--settle", s->settle_s, "Settling time before actuation, s")->check(kNonNegative)->capture_default_str();
   cmd->add_option("--frequency", s->frequency_hz, "Actuation frequency, Hz")->check(kPositive)->capture_default_str();
