@@ -143,15 +143,13 @@ int run_export(const ExportSettings& s, const CLI::App& command) {
   bool all_valid = true;
   // A layout file may grade its voxels between two materials (a gradient run's
   // continuous_layout.json): the slices dither them, STL and 3MF write one body per mixture.
-  std::optional<Grading> grading;
-  if (fs::path(s.layout_file).extension() == ".json") grading = load_grading(s.layout_file, layout, library.size());
-  if (grading && grading->graded_count(layout) == 0) grading.reset();  // every fraction 0: the layout itself
+  const std::optional<Grading> grading = load_part_grading(s.layout_file, layout, library.size());
   for (const char* format : {"png", "vxa"}) {
     // One colour (a picture) or one palette entry (VoxCad) per voxel: the grading would be lost.
-    if (grading && std::find(formats.begin(), formats.end(), format) != formats.end()) {
-      throw InputError(s.layout_file + ": field 'grading' grades " + std::to_string(grading->graded_count(layout)) +
-                       " voxels, and --format " + format + " holds one material per voxel (a gradient run's "
-                       "continuous.png pictures its graded optimum; slices, stl, 3mf, vtu and json keep the grading)");
+    if (std::find(formats.begin(), formats.end(), format) != formats.end()) {
+      refuse_graded_layout(s.layout_file, layout, library.size(),
+                           std::string("--format ") + format + " holds one material per voxel (a gradient run's "
+                           "continuous.png pictures its graded optimum; slices, stl, 3mf, vtu and json keep the grading)");
     }
   }
   std::vector<geometry::MaterialBody> bodies;

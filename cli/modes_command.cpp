@@ -65,12 +65,9 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
   // solved graded, by the rule of the gradient methods' continuous optimum: E and density each
   // (1 - f) of the voxel's material plus f of the second. Read as discrete it would be another part.
   std::optional<Grading> grading;
-  if (!s.layout_file.empty() && std::filesystem::path(s.layout_file).extension() == ".json") {
-    grading = load_grading(s.layout_file, layout, library.size());
-  }
+  if (!s.layout_file.empty()) grading = load_part_grading(s.layout_file, layout, library.size());
   // Voxels holding any of the second material (a fraction of 1 is all of it).
   const std::size_t graded_voxels = grading ? grading->graded_count(layout) : 0;
-  if (graded_voxels == 0) grading.reset();  // fractions all 0: the discrete layout itself
   refuse_if_given(command, {"--write-ccx"}, grading.has_value(),
                   "writes one material per voxel, and " + s.layout_file +
                       " grades its voxels (CalculiX would solve another part); modes without --write-ccx solves it graded");

@@ -525,9 +525,7 @@ SimulateSettings with_recorded_simulation(SimulateSettings s, const CLI::App& co
   };
   take("task", "--task", [&](const json& v, const std::string& where) {
     s.task = text(v, where);
-    if (s.task != "locomotion" && s.task != "cage-reach" && s.task != "cage-move" && s.task != "electro") {
-      throw InputError(where + " = '" + s.task + "' (allowed: locomotion, cage-reach, cage-move, electro)");
-    }
+    if (!runs::is_robot_task(s.task)) throw InputError(where + " = '" + s.task + "' (allowed: " + runs::kRobotTasks + ")");
   });
   take("cycles", "--cycles", [&](const json& v, const std::string& where) {
     s.cycles = json_int(v, where, 1, 100000);

@@ -28,11 +28,18 @@ std::size_t Grading::graded_count(const VoxelLayout& layout) const {
 
 std::string Grading::to_json_text() const { return nlohmann::json{{"to", to}, {"fractions", fractions}}.dump(); }
 
+std::optional<Grading> load_part_grading(const std::filesystem::path& path, const VoxelLayout& layout,
+                                         std::size_t library_size) {
+  if (path.extension() != ".json") return std::nullopt;
+  std::optional<Grading> grading = load_grading(path, layout, library_size);
+  if (grading && grading->graded_count(layout) == 0) grading.reset();  // every fraction 0: the layout itself
+  return grading;
+}
+
 void refuse_graded_layout(const std::filesystem::path& path, const VoxelLayout& layout, std::size_t library_size,
                           const std::string& why) {
-  if (path.extension() != ".json") return;  // only the JSON layout format carries a grading
-  const std::optional<Grading> grading = load_grading(path, layout, library_size);
-  if (!grading || grading->graded_count(layout) == 0) return;
+  const std::optional<Grading> grading = load_part_grading(path, layout, library_size);
+  if (!grading) return;
   throw InputError(path.string() + ": field 'grading' grades " + std::to_string(grading->graded_count(layout)) +
                    " voxels, and " + why + " (read as its voxels' own materials it would be another part)");
 }

@@ -60,9 +60,7 @@ bool RobotSettings::IsValid(std::string* error) const {
     if (error) *error = what;
     return false;
   };
-  if (task != "locomotion" && task != "cage-reach" && task != "cage-move" && task != "electro") {
-    return fail("task = '" + task + "' (allowed: locomotion, cage-reach, cage-move, electro)");
-  }
+  if (!is_robot_task(task)) return fail("task = '" + task + "' (allowed: " + kRobotTasks + ")");
   const bool electro = task == "electro";
   if (decoder && (*decoder == RobotDecoder::kTwoTraits) != electro) {
     return fail(electro ? "decoder = " + std::string(core::name_of(*decoder)) +
@@ -125,6 +123,10 @@ RobotSettings RobotSettings::task_defaults() const {
   if (!s.min_muscle) s.min_muscle = 1e-9;  // a muscle voxel
   if (!s.min_muscle_grid) s.min_muscle_grid = es ? 0.05 : 0.0;
   return s;
+}
+
+bool is_robot_task(const std::string& name) {
+  return name == "locomotion" || name == "cage-reach" || name == "cage-move" || name == "electro";
 }
 
 nlohmann::json simulation_record(const RobotSettings& asked) {

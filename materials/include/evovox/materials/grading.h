@@ -34,6 +34,11 @@ std::optional<Grading> grading_from_json_text(const std::string& text, const std
 std::optional<Grading> load_grading(const std::filesystem::path& path, const VoxelLayout& layout,
                                     std::size_t library_size);
 
+// The grading of a layout file when it grades any voxel (graded_count > 0; only the JSON layout
+// format carries one); nullopt when the file's own materials describe the part.
+std::optional<Grading> load_part_grading(const std::filesystem::path& path, const VoxelLayout& layout,
+                                         std::size_t library_size);
+
 // For commands that model one material per voxel: throws InputError naming `path`, the number of
 // graded voxels and `why`, when the layout file grades any voxel (a JSON file's "grading" field
 // with graded_count > 0), instead of reading the part as its voxels' own materials.

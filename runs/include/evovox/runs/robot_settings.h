@@ -36,6 +36,10 @@ struct evovox::core::EnumNames<evovox::runs::RobotDecoder> {
 namespace evovox::runs {
 
 // Everything that shapes a robot run, with the defaults `evovox robot` runs without arguments.
+// What `task` may name, and the message's list of them.
+bool is_robot_task(const std::string& name);
+inline constexpr const char* kRobotTasks = "locomotion, cage-reach, cage-move, electro";
+
 struct RobotSettings {
   // What the robots are evolved for: locomotion (chapter 2), cage-reach or cage-move (chapter 3:
   // reach out of, or squeeze out of, a cage through its apertures), electro (chapter 4: walk,
