@@ -197,6 +197,7 @@ int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& prob
       std::printf("out of reach (graded error above %s, at the continuous optimum found): modes %s\n",
                   format_percent(reachability["reach_tolerance"]).c_str(), out_of_reach.dump().c_str());
     }
+    print_limits(reachability["limits"]);
     std::printf("layout: %s (picture %s); continuous optimum: %s, %s%s\n", (dir / "best_layout.json").c_str(),
                 (dir / "best.png").c_str(), (dir / "continuous.json").c_str(), (dir / "continuous.png").c_str(),
                 space.levels == 2 ? (", as a graded layout " + (dir / "continuous_layout.json").string()).c_str() : "");

@@ -80,6 +80,7 @@ int run_check(const runs::TuneSettings& settings, const CheckSettings& check, bo
     std::printf("out of reach (error above %s even with graded materials): modes %s\n",
                 format_percent(report["reach_tolerance"]).c_str(), out.dump().c_str());
   }
+  print_limits(report["limits"]);
   for (const std::string& w : problem.warnings) std::fprintf(stderr, "evovox: warning: %s\n", w.c_str());
   return kExitSuccess;
 }

@@ -114,10 +114,12 @@ int run_one(const runs::TuneSettings& settings, const runs::TuneProblem& problem
     write_file_atomically(dir / "best_genome.dot", dot);
   }
 
-  const json summary = core::run_summary(
+  const json limits = problem.task->limits_report(best->phenotype);
+  json summary = core::run_summary(
       *problem.task, evolution,
       {settings.seed, settings.generations, settings.population, std::string(core::name_of(settings.selection)),
        std::string(core::name_of(settings.encoding)), pool.workers(), seconds});
+  summary["limits"] = limits;
   write_file_atomically(dir / "summary.json", summary.dump(2) + "\n");
 
   if (!settings.quiet) {
@@ -125,6 +127,7 @@ int run_one(const runs::TuneSettings& settings, const runs::TuneProblem& problem
                 dir.c_str(), static_cast<long>(settings.seed), best->evaluation.fitness, best->generation,
                 evolution.history().back().evaluations, evolution.history().back().cache_hits, seconds);
     print_mode_table(problem.task->setup().targets_hz, best->evaluation);
+    print_limits(limits);
     std::printf("layout picture: %s; mode shapes: %s, %s\n", (dir / "best.png").c_str(),
                 (dir / "best_modes").c_str(), (dir / "best.vtu").c_str());
   }

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -56,6 +57,14 @@ nlohmann::json reachability_report(const resonance::ResonanceTask& task, const g
   for (std::size_t i = 0; i < summary.continuous_objectives.size(); ++i) {
     if (std::abs(summary.continuous_objectives[i]) > reach_tolerance) out_of_reach.push_back(i + 1);
   }
+  nlohmann::json limits = task.limits_report(task.phenotype(summary.final_design));
+  nlohmann::json in_bands = nlohmann::json::array();  // modes by frequency, each once
+  for (const auto& band : limits["bands"]) {
+    for (const auto& m : band["modes_inside"]) {
+      if (std::find(in_bands.begin(), in_bands.end(), m["mode"]) == in_bands.end()) in_bands.push_back(m["mode"]);
+    }
+  }
+  std::sort(in_bands.begin(), in_bands.end());
   return {{"best_continuous_loss", summary.best_continuous_loss},
           {"printable_loss", summary.final_loss},
           {"lost_to_printability", summary.final_loss - summary.best_continuous_loss},
@@ -63,7 +72,49 @@ nlohmann::json reachability_report(const resonance::ResonanceTask& task, const g
           {"reach_tolerance", reach_tolerance},
           {"modes_out_of_reach", out_of_reach},
           {"targets_outside_bounds", bound_warnings},
-          {"modes_in_avoided_bands", task.objective().modes_in_bands(summary.final_evaluation.measurements)}};
+          {"modes_in_avoided_bands", in_bands},
+          {"limits", limits}};
+}
+
+void print_limits(const nlohmann::json& limits) {
+  const bool stiff_limit = !limits["max_stiff_fraction"].is_null(), mass_limit = !limits["max_mass_kg"].is_null();
+  if (!stiff_limit && !mass_limit && limits["bands"].empty()) return;  // nothing was asked
+  const auto verdict = [](bool ok) { return ok ? "met" : "NOT met"; };
+  std::printf("limits: stiff fraction %.4f", limits["stiff_fraction"].get<double>());
+  if (stiff_limit) {
+    const double max = limits["max_stiff_fraction"];
+    std::printf(" (at most %.4f: %s)", max, verdict(limits["stiff_fraction_met"]));
+  }
+  std::printf(", mass %.6g kg", limits["mass_kg"].get<double>());
+  if (mass_limit) {
+    const double max = limits["max_mass_kg"];
+    std::printf(" (at most %.6g kg: %s)", max, verdict(limits["mass_met"]));
+  }
+  std::printf("\n");
+  const int checked = limits["modes_checked"];
+  for (const auto& band : limits["bands"]) {
+    std::printf("band %.6g-%.6g Hz: ", band["low_hz"].get<double>(), band["high_hz"].get<double>());
+    if (!band["modes_inside"].empty()) {
+      std::string list;
+      for (const auto& m : band["modes_inside"]) {
+        char text[64];
+        std::snprintf(text, sizeof text, "%s%d (%.1f Hz)", list.empty() ? "" : ", ", m["mode"].get<int>(),
+                      m["frequency_hz"].get<double>());
+        list += text;
+      }
+      std::printf("NOT met: mode%s %s inside\n", band["modes_inside"].size() > 1 ? "s" : "", list.c_str());
+    } else if (band.contains("nearest_mode")) {
+      const double nearest = band["nearest_hz"];
+      std::printf("clear over the lowest %d modes (nearest: mode %d at %.1f Hz, %.1f Hz %s it)", checked,
+                  band["nearest_mode"].get<int>(), nearest, band["clearance_hz"].get<double>(),
+                  nearest < band["low_hz"].get<double>() ? "below" : "above");
+      // A band above every checked mode says nothing of the modes above them.
+      if (band["low_hz"].get<double>() > limits["highest_checked_hz"].get<double>()) {
+        std::printf("; modes above %d were not checked (--band-modes)", checked);
+      }
+      std::printf("\n");
+    }
+  }
 }
 
 void print_mode_table(const std::vector<double>& targets_hz, const core::Evaluation& evaluation,

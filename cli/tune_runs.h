@@ -38,9 +38,15 @@ void print_mode_table(const std::vector<double>& targets_hz, const core::Evaluat
 // What a gradient run tells about the targets: the best continuous optimum over the starts, the
 // loss lost by making it printable, the modes whose error at the continuous optimum exceeds
 // `reach_tolerance` (out of reach even with graded materials), targets outside the all-soft ..
-// all-stiff range, and modes of the printable layout inside avoided bands.
+// all-stiff range, and the printable layout against the limits and bands (`limits`, from
+// ResonanceTask::limits_report; `modes_in_avoided_bands` lists its modes inside a band).
 nlohmann::json reachability_report(const resonance::ResonanceTask& task, const gradient::GradientSummary& summary,
                                    const std::vector<std::string>& bound_warnings, double reach_tolerance = 0.005);
+
+// The limits and bands of a limits report, one line each, when the run has any: stiff fraction
+// and mass against their limits, each band clear (and of which mode it is nearest) or the modes
+// inside it.
+void print_limits(const nlohmann::json& limits);
 
 // A gradient, hybrid or lsq run in `dir` (gradient_tune.cpp).
 // With `remote`, its evaluations and starts are shared with the worker ranks.

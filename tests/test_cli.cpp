@@ -560,6 +560,39 @@ TEST(CliDesign, HybridLeastSquaresBandsAndLimits) {
   fs::remove_all(dir);
 }
 
+TEST(CliDesign, EveryMethodReportsItsResultAgainstTheBandsAndLimits) {
+  // A band no layout can leave (every mode of the part lies in it) must be reported as broken,
+  // over all --band-modes modes, not only the targets'; a clear band by its nearest mode.
+  const fs::path dir = fs::temp_directory_path() / "evovox_cli_limits";
+  fs::remove_all(dir);
+  const std::string problem = "tune --shape 12x3 --modes 4 --avoid 1:10000000 --avoid 20000000:30000000 --band-modes 6 "
+                              "--max-stiff-fraction 0.5 ";
+  for (const std::string method : {"evolution", "gradient"}) {
+    const std::string options = method == "evolution" ? "--population 8 --generations 3 " : "--budget 240 --starts 2 ";
+    const CliRun r = run(problem + options + "--method " + method + " --out " + (dir / method).string());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    EXPECT_NE(r.output.find("band 1-1e+07 Hz: NOT met: modes 1 ("), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("band 2e+07-3e+07 Hz: clear over the lowest 6 modes (nearest: mode 6"), std::string::npos)
+        << r.output;
+    EXPECT_NE(r.output.find("modes above 6 were not checked"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("(at most 0.5000: met)"), std::string::npos) << r.output;
+    const auto summary = nlohmann::json::parse(file_text(dir / method / "summary.json"));
+    const auto& limits = method == "evolution" ? summary["limits"] : summary["reachability"]["limits"];
+    EXPECT_EQ(limits["bands"][0]["modes_inside"].size(), 6u) << limits.dump();
+    EXPECT_FALSE(limits["met"].get<bool>());
+    EXPECT_LE(limits["stiff_fraction"].get<double>(), 0.5);
+    if (method == "gradient") {
+      EXPECT_EQ(summary["reachability"]["modes_in_avoided_bands"], nlohmann::json({1, 2, 3, 4, 5, 6}));
+    }
+  }
+  // Without bands or limits nothing is printed about them.
+  const CliRun plain = run("tune --shape 12x3 --modes 4 --budget 240 --starts 2 --method gradient --out " +
+                           (dir / "plain").string());
+  ASSERT_EQ(plain.exit_code, 0) << plain.output;
+  EXPECT_EQ(plain.output.find("limits:"), std::string::npos) << plain.output;
+  fs::remove_all(dir);
+}
+
 TEST(CliDesign, ProfileCheckAndCalibrateAsAUserRunsThem) {
   const fs::path dir = fresh_dir("evovox_cli_check");
   fs::create_directories(dir);

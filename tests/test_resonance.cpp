@@ -140,6 +140,49 @@ TEST(Resonance, EvaluatorScoresTheUniformLayoutAgainstItsOwnFrequencies) {
   EXPECT_THROW(ResonanceTask(small_setup({300, 200, 100, 50})), InputError);
 }
 
+TEST(Resonance, LimitsReportChecksEveryBandModeAndTheLimits) {
+  // A 10x3 part, all soft, against bands placed on its own modes: one on mode 2, one on mode 7
+  // (above the 4 targets, so checked only through band_modes), one clear between modes 3 and 4.
+  ResonanceSetup s = small_setup();
+  s.envelope = VoxelLayout({10, 3, 1}, 1e-3, MaterialIndex{1});
+  s.modal.mode_count = 8;
+  const FrequencyBounds all = frequency_bounds(s);
+  s.modal.mode_count = 4;
+  s.targets_hz.assign(all.stiff_hz.begin(), all.stiff_hz.begin() + 4);
+  const std::vector<double>& f = all.soft_hz;
+  s.bands = {{f[1] * 0.99, f[1] * 1.01}, {f[6] * 0.99, f[6] * 1.01}, {f[2] * 1.01, f[3] * 0.99}};
+  s.band_modes = 8;
+  // A mass limit equal to the all-soft part's mass, as a user writes it (30 voxels of 1e-6 kg):
+  // met, though the voxels' masses sum to 3.0000000000000014e-5 kg.
+  s.max_mass_kg = 3.0e-5;
+  s.max_stiff_fraction = 0.0;
+  const ResonanceTask task(s);
+  const VoxelLayout soft({10, 3, 1}, 1e-3, MaterialIndex{1});
+  EXPECT_TRUE(task.make_evaluator()->evaluate(soft).valid);
+  const nlohmann::json r = task.limits_report(soft);
+  EXPECT_EQ(r["modes_checked"], 8);
+  EXPECT_EQ(r["stiff_fraction"].get<double>(), 0.0);
+  EXPECT_TRUE(r["stiff_fraction_met"].get<bool>());
+  EXPECT_GT(r["mass_kg"].get<double>(), 3.0e-5);  // the rounding the comparison allows
+  EXPECT_TRUE(r["mass_met"].get<bool>());
+  ASSERT_EQ(r["bands"].size(), 3u);
+  ASSERT_EQ(r["bands"][0]["modes_inside"].size(), 1u);
+  EXPECT_EQ(r["bands"][0]["modes_inside"][0]["mode"], 2);
+  EXPECT_NEAR(r["bands"][0]["modes_inside"][0]["frequency_hz"].get<double>(), f[1], 1e-6 * f[1]);
+  ASSERT_EQ(r["bands"][1]["modes_inside"].size(), 1u);
+  EXPECT_EQ(r["bands"][1]["modes_inside"][0]["mode"], 7);  // beyond the targets' measurements
+  EXPECT_TRUE(r["bands"][2]["modes_inside"].empty());
+  const int nearest = r["bands"][2]["nearest_mode"];
+  EXPECT_EQ(nearest, f[2] * 0.01 < f[3] * 0.01 ? 3 : 4);
+  EXPECT_NEAR(r["bands"][2]["clearance_hz"].get<double>(), std::min(f[2] * 0.01, f[3] * 0.01), 1e-6 * f[3]);
+  EXPECT_FALSE(r["met"].get<bool>());
+  // The stiff part breaks the stiff-fraction limit.
+  const VoxelLayout stiff({10, 3, 1}, 1e-3, MaterialIndex{2});
+  const nlohmann::json rs = task.limits_report(stiff);
+  EXPECT_EQ(rs["stiff_fraction"].get<double>(), 1.0);
+  EXPECT_FALSE(rs["stiff_fraction_met"].get<bool>());
+}
+
 TEST(FrequencyObjective, GradientThroughSensitivitiesMatchesFiniteDifferences) {
   // S(x) of a random blend against a generated profile, linear weights: dS/dx_v from the
   // eigenvalue sensitivities against Richardson-extrapolated central differences of S.

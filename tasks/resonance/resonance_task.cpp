@@ -5,6 +5,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -53,6 +54,11 @@ void validate_targets(const std::vector<double>& targets, int modes, const std::
 
 namespace {
 
+// Masses and fractions are sums of rounded products: a limit equal to a layout's value (the
+// all-soft part's mass, say) must hold it, so the comparison allows the sums' rounding, as the
+// gradient engine's feasibility test does.
+bool exceeds_limit(double value, double limit) { return value > limit * (1.0 + 1e-12) + 1e-15; }
+
 class ResonanceEvaluator : public core::TaskEvaluator {
  public:
   ResonanceEvaluator(const ResonanceTask& task, const fem::ModalOptions& options)
@@ -78,12 +84,12 @@ class ResonanceEvaluator : public core::TaskEvaluator {
     e.valid = true;
     e.status = "ok";
     // Limits make a layout invalid here (fitness 0) and are constraints for the gradient methods.
-    if (setup_.max_stiff_fraction && task_.stiff_fraction(phenotype) > *setup_.max_stiff_fraction) {
+    if (setup_.max_stiff_fraction && exceeds_limit(task_.stiff_fraction(phenotype), *setup_.max_stiff_fraction)) {
       e.valid = false;
       e.fitness = 0.0;
       e.status = "stiff fraction " + std::to_string(task_.stiff_fraction(phenotype)) + " above the limit " +
                  std::to_string(*setup_.max_stiff_fraction);
-    } else if (setup_.max_mass_kg && task_.mass_kg(phenotype) > *setup_.max_mass_kg) {
+    } else if (setup_.max_mass_kg && exceeds_limit(task_.mass_kg(phenotype), *setup_.max_mass_kg)) {
       e.valid = false;
       e.fitness = 0.0;
       e.status = "mass " + std::to_string(task_.mass_kg(phenotype)) + " kg above the limit " +
@@ -142,7 +148,7 @@ ResonanceTask::ResonanceTask(ResonanceSetup setup)
     double lightest = setup_.library.at(1).density_kg_per_m3;
     for (const Material& m : setup_.library.materials()) lightest = std::min(lightest, m.density_kg_per_m3);
     const double least = lightest * std::pow(setup_.envelope.voxel_size_m(), 3) * static_cast<double>(design_voxels_.size());
-    if (*setup_.max_mass_kg < least) {
+    if (exceeds_limit(least, *setup_.max_mass_kg)) {
       char text[200];
       std::snprintf(text, sizeof text,
                     "max_mass_kg = %.6g kg is below the lightest layout's mass, %.6g kg (every voxel of the lightest "
@@ -239,6 +245,52 @@ nlohmann::json ResonanceTask::report(const core::Evaluation& evaluation) const {
     worst = std::max(worst, std::abs(evaluation.objectives[i]));
   }
   return {{"modes", modes}, {"mean_abs_relative_error", mean_abs}, {"max_abs_relative_error", worst}};
+}
+
+nlohmann::json ResonanceTask::limits_report(const VoxelLayout& layout) const {
+  fem::ModalOptions options = setup_.modal;
+  options.mode_count = solved_modes();
+  fem::ModalModel model(setup_.envelope, setup_.library, setup_.mesh, setup_.conditions, options);
+  const fem::ModalResult result = model.solve(layout);
+  if (!result.ok()) throw std::runtime_error("modal solve of the result for its limits check: " + result.message);
+  const std::vector<double>& f = result.frequencies_hz;  // ascending
+  const double stiff = stiff_fraction(layout), mass = mass_kg(layout);
+  const auto limit = [](const std::optional<double>& value) { return value ? nlohmann::json(*value) : nlohmann::json(); };
+  const bool stiff_met = !(setup_.max_stiff_fraction && exceeds_limit(stiff, *setup_.max_stiff_fraction));
+  const bool mass_met = !(setup_.max_mass_kg && exceeds_limit(mass, *setup_.max_mass_kg));
+  bool met = stiff_met && mass_met;
+  nlohmann::json bands = nlohmann::json::array();
+  for (const FrequencyBand& band : setup_.bands) {
+    nlohmann::json inside = nlohmann::json::array();
+    std::size_t nearest = 0;
+    double clearance = std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k < f.size(); ++k) {
+      if (f[k] >= band.low_hz && f[k] <= band.high_hz) {
+        inside.push_back({{"mode", k + 1}, {"frequency_hz", f[k]}});
+      } else if (const double d = std::min(std::abs(f[k] - band.low_hz), std::abs(f[k] - band.high_hz)); d < clearance) {
+        clearance = d;
+        nearest = k;
+      }
+    }
+    nlohmann::json entry{{"low_hz", band.low_hz}, {"high_hz", band.high_hz}, {"modes_inside", inside}};
+    if (inside.empty() && !f.empty()) {
+      entry["nearest_mode"] = nearest + 1;
+      entry["nearest_hz"] = f[nearest];
+      entry["clearance_hz"] = clearance;
+    }
+    met = met && inside.empty();
+    bands.push_back(entry);
+  }
+  return {{"stiff_fraction", stiff},
+          {"max_stiff_fraction", limit(setup_.max_stiff_fraction)},
+          {"stiff_fraction_met", stiff_met},
+          {"mass_kg", mass},
+          {"max_mass_kg", limit(setup_.max_mass_kg)},
+          {"mass_met", mass_met},
+          {"bands", bands},
+          {"modes_checked", f.size()},
+          {"highest_checked_hz", f.empty() ? nlohmann::json() : nlohmann::json(f.back())},
+          {"met", met}};
 }
 
 FrequencyBounds frequency_bounds(const ResonanceSetup& setup) {

@@ -126,6 +126,15 @@ class ResonanceTask : public core::DifferentiableTask {
   // Mass (kg) and stiff fraction of a layout on the envelope.
   double mass_kg(const VoxelLayout& layout) const;
   double stiff_fraction(const VoxelLayout& layout) const;
+  // A result against the run's limits, from one solve of its lowest solved_modes() modes: its
+  // stiff fraction and mass (kg) with their limits (null: none) and whether each holds
+  // (`stiff_fraction_met`, `mass_met`), and for every avoided band the
+  // modes inside it (numbered by frequency, lowest first, with their Hz) or, when it is clear,
+  // the nearest solved mode and its distance from the band (Hz); `modes_checked` says how many
+  // modes that covers (a band above them all is clear only as far as they go). `met`: false when
+  // a limit or a band is broken. The penalty keeps optima out of bands but cannot promise it,
+  // hence the check. Throws std::runtime_error when the solve fails.
+  nlohmann::json limits_report(const VoxelLayout& layout) const;
 
  private:
   ResonanceSetup setup_;
