@@ -9,7 +9,7 @@ import { OrbitControls } from 'three/addons/OrbitControls.js';
 
 const POLL_MS = 3000;
 // What the browser tests read (and a person debugging in the console).
-const state = { runs: [], selected: null, chartPoints: 0, frames: 0, frameTimes: [], view: 'none', mode: 0, ready: false };
+const state = { runs: [], selected: null, chartPoints: 0, frames: 0, frameTimes: [], view: 'none', mode: 0, ready: false, limitLines: 0 };
 window.evovoxViewer = state;
 
 // A static report (`evovox report --html`) carries every answer in the page itself.
@@ -170,7 +170,35 @@ function drawModeTable(summary) {
             '</tr>';
   }
   table.innerHTML = html;
+  drawLimits(summary.limits || summary.reachability?.limits);
   box.hidden = false;
+}
+
+// The best layout against the run's bands and limits (summary.json `limits`), as `tune` prints it.
+function drawLimits(limits) {
+  const list = document.getElementById('limits');
+  const asked = limits && (limits.max_stiff_fraction !== null || limits.max_mass_kg !== null || limits.bands.length);
+  state.limitLines = 0;
+  if (!asked) { list.hidden = true; list.innerHTML = ''; return; }
+  const verdict = (ok) => (ok ? 'met' : '<strong>NOT met</strong>');
+  const lines = [`stiff fraction ${limits.stiff_fraction.toFixed(4)}` +
+    (limits.max_stiff_fraction !== null ? ` (at most ${limits.max_stiff_fraction.toFixed(4)}: ${verdict(limits.stiff_fraction_met)})` : '') +
+    `, mass ${limits.mass_kg.toPrecision(6)} kg` +
+    (limits.max_mass_kg !== null ? ` (at most ${limits.max_mass_kg.toPrecision(6)} kg: ${verdict(limits.mass_met)})` : '')];
+  for (const b of limits.bands) {
+    const band = `band ${b.low_hz}-${b.high_hz} Hz: `;
+    if (b.modes_inside.length) {
+      lines.push(band + `${verdict(false)}: mode${b.modes_inside.length > 1 ? 's' : ''} ` +
+        b.modes_inside.map((m) => `${m.mode} (${m.frequency_hz.toFixed(1)} Hz)`).join(', ') + ' inside');
+    } else if (b.nearest_mode !== undefined) {
+      lines.push(band + `clear over the lowest ${limits.modes_checked} modes (nearest: mode ${b.nearest_mode} at ` +
+        `${b.nearest_hz.toFixed(1)} Hz, ${b.clearance_hz.toFixed(1)} Hz ${b.nearest_hz < b.low_hz ? 'below' : 'above'} it)` +
+        (b.low_hz > limits.highest_checked_hz ? `; modes above ${limits.modes_checked} were not checked` : ''));
+    }
+  }
+  list.innerHTML = lines.map((l) => `<li>${l}</li>`).join('');
+  list.hidden = false;
+  state.limitLines = lines.length;
 }
 
 // ---- 3-D view -------------------------------------------------------------------------------

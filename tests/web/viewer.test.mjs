@@ -207,6 +207,22 @@ test('a gradient run: the per-mode table has the continuous optimum\'s error bes
   }
 });
 
+test('a run with bands and limits: the verdicts under the mode table, as tune prints them', async () => {
+  run('tune --method gradient --shape 12x3 --modes 4 --budget 240 --starts 2 --threads 1 --quiet ' +
+      '--avoid 1:10000000 --max-stiff-fraction 0.5 --out banded');
+  run('report banded design --html banded.html');
+  await page.goto(`file://${path.join(work, 'banded.html')}`);
+  await page.waitForFunction(() => window.evovoxViewer && window.evovoxViewer.ready, null, { timeout: 30000 });
+  assert.equal((await viewer()).limitLines, 2);
+  const lines = await page.locator('#limits li').allTextContents();
+  assert.match(lines[0], /^stiff fraction 0\.\d{4} \(at most 0\.5000: met\), mass /);
+  assert.match(lines[1], /^band 1-10000000 Hz: NOT met: modes 1 \(\d+\.\d Hz\), 2 /);
+  // The run without bands or limits has none.
+  await page.click('#runs li:nth-child(2)');
+  await page.waitForFunction(() => window.evovoxViewer.ready && window.evovoxViewer.limitLines === 0, null, { timeout: 30000 });
+  assert.ok(await page.locator('#limits').isHidden());
+});
+
 // A raw request, the path sent as it is (no client-side normalisation of "..").
 const raw = (method, url) => new Promise((resolve, reject) => {
   const u = new URL(base);
