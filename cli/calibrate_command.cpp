@@ -39,6 +39,11 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
   // 1. The part, its nominal library and how it was held.
   resonance::CalibrationSetup setup;
   setup.layout = VoxelLayout::load_file(s.layout);
+  if (!setup.layout.library() && s.materials.empty()) {
+    // No default: a fit against a library the part was not printed with would be no calibration.
+    throw InputError(s.layout + ": records no material library; name the part's nominal materials with --materials "
+                     "(a built-in name such as paper-two, or a JSON file)");
+  }
   setup.library = library_for(setup.layout, s.materials, command.count("--materials") > 0);
   if (setup.layout.max_material_index() > setup.library.size()) {
     throw InputError(s.layout + ": material index " + std::to_string(setup.layout.max_material_index()) +
@@ -64,6 +69,7 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
   }
 
   // 3. The fit, then the calibrated library and the report.
+  prepare_output_file(s.out, "--out");
   const resonance::CalibrationResult r = resonance::calibrate(setup, options);
   if (r.status == resonance::CalibrationStatus::kFailed) {
     std::fprintf(stderr, "evovox: calibration failed: %s\n", r.message.c_str());
@@ -138,7 +144,7 @@ Action register_calibrate_command(CLI::App& app) {
   auto s = std::make_shared<CalibrateSettings>();
   CLI::App* cmd = app.add_subcommand("calibrate", "Fit material parameters to natural frequencies measured on a printed part");
   cmd->add_option("--layout", s->layout, "Layout JSON of the printed part")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--materials", s->materials, "Nominal library (default: the layout's own)");
+  cmd->add_option("--materials", s->materials, "Nominal library (default: the layout's own; required for a layout that records none)");
   cmd->add_option("--measured", s->measured, "Measured frequencies (Hz) of modes 1..n: CSV/text (a list, or a table with a header naming a Hz column and optionally a mode column) or a JSON list")
       ->required()
       ->check(CLI::ExistingFile);

@@ -97,6 +97,10 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
   options.skip_rigid_body_modes = s.skip_rigid;
   options.verify_with_sturm_count = s.verify;
 
+  // Outputs checked before the solve, which for a fine 3-D mesh takes minutes.
+  if (!s.calculix_deck.empty()) prepare_output_file(s.calculix_deck, "--write-ccx");
+  if (!s.vtu_file.empty()) prepare_output_file(s.vtu_file, "--vtu");
+  if (!s.pictures_dir.empty()) create_output_directory(s.pictures_dir);
   const auto start = std::chrono::steady_clock::now();
   fem::ModalModel model(layout, library, mesh_options, conditions, options);
   const auto built = std::chrono::steady_clock::now();

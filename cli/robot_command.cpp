@@ -974,6 +974,9 @@ Action register_simulate_command(CLI::App& app) {
       ->check(CLI::IsMember({"contraction", "expansion"}))
       ->capture_default_str();
   return [s, cmd]() {
+    // Outputs first: an ensemble or a step search can take hours.
+    if (!s->trajectory.empty()) prepare_output_file(s->trajectory, "--trajectory");
+    if (!s->frames.empty()) prepare_output_file(s->frames, "--frames");
     // A .vxa file brings its environment (frequency, time step, materials): name it in errors.
     return with_settings_origin(s->robot, [&]() { return run_simulate(*s, *cmd); });
   };

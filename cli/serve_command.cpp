@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "evovox/materials/atomic_file.h"
 #include "evovox/locomotion/locomotion_task.h"
 #include "evovox/materials/material_library.h"
 #include "evovox/materials/voxel_layout.h"
@@ -144,6 +145,7 @@ Action register_report_command(CLI::App& app) {
     serve::ServeOptions options;
     for (const std::string& r : args->runs) options.run_dirs.emplace_back(r);
     options.web_root = args->web_root;
+    prepare_output_file(args->html, "--html");
     const serve::RunServer server(options);
     serve::write_report(server, args->html);
     std::printf("report: %s (%zu run%s)\n", args->html.c_str(), server.runs().size(), server.runs().size() == 1 ? "" : "s");

@@ -1,5 +1,7 @@
 #include "evovox/materials/atomic_file.h"
 
+#include <cerrno>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 #include <system_error>
@@ -15,7 +17,7 @@ void write_file_atomically(const std::filesystem::path& path, const std::string&
   tmp += ".tmp." + std::to_string(::getpid());
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw InputError(path.string() + ": cannot open for writing");
+    if (!out) throw InputError(path.string() + ": cannot open for writing: " + std::strerror(errno));
     out.write(content.data(), static_cast<std::streamsize>(content.size()));
     out.flush();
     if (!out) {
@@ -30,6 +32,20 @@ void write_file_atomically(const std::filesystem::path& path, const std::string&
     std::error_code ignored;
     std::filesystem::remove(tmp, ignored);
     throw InputError(path.string() + ": cannot replace file: " + ec.message());
+  }
+}
+
+void prepare_output_file(const std::filesystem::path& path, const std::string& what) {
+  namespace fs = std::filesystem;
+  const std::string named = what + " " + path.string() + ": ";
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw InputError(named + "is a directory; give a file name");
+  const fs::path dir = path.parent_path().empty() ? fs::path(".") : path.parent_path();
+  fs::create_directories(dir, ec);
+  if (ec) throw InputError(named + "cannot create the directory " + dir.string() + ": " + ec.message());
+  if (!fs::is_directory(dir, ec)) throw InputError(named + dir.string() + " is not a directory");
+  if (::access(dir.c_str(), W_OK | X_OK) != 0) {
+    throw InputError(named + "cannot write in " + dir.string() + ": " + std::strerror(errno));
   }
 }
 

@@ -1370,6 +1370,53 @@ TEST(CliRobot, EnsembleTellsAStableGaitFromAnUnstableOne) {
   EXPECT_NE(electro.output.find("--ensemble: simulates locomotion robots only"), std::string::npos) << electro.output;
 }
 
+// An output that cannot be written is refused before the work it would hold (a simulation, a
+// solve, a fit), naming the option; a missing directory is created, as --out's are.
+TEST(Cli, OutputPathsAreCheckedBeforeTheWork) {
+  const fs::path dir = fs::temp_directory_path() / "evovox_cli_outputs";
+  fs::remove_all(dir);
+  fs::create_directories(dir / "taken");
+  const std::string robot = std::string(EVOVOX_SOURCE_DIR) + "/docs/evidence/robots/voxelyze/best-seed-5.vxa";
+  const std::string taken = (dir / "taken").string();
+  struct Case {
+    std::string command, option;
+  };
+  const std::vector<Case> cases = {
+      {"simulate " + robot + " --ensemble 64 --trajectory " + taken, "--trajectory"},
+      {"simulate " + robot + " --frames " + taken, "--frames"},
+      {"modes --shape 40x10x4 --vtu " + taken, "--vtu"},
+      {"modes --write-ccx " + taken, "--write-ccx"},
+      {"report " + taken + " --html " + taken, "--html"},
+      {"calibrate --layout " + std::string(EVOVOX_SOURCE_DIR) + "/data/layouts/checker-40x10.json --materials paper-two --measured " +
+           (dir / "measured.txt").string() + " --fit E --out " + taken,
+       "--out"},
+  };
+  std::ofstream(dir / "measured.txt") << "1000 6000 9000\n";
+  for (const Case& c : cases) {
+    const CliRun r = run(c.command);
+    EXPECT_EQ(r.exit_code, 2) << c.command << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.option + " " + taken + ": is a directory"), std::string::npos) << r.output;
+    EXPECT_EQ(r.output.find("displacement"), std::string::npos) << "simulated before refusing: " << r.output;
+  }
+  // A layout without a library names the option that gives one (no silent default).
+  const CliRun unnamed = run("calibrate --layout " + std::string(EVOVOX_SOURCE_DIR) + "/data/layouts/checker-40x10.json --measured " +
+                             (dir / "measured.txt").string() + " --fit E --out " + (dir / "lib.json").string());
+  EXPECT_EQ(unnamed.exit_code, 2);
+  EXPECT_NE(unnamed.output.find("records no material library; name the part's nominal materials with --materials"),
+            std::string::npos)
+      << unnamed.output;
+  std::ofstream(dir / "file") << "x";
+  const CliRun under_a_file = run("simulate " + robot + " --cycles 1 --trajectory " + (dir / "file" / "t.csv").string());
+  EXPECT_EQ(under_a_file.exit_code, 2);
+  EXPECT_NE(under_a_file.output.find("--trajectory " + (dir / "file" / "t.csv").string() + ": cannot create the directory"),
+            std::string::npos)
+      << under_a_file.output;
+  const CliRun created = run("simulate " + robot + " --cycles 1 --trajectory " + (dir / "new" / "t.csv").string());
+  ASSERT_EQ(created.exit_code, 0) << created.output;
+  EXPECT_TRUE(fs::is_regular_file(dir / "new" / "t.csv"));
+  fs::remove_all(dir);
+}
+
 // `simulate --converge`: seed 3's sliding gait (docs/soft-robots.md) agrees on its first halving
 // from the .vxa's 0.45, then changes by 3 % at the next; two agreeing halvings in a row find 1/4
 // of the file's step, and the result is simulated there. Seed 2 tips: from the corrected model's

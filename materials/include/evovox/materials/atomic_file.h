@@ -10,6 +10,11 @@ namespace evovox {
 
 // Throws InputError (naming the path) when the directory is not writable.
 void write_file_atomically(const std::filesystem::path& path, const std::string& content);
+// Before work whose result goes to `path`: creates its directory if missing (as every output
+// option does), then throws InputError naming `what` (the option) and the path unless a file can
+// be written there (the directory writable, the path not a directory), so that a long
+// computation is not lost to an output path that cannot be written.
+void prepare_output_file(const std::filesystem::path& path, const std::string& what);
 // Creates `dir` and its parents if missing; throws InputError naming it when it cannot (a
 // read-only file system, permissions, a file in the way).
 void create_output_directory(const std::filesystem::path& dir);
