@@ -35,6 +35,7 @@
 #include "evovox/materials/material_library.h"
 #include "evovox/materials/voxel_layout.h"
 #include "evovox/materials/vxa.h"
+#include "recorded_robot.h"
 #include "evovox/softbody/vxa_physics.h"
 
 namespace evovox::cli {
@@ -144,6 +145,18 @@ int run_export(const ExportSettings& s, const CLI::App& command) {
   // A layout file may grade its voxels between two materials (a gradient run's
   // continuous_layout.json): the slices dither them, STL and 3MF write one body per mixture.
   const std::optional<Grading> grading = load_part_grading(s.layout_file, layout, library.size());
+  // A robot with its own controller (chapters 5-6: a phase per voxel, or networks) cannot be a
+  // .vxa, whose actuation is one phase per material: it would be another robot.
+  std::optional<VxaEnvironment> recorded;
+  if (std::find(formats.begin(), formats.end(), "vxa") != formats.end()) {
+    if (layout.has_controller()) {
+      throw InputError(s.layout_file + ": the robot has its own controller (" +
+                       std::string(layout.closed_loop() ? "closed-loop networks" : "a phase per voxel") +
+                       "), which a VoxCad .vxa (one actuation phase per material) cannot hold; `evovox simulate " +
+                       s.layout_file + "` replays it, --format json keeps it");
+    }
+    if (fs::path(s.layout_file).extension() == ".json") recorded = recorded_vxa_environment(s.layout_file);
+  }
   for (const char* format : {"png", "vxa"}) {
     // One colour (a picture) or one palette entry (VoxCad) per voxel: the grading would be lost.
     if (std::find(formats.begin(), formats.end(), format) != formats.end()) {
@@ -270,12 +283,18 @@ int run_export(const ExportSettings& s, const CLI::App& command) {
                   grading ? " and its grading" : "", simulation ? ", and its run's simulation settings" : "");
     } else if (format == "vxa") {
       const fs::path path = with_suffix(".vxa");
-      // The environment evovox simulates robots in, so the file simulates as `evovox simulate` does.
-      // (settling first, then actuation, in the default physics model).
+      // The environment the robot was simulated in: a .vxa's own, a run's recorded one (its
+      // physics, frequency, cycles and settling), else evovox's default (settling first, then
+      // actuation, in the default physics model), so the file simulates as `evovox simulate` does.
       save_vxa_file(path, layout, library,
-                    loaded.environment.value_or(
-                        softbody::vxa_from_physics(softbody::PhysicsOptions{}, 0.0, runs::RobotSettings{}.settle_time())));
-      std::printf("%s: VoxCad file (layout and palette)\n", path.c_str());
+                    loaded.environment ? *loaded.environment
+                    : recorded        ? *recorded
+                                      : softbody::vxa_from_physics(softbody::PhysicsOptions{}, 0.0,
+                                                                   runs::RobotSettings{}.settle_time()));
+      std::printf("%s: VoxCad file (layout and palette%s)\n", path.c_str(),
+                  loaded.environment ? ", the .vxa's environment"
+                  : recorded         ? ", its run's simulation settings"
+                                     : "");
     } else if (format == "png") {
       const fs::path path = with_suffix(".png");
       geometry::write_layout_png(layout, library, path);

@@ -2,8 +2,10 @@
 // tuning, the soft-body simulator as the evaluator.
 // evovox simulate: simulate one robot and report how far it went.
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <memory>
 #include <optional>
@@ -15,6 +17,7 @@
 #include "commands.h"
 #include "number_checks.h"
 #include "option_use.h"
+#include "recorded_robot.h"
 #include "evovox/cluster/job.h"
 #include "evovox/cluster/run_queue.h"
 #include "generation_loop.h"
@@ -505,9 +508,10 @@ struct SimulateSettings {
 // A run's best_robot.json records how the run simulated it (runs::simulation_record): each
 // setting the command line leaves out is taken from there, so the replay measures what the run
 // measured. Returns the settings with what was taken listed in `recorded`.
-SimulateSettings with_recorded_simulation(SimulateSettings s, const CLI::App& command) {
-  s.cycles_set = command.count("--cycles") > 0;
-  s.settle_set = command.count("--settle") > 0;
+// `given(option)`: whether the command line gave that option (it then wins over the record).
+SimulateSettings with_recorded_simulation(SimulateSettings s, const std::function<bool(const char*)>& given) {
+  s.cycles_set = given("--cycles");
+  s.settle_set = given("--settle");
   if (fs::path(s.robot).extension() != ".json") return s;
   const json doc = read_json_file(s.robot);
   if (!doc.is_object() || !doc.contains("simulation")) return s;
@@ -515,7 +519,7 @@ SimulateSettings with_recorded_simulation(SimulateSettings s, const CLI::App& co
   const std::string origin = s.robot + ": field 'simulation";
   if (!r.is_object()) throw InputError(origin + "' must be an object of simulation settings");
   const auto take = [&](const char* key, const char* option, auto apply) {
-    if (!r.contains(key) || command.count(option) > 0) return;
+    if (!r.contains(key) || given(option)) return;
     apply(r.at(key), origin + "/" + key + "'");
     s.recorded.push_back(option);
   };
@@ -674,7 +678,8 @@ int simulate_caged_robot(const SimulateSettings& s, const CLI::App& command, con
 }
 
 int run_simulate(const SimulateSettings& asked, const CLI::App& command) {
-  const SimulateSettings s = with_recorded_simulation(asked, command);
+  const SimulateSettings s =
+      with_recorded_simulation(asked, [&command](const char* option) { return command.count(option) > 0; });
   if (!s.recorded.empty() && !s.json_output) {
     std::string taken;
     for (const std::string& option : s.recorded) taken += (taken.empty() ? "" : ", ") + option;
@@ -717,6 +722,27 @@ int run_simulate(const SimulateSettings& asked, const CLI::App& command) {
   // and is measured from there (VoxCad has no settling phase).
   if (environment && command.count("--frequency") == 0) r.frequency_hz = environment->actuation_frequency_hz;
   if (environment && command.count("--settle") == 0) r.settle_s = environment->evovox_settle_time_s.value_or(0.0);
+  // Its stop condition (a simulated time) sets the cycles measured, unless --cycles does: a file
+  // of an evovox run stops after the run's cycles, another tool's at its own time.
+  if (environment && command.count("--cycles") == 0 && environment->stop_time_s > 0.0) {
+    const double settle = r.settle_s.value_or(0.0);
+    const double exact = (environment->stop_time_s - settle) * r.frequency_hz;
+    const long cycles = std::lround(exact);
+    char text[320];
+    if (cycles < 1 || cycles > 100000) {
+      std::snprintf(text, sizeof text,
+                    "%s: its StopConditionValue %.6g s holds %.3g actuation cycles of %.6g Hz after %.6g s of settling "
+                    "(allowed 1..100000); give --cycles",
+                    s.robot.c_str(), environment->stop_time_s, exact, r.frequency_hz, settle);
+      throw InputError(text);
+    }
+    r.cycles = static_cast<int>(cycles);
+    if (std::abs(exact - static_cast<double>(cycles)) > 1e-6 * exact && !s.json_output) {
+      std::printf("the .vxa stops at %.6g s, %.4g cycles of %.6g Hz after %.6g s of settling: simulated for %ld whole "
+                  "cycles (to %.6g s)\n",
+                  environment->stop_time_s, exact, r.frequency_hz, settle, cycles, settle + cycles / r.frequency_hz);
+    }
+  }
   locomotion::LocomotionOptions options = runs::locomotion_options(r);
   if (environment) {
     options.physics = softbody::physics_from_vxa(*environment, options.physics);
@@ -788,6 +814,23 @@ int run_simulate(const SimulateSettings& asked, const CLI::App& command) {
 }
 
 }  // namespace
+
+std::optional<VxaEnvironment> recorded_vxa_environment(const std::string& robot_file) {
+  SimulateSettings s;
+  s.robot = robot_file;
+  s = with_recorded_simulation(s, [](const char*) { return false; });
+  if (s.recorded.empty()) return std::nullopt;
+  if (s.task == "electro") {
+    throw InputError(robot_file + ": its run's task is electro: its cells act through chapter 4's membrane model, which "
+                     "VoxCad does not have (a .vxa would heat them, another robot); `evovox simulate " + robot_file +
+                     "` replays it, --format json keeps it");
+  }
+  // As `evovox robot` writes best_robot.vxa: settling, then the run's cycles at its frequency.
+  const runs::RobotSettings r = robot_settings_of(s);
+  const locomotion::LocomotionOptions options = runs::locomotion_options(r);
+  return softbody::vxa_from_physics(options.physics, options.settle_time_s + r.actuation_cycles() / r.frequency_hz,
+                                    options.settle_time_s);
+}
 
 Action register_robot_command(CLI::App& app) {
   auto s = std::make_shared<runs::RobotSettings>();

@@ -42,9 +42,10 @@ int run_sharing_evaluations(const cluster::Job& job, const core::Task& task, int
     if (!quiet && workers.sent() > 0) {
       const std::string starts =
           workers.starts_sent() > 0 ? " and " + std::to_string(workers.starts_sent()) + " gradient starts" : "";
-      std::printf("shared %ld evaluations%s with %d worker ranks (%d threads): %.3f s of their work, %.4f s of "
+      std::printf("shared %ld evaluations%s with %d worker rank%s (%d threads): %.3f s of their work, %.4f s of "
                   "messaging and polling (%.3f %%); worker threads idle %.1f %% of the run\n",
-                  workers.sent() - workers.starts_sent(), starts.c_str(), workers.ranks(), workers.count(),
+                  workers.sent() - workers.starts_sent(), starts.c_str(), workers.ranks(), workers.ranks() == 1 ? "" : "s",
+                  workers.count(),
                   workers.evaluation_seconds(), workers.overhead_seconds(),
                   100.0 * workers.overhead_seconds() / std::max(workers.evaluation_seconds(), 1e-12),
                   100.0 * workers.idle_fraction());

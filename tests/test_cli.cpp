@@ -959,10 +959,12 @@ TEST(CliRobot, EvolvesSimulatesAndRoundTripsThroughVoxCad) {
   const auto summary = nlohmann::json::parse(file_text(dir / "run" / "summary.json"));
   EXPECT_GT(summary["best_displacement_voxels"].get<double>(), 0.0);
 
-  // The best robot, simulated again from the layout and from the VoxCad file, moves as far.
+  // The best robot, simulated again from the layout and from the VoxCad file, moves as far: each
+  // carries the run's 3 cycles and 0.2 s of settling (the robot file's record, the .vxa's
+  // settling and stop time), which are not simulate's defaults.
   const std::string sim = " --cycles 3 --settle 0.2 --json";
-  const CliRun from_json = run("simulate " + (dir / "run" / "best_robot.json").string() + sim);
-  const CliRun from_vxa = run("simulate " + (dir / "run" / "best_robot.vxa").string() + sim + " --trajectory " +
+  const CliRun from_json = run("simulate " + (dir / "run" / "best_robot.json").string() + " --json");
+  const CliRun from_vxa = run("simulate " + (dir / "run" / "best_robot.vxa").string() + " --json --trajectory " +
                               (dir / "traj.csv").string() + " --frames " + (dir / "frames.csv").string());
   ASSERT_EQ(from_json.exit_code, 0) << from_json.output;
   ASSERT_EQ(from_vxa.exit_code, 0) << from_vxa.output;
@@ -1003,6 +1005,14 @@ TEST(CliRobot, EvolvesSimulatesAndRoundTripsThroughVoxCad) {
   const CliRun slow = run("simulate " + (dir / "slow.vxa").string() + " --cycles 3 --settle 0.2 --json");
   ASSERT_EQ(slow.exit_code, 0) << slow.output;
   EXPECT_NEAR(nlohmann::json::parse(slow.output)["simulated_time_s"].get<double>(), 0.2 + 3 * 0.5, 1e-3);
+  // Without --cycles the file's stop time (0.2 + 3 x 0.25 s) holds 1.5 cycles of the slower
+  // period: simulated for the nearest whole number, and said so.
+  const CliRun stopped = run("simulate " + (dir / "slow.vxa").string());
+  ASSERT_EQ(stopped.exit_code, 0) << stopped.output;
+  EXPECT_NE(stopped.output.find("the .vxa stops at 0.95 s, 1.5 cycles of 2 Hz after 0.2 s of settling: simulated for 2 "
+                                "whole cycles (to 1.2 s)"),
+            std::string::npos)
+      << stopped.output;
   EXPECT_NEAR(a["simulated_time_s"].get<double>(), 0.2 + 3 * 0.25, 1e-3);
   EXPECT_NE(file_text(dir / "frames.csv").find("frame,time_s,voxel"), std::string::npos);
 
@@ -1025,7 +1035,7 @@ TEST(CliRobot, EvolvesSimulatesAndRoundTripsThroughVoxCad) {
   ASSERT_EQ(exported.exit_code, 0) << exported.output;
   EXPECT_NE(file_text(dir / "run" / "best_robot.json").find("\"materials\": \"soft-robot\""), std::string::npos);
   EXPECT_EQ(file_text(dir / "exported.json"), file_text(dir / "run" / "best_robot.json"));
-  const CliRun from_export = run("simulate " + (dir / "exported.vxa").string() + sim);
+  const CliRun from_export = run("simulate " + (dir / "exported.vxa").string() + " --json");
   ASSERT_EQ(from_export.exit_code, 0) << from_export.output;
   EXPECT_DOUBLE_EQ(nlohmann::json::parse(from_export.output)["displacement_voxels"].get<double>(),
                    a["displacement_voxels"].get<double>());
@@ -1283,6 +1293,14 @@ TEST(CliRobot, EngineEsTakesChapterSixSetupByDefault) {
   const auto muscle = std::count(best.materials().begin(), best.materials().end(), evovox::MaterialIndex{1});
   EXPECT_GE(voxels, 3);  // 10 % of 27
   EXPECT_GE(muscle, 2);  // 5 % of 27
+  // Its controller (a phase per voxel) has no place in a .vxa: refused, not dropped.
+  const CliRun vxa = run("export " + (dir / "es" / "best_robot.json").string() + " --format vxa --out " +
+                         (dir / "es-vxa").string());
+  EXPECT_EQ(vxa.exit_code, 2);
+  EXPECT_NE(vxa.output.find("the robot has its own controller (a phase per voxel), which a VoxCad .vxa"),
+            std::string::npos)
+      << vxa.output;
+  EXPECT_FALSE(fs::exists(dir / "es-vxa.vxa"));
   // A run saved before the grid's muscle rule existed resumes without it: the same robots as a
   // run made without it from the start.
   const CliRun before = run(job + " --min-muscle-grid 0 --generations 2 --out " + (dir / "before").string());

@@ -55,7 +55,7 @@ for f in best.json generations.csv checkpoint.json best_robot.vxa best_trajector
 done
 # Without --quiet, rank 0 says what sharing cost (once).
 shared=$("${mpi[@]}" -np 2 "$evovox" robot --shape 3x3x3 --population 4 --generations 2 --cycles 1 --settle 0.1 \
-  --threads 1 --out "$work/one-loud" | grep -c "^shared [0-9]* evaluations with 1 worker ranks")
+  --threads 1 --out "$work/one-loud" | grep -c "^shared [0-9]* evaluations with 1 worker rank (")
 [ "$shared" -eq 1 ] || { echo "FAIL: the sharing report appeared $shared times"; exit 1; }
 # The same for a tuning run (its evaluations shared with rank 1), with 3 ranks.
 tune1=(tune --shape 20x5 --modes 4 --population 12 --generations 6 --threads 1 --quiet)
