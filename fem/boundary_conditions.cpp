@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdio>
+#include <limits>
 
 #include "evovox/materials/input_error.h"
 
@@ -66,7 +68,28 @@ std::vector<char> clamped_nodes(const Mesh& mesh, const BoundaryConditions& cond
       }
     }
     // A clamp region that misses the part would silently leave it free.
-    if (count == 0) throw InputError("the clamp region touches no node of the mesh (check its coordinates)");
+    if (count == 0) {
+      std::array<double, 3> lo{}, hi{};
+      for (std::size_t a = 0; a < 3; ++a) {
+        lo[a] = std::numeric_limits<double>::infinity();
+        hi[a] = -lo[a];
+      }
+      for (const auto& p : mesh.node_positions_m) {
+        for (std::size_t a = 0; a < 3; ++a) {
+          lo[a] = std::min(lo[a], p[a] + conditions.clamp_region_origin_m[a]);
+          hi[a] = std::max(hi[a], p[a] + conditions.clamp_region_origin_m[a]);
+        }
+      }
+      char extent[200];
+      if (mesh.dimension == 2) {  // a 2-D region spans every z
+        std::snprintf(extent, sizeof extent, "x %.6g..%.6g, y %.6g..%.6g m", lo[0], hi[0], lo[1], hi[1]);
+      } else {
+        std::snprintf(extent, sizeof extent, "x %.6g..%.6g, y %.6g..%.6g, z %.6g..%.6g m", lo[0], hi[0], lo[1], hi[1],
+                      lo[2], hi[2]);
+      }
+      throw InputError(conditions.clamp_region_name + ": touches no node of the mesh, whose nodes span " + extent +
+                       " (check its coordinates)");
+    }
   }
   return clamped;
 }

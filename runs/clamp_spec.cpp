@@ -63,6 +63,12 @@ fem::BoundaryConditions parse_clamps(const std::vector<std::string>& specs, cons
     }
   }
   if (!boxes.empty()) {
+    conditions.clamp_region_name.clear();
+    for (const std::string& spec : specs) {
+      if (spec.rfind("box:", 0) == 0) conditions.clamp_region_name += (conditions.clamp_region_name.empty() ? "" : ", ") + spec;
+    }
+    conditions.clamp_region_name = field + " " + conditions.clamp_region_name;
+    conditions.clamp_region_origin_m = origin_m;
     conditions.clamp_node_if = [boxes](const std::array<double, 3>& p) {
       for (const Box& b : boxes) {
         // A relative tolerance keeps nodes exactly on a box face inside despite rounding.

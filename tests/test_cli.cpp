@@ -938,7 +938,9 @@ TEST(CliVoxelize, TuneInsideAVoxelisedPartWithABoxClamp) {
   const CliRun missed = run("tune --envelope " + blade + " --resolution 20 --clamp box:1,1,1,2,2,2 --quiet --out " +
                             (dir / "missed").string());
   EXPECT_EQ(missed.exit_code, 2);
-  EXPECT_NE(missed.output.find("touches no node"), std::string::npos) << missed.output;
+  EXPECT_NE(missed.output.find("--clamp box:1,1,1,2,2,2: touches no node of the mesh, whose nodes span x "),
+            std::string::npos)
+      << missed.output;
   const CliRun malformed = run("tune --clamp box:1,2,3 --quiet --out " + (dir / "malformed").string());
   EXPECT_EQ(malformed.exit_code, 2);
   EXPECT_NE(malformed.output.find("box:X0,Y0,Z0,X1,Y1,Z1"), std::string::npos) << malformed.output;

@@ -24,6 +24,11 @@ struct BoundaryConditions {
   std::vector<GridFace> clamped_faces{GridFace::kXMin};
   // Optionally, further nodes chosen by position (metres); clamped when it returns true.
   std::function<bool(const std::array<double, 3>& position_m)> clamp_node_if;
+  // For messages about clamp_node_if: what the user wrote ("--clamp box:..."), and where the
+  // origin of its coordinates lies in the mesh's frame (an --envelope mesh's own frame), so a
+  // region that misses the part is reported with the mesh's extent in the user's coordinates.
+  std::string clamp_region_name = "the clamp region";
+  std::array<double, 3> clamp_region_origin_m{0.0, 0.0, 0.0};
 
   // No constraint at all: the structure's rigid-body modes have zero frequency.
   static BoundaryConditions free_free() { return BoundaryConditions{{}, {}}; }
