@@ -81,7 +81,7 @@ int run_check(const runs::TuneSettings& settings, const CheckSettings& check, bo
                 format_percent(report["reach_tolerance"]).c_str(), out.dump().c_str());
   }
   print_limits(report["limits"]);
-  for (const std::string& w : problem.warnings) std::fprintf(stderr, "evovox: warning: %s\n", w.c_str());
+  print_warnings(problem);
   return kExitSuccess;
 }
 
@@ -110,6 +110,11 @@ Action register_profile_command(CLI::App& app) {
                     "--check " + check->file + " gives the targets to check; give one of them");
     refuse_if_given(*cmd, {"--check-budget", "--check-starts", "--threads"}, check->file.empty(),
                     "sets the design of --check, which is not given");
+    refuse_if_given(*cmd, {"--decoder", "--inputs"}, true,
+                    "sets CPPN-NEAT's layouts; profile prints targets and bounds, and --check designs with the gradient "
+                    "method");
+    refuse_if_given(*cmd, {"--weights", "--match", "--match-reference", "--max-stiff-fraction", "--max-mass", "--band-modes"},
+                    check->file.empty(), "applies to the design of --check FILE, which is not given");
     if (!check->file.empty()) return run_check(*settings, *check, *json_output);
     const runs::TuneProblem problem = runs::build_problem(*settings);
     const auto& targets = problem.task->setup().targets_hz;
@@ -126,7 +131,7 @@ Action register_profile_command(CLI::App& app) {
         std::printf("%4zu  %14.3f  %14.3f  %14.3f\n", i + 1, problem.bounds.soft_hz[i], targets[i], problem.bounds.stiff_hz[i]);
       }
     }
-    for (const std::string& w : problem.warnings) std::fprintf(stderr, "evovox: warning: %s\n", w.c_str());
+    print_warnings(problem);
     return kExitSuccess;
   };
 }

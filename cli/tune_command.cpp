@@ -144,6 +144,9 @@ void refuse_options_of_other_methods(runs::TuneMethod method, const CLI::App& co
   refuse_if_given(command, {"--hybrid-share"}, method != M::kHybrid, "applies to --method hybrid" + run);
   refuse_if_given(command, {"--generations", "--population", "--selection", "--encoding"}, gradient_only,
                   "applies to CPPN-NEAT (--method evolution, and the first part of hybrid)" + run);
+  refuse_if_given(command, {"--decoder", "--inputs"}, gradient_only,
+                  "sets how CPPN-NEAT's networks make layouts (--method evolution, and the first part of hybrid); the "
+                  "gradient methods design every voxel's material directly" + run);
   refuse_if_given(command, {"--checkpoint-every"}, gradient_only,
                   "applies to CPPN-NEAT's generations (a gradient run checkpoints after every start)" + run);
   refuse_if_given(command, {"--optimizer"}, method == M::kLeastSquares,
@@ -153,12 +156,14 @@ void refuse_options_of_other_methods(runs::TuneMethod method, const CLI::App& co
 int run_tune(runs::TuneSettings settings, Distribution distribution, const CLI::App& command) {
   const bool resume = settings_for_run(runs::tune_settings_table(), settings, command);
   refuse_options_of_other_methods(settings.method, command);
+  refuse_if_given(command, {"--inputs"}, settings.encoding == engines::Encoding::kDirect,
+                  "are the CPPN's inputs, and --encoding direct has no CPPN (one gene per voxel)");
   refuse_unused_problem_options(settings, command);
   if (resume) settings.runs = 1;  // a resumed directory holds one run
   const runs::TuneProblem problem =
       with_settings_origin(settings_origin(settings), [&]() { return runs::build_problem(settings); });
   settings.materials = problem.materials_setting;  // config.json names the library used
-  for (const std::string& warning : problem.warnings) std::fprintf(stderr, "evovox: warning: %s\n", warning.c_str());
+  print_warnings(problem);
   const bool evolves = settings.method == runs::TuneMethod::kEvolution;
   // Run r of --runs K: its seed and directory (out/seed-N; out itself for one run).
   const auto run_settings = [&](int r) {

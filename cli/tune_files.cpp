@@ -72,8 +72,15 @@ nlohmann::json reachability_report(const resonance::ResonanceTask& task, const g
           {"reach_tolerance", reach_tolerance},
           {"modes_out_of_reach", out_of_reach},
           {"targets_outside_bounds", bound_warnings},
+          {"targets_in_avoided_bands", resonance::band_warnings(task.setup().targets_hz, task.setup().bands)},
           {"modes_in_avoided_bands", in_bands},
           {"limits", limits}};
+}
+
+void print_warnings(const runs::TuneProblem& problem) {
+  for (const auto* list : {&problem.warnings, &problem.band_warnings}) {
+    for (const std::string& w : *list) std::fprintf(stderr, "evovox: warning: %s\n", w.c_str());
+  }
 }
 
 void print_limits(const nlohmann::json& limits) {

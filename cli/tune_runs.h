@@ -14,6 +14,7 @@
 #include "evovox/materials/voxel_layout.h"
 #include "evovox/resonance/resonance_task.h"
 #include "evovox/runs/distributed_evaluation.h"
+#include "evovox/runs/tune_settings.h"
 #include "evovox/runs/run_directory.h"
 #include "evovox/runs/tune_settings.h"
 
@@ -42,6 +43,9 @@ void print_mode_table(const std::vector<double>& targets_hz, const core::Evaluat
 // ResonanceTask::limits_report; `modes_in_avoided_bands` lists its modes inside a band).
 nlohmann::json reachability_report(const resonance::ResonanceTask& task, const gradient::GradientSummary& summary,
                                    const std::vector<std::string>& bound_warnings, double reach_tolerance = 0.005);
+
+// The problem's warnings on stderr: targets outside the library's range, targets inside a band.
+void print_warnings(const runs::TuneProblem& problem);
 
 // The limits and bands of a limits report, one line each, when the run has any: stiff fraction
 // and mass against their limits, each band clear (and of which mode it is nearest) or the modes

@@ -210,6 +210,7 @@ TuneProblem build_problem(const TuneSettings& s) {
     setup.targets_hz = resonance::generate_profile(problem.bounds, static_cast<std::uint64_t>(s.profile_seed));
   }
   problem.warnings = resonance::reachability_warnings(setup.targets_hz, problem.bounds);
+  problem.band_warnings = resonance::band_warnings(setup.targets_hz, setup.bands);
 
   const auto order = setup.library.indices_by_stiffness();
   const ResonanceDecoder decoder =

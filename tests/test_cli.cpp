@@ -447,6 +447,9 @@ TEST(CliDesign, OptionsOfAnotherMethodAreRefusedNotIgnored) {
       {"tune --method lsq --population 8", "--population: applies to CPPN-NEAT"},
       {"tune --method gradient --hybrid-share 0.3", "--hybrid-share: applies to --method hybrid"},
       {"tune --method lsq --optimizer ccsaq", "--optimizer: applies to --method gradient and hybrid"},
+      {"tune --method gradient --inputs x y bias", "--inputs: sets how CPPN-NEAT's networks make layouts"},
+      {"tune --method lsq --decoder ordered", "--decoder: sets how CPPN-NEAT's networks make layouts"},
+      {"tune --encoding direct --inputs x y bias", "--inputs: are the CPPN's inputs, and --encoding direct has no CPPN"},
       {"tune --method gradient --budget 100", "budget = 100 modal solves is below the 169 that 4 start(s) need"},
       {"tune --method hybrid --budget 350", "leaves the gradient method as few as 146 after CPPN-NEAT's share"},
       // and options the problem's other settings leave unused
@@ -456,6 +459,10 @@ TEST(CliDesign, OptionsOfAnotherMethodAreRefusedNotIgnored) {
        "--profile-seed: generates targets, and --targets"},
       {"profile --resolution 8", "--resolution: sets how an --envelope mesh is voxelised, and none is given"},
       {"profile --check-budget 300", "--check-budget: sets the design of --check, which is not given"},
+      {"profile --weights quadratic", "--weights: applies to the design of --check FILE, which is not given"},
+      {"profile --max-stiff-fraction 0.3", "--max-stiff-fraction: applies to the design of --check FILE"},
+      {"profile --check " + std::string(EVOVOX_SOURCE_DIR) + "/tests/fuzz-corpus/targets/targets.csv --modes 3 --inputs x y",
+       "--inputs: sets CPPN-NEAT's layouts"},
       {"serve --kind beams --port 0", "--kind: sets the interactive session of --interactive DIR, which is not given"},
       {"voxelize " + std::string(EVOVOX_SOURCE_DIR) + "/data/parts/blade.stl --resolution 10 --voxel-size 0.002",
        "--resolution: --voxel-size sets the grid instead; give one of them"},
@@ -609,6 +616,17 @@ TEST(CliDesign, ProfileCheckAndCalibrateAsAUserRunsThem) {
   const CliRun text = run("profile --shape 12x3 --modes 4 --check-budget 120 --check " + (dir / "reachable.csv").string());
   ASSERT_EQ(text.exit_code, 0) << text.output;
   EXPECT_NE(text.output.find("graded err"), std::string::npos) << text.output;
+  // A target inside a band to avoid is a contradiction the user is told of before any design.
+  const CliRun conflict = run("profile --shape 12x3 --modes 4 --avoid 7000:9000 --targets " + (dir / "reachable.csv").string());
+  ASSERT_EQ(conflict.exit_code, 0) << conflict.output;
+  EXPECT_NE(conflict.output.find("warning: target 2 = 8000 Hz lies inside the avoided band 7000-9000 Hz"), std::string::npos)
+      << conflict.output;
+  const CliRun banded = run("profile --shape 12x3 --modes 4 --check-budget 120 --json --avoid 7000:9000 --check " +
+                            (dir / "reachable.csv").string());
+  ASSERT_EQ(banded.exit_code, 0) << banded.output;
+  const auto banded_report = nlohmann::json::parse(banded.output.substr(banded.output.find('{')));
+  EXPECT_EQ(banded_report["targets_in_avoided_bands"].size(), 1u) << banded_report.dump();
+  EXPECT_EQ(banded_report["limits"]["bands"].size(), 1u);
 
   // Calibrate a "printed" 12x3 part whose stiff material is 5 % stiffer than paper-two says.
   ASSERT_EQ(run(kSmallDesign + "--method gradient --out " + (dir / "part").string()).exit_code, 0);

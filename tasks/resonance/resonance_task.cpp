@@ -469,4 +469,21 @@ std::vector<std::string> reachability_warnings(const std::vector<double>& target
   return warnings;
 }
 
+std::vector<std::string> band_warnings(const std::vector<double>& targets, const std::vector<FrequencyBand>& bands) {
+  std::vector<std::string> warnings;
+  for (std::size_t i = 0; i < targets.size(); ++i) {
+    for (const FrequencyBand& band : bands) {
+      if (targets[i] >= band.low_hz && targets[i] <= band.high_hz) {
+        char buffer[240];
+        std::snprintf(buffer, sizeof buffer,
+                      "target %zu = %.6g Hz lies inside the avoided band %.6g-%.6g Hz: a mode cannot both meet it and "
+                      "stay out of the band",
+                      i + 1, targets[i], band.low_hz, band.high_hz);
+        warnings.emplace_back(buffer);
+      }
+    }
+  }
+  return warnings;
+}
+
 }  // namespace evovox::resonance

@@ -131,7 +131,8 @@ struct TuneProblem {
   gradient::GradientOptions gradient;  // for the gradient methods (hybrid: the whole budget)
   std::vector<cppn::CppnInput> inputs;
   cppn::DecoderSpec decoder;
-  std::vector<std::string> warnings;
+  std::vector<std::string> warnings;       // targets outside the all-soft .. all-stiff range
+  std::vector<std::string> band_warnings;  // targets inside a band to avoid
   std::array<double, 3> envelope_origin_m{};  // grid origin in the mesh's frame (0 for shapes)
   // The `materials` setting that names the library used, for config.json: the setting itself
   // when given, else the built-in's name, else empty (the --layout file's own library).

@@ -168,5 +168,8 @@ void validate_targets(const std::vector<double>& targets, int modes, const std::
                       const std::string& what = "target");
 // Messages for targets outside [soft, stiff] (unreachable with the library); empty if none.
 std::vector<std::string> reachability_warnings(const std::vector<double>& targets, const FrequencyBounds& bounds);
+// Messages for targets inside a band to avoid: the objective asks for a mode there and the band
+// penalty forbids it, so at most one of the two can be met; empty if none.
+std::vector<std::string> band_warnings(const std::vector<double>& targets, const std::vector<FrequencyBand>& bands);
 
 }  // namespace evovox::resonance
