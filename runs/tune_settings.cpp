@@ -90,6 +90,10 @@ bool TuneSettings::IsValid(std::string* error) const {
   if (method == TuneMethod::kLeastSquares && (max_stiff_fraction || max_mass_kg)) {
     return fail("method = lsq takes no max_stiff_fraction or max_mass_kg (Ceres bounds only); use gradient");
   }
+  if (method == TuneMethod::kHybrid && encoding == engines::Encoding::kDirect) {
+    return fail("encoding = direct with method = hybrid: a hybrid run's first part is CPPN-NEAT (encoding = cppn), "
+                "whose best layout starts the gradient method");
+  }
   if (selection == engines::SelectionMode::kPareto && encoding == engines::Encoding::kDirect) {
     return fail("selection = pareto needs encoding = cppn (multi-objective NEAT)");
   }

@@ -450,6 +450,7 @@ TEST(CliDesign, OptionsOfAnotherMethodAreRefusedNotIgnored) {
       {"tune --method gradient --inputs x y bias", "--inputs: sets how CPPN-NEAT's networks make layouts"},
       {"tune --method lsq --decoder ordered", "--decoder: sets how CPPN-NEAT's networks make layouts"},
       {"tune --encoding direct --inputs x y bias", "--inputs: are the CPPN's inputs, and --encoding direct has no CPPN"},
+      {"tune --method hybrid --encoding direct", "encoding = direct with method = hybrid: a hybrid run's first part is CPPN-NEAT"},
       {"tune --method gradient --budget 100", "budget = 100 modal solves is below the 169 that 4 start(s) need"},
       {"tune --method hybrid --budget 350", "leaves the gradient method as few as 146 after CPPN-NEAT's share"},
       // and options the problem's other settings leave unused
