@@ -187,11 +187,17 @@ void refuse_options_of_other_tasks(const std::string& task, const CLI::App& comm
   // Chapter 4's muscles contract when their cells fire, not at a driving frequency.
   refuse_if_given(command, {"--frequency"}, electro,
                   "applies to robots whose muscles are driven at a frequency (locomotion and the cage tasks)" + not_this);
+  refuse_if_given(command, {"--cycles"}, electro,
+                  "counts the cycles of a driving frequency (locomotion and the cage tasks); --task electro runs for "
+                  "--evaluation-time" + not_this);
 }
 
 int run_robot(runs::RobotSettings settings, Distribution distribution, const CLI::App& command) {
   const bool resume = settings_for_run(runs::robot_settings_table(), settings, command);
   refuse_options_of_other_tasks(settings.task, command);
+  refuse_if_given(command, {"--penalty"}, settings.task != "locomotion",
+                  "divides a walking robot's displacement (--task locomotion); the cage and electro tasks score "
+                  "without it, not --task " + settings.task);
   if (resume) settings.runs = 1;  // a resumed directory holds one run
   // A resumed run continues as it was made, settings newer than it included.
   if (resume) runs::keep_saved_run_semantics(settings, read_json_file(fs::path(settings.resume_dir) / "config.json"));
