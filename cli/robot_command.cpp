@@ -733,15 +733,16 @@ int run_simulate(const SimulateSettings& asked, const CLI::App& command) {
   if (environment && command.count("--cycles") == 0 && environment->stop_time_s > 0.0) {
     const double settle = r.settle_s.value_or(0.0);
     const double exact = (environment->stop_time_s - settle) * r.frequency_hz;
-    const long cycles = std::lround(exact);
     char text[320];
-    if (cycles < 1 || cycles > 100000) {
+    // Checked before rounding: a count beyond long's range has no defined rounding.
+    if (!(exact >= 0.5 && exact < 100000.5)) {
       std::snprintf(text, sizeof text,
                     "%s: its StopConditionValue %.6g s holds %.3g actuation cycles of %.6g Hz after %.6g s of settling "
                     "(allowed 1..100000); give --cycles",
                     s.robot.c_str(), environment->stop_time_s, exact, r.frequency_hz, settle);
       throw InputError(text);
     }
+    const long cycles = std::lround(exact);
     r.cycles = static_cast<int>(cycles);
     if (std::abs(exact - static_cast<double>(cycles)) > 1e-6 * exact && !s.json_output) {
       std::printf("the .vxa stops at %.6g s, %.4g cycles of %.6g Hz after %.6g s of settling: simulated for %ld whole "

@@ -1038,6 +1038,18 @@ TEST(CliRobot, EvolvesSimulatesAndRoundTripsThroughVoxCad) {
                                 "whole cycles (to 1.2 s)"),
             std::string::npos)
       << stopped.output;
+  {
+    // A stop time beyond any cycle count (or short of one cycle) is refused, naming the element.
+    std::string vxa = file_text(dir / "slow.vxa");
+    const std::size_t at = vxa.find("<StopConditionValue>");
+    ASSERT_NE(at, std::string::npos);
+    vxa.replace(at, vxa.find("</StopConditionValue>") - at, "<StopConditionValue>1e300");
+    std::ofstream(dir / "endless.vxa") << vxa;
+    const CliRun endless = run("simulate " + (dir / "endless.vxa").string());
+    EXPECT_EQ(endless.exit_code, 2);
+    EXPECT_NE(endless.output.find("its StopConditionValue 1e+300 s holds"), std::string::npos) << endless.output;
+    EXPECT_NE(endless.output.find("give --cycles"), std::string::npos) << endless.output;
+  }
   EXPECT_NEAR(a["simulated_time_s"].get<double>(), 0.2 + 3 * 0.25, 1e-3);
   EXPECT_NE(file_text(dir / "frames.csv").find("frame,time_s,voxel"), std::string::npos);
 
