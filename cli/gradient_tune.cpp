@@ -185,6 +185,7 @@ int run_design(const runs::TuneSettings& settings, const runs::TuneProblem& prob
            {"reachability", reachability}};
   if (!hybrid_record.is_null()) run["hybrid"] = hybrid_record;
   write_file_atomically(dir / "summary.json", core::design_summary(task, summary.final_evaluation, run).dump(2) + "\n");
+  warn_if_limits_broken(dir, reachability["limits"]);
 
   if (!settings.quiet) {
     std::printf("run %s (%s, %s, seed %ld): weighted squared error %.6g, %ld modal solves, %.1f s (%s)\n", dir.c_str(),

@@ -121,6 +121,7 @@ int run_one(const runs::TuneSettings& settings, const runs::TuneProblem& problem
        std::string(core::name_of(settings.encoding)), pool.workers(), seconds});
   summary["limits"] = limits;
   write_file_atomically(dir / "summary.json", summary.dump(2) + "\n");
+  warn_if_limits_broken(dir, limits);
 
   if (!settings.quiet) {
     std::printf("run %s (seed %ld): best fitness %.6g at generation %d, %ld modal solves, %ld cache hits, %.1f s\n",

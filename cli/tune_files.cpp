@@ -83,6 +83,23 @@ void print_warnings(const runs::TuneProblem& problem) {
   }
 }
 
+void warn_if_limits_broken(const fs::path& dir, const nlohmann::json& limits) {
+  if (limits["met"].get<bool>()) return;
+  std::string broken;
+  const auto add = [&broken](const std::string& what) { broken += (broken.empty() ? "" : "; ") + what; };
+  if (!limits["stiff_fraction_met"].get<bool>()) add("stiff fraction above --max-stiff-fraction");
+  if (!limits["mass_met"].get<bool>()) add("mass above --max-mass");
+  for (const auto& band : limits["bands"]) {
+    if (band["modes_inside"].empty()) continue;
+    char text[96];
+    std::snprintf(text, sizeof text, "%zu mode%s inside the band %.6g-%.6g Hz", band["modes_inside"].size(),
+                  band["modes_inside"].size() == 1 ? "" : "s", band["low_hz"].get<double>(), band["high_hz"].get<double>());
+    add(text);
+  }
+  std::fprintf(stderr, "evovox: warning: %s: the result does not meet its limits: %s (summary.json 'limits')\n",
+               dir.c_str(), broken.c_str());
+}
+
 void print_limits(const nlohmann::json& limits) {
   const bool stiff_limit = !limits["max_stiff_fraction"].is_null(), mass_limit = !limits["max_mass_kg"].is_null();
   if (!stiff_limit && !mass_limit && limits["bands"].empty()) return;  // nothing was asked

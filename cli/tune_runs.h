@@ -51,6 +51,9 @@ void print_warnings(const runs::TuneProblem& problem);
 // and mass against their limits, each band clear (and of which mode it is nearest) or the modes
 // inside it.
 void print_limits(const nlohmann::json& limits);
+// A warning on stderr (also under --quiet) when the result of the run in `dir` breaks a limit or
+// a band: a script that keeps only the files must not take such a layout for a feasible one.
+void warn_if_limits_broken(const std::filesystem::path& dir, const nlohmann::json& limits);
 
 // A gradient, hybrid or lsq run in `dir` (gradient_tune.cpp).
 // With `remote`, its evaluations and starts are shared with the worker ranks.

@@ -588,6 +588,12 @@ TEST(CliDesign, EveryMethodReportsItsResultAgainstTheBandsAndLimits) {
         << r.output;
     EXPECT_NE(r.output.find("modes above 6 were not checked"), std::string::npos) << r.output;
     EXPECT_NE(r.output.find("(at most 0.5000: met)"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("warning: " + (dir / method).string() +
+                            ": the result does not meet its limits: 6 modes inside the band 1-1e+07 Hz"),
+              std::string::npos)
+        << r.output;
+    const CliRun quiet = run(problem + options + "--quiet --method " + method + " --out " + (dir / (method + "-q")).string());
+    EXPECT_NE(quiet.output.find("the result does not meet its limits"), std::string::npos) << quiet.output;
     const auto summary = nlohmann::json::parse(file_text(dir / method / "summary.json"));
     const auto& limits = method == "evolution" ? summary["limits"] : summary["reachability"]["limits"];
     EXPECT_EQ(limits["bands"][0]["modes_inside"].size(), 6u) << limits.dump();
@@ -602,6 +608,7 @@ TEST(CliDesign, EveryMethodReportsItsResultAgainstTheBandsAndLimits) {
                            (dir / "plain").string());
   ASSERT_EQ(plain.exit_code, 0) << plain.output;
   EXPECT_EQ(plain.output.find("limits:"), std::string::npos) << plain.output;
+  EXPECT_EQ(plain.output.find("does not meet its limits"), std::string::npos) << plain.output;
   fs::remove_all(dir);
 }
 
