@@ -62,6 +62,8 @@ KINDS = {
     "measured": (["measured/measured.txt"], None,
                  "calibrate --layout " + os.path.join(CORPUS, "layout/beam.json") + " --measured {in} --fit E --out {tmp}.json"),
     "vxa": (["vxa/robot.vxa"], None, "simulate {in} --cycles 1"),
+    # Without --cycles: the file's stop time (0.5 s, two cycles) sets what is measured.
+    "vxa-stop": (["vxa/short-stop.vxa"], None, "simulate {in}"),
     "stl": (["mesh/beam_stiff.stl", "mesh/ascii_soft.stl"], None, "voxelize {in} --resolution 6 --out {tmp}.json"),
     "obj": (["mesh/cube.obj"], None, "voxelize {in} --resolution 6 --out {tmp}.json"),
     "off": (["mesh/cube.off"], None, "voxelize {in} --resolution 6 --out {tmp}.json"),
