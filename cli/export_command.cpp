@@ -281,6 +281,13 @@ int run_export(const ExportSettings& s, const CLI::App& command) {
       const bool simulation = fields.size() > (grading ? 1u : 0u);
       std::printf("%s: layout (with its library '%s'%s%s)\n", path.c_str(), library.name().c_str(),
                   grading ? " and its grading" : "", simulation ? ", and its run's simulation settings" : "");
+      if (loaded.environment) {
+        // A layout file holds no environment: the same robot measured otherwise, unless told.
+        std::printf("  the .vxa's environment (stop time, step fraction, damping, actuation, clock) is not part of a "
+                    "layout file, which simulates in evovox's defaults; `evovox simulate %s` replays the robot as "
+                    "the .vxa describes\n",
+                    s.layout_file.c_str());
+      }
     } else if (format == "vxa") {
       const fs::path path = with_suffix(".vxa");
       // The environment the robot was simulated in: a .vxa's own, a run's recorded one (its

@@ -1079,6 +1079,14 @@ TEST(CliRobot, EvolvesSimulatesAndRoundTripsThroughVoxCad) {
   ASSERT_EQ(exported.exit_code, 0) << exported.output;
   EXPECT_NE(file_text(dir / "run" / "best_robot.json").find("\"materials\": \"soft-robot\""), std::string::npos);
   EXPECT_EQ(file_text(dir / "exported.json"), file_text(dir / "run" / "best_robot.json"));
+  // A .vxa's environment has no place in a layout file: its conversion says so.
+  const CliRun to_json = run("export " + (dir / "run" / "best_robot.vxa").string() + " --format json --out " +
+                             (dir / "from-vxa").string());
+  ASSERT_EQ(to_json.exit_code, 0) << to_json.output;
+  EXPECT_NE(to_json.output.find("the .vxa's environment (stop time, step fraction, damping, actuation, clock) is not part "
+                                "of a layout file"),
+            std::string::npos)
+      << to_json.output;
   const CliRun from_export = run("simulate " + (dir / "exported.vxa").string() + " --json");
   ASSERT_EQ(from_export.exit_code, 0) << from_export.output;
   EXPECT_DOUBLE_EQ(nlohmann::json::parse(from_export.output)["displacement_voxels"].get<double>(),
