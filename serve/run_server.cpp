@@ -106,7 +106,16 @@ std::vector<ServedRun> discover_runs(const std::vector<fs::path>& paths) {
     const std::string group = path.filename().empty() ? path.parent_path().filename().string() : path.filename().string();
     if (!fs::is_directory(path)) throw InputError("serve: '" + path.string() + "' is not a directory");
     const auto add = [&](const fs::path& dir, const std::string& name) {
-      runs.push_back({std::to_string(runs.size()), group, name, kind_of(dir), fs::canonical(dir)});
+      const fs::path canonical = fs::canonical(dir);
+      // The same run twice (a directory given twice, or beside a directory of runs holding it)
+      // would be drawn and counted twice in every statistic.
+      for (const ServedRun& r : runs) {
+        if (r.dir == canonical) {
+          throw InputError("serve: the run " + canonical.string() + " is given twice (as '" + r.name + "' and '" + name +
+                           "'); give each run once");
+        }
+      }
+      runs.push_back({std::to_string(runs.size()), group, name, kind_of(dir), canonical});
     };
     if (is_run_dir(path)) {
       add(path, group);

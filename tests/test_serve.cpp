@@ -84,6 +84,12 @@ TEST(Serve, FindsRunsAndDirectoriesOfRuns) {
             std::string::npos);
   EXPECT_NE(test::input_error_of([&] { serve::discover_runs({site.root / "missing"}); }).find("is not a directory"),
             std::string::npos);
+  // One run twice, by its own name or inside its directory of runs, would count twice.
+  EXPECT_NE(test::input_error_of([&] { serve::discover_runs({site.tune, site.tune}); }).find("is given twice (as 'tune' and 'tune')"),
+            std::string::npos);
+  EXPECT_NE(test::input_error_of([&] { serve::discover_runs({site.robots, site.robots / "seed-1"}); })
+                .find("is given twice (as 'robots/seed-1' and 'seed-1')"),
+            std::string::npos);
   serve::ServeOptions no_web;
   no_web.web_root = site.root / "nowhere";
   no_web.run_dirs = {site.tune};
