@@ -1242,6 +1242,11 @@ TEST(CliRobot, EvolvesElectrophysiologicalRobotsWithTheTaskDefaultsAndResumes) {
   const CliRun heated = run("simulate " + (dir / "bare_robot.json").string());
   EXPECT_EQ(heated.exit_code, 2);
   EXPECT_NE(heated.output.find("--task electro"), std::string::npos) << heated.output;
+  // VoxCad has no membrane model: a .vxa of the robot would heat its cells, another robot.
+  const CliRun vxa = run("export " + robot + " --format vxa --out " + (dir / "as-vxa").string());
+  EXPECT_EQ(vxa.exit_code, 2);
+  EXPECT_NE(vxa.output.find("its run's task is electro"), std::string::npos) << vxa.output;
+  EXPECT_FALSE(fs::exists(dir / "as-vxa.vxa"));
   const CliRun resumed = run("robot --resume " + dir.string() + " --generations 3 --quiet");
   ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
   EXPECT_EQ(nlohmann::json::parse(file_text(dir / "summary.json"))["generations"], 3);
