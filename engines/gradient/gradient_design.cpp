@@ -118,7 +118,7 @@ double nearest_level(double x, int levels) {
 
 bool feasible(const std::vector<core::LinearConstraint>& constraints, std::span<const double> x) {
   for (const auto& c : constraints) {
-    if (c.value(x) > c.bound * (1.0 + 1e-12) + 1e-12) return false;
+    if (core::exceeds_bound(c.value(x), c.bound)) return false;
   }
   return true;
 }
@@ -301,7 +301,7 @@ StartRecord GradientDesign::run_start(int start, std::vector<double> x, const Pr
       return std::abs(physical[a] - record.discrete_design[a]) > std::abs(physical[b] - record.discrete_design[b]);
     });
     for (std::size_t v : order) {
-      if (c.value(record.discrete_design) <= c.bound) break;
+      if (!core::exceeds_bound(c.value(record.discrete_design), c.bound)) break;  // as feasible() reads it
       const double down = c.coefficients[v] > 0.0 ? -step_size : step_size;
       const double moved = record.discrete_design[v] + down;
       if (moved >= -1e-12 && moved <= 1.0 + 1e-12) record.discrete_design[v] = nearest_level(moved, space_.levels);

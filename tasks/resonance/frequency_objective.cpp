@@ -116,7 +116,7 @@ std::vector<int> FrequencyObjective::modes_in_bands(const std::vector<double>& f
   std::vector<int> inside;
   for (std::size_t i = 0; i < frequencies_hz.size(); ++i) {
     for (const FrequencyBand& band : bands_) {
-      if (frequencies_hz[i] >= band.low_hz && frequencies_hz[i] <= band.high_hz) {
+      if (band.contains(frequencies_hz[i])) {
         inside.push_back(static_cast<int>(i) + 1);
         break;
       }

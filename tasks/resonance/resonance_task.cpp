@@ -54,11 +54,6 @@ void validate_targets(const std::vector<double>& targets, int modes, const std::
 
 namespace {
 
-// Masses and fractions are sums of rounded products: a limit equal to a layout's value (the
-// all-soft part's mass, say) must hold it, so the comparison allows the sums' rounding, as the
-// gradient engine's feasibility test does.
-bool exceeds_limit(double value, double limit) { return value > limit * (1.0 + 1e-12) + 1e-15; }
-
 class ResonanceEvaluator : public core::TaskEvaluator {
  public:
   ResonanceEvaluator(const ResonanceTask& task, const fem::ModalOptions& options)
@@ -84,12 +79,12 @@ class ResonanceEvaluator : public core::TaskEvaluator {
     e.valid = true;
     e.status = "ok";
     // Limits make a layout invalid here (fitness 0) and are constraints for the gradient methods.
-    if (setup_.max_stiff_fraction && exceeds_limit(task_.stiff_fraction(phenotype), *setup_.max_stiff_fraction)) {
+    if (setup_.max_stiff_fraction && core::exceeds_bound(task_.stiff_fraction(phenotype), *setup_.max_stiff_fraction)) {
       e.valid = false;
       e.fitness = 0.0;
       e.status = "stiff fraction " + std::to_string(task_.stiff_fraction(phenotype)) + " above the limit " +
                  std::to_string(*setup_.max_stiff_fraction);
-    } else if (setup_.max_mass_kg && exceeds_limit(task_.mass_kg(phenotype), *setup_.max_mass_kg)) {
+    } else if (setup_.max_mass_kg && core::exceeds_bound(task_.mass_kg(phenotype), *setup_.max_mass_kg)) {
       e.valid = false;
       e.fitness = 0.0;
       e.status = "mass " + std::to_string(task_.mass_kg(phenotype)) + " kg above the limit " +
@@ -148,7 +143,7 @@ ResonanceTask::ResonanceTask(ResonanceSetup setup)
     double lightest = setup_.library.at(1).density_kg_per_m3;
     for (const Material& m : setup_.library.materials()) lightest = std::min(lightest, m.density_kg_per_m3);
     const double least = lightest * std::pow(setup_.envelope.voxel_size_m(), 3) * static_cast<double>(design_voxels_.size());
-    if (exceeds_limit(least, *setup_.max_mass_kg)) {
+    if (core::exceeds_bound(least, *setup_.max_mass_kg)) {
       char text[200];
       std::snprintf(text, sizeof text,
                     "max_mass_kg = %.6g kg is below the lightest layout's mass, %.6g kg (every voxel of the lightest "
@@ -256,8 +251,8 @@ nlohmann::json ResonanceTask::limits_report(const VoxelLayout& layout) const {
   const std::vector<double>& f = result.frequencies_hz;  // ascending
   const double stiff = stiff_fraction(layout), mass = mass_kg(layout);
   const auto limit = [](const std::optional<double>& value) { return value ? nlohmann::json(*value) : nlohmann::json(); };
-  const bool stiff_met = !(setup_.max_stiff_fraction && exceeds_limit(stiff, *setup_.max_stiff_fraction));
-  const bool mass_met = !(setup_.max_mass_kg && exceeds_limit(mass, *setup_.max_mass_kg));
+  const bool stiff_met = !(setup_.max_stiff_fraction && core::exceeds_bound(stiff, *setup_.max_stiff_fraction));
+  const bool mass_met = !(setup_.max_mass_kg && core::exceeds_bound(mass, *setup_.max_mass_kg));
   bool met = stiff_met && mass_met;
   nlohmann::json bands = nlohmann::json::array();
   for (const FrequencyBand& band : setup_.bands) {
@@ -265,7 +260,7 @@ nlohmann::json ResonanceTask::limits_report(const VoxelLayout& layout) const {
     std::size_t nearest = 0;
     double clearance = std::numeric_limits<double>::infinity();
     for (std::size_t k = 0; k < f.size(); ++k) {
-      if (f[k] >= band.low_hz && f[k] <= band.high_hz) {
+      if (band.contains(f[k])) {
         inside.push_back({{"mode", k + 1}, {"frequency_hz", f[k]}});
       } else if (const double d = std::min(std::abs(f[k] - band.low_hz), std::abs(f[k] - band.high_hz)); d < clearance) {
         clearance = d;
@@ -473,7 +468,7 @@ std::vector<std::string> band_warnings(const std::vector<double>& targets, const
   std::vector<std::string> warnings;
   for (std::size_t i = 0; i < targets.size(); ++i) {
     for (const FrequencyBand& band : bands) {
-      if (targets[i] >= band.low_hz && targets[i] <= band.high_hz) {
+      if (band.contains(targets[i])) {
         char buffer[240];
         std::snprintf(buffer, sizeof buffer,
                       "target %zu = %.6g Hz lies inside the avoided band %.6g-%.6g Hz: a mode cannot both meet it and "

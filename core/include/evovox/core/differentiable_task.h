@@ -25,6 +25,10 @@ struct DesignSpace {
   int levels = 2;
 };
 
+// Whether `value` breaks the limit `bound`, allowing the rounding of a sum of products: a limit
+// equal to a design's own value (the all-soft part's mass, say) holds it.
+inline bool exceeds_bound(double value, double bound) { return value > bound * (1.0 + 1e-12) + 1e-12; }
+
 // sum_v coefficients[v] x_v <= bound: a stiff-material fraction, a mass.
 struct LinearConstraint {
   std::string name;  // "stiff_fraction", "mass_kg"

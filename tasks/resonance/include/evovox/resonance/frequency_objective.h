@@ -27,6 +27,7 @@ inline constexpr double kBandMargin = 1e-3;
 struct FrequencyBand {
   double low_hz = 0.0;
   double high_hz = 0.0;
+  bool contains(double frequency_hz) const { return frequency_hz >= low_hz && frequency_hz <= high_hz; }
   bool operator==(const FrequencyBand&) const = default;
 };
 // "A:B" in Hz (A < B, both > 0); throws InputError naming `field`.
