@@ -176,6 +176,21 @@ TEST(Resonance, LimitsReportChecksEveryBandModeAndTheLimits) {
   EXPECT_EQ(nearest, f[2] * 0.01 < f[3] * 0.01 ? 3 : 4);
   EXPECT_NEAR(r["bands"][2]["clearance_hz"].get<double>(), std::min(f[2] * 0.01, f[3] * 0.01), 1e-6 * f[3]);
   EXPECT_FALSE(r["met"].get<bool>());
+  // The constraint the gradient methods see sums 1/n per stiff voxel, which rounds above k/n
+  // (6 of 36: 0.16666666666666669 > 1/6): one comparison, core::exceeds_bound, holds a design
+  // exactly at its limit and refuses one voxel more.
+  {
+    ResonanceSetup limited = small_setup(std::vector<double>(all.stiff_hz.begin(), all.stiff_hz.begin() + 4));
+    limited.max_stiff_fraction = 6.0 / 36.0;
+    const ResonanceTask sixth(limited);
+    const core::LinearConstraint c = sixth.constraints().at(0);
+    std::vector<double> x(36, 0.0);
+    for (int v = 0; v < 6; ++v) x[static_cast<std::size_t>(v)] = 1.0;
+    EXPECT_GT(c.value(x), c.bound);
+    EXPECT_FALSE(core::exceeds_bound(c.value(x), c.bound));
+    x[6] = 1.0;
+    EXPECT_TRUE(core::exceeds_bound(c.value(x), c.bound));
+  }
   // The stiff part breaks the stiff-fraction limit.
   const VoxelLayout stiff({10, 3, 1}, 1e-3, MaterialIndex{2});
   const nlohmann::json rs = task.limits_report(stiff);
