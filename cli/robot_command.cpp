@@ -548,7 +548,8 @@ SimulateSettings with_recorded_simulation(SimulateSettings s, const std::functio
   take("frequency_hz", "--frequency",
        [&](const json& v, const std::string& where) { s.frequency_hz = json_number(v, where, 1e-6, 1e6); });
   take("physics", "--physics", [&](const json& v, const std::string& where) {
-    s.physics = text(v, where);
+    // A record from before kPhysicsRevision replays in the model it was made with.
+    s.physics = softbody::recorded_physics_name(text(v, where), r.contains("physics_revision"));
     softbody::parse_physics_model(s.physics, where);  // names the allowed models
   });
   take("self_collision", "--self-collision", [&](const json& v, const std::string& where) {
@@ -894,8 +895,9 @@ Action register_robot_command(CLI::App& app) {
       ->check(CLI::Range(0.0, 1.0));
   cmd->add_flag("--self-collision", s->self_collision, "Surface voxels collide with each other (off, as in Voxelyze)");
   cmd->add_option("--physics", s->physics,
-                  "Soft-body model: voxelyze (Voxelyze's, term by term), voxelyze-corrected (its floor, damping and "
-                  "friction made physical) or classic (evovox's first model)")
+                  "Soft-body model: voxelyze (Voxelyze's, term by term), voxelyze-mid-frame (the same in a symmetric "
+                  "link frame: evovox's voxelyze until 2026-12-24), voxelyze-corrected (mid frame, its floor, damping "
+                  "and friction made physical) or classic (evovox's first model)")
       ->capture_default_str();
   cmd->add_option("--checkpoint-every", s->checkpoint_every, "Write checkpoint.json every K generations")
       ->check(CLI::Range(1, 1000000))
@@ -967,8 +969,9 @@ Action register_simulate_command(CLI::App& app) {
   cmd->add_option("--frame-rate", s->frame_rate_hz, "Frames per second for --frames")->check(kPositive)->capture_default_str();
   cmd->add_flag("--self-collision", s->self_collision, "Surface voxels collide with each other");
   cmd->add_option("--physics", s->physics,
-                  "Soft-body model: voxelyze (Voxelyze's, term by term), voxelyze-corrected (its floor, damping and "
-                  "friction made physical) or classic (evovox's first); a .vxa from evovox names its own")
+                  "Soft-body model: voxelyze (Voxelyze's, term by term), voxelyze-mid-frame (the same in a symmetric "
+                  "link frame: evovox's voxelyze until 2026-12-24), voxelyze-corrected (mid frame, its floor, damping "
+                  "and friction made physical) or classic (evovox's first); a .vxa from evovox names its own")
       ->capture_default_str();
   cmd->add_option("--dt-fraction", s->dt_fraction,
                   "Time step as a fraction of the stable step (default: the model's, 0.45 voxelyze, 0.225 "

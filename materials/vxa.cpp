@@ -139,6 +139,7 @@ std::string write_vxa_text(const VoxelLayout& layout, const MaterialLibrary& lib
     pugi::xml_node evovox = sim.append_child("Evovox");
     if (env.evovox_settle_time_s) add(evovox, "SettleTime", *env.evovox_settle_time_s);
     if (env.evovox_physics) add(evovox, "Physics", env.evovox_physics->c_str());
+    if (env.evovox_physics_revision) add(evovox, "PhysicsRevision", std::to_string(*env.evovox_physics_revision).c_str());
   }
 
   pugi::xml_node environment = vxa.append_child("Environment");
@@ -265,6 +266,9 @@ VxaDocument read_vxa_text(const std::string& text, const std::string& origin) {
         env.evovox_settle_time_s = read_number(evovox, "SettleTime", 0.0, sim + "/Evovox");
       }
       if (pugi::xml_node physics = evovox.child("Physics")) env.evovox_physics = std::string(physics.text().get());
+      if (evovox.child("PhysicsRevision")) {
+        env.evovox_physics_revision = static_cast<int>(read_number(evovox, "PhysicsRevision", 0, sim + "/Evovox"));
+      }
     }
     const std::string where = origin + ": VXA/Environment";
     pugi::xml_node e = root.child("Environment");

@@ -44,6 +44,7 @@ const SettingsTable<RobotSettings>& robot_settings_table() {
       optional_setting("min_muscle_grid", "--min-muscle-grid", &S::min_muscle_grid),
       setting("self_collision", "--self-collision", &S::self_collision),
       setting("physics", "--physics", &S::physics),
+      setting("physics_revision", "", &S::physics_revision),  // no option: written by evovox
       setting("checkpoint_every", "--checkpoint-every", &S::checkpoint_every),
       setting("runs", "--runs", &S::runs),
       setting("out", "--out", &S::out),
@@ -101,6 +102,10 @@ bool RobotSettings::IsValid(std::string* error) const {
     return fail("selection = pareto needs encoding = cppn (multi-objective NEAT)");
   }
   if (threads > 1024) return fail("threads = " + std::to_string(threads) + " is outside the allowed range 0..1024");
+  if (physics_revision != softbody::kPhysicsRevision) {
+    return fail("physics_revision = " + std::to_string(physics_revision) + ": this evovox writes revision " +
+                std::to_string(softbody::kPhysicsRevision) + " (a run saved without one is read as it was made)");
+  }
   if (checkpoint_every < 1) return fail("checkpoint_every must be >= 1");
   if (runs < 1 || runs > 10000) return fail("runs = " + std::to_string(runs) + " is outside the allowed range 1..10000");
   if (threads < 0) return fail("threads must be >= 0");
@@ -132,7 +137,8 @@ bool is_robot_task(const std::string& name) {
 nlohmann::json simulation_record(const RobotSettings& asked) {
   const RobotSettings s = asked.task_defaults();
   nlohmann::json r{{"task", s.task},           {"cycles", *s.cycles},         {"settle_s", *s.settle_s},
-                   {"frequency_hz", s.frequency_hz}, {"physics", s.physics}, {"self_collision", s.self_collision}};
+                   {"frequency_hz", s.frequency_hz}, {"physics", s.physics}, {"physics_revision", softbody::kPhysicsRevision},
+                   {"self_collision", s.self_collision}};
   if (s.task == "electro") {
     r.erase("frequency_hz");  // its muscles contract when their cells fire, for evaluation_s
     r.erase("cycles");
@@ -235,6 +241,7 @@ cage::CageOptions cage_options(const RobotSettings& asked) {
 
 void keep_saved_run_semantics(RobotSettings& settings, const nlohmann::json& saved) {
   if (!saved.contains("physics")) settings.physics = std::string(softbody::to_string(softbody::PhysicsModel::kClassic));
+  settings.physics = softbody::recorded_physics_name(settings.physics, saved.contains("physics_revision"));
   if (!saved.contains("min_muscle_grid")) settings.min_muscle_grid = 0.0;
 }
 

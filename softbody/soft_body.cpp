@@ -46,6 +46,7 @@ bool PhysicsOptions::IsValid(std::string* error) const {
 std::string_view to_string(PhysicsModel model) {
   switch (model) {
     case PhysicsModel::kVoxelyze: return "voxelyze";
+    case PhysicsModel::kVoxelyzeMidFrame: return "voxelyze-mid-frame";
     case PhysicsModel::kVoxelyzeCorrected: return "voxelyze-corrected";
     case PhysicsModel::kClassic: return "classic";
   }
@@ -53,17 +54,23 @@ std::string_view to_string(PhysicsModel model) {
 }
 
 PhysicsModel parse_physics_model(std::string_view text, const std::string& field) {
-  for (PhysicsModel m : {PhysicsModel::kVoxelyze, PhysicsModel::kVoxelyzeCorrected, PhysicsModel::kClassic}) {
+  for (PhysicsModel m : {PhysicsModel::kVoxelyze, PhysicsModel::kVoxelyzeMidFrame, PhysicsModel::kVoxelyzeCorrected,
+                         PhysicsModel::kClassic}) {
     if (text == to_string(m)) return m;
   }
   throw InputError(field + ": unknown physics model '" + std::string(text) +
-                   "' (allowed: voxelyze, voxelyze-corrected, classic)");
+                   "' (allowed: voxelyze, voxelyze-mid-frame, voxelyze-corrected, classic)");
+}
+
+std::string recorded_physics_name(const std::string& name, bool has_revision) {
+  return name == "voxelyze" && !has_revision ? std::string(to_string(PhysicsModel::kVoxelyzeMidFrame)) : name;
 }
 
 double PhysicsOptions::time_step_fraction() const {
   if (time_step_safety) return *time_step_safety;
   switch (model) {
-    case PhysicsModel::kVoxelyze: return kVoxelyzeTimeStepSafety;
+    case PhysicsModel::kVoxelyze:
+    case PhysicsModel::kVoxelyzeMidFrame: return kVoxelyzeTimeStepSafety;
     case PhysicsModel::kVoxelyzeCorrected: return kVoxelyzeCorrectedTimeStepSafety;
     case PhysicsModel::kClassic: return kClassicTimeStepSafety;
   }
@@ -96,7 +103,8 @@ SoftBody::SoftBody(const VoxelLayout& layout, const MaterialLibrary& library, co
     : options_(options),
       voxel_size_m_(layout.voxel_size_m()),
       voxelyze_(options.model != PhysicsModel::kClassic),
-      floor_pulls_(options.model == PhysicsModel::kVoxelyze),
+      floor_pulls_(options.model == PhysicsModel::kVoxelyze || options.model == PhysicsModel::kVoxelyzeMidFrame),
+      voxelyze_frames_(options.model == PhysicsModel::kVoxelyze),
       equal_damping_ends_(options.model == PhysicsModel::kVoxelyzeCorrected) {
   std::string error;
   if (!options.IsValid(&error)) throw InputError("physics options: " + error);
@@ -279,7 +287,13 @@ SoftBody::SoftBody(const VoxelLayout& layout, const MaterialLibrary& library, co
   }
   phase_sine_.assign(phases_.size(), 0.0);
   if (voxelyze_) {
-    link_previous_.assign(6 * links_.size(), 0.0);
+    link_previous_.assign((voxelyze_frames_ ? 8 : 6) * links_.size(), 0.0);
+    if (voxelyze_frames_) {
+      link_small_angle_.assign(links_.size(), 1.0);  // as Voxelyze's CVX_Link::reset
+      link_history_.assign(links_.size(), 0.0);
+      link_damped_.assign(links_.size(), 0.0);
+      link_frame_flagged_.assign(links_.size(), 0.0);
+    }
     link_force_.assign(12 * links_.size(), 0.0);
     link_beyond_series_.assign(links_.size(), 0);
     link_end_strain_.assign(2 * links_.size(), 0.0);
@@ -467,12 +481,15 @@ SimulationStatus SoftBody::check_divergence() {
   // the next step anyway, and the Voxelyze models' damping and friction state is put back.
   if (voxelyze_) {
     const std::vector<double> previous = link_previous_;
+    const std::vector<double> small_angle = link_small_angle_, history = link_history_;
     const std::vector<double> strains = link_end_strain_, poisson = poisson_strain_;
     const std::vector<std::uint8_t> stuck = stuck_, contact = in_contact_;
     const bool valid = damping_rates_valid_;
     max_strain_seen_ = 0.0;
     step_voxelyze(false);
     link_previous_ = previous;
+    link_small_angle_ = small_angle;
+    link_history_ = history;
     link_end_strain_ = strains;
     poisson_strain_ = poisson;
     stuck_ = stuck;

@@ -327,6 +327,15 @@ double SoftBody::add_voxelyze_link_forces(std::size_t begin, std::size_t end) {
       if (beyond[l]) max_strain = std::max(max_strain, voxelyze_link_exact<Axis>(l));
     }
   }
+  add_link_results(begin, end);
+  return max_strain;
+}
+
+void SoftBody::add_link_results(std::size_t begin, std::size_t end) {
+  const std::uint32_t* __restrict ia = link_columns_.a.data();
+  const std::uint32_t* __restrict ib = link_columns_.b.data();
+  const double* __restrict out = link_force_.data();
+  const std::size_t n = links_.size();
   double* __restrict fx = fx_.data();
   double* __restrict fy = fy_.data();
   double* __restrict fz = fz_.data();
@@ -348,7 +357,6 @@ double SoftBody::add_voxelyze_link_forces(std::size_t begin, std::size_t end) {
     ty[b] += out[10 * n + l];
     tz[b] += out[11 * n + l];
   }
-  return max_strain;
 }
 
 // Voxelyze's floor: a spring 2 E L on the penetration of the voxel's half size below z = 0 with
@@ -405,9 +413,15 @@ void SoftBody::step_voxelyze(bool actuate) {
     tz_[i] = -global_rot_damping_[i] * lz_[i] * inv_inertia_[i];
   }
   if (any_poisson_) update_poisson_strains();
-  max_strain_seen_ = std::max({add_voxelyze_link_forces<0>(axis_begin_[0], axis_begin_[1]),
-                               add_voxelyze_link_forces<1>(axis_begin_[1], axis_begin_[2]),
-                               add_voxelyze_link_forces<2>(axis_begin_[2], axis_begin_[3])});
+  if (voxelyze_frames_) {
+    max_strain_seen_ = std::max({add_voxelyze_frame_link_forces<0>(axis_begin_[0], axis_begin_[1]),
+                                 add_voxelyze_frame_link_forces<1>(axis_begin_[1], axis_begin_[2]),
+                                 add_voxelyze_frame_link_forces<2>(axis_begin_[2], axis_begin_[3])});
+  } else {
+    max_strain_seen_ = std::max({add_voxelyze_link_forces<0>(axis_begin_[0], axis_begin_[1]),
+                                 add_voxelyze_link_forces<1>(axis_begin_[1], axis_begin_[2]),
+                                 add_voxelyze_link_forces<2>(axis_begin_[2], axis_begin_[3])});
+  }
   damping_rates_valid_ = true;
   previous_dt_ = dt_;
   if (options_.self_collision || !obstacle_x_.empty()) add_collision_forces();

@@ -11,7 +11,12 @@ PhysicsOptions physics_from_vxa(const VxaEnvironment& environment, PhysicsOption
   base.temperature_varies = environment.actuation_enabled;
   // evovox's own files settle first and start the clock with actuation; VoxCad's run it from 0.
   base.clock_from_zero = !environment.evovox_settle_time_s.has_value();
-  if (environment.evovox_physics) base.model = parse_physics_model(*environment.evovox_physics, "VXA/Simulator/Evovox/Physics");
+  // A file evovox wrote before kPhysicsRevision replays in the model it was made with.
+  if (environment.evovox_physics) {
+    base.model = parse_physics_model(
+        recorded_physics_name(*environment.evovox_physics, environment.evovox_physics_revision.has_value()),
+        "VXA/Simulator/Evovox/Physics");
+  }
   base.actuation_frequency_hz = environment.actuation_frequency_hz;
   if (environment.time_step_fraction) base.time_step_safety = environment.time_step_fraction;
   base.bond_damping_ratio = environment.bond_damping_ratio;
@@ -28,6 +33,7 @@ VxaEnvironment vxa_from_physics(const PhysicsOptions& physics, double stop_time_
   env.temperature_enabled = true;
   env.actuation_enabled = physics.temperature_varies;
   env.evovox_physics = std::string(to_string(physics.model));
+  env.evovox_physics_revision = kPhysicsRevision;
   env.temperature_amplitude_k = physics.temperature_amplitude_k;
   env.actuation_frequency_hz = physics.actuation_frequency_hz;
   env.time_step_fraction = physics.time_step_fraction();

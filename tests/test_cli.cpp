@@ -1162,11 +1162,26 @@ TEST(CliRobot, EvolvesRobotsThatGetOutOfACageAndResumes) {
   fs::remove_all(dir);
 }
 
+TEST(CliRobot, AnEvolvedGaitGoesAsFarAsInVoxelyze) {
+  // docs/evidence/robots/best-seed-4.vxa (its 12 cycles from t = 0, 46 % of its link-steps in
+  // Voxelyze's large-angle frame): nudged 16-member ensembles at 0.45 of the step. Voxelyze
+  // itself (scripts/voxelyze-reference/driver.cpp, best-seed-4.txt, 32 members, the same nudge):
+  // mean 14.94 voxel lengths, sd 0.08. The mid frame gave 13.79: 7.7 % short.
+  const std::string vxa = std::string(EVOVOX_SOURCE_DIR) + "/docs/evidence/robots/best-seed-4.vxa";
+  const CliRun r = run("simulate " + vxa + " --dt-fraction 0.45 --ensemble 16 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto ensemble = nlohmann::json::parse(r.output)["ensemble"];
+  EXPECT_NEAR(ensemble["mean_voxels"].get<double>() / 14.94, 1.0, 0.02) << r.output;
+  EXPECT_LT(ensemble["standard_deviation_voxels"].get<double>(), 0.3);
+}
+
 TEST(CliRobot, SimulatesACagedRobotAsTheCageTaskScoresIt) {
   // The best soft robot of the section 3.4 evidence (docs/soft-robots.md): 81 voxels, 5 of them
-  // outside its 9 x 9 x 6 cage after 20 cycles at 4 Hz.
+  // outside its 9 x 9 x 6 cage after 20 cycles at 4 Hz, in the model the evidence was made with
+  // (voxelyze-mid-frame; the file records no model, so it is named here).
   const std::string evidence = std::string(EVOVOX_SOURCE_DIR) + "/docs/evidence/cage/";
-  const std::string robot = evidence + "soft-seed-3-robot.json --materials " + evidence + "cage-soft.json";
+  const std::string robot =
+      evidence + "soft-seed-3-robot.json --physics voxelyze-mid-frame --materials " + evidence + "cage-soft.json";
   const CliRun caged = run("simulate " + robot + " --task cage-move --cage 9x9x6 --aperture 4 --cycles 20 --json");
   ASSERT_EQ(caged.exit_code, 0) << caged.output;
   const auto c = nlohmann::json::parse(caged.output);
@@ -1576,7 +1591,7 @@ TEST(CliRobot, SimulatesAnyBodyInTheChosenModel) {
   EXPECT_NE(v["settled_centre_of_mass_m"][2], c["settled_centre_of_mass_m"][2]);
   const CliRun unknown = run("simulate " + path + " --physics verlet");
   EXPECT_EQ(unknown.exit_code, 2);
-  EXPECT_NE(unknown.output.find("allowed: voxelyze, voxelyze-corrected, classic"), std::string::npos) << unknown.output;
+  EXPECT_NE(unknown.output.find("allowed: voxelyze, voxelyze-mid-frame, voxelyze-corrected, classic"), std::string::npos) << unknown.output;
   // A halved step is one option away, and the step used is reported.
   const CliRun fine = run("simulate " + path + " --cycles 1 --json --dt-fraction 0.225");
   ASSERT_EQ(fine.exit_code, 0) << fine.output;

@@ -182,6 +182,17 @@ TEST(TaskFromConfig, RebuildsTheLocomotionTaskAndRefusesUnknownTasks) {
   EXPECT_EQ(old.rules.min_muscle_grid_fraction, 0.0);
   EXPECT_EQ(old.rules.min_fill_fraction, 0.1);
   EXPECT_EQ(old.physics.model, softbody::PhysicsModel::kClassic);
+  // A voxelyze run saved before physics_revision 2 was made with today's voxelyze-mid-frame; one
+  // saved since, with Voxelyze's frames. Another revision is refused, naming the field.
+  saved = robot_settings_table().to_json(es.task_defaults());
+  EXPECT_EQ(saved["physics_revision"], softbody::kPhysicsRevision);
+  EXPECT_EQ(rules_of(task_from_config(saved, "config.json")).physics.model, softbody::PhysicsModel::kVoxelyze);
+  saved.erase("physics_revision");
+  EXPECT_EQ(rules_of(task_from_config(saved, "config.json")).physics.model, softbody::PhysicsModel::kVoxelyzeMidFrame);
+  saved["physics"] = "voxelyze-corrected";
+  EXPECT_EQ(rules_of(task_from_config(saved, "config.json")).physics.model, softbody::PhysicsModel::kVoxelyzeCorrected);
+  saved["physics_revision"] = 7;
+  EXPECT_NE(input_error_of([&] { task_from_config(saved, "config.json"); }).find("physics_revision = 7"), std::string::npos);
 
   EXPECT_EQ(input_error_of([] { task_from_config({{"task", "juggling"}}, "c.json"); }),
             "c.json: field 'task' = 'juggling' (allowed: resonance, locomotion, cage-reach, cage-move, electro)");

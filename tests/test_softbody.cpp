@@ -93,8 +93,8 @@ std::string model_name(const ::testing::TestParamInfo<PhysicsModel>& info) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Models, SoftBodyModel,
-                         ::testing::Values(PhysicsModel::kVoxelyze, PhysicsModel::kVoxelyzeCorrected,
-                                           PhysicsModel::kClassic),
+                         ::testing::Values(PhysicsModel::kVoxelyze, PhysicsModel::kVoxelyzeMidFrame,
+                                           PhysicsModel::kVoxelyzeCorrected, PhysicsModel::kClassic),
                          model_name);
 
 TEST_P(SoftBodyModel, ColumnUnderGravityCompressesAsYoungsModulusPredicts) {
@@ -207,7 +207,10 @@ TEST_P(SoftBodyModel, FreeBodyConservesMomentumWithoutDamping) {
     const Vec3 h1 = body.angular_momentum();
     for (std::size_t k = 0; k < 3; ++k) {
       EXPECT_NEAR(p1[k], p0[k], 1e-12) << k;
-      EXPECT_NEAR(h1[k], h0[k], 1e-12) << k;
+      // Voxelyze's frames do not balance their moments exactly (VoxelyzeFramesLoseAngularMomentum...).
+      if (GetParam() != PhysicsModel::kVoxelyze) {
+        EXPECT_NEAR(h1[k], h0[k], 1e-12) << k;
+      }
     }
     // Symplectic Euler keeps the energy of the unactuated body within a small band.
     if (!poisson || !voxelyze()) {
@@ -241,7 +244,9 @@ TEST_P(SoftBodyModel, LargeRelativeRotationsKeepMomentumAndEnergy) {
   ASSERT_EQ(body.status(), SimulationStatus::kRunning) << body.divergence_reason();
   for (std::size_t k = 0; k < 3; ++k) {
     EXPECT_NEAR(body.linear_momentum()[k], p0[k], 1e-12) << k;
-    EXPECT_NEAR(body.angular_momentum()[k], h0[k], 1e-12) << k;
+    if (GetParam() != PhysicsModel::kVoxelyze) {
+      EXPECT_NEAR(body.angular_momentum()[k], h0[k], 1e-12) << k;
+    }
   }
   // potential_energy_j uses the small-deflection beam formulas, so at 1 rad the total swings by
   // 12-15 % (every model alike); a wrong sign or factor in a large-rotation term would let it grow.
@@ -249,11 +254,49 @@ TEST_P(SoftBodyModel, LargeRelativeRotationsKeepMomentumAndEnergy) {
   EXPECT_GT(e_min / e0, 0.8);
 }
 
+TEST(SoftBody, VoxelyzeFramesLoseAngularMomentumOnlyAtSecondOrder) {
+  // The `voxelyze` model measures links as Voxelyze does, in the first voxel's frame or along the
+  // centre line, where the beam's moments leave out second-order terms (the stretch times a
+  // rotation): angular momentum drifts by the square of the motion's amplitude, not at first
+  // order (which a wrong term would give), and linear momentum stays exact. The corrected
+  // model's mid frame conserves both.
+  Material m = material("soft", 5e6, 1e6);
+  m.poisson_ratio = 0.0;
+  const MaterialLibrary lib = library_of({m});
+  const auto drift = [&](PhysicsModel model, double amplitude, Vec3* momentum) {
+    PhysicsOptions o = free_space();
+    o.model = model;
+    o.bond_damping_ratio = o.global_damping_ratio = 0.0;
+    o.fixed_time_step_s = 2e-5;
+    SoftBody body(VoxelLayout(GridSize{3, 2, 1}, kL, MaterialIndex{1}), lib, o);
+    body.set_angular_velocity(1, {20.0 * amplitude, 6.0 * amplitude, -4.0 * amplitude});
+    body.set_velocity(4, {0.0, 0.0, 0.03 * amplitude});
+    const Vec3 p0 = body.linear_momentum(), h0 = body.angular_momentum();
+    double largest = 0.0;
+    for (int s = 0; s < 2000; ++s) {
+      body.step(false);
+      const Vec3 h = body.angular_momentum();
+      largest = std::max(largest, std::hypot(h[0] - h0[0], h[1] - h0[1], h[2] - h0[2]));
+    }
+    for (std::size_t k = 0; k < 3; ++k) EXPECT_NEAR(body.linear_momentum()[k], p0[k], 1e-15);
+    *momentum = h0;
+    return largest;
+  };
+  Vec3 h_full, h_half;
+  const double full = drift(PhysicsModel::kVoxelyze, 1.0, &h_full);
+  const double half = drift(PhysicsModel::kVoxelyze, 0.5, &h_half);
+  const double size = std::hypot(h_full[0], h_full[1], h_full[2]);
+  EXPECT_GT(full, 1e-6 * size);  // it is not conserved...
+  EXPECT_LT(full, 1e-2 * size);  // ...but nearly
+  EXPECT_NEAR(full / half, 4.0, 0.4) << full << " " << half;
+  EXPECT_LT(drift(PhysicsModel::kVoxelyzeCorrected, 1.0, &h_full), 1e-12 * size);
+}
+
 TEST(SoftBody, VoxelyzeLinksEqualClassicLinksWithoutPoissonOrDamping) {
-  // With nu = 0, no damping, no floor and no actuation the Voxelyze models' link forces are the
-  // classic ones (E L^2 (x - rest) / rest with rest = L is E L (x - rest)): the same large
-  // twisting and bending motion, through the vectorised loop and its exact path (relative
-  // rotations up to about 1 rad), follows the classic kernel's to rounding.
+  // With nu = 0, no damping, no floor and no actuation the corrected Voxelyze model's link forces
+  // are the classic ones (E L^2 (x - rest) / rest with rest = L is E L (x - rest), both in the mid
+  // frame): the same large twisting and bending motion, through the vectorised loop and its exact
+  // path (relative rotations up to about 1 rad), follows the classic kernel's to rounding.
   Material m = material("soft", 5e6, 1e6);
   m.poisson_ratio = 0.0;
   const MaterialLibrary lib = library_of({m});
@@ -271,11 +314,9 @@ TEST(SoftBody, VoxelyzeLinksEqualClassicLinksWithoutPoissonOrDamping) {
     return positions;
   };
   const std::vector<Vec3> classic = run(PhysicsModel::kClassic);
-  for (const PhysicsModel model : {PhysicsModel::kVoxelyze, PhysicsModel::kVoxelyzeCorrected}) {
-    const std::vector<Vec3> ours = run(model);
-    for (std::size_t i = 0; i < ours.size(); ++i)
-      for (std::size_t k = 0; k < 3; ++k) EXPECT_NEAR(ours[i][k], classic[i][k], 1e-9) << to_string(model) << " " << i;
-  }
+  const std::vector<Vec3> ours = run(PhysicsModel::kVoxelyzeCorrected);
+  for (std::size_t i = 0; i < ours.size(); ++i)
+    for (std::size_t k = 0; k < 3; ++k) EXPECT_NEAR(ours[i][k], classic[i][k], 1e-9) << i;
 }
 
 TEST_P(SoftBodyModel, DampedBodyOnlyLosesEnergy) {
@@ -350,7 +391,7 @@ TEST_P(SoftBodyModel, MirrorSymmetricRobotDoesNotDriftSideways) {
   // sideways by a millimetre or two, as Voxelyze itself does (1.6 mm on the reference walker of
   // ../shared/reference/voxelyze/README.md); the corrected model's friction never reverses a
   // voxel, and the noise stays noise.
-  if (GetParam() == PhysicsModel::kVoxelyze) {
+  if (GetParam() == PhysicsModel::kVoxelyze || GetParam() == PhysicsModel::kVoxelyzeMidFrame) {
     EXPECT_LT(std::abs(r.end_m[1] - 2 * kL), 3e-3);
   } else {
     for (const TrajectorySample& s : rec.trajectory) ASSERT_NEAR(s.centre_of_mass_m[1], 2 * kL, 1e-12) << s.time_s;
@@ -819,6 +860,16 @@ TEST(SoftBody, VoxCadEnvironmentMapsBothWaysWithOneSetOfDefaults) {
   EXPECT_EQ(physics_from_vxa(own.environment).model, PhysicsModel::kVoxelyzeCorrected);
   EXPECT_FALSE(physics_from_vxa(own.environment).clock_from_zero);
   EXPECT_TRUE(physics_from_vxa(own.environment).temperature_varies);
+  // The file records what its model names meant: voxelyze written today is Voxelyze's frames;
+  // voxelyze in a file from before physics revision 2 (no PhysicsRevision) is voxelyze-mid-frame.
+  p.model = PhysicsModel::kVoxelyze;
+  VxaDocument today = read_vxa_text(write_vxa_text(VoxelLayout({1, 1, 1}, kL, MaterialIndex{1}),
+                                                   MaterialLibrary::builtin("soft-robot"), vxa_from_physics(p, 1.5, 0.25)),
+                                    "today's file");
+  EXPECT_EQ(today.environment.evovox_physics_revision, kPhysicsRevision);
+  EXPECT_EQ(physics_from_vxa(today.environment).model, PhysicsModel::kVoxelyze);
+  today.environment.evovox_physics_revision.reset();
+  EXPECT_EQ(physics_from_vxa(today.environment).model, PhysicsModel::kVoxelyzeMidFrame);
   // Another tool's file (no Evovox element): VoxCad's clock from t = 0; with TempEnabled on and
   // VaryTempEnabled off the temperature is held at T_base + A.
   VxaEnvironment voxcad;

@@ -173,6 +173,42 @@ TEST(VoxelyzeReference, ChaoticWalkerAsADistribution) {
   EXPECT_LT(*std::min_element(ours.begin(), ours.end()), 25.0);
 }
 
+struct CounterPhaseScene {
+  const char* name;
+  int nx, ny, nz;
+  const char* materials;   // x fastest, then y, then z
+  Vec3 voxelyze_end_mm;    // Voxelyze's centre of mass after 4 cycles
+};
+class CounterPhaseRobot : public ::testing::TestWithParam<CounterPhaseScene> {};
+
+TEST_P(CounterPhaseRobot, EndsWhereVoxelyzeEndsIt) {
+  // Muscles beside counter-phase muscles (nu 0.35, on the floor, actuated from t = 0 at 0.45 of
+  // the recommended step, 4 cycles at 4 Hz): the zigzag their links bend into is where the frame
+  // a link is measured in shows. Voxelyze's values from scripts/voxelyze-reference/driver.cpp
+  // (`vxdriver SCENE 0.35 -0.45 0 4`, scenes row1133.txt and its turns). In the mid frame (the
+  // corrected model's) the rows end 0.18 mm and the stack 0.03 mm away; in Voxelyze's frames
+  // within 0.005 mm.
+  const CounterPhaseScene& scene = GetParam();
+  const std::string digits = scene.materials;
+  const VoxelLayout layout = block(scene.nx, scene.ny, scene.nz, [&](int x, int y, int z) {
+    return MaterialIndex{static_cast<std::uint8_t>(digits[static_cast<std::size_t>(x + scene.nx * (y + scene.ny * z))] - '0')};
+  });
+  PhysicsOptions o;
+  o.model = PhysicsModel::kVoxelyze;
+  o.time_step_safety = 0.45;
+  SoftBody body(layout, reference_palette(0.35), o);
+  body.run_until(1.0, true);
+  ASSERT_EQ(body.status(), SimulationStatus::kRunning);
+  for (std::size_t k = 0; k < 3; ++k) EXPECT_NEAR(1e3 * body.centre_of_mass()[k], scene.voxelyze_end_mm[k], 0.01) << k;
+}
+
+INSTANTIATE_TEST_SUITE_P(Voxelyze, CounterPhaseRobot,
+                         ::testing::Values(CounterPhaseScene{"row_x", 4, 1, 1, "1133", {19.628115, 5.0, 4.902274}},
+                                           CounterPhaseScene{"row_y", 1, 4, 1, "1133", {5.0, 19.628115, 4.902274}},
+                                           CounterPhaseScene{"stack_z", 1, 1, 4, "1133", {5.0, 5.0, 18.977848}},
+                                           CounterPhaseScene{"stacked_pairs", 2, 1, 2, "1313", {9.898073, 5.0, 9.753752}}),
+                         [](const auto& info) { return std::string(info.param.name); });
+
 // Time-step convergence on small robots: the displacement at the default step and at half of it.
 double displacement_mm(const VoxelLayout& robot, const MaterialLibrary& library, PhysicsModel model,
                        double step_fraction) {

@@ -43,6 +43,9 @@ struct VxaEnvironment {
   // A file without them has VoxCad's semantics: the clock runs from t = 0.
   std::optional<double> evovox_settle_time_s;
   std::optional<std::string> evovox_physics;
+  // What the physics names meant when the file was written (softbody::kPhysicsRevision; absent in
+  // files written before 2026-12-24, whose "voxelyze" is today's "voxelyze-mid-frame").
+  std::optional<int> evovox_physics_revision;
   // VoxCad's self-collision (Simulator/Collisions/SelfColEnabled): surface voxels collide.
   bool self_collision = false;
   // Boundary-condition boxes that fix every degree of freedom (Environment/Boundary_Conditions:

@@ -104,9 +104,14 @@ struct RobotSettings {
   std::optional<double> min_muscle;
   std::optional<double> min_muscle_grid;
   bool self_collision = false;
-  // The soft-body model (softbody::PhysicsModel): voxelyze, voxelyze-corrected or classic. A run
-  // directory from before this setting existed resumes with classic, the model it was made with.
+  // The soft-body model (softbody::PhysicsModel): voxelyze, voxelyze-mid-frame,
+  // voxelyze-corrected or classic. A run directory from before this setting existed resumes with
+  // classic, one from before physics_revision 2 with voxelyze-mid-frame for voxelyze: the models
+  // it was made with.
   std::string physics = "voxelyze";
+  // What the physics names meant when the settings were written (softbody::kPhysicsRevision);
+  // saved in config.json so that a run saved before it resumes as it was made.
+  int physics_revision = softbody::kPhysicsRevision;
   int checkpoint_every = 5;
   // Independent runs with consecutive seeds, out/seed-N each (across MPI ranks under mpirun).
   int runs = 1;
@@ -155,7 +160,8 @@ nlohmann::json simulation_record(const RobotSettings& settings);
 electro::ElectroOptions electro_options(const RobotSettings& settings, const GridSize& grid);
 // Settings newer than a saved run (its config.json) take the value the run was made with, so a
 // resumed or rebuilt run is the one it was: the first physics model (classic) when the file names
-// none, no muscle rule on the grid when it has no min_muscle_grid.
+// none, voxelyze-mid-frame for a voxelyze run saved without a physics_revision, no muscle rule on
+// the grid when it has no min_muscle_grid.
 void keep_saved_run_semantics(RobotSettings& settings, const nlohmann::json& saved_config);
 
 // The cage task's options the settings describe (cage, aperture, behaviour, cycles, physics);

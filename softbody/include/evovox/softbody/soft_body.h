@@ -3,9 +3,9 @@
 // every voxel is a point mass with an orientation, joined to its face neighbours by elastic
 // Euler-Bernoulli beams; muscle voxels change their rest size with a global sinusoidal
 // "temperature"; a floor pushes back and holds with Coulomb friction; gravity pulls down.
-// Three models (PhysicsModel): Voxelyze's own, term by term (the default, what VoxCad, evosoro and
-// voxcraft users get), the same with Voxelyze's two unphysical terms corrected, and evovox's
-// first model. docs/soft-robots.md lists every term of each. SI units throughout (m, kg, s, N,
+// Four models (PhysicsModel): Voxelyze's own, term by term (the default, what VoxCad, evosoro and
+// voxcraft users get), the same measured in a symmetric link frame (kept for earlier records),
+// the same with Voxelyze's unphysical terms corrected, and evovox's first model. docs/soft-robots.md lists every term of each. SI units throughout (m, kg, s, N,
 // Pa, rad).
 
 #include <array>
@@ -28,15 +28,24 @@ enum class PhysicsModel {
   // section, axial force sigma A with the nominal area, bond damping on the rate of the link's
   // deformation (explicit, each end with its own voxel's mass), a floor spring 2 E L whose force
   // k x - c v may pull, static friction against the spring part, the step rule
-  // 1 / (2 pi sqrt(E_hat A / L / m)). Voxelyze's behaviour where it is physically wrong (a floor
-  // that pulls a voxel rising out of it; bond damping forces that are not equal and opposite
-  // between voxels of different density; kinetic friction that reverses a slow voxel) is kept
-  // here, deliberately.
+  // 1 / (2 pi sqrt(E_hat A / L / m)), and a link's deformation measured in Voxelyze's frames: the
+  // negative voxel's while the link is nearly straight, the line between the voxels' centres
+  // beyond a switch with hysteresis (soft_body_voxelyze_frames.cpp). Voxelyze's behaviour where
+  // it is physically wrong (a floor that pulls a voxel rising out of it; bond damping forces that
+  // are not equal and opposite between voxels of different density; kinetic friction that
+  // reverses a slow voxel; beam moments that do not conserve angular momentum at second order)
+  // is kept here, deliberately.
   kVoxelyze,
-  // kVoxelyze with three terms corrected: the floor only pushes, a link's damping forces on its
-  // two voxels are equal and opposite (mean of the two ends' sqrt(m)), and kinetic friction
-  // stops a sliding voxel but never reverses it within a step (Voxelyze's friction turns
-  // rounding noise in a voxel's velocity into a force mu_k N in a random direction).
+  // kVoxelyze with every link measured in the frame halfway between its voxels' orientations
+  // instead of Voxelyze's frames: what evovox's `voxelyze` model was until 2026-12-24 (an
+  // evolved gait goes 7.7 % shorter than in Voxelyze). Kept so that runs and evidence recorded
+  // then replay as they were made.
+  kVoxelyzeMidFrame,
+  // Voxelyze's terms in the mid frame (angular momentum exact) with three terms corrected: the
+  // floor only pushes, a link's damping forces on its two voxels are equal and opposite (mean of
+  // the two ends' sqrt(m)), and kinetic friction stops a sliding voxel but never reverses it
+  // within a step (Voxelyze's friction turns rounding noise in a voxel's velocity into a force
+  // mu_k N in a random direction).
   kVoxelyzeCorrected,
   // evovox's first model (until issue 12): no Poisson effect, axial force E L (x - rest), implicit
   // bond damping on relative velocities, a floor spring E L that only pushes. Kept so that runs
@@ -44,8 +53,15 @@ enum class PhysicsModel {
   kClassic,
 };
 std::string_view to_string(PhysicsModel model);
-// "voxelyze", "voxelyze-corrected" or "classic"; throws InputError naming `field` otherwise.
+// "voxelyze", "voxelyze-mid-frame", "voxelyze-corrected" or "classic"; throws InputError naming
+// `field` otherwise.
 PhysicsModel parse_physics_model(std::string_view text, const std::string& field);
+// Records of how a robot was simulated (a run's config.json, a robot's "simulation" record, a
+// .vxa's Evovox block) written since 2026-12-24 carry kPhysicsRevision. A record without it
+// was written when "voxelyze" named what is now "voxelyze-mid-frame": recorded_physics_name maps
+// it so that the record replays as it was made; other names pass through.
+inline constexpr int kPhysicsRevision = 2;
+std::string recorded_physics_name(const std::string& name, bool has_revision);
 
 // Default step fractions, measured on evolved robots (docs/soft-robots.md, "Time-step
 // convergence"): the corrected model's displacements change by under 1 % when 0.225 is halved;
@@ -262,6 +278,14 @@ class SoftBody {
   double add_voxelyze_link_forces(std::size_t begin, std::size_t end);
   template <int Axis>
   double voxelyze_link_exact(std::size_t l);
+  // The `voxelyze` model's links in Voxelyze's own frames (soft_body_voxelyze_frames.cpp).
+  template <int Axis>
+  double add_voxelyze_frame_link_forces(std::size_t begin, std::size_t end);
+  template <int Axis>
+  double voxelyze_frame_link_exact(std::size_t l);
+  // Adds the link loop's results (link_force_) of links [begin, end) to their voxels, in link
+  // order (so a robot's result does not depend on how the work is split).
+  void add_link_results(std::size_t begin, std::size_t end);
   void add_voxelyze_floor_forces(std::size_t i);
   void integrate_voxelyze();
   double voxelyze_axial_energy(const Link& link, double stretch, double rest) const;
@@ -320,14 +344,21 @@ class SoftBody {
   // Voxelyze models' state.
   bool voxelyze_ = false;
   bool floor_pulls_ = false;       // Voxelyze's floor force k x - c v is not clamped at zero
+  bool voxelyze_frames_ = false;   // links in Voxelyze's frames (kVoxelyze) or the mid frame
   bool equal_damping_ends_ = false;  // corrected: one sqrt(m) for both ends of a link
   bool any_poisson_ = false;
   bool damping_rates_valid_ = false;  // the first step has no previous deformation
   double previous_dt_ = 0.0;
   LinkColumns link_columns_;
-  // A link's deformation in its mid frame at the previous step (bond damping), 6 columns of one
-  // entry per link: axial stretch x - rest, transverse offsets y, z (m), half rotations t (rad).
+  // A link's deformation at the previous step (bond damping), columns of one entry per link. Mid
+  // frame, 6 columns: axial stretch x - rest, transverse offsets y, z (m), half rotations t
+  // (rad). Voxelyze's frames, 8: stretch and offsets (m), angle1's y and z, angle2 (rad).
   std::vector<double> link_previous_;
+  // Voxelyze's frames: per link, small angle (1) or centre line (0); a previous deformation
+  // exists (0 until the first step); damped this step (not on a switch of frame).
+  // Doubles of 0 and 1, like the loop's other values: bytes would make GCC take 32 links per
+  // vector step and spill. link_frame_flagged_: > 0 where the exact path redoes the link.
+  std::vector<double> link_small_angle_, link_history_, link_damped_, link_frame_flagged_;
   // The link loop's results, 12 columns: world force on a, on b, moment on a, on b.
   std::vector<double> link_force_;
   std::vector<std::uint8_t> link_beyond_series_;  // the loop's rotation series was out of range
