@@ -1,8 +1,10 @@
-// One step of the Voxelyze models (PhysicsModel::kVoxelyze and kVoxelyzeCorrected): Voxelyze's
-// terms, read in its source and written here in evovox's own data layout and link frame. Where
-// the two differ in form (evovox measures a link in the frame halfway between its voxels,
-// Voxelyze in the negative voxel's frame), the forces are the same to first order in the link's
-// rotation: the damping terms below are Voxelyze's, transformed to the mid frame.
+// One step of the Voxelyze models (kVoxelyze, kVoxelyzeMidFrame, kVoxelyzeCorrected): Voxelyze's
+// terms, read in its source and written here in evovox's own data layout. The link loops of this
+// file measure a link in the frame halfway between its voxels (kVoxelyzeMidFrame and
+// kVoxelyzeCorrected), where the forces are Voxelyze's to first order in the link's rotation and
+// the damping terms are Voxelyze's transformed to the mid frame; kVoxelyze's links, in
+// Voxelyze's own frames, are in soft_body_voxelyze_frames.cpp. Floor, Poisson strains and
+// integration are shared.
 
 #include <algorithm>
 #include <cassert>

@@ -82,12 +82,12 @@ set_tests_properties(FuzzCorpus.FixedMutantsAreRefusedCleanly PROPERTIES TIMEOUT
 # met, and its CSV holds both steps.
 add_test(NAME TimestepSweep.RegularGaitMeetsTwoPercent
          COMMAND ${Python3_EXECUTABLE} "${PROJECT_SOURCE_DIR}/scripts/timestep_convergence.py"
-                 "${PROJECT_SOURCE_DIR}/docs/evidence/robots/voxelyze/best-seed-5.vxa" --physics voxelyze-corrected
+                 "${PROJECT_SOURCE_DIR}/docs/evidence/robots/voxelyze-mid-frame/best-seed-5.vxa" --physics voxelyze-corrected
                  --fractions 0.225 --tolerance 0.02 --evovox "$<TARGET_FILE:evovox>"
                  --csv "${CMAKE_CURRENT_BINARY_DIR}/timestep-sweep.csv")
 add_test(NAME TimestepSweep.SaysWhenNoStepMeetsTheTolerance
          COMMAND ${Python3_EXECUTABLE} "${PROJECT_SOURCE_DIR}/scripts/timestep_convergence.py"
-                 "${PROJECT_SOURCE_DIR}/docs/evidence/robots/voxelyze/best-seed-5.vxa" --physics voxelyze-corrected
+                 "${PROJECT_SOURCE_DIR}/docs/evidence/robots/voxelyze-mid-frame/best-seed-5.vxa" --physics voxelyze-corrected
                  --fractions 0.225 --tolerance 0.0001 --evovox "$<TARGET_FILE:evovox>")
 set_tests_properties(TimestepSweep.SaysWhenNoStepMeetsTheTolerance PROPERTIES
   PASS_REGULAR_EXPRESSION "no fraction keeps every robot under 0.01 % on halving")
@@ -95,8 +95,8 @@ set_tests_properties(TimestepSweep.SaysWhenNoStepMeetsTheTolerance PROPERTIES
 # corrected model's default, seed 2 (it tips) none within two halvings; the script says which.
 add_test(NAME TimestepSearch.TellsRobotsWithAStepFromThoseWithout
          COMMAND ${Python3_EXECUTABLE} "${PROJECT_SOURCE_DIR}/scripts/timestep_convergence.py"
-                 "${PROJECT_SOURCE_DIR}/docs/evidence/robots/voxelyze/best-seed-5.vxa"
-                 "${PROJECT_SOURCE_DIR}/docs/evidence/robots/voxelyze/best-seed-2.vxa" --physics voxelyze-corrected
+                 "${PROJECT_SOURCE_DIR}/docs/evidence/robots/voxelyze-mid-frame/best-seed-5.vxa"
+                 "${PROJECT_SOURCE_DIR}/docs/evidence/robots/voxelyze-mid-frame/best-seed-2.vxa" --physics voxelyze-corrected
                  --fraction 0.225 --search --evovox "$<TARGET_FILE:evovox>" -- --max-halvings 2)
 set_tests_properties(TimestepSearch.TellsRobotsWithAStepFromThoseWithout PROPERTIES
   PASS_REGULAR_EXPRESSION "no step found for 1 of 2 robots: [^\n]*best-seed-2.vxa")

@@ -1439,7 +1439,7 @@ TEST(CliRobot, EvolvesClosedLoopControllersAndResumesExactly) {
 // tips differently each time (a spread of 5 %, as wide as its single runs' scatter over time
 // steps from 1/2 to 1/128 of the default: docs/soft-robots.md).
 TEST(CliRobot, EnsembleTellsAStableGaitFromAnUnstableOne) {
-  const std::string robots = std::string(EVOVOX_SOURCE_DIR) + "/docs/evidence/robots/voxelyze/";
+  const std::string robots = std::string(EVOVOX_SOURCE_DIR) + "/docs/evidence/robots/voxelyze-mid-frame/";
   const std::string options = " --physics voxelyze-corrected --dt-fraction 0.05625 --ensemble 8 --threads 2";
   const CliRun stable = run("simulate " + robots + "best-seed-5.vxa" + options + " --json");
   const CliRun unstable = run("simulate " + robots + "best-seed-2.vxa" + options);
@@ -1466,7 +1466,7 @@ TEST(Cli, OutputPathsAreCheckedBeforeTheWork) {
   const fs::path dir = fs::temp_directory_path() / "evovox_cli_outputs";
   fs::remove_all(dir);
   fs::create_directories(dir / "taken");
-  const std::string robot = std::string(EVOVOX_SOURCE_DIR) + "/docs/evidence/robots/voxelyze/best-seed-5.vxa";
+  const std::string robot = std::string(EVOVOX_SOURCE_DIR) + "/docs/evidence/robots/voxelyze-mid-frame/best-seed-5.vxa";
   const std::string taken = (dir / "taken").string();
   struct Case {
     std::string command, option;
@@ -1512,7 +1512,7 @@ TEST(Cli, OutputPathsAreCheckedBeforeTheWork) {
 // of the file's step, and the result is simulated there. Seed 2 tips: from the corrected model's
 // 0.225, 0.8 % then 8 % on halving, so no step is found in two halvings, and the exit code says so.
 TEST(CliRobot, ConvergeChoosesAStepOrSaysThereIsNone) {
-  const std::string robots = std::string(EVOVOX_SOURCE_DIR) + "/docs/evidence/robots/voxelyze/";
+  const std::string robots = std::string(EVOVOX_SOURCE_DIR) + "/docs/evidence/robots/voxelyze-mid-frame/";
   const CliRun sliding = run("simulate " + robots + "best-seed-3.vxa --physics voxelyze-corrected --converge 0.02 --json");
   ASSERT_EQ(sliding.exit_code, 0) << sliding.output;
   const auto out = nlohmann::json::parse(sliding.output);
