@@ -23,7 +23,8 @@ using namespace rotation;
 namespace {
 
 // Voxelyze's switch: its single-precision thresholds. Voxelyze rounds the ratios to float before
-// comparing; here they are compared in double (a float in the loop would halve the vector width):
+// comparing; here they are compared in double (a float in the loop would double the links GCC
+// takes per vector step, and spill):
 // the two differ only for a ratio within 3e-9 of a threshold.
 constexpr float kTurnInF = 0.05f, kExtendInF = 0.50f, kHysteresisF = 1.2f;
 constexpr double kTurnIn = kTurnInF, kExtendIn = kExtendInF;
