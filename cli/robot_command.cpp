@@ -807,6 +807,8 @@ int run_simulate(const SimulateSettings& asked, const CLI::App& command) {
   } else {
     if (convergence) print_step_convergence(*convergence, ensemble_options.has_value());
     print_result(result);
+    // Which model ran: a file may have chosen it, from before physics revision 2 as well.
+    std::printf("physics: %s\n", std::string(softbody::to_string(options.physics.model)).c_str());
     if (!s.trajectory.empty()) std::printf("trajectory: %s\n", s.trajectory.c_str());
     if (!s.frames.empty()) std::printf("frames: %s (%zu frames)\n", s.frames.c_str(), rec.frames.size());
     if (ensemble) print_ensemble(*ensemble, s.jitter_m_per_s);

@@ -1173,6 +1173,12 @@ TEST(CliRobot, AnEvolvedGaitGoesAsFarAsInVoxelyze) {
   const auto ensemble = nlohmann::json::parse(r.output)["ensemble"];
   EXPECT_NEAR(ensemble["mean_voxels"].get<double>() / 14.94, 1.0, 0.02) << r.output;
   EXPECT_LT(ensemble["standard_deviation_voxels"].get<double>(), 0.3);
+  // The report names the model; a .vxa evovox wrote before physics revision 2 replays in the
+  // model it was made with (its 8.3219 voxel lengths, docs/soft-robots.md).
+  EXPECT_NE(run("simulate " + vxa).output.find("physics: voxelyze\n"), std::string::npos);
+  const CliRun old = run("simulate " + std::string(EVOVOX_SOURCE_DIR) + "/docs/evidence/robots/voxelyze-mid-frame/best-seed-4.vxa");
+  EXPECT_NE(old.output.find("physics: voxelyze-mid-frame\n"), std::string::npos) << old.output;
+  EXPECT_NE(old.output.find("displacement: 8.3219 voxel lengths"), std::string::npos) << old.output;
 }
 
 TEST(CliRobot, SimulatesACagedRobotAsTheCageTaskScoresIt) {
