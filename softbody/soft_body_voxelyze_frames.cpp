@@ -51,6 +51,14 @@ inline double angle_over_sine(double s2) {
   return 2.0 * (1.0 + s2 * k);
 }
 
+// Voxelyze's axial force sigma A: the stress with Poisson's ratio on the current cross section,
+// from the two voxels' strains across the link (ea1, ea2 at a; eb1, eb2 at b).
+inline double axial_force(double e_hat, double nu, double strain, double ea1, double ea2, double eb1, double eb2,
+                          double area0) {
+  const double area = 0.5 * area0 * ((1.0 + ea1) * (1.0 + ea2) + (1.0 + eb1) * (1.0 + eb2));
+  return e_hat * ((1.0 - nu) * strain + nu * 0.5 * (ea1 + ea2 + eb1 + eb2)) * area;
+}
+
 // The rotation taking direction p onto +x (Quat3D::FromAngleToPosX, its x component zero).
 Quat to_positive_x(const Vec3& p) {
   if (p[0] == 0.0 && p[1] == 0.0 && p[2] == 0.0) return {};
@@ -101,12 +109,10 @@ double SoftBody::voxelyze_frame_link_exact(std::size_t l) {
   constexpr int o1 = (Axis + 1) % 3, o2 = (Axis + 2) % 3;
   const double* ea = &poisson_strain_[3 * a];
   const double* eb = &poisson_strain_[3 * b];
-  const double area = 0.5 * L * L * ((1.0 + ea[o1]) * (1.0 + ea[o2]) + (1.0 + eb[o1]) * (1.0 + eb[o2]));
-  const double nu = link.poisson_ratio;
-  const double axial_force =
-      link.e_hat_pa * ((1.0 - nu) * strain + nu * 0.5 * (ea[o1] + ea[o2] + eb[o1] + eb[o2])) * area;
+  const double axial =
+      axial_force(link.e_hat_pa, link.poisson_ratio, strain, ea[o1], ea[o2], eb[o1], eb[o2], L * L);
   const double b1 = link.axial, b2 = link.axial * 0.5 * L, b3 = link.axial * L * L / 6.0, a2t = link.torsion;
-  Vec3 fa{axial_force, b1 * d[1] - b2 * (a1[2] + a2[2]), b1 * d[2] + b2 * (a1[1] + a2[1])};
+  Vec3 fa{axial, b1 * d[1] - b2 * (a1[2] + a2[2]), b1 * d[2] + b2 * (a1[1] + a2[1])};
   Vec3 fb{-fa[0], -fa[1], -fa[2]};
   Vec3 ma{a2t * (a2[0] - a1[0]), -b2 * d[2] - b3 * (2.0 * a1[1] + a2[1]), b2 * d[1] - b3 * (2.0 * a1[2] + a2[2])};
   Vec3 mb{a2t * (a1[0] - a2[0]), -b2 * d[2] - b3 * (a1[1] + 2.0 * a2[1]), b2 * d[1] - b3 * (a1[2] + 2.0 * a2[2])};
@@ -259,13 +265,11 @@ double SoftBody::add_voxelyze_frame_link_forces(std::size_t begin, std::size_t e
     end_strain[2 * l + 1] = strain * share_b[l];
     max_strain = std::max(max_strain, std::abs(strain));
     const double ea1 = eps[3 * a + o1], ea2 = eps[3 * a + o2], eb1 = eps[3 * b + o1], eb2 = eps[3 * b + o2];
-    const double nu = k_nu[l];
-    const double area = 0.5 * area0 * ((1.0 + ea1) * (1.0 + ea2) + (1.0 + eb1) * (1.0 + eb2));
-    const double axial_force = k_ehat[l] * ((1.0 - nu) * strain + nu * 0.5 * (ea1 + ea2 + eb1 + eb2)) * area;
+    const double axial = axial_force(k_ehat[l], k_nu[l], strain, ea1, ea2, eb1, eb2, area0);
 
     // Voxelyze's beam equations (b1 = E L, b2 = b1 L / 2, b3 = b1 L^2 / 6, a2 = G J / L).
     const double b1 = k_axial[l], b2 = b1 * half_l, b3 = b1 * sixth_l2, tk = k_torsion[l];
-    double fa0 = axial_force, fa1 = b1 * d1 - b2 * (a1z + a2z), fa2 = b1 * d2 + b2 * (a1y + a2y);
+    double fa0 = axial, fa1 = b1 * d1 - b2 * (a1z + a2z), fa2 = b1 * d2 + b2 * (a1y + a2y);
     double fb0 = -fa0, fb1 = -fa1, fb2 = -fa2;
     double ma0 = tk * a2x, ma1 = -b2 * d2 - b3 * (2.0 * a1y + a2y), ma2 = b2 * d1 - b3 * (2.0 * a1z + a2z);
     double mb0 = -tk * a2x, mb1 = -b2 * d2 - b3 * (a1y + 2.0 * a2y), mb2 = b2 * d1 - b3 * (a1z + 2.0 * a2z);
