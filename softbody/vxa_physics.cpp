@@ -1,5 +1,9 @@
 #include "evovox/softbody/vxa_physics.h"
 
+#include <string>
+
+#include "evovox/materials/input_error.h"
+
 namespace evovox::softbody {
 
 PhysicsOptions physics_from_vxa(const VxaEnvironment& environment, PhysicsOptions base) {
@@ -12,6 +16,11 @@ PhysicsOptions physics_from_vxa(const VxaEnvironment& environment, PhysicsOption
   // evovox's own files settle first and start the clock with actuation; VoxCad's run it from 0.
   base.clock_from_zero = !environment.evovox_settle_time_s.has_value();
   // A file evovox wrote before kPhysicsRevision replays in the model it was made with.
+  if (environment.evovox_physics_revision && *environment.evovox_physics_revision != kPhysicsRevision) {
+    throw InputError("VXA/Simulator/Evovox/PhysicsRevision = " + std::to_string(*environment.evovox_physics_revision) +
+                     ": this evovox reads revision " + std::to_string(kPhysicsRevision) +
+                     " (a file without one is read as evovox wrote it before 2026-12-24)");
+  }
   if (environment.evovox_physics) {
     base.model = parse_physics_model(
         recorded_physics_name(*environment.evovox_physics, environment.evovox_physics_revision.has_value()),

@@ -870,6 +870,8 @@ TEST(SoftBody, VoxCadEnvironmentMapsBothWaysWithOneSetOfDefaults) {
   EXPECT_EQ(physics_from_vxa(today.environment).model, PhysicsModel::kVoxelyze);
   today.environment.evovox_physics_revision.reset();
   EXPECT_EQ(physics_from_vxa(today.environment).model, PhysicsModel::kVoxelyzeMidFrame);
+  today.environment.evovox_physics_revision = 3;
+  EXPECT_THROW(physics_from_vxa(today.environment), InputError);
   // Another tool's file (no Evovox element): VoxCad's clock from t = 0; with TempEnabled on and
   // VaryTempEnabled off the temperature is held at T_base + A.
   VxaEnvironment voxcad;

@@ -5,8 +5,8 @@
 // "temperature"; a floor pushes back and holds with Coulomb friction; gravity pulls down.
 // Four models (PhysicsModel): Voxelyze's own, term by term (the default, what VoxCad, evosoro and
 // voxcraft users get), the same measured in a symmetric link frame (kept for earlier records),
-// the same with Voxelyze's unphysical terms corrected, and evovox's first model. docs/soft-robots.md lists every term of each. SI units throughout (m, kg, s, N,
-// Pa, rad).
+// the same with Voxelyze's unphysical terms corrected, and evovox's first model.
+// docs/soft-robots.md lists every term of each. SI units throughout (m, kg, s, N, Pa, rad).
 
 #include <array>
 #include <cstdint>

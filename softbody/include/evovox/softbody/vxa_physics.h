@@ -14,7 +14,8 @@ namespace evovox::softbody {
 // (amplitude 0 when TempEnabled and VaryTempEnabled are off; held at T_base + A when only
 // VaryTempEnabled is off), actuation frequency, time-step fraction, the three damping ratios,
 // and the clock: from t = 0 (VoxCad) unless the file is evovox's own (Evovox/SettleTime), whose
-// physics model (Evovox/Physics) also applies. Throws InputError for an unknown model name.
+// physics model (Evovox/Physics) also applies. Throws InputError for an unknown model name or a
+// PhysicsRevision other than kPhysicsRevision.
 PhysicsOptions physics_from_vxa(const VxaEnvironment& environment, PhysicsOptions base = {});
 
 // The environment that reproduces `physics`, temperature on, with a stop condition after
