@@ -63,6 +63,9 @@ void BM_FilledCubeSteps(benchmark::State& state) {
 BENCHMARK(BM_FilledCubeSteps)
     ->Args({10, static_cast<int>(PhysicsModel::kVoxelyze)})
     ->Args({6, static_cast<int>(PhysicsModel::kVoxelyze)})
+    // The mid-frame loop, which voxelyze-mid-frame and voxelyze-corrected run.
+    ->Args({10, static_cast<int>(PhysicsModel::kVoxelyzeMidFrame)})
+    ->Args({6, static_cast<int>(PhysicsModel::kVoxelyzeMidFrame)})
     ->Args({10, static_cast<int>(PhysicsModel::kClassic)})
     ->Args({6, static_cast<int>(PhysicsModel::kClassic)})
     ->Unit(benchmark::kMicrosecond);
