@@ -61,7 +61,8 @@ KINDS = {
     "targets-json": (["targets/targets.json"], None, "profile --shape 8x4 --modes 3 --targets {in}"),
     "measured": (["measured/measured.txt"], None,
                  "calibrate --layout " + os.path.join(CORPUS, "layout/beam.json") + " --measured {in} --fit E --out {tmp}.json"),
-    "vxa": (["vxa/robot.vxa"], None, "simulate {in} --cycles 1"),
+    # Another tool's file, and one evovox wrote (its Evovox block: settling, model, revision).
+    "vxa": (["vxa/robot.vxa", "vxa/evovox-revision.vxa"], None, "simulate {in} --cycles 1"),
     # Without --cycles: the file's stop time (0.5 s, two cycles) sets what is measured.
     "vxa-stop": (["vxa/short-stop.vxa"], None, "simulate {in}"),
     "stl": (["mesh/beam_stiff.stl", "mesh/ascii_soft.stl"], None, "voxelize {in} --resolution 6 --out {tmp}.json"),
