@@ -547,6 +547,11 @@ SimulateSettings with_recorded_simulation(SimulateSettings s, const std::functio
   });
   take("frequency_hz", "--frequency",
        [&](const json& v, const std::string& where) { s.frequency_hz = json_number(v, where, 1e-6, 1e6); });
+  if (r.contains("physics_revision") &&
+      !(r.at("physics_revision").is_number_integer() && r.at("physics_revision").get<long long>() == softbody::kPhysicsRevision)) {
+    throw InputError(origin + "/physics_revision' = " + r.at("physics_revision").dump() + ": this evovox reads revision " +
+                     std::to_string(softbody::kPhysicsRevision) + " (a record without one is read as written before 2026-12-24)");
+  }
   take("physics", "--physics", [&](const json& v, const std::string& where) {
     // A record from before kPhysicsRevision replays in the model it was made with.
     s.physics = softbody::recorded_physics_name(text(v, where), r.contains("physics_revision"));

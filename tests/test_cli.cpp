@@ -1179,6 +1179,25 @@ TEST(CliRobot, AnEvolvedGaitGoesAsFarAsInVoxelyze) {
   const CliRun old = run("simulate " + std::string(EVOVOX_SOURCE_DIR) + "/docs/evidence/robots/voxelyze-mid-frame/best-seed-4.vxa");
   EXPECT_NE(old.output.find("physics: voxelyze-mid-frame\n"), std::string::npos) << old.output;
   EXPECT_NE(old.output.find("displacement: 8.3219 voxel lengths"), std::string::npos) << old.output;
+  // So does a robot file whose simulation record has no physics_revision; with revision 2 its
+  // voxelyze is Voxelyze's frames; another revision is refused, naming the field.
+  const fs::path dir = fs::temp_directory_path() / "evovox_cli_revision";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  auto robot = nlohmann::json::parse(file_text(std::string(EVOVOX_SOURCE_DIR) + "/tests/fuzz-corpus/layout/robot-with-record.json"));
+  ASSERT_EQ(robot["simulation"]["physics"], "voxelyze");
+  const auto simulate_with = [&](const nlohmann::json& doc) {
+    std::ofstream(dir / "robot.json") << doc.dump();
+    return run("simulate " + (dir / "robot.json").string());
+  };
+  EXPECT_NE(simulate_with(robot).output.find("physics: voxelyze-mid-frame\n"), std::string::npos);
+  robot["simulation"]["physics_revision"] = 2;
+  EXPECT_NE(simulate_with(robot).output.find("physics: voxelyze\n"), std::string::npos);
+  robot["simulation"]["physics_revision"] = 1;
+  const CliRun refused = simulate_with(robot);
+  EXPECT_EQ(refused.exit_code, 2);
+  EXPECT_NE(refused.output.find("simulation/physics_revision' = 1"), std::string::npos) << refused.output;
+  fs::remove_all(dir);
 }
 
 TEST(CliRobot, SimulatesACagedRobotAsTheCageTaskScoresIt) {
