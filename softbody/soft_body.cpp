@@ -292,10 +292,9 @@ SoftBody::SoftBody(const VoxelLayout& layout, const MaterialLibrary& library, co
       link_small_angle_.assign(links_.size(), 1.0);  // as Voxelyze's CVX_Link::reset
       link_history_.assign(links_.size(), 0.0);
       link_damped_.assign(links_.size(), 0.0);
-      link_frame_flagged_.assign(links_.size(), 0.0);
     }
     link_force_.assign(12 * links_.size(), 0.0);
-    link_beyond_series_.assign(links_.size(), 0);
+    link_beyond_series_.assign(links_.size(), 0.0);
     link_end_strain_.assign(2 * links_.size(), 0.0);
     poisson_strain_.assign(3 * n, 0.0);
     sqrt_mass_.resize(n);

@@ -208,7 +208,7 @@ double SoftBody::add_voxelyze_link_forces(std::size_t begin, std::size_t end) {
   double* __restrict prev = link_previous_.data();
   double* __restrict out = link_force_.data();
   double* __restrict end_strain = link_end_strain_.data();
-  std::uint8_t* __restrict beyond = link_beyond_series_.data();
+  double* __restrict beyond = link_beyond_series_.data();
   const double L = voxel_size_m_;
   const double area0 = L * L;
   const double half_l = 0.5 * L;
@@ -250,7 +250,7 @@ double SoftBody::add_voxelyze_link_forces(std::size_t begin, std::size_t end) {
     rw *= rsign;
     const double s2 = rv[0] * rv[0] + rv[1] * rv[1] + rv[2] * rv[2];
     const int outside = s2 >= 2.5e-3 ? 1 : 0;
-    beyond[l] = static_cast<std::uint8_t>(outside);
+    beyond[l] = outside ? 1.0 : 0.0;
     any_beyond |= outside;
     const double kseries = rsign * 2.0 * (1.0 + s2 * (1.0 / 6.0 + s2 * (3.0 / 40.0 + s2 * (5.0 / 112.0))));
     const double t0 = kseries * rv[world_index(0)], t1 = kseries * rv[world_index(1)], t2 = kseries * rv[world_index(2)];
@@ -326,7 +326,7 @@ double SoftBody::add_voxelyze_link_forces(std::size_t begin, std::size_t end) {
   }
   if (any_beyond) {
     for (std::size_t l = begin; l < end; ++l) {
-      if (beyond[l]) max_strain = std::max(max_strain, voxelyze_link_exact<Axis>(l));
+      if (beyond[l] > 0.0) max_strain = std::max(max_strain, voxelyze_link_exact<Axis>(l));
     }
   }
   add_link_results(begin, end);

@@ -176,7 +176,7 @@ double SoftBody::add_voxelyze_frame_link_forces(std::size_t begin, std::size_t e
   double* __restrict prev = link_previous_.data();
   double* __restrict out = link_force_.data();
   double* __restrict end_strain = link_end_strain_.data();
-  double* __restrict beyond = link_frame_flagged_.data();
+  double* __restrict beyond = link_beyond_series_.data();
   double* __restrict small = link_small_angle_.data();
   double* __restrict damped = link_damped_.data();
   double* __restrict history = link_history_.data();
@@ -245,10 +245,9 @@ double SoftBody::add_voxelyze_frame_link_forces(std::size_t begin, std::size_t e
     const double y1 = large_w * (intercept > 0.0 ? iy : p2 * axis_scale);
     const double z1 = large_w * (intercept > 0.0 ? iz : -p1 * axis_scale);
     // angle2 = angle1 * rel.
-    double w2 = w1 * rw - y1 * uy - z1 * uz;
+    const double w2 = w1 * rw - y1 * uy - z1 * uz;  // only its sign matters
     const double x2 = w1 * ux + y1 * uz - z1 * uy, y2 = w1 * uy + y1 * rw + z1 * ux, z2 = w1 * uz - y1 * ux + z1 * rw;
     const double sign2 = w2 < 0.0 ? -1.0 : 1.0;
-    w2 *= sign2;
     const double s2a = y1 * y1 + z1 * z1, s2b = x2 * x2 + y2 * y2 + z2 * z2;
     // Outside the series (NaN included), or a centre line pointing backwards in the large frame.
     const double outside = (s2a < kSeriesLimitS2 ? 0.0 : 1.0) + (s2b < kSeriesLimitS2 ? 0.0 : 1.0) +

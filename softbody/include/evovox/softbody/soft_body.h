@@ -357,11 +357,13 @@ class SoftBody {
   // Voxelyze's frames: per link, small angle (1) or centre line (0); a previous deformation
   // exists (0 until the first step); damped this step (not on a switch of frame).
   // Doubles of 0 and 1, like the loop's other values: bytes would make GCC take 32 links per
-  // vector step and spill. link_frame_flagged_: > 0 where the exact path redoes the link.
-  std::vector<double> link_small_angle_, link_history_, link_damped_, link_frame_flagged_;
+  // vector step and spill.
+  std::vector<double> link_small_angle_, link_history_, link_damped_;
   // The link loop's results, 12 columns: world force on a, on b, moment on a, on b.
   std::vector<double> link_force_;
-  std::vector<std::uint8_t> link_beyond_series_;  // the loop's rotation series was out of range
+  // > 0 where the link loop's rotation series was out of range and the exact path redoes the
+  // link (both link loops; a double, not a byte, for the vector width as above).
+  std::vector<double> link_beyond_series_;
   std::vector<double> link_end_strain_;  // the last step's (x - rest) / rest, shared out: 2 per link
   // Per voxel and direction (2 axis + 0 for the link towards +axis, + 1 towards -axis): the link
   // index, or -1.
