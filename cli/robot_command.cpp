@@ -198,6 +198,8 @@ int run_robot(runs::RobotSettings settings, Distribution distribution, const CLI
   refuse_if_given(command, {"--penalty"}, settings.task != "locomotion",
                   "divides a walking robot's displacement (--task locomotion); the cage and electro tasks score "
                   "without it, not --task " + settings.task);
+  refuse_if_given(command, {"--step-tolerance"}, settings.task != "locomotion",
+                  "checks a walking robot's displacement at half the step (--task locomotion), not --task " + settings.task);
   if (resume) settings.runs = 1;  // a resumed directory holds one run
   // A resumed run continues as it was made, settings newer than it included.
   if (resume) runs::keep_saved_run_semantics(settings, read_json_file(fs::path(settings.resume_dir) / "config.json"));
@@ -457,14 +459,19 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
                 dir.c_str(), settings.seed, result.displacement_voxels, best->evaluation.fitness, best->generation,
                 evolution.history().back().evaluations, seconds);
     if (step_check && step_check->completed) {
-      // Over 2 % the distance owes something to the step (docs/soft-robots.md).
+      // Over 2 % (or the run's --step-tolerance) the distance owes something to the step
+      // (docs/soft-robots.md).
+      const double tolerance = options.step_tolerance.value_or(0.02);
+      char verdict[200] = "converged";
+      if (step_check->relative_change >= tolerance) {
+        std::snprintf(verdict, sizeof verdict,
+                      "over %.3g %%: the distance owes something to the step; find a step for it with simulate "
+                      "--converge, and its spread with --ensemble",
+                      100.0 * tolerance);
+      }
       std::printf("time step %.3g s; at half of it the best robot moves %.4f voxel lengths, a change of %.2f %% (%s)\n",
                   step_check->time_step_s, step_check->half_step_displacement_voxels,
-                  100.0 * step_check->relative_change,
-                  step_check->relative_change < 0.02
-                      ? "converged"
-                      : "over 2 %: the distance owes something to the step; find a step for it with simulate --converge 0.02, "
-                        "and its spread with --ensemble");
+                  100.0 * step_check->relative_change, verdict);
     }
     std::printf("robot: %s, %s, %s, %s\n",
                 (dir / (body.body.has_controller() ? "best_robot.json" : "best_robot.vxa")).c_str(), (dir / "best.png").c_str(),
@@ -892,6 +899,12 @@ Action register_robot_command(CLI::App& app) {
       ->check(kNonNegative);
   cmd->add_option("--frequency", s->frequency_hz, "Actuation frequency, Hz")->check(kPositive)->capture_default_str();
   add_enum_option(*cmd, "--penalty", s->penalty, "Fitness penalty (section 2.4.2)");
+  cmd->add_option("--step-tolerance", s->step_tolerance,
+                  "Locomotion: also simulate every robot at half its time step and divide the fitness of one whose "
+                  "displacement changes by more than this fraction (e.g. 0.02) by change / tolerance, so that evolution "
+                  "does not select what one step rewards (triples the cost; default off)")
+      ->check(kPositive)
+      ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--min-fill", s->min_fill, "Smallest fraction of the grid a valid robot fills (default 0; engine es 0.1)")
       ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--min-muscle", s->min_muscle,

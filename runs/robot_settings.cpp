@@ -39,6 +39,7 @@ const SettingsTable<RobotSettings>& robot_settings_table() {
       optional_setting("settle_s", "--settle", &S::settle_s),
       setting("frequency_hz", "--frequency", &S::frequency_hz),
       setting("penalty", "--penalty", &S::penalty),
+      optional_setting("step_tolerance", "--step-tolerance", &S::step_tolerance),
       optional_setting("min_fill", "--min-fill", &S::min_fill),
       optional_setting("min_muscle", "--min-muscle", &S::min_muscle),
       optional_setting("min_muscle_grid", "--min-muscle-grid", &S::min_muscle_grid),
@@ -101,6 +102,19 @@ bool RobotSettings::IsValid(std::string* error) const {
   if (selection == engines::SelectionMode::kPareto && encoding == engines::Encoding::kDirect) {
     return fail("selection = pareto needs encoding = cppn (multi-objective NEAT)");
   }
+  if (step_tolerance && !(*step_tolerance > 0.0 && *step_tolerance <= 1.0)) {
+    return fail("step_tolerance = " + std::to_string(*step_tolerance) +
+                " is outside (0, 1] (a relative change of the displacement on halving the step; 0.02 is 2 %)");
+  }
+  if (step_tolerance && task != "locomotion") {
+    return fail("step_tolerance checks a walking robot's displacement at half the step: task must be locomotion, not " + task);
+  }
+  // Pareto selection ranks on the displacement as well as on the fitness, and would keep a robot
+  // the tolerance divides on the first front.
+  if (step_tolerance && selection == engines::SelectionMode::kPareto) {
+    return fail("step_tolerance divides the fitness, but selection = pareto also ranks on the displacement it leaves "
+                "unchanged: use selection = fitness or random");
+  }
   if (threads > 1024) return fail("threads = " + std::to_string(threads) + " is outside the allowed range 0..1024");
   if (physics_revision != softbody::kPhysicsRevision) {
     return fail("physics_revision = " + std::to_string(physics_revision) + ": this evovox writes revision " +
@@ -159,6 +173,7 @@ locomotion::LocomotionOptions locomotion_options(const RobotSettings& asked) {
   o.settle_time_s = s.settle_time();
   o.physics.actuation_frequency_hz = s.frequency_hz;
   o.penalty = s.penalty;
+  o.step_tolerance = s.step_tolerance;
   o.rules.min_fill_fraction = *s.min_fill;
   o.rules.min_muscle_fraction = *s.min_muscle;
   o.rules.min_muscle_grid_fraction = *s.min_muscle_grid;

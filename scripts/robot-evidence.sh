@@ -3,18 +3,22 @@
 # for K = 1..5, the default run `evovox robot --seed K` and, as its control, random search with
 # the same budget (`--generations 1 --population 530`), both in the given physics model; their
 # best robots, pictures and generations.csv are copied to the evidence directory, and the wall
-# times written to times.csv. About half an hour on two cores with the voxelyze model.
+# times written to times.csv. About half an hour on two cores with the voxelyze model. Options
+# after the fourth argument go to every run (evolved and random alike).
 #
 #   scripts/robot-evidence.sh build/cli/evovox voxelyze docs/evidence/robots/voxelyze /tmp/robot-runs
+#   scripts/robot-evidence.sh build/cli/evovox voxelyze docs/evidence/robots/step-tolerance /tmp/st \
+#       --step-tolerance 0.02
 set -euo pipefail
-if [ $# -ne 4 ]; then
-  echo "usage: $0 EVOVOX PHYSICS EVIDENCE_DIR RUNS_DIR" >&2
+if [ $# -lt 4 ]; then
+  echo "usage: $0 EVOVOX PHYSICS EVIDENCE_DIR RUNS_DIR [ROBOT OPTIONS...]" >&2
   exit 2
 fi
 evovox=$1
 physics=$2
 evidence=$3
 runs=$4
+shift 4
 mkdir -p "$evidence" "$runs"
 echo "seed,kind,seconds" > "$evidence/times.csv"
 for k in 1 2 3 4 5; do
@@ -24,7 +28,7 @@ for k in 1 2 3 4 5; do
     extra=()
     [ "$kind" = random ] && extra=(--generations 1 --population 530)
     start=$(date +%s.%N)
-    "$evovox" robot --seed "$k" --physics "$physics" "${extra[@]}" --out "$dir" --quiet
+    "$evovox" robot --seed "$k" --physics "$physics" "${extra[@]}" "$@" --out "$dir" --quiet
     end=$(date +%s.%N)
     printf '%s,%s,%.0f\n' "$k" "$kind" "$(echo "$end - $start" | bc)" >> "$evidence/times.csv"
   done

@@ -496,6 +496,7 @@ TEST(CliRobot, OptionsOfAnotherTaskAreRefusedNotIgnored) {
       {"simulate " + robot + " --task electro --cycles 3", "--cycles: counts the cycles of a driving frequency"},
       {"robot --task cage-move --penalty actuated" + out, "--penalty: divides a walking robot's displacement"},
       {"robot --task electro --penalty voxels" + out, "--penalty: divides a walking robot's displacement"},
+      {"robot --task cage-reach --step-tolerance 0.02" + out, "--step-tolerance: checks a walking robot's displacement"},
       {"simulate " + robot + " --aperture 3", "--aperture: applies to the cage tasks"},
       {"simulate " + robot + " --jitter 0.01", "--jitter: nudges the members of --ensemble, which is not given"},
       {"simulate " + robot + " --frame-rate 10", "--frame-rate: sets the rate of --frames, which is not given"},
@@ -1200,6 +1201,38 @@ TEST(CliRobot, AnEvolvedGaitGoesAsFarAsInVoxelyze) {
   fs::remove_all(dir);
 }
 
+// The champions evolved with --step-tolerance 0.02 (docs/evidence/robots/step-tolerance/, seeds
+// with soft robots: 1, 4, 5) replay their run's distance from the .vxa and change by less than
+// 2 % at half the step, as the run measured; swept over the three.
+class StepToleranceChampion : public ::testing::TestWithParam<int> {};
+
+TEST_P(StepToleranceChampion, ReplaysItsDistanceAndIsWithinTwoPercentAtHalfTheStep) {
+  const fs::path evidence = fs::path(EVOVOX_SOURCE_DIR) / "docs/evidence/robots/step-tolerance";
+  const std::string seed = std::to_string(GetParam());
+  // The run's best displacement: the last row's best_displacement_voxels (column 8).
+  std::istringstream rows(file_text(evidence / ("generations-seed-" + seed + ".csv")));
+  std::string line, last;
+  while (std::getline(rows, line)) {
+    if (!line.empty()) last = line;
+  }
+  std::vector<std::string> cells;
+  std::istringstream cell_stream(last);
+  for (std::string cell; std::getline(cell_stream, cell, ',');) cells.push_back(cell);
+  ASSERT_GE(cells.size(), 8u) << last;
+  const double recorded = std::stod(cells[7]);
+  const std::string vxa = (evidence / ("best-seed-" + seed + ".vxa")).string();
+  const CliRun full = run("simulate " + vxa + " --json");
+  const CliRun half = run("simulate " + vxa + " --dt-fraction 0.225 --json");
+  ASSERT_EQ(full.exit_code, 0) << full.output;
+  ASSERT_EQ(half.exit_code, 0) << half.output;
+  const double d = nlohmann::json::parse(full.output)["displacement_voxels"].get<double>();
+  const double h = nlohmann::json::parse(half.output)["displacement_voxels"].get<double>();
+  EXPECT_NEAR(d, recorded, 1e-6 * recorded);
+  EXPECT_LT(std::abs(d - h) / h, 0.02) << d << " at the step, " << h << " at half of it";
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, StepToleranceChampion, ::testing::Values(1, 4, 5));
+
 TEST(CliRobot, SimulatesACagedRobotAsTheCageTaskScoresIt) {
   // The best soft robot of the section 3.4 evidence (docs/soft-robots.md): 81 voxels, 5 of them
   // outside its 9 x 9 x 6 cage after 20 cycles at 4 Hz, in the model the evidence was made with
@@ -1369,6 +1402,55 @@ TEST(CliRobot, EvolvesBodiesAndControllersWithProtectionAndResumesExactly) {
   const CliRun neat = run("robot --protect morphology --out " + (dir / "x").string());
   EXPECT_EQ(neat.exit_code, 2);
   EXPECT_NE(neat.output.find("belong to engine = es"), std::string::npos) << neat.output;
+  fs::remove_all(dir);
+}
+
+// --step-tolerance: every robot is also simulated at half its step, and the fitness of one that
+// changes by more than the tolerance is divided by change / tolerance; the run records the
+// setting, resumes exactly with it, and a bad value in a config file names the field.
+TEST(CliRobot, StepToleranceScoresEachRobotAtHalfItsStepAndResumesExactly) {
+  const fs::path dir = fresh_dir("evovox_cli_step_tolerance");
+  const std::string job =
+      "robot --shape 3x3x3 --population 6 --cycles 2 --settle 0.1 --threads 2 --quiet --step-tolerance 0.05";
+  const CliRun whole = run(job + " --generations 3 --out " + (dir / "whole").string());
+  ASSERT_EQ(whole.exit_code, 0) << whole.output;
+  const CliRun part = run(job + " --generations 2 --out " + (dir / "part").string());
+  ASSERT_EQ(part.exit_code, 0) << part.output;
+  const CliRun resumed = run("robot --resume " + (dir / "part").string() + " --generations 3 --quiet");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_EQ(file_text(dir / "whole" / "best_robot.json"), file_text(dir / "part" / "best_robot.json"));
+  const auto config = nlohmann::json::parse(file_text(dir / "part" / "config.json"));
+  EXPECT_EQ(config["step_tolerance"].get<double>(), 0.05) << config.dump();
+
+  // The best robot's fitness is its displacement, divided by change / 0.05 beyond 5 %: the same
+  // two simulations the run's own check of its best robot reports.
+  const auto best = nlohmann::json::parse(file_text(dir / "whole" / "best.json"));
+  const auto summary = nlohmann::json::parse(file_text(dir / "whole" / "summary.json"));
+  const auto& check = summary["best_time_step_check"];
+  ASSERT_TRUE(check["completed"].get<bool>()) << summary.dump();
+  const double change = check["relative_change"].get<double>();
+  EXPECT_NEAR(best["step_change_on_halving"].get<double>(), change, 1e-12) << best.dump();
+  const double distance = best["displacement_voxels"].get<double>();
+  EXPECT_DOUBLE_EQ(distance, check["displacement_voxels"].get<double>());
+  EXPECT_NEAR(best["fitness"].get<double>(), change > 0.05 ? distance * 0.05 / change : distance, 1e-12 * distance);
+
+  // Without the setting robots score by distance alone; config.json says it was unset.
+  const CliRun plain = run("robot --shape 3x3x3 --population 6 --cycles 2 --settle 0.1 --threads 2 --quiet "
+                           "--generations 1 --out " + (dir / "plain").string());
+  ASSERT_EQ(plain.exit_code, 0) << plain.output;
+  EXPECT_TRUE(nlohmann::json::parse(file_text(dir / "plain" / "config.json"))["step_tolerance"].is_null());
+  EXPECT_FALSE(nlohmann::json::parse(file_text(dir / "plain" / "best.json")).contains("step_change_on_halving"));
+
+  const CliRun pareto = run("robot --step-tolerance 0.02 --selection pareto --out " + (dir / "x").string());
+  EXPECT_EQ(pareto.exit_code, 2) << pareto.output;
+  EXPECT_NE(pareto.output.find("selection = pareto also ranks on the displacement"), std::string::npos) << pareto.output;
+  for (const double bad : {0.0, 1.5}) {
+    std::ofstream(dir / "bad.json") << nlohmann::json{{"step_tolerance", bad}, {"generations", 1}}.dump();
+    const CliRun refused = run("robot --config " + (dir / "bad.json").string() + " --out " + (dir / "x").string());
+    EXPECT_EQ(refused.exit_code, 2) << refused.output;
+    EXPECT_NE(refused.output.find("step_tolerance"), std::string::npos) << refused.output;
+    EXPECT_NE(refused.output.find("(0, 1]"), std::string::npos) << refused.output;
+  }
   fs::remove_all(dir);
 }
 

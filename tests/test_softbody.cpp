@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <optional>
 #include <random>
@@ -468,6 +469,75 @@ TEST(StepCheck, HalvesTheStepTheRobotWasScoredWith) {
   const LocomotionResult refused = simulate_locomotion(walker(3), lib, strict);
   ASSERT_FALSE(refused.valid_robot);
   EXPECT_FALSE(check_time_step(walker(3), lib, strict, refused).completed);
+}
+
+// --step-tolerance: the task's fitness is the displacement divided by change / tolerance when
+// halving the step changes it by more than the tolerance, the change computed from the two
+// simulations themselves; a robot within the tolerance keeps its fitness. Swept over walkers and
+// random four-material robots (some move little, some are refused).
+class StepToleranceFitness : public ::testing::TestWithParam<int> {};
+
+VoxelLayout step_tolerance_robot(int k) {
+  if (k < 2) return walker(3 + k);
+  test::RandomLayoutOptions random;
+  random.materials = 4;
+  random.empty_fraction = 0.3;
+  random.voxel_size_m = kL;
+  return test::random_layout(GridSize{4, 4, 3}, static_cast<unsigned>(k), random);
+}
+
+TEST_P(StepToleranceFitness, DividesTheFitnessOfARobotWhoseDistanceOwesItselfToTheStep) {
+  const MaterialLibrary lib = MaterialLibrary::builtin("soft-robot");
+  const VoxelLayout robot = step_tolerance_robot(GetParam());
+  LocomotionOptions o;
+  o.actuation_cycles = 2;
+  const LocomotionResult full = simulate_locomotion(robot, lib, o);
+  LocomotionOptions half = o;
+  half.physics.fixed_time_step_s = 0.5 * full.time_step_s;
+  const LocomotionResult fine = simulate_locomotion(robot, lib, half);
+  const double change = std::abs(full.displacement_voxels - fine.displacement_voxels) / std::abs(fine.displacement_voxels);
+
+  const LocomotionTask plain(lib, o);
+  const core::Evaluation unchecked = plain.make_evaluator()->evaluate(robot);
+  EXPECT_EQ(unchecked.measurements.size(), plain.description().measurements.size());
+  for (const double tolerance : {1e-6, 0.02, 1.0}) {
+    LocomotionOptions checked = o;
+    checked.step_tolerance = tolerance;
+    const LocomotionTask task(lib, checked);
+    ASSERT_EQ(task.description().measurements.size(), plain.description().measurements.size() + 1);
+    EXPECT_EQ(task.description().measurements.back().name, "step_change_on_halving");
+    const core::Evaluation e = task.make_evaluator()->evaluate(robot);
+    ASSERT_EQ(e.measurements.size(), task.description().measurements.size());
+    EXPECT_EQ(e.objectives, unchecked.objectives);  // the objective stays the run step's displacement
+    EXPECT_EQ(e.valid, unchecked.valid);
+    if (!unchecked.valid) {
+      EXPECT_EQ(e.fitness, 0.0);
+      EXPECT_EQ(e.measurements.back(), 0.0);
+      continue;
+    }
+    EXPECT_DOUBLE_EQ(e.measurements.back(), change);
+    const double expected = change > tolerance ? full.fitness * tolerance / change : full.fitness;
+    EXPECT_DOUBLE_EQ(e.fitness, expected) << "tolerance " << tolerance << ", change " << change;
+    EXPECT_LE(e.fitness, unchecked.fitness);
+  }
+  if (unchecked.valid) {
+    EXPECT_GT(change, 1e-6);  // two steps never agree to the last digits
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Robots, StepToleranceFitness, ::testing::Range(0, 6));
+
+TEST(StepToleranceOption, IsValidatedAtTheBoundary) {
+  LocomotionOptions o;
+  std::string error;
+  for (const double bad : {0.0, -0.1, 1.5, std::numeric_limits<double>::quiet_NaN()}) {
+    o.step_tolerance = bad;
+    EXPECT_FALSE(o.IsValid(&error)) << bad;
+    EXPECT_NE(error.find("step_tolerance"), std::string::npos) << error;
+    EXPECT_THROW(LocomotionTask(MaterialLibrary::builtin("soft-robot"), o), InputError);
+  }
+  o.step_tolerance = 0.02;
+  EXPECT_TRUE(o.IsValid(&error)) << error;
 }
 
 // The search simulates at the first step and at exact halvings of it, each trial the run

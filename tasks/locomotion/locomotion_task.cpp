@@ -6,6 +6,7 @@
 #include <optional>
 #include <random>
 
+#include "evovox/locomotion/step_check.h"
 #include "evovox/materials/input_error.h"
 #include "evovox/softbody/muscle_networks.h"
 
@@ -24,6 +25,10 @@ bool LocomotionOptions::IsValid(std::string* error) const {
   }
   if (!(initial_velocity_jitter_m_per_s >= 0.0 && initial_velocity_jitter_m_per_s <= kMaxVelocityJitterMPerS)) {
     if (error) *error = "initial_velocity_jitter_m_per_s must lie in 0..1 m/s";
+    return false;
+  }
+  if (step_tolerance && !(*step_tolerance > 0.0 && *step_tolerance <= 1.0)) {
+    if (error) *error = "step_tolerance must lie in (0, 1] (a relative change on halving the step; 0.02 is 2 %)";
     return false;
   }
   // Bounded work: the run's simulated time, known before any step (a frequency of 1e-300 Hz
@@ -194,6 +199,23 @@ class LocomotionEvaluator : public core::TaskEvaluator {
     e.status = r.message;
     e.objectives = {r.displacement_voxels};
     e.measurements = {static_cast<double>(r.voxels), static_cast<double>(r.actuated_voxels), r.simulated_time_s};
+    if (options_.step_tolerance) {
+      double change = 0.0;
+      if (e.valid) {
+        const StepCheck check = check_time_step(phenotype, library_, options_, r);
+        if (check.completed) {
+          change = check.relative_change;
+          if (change > *options_.step_tolerance) e.fitness *= *options_.step_tolerance / change;
+        } else {
+          // Diverging at half the step: what the run's step gave is not a measurement.
+          e.valid = false;
+          e.fitness = 0.0;
+          change = 1.0;
+          e.status = "diverged at half the time step";
+        }
+      }
+      e.measurements.push_back(change);
+    }
     return e;
   }
 
@@ -215,12 +237,18 @@ LocomotionTask::LocomotionTask(MaterialLibrary library, LocomotionOptions option
   description_.measurements = {{"voxels", "voxels", "1", core::Goal::kReport, "", 0},
                                {"actuated_voxels", "actuated voxels", "1", core::Goal::kReport, "", 0},
                                {"simulated_time_s", "simulated time", "s", core::Goal::kReport, "", 0}};
+  if (options_.step_tolerance) {
+    description_.measurements.push_back(
+        {"step_change_on_halving", "change of the displacement at half the step", "1", core::Goal::kReport, "", 0});
+  }
 }
 
 nlohmann::json LocomotionTask::report(const core::Evaluation& evaluation) const {
-  return {{"displacement_voxels", evaluation.objectives.at(0)},
-          {"voxels", static_cast<long>(evaluation.measurements.at(0))},
-          {"actuated_voxels", static_cast<long>(evaluation.measurements.at(1))}};
+  nlohmann::json r{{"displacement_voxels", evaluation.objectives.at(0)},
+                   {"voxels", static_cast<long>(evaluation.measurements.at(0))},
+                   {"actuated_voxels", static_cast<long>(evaluation.measurements.at(1))}};
+  if (options_.step_tolerance) r["step_change_on_halving"] = evaluation.measurements.at(3);
+  return r;
 }
 
 double LocomotionTask::relative_cost(const VoxelLayout& phenotype) const {

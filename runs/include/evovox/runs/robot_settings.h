@@ -100,6 +100,11 @@ struct RobotSettings {
   std::optional<int> cycles;
   double frequency_hz = 4.0;
   locomotion::Penalty penalty = locomotion::Penalty::kNone;
+  // Locomotion: also simulate each robot at half its step and divide the fitness of one whose
+  // displacement changes by more than this on halving by change / tolerance
+  // (LocomotionOptions::step_tolerance). Unset: one simulation per robot (runs saved before it
+  // existed resume so).
+  std::optional<double> step_tolerance;
   std::optional<double> min_fill;
   std::optional<double> min_muscle;
   std::optional<double> min_muscle_grid;

@@ -60,6 +60,14 @@ struct LocomotionOptions {
   // 0 (the default) simulates the robot as it is.
   double initial_velocity_jitter_m_per_s = 0.0;
   std::uint64_t perturbation_seed = 0;
+  // Fitness that does not owe itself to the integration step (docs/soft-robots.md, "Selecting
+  // for a converged step"): set, the task also simulates each valid robot at exactly half its
+  // step, and a robot whose displacement changes by a relative `change` > this tolerance on
+  // halving has its fitness multiplied by tolerance / change (a robot within it keeps its
+  // fitness). The objective stays the displacement at the run's step. Unset (the default): one
+  // simulation per robot, fitness as measured. In (0, 1]; a valid robot then costs three times
+  // as much (the half step's run twice the first's).
+  std::optional<double> step_tolerance;
 
   bool IsValid(std::string* error) const;
 };
@@ -102,7 +110,7 @@ class LocomotionTask : public core::Task {
   // Throws InputError for invalid options.
   LocomotionTask(MaterialLibrary library, LocomotionOptions options);
   // Objective displacement_voxels (maximized); measurements voxels, actuated_voxels and
-  // simulated_time_s.
+  // simulated_time_s, and with options.step_tolerance step_change_on_halving.
   const core::TaskDescription& description() const override { return description_; }
   std::unique_ptr<core::TaskEvaluator> make_evaluator() const override;
   nlohmann::json report(const core::Evaluation& evaluation) const override;
