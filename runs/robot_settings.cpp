@@ -1,6 +1,7 @@
 #include "evovox/runs/robot_settings.h"
 
 #include <algorithm>
+#include <cstdio>
 
 #include "evovox/core/evolution.h"
 #include "evovox/materials/input_error.h"
@@ -103,7 +104,9 @@ bool RobotSettings::IsValid(std::string* error) const {
     return fail("selection = pareto needs encoding = cppn (multi-objective NEAT)");
   }
   if (step_tolerance && !(*step_tolerance > 0.0 && *step_tolerance <= 1.0)) {
-    return fail("step_tolerance = " + std::to_string(*step_tolerance) +
+    char shown[40];
+    std::snprintf(shown, sizeof shown, "%.6g", *step_tolerance);
+    return fail("step_tolerance = " + std::string(shown) +
                 " is outside (0, 1] (a relative change of the displacement on halving the step; 0.02 is 2 %)");
   }
   if (step_tolerance && task != "locomotion") {
