@@ -1337,17 +1337,26 @@ TEST(CliRobot, EvolvesElectrophysiologicalRobotsWithTheTaskDefaultsAndResumes) {
   fs::remove_all(dir);
 }
 
+// Runs the robot command `job` (without --generations and --out) for `whole` generations into
+// dir/whole and for `part` into dir/part, resumes dir/part to `whole`, and expects the same best
+// robot: a resumed run is the run it would have been.
+void expect_robot_resumes_exactly(const std::string& job, const fs::path& dir, int whole, int part) {
+  const CliRun full = run(job + " --generations " + std::to_string(whole) + " --out " + (dir / "whole").string());
+  ASSERT_EQ(full.exit_code, 0) << full.output;
+  const CliRun first = run(job + " --generations " + std::to_string(part) + " --out " + (dir / "part").string());
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  const CliRun resumed =
+      run("robot --resume " + (dir / "part").string() + " --generations " + std::to_string(whole) + " --quiet");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_EQ(file_text(dir / "whole" / "best_robot.json"), file_text(dir / "part" / "best_robot.json"));
+}
+
 TEST(CliRobot, EvolvesBodiesAndControllersWithProtectionAndResumesExactly) {
   const fs::path dir = fresh_dir("evovox_cli_es");
   const std::string job = "robot --engine es --protect morphology --change-threshold 0.2 --shape 4x4x4 --population 8 "
                           "--min-fill 0.1 --min-muscle 0.05 --cycles 2 --settle 0.1 --threads 2 --quiet";
-  const CliRun whole = run(job + " --generations 4 --out " + (dir / "whole").string());
-  ASSERT_EQ(whole.exit_code, 0) << whole.output;
-  const CliRun part = run(job + " --generations 2 --out " + (dir / "part").string());
-  ASSERT_EQ(part.exit_code, 0) << part.output;
-  const CliRun resumed = run("robot --resume " + (dir / "part").string() + " --generations 4 --quiet");
-  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
-  EXPECT_EQ(file_text(dir / "whole" / "best_robot.json"), file_text(dir / "part" / "best_robot.json"));
+  expect_robot_resumes_exactly(job, dir, 4, 2);
+  if (::testing::Test::HasFatalFailure()) return;
   // The best robot carries its controller, and `simulate` replays it to the same displacement.
   const auto robot = nlohmann::json::parse(file_text(dir / "whole" / "best_robot.json"));
   ASSERT_TRUE(robot.contains("control"));
@@ -1412,13 +1421,8 @@ TEST(CliRobot, StepToleranceScoresEachRobotAtHalfItsStepAndResumesExactly) {
   const fs::path dir = fresh_dir("evovox_cli_step_tolerance");
   const std::string job =
       "robot --shape 3x3x3 --population 6 --cycles 2 --settle 0.1 --threads 2 --quiet --step-tolerance 0.05";
-  const CliRun whole = run(job + " --generations 3 --out " + (dir / "whole").string());
-  ASSERT_EQ(whole.exit_code, 0) << whole.output;
-  const CliRun part = run(job + " --generations 2 --out " + (dir / "part").string());
-  ASSERT_EQ(part.exit_code, 0) << part.output;
-  const CliRun resumed = run("robot --resume " + (dir / "part").string() + " --generations 3 --quiet");
-  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
-  EXPECT_EQ(file_text(dir / "whole" / "best_robot.json"), file_text(dir / "part" / "best_robot.json"));
+  expect_robot_resumes_exactly(job, dir, 3, 2);
+  if (::testing::Test::HasFatalFailure()) return;
   const auto config = nlohmann::json::parse(file_text(dir / "part" / "config.json"));
   EXPECT_EQ(config["step_tolerance"].get<double>(), 0.05) << config.dump();
 
@@ -1508,13 +1512,8 @@ TEST(CliRobot, EvolvesClosedLoopControllersAndResumesExactly) {
   const fs::path dir = fresh_dir("evovox_cli_closed_loop");
   const std::string job = "robot --engine es --controller closed-loop --protect control --shape 4x4x4 --population 6 "
                           "--min-fill 0.1 --min-muscle 0.05 --cycles 3 --settle 0.1 --threads 2 --quiet";
-  const CliRun whole = run(job + " --generations 3 --out " + (dir / "whole").string());
-  ASSERT_EQ(whole.exit_code, 0) << whole.output;
-  const CliRun part = run(job + " --generations 1 --out " + (dir / "part").string());
-  ASSERT_EQ(part.exit_code, 0) << part.output;
-  const CliRun resumed = run("robot --resume " + (dir / "part").string() + " --generations 3 --quiet");
-  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
-  EXPECT_EQ(file_text(dir / "whole" / "best_robot.json"), file_text(dir / "part" / "best_robot.json"));
+  expect_robot_resumes_exactly(job, dir, 3, 1);
+  if (::testing::Test::HasFatalFailure()) return;
   EXPECT_EQ(file_text(dir / "whole" / "ages.csv"), file_text(dir / "part" / "ages.csv"));
   const auto config = nlohmann::json::parse(file_text(dir / "whole" / "config.json"));
   EXPECT_EQ(config.at("controller"), "closed-loop") << config.dump();
