@@ -473,8 +473,8 @@ TEST(StepCheck, HalvesTheStepTheRobotWasScoredWith) {
 
 // --step-tolerance: the task's fitness is the displacement divided by change / tolerance when
 // halving the step changes it by more than the tolerance, the change computed from the two
-// simulations themselves; a robot within the tolerance keeps its fitness. Swept over walkers and
-// random four-material robots (some move little, some are refused).
+// simulations themselves; a robot within the tolerance keeps its fitness. Swept over two walkers
+// and four random robots of the palette's four materials (bone among them, holes in them).
 class StepToleranceFitness : public ::testing::TestWithParam<int> {};
 
 VoxelLayout step_tolerance_robot(int k) {
