@@ -43,10 +43,8 @@ inline constexpr const char* kRobotTasks = "locomotion, cage-reach, cage-move, e
 // A walking robot's step check (LocomotionOptions::step_tolerance): a relative tolerance in
 // (0, 1], or std::nullopt for off. "off" in files and on the command line.
 using StepTolerance = std::optional<double>;
-// What `evovox robot` checks walking robots against unless told otherwise: 2 %, issue 12's "a
-// displacement that changes by less than 2 % when the step is halved" (docs/soft-robots.md,
-// "Selecting for a converged step"). It doubles a run's time.
-inline constexpr double kDefaultStepTolerance = 0.02;
+// What walking robots are checked against unless told otherwise (2 %); it doubles a run's time.
+using locomotion::kDefaultStepTolerance;
 
 struct RobotSettings {
   // What the robots are evolved for: locomotion (chapter 2), cage-reach or cage-move (chapter 3:
