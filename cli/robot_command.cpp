@@ -903,7 +903,7 @@ Action register_robot_command(CLI::App& app) {
          "--step-tolerance",
          [s](const std::string& text) {
            double value = 0.0;
-           CLI::detail::lexical_cast(text, value);  // checked below, before this runs
+           CLI::detail::lexical_cast(text, value);  // the check below has accepted the text
            s->step_tolerance = text == "off" ? runs::StepTolerance{} : runs::StepTolerance{value};
          },
          "Locomotion: also simulate every robot at half its time step and divide the fitness of one whose "
