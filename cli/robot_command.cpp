@@ -459,9 +459,9 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
                 dir.c_str(), settings.seed, result.displacement_voxels, best->evaluation.fitness, best->generation,
                 evolution.history().back().evaluations, seconds);
     if (step_check && step_check->completed) {
-      // Over the run's --step-tolerance (2 % when off) the distance owes something to the step
+      // Over 2 % (or the run's --step-tolerance) the distance owes something to the step
       // (docs/soft-robots.md).
-      const double tolerance = options.step_tolerance.value_or(runs::kDefaultStepTolerance);
+      const double tolerance = options.step_tolerance.value_or(0.02);
       char verdict[200] = "converged";
       if (step_check->relative_change >= tolerance) {
         std::snprintf(verdict, sizeof verdict,
@@ -899,22 +899,12 @@ Action register_robot_command(CLI::App& app) {
       ->check(kNonNegative);
   cmd->add_option("--frequency", s->frequency_hz, "Actuation frequency, Hz")->check(kPositive)->capture_default_str();
   add_enum_option(*cmd, "--penalty", s->penalty, "Fitness penalty (section 2.4.2)");
-  cmd->add_option_function<std::string>(
-         "--step-tolerance",
-         [s](const std::string& text) {
-           double value = 0.0;
-           CLI::detail::lexical_cast(text, value);  // the check below has accepted the text
-           s->step_tolerance = text == "off" ? runs::StepTolerance{} : runs::StepTolerance{value};
-         },
-         "Locomotion: also simulate every robot at half its time step and divide the fitness of one whose "
-         "displacement changes by more than this fraction by change / tolerance, so that evolution does not select "
-         "what one step rewards (about twice the run's time), or off (default 0.02; off with --selection pareto)")
-      ->type_name("TOL|off")
-      ->check([](const std::string& text) -> std::string {
-        double value = 0.0;
-        if (text == "off" || (CLI::detail::lexical_cast(text, value) && value > 0.0 && value <= 1.0)) return "";
-        return "'" + text + "' is neither a tolerance in (0, 1] (0.02 is 2 %) nor off";
-      });
+  cmd->add_option("--step-tolerance", s->step_tolerance,
+                  "Locomotion: also simulate every robot at half its time step and divide the fitness of one whose "
+                  "displacement changes by more than this fraction (e.g. 0.02) by change / tolerance, so that evolution "
+                  "does not select what one step rewards (triples the cost; default off)")
+      ->check(kPositive)
+      ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--min-fill", s->min_fill, "Smallest fraction of the grid a valid robot fills (default 0; engine es 0.1)")
       ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--min-muscle", s->min_muscle,

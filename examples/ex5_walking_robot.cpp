@@ -35,12 +35,10 @@ int main(int argc, char** argv) {
               roles.actuated.size());
 
   // 2. The task: settle 0.2 s under gravity, then 3 actuation cycles at 4 Hz; fitness is the
-  //    horizontal distance of the centre of mass in voxel lengths, divided by change / 2 % for a
-  //    robot whose distance changes by more than 2 % at half the step (as `evovox robot` does).
+  //    horizontal distance of the centre of mass in voxel lengths.
   locomotion::LocomotionOptions options;
   options.settle_time_s = 0.2;
   options.actuation_cycles = 3;
-  options.step_tolerance = locomotion::kDefaultStepTolerance;
   const locomotion::LocomotionTask task(palette, options);
 
   // 3. The chapter-2 decoder over a 3x3x3 grid of 1 cm voxels.

@@ -9,30 +9,6 @@
 
 namespace evovox::runs {
 
-namespace {
-
-// step_tolerance: a number, "off", or null (unset: the task's default).
-SettingField<RobotSettings> step_tolerance_setting() {
-  return {"step_tolerance", "--step-tolerance",
-          [](const RobotSettings& s) {
-            if (!s.step_tolerance) return nlohmann::json(nullptr);
-            return *s.step_tolerance ? nlohmann::json(**s.step_tolerance) : nlohmann::json("off");
-          },
-          [](RobotSettings& s, const nlohmann::json& v) {
-            if (v.is_null()) {
-              s.step_tolerance = std::nullopt;
-            } else if (v.is_string() && v.get<std::string>() == "off") {
-              s.step_tolerance = StepTolerance{};
-            } else if (v.is_number()) {
-              s.step_tolerance = StepTolerance{v.get<double>()};
-            } else {
-              throw InputError(v.dump() + " is neither a tolerance in (0, 1] nor \"off\"");
-            }
-          }};
-}
-
-}  // namespace
-
 const SettingsTable<RobotSettings>& robot_settings_table() {
   using S = RobotSettings;
   static const SettingsTable<RobotSettings> table({
@@ -64,7 +40,7 @@ const SettingsTable<RobotSettings>& robot_settings_table() {
       optional_setting("settle_s", "--settle", &S::settle_s),
       setting("frequency_hz", "--frequency", &S::frequency_hz),
       setting("penalty", "--penalty", &S::penalty),
-      step_tolerance_setting(),
+      optional_setting("step_tolerance", "--step-tolerance", &S::step_tolerance),
       optional_setting("min_fill", "--min-fill", &S::min_fill),
       optional_setting("min_muscle", "--min-muscle", &S::min_muscle),
       optional_setting("min_muscle_grid", "--min-muscle-grid", &S::min_muscle_grid),
@@ -80,8 +56,7 @@ const SettingsTable<RobotSettings>& robot_settings_table() {
 
 bool RobotSettings::IsValid(std::string* error) const {
   // The values a run would use: unset ones are the task's defaults.
-  if (!population || !cycles || !min_fill || !min_muscle || !min_muscle_grid || !settle_s || !voxel_size_m ||
-      !step_tolerance) {
+  if (!population || !cycles || !min_fill || !min_muscle || !min_muscle_grid || !settle_s || !voxel_size_m) {
     return task_defaults().IsValid(error);
   }
   auto fail = [&](const std::string& what) {
@@ -128,24 +103,20 @@ bool RobotSettings::IsValid(std::string* error) const {
   if (selection == engines::SelectionMode::kPareto && encoding == engines::Encoding::kDirect) {
     return fail("selection = pareto needs encoding = cppn (multi-objective NEAT)");
   }
-  if (const StepTolerance& tolerance = *step_tolerance) {
-    if (!(*tolerance > 0.0 && *tolerance <= 1.0)) {
-      char shown[40];
-      std::snprintf(shown, sizeof shown, "%.6g", *tolerance);
-      return fail("step_tolerance = " + std::string(shown) +
-                  " is outside (0, 1] (a relative change of the displacement on halving the step; 0.02 is 2 %), "
-                  "or \"off\"");
-    }
-    if (task != "locomotion") {
-      return fail("step_tolerance checks a walking robot's displacement at half the step: task must be locomotion, not " +
-                  task + " (or step_tolerance \"off\")");
-    }
-    // Pareto selection ranks on the displacement as well as on the fitness, and would keep a
-    // robot the tolerance divides on the first front.
-    if (selection == engines::SelectionMode::kPareto) {
-      return fail("step_tolerance divides the fitness, but selection = pareto also ranks on the displacement it leaves "
-                  "unchanged: use selection = fitness or random, or step_tolerance \"off\"");
-    }
+  if (step_tolerance && !(*step_tolerance > 0.0 && *step_tolerance <= 1.0)) {
+    char shown[40];
+    std::snprintf(shown, sizeof shown, "%.6g", *step_tolerance);
+    return fail("step_tolerance = " + std::string(shown) +
+                " is outside (0, 1] (a relative change of the displacement on halving the step; 0.02 is 2 %)");
+  }
+  if (step_tolerance && task != "locomotion") {
+    return fail("step_tolerance checks a walking robot's displacement at half the step: task must be locomotion, not " + task);
+  }
+  // Pareto selection ranks on the displacement as well as on the fitness, and would keep a robot
+  // the tolerance divides on the first front.
+  if (step_tolerance && selection == engines::SelectionMode::kPareto) {
+    return fail("step_tolerance divides the fitness, but selection = pareto also ranks on the displacement it leaves "
+                "unchanged: use selection = fitness or random");
   }
   if (threads > 1024) return fail("threads = " + std::to_string(threads) + " is outside the allowed range 0..1024");
   if (physics_revision != softbody::kPhysicsRevision) {
@@ -173,12 +144,6 @@ RobotSettings RobotSettings::task_defaults() const {
   if (!s.min_fill) s.min_fill = es ? 0.1 : 0.0;
   if (!s.min_muscle) s.min_muscle = 1e-9;  // a muscle voxel
   if (!s.min_muscle_grid) s.min_muscle_grid = es ? 0.05 : 0.0;
-  // The step check divides a walking robot's fitness; the cage and electro tasks score otherwise,
-  // and pareto selection would rank on the undivided displacement too.
-  if (!s.step_tolerance) {
-    const bool checked = task == "locomotion" && selection != engines::SelectionMode::kPareto;
-    s.step_tolerance = checked ? StepTolerance{kDefaultStepTolerance} : StepTolerance{};
-  }
   return s;
 }
 
@@ -211,7 +176,7 @@ locomotion::LocomotionOptions locomotion_options(const RobotSettings& asked) {
   o.settle_time_s = s.settle_time();
   o.physics.actuation_frequency_hz = s.frequency_hz;
   o.penalty = s.penalty;
-  o.step_tolerance = *s.step_tolerance;
+  o.step_tolerance = s.step_tolerance;
   o.rules.min_fill_fraction = *s.min_fill;
   o.rules.min_muscle_fraction = *s.min_muscle;
   o.rules.min_muscle_grid_fraction = *s.min_muscle_grid;
@@ -296,9 +261,6 @@ void keep_saved_run_semantics(RobotSettings& settings, const nlohmann::json& sav
   if (!saved.contains("physics")) settings.physics = std::string(softbody::to_string(softbody::PhysicsModel::kClassic));
   settings.physics = softbody::recorded_physics_name(settings.physics, saved.contains("physics_revision"));
   if (!saved.contains("min_muscle_grid")) settings.min_muscle_grid = 0.0;
-  // Saved before the check existed (absent) or while it was off unless asked for (null): made
-  // without it. Runs saved since name a tolerance or "off".
-  if (!saved.contains("step_tolerance") || saved.at("step_tolerance").is_null()) settings.step_tolerance = StepTolerance{};
 }
 
 RobotProblem build_problem(const RobotSettings& asked) {

@@ -13,7 +13,6 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <functional>
 #include <fstream>
 #include <map>
 #include <memory>
@@ -1340,14 +1339,12 @@ TEST(CliRobot, EvolvesElectrophysiologicalRobotsWithTheTaskDefaultsAndResumes) {
 
 // Runs the robot command `job` (without --generations and --out) for `whole` generations into
 // dir/whole and for `part` into dir/part, resumes dir/part to `whole`, and expects the same best
-// robot: a resumed run is the run it would have been. `before_resume` may edit dir/part first.
-void expect_robot_resumes_exactly(const std::string& job, const fs::path& dir, int whole, int part,
-                                  const std::function<void(const fs::path&)>& before_resume = {}) {
+// robot: a resumed run is the run it would have been.
+void expect_robot_resumes_exactly(const std::string& job, const fs::path& dir, int whole, int part) {
   const CliRun full = run(job + " --generations " + std::to_string(whole) + " --out " + (dir / "whole").string());
   ASSERT_EQ(full.exit_code, 0) << full.output;
   const CliRun first = run(job + " --generations " + std::to_string(part) + " --out " + (dir / "part").string());
   ASSERT_EQ(first.exit_code, 0) << first.output;
-  if (before_resume) before_resume(dir / "part");
   const CliRun resumed =
       run("robot --resume " + (dir / "part").string() + " --generations " + std::to_string(whole) + " --quiet");
   ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
@@ -1417,21 +1414,6 @@ TEST(CliRobot, EvolvesBodiesAndControllersWithProtectionAndResumesExactly) {
   fs::remove_all(dir);
 }
 
-// The best robot's fitness is its displacement, divided by change / tolerance beyond the
-// tolerance: the same two simulations the run's own check of its best robot reports.
-void expect_fitness_divided_beyond(double tolerance, const fs::path& run_dir) {
-  const auto best = nlohmann::json::parse(file_text(run_dir / "best.json"));
-  const auto summary = nlohmann::json::parse(file_text(run_dir / "summary.json"));
-  const auto& check = summary["best_time_step_check"];
-  ASSERT_TRUE(check["completed"].get<bool>()) << summary.dump();
-  const double change = check["relative_change"].get<double>();
-  EXPECT_NEAR(best["step_change_on_halving"].get<double>(), change, 1e-12) << best.dump();
-  const double distance = best["displacement_voxels"].get<double>();
-  EXPECT_DOUBLE_EQ(distance, check["displacement_voxels"].get<double>());
-  EXPECT_NEAR(best["fitness"].get<double>(), change > tolerance ? distance * tolerance / change : distance,
-              1e-12 * distance);
-}
-
 // --step-tolerance: every robot is also simulated at half its step, and the fitness of one that
 // changes by more than the tolerance is divided by change / tolerance; the run records the
 // setting, resumes exactly with it, and a bad value in a config file names the field.
@@ -1444,49 +1426,34 @@ TEST(CliRobot, StepToleranceScoresEachRobotAtHalfItsStepAndResumesExactly) {
   const auto config = nlohmann::json::parse(file_text(dir / "part" / "config.json"));
   EXPECT_EQ(config["step_tolerance"].get<double>(), 0.05) << config.dump();
 
-  expect_fitness_divided_beyond(0.05, dir / "whole");
-  if (::testing::Test::HasFatalFailure()) return;
+  // The best robot's fitness is its displacement, divided by change / 0.05 beyond 5 %: the same
+  // two simulations the run's own check of its best robot reports.
+  const auto best = nlohmann::json::parse(file_text(dir / "whole" / "best.json"));
+  const auto summary = nlohmann::json::parse(file_text(dir / "whole" / "summary.json"));
+  const auto& check = summary["best_time_step_check"];
+  ASSERT_TRUE(check["completed"].get<bool>()) << summary.dump();
+  const double change = check["relative_change"].get<double>();
+  EXPECT_NEAR(best["step_change_on_halving"].get<double>(), change, 1e-12) << best.dump();
+  const double distance = best["displacement_voxels"].get<double>();
+  EXPECT_DOUBLE_EQ(distance, check["displacement_voxels"].get<double>());
+  EXPECT_NEAR(best["fitness"].get<double>(), change > 0.05 ? distance * 0.05 / change : distance, 1e-12 * distance);
 
-  // Unasked, walking robots are checked at 2 %.
-  const std::string small = "robot --shape 3x3x3 --population 6 --cycles 2 --settle 0.1 --threads 2 --quiet";
-  const CliRun checked = run(small + " --generations 1 --out " + (dir / "default").string());
-  ASSERT_EQ(checked.exit_code, 0) << checked.output;
-  EXPECT_EQ(nlohmann::json::parse(file_text(dir / "default" / "config.json"))["step_tolerance"].get<double>(), 0.02);
-  expect_fitness_divided_beyond(0.02, dir / "default");
+  // Without the setting robots score by distance alone; config.json says it was unset.
+  const CliRun plain = run("robot --shape 3x3x3 --population 6 --cycles 2 --settle 0.1 --threads 2 --quiet "
+                           "--generations 1 --out " + (dir / "plain").string());
+  ASSERT_EQ(plain.exit_code, 0) << plain.output;
+  EXPECT_TRUE(nlohmann::json::parse(file_text(dir / "plain" / "config.json"))["step_tolerance"].is_null());
+  EXPECT_FALSE(nlohmann::json::parse(file_text(dir / "plain" / "best.json")).contains("step_change_on_halving"));
 
-  // "off" scores by distance alone, and so does a run saved before the check was the default (no
-  // step_tolerance in its config.json): it resumes as it was made.
-  const auto erase_step_tolerance = [](const fs::path& part) {
-    auto config = nlohmann::json::parse(file_text(part / "config.json"));
-    ASSERT_EQ(config["step_tolerance"], "off");
-    config.erase("step_tolerance");
-    std::ofstream(part / "config.json") << config.dump(2);
-  };
-  expect_robot_resumes_exactly(small + " --step-tolerance off", dir / "off", 3, 2, erase_step_tolerance);
-  if (::testing::Test::HasFatalFailure()) return;
-  for (const char* run_dir : {"whole", "part"}) {
-    EXPECT_EQ(nlohmann::json::parse(file_text(dir / "off" / run_dir / "config.json"))["step_tolerance"], "off");
-    EXPECT_FALSE(nlohmann::json::parse(file_text(dir / "off" / run_dir / "best.json")).contains("step_change_on_halving"));
-  }
-
-  // Pareto selection would rank on the undivided displacement: off unless asked, refused if asked.
-  const CliRun pareto_default = run(small + " --generations 1 --selection pareto --out " + (dir / "pareto").string());
-  ASSERT_EQ(pareto_default.exit_code, 0) << pareto_default.output;
-  EXPECT_EQ(nlohmann::json::parse(file_text(dir / "pareto" / "config.json"))["step_tolerance"], "off");
   const CliRun pareto = run("robot --step-tolerance 0.02 --selection pareto --out " + (dir / "x").string());
   EXPECT_EQ(pareto.exit_code, 2) << pareto.output;
   EXPECT_NE(pareto.output.find("selection = pareto also ranks on the displacement"), std::string::npos) << pareto.output;
-  for (const nlohmann::json& bad : {nlohmann::json(0.0), nlohmann::json(1.5), nlohmann::json("of"), nlohmann::json(true)}) {
+  for (const double bad : {0.0, 1.5}) {
     std::ofstream(dir / "bad.json") << nlohmann::json{{"step_tolerance", bad}, {"generations", 1}}.dump();
     const CliRun refused = run("robot --config " + (dir / "bad.json").string() + " --out " + (dir / "x").string());
     EXPECT_EQ(refused.exit_code, 2) << refused.output;
     EXPECT_NE(refused.output.find("step_tolerance"), std::string::npos) << refused.output;
     EXPECT_NE(refused.output.find("(0, 1]"), std::string::npos) << refused.output;
-  }
-  for (const char* bad : {"0", "2", "of", "nan"}) {
-    const CliRun refused = run(std::string("robot --step-tolerance ") + bad + " --out " + (dir / "x").string());
-    EXPECT_EQ(refused.exit_code, 2) << refused.output;
-    EXPECT_NE(refused.output.find("neither a tolerance in (0, 1]"), std::string::npos) << refused.output;
   }
   fs::remove_all(dir);
 }

@@ -82,54 +82,6 @@ TEST(RunSettings, TomlFilesTakeEachSettingsType) {
             std::string::npos);
 }
 
-// step_tolerance has three states: unset (the task's default), off, or a tolerance. Unset
-// resolves to 2 % for walking robots under fitness or random selection (engines neat and es), off
-// for the other tasks and under pareto selection; each state survives config.json and TOML.
-TEST(RunSettings, StepToleranceDefaultsByTaskAndSelectionAndRoundTrips) {
-  const auto resolved = [](RobotSettings s) { return *s.task_defaults().step_tolerance; };
-  RobotSettings walking;
-  EXPECT_EQ(resolved(walking), StepTolerance{kDefaultStepTolerance});
-  walking.selection = engines::SelectionMode::kRandom;
-  EXPECT_EQ(resolved(walking), StepTolerance{kDefaultStepTolerance});
-  walking.selection = engines::SelectionMode::kPareto;
-  EXPECT_EQ(resolved(walking), StepTolerance{});
-  RobotSettings es;
-  es.engine = "es";
-  EXPECT_EQ(resolved(es), StepTolerance{kDefaultStepTolerance});
-  for (const char* task : {"cage-reach", "cage-move", "electro"}) {
-    RobotSettings other;
-    other.task = task;
-    EXPECT_EQ(resolved(other), StepTolerance{}) << task;
-  }
-  for (const std::optional<StepTolerance>& state :
-       {std::optional<StepTolerance>{}, std::optional<StepTolerance>{StepTolerance{}},
-        std::optional<StepTolerance>{StepTolerance{0.05}}}) {
-    RobotSettings s;
-    s.step_tolerance = state;
-    RobotSettings back;
-    robot_settings_table().apply(back, robot_settings_table().to_json(s), "config.json");
-    EXPECT_EQ(back.step_tolerance, state) << robot_settings_table().to_json(s).dump();
-  }
-  const auto dir = test::fresh_directory("evovox_runs_step_tolerance_toml");
-  std::ofstream(dir / "off.toml") << "step_tolerance = \"off\"\n";
-  EXPECT_EQ(robot_settings_table().from_file(dir / "off.toml", RobotSettings{}).step_tolerance,
-            std::optional<StepTolerance>{StepTolerance{}});
-  std::ofstream(dir / "tight.toml") << "step_tolerance = 0.01\n";
-  EXPECT_EQ(robot_settings_table().from_file(dir / "tight.toml", RobotSettings{}).step_tolerance,
-            std::optional<StepTolerance>{StepTolerance{0.01}});
-  std::ofstream(dir / "bad.toml") << "step_tolerance = \"loose\"\n";
-  EXPECT_NE(input_error_of([&] { robot_settings_table().from_file(dir / "bad.toml", RobotSettings{}); })
-                .find("field 'step_tolerance' = \"loose\" is neither a tolerance in (0, 1] nor \"off\""),
-            std::string::npos);
-  // Asked for where it does not apply: refused, naming the field.
-  RobotSettings caged;
-  caged.task = "cage-move";
-  caged.step_tolerance = StepTolerance{0.02};
-  std::string error;
-  EXPECT_FALSE(caged.IsValid(&error));
-  EXPECT_NE(error.find("step_tolerance checks a walking robot's displacement"), std::string::npos) << error;
-}
-
 TEST(RunSettings, GradientSettingsAndOptionalLimitsRoundTrip) {
   TuneSettings s = small_tune();
   nlohmann::json doc = tune_settings_table().to_json(s);
@@ -239,15 +191,6 @@ TEST(TaskFromConfig, RebuildsTheLocomotionTaskAndRefusesUnknownTasks) {
   EXPECT_EQ(rules_of(task_from_config(saved, "config.json")).physics.model, softbody::PhysicsModel::kVoxelyzeMidFrame);
   saved["physics"] = "voxelyze-corrected";
   EXPECT_EQ(rules_of(task_from_config(saved, "config.json")).physics.model, softbody::PhysicsModel::kVoxelyzeCorrected);
-  // A run saved before the step check was the default (no step_tolerance, or the null that
-  // meant off) is rebuilt without it; one saved since names its tolerance or "off".
-  saved = robot_settings_table().to_json(es.task_defaults());
-  EXPECT_EQ(saved["step_tolerance"], kDefaultStepTolerance);
-  EXPECT_EQ(rules_of(task_from_config(saved, "config.json")).step_tolerance, StepTolerance{kDefaultStepTolerance});
-  saved["step_tolerance"] = nullptr;
-  EXPECT_EQ(rules_of(task_from_config(saved, "config.json")).step_tolerance, StepTolerance{});
-  saved.erase("step_tolerance");
-  EXPECT_EQ(rules_of(task_from_config(saved, "config.json")).step_tolerance, StepTolerance{});
   saved["physics_revision"] = 7;
   EXPECT_NE(input_error_of([&] { task_from_config(saved, "config.json"); }).find("physics_revision = 7"), std::string::npos);
 

@@ -40,12 +40,6 @@ namespace evovox::runs {
 bool is_robot_task(const std::string& name);
 inline constexpr const char* kRobotTasks = "locomotion, cage-reach, cage-move, electro";
 
-// A walking robot's step check (LocomotionOptions::step_tolerance): a relative tolerance in
-// (0, 1], or std::nullopt for off. "off" in files and on the command line.
-using StepTolerance = std::optional<double>;
-// What walking robots are checked against unless told otherwise (2 %); it doubles a run's time.
-using locomotion::kDefaultStepTolerance;
-
 struct RobotSettings {
   // What the robots are evolved for: locomotion (chapter 2), cage-reach or cage-move (chapter 3:
   // reach out of, or squeeze out of, a cage through its apertures), electro (chapter 4: walk,
@@ -108,11 +102,9 @@ struct RobotSettings {
   locomotion::Penalty penalty = locomotion::Penalty::kNone;
   // Locomotion: also simulate each robot at half its step and divide the fitness of one whose
   // displacement changes by more than this on halving by change / tolerance
-  // (LocomotionOptions::step_tolerance), or off (one simulation per robot). Unset: the task's
-  // default (task_defaults()): kDefaultStepTolerance for walking robots under fitness or random
-  // selection, off for the cage and electro tasks and under pareto selection. A run saved before
-  // the check was the default resumes off (keep_saved_run_semantics), as it was made.
-  std::optional<StepTolerance> step_tolerance;
+  // (LocomotionOptions::step_tolerance). Unset: one simulation per robot (runs saved before it
+  // existed resume so).
+  std::optional<double> step_tolerance;
   std::optional<double> min_fill;
   std::optional<double> min_muscle;
   std::optional<double> min_muscle_grid;
@@ -174,7 +166,7 @@ electro::ElectroOptions electro_options(const RobotSettings& settings, const Gri
 // Settings newer than a saved run (its config.json) take the value the run was made with, so a
 // resumed or rebuilt run is the one it was: the first physics model (classic) when the file names
 // none, voxelyze-mid-frame for a voxelyze run saved without a physics_revision, no muscle rule on
-// the grid when it has no min_muscle_grid, no step check when its step_tolerance is absent or null.
+// the grid when it has no min_muscle_grid.
 void keep_saved_run_semantics(RobotSettings& settings, const nlohmann::json& saved_config);
 
 // The cage task's options the settings describe (cage, aperture, behaviour, cycles, physics);

@@ -45,11 +45,6 @@ inline constexpr double kMaxSimulatedTimeS = 600.0;
 inline constexpr double kMaxVelocityJitterMPerS = 1.0;
 // (and at most softbody::kMaxSimulationSteps integration steps).
 
-// The step tolerance `evovox robot` scores walking robots with unless told otherwise
-// (LocomotionOptions::step_tolerance): issue 12's "a displacement that changes by less than 2 %
-// when the step is halved" (docs/soft-robots.md, "Selecting for a converged step").
-inline constexpr double kDefaultStepTolerance = 0.02;
-
 struct LocomotionOptions {
   softbody::PhysicsOptions physics;
   // Settling before actuation starts (s): the robot drops onto the floor and comes to rest, so
@@ -69,10 +64,9 @@ struct LocomotionOptions {
   // for a converged step"): set, the task also simulates each valid robot at exactly half its
   // step, and a robot whose displacement changes by a relative `change` > this tolerance on
   // halving has its fitness multiplied by tolerance / change (a robot within it keeps its
-  // fitness). The objective stays the displacement at the run's step. Unset (the library's
-  // default; `evovox robot` sets kDefaultStepTolerance): one simulation per robot, fitness as
-  // measured. In (0, 1]; a valid robot then costs three times as much (the half step's run twice
-  // the first's).
+  // fitness). The objective stays the displacement at the run's step. Unset (the default): one
+  // simulation per robot, fitness as measured. In (0, 1]; a valid robot then costs three times
+  // as much (the half step's run twice the first's).
   std::optional<double> step_tolerance;
 
   bool IsValid(std::string* error) const;
