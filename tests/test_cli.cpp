@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -1201,16 +1202,22 @@ TEST(CliRobot, AnEvolvedGaitGoesAsFarAsInVoxelyze) {
   fs::remove_all(dir);
 }
 
-// The champions evolved with --step-tolerance 0.02 (docs/evidence/robots/step-tolerance/, seeds
-// with soft robots: 1, 4, 5) replay their run's distance from the .vxa and change by less than
-// 2 % at half the step, as the run measured; swept over the three.
-class StepToleranceChampion : public ::testing::TestWithParam<int> {};
+// The champions evolved with --step-tolerance 0.02 replay their run's distance and change by
+// less than 2 % at half the step, as the run measured: NEAT's (docs/evidence/robots/step-tolerance/,
+// the .vxa of the seeds with soft robots: 1, 4, 5) and engine es's (docs/evidence/es/step-tolerance/,
+// best_robot.json with its per-voxel phases, seeds 1-5).
+struct Champion {
+  std::string evidence;     // under docs/evidence/
+  std::string robot;        // the best robot's file there
+  std::string generations;  // its run's generations.csv there
+};
+
+class StepToleranceChampion : public ::testing::TestWithParam<Champion> {};
 
 TEST_P(StepToleranceChampion, ReplaysItsDistanceAndIsWithinTwoPercentAtHalfTheStep) {
-  const fs::path evidence = fs::path(EVOVOX_SOURCE_DIR) / "docs/evidence/robots/step-tolerance";
-  const std::string seed = std::to_string(GetParam());
+  const fs::path evidence = fs::path(EVOVOX_SOURCE_DIR) / "docs/evidence" / GetParam().evidence;
   // The run's best displacement: the last row's best_displacement_voxels (column 8).
-  std::istringstream rows(file_text(evidence / ("generations-seed-" + seed + ".csv")));
+  std::istringstream rows(file_text(evidence / GetParam().generations));
   std::string line, last;
   while (std::getline(rows, line)) {
     if (!line.empty()) last = line;
@@ -1220,9 +1227,9 @@ TEST_P(StepToleranceChampion, ReplaysItsDistanceAndIsWithinTwoPercentAtHalfTheSt
   for (std::string cell; std::getline(cell_stream, cell, ',');) cells.push_back(cell);
   ASSERT_GE(cells.size(), 8u) << last;
   const double recorded = std::stod(cells[7]);
-  const std::string vxa = (evidence / ("best-seed-" + seed + ".vxa")).string();
-  const CliRun full = run("simulate " + vxa + " --json");
-  const CliRun half = run("simulate " + vxa + " --dt-fraction 0.225 --json");
+  const std::string robot = (evidence / GetParam().robot).string();
+  const CliRun full = run("simulate " + robot + " --json");
+  const CliRun half = run("simulate " + robot + " --dt-fraction 0.225 --json");
   ASSERT_EQ(full.exit_code, 0) << full.output;
   ASSERT_EQ(half.exit_code, 0) << half.output;
   const double d = nlohmann::json::parse(full.output)["displacement_voxels"].get<double>();
@@ -1231,7 +1238,27 @@ TEST_P(StepToleranceChampion, ReplaysItsDistanceAndIsWithinTwoPercentAtHalfTheSt
   EXPECT_LT(std::abs(d - h) / h, 0.02) << d << " at the step, " << h << " at half of it";
 }
 
-INSTANTIATE_TEST_SUITE_P(Seeds, StepToleranceChampion, ::testing::Values(1, 4, 5));
+std::vector<Champion> step_tolerance_champions() {
+  std::vector<Champion> all;
+  for (const char* seed : {"1", "4", "5"}) {
+    all.push_back({"robots/step-tolerance", std::string("best-seed-") + seed + ".vxa",
+                   std::string("generations-seed-") + seed + ".csv"});
+  }
+  for (const char* seed : {"1", "2", "3", "4", "5"}) {
+    all.push_back({"es/step-tolerance", std::string("checked-best-seed-") + seed + ".json",
+                   std::string("checked-generations-seed-") + seed + ".csv"});
+  }
+  return all;
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, StepToleranceChampion, ::testing::ValuesIn(step_tolerance_champions()),
+                         [](const ::testing::TestParamInfo<Champion>& info) {
+                           std::string name = info.param.evidence + "_" + info.param.robot;
+                           for (char& c : name) {
+                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           }
+                           return name;
+                         });
 
 TEST(CliRobot, SimulatesACagedRobotAsTheCageTaskScoresIt) {
   // The best soft robot of the section 3.4 evidence (docs/soft-robots.md): 81 voxels, 5 of them

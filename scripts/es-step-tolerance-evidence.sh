@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# The step check with engine es (docs/soft-robots.md, "Selecting for a converged step"): for
+# seeds 1-5, chapter 6's exploratory setting (15 + 15 robots, 10 cycles, 4x4x4, 150 generations)
+# with `--step-tolerance 0.02` and without it; best robots, generations.csv and wall times are
+# copied to the evidence directory. About 20 minutes on two cores.
+#
+#   bash scripts/es-step-tolerance-evidence.sh build/cli/evovox docs/evidence/es/step-tolerance /tmp/es-st
+set -euo pipefail
+if [ $# -ne 3 ]; then
+  echo "usage: $0 EVOVOX EVIDENCE_DIR RUNS_DIR" >&2
+  exit 2
+fi
+evovox=$1
+evidence=$2
+runs=$3
+job=(robot --engine es --population 30 --min-fill 0.1 --min-muscle 0.05 --min-muscle-grid 0 --cycles 10
+     --generations 150 --quiet)
+mkdir -p "$evidence" "$runs"
+echo "seed,kind,seconds" > "$evidence/times.csv"
+for k in 1 2 3 4 5; do
+  for kind in checked off; do
+    dir="$runs/$kind-seed-$k"
+    rm -rf "$dir"
+    extra=()
+    [ "$kind" = checked ] && extra=(--step-tolerance 0.02)
+    start=$(date +%s.%N)
+    "$evovox" "${job[@]}" --seed "$k" "${extra[@]}" --out "$dir"
+    end=$(date +%s.%N)
+    printf '%s,%s,%.0f\n' "$k" "$kind" "$(echo "$end - $start" | bc)" >> "$evidence/times.csv"
+    cp "$dir/best_robot.json" "$evidence/$kind-best-seed-$k.json"
+    cp "$dir/generations.csv" "$evidence/$kind-generations-seed-$k.csv"
+  done
+done
+python3 "$(dirname "$0")/timestep_convergence.py" "$evidence"/*-best-seed-*.json --search --evovox "$evovox" \
+  --csv "$evidence/timestep-search.csv"
+echo "evidence in $evidence (runs in $runs)"
