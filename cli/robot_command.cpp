@@ -150,6 +150,7 @@ json step_convergence_json(const locomotion::StepConvergence& c, const locomotio
               {"max_halvings", o.max_halvings},   {"converged", c.converged},
               {"compared", o.ensemble ? "ensemble mean" : "single run"},
               {"time_step_s", c.chosen_time_step_s()}, {"chosen_trial", c.chosen},
+              {"displacement_voxels", c.result.displacement_voxels},
               {"message", c.message},
               {"trials", trials}};
 }
@@ -344,6 +345,12 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
   // The best robot again: walking robots recorded (trajectory, VoxCad file); caged ones scored.
   locomotion::LocomotionResult result;
   std::optional<locomotion::StepCheck> step_check;
+  // The best robot's step search (simulate --converge's, at the run's --step-tolerance or 2 %):
+  // selection rewards what the run's step gives, so the run quotes its best robot's distance
+  // also at a step where halving no longer changes it, or says that it found none.
+  locomotion::StepConvergenceOptions search;
+  search.tolerance = options.step_tolerance.value_or(search.tolerance);
+  std::optional<locomotion::StepConvergence> convergence;
   std::optional<cage::CageResult> caged;
   std::optional<electro::ElectroResult> electrical;
   if (problem.electro) {
@@ -352,7 +359,8 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
     locomotion::Recording rec;
     rec.frame_interval_s = 1.0 / kReplayFrameRateHz;  // best_frames.csv, for `evovox serve`
     result = locomotion::simulate_locomotion(best->phenotype, library, options, &rec);
-    step_check = locomotion::check_time_step(best->phenotype, library, options, result);
+    convergence = locomotion::converge_time_step(best->phenotype, library, options, search);
+    step_check = locomotion::first_halving(*convergence);
     // VoxCad has one phase per material and no neural controllers: a robot with its own
     // controller (engine es) has no .vxa; best_robot.json carries it and `evovox simulate` replays it.
     if (!body.body.has_controller()) {
@@ -435,6 +443,7 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
                                        {"relative_change", step_check->relative_change},
                                        {"completed", step_check->completed}};
   }
+  if (convergence) summary["best_step_convergence"] = step_convergence_json(*convergence, search);
   write_file_atomically(dir / "summary.json", summary.dump(2) + "\n");
   if (!settings.quiet && electrical) {
     std::printf("run %s (seed %ld, electro): best robot of %zu voxels (%zu conductive) moved %.4f voxel lengths with "
@@ -459,19 +468,20 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
                 dir.c_str(), settings.seed, result.displacement_voxels, best->evaluation.fitness, best->generation,
                 evolution.history().back().evaluations, seconds);
     if (step_check && step_check->completed) {
-      // Over 2 % (or the run's --step-tolerance) the distance owes something to the step
-      // (docs/soft-robots.md).
-      const double tolerance = options.step_tolerance.value_or(0.02);
-      char verdict[200] = "converged";
-      if (step_check->relative_change >= tolerance) {
-        std::snprintf(verdict, sizeof verdict,
-                      "over %.3g %%: the distance owes something to the step; find a step for it with simulate "
-                      "--converge, and its spread with --ensemble",
-                      100.0 * tolerance);
-      }
+      // Over the tolerance the distance owes something to the step (docs/soft-robots.md).
+      const char* verdict = step_check->relative_change >= search.tolerance ? "over the tolerance" : "within it";
       std::printf("time step %.3g s; at half of it the best robot moves %.4f voxel lengths, a change of %.2f %% (%s)\n",
                   step_check->time_step_s, step_check->half_step_displacement_voxels,
                   100.0 * step_check->relative_change, verdict);
+    }
+    if (convergence && convergence->converged) {
+      std::printf("at a converged step, %.3g s, the best robot moves %.4f voxel lengths (%s)\n",
+                  convergence->chosen_time_step_s(), convergence->result.displacement_voxels,
+                  convergence->message.c_str());
+    } else if (convergence) {
+      std::printf("time-step search: %s; quote this robot's distance as a distribution (simulate --ensemble at a "
+                  "fine step)\n",
+                  convergence->message.c_str());
     }
     std::printf("robot: %s, %s, %s, %s\n",
                 (dir / (body.body.has_controller() ? "best_robot.json" : "best_robot.vxa")).c_str(), (dir / "best.png").c_str(),

@@ -1027,6 +1027,32 @@ TEST(CliRobot, EvolvesSimulatesAndRoundTripsThroughVoxCad) {
     const CliRun loud = run("robot --shape 3x3x3 --population 4 --cycles 1 --settle 0.1 --generations 1 --threads 2 --out " +
                             (dir / "loud").string());
     EXPECT_NE(loud.output.find("at half of it the best robot moves"), std::string::npos) << loud.output;
+    EXPECT_TRUE(loud.output.find("at a converged step") != std::string::npos ||
+                loud.output.find("time-step search: no step converged") != std::string::npos)
+        << loud.output;
+  }
+  // ... and searched for the step at which its distance has converged: the search `simulate
+  // --converge 0.02` makes, step for step, with the check as its first halving.
+  {
+    const auto search = summary["best_step_convergence"];
+    ASSERT_TRUE(search.is_object()) << summary.dump();
+    const CliRun converge = run("simulate " + (dir / "run" / "best_robot.json").string() + " --json --converge 0.02");
+    ASSERT_TRUE(converge.exit_code == 0 || converge.exit_code == 1) << converge.output;  // 1: no step found
+    const auto c = nlohmann::json::parse(converge.output)["time_step_convergence"];
+    EXPECT_EQ(search["converged"], c["converged"]);
+    EXPECT_EQ(search["chosen_trial"], c["chosen_trial"]);
+    EXPECT_EQ(search["tolerance"].get<double>(), 0.02);
+    ASSERT_EQ(search["trials"].size(), c["trials"].size());
+    ASSERT_GE(search["trials"].size(), 2u);
+    for (std::size_t i = 0; i < c["trials"].size(); ++i) {
+      const double d = c["trials"][i]["displacement_voxels"].get<double>();
+      EXPECT_NEAR(search["trials"][i]["displacement_voxels"].get<double>(), d, 1e-9 * std::abs(d)) << i;
+    }
+    const auto& check = summary["best_time_step_check"];
+    EXPECT_EQ(search["trials"][0]["displacement_voxels"], check["displacement_voxels"]);
+    EXPECT_EQ(search["trials"][1]["displacement_voxels"], check["half_step_displacement_voxels"]);
+    const std::size_t chosen = search["chosen_trial"].get<std::size_t>();
+    EXPECT_EQ(search["displacement_voxels"], search["trials"][chosen]["displacement_voxels"]);
   }
   // The .vxa's environment applies: half the actuation frequency, twice the actuated time.
   {

@@ -471,6 +471,27 @@ TEST(StepCheck, HalvesTheStepTheRobotWasScoredWith) {
   EXPECT_FALSE(check_time_step(walker(3), lib, strict, refused).completed);
 }
 
+// A run that searches its best robot's step reads the check off the search's first halving:
+// the same numbers as simulating at half the step, and incomplete for a refused robot.
+TEST(StepCheck, IsTheFirstHalvingOfAStepSearch) {
+  const MaterialLibrary lib = MaterialLibrary::builtin("soft-robot");
+  LocomotionOptions o;
+  o.actuation_cycles = 3;
+  const StepConvergence search = converge_time_step(walker(3), lib, o, StepConvergenceOptions{});
+  const StepCheck read = first_halving(search);
+  const StepCheck check = check_time_step(walker(3), lib, o, simulate_locomotion(walker(3), lib, o));
+  ASSERT_TRUE(check.completed);
+  EXPECT_TRUE(read.completed);
+  EXPECT_EQ(read.time_step_s, check.time_step_s);
+  EXPECT_EQ(read.displacement_voxels, check.displacement_voxels);
+  EXPECT_EQ(read.half_step_displacement_voxels, check.half_step_displacement_voxels);
+  EXPECT_EQ(read.relative_change, check.relative_change);
+  LocomotionOptions strict = o;
+  strict.rules.min_muscle_fraction = 1.0;
+  EXPECT_FALSE(first_halving(converge_time_step(walker(3), lib, strict, StepConvergenceOptions{})).completed);
+  EXPECT_FALSE(first_halving(StepConvergence{}).completed);
+}
+
 // --step-tolerance: the task's fitness is the displacement divided by change / tolerance when
 // halving the step changes it by more than the tolerance, the change computed from the two
 // simulations themselves; a robot within the tolerance keeps its fitness. Swept over two walkers

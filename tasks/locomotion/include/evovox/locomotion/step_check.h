@@ -5,6 +5,7 @@
 // run reports this check for its best robot.
 
 #include "evovox/locomotion/locomotion_task.h"
+#include "evovox/locomotion/step_convergence.h"
 
 namespace evovox::locomotion {
 
@@ -21,5 +22,10 @@ struct StepCheck {
 // `options`) used. Throws InputError for invalid options.
 StepCheck check_time_step(const VoxelLayout& phenotype, const MaterialLibrary& library,
                           const LocomotionOptions& options, const LocomotionResult& scored);
+
+// The same check read off a step search (converge_time_step): its first two trials are the
+// robot at its step and at exactly half of it, so a caller that runs the search need not
+// simulate the robot again for the check.
+StepCheck first_halving(const StepConvergence& search);
 
 }  // namespace evovox::locomotion
