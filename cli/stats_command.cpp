@@ -58,7 +58,7 @@ struct Treatment {
 // best of the last generation (the seed's "resulting structure" at the end of a run, 7.3.5), the
 // best ever up to an earlier generation (a look part-way through, from generations.csv), or the
 // best ever re-measured at half the time step (a walking run's check of a step-dependent model).
-enum class Measured { kBestEver, kFinalGeneration, kBestEverAtGeneration, kHalfStep };
+enum class Measured { kBestEver, kFinalGeneration, kBestEverAtGeneration, kHalfStep, kConvergedStep };
 
 struct Comparison {
   Measured measured = Measured::kBestEver;
@@ -157,6 +157,22 @@ Run load_run(const fs::path& dir, const Comparison& how) {
       }
       run.values.push_back(check.at("half_step_displacement_voxels").get<double>());
       // The re-measured champion has no fitness of its own at half the step.
+    } else if (measured == Measured::kConvergedStep) {
+      if (run.objectives.size() != 1 || run.objectives.front().name != "displacement_voxels" ||
+          !summary.contains("best_step_convergence")) {
+        throw InputError(summary_path.string() +
+                         ": --at-converged-step: not a walking run with a step search for its champion "
+                         "(best_step_convergence; runs made before 2026-12-24 have none: `evovox simulate "
+                         "best_robot.json --converge 0.02` searches one)");
+      }
+      const json& search = summary.at("best_step_convergence");
+      // A champion without a converged step has no distance that is a measurement to compare.
+      if (!search.at("converged").get<bool>()) {
+        throw InputError(summary_path.string() + ": --at-converged-step: the champion has no converged step (" +
+                         search.at("message").get<std::string>() +
+                         "); compare such runs by ensembles, or with --at-half-step");
+      }
+      run.values.push_back(search.at("displacement_voxels").get<double>());
     } else if (measured != Measured::kBestEverAtGeneration) {  // that one is read from generations.csv below
       for (const core::Quantity& q : run.objectives) {
         run.values.push_back(measured == Measured::kFinalGeneration
@@ -276,15 +292,16 @@ void print_group(const std::vector<core::Quantity>& q, const std::vector<std::si
 
 int run_stats(const std::vector<std::string>& dirs, const std::string& out_dir, bool no_plot,
               const std::string& layout_choice, const std::string& require, std::optional<long> generation,
-              bool at_half_step) {
+              bool at_half_step, bool at_converged_step) {
   // CLI11 has checked the layout against best-ever and final, the generation against >= 0; the
   // three ways of choosing what is compared exclude each other.
   Comparison how;
   how.require = require;
   if (static_cast<int>(layout_choice == "final") + static_cast<int>(generation.has_value()) +
-          static_cast<int>(at_half_step) >
+          static_cast<int>(at_half_step) + static_cast<int>(at_converged_step) >
       1) {
-    throw InputError("--layout final, --generation and --at-half-step choose what is compared: give one of them");
+    throw InputError(
+        "--layout final, --generation, --at-half-step and --at-converged-step choose what is compared: give one of them");
   }
   if (generation && !require.empty()) {
     throw InputError("--require and --generation: a run records the measurements of its final champion only");
@@ -295,6 +312,7 @@ int run_stats(const std::vector<std::string>& dirs, const std::string& out_dir, 
     how.generation = *generation;
   }
   if (at_half_step) how.measured = Measured::kHalfStep;
+  if (at_converged_step) how.measured = Measured::kConvergedStep;
   const Measured measured = how.measured;
   long left_out_a = 0, left_out_b = 0;
   const Treatment a = load_treatment(dirs[0], how, &left_out_a);
@@ -360,6 +378,8 @@ int run_stats(const std::vector<std::string>& dirs, const std::string& out_dir, 
              ? "of each run's best individual evaluated up to generation " + std::to_string(how.generation)
          : measured == Measured::kHalfStep
              ? std::string("of each run's best individual ever evaluated, re-measured at half the time step")
+         : measured == Measured::kConvergedStep
+             ? std::string("of each run's best individual ever evaluated, at the step its run's search found converged")
              : std::string("of each run's best individual ever evaluated"))
      << (std::any_of(objectives.begin(), objectives.end(),
                      [](const core::Quantity& q) { return q.goal == core::Goal::kTowardZero; })
@@ -456,8 +476,12 @@ Action register_stats_command(CLI::App& app) {
   cmd->add_flag("--at-half-step", *at_half_step,
                 "Walking runs: compare each champion's displacement re-measured at half the time step "
                 "(summary.json best_time_step_check), for models whose result depends on the step");
-  return [dirs, out, no_plot, layout, require, generation, at_half_step]() {
-    return run_stats(*dirs, *out, *no_plot, *layout, *require, *generation, *at_half_step);
+  auto at_converged_step = std::make_shared<bool>(false);
+  cmd->add_flag("--at-converged-step", *at_converged_step,
+                "Walking runs: compare each champion's displacement at the step its run's search found converged "
+                "(summary.json best_step_convergence); a run whose champion has none is refused");
+  return [dirs, out, no_plot, layout, require, generation, at_half_step, at_converged_step]() {
+    return run_stats(*dirs, *out, *no_plot, *layout, *require, *generation, *at_half_step, *at_converged_step);
   };
 }
 

@@ -768,9 +768,10 @@ TEST(CliProfileAndStats, ProfileBoundsAndAComparison) {
 namespace {
 
 // A walking run's files as `robot` writes them, with chosen values: its best displacement at
-// generations 0..2 (the last is the run's best ever) and its champion at half the step.
+// generations 0..2 (the last is the run's best ever), its champion at half the step and at the
+// step its search found converged (none when unset).
 void write_walking_run(const fs::path& dir, const std::vector<double>& best_by_generation, double half_step,
-                       bool half_step_completed = true) {
+                       bool half_step_completed = true, std::optional<double> converged_step = std::nullopt) {
   fs::create_directories(dir);
   std::ofstream csv(dir / "generations.csv");
   csv << "generation,best_fitness,median_fitness,species,best_ever_fitness,evaluations,cache_hits,"
@@ -790,7 +791,11 @@ void write_walking_run(const fs::path& dir, const std::vector<double>& best_by_g
       {"best_measurements", {{"voxels", 20.0}}},
       {"best_time_step_check",
        {{"completed", half_step_completed}, {"displacement_voxels", best}, {"half_step_displacement_voxels", half_step},
-        {"relative_change", std::abs(best - half_step) / half_step}, {"time_step_s", 1e-4}}}};
+        {"relative_change", std::abs(best - half_step) / half_step}, {"time_step_s", 1e-4}}},
+      {"best_step_convergence",
+       {{"converged", converged_step.has_value()},
+        {"displacement_voxels", converged_step.value_or(best)},
+        {"message", converged_step ? "converged: from 5e-05 s" : "no step converged in 5 halvings"}}}};
   std::ofstream(dir / "summary.json") << summary.dump(2) << "\n";
 }
 
@@ -810,15 +815,16 @@ std::vector<double> stats_row(const fs::path& out) {
 
 }  // namespace
 
-TEST(CliStats, AnEarlierGenerationAndTheHalfStep) {
-  // Treatment a is ahead at the end, behind at generation 1, far behind at half the step: the
-  // three ways of comparing give three different answers, so each reads its own numbers.
+TEST(CliStats, AnEarlierGenerationTheHalfStepAndTheConvergedStep) {
+  // Treatment a is ahead at the end, behind at generation 1, far behind at half the step and
+  // somewhat behind at the converged step: the four ways of comparing give four different
+  // answers, so each reads its own numbers.
   const fs::path dir = fresh_dir("evovox_cli_stats_looks");
   const std::vector<std::vector<double>> a = {{0.5, 1, 10}, {0.5, 2, 11}, {0.5, 3, 12}};
   const std::vector<std::vector<double>> b = {{0.5, 4, 7}, {0.5, 5, 8}, {0.5, 6, 9}};
   for (int k = 0; k < 3; ++k) {
-    write_walking_run(dir / "a" / ("seed-" + std::to_string(k + 1)), a[k], 0.5 + 0.1 * k);
-    write_walking_run(dir / "b" / ("seed-" + std::to_string(k + 1)), b[k], 20.0 + k);
+    write_walking_run(dir / "a" / ("seed-" + std::to_string(k + 1)), a[k], 0.5 + 0.1 * k, true, 3.0 + k);
+    write_walking_run(dir / "b" / ("seed-" + std::to_string(k + 1)), b[k], 20.0 + k, true, 4.5 + k);
   }
   const std::string both = "stats " + (dir / "a").string() + " " + (dir / "b").string() + " --no-plot";
   // stats with `options`: it must succeed and say what it compared; its row of stats.csv.
@@ -844,6 +850,10 @@ TEST(CliStats, AnEarlierGenerationAndTheHalfStep) {
   ASSERT_EQ(r.size(), 3u);
   EXPECT_DOUBLE_EQ(r[0], 0.6);
   EXPECT_DOUBLE_EQ(r[1], 21.0);
+  r = compare(" --at-converged-step", "at the step its run's search found converged");
+  ASSERT_EQ(r.size(), 3u);
+  EXPECT_DOUBLE_EQ(r[0], 4.0);
+  EXPECT_DOUBLE_EQ(r[1], 5.5);
 
   // Bad requests: a generation the runs do not have, two ways at once, a check that failed.
   const CliRun beyond = run(both + " --generation 3 --out " + (dir / "beyond").string());
@@ -851,9 +861,11 @@ TEST(CliStats, AnEarlierGenerationAndTheHalfStep) {
   EXPECT_NE(beyond.output.find("generations.csv: --generation 3: no such generation (the run has 0 .. 2)"),
             std::string::npos)
       << beyond.output;
-  const CliRun two = run(both + " --generation 1 --at-half-step --out " + (dir / "two").string());
-  EXPECT_EQ(two.exit_code, 2);
-  EXPECT_NE(two.output.find("give one of them"), std::string::npos) << two.output;
+  for (const char* pair : {" --generation 1 --at-half-step", " --at-half-step --at-converged-step"}) {
+    const CliRun two = run(both + pair + " --out " + (dir / "two").string());
+    EXPECT_EQ(two.exit_code, 2);
+    EXPECT_NE(two.output.find("give one of them"), std::string::npos) << two.output;
+  }
   EXPECT_EQ(run(both + " --generation -1").exit_code, 2);
   write_walking_run(dir / "b" / "seed-4", {0.5, 1, 2}, 1.0, false);
   const CliRun failed = run(both + " --at-half-step --out " + (dir / "failed").string());
@@ -861,6 +873,21 @@ TEST(CliStats, AnEarlierGenerationAndTheHalfStep) {
   EXPECT_NE(failed.output.find("seed-4/summary.json: --at-half-step: the champion's half-step simulation did not complete"),
             std::string::npos)
       << failed.output;
+  const CliRun unconverged = run(both + " --at-converged-step --out " + (dir / "unconverged").string());
+  EXPECT_EQ(unconverged.exit_code, 2);
+  EXPECT_NE(unconverged.output.find("seed-4/summary.json: --at-converged-step: the champion has no converged step "
+                                    "(no step converged in 5 halvings)"),
+            std::string::npos)
+      << unconverged.output;
+  fs::remove(dir / "b" / "seed-4" / "summary.json");
+  write_walking_run(dir / "b" / "seed-4", {0.5, 1, 2}, 1.0);
+  auto old = nlohmann::json::parse(file_text(dir / "b" / "seed-4" / "summary.json"));
+  old.erase("best_step_convergence");  // a run made before the search
+  std::ofstream(dir / "b" / "seed-4" / "summary.json") << old.dump();
+  const CliRun before = run(both + " --at-converged-step --out " + (dir / "before").string());
+  EXPECT_EQ(before.exit_code, 2);
+  EXPECT_NE(before.output.find("--at-converged-step: not a walking run with a step search"), std::string::npos)
+      << before.output;
   fs::remove_all(dir);
 }
 
