@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The step check with engine es (docs/soft-robots.md, "Selecting for a converged step"): for
 # seeds 1-5, chapter 6's exploratory setting (15 + 15 robots, 10 cycles, 4x4x4, 150 generations)
-# with `--step-tolerance 0.02` and without it; best robots, generations.csv and wall times are
-# copied to the evidence directory. About 20 minutes on two cores.
+# with `--step-tolerance 0.02` and without it; best robots, generations.csv, summaries and wall
+# times are copied to the evidence directory, with `evovox stats --at-converged-step` of the two.
+# About 20 minutes on two cores.
 #
 #   bash scripts/es-step-tolerance-evidence.sh build/cli/evovox docs/evidence/es/step-tolerance /tmp/es-st
 set -euo pipefail
@@ -29,8 +30,13 @@ for k in 1 2 3 4 5; do
     printf '%s,%s,%.0f\n' "$k" "$kind" "$(echo "$end - $start" | bc)" >> "$evidence/times.csv"
     cp "$dir/best_robot.json" "$evidence/$kind-best-seed-$k.json"
     cp "$dir/generations.csv" "$evidence/$kind-generations-seed-$k.csv"
+    cp "$dir/summary.json" "$evidence/$kind-summary-seed-$k.json"
+    mkdir -p "$runs/$kind"
+    ln -sfn "$dir" "$runs/$kind/seed-$k"  # the treatments, as `evovox stats` reads them
   done
 done
+"$evovox" stats "$runs/off" "$runs/checked" --at-converged-step --no-plot --out "$runs/stats"
+cp "$runs/stats/stats.md" "$evidence/stats-at-converged-step.md"
 python3 "$(dirname "$0")/timestep_convergence.py" "$evidence"/*-best-seed-*.json --search --evovox "$evovox" \
   --csv "$evidence/timestep-search.csv"
 echo "evidence in $evidence (runs in $runs)"
