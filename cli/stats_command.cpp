@@ -56,8 +56,9 @@ struct Treatment {
 
 // Which individual of a run is compared, and how it is measured: the best ever evaluated, the
 // best of the last generation (the seed's "resulting structure" at the end of a run, 7.3.5), the
-// best ever up to an earlier generation (a look part-way through, from generations.csv), or the
-// best ever re-measured at half the time step (a walking run's check of a step-dependent model).
+// best ever up to an earlier generation (a look part-way through, from generations.csv), the
+// best ever re-measured at half the time step (a walking run's check of a step-dependent model),
+// or the best ever at the step its run's search found its distance converged.
 enum class Measured { kBestEver, kFinalGeneration, kBestEverAtGeneration, kHalfStep, kConvergedStep };
 
 struct Comparison {
@@ -162,7 +163,7 @@ Run load_run(const fs::path& dir, const Comparison& how) {
           !summary.contains("best_step_convergence")) {
         throw InputError(summary_path.string() +
                          ": --at-converged-step: not a walking run with a step search for its champion "
-                         "(best_step_convergence; runs made before 2026-12-24 have none: `evovox simulate "
+                         "(best_step_convergence; runs made before evovox searched it have none: `evovox simulate "
                          "best_robot.json --converge 0.02` searches one)");
       }
       const json& search = summary.at("best_step_convergence");
@@ -294,7 +295,7 @@ int run_stats(const std::vector<std::string>& dirs, const std::string& out_dir, 
               const std::string& layout_choice, const std::string& require, std::optional<long> generation,
               bool at_half_step, bool at_converged_step) {
   // CLI11 has checked the layout against best-ever and final, the generation against >= 0; the
-  // three ways of choosing what is compared exclude each other.
+  // four ways of choosing what is compared exclude each other.
   Comparison how;
   how.require = require;
   if (static_cast<int>(layout_choice == "final") + static_cast<int>(generation.has_value()) +

@@ -5,15 +5,15 @@
 # times are copied to the evidence directory, with `evovox stats --at-converged-step` of the two.
 # About 20 minutes on two cores.
 #
-#   bash scripts/es-step-tolerance-evidence.sh build/cli/evovox docs/evidence/es/step-tolerance /tmp/es-st
+#   bash scripts/es-step-tolerance-evidence.sh [EVOVOX] [EVIDENCE_DIR] [RUNS_DIR]
+#
+# Defaults: build/cli/evovox, docs/evidence/es/step-tolerance, /tmp/es-step-tolerance.
 set -euo pipefail
-if [ $# -ne 3 ]; then
-  echo "usage: $0 EVOVOX EVIDENCE_DIR RUNS_DIR" >&2
-  exit 2
-fi
-evovox=$1
-evidence=$2
-runs=$3
+here=$(cd "$(dirname "$0")/.." && pwd)
+source "$here/scripts/timed-run.sh"
+evovox=${1:-$here/build/cli/evovox}
+evidence=${2:-$here/docs/evidence/es/step-tolerance}
+runs=${3:-/tmp/es-step-tolerance}
 job=(robot --engine es --population 30 --min-fill 0.1 --min-muscle 0.05 --min-muscle-grid 0 --cycles 10
      --generations 150 --quiet)
 mkdir -p "$evidence" "$runs"
@@ -24,10 +24,7 @@ for k in 1 2 3 4 5; do
     rm -rf "$dir"
     extra=()
     [ "$kind" = checked ] && extra=(--step-tolerance 0.02)
-    start=$(date +%s.%N)
-    "$evovox" "${job[@]}" --seed "$k" "${extra[@]}" --out "$dir"
-    end=$(date +%s.%N)
-    printf '%s,%s,%.0f\n' "$k" "$kind" "$(echo "$end - $start" | bc)" >> "$evidence/times.csv"
+    timed_run "$evidence/times.csv" "$k" "$kind" "$evovox" "${job[@]}" --seed "$k" "${extra[@]}" --out "$dir"
     cp "$dir/best_robot.json" "$evidence/$kind-best-seed-$k.json"
     cp "$dir/generations.csv" "$evidence/$kind-generations-seed-$k.csv"
     cp "$dir/summary.json" "$evidence/$kind-summary-seed-$k.json"
@@ -37,6 +34,6 @@ for k in 1 2 3 4 5; do
 done
 "$evovox" stats "$runs/off" "$runs/checked" --at-converged-step --no-plot --out "$runs/stats"
 cp "$runs/stats/stats.md" "$evidence/stats-at-converged-step.md"
-python3 "$(dirname "$0")/timestep_convergence.py" "$evidence"/*-best-seed-*.json --search --evovox "$evovox" \
+python3 "$here/scripts/timestep_convergence.py" "$evidence"/*-best-seed-*.json --search --evovox "$evovox" \
   --csv "$evidence/timestep-search.csv"
 echo "evidence in $evidence (runs in $runs)"

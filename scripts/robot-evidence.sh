@@ -10,6 +10,7 @@
 #   scripts/robot-evidence.sh build/cli/evovox voxelyze docs/evidence/robots/step-tolerance /tmp/st \
 #       --step-tolerance 0.02
 set -euo pipefail
+source "$(dirname "$0")/timed-run.sh"
 if [ $# -lt 4 ]; then
   echo "usage: $0 EVOVOX PHYSICS EVIDENCE_DIR RUNS_DIR [ROBOT OPTIONS...]" >&2
   exit 2
@@ -27,10 +28,8 @@ for k in 1 2 3 4 5; do
     rm -rf "$dir"
     extra=()
     [ "$kind" = random ] && extra=(--generations 1 --population 530)
-    start=$(date +%s.%N)
-    "$evovox" robot --seed "$k" --physics "$physics" "${extra[@]}" "$@" --out "$dir" --quiet
-    end=$(date +%s.%N)
-    printf '%s,%s,%.0f\n' "$k" "$kind" "$(echo "$end - $start" | bc)" >> "$evidence/times.csv"
+    timed_run "$evidence/times.csv" "$k" "$kind" \
+      "$evovox" robot --seed "$k" --physics "$physics" "${extra[@]}" "$@" --out "$dir" --quiet
   done
   cp "$runs/evolved-seed-$k/best_robot.vxa" "$evidence/best-seed-$k.vxa"
   cp "$runs/evolved-seed-$k/best.png" "$evidence/best-seed-$k.png"
