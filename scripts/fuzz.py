@@ -80,6 +80,9 @@ KINDS = {
     "run-config": (["runs/tune-cppn"], "config.json", "tune --resume {dir} --generations 3 --threads 1 --quiet"),
     "stats": (["runs/tune-cppn"], "generations.csv", "stats {dir} " + os.path.join(CORPUS, "runs/tune-cppn-2") + " --no-plot --out {tmp}"),
     "stats-summary": (["runs/tune-cppn"], "summary.json", "stats {dir} " + os.path.join(CORPUS, "runs/tune-cppn-2") + " --no-plot --out {tmp}"),
+    # A walking run's summary (its champion's step search), compared at the converged step.
+    "stats-walking": (["runs/robot-walk"], "summary.json",
+                      "stats {dir} " + os.path.join(CORPUS, "runs/robot-walk-2") + " --at-converged-step --no-plot --out {tmp}"),
 }
 
 EXTREMES = ["0", "-1", "1", "2", "-2147483649", "2147483648", "4294967304", "9223372036854775808", "1e400",
