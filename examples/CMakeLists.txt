@@ -26,3 +26,10 @@ add_test(NAME example.ex6_new_task COMMAND ex6_new_task)
 add_executable(ex7_gradient_design ex7_gradient_design.cpp)
 target_link_libraries(ex7_gradient_design PRIVATE evovox::resonance evovox::gradient evovox_warnings)
 add_test(NAME example.ex7_gradient_design COMMAND ex7_gradient_design)
+
+# Example 8: the NEAT engine on XOR, against the NEAT paper's figures.
+add_executable(ex8_neat_xor ex8_neat_xor.cpp)
+target_link_libraries(ex8_neat_xor PRIVATE evovox::engines evovox_warnings)
+# The test runs the paper's larger-population link rate, under which every one of 100 runs solved
+# (docs/validation.md), the slowest in 64 of the 300 generations allowed.
+add_test(NAME example.ex8_neat_xor COMMAND ex8_neat_xor 20 paper-large)
