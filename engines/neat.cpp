@@ -38,6 +38,7 @@ bool NeatOptions::IsValid(std::string* error) const {
   }
   if (!(weight_limit > 0) || !(weight_perturbation_power >= 0)) return fail("weight_limit must be > 0, power >= 0");
   if (tournament_size < 1) return fail("tournament_size must be >= 1");
+  if (!(survival_fraction > 0.0 && survival_fraction <= 1.0)) return fail("survival_fraction must lie in (0, 1]");
   if (species_dropoff_age < 1) return fail("species_dropoff_age must be >= 1");
   if (activations.empty()) return fail("activations must not be empty");
   return true;
@@ -394,8 +395,21 @@ void NeatEngine::evolve() {
       next.push_back({population_[static_cast<std::size_t>(best)].genome, 0.0, -1, {}, {best}});
       --remaining;
     }
+    // The members that may be parents: all, or the best survival_fraction of them (ties keep
+    // population order, so the draw depends on the seed alone).
+    std::vector<int> survivors;
+    if (by_fitness && options_.survival_fraction < 1.0) {
+      survivors = group;
+      std::stable_sort(survivors.begin(), survivors.end(), [&](int x, int y) {
+        return score[static_cast<std::size_t>(x)] > score[static_cast<std::size_t>(y)];
+      });
+      const auto keep = static_cast<std::size_t>(std::ceil(options_.survival_fraction * static_cast<double>(group.size())));
+      survivors.resize(std::max<std::size_t>(1, keep));
+    }
+    const std::vector<int>& parents_pool = survivors.empty() ? group : survivors;
     auto select = [&]() {
-      return by_fitness ? tournament(group, score) : group[static_cast<std::size_t>(pick(static_cast<int>(group.size())))];
+      return by_fitness ? tournament(parents_pool, score)
+                        : group[static_cast<std::size_t>(pick(static_cast<int>(group.size())))];
     };
     for (; remaining > 0; --remaining) {
       Genome child;

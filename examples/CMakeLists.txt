@@ -31,5 +31,5 @@ add_test(NAME example.ex7_gradient_design COMMAND ex7_gradient_design)
 add_executable(ex8_neat_xor ex8_neat_xor.cpp)
 target_link_libraries(ex8_neat_xor PRIVATE evovox::engines evovox_warnings)
 # The test runs the paper's larger-population link rate, under which every one of 100 runs solved
-# (docs/validation.md), the slowest in 64 of the 300 generations allowed.
+# (docs/validation.md), the slowest in 68 of the 300 generations allowed.
 add_test(NAME example.ex8_neat_xor COMMAND ex8_neat_xor 20 paper-large)

@@ -109,8 +109,8 @@ struct RunResult {
 //    add-link 0.05 (0.3 for larger populations), no connection removal. Its sigmoid is
 //    1 / (1 + exp(-4.9 x)), 4.9 times steeper than evovox's, so its weights are evovox's divided
 //    by 4.9: NEAT's reference release caps them at +-8 and perturbs by up to +-2.5, which are
-//    +-39.2 and +-12.25 here. Not mapped: selection (evovox draws parents by tournaments of two
-//    within the species, the paper from its best fraction), interspecies mating (0.001).
+//    +-39.2 and +-12.25 here. Parents are drawn uniformly from the best 20 % of their species (the
+//    reference release's survival threshold). Not mapped: interspecies mating (0.001).
 std::optional<engines::NeatOptions> settings(const char* name) {
   engines::NeatOptions options;
   options.population_size = 150;
@@ -136,6 +136,8 @@ std::optional<engines::NeatOptions> settings(const char* name) {
   options.add_node_probability = 0.03;
   options.add_connection_probability = std::strcmp(name, "paper-large") == 0 ? 0.3 : 0.05;
   options.remove_connection_probability = 0.0;
+  options.survival_fraction = 0.2;
+  options.tournament_size = 1;
   return options;
 }
 

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <random>
 
 #include "evovox/cppn/network.h"
@@ -285,12 +287,50 @@ TEST(Neat, CheckpointRestoresTheExactState) {
   EXPECT_THROW(NeatEngine::restore(engine.checkpoint(), options, 4, 2, "other outputs"), InputError);
 }
 
+// NEAT's survival threshold: with survival_fraction f only the best ceil(f n) of a species may
+// be parents. One species of clones (so the species is the population), fitness = index.
+class SurvivalFraction : public ::testing::TestWithParam<double> {};
+
+TEST_P(SurvivalFraction, OnlyTheBestOfASpeciesBecomeParents) {
+  const double fraction = GetParam();
+  NeatOptions options;
+  options.population_size = 60;
+  options.survival_fraction = fraction;
+  NeatEngine engine(options, 4, 1, 3);
+  const Genome clone = engine.population()[0].genome;
+  for (std::size_t k = 0; k < engine.population().size(); ++k) {
+    engine.population()[k].genome = clone;
+    engine.population()[k].fitness = static_cast<double>(k);
+  }
+  engine.evolve();
+  ASSERT_EQ(engine.species().size(), 1u);
+  const int survivors = static_cast<int>(std::ceil(fraction * 60));
+  int lowest_parent = 60;
+  for (const Individual& child : engine.population()) {
+    for (int parent : child.parents) lowest_parent = std::min(lowest_parent, parent);
+  }
+  EXPECT_GE(lowest_parent, 60 - survivors);
+  // With every member allowed, tournaments of two do pick from the lower part (else the test
+  // would not tell the two apart).
+  if (fraction == 1.0) {
+    EXPECT_LT(lowest_parent, 30);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Fractions, SurvivalFraction, ::testing::Values(0.01, 0.2, 0.5, 1.0));
+
 TEST(Neat, InvalidOptionsAreRefused) {
   NeatOptions options;
   options.add_node_probability = 1.5;
   std::string error;
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_THROW(NeatEngine(options, 3, 1, 1), InputError);
+  for (double bad : {0.0, -0.1, 1.5}) {
+    NeatOptions o;
+    o.survival_fraction = bad;
+    EXPECT_FALSE(o.IsValid(&error));
+    EXPECT_NE(error.find("survival_fraction"), std::string::npos);
+  }
 }
 
 }  // namespace

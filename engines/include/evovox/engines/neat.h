@@ -80,6 +80,10 @@ struct NeatOptions {
   double mutation_only_fraction = 0.25;
   // Parents are picked by tournaments of this size among their species.
   int tournament_size = 2;
+  // Only this fraction of each species, best first by selection score (at least one member),
+  // may be a parent: NEAT's survival threshold (the paper's implementation and neat-python keep
+  // 0.2, then draw parents uniformly: tournament_size 1). 1 keeps every member, evovox's default.
+  double survival_fraction = 1.0;
   // A species of at least this many members passes its champion on unchanged.
   int elitism_min_species_size = 5;
   // A species that has not improved for this many generations has its offspring share cut to
