@@ -282,6 +282,7 @@ int run_one_robot(const runs::RobotSettings& settings, const runs::RobotProblem&
     engines::NeatOptions neat;
     neat.population_size = settings.population_size();
     neat.selection = settings.selection;
+    neat.survival_fraction = settings.survival_fraction;
     auto cppn = std::make_unique<engines::CppnEvolution>(neat, cppn::chapter2_inputs(), decoder, grid, settings.voxel_size(),
                                                          pool, static_cast<std::uint64_t>(settings.seed));
     cppn->set_objectives_of(task.description());  // for --selection pareto
@@ -939,6 +940,10 @@ Action register_robot_command(CLI::App& app) {
   add_enum_option(*cmd, "--selection", s->selection,
                   "fitness: NEAT; pareto: multi-objective NEAT on the task's objectives (chapter 3: behaviour and size, "
                   "ties on a front to the behaviour); random: parents drawn at random");
+  cmd->add_option("--survival-fraction", s->survival_fraction,
+                  "Engine neat: the best share of each species that may be parents (NEAT's survival threshold; "
+                  "neat-python's is 0.2); 1: every member")
+      ->capture_default_str();
   cmd->add_option("--task", s->task,
                   "locomotion (chapter 2: walk); cage-reach or cage-move (chapter 3: reach out of, or get out of, a cage "
                   "through its apertures); electro (chapter 4: walk by action potentials through conductive cells)")

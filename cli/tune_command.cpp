@@ -143,7 +143,7 @@ void refuse_options_of_other_methods(runs::TuneMethod method, const CLI::App& co
   refuse_if_given(command, {"--optimizer", "--starts", "--budget", "--filter-radius", "--penalty", "--polish", "--polish-share"},
                   method == M::kEvolution, "applies to the gradient methods (--method gradient, hybrid or lsq)" + run);
   refuse_if_given(command, {"--hybrid-share"}, method != M::kHybrid, "applies to --method hybrid" + run);
-  refuse_if_given(command, {"--generations", "--population", "--selection", "--encoding"}, gradient_only,
+  refuse_if_given(command, {"--generations", "--population", "--selection", "--survival-fraction", "--encoding"}, gradient_only,
                   "applies to CPPN-NEAT (--method evolution, and the first part of hybrid)" + run);
   refuse_if_given(command, {"--decoder", "--inputs"}, gradient_only,
                   "sets how CPPN-NEAT's networks make layouts (--method evolution, and the first part of hybrid); the "
@@ -231,6 +231,10 @@ Action register_tune_command(CLI::App& app) {
   add_enum_option(*cmd, "--selection", settings->selection,
                   "fitness: NEAT; random: the seed's control treatment, parents drawn at random; pareto: multi-objective "
                   "NEAT (chapter 3) on the task's objectives, ties on a front to the fitness");
+  cmd->add_option("--survival-fraction", settings->survival_fraction,
+                  "CPPN-NEAT: the best share of each species that may be parents (NEAT's survival threshold; "
+                  "neat-python's is 0.2); 1: every member")
+      ->capture_default_str();
   add_enum_option(*cmd, "--encoding", settings->encoding,
                   "cppn: CPPN-NEAT; direct: one gene per voxel, a genetic algorithm (the baseline of chapter 2)");
   add_enum_option(*cmd, "--method", settings->method,

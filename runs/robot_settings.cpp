@@ -5,6 +5,7 @@
 
 #include "evovox/core/evolution.h"
 #include "evovox/materials/input_error.h"
+#include "evovox/runs/neat_selection.h"
 #include "evovox/softbody/robot.h"
 
 namespace evovox::runs {
@@ -32,6 +33,7 @@ const SettingsTable<RobotSettings>& robot_settings_table() {
       setting("freeze", "--freeze", &S::freeze),
       setting("comma", "--comma", &S::comma),
       setting("selection", "--selection", &S::selection),
+      setting("survival_fraction", "--survival-fraction", &S::survival_fraction),
       setting("generations", "--generations", &S::generations),
       optional_setting("population", "--population", &S::population),
       setting("seed", "--seed", &S::seed),
@@ -103,6 +105,10 @@ bool RobotSettings::IsValid(std::string* error) const {
   if (selection == engines::SelectionMode::kPareto && encoding == engines::Encoding::kDirect) {
     return fail("selection = pareto needs encoding = cppn (multi-objective NEAT)");
   }
+  if (engine == "es" && survival_fraction != 1.0) {
+    return fail("survival_fraction applies to engine = neat's species; engine es selects by --protect");
+  }
+  if (!survival_fraction_is_valid(survival_fraction, encoding, selection, error)) return false;
   if (step_tolerance && !(*step_tolerance > 0.0 && *step_tolerance <= 1.0)) {
     char shown[40];
     std::snprintf(shown, sizeof shown, "%.6g", *step_tolerance);

@@ -10,6 +10,7 @@
 #include "evovox/materials/grading.h"
 #include "evovox/materials/input_error.h"
 #include "evovox/runs/clamp_spec.h"
+#include "evovox/runs/neat_selection.h"
 
 namespace evovox::runs {
 
@@ -36,6 +37,7 @@ const SettingsTable<TuneSettings>& tune_settings_table() {
       setting("seed", "--seed", &S::seed),
       setting("runs", "--runs", &S::runs),
       setting("selection", "--selection", &S::selection),
+      setting("survival_fraction", "--survival-fraction", &S::survival_fraction),
       setting("encoding", "--encoding", &S::encoding),
       setting("threads", "--threads", &S::threads),
       setting("max_memory_gib", "--max-memory", &S::max_memory_gib),
@@ -97,6 +99,7 @@ bool TuneSettings::IsValid(std::string* error) const {
   if (selection == engines::SelectionMode::kPareto && encoding == engines::Encoding::kDirect) {
     return fail("selection = pareto needs encoding = cppn (multi-objective NEAT)");
   }
+  if (!survival_fraction_is_valid(survival_fraction, encoding, selection, error)) return false;
   if (method == TuneMethod::kEvolution) return true;  // the gradient settings are not used
   const gradient::GradientOptions gradient = gradient_options();
   if (!gradient.IsValid(error)) return false;
@@ -233,6 +236,7 @@ TuneProblem build_problem(const TuneSettings& s) {
   for (const std::string& name : s.inputs) problem.inputs.push_back(cppn::parse_input(name, "--inputs"));
   problem.neat.population_size = s.population;
   problem.neat.selection = s.selection;
+  problem.neat.survival_fraction = s.survival_fraction;
   problem.direct.population_size = s.population;
   problem.direct.selection = problem.neat.selection;
   problem.gradient = s.gradient_options();

@@ -258,6 +258,41 @@ TEST(CliTune, ConfigFileWithCommandLineOverride) {
   fs::remove_all(dir);
 }
 
+// NEAT's survival threshold from the command line: saved in config.json, taken again on resume,
+// a different run from the default's; values and combinations that could not apply refused.
+TEST(CliTune, SurvivalFractionIsSavedResumedAndRefusedWhereItCannotApply) {
+  const fs::path straight = fresh_dir("evovox_cli_survival");
+  const fs::path resumed = fresh_dir("evovox_cli_survival_resumed");
+  const fs::path plain = fresh_dir("evovox_cli_survival_plain");
+  ASSERT_EQ(run(kSmallTune + "--survival-fraction 0.2 --generations 10 --out " + straight.string()).exit_code, 0);
+  ASSERT_EQ(run(kSmallTune + "--survival-fraction 0.2 --generations 4 --checkpoint-every 2 --out " + resumed.string()).exit_code, 0);
+  ASSERT_EQ(run("tune --resume " + resumed.string() + " --generations 10 --quiet").exit_code, 0);
+  ASSERT_EQ(run(kSmallTune + "--generations 10 --out " + plain.string()).exit_code, 0);
+  EXPECT_EQ(nlohmann::json::parse(file_text(resumed / "config.json"))["survival_fraction"], 0.2);
+  EXPECT_EQ(nlohmann::json::parse(file_text(plain / "config.json"))["survival_fraction"], 1.0);
+  EXPECT_EQ(result_columns(straight / "generations.csv"), result_columns(resumed / "generations.csv"));
+  EXPECT_NE(result_columns(straight / "generations.csv"), result_columns(plain / "generations.csv"));
+  const std::string out = " --quiet --out " + (straight / "refused").string();
+  const std::vector<std::pair<std::string, std::string>> cases{
+      {"tune --survival-fraction 0", "survival_fraction = 0.0 is outside the allowed range (0, 1]"},
+      {"tune --survival-fraction 1.5", "survival_fraction = 1.5 is outside the allowed range (0, 1]"},
+      {"tune --survival-fraction 0.2 --selection random", "selection = random draws parents without ranking them"},
+      {"tune --survival-fraction 0.2 --encoding direct", "encoding must be cppn, not direct"},
+      {"tune --method gradient --survival-fraction 0.2", "--survival-fraction: applies to CPPN-NEAT"},
+      {"robot --engine es --survival-fraction 0.5", "survival_fraction applies to engine = neat's species"},
+      {"robot --survival-fraction 0.2 --selection random", "selection = random draws parents without ranking them"},
+  };
+  for (const auto& [command, expected] : cases) {
+    const CliRun r = run(command + out);
+    EXPECT_EQ(r.exit_code, 2) << command << "\n" << r.output;
+    EXPECT_NE(r.output.find(expected), std::string::npos) << command << "\n" << r.output;
+  }
+  EXPECT_FALSE(fs::exists(straight / "refused"));
+  fs::remove_all(straight);
+  fs::remove_all(resumed);
+  fs::remove_all(plain);
+}
+
 TEST(CliTune, BadInputIsRefusedWithItsReason) {
   const fs::path dir = fresh_dir("evovox_cli_bad");
   fs::create_directories(dir);

@@ -88,6 +88,9 @@ struct RobotSettings {
   // fitness: NEAT; pareto: multi-objective NEAT on the task's objectives (chapter 3: behaviour and
   // size); random: parents drawn at random (the control treatment).
   engines::SelectionMode selection = engines::SelectionMode::kFitness;
+  // Engine neat: the best fraction of each species that may be parents (NEAT's survival
+  // threshold, engines::NeatOptions::survival_fraction); 1, every member, is the seed's.
+  double survival_fraction = 1.0;
   int generations = 20;
   // Unset, these take the engine's and task's defaults (task_defaults()), the seed's setups:
   // chapter 2's NEAT 30 robots measured over 10 cycles, any body with a muscle voxel; chapter 3's

@@ -104,6 +104,9 @@ struct TuneSettings {
   long seed = 1;
   int runs = 1;
   engines::SelectionMode selection = engines::SelectionMode::kFitness;
+  // CPPN-NEAT: the best fraction of each species that may be parents (NEAT's survival
+  // threshold, engines::NeatOptions::survival_fraction); 1, every member, is the seed's.
+  double survival_fraction = 1.0;
   engines::Encoding encoding = engines::Encoding::kCppn;
   int threads = 0;
   double max_memory_gib = 0.0;  // for all threads' models together; 0: the machine's memory
