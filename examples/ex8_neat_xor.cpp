@@ -108,8 +108,8 @@ struct RunResult {
 //    weight perturbed, 10 % of them replaced), 25 % of offspring without crossover, add-node 0.03,
 //    add-link 0.05 (0.3 for larger populations), no connection removal. Its sigmoid is
 //    1 / (1 + exp(-4.9 x)), 4.9 times steeper than evovox's, so its weights are evovox's divided
-//    by 4.9: NEAT's reference release caps them at +-8 and perturbs by up to +-2.5, which are
-//    +-39.2 and +-12.25 here. Parents are drawn uniformly from the best 20 % of their species (the
+//    by 4.9: c3 is 0.4 / 4.9 here, and NEAT's reference release caps weights at +-8 and perturbs
+//    them by up to +-2.5, which are +-39.2 and +-12.25 here. Parents are drawn uniformly from the best 20 % of their species (the
 //    reference release's survival threshold). Not mapped: interspecies mating (0.001).
 std::optional<engines::NeatOptions> settings(const char* name) {
   engines::NeatOptions options;
