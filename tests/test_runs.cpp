@@ -82,6 +82,53 @@ TEST(RunSettings, TomlFilesTakeEachSettingsType) {
             std::string::npos);
 }
 
+// The opt-in selection settings of robot runs survive config.json and TOML, and are refused
+// where they cannot apply, naming the field: step_tolerance (unset = one simulation per robot, or
+// a tolerance; the assertions of the test of its three-state default, reverted, that still hold)
+// and survival_fraction.
+TEST(RunSettings, StepToleranceAndSurvivalFractionRoundTripAndAreRefusedWhereTheyCannotApply) {
+  EXPECT_FALSE(RobotSettings{}.task_defaults().step_tolerance);
+  for (const std::optional<double>& state : {std::optional<double>{}, std::optional<double>{0.05}}) {
+    RobotSettings s;
+    s.step_tolerance = state;
+    s.survival_fraction = 0.25;
+    RobotSettings back;
+    robot_settings_table().apply(back, robot_settings_table().to_json(s), "config.json");
+    EXPECT_EQ(back.step_tolerance, state) << robot_settings_table().to_json(s).dump();
+    EXPECT_EQ(back.survival_fraction, 0.25);
+  }
+  const auto dir = test::fresh_directory("evovox_runs_opt_in_toml");
+  std::ofstream(dir / "tight.toml") << "step_tolerance = 0.01\nsurvival_fraction = 0.2\n";
+  const RobotSettings tight = robot_settings_table().from_file(dir / "tight.toml", RobotSettings{});
+  EXPECT_EQ(tight.step_tolerance, std::optional<double>{0.01});
+  EXPECT_EQ(tight.survival_fraction, 0.2);
+  std::ofstream(dir / "tune.toml") << "survival_fraction = 0.5\n";
+  EXPECT_EQ(tune_settings_table().from_file(dir / "tune.toml", TuneSettings{}).survival_fraction, 0.5);
+  std::ofstream(dir / "bad.toml") << "step_tolerance = \"loose\"\n";
+  EXPECT_NE(input_error_of([&] { robot_settings_table().from_file(dir / "bad.toml", RobotSettings{}); }).find("step_tolerance"),
+            std::string::npos);
+  std::string error;
+  RobotSettings caged;
+  caged.task = "cage-move";
+  caged.step_tolerance = 0.02;
+  EXPECT_FALSE(caged.task_defaults().IsValid(&error));
+  EXPECT_NE(error.find("step_tolerance checks a walking robot's displacement"), std::string::npos) << error;
+  RobotSettings es;
+  es.engine = "es";
+  es.survival_fraction = 0.2;
+  EXPECT_FALSE(es.task_defaults().IsValid(&error));
+  EXPECT_NE(error.find("survival_fraction applies to engine = neat"), std::string::npos) << error;
+  TuneSettings direct;
+  direct.encoding = engines::Encoding::kDirect;
+  direct.survival_fraction = 0.2;
+  EXPECT_FALSE(direct.IsValid(&error));
+  EXPECT_NE(error.find("encoding must be cppn"), std::string::npos) << error;
+  direct.encoding = engines::Encoding::kCppn;
+  direct.survival_fraction = 0.0;
+  EXPECT_FALSE(direct.IsValid(&error));
+  EXPECT_NE(error.find("survival_fraction = 0.0 is outside the allowed range (0, 1]"), std::string::npos) << error;
+}
+
 TEST(RunSettings, GradientSettingsAndOptionalLimitsRoundTrip) {
   TuneSettings s = small_tune();
   nlohmann::json doc = tune_settings_table().to_json(s);
