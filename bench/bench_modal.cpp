@@ -13,6 +13,7 @@
 
 #include "evovox/fem/element_matrices.h"
 #include "evovox/fem/modal_model.h"
+#include "evovox/fem/modal_participation.h"
 #include "evovox/fem/symmetric_block_product.h"
 #include "evovox/materials/material_library.h"
 
@@ -84,6 +85,20 @@ void BM_Blend40x10_Sensitivities(benchmark::State& state) {
   state.counters["voxels_x_modes"] = 400.0 * static_cast<double>(modes.eigenvalues.size());
 }
 BENCHMARK(BM_Blend40x10_Sensitivities)->Unit(benchmark::kMillisecond);
+
+// Effective modal masses of the 10 modes of a random 40x10 layout (`modes --effective-mass`):
+// one assembly and a mass product per rigid motion, to set against BM_Beam40x10_Q8's solve.
+void BM_EffectiveMass40x10(benchmark::State& state) {
+  const GridSize size{40, 10, 1};
+  fem::ModalModel model(VoxelLayout(size, 1e-3, MaterialIndex{1}), MaterialLibrary::builtin("paper-two"));
+  const VoxelLayout layout = random_two_material_layout(size, 1);
+  const fem::ModalResult modes = model.solve(layout);
+  if (!modes.ok()) state.SkipWithError(modes.message.c_str());
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(fem::modal_participation(model, layout.materials(), modes).effective_masses.data());
+  }
+}
+BENCHMARK(BM_EffectiveMass40x10)->Unit(benchmark::kMillisecond);
 
 void BM_Beam40x10_Q8_FrequenciesOnly(benchmark::State& state) {
   reevaluate(state, {40, 10, 1}, fem::FactorizationOptions::Method::kAuto, fem::ModalOptions::FrequenciesOnly());

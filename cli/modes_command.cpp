@@ -18,6 +18,7 @@
 #include "evovox/geometry/vtu.h"
 #include "evovox/fem/calculix.h"
 #include "evovox/fem/modal_model.h"
+#include "evovox/fem/modal_participation.h"
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
 #include "evovox/materials/grading.h"
@@ -42,10 +43,33 @@ struct ModesSettings {
   bool verify = false;
   double tolerance = 1e-8;
   bool json = false;
+  bool effective_mass = false;
   std::string calculix_deck;
   std::string vtu_file;
   std::string pictures_dir;
 };
+
+// The effective-mass table: each mode's share of the free mass (translations) or of the
+// moment of inertia about the origin's axes (rotations), and the shares the modes carry together.
+void print_effective_masses(const fem::ModalParticipation& p, double ms) {
+  const Eigen::MatrixXd fractions = p.fractions();
+  std::printf("effective modal mass, %% of the free part's (rotations about axes through the origin of the grid):\n");
+  std::printf("%4s", "mode");
+  for (const fem::RigidMotion motion : p.motions) std::printf("  %8s", std::string(fem::to_string(motion)).c_str());
+  std::printf("\n");
+  for (Eigen::Index i = 0; i < fractions.rows(); ++i) {
+    std::printf("%4ld", static_cast<long>(i + 1));
+    for (Eigen::Index j = 0; j < fractions.cols(); ++j) std::printf("  %8.3f", 100.0 * fractions(i, j));
+    std::printf("\n");
+  }
+  std::printf("%4s", "sum");
+  for (Eigen::Index j = 0; j < fractions.cols(); ++j) std::printf("  %8.3f", 100.0 * fractions.col(j).sum());
+  std::printf("\n%4s", "of");
+  for (Eigen::Index j = 0; j < fractions.cols(); ++j) {
+    std::printf("  %8.2e", p.totals[j]);
+  }
+  std::printf("  (kg; kg m^2 for rotations); %.2f ms\n", ms);
+}
 
 int run_modes(const ModesSettings& s, const CLI::App& command) {
   refuse_if_given(command, {"--shape", "--fill"}, !s.layout_file.empty(),
@@ -124,6 +148,16 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
     pictures = geometry::write_mode_shape_pngs(mesh, layout.materials(), library, result, s.pictures_dir);
   }
 
+  // Participation needs the mode shapes: only of a converged solve.
+  std::optional<fem::ModalParticipation> participation;
+  double participation_ms = 0.0;
+  if (s.effective_mass && result.ok()) {
+    participation = grading ? fem::modal_participation(model, fem::MaterialBlend::graded(layout, *grading), result)
+                            : fem::modal_participation(model, layout.materials(), result);
+    participation_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - solved).count();
+  }
+
   if (s.json) {
     nlohmann::json out;
     out["status"] = std::string(fem::to_string(result.status));
@@ -147,6 +181,35 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
     out["backward_errors"] = result.backward_errors;
     out["rigid_body"] = result.rigid_body;
     if (result.sturm_count) out["sturm_count"] = *result.sturm_count;
+    if (participation) {
+      const Eigen::MatrixXd fractions = participation->fractions();
+      nlohmann::json motions = nlohmann::json::array(), factors = nlohmann::json::array(),
+                     masses = nlohmann::json::array(), shares = nlohmann::json::array();
+      for (const fem::RigidMotion motion : participation->motions) motions.push_back(std::string(fem::to_string(motion)));
+      for (Eigen::Index i = 0; i < fractions.rows(); ++i) {
+        nlohmann::json f = nlohmann::json::array(), m = nlohmann::json::array(), sh = nlohmann::json::array();
+        for (Eigen::Index j = 0; j < fractions.cols(); ++j) {
+          f.push_back(participation->participation_factors(i, j));
+          m.push_back(participation->effective_masses(i, j));
+          sh.push_back(fractions(i, j));
+        }
+        factors.push_back(f);
+        masses.push_back(m);
+        shares.push_back(sh);
+      }
+      std::vector<double> totals(participation->totals.data(), participation->totals.data() + participation->totals.size());
+      const Eigen::VectorXd sums = fractions.colwise().sum().transpose();
+      out["effective_mass"] = {
+          {"motions", motions},
+          {"rotation_origin_m", participation->origin_m},
+          {"units", "translations kg (factors kg^0.5), rotations kg m^2 (factors kg^0.5 m)"},
+          {"totals", totals},
+          {"participation_factors", factors},
+          {"effective_masses", masses},
+          {"fractions", shares},
+          {"fraction_sums", std::vector<double>(sums.data(), sums.data() + sums.size())},
+          {"ms", participation_ms}};
+    }
     out["setup_ms"] = setup_ms;
     out["solve_ms"] = solve_ms;
     std::cout << out.dump(2) << "\n";
@@ -169,6 +232,7 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
     }
     std::printf("status: %s (%s); setup %.2f ms, solve %.2f ms\n", std::string(fem::to_string(result.status)).c_str(),
                 result.message.c_str(), setup_ms, solve_ms);
+    if (participation) print_effective_masses(*participation, participation_ms);
     if (result.sturm_count) std::printf("Sturm count below the check shift: %d\n", *result.sturm_count);
     if (!s.vtu_file.empty() && result.ok()) std::printf("ParaView file: %s\n", s.vtu_file.c_str());
     for (const auto& p : pictures) std::printf("mode picture: %s\n", p.c_str());
@@ -206,6 +270,9 @@ Action register_modes_command(CLI::App& app) {
       ->check(CLI::Range(1e-14, 1e-2))
       ->capture_default_str();
   cmd->add_flag("--json", settings->json, "Machine-readable output");
+  cmd->add_flag("--effective-mass", settings->effective_mass,
+                "Also give each mode's participation factors and effective modal mass per rigid motion (x, y, z, "
+                "rotations about the grid origin's axes), as shares of the free part's mass, as CalculiX prints them");
   cmd->add_option("--write-ccx", settings->calculix_deck,
                   "Also write the identical mesh as a CalculiX *FREQUENCY input deck (run: ccx -i NAME)");
   cmd->add_option("--vtu", settings->vtu_file, "Also write the mesh, materials and mode shapes for ParaView (.vtu)");

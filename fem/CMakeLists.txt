@@ -10,6 +10,7 @@ add_library(evovox_fem
   memory_estimate.cpp
   mesh.cpp
   modal_model.cpp
+  modal_participation.cpp
   cholmod_analysis.cpp
   cholmod_factorization.cpp
   supernodal_eigen_blocks.cpp

@@ -176,4 +176,30 @@ std::vector<double> parse_calculix_frequencies(const std::string& dat_text) {
   return frequencies;
 }
 
+CalculixEffectiveMasses parse_calculix_effective_masses(const std::string& dat_text) {
+  const std::size_t header = dat_text.find("E F F E C T I V E   M O D A L   M A S S");
+  if (header == std::string::npos) throw InputError("ccx output: no effective modal mass table found");
+  const std::size_t totals_header = dat_text.find("T O T A L   E F F E C T I V E   M A S S", header);
+  if (totals_header == std::string::npos) throw InputError("ccx output: no total effective mass table found");
+  CalculixEffectiveMasses result;
+  std::istringstream in(dat_text.substr(header, totals_header - header));
+  std::string line;
+  while (std::getline(in, line)) {
+    int mode = 0;
+    std::array<double, 6> row{};
+    if (std::sscanf(line.c_str(), "%d %lf %lf %lf %lf %lf %lf", &mode, &row[0], &row[1], &row[2], &row[3], &row[4],
+                    &row[5]) == 7) {
+      result.modes.push_back(row);
+    }
+  }
+  std::istringstream totals(dat_text.substr(totals_header));
+  bool found = false;
+  while (!found && std::getline(totals, line)) {
+    std::array<double, 6>& t = result.totals;
+    found = std::sscanf(line.c_str(), "%lf %lf %lf %lf %lf %lf", &t[0], &t[1], &t[2], &t[3], &t[4], &t[5]) == 6;
+  }
+  if (result.modes.empty() || !found) throw InputError("ccx output: the effective modal mass table is empty");
+  return result;
+}
+
 }  // namespace evovox::fem

@@ -128,14 +128,27 @@ struct ModalModel::Impl {
     }
   }
 
+  // Copies of the patterns with these values (from scatter or scatter_blend): matrices the
+  // caller owns.
+  ModalModel::Matrices owned_matrices(const std::vector<double>& k_values, const std::vector<double>& m_values) const {
+    ModalModel::Matrices result;
+    result.stiffness =
+        SparseMap(free_dofs, free_dofs, nonzeros, column_starts.data(), row_indices.data(), k_values.data());
+    result.mass = SparseMap(free_dofs, free_dofs, mass_nonzeros, mass_column_starts.data(), mass_row_indices.data(),
+                            m_values.data());
+    result.free_dof_of = free_dof_of;
+    return result;
+  }
+
   void build_pattern();
   void build_mass_pattern();
   // K and M of a material assignment into `k_values` (nonzeros + 1) and `m_values`
   // (mass_nonzeros + 1); false with the reason when an envelope voxel has no valid material.
   bool scatter(std::span<const MaterialIndex> voxel_materials, std::vector<double>& k_values,
                std::vector<double>& m_values, std::string* error) const;
-  // The same for continuous materials, into the model's own buffers.
-  bool scatter_blend(const MaterialBlend& blend, std::string* error);
+  // The same for continuous materials.
+  bool scatter_blend(const MaterialBlend& blend, std::vector<double>& k_values, std::vector<double>& m_values,
+                     std::string* error) const;
   // Phases 2-7 of a solve on the assembled K and M.
   ModalResult solve_assembled(const ModalResult* warm_start, ModalResult result);
 
@@ -293,10 +306,13 @@ bool ModalModel::Impl::scatter(std::span<const MaterialIndex> voxel_materials, s
   return true;
 }
 
-bool ModalModel::Impl::scatter_blend(const MaterialBlend& blend, std::string* error) {
+bool ModalModel::Impl::scatter_blend(const MaterialBlend& blend, std::vector<double>& k_out,
+                                     std::vector<double>& m_out, std::string* error) const {
   if (!blend.IsValid(mesh.voxel_grid.count(), library.size(), error)) return false;
-  std::fill(stiffness_values.begin(), stiffness_values.end(), 0.0);
-  std::fill(mass_values.begin(), mass_values.end(), 0.0);
+  k_out.assign(static_cast<std::size_t>(nonzeros) + 1, 0.0);
+  m_out.assign(static_cast<std::size_t>(mass_nonzeros) + 1, 0.0);
+  double* stiffness_out = k_out.data();
+  double* mass_out = m_out.data();
   const int entries = packed_entries;
   const std::size_t mass_entries = mass_packed_entries.size();
   for (std::size_t e = 0; e < mesh.element_count(); ++e) {
@@ -309,11 +325,11 @@ bool ModalModel::Impl::scatter_blend(const MaterialBlend& blend, std::string* er
     const double* mb = element_mass[blend.to[v] - 1u].data();
     const int* sl = slots.data() + e * static_cast<std::size_t>(entries);
     // (1 - w) a + w b rather than a + w (b - a): exactly the discrete matrices at w = 0 and 1.
-    for (int k = 0; k < entries; ++k) stiffness_values[static_cast<std::size_t>(sl[k])] += (1.0 - wk) * ka[k] + wk * kb[k];
+    for (int k = 0; k < entries; ++k) stiffness_out[sl[k]] += (1.0 - wk) * ka[k] + wk * kb[k];
     const int* ms = mass_slots.data() + e * mass_entries;
     for (std::size_t k = 0; k < mass_entries; ++k) {
       const int p = mass_packed_entries[k];
-      mass_values[static_cast<std::size_t>(ms[k])] += (1.0 - wm) * ma[p] + wm * mb[p];
+      mass_out[ms[k]] += (1.0 - wm) * ma[p] + wm * mb[p];
     }
   }
   return true;
@@ -429,13 +445,15 @@ ModalModel::Matrices ModalModel::assemble(std::span<const MaterialIndex> voxel_m
   std::string error;
   std::vector<double> k_values, m_values;
   if (!m.scatter(voxel_materials, k_values, m_values, &error)) throw InputError(error);
-  Matrices result;
-  result.stiffness = SparseMap(m.free_dofs, m.free_dofs, m.nonzeros, m.column_starts.data(), m.row_indices.data(),
-                               k_values.data());
-  result.mass = SparseMap(m.free_dofs, m.free_dofs, m.mass_nonzeros, m.mass_column_starts.data(),
-                          m.mass_row_indices.data(), m_values.data());
-  result.free_dof_of = m.free_dof_of;
-  return result;
+  return m.owned_matrices(k_values, m_values);
+}
+
+ModalModel::Matrices ModalModel::assemble(const MaterialBlend& blend) const {
+  const Impl& m = *impl_;
+  std::string error;
+  std::vector<double> k_values, m_values;
+  if (!m.scatter_blend(blend, k_values, m_values, &error)) throw InputError(error);
+  return m.owned_matrices(k_values, m_values);
 }
 
 Eigen::MatrixXd ModalModel::eigenvalue_sensitivities(const MaterialBlend& blend, const ModalResult& modes) const {
@@ -733,7 +751,7 @@ ModalResult ModalModel::solve(std::span<const MaterialIndex> voxel_materials, co
 
 ModalResult ModalModel::solve(const MaterialBlend& blend, const ModalResult* warm_start) {
   ModalResult result;
-  if (!impl_->scatter_blend(blend, &result.message)) {
+  if (!impl_->scatter_blend(blend, impl_->stiffness_values, impl_->mass_values, &result.message)) {
     result.status = ModalStatus::kInvalidMaterials;
     return result;
   }

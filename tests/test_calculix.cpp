@@ -1,4 +1,5 @@
-// Agreement with CalculiX (ccx) on identical meshes: the first 10 frequencies within 0.01%.
+// Agreement with CalculiX (ccx) on identical meshes: the first 10 frequencies within 0.01%, and
+// the effective modal masses of those modes.
 //
 // ccx expands 2-D plane-stress elements (CPS8) into one layer of bricks, which is not textbook
 // plane stress when nu > 0: plane stress is compared at nu = 0, plane strain (CPE8) and 3-D
@@ -13,13 +14,16 @@
 
 #include "evovox/fem/calculix.h"
 #include "evovox/fem/modal_model.h"
+#include "evovox/fem/modal_participation.h"
 #include "evovox/materials/atomic_file.h"
+#include "evovox/materials/input_error.h"
 #include "support/layouts.h"
 
 namespace evovox::fem {
 namespace {
 
-std::vector<double> run_calculix(const ModalModel& model, const VoxelLayout& layout, const std::string& job) {
+// ccx's .dat output for the model's mesh and these materials (empty when ccx failed).
+std::string run_calculix(const ModalModel& model, const VoxelLayout& layout, const std::string& job) {
   const auto dir = std::filesystem::temp_directory_path() / ("evovox_ccx_" + job);
   std::filesystem::create_directories(dir);
   write_file_atomically(dir / (job + ".inp"), write_calculix_frequency_deck(model.mesh(), model.clamped_node_flags(),
@@ -28,9 +32,9 @@ std::vector<double> run_calculix(const ModalModel& model, const VoxelLayout& lay
   const int status = std::system(command.c_str());
   EXPECT_EQ(status, 0) << "ccx failed (is calculix-ccx installed? scripts/setup.sh installs it); see " << dir / "ccx.log";
   if (status != 0) return {};
-  const auto frequencies = parse_calculix_frequencies(read_text_file(dir / (job + ".dat")));
+  std::string dat = read_text_file(dir / (job + ".dat"));
   std::filesystem::remove_all(dir);
-  return frequencies;
+  return dat;
 }
 
 void expect_agreement(const VoxelLayout& layout, const MaterialLibrary& library, PlaneModel plane_model,
@@ -40,11 +44,31 @@ void expect_agreement(const VoxelLayout& layout, const MaterialLibrary& library,
   ModalModel model(layout, library, mesh_options);
   const ModalResult ours = model.solve(layout);
   ASSERT_TRUE(ours.ok()) << ours.message;
-  const std::vector<double> reference = run_calculix(model, layout, job);
+  const std::string dat = run_calculix(model, layout, job);
+  ASSERT_FALSE(dat.empty());
+  const std::vector<double> reference = parse_calculix_frequencies(dat);
   ASSERT_GE(reference.size(), 10u);
   for (int i = 0; i < 10; ++i) {
     EXPECT_NEAR(ours.frequencies_hz[i] / reference[i], 1.0, 1e-4)
         << job << " mode " << i + 1 << ": evovox " << ours.frequencies_hz[i] << " Hz, ccx " << reference[i] << " Hz";
+  }
+
+  // Effective modal masses: ccx's columns x, y, z, rx, ry, rz (rotations about the origin); a
+  // 2-D model moves in x, y and rz only. ccx prints seven digits, and values far below the total
+  // are rounding noise there, so each is compared to its direction's total.
+  const ModalParticipation participation = modal_participation(model, layout.materials(), ours);
+  const CalculixEffectiveMasses masses = parse_calculix_effective_masses(dat);
+  ASSERT_GE(masses.modes.size(), 10u);
+  for (std::size_t j = 0; j < participation.motions.size(); ++j) {
+    const RigidMotion motion = participation.motions[j];
+    const auto column = static_cast<std::size_t>(motion);
+    const auto jj = static_cast<Eigen::Index>(j);
+    EXPECT_NEAR(participation.totals[jj] / masses.totals[column], 1.0, 1e-6) << job << " total " << to_string(motion);
+    for (int i = 0; i < 10; ++i) {
+      EXPECT_NEAR(participation.effective_masses(i, jj), masses.modes[static_cast<std::size_t>(i)][column],
+                  1e-5 * masses.totals[column])
+          << job << " mode " << i + 1 << " " << to_string(motion);
+    }
   }
 }
 
@@ -82,6 +106,33 @@ TEST(CalculiX, ParsesTheEigenvalueTable) {
   ASSERT_EQ(f.size(), 2u);
   EXPECT_DOUBLE_EQ(f[0], 3056.607);
   EXPECT_DOUBLE_EQ(f[1], 15528.94);
+}
+
+// The masses must weigh each material by its density, which two_materials() does not test.
+TEST(CalculiX, EffectiveMassesOfTwoDensities3d) {
+  const Material light{"light", 1e9, 0.3, 800.0, {}, "test"};
+  const Material heavy{"heavy", 1e10, 0.3, 2500.0, {}, "test"};
+  expect_agreement(test::random_layout({6, 3, 3}, 9), MaterialLibrary("densities", "", {light, heavy}),
+                   PlaneModel::kPlaneStress, "densities_c3d20");
+}
+
+TEST(CalculiX, ParsesTheEffectiveMassTables) {
+  const std::string dat =
+      "     E F F E C T I V E   M O D A L   M A S S\n\n"
+      "MODE NO.   X-COMPONENT     Y-COMPONENT     Z-COMPONENT     X-ROTATION      Y-ROTATION      Z-ROTATION\n\n"
+      "      1   0.1465093E-35   0.2119352E-28   0.9766136E-04   0.3906454E-09   0.2074591E-07   0.4612632E-32\n"
+      "      2   0.3774872E-31   0.9789176E-04   0.2454345E-28   0.9789176E-10   0.4808790E-32   0.2094071E-07\n"
+      "TOTAL     0.1289525E-03   0.1304270E-03   0.1284560E-03   0.8563091E-09   0.2141764E-07   0.2197839E-07\n\n"
+      "     T O T A L   E F F E C T I V E   M A S S\n\n"
+      "MODE NO.   X-COMPONENT     Y-COMPONENT     Z-COMPONENT     X-ROTATION      Y-ROTATION      Z-ROTATION\n\n"
+      "          0.1584000E-03   0.1584000E-03   0.1584000E-03   0.1056000E-08   0.2154453E-07   0.2217813E-07\n";
+  const CalculixEffectiveMasses m = parse_calculix_effective_masses(dat);
+  ASSERT_EQ(m.modes.size(), 2u);
+  EXPECT_DOUBLE_EQ(m.modes[0][2], 0.9766136e-4);
+  EXPECT_DOUBLE_EQ(m.modes[1][5], 0.2094071e-7);
+  EXPECT_DOUBLE_EQ(m.totals[0], 0.1584e-3);
+  EXPECT_DOUBLE_EQ(m.totals[5], 0.2217813e-7);
+  EXPECT_THROW(parse_calculix_effective_masses("no table"), InputError);
 }
 
 }  // namespace

@@ -42,6 +42,59 @@ TEST(Cli, ModesOnTheDefaultBeam) {
   EXPECT_NEAR(doc["frequencies_hz"][0].get<double>(), 3056.6, 1.0);
 }
 
+// --effective-mass: each mode's share of the free mass per rigid motion, in the table and in
+// JSON; the 3-D beam's first bending share is the one ccx gives (test_calculix checks every mode).
+TEST(Cli, ModesGiveEffectiveMassesOnRequest) {
+  const CliRun r = run("modes --shape 20x4x2 --modes 6 --effective-mass --json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto doc = nlohmann::json::parse(r.output);
+  const auto& mass = doc["effective_mass"];
+  EXPECT_EQ(mass["motions"], nlohmann::json({"x", "y", "z", "rx", "ry", "rz"}));
+  ASSERT_EQ(mass["fractions"].size(), 6u);
+  EXPECT_NEAR(mass["fractions"][0][2].get<double>(), 0.61655, 1e-4);  // ccx: 0.9766136e-4 of 1.584e-4 kg
+  EXPECT_NEAR(mass["totals"][0].get<double>(), 1.584e-4, 1e-9);
+  for (int j = 0; j < 6; ++j) {
+    double sum = 0.0;
+    for (int i = 0; i < 6; ++i) {
+      const double f = mass["fractions"][i][j].get<double>();
+      EXPECT_NEAR(f, mass["effective_masses"][i][j].get<double>() / mass["totals"][j].get<double>(), 1e-12);
+      sum += f;
+    }
+    EXPECT_NEAR(mass["fraction_sums"][j].get<double>(), sum, 1e-12);
+    EXPECT_LE(sum, 1.0);
+  }
+  EXPECT_FALSE(nlohmann::json::parse(run("modes --shape 20x4x2 --modes 6 --json").output).contains("effective_mass"));
+
+  const CliRun table = run("modes --shape 40x4 --modes 6 --effective-mass");
+  ASSERT_EQ(table.exit_code, 0) << table.output;
+  EXPECT_NE(table.output.find("effective modal mass"), std::string::npos) << table.output;
+  // 2-D: the plane's three motions; the first mode is the first bending mode (61.6 % of y).
+  EXPECT_NE(table.output.find("         x         y        rz"), std::string::npos) << table.output;
+  EXPECT_NE(table.output.find("   1     0.000    61.5"), std::string::npos) << table.output;
+}
+
+// A graded layout's masses follow the density rule: half-way between two densities, the totals
+// are the mean of the two ungraded parts'.
+TEST(Cli, EffectiveMassesOfAGradedLayoutWeighItsDensities) {
+  const auto dir = evovox::test::fresh_directory("cli-effective-mass-graded");
+  std::ofstream(dir / "lib.json") << R"({"name": "densities", "materials": [
+    {"name": "light", "youngs_modulus_pa": 1e9, "poisson_ratio": 0.3, "density_kg_per_m3": 800},
+    {"name": "heavy", "youngs_modulus_pa": 1e10, "poisson_ratio": 0.3, "density_kg_per_m3": 2500}]})";
+  std::ofstream(dir / "half.json") << R"({"size": [6, 2, 1], "voxel_size_m": 0.001,
+    "layers": [["111111", "111111"]], "grading": {"to": 2, "fractions": [0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5]}})";
+  const std::string common = " --modes 4 --effective-mass --json --materials " + (dir / "lib.json").string();
+  const auto half = nlohmann::json::parse(run("modes --layout " + (dir / "half.json").string() + common).output);
+  const auto light = nlohmann::json::parse(run("modes --shape 6x2 --fill light" + common).output);
+  const auto heavy = nlohmann::json::parse(run("modes --shape 6x2 --fill heavy" + common).output);
+  ASSERT_TRUE(half.contains("graded")) << half.dump();
+  for (int j = 0; j < 3; ++j) {
+    const double mean = 0.5 * (light["effective_mass"]["totals"][j].get<double>() + heavy["effective_mass"]["totals"][j].get<double>());
+    EXPECT_NEAR(half["effective_mass"]["totals"][j].get<double>() / mean, 1.0, 1e-12) << j;
+  }
+  EXPECT_NEAR(heavy["effective_mass"]["totals"][0].get<double>() / light["effective_mass"]["totals"][0].get<double>(),
+              2500.0 / 800.0, 1e-12);
+}
+
 TEST(Cli, SoftFillIsSlowerBySqrtTen) {
   const auto stiff = nlohmann::json::parse(run("modes --json --fill stiff").output);
   const auto soft = nlohmann::json::parse(run("modes --json --fill soft").output);

@@ -46,4 +46,14 @@ std::vector<std::array<double, 3>> parse_calculix_displacements(const std::strin
 // Throws InputError when the text holds no such table.
 std::vector<double> parse_calculix_frequencies(const std::string& dat_text);
 
+// The effective modal masses ccx prints after the eigenvalue table: one row per mode of six
+// columns (x, y, z translation in kg; rotations about the x, y, z axes through the origin in
+// kg m^2), and the totals (the "TOTAL EFFECTIVE MASS" table, r^T M r over the free dofs).
+// Throws InputError when the text holds no such table.
+struct CalculixEffectiveMasses {
+  std::vector<std::array<double, 6>> modes;
+  std::array<double, 6> totals{};
+};
+CalculixEffectiveMasses parse_calculix_effective_masses(const std::string& dat_text);
+
 }  // namespace evovox::fem

@@ -164,6 +164,8 @@ class ModalModel {
     std::vector<int> free_dof_of;  // mesh dof -> free dof index, or -1 when clamped
   };
   Matrices assemble(std::span<const MaterialIndex> voxel_materials) const;
+  // The same for continuous materials (blend.h); throws InputError when the blend does not fit.
+  Matrices assemble(const MaterialBlend& blend) const;
   // Non-zeros of the Cholesky factor (fill), for reports.
   long factor_nonzeros() const;
 
