@@ -110,10 +110,8 @@ TEST(CalculiX, ParsesTheEigenvalueTable) {
 
 // The masses must weigh each material by its density, which two_materials() does not test.
 TEST(CalculiX, EffectiveMassesOfTwoDensities3d) {
-  const Material light{"light", 1e9, 0.3, 800.0, {}, "test"};
-  const Material heavy{"heavy", 1e10, 0.3, 2500.0, {}, "test"};
-  expect_agreement(test::random_layout({6, 3, 3}, 9), MaterialLibrary("densities", "", {light, heavy}),
-                   PlaneModel::kPlaneStress, "densities_c3d20");
+  expect_agreement(test::random_layout({6, 3, 3}, 9), test::two_densities(), PlaneModel::kPlaneStress,
+                   "densities_c3d20");
 }
 
 TEST(CalculiX, ParsesTheEffectiveMassTables) {

@@ -18,10 +18,12 @@
 namespace evovox::fem {
 namespace {
 
-MaterialLibrary two_densities() {
-  const Material light{"light", 1e9, 0.3, 800.0, {}, "test"};
-  const Material heavy{"heavy", 1e10, 0.3, 2500.0, {}, "test"};
-  return MaterialLibrary("densities", "", {light, heavy});
+using test::two_densities;
+
+ModalOptions modes_wanted(int count) {
+  ModalOptions options;
+  options.mode_count = count;
+  return options;
 }
 
 Eigen::Index column(const ModalParticipation& p, RigidMotion motion) {
@@ -124,11 +126,7 @@ TEST(ModalParticipation, AFreeBodysRigidModesCarryAllOfItsMass) {
   for (const GridSize size : {GridSize{6, 3, 1}, GridSize{4, 3, 2}}) {
     const VoxelLayout layout = test::random_layout(size, 11);
     const MaterialLibrary library = two_densities();
-    ModalModel model(layout, library, {}, BoundaryConditions::free_free(), [] {
-      ModalOptions o;
-      o.mode_count = 12;
-      return o;
-    }());
+    ModalModel model(layout, library, {}, BoundaryConditions::free_free(), modes_wanted(12));
     const ModalResult modes = model.solve(layout);
     ASSERT_TRUE(modes.ok()) << modes.message;
     const ModalParticipation p = modal_participation(model, layout.materials(), modes);
@@ -179,11 +177,7 @@ double cantilever_bending_fraction(int n) {
 TEST(ModalParticipation, ASlenderCantileverCarriesBeamTheorysShares) {
   const VoxelLayout layout({120, 3, 1}, 1e-3, MaterialIndex{1});
   const MaterialLibrary library = test::single_material(1e9, 0.0, 1000.0);
-  ModalModel model(layout, library, {}, {}, [] {
-    ModalOptions o;
-    o.mode_count = 8;
-    return o;
-  }());
+  ModalModel model(layout, library, {}, {}, modes_wanted(8));
   const ModalResult modes = model.solve(layout);
   ASSERT_TRUE(modes.ok()) << modes.message;
   const ModalParticipation p = modal_participation(model, layout.materials(), modes);

@@ -21,6 +21,12 @@ MaterialLibrary two_materials(double poisson_ratio) {
   return MaterialLibrary("two", "", {soft, stiff});
 }
 
+MaterialLibrary two_densities() {
+  const Material light{"light", 1e9, 0.3, 800.0, {}, "test"};
+  const Material heavy{"heavy", 1e10, 0.3, 2500.0, {}, "test"};
+  return MaterialLibrary("densities", "", {light, heavy});
+}
+
 MaterialLibrary single_material(double youngs_modulus_pa, double poisson_ratio, double density_kg_per_m3) {
   Material m;
   m.name = "m";

@@ -23,6 +23,10 @@ VoxelLayout random_layout(GridSize size, unsigned seed, const RandomLayoutOption
 // Two linear-elastic materials of equal density (1000 kg/m^3): soft E = 1 GPa, stiff E = 10 GPa.
 MaterialLibrary two_materials(double poisson_ratio);
 
+// Two materials of different densities (light: E = 1 GPa, 800 kg/m^3; heavy: E = 10 GPa,
+// 2500 kg/m^3; nu = 0.3), for checks that must weigh each voxel by its own density.
+MaterialLibrary two_densities();
+
 // One material with the given properties.
 MaterialLibrary single_material(double youngs_modulus_pa, double poisson_ratio, double density_kg_per_m3);
 
