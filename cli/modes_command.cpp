@@ -1,6 +1,12 @@
 // evovox modes: the lowest natural frequencies of a voxel layout.
 
+#include <algorithm>
+#include <array>
 #include <chrono>
+#include <cmath>
+#include <complex>
+#include <numbers>
+#include <sstream>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -16,6 +22,7 @@
 #include "option_use.h"
 #include "evovox/geometry/picture.h"
 #include "evovox/geometry/vtu.h"
+#include "evovox/fem/base_excitation.h"
 #include "evovox/fem/calculix.h"
 #include "evovox/fem/modal_model.h"
 #include "evovox/fem/modal_participation.h"
@@ -44,6 +51,13 @@ struct ModesSettings {
   double tolerance = 1e-8;
   bool json = false;
   bool effective_mass = false;
+  // Base excitation (--frf): the transmissibility of one point, by modal superposition.
+  std::string frf_file;
+  std::vector<double> frf_range_hz;  // LOW:HIGH; default 0 to the highest mode computed
+  int frf_points = 1000;
+  std::string base_motion = "y";
+  std::vector<double> response_at_m;  // default the centre of the grid's x-max face
+  double damping_ratio = 0.02;
   std::string calculix_deck;
   std::string vtu_file;
   std::string pictures_dir;
@@ -69,6 +83,75 @@ void print_effective_masses(const fem::ModalParticipation& p, double ms) {
     std::printf("  %8.2e", p.totals[j]);
   }
   std::printf("  (kg; kg m^2 for rotations); %.2f ms\n", ms);
+}
+
+// The --frf inputs that need no solve: checked before it.
+struct FrfRequest {
+  fem::BaseExcitationOptions options;
+  std::size_t dof = 0;
+  std::array<double, 3> node_m{};
+  std::vector<double> frequencies_hz;  // filled after the solve when the range is the default
+};
+
+FrfRequest prepare_frf(const ModesSettings& s, const fem::Mesh& mesh, const fem::BoundaryConditions& conditions) {
+  FrfRequest request;
+  if (conditions.clamped_faces.empty() && !conditions.clamp_node_if) {
+    throw InputError("--frf: the part is free (--clamp none), so there are no supports to move; clamp it where it is "
+                     "mounted");
+  }
+  const std::vector<fem::RigidMotion> motions = fem::rigid_motions(mesh);
+  const auto found = std::find_if(motions.begin(), motions.end(), [&](fem::RigidMotion m) {
+    return std::string(fem::to_string(m)) == s.base_motion;
+  });
+  request.options.direction = found == motions.end() ? fem::RigidMotion::kRotationX : *found;
+  request.options.damping_ratio = s.damping_ratio;
+  std::string error;
+  if (found == motions.end() || !request.options.IsValid(mesh, &error)) {
+    throw InputError("--base-motion = '" + s.base_motion + "': allowed x, y" + (mesh.dimension == 3 ? ", z" : "") +
+                     (mesh.dimension == 3 ? "" : " (a 2-D part moves in its plane)"));
+  }
+  const GridSize g = mesh.voxel_grid;
+  const double h = mesh.voxel_size_m;
+  std::array<double, 3> at{g.nx * h, 0.5 * g.ny * h, mesh.dimension == 3 ? 0.5 * g.nz * h : 0.0};
+  if (!s.response_at_m.empty()) {
+    if (s.response_at_m.size() != static_cast<std::size_t>(mesh.dimension)) {
+      throw InputError("--response-at: " + std::to_string(mesh.dimension) + " coordinates (metres) for a " +
+                       std::to_string(mesh.dimension) + "-D part, got " + std::to_string(s.response_at_m.size()));
+    }
+    for (std::size_t c = 0; c < s.response_at_m.size(); ++c) at[c] = s.response_at_m[c];
+  }
+  const std::size_t node = fem::nearest_node(mesh, at);
+  request.node_m = mesh.node_positions_m[node];
+  const double distance = std::hypot(request.node_m[0] - at[0], request.node_m[1] - at[1], request.node_m[2] - at[2]);
+  if (!(distance <= h)) {
+    std::ostringstream where;
+    where << "--response-at " << at[0] << "," << at[1] << (mesh.dimension == 3 ? "," + std::to_string(at[2]) : "")
+          << " lies " << distance << " m from the part's nearest node (allowed: within one voxel edge, " << h << " m)";
+    throw InputError(where.str());
+  }
+  request.dof = node * static_cast<std::size_t>(mesh.dimension) + static_cast<std::size_t>(request.options.direction);
+  if (!s.frf_range_hz.empty()) {
+    if (s.frf_range_hz.size() != 2 || !(s.frf_range_hz[0] >= 0.0) || !(s.frf_range_hz[1] > s.frf_range_hz[0]) ||
+        !std::isfinite(s.frf_range_hz[1])) {
+      throw InputError("--frf-range: LOW:HIGH in Hz with 0 <= LOW < HIGH");
+    }
+    for (int k = 0; k < s.frf_points; ++k) {
+      request.frequencies_hz.push_back(s.frf_range_hz[0] +
+                                       (s.frf_range_hz[1] - s.frf_range_hz[0]) * k / (s.frf_points - 1));
+    }
+  }
+  return request;
+}
+
+std::string frf_csv(const std::vector<double>& frequencies_hz, const std::vector<std::complex<double>>& t) {
+  std::string out = "frequency_hz,magnitude,phase_deg,real,imag\n";
+  char line[160];
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    std::snprintf(line, sizeof line, "%.9g,%.9g,%.6f,%.9g,%.9g\n", frequencies_hz[k], std::abs(t[k]),
+                  std::arg(t[k]) * 180.0 / std::numbers::pi, t[k].real(), t[k].imag());
+    out += line;
+  }
+  return out;
 }
 
 int run_modes(const ModesSettings& s, const CLI::App& command) {
@@ -125,9 +208,14 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
   if (!s.calculix_deck.empty()) prepare_output_file(s.calculix_deck, "--write-ccx");
   if (!s.vtu_file.empty()) prepare_output_file(s.vtu_file, "--vtu");
   if (!s.pictures_dir.empty()) create_output_directory(s.pictures_dir);
+  if (!s.frf_file.empty()) prepare_output_file(s.frf_file, "--frf");
+  refuse_if_given(command, {"--frf-range", "--frf-points", "--base-motion", "--response-at", "--damping"},
+                  s.frf_file.empty(), "describes the transmissibility that --frf FILE writes; add --frf FILE");
   const auto start = std::chrono::steady_clock::now();
   fem::ModalModel model(layout, library, mesh_options, conditions, options);
   const auto built = std::chrono::steady_clock::now();
+  std::optional<FrfRequest> frf;
+  if (!s.frf_file.empty()) frf = prepare_frf(s, model.mesh(), conditions);
   const fem::ModalResult result =
       grading ? model.solve(fem::MaterialBlend::graded(layout, *grading)) : model.solve(layout);
   const auto solved = std::chrono::steady_clock::now();
@@ -151,11 +239,32 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
   // Participation needs the mode shapes: only of a converged solve.
   std::optional<fem::ModalParticipation> participation;
   double participation_ms = 0.0;
-  if (s.effective_mass && result.ok()) {
+  if ((s.effective_mass || frf) && result.ok()) {
     participation = grading ? fem::modal_participation(model, fem::MaterialBlend::graded(layout, *grading), result)
                             : fem::modal_participation(model, layout.materials(), result);
     participation_ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - solved).count();
+  }
+  std::vector<std::complex<double>> transmissibility;
+  std::size_t peak = 0;
+  if (frf && result.ok()) {
+    if (frf->frequencies_hz.empty()) {
+      const double top = result.frequencies_hz.back();
+      for (int k = 0; k < s.frf_points; ++k) frf->frequencies_hz.push_back(top * k / (s.frf_points - 1));
+    }
+    // The natural frequencies inside the range too, so that no resonance falls between points.
+    std::vector<double>& f = frf->frequencies_hz;
+    const double low = f.front(), high = f.back();
+    for (const double natural : result.frequencies_hz) {
+      if (natural > low && natural < high) f.push_back(natural);
+    }
+    std::sort(f.begin(), f.end());
+    f.erase(std::unique(f.begin(), f.end()), f.end());
+    transmissibility = fem::base_transmissibility(model.mesh(), result, *participation, frf->dof, frf->frequencies_hz,
+                                                  frf->options);
+    for (std::size_t k = 0; k < transmissibility.size(); ++k)
+      if (std::abs(transmissibility[k]) > std::abs(transmissibility[peak])) peak = k;
+    write_file_atomically(s.frf_file, frf_csv(frf->frequencies_hz, transmissibility));
   }
 
   if (s.json) {
@@ -181,7 +290,7 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
     out["backward_errors"] = result.backward_errors;
     out["rigid_body"] = result.rigid_body;
     if (result.sturm_count) out["sturm_count"] = *result.sturm_count;
-    if (participation) {
+    if (participation && s.effective_mass) {
       const Eigen::MatrixXd fractions = participation->fractions();
       nlohmann::json motions = nlohmann::json::array(), factors = nlohmann::json::array(),
                      masses = nlohmann::json::array(), shares = nlohmann::json::array();
@@ -210,6 +319,16 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
           {"fraction_sums", std::vector<double>(sums.data(), sums.data() + sums.size())},
           {"ms", participation_ms}};
     }
+    if (!transmissibility.empty()) {
+      out["frf"] = {{"file", s.frf_file},
+                    {"base_motion", s.base_motion},
+                    {"damping_ratio", s.damping_ratio},
+                    {"node_m", frf->node_m},
+                    {"points", transmissibility.size()},
+                    {"range_hz", {frf->frequencies_hz.front(), frf->frequencies_hz.back()}},
+                    {"peak", {{"frequency_hz", frf->frequencies_hz[peak]}, {"magnitude", std::abs(transmissibility[peak])}}},
+                    {"quantity", "absolute motion of the node along the base motion over the base's (|T|)"}};
+    }
     out["setup_ms"] = setup_ms;
     out["solve_ms"] = solve_ms;
     std::cout << out.dump(2) << "\n";
@@ -232,7 +351,16 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
     }
     std::printf("status: %s (%s); setup %.2f ms, solve %.2f ms\n", std::string(fem::to_string(result.status)).c_str(),
                 result.message.c_str(), setup_ms, solve_ms);
-    if (participation) print_effective_masses(*participation, participation_ms);
+    if (participation && s.effective_mass) print_effective_masses(*participation, participation_ms);
+    if (!transmissibility.empty()) {
+      std::printf("transmissibility along %s at the node (%g, %g, %g) m, damping ratio %g, %zu points over %g-%g Hz: "
+                  "peak %.4g at %.6g Hz; written to %s (modal superposition of the %zu modes above: accurate up to "
+                  "about the highest)\n",
+                  s.base_motion.c_str(), frf->node_m[0], frf->node_m[1], frf->node_m[2], s.damping_ratio,
+                  transmissibility.size(), frf->frequencies_hz.front(), frf->frequencies_hz.back(),
+                  std::abs(transmissibility[peak]), frf->frequencies_hz[peak], s.frf_file.c_str(),
+                  result.frequencies_hz.size());
+    }
     if (result.sturm_count) std::printf("Sturm count below the check shift: %d\n", *result.sturm_count);
     if (!s.vtu_file.empty() && result.ok()) std::printf("ParaView file: %s\n", s.vtu_file.c_str());
     for (const auto& p : pictures) std::printf("mode picture: %s\n", p.c_str());
@@ -273,6 +401,27 @@ Action register_modes_command(CLI::App& app) {
   cmd->add_flag("--effective-mass", settings->effective_mass,
                 "Also give each mode's participation factors and effective modal mass per rigid motion (x, y, z, "
                 "rotations about the grid origin's axes), as shares of the free part's mass, as CalculiX prints them");
+  cmd->add_option("--frf", settings->frf_file,
+                  "Also write the transmissibility under base excitation as CSV: the motion of one point (--response-at) "
+                  "over that of the clamped supports moving harmonically along --base-motion, by modal superposition of "
+                  "the modes computed");
+  cmd->add_option("--frf-range", settings->frf_range_hz, "--frf: LOW:HIGH in Hz (default 0 to the highest mode computed)")
+      ->delimiter(':')
+      ->expected(2);
+  cmd->add_option("--frf-points", settings->frf_points,
+                  "--frf: evenly spaced frequencies (the natural frequencies inside the range are added)")
+      ->check(CLI::Range(2, 1000000))
+      ->capture_default_str();
+  cmd->add_option("--base-motion", settings->base_motion, "--frf: direction the supports move in: x, y or z (3-D)")
+      ->capture_default_str();
+  cmd->add_option("--response-at", settings->response_at_m,
+                  "--frf: X,Y(,Z) in metres, the point whose motion is given (its nearest node; default the centre of "
+                  "the grid's x-max face)")
+      ->delimiter(',')
+      ->expected(2, 3);
+  cmd->add_option("--damping", settings->damping_ratio, "--frf: modal damping ratio of every mode, in [0, 1)")
+      ->check(CLI::Range(0.0, 0.999999))
+      ->capture_default_str();
   cmd->add_option("--write-ccx", settings->calculix_deck,
                   "Also write the identical mesh as a CalculiX *FREQUENCY input deck (run: ccx -i NAME)");
   cmd->add_option("--vtu", settings->vtu_file, "Also write the mesh, materials and mode shapes for ParaView (.vtu)");

@@ -33,3 +33,8 @@ target_link_libraries(ex8_neat_xor PRIVATE evovox::engines evovox_warnings)
 # The test runs the paper's larger-population link rate, under which every one of 100 runs solved
 # (docs/validation.md), the slowest in 68 of the 300 generations allowed.
 add_test(NAME example.ex8_neat_xor COMMAND ex8_neat_xor 20 paper-large)
+
+# Example 9: a part on a shaker: effective masses and the transmissibility under base excitation.
+add_executable(ex9_shaker_test ex9_shaker_test.cpp)
+target_link_libraries(ex9_shaker_test PRIVATE evovox::fem evovox_warnings)
+add_test(NAME example.ex9_shaker_test COMMAND ex9_shaker_test)

@@ -1,6 +1,7 @@
 # evovox::fem: meshes from layouts, Q4/Q8/H8/H20 elements, assembly, boundary conditions and
 # the modal solve (CHOLMOD factorization, Spectra Lanczos).
 add_library(evovox_fem
+  base_excitation.cpp
   blend.cpp
   boundary_conditions.cpp
   calculix.cpp

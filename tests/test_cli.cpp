@@ -73,6 +73,46 @@ TEST(Cli, ModesGiveEffectiveMassesOnRequest) {
   EXPECT_NE(table.output.find("   1     0.000    61.5"), std::string::npos) << table.output;
 }
 
+// --frf: the base-excited transmissibility as CSV, peaking at the first natural frequency (a
+// point of the grid), 1 at rest; options that need it, a free part and a point off the part refused.
+TEST(Cli, ModesWriteTheTransmissibilityUnderBaseExcitation) {
+  const auto dir = evovox::test::fresh_directory("cli-frf");
+  const std::string csv = (dir / "frf.csv").string();
+  const CliRun r = run("modes --shape 40x4 --modes 5 --frf " + csv + " --frf-points 200 --damping 0.05 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto doc = nlohmann::json::parse(r.output);
+  const double f1 = doc["frequencies_hz"][0].get<double>();
+  EXPECT_DOUBLE_EQ(doc["frf"]["peak"]["frequency_hz"].get<double>(), f1);
+  // 1 / (2 zeta) = 10 times the first mode's share of the tip's motion (about 1.5).
+  EXPECT_NEAR(doc["frf"]["peak"]["magnitude"].get<double>(), 15.5, 1.0);
+  EXPECT_EQ(doc["frf"]["node_m"], nlohmann::json({0.04, 0.002, 0.0}));
+  EXPECT_FALSE(doc.contains("effective_mass"));
+  std::istringstream lines(evovox::test::read_file(csv));
+  std::string line;
+  std::getline(lines, line);
+  EXPECT_EQ(line, "frequency_hz,magnitude,phase_deg,real,imag");
+  std::getline(lines, line);
+  EXPECT_EQ(line, "0,1,0.000000,1,0");
+  int rows = 1;
+  while (std::getline(lines, line)) ++rows;
+  EXPECT_EQ(rows, 200 + 4);  // and the four natural frequencies below the top of the range
+
+  const CliRun unused = run("modes --damping 0.1");
+  EXPECT_EQ(unused.exit_code, 2);
+  EXPECT_NE(unused.output.find("--damping: describes the transmissibility that --frf FILE writes"), std::string::npos)
+      << unused.output;
+  const CliRun free = run("modes --clamp none --skip-rigid --frf " + csv);
+  EXPECT_EQ(free.exit_code, 2);
+  EXPECT_NE(free.output.find("no supports to move"), std::string::npos) << free.output;
+  const CliRun off = run("modes --frf " + csv + " --response-at 0.5,0.5");
+  EXPECT_EQ(off.exit_code, 2);
+  EXPECT_NE(off.output.find("from the part's nearest node (allowed: within one voxel edge"), std::string::npos)
+      << off.output;
+  const CliRun plane = run("modes --frf " + csv + " --base-motion z");
+  EXPECT_EQ(plane.exit_code, 2);
+  EXPECT_NE(plane.output.find("--base-motion = 'z': allowed x, y"), std::string::npos) << plane.output;
+}
+
 // A graded layout's masses follow the density rule: half-way between two densities, the totals
 // are the mean of the two ungraded parts'.
 TEST(Cli, EffectiveMassesOfAGradedLayoutWeighItsDensities) {
