@@ -97,20 +97,13 @@ TEST(Cli, ModesWriteTheTransmissibilityUnderBaseExcitation) {
   while (std::getline(lines, line)) ++rows;
   EXPECT_EQ(rows, 200 + 4);  // and the four natural frequencies below the top of the range
 
-  const CliRun unused = run("modes --damping 0.1");
-  EXPECT_EQ(unused.exit_code, 2);
-  EXPECT_NE(unused.output.find("--damping: describes the transmissibility that --frf FILE writes"), std::string::npos)
-      << unused.output;
-  const CliRun free = run("modes --clamp none --skip-rigid --frf " + csv);
-  EXPECT_EQ(free.exit_code, 2);
-  EXPECT_NE(free.output.find("no supports to move"), std::string::npos) << free.output;
-  const CliRun off = run("modes --frf " + csv + " --response-at 0.5,0.5");
-  EXPECT_EQ(off.exit_code, 2);
-  EXPECT_NE(off.output.find("from the part's nearest node (allowed: within one voxel edge"), std::string::npos)
-      << off.output;
-  const CliRun plane = run("modes --frf " + csv + " --base-motion z");
-  EXPECT_EQ(plane.exit_code, 2);
-  EXPECT_NE(plane.output.find("--base-motion = 'z': allowed x, y"), std::string::npos) << plane.output;
+  using evovox::test::expect_refused;
+  expect_refused("modes --damping 0.1", "--damping: describes the transmissibility that --frf FILE writes");
+  expect_refused("modes --clamp none --skip-rigid --frf " + csv, "no supports to move");
+  expect_refused("modes --frf " + csv + " --response-at 0.5,0.5",
+                 "from the part's nearest node (allowed: within one voxel edge");
+  expect_refused("modes --frf " + csv + " --base-motion z", "--base-motion = 'z': allowed x, y");
+  expect_refused("modes --frf " + csv + " --frf-range 10:5", "--frf-range: LOW:HIGH in Hz with 0 <= LOW < HIGH");
 }
 
 // A graded layout's masses follow the density rule: half-way between two densities, the totals
@@ -1864,20 +1857,13 @@ TEST(CliRobot, ConvergeChoosesAStepOrSaysThereIsNone) {
   EXPECT_EQ(c["compared"], "single run");
   // Settings of the search without the search, an impossible one, or another task are refused.
   const std::string robot = robots + "best-seed-5.vxa";
-  const CliRun orphan = run("simulate " + robot + " --max-halvings 3");
-  EXPECT_EQ(orphan.exit_code, 2);
-  EXPECT_NE(orphan.output.find("--converge, which is not given"), std::string::npos) << orphan.output;
-  const CliRun impossible = run("simulate " + robot + " --converge 0.02 --max-halvings 2 --agreeing-halvings 3");
-  EXPECT_EQ(impossible.exit_code, 2);
-  EXPECT_NE(impossible.output.find("agreeing_halvings must lie in 1..max_halvings (2)"), std::string::npos)
-      << impossible.output;
-  const CliRun caged = run("simulate " + robot + " --task cage-reach --converge 0.02");
-  EXPECT_EQ(caged.exit_code, 2);
-  EXPECT_NE(caged.output.find("--converge: searches the step of locomotion robots only"), std::string::npos)
-      << caged.output;
-  const CliRun zero = run("simulate " + robot + " --converge 0");
-  EXPECT_EQ(zero.exit_code, 2);
-  EXPECT_NE(zero.output.find("--converge"), std::string::npos) << zero.output;
+  using evovox::test::expect_refused;
+  expect_refused("simulate " + robot + " --max-halvings 3", "--converge, which is not given");
+  expect_refused("simulate " + robot + " --converge 0.02 --max-halvings 2 --agreeing-halvings 3",
+                 "agreeing_halvings must lie in 1..max_halvings (2)");
+  expect_refused("simulate " + robot + " --task cage-reach --converge 0.02",
+                 "--converge: searches the step of locomotion robots only");
+  expect_refused("simulate " + robot + " --converge 0", "--converge");
 }
 
 TEST(CliRobot, SimulatesAnyBodyInTheChosenModel) {

@@ -7,6 +7,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <gtest/gtest.h>
+
 namespace evovox::test {
 
 CliRun run_cli(const std::string& arguments) {
@@ -45,6 +47,12 @@ CliRun run_cli_measured(const std::string& arguments, long* max_rss_kb) {
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   *max_rss_kb = usage.ru_maxrss;
   return result;
+}
+
+void expect_refused(const std::string& arguments, const std::string& message) {
+  const CliRun r = run_cli(arguments);
+  EXPECT_EQ(r.exit_code, 2) << arguments << "\n" << r.output;
+  EXPECT_NE(r.output.find(message), std::string::npos) << arguments << "\n" << r.output;
 }
 
 }  // namespace evovox::test

@@ -16,4 +16,7 @@ CliRun run_cli(const std::string& arguments);
 // The same, also giving the program's peak resident memory (its own, from wait4), in kB.
 CliRun run_cli_measured(const std::string& arguments, long* max_rss_kb);
 
+// Runs `evovox ARGUMENTS` and expects bad usage: exit 2 with `message` in the output.
+void expect_refused(const std::string& arguments, const std::string& message);
+
 }  // namespace evovox::test
