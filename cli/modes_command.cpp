@@ -216,13 +216,29 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
   const auto built = std::chrono::steady_clock::now();
   std::optional<FrfRequest> frf;
   if (!s.frf_file.empty()) frf = prepare_frf(s, model.mesh(), conditions);
+  if (frf && !s.calculix_deck.empty() && model.mesh().dimension == 2) {
+    throw InputError("--write-ccx with --frf: ccx's plane elements (expanded to bricks) do not move with *BASE MOTION "
+                     "(they answer with zero); the base-excitation deck needs a 3-D layout");
+  }
   const fem::ModalResult result =
       grading ? model.solve(fem::MaterialBlend::graded(layout, *grading)) : model.solve(layout);
   const auto solved = std::chrono::steady_clock::now();
   const double setup_ms = std::chrono::duration<double, std::milli>(built - start).count();
   const double solve_ms = std::chrono::duration<double, std::milli>(solved - built).count();
   const fem::Mesh& mesh = model.mesh();
-  if (!s.calculix_deck.empty()) {
+  if (!s.calculix_deck.empty() && frf) {
+    // The same base excitation for ccx to compute (its modal damping acts on absolute velocities:
+    // base_excitation.h and docs/validation.md say how the two differ when damped).
+    fem::CalculixBaseMotion motion;
+    motion.modes = s.modes;
+    motion.direction = static_cast<int>(frf->options.direction);
+    motion.node = frf->dof / 3;
+    motion.low_hz = s.frf_range_hz.empty() ? 0.0 : s.frf_range_hz[0];
+    motion.high_hz = s.frf_range_hz.empty() ? result.frequencies_hz.back() : s.frf_range_hz[1];
+    motion.damping_ratio = s.damping_ratio;
+    write_file_atomically(s.calculix_deck, fem::write_calculix_base_motion_deck(mesh, model.clamped_node_flags(), library,
+                                                                               layout.materials(), motion));
+  } else if (!s.calculix_deck.empty()) {
     write_file_atomically(s.calculix_deck, fem::write_calculix_frequency_deck(mesh, model.clamped_node_flags(), library,
                                                                              layout.materials(), s.modes));
   }
@@ -423,7 +439,8 @@ Action register_modes_command(CLI::App& app) {
       ->check(CLI::Range(0.0, 0.999999))
       ->capture_default_str();
   cmd->add_option("--write-ccx", settings->calculix_deck,
-                  "Also write the identical mesh as a CalculiX *FREQUENCY input deck (run: ccx -i NAME)");
+                  "Also write the identical mesh as a CalculiX *FREQUENCY input deck (run: ccx -i NAME); with --frf "
+                  "(3-D), a *STEADY STATE DYNAMICS deck of the same base excitation");
   cmd->add_option("--vtu", settings->vtu_file, "Also write the mesh, materials and mode shapes for ParaView (.vtu)");
   cmd->add_option("--pictures", settings->pictures_dir, "Also draw each mode shape as a PNG into this directory");
   return [settings, cmd]() { return run_modes(*settings, *cmd); };

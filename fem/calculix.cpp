@@ -1,5 +1,6 @@
 #include "evovox/fem/calculix.h"
 
+#include <array>
 #include <cstdio>
 #include <algorithm>
 #include <sstream>
@@ -119,6 +120,62 @@ std::string write_calculix_static_deck(const Mesh& mesh, const std::vector<char>
   out << "*TEMPERATURE\nNALL, " << load.temperature_rise_k << "\n";
   out << "*NODE PRINT, NSET=NALL\nU\n*END STEP\n";
   return out.str();
+}
+
+std::string write_calculix_base_motion_deck(const Mesh& mesh, const std::vector<char>& clamped_nodes,
+                                            const MaterialLibrary& library,
+                                            std::span<const MaterialIndex> voxel_materials,
+                                            const CalculixBaseMotion& motion) {
+  if (motion.node >= mesh.node_count() || motion.direction < 0 || motion.direction >= mesh.dimension ||
+      motion.modes < 1 || !(motion.high_hz > motion.low_hz) || motion.points_per_interval < 2) {
+    throw InputError("calculix base-motion deck: node, direction, mode count or frequency range outside the mesh's");
+  }
+  std::ostringstream out;
+  out.precision(17);
+  out << "** evovox: " << mesh.element_count() << " " << calculix_element_name(mesh)
+      << " elements, SI units; harmonic unit displacement of the clamped nodes\n";
+  write_model(out, mesh, clamped_nodes, library, voxel_materials);
+  out << "*NSET, NSET=RESPONSE\n" << motion.node + 1 << "\n";
+  // The motion's amplitude as a function of frequency: 1 throughout.
+  out << "*AMPLITUDE, NAME=UNIT\n0., 1., " << 10.0 * motion.high_hz << ", 1.\n";
+  out << "*STEP\n*FREQUENCY, STORAGE=YES\n" << motion.modes << "\n*END STEP\n";
+  out << "*STEP\n*STEADY STATE DYNAMICS\n" << motion.low_hz << ", " << motion.high_hz << ", "
+      << motion.points_per_interval << ", 1.\n";
+  out << "*MODAL DAMPING\n1, " << motion.modes << ", " << motion.damping_ratio << "\n";
+  out << "*BASE MOTION, DOF=" << motion.direction + 1 << ", AMPLITUDE=UNIT, TYPE=DISPLACEMENT\n";
+  out << "*NODE PRINT, NSET=RESPONSE\nU\n*END STEP\n";
+  return out.str();
+}
+
+std::vector<std::pair<double, std::complex<double>>> parse_calculix_steady_state(const std::string& dat_text,
+                                                                                 int direction) {
+  if (direction < 0 || direction > 2) throw InputError("ccx output: direction outside 0..2");
+  const std::string marker = "displacements (vx,vy,vz) for set RESPONSE and time";
+  std::vector<std::pair<double, std::complex<double>>> result;
+  std::size_t at = dat_text.find(marker);
+  bool imaginary = false;  // the tables come in pairs for one frequency: real, then imaginary
+  while (at != std::string::npos) {
+    double frequency = 0.0;
+    std::array<double, 3> u{};
+    long node = 0;
+    const std::size_t line_end = dat_text.find('\n', at);
+    if (line_end == std::string::npos ||
+        std::sscanf(dat_text.c_str() + at + marker.size(), "%lf", &frequency) != 1 ||
+        std::sscanf(dat_text.c_str() + line_end, " %ld %lf %lf %lf", &node, &u[0], &u[1], &u[2]) != 4) {
+      throw InputError("ccx output: a steady-state displacement table without its frequency or node row");
+    }
+    const double value = u[static_cast<std::size_t>(direction)];
+    if (!imaginary) {
+      result.emplace_back(frequency, std::complex<double>(value, 0.0));
+    } else {
+      if (result.back().first != frequency) throw InputError("ccx output: an imaginary part without its real part");
+      result.back().second.imag(value);
+    }
+    imaginary = !imaginary;
+    at = dat_text.find(marker, line_end);
+  }
+  if (result.empty() || imaginary) throw InputError("ccx output: no complete steady-state displacement table");
+  return result;
 }
 
 std::vector<std::array<double, 3>> parse_calculix_displacements(const std::string& dat_text, std::size_t node_count) {

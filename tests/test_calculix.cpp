@@ -7,11 +7,15 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <complex>
 #include <cstdlib>
+#include <numbers>
 #include <filesystem>
 #include <fstream>
 #include <random>
 
+#include "evovox/fem/base_excitation.h"
 #include "evovox/fem/calculix.h"
 #include "evovox/fem/modal_model.h"
 #include "evovox/fem/modal_participation.h"
@@ -22,12 +26,11 @@
 namespace evovox::fem {
 namespace {
 
-// ccx's .dat output for the model's mesh and these materials (empty when ccx failed).
-std::string run_calculix(const ModalModel& model, const VoxelLayout& layout, const std::string& job) {
+// ccx's .dat output for this deck (empty when ccx failed).
+std::string run_ccx(const std::string& deck, const std::string& job) {
   const auto dir = std::filesystem::temp_directory_path() / ("evovox_ccx_" + job);
   std::filesystem::create_directories(dir);
-  write_file_atomically(dir / (job + ".inp"), write_calculix_frequency_deck(model.mesh(), model.clamped_node_flags(),
-                                                                           model.library(), layout.materials(), 10));
+  write_file_atomically(dir / (job + ".inp"), deck);
   const std::string command = "cd '" + dir.string() + "' && OMP_NUM_THREADS=1 ccx -i " + job + " > ccx.log 2>&1";
   const int status = std::system(command.c_str());
   EXPECT_EQ(status, 0) << "ccx failed (is calculix-ccx installed? scripts/setup.sh installs it); see " << dir / "ccx.log";
@@ -35,6 +38,13 @@ std::string run_calculix(const ModalModel& model, const VoxelLayout& layout, con
   std::string dat = read_text_file(dir / (job + ".dat"));
   std::filesystem::remove_all(dir);
   return dat;
+}
+
+// ccx's .dat output of the frequency deck of the model's mesh and these materials.
+std::string run_calculix(const ModalModel& model, const VoxelLayout& layout, const std::string& job) {
+  return run_ccx(write_calculix_frequency_deck(model.mesh(), model.clamped_node_flags(), model.library(),
+                                               layout.materials(), 10),
+                 job);
 }
 
 void expect_agreement(const VoxelLayout& layout, const MaterialLibrary& library, PlaneModel plane_model,
@@ -112,6 +122,62 @@ TEST(CalculiX, ParsesTheEigenvalueTable) {
 TEST(CalculiX, EffectiveMassesOfTwoDensities3d) {
   expect_agreement(test::random_layout({6, 3, 3}, 9), test::two_densities(), PlaneModel::kPlaneStress,
                    "densities_c3d20");
+}
+
+// Base excitation (base_excitation.h) against ccx's *STEADY STATE DYNAMICS with *BASE MOTION on
+// the identical 3-D mesh and the same 10 modes. Nearly undamped the two agree; with 2 % damping
+// they differ by ccx's convention alone: it damps the absolute velocity (the supports' rigid
+// motion too), which adds -phi Gamma 2 i zeta omega_i omega / D_i to each mode's term.
+TEST(CalculiX, BaseExcitationAgreesUpToCcxsDampingConvention) {
+  const VoxelLayout layout = test::random_layout({10, 3, 2}, 17);
+  ModalModel model(layout, test::two_densities());
+  const ModalResult modes = model.solve(layout);
+  ASSERT_TRUE(modes.ok()) << modes.message;
+  const ModalParticipation p = modal_participation(model, layout.materials(), modes);
+  const std::size_t node = nearest_node(model.mesh(), {0.010, 0.0015, 0.001});
+  const std::size_t dof = node * 3 + 1;
+  const auto y = static_cast<Eigen::Index>(1);
+  for (const double zeta : {1e-4, 0.02}) {
+    CalculixBaseMotion motion;
+    motion.modes = 10;
+    motion.direction = 1;
+    motion.node = node;
+    motion.low_hz = 0.2 * modes.frequencies_hz[0];
+    motion.high_hz = modes.frequencies_hz[5];
+    motion.damping_ratio = zeta;
+    const std::string dat = run_ccx(write_calculix_base_motion_deck(model.mesh(), model.clamped_node_flags(),
+                                                                    model.library(), layout.materials(), motion),
+                                    zeta < 1e-3 ? "base_undamped" : "base_damped");
+    ASSERT_FALSE(dat.empty());
+    const auto ccx = parse_calculix_steady_state(dat, 1);
+    int compared = 0;
+    for (const auto& [f, u] : ccx) {
+      // Not at or beside a resonance, where the seven printed digits of f do not fix the response.
+      bool near = false;
+      for (const double natural : modes.frequencies_hz) near = near || std::abs(f / natural - 1.0) < 0.02;
+      if (near) continue;
+      BaseExcitationOptions options;
+      options.damping_ratio = zeta;
+      const std::complex<double> ours = base_transmissibility(model.mesh(), modes, p, dof, std::span(&f, 1), options)[0];
+      const double omega = 2.0 * std::numbers::pi * f;
+      std::complex<double> ccx_convention = ours;
+      for (Eigen::Index i = 0; i < static_cast<Eigen::Index>(modes.eigenvalues.size()); ++i) {
+        const double lambda = modes.eigenvalues[static_cast<std::size_t>(i)], omega_i = std::sqrt(lambda);
+        const std::complex<double> d(lambda - omega * omega, 2.0 * zeta * omega_i * omega);
+        ccx_convention -= modes.mode_shapes(static_cast<Eigen::Index>(dof), i) * p.participation_factors(i, y) *
+                          std::complex<double>(0.0, 2.0 * zeta * omega_i * omega) / d;
+      }
+      // ccx prints seven digits, the frequencies too: measured differences 2e-7 to 1.5e-5.
+      const double scale = std::max(1.0, std::abs(u));
+      EXPECT_NEAR(ccx_convention.real(), u.real(), 3e-5 * scale) << "zeta " << zeta << " at " << f << " Hz";
+      EXPECT_NEAR(ccx_convention.imag(), u.imag(), 3e-5 * scale) << "zeta " << zeta << " at " << f << " Hz";
+      if (zeta < 1e-3) {
+        EXPECT_NEAR(ours.real(), u.real(), 3e-5 * scale) << "nearly undamped, at " << f << " Hz";
+      }
+      ++compared;
+    }
+    EXPECT_GE(compared, 15) << "zeta " << zeta;
+  }
 }
 
 TEST(CalculiX, ParsesTheEffectiveMassTables) {

@@ -104,6 +104,16 @@ TEST(Cli, ModesWriteTheTransmissibilityUnderBaseExcitation) {
                  "from the part's nearest node (allowed: within one voxel edge");
   expect_refused("modes --frf " + csv + " --base-motion z", "--base-motion = 'z': allowed x, y");
   expect_refused("modes --frf " + csv + " --frf-range 10:5", "--frf-range: LOW:HIGH in Hz with 0 <= LOW < HIGH");
+
+  // With --write-ccx, the same excitation for CalculiX (test_calculix runs such decks): 3-D only.
+  const std::string deck = (dir / "base.inp").string();
+  const CliRun solid = run("modes --shape 10x3x2 --modes 6 --frf " + csv + " --base-motion z --write-ccx " + deck);
+  ASSERT_EQ(solid.exit_code, 0) << solid.output;
+  const std::string text = evovox::test::read_file(deck);
+  EXPECT_NE(text.find("*STEADY STATE DYNAMICS"), std::string::npos);
+  EXPECT_NE(text.find("*BASE MOTION, DOF=3, AMPLITUDE=UNIT, TYPE=DISPLACEMENT"), std::string::npos);
+  EXPECT_NE(text.find("*MODAL DAMPING\n1, 6, 0.02"), std::string::npos);
+  expect_refused("modes --frf " + csv + " --write-ccx " + deck, "ccx's plane elements (expanded to bricks) do not move");
 }
 
 // A graded layout's masses follow the density rule: half-way between two densities, the totals

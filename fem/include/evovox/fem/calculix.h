@@ -3,6 +3,7 @@
 // the eigenvalue table back, so results can be checked against an independent solver.
 
 #include <array>
+#include <complex>
 #include <span>
 #include <utility>
 #include <string>
@@ -45,6 +46,34 @@ std::vector<std::array<double, 3>> parse_calculix_displacements(const std::strin
 // The frequencies (Hz, "CYCLES/TIME" column) of the first eigenvalue table in a ccx .dat file.
 // Throws InputError when the text holds no such table.
 std::vector<double> parse_calculix_frequencies(const std::string& dat_text);
+
+// A *FREQUENCY step (STORAGE=YES) followed by *STEADY STATE DYNAMICS: the clamped nodes move
+// harmonically with unit displacement along `direction` (0..2; *BASE MOTION), every mode with the
+// modal damping ratio `damping_ratio`, and `node`'s displacement printed at each frequency, ccx
+// placing `points_per_interval` frequencies between each pair of natural frequencies in
+// [low_hz, high_hz]. ccx's plane elements (expanded to bricks) do not take base motion (they
+// answer with zero): use 3-D meshes. ccx damps the absolute velocity, including the supports'
+// rigid motion, where base_excitation.h damps the motion relative to the supports (material
+// damping): the two agree undamped and differ by O(zeta) with damping.
+struct CalculixBaseMotion {
+  int modes = 10;
+  int direction = 1;
+  std::size_t node = 0;
+  double low_hz = 0.0;
+  double high_hz = 0.0;
+  int points_per_interval = 5;
+  double damping_ratio = 0.0;
+};
+std::string write_calculix_base_motion_deck(const Mesh& mesh, const std::vector<char>& clamped_nodes,
+                                            const MaterialLibrary& library,
+                                            std::span<const MaterialIndex> voxel_materials,
+                                            const CalculixBaseMotion& motion);
+
+// From such a run's .dat file: each frequency (Hz, as printed, seven digits) with the printed
+// node's complex displacement along `direction` (ccx prints the real parts, then the imaginary
+// ones). Throws InputError when the text holds no steady-state table.
+std::vector<std::pair<double, std::complex<double>>> parse_calculix_steady_state(const std::string& dat_text,
+                                                                                 int direction);
 
 // The effective modal masses ccx prints after the eigenvalue table: one row per mode of six
 // columns (x, y, z translation in kg; rotations about the x, y, z axes through the origin in
