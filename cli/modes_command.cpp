@@ -103,13 +103,19 @@ FrfRequest prepare_frf(const ModesSettings& s, const fem::Mesh& mesh, const fem:
   const auto found = std::find_if(motions.begin(), motions.end(), [&](fem::RigidMotion m) {
     return std::string(fem::to_string(m)) == s.base_motion;
   });
-  request.options.direction = found == motions.end() ? fem::RigidMotion::kRotationX : *found;
-  request.options.damping_ratio = s.damping_ratio;
-  std::string error;
-  if (found == motions.end() || !request.options.IsValid(mesh, &error)) {
+  const bool translation = found != motions.end() && (*found == fem::RigidMotion::kX || *found == fem::RigidMotion::kY ||
+                                                       *found == fem::RigidMotion::kZ);
+  if (!translation) {
     throw InputError("--base-motion = '" + s.base_motion + "': allowed x, y" + (mesh.dimension == 3 ? ", z" : "") +
                      (mesh.dimension == 3 ? "" : " (a 2-D part moves in its plane)"));
   }
+  request.options.direction = *found;
+  request.options.damping_ratio = s.damping_ratio;
+  if (!(s.damping_ratio >= 0.0 && s.damping_ratio < 1.0)) {
+    throw InputError("--damping = " + std::to_string(s.damping_ratio) + ": a modal damping ratio, allowed [0, 1)");
+  }
+  std::string error;
+  if (!request.options.IsValid(mesh, &error)) throw InputError("--frf: " + error);  // both checked above
   const GridSize g = mesh.voxel_grid;
   const double h = mesh.voxel_size_m;
   std::array<double, 3> at{g.nx * h, 0.5 * g.ny * h, mesh.dimension == 3 ? 0.5 * g.nz * h : 0.0};
@@ -118,7 +124,10 @@ FrfRequest prepare_frf(const ModesSettings& s, const fem::Mesh& mesh, const fem:
       throw InputError("--response-at: " + std::to_string(mesh.dimension) + " coordinates (metres) for a " +
                        std::to_string(mesh.dimension) + "-D part, got " + std::to_string(s.response_at_m.size()));
     }
-    for (std::size_t c = 0; c < s.response_at_m.size(); ++c) at[c] = s.response_at_m[c];
+    for (std::size_t c = 0; c < s.response_at_m.size(); ++c) {
+      if (!std::isfinite(s.response_at_m[c])) throw InputError("--response-at: coordinates are finite numbers (metres)");
+      at[c] = s.response_at_m[c];
+    }
   }
   const std::size_t node = fem::nearest_node(mesh, at);
   request.node_m = mesh.node_positions_m[node];

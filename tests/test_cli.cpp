@@ -104,6 +104,9 @@ TEST(Cli, ModesWriteTheTransmissibilityUnderBaseExcitation) {
                  "from the part's nearest node (allowed: within one voxel edge");
   expect_refused("modes --frf " + csv + " --base-motion z", "--base-motion = 'z': allowed x, y");
   expect_refused("modes --frf " + csv + " --frf-range 10:5", "--frf-range: LOW:HIGH in Hz with 0 <= LOW < HIGH");
+  expect_refused("modes --frf " + csv + " --frf-range 0:inf", "--frf-range: LOW:HIGH in Hz with 0 <= LOW < HIGH");
+  expect_refused("modes --frf " + csv + " --damping nan", "--damping = nan: a modal damping ratio, allowed [0, 1)");
+  expect_refused("modes --frf " + csv + " --response-at nan,0", "--response-at: coordinates are finite numbers (metres)");
 
   // With --write-ccx, the same excitation for CalculiX (test_calculix runs such decks): 3-D only.
   const std::string deck = (dir / "base.inp").string();
