@@ -192,7 +192,7 @@ TEST(ModalParticipation, ASlenderCantileverCarriesBeamTheorysShares) {
   ASSERT_GE(bending.size(), 4u);
   ASSERT_GE(axial.size(), 1u);
   // Measured 0.16, 0.28, 0.38 and 0.59 % above theory: shares of the free mass (the clamped
-  // nodes' is not in it, about 0.15 %), and shear deformation and rotary inertia, which grow
+  // nodes' is not in it, 0.17 % of the whole), and shear deformation and rotary inertia, which grow
   // with the mode number (L/h = 40).
   const double tolerance[] = {0.003, 0.005, 0.006, 0.01};
   for (int n = 1; n <= 4; ++n) {
