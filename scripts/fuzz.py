@@ -38,7 +38,7 @@ CORPUS = os.path.join(ROOT, "tests", "fuzz-corpus")
 # kind: (seed files or run directories under the corpus, which file of a run is mutated,
 #        the command; {in} is the mutated input, {dir} a scratch run directory, {tmp} a scratch path)
 KINDS = {
-    "layout": (["layout/beam.json"], None, "modes --layout {in} --modes 3 --effective-mass"),
+    "layout": (["layout/beam.json"], None, "modes --layout {in} --modes 3 --effective-mass --frf {tmp}.csv --frf-points 20"),
     "materials": (["materials/paper-two.json"], None, "modes --shape 6x2 --modes 3 --materials {in}"),
     "graded-layout": (["layout/graded.json"], None,
                       "export {in} --format slices,3mf --dpi-x 100 --dpi-y 100 --layer 0.25mm --out {tmp}"),
@@ -53,7 +53,7 @@ KINDS = {
                      "robot --config {in} --generations 1 --population 2 --threads 1 --quiet --out {tmp}"),
     "control-layout": (["layout/robot-with-control.json"], None, "simulate {in} --cycles 1"),
     "recorded-layout": (["layout/robot-with-record.json"], None, "simulate {in}"),
-    "graded-modes": (["layout/graded.json"], None, "modes --layout {in} --modes 3 --effective-mass"),
+    "graded-modes": (["layout/graded.json"], None, "modes --layout {in} --modes 3 --effective-mass --frf {tmp}.csv --frf-points 20"),
     "closed-loop-layout": (["layout/robot-with-closed-loop.json"], None, "simulate {in} --cycles 1 --settle 0.05"),
     "electro-config": (["config/electro.json"], None,
                        "robot --config {in} --generations 1 --population 2 --threads 1 --quiet --out {tmp}"),
