@@ -235,7 +235,10 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
   const double setup_ms = std::chrono::duration<double, std::milli>(built - start).count();
   const double solve_ms = std::chrono::duration<double, std::milli>(solved - built).count();
   const fem::Mesh& mesh = model.mesh();
-  if (!s.calculix_deck.empty() && frf) {
+  // A solve that ended without frequencies gives no default range: the frequency deck then, so
+  // that ccx can say how the same mesh fares.
+  const bool base_motion_deck = frf && (!s.frf_range_hz.empty() || !result.frequencies_hz.empty());
+  if (!s.calculix_deck.empty() && base_motion_deck) {
     // The same base excitation for ccx to compute (its modal damping acts on absolute velocities:
     // base_excitation.h and docs/validation.md say how the two differ when damped).
     fem::CalculixBaseMotion motion;
