@@ -1,5 +1,5 @@
-// Agreement with CalculiX (ccx) on identical meshes: the first 10 frequencies within 0.01%, and
-// the effective modal masses of those modes.
+// Agreement with CalculiX (ccx) on identical meshes: the first 10 frequencies within 0.01%, the
+// effective modal masses of those modes, and the transmissibility under base excitation.
 //
 // ccx expands 2-D plane-stress elements (CPS8) into one layer of bricks, which is not textbook
 // plane stress when nu > 0: plane stress is compared at nu = 0, plane strain (CPE8) and 3-D
