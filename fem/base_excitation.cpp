@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <numbers>
 #include <stdexcept>
 
@@ -64,18 +63,6 @@ std::vector<std::complex<double>> base_transmissibility(const Mesh& mesh, const 
     result.push_back(t);
   }
   return result;
-}
-
-std::size_t nearest_node(const Mesh& mesh, const std::array<double, 3>& position_m) {
-  std::size_t best = 0;
-  double best_distance = std::numeric_limits<double>::infinity();
-  for (std::size_t n = 0; n < mesh.node_count(); ++n) {
-    const auto& p = mesh.node_positions_m[n];
-    const double d = (p[0] - position_m[0]) * (p[0] - position_m[0]) + (p[1] - position_m[1]) * (p[1] - position_m[1]) +
-                     (p[2] - position_m[2]) * (p[2] - position_m[2]);
-    if (d < best_distance) best = n, best_distance = d;
-  }
-  return best;
 }
 
 }  // namespace evovox::fem

@@ -1,5 +1,6 @@
 #include "evovox/fem/mesh.h"
 
+#include <limits>
 #include <string>
 
 #include "evovox/materials/input_error.h"
@@ -82,6 +83,18 @@ Mesh build_mesh(const VoxelLayout& envelope, const MeshOptions& options) {
     }
   }
   return mesh;
+}
+
+std::size_t nearest_node(const Mesh& mesh, const std::array<double, 3>& position_m) {
+  std::size_t best = 0;
+  double best_distance = std::numeric_limits<double>::infinity();
+  for (std::size_t n = 0; n < mesh.node_count(); ++n) {
+    const auto& p = mesh.node_positions_m[n];
+    const double d = (p[0] - position_m[0]) * (p[0] - position_m[0]) + (p[1] - position_m[1]) * (p[1] - position_m[1]) +
+                     (p[2] - position_m[2]) * (p[2] - position_m[2]);
+    if (d < best_distance) best = n, best_distance = d;
+  }
+  return best;
 }
 
 }  // namespace evovox::fem

@@ -13,7 +13,6 @@
 // about the highest of them, and their effective-mass share says how much of the part they
 // represent.
 
-#include <array>
 #include <complex>
 #include <cstddef>
 #include <span>
@@ -45,8 +44,5 @@ std::vector<std::complex<double>> base_transmissibility(const Mesh& mesh, const 
                                                         const ModalParticipation& participation, std::size_t dof,
                                                         std::span<const double> frequencies_hz,
                                                         const BaseExcitationOptions& options = {});
-
-// The mesh node nearest to `position_m` (mesh frame); ties go to the lower node index.
-std::size_t nearest_node(const Mesh& mesh, const std::array<double, 3>& position_m);
 
 }  // namespace evovox::fem

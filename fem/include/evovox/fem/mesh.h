@@ -55,4 +55,7 @@ struct Mesh {
 // Throws InputError when the layout has no occupied voxel or the options are invalid.
 Mesh build_mesh(const VoxelLayout& envelope, const MeshOptions& options = {});
 
+// The node nearest to `position_m` (mesh frame); ties go to the lower node index.
+std::size_t nearest_node(const Mesh& mesh, const std::array<double, 3>& position_m);
+
 }  // namespace evovox::fem
