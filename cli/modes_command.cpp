@@ -90,7 +90,8 @@ struct FrfRequest {
   fem::BaseExcitationOptions options;
   std::size_t dof = 0;
   std::array<double, 3> node_m{};
-  std::vector<double> frequencies_hz;  // filled after the solve when the range is the default
+  std::optional<std::array<double, 2>> range_hz;  // --frf-range; else 0 to the highest mode
+  std::vector<double> frequencies_hz;             // filled after the solve
 };
 
 FrfRequest prepare_frf(const ModesSettings& s, const fem::Mesh& mesh, const fem::BoundaryConditions& conditions) {
@@ -114,8 +115,6 @@ FrfRequest prepare_frf(const ModesSettings& s, const fem::Mesh& mesh, const fem:
   if (!(s.damping_ratio >= 0.0 && s.damping_ratio < 1.0)) {
     throw InputError("--damping = " + std::to_string(s.damping_ratio) + ": a modal damping ratio, allowed [0, 1)");
   }
-  std::string error;
-  if (!request.options.IsValid(mesh, &error)) throw InputError("--frf: " + error);  // both checked above
   const GridSize g = mesh.voxel_grid;
   const double h = mesh.voxel_size_m;
   std::array<double, 3> at{g.nx * h, 0.5 * g.ny * h, mesh.dimension == 3 ? 0.5 * g.nz * h : 0.0};
@@ -144,10 +143,7 @@ FrfRequest prepare_frf(const ModesSettings& s, const fem::Mesh& mesh, const fem:
         !std::isfinite(s.frf_range_hz[1])) {
       throw InputError("--frf-range: LOW:HIGH in Hz with 0 <= LOW < HIGH");
     }
-    for (int k = 0; k < s.frf_points; ++k) {
-      request.frequencies_hz.push_back(s.frf_range_hz[0] +
-                                       (s.frf_range_hz[1] - s.frf_range_hz[0]) * k / (s.frf_points - 1));
-    }
+    request.range_hz = std::array<double, 2>{s.frf_range_hz[0], s.frf_range_hz[1]};
   }
   return request;
 }
@@ -235,18 +231,21 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
   const double setup_ms = std::chrono::duration<double, std::milli>(built - start).count();
   const double solve_ms = std::chrono::duration<double, std::milli>(solved - built).count();
   const fem::Mesh& mesh = model.mesh();
-  // A solve that ended without frequencies gives no default range: the frequency deck then, so
-  // that ccx can say how the same mesh fares.
-  const bool base_motion_deck = frf && (!s.frf_range_hz.empty() || !result.frequencies_hz.empty());
-  if (!s.calculix_deck.empty() && base_motion_deck) {
+  // --frf's range: --frf-range, else 0 Hz to the highest mode. A solve that ended without
+  // frequencies gives no default: the ccx deck is then the frequency deck, so that ccx can say
+  // how the same mesh fares.
+  std::optional<std::array<double, 2>> frf_range;
+  if (frf) frf_range = frf->range_hz;
+  if (frf && !frf_range && !result.frequencies_hz.empty()) frf_range = {0.0, result.frequencies_hz.back()};
+  if (!s.calculix_deck.empty() && frf_range) {
     // The same base excitation for ccx to compute (its modal damping acts on absolute velocities:
     // base_excitation.h and docs/validation.md say how the two differ when damped).
     fem::CalculixBaseMotion motion;
     motion.modes = s.modes;
     motion.direction = static_cast<int>(frf->options.direction);
     motion.node = frf->dof / 3;
-    motion.low_hz = s.frf_range_hz.empty() ? 0.0 : s.frf_range_hz[0];
-    motion.high_hz = s.frf_range_hz.empty() ? result.frequencies_hz.back() : s.frf_range_hz[1];
+    motion.low_hz = (*frf_range)[0];
+    motion.high_hz = (*frf_range)[1];
     motion.damping_ratio = s.damping_ratio;
     write_file_atomically(s.calculix_deck, fem::write_calculix_base_motion_deck(mesh, model.clamped_node_flags(), library,
                                                                                layout.materials(), motion));
@@ -276,13 +275,10 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
   std::vector<std::complex<double>> transmissibility;
   std::size_t peak = 0;
   if (frf && result.ok()) {
-    if (frf->frequencies_hz.empty()) {
-      const double top = result.frequencies_hz.back();
-      for (int k = 0; k < s.frf_points; ++k) frf->frequencies_hz.push_back(top * k / (s.frf_points - 1));
-    }
-    // The natural frequencies inside the range too, so that no resonance falls between points.
+    const double low = (*frf_range)[0], high = (*frf_range)[1];
     std::vector<double>& f = frf->frequencies_hz;
-    const double low = f.front(), high = f.back();
+    for (int k = 0; k < s.frf_points; ++k) f.push_back(low + (high - low) * k / (s.frf_points - 1));
+    // The natural frequencies inside the range too, so that no resonance falls between points.
     for (const double natural : result.frequencies_hz) {
       if (natural > low && natural < high) f.push_back(natural);
     }

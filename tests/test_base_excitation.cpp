@@ -14,16 +14,11 @@
 #include "evovox/fem/base_excitation.h"
 #include "evovox/fem/modal_model.h"
 #include "evovox/fem/modal_participation.h"
+#include "support/dense_modes.h"
 #include "support/layouts.h"
 
 namespace evovox::fem {
 namespace {
-
-ModalOptions modes_wanted(int count) {
-  ModalOptions options;
-  options.mode_count = count;
-  return options;
-}
 
 // The absolute tip motion over the base motion of a uniform cantilever whose clamp moves
 // harmonically: (cosh bL + cos bL) / (1 + cosh bL cos bL), with b^4 = rho A omega^2 / (E I)
@@ -45,7 +40,7 @@ double cantilever_frequency(double b_l, double e, double rho, double length, dou
 struct Beam {
   VoxelLayout layout{{240, 3, 1}, 1e-3, MaterialIndex{1}};
   MaterialLibrary library = test::single_material(1e9, 0.0, 1000.0);
-  ModalModel model{layout, library, {}, {}, modes_wanted(12)};
+  ModalModel model{layout, library, {}, {}, ModalOptions{.mode_count = 12}};
   ModalResult modes = model.solve(layout);
   // The tip's mid-height node, moving along y.
   std::size_t tip_dof() const { return nearest_node(model.mesh(), {0.240, 0.0015, 0.0}) * 2 + 1; }
@@ -89,18 +84,11 @@ TEST(BaseExcitation, WithEveryModeItIsTheDirectSolution) {
     const MaterialLibrary library = test::two_densities();
     ModalModel model(layout, library);
     const ModalModel::Matrices matrices = model.assemble(layout.materials());
-    const Eigen::MatrixXd k = Eigen::MatrixXd(matrices.stiffness).selfadjointView<Eigen::Upper>();
-    const Eigen::MatrixXd m = Eigen::MatrixXd(matrices.mass).selfadjointView<Eigen::Upper>();
-    const Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> dense(k, m);
-    ModalResult all;
-    all.eigenvalues.assign(dense.eigenvalues().data(), dense.eigenvalues().data() + dense.eigenvalues().size());
-    all.rigid_body.assign(all.eigenvalues.size(), false);
-    all.mode_shapes = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(model.mesh().dof_count()), k.cols());
-    for (std::size_t dof = 0; dof < matrices.free_dof_of.size(); ++dof) {
-      if (matrices.free_dof_of[dof] >= 0) {
-        all.mode_shapes.row(static_cast<Eigen::Index>(dof)) = dense.eigenvectors().row(matrices.free_dof_of[dof]);
-      }
-    }
+    const test::DenseModes dense = test::dense_modes(model, matrices);
+    ASSERT_TRUE(dense.modes.ok());
+    const Eigen::MatrixXd& k = dense.stiffness;
+    const Eigen::MatrixXd& m = dense.mass;
+    const ModalResult& all = dense.modes;
     const ModalParticipation p = modal_participation(model.mesh(), matrices.mass, matrices.free_dof_of, all.mode_shapes);
     const int d = model.mesh().dimension;
     const Eigen::VectorXd r = [&] {
@@ -177,7 +165,7 @@ TEST(BaseExcitation, RefusesWhatIsNotABaseExcitation) {
   EXPECT_THROW(base_transmissibility(beam.model.mesh(), beam.modes, p, beam.model.mesh().dof_count(), f, options),
                std::invalid_argument);
   // A free part: its rigid-body modes say it has no supports.
-  ModalModel free(beam.layout, beam.library, {}, BoundaryConditions::free_free(), modes_wanted(5));
+  ModalModel free(beam.layout, beam.library, {}, BoundaryConditions::free_free(), ModalOptions{.mode_count = 5});
   const ModalResult free_modes = free.solve(beam.layout);
   ASSERT_TRUE(free_modes.ok());
   const ModalParticipation free_p = modal_participation(free, beam.layout.materials(), free_modes);

@@ -9,10 +9,9 @@
 #include <numbers>
 #include <stdexcept>
 
-#include <Eigen/Eigenvalues>
-
 #include "evovox/fem/modal_model.h"
 #include "evovox/fem/modal_participation.h"
+#include "support/dense_modes.h"
 #include "support/layouts.h"
 
 namespace evovox::fem {
@@ -20,32 +19,12 @@ namespace {
 
 using test::two_densities;
 
-ModalOptions modes_wanted(int count) {
-  ModalOptions options;
-  options.mode_count = count;
-  return options;
-}
 
 Eigen::Index column(const ModalParticipation& p, RigidMotion motion) {
   for (std::size_t j = 0; j < p.motions.size(); ++j)
     if (p.motions[j] == motion) return static_cast<Eigen::Index>(j);
   ADD_FAILURE() << "no motion " << to_string(motion);
   return 0;
-}
-
-// Every mode of the model, from a dense generalized eigensolver (independent of evovox's
-// Lanczos), as mesh-dof columns with clamped dofs zero.
-Eigen::MatrixXd all_modes(const ModalModel& model, const ModalModel::Matrices& matrices) {
-  const Eigen::MatrixXd k = Eigen::MatrixXd(matrices.stiffness).selfadjointView<Eigen::Upper>();
-  const Eigen::MatrixXd m = Eigen::MatrixXd(matrices.mass).selfadjointView<Eigen::Upper>();
-  const Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> solver(k, m);  // M-normalised
-  EXPECT_EQ(solver.info(), Eigen::Success);
-  Eigen::MatrixXd shapes = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(model.mesh().dof_count()), k.cols());
-  for (std::size_t dof = 0; dof < matrices.free_dof_of.size(); ++dof) {
-    const int f = matrices.free_dof_of[dof];
-    if (f >= 0) shapes.row(static_cast<Eigen::Index>(dof)) = solver.eigenvectors().row(f);
-  }
-  return shapes;
 }
 
 // Mass and moment of inertia about the origin's z axis of the occupied voxels, from the voxel
@@ -92,8 +71,10 @@ TEST_P(Completeness, EffectiveMassesOfAllModesAddUpToTheTotals) {
   const BoundaryConditions conditions = c.clamped ? BoundaryConditions{} : BoundaryConditions::free_free();
   ModalModel model(layout, library, {}, conditions);
   const ModalModel::Matrices matrices = model.assemble(layout.materials());
+  const test::DenseModes all = test::dense_modes(model, matrices);
+  ASSERT_TRUE(all.modes.ok());
   const ModalParticipation p =
-      modal_participation(model.mesh(), matrices.mass, matrices.free_dof_of, all_modes(model, matrices));
+      modal_participation(model.mesh(), matrices.mass, matrices.free_dof_of, all.modes.mode_shapes);
   ASSERT_EQ(p.effective_masses.rows(), static_cast<Eigen::Index>(model.free_dof_count()));
   const Eigen::VectorXd sums = p.effective_masses.colwise().sum().transpose();
   for (Eigen::Index j = 0; j < sums.size(); ++j) {
@@ -126,7 +107,7 @@ TEST(ModalParticipation, AFreeBodysRigidModesCarryAllOfItsMass) {
   for (const GridSize size : {GridSize{6, 3, 1}, GridSize{4, 3, 2}}) {
     const VoxelLayout layout = test::random_layout(size, 11);
     const MaterialLibrary library = two_densities();
-    ModalModel model(layout, library, {}, BoundaryConditions::free_free(), modes_wanted(12));
+    ModalModel model(layout, library, {}, BoundaryConditions::free_free(), ModalOptions{.mode_count = 12});
     const ModalResult modes = model.solve(layout);
     ASSERT_TRUE(modes.ok()) << modes.message;
     const ModalParticipation p = modal_participation(model, layout.materials(), modes);
@@ -177,7 +158,7 @@ double cantilever_bending_fraction(int n) {
 TEST(ModalParticipation, ASlenderCantileverCarriesBeamTheorysShares) {
   const VoxelLayout layout({120, 3, 1}, 1e-3, MaterialIndex{1});
   const MaterialLibrary library = test::single_material(1e9, 0.0, 1000.0);
-  ModalModel model(layout, library, {}, {}, modes_wanted(8));
+  ModalModel model(layout, library, {}, {}, ModalOptions{.mode_count = 8});
   const ModalResult modes = model.solve(layout);
   ASSERT_TRUE(modes.ok()) << modes.message;
   const ModalParticipation p = modal_participation(model, layout.materials(), modes);
