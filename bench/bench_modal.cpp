@@ -12,6 +12,7 @@
 #include <benchmark/benchmark.h>
 
 #include "evovox/fem/element_matrices.h"
+#include "evovox/fem/forced_response.h"
 #include "evovox/fem/modal_model.h"
 #include "evovox/fem/modal_participation.h"
 #include "evovox/fem/symmetric_block_product.h"
@@ -99,6 +100,23 @@ void BM_EffectiveMass40x10(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_EffectiveMass40x10)->Unit(benchmark::kMillisecond);
+
+// A hammer test's receptance (`modes --frf --force-at`): the default 1 000 frequencies (and the
+// 10 natural ones) from the 10 modes of a random 40x10 layout, to set against the solve.
+void BM_Receptance40x10(benchmark::State& state) {
+  const GridSize size{40, 10, 1};
+  fem::ModalModel model(VoxelLayout(size, 1e-3, MaterialIndex{1}), MaterialLibrary::builtin("paper-two"));
+  const VoxelLayout layout = random_two_material_layout(size, 1);
+  const fem::ModalResult modes = model.solve(layout);
+  if (!modes.ok()) state.SkipWithError(modes.message.c_str());
+  std::vector<double> frequencies;
+  for (int k = 0; k < 1010; ++k) frequencies.push_back(modes.frequencies_hz.back() * k / 1009.0);
+  const std::size_t tip = fem::nearest_node(model.mesh(), {0.04, 0.005, 0.0}) * 2 + 1;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(fem::receptance(model.mesh(), modes, tip, tip, frequencies).data());
+  }
+}
+BENCHMARK(BM_Receptance40x10)->Unit(benchmark::kMillisecond);
 
 void BM_Beam40x10_Q8_FrequenciesOnly(benchmark::State& state) {
   reevaluate(state, {40, 10, 1}, fem::FactorizationOptions::Method::kAuto, fem::ModalOptions::FrequenciesOnly());

@@ -18,11 +18,11 @@
 
 #include "evovox/runs/clamp_spec.h"
 #include "commands.h"
+#include "frf_request.h"
 #include "number_checks.h"
 #include "option_use.h"
 #include "evovox/geometry/picture.h"
 #include "evovox/geometry/vtu.h"
-#include "evovox/fem/base_excitation.h"
 #include "evovox/fem/calculix.h"
 #include "evovox/fem/modal_model.h"
 #include "evovox/fem/modal_participation.h"
@@ -51,13 +51,10 @@ struct ModesSettings {
   double tolerance = 1e-8;
   bool json = false;
   bool effective_mass = false;
-  // Base excitation (--frf): the transmissibility of one point, by modal superposition.
+  // A frequency response (--frf): the transmissibility of one point under base excitation, or
+  // its receptance to a point force (--force-at), by modal superposition.
   std::string frf_file;
-  std::vector<double> frf_range_hz;  // LOW:HIGH; default 0 to the highest mode computed
-  int frf_points = 1000;
-  std::string base_motion = "y";
-  std::vector<double> response_at_m;  // default the centre of the grid's x-max face
-  double damping_ratio = 0.02;
+  FrfSettings frf;
   std::string calculix_deck;
   std::string vtu_file;
   std::string pictures_dir;
@@ -83,80 +80,6 @@ void print_effective_masses(const fem::ModalParticipation& p, double ms) {
     std::printf("  %8.2e", p.totals[j]);
   }
   std::printf("  (kg; kg m^2 for rotations); %.2f ms\n", ms);
-}
-
-// The --frf inputs that need no solve: checked before it.
-struct FrfRequest {
-  fem::BaseExcitationOptions options;
-  std::size_t dof = 0;
-  std::array<double, 3> node_m{};
-  std::optional<std::array<double, 2>> range_hz;  // --frf-range; else 0 to the highest mode
-  std::vector<double> frequencies_hz;             // filled after the solve
-};
-
-FrfRequest prepare_frf(const ModesSettings& s, const fem::Mesh& mesh, const fem::BoundaryConditions& conditions) {
-  FrfRequest request;
-  if (conditions.clamped_faces.empty() && !conditions.clamp_node_if) {
-    throw InputError("--frf: the part is free (--clamp none), so there are no supports to move; clamp it where it is "
-                     "mounted");
-  }
-  const std::vector<fem::RigidMotion> motions = fem::rigid_motions(mesh);
-  const auto found = std::find_if(motions.begin(), motions.end(), [&](fem::RigidMotion m) {
-    return std::string(fem::to_string(m)) == s.base_motion;
-  });
-  const bool translation = found != motions.end() && (*found == fem::RigidMotion::kX || *found == fem::RigidMotion::kY ||
-                                                       *found == fem::RigidMotion::kZ);
-  if (!translation) {
-    throw InputError("--base-motion = '" + s.base_motion + "': allowed x, y" + (mesh.dimension == 3 ? ", z" : "") +
-                     (mesh.dimension == 3 ? "" : " (a 2-D part moves in its plane)"));
-  }
-  request.options.direction = *found;
-  request.options.damping_ratio = s.damping_ratio;
-  if (!(s.damping_ratio >= 0.0 && s.damping_ratio < 1.0)) {
-    throw InputError("--damping = " + std::to_string(s.damping_ratio) + ": a modal damping ratio, allowed [0, 1)");
-  }
-  const GridSize g = mesh.voxel_grid;
-  const double h = mesh.voxel_size_m;
-  std::array<double, 3> at{g.nx * h, 0.5 * g.ny * h, mesh.dimension == 3 ? 0.5 * g.nz * h : 0.0};
-  if (!s.response_at_m.empty()) {
-    if (s.response_at_m.size() != static_cast<std::size_t>(mesh.dimension)) {
-      throw InputError("--response-at: " + std::to_string(mesh.dimension) + " coordinates (metres) for a " +
-                       std::to_string(mesh.dimension) + "-D part, got " + std::to_string(s.response_at_m.size()));
-    }
-    for (std::size_t c = 0; c < s.response_at_m.size(); ++c) {
-      if (!std::isfinite(s.response_at_m[c])) throw InputError("--response-at: coordinates are finite numbers (metres)");
-      at[c] = s.response_at_m[c];
-    }
-  }
-  const std::size_t node = fem::nearest_node(mesh, at);
-  request.node_m = mesh.node_positions_m[node];
-  const double distance = std::hypot(request.node_m[0] - at[0], request.node_m[1] - at[1], request.node_m[2] - at[2]);
-  if (!(distance <= h)) {
-    std::ostringstream where;
-    where << "--response-at " << at[0] << "," << at[1] << (mesh.dimension == 3 ? "," + std::to_string(at[2]) : "")
-          << " lies " << distance << " m from the part's nearest node (allowed: within one voxel edge, " << h << " m)";
-    throw InputError(where.str());
-  }
-  request.dof = node * static_cast<std::size_t>(mesh.dimension) + static_cast<std::size_t>(request.options.direction);
-  if (!s.frf_range_hz.empty()) {
-    if (s.frf_range_hz.size() != 2 || !(s.frf_range_hz[0] >= 0.0) || !(s.frf_range_hz[1] > s.frf_range_hz[0]) ||
-        !std::isfinite(s.frf_range_hz[1])) {
-      throw InputError("--frf-range: LOW:HIGH in Hz with 0 <= LOW < HIGH");
-    }
-    request.range_hz = std::array<double, 2>{s.frf_range_hz[0], s.frf_range_hz[1]};
-  }
-  return request;
-}
-
-std::string frf_csv(const std::vector<double>& frequencies_hz, const std::vector<std::complex<double>>& t) {
-  std::string out = "frequency_hz,magnitude,phase_deg,real,imag\n";
-  char line[160];
-  for (std::size_t k = 0; k < t.size(); ++k) {
-    std::snprintf(line, sizeof line, "%.9g,%.9g,%.6f,%.9g,%.9g\n", frequencies_hz[k], std::abs(t[k]),
-                  std::arg(t[k]) * 180.0 / std::numbers::pi, t[k].real(), t[k].imag());
-    out += line;
-  }
-  return out;
 }
 
 int run_modes(const ModesSettings& s, const CLI::App& command) {
@@ -214,16 +137,30 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
   if (!s.vtu_file.empty()) prepare_output_file(s.vtu_file, "--vtu");
   if (!s.pictures_dir.empty()) create_output_directory(s.pictures_dir);
   if (!s.frf_file.empty()) prepare_output_file(s.frf_file, "--frf");
-  refuse_if_given(command, {"--frf-range", "--frf-points", "--base-motion", "--response-at", "--damping"},
-                  s.frf_file.empty(), "describes the transmissibility that --frf FILE writes; add --frf FILE");
+  refuse_if_given(command, {"--frf-range", "--frf-points", "--base-motion", "--response-at", "--damping", "--force-at",
+                            "--force-direction"},
+                  s.frf_file.empty(), "describes the frequency response that --frf FILE writes; add --frf FILE");
+  refuse_if_given(command, {"--base-motion"}, !s.frf.force_at_m.empty(),
+                  "moves the supports, and --force-at drives the part with a force instead (its supports stay still)");
+  refuse_if_given(command, {"--force-direction"}, s.frf.force_at_m.empty(),
+                  "is the direction of the force --force-at applies, and none is given (base excitation: --base-motion)");
   const auto start = std::chrono::steady_clock::now();
   fem::ModalModel model(layout, library, mesh_options, conditions, options);
   const auto built = std::chrono::steady_clock::now();
   std::optional<FrfRequest> frf;
-  if (!s.frf_file.empty()) frf = prepare_frf(s, model.mesh(), conditions);
+  if (!s.frf_file.empty()) frf = prepare_frf(s.frf, model.mesh(), model.clamped_node_flags());
+  refuse_if_given(command, {"--skip-rigid"}, frf && frf->free_part,
+                  "leaves out the rigid-body modes, and a free part's response to a force needs them (its mass line)");
   if (frf && !s.calculix_deck.empty() && model.mesh().dimension == 2) {
-    throw InputError("--write-ccx with --frf: ccx's plane elements (expanded to bricks) do not move with *BASE MOTION "
-                     "(they answer with zero); the base-excitation deck needs a 3-D layout");
+    throw InputError(frf->force ? "--write-ccx with --frf: ccx's plane elements (expanded to bricks) take a point force "
+                                  "as another load (a 20x4 cantilever answers 24 times stiffer than its beam theory); "
+                                  "the point-force deck needs a 3-D layout"
+                                : "--write-ccx with --frf: ccx's plane elements (expanded to bricks) do not move with "
+                                  "*BASE MOTION (they answer with zero); the base-excitation deck needs a 3-D layout");
+  }
+  if (frf && frf->free_part && !s.calculix_deck.empty()) {
+    throw InputError("--write-ccx with --frf: ccx's steady-state dynamics answers a free part (rigid-body modes) with "
+                     "NaN; clamp it (--clamp) for the ccx deck, or leave out --write-ccx");
   }
   const fem::ModalResult result =
       grading ? model.solve(fem::MaterialBlend::graded(layout, *grading)) : model.solve(layout);
@@ -235,18 +172,34 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
   // frequencies gives no default: the ccx deck is then the frequency deck, so that ccx can say
   // how the same mesh fares.
   std::optional<std::array<double, 2>> frf_range;
-  if (frf) frf_range = frf->range_hz;
-  if (frf && !frf_range && !result.frequencies_hz.empty()) frf_range = {0.0, result.frequencies_hz.back()};
-  if (!s.calculix_deck.empty() && frf_range) {
+  if (frf) frf_range = frf->range(result.frequencies_hz);
+  if (frf && result.ok() && !frf_range) {
+    throw InputError("--frf: every mode computed is a rigid-body mode, so there is no range to give by default; ask "
+                     "for more modes (--modes) or give --frf-range");
+  }
+  const auto dimension = static_cast<std::size_t>(mesh.dimension);
+  if (!s.calculix_deck.empty() && frf_range && frf->force) {
+    // The same point force for ccx to compute (the supports stay still, so its damping is ours).
+    fem::CalculixPointForce force;
+    force.modes = s.modes;
+    force.direction = static_cast<int>(frf->direction);
+    force.force_node = frf->force_dof / dimension;
+    force.response_node = frf->response_dof / dimension;
+    force.low_hz = (*frf_range)[0];
+    force.high_hz = (*frf_range)[1];
+    force.damping_ratio = s.frf.damping_ratio;
+    write_file_atomically(s.calculix_deck, fem::write_calculix_point_force_deck(mesh, model.clamped_node_flags(), library,
+                                                                               layout.materials(), force));
+  } else if (!s.calculix_deck.empty() && frf_range) {
     // The same base excitation for ccx to compute (its modal damping acts on absolute velocities:
     // base_excitation.h and docs/validation.md say how the two differ when damped).
     fem::CalculixBaseMotion motion;
     motion.modes = s.modes;
-    motion.direction = static_cast<int>(frf->options.direction);
-    motion.node = frf->dof / 3;
+    motion.direction = static_cast<int>(frf->direction);
+    motion.node = frf->response_dof / dimension;
     motion.low_hz = (*frf_range)[0];
     motion.high_hz = (*frf_range)[1];
-    motion.damping_ratio = s.damping_ratio;
+    motion.damping_ratio = s.frf.damping_ratio;
     write_file_atomically(s.calculix_deck, fem::write_calculix_base_motion_deck(mesh, model.clamped_node_flags(), library,
                                                                                layout.materials(), motion));
   } else if (!s.calculix_deck.empty()) {
@@ -266,29 +219,20 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
   // Participation needs the mode shapes: only of a converged solve.
   std::optional<fem::ModalParticipation> participation;
   double participation_ms = 0.0;
-  if ((s.effective_mass || frf) && result.ok()) {
+  if ((s.effective_mass || (frf && !frf->force)) && result.ok()) {
     participation = grading ? fem::modal_participation(model, fem::MaterialBlend::graded(layout, *grading), result)
                             : fem::modal_participation(model, layout.materials(), result);
     participation_ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - solved).count();
   }
-  std::vector<std::complex<double>> transmissibility;
+  std::vector<std::complex<double>> response;
+  std::vector<double> frf_frequencies_hz;
   std::size_t peak = 0;
   if (frf && result.ok()) {
-    const double low = (*frf_range)[0], high = (*frf_range)[1];
-    std::vector<double>& f = frf->frequencies_hz;
-    for (int k = 0; k < s.frf_points; ++k) f.push_back(low + (high - low) * k / (s.frf_points - 1));
-    // The natural frequencies inside the range too, so that no resonance falls between points.
-    for (const double natural : result.frequencies_hz) {
-      if (natural > low && natural < high) f.push_back(natural);
-    }
-    std::sort(f.begin(), f.end());
-    f.erase(std::unique(f.begin(), f.end()), f.end());
-    transmissibility = fem::base_transmissibility(model.mesh(), result, *participation, frf->dof, frf->frequencies_hz,
-                                                  frf->options);
-    for (std::size_t k = 0; k < transmissibility.size(); ++k)
-      if (std::abs(transmissibility[k]) > std::abs(transmissibility[peak])) peak = k;
-    write_file_atomically(s.frf_file, frf_csv(frf->frequencies_hz, transmissibility));
+    frf_frequencies_hz = frf->frequencies(result.frequencies_hz, s.frf.points);
+    response = frf_response(*frf, model.mesh(), result, participation, frf_frequencies_hz);
+    peak = frf_peak(*frf, frf_frequencies_hz, response);
+    write_file_atomically(s.frf_file, frf_csv(*frf, frf_frequencies_hz, response));
   }
 
   if (s.json) {
@@ -343,15 +287,30 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
           {"fraction_sums", std::vector<double>(sums.data(), sums.data() + sums.size())},
           {"ms", participation_ms}};
     }
-    if (!transmissibility.empty()) {
+    if (!response.empty() && !frf->force) {
       out["frf"] = {{"file", s.frf_file},
-                    {"base_motion", s.base_motion},
-                    {"damping_ratio", s.damping_ratio},
-                    {"node_m", frf->node_m},
-                    {"points", transmissibility.size()},
-                    {"range_hz", {frf->frequencies_hz.front(), frf->frequencies_hz.back()}},
-                    {"peak", {{"frequency_hz", frf->frequencies_hz[peak]}, {"magnitude", std::abs(transmissibility[peak])}}},
+                    {"excitation", "base"},
+                    {"base_motion", s.frf.base_motion},
+                    {"damping_ratio", s.frf.damping_ratio},
+                    {"node_m", frf->response_node_m},
+                    {"points", response.size()},
+                    {"range_hz", {frf_frequencies_hz.front(), frf_frequencies_hz.back()}},
+                    {"peak", {{"frequency_hz", frf_frequencies_hz[peak]}, {"magnitude", std::abs(response[peak])}}},
                     {"quantity", "absolute motion of the node along the base motion over the base's (|T|)"}};
+    } else if (!response.empty()) {
+      const double omega = 2.0 * std::numbers::pi * frf_frequencies_hz[peak];
+      out["frf"] = {{"file", s.frf_file},
+                    {"excitation", "force"},
+                    {"force_direction", s.frf.force_direction},
+                    {"damping_ratio", s.frf.damping_ratio},
+                    {"force_node_m", frf->force_node_m},
+                    {"node_m", frf->response_node_m},
+                    {"points", response.size()},
+                    {"range_hz", {frf_frequencies_hz.front(), frf_frequencies_hz.back()}},
+                    {"peak", {{"frequency_hz", frf_frequencies_hz[peak]},
+                              {"accelerance_m_per_s2_per_n", omega * omega * std::abs(response[peak])},
+                              {"receptance_m_per_n", std::abs(response[peak])}}},
+                    {"quantity", "receptance: displacement of the node along the force per newton (m/N)"}};
     }
     out["setup_ms"] = setup_ms;
     out["solve_ms"] = solve_ms;
@@ -376,14 +335,24 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
     std::printf("status: %s (%s); setup %.2f ms, solve %.2f ms\n", std::string(fem::to_string(result.status)).c_str(),
                 result.message.c_str(), setup_ms, solve_ms);
     if (participation && s.effective_mass) print_effective_masses(*participation, participation_ms);
-    if (!transmissibility.empty()) {
+    const auto& at = frf ? frf->response_node_m : std::array<double, 3>{};
+    if (!response.empty() && !frf->force) {
       std::printf("transmissibility along %s at the node (%g, %g, %g) m, damping ratio %g, %zu points over %g-%g Hz: "
                   "peak %.4g at %.6g Hz; written to %s (modal superposition of the %zu modes above: accurate up to "
                   "about the highest)\n",
-                  s.base_motion.c_str(), frf->node_m[0], frf->node_m[1], frf->node_m[2], s.damping_ratio,
-                  transmissibility.size(), frf->frequencies_hz.front(), frf->frequencies_hz.back(),
-                  std::abs(transmissibility[peak]), frf->frequencies_hz[peak], s.frf_file.c_str(),
-                  result.frequencies_hz.size());
+                  s.frf.base_motion.c_str(), at[0], at[1], at[2], s.frf.damping_ratio, response.size(),
+                  frf_frequencies_hz.front(), frf_frequencies_hz.back(), std::abs(response[peak]),
+                  frf_frequencies_hz[peak], s.frf_file.c_str(), result.frequencies_hz.size());
+    } else if (!response.empty()) {
+      const auto& by = frf->force_node_m;
+      const double omega = 2.0 * std::numbers::pi * frf_frequencies_hz[peak];
+      std::printf("receptance along %s at the node (%g, %g, %g) m to a force on the node (%g, %g, %g) m, damping "
+                  "ratio %g, %zu points over %g-%g Hz: peak accelerance %.4g m/s^2/N (receptance %.4g m/N) at %.6g Hz; "
+                  "written to %s (modal superposition of the %zu modes above: accurate up to about the highest)\n",
+                  s.frf.force_direction.c_str(), at[0], at[1], at[2], by[0], by[1], by[2], s.frf.damping_ratio,
+                  response.size(), frf_frequencies_hz.front(), frf_frequencies_hz.back(),
+                  omega * omega * std::abs(response[peak]), std::abs(response[peak]), frf_frequencies_hz[peak],
+                  s.frf_file.c_str(), result.frequencies_hz.size());
     }
     if (result.sturm_count) std::printf("Sturm count below the check shift: %d\n", *result.sturm_count);
     if (!s.vtu_file.empty() && result.ok()) std::printf("ParaView file: %s\n", s.vtu_file.c_str());
@@ -426,29 +395,37 @@ Action register_modes_command(CLI::App& app) {
                 "Also give each mode's participation factors and effective modal mass per rigid motion (x, y, z, "
                 "rotations about the grid origin's axes), as shares of the free part's mass, as CalculiX prints them");
   cmd->add_option("--frf", settings->frf_file,
-                  "Also write the transmissibility under base excitation as CSV: the motion of one point (--response-at) "
-                  "over that of the clamped supports moving harmonically along --base-motion, by modal superposition of "
-                  "the modes computed");
-  cmd->add_option("--frf-range", settings->frf_range_hz, "--frf: LOW:HIGH in Hz (default 0 to the highest mode computed)")
+                  "Also write a frequency response as CSV, by modal superposition of the modes computed: the "
+                  "transmissibility of one point (--response-at) when the clamped supports move harmonically along "
+                  "--base-motion, or with --force-at its receptance (m/N) to a harmonic force, as a hammer test measures");
+  cmd->add_option("--frf-range", settings->frf.range_hz, "--frf: LOW:HIGH in Hz (default 0 to the highest mode computed)")
       ->delimiter(':')
       ->expected(2);
-  cmd->add_option("--frf-points", settings->frf_points,
+  cmd->add_option("--frf-points", settings->frf.points,
                   "--frf: evenly spaced frequencies (the natural frequencies inside the range are added)")
       ->check(CLI::Range(2, 1000000))
       ->capture_default_str();
-  cmd->add_option("--base-motion", settings->base_motion, "--frf: direction the supports move in: x, y or z (3-D)")
+  cmd->add_option("--base-motion", settings->frf.base_motion, "--frf: direction the supports move in: x, y or z (3-D)")
       ->capture_default_str();
-  cmd->add_option("--response-at", settings->response_at_m,
+  cmd->add_option("--force-at", settings->frf.force_at_m,
+                  "--frf: X,Y(,Z) in metres, where a harmonic force of 1 N drives the part (its nearest node, off the "
+                  "supports; the part may be free); the response is its receptance instead of the transmissibility")
+      ->delimiter(',')
+      ->expected(2, 3);
+  cmd->add_option("--force-direction", settings->frf.force_direction,
+                  "--frf with --force-at: direction of the force and of the response: x, y or z (3-D)")
+      ->capture_default_str();
+  cmd->add_option("--response-at", settings->frf.response_at_m,
                   "--frf: X,Y(,Z) in metres, the point whose motion is given (its nearest node; default the centre of "
                   "the grid's x-max face)")
       ->delimiter(',')
       ->expected(2, 3);
-  cmd->add_option("--damping", settings->damping_ratio, "--frf: modal damping ratio of every mode, in [0, 1)")
+  cmd->add_option("--damping", settings->frf.damping_ratio, "--frf: modal damping ratio of every mode, in [0, 1)")
       ->check(CLI::Range(0.0, 0.999999))
       ->capture_default_str();
   cmd->add_option("--write-ccx", settings->calculix_deck,
                   "Also write the identical mesh as a CalculiX *FREQUENCY input deck (run: ccx -i NAME); with --frf "
-                  "(3-D), a *STEADY STATE DYNAMICS deck of the same base excitation");
+                  "(3-D; with --force-at also 2-D), a *STEADY STATE DYNAMICS deck of the same excitation");
   cmd->add_option("--vtu", settings->vtu_file, "Also write the mesh, materials and mode shapes for ParaView (.vtu)");
   cmd->add_option("--pictures", settings->pictures_dir, "Also draw each mode shape as a PNG into this directory");
   return [settings, cmd]() { return run_modes(*settings, *cmd); };

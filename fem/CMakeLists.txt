@@ -7,6 +7,7 @@ add_library(evovox_fem
   calculix.cpp
   element.cpp
   element_matrices.cpp
+  forced_response.cpp
   mac.cpp
   memory_estimate.cpp
   mesh.cpp

@@ -122,6 +122,24 @@ std::string write_calculix_static_deck(const Mesh& mesh, const std::vector<char>
   return out.str();
 }
 
+namespace {
+
+// The steps of a harmonic deck after the model: the modes (kept for the steady-state step), then
+// `excitation` (a *BASE MOTION or *CLOAD card of unit amplitude) over [low_hz, high_hz] with
+// modal damping, and the RESPONSE set's displacement printed at each frequency.
+void write_harmonic_steps(std::ostream& out, int modes, double low_hz, double high_hz, int points_per_interval,
+                          double damping_ratio, const std::string& excitation) {
+  // The excitation's amplitude as a function of frequency: 1 throughout.
+  out << "*AMPLITUDE, NAME=UNIT\n0., 1., " << 10.0 * high_hz << ", 1.\n";
+  out << "*STEP\n*FREQUENCY, STORAGE=YES\n" << modes << "\n*END STEP\n";
+  out << "*STEP\n*STEADY STATE DYNAMICS\n" << low_hz << ", " << high_hz << ", " << points_per_interval << ", 1.\n";
+  out << "*MODAL DAMPING\n1, " << modes << ", " << damping_ratio << "\n";
+  out << excitation;
+  out << "*NODE PRINT, NSET=RESPONSE\nU\n*END STEP\n";
+}
+
+}  // namespace
+
 std::string write_calculix_base_motion_deck(const Mesh& mesh, const std::vector<char>& clamped_nodes,
                                             const MaterialLibrary& library,
                                             std::span<const MaterialIndex> voxel_materials,
@@ -136,14 +154,31 @@ std::string write_calculix_base_motion_deck(const Mesh& mesh, const std::vector<
       << " elements, SI units; harmonic unit displacement of the clamped nodes\n";
   write_model(out, mesh, clamped_nodes, library, voxel_materials);
   out << "*NSET, NSET=RESPONSE\n" << motion.node + 1 << "\n";
-  // The motion's amplitude as a function of frequency: 1 throughout.
-  out << "*AMPLITUDE, NAME=UNIT\n0., 1., " << 10.0 * motion.high_hz << ", 1.\n";
-  out << "*STEP\n*FREQUENCY, STORAGE=YES\n" << motion.modes << "\n*END STEP\n";
-  out << "*STEP\n*STEADY STATE DYNAMICS\n" << motion.low_hz << ", " << motion.high_hz << ", "
-      << motion.points_per_interval << ", 1.\n";
-  out << "*MODAL DAMPING\n1, " << motion.modes << ", " << motion.damping_ratio << "\n";
-  out << "*BASE MOTION, DOF=" << motion.direction + 1 << ", AMPLITUDE=UNIT, TYPE=DISPLACEMENT\n";
-  out << "*NODE PRINT, NSET=RESPONSE\nU\n*END STEP\n";
+  write_harmonic_steps(out, motion.modes, motion.low_hz, motion.high_hz, motion.points_per_interval,
+                       motion.damping_ratio,
+                       "*BASE MOTION, DOF=" + std::to_string(motion.direction + 1) +
+                           ", AMPLITUDE=UNIT, TYPE=DISPLACEMENT\n");
+  return out.str();
+}
+
+std::string write_calculix_point_force_deck(const Mesh& mesh, const std::vector<char>& clamped_nodes,
+                                            const MaterialLibrary& library,
+                                            std::span<const MaterialIndex> voxel_materials,
+                                            const CalculixPointForce& force) {
+  if (force.force_node >= mesh.node_count() || force.response_node >= mesh.node_count() || force.direction < 0 ||
+      force.direction >= mesh.dimension || force.modes < 1 || !(force.low_hz >= 0.0) ||
+      !(force.high_hz > force.low_hz) || force.points_per_interval < 2) {
+    throw InputError("calculix point-force deck: node, direction, mode count or frequency range outside the mesh's");
+  }
+  std::ostringstream out;
+  out.precision(17);
+  out << "** evovox: " << mesh.element_count() << " " << calculix_element_name(mesh)
+      << " elements, SI units; harmonic force of 1 N on node " << force.force_node + 1 << "\n";
+  write_model(out, mesh, clamped_nodes, library, voxel_materials);
+  out << "*NSET, NSET=RESPONSE\n" << force.response_node + 1 << "\n";
+  write_harmonic_steps(out, force.modes, force.low_hz, force.high_hz, force.points_per_interval, force.damping_ratio,
+                       "*CLOAD, AMPLITUDE=UNIT\n" + std::to_string(force.force_node + 1) + ", " +
+                           std::to_string(force.direction + 1) + ", 1.\n");
   return out.str();
 }
 

@@ -1,5 +1,6 @@
 // Agreement with CalculiX (ccx) on identical meshes: the first 10 frequencies within 0.01%, the
-// effective modal masses of those modes, and the transmissibility under base excitation.
+// effective modal masses of those modes, the transmissibility under base excitation and the
+// receptance to a point force.
 //
 // ccx expands 2-D plane-stress elements (CPS8) into one layer of bricks, which is not textbook
 // plane stress when nu > 0: plane stress is compared at nu = 0, plane strain (CPE8) and 3-D
@@ -14,9 +15,11 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <tuple>
 
 #include "evovox/fem/base_excitation.h"
 #include "evovox/fem/calculix.h"
+#include "evovox/fem/forced_response.h"
 #include "evovox/fem/modal_model.h"
 #include "evovox/fem/modal_participation.h"
 #include "evovox/materials/atomic_file.h"
@@ -177,6 +180,50 @@ TEST(CalculiX, BaseExcitationAgreesUpToCcxsDampingConvention) {
       ++compared;
     }
     EXPECT_GE(compared, 15) << "zeta " << zeta;
+  }
+}
+
+// A point force (forced_response.h) against ccx's *STEADY STATE DYNAMICS with *CLOAD on the
+// identical 3-D mesh and the same 10 modes, damped and nearly undamped: with the supports still,
+// ccx's damping of absolute velocities is modal damping, so the two agree either way. A driving
+// point (the tip) and a transfer (tip force, mid-span response).
+TEST(CalculiX, PointForceReceptanceAgrees) {
+  const VoxelLayout layout = test::random_layout({10, 3, 2}, 17);
+  ModalModel model(layout, test::two_densities());
+  const ModalResult modes = model.solve(layout);
+  ASSERT_TRUE(modes.ok()) << modes.message;
+  const std::size_t tip = nearest_node(model.mesh(), {0.010, 0.0015, 0.001});
+  const std::size_t middle = nearest_node(model.mesh(), {0.005, 0.0015, 0.001});
+  for (const auto& [response, zeta, job] : {std::tuple{tip, 0.02, "force_tip"}, std::tuple{middle, 0.02, "force_mid"},
+                                            std::tuple{middle, 1e-4, "force_mid_undamped"}}) {
+    CalculixPointForce force;
+    force.modes = 10;
+    force.direction = 1;
+    force.force_node = tip;
+    force.response_node = response;
+    force.low_hz = 0.0;
+    force.high_hz = modes.frequencies_hz[5];
+    force.damping_ratio = zeta;
+    const std::string dat = run_ccx(write_calculix_point_force_deck(model.mesh(), model.clamped_node_flags(),
+                                                                    model.library(), layout.materials(), force),
+                                    job);
+    ASSERT_FALSE(dat.empty());
+    const auto ccx = parse_calculix_steady_state(dat, 1);
+    double largest = 0.0;
+    for (const auto& [f, u] : ccx) largest = std::max(largest, std::abs(u));
+    int compared = 0;
+    for (const auto& [f, u] : ccx) {
+      // Not at or beside a resonance, where the seven printed digits of f do not fix the response.
+      bool near = false;
+      for (const double natural : modes.frequencies_hz) near = near || std::abs(f / natural - 1.0) < 0.02;
+      if (near) continue;
+      const std::complex<double> ours = receptance(model.mesh(), modes, response * 3 + 1, tip * 3 + 1, std::span(&f, 1),
+                                                   ForcedResponseOptions{.damping_ratio = zeta})[0];
+      // ccx prints seven digits, the frequencies too: measured differences up to 2.5e-6 of |H|.
+      EXPECT_NEAR(std::abs(ours - u), 0.0, 1e-5 * std::abs(u) + 1e-6 * largest) << job << " at " << f << " Hz";
+      ++compared;
+    }
+    EXPECT_GE(compared, 15) << job;
   }
 }
 

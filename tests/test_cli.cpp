@@ -98,7 +98,7 @@ TEST(Cli, ModesWriteTheTransmissibilityUnderBaseExcitation) {
   EXPECT_EQ(rows, 200 + 4);  // and the four natural frequencies below the top of the range
 
   using evovox::test::expect_refused;
-  expect_refused("modes --damping 0.1", "--damping: describes the transmissibility that --frf FILE writes");
+  expect_refused("modes --damping 0.1", "--damping: describes the frequency response that --frf FILE writes");
   expect_refused("modes --clamp none --skip-rigid --frf " + csv, "no supports to move");
   expect_refused("modes --frf " + csv + " --response-at 0.5,0.5",
                  "from the part's nearest node (allowed: within one voxel edge");
@@ -117,6 +117,73 @@ TEST(Cli, ModesWriteTheTransmissibilityUnderBaseExcitation) {
   EXPECT_NE(text.find("*BASE MOTION, DOF=3, AMPLITUDE=UNIT, TYPE=DISPLACEMENT"), std::string::npos);
   EXPECT_NE(text.find("*MODAL DAMPING\n1, 6, 0.02"), std::string::npos);
   expect_refused("modes --frf " + csv + " --write-ccx " + deck, "ccx's plane elements (expanded to bricks) do not move");
+}
+
+// --frf with --force-at: the receptance to a point force (a hammer test), the accelerance's
+// peak at the first natural frequency; the static compliance at 0 Hz; a free part allowed (its
+// grid starts above 0 Hz, its accelerance there the rigid mass line); what does not fit refused.
+TEST(Cli, ModesWriteTheReceptanceToAPointForce) {
+  const auto dir = evovox::test::fresh_directory("cli-frf-force");
+  const std::string csv = (dir / "force.csv").string();
+  const CliRun r = run("modes --shape 40x4 --modes 5 --frf " + csv + " --force-at 0.04,0.002 --frf-points 200 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto doc = nlohmann::json::parse(r.output);
+  EXPECT_EQ(doc["frf"]["excitation"], "force");
+  EXPECT_EQ(doc["frf"]["force_node_m"], nlohmann::json({0.04, 0.002, 0.0}));
+  EXPECT_EQ(doc["frf"]["node_m"], nlohmann::json({0.04, 0.002, 0.0}));
+  EXPECT_DOUBLE_EQ(doc["frf"]["peak"]["frequency_hz"].get<double>(), doc["frequencies_hz"][0].get<double>());
+  std::istringstream lines(evovox::test::read_file(csv));
+  std::string line;
+  std::getline(lines, line);
+  EXPECT_EQ(line, "frequency_hz,magnitude_m_per_n,phase_deg,real_m_per_n,imag_m_per_n,accelerance_m_per_s2_per_n");
+  std::getline(lines, line);
+  // At rest the tip's static compliance: L^3 / (3 E I) = 0.04^3 / (3 * 1e10 * 0.001 * 0.004^3 / 12)
+  // = 4.0e-4 m/N for the all-stiff beam, a little more with shear (measured 4.018e-4).
+  const double statics = std::stod(line.substr(2, line.find(',', 2) - 2));
+  EXPECT_NEAR(statics / 4.0e-4, 1.0, 0.01) << line;
+  EXPECT_EQ(line.substr(0, 2), "0,");
+
+  // Free: three rigid modes, no point at 0 Hz; along x through the middle, far below the first
+  // elastic mode, the accelerance is 1/m (40 x 4 x 1 mm^3 of paper-two's 1000 kg/m^3).
+  const CliRun free = run("modes --shape 40x4 --clamp none --modes 6 --frf " + csv +
+                          " --force-at 0.02,0.002 --force-direction x --frf-points 100 --frf-range 0:10");
+  ASSERT_EQ(free.exit_code, 0) << free.output;
+  std::istringstream free_lines(evovox::test::read_file(csv));
+  std::getline(free_lines, line);
+  std::getline(free_lines, line);
+  EXPECT_EQ(line.substr(0, 4), "0.1,") << line;
+  const double accelerance = std::stod(line.substr(line.rfind(',') + 1));
+  EXPECT_NEAR(accelerance * 1000.0 * 0.04 * 0.004 * 0.001, 1.0, 1e-6) << line;
+
+  using evovox::test::expect_refused;
+  expect_refused("modes --force-at 0.04,0.002", "--force-at: describes the frequency response that --frf FILE writes");
+  expect_refused("modes --frf " + csv + " --force-at 0.04,0.002 --base-motion x",
+                 "--base-motion: moves the supports, and --force-at drives the part with a force instead");
+  expect_refused("modes --frf " + csv + " --force-direction x", "--force-direction: is the direction of the force");
+  expect_refused("modes --frf " + csv + " --force-at 0,0.002", "--force-at: the nearest node (0, 0.002, 0) m is clamped");
+  expect_refused("modes --frf " + csv + " --force-at 0.04,0.002 --response-at 0,0",
+                 "--response-at: the nearest node (0, 0, 0) m is clamped");
+  expect_refused("modes --frf " + csv + " --force-at 0.04,0.002 --force-direction z", "--force-direction = 'z': allowed x, y");
+  expect_refused("modes --frf " + csv + " --force-at 0.5,0.002", "--force-at 0.5,0.002 lies");
+  expect_refused("modes --frf " + csv + " --force-at 0.04,0.002,0", "--force-at: 2 coordinates (metres) for a 2-D part");
+  expect_refused("modes --clamp none --modes 3 --frf " + csv + " --force-at 0.04,0.002",
+                 "every mode computed is a rigid-body mode");
+  expect_refused("modes --clamp none --skip-rigid --frf " + csv + " --force-at 0.04,0.002",
+                 "--skip-rigid: leaves out the rigid-body modes, and a free part's response to a force needs them");
+
+  // With --write-ccx, the same force for CalculiX (test_calculix runs such decks): 3-D and clamped.
+  const std::string deck = (dir / "force.inp").string();
+  const CliRun solid = run("modes --shape 10x3x2 --modes 6 --frf " + csv + " --force-at 0.01,0.0015,0.001 --write-ccx " + deck);
+  ASSERT_EQ(solid.exit_code, 0) << solid.output;
+  const std::string text = evovox::test::read_file(deck);
+  EXPECT_NE(text.find("*STEADY STATE DYNAMICS"), std::string::npos);
+  EXPECT_NE(text.find("*CLOAD, AMPLITUDE=UNIT\n"), std::string::npos);
+  EXPECT_EQ(text.find("*BASE MOTION"), std::string::npos);
+  expect_refused("modes --frf " + csv + " --force-at 0.04,0.002 --write-ccx " + deck,
+                 "ccx's plane elements (expanded to bricks) take a point force as another load");
+  expect_refused("modes --shape 10x3x2 --clamp none --modes 9 --frf " + csv + " --force-at 0.01,0.0015,0.001 --write-ccx " +
+                     deck,
+                 "answers a free part (rigid-body modes) with NaN");
 }
 
 // A graded layout's masses follow the density rule: half-way between two densities, the totals

@@ -69,6 +69,26 @@ std::string write_calculix_base_motion_deck(const Mesh& mesh, const std::vector<
                                             std::span<const MaterialIndex> voxel_materials,
                                             const CalculixBaseMotion& motion);
 
+// The same steps driven by a harmonic force of 1 N on `force_node` along `direction` (*CLOAD)
+// instead of the supports, `response_node`'s displacement printed: the receptance of
+// forced_response.h, in m/N. The supports stay still, so ccx's damping of absolute velocities is
+// the modal damping of forced_response.h, and the two agree damped as well. A free part's
+// rigid-body modes need frequencies above 0 Hz and more modes than the six of them.
+struct CalculixPointForce {
+  int modes = 10;
+  int direction = 1;
+  std::size_t force_node = 0;
+  std::size_t response_node = 0;
+  double low_hz = 0.0;
+  double high_hz = 0.0;
+  int points_per_interval = 5;
+  double damping_ratio = 0.0;
+};
+std::string write_calculix_point_force_deck(const Mesh& mesh, const std::vector<char>& clamped_nodes,
+                                            const MaterialLibrary& library,
+                                            std::span<const MaterialIndex> voxel_materials,
+                                            const CalculixPointForce& force);
+
 // From such a run's .dat file: each frequency (Hz, as printed, seven digits) with the printed
 // node's complex displacement along `direction` (ccx prints the real parts, then the imaginary
 // ones). Throws InputError when the text holds no steady-state table.

@@ -1,0 +1,67 @@
+#pragma once
+// evovox modes --frf: the inputs of a frequency response (base excitation, or a point force with
+// --force-at), checked against the mesh before the solve, and the response computed from its
+// modes after it.
+
+#include <array>
+#include <complex>
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "evovox/fem/mesh.h"
+#include "evovox/fem/modal_model.h"
+#include "evovox/fem/modal_participation.h"
+
+namespace evovox::cli {
+
+// What the options say, as given.
+struct FrfSettings {
+  std::vector<double> range_hz;       // LOW:HIGH; default 0 (or just above, for a free part) to the highest mode
+  int points = 1000;
+  std::string base_motion = "y";
+  std::vector<double> force_at_m;     // empty: base excitation
+  std::string force_direction = "y";
+  std::vector<double> response_at_m;  // default the centre of the grid's x-max face
+  double damping_ratio = 0.02;
+};
+
+struct FrfRequest {
+  bool force = false;  // a point force at force_node; else the supports move
+  fem::RigidMotion direction = fem::RigidMotion::kY;  // of the base motion or the force (and the response)
+  double damping_ratio = 0.02;
+  bool free_part = false;  // no supports: rigid-body modes, so 0 Hz is left out
+  std::size_t response_dof = 0, force_dof = 0;
+  std::array<double, 3> response_node_m{}, force_node_m{};
+  std::optional<std::array<double, 2>> range_hz;  // --frf-range; else from the solve
+
+  // The frequencies to evaluate: `points` evenly spaced over the range (--frf-range, else 0 to
+  // the highest natural frequency; a free part's from range / points up, as its response at 0 Hz
+  // is infinite), plus the natural frequencies inside it, so that no resonance falls between
+  // points. Empty when the solve gave no frequencies and no range was given.
+  std::vector<double> frequencies(const std::vector<double>& natural_hz, int points) const;
+  std::optional<std::array<double, 2>> range(const std::vector<double>& natural_hz) const;
+};
+
+// Throws InputError naming the option when the settings do not fit the mesh (a direction it
+// cannot move in, a point off the part or on a support, base excitation of a free part, ...).
+FrfRequest prepare_frf(const FrfSettings& s, const fem::Mesh& mesh, const std::vector<char>& clamped_nodes);
+
+// The response at `frequencies_hz`: the transmissibility (base) or the receptance in m/N (force).
+std::vector<std::complex<double>> frf_response(const FrfRequest& request, const fem::Mesh& mesh,
+                                               const fem::ModalResult& modes,
+                                               const std::optional<fem::ModalParticipation>& participation,
+                                               const std::vector<double>& frequencies_hz);
+
+// The CSV --frf writes (docs/file-formats.md): magnitude, phase, real and imaginary parts, and
+// for a force the accelerance's magnitude too.
+std::string frf_csv(const FrfRequest& request, const std::vector<double>& frequencies_hz,
+                    const std::vector<std::complex<double>>& response);
+
+// The index of the figure a user looks for first: the largest |T| (base), the largest
+// accelerance omega^2 |H| (force: the receptance of a free part grows without bound towards 0 Hz).
+std::size_t frf_peak(const FrfRequest& request, const std::vector<double>& frequencies_hz,
+                     const std::vector<std::complex<double>>& response);
+
+}  // namespace evovox::cli
