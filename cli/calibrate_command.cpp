@@ -54,7 +54,10 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
                        "calibrate fits the materials of a part printed with one material per voxel");
   setup.conditions = runs::parse_clamps(s.clamp, {0.0, 0.0, 0.0}, "--clamp");
   setup.mesh.plane_model = s.plane_strain ? fem::PlaneModel::kPlaneStrain : fem::PlaneModel::kPlaneStress;
-  setup.measured_hz = resonance::load_targets(s.measured, "measured frequency");
+  // A table's mode column may leave out modes the test did not show.
+  resonance::NumberedFrequencies measured = resonance::load_numbered_frequencies(s.measured, "measured frequency");
+  setup.measured_hz = std::move(measured.hz);
+  setup.measured_modes = std::move(measured.modes);
   setup.measured_mass_kg = s.mass_kg;
   setup.measured_origin = "--measured " + s.measured;
 
@@ -92,7 +95,7 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
   }
   nlohmann::json modes = nlohmann::json::array();
   for (std::size_t i = 0; i < r.model_hz.size(); ++i) {
-    modes.push_back({{"mode", i + 1},
+    modes.push_back({{"mode", r.modes[i]},
                      {"measured_hz", setup.measured_hz[i]},
                      {"model_hz", r.model_hz[i]},
                      {"relative_residual", r.relative_residuals[i]}});
@@ -126,7 +129,8 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
     }
     std::printf("%4s  %14s  %14s  %10s\n", "mode", "measured (Hz)", "model (Hz)", "residual");
     for (std::size_t i = 0; i < r.model_hz.size(); ++i) {
-      std::printf("%4zu  %14.3f  %14.3f  %9.4f%%\n", i + 1, setup.measured_hz[i], r.model_hz[i], 100.0 * r.relative_residuals[i]);
+      std::printf("%4d  %14.3f  %14.3f  %9.4f%%\n", r.modes[i], setup.measured_hz[i], r.model_hz[i],
+                  100.0 * r.relative_residuals[i]);
     }
     std::printf("standard errors: %s\n", r.covariance_note.c_str());
     if (write_library) {
@@ -145,7 +149,7 @@ Action register_calibrate_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("calibrate", "Fit material parameters to natural frequencies measured on a printed part");
   cmd->add_option("--layout", s->layout, "Layout JSON of the printed part")->required()->check(CLI::ExistingFile);
   cmd->add_option("--materials", s->materials, "Nominal library (default: the layout's own; required for a layout that records none)");
-  cmd->add_option("--measured", s->measured, "Measured frequencies (Hz) of modes 1..n: CSV/text (a list, or a table with a header naming a Hz column and optionally a mode column) or a JSON list")
+  cmd->add_option("--measured", s->measured, "Measured frequencies (Hz): of modes 1..n (a list, CSV/text or JSON), or a table with a header naming a Hz column and a mode column, which may leave out modes the test did not show")
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("--fit", s->fit, "Fields to fit, comma separated: E, density, poisson")->delimiter(',')->capture_default_str();

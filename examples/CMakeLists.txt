@@ -38,3 +38,8 @@ add_test(NAME example.ex8_neat_xor COMMAND ex8_neat_xor 20 paper-large)
 add_executable(ex9_shaker_test ex9_shaker_test.cpp)
 target_link_libraries(ex9_shaker_test PRIVATE evovox::fem evovox_warnings)
 add_test(NAME example.ex9_shaker_test COMMAND ex9_shaker_test)
+
+# Example 10: a hammer test (the receptance to a point force) and calibration from its peaks.
+add_executable(ex10_hammer_test ex10_hammer_test.cpp)
+target_link_libraries(ex10_hammer_test PRIVATE evovox::resonance evovox_warnings)
+add_test(NAME example.ex10_hammer_test COMMAND ex10_hammer_test)

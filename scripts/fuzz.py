@@ -39,6 +39,10 @@ CORPUS = os.path.join(ROOT, "tests", "fuzz-corpus")
 #        the command; {in} is the mutated input, {dir} a scratch run directory, {tmp} a scratch path)
 KINDS = {
     "layout": (["layout/beam.json"], None, "modes --layout {in} --modes 3 --effective-mass --frf {tmp}.csv --frf-points 20"),
+    # The receptance to a point force, the part also free (its rigid mass line).
+    "layout-force": (["layout/beam.json"], None,
+                     "modes --layout {in} --modes 8 --clamp none --frf {tmp}.csv --frf-points 20 --force-at 0.008,0.002 "
+                     "--response-at 0,0"),
     "materials": (["materials/paper-two.json"], None, "modes --shape 6x2 --modes 3 --materials {in}"),
     "graded-layout": (["layout/graded.json"], None,
                       "export {in} --format slices,3mf --dpi-x 100 --dpi-y 100 --layer 0.25mm --out {tmp}"),
@@ -59,7 +63,7 @@ KINDS = {
                        "robot --config {in} --generations 1 --population 2 --threads 1 --quiet --out {tmp}"),
     "targets-csv": (["targets/targets.csv", "targets/targets-table.csv"], None, "profile --shape 8x4 --modes 3 --targets {in}"),
     "targets-json": (["targets/targets.json"], None, "profile --shape 8x4 --modes 3 --targets {in}"),
-    "measured": (["measured/measured.txt"], None,
+    "measured": (["measured/measured.txt", "measured/measured-modes.csv"], None,
                  "calibrate --layout " + os.path.join(CORPUS, "layout/beam.json") + " --measured {in} --fit E --out {tmp}.json"),
     # Another tool's file, and one evovox wrote (its Evovox block: settling, model, revision).
     "vxa": (["vxa/robot.vxa", "vxa/evovox-revision.vxa"], None, "simulate {in} --cycles 1"),

@@ -868,6 +868,24 @@ TEST(CliDesign, ProfileCheckAndCalibrateAsAUserRunsThem) {
   ASSERT_EQ(again.exit_code, 0) << again.output;
   EXPECT_NEAR(nlohmann::json::parse(again.output)["frequencies_hz"][0].get<double>(),
               nlohmann::json::parse(measured.output)["frequencies_hz"][0].get<double>(), 1e-3);
+  // A test that showed modes 1, 2 and 4 only: a mode column names them, and the report too.
+  {
+    std::ofstream out(dir / "shown.csv");
+    out.precision(17);
+    const auto solved = nlohmann::json::parse(measured.output);
+    out << "mode,frequency_hz\n";
+    for (const int mode : {1, 2, 4}) out << mode << "," << solved["frequencies_hz"][mode - 1].get<double>() << "\n";
+  }
+  const CliRun shown = run("calibrate --json --layout " + layout.string() + " --measured " + (dir / "shown.csv").string() +
+                           " --fit E --fit-materials stiff --out " + (dir / "shown.json").string());
+  ASSERT_EQ(shown.exit_code, 0) << shown.output;
+  const auto shown_doc = nlohmann::json::parse(shown.output);
+  EXPECT_NEAR(shown_doc["parameters"][0]["estimate"].get<double>() / 1.05e10, 1.0, 1e-4);
+  ASSERT_EQ(shown_doc["modes"].size(), 3u);
+  EXPECT_EQ(shown_doc["modes"][2]["mode"], 4);
+  const CliRun shown_text = run("calibrate --layout " + layout.string() + " --measured " + (dir / "shown.csv").string() +
+                                " --fit E --fit-materials stiff --out " + (dir / "shown.json").string());
+  EXPECT_NE(shown_text.output.find("\n   4  "), std::string::npos) << shown_text.output;
   // Bad input: both fields of every material without the mass, too few frequencies.
   const CliRun both = run("calibrate --layout " + layout.string() + " --measured " + (dir / "measured.txt").string() +
                           " --fit E,density --out " + (dir / "x.json").string());

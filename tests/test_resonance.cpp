@@ -111,6 +111,28 @@ TEST(Resonance, TargetFilesAndTheirErrors) {
   for (const auto& [text, says] : refused) {
     EXPECT_NE(message(write("refused.csv", text)).find(says), std::string::npos) << text << message(write("refused.csv", text));
   }
+  // Measurements may leave modes out (a test that did not show them): the mode numbers come
+  // with the frequencies; targets may not.
+  const NumberedFrequencies gaps = load_numbered_frequencies(write("gaps.csv", "mode,hz\n5,500\n1,100\n2,200\n"), "measured");
+  EXPECT_EQ(gaps.modes, (std::vector<int>{1, 2, 5}));
+  EXPECT_EQ(gaps.hz, (std::vector<double>{100, 200, 500}));
+  EXPECT_EQ(load_numbered_frequencies(write("plain.csv", "100 200 300"), "measured").modes, (std::vector<int>{1, 2, 3}));
+  EXPECT_NE(message(write("gaps.csv", "mode,hz\n5,500\n1,100\n")).find("5 is not a mode number of this table (allowed: "
+                                                                       "whole numbers 1..2"),
+            std::string::npos);
+  const auto numbered_message = [&](const std::filesystem::path& p) {
+    try {
+      load_numbered_frequencies(p, "measured frequency");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(numbered_message(write("far.csv", "mode,hz\n1001,500\n")).find("1001 is not a mode number of this table "
+                                                                          "(allowed: whole numbers 1..1000"),
+            std::string::npos);
+  EXPECT_NE(numbered_message(write("twice.csv", "mode,hz\n3,100\n3,200\n")).find("mode 3 is given twice"), std::string::npos);
+  EXPECT_NE(numbered_message(write("order.csv", "mode,hz\n2,300\n4,200\n")).find("ascending"), std::string::npos);
   try {
     validate_targets({100, 200}, 3, "few.csv");
     ADD_FAILURE() << "too few targets accepted";
@@ -398,6 +420,64 @@ TEST(Calibration, AnalyticJacobianMatchesFiniteDifferences) {
       }
     }
   }
+}
+
+// A hammer or shaker test shows some modes only: measurements of modes 1, 2, 4, 6 and 9 (the
+// others left out) name them, and the fit recovers the moduli from those alone, its residuals
+// and model frequencies those of the named modes; its rows are those of the full problem's.
+TEST(Calibration, FitsTheModesATestShowed) {
+  const std::vector<Material> truth = perturbed(1.12, 0.93);
+  const CalibrationSetup all = synthetic_part(truth, 0.0, 2, 10);
+  CalibrationSetup some = all;
+  some.measured_modes = {1, 2, 4, 6, 9};
+  some.measured_hz.clear();
+  for (const int mode : some.measured_modes) some.measured_hz.push_back(all.measured_hz[static_cast<std::size_t>(mode - 1)]);
+  const CalibrationResult r = calibrate(some, CalibrationOptions{});
+  ASSERT_EQ(r.status, CalibrationStatus::kConverged) << r.message;
+  EXPECT_EQ(r.modes, some.measured_modes);
+  ASSERT_EQ(r.model_hz.size(), 5u);
+  for (const FittedParameter& p : r.parameters) {
+    EXPECT_NEAR(p.estimate / truth[p.material - 1].youngs_modulus_pa, 1.0, 1e-6) << p.material_name;
+  }
+  for (std::size_t i = 0; i < r.model_hz.size(); ++i) EXPECT_NEAR(r.model_hz[i] / some.measured_hz[i], 1.0, 1e-7);
+  // The same data read as modes 1..5 is another (wrong) problem: it does not fit.
+  CalibrationSetup misread = some;
+  misread.measured_modes.clear();
+  const CalibrationResult wrong = calibrate(misread, CalibrationOptions{});
+  EXPECT_GT(wrong.rms_relative_residual, 100.0 * r.rms_relative_residual + 1e-3);
+
+  const std::vector<double> p{std::log(1.05e9), std::log(9.6e9)};
+  const CalibrationResiduals at = calibration_residuals(some, CalibrationOptions{}, p);
+  const CalibrationResiduals full = calibration_residuals(all, CalibrationOptions{}, p);
+  ASSERT_TRUE(at.ok && full.ok);
+  for (std::size_t i = 0; i < some.measured_modes.size(); ++i) {
+    const auto row = static_cast<std::size_t>(some.measured_modes[i] - 1);
+    // The two solve 9 and 10 modes: the same eigenpairs to the solver's tolerance.
+    EXPECT_NEAR(at.residuals[i], full.residuals[row], 1e-9 * std::abs(full.residuals[row]));
+    for (std::size_t k = 0; k < p.size(); ++k) {
+      EXPECT_NEAR(at.jacobian[i * 2 + k], full.jacobian[row * 2 + k], 1e-9 * std::abs(full.jacobian[row * 2 + k]));
+    }
+  }
+
+  auto message = [](CalibrationSetup s) {
+    try {
+      calibrate(s, CalibrationOptions{});
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  CalibrationSetup uneven = some;
+  uneven.measured_modes.pop_back();
+  EXPECT_NE(message(uneven).find("4 mode numbers for 5 frequencies"), std::string::npos) << message(uneven);
+  CalibrationSetup descending = some;
+  std::swap(descending.measured_modes[1], descending.measured_modes[2]);
+  EXPECT_NE(message(descending).find("mode number 2 of frequency 3 (allowed: whole numbers 1..1000, ascending"),
+            std::string::npos)
+      << message(descending);
+  CalibrationSetup zero = some;
+  zero.measured_modes[0] = 0;
+  EXPECT_NE(message(zero).find("mode number 0 of frequency 1"), std::string::npos) << message(zero);
 }
 
 TEST(Calibration, FitsEAndDensityWhenTheMassIsGiven) {

@@ -89,15 +89,23 @@ struct Parameter {
   MaterialField field;
 };
 
+// The model's mode number of each measured frequency: as given, else 1..n.
+std::vector<int> measured_mode_numbers(const CalibrationSetup& setup) {
+  if (!setup.measured_modes.empty()) return setup.measured_modes;
+  std::vector<int> modes(setup.measured_hz.size());
+  for (std::size_t i = 0; i < modes.size(); ++i) modes[i] = static_cast<int>(i) + 1;
+  return modes;
+}
+
 // The model at one parameter vector: frequencies, mass and their exact derivatives.
 class CalibrationModel {
  public:
   CalibrationModel(const CalibrationSetup& setup, std::vector<Parameter> parameters)
-      : setup_(setup), parameters_(std::move(parameters)) {
+      : setup_(setup), parameters_(std::move(parameters)), modes_(measured_mode_numbers(setup)) {
     for (const Parameter& p : parameters_) {
       if (std::find(materials_.begin(), materials_.end(), p.material) == materials_.end()) materials_.push_back(p.material);
     }
-    modal_.mode_count = static_cast<int>(setup.measured_hz.size());
+    modal_.mode_count = modes_.empty() ? 0 : modes_.back();
     // A free part (suspended on soft cords, as parts often are measured) has rigid-body modes.
     modal_.skip_rigid_body_modes = setup.conditions.clamped_faces.empty() && !setup.conditions.clamp_node_if;
   }
@@ -155,12 +163,13 @@ class CalibrationModel {
       blend.from[g] = blend.to[g] = m == kEmptyVoxel ? MaterialIndex{1} : m;
     }
     const fem::ModalResult modes = model.solve(blend);
-    const std::size_t n = setup_.measured_hz.size();
+    // Every mode up to the highest measured one is solved; the measured ones are picked out.
+    const auto n = static_cast<std::size_t>(modal_.mode_count);
     if (!modes.ok() || modes.frequencies_hz.size() < n) {
       v.status = "modal solve: " + std::string(fem::to_string(modes.status)) + " (" + modes.message + ")";
       return v;
     }
-    v.frequencies_hz.assign(modes.frequencies_hz.begin(), modes.frequencies_hz.begin() + static_cast<long>(n));
+    for (const int mode : modes_) v.frequencies_hz.push_back(modes.frequencies_hz[static_cast<std::size_t>(mode - 1)]);
     const double volume = std::pow(setup_.layout.voxel_size_m(), 3);
     std::map<MaterialIndex, double> count;
     for (MaterialIndex m : setup_.layout.materials()) {
@@ -226,15 +235,20 @@ class CalibrationModel {
         }
       }
     }
+    Eigen::MatrixXd measured(static_cast<Eigen::Index>(modes_.size()), v.dlambda.cols());
+    for (std::size_t i = 0; i < modes_.size(); ++i) measured.row(static_cast<Eigen::Index>(i)) = v.dlambda.row(modes_[i] - 1);
+    v.dlambda = std::move(measured);
     return v;
   }
 
   const std::vector<Parameter>& parameters() const { return parameters_; }
+  const std::vector<int>& modes() const { return modes_; }
   int solves = 0;
 
  private:
   const CalibrationSetup& setup_;
   std::vector<Parameter> parameters_;
+  std::vector<int> modes_;
   std::vector<MaterialIndex> materials_;
   fem::ModalOptions modal_;
 };
@@ -311,6 +325,19 @@ bool CalibrationOptions::IsValid(const CalibrationSetup& setup, std::string* err
     if (i > 0 && f < setup.measured_hz[i - 1]) {
       return fail(setup.measured_origin + ": frequencies must be ascending (modes 1, 2, ...), but frequency " + std::to_string(i + 1) +
                   " is below frequency " + std::to_string(i));
+    }
+  }
+  if (!setup.measured_modes.empty()) {
+    if (setup.measured_modes.size() != setup.measured_hz.size()) {
+      return fail(setup.measured_origin + ": " + std::to_string(setup.measured_modes.size()) + " mode numbers for " +
+                  std::to_string(setup.measured_hz.size()) + " frequencies (allowed: one per frequency)");
+    }
+    for (std::size_t i = 0; i < setup.measured_modes.size(); ++i) {
+      const int mode = setup.measured_modes[i];
+      if (mode < 1 || mode > 1000 || (i > 0 && mode <= setup.measured_modes[i - 1])) {
+        return fail(setup.measured_origin + ": mode number " + std::to_string(mode) + " of frequency " +
+                    std::to_string(i + 1) + " (allowed: whole numbers 1..1000, ascending, each once)");
+      }
     }
   }
   if (setup.measured_mass_kg && !(*setup.measured_mass_kg > 0.0 && std::isfinite(*setup.measured_mass_kg))) {
@@ -395,19 +422,22 @@ CalibrationResult calibrate(const CalibrationSetup& setup, const CalibrationOpti
       try {
         return model.evaluate(p.data(), false);
       } catch (const InputError& e) {  // e.g. more modes measured than the mesh has
-        throw InputError("--layout: the nominal model cannot be solved for " + std::to_string(setup.measured_hz.size()) +
+        throw InputError("--layout: the nominal model cannot be solved for " + std::to_string(model.modes().back()) +
                          " modes: " + e.what());
       }
     };
     const CalibrationModel::Values first = nominal();
-    if (!first.ok) throw InputError("--layout: the nominal model cannot be solved for " + std::to_string(setup.measured_hz.size()) + " modes: " + first.status);
+    if (!first.ok) {
+      throw InputError("--layout: the nominal model cannot be solved for " + std::to_string(model.modes().back()) +
+                       " modes: " + first.status);
+    }
     // A measurement no fit within the ranges can approach is a wrong unit, mode list or part,
     // not a material property; refused before its residual overflows.
     const double beyond = 10.0 * kCalibrationRangeFactor;
     const auto far = [&](double measured, double model) { return measured > beyond * model || measured * beyond < model; };
     for (std::size_t i = 0; i < setup.measured_hz.size(); ++i) {
       if (far(setup.measured_hz[i], first.frequencies_hz[i])) {
-        throw InputError(setup.measured_origin + ": mode " + std::to_string(i + 1) + " = " + format_number(setup.measured_hz[i]) +
+        throw InputError(setup.measured_origin + ": mode " + std::to_string(model.modes()[i]) + " = " + format_number(setup.measured_hz[i]) +
                          " Hz is more than " + format_number(beyond) + " times away from the nominal model's " +
                          format_number(first.frequencies_hz[i]) + " Hz, and a fit moves a frequency by at most a factor " +
                          format_number(kCalibrationRangeFactor) +
@@ -462,6 +492,7 @@ CalibrationResult calibrate(const CalibrationSetup& setup, const CalibrationOpti
     result.message = at.status;
     return result;
   }
+  result.modes = model.modes();
   result.model_hz = at.frequencies_hz;
   result.model_mass_kg = at.mass_kg;
   double sum = 0.0;

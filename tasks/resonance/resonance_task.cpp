@@ -333,10 +333,12 @@ std::string lower_case(std::string text) {
 // CSV or whitespace-separated text. Without a header every number is a frequency, in reading
 // order. A first line of names makes it a table (a spreadsheet's or an FFT tool's export): the
 // frequency column is the only one, or the one whose name says Hz or freq; a `mode` column, if
-// there is one, gives each row's mode number (1..n, each once), so rows may come in any order.
+// there is one, gives each row's mode number (1..n, each once; with `allow_gaps` any of 1..1000,
+// each once), so rows may come in any order. Returns (mode, frequency) sorted by mode.
 // `headerless_table`: set when there is no header but every line has the same two or more
 // fields, a table whose columns the reader cannot tell apart (a hint for an error message).
-std::vector<double> load_target_text(const std::string& text, const std::string& origin, bool* headerless_table) {
+std::vector<std::pair<long, double>> load_target_text(const std::string& text, const std::string& origin,
+                                                      bool allow_gaps, bool* headerless_table) {
   std::istringstream lines(text);
   std::vector<std::pair<int, std::vector<std::string>>> rows;  // line number, fields (lines with any)
   int line_number = 0;
@@ -353,7 +355,7 @@ std::vector<double> load_target_text(const std::string& text, const std::string&
   double value = 0.0;
   const bool header = !rows.empty() && std::none_of(rows.front().second.begin(), rows.front().second.end(),
                                                     [&](const std::string& f) { return is_number(f, &value); });
-  std::vector<double> targets;
+  std::vector<std::pair<long, double>> targets;
   *headerless_table = !header && rows.size() >= 2 && rows.front().second.size() >= 2 &&
                       std::all_of(rows.begin(), rows.end(),
                                   [&](const auto& row) { return row.second.size() == rows.front().second.size(); });
@@ -361,7 +363,7 @@ std::vector<double> load_target_text(const std::string& text, const std::string&
     for (const auto& [line, cells] : rows) {
       for (const std::string& field : cells) {
         if (!is_number(field, &value)) throw InputError(at_line(line) + "'" + field + "' is not a number");
-        targets.push_back(value);
+        targets.emplace_back(static_cast<long>(targets.size()) + 1, value);
       }
     }
     return targets;
@@ -402,10 +404,11 @@ std::vector<double> load_target_text(const std::string& text, const std::string&
     double m = static_cast<double>(r);
     if (mode >= 0) {
       is_number(cells[mode], &m);
-      if (m != std::floor(m) || m < 1 || m > static_cast<double>(rows.size() - 1)) {
+      const double highest = allow_gaps ? 1000.0 : static_cast<double>(rows.size() - 1);
+      if (m != std::floor(m) || m < 1 || m > highest) {
         throw InputError(at_line(line) + "column '" + names[mode] + "': " + cells[mode] +
-                         " is not a mode number of this table (allowed: whole numbers 1.." +
-                         std::to_string(rows.size() - 1) + ", each once)");
+                         " is not a mode number of this table (allowed: whole numbers 1.." + std::to_string(static_cast<long>(highest)) +
+                         ", each once)");
       }
     }
     by_mode.emplace_back(static_cast<long>(m), value);
@@ -414,19 +417,19 @@ std::vector<double> load_target_text(const std::string& text, const std::string&
   for (std::size_t i = 1; i < by_mode.size(); ++i) {
     if (by_mode[i].first == by_mode[i - 1].first) {
       throw InputError(origin + ": column '" + names[mode] + "': mode " + std::to_string(by_mode[i].first) +
-                       " is given twice (allowed: each of 1.." + std::to_string(by_mode.size()) + " once)");
+                       " is given twice (allowed: each mode once)");
     }
   }
-  for (const auto& [m, hz] : by_mode) targets.push_back(hz);
-  return targets;
+  return by_mode;
 }
 
-}  // namespace
-
-std::vector<double> load_targets(const std::filesystem::path& path, const std::string& what) {
+// The frequencies of a file with their mode numbers (see load_target_text; a JSON list gives
+// modes 1..n), checked positive and ascending.
+std::vector<std::pair<long, double>> load_frequency_file(const std::filesystem::path& path, const std::string& what,
+                                                         bool allow_gaps) {
   const std::string text = read_text_file(path);
   const std::string origin = path.string();
-  std::vector<double> targets;
+  std::vector<std::pair<long, double>> numbered;
   bool headerless_table = false;
   const auto first = text.find_first_not_of(" \t\r\n");
   if (first != std::string::npos && (text[first] == '[' || text[first] == '{')) {
@@ -435,12 +438,14 @@ std::vector<double> load_targets(const std::filesystem::path& path, const std::s
     if (!list.is_array()) throw InputError(origin + ": expected a list of frequencies or {\"targets_hz\": [...]}");
     for (const auto& v : list) {
       if (!v.is_number()) throw InputError(origin + ": every " + what + " must be a number (Hz)");
-      targets.push_back(v.get<double>());
+      numbered.emplace_back(static_cast<long>(numbered.size()) + 1, v.get<double>());
     }
   } else {
-    targets = load_target_text(text, origin, &headerless_table);
+    numbered = load_target_text(text, origin, allow_gaps, &headerless_table);
   }
-  if (targets.empty()) throw InputError(origin + ": no " + what + " values found");
+  if (numbered.empty()) throw InputError(origin + ": no " + what + " values found");
+  std::vector<double> targets;
+  for (const auto& [mode, hz] : numbered) targets.push_back(hz);
   try {
     validate_targets(targets, 1, origin, what);
   } catch (const InputError& e) {
@@ -448,7 +453,24 @@ std::vector<double> load_targets(const std::filesystem::path& path, const std::s
     throw InputError(std::string(e.what()) + " (read in order, line by line; if the file is a table, name its "
                      "columns in a first line, e.g. mode,frequency_hz)");
   }
+  return numbered;
+}
+
+}  // namespace
+
+std::vector<double> load_targets(const std::filesystem::path& path, const std::string& what) {
+  std::vector<double> targets;
+  for (const auto& [mode, hz] : load_frequency_file(path, what, false)) targets.push_back(hz);
   return targets;
+}
+
+NumberedFrequencies load_numbered_frequencies(const std::filesystem::path& path, const std::string& what) {
+  NumberedFrequencies result;
+  for (const auto& [mode, hz] : load_frequency_file(path, what, true)) {
+    result.modes.push_back(static_cast<int>(mode));
+    result.hz.push_back(hz);
+  }
+  return result;
 }
 
 std::vector<std::string> reachability_warnings(const std::vector<double>& targets, const FrequencyBounds& bounds) {

@@ -4,8 +4,9 @@
 // frequencies measured on it (an accelerometer and an FFT), by Ceres' trust-region least
 // squares with the analytic Jacobian, with standard errors from Ceres' covariance.
 //
-// Residuals: (f_i - m_i) / m_i for the measured modes (lowest first), and, when the part's mass
-// is given, (M - M_measured) / M_measured. Parameters: log E and log rho (positive, and the
+// Residuals: (f_i - m_i) / m_i for the measured modes (modes 1..n, or the model's mode numbers
+// the measurements name: a hammer or shaker test seldom shows every mode), and, when the part's
+// mass is given, (M - M_measured) / M_measured. Parameters: log E and log rho (positive, and the
 // frequencies depend on them multiplicatively) and nu itself.
 //
 // The Jacobian is exact and costs one modal solve: K is linear in E, M in rho, and K in the two
@@ -41,7 +42,10 @@ struct CalibrationSetup {
   MaterialLibrary library;  // nominal values: the starting point
   fem::MeshOptions mesh;
   fem::BoundaryConditions conditions;  // how the part was held when measured
-  std::vector<double> measured_hz;     // modes 1..n, ascending, > 0
+  std::vector<double> measured_hz;     // ascending, > 0
+  // The model's mode number (1 = lowest; elastic modes of a free part) of each measured
+  // frequency, ascending; empty: modes 1..n. Gaps are modes the test did not show.
+  std::vector<int> measured_modes;
   std::optional<double> measured_mass_kg;
   // How messages about the measured frequencies name them (the command: "--measured FILE").
   std::string measured_origin = "--measured";
@@ -94,7 +98,8 @@ struct CalibrationResult {
   CalibrationStatus status = CalibrationStatus::kFailed;
   std::string message;  // Ceres' words, or why it failed
   std::vector<FittedParameter> parameters;
-  std::vector<double> model_hz;            // at the estimate
+  std::vector<int> modes;                  // the model's mode number of each residual
+  std::vector<double> model_hz;            // at the estimate, of those modes
   std::vector<double> relative_residuals;  // (f_i - m_i) / m_i
   double model_mass_kg = 0.0;
   double rms_relative_residual = 0.0;      // of the frequency residuals

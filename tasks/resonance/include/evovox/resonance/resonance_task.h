@@ -163,6 +163,13 @@ std::vector<double> generate_profile(const FrequencyBounds& bounds, std::uint64_
 // naming the file when a value is not a positive number or the list is not ascending.
 // `what` names the values in messages ("target", "measured frequency").
 std::vector<double> load_targets(const std::filesystem::path& path, const std::string& what = "target");
+// The same files, but a table's `mode` column may leave modes out (measurements of the modes a
+// test showed: whole numbers 1..1000, each once); the modes of each frequency, ascending.
+struct NumberedFrequencies {
+  std::vector<int> modes;
+  std::vector<double> hz;
+};
+NumberedFrequencies load_numbered_frequencies(const std::filesystem::path& path, const std::string& what);
 // Throws InputError unless there are at least `modes` targets, all positive and ascending.
 void validate_targets(const std::vector<double>& targets, int modes, const std::string& origin,
                       const std::string& what = "target");
