@@ -54,7 +54,8 @@ std::size_t node_at(const std::vector<double>& given_m, const std::array<double,
 
 }  // namespace
 
-FrfRequest prepare_frf(const FrfSettings& s, const fem::Mesh& mesh, const std::vector<char>& clamped_nodes) {
+FrfRequest prepare_frf(const FrfSettings& s, const fem::Mesh& mesh, const std::vector<char>& clamped_nodes,
+                       int mode_count) {
   FrfRequest request;
   request.force = !s.force_at_m.empty();
   request.free_part = std::find(clamped_nodes.begin(), clamped_nodes.end(), char{1}) == clamped_nodes.end();
@@ -64,9 +65,20 @@ FrfRequest prepare_frf(const FrfSettings& s, const fem::Mesh& mesh, const std::v
   }
   request.direction = request.force ? translation(s.force_direction, mesh, "--force-direction")
                                     : translation(s.base_motion, mesh, "--base-motion");
-  request.damping_ratio = s.damping_ratio;
-  if (!(s.damping_ratio >= 0.0 && s.damping_ratio < 1.0)) {
-    throw InputError("--damping = " + std::to_string(s.damping_ratio) + ": a modal damping ratio, allowed [0, 1)");
+  if (!s.rayleigh.empty()) {
+    if (s.rayleigh.size() != 2) throw InputError("--rayleigh: ALPHA,BETA (1/s and s)");
+    request.damping = fem::ModalDamping::proportional(s.rayleigh[0], s.rayleigh[1]);
+  } else if (s.damping.size() == 1) {
+    request.damping = fem::ModalDamping::uniform(s.damping[0]);
+  } else {
+    request.damping = fem::ModalDamping::per_mode_ratios(s.damping);
+  }
+  std::string why;
+  if (!request.damping.IsValid(static_cast<std::size_t>(mode_count), &why)) {
+    const std::string option = s.rayleigh.empty() ? "--damping" : "--rayleigh";
+    throw InputError(option + ": " + why + (s.rayleigh.empty() && s.damping.size() > 1 ? " (--modes " +
+                                                                                          std::to_string(mode_count) + ")"
+                                                                                    : ""));
   }
   const GridSize g = mesh.voxel_grid;
   const double h = mesh.voxel_size_m;
@@ -101,6 +113,20 @@ FrfRequest prepare_frf(const FrfSettings& s, const fem::Mesh& mesh, const std::v
   return request;
 }
 
+std::string damping_description(const fem::ModalDamping& damping) {
+  std::ostringstream out;
+  if (damping.rayleigh) {
+    out << "Rayleigh damping alpha " << damping.alpha_per_s << " 1/s, beta " << damping.beta_s << " s";
+  } else if (!damping.per_mode.empty()) {
+    out << "damping ratios";
+    for (std::size_t i = 0; i < damping.per_mode.size(); ++i) out << (i == 0 ? " " : ", ") << damping.per_mode[i];
+    out << " per mode";
+  } else {
+    out << "damping ratio " << damping.ratio;
+  }
+  return out.str();
+}
+
 std::optional<std::array<double, 2>> FrfRequest::range(const std::vector<double>& natural_hz) const {
   if (range_hz) return range_hz;
   if (natural_hz.empty() || !(natural_hz.back() > 0.0)) return std::nullopt;
@@ -131,11 +157,11 @@ std::vector<std::complex<double>> frf_response(const FrfRequest& request, const 
                                                const std::vector<double>& frequencies_hz) {
   if (request.force) {
     return fem::receptance(mesh, modes, request.response_dof, request.force_dof, frequencies_hz,
-                           fem::ForcedResponseOptions{.damping_ratio = request.damping_ratio});
+                           fem::ForcedResponseOptions{.damping = request.damping});
   }
   fem::BaseExcitationOptions options;
   options.direction = request.direction;
-  options.damping_ratio = request.damping_ratio;
+  options.damping = request.damping;
   return fem::base_transmissibility(mesh, modes, participation.value(), request.response_dof, frequencies_hz, options);
 }
 

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "evovox/fem/mesh.h"
+#include "evovox/fem/modal_damping.h"
 #include "evovox/fem/modal_model.h"
 #include "evovox/fem/modal_participation.h"
 
@@ -24,13 +25,14 @@ struct FrfSettings {
   std::vector<double> force_at_m;     // empty: base excitation
   std::string force_direction = "y";
   std::vector<double> response_at_m;  // default the centre of the grid's x-max face
-  double damping_ratio = 0.02;
+  std::vector<double> damping{0.02};   // one ratio for every mode, or one per mode
+  std::vector<double> rayleigh;        // ALPHA,BETA (1/s, s) instead of --damping
 };
 
 struct FrfRequest {
   bool force = false;  // a point force at force_node; else the supports move
   fem::RigidMotion direction = fem::RigidMotion::kY;  // of the base motion or the force (and the response)
-  double damping_ratio = 0.02;
+  fem::ModalDamping damping;
   bool free_part = false;  // no supports: rigid-body modes, so 0 Hz is left out
   std::size_t response_dof = 0, force_dof = 0;
   std::array<double, 3> response_node_m{}, force_node_m{};
@@ -44,9 +46,15 @@ struct FrfRequest {
   std::optional<std::array<double, 2>> range(const std::vector<double>& natural_hz) const;
 };
 
-// Throws InputError naming the option when the settings do not fit the mesh (a direction it
-// cannot move in, a point off the part or on a support, base excitation of a free part, ...).
-FrfRequest prepare_frf(const FrfSettings& s, const fem::Mesh& mesh, const std::vector<char>& clamped_nodes);
+// Throws InputError naming the option when the settings do not fit the mesh or the `mode_count`
+// modes asked for (a direction it cannot move in, a point off the part or on a support, base
+// excitation of a free part, a damping ratio per mode for another number of modes, ...).
+FrfRequest prepare_frf(const FrfSettings& s, const fem::Mesh& mesh, const std::vector<char>& clamped_nodes,
+                       int mode_count);
+
+// How the damping reads in a report: "damping ratio 0.02", "damping ratios 0.01, ... per mode",
+// "Rayleigh damping alpha A 1/s, beta B s".
+std::string damping_description(const fem::ModalDamping& damping);
 
 // The response at `frequencies_hz`: the transmissibility (base) or the receptance in m/N (force).
 std::vector<std::complex<double>> frf_response(const FrfRequest& request, const fem::Mesh& mesh,

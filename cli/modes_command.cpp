@@ -137,8 +137,8 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
   if (!s.vtu_file.empty()) prepare_output_file(s.vtu_file, "--vtu");
   if (!s.pictures_dir.empty()) create_output_directory(s.pictures_dir);
   if (!s.frf_file.empty()) prepare_output_file(s.frf_file, "--frf");
-  refuse_if_given(command, {"--frf-range", "--frf-points", "--base-motion", "--response-at", "--damping", "--force-at",
-                            "--force-direction"},
+  refuse_if_given(command, {"--frf-range", "--frf-points", "--base-motion", "--response-at", "--damping", "--rayleigh",
+                            "--force-at", "--force-direction"},
                   s.frf_file.empty(), "describes the frequency response that --frf FILE writes; add --frf FILE");
   refuse_if_given(command, {"--base-motion"}, !s.frf.force_at_m.empty(),
                   "moves the supports, and --force-at drives the part with a force instead (its supports stay still)");
@@ -148,7 +148,9 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
   fem::ModalModel model(layout, library, mesh_options, conditions, options);
   const auto built = std::chrono::steady_clock::now();
   std::optional<FrfRequest> frf;
-  if (!s.frf_file.empty()) frf = prepare_frf(s.frf, model.mesh(), model.clamped_node_flags());
+  refuse_if_given(command, {"--rayleigh"}, command.count("--damping") > 0,
+                  "sets the damping as --damping does; give one of the two");
+  if (!s.frf_file.empty()) frf = prepare_frf(s.frf, model.mesh(), model.clamped_node_flags(), s.modes);
   refuse_if_given(command, {"--skip-rigid"}, frf && frf->free_part,
                   "leaves out the rigid-body modes, and a free part's response to a force needs them (its mass line)");
   if (frf && !s.calculix_deck.empty() && model.mesh().dimension == 2) {
@@ -187,7 +189,7 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
     force.response_node = frf->response_dof / dimension;
     force.low_hz = (*frf_range)[0];
     force.high_hz = (*frf_range)[1];
-    force.damping_ratio = s.frf.damping_ratio;
+    force.damping = frf->damping;
     write_file_atomically(s.calculix_deck, fem::write_calculix_point_force_deck(mesh, model.clamped_node_flags(), library,
                                                                                layout.materials(), force));
   } else if (!s.calculix_deck.empty() && frf_range) {
@@ -199,7 +201,7 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
     motion.node = frf->response_dof / dimension;
     motion.low_hz = (*frf_range)[0];
     motion.high_hz = (*frf_range)[1];
-    motion.damping_ratio = s.frf.damping_ratio;
+    motion.damping = frf->damping;
     write_file_atomically(s.calculix_deck, fem::write_calculix_base_motion_deck(mesh, model.clamped_node_flags(), library,
                                                                                layout.materials(), motion));
   } else if (!s.calculix_deck.empty()) {
@@ -287,30 +289,43 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
           {"fraction_sums", std::vector<double>(sums.data(), sums.data() + sums.size())},
           {"ms", participation_ms}};
     }
-    if (!response.empty() && !frf->force) {
-      out["frf"] = {{"file", s.frf_file},
-                    {"excitation", "base"},
-                    {"base_motion", s.frf.base_motion},
-                    {"damping_ratio", s.frf.damping_ratio},
-                    {"node_m", frf->response_node_m},
-                    {"points", response.size()},
-                    {"range_hz", {frf_frequencies_hz.front(), frf_frequencies_hz.back()}},
-                    {"peak", {{"frequency_hz", frf_frequencies_hz[peak]}, {"magnitude", std::abs(response[peak])}}},
-                    {"quantity", "absolute motion of the node along the base motion over the base's (|T|)"}};
-    } else if (!response.empty()) {
-      const double omega = 2.0 * std::numbers::pi * frf_frequencies_hz[peak];
-      out["frf"] = {{"file", s.frf_file},
-                    {"excitation", "force"},
-                    {"force_direction", s.frf.force_direction},
-                    {"damping_ratio", s.frf.damping_ratio},
-                    {"force_node_m", frf->force_node_m},
-                    {"node_m", frf->response_node_m},
-                    {"points", response.size()},
-                    {"range_hz", {frf_frequencies_hz.front(), frf_frequencies_hz.back()}},
-                    {"peak", {{"frequency_hz", frf_frequencies_hz[peak]},
-                              {"accelerance_m_per_s2_per_n", omega * omega * std::abs(response[peak])},
-                              {"receptance_m_per_n", std::abs(response[peak])}}},
-                    {"quantity", "receptance: displacement of the node along the force per newton (m/N)"}};
+    if (!response.empty()) {
+      // Each mode's damping ratio as used (null: a rigid-body mode under mass-proportional damping).
+      nlohmann::json ratios = nlohmann::json::array();
+      for (std::size_t i = 0; i < result.eigenvalues.size(); ++i) {
+        const double lambda = result.rigid_body[i] ? 0.0 : std::max(result.eigenvalues[i], 0.0);
+        const std::optional<double> zeta = frf->damping.ratio_of(i, lambda);
+        ratios.push_back(zeta ? nlohmann::json(*zeta) : nlohmann::json(nullptr));
+      }
+      const fem::ModalDamping& d = frf->damping;
+      nlohmann::json damping = {{"model", d.rayleigh ? "rayleigh" : d.per_mode.empty() ? "uniform" : "per_mode"},
+                                {"ratios", ratios}};
+      if (d.rayleigh) {
+        damping["alpha_per_s"] = d.alpha_per_s;
+        damping["beta_s"] = d.beta_s;
+      }
+      const bool uniform = !d.rayleigh && d.per_mode.empty();
+      nlohmann::json& f = out["frf"];
+      f = {{"file", s.frf_file},
+           {"excitation", frf->force ? "force" : "base"},
+           {"damping_ratio", uniform ? nlohmann::json(d.ratio) : nlohmann::json(nullptr)},
+           {"damping", damping},
+           {"node_m", frf->response_node_m},
+           {"points", response.size()},
+           {"range_hz", {frf_frequencies_hz.front(), frf_frequencies_hz.back()}}};
+      if (!frf->force) {
+        f["base_motion"] = s.frf.base_motion;
+        f["peak"] = {{"frequency_hz", frf_frequencies_hz[peak]}, {"magnitude", std::abs(response[peak])}};
+        f["quantity"] = "absolute motion of the node along the base motion over the base's (|T|)";
+      } else {
+        const double omega = 2.0 * std::numbers::pi * frf_frequencies_hz[peak];
+        f["force_direction"] = s.frf.force_direction;
+        f["force_node_m"] = frf->force_node_m;
+        f["peak"] = {{"frequency_hz", frf_frequencies_hz[peak]},
+                     {"accelerance_m_per_s2_per_n", omega * omega * std::abs(response[peak])},
+                     {"receptance_m_per_n", std::abs(response[peak])}};
+        f["quantity"] = "receptance: displacement of the node along the force per newton (m/N)";
+      }
     }
     out["setup_ms"] = setup_ms;
     out["solve_ms"] = solve_ms;
@@ -337,19 +352,19 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
     if (participation && s.effective_mass) print_effective_masses(*participation, participation_ms);
     const auto& at = frf ? frf->response_node_m : std::array<double, 3>{};
     if (!response.empty() && !frf->force) {
-      std::printf("transmissibility along %s at the node (%g, %g, %g) m, damping ratio %g, %zu points over %g-%g Hz: "
+      std::printf("transmissibility along %s at the node (%g, %g, %g) m, %s, %zu points over %g-%g Hz: "
                   "peak %.4g at %.6g Hz; written to %s (modal superposition of the %zu modes above: accurate up to "
                   "about the highest)\n",
-                  s.frf.base_motion.c_str(), at[0], at[1], at[2], s.frf.damping_ratio, response.size(),
+                  s.frf.base_motion.c_str(), at[0], at[1], at[2], damping_description(frf->damping).c_str(), response.size(),
                   frf_frequencies_hz.front(), frf_frequencies_hz.back(), std::abs(response[peak]),
                   frf_frequencies_hz[peak], s.frf_file.c_str(), result.frequencies_hz.size());
     } else if (!response.empty()) {
       const auto& by = frf->force_node_m;
       const double omega = 2.0 * std::numbers::pi * frf_frequencies_hz[peak];
-      std::printf("receptance along %s at the node (%g, %g, %g) m to a force on the node (%g, %g, %g) m, damping "
-                  "ratio %g, %zu points over %g-%g Hz: peak accelerance %.4g m/s^2/N (receptance %.4g m/N) at %.6g Hz; "
+      std::printf("receptance along %s at the node (%g, %g, %g) m to a force on the node (%g, %g, %g) m, %s, %zu points over %g-%g Hz: peak accelerance %.4g m/s^2/N (receptance %.4g m/N) at %.6g Hz; "
                   "written to %s (modal superposition of the %zu modes above: accurate up to about the highest)\n",
-                  s.frf.force_direction.c_str(), at[0], at[1], at[2], by[0], by[1], by[2], s.frf.damping_ratio,
+                  s.frf.force_direction.c_str(), at[0], at[1], at[2], by[0], by[1], by[2],
+                  damping_description(frf->damping).c_str(),
                   response.size(), frf_frequencies_hz.front(), frf_frequencies_hz.back(),
                   omega * omega * std::abs(response[peak]), std::abs(response[peak]), frf_frequencies_hz[peak],
                   s.frf_file.c_str(), result.frequencies_hz.size());
@@ -420,9 +435,16 @@ Action register_modes_command(CLI::App& app) {
                   "the grid's x-max face)")
       ->delimiter(',')
       ->expected(2, 3);
-  cmd->add_option("--damping", settings->frf.damping_ratio, "--frf: modal damping ratio of every mode, in [0, 1)")
-      ->check(CLI::Range(0.0, 0.999999))
+  cmd->add_option("--damping", settings->frf.damping,
+                  "--frf: modal damping ratio of every mode, or one per mode (as many as --modes, lowest first), "
+                  "each in [0, 1)")
+      ->delimiter(',')
       ->capture_default_str();
+  cmd->add_option("--rayleigh", settings->frf.rayleigh,
+                  "--frf: Rayleigh damping ALPHA,BETA instead: C = alpha M + beta K (alpha in 1/s, beta in s), so "
+                  "mode i's ratio is alpha / (2 omega_i) + beta omega_i / 2")
+      ->delimiter(',')
+      ->expected(2);
   cmd->add_option("--write-ccx", settings->calculix_deck,
                   "Also write the identical mesh as a CalculiX *FREQUENCY input deck (run: ccx -i NAME); with --frf "
                   "(3-D; with --force-at also 2-D), a *STEADY STATE DYNAMICS deck of the same excitation");

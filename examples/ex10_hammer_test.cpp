@@ -49,7 +49,7 @@ int main() {
   const std::size_t corner = fem::nearest_node(part.mesh(), {0.040, 0.010, 0.0}) * 2 + 1;  // its y dof
   std::vector<double> grid;
   for (int f = 1; f <= 50000; ++f) grid.push_back(f);
-  const auto h = fem::receptance(part.mesh(), truth, corner, corner, grid, {.damping_ratio = 0.02});
+  const auto h = fem::receptance(part.mesh(), truth, corner, corner, grid, {.damping = fem::ModalDamping::uniform(0.02)});
 
   // 3. Quadrature picking: local maxima of -Im H above 1e-6 of the largest (it falls as 1/f^2).
   double largest = 0.0;

@@ -51,9 +51,9 @@ int main() {
   for (int i = 0; i < 10; ++i) at.push_back(modes.frequencies_hz[static_cast<std::size_t>(i)]);
   fem::BaseExcitationOptions shaker;
   shaker.direction = fem::RigidMotion::kY;
-  shaker.damping_ratio = 0.02;
+  shaker.damping = fem::ModalDamping::uniform(0.02);
   const auto t2 = fem::base_transmissibility(model.mesh(), modes, participation, tip, at, shaker);
-  shaker.damping_ratio = 0.01;
+  shaker.damping = fem::ModalDamping::uniform(0.01);
   const auto t1 = fem::base_transmissibility(model.mesh(), modes, participation, tip, at, shaker);
 
   std::printf("mode  frequency (Hz)  y-mass (%%)  |T| (2 %% damping)  |T| (1 %%)\n");

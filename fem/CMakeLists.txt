@@ -11,6 +11,7 @@ add_library(evovox_fem
   mac.cpp
   memory_estimate.cpp
   mesh.cpp
+  modal_damping.cpp
   modal_model.cpp
   modal_participation.cpp
   cholmod_analysis.cpp

@@ -7,7 +7,7 @@
 
 namespace evovox::fem {
 
-bool BaseExcitationOptions::IsValid(const Mesh& mesh, std::string* error) const {
+bool BaseExcitationOptions::IsValid(const Mesh& mesh, std::size_t mode_count, std::string* error) const {
   const bool translation = direction == RigidMotion::kX || direction == RigidMotion::kY ||
                            (direction == RigidMotion::kZ && mesh.dimension == 3);
   if (!translation) {
@@ -15,11 +15,7 @@ bool BaseExcitationOptions::IsValid(const Mesh& mesh, std::string* error) const 
              (mesh.dimension == 3 ? ", z" : " (a 2-D part moves in its plane)");
     return false;
   }
-  if (!(damping_ratio >= 0.0 && damping_ratio < 1.0)) {
-    *error = "the damping ratio is " + std::to_string(damping_ratio) + ", allowed [0, 1)";
-    return false;
-  }
-  return true;
+  return damping.IsValid(mode_count, error);
 }
 
 std::vector<std::complex<double>> base_transmissibility(const Mesh& mesh, const ModalResult& modes,
@@ -27,7 +23,9 @@ std::vector<std::complex<double>> base_transmissibility(const Mesh& mesh, const 
                                                         std::span<const double> frequencies_hz,
                                                         const BaseExcitationOptions& options) {
   std::string error;
-  if (!options.IsValid(mesh, &error)) throw std::invalid_argument("base_transmissibility: " + error);
+  if (!options.IsValid(mesh, modes.eigenvalues.size(), &error)) {
+    throw std::invalid_argument("base_transmissibility: " + error);
+  }
   const auto count = static_cast<Eigen::Index>(modes.eigenvalues.size());
   if (modes.mode_shapes.rows() != static_cast<Eigen::Index>(mesh.dof_count()) || modes.mode_shapes.cols() != count ||
       participation.participation_factors.rows() != count) {
@@ -46,7 +44,6 @@ std::vector<std::complex<double>> base_transmissibility(const Mesh& mesh, const 
   // are components 0, 1, 2).
   const auto component = static_cast<int>(dof % static_cast<std::size_t>(mesh.dimension));
   const double r = component == static_cast<int>(options.direction) ? 1.0 : 0.0;
-  const double zeta = options.damping_ratio;
   std::vector<std::complex<double>> result;
   result.reserve(frequencies_hz.size());
   for (const double f : frequencies_hz) {
@@ -55,8 +52,8 @@ std::vector<std::complex<double>> base_transmissibility(const Mesh& mesh, const 
     std::complex<double> t = r;
     for (Eigen::Index i = 0; i < count; ++i) {
       const double lambda = modes.eigenvalues[static_cast<std::size_t>(i)];
-      const double omega_i = std::sqrt(std::max(lambda, 0.0));
-      const std::complex<double> denominator(lambda - omega * omega, 2.0 * zeta * omega_i * omega);
+      const std::complex<double> denominator(
+          lambda - omega * omega, options.damping.coefficient(static_cast<std::size_t>(i), std::max(lambda, 0.0)) * omega);
       t += modes.mode_shapes(static_cast<Eigen::Index>(dof), i) * participation.participation_factors(i, column) *
            omega * omega / denominator;
     }

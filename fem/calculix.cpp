@@ -128,12 +128,29 @@ namespace {
 // `excitation` (a *BASE MOTION or *CLOAD card of unit amplitude) over [low_hz, high_hz] with
 // modal damping, and the RESPONSE set's displacement printed at each frequency.
 void write_harmonic_steps(std::ostream& out, int modes, double low_hz, double high_hz, int points_per_interval,
-                          double damping_ratio, const std::string& excitation) {
+                          const ModalDamping& damping, const std::string& excitation) {
+  std::string error;
+  if (!damping.IsValid(static_cast<std::size_t>(modes), &error)) throw InputError("calculix harmonic deck: " + error);
   // The excitation's amplitude as a function of frequency: 1 throughout.
   out << "*AMPLITUDE, NAME=UNIT\n0., 1., " << 10.0 * high_hz << ", 1.\n";
   out << "*STEP\n*FREQUENCY, STORAGE=YES\n" << modes << "\n*END STEP\n";
   out << "*STEP\n*STEADY STATE DYNAMICS\n" << low_hz << ", " << high_hz << ", " << points_per_interval << ", 1.\n";
-  out << "*MODAL DAMPING\n1, " << modes << ", " << damping_ratio << "\n";
+  // ccx reads at most 20 characters a number: 14 significant digits fit.
+  const auto number = [](double value) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.14g", value);
+    return std::string(text);
+  };
+  if (damping.rayleigh) {
+    out << "*MODAL DAMPING, RAYLEIGH\n, , " << number(damping.alpha_per_s) << ", " << number(damping.beta_s) << "\n";
+  } else if (!damping.per_mode.empty()) {
+    out << "*MODAL DAMPING\n";
+    for (int i = 0; i < modes; ++i) {
+      out << i + 1 << ", " << i + 1 << ", " << number(damping.per_mode[static_cast<std::size_t>(i)]) << "\n";
+    }
+  } else {
+    out << "*MODAL DAMPING\n1, " << modes << ", " << number(damping.ratio) << "\n";
+  }
   out << excitation;
   out << "*NODE PRINT, NSET=RESPONSE\nU\n*END STEP\n";
 }
@@ -155,7 +172,7 @@ std::string write_calculix_base_motion_deck(const Mesh& mesh, const std::vector<
   write_model(out, mesh, clamped_nodes, library, voxel_materials);
   out << "*NSET, NSET=RESPONSE\n" << motion.node + 1 << "\n";
   write_harmonic_steps(out, motion.modes, motion.low_hz, motion.high_hz, motion.points_per_interval,
-                       motion.damping_ratio,
+                       motion.damping,
                        "*BASE MOTION, DOF=" + std::to_string(motion.direction + 1) +
                            ", AMPLITUDE=UNIT, TYPE=DISPLACEMENT\n");
   return out.str();
@@ -176,7 +193,7 @@ std::string write_calculix_point_force_deck(const Mesh& mesh, const std::vector<
       << " elements, SI units; harmonic force of 1 N on node " << force.force_node + 1 << "\n";
   write_model(out, mesh, clamped_nodes, library, voxel_materials);
   out << "*NSET, NSET=RESPONSE\n" << force.response_node + 1 << "\n";
-  write_harmonic_steps(out, force.modes, force.low_hz, force.high_hz, force.points_per_interval, force.damping_ratio,
+  write_harmonic_steps(out, force.modes, force.low_hz, force.high_hz, force.points_per_interval, force.damping,
                        "*CLOAD, AMPLITUDE=UNIT\n" + std::to_string(force.force_node + 1) + ", " +
                            std::to_string(force.direction + 1) + ", 1.\n");
   return out.str();

@@ -7,19 +7,15 @@
 
 namespace evovox::fem {
 
-bool ForcedResponseOptions::IsValid(std::string* error) const {
-  if (!(damping_ratio >= 0.0 && damping_ratio < 1.0)) {
-    *error = "the damping ratio is " + std::to_string(damping_ratio) + ", allowed [0, 1)";
-    return false;
-  }
-  return true;
+bool ForcedResponseOptions::IsValid(std::size_t mode_count, std::string* error) const {
+  return damping.IsValid(mode_count, error);
 }
 
 std::vector<std::complex<double>> receptance(const Mesh& mesh, const ModalResult& modes, std::size_t response_dof,
                                              std::size_t force_dof, std::span<const double> frequencies_hz,
                                              const ForcedResponseOptions& options) {
   std::string error;
-  if (!options.IsValid(&error)) throw std::invalid_argument("receptance: " + error);
+  if (!options.IsValid(modes.eigenvalues.size(), &error)) throw std::invalid_argument("receptance: " + error);
   const auto count = static_cast<Eigen::Index>(modes.eigenvalues.size());
   if (modes.mode_shapes.rows() != static_cast<Eigen::Index>(mesh.dof_count()) || modes.mode_shapes.cols() != count ||
       modes.rigid_body.size() != modes.eigenvalues.size()) {
@@ -34,7 +30,6 @@ std::vector<std::complex<double>> receptance(const Mesh& mesh, const ModalResult
   const bool free = std::find(modes.rigid_body.begin(), modes.rigid_body.end(), true) != modes.rigid_body.end();
   const auto j = static_cast<Eigen::Index>(response_dof);
   const auto k = static_cast<Eigen::Index>(force_dof);
-  const double zeta = options.damping_ratio;
   std::vector<std::complex<double>> result;
   result.reserve(frequencies_hz.size());
   for (const double f : frequencies_hz) {
@@ -47,7 +42,8 @@ std::vector<std::complex<double>> receptance(const Mesh& mesh, const ModalResult
       const double lambda = modes.rigid_body[static_cast<std::size_t>(i)]
                                 ? 0.0
                                 : std::max(modes.eigenvalues[static_cast<std::size_t>(i)], 0.0);
-      const std::complex<double> denominator(lambda - omega * omega, 2.0 * zeta * std::sqrt(lambda) * omega);
+      const std::complex<double> denominator(
+          lambda - omega * omega, options.damping.coefficient(static_cast<std::size_t>(i), lambda) * omega);
       h += modes.mode_shapes(j, i) * modes.mode_shapes(k, i) / denominator;
     }
     result.push_back(h);

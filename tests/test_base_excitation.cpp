@@ -64,7 +64,7 @@ TEST(BaseExcitation, ACantileversTipFollowsTheClosedForm) {
   frequencies.push_back(0.85 * cantilever_frequency(roots[2], e, rho, length, height));
   BaseExcitationOptions options;
   options.direction = RigidMotion::kY;
-  options.damping_ratio = 0.0;
+  options.damping = ModalDamping::uniform(0.0);
   const auto t = base_transmissibility(beam.model.mesh(), beam.modes, p, beam.tip_dof(), frequencies, options);
   for (std::size_t k = 0; k < frequencies.size(); ++k) {
     const double theory = cantilever_tip_transmissibility(2.0 * std::numbers::pi * frequencies[k], e, rho, length, height);
@@ -100,7 +100,7 @@ TEST(BaseExcitation, WithEveryModeItIsTheDirectSolution) {
     const double f1 = std::sqrt(all.eigenvalues[0]) / (2.0 * std::numbers::pi);
     const std::vector<double> frequencies{0.37 * f1, 1.61 * f1, 3.3 * f1};
     BaseExcitationOptions options;
-    options.damping_ratio = 0.0;
+    options.damping = ModalDamping::uniform(0.0);
     // The last free node's y dof.
     std::size_t dof = model.mesh().dof_count() - static_cast<std::size_t>(d) + 1;
     while (matrices.free_dof_of[dof] < 0) dof -= static_cast<std::size_t>(d);
@@ -126,7 +126,7 @@ TEST(BaseExcitation, AResonancesBandwidthIsTwiceTheDampingRatio) {
   std::vector<double> peaks;
   for (const double zeta : {0.01, 0.02}) {
     BaseExcitationOptions options;
-    options.damping_ratio = zeta;
+    options.damping = ModalDamping::uniform(zeta);
     const auto t = base_transmissibility(beam.model.mesh(), beam.modes, p, beam.tip_dof(), grid, options);
     double peak = 0.0;
     for (const auto& v : t) peak = std::max(peak, std::abs(v));
@@ -157,7 +157,7 @@ TEST(BaseExcitation, RefusesWhatIsNotABaseExcitation) {
   options.direction = RigidMotion::kRotationZ;
   EXPECT_THROW(base_transmissibility(beam.model.mesh(), beam.modes, p, 1, f, options), std::invalid_argument);
   options = {};
-  options.damping_ratio = 1.0;
+  options.damping = ModalDamping::uniform(1.0);
   EXPECT_THROW(base_transmissibility(beam.model.mesh(), beam.modes, p, 1, f, options), std::invalid_argument);
   options = {};
   const double negative[] = {-1.0};

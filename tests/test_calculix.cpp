@@ -147,7 +147,7 @@ TEST(CalculiX, BaseExcitationAgreesUpToCcxsDampingConvention) {
     motion.node = node;
     motion.low_hz = 0.2 * modes.frequencies_hz[0];
     motion.high_hz = modes.frequencies_hz[5];
-    motion.damping_ratio = zeta;
+    motion.damping = ModalDamping::uniform(zeta);
     const std::string dat = run_ccx(write_calculix_base_motion_deck(model.mesh(), model.clamped_node_flags(),
                                                                     model.library(), layout.materials(), motion),
                                     zeta < 1e-3 ? "base_undamped" : "base_damped");
@@ -160,7 +160,7 @@ TEST(CalculiX, BaseExcitationAgreesUpToCcxsDampingConvention) {
       for (const double natural : modes.frequencies_hz) near = near || std::abs(f / natural - 1.0) < 0.02;
       if (near) continue;
       BaseExcitationOptions options;
-      options.damping_ratio = zeta;
+      options.damping = ModalDamping::uniform(zeta);
       const std::complex<double> ours = base_transmissibility(model.mesh(), modes, p, dof, std::span(&f, 1), options)[0];
       const double omega = 2.0 * std::numbers::pi * f;
       std::complex<double> ccx_convention = ours;
@@ -186,7 +186,8 @@ TEST(CalculiX, BaseExcitationAgreesUpToCcxsDampingConvention) {
 // A point force (forced_response.h) against ccx's *STEADY STATE DYNAMICS with *CLOAD on the
 // identical 3-D mesh and the same 10 modes, damped and nearly undamped: with the supports still,
 // ccx's damping of absolute velocities is modal damping, so the two agree either way. A driving
-// point (the tip) and a transfer (tip force, mid-span response).
+// point (the tip) and a transfer (tip force, mid-span response); one ratio per mode; Rayleigh
+// damping (ccx's *MODAL DAMPING, RAYLEIGH).
 TEST(CalculiX, PointForceReceptanceAgrees) {
   const VoxelLayout layout = test::random_layout({10, 3, 2}, 17);
   ModalModel model(layout, test::two_densities());
@@ -194,8 +195,13 @@ TEST(CalculiX, PointForceReceptanceAgrees) {
   ASSERT_TRUE(modes.ok()) << modes.message;
   const std::size_t tip = nearest_node(model.mesh(), {0.010, 0.0015, 0.001});
   const std::size_t middle = nearest_node(model.mesh(), {0.005, 0.0015, 0.001});
-  for (const auto& [response, zeta, job] : {std::tuple{tip, 0.02, "force_tip"}, std::tuple{middle, 0.02, "force_mid"},
-                                            std::tuple{middle, 1e-4, "force_mid_undamped"}}) {
+  const double w1 = std::sqrt(modes.eigenvalues[0]);
+  const std::vector<double> ratios{0.01, 0.03, 0.005, 0.02, 0.04, 0.01, 0.02, 0.03, 0.01, 0.02};
+  for (const auto& [response, damping, job] :
+       {std::tuple{tip, ModalDamping::uniform(0.02), "force_tip"}, std::tuple{middle, ModalDamping::uniform(0.02), "force_mid"},
+        std::tuple{middle, ModalDamping::uniform(1e-4), "force_mid_undamped"},
+        std::tuple{tip, ModalDamping::per_mode_ratios(ratios), "force_tip_per_mode"},
+        std::tuple{middle, ModalDamping::proportional(0.02 * w1, 0.005 / w1), "force_mid_rayleigh"}}) {
     CalculixPointForce force;
     force.modes = 10;
     force.direction = 1;
@@ -203,7 +209,7 @@ TEST(CalculiX, PointForceReceptanceAgrees) {
     force.response_node = response;
     force.low_hz = 0.0;
     force.high_hz = modes.frequencies_hz[5];
-    force.damping_ratio = zeta;
+    force.damping = damping;
     const std::string dat = run_ccx(write_calculix_point_force_deck(model.mesh(), model.clamped_node_flags(),
                                                                     model.library(), layout.materials(), force),
                                     job);
@@ -218,7 +224,7 @@ TEST(CalculiX, PointForceReceptanceAgrees) {
       for (const double natural : modes.frequencies_hz) near = near || std::abs(f / natural - 1.0) < 0.02;
       if (near) continue;
       const std::complex<double> ours = receptance(model.mesh(), modes, response * 3 + 1, tip * 3 + 1, std::span(&f, 1),
-                                                   ForcedResponseOptions{.damping_ratio = zeta})[0];
+                                                   ForcedResponseOptions{.damping = damping})[0];
       // ccx prints seven digits, the frequencies too: measured differences up to 2.5e-6 of |H|.
       EXPECT_NEAR(std::abs(ours - u), 0.0, 1e-5 * std::abs(u) + 1e-6 * largest) << job << " at " << f << " Hz";
       ++compared;

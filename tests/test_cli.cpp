@@ -17,6 +17,7 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <numbers>
 #include <sstream>
 #include <iterator>
 
@@ -105,7 +106,28 @@ TEST(Cli, ModesWriteTheTransmissibilityUnderBaseExcitation) {
   expect_refused("modes --frf " + csv + " --base-motion z", "--base-motion = 'z': allowed x, y");
   expect_refused("modes --frf " + csv + " --frf-range 10:5", "--frf-range: LOW:HIGH in Hz with 0 <= LOW < HIGH");
   expect_refused("modes --frf " + csv + " --frf-range 0:inf", "--frf-range: LOW:HIGH in Hz with 0 <= LOW < HIGH");
-  expect_refused("modes --frf " + csv + " --damping nan", "--damping = nan: a modal damping ratio, allowed [0, 1)");
+  expect_refused("modes --frf " + csv + " --damping nan", "--damping: the damping ratio is nan, allowed [0, 1)");
+  expect_refused("modes --frf " + csv + " --damping 0.01,0.02",
+                 "--damping: 2 damping ratios for 10 modes (allowed: one for every mode, or one for all) (--modes 10)");
+  expect_refused("modes --frf " + csv + " --modes 2 --damping 0.01,1", "--damping: the damping ratio of mode 2 is 1.000000");
+  expect_refused("modes --frf " + csv + " --rayleigh -1,0", "--rayleigh: the Rayleigh coefficients are alpha -1.000000 1/s");
+  expect_refused("modes --frf " + csv + " --rayleigh 1,0 --damping 0.1", "--rayleigh: sets the damping as --damping does");
+  expect_refused("modes --rayleigh 1,0", "--rayleigh: describes the frequency response that --frf FILE writes");
+  // Each mode's ratio as used: given per mode, or from Rayleigh's alpha and beta.
+  const CliRun per_mode = run("modes --shape 40x4 --modes 3 --frf " + csv + " --damping 0.01,0.02,0.03 --json");
+  ASSERT_EQ(per_mode.exit_code, 0) << per_mode.output;
+  const auto per_mode_doc = nlohmann::json::parse(per_mode.output);
+  EXPECT_EQ(per_mode_doc["frf"]["damping"]["model"], "per_mode");
+  EXPECT_EQ(per_mode_doc["frf"]["damping"]["ratios"], nlohmann::json({0.01, 0.02, 0.03}));
+  EXPECT_TRUE(per_mode_doc["frf"]["damping_ratio"].is_null());
+  const CliRun rayleigh = run("modes --shape 40x4 --modes 3 --frf " + csv + " --rayleigh 100,1e-7 --json");
+  ASSERT_EQ(rayleigh.exit_code, 0) << rayleigh.output;
+  const auto rayleigh_doc = nlohmann::json::parse(rayleigh.output);
+  EXPECT_EQ(rayleigh_doc["frf"]["damping"]["model"], "rayleigh");
+  for (int i = 0; i < 3; ++i) {
+    const double omega = 2.0 * std::numbers::pi * rayleigh_doc["frequencies_hz"][i].get<double>();
+    EXPECT_NEAR(rayleigh_doc["frf"]["damping"]["ratios"][i].get<double>(), 100.0 / (2.0 * omega) + 1e-7 * omega / 2.0, 1e-12);
+  }
   expect_refused("modes --frf " + csv + " --response-at nan,0", "--response-at: coordinates are finite numbers (metres)");
 
   // With --write-ccx, the same excitation for CalculiX (test_calculix runs such decks): 3-D only.

@@ -62,7 +62,7 @@ TEST(ForcedResponse, ACantileversTipFollowsTheClosedForm) {
   frequencies.push_back(1.2 * cantilever_frequency(roots[0], e, rho, length, height));
   frequencies.push_back(0.85 * cantilever_frequency(roots[2], e, rho, length, height));
   const auto h = receptance(beam.model.mesh(), beam.modes, beam.tip_dof(), beam.tip_dof(), frequencies,
-                            ForcedResponseOptions{.damping_ratio = 0.0});
+                            ForcedResponseOptions{.damping = ModalDamping::uniform(0.0)});
   const double statics = length * length * length / (3.0 * e * t * height * height * height / 12.0);
   for (std::size_t k = 0; k < frequencies.size(); ++k) {
     const double omega = 2.0 * std::numbers::pi * frequencies[k];
@@ -74,7 +74,8 @@ TEST(ForcedResponse, ACantileversTipFollowsTheClosedForm) {
 
 // With every mode of a small model, modal superposition is the direct solve of
 // (K - omega^2 M + i omega C) u = e_k with the modal damping matrix C = M Phi diag(2 zeta
-// omega_i) Phi^T M, at any frequency, force and response dof; so also H_jk = H_kj.
+// omega_i) Phi^T M, at any frequency, force and response dof; so also H_jk = H_kj. Rayleigh
+// damping is checked against C = alpha M + beta K itself, built without the modes.
 class EveryMode : public ::testing::TestWithParam<GridSize> {};
 
 TEST_P(EveryMode, ItIsTheDirectSolution) {
@@ -98,9 +99,16 @@ TEST_P(EveryMode, ItIsTheDirectSolution) {
   while (matrices.free_dof_of[i] < 0) i += d;
   const double f1 = std::sqrt(lambda[0]) / (2.0 * std::numbers::pi);
   const std::vector<double> frequencies{0.0, 0.37 * f1, 1.61 * f1, 3.3 * f1};
-  for (const double zeta : {0.0, 0.05}) {
-    const Eigen::MatrixXd c = m * phi * (2.0 * zeta * lambda.cwiseSqrt()).asDiagonal() * phi.transpose() * m;
-    const ForcedResponseOptions options{.damping_ratio = zeta};
+  const double omega1 = std::sqrt(lambda[0]);
+  const std::vector<ModalDamping> dampings{ModalDamping::uniform(0.0), ModalDamping::uniform(0.05),
+                                           ModalDamping::proportional(0.03 * omega1, 0.02 / omega1)};
+  for (const ModalDamping& damping : dampings) {
+    const double zeta = damping.rayleigh ? -1.0 : damping.ratio;  // for the messages
+    const Eigen::MatrixXd c = damping.rayleigh
+                                  ? Eigen::MatrixXd(damping.alpha_per_s * m + damping.beta_s * k)
+                                  : Eigen::MatrixXd(m * phi * (2.0 * damping.ratio * lambda.cwiseSqrt()).asDiagonal() *
+                                                    phi.transpose() * m);
+    const ForcedResponseOptions options{.damping = damping};
     const auto ji = receptance(model.mesh(), dense.modes, j, i, frequencies, options);
     const auto ij = receptance(model.mesh(), dense.modes, i, j, frequencies, options);
     for (std::size_t n = 0; n < frequencies.size(); ++n) {
@@ -160,7 +168,7 @@ TEST(ForcedResponse, ADrivingPointHasAnAntiresonanceBetweenResonances) {
   for (std::size_t p = 0; p + 1 < poles.size(); ++p) {
     std::vector<double> grid;
     for (int k = 1; k < 400; ++k) grid.push_back(poles[p] + (poles[p + 1] - poles[p]) * k / 400.0);
-    const auto h = receptance(beam.model.mesh(), beam.modes, dof, dof, grid, ForcedResponseOptions{.damping_ratio = 0.0});
+    const auto h = receptance(beam.model.mesh(), beam.modes, dof, dof, grid, ForcedResponseOptions{.damping = ModalDamping::uniform(0.0)});
     int crossings = 0;
     for (std::size_t k = 1; k < h.size(); ++k) {
       EXPECT_GT(h[k].real(), h[k - 1].real()) << "between " << poles[p] << " and " << poles[p + 1] << " Hz";
@@ -170,11 +178,42 @@ TEST(ForcedResponse, ADrivingPointHasAnAntiresonanceBetweenResonances) {
   }
 }
 
+// Rayleigh damping is modal damping with zeta_i = alpha / (2 omega_i) + beta omega_i / 2: given
+// those ratios mode by mode, the response is the same; ratios per mode must be one per mode.
+TEST(ForcedResponse, RayleighDampingIsItsRatiosPerMode) {
+  const Beam beam;
+  ASSERT_TRUE(beam.modes.ok());
+  const double w1 = std::sqrt(beam.modes.eigenvalues[0]);
+  const ModalDamping rayleigh = ModalDamping::proportional(0.02 * w1, 0.001 / w1);
+  std::vector<double> ratios;
+  for (std::size_t i = 0; i < beam.modes.eigenvalues.size(); ++i) {
+    ratios.push_back(*rayleigh.ratio_of(i, beam.modes.eigenvalues[i]));
+  }
+  EXPECT_NEAR(ratios[0], 0.0105, 1e-15);  // 0.02 / 2 + 0.001 / 2 at omega_1
+  EXPECT_GT(ratios.back(), ratios[1]) << "stiffness-proportional damping grows with frequency";
+  std::vector<double> grid;
+  for (int k = 0; k <= 200; ++k) grid.push_back(beam.modes.frequencies_hz[5] * k / 200.0);
+  const std::size_t dof = beam.tip_dof();
+  const auto a = receptance(beam.model.mesh(), beam.modes, dof, dof, grid, ForcedResponseOptions{.damping = rayleigh});
+  const auto b = receptance(beam.model.mesh(), beam.modes, dof, dof, grid,
+                            ForcedResponseOptions{.damping = ModalDamping::per_mode_ratios(ratios)});
+  for (std::size_t k = 0; k < grid.size(); ++k) EXPECT_NEAR(std::abs(a[k] - b[k]) / std::abs(b[k]), 0.0, 1e-12) << grid[k];
+  std::string error;
+  EXPECT_FALSE(ModalDamping::per_mode_ratios({0.01, 0.02}).IsValid(12, &error));
+  EXPECT_NE(error.find("2 damping ratios for 12 modes"), std::string::npos) << error;
+  EXPECT_FALSE(ModalDamping::proportional(-1.0, 0.0).IsValid(12, &error));
+  EXPECT_FALSE(ModalDamping::proportional(0.0, std::nan("")).IsValid(12, &error));
+  EXPECT_TRUE(ModalDamping::proportional(0.0, 0.0).IsValid(12, &error));
+  // A rigid-body mode has no ratio under mass-proportional damping, but a finite term alpha.
+  EXPECT_FALSE(ModalDamping::proportional(3.0, 0.0).ratio_of(0, 0.0).has_value());
+  EXPECT_EQ(ModalDamping::proportional(3.0, 0.0).coefficient(0, 0.0), 3.0);
+}
+
 TEST(ForcedResponse, RefusesWhatItCannotAnswer) {
   const Beam beam;
   const double f[] = {10.0};
   const std::size_t dof = beam.tip_dof();
-  EXPECT_THROW(receptance(beam.model.mesh(), beam.modes, dof, dof, f, ForcedResponseOptions{.damping_ratio = 1.0}),
+  EXPECT_THROW(receptance(beam.model.mesh(), beam.modes, dof, dof, f, ForcedResponseOptions{.damping = ModalDamping::uniform(1.0)}),
                std::invalid_argument);
   const double negative[] = {-1.0};
   EXPECT_THROW(receptance(beam.model.mesh(), beam.modes, dof, dof, negative), std::invalid_argument);

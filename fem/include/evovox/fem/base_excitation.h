@@ -4,10 +4,10 @@
 //
 // With the supports moving as u_g e^(i omega t) along the unit translation r, the relative
 // motion q of the free dofs obeys M q'' + C q' + K q = -M r u_g''. With C such that every mode
-// keeps its own damping ratio zeta (modal damping), mode i answers with
-//   eta_i = Gamma_i omega^2 u_g / (omega_i^2 - omega^2 + 2 i zeta omega_i omega),
+// keeps its own damping term c_i = 2 zeta_i omega_i (modal damping, modal_damping.h), mode i answers with
+//   eta_i = Gamma_i omega^2 u_g / (omega_i^2 - omega^2 + i c_i omega),
 // Gamma_i = phi_i^T M r (modal_participation.h), and the absolute motion of dof d is
-//   T_d(omega) = u_d / u_g = r_d + sum_i phi_i(d) Gamma_i omega^2 / (omega_i^2 - omega^2 + 2 i zeta omega_i omega),
+//   T_d(omega) = u_d / u_g = r_d + sum_i phi_i(d) Gamma_i omega^2 / (omega_i^2 - omega^2 + i c_i omega),
 // the same ratio for displacement, velocity and acceleration. T -> 1 as omega -> 0 (the part
 // moves with its supports). Only the modes given are summed: the figure is accurate up to
 // about the highest of them, and their effective-mass share says how much of the part they
@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "evovox/fem/modal_damping.h"
 #include "evovox/fem/modal_model.h"
 #include "evovox/fem/modal_participation.h"
 
@@ -27,12 +28,11 @@ namespace evovox::fem {
 struct BaseExcitationOptions {
   // The direction the supports move in: a translation (x, y, or z in 3-D).
   RigidMotion direction = RigidMotion::kY;
-  // Modal damping ratio zeta of every mode (0.02: 2 % of critical, typical of polymer parts;
-  // 0 gives the undamped response, infinite at each natural frequency).
-  double damping_ratio = 0.02;
+  // 2 % of critical in every mode unless said otherwise.
+  ModalDamping damping;
 
-  // direction a translation the mesh can make, damping ratio in [0, 1).
-  bool IsValid(const Mesh& mesh, std::string* error) const;
+  // direction a translation the mesh can make, the damping valid for `mode_count` modes.
+  bool IsValid(const Mesh& mesh, std::size_t mode_count, std::string* error) const;
 };
 
 // T_d at each frequency (Hz, >= 0), for mesh dof `dof` (node * dimension + component), from the

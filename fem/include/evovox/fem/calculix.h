@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "evovox/fem/mesh.h"
+#include "evovox/fem/modal_damping.h"
 #include "evovox/materials/material_library.h"
 #include "evovox/materials/voxel_layout.h"
 
@@ -48,8 +49,9 @@ std::vector<std::array<double, 3>> parse_calculix_displacements(const std::strin
 std::vector<double> parse_calculix_frequencies(const std::string& dat_text);
 
 // A *FREQUENCY step (STORAGE=YES) followed by *STEADY STATE DYNAMICS: the clamped nodes move
-// harmonically with unit displacement along `direction` (0..2; *BASE MOTION), every mode with the
-// modal damping ratio `damping_ratio`, and `node`'s displacement printed at each frequency, ccx
+// harmonically with unit displacement along `direction` (0..2; *BASE MOTION), the modes damped as
+// `damping` says (*MODAL DAMPING: a ratio per mode range, or RAYLEIGH's alpha and beta), and
+// `node`'s displacement printed at each frequency, ccx
 // placing `points_per_interval` frequencies between each pair of natural frequencies in
 // [low_hz, high_hz]. ccx's plane elements (expanded to bricks) do not take base motion (they
 // answer with zero): use 3-D meshes. ccx damps the absolute velocity, including the supports'
@@ -62,7 +64,7 @@ struct CalculixBaseMotion {
   double low_hz = 0.0;
   double high_hz = 0.0;
   int points_per_interval = 5;
-  double damping_ratio = 0.0;
+  ModalDamping damping = ModalDamping::uniform(0.0);
 };
 std::string write_calculix_base_motion_deck(const Mesh& mesh, const std::vector<char>& clamped_nodes,
                                             const MaterialLibrary& library,
@@ -82,7 +84,7 @@ struct CalculixPointForce {
   double low_hz = 0.0;
   double high_hz = 0.0;
   int points_per_interval = 5;
-  double damping_ratio = 0.0;
+  ModalDamping damping = ModalDamping::uniform(0.0);
 };
 std::string write_calculix_point_force_deck(const Mesh& mesh, const std::vector<char>& clamped_nodes,
                                             const MaterialLibrary& library,

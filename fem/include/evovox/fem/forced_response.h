@@ -3,10 +3,10 @@
 // receptance of one dof to a force on another, by modal superposition over the modes a solve
 // returned. It is what a hammer test measures on the printed part, to set beside the model.
 //
-// With a force F e^(i omega t) on dof k and modal damping (every mode keeps its own damping
-// ratio zeta), mode i answers with eta_i = phi_i(k) F / (omega_i^2 - omega^2 + 2 i zeta omega_i
-// omega) for M-normalised shapes phi_i, and the displacement of dof j over the force is
-//   H_jk(omega) = sum_i phi_i(j) phi_i(k) / (omega_i^2 - omega^2 + 2 i zeta omega_i omega)   (m/N),
+// With a force F e^(i omega t) on dof k and modal damping (every mode keeps its own damping term
+// c_i = 2 zeta_i omega_i, modal_damping.h), mode i answers with eta_i = phi_i(k) F / (omega_i^2 -
+// omega^2 + i c_i omega) for M-normalised shapes phi_i, and the displacement of dof j over the force is
+//   H_jk(omega) = sum_i phi_i(j) phi_i(k) / (omega_i^2 - omega^2 + i c_i omega)   (m/N),
 // the receptance; mobility is i omega H, accelerance -omega^2 H (what an accelerometer reads
 // per newton of the hammer). H_jk = H_kj (reciprocity). A free part's rigid-body modes (omega_i
 // = 0) give the mass line -phi(j) phi(k) / omega^2: infinite at 0 Hz, so a free part's response
@@ -20,17 +20,17 @@
 #include <string>
 #include <vector>
 
+#include "evovox/fem/modal_damping.h"
 #include "evovox/fem/modal_model.h"
 
 namespace evovox::fem {
 
 struct ForcedResponseOptions {
-  // Modal damping ratio zeta of every mode (0.02: 2 % of critical, typical of polymer parts; 0
-  // gives the undamped response, infinite at each natural frequency).
-  double damping_ratio = 0.02;
+  // 2 % of critical in every mode unless said otherwise.
+  ModalDamping damping;
 
-  // damping ratio in [0, 1).
-  bool IsValid(std::string* error) const;
+  // The damping valid for `mode_count` modes.
+  bool IsValid(std::size_t mode_count, std::string* error) const;
 };
 
 // H_jk at each frequency (Hz), for mesh dofs `response_dof` (j) and `force_dof` (k) (node *
