@@ -75,10 +75,10 @@ FrfRequest prepare_frf(const FrfSettings& s, const fem::Mesh& mesh, const std::v
   }
   std::string why;
   if (!request.damping.IsValid(static_cast<std::size_t>(mode_count), &why)) {
-    const std::string option = s.rayleigh.empty() ? "--damping" : "--rayleigh";
-    throw InputError(option + ": " + why + (s.rayleigh.empty() && s.damping.size() > 1 ? " (--modes " +
-                                                                                          std::to_string(mode_count) + ")"
-                                                                                    : ""));
+    if (!s.rayleigh.empty()) throw InputError("--rayleigh: " + why);
+    // A list's length is checked against the modes asked for: say where that number came from.
+    if (s.damping.size() > 1) why += " (--modes " + std::to_string(mode_count) + ")";
+    throw InputError("--damping: " + why);
   }
   const GridSize g = mesh.voxel_grid;
   const double h = mesh.voxel_size_m;

@@ -144,12 +144,12 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
                   "moves the supports, and --force-at drives the part with a force instead (its supports stay still)");
   refuse_if_given(command, {"--force-direction"}, s.frf.force_at_m.empty(),
                   "is the direction of the force --force-at applies, and none is given (base excitation: --base-motion)");
+  refuse_if_given(command, {"--rayleigh"}, command.count("--damping") > 0,
+                  "sets the damping as --damping does; give one of the two");
   const auto start = std::chrono::steady_clock::now();
   fem::ModalModel model(layout, library, mesh_options, conditions, options);
   const auto built = std::chrono::steady_clock::now();
   std::optional<FrfRequest> frf;
-  refuse_if_given(command, {"--rayleigh"}, command.count("--damping") > 0,
-                  "sets the damping as --damping does; give one of the two");
   if (!s.frf_file.empty()) frf = prepare_frf(s.frf, model.mesh(), model.clamped_node_flags(), s.modes);
   refuse_if_given(command, {"--skip-rigid"}, frf && frf->free_part,
                   "leaves out the rigid-body modes, and a free part's response to a force needs them (its mass line)");
@@ -355,17 +355,18 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
       std::printf("transmissibility along %s at the node (%g, %g, %g) m, %s, %zu points over %g-%g Hz: "
                   "peak %.4g at %.6g Hz; written to %s (modal superposition of the %zu modes above: accurate up to "
                   "about the highest)\n",
-                  s.frf.base_motion.c_str(), at[0], at[1], at[2], damping_description(frf->damping).c_str(), response.size(),
-                  frf_frequencies_hz.front(), frf_frequencies_hz.back(), std::abs(response[peak]),
+                  s.frf.base_motion.c_str(), at[0], at[1], at[2], damping_description(frf->damping).c_str(),
+                  response.size(), frf_frequencies_hz.front(), frf_frequencies_hz.back(), std::abs(response[peak]),
                   frf_frequencies_hz[peak], s.frf_file.c_str(), result.frequencies_hz.size());
     } else if (!response.empty()) {
       const auto& by = frf->force_node_m;
       const double omega = 2.0 * std::numbers::pi * frf_frequencies_hz[peak];
-      std::printf("receptance along %s at the node (%g, %g, %g) m to a force on the node (%g, %g, %g) m, %s, %zu points over %g-%g Hz: peak accelerance %.4g m/s^2/N (receptance %.4g m/N) at %.6g Hz; "
-                  "written to %s (modal superposition of the %zu modes above: accurate up to about the highest)\n",
+      std::printf("receptance along %s at the node (%g, %g, %g) m to a force on the node (%g, %g, %g) m, %s, %zu "
+                  "points over %g-%g Hz: peak accelerance %.4g m/s^2/N (receptance %.4g m/N) at %.6g Hz; written to "
+                  "%s (modal superposition of the %zu modes above: accurate up to about the highest)\n",
                   s.frf.force_direction.c_str(), at[0], at[1], at[2], by[0], by[1], by[2],
-                  damping_description(frf->damping).c_str(),
-                  response.size(), frf_frequencies_hz.front(), frf_frequencies_hz.back(),
+                  damping_description(frf->damping).c_str(), response.size(), frf_frequencies_hz.front(),
+                  frf_frequencies_hz.back(),
                   omega * omega * std::abs(response[peak]), std::abs(response[peak]), frf_frequencies_hz[peak],
                   s.frf_file.c_str(), result.frequencies_hz.size());
     }
