@@ -154,9 +154,9 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
   refuse_if_given(command, {"--skip-rigid"}, frf && frf->free_part,
                   "leaves out the rigid-body modes, and a free part's response to a force needs them (its mass line)");
   if (frf && !s.calculix_deck.empty() && model.mesh().dimension == 2) {
-    throw InputError(frf->force ? "--write-ccx with --frf: ccx's plane elements (expanded to bricks) take a point force "
-                                  "as another load (a 20x4 cantilever answers 24 times stiffer than its beam theory); "
-                                  "the point-force deck needs a 3-D layout"
+    throw InputError(frf->force ? "--write-ccx with --frf: ccx's steady-state dynamics of plane elements (expanded to "
+                                  "bricks) misreads a point force (a 20x4 cantilever answers at 0 Hz 24 times stiffer "
+                                  "than ccx's own static step on the same deck); the point-force deck needs a 3-D layout"
                                 : "--write-ccx with --frf: ccx's plane elements (expanded to bricks) do not move with "
                                   "*BASE MOTION (they answer with zero); the base-excitation deck needs a 3-D layout");
   }

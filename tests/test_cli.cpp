@@ -202,7 +202,7 @@ TEST(Cli, ModesWriteTheReceptanceToAPointForce) {
   EXPECT_NE(text.find("*CLOAD, AMPLITUDE=UNIT\n"), std::string::npos);
   EXPECT_EQ(text.find("*BASE MOTION"), std::string::npos);
   expect_refused("modes --frf " + csv + " --force-at 0.04,0.002 --write-ccx " + deck,
-                 "ccx's plane elements (expanded to bricks) take a point force as another load");
+                 "ccx's steady-state dynamics of plane elements (expanded to bricks) misreads a point force");
   expect_refused("modes --shape 10x3x2 --clamp none --modes 9 --frf " + csv + " --force-at 0.01,0.0015,0.001 --write-ccx " +
                      deck,
                  "answers a free part (rigid-body modes) with NaN");
