@@ -16,6 +16,7 @@
 #include "evovox/fem/modal_participation.h"
 #include "support/dense_modes.h"
 #include "support/layouts.h"
+#include "support/slender_cantilever.h"
 
 namespace evovox::fem {
 namespace {
@@ -28,23 +29,8 @@ double cantilever_tip_transmissibility(double omega, double e, double rho, doubl
   return (std::cosh(b) + std::cos(b)) / (1.0 + std::cosh(b) * std::cos(b));
 }
 
-// Natural frequency (Hz) of bending mode n of that cantilever: b_n L of 1 + cos cosh = 0.
-double cantilever_frequency(double b_l, double e, double rho, double length, double height) {
-  const double b = b_l / length;
-  return b * b * std::sqrt(e * height * height / (12.0 * rho)) / (2.0 * std::numbers::pi);
-}
-
-// Slender (L/h = 80) so that shear and rotary inertia, which beam theory leaves out, lower the
-// third and fourth natural frequencies by only 0.17 and 0.31 %: near a resonance the response
-// magnifies any difference of natural frequency.
-struct Beam {
-  VoxelLayout layout{{240, 3, 1}, 1e-3, MaterialIndex{1}};
-  MaterialLibrary library = test::single_material(1e9, 0.0, 1000.0);
-  ModalModel model{layout, library, {}, {}, ModalOptions{.mode_count = 12}};
-  ModalResult modes = model.solve(layout);
-  // The tip's mid-height node, moving along y.
-  std::size_t tip_dof() const { return nearest_node(model.mesh(), {0.240, 0.0015, 0.0}) * 2 + 1; }
-};
+// The slender cantilever of tests/support (L/h = 80, 12 modes).
+using Beam = test::SlenderCantilever;
 
 // Undamped, between and below the first four resonances: within 1 % of the closed form (of
 // the larger of |T| and 1, as the response passes through anti-resonances). Measured: 2e-5 at
@@ -53,15 +39,8 @@ TEST(BaseExcitation, ACantileversTipFollowsTheClosedForm) {
   const Beam beam;
   ASSERT_TRUE(beam.modes.ok()) << beam.modes.message;
   const ModalParticipation p = modal_participation(beam.model, beam.layout.materials(), beam.modes);
-  const double length = 0.240, height = 0.003, e = 1e9, rho = 1000.0;
-  const double roots[] = {1.8751041, 4.6940911, 7.8547574, 10.9955407};
-  std::vector<double> frequencies{0.3 * cantilever_frequency(roots[0], e, rho, length, height)};
-  for (int n = 0; n < 3; ++n) {
-    frequencies.push_back(0.5 * (cantilever_frequency(roots[n], e, rho, length, height) +
-                                 cantilever_frequency(roots[n + 1], e, rho, length, height)));
-  }
-  frequencies.push_back(1.2 * cantilever_frequency(roots[0], e, rho, length, height));
-  frequencies.push_back(0.85 * cantilever_frequency(roots[2], e, rho, length, height));
+  const double length = Beam::kLength, height = Beam::kHeight, e = Beam::kYoungsModulus, rho = Beam::kDensity;
+  const std::vector<double> frequencies = Beam::off_resonance_frequencies();
   BaseExcitationOptions options;
   options.direction = RigidMotion::kY;
   options.damping = ModalDamping::uniform(0.0);

@@ -16,6 +16,7 @@
 #include "evovox/fem/modal_model.h"
 #include "support/dense_modes.h"
 #include "support/layouts.h"
+#include "support/slender_cantilever.h"
 
 namespace evovox::fem {
 namespace {
@@ -30,21 +31,8 @@ double cantilever_tip_receptance(double omega, double e, double rho, double leng
   return (std::sin(bl) * std::cosh(bl) - std::sinh(bl) * std::cos(bl)) / (ei * b * b * b * (1.0 + std::cos(bl) * std::cosh(bl)));
 }
 
-double cantilever_frequency(double b_l, double e, double rho, double length, double height) {
-  const double b = b_l / length;
-  return b * b * std::sqrt(e * height * height / (12.0 * rho)) / (2.0 * std::numbers::pi);
-}
-
-// Slender (L/h = 80), as in test_base_excitation: shear and rotary inertia lower the third and
-// fourth natural frequencies by only 0.17 and 0.31 %. Plane stress, one voxel edge thick.
-struct Beam {
-  VoxelLayout layout{{240, 3, 1}, 1e-3, MaterialIndex{1}};
-  MaterialLibrary library = test::single_material(1e9, 0.0, 1000.0);
-  ModalModel model{layout, library, {}, {}, ModalOptions{.mode_count = 12}};
-  ModalResult modes = model.solve(layout);
-  // The tip's mid-height node, along y.
-  std::size_t tip_dof() const { return nearest_node(model.mesh(), {0.240, 0.0015, 0.0}) * 2 + 1; }
-};
+// The slender cantilever of tests/support (L/h = 80, 12 modes).
+using Beam = test::SlenderCantilever;
 
 // Undamped, at rest and below and between the first four resonances: within 0.2 % of the closed
 // form (of the static compliance L^3 / 3EI where the response passes near zero). Measured: 6e-5
@@ -52,15 +40,10 @@ struct Beam {
 TEST(ForcedResponse, ACantileversTipFollowsTheClosedForm) {
   const Beam beam;
   ASSERT_TRUE(beam.modes.ok()) << beam.modes.message;
-  const double length = 0.240, height = 0.003, e = 1e9, rho = 1000.0, t = 0.001;
-  const double roots[] = {1.8751041, 4.6940911, 7.8547574, 10.9955407};
-  std::vector<double> frequencies{0.0, 0.3 * cantilever_frequency(roots[0], e, rho, length, height)};
-  for (int n = 0; n < 3; ++n) {
-    frequencies.push_back(0.5 * (cantilever_frequency(roots[n], e, rho, length, height) +
-                                 cantilever_frequency(roots[n + 1], e, rho, length, height)));
-  }
-  frequencies.push_back(1.2 * cantilever_frequency(roots[0], e, rho, length, height));
-  frequencies.push_back(0.85 * cantilever_frequency(roots[2], e, rho, length, height));
+  const double length = Beam::kLength, height = Beam::kHeight, e = Beam::kYoungsModulus, rho = Beam::kDensity,
+               t = Beam::kThickness;
+  std::vector<double> frequencies = Beam::off_resonance_frequencies();
+  frequencies.insert(frequencies.begin(), 0.0);
   const auto h = receptance(beam.model.mesh(), beam.modes, beam.tip_dof(), beam.tip_dof(), frequencies,
                             ForcedResponseOptions{.damping = ModalDamping::uniform(0.0)});
   const double statics = length * length * length / (3.0 * e * t * height * height * height / 12.0);
