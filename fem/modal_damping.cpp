@@ -7,9 +7,11 @@ namespace evovox::fem {
 bool ModalDamping::IsValid(std::size_t mode_count, std::string* error) const {
   const auto ratio_ok = [](double z) { return z >= 0.0 && z < 1.0; };
   if (rayleigh) {
-    if (!(alpha_per_s >= 0.0 && std::isfinite(alpha_per_s) && beta_s >= 0.0 && std::isfinite(beta_s))) {
+    // Far beyond any material's damping, and small enough that no term overflows.
+    const auto coefficient_ok = [](double c) { return c >= 0.0 && c <= kMaxRayleighCoefficient; };
+    if (!coefficient_ok(alpha_per_s) || !coefficient_ok(beta_s)) {
       *error = "the Rayleigh coefficients are alpha " + std::to_string(alpha_per_s) + " 1/s and beta " +
-               std::to_string(beta_s) + " s, allowed finite and >= 0";
+               std::to_string(beta_s) + " s, allowed 0 .. 1e30 each";
       return false;
     }
     return true;

@@ -111,6 +111,7 @@ TEST(Cli, ModesWriteTheTransmissibilityUnderBaseExcitation) {
                  "--damping: 2 damping ratios for 10 modes (allowed: one for every mode, or one for all) (--modes 10)");
   expect_refused("modes --frf " + csv + " --modes 2 --damping 0.01,1", "--damping: the damping ratio of mode 2 is 1.000000");
   expect_refused("modes --frf " + csv + " --rayleigh -1,0", "--rayleigh: the Rayleigh coefficients are alpha -1.000000 1/s");
+  expect_refused("modes --frf " + csv + " --rayleigh 1,1e300", "allowed 0 .. 1e30 each");
   expect_refused("modes --frf " + csv + " --rayleigh 1,0 --damping 0.1", "--rayleigh: sets the damping as --damping does");
   expect_refused("modes --rayleigh 1,0", "--rayleigh: describes the frequency response that --frf FILE writes");
   // Each mode's ratio as used: given per mode, or from Rayleigh's alpha and beta.

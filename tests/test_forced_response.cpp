@@ -186,6 +186,8 @@ TEST(ForcedResponse, RayleighDampingIsItsRatiosPerMode) {
   EXPECT_NE(error.find("2 damping ratios for 12 modes"), std::string::npos) << error;
   EXPECT_FALSE(ModalDamping::proportional(-1.0, 0.0).IsValid(12, &error));
   EXPECT_FALSE(ModalDamping::proportional(0.0, std::nan("")).IsValid(12, &error));
+  EXPECT_FALSE(ModalDamping::proportional(1e300, 1e300).IsValid(12, &error));  // once: NaN at 0 Hz
+  EXPECT_NE(error.find("allowed 0 .. 1e30 each"), std::string::npos) << error;
   EXPECT_TRUE(ModalDamping::proportional(0.0, 0.0).IsValid(12, &error));
   // A rigid-body mode has no ratio under mass-proportional damping, but a finite term alpha.
   EXPECT_FALSE(ModalDamping::proportional(3.0, 0.0).ratio_of(0, 0.0).has_value());

@@ -14,6 +14,10 @@
 
 namespace evovox::fem {
 
+// The largest Rayleigh coefficient accepted (alpha in 1/s, beta in s): far beyond any material's
+// damping, and small enough that alpha + beta omega^2 cannot overflow.
+inline constexpr double kMaxRayleighCoefficient = 1e30;
+
 struct ModalDamping {
   // Every mode's damping ratio zeta (0.02: 2 % of critical, typical of polymer parts; 0 gives
   // the undamped response, infinite at each natural frequency), unless one of the two below is set.
@@ -43,8 +47,8 @@ struct ModalDamping {
     return d;
   }
 
-  // Ratios in [0, 1); per_mode, when given, one per mode of `mode_count`; alpha and beta finite
-  // and >= 0 (an overdamped mode is allowed: its term is still alpha + beta omega^2).
+  // Ratios in [0, 1); per_mode, when given, one per mode of `mode_count`; alpha and beta in
+  // [0, kMaxRayleighCoefficient] (an overdamped mode is allowed: its term is still alpha + beta omega^2).
   bool IsValid(std::size_t mode_count, std::string* error) const;
   // c_i = 2 zeta_i omega_i (1/s) of mode `mode` with eigenvalue `lambda` (rad^2/s^2, >= 0).
   double coefficient(std::size_t mode, double lambda) const;
