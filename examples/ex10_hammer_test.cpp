@@ -20,6 +20,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <vector>
 
 #include "evovox/fem/forced_response.h"
@@ -63,7 +64,7 @@ int main() {
   // 4. Pairing, as a test engineer does it: a peak belongs to the model's nearest mode when that
   //    mode is unambiguous (the next nearest at least three times as far); calibrate on those,
   //    then pair every peak with the calibrated model's modes, which now lie close, and fit again.
-  const auto pair_and_fit = [&](const MaterialLibrary& library, double ambiguity) {
+  const auto pair = [&](const MaterialLibrary& library) {
     fem::ModalModel model(skins, library, {}, {}, options);
     const fem::ModalResult modes = model.solve(skins);
     resonance::CalibrationSetup setup;
@@ -74,21 +75,21 @@ int main() {
       std::vector<double> distance;
       for (const double f : modes.frequencies_hz) distance.push_back(std::abs(f - peak));
       const auto nearest = static_cast<int>(std::min_element(distance.begin(), distance.end()) - distance.begin());
-      double next = INFINITY;
-      for (int i = 0; i < 12; ++i)
-        if (i != nearest) next = std::min(next, distance[static_cast<std::size_t>(i)]);
-      if (next < ambiguity * distance[static_cast<std::size_t>(nearest)]) continue;
+      double next = std::numeric_limits<double>::infinity();
+      for (std::size_t i = 0; i < distance.size(); ++i)
+        if (static_cast<int>(i) != nearest) next = std::min(next, distance[i]);
+      if (next < 3.0 * distance[static_cast<std::size_t>(nearest)]) continue;
       if (!setup.measured_modes.empty() && nearest + 1 <= setup.measured_modes.back()) continue;
       setup.measured_modes.push_back(nearest + 1);
       setup.measured_hz.push_back(peak);
     }
     return setup;
   };
-  const resonance::CalibrationSetup first = pair_and_fit(nominal, 3.0);
+  const resonance::CalibrationSetup first = pair(nominal);
   if (first.measured_hz.size() < 2) return 1;
   const resonance::CalibrationResult rough = resonance::calibrate(first, resonance::CalibrationOptions{});
   if (rough.status != resonance::CalibrationStatus::kConverged) return 1;
-  const resonance::CalibrationSetup setup = pair_and_fit(rough.calibrated, 3.0);
+  const resonance::CalibrationSetup setup = pair(rough.calibrated);
   std::printf("first pairing: %zu of %zu peaks unambiguous; after the first fit: %zu\n", first.measured_hz.size(),
               peaks.size(), setup.measured_hz.size());
   std::printf("mode  peak (Hz)  printed (Hz)  peak error\n");

@@ -11,8 +11,8 @@
 // per newton of the hammer). H_jk = H_kj (reciprocity). A free part's rigid-body modes (omega_i
 // = 0) give the mass line -phi(j) phi(k) / omega^2: infinite at 0 Hz, so a free part's response
 // is asked for above it. Only the modes given are summed: the figure is accurate up to about
-// the highest of them, and below it lacks the static flexibility of the modes left out (below
-// the first resonance of a clamped beam, a few tenths of a per cent with ten modes).
+// the highest of them, and below it lacks the static flexibility of the modes left out (twelve
+// modes give a slender cantilever's static tip compliance within 1e-4 of beam theory).
 
 #include <complex>
 #include <cstddef>
