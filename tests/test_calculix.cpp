@@ -128,9 +128,10 @@ TEST(CalculiX, EffectiveMassesOfTwoDensities3d) {
 }
 
 // Base excitation (base_excitation.h) against ccx's *STEADY STATE DYNAMICS with *BASE MOTION on
-// the identical 3-D mesh and the same 10 modes. Nearly undamped the two agree; with 2 % damping
-// they differ by ccx's convention alone: it damps the absolute velocity (the supports' rigid
-// motion too), which adds -phi Gamma 2 i zeta omega_i omega / D_i to each mode's term.
+// the identical 3-D mesh and the same 10 modes. Nearly undamped the two agree; damped (2 % in
+// every mode, a ratio per mode, Rayleigh) they differ by ccx's convention alone: it damps the
+// absolute velocity (the supports' rigid motion too), which adds -phi Gamma i c_i omega / D_i
+// to each mode's term (c_i = 2 zeta_i omega_i, or alpha + beta omega_i^2).
 TEST(CalculiX, BaseExcitationAgreesUpToCcxsDampingConvention) {
   const VoxelLayout layout = test::random_layout({10, 3, 2}, 17);
   ModalModel model(layout, test::two_densities());
@@ -140,17 +141,23 @@ TEST(CalculiX, BaseExcitationAgreesUpToCcxsDampingConvention) {
   const std::size_t node = nearest_node(model.mesh(), {0.010, 0.0015, 0.001});
   const std::size_t dof = node * 3 + 1;
   const auto y = static_cast<Eigen::Index>(1);
-  for (const double zeta : {1e-4, 0.02}) {
+  const double w1 = std::sqrt(modes.eigenvalues[0]);
+  const std::vector<double> ratios{0.01, 0.03, 0.005, 0.02, 0.04, 0.01, 0.02, 0.03, 0.01, 0.02};
+  for (const auto& [damping, job] : {std::pair{ModalDamping::uniform(1e-4), "base_undamped"},
+                                     std::pair{ModalDamping::uniform(0.02), "base_damped"},
+                                     std::pair{ModalDamping::per_mode_ratios(ratios), "base_per_mode"},
+                                     std::pair{ModalDamping::proportional(0.02 * w1, 0.005 / w1), "base_rayleigh"}}) {
+    const bool nearly_undamped = !damping.rayleigh && damping.per_mode.empty() && damping.ratio < 1e-3;
     CalculixBaseMotion motion;
     motion.modes = 10;
     motion.direction = 1;
     motion.node = node;
     motion.low_hz = 0.2 * modes.frequencies_hz[0];
     motion.high_hz = modes.frequencies_hz[5];
-    motion.damping = ModalDamping::uniform(zeta);
+    motion.damping = damping;
     const std::string dat = run_ccx(write_calculix_base_motion_deck(model.mesh(), model.clamped_node_flags(),
                                                                     model.library(), layout.materials(), motion),
-                                    zeta < 1e-3 ? "base_undamped" : "base_damped");
+                                    job);
     ASSERT_FALSE(dat.empty());
     const auto ccx = parse_calculix_steady_state(dat, 1);
     int compared = 0;
@@ -160,26 +167,27 @@ TEST(CalculiX, BaseExcitationAgreesUpToCcxsDampingConvention) {
       for (const double natural : modes.frequencies_hz) near = near || std::abs(f / natural - 1.0) < 0.02;
       if (near) continue;
       BaseExcitationOptions options;
-      options.damping = ModalDamping::uniform(zeta);
+      options.damping = damping;
       const std::complex<double> ours = base_transmissibility(model.mesh(), modes, p, dof, std::span(&f, 1), options)[0];
       const double omega = 2.0 * std::numbers::pi * f;
       std::complex<double> ccx_convention = ours;
       for (Eigen::Index i = 0; i < static_cast<Eigen::Index>(modes.eigenvalues.size()); ++i) {
-        const double lambda = modes.eigenvalues[static_cast<std::size_t>(i)], omega_i = std::sqrt(lambda);
-        const std::complex<double> d(lambda - omega * omega, 2.0 * zeta * omega_i * omega);
+        const double lambda = modes.eigenvalues[static_cast<std::size_t>(i)];
+        const double c = damping.coefficient(static_cast<std::size_t>(i), lambda);
+        const std::complex<double> d(lambda - omega * omega, c * omega);
         ccx_convention -= modes.mode_shapes(static_cast<Eigen::Index>(dof), i) * p.participation_factors(i, y) *
-                          std::complex<double>(0.0, 2.0 * zeta * omega_i * omega) / d;
+                          std::complex<double>(0.0, c * omega) / d;
       }
       // ccx prints seven digits, the frequencies too: measured differences 2e-7 to 1.5e-5.
       const double scale = std::max(1.0, std::abs(u));
-      EXPECT_NEAR(ccx_convention.real(), u.real(), 3e-5 * scale) << "zeta " << zeta << " at " << f << " Hz";
-      EXPECT_NEAR(ccx_convention.imag(), u.imag(), 3e-5 * scale) << "zeta " << zeta << " at " << f << " Hz";
-      if (zeta < 1e-3) {
+      EXPECT_NEAR(ccx_convention.real(), u.real(), 3e-5 * scale) << job << " at " << f << " Hz";
+      EXPECT_NEAR(ccx_convention.imag(), u.imag(), 3e-5 * scale) << job << " at " << f << " Hz";
+      if (nearly_undamped) {
         EXPECT_NEAR(ours.real(), u.real(), 3e-5 * scale) << "nearly undamped, at " << f << " Hz";
       }
       ++compared;
     }
-    EXPECT_GE(compared, 15) << "zeta " << zeta;
+    EXPECT_GE(compared, 15) << job;
   }
 }
 
