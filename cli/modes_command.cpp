@@ -183,25 +183,19 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
   if (!s.calculix_deck.empty() && frf_range && frf->force) {
     // The same point force for ccx to compute (the supports stay still, so its damping is ours).
     fem::CalculixPointForce force;
-    force.modes = s.modes;
+    force.sweep = {.modes = s.modes, .low_hz = (*frf_range)[0], .high_hz = (*frf_range)[1], .damping = frf->damping};
     force.direction = static_cast<int>(frf->direction);
     force.force_node = frf->force_dof / dimension;
     force.response_node = frf->response_dof / dimension;
-    force.low_hz = (*frf_range)[0];
-    force.high_hz = (*frf_range)[1];
-    force.damping = frf->damping;
     write_file_atomically(s.calculix_deck, fem::write_calculix_point_force_deck(mesh, model.clamped_node_flags(), library,
                                                                                layout.materials(), force));
   } else if (!s.calculix_deck.empty() && frf_range) {
     // The same base excitation for ccx to compute (its modal damping acts on absolute velocities:
     // base_excitation.h and docs/validation.md say how the two differ when damped).
     fem::CalculixBaseMotion motion;
-    motion.modes = s.modes;
+    motion.sweep = {.modes = s.modes, .low_hz = (*frf_range)[0], .high_hz = (*frf_range)[1], .damping = frf->damping};
     motion.direction = static_cast<int>(frf->direction);
     motion.node = frf->response_dof / dimension;
-    motion.low_hz = (*frf_range)[0];
-    motion.high_hz = (*frf_range)[1];
-    motion.damping = frf->damping;
     write_file_atomically(s.calculix_deck, fem::write_calculix_base_motion_deck(mesh, model.clamped_node_flags(), library,
                                                                                layout.materials(), motion));
   } else if (!s.calculix_deck.empty()) {

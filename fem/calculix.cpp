@@ -125,16 +125,22 @@ std::string write_calculix_static_deck(const Mesh& mesh, const std::vector<char>
 namespace {
 
 // The steps of a harmonic deck after the model: the modes (kept for the steady-state step), then
-// `excitation` (a *BASE MOTION or *CLOAD card of unit amplitude) over [low_hz, high_hz] with
-// modal damping, and the RESPONSE set's displacement printed at each frequency.
-void write_harmonic_steps(std::ostream& out, int modes, double low_hz, double high_hz, int points_per_interval,
-                          const ModalDamping& damping, const std::string& excitation) {
+// `excitation` (a *BASE MOTION or *CLOAD card of unit amplitude) over the sweep with modal
+// damping, and the RESPONSE set's displacement printed at each frequency. Throws InputError
+// for a sweep that is no range, has fewer than two points or damping not for its modes.
+void write_harmonic_steps(std::ostream& out, const CalculixHarmonicSweep& sweep, const std::string& excitation) {
+  const int modes = sweep.modes;
+  const ModalDamping& damping = sweep.damping;
+  if (modes < 1 || !(sweep.low_hz >= 0.0) || !(sweep.high_hz > sweep.low_hz) || sweep.points_per_interval < 2) {
+    throw InputError("calculix harmonic deck: allowed at least 1 mode, 0 <= low < high Hz, 2 or more points per interval");
+  }
   std::string error;
   if (!damping.IsValid(static_cast<std::size_t>(modes), &error)) throw InputError("calculix harmonic deck: " + error);
   // The excitation's amplitude as a function of frequency: 1 throughout.
-  out << "*AMPLITUDE, NAME=UNIT\n0., 1., " << 10.0 * high_hz << ", 1.\n";
+  out << "*AMPLITUDE, NAME=UNIT\n0., 1., " << 10.0 * sweep.high_hz << ", 1.\n";
   out << "*STEP\n*FREQUENCY, STORAGE=YES\n" << modes << "\n*END STEP\n";
-  out << "*STEP\n*STEADY STATE DYNAMICS\n" << low_hz << ", " << high_hz << ", " << points_per_interval << ", 1.\n";
+  out << "*STEP\n*STEADY STATE DYNAMICS\n" << sweep.low_hz << ", " << sweep.high_hz << ", " << sweep.points_per_interval
+      << ", 1.\n";
   // ccx reads at most 20 characters a number: 14 significant digits fit.
   const auto number = [](double value) {
     char text[32];
@@ -161,9 +167,8 @@ std::string write_calculix_base_motion_deck(const Mesh& mesh, const std::vector<
                                             const MaterialLibrary& library,
                                             std::span<const MaterialIndex> voxel_materials,
                                             const CalculixBaseMotion& motion) {
-  if (motion.node >= mesh.node_count() || motion.direction < 0 || motion.direction >= mesh.dimension ||
-      motion.modes < 1 || !(motion.high_hz > motion.low_hz) || motion.points_per_interval < 2) {
-    throw InputError("calculix base-motion deck: node, direction, mode count or frequency range outside the mesh's");
+  if (motion.node >= mesh.node_count() || motion.direction < 0 || motion.direction >= mesh.dimension) {
+    throw InputError("calculix base-motion deck: node or direction outside the mesh's");
   }
   std::ostringstream out;
   out.precision(17);
@@ -171,8 +176,7 @@ std::string write_calculix_base_motion_deck(const Mesh& mesh, const std::vector<
       << " elements, SI units; harmonic unit displacement of the clamped nodes\n";
   write_model(out, mesh, clamped_nodes, library, voxel_materials);
   out << "*NSET, NSET=RESPONSE\n" << motion.node + 1 << "\n";
-  write_harmonic_steps(out, motion.modes, motion.low_hz, motion.high_hz, motion.points_per_interval,
-                       motion.damping,
+  write_harmonic_steps(out, motion.sweep,
                        "*BASE MOTION, DOF=" + std::to_string(motion.direction + 1) +
                            ", AMPLITUDE=UNIT, TYPE=DISPLACEMENT\n");
   return out.str();
@@ -183,9 +187,8 @@ std::string write_calculix_point_force_deck(const Mesh& mesh, const std::vector<
                                             std::span<const MaterialIndex> voxel_materials,
                                             const CalculixPointForce& force) {
   if (force.force_node >= mesh.node_count() || force.response_node >= mesh.node_count() || force.direction < 0 ||
-      force.direction >= mesh.dimension || force.modes < 1 || !(force.low_hz >= 0.0) ||
-      !(force.high_hz > force.low_hz) || force.points_per_interval < 2) {
-    throw InputError("calculix point-force deck: node, direction, mode count or frequency range outside the mesh's");
+      force.direction >= mesh.dimension) {
+    throw InputError("calculix point-force deck: node or direction outside the mesh's");
   }
   std::ostringstream out;
   out.precision(17);
@@ -193,7 +196,7 @@ std::string write_calculix_point_force_deck(const Mesh& mesh, const std::vector<
       << " elements, SI units; harmonic force of 1 N on node " << force.force_node + 1 << "\n";
   write_model(out, mesh, clamped_nodes, library, voxel_materials);
   out << "*NSET, NSET=RESPONSE\n" << force.response_node + 1 << "\n";
-  write_harmonic_steps(out, force.modes, force.low_hz, force.high_hz, force.points_per_interval, force.damping,
+  write_harmonic_steps(out, force.sweep,
                        "*CLOAD, AMPLITUDE=UNIT\n" + std::to_string(force.force_node + 1) + ", " +
                            std::to_string(force.direction + 1) + ", 1.\n");
   return out.str();

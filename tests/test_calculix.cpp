@@ -43,6 +43,14 @@ std::string run_ccx(const std::string& deck, const std::string& job) {
   return dat;
 }
 
+// Within 2 % of a natural frequency, where the seven digits ccx prints of a frequency do not fix
+// the steady-state response: such rows are not compared.
+bool near_a_resonance(double frequency_hz, const ModalResult& modes) {
+  for (const double natural : modes.frequencies_hz)
+    if (std::abs(frequency_hz / natural - 1.0) < 0.02) return true;
+  return false;
+}
+
 // ccx's .dat output of the frequency deck of the model's mesh and these materials.
 std::string run_calculix(const ModalModel& model, const VoxelLayout& layout, const std::string& job) {
   return run_ccx(write_calculix_frequency_deck(model.mesh(), model.clamped_node_flags(), model.library(),
@@ -149,12 +157,10 @@ TEST(CalculiX, BaseExcitationAgreesUpToCcxsDampingConvention) {
                                      std::pair{ModalDamping::proportional(0.02 * w1, 0.005 / w1), "base_rayleigh"}}) {
     const bool nearly_undamped = !damping.rayleigh && damping.per_mode.empty() && damping.ratio < 1e-3;
     CalculixBaseMotion motion;
-    motion.modes = 10;
+    motion.sweep = {.modes = 10, .low_hz = 0.2 * modes.frequencies_hz[0], .high_hz = modes.frequencies_hz[5],
+                    .damping = damping};
     motion.direction = 1;
     motion.node = node;
-    motion.low_hz = 0.2 * modes.frequencies_hz[0];
-    motion.high_hz = modes.frequencies_hz[5];
-    motion.damping = damping;
     const std::string dat = run_ccx(write_calculix_base_motion_deck(model.mesh(), model.clamped_node_flags(),
                                                                     model.library(), layout.materials(), motion),
                                     job);
@@ -162,10 +168,7 @@ TEST(CalculiX, BaseExcitationAgreesUpToCcxsDampingConvention) {
     const auto ccx = parse_calculix_steady_state(dat, 1);
     int compared = 0;
     for (const auto& [f, u] : ccx) {
-      // Not at or beside a resonance, where the seven printed digits of f do not fix the response.
-      bool near = false;
-      for (const double natural : modes.frequencies_hz) near = near || std::abs(f / natural - 1.0) < 0.02;
-      if (near) continue;
+      if (near_a_resonance(f, modes)) continue;
       BaseExcitationOptions options;
       options.damping = damping;
       const std::complex<double> ours = base_transmissibility(model.mesh(), modes, p, dof, std::span(&f, 1), options)[0];
@@ -211,13 +214,10 @@ TEST(CalculiX, PointForceReceptanceAgrees) {
         std::tuple{tip, ModalDamping::per_mode_ratios(ratios), "force_tip_per_mode"},
         std::tuple{middle, ModalDamping::proportional(0.02 * w1, 0.005 / w1), "force_mid_rayleigh"}}) {
     CalculixPointForce force;
-    force.modes = 10;
+    force.sweep = {.modes = 10, .low_hz = 0.0, .high_hz = modes.frequencies_hz[5], .damping = damping};
     force.direction = 1;
     force.force_node = tip;
     force.response_node = response;
-    force.low_hz = 0.0;
-    force.high_hz = modes.frequencies_hz[5];
-    force.damping = damping;
     const std::string dat = run_ccx(write_calculix_point_force_deck(model.mesh(), model.clamped_node_flags(),
                                                                     model.library(), layout.materials(), force),
                                     job);
@@ -227,10 +227,7 @@ TEST(CalculiX, PointForceReceptanceAgrees) {
     for (const auto& [f, u] : ccx) largest = std::max(largest, std::abs(u));
     int compared = 0;
     for (const auto& [f, u] : ccx) {
-      // Not at or beside a resonance, where the seven printed digits of f do not fix the response.
-      bool near = false;
-      for (const double natural : modes.frequencies_hz) near = near || std::abs(f / natural - 1.0) < 0.02;
-      if (near) continue;
+      if (near_a_resonance(f, modes)) continue;
       const std::complex<double> ours = receptance(model.mesh(), modes, response * 3 + 1, tip * 3 + 1, std::span(&f, 1),
                                                    ForcedResponseOptions{.damping = damping})[0];
       // ccx prints seven digits, the frequencies too: measured differences up to 2.5e-6 of |H|.

@@ -48,23 +48,27 @@ std::vector<std::array<double, 3>> parse_calculix_displacements(const std::strin
 // Throws InputError when the text holds no such table.
 std::vector<double> parse_calculix_frequencies(const std::string& dat_text);
 
-// A *FREQUENCY step (STORAGE=YES) followed by *STEADY STATE DYNAMICS: the clamped nodes move
-// harmonically with unit displacement along `direction` (0..2; *BASE MOTION), the modes damped as
-// `damping` says (*MODAL DAMPING: a ratio per mode range, or RAYLEIGH's alpha and beta), and
-// `node`'s displacement printed at each frequency, ccx
-// placing `points_per_interval` frequencies between each pair of natural frequencies in
-// [low_hz, high_hz]. ccx's plane elements (expanded to bricks) do not take base motion (they
-// answer with zero): use 3-D meshes. ccx damps the absolute velocity, including the supports'
-// rigid motion, where base_excitation.h damps the motion relative to the supports (material
-// damping): the two agree undamped and differ by O(zeta) with damping.
-struct CalculixBaseMotion {
+// The frequency sweep of a harmonic deck: a *FREQUENCY step (STORAGE=YES) of `modes` modes, then
+// *STEADY STATE DYNAMICS over [low_hz, high_hz], ccx placing `points_per_interval` frequencies
+// between each pair of natural frequencies, the modes damped as `damping` says (*MODAL DAMPING: a
+// ratio per mode range, or RAYLEIGH's alpha and beta).
+struct CalculixHarmonicSweep {
   int modes = 10;
-  int direction = 1;
-  std::size_t node = 0;
   double low_hz = 0.0;
   double high_hz = 0.0;
   int points_per_interval = 5;
   ModalDamping damping = ModalDamping::uniform(0.0);
+};
+
+// That sweep with the clamped nodes moving harmonically with unit displacement along `direction`
+// (0..2; *BASE MOTION), and `node`'s displacement printed at each frequency. ccx's plane elements (expanded to bricks) do not take base motion (they
+// answer with zero): use 3-D meshes. ccx damps the absolute velocity, including the supports'
+// rigid motion, where base_excitation.h damps the motion relative to the supports (material
+// damping): the two agree undamped and differ by O(zeta) with damping.
+struct CalculixBaseMotion {
+  CalculixHarmonicSweep sweep;
+  int direction = 1;
+  std::size_t node = 0;
 };
 std::string write_calculix_base_motion_deck(const Mesh& mesh, const std::vector<char>& clamped_nodes,
                                             const MaterialLibrary& library,
@@ -77,14 +81,10 @@ std::string write_calculix_base_motion_deck(const Mesh& mesh, const std::vector<
 // the modal damping of forced_response.h, and the two agree damped as well. A free part's
 // rigid-body modes need frequencies above 0 Hz and more modes than the six of them.
 struct CalculixPointForce {
-  int modes = 10;
+  CalculixHarmonicSweep sweep;
   int direction = 1;
   std::size_t force_node = 0;
   std::size_t response_node = 0;
-  double low_hz = 0.0;
-  double high_hz = 0.0;
-  int points_per_interval = 5;
-  ModalDamping damping = ModalDamping::uniform(0.0);
 };
 std::string write_calculix_point_force_deck(const Mesh& mesh, const std::vector<char>& clamped_nodes,
                                             const MaterialLibrary& library,
