@@ -2,9 +2,14 @@
 // seed 1, linear weights): one generation of CPPN-NEAT (population 30: decode 30 CPPNs, solve
 // the distinct layouts, breed; the default run is 1000 of these), one continuous evaluation of
 // the gradient methods (blend solve and all sensitivities), and a whole default gradient design
-// (4 starts, 2 000 solves). Figures and whole-run wall times: docs/performance.md.
+// (4 starts, 2 000 solves); and, after a printed part's hammer test, the modal fit of its
+// response. Figures and whole-run wall times: docs/performance.md.
 //
 // Run: build/bench/bench_tune --benchmark_min_time=5
+
+#include <complex>
+#include <numbers>
+#include <vector>
 
 #include <benchmark/benchmark.h>
 
@@ -12,6 +17,8 @@
 #include "evovox/core/evaluation_pool.h"
 #include "evovox/engines/cppn_evolution.h"
 #include "evovox/gradient/gradient_design.h"
+#include "evovox/fem/forced_response.h"
+#include "evovox/resonance/modal_fit.h"
 #include "evovox/resonance/resonance_task.h"
 
 namespace {
@@ -101,6 +108,32 @@ void BM_DecodeCppn40x10(benchmark::State& state) {
   state.counters["connections"] = static_cast<double>(genome.connections.size());
 }
 BENCHMARK(BM_DecodeCppn40x10)->Unit(benchmark::kMicrosecond);
+
+// `evovox modal-fit` on a hammer test as the docs make one: the accelerance of the seed's
+// all-stiff 40x10 beam at its free top corner, struck along y, 50 000 points on a 1 Hz grid to
+// 50 kHz (as an analyser's export), 2 % damping, from 12 modes; the fit finds and fits the
+// modes that stand out.
+void BM_ModalFitHammer50k(benchmark::State& state) {
+  const MaterialLibrary library = MaterialLibrary::builtin("paper-two");
+  const VoxelLayout layout(GridSize{40, 10, 1}, 1e-3, MaterialIndex{2});
+  fem::ModalModel model(layout, library, {}, {}, fem::ModalOptions{.mode_count = 12});
+  const fem::ModalResult modes = model.solve(layout);
+  if (!modes.ok()) state.SkipWithError(modes.message.c_str());
+  resonance::MeasuredFrf frf;
+  frf.quantity = resonance::FrfQuantity::kAccelerance;
+  for (int k = 1; k <= 50000; ++k) frf.frequency_hz.push_back(k);
+  const std::size_t corner = fem::nearest_node(model.mesh(), {0.04, 0.01, 0.0}) * 2 + 1;
+  const std::vector<std::complex<double>> h = fem::receptance(model.mesh(), modes, corner, corner, frf.frequency_hz);
+  for (std::size_t k = 0; k < h.size(); ++k) frf.value.push_back(-std::pow(2.0 * std::numbers::pi * frf.frequency_hz[k], 2) * h[k]);
+  std::size_t fitted = 0;
+  for (auto _ : state) {
+    const resonance::ModalFitSummary r = resonance::fit_modes(frf, {});
+    if (r.status != resonance::ModalFitStatus::kConverged) state.SkipWithError(r.message.c_str());
+    fitted = r.modes.size();
+  }
+  state.counters["modes"] = static_cast<double>(fitted);
+}
+BENCHMARK(BM_ModalFitHammer50k)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

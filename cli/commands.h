@@ -28,6 +28,7 @@ Action register_voxelize_command(CLI::App& app);
 Action register_robot_command(CLI::App& app);
 Action register_simulate_command(CLI::App& app);
 Action register_calibrate_command(CLI::App& app);
+Action register_modal_fit_command(CLI::App& app);
 Action register_serve_command(CLI::App& app);
 Action register_report_command(CLI::App& app);
 

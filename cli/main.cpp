@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   const evovox::cli::Action robot = evovox::cli::register_robot_command(app);
   const evovox::cli::Action simulate = evovox::cli::register_simulate_command(app);
   const evovox::cli::Action calibrate = evovox::cli::register_calibrate_command(app);
+  const evovox::cli::Action modal_fit = evovox::cli::register_modal_fit_command(app);
   const evovox::cli::Action serve = evovox::cli::register_serve_command(app);
   const evovox::cli::Action report = evovox::cli::register_report_command(app);
   try {
@@ -57,6 +58,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("robot")) return robot();
     if (app.got_subcommand("simulate")) return simulate();
     if (app.got_subcommand("calibrate")) return calibrate();
+    if (app.got_subcommand("modal-fit")) return modal_fit();
     if (app.got_subcommand("serve")) return serve();
     if (app.got_subcommand("report")) return report();
   } catch (const evovox::InputError& e) {

@@ -17,6 +17,7 @@ add_library(evovox_materials
   grading.cpp
   json_input.cpp
   material_library.cpp
+  text_table.cpp
   voxel_layout.cpp
   vxa.cpp
   "${CMAKE_CURRENT_BINARY_DIR}/builtin_libraries.cpp")

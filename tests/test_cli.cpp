@@ -209,6 +209,72 @@ TEST(Cli, ModesWriteTheReceptanceToAPointForce) {
                  "answers a free part (rigid-body modes) with NaN");
 }
 
+// modal-fit: a hammer test of a "printed" part (stiff material 5 % stiffer than paper-two), its
+// receptance fitted for the modes it shows, written as calibrate's table once each peak has its
+// mode number, and calibrate gives the printed modulus back; what does not fit refused, with no
+// table written.
+TEST(Cli, ModalFitTurnsAHammerTestIntoCalibratesTable) {
+  const auto dir = evovox::test::fresh_directory("cli-modal-fit");
+  const std::string layout = std::string(EVOVOX_SOURCE_DIR) + "/data/layouts/checker-40x10.json";
+  std::ofstream(dir / "printed.json") << R"({"name": "printed", "materials": [
+      {"name": "soft", "youngs_modulus_pa": 1.0e9, "poisson_ratio": 0.3, "density_kg_per_m3": 1000.0},
+      {"name": "stiff", "youngs_modulus_pa": 1.05e10, "poisson_ratio": 0.3, "density_kg_per_m3": 1000.0}]})";
+  const std::string hammer = (dir / "hammer.csv").string(), table = (dir / "fitted.csv").string();
+  const CliRun measured = run("modes --layout " + layout + " --materials " + (dir / "printed.json").string() +
+                              " --modes 6 --json --frf " + hammer +
+                              " --force-at 0.04,0.01 --response-at 0.04,0.01 --frf-range 0:40000 --frf-points 8001");
+  ASSERT_EQ(measured.exit_code, 0) << measured.output;
+  const auto truth = nlohmann::json::parse(measured.output)["frequencies_hz"];
+
+  // Struck along y, the part shows its bending modes 1, 2, 4 and 5 (3 is the extension mode).
+  const CliRun fit = run("modal-fit " + hammer + " --json --out " + table);
+  ASSERT_EQ(fit.exit_code, 0) << fit.output;
+  const auto doc = nlohmann::json::parse(fit.output);
+  EXPECT_EQ(doc["status"], "converged");
+  EXPECT_EQ(doc["quantity"], "receptance");
+  ASSERT_EQ(doc["modes"].size(), 4u) << doc.dump(1);
+  const int shown[] = {1, 2, 4, 5};
+  for (std::size_t i = 0; i < 4; ++i) {
+    const auto& m = doc["modes"][i];
+    // Mode 5 is nearest mode 6, which the response does not show: its window's background.
+    EXPECT_NEAR(m["frequency_hz"].get<double>() / truth[shown[i] - 1].get<double>(), 1.0, i < 3 ? 1e-6 : 3e-5) << i;
+    EXPECT_NEAR(m["damping_ratio"].get<double>(), 0.02, 1e-5) << i;
+    EXPECT_TRUE(m["mode"].is_null());
+  }
+  // Peaks are not modes: calibrate refuses the table until each peak says which mode it is.
+  const std::string calibrate = "calibrate --layout " + layout + " --materials paper-two --fit E --fit-materials stiff --json --out " +
+                                (dir / "calibrated.json").string() + " --measured " + table;
+  evovox::test::expect_refused(calibrate, "numbers the peaks a test showed, not the model's modes");
+  ASSERT_EQ(run("modal-fit " + hammer + " --mode-numbers 1,2,4,5 --out " + table).exit_code, 0);
+  const CliRun calibrated = run(calibrate);
+  ASSERT_EQ(calibrated.exit_code, 0) << calibrated.output;
+  EXPECT_NEAR(nlohmann::json::parse(calibrated.output)["parameters"][0]["estimate"].get<double>() / 1.05e10, 1.0, 1e-4);
+
+  // The model beside the measurement; the accelerance read as such when --quantity says so.
+  const std::string model = (dir / "model.csv").string();
+  ASSERT_EQ(run("modal-fit " + hammer + " --write-model " + model).exit_code, 0);
+  EXPECT_EQ(evovox::test::read_file(model).substr(0, 72),
+            "frequency_hz,measured_real,measured_imag,model_real,model_imag,relative_");
+  const CliRun band = run("modal-fit " + hammer + " --band 5000:25000 --json");
+  ASSERT_EQ(band.exit_code, 0) << band.output;
+  EXPECT_EQ(nlohmann::json::parse(band.output)["modes"].size(), 2u);
+
+  using evovox::test::expect_refused;
+  std::filesystem::remove(table);
+  expect_refused("modal-fit " + hammer + " --mode-numbers 1,2 --out " + table, "--mode-numbers names 2 modes, the fit found 4");
+  expect_refused("modal-fit " + hammer + " --mode-numbers 2,1", "--mode-numbers: the model's mode number of each fitted mode");
+  expect_refused("modal-fit " + hammer + " --band 5:1", "--band 5:1: allowed a low frequency >= 0 Hz below the high one");
+  expect_refused("modal-fit " + hammer + " --min-prominence 0.5", "--min-prominence 0.5: allowed a finite ratio above 1");
+  expect_refused("modal-fit " + hammer + " --window 0.5", "--window 0.5: allowed 1..1000");
+  EXPECT_FALSE(std::filesystem::exists(table));
+  std::ofstream(dir / "unnamed.csv") << "f_hz,re,im\n1,1,1\n2,1,1\n3,1,1\n4,1,1\n5,1,1\n6,1,1\n7,1,1\n8,1,1\n";
+  expect_refused("modal-fit " + (dir / "unnamed.csv").string(), "give --quantity");
+  const CliRun between = run("modal-fit " + hammer + " --band 35000:40000");
+  EXPECT_EQ(between.exit_code, 1) << between.output;  // no resonance there: a status, not bad input
+  EXPECT_NE(between.output.find("modal fit no_peaks"), std::string::npos) << between.output;
+  std::filesystem::remove_all(dir);
+}
+
 // A graded layout's masses follow the density rule: half-way between two densities, the totals
 // are the mean of the two ungraded parts'.
 TEST(Cli, EffectiveMassesOfAGradedLayoutWeighItsDensities) {

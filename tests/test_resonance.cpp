@@ -132,6 +132,14 @@ TEST(Resonance, TargetFilesAndTheirErrors) {
                                                                           "(allowed: whole numbers 1..1000"),
             std::string::npos);
   EXPECT_NE(numbered_message(write("twice.csv", "mode,hz\n3,100\n3,200\n")).find("mode 3 is given twice"), std::string::npos);
+  // modal-fit's table: frequency_hz is the frequency beside other columns that say Hz; its
+  // peak numbers are not mode numbers, so a table with peaks and no modes is refused.
+  const NumberedFrequencies fitted = load_numbered_frequencies(
+      write("fitted.csv", "peak,mode,frequency_hz,frequency_se_hz,peak_hz\n1,1,100.5,0.1,100\n2,4,400.5,0.2,401\n"), "measured");
+  EXPECT_EQ(fitted.modes, (std::vector<int>{1, 4}));
+  EXPECT_EQ(fitted.hz, (std::vector<double>{100.5, 400.5}));
+  EXPECT_NE(numbered_message(write("peaks.csv", "peak,frequency_hz\n1,100\n2,400\n")).find("line 1: column 'peak' numbers the peaks a test showed, not the model's modes"),
+            std::string::npos);
   EXPECT_NE(numbered_message(write("order.csv", "mode,hz\n2,300\n4,200\n")).find("ascending"), std::string::npos);
   try {
     validate_targets({100, 200}, 3, "few.csv");

@@ -7,7 +7,6 @@
 #include <cstdio>
 #include <limits>
 #include <random>
-#include <sstream>
 #include <stdexcept>
 
 #include <nlohmann/json.hpp>
@@ -16,6 +15,7 @@
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
 #include "evovox/materials/json_input.h"
+#include "evovox/materials/text_table.h"
 
 namespace evovox::resonance {
 
@@ -319,11 +319,7 @@ std::vector<double> generate_profile(const FrequencyBounds& bounds, std::uint64_
 
 namespace {
 
-bool is_number(const std::string& field, double* value) {
-  char* end = nullptr;
-  *value = std::strtod(field.c_str(), &end);
-  return end != field.c_str() && *end == '\0';
-}
+bool is_number(const std::string& field, double* value) { return parse_number_field(field, value); }
 
 std::string lower_case(std::string text) {
   std::transform(text.begin(), text.end(), text.begin(), [](unsigned char c) { return std::tolower(c); });
@@ -339,18 +335,8 @@ std::string lower_case(std::string text) {
 // fields, a table whose columns the reader cannot tell apart (a hint for an error message).
 std::vector<std::pair<long, double>> load_target_text(const std::string& text, const std::string& origin,
                                                       bool allow_gaps, bool* headerless_table) {
-  std::istringstream lines(text);
   std::vector<std::pair<int, std::vector<std::string>>> rows;  // line number, fields (lines with any)
-  int line_number = 0;
-  for (std::string line; std::getline(lines, line);) {
-    ++line_number;
-    line = line.substr(0, line.find('#'));
-    std::replace(line.begin(), line.end(), ',', ' ');
-    std::istringstream fields(line);
-    std::vector<std::string> cells;
-    for (std::string field; fields >> field;) cells.push_back(field);
-    if (!cells.empty()) rows.emplace_back(line_number, std::move(cells));
-  }
+  for (TextRow& row : split_text_rows(text)) rows.emplace_back(row.line, std::move(row.fields));
   const auto at_line = [&](int line) { return origin + ": line " + std::to_string(line) + ": "; };
   double value = 0.0;
   const bool header = !rows.empty() && std::none_of(rows.front().second.begin(), rows.front().second.end(),
@@ -369,12 +355,25 @@ std::vector<std::pair<long, double>> load_target_text(const std::string& text, c
     return targets;
   }
   const std::vector<std::string>& names = rows.front().second;
-  int frequency = -1, mode = -1;
+  int frequency = -1, mode = -1, peak = -1, exact_frequency = -1;
   std::vector<int> named_frequency;
   for (int c = 0; c < static_cast<int>(names.size()); ++c) {
     const std::string name = lower_case(names[c]);
     if (name == "mode") mode = c;
+    if (name == "peak") peak = c;
+    if (name == "frequency_hz") exact_frequency = c;
     if (name.find("hz") != std::string::npos || name.find("freq") != std::string::npos) named_frequency.push_back(c);
+  }
+  // A column named exactly frequency_hz is the frequency even beside others that say Hz (a
+  // standard error, a peak's position): evovox's own tables (modal-fit) are read that way.
+  if (exact_frequency >= 0) named_frequency.assign(1, exact_frequency);
+  if (peak >= 0 && mode < 0) {
+    // Numbering the peaks a test showed is not numbering the model's modes: a test that missed
+    // a mode would shift every later one, and the fit would be of the wrong modes.
+    throw InputError(at_line(rows.front().first) + "column '" + names[peak] +
+                     "' numbers the peaks a test showed, not the model's modes: add a column 'mode' with each "
+                     "peak's mode number (1 = the model's lowest; a mode the test did not show is left out), "
+                     "or rename 'peak' to 'mode' if the peaks are modes 1, 2, 3, ... with none missing");
   }
   if (names.size() == 1) {
     frequency = 0;

@@ -1,0 +1,220 @@
+// evovox modal-fit: natural frequencies, damping ratios and modal constants from a measured
+// frequency response (tasks/resonance/modal_fit.h), written as a table `calibrate` reads.
+
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "commands.h"
+#include "enum_option.h"
+#include "evovox/materials/atomic_file.h"
+#include "evovox/materials/input_error.h"
+#include "evovox/resonance/measured_frf.h"
+#include "evovox/resonance/modal_fit.h"
+
+namespace evovox::cli {
+namespace {
+
+struct ModalFitSettings {
+  std::string frf;
+  std::optional<resonance::FrfQuantity> quantity;
+  std::vector<double> band_hz;
+  resonance::ModalFitOptions options;
+  std::vector<int> mode_numbers;
+  std::string out;
+  std::string model_out;
+  bool json = false;
+};
+
+nlohmann::json optional_number(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); }
+
+std::string number_text(double v) {
+  char buffer[40];
+  std::snprintf(buffer, sizeof buffer, "%.17g", v);
+  return buffer;
+}
+
+int run_modal_fit(ModalFitSettings& s) {
+  // 1. The options, checked before the file is read.
+  if (!s.band_hz.empty()) {
+    if (s.band_hz.size() != 2) throw InputError("--band: LOW:HIGH in Hz (HIGH may be inf)");
+    s.options.low_hz = s.band_hz[0];
+    s.options.high_hz = s.band_hz[1];
+  }
+  std::string error;
+  if (!s.options.IsValid(&error)) throw InputError(error);
+  for (std::size_t i = 0; i < s.mode_numbers.size(); ++i) {
+    if (s.mode_numbers[i] < 1 || s.mode_numbers[i] > 1000 || (i > 0 && s.mode_numbers[i] <= s.mode_numbers[i - 1])) {
+      throw InputError("--mode-numbers: the model's mode number of each fitted mode, lowest first (allowed: ascending "
+                       "whole numbers 1..1000)");
+    }
+  }
+  if (!s.mode_numbers.empty() && s.options.mode_count > 0 && static_cast<int>(s.mode_numbers.size()) != s.options.mode_count) {
+    throw InputError("--mode-numbers names " + std::to_string(s.mode_numbers.size()) + " modes and --modes asks for " +
+                     std::to_string(s.options.mode_count) + " (allowed: one number per fitted mode)");
+  }
+  if (!s.out.empty()) prepare_output_file(s.out, "--out");
+  if (!s.model_out.empty()) prepare_output_file(s.model_out, "--write-model");
+
+  // 2. The measurement and the fit.
+  const resonance::MeasuredFrf frf = resonance::load_measured_frf(s.frf, s.quantity);
+  const resonance::ModalFitSummary r = resonance::fit_modes(frf, s.options);
+  if (r.status == resonance::ModalFitStatus::kNoPeaks || r.status == resonance::ModalFitStatus::kFailed) {
+    std::fprintf(stderr, "evovox: modal fit %s: %s\n", std::string(core::name_of(r.status)).c_str(), r.message.c_str());
+    return kExitComputationFailed;
+  }
+  if (!s.mode_numbers.empty() && s.mode_numbers.size() != r.modes.size()) {
+    // Known only now: how many peaks stood out.
+    throw InputError("--mode-numbers names " + std::to_string(s.mode_numbers.size()) + " modes, the fit found " +
+                     std::to_string(r.modes.size()) + " in " + s.frf + " (allowed: one number per fitted mode; --modes N " +
+                     "fits the N most prominent peaks)");
+  }
+
+  // 3. The table for calibrate, the model beside the measurement, the report.
+  if (!s.out.empty()) {
+    std::ostringstream csv;
+    csv << (s.mode_numbers.empty() ? "peak" : "peak,mode")
+        << ",frequency_hz,frequency_se_hz,damping_ratio,damping_ratio_se,modal_constant_real_per_kg,"
+           "modal_constant_imag_per_kg,peak_hz,prominence\n";
+    for (std::size_t i = 0; i < r.modes.size(); ++i) {
+      const resonance::IdentifiedMode& m = r.modes[i];
+      csv << i + 1;
+      if (!s.mode_numbers.empty()) csv << "," << s.mode_numbers[i];
+      csv << "," << number_text(m.frequency_hz) << "," << (m.frequency_se_hz ? number_text(*m.frequency_se_hz) : "nan") << ","
+          << number_text(m.damping_ratio) << "," << (m.damping_ratio_se ? number_text(*m.damping_ratio_se) : "nan") << ","
+          << number_text(m.modal_constant.real()) << "," << number_text(m.modal_constant.imag()) << ","
+          << number_text(m.peak_hz) << "," << number_text(m.prominence) << "\n";
+    }
+    write_file_atomically(s.out, csv.str());
+  }
+  if (!s.model_out.empty()) {
+    std::ostringstream csv;
+    csv << "frequency_hz,measured_real,measured_imag,model_real,model_imag,relative_error\n";
+    for (std::size_t k = 0; k < frf.frequency_hz.size(); ++k) {
+      const double hz = frf.frequency_hz[k];
+      if (hz <= 0.0) continue;
+      const std::complex<double> model = resonance::modal_model_value(r.modes, frf.quantity, hz);
+      const double magnitude = std::abs(frf.value[k]);
+      csv << number_text(hz) << "," << number_text(frf.value[k].real()) << "," << number_text(frf.value[k].imag()) << ","
+          << number_text(model.real()) << "," << number_text(model.imag()) << ","
+          << (magnitude > 0.0 ? number_text(std::abs(model - frf.value[k]) / magnitude) : "nan") << "\n";
+    }
+    write_file_atomically(s.model_out, csv.str());
+  }
+  nlohmann::json modes = nlohmann::json::array();
+  for (std::size_t i = 0; i < r.modes.size(); ++i) {
+    const resonance::IdentifiedMode& m = r.modes[i];
+    modes.push_back({{"peak", i + 1},
+                     {"mode", s.mode_numbers.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.mode_numbers[i])},
+                     {"frequency_hz", m.frequency_hz},
+                     {"frequency_se_hz", optional_number(m.frequency_se_hz)},
+                     {"damping_ratio", m.damping_ratio},
+                     {"damping_ratio_se", optional_number(m.damping_ratio_se)},
+                     {"modal_constant_per_kg", {m.modal_constant.real(), m.modal_constant.imag()}},
+                     {"peak_hz", m.peak_hz},
+                     {"prominence", m.prominence},
+                     {"window_hz", {m.window_low_hz, m.window_high_hz}},
+                     {"background_m_per_n", {m.background_m_per_n.real(), m.background_m_per_n.imag()}},
+                     {"background_slope_m_per_n", {m.background_slope_m_per_n.real(), m.background_slope_m_per_n.imag()}}});
+  }
+  const nlohmann::json doc{
+      {"status", std::string(core::name_of(r.status))},
+      {"message", r.message},
+      {"file", s.frf},
+      {"quantity", std::string(core::name_of(frf.quantity))},
+      {"unit", std::string(resonance::unit_of(frf.quantity))},
+      {"band_hz", {r.low_hz, r.high_hz}},
+      {"points", r.points},
+      {"peaks_found", r.peaks_found},
+      {"rejected_peaks_hz", r.rejected_peaks_hz},
+      {"modes", modes},
+      {"window_half_widths", s.options.window_half_widths},
+      {"background_terms", s.options.background_terms},
+      {"rms_relative_residual", r.rms_relative_residual},
+      {"initial_rms_relative_residual", r.initial_rms_relative_residual},
+      {"iterations", r.iterations},
+      {"seconds", r.seconds},
+      {"covariance", r.covariance_note},
+      {"table", s.out.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.out)}};
+  if (s.json) {
+    std::cout << doc.dump(2) << "\n";
+  } else {
+    std::printf("modal fit %s after %d iterations, %.2f s (%s)\n", std::string(core::name_of(r.status)).c_str(), r.iterations,
+                r.seconds, r.message.c_str());
+    std::printf("%s: %s (%s), %zu points in %.6g-%.6g Hz, %zu peaks standing out by %.3g\n", s.frf.c_str(),
+                std::string(core::name_of(frf.quantity)).c_str(), std::string(resonance::unit_of(frf.quantity)).c_str(),
+                r.points, r.low_hz, r.high_hz, r.peaks_found, s.options.min_prominence);
+    std::printf("%4s %5s  %14s %11s  %10s %10s  %14s\n", "peak", "mode", "frequency (Hz)", "std. error", "damping",
+                "std. error", "peak at (Hz)");
+    for (std::size_t i = 0; i < r.modes.size(); ++i) {
+      const resonance::IdentifiedMode& m = r.modes[i];
+      char fse[32] = "-", zse[32] = "-", mode[16] = "-";
+      if (m.frequency_se_hz) std::snprintf(fse, sizeof fse, "%.3g", *m.frequency_se_hz);
+      if (m.damping_ratio_se) std::snprintf(zse, sizeof zse, "%.3g", *m.damping_ratio_se);
+      if (!s.mode_numbers.empty()) std::snprintf(mode, sizeof mode, "%d", s.mode_numbers[i]);
+      std::printf("%4zu %5s  %14.4f %11s  %10.6f %10s  %14.4f\n", i + 1, mode, m.frequency_hz, fse, m.damping_ratio, zse,
+                  m.peak_hz);
+    }
+    for (const double hz : r.rejected_peaks_hz) {
+      std::printf("peak at %.4f Hz dropped: its mode explained less than a tenth of the response there (a hump between "
+                  "anti-resonances, not a resonance)\n", hz);
+    }
+    std::printf("relative residual (rms over the points): %.3g (at the starting values %.3g)\n", r.rms_relative_residual,
+                r.initial_rms_relative_residual);
+    std::printf("standard errors: %s\n", r.covariance_note.c_str());
+    if (!s.out.empty()) {
+      std::printf("table: %s%s\n", s.out.c_str(),
+                  s.mode_numbers.empty() ? " (give --mode-numbers, or add a mode column, before calibrate reads it)"
+                                         : " (calibrate --measured reads it)");
+    }
+  }
+  return r.status == resonance::ModalFitStatus::kConverged ? kExitSuccess : kExitComputationFailed;
+}
+
+}  // namespace
+
+Action register_modal_fit_command(CLI::App& app) {
+  auto s = std::make_shared<ModalFitSettings>();
+  CLI::App* cmd = app.add_subcommand(
+      "modal-fit", "Natural frequencies, damping ratios and modal constants from a measured frequency response (hammer or shaker test)");
+  cmd->add_option("frf", s->frf,
+                  "Measured frequency response (CSV with a header: frequency_hz and real/imag or magnitude/phase columns; "
+                  "evovox modes --frf writes one)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  add_enum_option(*cmd, "--quantity", s->quantity,
+                  "What the response is per newton: receptance (m/N), mobility (m/(s N)) or accelerance (m/(s^2 N))",
+                  "read off the column names as evovox writes them");
+  cmd->add_option("--band", s->band_hz, "LOW:HIGH in Hz: the part of the response to fit (default: all of it)")
+      ->delimiter(':')
+      ->expected(2);
+  cmd->add_option("--modes", s->options.mode_count, "Fit the N most prominent peaks (0: every peak that stands out)")
+      ->capture_default_str();
+  cmd->add_option("--min-prominence", s->options.min_prominence,
+                  "How far a peak must stand out from the valleys beside it (a ratio of magnitudes, > 1)")
+      ->capture_default_str();
+  cmd->add_option("--window", s->options.window_half_widths,
+                  "Fit the points within this many half-power half-widths of each peak")
+      ->capture_default_str();
+  cmd->add_flag("!--no-background", s->options.background_terms,
+                "Fit the modes alone, without each window's background (the modes outside the fit)");
+  cmd->add_option("--max-iterations", s->options.max_iterations, "Iterations of the least-squares solver")->capture_default_str();
+  cmd->add_option("--mode-numbers", s->mode_numbers,
+                  "The model's mode number of each fitted mode, lowest first (comma separated): written as the table's "
+                  "mode column, which calibrate needs")
+      ->delimiter(',');
+  cmd->add_option("--out", s->out, "The fitted modes as a CSV table (calibrate --measured reads it once it has a mode column)");
+  cmd->add_option("--write-model", s->model_out,
+                  "The fitted model's response beside the measured one, point by point (CSV), to plot the fit");
+  cmd->add_flag("--json", s->json, "Machine-readable report");
+  return [s]() { return run_modal_fit(*s); };
+}
+
+}  // namespace evovox::cli

@@ -1,0 +1,406 @@
+// Modal parameters from a frequency response (tasks/resonance/modal_fit.h): synthetic responses
+// of known modes, exact and with noise, in each quantity; the finite-element model's own
+// receptance (its natural frequencies and the damping it was given); peaks, statuses and the
+// reader of measured files.
+
+#include <cmath>
+#include <complex>
+#include <numbers>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "evovox/fem/forced_response.h"
+#include "evovox/resonance/measured_frf.h"
+#include "evovox/resonance/modal_fit.h"
+#include "support/errors.h"
+#include "support/slender_cantilever.h"
+
+namespace evovox {
+namespace {
+
+using resonance::FrfQuantity;
+using resonance::IdentifiedMode;
+using resonance::MeasuredFrf;
+using resonance::ModalFitOptions;
+using resonance::ModalFitStatus;
+
+constexpr double kTwoPi = 2.0 * std::numbers::pi;
+
+IdentifiedMode mode(double hz, double zeta, std::complex<double> constant) {
+  IdentifiedMode m;
+  m.frequency_hz = hz;
+  m.damping_ratio = zeta;
+  m.modal_constant = constant;
+  return m;
+}
+
+// Four modes: two close ones (about two half-power bandwidths apart at any damping: peak
+// picking cannot part modes closer than that), one with a complex constant (non-proportional
+// damping), one of opposite sign (a transfer response).
+std::vector<IdentifiedMode> four_modes(double zeta) {
+  return {mode(120.0, zeta, {2.0e3, 0.0}), mode(410.0, zeta * 0.8, {-1.5e3, 0.0}),
+          mode(410.0 * (1.0 + 5.0 * zeta), zeta * 1.2, {3.0e3, 4.0e2}), mode(1300.0, zeta, {8.0e3, 0.0})};
+}
+
+// The response of `modes` (with residuals) on an even grid, optionally with relative complex
+// Gaussian noise of `noise` (rms of |e| / |H|).
+MeasuredFrf synthetic(const std::vector<IdentifiedMode>& modes, std::complex<double> upper, std::complex<double> lower,
+                      FrfQuantity quantity, double low_hz, double high_hz, double step_hz, double noise = 0.0,
+                      unsigned seed = 1) {
+  MeasuredFrf frf;
+  frf.quantity = quantity;
+  frf.origin = "synthetic";
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> gauss(0.0, noise / std::sqrt(2.0));
+  const int n = resonance::power_of_i_omega(quantity);
+  for (double hz = low_hz; hz <= high_hz + 1e-9; hz += step_hz) {
+    const double w = kTwoPi * hz;
+    std::complex<double> h = upper - lower / (w * w);
+    for (const IdentifiedMode& m : modes) {
+      const double wr = kTwoPi * m.frequency_hz;
+      h += m.modal_constant / std::complex<double>(wr * wr - w * w, 2.0 * m.damping_ratio * wr * w);
+    }
+    std::complex<double> v = std::pow(std::complex<double>(0.0, w), n) * h;
+    if (noise > 0.0) v *= std::complex<double>(1.0 + gauss(rng), gauss(rng));
+    frf.frequency_hz.push_back(hz);
+    frf.value.push_back(v);
+  }
+  return frf;
+}
+
+// --- exact responses: every quantity, three damping levels --------------------------------------
+
+struct ExactCase {
+  FrfQuantity quantity;
+  double zeta;
+};
+
+class ExactResponse : public ::testing::TestWithParam<ExactCase> {};
+
+TEST_P(ExactResponse, RecoversEveryModalParameter) {
+  const auto [quantity, zeta] = GetParam();
+  const std::vector<IdentifiedMode> truth = four_modes(zeta);
+  const MeasuredFrf frf = synthetic(truth, {}, {}, quantity, 20.0, 2000.0, 0.5);
+  const resonance::ModalFitSummary r = resonance::fit_modes(frf, {});
+  ASSERT_EQ(r.status, ModalFitStatus::kConverged) << r.message;
+  ASSERT_EQ(r.modes.size(), truth.size());
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    EXPECT_NEAR(r.modes[i].frequency_hz / truth[i].frequency_hz, 1.0, 1e-9) << "mode " << i + 1;
+    EXPECT_NEAR(r.modes[i].damping_ratio / truth[i].damping_ratio, 1.0, 1e-7) << "mode " << i + 1;
+    EXPECT_LT(std::abs(r.modes[i].modal_constant - truth[i].modal_constant), 1e-7 * std::abs(truth[i].modal_constant))
+        << "mode " << i + 1;
+    // The starting values come from the peaks: near, not equal.
+    EXPECT_NEAR(r.modes[i].peak_hz / truth[i].frequency_hz, 1.0, 0.03) << "mode " << i + 1;
+  }
+  // Every mode of the response is fitted: the backgrounds vanish.
+  for (const IdentifiedMode& m : r.modes) {
+    EXPECT_LT(std::abs(m.background_m_per_n) + std::abs(m.background_slope_m_per_n),
+              1e-7 * std::abs(m.modal_constant) / std::pow(kTwoPi * m.frequency_hz, 2) / m.damping_ratio);
+  }
+  EXPECT_LT(r.rms_relative_residual, 1e-9);
+  EXPECT_GT(r.initial_rms_relative_residual, 1e-3);
+  EXPECT_LT(r.points, frf.frequency_hz.size());
+}
+
+// Modes outside the fit (one above the band, a free part's rigid-body mass line below it) are
+// the windows' backgrounds: the modes in the band come out all but exact.
+TEST(ModalFit, ModesOutsideTheBandAreTheBackground) {
+  std::vector<IdentifiedMode> truth = four_modes(0.02);
+  std::vector<IdentifiedMode> with_above = truth;
+  with_above.push_back(mode(2600.0, 0.02, {2.0e4, 0.0}));
+  const MeasuredFrf frf = synthetic(with_above, {1e-9, 0.0}, {40.0, 0.0}, FrfQuantity::kAccelerance, 20.0, 2000.0, 0.5);
+  const resonance::ModalFitSummary r = resonance::fit_modes(frf, {});
+  ASSERT_EQ(r.status, ModalFitStatus::kConverged) << r.message;
+  ASSERT_EQ(r.modes.size(), truth.size());
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    // Measured at most 4e-6 (mode 4, nearest the mode above the band).
+    EXPECT_NEAR(r.modes[i].frequency_hz / truth[i].frequency_hz, 1.0, 1e-5) << "mode " << i + 1;
+    EXPECT_NEAR(r.modes[i].damping_ratio / truth[i].damping_ratio, 1.0, 1e-3) << "mode " << i + 1;
+  }
+  resonance::ModalFitOptions bare;
+  bare.background_terms = false;
+  const resonance::ModalFitSummary without = resonance::fit_modes(frf, bare);
+  ASSERT_EQ(without.modes.size(), truth.size());
+  EXPECT_GT(std::abs(without.modes[0].frequency_hz / truth[0].frequency_hz - 1.0),
+            10.0 * std::abs(r.modes[0].frequency_hz / truth[0].frequency_hz - 1.0))
+      << "without a background the mass line biases the lowest mode";
+}
+
+INSTANTIATE_TEST_SUITE_P(ModalFit, ExactResponse,
+                         ::testing::Values(ExactCase{FrfQuantity::kReceptance, 0.005}, ExactCase{FrfQuantity::kReceptance, 0.02},
+                                           ExactCase{FrfQuantity::kReceptance, 0.05}, ExactCase{FrfQuantity::kMobility, 0.02},
+                                           ExactCase{FrfQuantity::kAccelerance, 0.005}, ExactCase{FrfQuantity::kAccelerance, 0.02},
+                                           ExactCase{FrfQuantity::kAccelerance, 0.05}));
+
+// --- noise: the errors are small and the standard errors say how small ---------------------------
+
+class NoisyResponse : public ::testing::TestWithParam<unsigned> {};
+
+TEST_P(NoisyResponse, ErrorsWithinTheirStandardErrors) {
+  const std::vector<IdentifiedMode> truth = four_modes(0.02);
+  // 1 % noise on every point of an accelerance, as a careful hammer test averages to.
+  const MeasuredFrf frf = synthetic(truth, {2e-9, 0.0}, {40.0, 0.0}, FrfQuantity::kAccelerance, 20.0, 2000.0, 0.5, 0.01,
+                                    GetParam());
+  const resonance::ModalFitSummary r = resonance::fit_modes(frf, {});
+  ASSERT_EQ(r.status, ModalFitStatus::kConverged) << r.message;
+  ASSERT_EQ(r.modes.size(), truth.size()) << "a peak of the noise taken for a mode, or a mode missed";
+  // The noise itself, relative to the response's size (below 1 % only near anti-resonances).
+  EXPECT_GT(r.rms_relative_residual, 0.005);
+  EXPECT_LT(r.rms_relative_residual, 0.0105);
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    const IdentifiedMode& m = r.modes[i];
+    ASSERT_TRUE(m.frequency_se_hz && m.damping_ratio_se) << r.covariance_note;
+    const double f_error = m.frequency_hz - truth[i].frequency_hz, z_error = m.damping_ratio - truth[i].damping_ratio;
+    EXPECT_LT(std::abs(f_error) / truth[i].frequency_hz, 3e-4) << "mode " << i + 1;
+    EXPECT_LT(std::abs(z_error) / truth[i].damping_ratio, 0.05) << "mode " << i + 1;
+    // Within 4.5 standard errors (a chance of about 1e-5 per value for a right standard error),
+    // and the standard error not inflated by more than a factor 10 over the error seen.
+    EXPECT_LT(std::abs(f_error), 4.5 * *m.frequency_se_hz) << "mode " << i + 1;
+    EXPECT_LT(std::abs(z_error), 4.5 * *m.damping_ratio_se) << "mode " << i + 1;
+    EXPECT_LT(*m.frequency_se_hz / truth[i].frequency_hz, 2e-4) << "mode " << i + 1;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(ModalFit, NoisyResponse, ::testing::Range(1u, 9u));
+
+// Over many noise seeds the errors divided by their standard errors have unit variance, as a
+// standard error must (the fit's covariance is right, not only conservative).
+TEST(ModalFit, StandardErrorsAreCalibrated) {
+  const std::vector<IdentifiedMode> truth = four_modes(0.02);
+  double sum = 0.0;
+  int count = 0;
+  for (unsigned seed = 100; seed < 140; ++seed) {
+    const MeasuredFrf frf = synthetic(truth, {2e-9, 0.0}, {40.0, 0.0}, FrfQuantity::kReceptance, 20.0, 2000.0, 1.0, 0.02, seed);
+    const resonance::ModalFitSummary r = resonance::fit_modes(frf, {});
+    ASSERT_EQ(r.modes.size(), truth.size());
+    for (std::size_t i = 0; i < truth.size(); ++i) {
+      const double z = (r.modes[i].frequency_hz - truth[i].frequency_hz) / *r.modes[i].frequency_se_hz;
+      sum += z * z;
+      ++count;
+    }
+  }
+  // 160 values: the mean square of a unit normal lies in 0.7..1.3 with probability 0.99.
+  EXPECT_NEAR(sum / count, 1.0, 0.3);
+}
+
+// --- the finite-element model's own response -----------------------------------------------------
+
+struct FemCase {
+  FrfQuantity quantity;
+  bool rayleigh;
+};
+
+class FemResponse : public ::testing::TestWithParam<FemCase> {};
+
+// The slender cantilever's tip receptance with its first four modes in the band and eight above:
+// the fit gives the modal solve's frequencies and the damping the response was computed with.
+TEST_P(FemResponse, GivesTheModelsFrequenciesAndDamping) {
+  const auto [quantity, rayleigh] = GetParam();
+  static const test::SlenderCantilever beam;
+  ASSERT_TRUE(beam.modes.ok());
+  fem::ForcedResponseOptions options;
+  options.damping = rayleigh ? fem::ModalDamping::proportional(2.0, 2e-6)
+                             : fem::ModalDamping::per_mode_ratios({0.01, 0.02, 0.015, 0.03, 0.02, 0.02, 0.02, 0.02, 0.02, 0.02,
+                                                                   0.02, 0.02});
+  const double f4 = beam.modes.frequencies_hz[3];
+  std::vector<double> hz;
+  for (double f = 1.0; f <= 1.15 * f4; f += 0.02) hz.push_back(f);
+  const std::vector<std::complex<double>> h = fem::receptance(beam.model.mesh(), beam.modes, beam.tip_dof(), beam.tip_dof(), hz, options);
+  MeasuredFrf frf;
+  frf.quantity = quantity;
+  frf.origin = "cantilever";
+  frf.frequency_hz = hz;
+  const int n = resonance::power_of_i_omega(quantity);
+  for (std::size_t k = 0; k < hz.size(); ++k) frf.value.push_back(std::pow(std::complex<double>(0.0, kTwoPi * hz[k]), n) * h[k]);
+  const resonance::ModalFitSummary r = resonance::fit_modes(frf, {});
+  ASSERT_EQ(r.status, ModalFitStatus::kConverged) << r.message;
+  // The in-plane modes below 1.15 f4: the four bending modes (the extension mode lies far above).
+  ASSERT_EQ(r.modes.size(), 4u);
+  for (std::size_t i = 0; i < 4; ++i) {
+    const double lambda = std::pow(kTwoPi * beam.modes.frequencies_hz[i], 2);
+    const double zeta = *options.damping.ratio_of(i, lambda);
+    // The modes above the band are each window's background, a line in frequency: exact to
+    // about 1e-9 for lightly damped modes (Rayleigh: zeta_4 = 0.24 %, narrow windows); mode 4
+    // with 3 % damping, the window 9 % either side, spans enough of mode 5's curving tail to
+    // be 2.0e-5 off (window 2: 1e-5; 4: 3.7e-5; 10: 6.5e-5; measured 2026-12-25).
+    EXPECT_NEAR(r.modes[i].frequency_hz / beam.modes.frequencies_hz[i], 1.0, i < 3 ? 1e-6 : 5e-5) << "mode " << i + 1;
+    EXPECT_NEAR(r.modes[i].damping_ratio / zeta, 1.0, i < 3 ? 1e-4 : 2e-3) << "mode " << i + 1;
+    // A driving point: each constant is phi_i(tip)^2 of the M-normalised shape, real and positive.
+    const double phi = beam.modes.mode_shapes(static_cast<Eigen::Index>(beam.tip_dof()), static_cast<Eigen::Index>(i));
+    EXPECT_NEAR(r.modes[i].modal_constant.real() / (phi * phi), 1.0, i < 3 ? 1e-4 : 3e-3) << "mode " << i + 1;
+    EXPECT_LT(std::abs(r.modes[i].modal_constant.imag()), (i < 3 ? 1e-4 : 3e-3) * phi * phi) << "mode " << i + 1;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(ModalFit, FemResponse,
+                         ::testing::Values(FemCase{FrfQuantity::kReceptance, false}, FemCase{FrfQuantity::kAccelerance, false},
+                                           FemCase{FrfQuantity::kMobility, true}, FemCase{FrfQuantity::kAccelerance, true}));
+
+// --- peaks and statuses ---------------------------------------------------------------------------
+
+TEST(ModalFit, ModeCountKeepsTheMostProminentPeaks) {
+  std::vector<IdentifiedMode> truth = four_modes(0.02);
+  truth[0].modal_constant *= 0.05;  // a weak mode (a node near the accelerometer)
+  const MeasuredFrf frf = synthetic(truth, {}, {}, FrfQuantity::kReceptance, 20.0, 2000.0, 0.5);
+  const resonance::ModalFitSummary all = resonance::fit_modes(frf, {});
+  ASSERT_EQ(all.status, ModalFitStatus::kConverged) << all.message;
+  // Between the weak mode and the next, the tails of modes of opposite sign cancel twice, and
+  // the response between those anti-resonances makes a hump at 311 Hz that stands out by 1.42:
+  // fitted, it explains next to nothing of the response there, and is dropped.
+  ASSERT_EQ(all.rejected_peaks_hz.size(), 1u);
+  EXPECT_NEAR(all.rejected_peaks_hz[0], 311.5, 1.0);
+  EXPECT_EQ(all.peaks_found, 5u);
+  ASSERT_EQ(all.modes.size(), 4u);
+  std::size_t weakest = 0;
+  for (std::size_t i = 1; i < 4; ++i) {
+    if (all.modes[i].prominence < all.modes[weakest].prominence) weakest = i;
+  }
+  ModalFitOptions options;
+  options.mode_count = 3;
+  const resonance::ModalFitSummary three = resonance::fit_modes(frf, options);
+  ASSERT_EQ(three.status, ModalFitStatus::kConverged) << three.message;
+  ASSERT_EQ(three.modes.size(), 3u);
+  EXPECT_EQ(three.peaks_found, 5u);
+  for (std::size_t i = 0, j = 0; i < 4; ++i) {
+    if (i == weakest) continue;
+    EXPECT_EQ(three.modes[j++].peak_hz, all.modes[i].peak_hz) << "the least prominent peak is the one left out";
+  }
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_NEAR(all.modes[i].frequency_hz / truth[i].frequency_hz, 1.0, 1e-9);
+}
+
+TEST(ModalFit, BandAndNoPeaks) {
+  const MeasuredFrf frf = synthetic(four_modes(0.02), {}, {}, FrfQuantity::kReceptance, 20.0, 2000.0, 0.5);
+  ModalFitOptions band;
+  band.low_hz = 300.0;
+  band.high_hz = 600.0;
+  const resonance::ModalFitSummary r = resonance::fit_modes(frf, band);
+  ASSERT_EQ(r.status, ModalFitStatus::kConverged) << r.message;
+  // 410 and 451 Hz; the residuals stand for 120 and 1300 Hz, to first order: the mode at 120 Hz
+  // is -A / omega^2 only as far as (120 / 300)^2 is small (measured 7e-5 and 1.1e-4 off).
+  ASSERT_EQ(r.modes.size(), 2u);
+  EXPECT_NEAR(r.modes[0].frequency_hz / 410.0, 1.0, 3e-4);
+  EXPECT_NEAR(r.modes[1].frequency_hz / 451.0, 1.0, 3e-4);
+  EXPECT_GE(r.low_hz, 300.0);
+  EXPECT_LE(r.high_hz, 600.0);
+
+  ModalFitOptions between;  // a band between resonances: nothing stands out
+  between.low_hz = 600.0;
+  between.high_hz = 1000.0;
+  const resonance::ModalFitSummary none = resonance::fit_modes(frf, between);
+  EXPECT_EQ(none.status, ModalFitStatus::kNoPeaks);
+  EXPECT_NE(none.message.find("--min-prominence"), std::string::npos) << none.message;
+  ModalFitOptions too_many;
+  too_many.mode_count = 5;
+  EXPECT_EQ(resonance::fit_modes(frf, too_many).status, ModalFitStatus::kNoPeaks);
+}
+
+TEST(ModalFit, InvalidOptionsAndTooFewPointsAreRefused) {
+  const MeasuredFrf frf = synthetic(four_modes(0.02), {}, {}, FrfQuantity::kReceptance, 20.0, 2000.0, 0.5);
+  const auto refused = [&](ModalFitOptions o) { return test::input_error_of([&] { resonance::fit_modes(frf, o); }); };
+  ModalFitOptions o;
+  o.low_hz = 500.0;
+  o.high_hz = 400.0;
+  EXPECT_NE(refused(o).find("--band"), std::string::npos);
+  o = {};
+  o.mode_count = -1;
+  EXPECT_NE(refused(o).find("--modes"), std::string::npos);
+  o = {};
+  o.min_prominence = 1.0;
+  EXPECT_NE(refused(o).find("--min-prominence"), std::string::npos);
+  o = {};
+  o.min_prominence = std::nan("");
+  EXPECT_NE(refused(o).find("--min-prominence"), std::string::npos);
+  o = {};
+  o.max_iterations = 0;
+  EXPECT_NE(refused(o).find("--max-iterations"), std::string::npos);
+  o = {};
+  o.low_hz = 100.0;
+  o.high_hz = 102.0;  // 5 points
+  EXPECT_NE(refused(o).find("usable points"), std::string::npos) << refused(o);
+}
+
+// --- the reader ---------------------------------------------------------------------------------
+
+TEST(MeasuredFrf, ReadsEvovoxsOwnTableAndAnalyserExports) {
+  std::string own = "frequency_hz,magnitude_m_per_n,phase_deg,real_m_per_n,imag_m_per_n,accelerance_m_per_s2_per_n\n";
+  std::string polar = "# an analyser's export\nFreq (Hz), Magnitude, Phase (deg)\n";
+  std::string spaced = "Freq_Hz Magnitude Phase_deg\n";
+  std::string radians = "f_hz,mag,phase_rad\n";
+  for (int k = 0; k < 10; ++k) {
+    const double hz = 10.0 * k;
+    const std::complex<double> v = std::polar(1.0 + k, 0.1 * k);
+    own += std::to_string(hz) + ",0,0," + std::to_string(v.real()) + "," + std::to_string(v.imag()) + ",0\n";
+    const std::string degrees = std::to_string(0.1 * k * 180.0 / std::numbers::pi);
+    polar += std::to_string(hz) + ", " + std::to_string(std::abs(v)) + ", " + degrees + "\r\n";
+    spaced += std::to_string(hz) + "  " + std::to_string(std::abs(v)) + "\t" + degrees + "\n";
+    radians += std::to_string(hz) + "," + std::to_string(std::abs(v)) + "," + std::to_string(0.1 * k) + "\n";
+  }
+  const MeasuredFrf a = resonance::parse_measured_frf(own, "own.csv", std::nullopt);
+  EXPECT_EQ(a.quantity, FrfQuantity::kReceptance);  // read off real_m_per_n
+  const MeasuredFrf b = resonance::parse_measured_frf(polar, "polar.csv", FrfQuantity::kAccelerance);
+  EXPECT_EQ(b.quantity, FrfQuantity::kAccelerance);
+  const MeasuredFrf c = resonance::parse_measured_frf(radians, "rad.csv", FrfQuantity::kMobility);
+  const MeasuredFrf d = resonance::parse_measured_frf(spaced, "spaced.txt", FrfQuantity::kMobility);
+  ASSERT_EQ(d.value.size(), 10u);
+  ASSERT_EQ(a.value.size(), 10u);
+  ASSERT_EQ(b.value.size(), 10u);
+  ASSERT_EQ(c.value.size(), 10u);
+  for (std::size_t k = 0; k < 10; ++k) {
+    EXPECT_LT(std::abs(a.value[k] - b.value[k]), 1e-5 * std::abs(a.value[k]));
+    EXPECT_LT(std::abs(a.value[k] - c.value[k]), 1e-5 * std::abs(a.value[k]));
+    EXPECT_EQ(b.value[k], d.value[k]);
+  }
+  std::string accelerance = "frequency_hz,real_m_per_s2_per_n,imag_m_per_s2_per_n\n";
+  std::string mobility = "frequency_hz,magnitude_m_per_s_per_n,phase_deg\n";
+  for (int k = 1; k <= 8; ++k) {
+    accelerance += std::to_string(k) + ",1,1\n";
+    mobility += std::to_string(k) + ",1,0\n";
+  }
+  EXPECT_EQ(resonance::parse_measured_frf(accelerance, "a.csv", std::nullopt).quantity, FrfQuantity::kAccelerance);
+  EXPECT_EQ(resonance::parse_measured_frf(mobility, "m.csv", std::nullopt).quantity, FrfQuantity::kMobility);
+  // --quantity overrides the names.
+  EXPECT_EQ(resonance::parse_measured_frf(mobility, "m.csv", FrfQuantity::kReceptance).quantity, FrfQuantity::kReceptance);
+}
+
+struct BadFrf {
+  std::string text;
+  std::string message;
+};
+
+class BadFrfFile : public ::testing::TestWithParam<BadFrf> {};
+
+std::string rows(int count, const std::string& row = "1,1") {
+  std::string text;
+  for (int k = 0; k < count; ++k) text += std::to_string(k + 1) + "," + row + "\n";
+  return text;
+}
+
+TEST_P(BadFrfFile, IsRefusedNamingTheProblem) {
+  const std::string message =
+      test::input_error_of([&] { resonance::parse_measured_frf(GetParam().text, "hammer.csv", std::nullopt); });
+  EXPECT_NE(message.find("hammer.csv"), std::string::npos) << message;
+  EXPECT_NE(message.find(GetParam().message), std::string::npos) << message;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    MeasuredFrf, BadFrfFile,
+    ::testing::Values(BadFrf{"", "no rows"}, BadFrf{"1,2,3\n", "expected a header"},
+                      BadFrf{"a,real_m_per_n,imag_m_per_n\n" + rows(8, "1,1"), "no frequency column"},
+                      BadFrf{"freq,hz,real_m_per_n,imag_m_per_n\n" + rows(8, "1,1,1"), "could each be the frequency"},
+                      BadFrf{"frequency_hz,real_m_per_n,x\n" + rows(8, "1,1"), "has no imaginary partner"},
+                      BadFrf{"frequency_hz,x,y\n" + rows(8, "1,1"), "no response columns"},
+                      BadFrf{"frequency_hz,magnitude_m_per_n,phase\n" + rows(8, "1,1"), "degrees or radians"},
+                      BadFrf{"frequency_hz,real,imag\n" + rows(8, "1,1"), "give --quantity"},
+                      BadFrf{"frequency_hz,real_m_per_n,imag_m_per_n\n" + rows(7, "1,1"), "at least 8"},
+                      BadFrf{"frequency_hz,real_m_per_n,imag_m_per_n\n" + rows(8, "1,1") + "3,1,1\n", "strictly ascending"},
+                      BadFrf{"frequency_hz,real_m_per_n,imag_m_per_n\n-1,1,1\n" + rows(8, "1,1"), "negative"},
+                      BadFrf{"frequency_hz,real_m_per_n,imag_m_per_n\n" + rows(8, "nan,1"), "not a finite number"},
+                      BadFrf{"frequency_hz,real_m_per_n,imag_m_per_n\n" + rows(8, "1e999,1"), "not a finite number"},
+                      BadFrf{"frequency_hz,real_m_per_n,imag_m_per_n\n" + rows(8, "1"), "2 fields, the header names 3"},
+                      BadFrf{"frequency_hz,magnitude_m_per_n,phase_deg\n" + rows(8, "-1,0"), "negative"}));
+
+}  // namespace
+}  // namespace evovox
