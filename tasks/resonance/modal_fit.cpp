@@ -27,6 +27,12 @@ constexpr double kMaxDampingRatio = 1.0;
 // The dense Jacobian holds 2 x points x parameters doubles; beyond this (400 MB) the fit is
 // refused rather than left to exhaust memory.
 constexpr double kMaxJacobianEntries = 5e7;
+// One iteration's QR of that Jacobian costs about 2 x points x parameters^2 operations; beyond
+// this (about a second an iteration) the fit is refused up front rather than left to run for hours.
+constexpr double kMaxOperationsPerIteration = 1e9;
+// Rounds of dropping weak peaks and fitting the rest again; the last round drops without a refit
+// (a dropped mode explained under a tenth of the response at its own peak).
+constexpr int kMaxFitRounds = 3;
 
 std::string format_number(double v) {
   char buffer[40];
@@ -346,11 +352,14 @@ PeakFit fit_peaks(const std::vector<Point>& band_points, const std::vector<Peak>
                                                std::to_string(parameter_count) +
                                                " parameters (a grid too coarse for the peaks: widen --window)");
   }
-  if (2.0 * static_cast<double>(points.size()) * static_cast<double>(parameter_count) > kMaxJacobianEntries) {
+  const double operations = 2.0 * static_cast<double>(points.size()) * static_cast<double>(parameter_count * parameter_count);
+  if (2.0 * static_cast<double>(points.size()) * static_cast<double>(parameter_count) > kMaxJacobianEntries ||
+      operations > kMaxOperationsPerIteration) {
     throw InputError(frf.origin + ": " + std::to_string(points.size()) + " points and " + std::to_string(start.size()) +
                      " modes make a Jacobian of " + format_number(2.0 * points.size() * parameter_count) +
-                     " numbers, more than the " + format_number(kMaxJacobianEntries) +
-                     " allowed (narrow --band or --window, or fit fewer modes with --modes)");
+                     " numbers and " + format_number(operations) + " operations an iteration (allowed: " +
+                     format_number(kMaxJacobianEntries) + " and " + format_number(kMaxOperationsPerIteration) +
+                     "; narrow --band or --window, or fit fewer modes with --modes)");
   }
   summary.initial_rms_relative_residual = rms_weighted(points, start, frf.quantity);
 
@@ -501,7 +510,7 @@ ModalFitSummary fit_modes(const MeasuredFrf& frf, const ModalFitOptions& options
   // A peak whose mode explains little of the response at its own frequency is dropped and the
   // others fitted again, until every mode is a resonance of the data.
   summary.modes.clear();
-  for (;;) {
+  for (int round = 1;; ++round) {
     summary.modes.clear();
     const PeakFit fit = fit_peaks(band_points, peaks, options, frf, summary);
     if (fit.status == ModalFitStatus::kFailed && fit.weak.empty()) return finish(fit.status, fit.message);
@@ -513,18 +522,24 @@ ModalFitSummary fit_modes(const MeasuredFrf& frf, const ModalFitOptions& options
         kept.push_back(peaks[r]);
       }
     }
-    if (kept.size() == peaks.size() || kept.empty()) {
-      std::sort(summary.modes.begin(), summary.modes.end(),
-                [](const IdentifiedMode& a, const IdentifiedMode& b) { return a.frequency_hz < b.frequency_hz; });
-      std::sort(summary.rejected_peaks_hz.begin(), summary.rejected_peaks_hz.end());
-      if (kept.empty()) {
-        summary.modes.clear();
-        return finish(ModalFitStatus::kNoPeaks, "no peak in " + band + " is a resonance: each fitted mode explained less than " +
-                                                    format_number(100.0 * kMinOwnShare) + " % of the response at its own frequency");
-      }
-      return finish(fit.status, fit.message);
+    if (kept.size() < peaks.size() && !kept.empty() && round < kMaxFitRounds) {
+      peaks = std::move(kept);
+      continue;
     }
-    peaks = std::move(kept);
+    // The last round keeps its fit of the strong modes and leaves the weak ones out of it.
+    std::vector<IdentifiedMode> strong;
+    for (std::size_t r = 0; r < summary.modes.size(); ++r) {
+      if (!fit.weak[r]) strong.push_back(summary.modes[r]);
+    }
+    summary.modes = std::move(strong);
+    std::sort(summary.modes.begin(), summary.modes.end(),
+              [](const IdentifiedMode& a, const IdentifiedMode& b) { return a.frequency_hz < b.frequency_hz; });
+    std::sort(summary.rejected_peaks_hz.begin(), summary.rejected_peaks_hz.end());
+    if (summary.modes.empty()) {
+      return finish(ModalFitStatus::kNoPeaks, "no peak in " + band + " is a resonance: each fitted mode explained less than " +
+                                                  format_number(100.0 * kMinOwnShare) + " % of the response at its own frequency");
+    }
+    return finish(fit.status, fit.message);
   }
 }
 

@@ -62,7 +62,7 @@ struct ModalFitOptions {
   double window_half_widths = 3.0;
   // Fit a background B_g in each window (false: the modes fitted are the whole response).
   bool background_terms = true;
-  int max_iterations = 200;
+  int max_iterations = 50;  // a fit from the peaks' starting values takes 5-15
 
   // The band ordered and non-negative, a count in 0..kMaxFittedModes, a prominence above 1 and
   // finite, a window in range, iterations in 1..10 000; the message names the command's option
@@ -70,7 +70,7 @@ struct ModalFitOptions {
   bool IsValid(std::string* error) const;
 };
 
-inline constexpr int kMaxFittedModes = 200;
+inline constexpr int kMaxFittedModes = 50;
 
 struct IdentifiedMode {
   double frequency_hz = 0.0;   // the undamped natural frequency omega_r / (2 pi)
@@ -104,7 +104,8 @@ struct ModalFitSummary {
   std::size_t peaks_found = 0;   // standing out by min_prominence, before mode_count chose
   // Peaks (Hz) whose mode, once fitted, explained less than a tenth of the response at its own
   // frequency, or ended critically damped: humps between anti-resonances (where the tails of
-  // modes of opposite sign cancel on both sides), not resonances; dropped, the rest fitted again.
+  // modes of opposite sign cancel on both sides), not resonances; dropped, the rest fitted again
+  // (in at most three rounds; the third drops them without a refit).
   std::vector<double> rejected_peaks_hz;
   double low_hz = 0.0, high_hz = 0.0;  // the band's points, from the lowest to the highest
   // sqrt(mean |model - measured|^2 / size^2) over the points fitted, size the larger of the
@@ -116,8 +117,9 @@ struct ModalFitSummary {
   std::string covariance_note;
 };
 
-// Throws InputError when the options are invalid (with the reason) or the band holds fewer than
-// kMinFrfPoints usable points; a fit that cannot be made is a status.
+// Throws InputError when the options are invalid (with the reason), the band holds fewer than
+// kMinFrfPoints usable points, or the fit would exceed its bounds of memory (5e7 Jacobian
+// entries) or work (1e9 operations an iteration); a fit that cannot be made is a status.
 ModalFitSummary fit_modes(const MeasuredFrf& frf, const ModalFitOptions& options);
 
 // The model's value, in `quantity`, at `frequency_hz` (> 0): every mode's term, and the
