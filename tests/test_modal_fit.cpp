@@ -322,6 +322,34 @@ TEST(ModalFit, InvalidOptionsAndTooFewPointsAreRefused) {
   EXPECT_NE(refused(o).find("usable points"), std::string::npos) << refused(o);
 }
 
+// Work and memory are bounded before the fit starts: twenty broad modes over 80 000 points
+// would cost 4e9 operations an iteration; the five most prominent fit. Pure noise stands out
+// everywhere: more peaks than one fit takes is a status that says what to do.
+TEST(ModalFit, OversizedFitsAreRefusedUpFront) {
+  std::vector<IdentifiedMode> twenty;
+  for (int r = 0; r < 20; ++r) twenty.push_back(mode(100.0 * std::pow(1.25, r), 0.05, {1e4, 0.0}));
+  const MeasuredFrf frf = synthetic(twenty, {}, {}, FrfQuantity::kReceptance, 50.0, 8000.0, 0.1);
+  const std::string message = test::input_error_of([&] { resonance::fit_modes(frf, {}); });
+  EXPECT_NE(message.find("operations an iteration"), std::string::npos) << message;
+  EXPECT_NE(message.find("--modes"), std::string::npos) << message;
+  ModalFitOptions five;
+  five.mode_count = 5;
+  EXPECT_EQ(resonance::fit_modes(frf, five).modes.size(), 5u);
+
+  MeasuredFrf noise;
+  noise.quantity = FrfQuantity::kReceptance;
+  std::mt19937 rng(7);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  for (int k = 1; k <= 5000; ++k) {
+    noise.frequency_hz.push_back(k);
+    noise.value.emplace_back(gauss(rng), gauss(rng));
+  }
+  const resonance::ModalFitSummary r = resonance::fit_modes(noise, {});
+  EXPECT_EQ(r.status, ModalFitStatus::kFailed);
+  EXPECT_GT(r.peaks_found, static_cast<std::size_t>(resonance::kMaxFittedModes));
+  EXPECT_NE(r.message.find("raise --min-prominence"), std::string::npos) << r.message;
+}
+
 // --- the reader ---------------------------------------------------------------------------------
 
 TEST(MeasuredFrf, ReadsEvovoxsOwnTableAndAnalyserExports) {

@@ -3,16 +3,15 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <map>
-#include <mutex>
 #include <numbers>
 #include <set>
 
 #include <ceres/ceres.h>
-#include <glog/logging.h>
 
+#include "ceres_logging.h"
 #include "evovox/materials/input_error.h"
+#include "text_fields.h"
 
 namespace evovox::resonance {
 
@@ -34,12 +33,7 @@ MaterialField parse_material_field(const std::string& text, const std::string& o
 
 namespace {
 
-// Six significant digits, for messages.
-std::string format_number(double value) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.6g", value);
-  return text;
-}
+using detail::format_number;
 
 // The materials a layout uses, ascending.
 std::vector<MaterialIndex> used_materials(const VoxelLayout& layout) {
@@ -451,11 +445,7 @@ CalibrationResult calibrate(const CalibrationSetup& setup, const CalibrationOpti
                        " kg, beyond any density within a factor 100 of nominal; check the unit (kg) and the part");
     }
   }
-  static std::once_flag quiet_logging;
-  std::call_once(quiet_logging, [] {
-    if (!google::IsGoogleLoggingInitialized()) google::InitGoogleLogging("evovox");
-    FLAGS_minloglevel = google::GLOG_FATAL;
-  });
+  detail::quiet_ceres_logging();
   ceres::Problem problem;
   problem.AddResidualBlock(new FrequencyCost(model, setup), nullptr, p.data());
   std::vector<double> lower(p.size()), upper(p.size());  // internal form

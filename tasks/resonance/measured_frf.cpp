@@ -1,13 +1,13 @@
 #include "evovox/resonance/measured_frf.h"
 
 #include <algorithm>
-#include <cctype>
 #include <cmath>
 #include <numbers>
 
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
 #include "evovox/materials/text_table.h"
+#include "text_fields.h"
 
 namespace evovox::resonance {
 
@@ -37,10 +37,7 @@ std::string_view unit_of(FrfQuantity quantity) {
 
 namespace {
 
-std::string lower_case(std::string text) {
-  std::transform(text.begin(), text.end(), text.begin(), [](unsigned char c) { return std::tolower(c); });
-  return text;
-}
+using detail::lower_case;
 
 bool starts_with(const std::string& name, const std::string& prefix) { return name.rfind(prefix, 0) == 0; }
 
@@ -90,13 +87,15 @@ MeasuredFrf parse_measured_frf(const std::string& text, const std::string& origi
   const std::string where = at_line(header.line);
 
   // 1. Which column is which.
-  int frequency = one_column(names, [](const std::string& n) { return n == "frequency_hz"; }, "frequency", where);
-  if (frequency < 0) {
-    frequency = one_column(
-        names, [](const std::string& n) { return n.find("hz") != std::string::npos || n.find("freq") != std::string::npos; },
-        "frequency", where);
+  const std::vector<int> frequencies = detail::frequency_columns(names);
+  if (frequencies.empty()) {
+    throw InputError(where + "no frequency column (allowed: one named frequency_hz, or one whose name says Hz or freq)");
   }
-  if (frequency < 0) throw InputError(where + "no frequency column (allowed: one named frequency_hz, or one whose name says Hz or freq)");
+  if (frequencies.size() > 1) {
+    throw InputError(where + "columns " + list_of(names, frequencies) +
+                     " could each be the frequency (allowed: exactly one; rename the others, or name one frequency_hz)");
+  }
+  const int frequency = frequencies.front();
   const auto is_real = [](const std::string& n) { return n == "re" || starts_with(n, "re_") || starts_with(n, "real"); };
   const auto is_imag = [](const std::string& n) { return n == "im" || starts_with(n, "im_") || starts_with(n, "imag"); };
   const int real = one_column(names, is_real, "real part", where);

@@ -4,16 +4,15 @@
 #include <array>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
-#include <mutex>
 #include <numbers>
 #include <optional>
 #include <stdexcept>
 
 #include <ceres/ceres.h>
-#include <glog/logging.h>
 
+#include "ceres_logging.h"
 #include "evovox/materials/input_error.h"
+#include "text_fields.h"
 
 namespace evovox::resonance {
 namespace {
@@ -34,10 +33,24 @@ constexpr double kMaxOperationsPerIteration = 1e9;
 // (a dropped mode explained under a tenth of the response at its own peak).
 constexpr int kMaxFitRounds = 3;
 
-std::string format_number(double v) {
-  char buffer[40];
-  std::snprintf(buffer, sizeof buffer, "%.6g", v);
-  return buffer;
+using detail::format_number;
+
+// The denominator of a mode's term at omega (rad/s): omega_r^2 - omega^2 + 2 i zeta omega_r omega.
+std::complex<double> mode_denominator(double omega_r, double zeta, double omega) {
+  return {omega_r * omega_r - omega * omega, 2.0 * zeta * omega_r * omega};
+}
+
+// A mode's term A_r / denominator at omega (rad/s), receptance (m/N).
+std::complex<double> mode_term(const IdentifiedMode& m, double omega) {
+  return m.modal_constant / mode_denominator(kTwoPi * m.frequency_hz, m.damping_ratio, omega);
+}
+
+// The two Jacobian rows (real, imaginary part) of one point for a block of four parameters.
+void write_rows(double* rows, const std::complex<double> (&columns)[4]) {
+  for (int c = 0; c < 4; ++c) {
+    rows[c] = columns[c].real();
+    rows[4 + c] = columns[c].imag();
+  }
 }
 
 std::complex<double> i_omega_power(double omega, int n) {
@@ -200,7 +213,7 @@ class FrfCost : public ceres::CostFunction {
         const double omega_r = kTwoPi * scales_.hz[r] * x[0];
         const double zeta = x[1];
         const std::complex<double> a = scales_.constant[r] * std::complex<double>(x[2], x[3]);
-        const std::complex<double> d = omega_r * omega_r - w * w + 2.0 * kI * zeta * omega_r * w;
+        const std::complex<double> d = mode_denominator(omega_r, zeta, w);
         h += a / d;
         if (jacobians && jacobians[r]) {
           const std::complex<double> dd = -a / (d * d);
@@ -209,11 +222,7 @@ class FrfCost : public ceres::CostFunction {
               dd * (2.0 * kI * omega_r * w) * factor,
               scales_.constant[r] / d * factor,
               kI * scales_.constant[r] / d * factor};
-          double* row = jacobians[r] + 2 * p * 4;
-          for (int c = 0; c < 4; ++c) {
-            row[c] = columns[c].real();
-            row[4 + c] = columns[c].imag();
-          }
+          write_rows(jacobians[r] + 2 * p * 4, columns);
         }
       }
       if (background_) {
@@ -224,11 +233,7 @@ class FrfCost : public ceres::CostFunction {
         if (jacobians && jacobians[modes + g]) {
           const std::complex<double> columns[4] = {scales_.height[g] * factor, kI * scales_.height[g] * factor,
                                                    u * scales_.height[g] * factor, kI * u * scales_.height[g] * factor};
-          double* row = jacobians[modes + g] + 2 * p * 4;
-          for (int c = 0; c < 4; ++c) {
-            row[c] = columns[c].real();
-            row[4 + c] = columns[c].imag();
-          }
+          write_rows(jacobians[modes + g] + 2 * p * 4, columns);
         }
       }
       const std::complex<double> residual = (point.to_quantity * h - point.measured) * point.weight;
@@ -281,10 +286,7 @@ bool ModalFitOptions::IsValid(std::string* error) const {
 std::complex<double> modal_model_value(const std::vector<IdentifiedMode>& modes, FrfQuantity quantity, double frequency_hz) {
   const double w = kTwoPi * frequency_hz;
   std::complex<double> h = 0.0;
-  for (const IdentifiedMode& m : modes) {
-    const double omega_r = kTwoPi * m.frequency_hz;
-    h += m.modal_constant / (omega_r * omega_r - w * w + 2.0 * kI * m.damping_ratio * omega_r * w);
-  }
+  for (const IdentifiedMode& m : modes) h += mode_term(m, w);
   const int g = window_of(modes, frequency_hz);
   if (g >= 0) {
     const IdentifiedMode& m = modes[static_cast<std::size_t>(g)];
@@ -298,7 +300,9 @@ namespace {
 // One fit of the modes of `peaks` (steps 3-5 of fit_modes): fills the summary's modes, points,
 // residuals, iterations and covariance note; `weak` gets, per peak, whether its mode ended
 // explaining less than kMinOwnShare of the response at its own frequency (or at critical
-// damping): a hump of the response between anti-resonances, not a resonance.
+// damping): a hump of the response between anti-resonances, not a resonance. Unless
+// `last_round`, a fit with weak and strong modes is to be done again without the weak ones,
+// and gets no standard errors.
 struct PeakFit {
   ModalFitStatus status = ModalFitStatus::kFailed;
   std::string message;
@@ -308,7 +312,7 @@ struct PeakFit {
 constexpr double kMinOwnShare = 0.1;
 
 PeakFit fit_peaks(const std::vector<Point>& band_points, const std::vector<Peak>& peaks, const ModalFitOptions& options,
-                  const MeasuredFrf& frf, ModalFitSummary& summary) {
+                  const MeasuredFrf& frf, bool last_round, ModalFitSummary& summary) {
   PeakFit fit;
   const auto finish = [&](ModalFitStatus status, std::string message) {
     fit.status = status;
@@ -337,10 +341,7 @@ PeakFit fit_peaks(const std::vector<Point>& band_points, const std::vector<Peak>
     p.window = window_of(start, p.hz);
     if (p.window < 0) continue;
     double size = 0.0;
-    for (const IdentifiedMode& m : start) {
-      const double omega_r = kTwoPi * m.frequency_hz;
-      size += std::abs(m.modal_constant / (omega_r * omega_r - p.omega * p.omega + 2.0 * kI * m.damping_ratio * omega_r * p.omega));
-    }
+    for (const IdentifiedMode& m : start) size += std::abs(mode_term(m, p.omega));
     p.weight = 1.0 / std::max(std::abs(p.to_quantity) * size, std::abs(p.measured));
     points.push_back(p);
   }
@@ -374,11 +375,7 @@ PeakFit fit_peaks(const std::vector<Point>& band_points, const std::vector<Peak>
     x[r] = {1.0, start[r].damping_ratio, start[r].modal_constant.real() / scales.constant[r],
             start[r].modal_constant.imag() / scales.constant[r]};
   }
-  static std::once_flag quiet_logging;
-  std::call_once(quiet_logging, [] {
-    if (!google::IsGoogleLoggingInitialized()) google::InitGoogleLogging("evovox");
-    FLAGS_minloglevel = google::GLOG_FATAL;
-  });
+  detail::quiet_ceres_logging();
   ceres::Problem::Options problem_options;
   problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
   ceres::Problem problem(problem_options);
@@ -409,21 +406,8 @@ PeakFit fit_peaks(const std::vector<Point>& band_points, const std::vector<Peak>
                                 : ceres_summary.termination_type == ceres::NO_CONVERGENCE ? ModalFitStatus::kNotConverged
                                                                                           : ModalFitStatus::kFailed;
 
-  // 5. The estimates and their standard errors (Ceres' covariance times the residual variance).
-  const std::size_t residual_count = 2 * points.size();
-  const double variance = 2.0 * ceres_summary.final_cost / static_cast<double>(residual_count - parameter_count);
-  ceres::Covariance::Options covariance_options;
-  covariance_options.algorithm_type = ceres::DENSE_SVD;
-  covariance_options.null_space_rank = -1;  // refuse, rather than pseudo-invert, a rank-deficient fit
-  ceres::Covariance covariance(covariance_options);
-  std::vector<std::pair<const double*, const double*>> pairs;
-  for (auto& block : x) pairs.emplace_back(block.data(), block.data());
-  const bool have_covariance = status != ModalFitStatus::kFailed && covariance.Compute(pairs, &problem);
-  summary.covariance_note = have_covariance
-                                ? "Ceres covariance (dense SVD) times the residual variance " + format_number(variance) + " (" +
-                                      std::to_string(residual_count - parameter_count) + " degrees of freedom)"
-                                : "the fit's Jacobian is rank deficient (two modes on one peak, or a mode the data do not "
-                                  "determine): no standard errors";
+  // 5. The estimates; the weak modes; standard errors (Ceres' covariance times the residual
+  // variance) only for a fit that is kept, not for one that is done again without its weak modes.
   for (std::size_t r = 0; r < x.size(); ++r) {
     IdentifiedMode m = start[r];
     m.frequency_hz = scales.hz[r] * x[r][0];
@@ -431,21 +415,38 @@ PeakFit fit_peaks(const std::vector<Point>& band_points, const std::vector<Peak>
     m.modal_constant = scales.constant[r] * std::complex<double>(x[r][2], x[r][3]);
     m.background_m_per_n = scales.height[r] * std::complex<double>(background[r][0], background[r][1]);
     m.background_slope_m_per_n = scales.height[r] * std::complex<double>(background[r][2], background[r][3]);
-    double block_covariance[16];
-    if (have_covariance && covariance.GetCovarianceBlock(x[r].data(), x[r].data(), block_covariance)) {
-      m.frequency_se_hz = scales.hz[r] * std::sqrt(std::max(0.0, variance * block_covariance[0]));
-      m.damping_ratio_se = std::sqrt(std::max(0.0, variance * block_covariance[5]));
-    }
     summary.modes.push_back(m);
   }
   // Modes in peak order here (fit.weak follows it); fit_modes sorts them by frequency.
-  for (std::size_t r = 0; r < summary.modes.size(); ++r) {
-    const IdentifiedMode& m = summary.modes[r];
+  for (const IdentifiedMode& m : summary.modes) {
     const double omega_r = kTwoPi * m.frequency_hz;
-    const double own = std::abs(m.modal_constant) / (2.0 * m.damping_ratio * omega_r * omega_r) *
-                       std::abs(i_omega_power(omega_r, power_of_i_omega(frf.quantity)));
+    const double own = std::abs(mode_term(m, omega_r)) * std::abs(i_omega_power(omega_r, power_of_i_omega(frf.quantity)));
     const double total = std::abs(modal_model_value(summary.modes, frf.quantity, m.frequency_hz));
     fit.weak.push_back(own < kMinOwnShare * total || m.damping_ratio >= 0.999 * kMaxDampingRatio);
+  }
+  const bool refit = !last_round && std::count(fit.weak.begin(), fit.weak.end(), true) > 0 &&
+                     std::count(fit.weak.begin(), fit.weak.end(), false) > 0;
+  if (!refit) {
+    const std::size_t residual_count = 2 * points.size();
+    const double variance = 2.0 * ceres_summary.final_cost / static_cast<double>(residual_count - parameter_count);
+    ceres::Covariance::Options covariance_options;
+    covariance_options.algorithm_type = ceres::DENSE_SVD;
+    covariance_options.null_space_rank = -1;  // refuse, rather than pseudo-invert, a rank-deficient fit
+    ceres::Covariance covariance(covariance_options);
+    std::vector<std::pair<const double*, const double*>> pairs;
+    for (auto& block : x) pairs.emplace_back(block.data(), block.data());
+    const bool have_covariance = status != ModalFitStatus::kFailed && covariance.Compute(pairs, &problem);
+    summary.covariance_note = have_covariance
+                                  ? "Ceres covariance (dense SVD) times the residual variance " + format_number(variance) +
+                                        " (" + std::to_string(residual_count - parameter_count) + " degrees of freedom)"
+                                  : "the fit's Jacobian is rank deficient (two modes on one peak, or a mode the data do "
+                                    "not determine): no standard errors";
+    for (std::size_t r = 0; r < x.size() && have_covariance; ++r) {
+      double block_covariance[16];
+      if (!covariance.GetCovarianceBlock(x[r].data(), x[r].data(), block_covariance)) continue;
+      summary.modes[r].frequency_se_hz = scales.hz[r] * std::sqrt(std::max(0.0, variance * block_covariance[0]));
+      summary.modes[r].damping_ratio_se = std::sqrt(std::max(0.0, variance * block_covariance[5]));
+    }
   }
   summary.rms_relative_residual = rms_weighted(points, summary.modes, frf.quantity);
   return finish(status, ceres_summary.message);
@@ -509,10 +510,9 @@ ModalFitSummary fit_modes(const MeasuredFrf& frf, const ModalFitOptions& options
   }
   // A peak whose mode explains little of the response at its own frequency is dropped and the
   // others fitted again, until every mode is a resonance of the data.
-  summary.modes.clear();
   for (int round = 1;; ++round) {
     summary.modes.clear();
-    const PeakFit fit = fit_peaks(band_points, peaks, options, frf, summary);
+    const PeakFit fit = fit_peaks(band_points, peaks, options, frf, round == kMaxFitRounds, summary);
     if (fit.status == ModalFitStatus::kFailed && fit.weak.empty()) return finish(fit.status, fit.message);
     std::vector<Peak> kept;
     for (std::size_t r = 0; r < peaks.size(); ++r) {

@@ -16,6 +16,7 @@
 #include "evovox/materials/input_error.h"
 #include "evovox/materials/json_input.h"
 #include "evovox/materials/text_table.h"
+#include "text_fields.h"
 
 namespace evovox::resonance {
 
@@ -321,10 +322,7 @@ namespace {
 
 bool is_number(const std::string& field, double* value) { return parse_number_field(field, value); }
 
-std::string lower_case(std::string text) {
-  std::transform(text.begin(), text.end(), text.begin(), [](unsigned char c) { return std::tolower(c); });
-  return text;
-}
+using detail::lower_case;
 
 // CSV or whitespace-separated text. Without a header every number is a frequency, in reading
 // order. A first line of names makes it a table (a spreadsheet's or an FFT tool's export): the
@@ -355,18 +353,13 @@ std::vector<std::pair<long, double>> load_target_text(const std::string& text, c
     return targets;
   }
   const std::vector<std::string>& names = rows.front().second;
-  int frequency = -1, mode = -1, peak = -1, exact_frequency = -1;
-  std::vector<int> named_frequency;
+  int frequency = -1, mode = -1, peak = -1;
   for (int c = 0; c < static_cast<int>(names.size()); ++c) {
     const std::string name = lower_case(names[c]);
     if (name == "mode") mode = c;
     if (name == "peak") peak = c;
-    if (name == "frequency_hz") exact_frequency = c;
-    if (name.find("hz") != std::string::npos || name.find("freq") != std::string::npos) named_frequency.push_back(c);
   }
-  // A column named exactly frequency_hz is the frequency even beside others that say Hz (a
-  // standard error, a peak's position): evovox's own tables (modal-fit) are read that way.
-  if (exact_frequency >= 0) named_frequency.assign(1, exact_frequency);
+  const std::vector<int> named_frequency = detail::frequency_columns(names);
   if (peak >= 0 && mode < 0) {
     // Numbering the peaks a test showed is not numbering the model's modes: a test that missed
     // a mode would shift every later one, and the fit would be of the wrong modes.
