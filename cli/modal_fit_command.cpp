@@ -67,7 +67,8 @@ int run_modal_fit(ModalFitSettings& s) {
   const resonance::MeasuredFrf frf = resonance::load_measured_frf(s.frf, s.quantity);
   const resonance::ModalFitSummary r = resonance::fit_modes(frf, s.options);
   if (r.status == resonance::ModalFitStatus::kNoPeaks || r.status == resonance::ModalFitStatus::kFailed) {
-    std::fprintf(stderr, "evovox: modal fit %s: %s\n", std::string(core::name_of(r.status)).c_str(), r.message.c_str());
+    std::fprintf(stderr, "evovox: modal fit %s: %s: %s\n", std::string(core::name_of(r.status)).c_str(), s.frf.c_str(),
+                 r.message.c_str());
     return kExitComputationFailed;
   }
   if (!s.mode_numbers.empty() && s.mode_numbers.size() != r.modes.size()) {

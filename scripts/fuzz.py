@@ -65,6 +65,10 @@ KINDS = {
     "targets-json": (["targets/targets.json"], None, "profile --shape 8x4 --modes 3 --targets {in}"),
     "measured": (["measured/measured.txt", "measured/measured-modes.csv"], None,
                  "calibrate --layout " + os.path.join(CORPUS, "layout/beam.json") + " --measured {in} --fit E --out {tmp}.json"),
+    # A measured response: evovox's own receptance, and an analyser's magnitude/phase export.
+    "frf": (["frf/hammer.csv"], None, "modal-fit {in} --out {tmp}.csv --write-model {tmp}-model.csv"),
+    "frf-analyser": (["frf/analyser.csv"], None,
+                     "modal-fit {in} --quantity accelerance --mode-numbers 1,2,4 --out {tmp}.csv"),
     # Another tool's file, and one evovox wrote (its Evovox block: settling, model, revision).
     "vxa": (["vxa/robot.vxa", "vxa/evovox-revision.vxa"], None, "simulate {in} --cycles 1"),
     # Without --cycles: the file's stop time (0.5 s, two cycles) sets what is measured.

@@ -271,7 +271,7 @@ TEST(Cli, ModalFitTurnsAHammerTestIntoCalibratesTable) {
   expect_refused("modal-fit " + (dir / "unnamed.csv").string(), "give --quantity");
   const CliRun between = run("modal-fit " + hammer + " --band 35000:40000");
   EXPECT_EQ(between.exit_code, 1) << between.output;  // no resonance there: a status, not bad input
-  EXPECT_NE(between.output.find("modal fit no_peaks"), std::string::npos) << between.output;
+  EXPECT_NE(between.output.find("modal fit no_peaks: " + hammer + ": "), std::string::npos) << between.output;
   std::filesystem::remove_all(dir);
 }
 

@@ -13,6 +13,9 @@
 #include <gtest/gtest.h>
 
 #include "evovox/fem/forced_response.h"
+#include "evovox/fem/modal_model.h"
+#include "evovox/materials/material_library.h"
+#include "evovox/materials/voxel_layout.h"
 #include "evovox/resonance/measured_frf.h"
 #include "evovox/resonance/modal_fit.h"
 #include "support/errors.h"
@@ -103,6 +106,33 @@ TEST_P(ExactResponse, RecoversEveryModalParameter) {
   EXPECT_LT(r.rms_relative_residual, 1e-9);
   EXPECT_GT(r.initial_rms_relative_residual, 1e-3);
   EXPECT_LT(r.points, frf.frequency_hz.size());
+}
+
+// A grid coarser than the peaks, as `modes --frf` gives by default: the stiff 40x4 beam's tip
+// receptance at 400 points from 0 Hz to its fifth mode (91 Hz steps; mode 1's half-power
+// half-width is 25 Hz, so three of them hold one point either side of the top). Each window
+// keeps four points either side, enough for its mode and its background: with one, the fit took
+// 58 iterations to put mode 1 6e-5 off and its damping 10 % off (measured 2026-12-25).
+TEST(ModalFit, GridCoarserThanThePeaks) {
+  const VoxelLayout beam({40, 4, 1}, 1e-3, MaterialIndex{2});
+  fem::ModalModel model(beam, MaterialLibrary::builtin("paper-two"), {}, {}, fem::ModalOptions{.mode_count = 5});
+  const fem::ModalResult modes = model.solve(beam);
+  ASSERT_TRUE(modes.ok()) << modes.message;
+  MeasuredFrf frf;
+  frf.origin = "40x4";
+  for (int k = 0; k < 400; ++k) frf.frequency_hz.push_back(modes.frequencies_hz.back() * k / 399.0);
+  const std::size_t tip = fem::nearest_node(model.mesh(), {0.04, 0.002, 0.0}) * 2 + 1;
+  for (const auto& h : fem::receptance(model.mesh(), modes, tip, tip, frf.frequency_hz)) frf.value.push_back(h);
+  const resonance::ModalFitSummary r = resonance::fit_modes(frf, {});
+  ASSERT_EQ(r.status, ModalFitStatus::kConverged) << r.message;
+  EXPECT_LT(r.iterations, 30);
+  // The bending modes 1, 2 and 4 stand out (3 is the extension mode, 5 the band's last point).
+  ASSERT_EQ(r.modes.size(), 3u);
+  const int shown[] = {0, 1, 3};
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_NEAR(r.modes[i].frequency_hz / modes.frequencies_hz[shown[i]], 1.0, 1e-5) << "mode " << shown[i] + 1;
+    EXPECT_NEAR(r.modes[i].damping_ratio / 0.02, 1.0, 1e-3) << "mode " << shown[i] + 1;
+  }
 }
 
 // Modes outside the fit (one above the band, a free part's rigid-body mass line below it) are

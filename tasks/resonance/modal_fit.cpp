@@ -310,6 +310,7 @@ struct PeakFit {
 };
 
 constexpr double kMinOwnShare = 0.1;
+constexpr std::size_t kMinWindowSide = 4;
 
 PeakFit fit_peaks(const std::vector<Point>& band_points, const std::vector<Peak>& peaks, const ModalFitOptions& options,
                   const MeasuredFrf& frf, bool last_round, ModalFitSummary& summary) {
@@ -322,10 +323,13 @@ PeakFit fit_peaks(const std::vector<Point>& band_points, const std::vector<Peak>
   std::vector<IdentifiedMode> start;
   for (const Peak& p : peaks) {
     IdentifiedMode m = starting_mode(band_points, p);
-    // The window: `window_half_widths` half-power half-widths either side of the peak, and at
-    // least the peak's three points, within the band.
+    // The window: `window_half_widths` half-power half-widths either side of the peak, within
+    // the band, and at least kMinWindowSide points either side of the top: on a grid coarser
+    // than the peak its eight parameters (the mode's and the background's) need the points.
+    const std::size_t below = p.index - std::min(p.index, kMinWindowSide);
+    const std::size_t above = std::min(band_points.size() - 1, p.index + kMinWindowSide);
     const double half = std::max(options.window_half_widths * m.damping_ratio * m.frequency_hz,
-                                 1.0001 * std::max(m.peak_hz - band_points[p.index - 1].hz, band_points[p.index + 1].hz - m.peak_hz));
+                                 1.0001 * std::max(m.peak_hz - band_points[below].hz, band_points[above].hz - m.peak_hz));
     m.window_low_hz = std::max(summary.low_hz, m.peak_hz - half);
     m.window_high_hz = std::min(summary.high_hz, m.peak_hz + half);
     start.push_back(m);

@@ -56,13 +56,13 @@ struct ModalFitOptions {
   // its neighbour on the tuned beam (docs/tuning.md). Allowed: > 1.
   double min_prominence = 1.25;
   // The points fitted: those within this many half-power half-widths (zeta_r f_r, from the
-  // starting values) of a peak, and at least the peak's own three. 3 keeps each mode's response
+  // starting values) of a peak, and at least four either side of its top. 3 keeps each mode's response
   // down to about a third of its height; wider windows let more of the modes outside the fit
   // in, narrower ones less of the measurement. Allowed: 1..1000.
   double window_half_widths = 3.0;
   // Fit a background B_g in each window (false: the modes fitted are the whole response).
   bool background_terms = true;
-  int max_iterations = 50;  // a fit from the peaks' starting values takes 5-15
+  int max_iterations = 100;  // from the peaks' starting values a fit takes 5-15
 
   // The band ordered and non-negative, a count in 0..kMaxFittedModes, a prominence above 1 and
   // finite, a window in range, iterations in 1..10 000; the message names the command's option
