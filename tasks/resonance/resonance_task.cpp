@@ -320,8 +320,6 @@ std::vector<double> generate_profile(const FrequencyBounds& bounds, std::uint64_
 
 namespace {
 
-bool is_number(const std::string& field, double* value) { return parse_number_field(field, value); }
-
 using detail::lower_case;
 
 // CSV or whitespace-separated text. Without a header every number is a frequency, in reading
@@ -338,7 +336,7 @@ std::vector<std::pair<long, double>> load_target_text(const std::string& text, c
   const auto at_line = [&](int line) { return origin + ": line " + std::to_string(line) + ": "; };
   double value = 0.0;
   const bool header = !rows.empty() && std::none_of(rows.front().second.begin(), rows.front().second.end(),
-                                                    [&](const std::string& f) { return is_number(f, &value); });
+                                                    [&](const std::string& f) { return parse_number_field(f, &value); });
   std::vector<std::pair<long, double>> targets;
   *headerless_table = !header && rows.size() >= 2 && rows.front().second.size() >= 2 &&
                       std::all_of(rows.begin(), rows.end(),
@@ -346,7 +344,7 @@ std::vector<std::pair<long, double>> load_target_text(const std::string& text, c
   if (!header) {
     for (const auto& [line, cells] : rows) {
       for (const std::string& field : cells) {
-        if (!is_number(field, &value)) throw InputError(at_line(line) + "'" + field + "' is not a number");
+        if (!parse_number_field(field, &value)) throw InputError(at_line(line) + "'" + field + "' is not a number");
         targets.emplace_back(static_cast<long>(targets.size()) + 1, value);
       }
     }
@@ -388,14 +386,14 @@ std::vector<std::pair<long, double>> load_target_text(const std::string& text, c
     }
     for (std::size_t c = 0; c < cells.size(); ++c) {
       const bool needed = static_cast<int>(c) == frequency || static_cast<int>(c) == mode;
-      if (needed && !is_number(cells[c], &value)) {
+      if (needed && !parse_number_field(cells[c], &value)) {
         throw InputError(at_line(line) + "column '" + names[c] + "': '" + cells[c] + "' is not a number");
       }
     }
-    is_number(cells[frequency], &value);
+    parse_number_field(cells[frequency], &value);
     double m = static_cast<double>(r);
     if (mode >= 0) {
-      is_number(cells[mode], &m);
+      parse_number_field(cells[mode], &m);
       const double highest = allow_gaps ? 1000.0 : static_cast<double>(rows.size() - 1);
       if (m != std::floor(m) || m < 1 || m > highest) {
         throw InputError(at_line(line) + "column '" + names[mode] + "': " + cells[mode] +

@@ -52,13 +52,14 @@ struct ModalFitOptions {
   int mode_count = 0;
   // A peak's prominence is its magnitude over the higher of the two lowest magnitudes that
   // separate it from a higher point on either side (or from the band's end): 1.25 is about 2 dB,
-  // far above the local maxima a percent of noise makes, and below a mode 1 000 times weaker than
-  // its neighbour on the tuned beam (docs/tuning.md). Allowed: > 1.
+  // above the local maxima a percent of noise makes (tests/test_modal_fit.cpp, eight seeds). A
+  // mode too weak to make a local maximum of its own is found at no prominence (the tuned beam's
+  // modes 3 and 6 struck along y, 180 and 1 700 times weaker than mode 2). Allowed: > 1.
   double min_prominence = 1.25;
   // The points fitted: those within this many half-power half-widths (zeta_r f_r, from the
-  // starting values) of a peak, and at least four either side of its top. 3 keeps each mode's response
-  // down to about a third of its height; wider windows let more of the modes outside the fit
-  // in, narrower ones less of the measurement. Allowed: 1..1000.
+  // starting values) of a peak, and at least four either side of its top. 3 keeps each mode's
+  // response down to about a third of its height; wider windows let more of the modes outside
+  // the fit in, narrower ones less of the measurement. Allowed: 1..1000.
   double window_half_widths = 3.0;
   // Fit a background B_g in each window (false: the modes fitted are the whole response).
   bool background_terms = true;
