@@ -135,6 +135,38 @@ void BM_ModalFitHammer50k(benchmark::State& state) {
 }
 BENCHMARK(BM_ModalFitHammer50k)->Unit(benchmark::kMillisecond);
 
+// The same hammer test with the accelerometer roved over the top edge: ten points, each
+// 50 000 points of accelerance, fitted together (modal-fit with ten files: one frequency and
+// damping per mode, a modal constant per point); the standard errors' sparse QR included.
+void BM_ModalFitTenResponses50k(benchmark::State& state) {
+  const MaterialLibrary library = MaterialLibrary::builtin("paper-two");
+  const VoxelLayout layout(GridSize{40, 10, 1}, 1e-3, MaterialIndex{2});
+  fem::ModalModel model(layout, library, {}, {}, fem::ModalOptions{.mode_count = 12});
+  const fem::ModalResult modes = model.solve(layout);
+  if (!modes.ok()) state.SkipWithError(modes.message.c_str());
+  std::vector<double> grid;
+  for (int k = 1; k <= 50000; ++k) grid.push_back(k);
+  const std::size_t corner = fem::nearest_node(model.mesh(), {0.04, 0.01, 0.0}) * 2 + 1;
+  std::vector<resonance::MeasuredFrf> frfs;
+  for (int p = 1; p <= 10; ++p) {
+    const std::size_t at = fem::nearest_node(model.mesh(), {0.004 * p, 0.01, 0.0}) * 2 + 1;
+    resonance::MeasuredFrf frf;
+    frf.quantity = resonance::FrfQuantity::kAccelerance;
+    frf.frequency_hz = grid;
+    const std::vector<std::complex<double>> h = fem::receptance(model.mesh(), modes, at, corner, grid);
+    for (std::size_t k = 0; k < h.size(); ++k) frf.value.push_back(-std::pow(2.0 * std::numbers::pi * grid[k], 2) * h[k]);
+    frfs.push_back(std::move(frf));
+  }
+  std::size_t fitted = 0;
+  for (auto _ : state) {
+    const resonance::ModalFitSummary r = resonance::fit_modes(frfs, {});
+    if (r.status != resonance::ModalFitStatus::kConverged) state.SkipWithError(r.message.c_str());
+    fitted = r.modes.size();
+  }
+  state.counters["modes"] = static_cast<double>(fitted);
+}
+BENCHMARK(BM_ModalFitTenResponses50k)->Unit(benchmark::kMillisecond);
+
 }  // namespace
 
 BENCHMARK_MAIN();

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -12,11 +13,13 @@
 
 #include "commands.h"
 #include "number_checks.h"
+#include "option_use.h"
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/grading.h"
 #include "evovox/materials/input_error.h"
 #include "evovox/resonance/calibration.h"
 #include "evovox/resonance/resonance_task.h"
+#include "evovox/resonance/shape_calibration.h"
 #include "evovox/runs/clamp_spec.h"
 
 namespace evovox::cli {
@@ -26,6 +29,9 @@ struct CalibrateSettings {
   std::string layout;
   std::string materials;
   std::string measured;
+  std::string shapes;
+  double min_mac = 0.9;
+  int model_modes = 0;  // 0: twice the measured modes
   std::vector<std::string> fit{"E"};
   std::vector<std::string> fit_materials;
   std::optional<double> mass_kg;
@@ -34,6 +40,46 @@ struct CalibrateSettings {
   std::string out = "calibrated-materials.json";
   bool json = false;
 };
+
+// The pairs of measured and model modes, and how well the points tell the model's modes apart.
+void print_correlation(const char* title, const resonance::MeasuredShapes& shapes, const resonance::ModeCorrelation& c) {
+  std::printf("pairs by shape %s (%zu points):\n", title, shapes.points.size());
+  std::printf("%9s %14s  %5s %14s %8s\n", "measured", "frequency (Hz)", "mode", "model (Hz)", "MAC");
+  for (const resonance::ModePair& p : c.pairs) {
+    std::printf("%9zu %14.3f  %5d %14.3f %8.4f\n", p.measured + 1, p.measured_hz, p.model_mode, p.model_hz, p.mac);
+  }
+  for (const std::size_t i : c.unpaired) {
+    double best = 0.0;
+    Eigen::Index at = 0;
+    if (c.mac.cols() > 0) best = c.mac.row(static_cast<Eigen::Index>(i)).maxCoeff(&at);
+    std::printf("%9zu %14.3f  unpaired (largest MAC %.3f, with mode %d)\n", i + 1, shapes.modes[i].frequency_hz, best,
+                static_cast<int>(at) + 1);
+  }
+  std::printf("the model's modes most alike at these points: %d and %d (MAC %.3f)\n", c.most_alike_modes[0],
+              c.most_alike_modes[1], c.largest_auto_mac);
+}
+
+nlohmann::json correlation_json(const resonance::MeasuredShapes& shapes, const resonance::ModeCorrelation& c) {
+  nlohmann::json pairs = nlohmann::json::array();
+  for (const resonance::ModePair& p : c.pairs) {
+    pairs.push_back({{"measured", p.measured + 1}, {"measured_hz", p.measured_hz}, {"mode", p.model_mode},
+                     {"model_hz", p.model_hz}, {"mac", p.mac}});
+  }
+  nlohmann::json unpaired = nlohmann::json::array();
+  for (const std::size_t i : c.unpaired) unpaired.push_back({{"measured", i + 1}, {"measured_hz", shapes.modes[i].frequency_hz}});
+  nlohmann::json mac = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < c.mac.rows(); ++i) {
+    std::vector<double> row(static_cast<std::size_t>(c.mac.cols()));
+    for (Eigen::Index r = 0; r < c.mac.cols(); ++r) row[static_cast<std::size_t>(r)] = c.mac(i, r);
+    mac.push_back(row);
+  }
+  return {{"pairs", pairs},
+          {"unpaired", unpaired},
+          {"mac", mac},
+          {"points", shapes.points.size()},
+          {"largest_model_auto_mac", c.largest_auto_mac},
+          {"most_alike_model_modes", c.most_alike_modes}};
+}
 
 int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
   // 1. The part, its nominal library and how it was held.
@@ -54,12 +100,25 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
                        "calibrate fits the materials of a part printed with one material per voxel");
   setup.conditions = runs::parse_clamps(s.clamp, {0.0, 0.0, 0.0}, "--clamp");
   setup.mesh.plane_model = s.plane_strain ? fem::PlaneModel::kPlaneStrain : fem::PlaneModel::kPlaneStress;
-  // A table's mode column may leave out modes the test did not show.
-  resonance::NumberedFrequencies measured = resonance::load_numbered_frequencies(s.measured, "measured frequency");
-  setup.measured_hz = std::move(measured.hz);
-  setup.measured_modes = std::move(measured.modes);
+  if (s.measured.empty() == s.shapes.empty()) {
+    throw InputError("calibrate: give the measured modes either as frequencies (--measured FILE) or as shapes "
+                     "(--shapes FILE, from modal-fit --shapes), not both and not neither");
+  }
+  refuse_if_given(command, {"--min-mac", "--model-modes"}, s.shapes.empty(),
+                  "pairs measured mode shapes with the model's, and --measured gives frequencies with mode numbers "
+                  "(give --shapes FILE from modal-fit --shapes)");
+  std::optional<resonance::MeasuredShapes> shapes;
+  if (!s.shapes.empty()) {
+    shapes = resonance::load_measured_shapes(s.shapes);
+    setup.measured_origin = "--shapes " + s.shapes;
+  } else {
+    // A table's mode column may leave out modes the test did not show.
+    resonance::NumberedFrequencies measured = resonance::load_numbered_frequencies(s.measured, "measured frequency");
+    setup.measured_hz = std::move(measured.hz);
+    setup.measured_modes = std::move(measured.modes);
+    setup.measured_origin = "--measured " + s.measured;
+  }
   setup.measured_mass_kg = s.mass_kg;
-  setup.measured_origin = "--measured " + s.measured;
 
   // 2. What to fit.
   resonance::CalibrationOptions options;
@@ -71,9 +130,26 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
     options.materials.push_back(static_cast<MaterialIndex>(*index));
   }
 
-  // 3. The fit, then the calibrated library and the report.
+  // 3. The pairs (by shape), the fit, then the calibrated library and the report.
   prepare_output_file(s.out, "--out");
-  const resonance::CalibrationResult r = resonance::calibrate(setup, options);
+  std::optional<resonance::ShapeCalibration> paired;
+  if (shapes) {
+    resonance::ModeCorrelationOptions correlation;
+    correlation.min_mac = s.min_mac;
+    const int model_modes = s.model_modes > 0 ? s.model_modes : 2 * static_cast<int>(shapes->modes.size());
+    paired = resonance::calibrate_with_shapes(setup, *shapes, options, correlation, model_modes);
+    const resonance::ShapeCalibrationStatus st = paired->status;
+    if (st == resonance::ShapeCalibrationStatus::kTooFewPairs || st == resonance::ShapeCalibrationStatus::kSolveFailed ||
+        st == resonance::ShapeCalibrationStatus::kFitFailed) {
+      if (!s.json) print_correlation("with the nominal materials", *shapes, paired->nominal);
+      std::fprintf(stderr, "evovox: calibration %s: %s: %s\n", std::string(core::name_of(st)).c_str(), s.shapes.c_str(),
+                   paired->message.c_str());
+      return kExitComputationFailed;
+    }
+    setup.measured_hz.clear();
+    for (const resonance::ModePair& p : paired->fitted) setup.measured_hz.push_back(p.measured_hz);
+  }
+  const resonance::CalibrationResult r = paired ? paired->result : resonance::calibrate(setup, options);
   if (r.status == resonance::CalibrationStatus::kFailed) {
     std::fprintf(stderr, "evovox: calibration failed: %s\n", r.message.c_str());
     return kExitComputationFailed;
@@ -100,7 +176,7 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
                      {"model_hz", r.model_hz[i]},
                      {"relative_residual", r.relative_residuals[i]}});
   }
-  const nlohmann::json doc{{"status", std::string(core::name_of(r.status))},
+  nlohmann::json doc{{"status", std::string(core::name_of(r.status))},
                            {"message", r.message},
                            {"parameters", parameters},
                            {"modes", modes},
@@ -112,9 +188,23 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
                            {"modal_solves", r.solves},
                            {"seconds", r.seconds},
                            {"calibrated_library", write_library ? nlohmann::json(s.out) : nlohmann::json(nullptr)}};
+  if (paired) {
+    doc["pairing"] = {{"status", std::string(core::name_of(paired->status))},
+                      {"message", paired->message},
+                      {"fits", paired->rounds},
+                      {"min_mac", s.min_mac},
+                      {"nominal", correlation_json(*shapes, paired->nominal)},
+                      {"calibrated", correlation_json(*shapes, paired->calibrated)}};
+  }
   if (s.json) {
     std::cout << doc.dump(2) << "\n";
   } else {
+    if (paired) {
+      print_correlation("with the nominal materials", *shapes, paired->nominal);
+      print_correlation("with the calibrated materials", *shapes, paired->calibrated);
+      std::printf("pairing %s after %d fit%s: %s\n", std::string(core::name_of(paired->status)).c_str(), paired->rounds,
+                  paired->rounds == 1 ? "" : "s", paired->message.c_str());
+    }
     std::printf("calibration %s after %d iterations, %d modal solves, %.2f s (%s)\n",
                 std::string(core::name_of(r.status)).c_str(), r.iterations, r.solves, r.seconds, r.message.c_str());
     std::printf("%-16s %-8s %16s %16s %16s\n", "material", "field", "nominal", "estimate", "std. error");
@@ -139,7 +229,8 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
       std::printf("no calibrated library written: an estimate at its bound is not a fit\n");
     }
   }
-  return r.status == resonance::CalibrationStatus::kConverged ? kExitSuccess : kExitComputationFailed;
+  const bool pairs_settled = !paired || paired->status == resonance::ShapeCalibrationStatus::kCalibrated;
+  return r.status == resonance::CalibrationStatus::kConverged && pairs_settled ? kExitSuccess : kExitComputationFailed;
 }
 
 }  // namespace
@@ -150,8 +241,14 @@ Action register_calibrate_command(CLI::App& app) {
   cmd->add_option("--layout", s->layout, "Layout JSON of the printed part")->required()->check(CLI::ExistingFile);
   cmd->add_option("--materials", s->materials, "Nominal library (default: the layout's own; required for a layout that records none)");
   cmd->add_option("--measured", s->measured, "Measured frequencies (Hz): of modes 1..n (a list, CSV/text or JSON), or a table with a header naming a Hz column and a mode column, which may leave out modes the test did not show")
-      ->required()
       ->check(CLI::ExistingFile);
+  cmd->add_option("--shapes", s->shapes,
+                  "Measured mode shapes (modal-fit --shapes): each measured mode is paired with the model mode of the "
+                  "largest MAC at the points measured, instead of --measured's mode numbers")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--min-mac", s->min_mac, "With --shapes: the MAC a pair needs (0.9: the same mode)")->capture_default_str();
+  cmd->add_option("--model-modes", s->model_modes,
+                  "With --shapes: how many of the model's modes to pair with (default: twice the measured modes)");
   cmd->add_option("--fit", s->fit, "Fields to fit, comma separated: E, density, poisson")->delimiter(',')->capture_default_str();
   cmd->add_option("--fit-materials", s->fit_materials, "Materials to fit, by name (default: every material the part uses)")
       ->delimiter(',');

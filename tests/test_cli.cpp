@@ -275,6 +275,65 @@ TEST(Cli, ModalFitTurnsAHammerTestIntoCalibratesTable) {
   std::filesystem::remove_all(dir);
 }
 
+// modal-fit of several points (a roving accelerometer) writes the modes' shapes; calibrate
+// --shapes pairs them with the model's modes by MAC, with no mode numbers from the user, and gives
+// the printed modulus back; options that do not go together are refused.
+TEST(Cli, ModalFitOfSeveralPointsPairsByShapeForCalibrate) {
+  const auto dir = evovox::test::fresh_directory("cli-modal-shapes");
+  const std::string layout = std::string(EVOVOX_SOURCE_DIR) + "/data/layouts/checker-40x10.json";
+  std::ofstream(dir / "printed.json") << R"({"name": "printed", "materials": [
+      {"name": "soft", "youngs_modulus_pa": 1.0e9, "poisson_ratio": 0.3, "density_kg_per_m3": 1000.0},
+      {"name": "stiff", "youngs_modulus_pa": 1.05e10, "poisson_ratio": 0.3, "density_kg_per_m3": 1000.0}]})";
+  std::string files, points;
+  for (int k = 1; k <= 4; ++k) {
+    const std::string at = std::to_string(0.01 * k).substr(0, 4) + ",0.01";
+    const std::string file = (dir / ("p" + std::to_string(k) + ".csv")).string();
+    const CliRun measured = run("modes --layout " + layout + " --materials " + (dir / "printed.json").string() +
+                                " --modes 6 --frf " + file + " --force-at 0.04,0.01 --response-at " + at +
+                                " --frf-range 0:40000 --frf-points 8001");
+    ASSERT_EQ(measured.exit_code, 0) << measured.output;
+    files += " " + file;
+    points += " --response-at " + at + ":y";
+  }
+  const std::string shapes = (dir / "shapes.csv").string();
+  const CliRun fit = run("modal-fit" + files + points + " --shapes " + shapes + " --json");
+  ASSERT_EQ(fit.exit_code, 0) << fit.output;
+  const auto doc = nlohmann::json::parse(fit.output);
+  ASSERT_EQ(doc["modes"].size(), 4u);
+  EXPECT_EQ(doc["files"].size(), 4u);
+  EXPECT_EQ(doc["modes"][0]["responses"].size(), 4u);
+  EXPECT_EQ(evovox::test::read_file(shapes).rfind("peak,frequency_hz,damping_ratio,response,x_m,y_m,z_m,direction,", 0), 0u);
+  const CliRun calibrated = run("calibrate --layout " + layout + " --materials paper-two --fit E --fit-materials stiff --json " +
+                                "--out " + (dir / "calibrated.json").string() + " --shapes " + shapes);
+  ASSERT_EQ(calibrated.exit_code, 0) << calibrated.output;
+  const auto report = nlohmann::json::parse(calibrated.output);
+  EXPECT_NEAR(report["parameters"][0]["estimate"].get<double>() / 1.05e10, 1.0, 1e-4);
+  // Struck along y the part shows its bending modes 1, 2, 4 and 5, and the shapes say which.
+  const auto& pairs = report["pairing"]["nominal"]["pairs"];
+  ASSERT_EQ(pairs.size(), 4u) << report.dump(1);
+  const int shown[] = {1, 2, 4, 5};
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(pairs[i]["mode"], shown[i]);
+    EXPECT_GT(pairs[i]["mac"].get<double>(), 0.99);
+  }
+  EXPECT_EQ(report["pairing"]["status"], "calibrated");
+
+  using evovox::test::expect_refused;
+  const std::string first = (dir / "p1.csv").string();
+  expect_refused("modal-fit" + files + " --shapes " + shapes, "--shapes: give the point and direction of each response");
+  expect_refused("modal-fit" + files + " --response-at 0.01,0.01:y --shapes " + shapes,
+                 "--response-at is given 1 times for 4 responses");
+  expect_refused("modal-fit " + first + " --response-at 0.01,0.01 --shapes " + shapes, "--response-at '0.01,0.01': allowed X,Y[,Z]:DIR");
+  expect_refused("modal-fit " + first + " --response-at 0.01,0.01:y --shapes " + shapes, "--shapes: one response has no shape");
+  const std::string calibrate = "calibrate --layout " + layout + " --materials paper-two --fit E";
+  expect_refused(calibrate, "give the measured modes either as frequencies (--measured FILE) or as shapes");
+  expect_refused(calibrate + " --shapes " + shapes + " --measured " + shapes, "not both and not neither");
+  expect_refused(calibrate + " --measured " + shapes + " --min-mac 0.8", "--min-mac: pairs measured mode shapes");
+  expect_refused(calibrate + " --shapes " + shapes + " --min-mac 0", "--min-mac 0: allowed a MAC in (0, 1]");
+  expect_refused(calibrate + " --shapes " + shapes + " --model-modes 2", "--model-modes 2: allowed 4");
+  std::filesystem::remove_all(dir);
+}
+
 // A graded layout's masses follow the density rule: half-way between two densities, the totals
 // are the mean of the two ungraded parts'.
 TEST(Cli, EffectiveMassesOfAGradedLayoutWeighItsDensities) {

@@ -36,7 +36,8 @@ IdentifiedMode mode(double hz, double zeta, std::complex<double> constant) {
   IdentifiedMode m;
   m.frequency_hz = hz;
   m.damping_ratio = zeta;
-  m.modal_constant = constant;
+  m.responses.resize(1);
+  m.responses[0].modal_constant = constant;
   return m;
 }
 
@@ -52,7 +53,7 @@ std::vector<IdentifiedMode> four_modes(double zeta) {
 // Gaussian noise of `noise` (rms of |e| / |H|).
 MeasuredFrf synthetic(const std::vector<IdentifiedMode>& modes, std::complex<double> upper, std::complex<double> lower,
                       FrfQuantity quantity, double low_hz, double high_hz, double step_hz, double noise = 0.0,
-                      unsigned seed = 1) {
+                      unsigned seed = 1, std::size_t response = 0) {
   MeasuredFrf frf;
   frf.quantity = quantity;
   frf.origin = "synthetic";
@@ -64,7 +65,7 @@ MeasuredFrf synthetic(const std::vector<IdentifiedMode>& modes, std::complex<dou
     std::complex<double> h = upper - lower / (w * w);
     for (const IdentifiedMode& m : modes) {
       const double wr = kTwoPi * m.frequency_hz;
-      h += m.modal_constant / std::complex<double>(wr * wr - w * w, 2.0 * m.damping_ratio * wr * w);
+      h += m.responses[response].modal_constant / std::complex<double>(wr * wr - w * w, 2.0 * m.damping_ratio * wr * w);
     }
     std::complex<double> v = std::pow(std::complex<double>(0.0, w), n) * h;
     if (noise > 0.0) v *= std::complex<double>(1.0 + gauss(rng), gauss(rng));
@@ -93,15 +94,16 @@ TEST_P(ExactResponse, RecoversEveryModalParameter) {
   for (std::size_t i = 0; i < truth.size(); ++i) {
     EXPECT_NEAR(r.modes[i].frequency_hz / truth[i].frequency_hz, 1.0, 1e-9) << "mode " << i + 1;
     EXPECT_NEAR(r.modes[i].damping_ratio / truth[i].damping_ratio, 1.0, 1e-7) << "mode " << i + 1;
-    EXPECT_LT(std::abs(r.modes[i].modal_constant - truth[i].modal_constant), 1e-7 * std::abs(truth[i].modal_constant))
+    EXPECT_LT(std::abs(r.modes[i].responses[0].modal_constant - truth[i].responses[0].modal_constant),
+              1e-7 * std::abs(truth[i].responses[0].modal_constant))
         << "mode " << i + 1;
     // The starting values come from the peaks: near, not equal.
     EXPECT_NEAR(r.modes[i].peak_hz / truth[i].frequency_hz, 1.0, 0.03) << "mode " << i + 1;
   }
   // Every mode of the response is fitted: the backgrounds vanish.
   for (const IdentifiedMode& m : r.modes) {
-    EXPECT_LT(std::abs(m.background_m_per_n) + std::abs(m.background_slope_m_per_n),
-              1e-7 * std::abs(m.modal_constant) / std::pow(kTwoPi * m.frequency_hz, 2) / m.damping_ratio);
+    EXPECT_LT(std::abs(m.responses[0].background_m_per_n) + std::abs(m.responses[0].background_slope_m_per_n),
+              1e-7 * std::abs(m.responses[0].modal_constant) / std::pow(kTwoPi * m.frequency_hz, 2) / m.damping_ratio);
   }
   EXPECT_LT(r.rms_relative_residual, 1e-9);
   EXPECT_GT(r.initial_rms_relative_residual, 1e-3);
@@ -260,8 +262,8 @@ TEST_P(FemResponse, GivesTheModelsFrequenciesAndDamping) {
     EXPECT_NEAR(r.modes[i].damping_ratio / zeta, 1.0, i < 3 ? 1e-4 : 2e-3) << "mode " << i + 1;
     // A driving point: each constant is phi_i(tip)^2 of the M-normalised shape, real and positive.
     const double phi = beam.modes.mode_shapes(static_cast<Eigen::Index>(beam.tip_dof()), static_cast<Eigen::Index>(i));
-    EXPECT_NEAR(r.modes[i].modal_constant.real() / (phi * phi), 1.0, i < 3 ? 1e-4 : 3e-3) << "mode " << i + 1;
-    EXPECT_LT(std::abs(r.modes[i].modal_constant.imag()), (i < 3 ? 1e-4 : 3e-3) * phi * phi) << "mode " << i + 1;
+    EXPECT_NEAR(r.modes[i].responses[0].modal_constant.real() / (phi * phi), 1.0, i < 3 ? 1e-4 : 3e-3) << "mode " << i + 1;
+    EXPECT_LT(std::abs(r.modes[i].responses[0].modal_constant.imag()), (i < 3 ? 1e-4 : 3e-3) * phi * phi) << "mode " << i + 1;
   }
 }
 
@@ -273,7 +275,7 @@ INSTANTIATE_TEST_SUITE_P(ModalFit, FemResponse,
 
 TEST(ModalFit, ModeCountKeepsTheMostProminentPeaks) {
   std::vector<IdentifiedMode> truth = four_modes(0.02);
-  truth[0].modal_constant *= 0.05;  // a weak mode (a node near the accelerometer)
+  truth[0].responses[0].modal_constant *= 0.05;  // a weak mode (a node near the accelerometer)
   const MeasuredFrf frf = synthetic(truth, {}, {}, FrfQuantity::kReceptance, 20.0, 2000.0, 0.5);
   const resonance::ModalFitSummary all = resonance::fit_modes(frf, {});
   ASSERT_EQ(all.status, ModalFitStatus::kConverged) << all.message;
@@ -381,6 +383,120 @@ TEST(ModalFit, OversizedFitsAreRefusedUpFront) {
 }
 
 // --- the reader ---------------------------------------------------------------------------------
+
+// --- several responses at once (a roving accelerometer) ---------------------------------------
+
+// The four modes seen at three points: each mode's constants differ from point to point (its
+// shape), and the first point lies at a node of mode 1 and near one of mode 4.
+std::vector<IdentifiedMode> four_modes_at_three_points(double zeta) {
+  std::vector<IdentifiedMode> modes = four_modes(zeta);
+  const std::complex<double> shapes[4][3] = {{0.0, 0.6, 1.0}, {1.0, -0.4, 0.8}, {0.5, 1.0, -0.7}, {0.02, -1.0, 0.6}};
+  for (std::size_t r = 0; r < modes.size(); ++r) {
+    const std::complex<double> a = modes[r].responses[0].modal_constant;
+    modes[r].responses.clear();
+    for (const std::complex<double> phi : shapes[r]) {
+      modes[r].responses.emplace_back();
+      modes[r].responses.back().modal_constant = a * phi;
+    }
+  }
+  return modes;
+}
+
+std::vector<MeasuredFrf> responses_of(const std::vector<IdentifiedMode>& modes, FrfQuantity quantity, double noise = 0.0,
+                                      unsigned seed = 1) {
+  std::vector<MeasuredFrf> frfs;
+  for (std::size_t j = 0; j < modes.front().responses.size(); ++j) {
+    frfs.push_back(synthetic(modes, {}, {}, quantity, 20.0, 2000.0, 0.5, noise, seed + 100 * static_cast<unsigned>(j), j));
+    frfs.back().origin = "point-" + std::to_string(j + 1) + ".csv";
+  }
+  return frfs;
+}
+
+class GlobalFit : public ::testing::TestWithParam<FrfQuantity> {};
+
+// One frequency and damping per mode, a constant per mode and point: all of them recovered, and
+// mode 1, at a node of the first point, found through the other two.
+TEST_P(GlobalFit, RecoversSharedModesAndEveryPointsConstants) {
+  const std::vector<IdentifiedMode> truth = four_modes_at_three_points(0.01);
+  const std::vector<MeasuredFrf> frfs = responses_of(truth, GetParam());
+  const resonance::ModalFitSummary r = resonance::fit_modes(frfs, {});
+  ASSERT_EQ(r.status, ModalFitStatus::kConverged) << r.message;
+  ASSERT_EQ(r.modes.size(), truth.size());
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    EXPECT_NEAR(r.modes[i].frequency_hz / truth[i].frequency_hz, 1.0, 1e-9) << "mode " << i + 1;
+    EXPECT_NEAR(r.modes[i].damping_ratio / truth[i].damping_ratio, 1.0, 1e-7) << "mode " << i + 1;
+    ASSERT_EQ(r.modes[i].responses.size(), 3u);
+    double largest = 0.0;
+    for (const auto& a : truth[i].responses) largest = std::max(largest, std::abs(a.modal_constant));
+    for (std::size_t j = 0; j < 3; ++j) {
+      EXPECT_LT(std::abs(r.modes[i].responses[j].modal_constant - truth[i].responses[j].modal_constant), 1e-7 * largest)
+          << "mode " << i + 1 << ", point " << j + 1;
+    }
+    EXPECT_TRUE(r.modes[i].frequency_se_hz.has_value());
+  }
+  EXPECT_LT(r.rms_relative_residual, 1e-9);
+  // The first point alone does not show mode 1: no peak near 120 Hz.
+  const resonance::ModalFitSummary first = resonance::fit_modes(frfs[0], {});
+  for (const IdentifiedMode& m : first.modes) EXPECT_GT(std::abs(m.frequency_hz / 120.0 - 1.0), 0.05) << m.frequency_hz;
+}
+
+INSTANTIATE_TEST_SUITE_P(ModalFit, GlobalFit,
+                         ::testing::Values(FrfQuantity::kReceptance, FrfQuantity::kMobility, FrfQuantity::kAccelerance));
+
+// With noise on every point, the shared frequencies and dampings stay within their standard
+// errors, which are smaller than those of a fit of one point (three times the data).
+TEST(ModalFit, GlobalFitWithNoiseIsWithinItsStandardErrors) {
+  const std::vector<IdentifiedMode> truth = four_modes_at_three_points(0.02);
+  for (unsigned seed = 1; seed <= 4; ++seed) {
+    const std::vector<MeasuredFrf> frfs = responses_of(truth, FrfQuantity::kAccelerance, 0.01, seed);
+    const resonance::ModalFitSummary all = resonance::fit_modes(frfs, {});
+    const resonance::ModalFitSummary last = resonance::fit_modes(frfs[2], {});
+    ASSERT_EQ(all.status, ModalFitStatus::kConverged) << all.message;
+    ASSERT_EQ(all.modes.size(), truth.size()) << "seed " << seed;
+    ASSERT_EQ(last.modes.size(), truth.size()) << "seed " << seed;
+    for (std::size_t i = 0; i < truth.size(); ++i) {
+      ASSERT_TRUE(all.modes[i].frequency_se_hz && all.modes[i].damping_ratio_se) << all.covariance_note;
+      EXPECT_LT(std::abs(all.modes[i].frequency_hz - truth[i].frequency_hz), 4.5 * *all.modes[i].frequency_se_hz)
+          << "seed " << seed << ", mode " << i + 1;
+      EXPECT_LT(std::abs(all.modes[i].damping_ratio - truth[i].damping_ratio), 4.5 * *all.modes[i].damping_ratio_se)
+          << "seed " << seed << ", mode " << i + 1;
+      EXPECT_LT(*all.modes[i].frequency_se_hz, *last.modes[i].frequency_se_hz) << "seed " << seed << ", mode " << i + 1;
+    }
+  }
+}
+
+// A list of one response is the fit of that response, to the last digit.
+TEST(ModalFit, OneResponseInAListIsTheSingleFit) {
+  const MeasuredFrf frf = synthetic(four_modes(0.02), {1e-9, 0.0}, {}, FrfQuantity::kMobility, 20.0, 2000.0, 0.5, 0.01, 3);
+  const resonance::ModalFitSummary one = resonance::fit_modes(frf, {});
+  const resonance::ModalFitSummary list = resonance::fit_modes(std::vector<MeasuredFrf>{frf}, {});
+  ASSERT_EQ(one.modes.size(), list.modes.size());
+  for (std::size_t i = 0; i < one.modes.size(); ++i) {
+    EXPECT_EQ(one.modes[i].frequency_hz, list.modes[i].frequency_hz);
+    EXPECT_EQ(one.modes[i].responses[0].modal_constant, list.modes[i].responses[0].modal_constant);
+    EXPECT_EQ(one.modes[i].frequency_se_hz, list.modes[i].frequency_se_hz);
+  }
+}
+
+// Responses fitted together share one grid and one quantity: others are refused, naming the file.
+TEST(ModalFit, ResponsesOfAnotherGridOrQuantityAreRefused) {
+  const std::vector<IdentifiedMode> truth = four_modes_at_three_points(0.02);
+  std::vector<MeasuredFrf> frfs = responses_of(truth, FrfQuantity::kReceptance);
+  std::vector<MeasuredFrf> other_quantity = frfs;
+  other_quantity[1].quantity = FrfQuantity::kAccelerance;
+  EXPECT_NE(test::input_error_of([&] { resonance::fit_modes(other_quantity, {}); })
+                .find("point-2.csv: quantity accelerance, and point-1.csv: receptance"),
+            std::string::npos);
+  std::vector<MeasuredFrf> other_grid = frfs;
+  other_grid[2].frequency_hz.pop_back();
+  other_grid[2].value.pop_back();
+  EXPECT_NE(test::input_error_of([&] { resonance::fit_modes(other_grid, {}); })
+                .find("point-3.csv: its frequencies are not those of point-1.csv"),
+            std::string::npos);
+  // The model's value of a response the fit does not have is a broken invariant of the caller.
+  const resonance::ModalFitSummary r = resonance::fit_modes(frfs, {});
+  EXPECT_THROW(resonance::modal_model_value(r.modes, FrfQuantity::kReceptance, 100.0, 3), std::invalid_argument);
+}
 
 TEST(MeasuredFrf, ReadsEvovoxsOwnTableAndAnalyserExports) {
   std::string own = "frequency_hz,magnitude_m_per_n,phase_deg,real_m_per_n,imag_m_per_n,accelerance_m_per_s2_per_n\n";

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <memory>
 #include <cmath>
 #include <numbers>
 #include <optional>
@@ -40,16 +41,20 @@ std::complex<double> mode_denominator(double omega_r, double zeta, double omega)
   return {omega_r * omega_r - omega * omega, 2.0 * zeta * omega_r * omega};
 }
 
-// A mode's term A_r / denominator at omega (rad/s), receptance (m/N).
-std::complex<double> mode_term(const IdentifiedMode& m, double omega) {
-  return m.modal_constant / mode_denominator(kTwoPi * m.frequency_hz, m.damping_ratio, omega);
+// A mode's term A_r / denominator at omega (rad/s) in one response, receptance (m/N).
+std::complex<double> mode_term(const IdentifiedMode& m, std::size_t response, double omega) {
+  return m.responses[response].modal_constant / mode_denominator(kTwoPi * m.frequency_hz, m.damping_ratio, omega);
 }
 
-// The two Jacobian rows (real, imaginary part) of one point for a block of four parameters.
-void write_rows(double* rows, const std::complex<double> (&columns)[4]) {
-  for (int c = 0; c < 4; ++c) {
-    rows[c] = columns[c].real();
-    rows[4 + c] = columns[c].imag();
+// Columns `first`.. of the two Jacobian rows (real, imaginary part) of point p in a block
+// `width` parameters wide.
+template <std::size_t N>
+void write_rows(double* block, std::size_t p, std::size_t width, std::size_t first, const std::complex<double> (&columns)[N]) {
+  double* real_row = block + 2 * p * width;
+  double* imag_row = real_row + width;
+  for (std::size_t c = 0; c < N; ++c) {
+    real_row[first + c] = columns[c].real();
+    imag_row[first + c] = columns[c].imag();
   }
 }
 
@@ -59,7 +64,7 @@ std::complex<double> i_omega_power(double omega, int n) {
   return s;
 }
 
-// One point of the band, as the fit sees it.
+// One point of a response in the band, as the fit sees it.
 struct Point {
   double hz = 0.0;
   double omega = 0.0;                 // rad/s
@@ -75,10 +80,8 @@ struct Peak {
   std::size_t left_stop = 0, right_stop = 0;  // where the scan for a higher point stopped
 };
 
-// Local maxima of |measured| that stand out by `min_prominence` (see ModalFitOptions).
-std::vector<Peak> find_peaks(const std::vector<Point>& points, double min_prominence) {
-  std::vector<double> m(points.size());
-  for (std::size_t k = 0; k < points.size(); ++k) m[k] = std::abs(points[k].measured);
+// Local maxima of the magnitudes `m` that stand out by `min_prominence` (see ModalFitOptions).
+std::vector<Peak> find_peaks(const std::vector<double>& m, double min_prominence) {
   std::vector<Peak> peaks;
   for (std::size_t k = 1; k + 1 < m.size(); ++k) {
     if (!(m[k] > m[k - 1] && m[k] >= m[k + 1])) continue;
@@ -97,14 +100,15 @@ std::vector<Peak> find_peaks(const std::vector<Point>& points, double min_promin
   return peaks;
 }
 
-// Starting values of one mode from its peak: frequency (a parabola through log |measured| at the
-// three top points), damping (half-power bandwidth within the peak's own range), modal constant
-// (the height: an isolated mode's receptance at resonance is A / (2 i zeta omega_r^2)).
-IdentifiedMode starting_mode(const std::vector<Point>& points, const Peak& peak) {
+// Starting values of one mode from its peak in the magnitudes `m` at frequencies `hz`: frequency
+// (a parabola through log m at the three top points), damping (half-power bandwidth within the
+// peak's own range), modal constant in each response (the height: an isolated mode's receptance
+// at resonance is A / (2 i zeta omega_r^2)).
+IdentifiedMode starting_mode(const std::vector<double>& hz, const std::vector<double>& m,
+                             const std::vector<std::vector<Point>>& responses, const Peak& peak) {
   const std::size_t k = peak.index;
-  const double x0 = points[k - 1].hz, x1 = points[k].hz, x2 = points[k + 1].hz;
-  const double y0 = std::log(std::abs(points[k - 1].measured)), y1 = std::log(std::abs(points[k].measured)),
-               y2 = std::log(std::abs(points[k + 1].measured));
+  const double x0 = hz[k - 1], x1 = hz[k], x2 = hz[k + 1];
+  const double y0 = std::log(m[k - 1]), y1 = std::log(m[k]), y2 = std::log(m[k + 1]);
   const double denominator = (x0 - x1) * (x0 - x2) * (x1 - x2);
   const double a = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / denominator;
   const double b = (x2 * x2 * (y0 - y1) + x1 * x1 * (y2 - y0) + x0 * x0 * (y1 - y2)) / denominator;
@@ -112,22 +116,20 @@ IdentifiedMode starting_mode(const std::vector<Point>& points, const Peak& peak)
   if (!std::isfinite(top_hz)) top_hz = x1;
   top_hz = std::clamp(top_hz, x0, x2);
 
-  const double top = std::abs(points[k].measured);
-  const double half_power = top / std::sqrt(2.0);
+  const double half_power = m[k] / std::sqrt(2.0);
   const auto crossing = [&](std::size_t from, std::size_t to) {  // interpolated, between points from and to
-    const double m0 = std::abs(points[from].measured), m1 = std::abs(points[to].measured);
-    const double t = (half_power - m0) / (m1 - m0);
-    return points[from].hz + t * (points[to].hz - points[from].hz);
+    const double t = (half_power - m[from]) / (m[to] - m[from]);
+    return hz[from] + t * (hz[to] - hz[from]);
   };
   std::optional<double> low, high;
   for (std::size_t j = k; j > peak.left_stop; --j) {
-    if (std::abs(points[j - 1].measured) <= half_power) {
+    if (m[j - 1] <= half_power) {
       low = crossing(j - 1, j);
       break;
     }
   }
   for (std::size_t j = k; j < peak.right_stop; ++j) {
-    if (std::abs(points[j + 1].measured) <= half_power) {
+    if (m[j + 1] <= half_power) {
       high = crossing(j + 1, j);
       break;
     }
@@ -146,8 +148,12 @@ IdentifiedMode starting_mode(const std::vector<Point>& points, const Peak& peak)
   mode.frequency_hz = top_hz;
   mode.damping_ratio = std::clamp(zeta, 1e-5, 0.3);
   const double omega = kTwoPi * top_hz;
-  const std::complex<double> receptance = points[k].measured / points[k].to_quantity;
-  mode.modal_constant = receptance * (2.0 * kI * mode.damping_ratio * omega * omega);
+  for (const std::vector<Point>& points : responses) {
+    const std::complex<double> receptance = points[k].measured / points[k].to_quantity;
+    ModalResidue start;
+    start.modal_constant = receptance * (2.0 * kI * mode.damping_ratio * omega * omega);
+    mode.responses.push_back(start);
+  }
   return mode;
 }
 
@@ -174,35 +180,40 @@ double window_position(const IdentifiedMode& m, double hz) {
   return (hz - 0.5 * (m.window_low_hz + m.window_high_hz)) / (m.window_high_hz - m.window_low_hz);
 }
 
-// Ceres' view of the model: one parameter block per mode, (f / f0, zeta, Re A / |A0|, Im A / |A0|),
-// then, with background terms, one per window, (b0, b1) / |H0| (real and imaginary parts), each
-// scaled by its starting magnitude so that every parameter is of order one and the solver's
-// tolerances mean the same for all. Residuals: (model - measured) * weight, real and imaginary
-// part of each point.
+// Ceres' view of the model: one parameter block per mode, (f / f0, zeta), shared by the
+// responses, and one per response: (Re A, Im A) / |A0| of every mode, then, with background
+// terms, (b0, b1) / |H0| (real and imaginary parts) of every window; each scaled by its starting
+// magnitude so that every parameter is of order one and the solver's tolerances mean the same
+// for all. One residual block per response: (model - measured) * weight, real and imaginary
+// part of each of its points; it touches the modes' blocks and its own alone, so with several
+// responses Ceres eliminates the responses' blocks first (Schur complement), each on its own.
 struct Scales {
-  std::vector<double> hz;        // f0 of each mode
-  std::vector<double> constant;  // |A0| of each mode
-  std::vector<double> height;    // |H0|, the receptance at each peak (m/N)
+  std::vector<double> hz;                     // f0 of each mode
+  std::vector<std::vector<double>> constant;  // |A0| of each mode, per response
+  std::vector<std::vector<double>> height;    // |H0|, the receptance at each peak (m/N), per response
 };
 
 class FrfCost : public ceres::CostFunction {
  public:
-  FrfCost(const std::vector<Point>& points, const Scales& scales, const std::vector<IdentifiedMode>& windows, bool background)
-      : points_(points), scales_(scales), windows_(windows), background_(background) {
+  FrfCost(const std::vector<Point>& points, std::size_t response, const Scales& scales,
+          const std::vector<IdentifiedMode>& windows, bool background)
+      : points_(points), response_(response), scales_(scales), windows_(windows), background_(background) {
     set_num_residuals(static_cast<int>(2 * points.size()));
-    for (std::size_t r = 0; r < scales.hz.size(); ++r) mutable_parameter_block_sizes()->push_back(4);
-    if (background) {
-      for (std::size_t r = 0; r < scales.hz.size(); ++r) mutable_parameter_block_sizes()->push_back(4);
-    }
+    for (std::size_t r = 0; r < scales.hz.size(); ++r) mutable_parameter_block_sizes()->push_back(2);
+    mutable_parameter_block_sizes()->push_back(static_cast<int>(response_block_size()));
   }
+
+  std::size_t response_block_size() const { return (background_ ? 6 : 2) * scales_.hz.size(); }
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
     const std::size_t modes = scales_.hz.size();
-    if (jacobians) {  // a background block is zero outside its window
-      for (std::size_t b = modes; background_ && b < 2 * modes; ++b) {
-        if (jacobians[b]) std::fill(jacobians[b], jacobians[b] + 2 * points_.size() * 4, 0.0);
-      }
-    }
+    const std::size_t width = response_block_size();
+    const double* y = parameters[modes];
+    const std::vector<double>& constant = scales_.constant[response_];
+    const std::vector<double>& height = scales_.height[response_];
+    double* response_jacobian = jacobians ? jacobians[modes] : nullptr;
+    // A point's row holds the background columns of its own window alone.
+    if (response_jacobian) std::fill(response_jacobian, response_jacobian + 2 * points_.size() * width, 0.0);
     for (std::size_t p = 0; p < points_.size(); ++p) {
       const Point& point = points_[p];
       const double w = point.omega;
@@ -212,28 +223,29 @@ class FrfCost : public ceres::CostFunction {
         const double* x = parameters[r];
         const double omega_r = kTwoPi * scales_.hz[r] * x[0];
         const double zeta = x[1];
-        const std::complex<double> a = scales_.constant[r] * std::complex<double>(x[2], x[3]);
+        const std::complex<double> a = constant[r] * std::complex<double>(y[2 * r], y[2 * r + 1]);
         const std::complex<double> d = mode_denominator(omega_r, zeta, w);
         h += a / d;
         if (jacobians && jacobians[r]) {
           const std::complex<double> dd = -a / (d * d);
-          const std::complex<double> columns[4] = {
-              dd * (2.0 * omega_r + 2.0 * kI * zeta * w) * (kTwoPi * scales_.hz[r]) * factor,
-              dd * (2.0 * kI * omega_r * w) * factor,
-              scales_.constant[r] / d * factor,
-              kI * scales_.constant[r] / d * factor};
-          write_rows(jacobians[r] + 2 * p * 4, columns);
+          const std::complex<double> columns[2] = {dd * (2.0 * omega_r + 2.0 * kI * zeta * w) * (kTwoPi * scales_.hz[r]) * factor,
+                                                   dd * (2.0 * kI * omega_r * w) * factor};
+          write_rows(jacobians[r], p, 2, 0, columns);
+        }
+        if (response_jacobian) {
+          const std::complex<double> columns[2] = {constant[r] / d * factor, kI * constant[r] / d * factor};
+          write_rows(response_jacobian, p, width, 2 * r, columns);
         }
       }
       if (background_) {
         const std::size_t g = static_cast<std::size_t>(point.window);
-        const double* x = parameters[modes + g];
+        const double* b = y + 2 * modes + 4 * g;
         const double u = window_position(windows_[g], point.hz);
-        h += scales_.height[g] * (std::complex<double>(x[0], x[1]) + u * std::complex<double>(x[2], x[3]));
-        if (jacobians && jacobians[modes + g]) {
-          const std::complex<double> columns[4] = {scales_.height[g] * factor, kI * scales_.height[g] * factor,
-                                                   u * scales_.height[g] * factor, kI * u * scales_.height[g] * factor};
-          write_rows(jacobians[modes + g] + 2 * p * 4, columns);
+        h += height[g] * (std::complex<double>(b[0], b[1]) + u * std::complex<double>(b[2], b[3]));
+        if (response_jacobian) {
+          const std::complex<double> columns[4] = {height[g] * factor, kI * height[g] * factor, u * height[g] * factor,
+                                                   kI * u * height[g] * factor};
+          write_rows(response_jacobian, p, width, 2 * modes + 4 * g, columns);
         }
       }
       const std::complex<double> residual = (point.to_quantity * h - point.measured) * point.weight;
@@ -246,15 +258,22 @@ class FrfCost : public ceres::CostFunction {
 
  private:
   const std::vector<Point>& points_;
+  std::size_t response_;
   const Scales& scales_;
   const std::vector<IdentifiedMode>& windows_;
   bool background_;
 };
 
-double rms_weighted(const std::vector<Point>& points, const std::vector<IdentifiedMode>& modes, FrfQuantity quantity) {
+// Over the points of every response.
+double rms_weighted(const std::vector<std::vector<Point>>& responses, const std::vector<IdentifiedMode>& modes,
+                    FrfQuantity quantity) {
   double sum = 0.0;
-  for (const Point& p : points) sum += std::norm((modal_model_value(modes, quantity, p.hz) - p.measured) * p.weight);
-  return std::sqrt(sum / static_cast<double>(points.size()));
+  std::size_t count = 0;
+  for (std::size_t j = 0; j < responses.size(); ++j) {
+    for (const Point& p : responses[j]) sum += std::norm((modal_model_value(modes, quantity, p.hz, j) - p.measured) * p.weight);
+    count += responses[j].size();
+  }
+  return std::sqrt(sum / static_cast<double>(count));
 }
 
 }  // namespace
@@ -283,14 +302,18 @@ bool ModalFitOptions::IsValid(std::string* error) const {
   return true;
 }
 
-std::complex<double> modal_model_value(const std::vector<IdentifiedMode>& modes, FrfQuantity quantity, double frequency_hz) {
+std::complex<double> modal_model_value(const std::vector<IdentifiedMode>& modes, FrfQuantity quantity, double frequency_hz,
+                                       std::size_t response) {
   const double w = kTwoPi * frequency_hz;
   std::complex<double> h = 0.0;
-  for (const IdentifiedMode& m : modes) h += mode_term(m, w);
+  for (const IdentifiedMode& m : modes) {
+    if (response >= m.responses.size()) throw std::invalid_argument("modal_model_value: no such response");
+    h += mode_term(m, response, w);
+  }
   const int g = window_of(modes, frequency_hz);
   if (g >= 0) {
-    const IdentifiedMode& m = modes[static_cast<std::size_t>(g)];
-    h += m.background_m_per_n + window_position(m, frequency_hz) * m.background_slope_m_per_n;
+    const ModalResidue& b = modes[static_cast<std::size_t>(g)].responses[response];
+    h += b.background_m_per_n + window_position(modes[static_cast<std::size_t>(g)], frequency_hz) * b.background_slope_m_per_n;
   }
   return i_omega_power(w, power_of_i_omega(quantity)) * h;
 }
@@ -299,8 +322,8 @@ namespace {
 
 // One fit of the modes of `peaks` (steps 3-5 of fit_modes): fills the summary's modes, points,
 // residuals, iterations and covariance note; `weak` gets, per peak, whether its mode ended
-// explaining less than kMinOwnShare of the response at its own frequency (or at critical
-// damping): a hump of the response between anti-resonances, not a resonance. Unless
+// explaining less than kMinOwnShare of the response at its own frequency in every response (or
+// at critical damping): a hump of the response between anti-resonances, not a resonance. Unless
 // `last_round`, a fit with weak and strong modes is to be done again without the weak ones,
 // and gets no standard errors.
 struct PeakFit {
@@ -312,91 +335,132 @@ struct PeakFit {
 constexpr double kMinOwnShare = 0.1;
 constexpr std::size_t kMinWindowSide = 4;
 
-PeakFit fit_peaks(const std::vector<Point>& band_points, const std::vector<Peak>& peaks, const ModalFitOptions& options,
-                  const MeasuredFrf& frf, bool last_round, ModalFitSummary& summary) {
+// The frequencies (Hz) and the peak indicator of the band: the responses' magnitudes, each
+// relative to its largest, summed.
+struct Band {
+  std::vector<double> hz;
+  std::vector<double> indicator;
+  std::vector<std::vector<Point>> responses;  // [response][point], the same frequencies in each
+};
+
+PeakFit fit_peaks(const Band& band, const std::vector<Peak>& peaks, const ModalFitOptions& options,
+                  const std::vector<MeasuredFrf>& frfs, bool last_round, ModalFitSummary& summary) {
   PeakFit fit;
   const auto finish = [&](ModalFitStatus status, std::string message) {
     fit.status = status;
     fit.message = std::move(message);
     return fit;
   };
+  const std::size_t response_count = band.responses.size();
+  const FrfQuantity quantity = frfs.front().quantity;
   std::vector<IdentifiedMode> start;
   for (const Peak& p : peaks) {
-    IdentifiedMode m = starting_mode(band_points, p);
+    IdentifiedMode m = starting_mode(band.hz, band.indicator, band.responses, p);
     // The window: `window_half_widths` half-power half-widths either side of the peak, within
     // the band, and at least kMinWindowSide points either side of the top: on a grid coarser
     // than the peak its eight parameters (the mode's and the background's) need the points.
     const std::size_t below = p.index - std::min(p.index, kMinWindowSide);
-    const std::size_t above = std::min(band_points.size() - 1, p.index + kMinWindowSide);
+    const std::size_t above = std::min(band.hz.size() - 1, p.index + kMinWindowSide);
     const double half = std::max(options.window_half_widths * m.damping_ratio * m.frequency_hz,
-                                 1.0001 * std::max(m.peak_hz - band_points[below].hz, band_points[above].hz - m.peak_hz));
+                                 1.0001 * std::max(m.peak_hz - band.hz[below], band.hz[above] - m.peak_hz));
     m.window_low_hz = std::max(summary.low_hz, m.peak_hz - half);
     m.window_high_hz = std::min(summary.high_hz, m.peak_hz + half);
     start.push_back(m);
   }
 
   // 3. The points that fit the modes: those in a window, each counting by its error relative
-  // to the size of the response there, the larger of the measured magnitude and the sum of the
+  // to the size of its response there, the larger of the measured magnitude and the sum of the
   // magnitudes of the modes' terms at the starting values. Not the measured magnitude alone:
   // at an anti-resonance the modes' terms cancel, the measured value falls to nearly nothing,
   // and its relative error would let the few points there decide the fit.
-  std::vector<Point> points;
-  for (Point p : band_points) {
-    p.window = window_of(start, p.hz);
-    if (p.window < 0) continue;
-    double size = 0.0;
-    for (const IdentifiedMode& m : start) size += std::abs(mode_term(m, p.omega));
-    p.weight = 1.0 / std::max(std::abs(p.to_quantity) * size, std::abs(p.measured));
-    points.push_back(p);
+  std::vector<std::vector<Point>> points(response_count);
+  summary.points = 0;
+  for (std::size_t j = 0; j < response_count; ++j) {
+    for (Point p : band.responses[j]) {
+      p.window = window_of(start, p.hz);
+      if (p.window < 0) continue;
+      double size = 0.0;
+      for (const IdentifiedMode& m : start) size += std::abs(mode_term(m, j, p.omega));
+      p.weight = 1.0 / std::max(std::abs(p.to_quantity) * size, std::abs(p.measured));
+      points[j].push_back(p);
+    }
+    summary.points += points[j].size();
   }
-  summary.points = points.size();
-  const std::size_t parameter_count = (options.background_terms ? 8 : 4) * start.size();
-  if (2 * points.size() <= parameter_count) {
-    return finish(ModalFitStatus::kFailed, std::to_string(points.size()) + " points in the windows of " +
-                                               std::to_string(start.size()) + " modes, too few for " +
+  const std::size_t modes = start.size();
+  const std::size_t block = (options.background_terms ? 6 : 2) * modes;  // a response's own parameters
+  const std::size_t parameter_count = 2 * modes + response_count * block;
+  if (2 * summary.points <= parameter_count) {
+    return finish(ModalFitStatus::kFailed, std::to_string(summary.points) + " points in the windows of " +
+                                               std::to_string(modes) + " modes, too few for " +
                                                std::to_string(parameter_count) +
                                                " parameters (a grid too coarse for the peaks: widen --window)");
   }
-  const double operations = 2.0 * static_cast<double>(points.size()) * static_cast<double>(parameter_count * parameter_count);
-  if (2.0 * static_cast<double>(points.size()) * static_cast<double>(parameter_count) > kMaxJacobianEntries ||
-      operations > kMaxOperationsPerIteration) {
-    throw InputError(frf.origin + ": " + std::to_string(points.size()) + " points and " + std::to_string(start.size()) +
-                     " modes make a Jacobian of " + format_number(2.0 * points.size() * parameter_count) +
-                     " numbers and " + format_number(operations) + " operations an iteration (allowed: " +
-                     format_number(kMaxJacobianEntries) + " and " + format_number(kMaxOperationsPerIteration) +
+  // Each response's residuals touch the modes' 2 M parameters and its own: the Jacobian Ceres
+  // keeps, and the work of one iteration (its QR, or with several responses the Schur
+  // complement of each response's block, then the modes' system).
+  const double touched = static_cast<double>(2 * modes + block);
+  const double entries = 2.0 * static_cast<double>(summary.points) * touched;
+  const double operations = entries * touched + std::pow(2.0 * static_cast<double>(modes), 3);
+  if (entries > kMaxJacobianEntries || operations > kMaxOperationsPerIteration) {
+    std::string files = frfs.front().origin;
+    if (frfs.size() > 1) files += " and " + std::to_string(frfs.size() - 1) + " more responses";
+    throw InputError(files + ": " + std::to_string(summary.points) + " points and " + std::to_string(modes) +
+                     " modes make a Jacobian of " + format_number(entries) + " numbers and " + format_number(operations) +
+                     " operations an iteration (allowed: " + format_number(kMaxJacobianEntries) + " and " +
+                     format_number(kMaxOperationsPerIteration) +
                      "; narrow --band or --window, or fit fewer modes with --modes)");
   }
-  summary.initial_rms_relative_residual = rms_weighted(points, start, frf.quantity);
+  summary.initial_rms_relative_residual = rms_weighted(points, start, quantity);
 
   // 4. The fit.
   Scales scales;
-  std::vector<std::array<double, 4>> x(start.size()), background(start.size(), {0.0, 0.0, 0.0, 0.0});
-  for (std::size_t r = 0; r < start.size(); ++r) {
+  scales.constant.assign(response_count, {});
+  scales.height.assign(response_count, {});
+  std::vector<std::array<double, 2>> x(modes);
+  std::vector<std::vector<double>> y(response_count, std::vector<double>(block, 0.0));
+  for (std::size_t r = 0; r < modes; ++r) {
     scales.hz.push_back(start[r].frequency_hz);
-    scales.constant.push_back(std::abs(start[r].modal_constant));
-    scales.height.push_back(std::abs(start[r].modal_constant) /
-                            (2.0 * start[r].damping_ratio * std::pow(kTwoPi * start[r].frequency_hz, 2)));
-    x[r] = {1.0, start[r].damping_ratio, start[r].modal_constant.real() / scales.constant[r],
-            start[r].modal_constant.imag() / scales.constant[r]};
+    x[r] = {1.0, start[r].damping_ratio};
+    // A point at a node of a mode starts with a constant near zero; its scale is kept to a
+    // thousandth of the mode's largest so that the parameters stay of order one.
+    double largest = 0.0;
+    for (const ModalResidue& a : start[r].responses) largest = std::max(largest, std::abs(a.modal_constant));
+    for (std::size_t j = 0; j < response_count; ++j) {
+      const std::complex<double> a = start[r].responses[j].modal_constant;
+      const double scale = std::max(std::abs(a), 1e-3 * largest);
+      scales.constant[j].push_back(scale);
+      scales.height[j].push_back(scale / (2.0 * start[r].damping_ratio * std::pow(kTwoPi * start[r].frequency_hz, 2)));
+      y[j][2 * r] = a.real() / scale;
+      y[j][2 * r + 1] = a.imag() / scale;
+    }
   }
   detail::quiet_ceres_logging();
   ceres::Problem::Options problem_options;
   problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
   ceres::Problem problem(problem_options);
   std::vector<double*> blocks;
-  for (auto& block : x) blocks.push_back(block.data());
-  if (options.background_terms) {
-    for (auto& block : background) blocks.push_back(block.data());
+  for (auto& b : x) blocks.push_back(b.data());
+  blocks.push_back(nullptr);
+  for (std::size_t j = 0; j < response_count; ++j) {
+    blocks.back() = y[j].data();
+    problem.AddResidualBlock(new FrfCost(points[j], j, scales, start, options.background_terms), nullptr, blocks);
   }
-  problem.AddResidualBlock(new FrfCost(points, scales, start, options.background_terms), nullptr, blocks);
-  for (std::size_t r = 0; r < x.size(); ++r) {
+  for (std::size_t r = 0; r < modes; ++r) {
     problem.SetParameterLowerBound(x[r].data(), 0, summary.low_hz / scales.hz[r]);
     problem.SetParameterUpperBound(x[r].data(), 0, summary.high_hz / scales.hz[r]);
     problem.SetParameterLowerBound(x[r].data(), 1, kMinDampingRatio);
     problem.SetParameterUpperBound(x[r].data(), 1, kMaxDampingRatio);
   }
   ceres::Solver::Options solver;
-  solver.linear_solver_type = ceres::DENSE_QR;
+  if (response_count == 1) {
+    solver.linear_solver_type = ceres::DENSE_QR;
+  } else {
+    solver.linear_solver_type = ceres::DENSE_SCHUR;
+    auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+    for (auto& b : y) ordering->AddElementToGroup(b.data(), 0);
+    for (auto& b : x) ordering->AddElementToGroup(b.data(), 1);
+    solver.linear_solver_ordering = ordering;
+  }
   solver.max_num_iterations = options.max_iterations;
   solver.function_tolerance = 1e-15;
   solver.parameter_tolerance = 1e-14;
@@ -412,79 +476,124 @@ PeakFit fit_peaks(const std::vector<Point>& band_points, const std::vector<Peak>
 
   // 5. The estimates; the weak modes; standard errors (Ceres' covariance times the residual
   // variance) only for a fit that is kept, not for one that is done again without its weak modes.
-  for (std::size_t r = 0; r < x.size(); ++r) {
+  for (std::size_t r = 0; r < modes; ++r) {
     IdentifiedMode m = start[r];
     m.frequency_hz = scales.hz[r] * x[r][0];
     m.damping_ratio = x[r][1];
-    m.modal_constant = scales.constant[r] * std::complex<double>(x[r][2], x[r][3]);
-    m.background_m_per_n = scales.height[r] * std::complex<double>(background[r][0], background[r][1]);
-    m.background_slope_m_per_n = scales.height[r] * std::complex<double>(background[r][2], background[r][3]);
+    for (std::size_t j = 0; j < response_count; ++j) {
+      ModalResidue& a = m.responses[j];
+      a.modal_constant = scales.constant[j][r] * std::complex<double>(y[j][2 * r], y[j][2 * r + 1]);
+      if (options.background_terms) {
+        const double* b = y[j].data() + 2 * modes + 4 * r;
+        a.background_m_per_n = scales.height[j][r] * std::complex<double>(b[0], b[1]);
+        a.background_slope_m_per_n = scales.height[j][r] * std::complex<double>(b[2], b[3]);
+      }
+    }
     summary.modes.push_back(m);
   }
   // Modes in peak order here (fit.weak follows it); fit_modes sorts them by frequency.
+  const int n = power_of_i_omega(quantity);
   for (const IdentifiedMode& m : summary.modes) {
     const double omega_r = kTwoPi * m.frequency_hz;
-    const double own = std::abs(mode_term(m, omega_r)) * std::abs(i_omega_power(omega_r, power_of_i_omega(frf.quantity)));
-    const double total = std::abs(modal_model_value(summary.modes, frf.quantity, m.frequency_hz));
-    fit.weak.push_back(own < kMinOwnShare * total || m.damping_ratio >= 0.999 * kMaxDampingRatio);
+    double share = 0.0;  // the largest, over the responses, of the mode's part at its frequency
+    for (std::size_t j = 0; j < response_count; ++j) {
+      const double own = std::abs(mode_term(m, j, omega_r)) * std::abs(i_omega_power(omega_r, n));
+      const double total = std::abs(modal_model_value(summary.modes, quantity, m.frequency_hz, j));
+      share = std::max(share, own / total);
+    }
+    fit.weak.push_back(!(share >= kMinOwnShare) || m.damping_ratio >= 0.999 * kMaxDampingRatio);
   }
   const bool refit = !last_round && std::count(fit.weak.begin(), fit.weak.end(), true) > 0 &&
                      std::count(fit.weak.begin(), fit.weak.end(), false) > 0;
   if (!refit) {
-    const std::size_t residual_count = 2 * points.size();
+    const std::size_t residual_count = 2 * summary.points;
     const double variance = 2.0 * ceres_summary.final_cost / static_cast<double>(residual_count - parameter_count);
     ceres::Covariance::Options covariance_options;
-    covariance_options.algorithm_type = ceres::DENSE_SVD;
+    // Ceres' dense SVD takes the SVD of the whole Jacobian: well under a second for one
+    // response of the hammer test (25 000 points, 40 parameters), 30 s for ten (250 000 and
+    // 310). Sparse QR uses the responses' block structure (3.7 s for the ten with Eigen's, 4.5 s
+    // with SuiteSparse's), and refuses a rank-deficient fit as well.
+    const bool dense = response_count == 1;
+    covariance_options.algorithm_type = dense ? ceres::DENSE_SVD : ceres::SPARSE_QR;
+    covariance_options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
     covariance_options.null_space_rank = -1;  // refuse, rather than pseudo-invert, a rank-deficient fit
     ceres::Covariance covariance(covariance_options);
     std::vector<std::pair<const double*, const double*>> pairs;
-    for (auto& block : x) pairs.emplace_back(block.data(), block.data());
+    for (auto& b : x) pairs.emplace_back(b.data(), b.data());
     const bool have_covariance = status != ModalFitStatus::kFailed && covariance.Compute(pairs, &problem);
     summary.covariance_note = have_covariance
-                                  ? "Ceres covariance (dense SVD) times the residual variance " + format_number(variance) +
-                                        " (" + std::to_string(residual_count - parameter_count) + " degrees of freedom)"
+                                  ? std::string("Ceres covariance (") + (dense ? "dense SVD" : "sparse QR") +
+                                        ") times the residual variance " + format_number(variance) + " (" +
+                                        std::to_string(residual_count - parameter_count) + " degrees of freedom)"
                                   : "the fit's Jacobian is rank deficient (two modes on one peak, or a mode the data do "
                                     "not determine): no standard errors";
-    for (std::size_t r = 0; r < x.size() && have_covariance; ++r) {
-      double block_covariance[16];
+    for (std::size_t r = 0; r < modes && have_covariance; ++r) {
+      double block_covariance[4];
       if (!covariance.GetCovarianceBlock(x[r].data(), x[r].data(), block_covariance)) continue;
       summary.modes[r].frequency_se_hz = scales.hz[r] * std::sqrt(std::max(0.0, variance * block_covariance[0]));
-      summary.modes[r].damping_ratio_se = std::sqrt(std::max(0.0, variance * block_covariance[5]));
+      summary.modes[r].damping_ratio_se = std::sqrt(std::max(0.0, variance * block_covariance[3]));
     }
   }
-  summary.rms_relative_residual = rms_weighted(points, summary.modes, frf.quantity);
+  summary.rms_relative_residual = rms_weighted(points, summary.modes, quantity);
   return finish(status, ceres_summary.message);
 }
 
 }  // namespace
 
 ModalFitSummary fit_modes(const MeasuredFrf& frf, const ModalFitOptions& options) {
+  return fit_modes(std::vector<MeasuredFrf>{frf}, options);
+}
+
+ModalFitSummary fit_modes(const std::vector<MeasuredFrf>& frfs, const ModalFitOptions& options) {
   const auto began = std::chrono::steady_clock::now();
   std::string error;
   if (!options.IsValid(&error)) throw InputError(error);
-  if (frf.frequency_hz.size() != frf.value.size()) throw std::invalid_argument("fit_modes: as many values as frequencies");
-
-  // 1. The points of the band.
-  std::vector<Point> band_points;
-  const int n = power_of_i_omega(frf.quantity);
-  for (std::size_t k = 0; k < frf.frequency_hz.size(); ++k) {
-    const double hz = frf.frequency_hz[k];
-    if (hz < options.low_hz || hz > options.high_hz || hz <= 0.0 || std::abs(frf.value[k]) == 0.0) continue;
-    Point p;
-    p.hz = hz;
-    p.omega = kTwoPi * hz;
-    p.measured = frf.value[k];
-    p.to_quantity = i_omega_power(p.omega, n);
-    band_points.push_back(p);
+  if (frfs.empty()) throw std::invalid_argument("fit_modes: at least one response");
+  const MeasuredFrf& first = frfs.front();
+  for (const MeasuredFrf& frf : frfs) {
+    if (frf.frequency_hz.size() != frf.value.size()) throw std::invalid_argument("fit_modes: as many values as frequencies");
+    if (frf.quantity != first.quantity) {
+      throw InputError(frf.origin + ": quantity " + std::string(core::name_of(frf.quantity)) + ", and " + first.origin + ": " +
+                       std::string(core::name_of(first.quantity)) + " (allowed: responses of one quantity, fitted together)");
+    }
+    if (frf.frequency_hz != first.frequency_hz) {
+      throw InputError(frf.origin + ": its frequencies are not those of " + first.origin +
+                       " (allowed: responses on one grid, as one analyser set-up measures them)");
+    }
   }
-  if (band_points.size() < kMinFrfPoints) {
-    throw InputError(frf.origin + ": " + std::to_string(band_points.size()) + " usable points in the band " +
-                     format_number(options.low_hz) + "-" + format_number(options.high_hz) +
-                     " Hz (above 0 Hz, with a non-zero value; allowed: at least " + std::to_string(kMinFrfPoints) + ")");
+
+  // 1. The points of the band: above 0 Hz, where no response is zero.
+  Band band;
+  band.responses.resize(frfs.size());
+  const int n = power_of_i_omega(first.quantity);
+  for (std::size_t k = 0; k < first.frequency_hz.size(); ++k) {
+    const double hz = first.frequency_hz[k];
+    if (hz < options.low_hz || hz > options.high_hz || hz <= 0.0) continue;
+    if (std::any_of(frfs.begin(), frfs.end(), [&](const MeasuredFrf& f) { return std::abs(f.value[k]) == 0.0; })) continue;
+    band.hz.push_back(hz);
+    for (std::size_t j = 0; j < frfs.size(); ++j) {
+      Point p;
+      p.hz = hz;
+      p.omega = kTwoPi * hz;
+      p.measured = frfs[j].value[k];
+      p.to_quantity = i_omega_power(p.omega, n);
+      band.responses[j].push_back(p);
+    }
+  }
+  if (band.hz.size() < kMinFrfPoints) {
+    throw InputError(first.origin + ": " + std::to_string(band.hz.size()) + " usable points in the band " +
+                     format_number(options.low_hz) + "-" + format_number(options.high_hz) + " Hz (above 0 Hz, with a non-zero value" +
+                     (frfs.size() > 1 ? " in every response" : "") + "; allowed: at least " + std::to_string(kMinFrfPoints) + ")");
+  }
+  band.indicator.assign(band.hz.size(), 0.0);
+  for (const std::vector<Point>& response : band.responses) {
+    double largest = 0.0;
+    for (const Point& p : response) largest = std::max(largest, std::abs(p.measured));
+    for (std::size_t k = 0; k < response.size(); ++k) band.indicator[k] += std::abs(response[k].measured) / largest;
   }
   ModalFitSummary summary;
-  summary.low_hz = band_points.front().hz;
-  summary.high_hz = band_points.back().hz;
+  summary.low_hz = band.hz.front();
+  summary.high_hz = band.hz.back();
   const auto finish = [&](ModalFitStatus status, std::string message) {
     summary.status = status;
     summary.message = std::move(message);
@@ -493,11 +602,11 @@ ModalFitSummary fit_modes(const MeasuredFrf& frf, const ModalFitOptions& options
   };
 
   // 2. The peaks and the starting values.
-  std::vector<Peak> peaks = find_peaks(band_points, options.min_prominence);
+  std::vector<Peak> peaks = find_peaks(band.indicator, options.min_prominence);
   summary.peaks_found = peaks.size();
-  const std::string band = format_number(summary.low_hz) + "-" + format_number(summary.high_hz) + " Hz";
+  const std::string where = format_number(summary.low_hz) + "-" + format_number(summary.high_hz) + " Hz";
   if (peaks.empty() || (options.mode_count > 0 && static_cast<int>(peaks.size()) < options.mode_count)) {
-    return finish(ModalFitStatus::kNoPeaks, std::to_string(peaks.size()) + " peaks in " + band + " stand out by a factor " +
+    return finish(ModalFitStatus::kNoPeaks, std::to_string(peaks.size()) + " peaks in " + where + " stand out by a factor " +
                                                 format_number(options.min_prominence) +
                                                 (options.mode_count > 0 ? ", fewer than the " + std::to_string(options.mode_count) + " asked for" : "") +
                                                 " (lower --min-prominence, or widen --band)");
@@ -507,7 +616,7 @@ ModalFitSummary fit_modes(const MeasuredFrf& frf, const ModalFitOptions& options
     peaks.resize(static_cast<std::size_t>(options.mode_count));
     std::sort(peaks.begin(), peaks.end(), [](const Peak& a, const Peak& b) { return a.index < b.index; });
   } else if (static_cast<int>(peaks.size()) > kMaxFittedModes) {
-    return finish(ModalFitStatus::kFailed, std::to_string(peaks.size()) + " peaks in " + band + " stand out by a factor " +
+    return finish(ModalFitStatus::kFailed, std::to_string(peaks.size()) + " peaks in " + where + " stand out by a factor " +
                                                format_number(options.min_prominence) + ", more than the " +
                                                std::to_string(kMaxFittedModes) +
                                                " one fit takes (noise? raise --min-prominence, give --modes, or narrow --band)");
@@ -516,7 +625,7 @@ ModalFitSummary fit_modes(const MeasuredFrf& frf, const ModalFitOptions& options
   // others fitted again, until every mode is a resonance of the data.
   for (int round = 1;; ++round) {
     summary.modes.clear();
-    const PeakFit fit = fit_peaks(band_points, peaks, options, frf, round == kMaxFitRounds, summary);
+    const PeakFit fit = fit_peaks(band, peaks, options, frfs, round == kMaxFitRounds, summary);
     if (fit.status == ModalFitStatus::kFailed && fit.weak.empty()) return finish(fit.status, fit.message);
     std::vector<Peak> kept;
     for (std::size_t r = 0; r < peaks.size(); ++r) {
@@ -540,7 +649,7 @@ ModalFitSummary fit_modes(const MeasuredFrf& frf, const ModalFitOptions& options
               [](const IdentifiedMode& a, const IdentifiedMode& b) { return a.frequency_hz < b.frequency_hz; });
     std::sort(summary.rejected_peaks_hz.begin(), summary.rejected_peaks_hz.end());
     if (summary.modes.empty()) {
-      return finish(ModalFitStatus::kNoPeaks, "no peak in " + band + " is a resonance: each fitted mode explained less than " +
+      return finish(ModalFitStatus::kNoPeaks, "no peak in " + where + " is a resonance: each fitted mode explained less than " +
                                                   format_number(100.0 * kMinOwnShare) + " % of the response at its own frequency");
     }
     return finish(fit.status, fit.message);

@@ -73,12 +73,22 @@ struct ModalFitOptions {
 
 inline constexpr int kMaxFittedModes = 50;
 
+// A mode's part in one of the responses fitted (one accelerometer position, say).
+struct ModalResidue {
+  // A_r, in receptance units times (rad/s)^2, i.e. 1/kg: phi_r(j) phi_r(k) of M-normalised shapes
+  // (response j, force k) for a real (proportionally damped) mode, so real; its phase says how
+  // far from real the mode is. Across the responses of one force, A_r is the mode's shape at
+  // the response points times phi_r(k).
+  std::complex<double> modal_constant;
+  // The background of the mode's window in this response, receptance (m/N):
+  // B(f) = background + (f - centre) / (high - low) * background_slope.
+  std::complex<double> background_m_per_n;
+  std::complex<double> background_slope_m_per_n;
+};
+
 struct IdentifiedMode {
   double frequency_hz = 0.0;   // the undamped natural frequency omega_r / (2 pi)
   double damping_ratio = 0.0;  // zeta_r
-  // A_r, in receptance units times (rad/s)^2, i.e. 1/kg: phi_r(j) phi_r(k) of M-normalised shapes
-  // for a real (proportionally damped) mode, so real; its phase says how far from real the mode is.
-  std::complex<double> modal_constant;
   // One standard error each, from Ceres' covariance times the residual variance; absent when the
   // covariance could not be computed (a rank-deficient fit: two modes on one peak, say).
   std::optional<double> frequency_se_hz;
@@ -86,11 +96,9 @@ struct IdentifiedMode {
   // The starting values: the top of the peak and its prominence.
   double peak_hz = 0.0;
   double prominence = 0.0;
-  // The window of points that fitted it (Hz), and the background there, receptance (m/N):
-  // B(f) = background + (f - centre) / (high - low) * background_slope.
+  // The window of points that fitted it (Hz), the same in every response.
   double window_low_hz = 0.0, window_high_hz = 0.0;
-  std::complex<double> background_m_per_n;
-  std::complex<double> background_slope_m_per_n;
+  std::vector<ModalResidue> responses;  // one per response fitted, in their order
 };
 
 // kNoPeaks: no point of the band stands out by min_prominence (or fewer than mode_count do): no
@@ -101,7 +109,7 @@ struct ModalFitSummary {
   ModalFitStatus status = ModalFitStatus::kFailed;
   std::string message;  // Ceres' words, or why no fit was made
   std::vector<IdentifiedMode> modes;  // ascending in frequency
-  std::size_t points = 0;        // fitted: in the windows
+  std::size_t points = 0;        // fitted: in the windows, summed over the responses
   std::size_t peaks_found = 0;   // standing out by min_prominence, before mode_count chose
   // Peaks (Hz) whose mode, once fitted, explained less than a tenth of the response at its own
   // frequency, or ended critically damped: humps between anti-resonances (where the tails of
@@ -109,8 +117,9 @@ struct ModalFitSummary {
   // (in at most three rounds; the third drops them without a refit).
   std::vector<double> rejected_peaks_hz;
   double low_hz = 0.0, high_hz = 0.0;  // the band's points, from the lowest to the highest
-  // sqrt(mean |model - measured|^2 / size^2) over the points fitted, size the larger of the
-  // measured magnitude and the sum of the modes' magnitudes there: the fit's relative error.
+  // sqrt(mean |model - measured|^2 / size^2) over the points fitted (of every response), size
+  // the larger of the measured magnitude and the sum of the modes' magnitudes there: the fit's
+  // relative error.
   double rms_relative_residual = 0.0;
   double initial_rms_relative_residual = 0.0;  // at the starting values
   int iterations = 0;
@@ -123,10 +132,24 @@ struct ModalFitSummary {
 // entries) or work (1e9 operations an iteration); a fit that cannot be made is a status.
 ModalFitSummary fit_modes(const MeasuredFrf& frf, const ModalFitOptions& options);
 
-// The model's value, in `quantity`, at `frequency_hz` (> 0): every mode's term, and the
-// background of the window that holds the frequency (of several, the one whose centre is
-// nearest in half-widths; none outside every window). What the fit compares with each point.
-std::complex<double> modal_model_value(const std::vector<IdentifiedMode>& modes, FrfQuantity quantity, double frequency_hz);
+// Several responses of one test at once (a global fit): the response at several points to the
+// same force (a roving accelerometer), or at one point to a force moved from point to point (a
+// roving hammer; reciprocity makes the two the same). Every mode has one frequency and damping
+// ratio in all of them and a modal constant, and background, in each; across the responses
+// the modal constants are the mode's shape at the points measured. The peaks are those of the
+// sum of the responses' magnitudes, each relative to its largest, so a mode at a node of one
+// point shows in the others; a peak is dropped as weak only when its mode is weak (under a
+// tenth of the response at its own frequency) in every response. The responses must share the
+// quantity and the frequencies (one analyser set-up); InputError naming the file otherwise.
+// One response gives what fit_modes(frf, options) gives.
+ModalFitSummary fit_modes(const std::vector<MeasuredFrf>& frfs, const ModalFitOptions& options);
+
+// The model's value in `response` (index into the modes' responses), in `quantity`, at
+// `frequency_hz` (> 0): every mode's term, and the background of the window that holds the
+// frequency (of several, the one whose centre is nearest in half-widths; none outside every
+// window). What the fit compares with each point.
+std::complex<double> modal_model_value(const std::vector<IdentifiedMode>& modes, FrfQuantity quantity, double frequency_hz,
+                                       std::size_t response = 0);
 
 }  // namespace evovox::resonance
 

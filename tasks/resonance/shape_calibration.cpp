@@ -1,0 +1,93 @@
+#include "evovox/resonance/shape_calibration.h"
+
+#include <memory>
+
+#include "evovox/materials/input_error.h"
+#include "text_fields.h"
+
+namespace evovox::resonance {
+namespace {
+
+// The part's first `count` modes with `library`; numerical failure is the result's status.
+fem::ModalResult part_modes(const CalibrationSetup& setup, const MaterialLibrary& library, int count,
+                            std::unique_ptr<fem::ModalModel>& model) {
+  fem::ModalOptions modal;
+  modal.mode_count = count;
+  // A free part (on soft cords, as parts are often measured) has rigid-body modes.
+  modal.skip_rigid_body_modes = setup.conditions.clamped_faces.empty() && !setup.conditions.clamp_node_if;
+  model = std::make_unique<fem::ModalModel>(setup.layout, library, setup.mesh, setup.conditions, modal);
+  return model->solve(setup.layout.materials());
+}
+
+bool same_pairs(const ModeCorrelation& a, const ModeCorrelation& b) {
+  if (a.pairs.size() != b.pairs.size()) return false;
+  for (std::size_t i = 0; i < a.pairs.size(); ++i) {
+    if (a.pairs[i].measured != b.pairs[i].measured || a.pairs[i].model_mode != b.pairs[i].model_mode) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+ShapeCalibration calibrate_with_shapes(CalibrationSetup setup, const MeasuredShapes& shapes,
+                                       const CalibrationOptions& options, const ModeCorrelationOptions& correlation,
+                                       int model_modes) {
+  std::string error;
+  if (!correlation.IsValid(&error)) throw InputError(error);
+  if (model_modes < static_cast<int>(shapes.modes.size()) || model_modes > 1000) {
+    throw InputError("--model-modes " + std::to_string(model_modes) + ": allowed " + std::to_string(shapes.modes.size()) +
+                     " (the measured modes of " + shapes.origin + ") to 1000");
+  }
+  ShapeCalibration out;
+  std::unique_ptr<fem::ModalModel> model;
+  const auto correlate_with = [&](const MaterialLibrary& library, ModeCorrelation& into) {
+    const fem::ModalResult modes = part_modes(setup, library, model_modes, model);
+    if (!modes.ok()) {
+      out.status = ShapeCalibrationStatus::kSolveFailed;
+      out.message = "the modal solve for the correlation failed: " + modes.message;
+      return false;
+    }
+    into = correlate_modes(shapes, model->mesh(), modes, correlation);
+    return true;
+  };
+  if (!correlate_with(setup.library, out.nominal)) return out;
+  out.calibrated = out.nominal;
+  for (out.rounds = 1; out.rounds <= kMaxPairingRounds; ++out.rounds) {
+    const ModeCorrelation pairs = out.calibrated;
+    setup.measured_hz.clear();
+    setup.measured_modes.clear();
+    for (const ModePair& p : pairs.pairs) {
+      setup.measured_hz.push_back(p.measured_hz);
+      setup.measured_modes.push_back(p.model_mode);
+    }
+    std::string why;
+    if (!options.IsValid(setup, &why)) {
+      // Too few pairs for the parameters: a status, with what the correlation found.
+      out.status = ShapeCalibrationStatus::kTooFewPairs;
+      out.message = std::to_string(pairs.pairs.size()) + " of " + std::to_string(shapes.modes.size()) +
+                    " measured modes pair with a model mode at MAC >= " + detail::format_number(correlation.min_mac) + ": " + why;
+      out.rounds -= 1;
+      return out;
+    }
+    out.result = calibrate(setup, options);
+    out.fitted = pairs.pairs;
+    if (out.result.status == CalibrationStatus::kFailed) {
+      out.status = ShapeCalibrationStatus::kFitFailed;
+      out.message = "the fit failed: " + out.result.message;
+      return out;
+    }
+    if (!correlate_with(out.result.calibrated, out.calibrated)) return out;
+    if (same_pairs(pairs, out.calibrated)) {
+      out.status = ShapeCalibrationStatus::kCalibrated;
+      out.message = "the calibrated model pairs the measured modes as the fit did";
+      return out;
+    }
+  }
+  out.rounds = kMaxPairingRounds;
+  out.status = ShapeCalibrationStatus::kPairsMoving;
+  out.message = "after " + std::to_string(kMaxPairingRounds) + " fits the calibrated model still pairs the measured modes "
+                "differently from the last fit";
+  return out;
+}
+
+}  // namespace evovox::resonance
