@@ -69,6 +69,13 @@ KINDS = {
     "frf": (["frf/hammer.csv"], None, "modal-fit {in} --out {tmp}.csv --write-model {tmp}-model.csv"),
     "frf-analyser": (["frf/analyser.csv"], None,
                      "modal-fit {in} --quantity accelerance --mode-numbers 1,2,4 --out {tmp}.csv"),
+    # A response fitted with another on the same grid (the other, unmutated, is the beam's
+    # response at another point), their shapes written; and the shapes calibrate pairs by MAC.
+    "frf-several": (["frf/beam-point-a.csv"], None,
+                    "modal-fit {in} " + os.path.join(CORPUS, "frf/beam-point-b.csv") +
+                    " --response-at 0.008,0.004:y --response-at 0.004,0.004:y --shapes {tmp}.csv --out {tmp}-modes.csv"),
+    "shapes": (["shapes/beam-shapes.csv"], None,
+               "calibrate --layout " + os.path.join(CORPUS, "layout/beam.json") + " --shapes {in} --fit E --out {tmp}.json"),
     # Another tool's file, and one evovox wrote (its Evovox block: settling, model, revision).
     "vxa": (["vxa/robot.vxa", "vxa/evovox-revision.vxa"], None, "simulate {in} --cycles 1"),
     # Without --cycles: the file's stop time (0.5 s, two cycles) sets what is measured.

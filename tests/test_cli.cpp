@@ -325,6 +325,8 @@ TEST(Cli, ModalFitOfSeveralPointsPairsByShapeForCalibrate) {
                  "--response-at is given 1 times for 4 responses");
   expect_refused("modal-fit " + first + " --response-at 0.01,0.01 --shapes " + shapes, "--response-at '0.01,0.01': allowed X,Y[,Z]:DIR");
   expect_refused("modal-fit " + first + " --response-at 0.01,0.01:y --shapes " + shapes, "--shapes: one response has no shape");
+  expect_refused("modal-fit " + first + " " + first + " --response-at 0.01,0.01:y --response-at 0.01,0.01:y",
+                 "--response-at '0.01,0.01:y' is given twice");
   const std::string calibrate = "calibrate --layout " + layout + " --materials paper-two --fit E";
   expect_refused(calibrate, "give the measured modes either as frequencies (--measured FILE) or as shapes");
   expect_refused(calibrate + " --shapes " + shapes + " --measured " + shapes, "not both and not neither");

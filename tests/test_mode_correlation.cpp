@@ -244,7 +244,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadShapes{"peak,frequency_hz,x_m,y_m,direction,modal_constant_real_per_kg\n1.5,100,0,0,y,1\n",
                   "line 2: column 'peak' = '1.5': allowed a whole number"},
         BadShapes{"peak,frequency_hz,x_m,y_m,direction,modal_constant_real_per_kg\n1,-100,0,0,y,1\n",
-                  "column 'frequency_hz' = '-100': allowed a finite frequency > 0 Hz"},
+                  "column 'frequency_hz' = '-100': allowed a frequency above 0 and up to 1e12 Hz"},
         BadShapes{"peak,frequency_hz,x_m,y_m,direction,modal_constant_real_per_kg\n1,100,0,0,w,1\n",
                   "column 'direction' = 'w': allowed x, y or z"},
         BadShapes{"peak,frequency_hz,x_m,y_m,direction,modal_constant_real_per_kg\n1,100,0,0,y,nan\n",

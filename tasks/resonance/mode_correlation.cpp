@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <optional>
 #include <sstream>
@@ -84,23 +85,27 @@ MeasuredShapes parse_measured_shapes(const std::string& text, const std::string&
       }
       return v;
     };
-    const double peak = number(peak_column, 1.0, 1e6, "a whole number 1..1000000");
+    const double peak = number(peak_column, 1.0, 1e6, "a whole number 1..1000000");  // before the cast below
     if (peak != std::floor(peak)) {
       throw InputError(where + "column '" + header.fields[peak_column] + "' = '" + row.fields[peak_column] +
                        "': allowed a whole number 1..1000000");
     }
-    const double hz = number(hz_column, 0.0, 1e12, "a finite frequency > 0 Hz");
-    if (!(hz > 0.0)) throw InputError(where + "column '" + header.fields[hz_column] + "' = '" + row.fields[hz_column] + "': allowed a finite frequency > 0 Hz");
-    const double x = number(x_column, -1e6, 1e6, "a finite coordinate (metres)");
-    const double y = number(y_column, -1e6, 1e6, "a finite coordinate (metres)");
-    const double z = z_column ? number(*z_column, -1e6, 1e6, "a finite coordinate (metres)") : 0.0;
+    const double hz = number(hz_column, 0.0, 1e12, "a frequency above 0 and up to 1e12 Hz");
+    if (!(hz > 0.0)) {
+      throw InputError(where + "column '" + header.fields[hz_column] + "' = '" + row.fields[hz_column] +
+                       "': allowed a frequency above 0 and up to 1e12 Hz");
+    }
+    const double x = number(x_column, -1e6, 1e6, "a coordinate within +-1e6 m");
+    const double y = number(y_column, -1e6, 1e6, "a coordinate within +-1e6 m");
+    const double z = z_column ? number(*z_column, -1e6, 1e6, "a coordinate within +-1e6 m") : 0.0;
     const std::string d = lower_case(row.fields[direction_column]);
     if (d != "x" && d != "y" && d != "z") {
       throw InputError(where + "column '" + header.fields[direction_column] + "' = '" + row.fields[direction_column] +
                        "': allowed x, y or z");
     }
-    const double re = number(real_column, -1e300, 1e300, "a finite number (1/kg)");
-    const double im = imag_column ? number(*imag_column, -1e300, 1e300, "a finite number (1/kg)") : 0.0;
+    constexpr double kLargest = std::numeric_limits<double>::max();
+    const double re = number(real_column, -kLargest, kLargest, "a finite number (1/kg)");
+    const double im = imag_column ? number(*imag_column, -kLargest, kLargest, "a finite number (1/kg)") : 0.0;
     Mode& mode = modes[static_cast<long>(peak)];
     if (mode.line == 0) {
       mode.hz = hz;
@@ -175,9 +180,15 @@ ModeCorrelation correlate_modes(const MeasuredShapes& shapes, const fem::Mesh& m
   Eigen::MatrixXcd model(static_cast<Eigen::Index>(dofs.size()), model_count);
   for (Eigen::Index k = 0; k < model.rows(); ++k)
     for (Eigen::Index r = 0; r < model_count; ++r) model(k, r) = modes.mode_shapes(static_cast<Eigen::Index>(dofs[k]), r);
+  // Each measured shape relative to its largest value: the MAC does not see the scale, and
+  // squares of modal constants near the largest double would overflow.
   Eigen::MatrixXcd measured(model.rows(), static_cast<Eigen::Index>(shapes.modes.size()));
-  for (Eigen::Index i = 0; i < measured.cols(); ++i)
-    for (Eigen::Index k = 0; k < measured.rows(); ++k) measured(k, i) = shapes.modes[static_cast<std::size_t>(i)].shape[k];
+  for (Eigen::Index i = 0; i < measured.cols(); ++i) {
+    const std::vector<std::complex<double>>& shape = shapes.modes[static_cast<std::size_t>(i)].shape;
+    double largest = 0.0;
+    for (const std::complex<double>& v : shape) largest = std::max({largest, std::abs(v.real()), std::abs(v.imag())});
+    for (Eigen::Index k = 0; k < measured.rows(); ++k) measured(k, i) = largest > 0.0 ? shape[k] / largest : shape[k];
+  }
   c.mac = fem::complex_modal_assurance_criterion(measured, model);
   c.model_auto_mac = fem::complex_modal_assurance_criterion(model, model);
   for (Eigen::Index a = 0; a < model_count; ++a)

@@ -15,7 +15,14 @@ fem::ModalResult part_modes(const CalibrationSetup& setup, const MaterialLibrary
   modal.mode_count = count;
   // A free part (on soft cords, as parts are often measured) has rigid-body modes.
   modal.skip_rigid_body_modes = setup.conditions.clamped_faces.empty() && !setup.conditions.clamp_node_if;
-  model = std::make_unique<fem::ModalModel>(setup.layout, library, setup.mesh, setup.conditions, modal);
+  try {
+    model = std::make_unique<fem::ModalModel>(setup.layout, library, setup.mesh, setup.conditions, modal);
+  } catch (const InputError& e) {
+    // A count the part cannot give is the option's (the model says what it allows); any other
+    // refusal (the layout, the supports) is the model's own.
+    if (std::string(e.what()).rfind("modes = ", 0) != 0) throw;
+    throw InputError("--model-modes " + std::to_string(count) + ": " + e.what());
+  }
   return model->solve(setup.layout.materials());
 }
 
