@@ -43,3 +43,8 @@ add_test(NAME example.ex9_shaker_test COMMAND ex9_shaker_test)
 add_executable(ex10_hammer_test ex10_hammer_test.cpp)
 target_link_libraries(ex10_hammer_test PRIVATE evovox::resonance evovox_warnings)
 add_test(NAME example.ex10_hammer_test COMMAND ex10_hammer_test)
+
+# Example 11: a roving accelerometer, the modes paired with the model's by their shapes.
+add_executable(ex11_roving_accelerometer ex11_roving_accelerometer.cpp)
+target_link_libraries(ex11_roving_accelerometer PRIVATE evovox::resonance evovox_warnings)
+add_test(NAME example.ex11_roving_accelerometer COMMAND ex11_roving_accelerometer)

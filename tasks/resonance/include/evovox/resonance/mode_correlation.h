@@ -5,8 +5,9 @@
 // directions, are compared with them by the modal assurance criterion (fem/mac.h, in its complex
 // form: a measured shape need not be real). Frequencies alone pair modes wrongly when the
 // materials are off by several per cent, as modes of different kinds (bending, axial) move by
-// different amounts: on the tuned beam printed 12 % softer and 7 % stiffer than nominal, the
-// nominal model's nearest mode to the printed mode 8 is mode 9 (examples/ex10_hammer_test.cpp).
+// different amounts: on the seed's beam with stiff skins printed with a soft material 12 %
+// stiffer and a stiff one 7 % softer than nominal, the nominal model's nearest mode to the
+// printed mode 8 is mode 9 (examples/ex10_hammer_test.cpp).
 //
 // The points also say how well they can tell modes apart: the model's modes compared with each
 // other at the points (the auto-MAC). Two model modes that look alike there (a large
