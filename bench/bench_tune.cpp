@@ -7,6 +7,7 @@
 //
 // Run: build/bench/bench_tune --benchmark_min_time=5
 
+#include <array>
 #include <complex>
 #include <numbers>
 #include <vector>
@@ -109,54 +110,33 @@ void BM_DecodeCppn40x10(benchmark::State& state) {
 }
 BENCHMARK(BM_DecodeCppn40x10)->Unit(benchmark::kMicrosecond);
 
-// `evovox modal-fit` on a hammer test as the docs make one: the accelerance of the seed's
-// all-stiff 40x10 beam at its free top corner, struck along y, 50 000 points on a 1 Hz grid to
-// 50 kHz (as an analyser's export), 2 % damping, from 12 modes; the fit finds and fits the
-// modes that stand out.
-void BM_ModalFitHammer50k(benchmark::State& state) {
+// A hammer test as the docs make one: the seed's all-stiff 40x10 beam struck at its free top
+// corner along y, the accelerance at each point of `accelerometer_at` (along y), 50 000 points
+// on a 1 Hz grid to 50 kHz (as an analyser's export), 2 % damping, from 12 modes.
+std::vector<resonance::MeasuredFrf> stiff_beam_hammer_test(const std::vector<std::array<double, 3>>& accelerometer_at) {
   const MaterialLibrary library = MaterialLibrary::builtin("paper-two");
   const VoxelLayout layout(GridSize{40, 10, 1}, 1e-3, MaterialIndex{2});
   fem::ModalModel model(layout, library, {}, {}, fem::ModalOptions{.mode_count = 12});
   const fem::ModalResult modes = model.solve(layout);
-  if (!modes.ok()) state.SkipWithError(modes.message.c_str());
-  resonance::MeasuredFrf frf;
-  frf.quantity = resonance::FrfQuantity::kAccelerance;
-  for (int k = 1; k <= 50000; ++k) frf.frequency_hz.push_back(k);
-  const std::size_t corner = fem::nearest_node(model.mesh(), {0.04, 0.01, 0.0}) * 2 + 1;
-  const std::vector<std::complex<double>> h = fem::receptance(model.mesh(), modes, corner, corner, frf.frequency_hz);
-  for (std::size_t k = 0; k < h.size(); ++k) frf.value.push_back(-std::pow(2.0 * std::numbers::pi * frf.frequency_hz[k], 2) * h[k]);
-  std::size_t fitted = 0;
-  for (auto _ : state) {
-    const resonance::ModalFitSummary r = resonance::fit_modes(frf, {});
-    if (r.status != resonance::ModalFitStatus::kConverged) state.SkipWithError(r.message.c_str());
-    fitted = r.modes.size();
-  }
-  state.counters["modes"] = static_cast<double>(fitted);
-}
-BENCHMARK(BM_ModalFitHammer50k)->Unit(benchmark::kMillisecond);
-
-// The same hammer test with the accelerometer roved over the top edge: ten points, each
-// 50 000 points of accelerance, fitted together (modal-fit with ten files: one frequency and
-// damping per mode, a modal constant per point); the standard errors' sparse QR included.
-void BM_ModalFitTenResponses50k(benchmark::State& state) {
-  const MaterialLibrary library = MaterialLibrary::builtin("paper-two");
-  const VoxelLayout layout(GridSize{40, 10, 1}, 1e-3, MaterialIndex{2});
-  fem::ModalModel model(layout, library, {}, {}, fem::ModalOptions{.mode_count = 12});
-  const fem::ModalResult modes = model.solve(layout);
-  if (!modes.ok()) state.SkipWithError(modes.message.c_str());
+  if (!modes.ok()) return {};
   std::vector<double> grid;
   for (int k = 1; k <= 50000; ++k) grid.push_back(k);
   const std::size_t corner = fem::nearest_node(model.mesh(), {0.04, 0.01, 0.0}) * 2 + 1;
   std::vector<resonance::MeasuredFrf> frfs;
-  for (int p = 1; p <= 10; ++p) {
-    const std::size_t at = fem::nearest_node(model.mesh(), {0.004 * p, 0.01, 0.0}) * 2 + 1;
+  for (const std::array<double, 3>& point : accelerometer_at) {
     resonance::MeasuredFrf frf;
     frf.quantity = resonance::FrfQuantity::kAccelerance;
     frf.frequency_hz = grid;
+    const std::size_t at = fem::nearest_node(model.mesh(), point) * 2 + 1;
     const std::vector<std::complex<double>> h = fem::receptance(model.mesh(), modes, at, corner, grid);
     for (std::size_t k = 0; k < h.size(); ++k) frf.value.push_back(-std::pow(2.0 * std::numbers::pi * grid[k], 2) * h[k]);
     frfs.push_back(std::move(frf));
   }
+  return frfs;
+}
+
+void fit_every_iteration(benchmark::State& state, const std::vector<resonance::MeasuredFrf>& frfs) {
+  if (frfs.empty()) state.SkipWithError("the beam's modal solve failed");
   std::size_t fitted = 0;
   for (auto _ : state) {
     const resonance::ModalFitSummary r = resonance::fit_modes(frfs, {});
@@ -164,6 +144,22 @@ void BM_ModalFitTenResponses50k(benchmark::State& state) {
     fitted = r.modes.size();
   }
   state.counters["modes"] = static_cast<double>(fitted);
+}
+
+// `evovox modal-fit` on the hammer test's driving point (the accelerometer at the corner): the
+// fit finds and fits the modes that stand out.
+void BM_ModalFitHammer50k(benchmark::State& state) {
+  fit_every_iteration(state, stiff_beam_hammer_test({{0.04, 0.01, 0.0}}));
+}
+BENCHMARK(BM_ModalFitHammer50k)->Unit(benchmark::kMillisecond);
+
+// The same hammer test with the accelerometer roved over the top edge: ten points, fitted
+// together (modal-fit with ten files: one frequency and damping per mode, a modal constant per
+// point); the standard errors' sparse QR included.
+void BM_ModalFitTenResponses50k(benchmark::State& state) {
+  std::vector<std::array<double, 3>> points;
+  for (int p = 1; p <= 10; ++p) points.push_back({0.004 * p, 0.01, 0.0});
+  fit_every_iteration(state, stiff_beam_hammer_test(points));
 }
 BENCHMARK(BM_ModalFitTenResponses50k)->Unit(benchmark::kMillisecond);
 

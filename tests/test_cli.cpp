@@ -31,6 +31,13 @@ using evovox::test::CliRun;
 
 CliRun run(const std::string& arguments) { return evovox::test::run_cli(arguments); }
 
+// paper-two as a part printed with it might be: the stiff material 5 % stiffer.
+void write_printed_library(const std::filesystem::path& file) {
+  std::ofstream(file) << R"({"name": "printed", "materials": [
+      {"name": "soft", "youngs_modulus_pa": 1.0e9, "poisson_ratio": 0.3, "density_kg_per_m3": 1000.0},
+      {"name": "stiff", "youngs_modulus_pa": 1.05e10, "poisson_ratio": 0.3, "density_kg_per_m3": 1000.0}]})";
+}
+
 TEST(Cli, ModesOnTheDefaultBeam) {
   const CliRun r = run("modes --json");
   ASSERT_EQ(r.exit_code, 0) << r.output;
@@ -216,9 +223,7 @@ TEST(Cli, ModesWriteTheReceptanceToAPointForce) {
 TEST(Cli, ModalFitTurnsAHammerTestIntoCalibratesTable) {
   const auto dir = evovox::test::fresh_directory("cli-modal-fit");
   const std::string layout = std::string(EVOVOX_SOURCE_DIR) + "/data/layouts/checker-40x10.json";
-  std::ofstream(dir / "printed.json") << R"({"name": "printed", "materials": [
-      {"name": "soft", "youngs_modulus_pa": 1.0e9, "poisson_ratio": 0.3, "density_kg_per_m3": 1000.0},
-      {"name": "stiff", "youngs_modulus_pa": 1.05e10, "poisson_ratio": 0.3, "density_kg_per_m3": 1000.0}]})";
+  write_printed_library(dir / "printed.json");
   const std::string hammer = (dir / "hammer.csv").string(), table = (dir / "fitted.csv").string();
   const CliRun measured = run("modes --layout " + layout + " --materials " + (dir / "printed.json").string() +
                               " --modes 6 --json --frf " + hammer +
@@ -281,9 +286,7 @@ TEST(Cli, ModalFitTurnsAHammerTestIntoCalibratesTable) {
 TEST(Cli, ModalFitOfSeveralPointsPairsByShapeForCalibrate) {
   const auto dir = evovox::test::fresh_directory("cli-modal-shapes");
   const std::string layout = std::string(EVOVOX_SOURCE_DIR) + "/data/layouts/checker-40x10.json";
-  std::ofstream(dir / "printed.json") << R"({"name": "printed", "materials": [
-      {"name": "soft", "youngs_modulus_pa": 1.0e9, "poisson_ratio": 0.3, "density_kg_per_m3": 1000.0},
-      {"name": "stiff", "youngs_modulus_pa": 1.05e10, "poisson_ratio": 0.3, "density_kg_per_m3": 1000.0}]})";
+  write_printed_library(dir / "printed.json");
   std::string files, points;
   for (int k = 1; k <= 4; ++k) {
     const std::string at = std::to_string(0.01 * k).substr(0, 4) + ",0.01";
@@ -996,9 +999,7 @@ TEST(CliDesign, ProfileCheckAndCalibrateAsAUserRunsThem) {
   // Calibrate a "printed" 12x3 part whose stiff material is 5 % stiffer than paper-two says.
   ASSERT_EQ(run(kSmallDesign + "--method gradient --out " + (dir / "part").string()).exit_code, 0);
   const fs::path layout = dir / "part" / "best_layout.json";
-  std::ofstream(dir / "printed.json") << R"({"name": "printed", "materials": [
-      {"name": "soft", "youngs_modulus_pa": 1.0e9, "poisson_ratio": 0.3, "density_kg_per_m3": 1000.0},
-      {"name": "stiff", "youngs_modulus_pa": 1.05e10, "poisson_ratio": 0.3, "density_kg_per_m3": 1000.0}]})";
+  write_printed_library(dir / "printed.json");
   const CliRun measured = run("modes --modes 4 --json --layout " + layout.string() + " --materials " + (dir / "printed.json").string());
   ASSERT_EQ(measured.exit_code, 0) << measured.output;
   {
