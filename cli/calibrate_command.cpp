@@ -55,8 +55,8 @@ void print_correlation(const char* title, const resonance::MeasuredShapes& shape
     std::printf("%9zu %14.3f  unpaired (largest MAC %.3f, with mode %d)\n", i + 1, shapes.modes[i].frequency_hz, best,
                 static_cast<int>(at) + 1);
   }
-  std::printf("the model's modes most alike at these points: %d and %d (MAC %.3f)\n", c.most_alike_modes[0],
-              c.most_alike_modes[1], c.largest_auto_mac);
+  std::printf("the model's modes most alike at these points: %d and %d (MAC %.3f)\n", c.model.most_alike_modes[0],
+              c.model.most_alike_modes[1], c.model.largest);
 }
 
 nlohmann::json correlation_json(const resonance::MeasuredShapes& shapes, const resonance::ModeCorrelation& c) {
@@ -77,8 +77,8 @@ nlohmann::json correlation_json(const resonance::MeasuredShapes& shapes, const r
           {"unpaired", unpaired},
           {"mac", mac},
           {"points", shapes.points.size()},
-          {"largest_model_auto_mac", c.largest_auto_mac},
-          {"most_alike_model_modes", c.most_alike_modes}};
+          {"largest_model_auto_mac", c.model.largest},
+          {"most_alike_model_modes", c.model.most_alike_modes}};
 }
 
 int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {

@@ -14,9 +14,9 @@
 
 #include "commands.h"
 #include "enum_option.h"
+#include "point_option.h"
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/input_error.h"
-#include "evovox/materials/text_table.h"
 #include "evovox/resonance/measured_frf.h"
 #include "evovox/resonance/modal_fit.h"
 #include "evovox/resonance/mode_correlation.h"
@@ -45,33 +45,6 @@ std::string number_text(double v) {
   return buffer;
 }
 
-// --response-at X,Y[,Z]:DIR (metres; x, y or z).
-resonance::MeasurementPoint parse_point(const std::string& text) {
-  const auto refuse = [&]() -> resonance::MeasurementPoint {
-    throw InputError("--response-at '" + text + "': allowed X,Y[,Z]:DIR, the point in metres and the direction x, y or z "
-                     "the response was measured along (e.g. 0.04,0.01:y)");
-  };
-  const std::size_t colon = text.rfind(':');
-  if (colon == std::string::npos) return refuse();
-  resonance::MeasurementPoint p;
-  const std::string direction = text.substr(colon + 1);
-  if (direction != "x" && direction != "y" && direction != "z") return refuse();
-  p.direction = direction[0] - 'x';
-  std::vector<std::string> fields{""};
-  for (const char c : text.substr(0, colon)) {
-    if (c == ',') {
-      fields.emplace_back();
-    } else {
-      fields.back() += c;
-    }
-  }
-  if (fields.size() < 2 || fields.size() > 3) return refuse();
-  for (std::size_t c = 0; c < fields.size(); ++c) {
-    if (!parse_number_field(fields[c], &p.position_m[c]) || !std::isfinite(p.position_m[c])) return refuse();
-  }
-  return p;
-}
-
 int run_modal_fit(ModalFitSettings& s) {
   // 1. The options, checked before the file is read.
   if (!s.band_hz.empty()) {
@@ -93,7 +66,7 @@ int run_modal_fit(ModalFitSettings& s) {
   }
   std::vector<resonance::MeasurementPoint> points;
   for (const std::string& text : s.response_at) {
-    points.push_back(parse_point(text));
+    points.push_back(parse_measurement_point(text, "--response-at"));
     for (std::size_t k = 0; k + 1 < points.size(); ++k) {
       if (points[k].position_m == points.back().position_m && points[k].direction == points.back().direction) {
         throw InputError("--response-at '" + text + "' is given twice (allowed: one response per point and direction)");

@@ -21,6 +21,7 @@
 #include "frf_request.h"
 #include "number_checks.h"
 #include "option_use.h"
+#include "point_option.h"
 #include "evovox/geometry/picture.h"
 #include "evovox/geometry/vtu.h"
 #include "evovox/fem/calculix.h"
@@ -31,6 +32,7 @@
 #include "evovox/materials/grading.h"
 #include "evovox/materials/material_library.h"
 #include "evovox/materials/voxel_layout.h"
+#include "evovox/resonance/mode_correlation.h"
 
 namespace evovox::cli {
 namespace {
@@ -55,6 +57,8 @@ struct ModesSettings {
   // its receptance to a point force (--force-at), by modal superposition.
   std::string frf_file;
   FrfSettings frf;
+  // Pre-test analysis (--mac-at): the modes compared with each other at these points.
+  std::vector<std::string> mac_at;
   std::string calculix_deck;
   std::string vtu_file;
   std::string pictures_dir;
@@ -80,6 +84,23 @@ void print_effective_masses(const fem::ModalParticipation& p, double ms) {
     std::printf("  %8.2e", p.totals[j]);
   }
   std::printf("  (kg; kg m^2 for rotations); %.2f ms\n", ms);
+}
+
+// How alike the modes look at the --mac-at points: the auto-MAC table (in %), and the two modes
+// a test there would tell apart least.
+void print_auto_mac(const resonance::AutoMac& a, std::size_t points) {
+  std::printf("auto-MAC at the %zu --mac-at points, %% (near 100 off the diagonal: a test there cannot tell the two "
+              "modes apart):\n%4s", points, "mode");
+  for (Eigen::Index j = 0; j < a.mac.cols(); ++j) std::printf(" %4ld", static_cast<long>(j + 1));
+  std::printf("\n");
+  for (Eigen::Index i = 0; i < a.mac.rows(); ++i) {
+    std::printf("%4ld", static_cast<long>(i + 1));
+    for (Eigen::Index j = 0; j < a.mac.cols(); ++j) std::printf(" %4.0f", 100.0 * a.mac(i, j));
+    std::printf("\n");
+  }
+  if (a.mac.rows() > 1) {
+    std::printf("most alike: modes %d and %d (MAC %.3f)\n", a.most_alike_modes[0], a.most_alike_modes[1], a.largest);
+  }
 }
 
 int run_modes(const ModesSettings& s, const CLI::App& command) {
@@ -151,6 +172,12 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
   const auto built = std::chrono::steady_clock::now();
   std::optional<FrfRequest> frf;
   if (!s.frf_file.empty()) frf = prepare_frf(s.frf, model.mesh(), model.clamped_node_flags(), s.modes);
+  std::vector<resonance::MeasurementPoint> mac_points;
+  for (const std::string& text : s.mac_at) mac_points.push_back(parse_measurement_point(text, "--mac-at"));
+  if (mac_points.size() == 1) {
+    throw InputError("--mac-at: one point has no shape; give the points a test would measure, two or more");
+  }
+  const std::vector<std::size_t> mac_dofs = resonance::measurement_dofs(mac_points, model.mesh(), "--mac-at");
   refuse_if_given(command, {"--skip-rigid"}, frf && frf->free_part,
                   "leaves out the rigid-body modes, and a free part's response to a force needs them (its mass line)");
   if (frf && !s.calculix_deck.empty() && model.mesh().dimension == 2) {
@@ -221,6 +248,8 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
     participation_ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - solved).count();
   }
+  std::optional<resonance::AutoMac> auto_mac;
+  if (!mac_dofs.empty() && result.ok()) auto_mac = resonance::auto_mac(resonance::mode_shapes_at(mac_dofs, result));
   std::vector<std::complex<double>> response;
   std::vector<double> frf_frequencies_hz;
   std::size_t peak = 0;
@@ -321,6 +350,18 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
         f["quantity"] = "receptance: displacement of the node along the force per newton (m/N)";
       }
     }
+    if (auto_mac) {
+      nlohmann::json rows = nlohmann::json::array();
+      for (Eigen::Index i = 0; i < auto_mac->mac.rows(); ++i) {
+        std::vector<double> row(static_cast<std::size_t>(auto_mac->mac.cols()));
+        for (Eigen::Index j = 0; j < auto_mac->mac.cols(); ++j) row[static_cast<std::size_t>(j)] = auto_mac->mac(i, j);
+        rows.push_back(row);
+      }
+      out["auto_mac"] = {{"points", s.mac_at},
+                         {"mac", rows},
+                         {"largest", auto_mac->largest},
+                         {"most_alike_modes", auto_mac->most_alike_modes}};
+    }
     out["setup_ms"] = setup_ms;
     out["solve_ms"] = solve_ms;
     std::cout << out.dump(2) << "\n";
@@ -364,6 +405,7 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
                   omega * omega * std::abs(response[peak]), std::abs(response[peak]), frf_frequencies_hz[peak],
                   s.frf_file.c_str(), result.frequencies_hz.size());
     }
+    if (auto_mac) print_auto_mac(*auto_mac, mac_points.size());
     if (result.sturm_count) std::printf("Sturm count below the check shift: %d\n", *result.sturm_count);
     if (!s.vtu_file.empty() && result.ok()) std::printf("ParaView file: %s\n", s.vtu_file.c_str());
     for (const auto& p : pictures) std::printf("mode picture: %s\n", p.c_str());
@@ -440,6 +482,12 @@ Action register_modes_command(CLI::App& app) {
                   "mode i's ratio is alpha / (2 omega_i) + beta omega_i / 2")
       ->delimiter(',')
       ->expected(2);
+  cmd->add_option("--mac-at", settings->mac_at,
+                  "X,Y[,Z]:DIR, once per point: the modes compared with each other at these points (auto-MAC), to "
+                  "plan where a test measures")
+      ->take_all()
+      ->expected(1)
+      ->allow_extra_args(false);
   cmd->add_option("--write-ccx", settings->calculix_deck,
                   "Also write the identical mesh as a CalculiX *FREQUENCY input deck (run: ccx -i NAME); with --frf "
                   "(3-D; with --force-at also 2-D), a *STEADY STATE DYNAMICS deck of the same excitation");

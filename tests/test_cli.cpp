@@ -280,6 +280,39 @@ TEST(Cli, ModalFitTurnsAHammerTestIntoCalibratesTable) {
   std::filesystem::remove_all(dir);
 }
 
+// modes --mac-at: pre-test analysis. Two points at the free end cannot tell the bending modes
+// apart; four along the top edge and one along x at the end tell every mode apart but the two
+// extension modes (only the one x point sees them); points off the part are refused before the solve.
+TEST(Cli, ModesMacAtSaysWhichModesAPlannedTestCanTellApart) {
+  const CliRun end = run("modes --modes 6 --json --mac-at 0.04,0:y --mac-at 0.04,0.01:y");
+  ASSERT_EQ(end.exit_code, 0) << end.output;
+  const auto a = nlohmann::json::parse(end.output)["auto_mac"];
+  EXPECT_GT(a["largest"].get<double>(), 0.999);
+  ASSERT_EQ(a["mac"].size(), 6u);
+  EXPECT_NEAR(a["mac"][0][0].get<double>(), 1.0, 1e-12);
+  EXPECT_GT(a["mac"][0][1].get<double>(), 0.999);  // bending modes 1 and 2 look the same there
+  const CliRun edge = run("modes --modes 6 --json --mac-at 0.01,0.01:y --mac-at 0.02,0.01:y --mac-at 0.03,0.01:y "
+                          "--mac-at 0.04,0.01:y --mac-at 0.04,0.005:x");
+  ASSERT_EQ(edge.exit_code, 0) << edge.output;
+  const auto b = nlohmann::json::parse(edge.output)["auto_mac"];
+  EXPECT_EQ(b["most_alike_modes"], nlohmann::json::array({3, 6}));
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 6; ++j) {
+      const bool extension_pair = (i == 2 && j == 5) || (i == 5 && j == 2);
+      if (i != j && !extension_pair) {
+        EXPECT_LT(b["mac"][i][j].get<double>(), 0.2) << i << "," << j;
+      }
+    }
+  const CliRun text = run("modes --modes 3 --mac-at 0.02,0.01:y --mac-at 0.04,0.01:y");
+  EXPECT_NE(text.output.find("auto-MAC at the 2 --mac-at points"), std::string::npos) << text.output;
+  using evovox::test::expect_refused;
+  expect_refused("modes --mac-at 0.2,0.01:y --mac-at 0.04,0.01:y",
+                 "--mac-at: the point (0.2, 0.01, 0) m along y lies 0.16 m from the part's nearest node");
+  expect_refused("modes --mac-at 0.02,0.01:z --mac-at 0.04,0.01:y", "measured along z, and a 2-D part moves in x and y");
+  expect_refused("modes --mac-at 0.02,0.01:y", "--mac-at: one point has no shape");
+  expect_refused("modes --mac-at 0.02:y --mac-at 0.04,0.01:y", "--mac-at '0.02:y': allowed X,Y[,Z]:DIR");
+}
+
 // modal-fit of several points (a roving accelerometer) writes the modes' shapes; calibrate
 // --shapes pairs them with the model's modes by MAC, with no mode numbers from the user, and gives
 // the printed modulus back; options that do not go together are refused.

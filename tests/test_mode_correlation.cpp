@@ -80,9 +80,9 @@ TEST(ModeCorrelation, ExactShapesPairWithTheirOwnModesWhateverTheirScaleAndPhase
     EXPECT_EQ(c.pairs[i].model_hz, beam.modes.frequencies_hz[static_cast<std::size_t>(shown[i] - 1)]);
   }
   // Fourteen points tell the twelve modes apart; the auto-MAC is symmetric with a unit diagonal.
-  EXPECT_LT(c.largest_auto_mac, 0.9);
-  for (Eigen::Index r = 0; r < 12; ++r) EXPECT_NEAR(c.model_auto_mac(r, r), 1.0, 1e-12);
-  EXPECT_LT((c.model_auto_mac - c.model_auto_mac.transpose()).cwiseAbs().maxCoeff(), 1e-14);
+  EXPECT_LT(c.model.largest, 0.9);
+  for (Eigen::Index r = 0; r < 12; ++r) EXPECT_NEAR(c.model.mac(r, r), 1.0, 1e-12);
+  EXPECT_LT((c.model.mac - c.model.mac.transpose()).cwiseAbs().maxCoeff(), 1e-14);
   // The complex MAC of real shapes is the real one.
   Eigen::MatrixXd a = Eigen::MatrixXd::Random(6, 3), b = Eigen::MatrixXd::Random(6, 4);
   EXPECT_LT((fem::complex_modal_assurance_criterion(a.cast<std::complex<double>>(), b.cast<std::complex<double>>()) -
@@ -98,8 +98,8 @@ TEST(ModeCorrelation, TooFewPointsCannotTellModesApartAndSaySo) {
   const std::vector<MeasurementPoint> points{{{0.240, 0.0, 0.0}, 1}, {{0.240, 0.003, 0.0}, 1}};
   const MeasuredShapes shapes = shapes_of(beam.model.mesh(), beam.modes, points, {1, 2});
   const resonance::ModeCorrelation c = resonance::correlate_modes(shapes, beam.model.mesh(), beam.modes, {});
-  EXPECT_GT(c.largest_auto_mac, 0.99);
-  EXPECT_NE(c.most_alike_modes[0], c.most_alike_modes[1]);
+  EXPECT_GT(c.model.largest, 0.99);
+  EXPECT_NE(c.model.most_alike_modes[0], c.model.most_alike_modes[1]);
   // Each measured mode is as like several model modes (the MAC matrix shows it): a pair is
   // made by the largest MAC all the same, and the auto-MAC is what says not to trust it.
   for (Eigen::Index i = 0; i < 2; ++i) EXPECT_GE((c.mac.row(i).array() > 0.99).count(), 2) << c.mac.row(i);

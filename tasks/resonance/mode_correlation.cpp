@@ -154,32 +154,55 @@ MeasuredShapes load_measured_shapes(const std::filesystem::path& path) {
   return parse_measured_shapes(read_text_file(path), path.string());
 }
 
-ModeCorrelation correlate_modes(const MeasuredShapes& shapes, const fem::Mesh& mesh, const fem::ModalResult& modes,
-                                const ModeCorrelationOptions& options) {
-  std::string error;
-  if (!options.IsValid(&error)) throw InputError(error);
-  ModeCorrelation c;
-  const auto dimension = static_cast<std::size_t>(mesh.dimension);
+std::vector<std::size_t> measurement_dofs(const std::vector<MeasurementPoint>& points, const fem::Mesh& mesh,
+                                          const std::string& origin) {
   std::vector<std::size_t> dofs;
-  for (const MeasurementPoint& p : shapes.points) {
+  for (const MeasurementPoint& p : points) {
     if (p.direction >= mesh.dimension) {
-      throw InputError(shapes.origin + ": the point " + point_text(p) + " is measured along z, and a 2-D part moves in x and y");
+      throw InputError(origin + ": the point " + point_text(p) + " is measured along z, and a 2-D part moves in x and y");
     }
     const std::size_t node = fem::nearest_node(mesh, p.position_m);
     const auto& at = mesh.node_positions_m[node];
     const double distance = std::hypot(at[0] - p.position_m[0], at[1] - p.position_m[1], at[2] - p.position_m[2]);
     if (!(distance <= mesh.voxel_size_m)) {
-      throw InputError(shapes.origin + ": the point " + point_text(p) + " lies " + format_number(distance) +
+      throw InputError(origin + ": the point " + point_text(p) + " lies " + format_number(distance) +
                        " m from the part's nearest node (allowed: within one voxel edge, " +
                        format_number(mesh.voxel_size_m) + " m)");
     }
-    c.point_nodes.push_back(node);
-    dofs.push_back(node * dimension + static_cast<std::size_t>(p.direction));
+    dofs.push_back(node * static_cast<std::size_t>(mesh.dimension) + static_cast<std::size_t>(p.direction));
   }
-  const auto model_count = static_cast<Eigen::Index>(modes.frequencies_hz.size());
-  Eigen::MatrixXcd model(static_cast<Eigen::Index>(dofs.size()), model_count);
-  for (Eigen::Index k = 0; k < model.rows(); ++k)
-    for (Eigen::Index r = 0; r < model_count; ++r) model(k, r) = modes.mode_shapes(static_cast<Eigen::Index>(dofs[k]), r);
+  return dofs;
+}
+
+Eigen::MatrixXd mode_shapes_at(const std::vector<std::size_t>& dofs, const fem::ModalResult& modes) {
+  const auto count = static_cast<Eigen::Index>(modes.frequencies_hz.size());
+  Eigen::MatrixXd at(static_cast<Eigen::Index>(dofs.size()), count);
+  for (std::size_t k = 0; k < dofs.size(); ++k) {
+    for (Eigen::Index r = 0; r < count; ++r) at(static_cast<Eigen::Index>(k), r) = modes.mode_shapes(static_cast<Eigen::Index>(dofs[k]), r);
+  }
+  return at;
+}
+
+AutoMac auto_mac(const Eigen::MatrixXd& shapes_at_points) {
+  AutoMac a;
+  a.mac = fem::modal_assurance_criterion(shapes_at_points, shapes_at_points);
+  for (Eigen::Index i = 0; i < a.mac.rows(); ++i)
+    for (Eigen::Index j = i + 1; j < a.mac.cols(); ++j) {
+      if (a.most_alike_modes[0] == 0 || a.mac(i, j) > a.largest) {
+        a.largest = a.mac(i, j);
+        a.most_alike_modes = {static_cast<int>(i) + 1, static_cast<int>(j) + 1};
+      }
+    }
+  return a;
+}
+
+ModeCorrelation correlate_modes(const MeasuredShapes& shapes, const fem::Mesh& mesh, const fem::ModalResult& modes,
+                                const ModeCorrelationOptions& options) {
+  std::string error;
+  if (!options.IsValid(&error)) throw InputError(error);
+  ModeCorrelation c;
+  const Eigen::MatrixXd model = mode_shapes_at(measurement_dofs(shapes.points, mesh, shapes.origin), modes);
+  const auto model_count = model.cols();
   // Each measured shape relative to its largest value: the MAC does not see the scale, and
   // squares of modal constants near the largest double would overflow.
   Eigen::MatrixXcd measured(model.rows(), static_cast<Eigen::Index>(shapes.modes.size()));
@@ -189,15 +212,8 @@ ModeCorrelation correlate_modes(const MeasuredShapes& shapes, const fem::Mesh& m
     for (const std::complex<double>& v : shape) largest = std::max({largest, std::abs(v.real()), std::abs(v.imag())});
     for (Eigen::Index k = 0; k < measured.rows(); ++k) measured(k, i) = largest > 0.0 ? shape[k] / largest : shape[k];
   }
-  c.mac = fem::complex_modal_assurance_criterion(measured, model);
-  c.model_auto_mac = fem::complex_modal_assurance_criterion(model, model);
-  for (Eigen::Index a = 0; a < model_count; ++a)
-    for (Eigen::Index b = a + 1; b < model_count; ++b) {
-      if (c.model_auto_mac(a, b) > c.largest_auto_mac) {
-        c.largest_auto_mac = c.model_auto_mac(a, b);
-        c.most_alike_modes = {static_cast<int>(a) + 1, static_cast<int>(b) + 1};
-      }
-    }
+  c.mac = fem::complex_modal_assurance_criterion(measured, model.cast<std::complex<double>>());
+  c.model = auto_mac(model);
 
   // Pairs from the largest MAC down: each measured and each model mode once.
   std::vector<std::tuple<double, Eigen::Index, Eigen::Index>> candidates;

@@ -67,23 +67,36 @@ struct ModePair {
   double measured_hz = 0.0, model_hz = 0.0;
 };
 
-struct ModeCorrelation {
-  Eigen::MatrixXd mac;                   // measured modes x model modes
-  Eigen::MatrixXd model_auto_mac;        // model modes x model modes, at the points
-  // The largest off-diagonal entry of model_auto_mac, and the two modes (1-based): how alike
-  // the points leave two of the model's modes. Near 1, the points cannot tell them apart.
-  double largest_auto_mac = 0.0;
+// The model's modes compared with each other at a set of points: how well a test measuring
+// there could tell them apart (pre-test analysis: choosing where to put the accelerometer).
+struct AutoMac {
+  Eigen::MatrixXd mac;  // model modes x model modes, unit diagonal
+  // The largest off-diagonal entry, and its two modes (1-based; 0, 0 with fewer than two modes).
+  // Near 1, no measurement at the points tells the two apart.
+  double largest = 0.0;
   std::array<int, 2> most_alike_modes{0, 0};
+};
+
+// The mesh dof of each point: its nearest node's, along its direction. The node must lie
+// within one voxel edge, and a 2-D part moves in x and y only: InputError naming `origin` and
+// the point otherwise (so points can be checked before a long solve).
+std::vector<std::size_t> measurement_dofs(const std::vector<MeasurementPoint>& points, const fem::Mesh& mesh,
+                                          const std::string& origin);
+// The model's `modes` at those dofs: one row per point, one column per mode.
+Eigen::MatrixXd mode_shapes_at(const std::vector<std::size_t>& dofs, const fem::ModalResult& modes);
+AutoMac auto_mac(const Eigen::MatrixXd& shapes_at_points);
+
+struct ModeCorrelation {
+  Eigen::MatrixXd mac;  // measured modes x model modes
+  AutoMac model;        // the model's modes at the points
   // Pairs, by the largest MAC first, each measured and each model mode at most once, every MAC
   // at least min_mac; in the order of the model's modes.
   std::vector<ModePair> pairs;
   std::vector<std::size_t> unpaired;     // measured modes with no model mode alike enough
-  std::vector<std::size_t> point_nodes;  // the mesh node of each point
 };
 
-// The model's modes `modes` (of `mesh`) at the points of `shapes`, compared with the measured
-// ones. Each point is the mesh's nearest node, which must lie within one voxel edge; a 2-D part
-// moves in x and y only. InputError naming the file and the point otherwise.
+// The model's modes `modes` (of `mesh`) at the points of `shapes` (measurement_dofs: InputError
+// naming the shapes' origin for a point off the part), compared with the measured ones.
 ModeCorrelation correlate_modes(const MeasuredShapes& shapes, const fem::Mesh& mesh, const fem::ModalResult& modes,
                                 const ModeCorrelationOptions& options);
 

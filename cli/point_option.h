@@ -1,0 +1,14 @@
+#pragma once
+// A point and direction on the command line, X,Y[,Z]:DIR (metres; x, y or z): where a response
+// was measured (modal-fit --response-at) or would be (modes --mac-at).
+
+#include <string>
+
+#include "evovox/resonance/mode_correlation.h"
+
+namespace evovox::cli {
+
+// Throws InputError naming `option` and the text when it is not such a point.
+resonance::MeasurementPoint parse_measurement_point(const std::string& text, const std::string& option);
+
+}  // namespace evovox::cli
