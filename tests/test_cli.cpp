@@ -369,6 +369,9 @@ TEST(Cli, ModalFitOfSeveralPointsPairsByShapeForCalibrate) {
   expect_refused(calibrate + " --measured " + shapes + " --min-mac 0.8", "--min-mac: pairs measured mode shapes");
   expect_refused(calibrate + " --shapes " + shapes + " --min-mac 0", "--min-mac 0: allowed a MAC in (0, 1]");
   expect_refused(calibrate + " --shapes " + shapes + " --model-modes 2", "--model-modes 2: allowed 4");
+  // Options wrong whatever the pairs are bad input, not a pairing status.
+  expect_refused("calibrate --layout " + layout + " --materials paper-two --fit E,density --shapes " + shapes,
+                 "give the part's measured mass with --mass");
   std::filesystem::remove_all(dir);
 }
 

@@ -557,6 +557,11 @@ TEST(Calibration, RefusesWhatCannotBeFitted) {
   CalibrationSetup unsorted = setup;
   std::swap(unsorted.measured_hz[0], unsorted.measured_hz[1]);
   EXPECT_NE(message(unsorted, {}).find("ascending"), std::string::npos);
+  // Numbered, the same frequencies are two modes the materials moved past each other (what a
+  // pairing by shape can find): a fit, not an error.
+  CalibrationSetup crossed = unsorted;
+  crossed.measured_modes = {1, 2, 3};
+  EXPECT_EQ(message(crossed, {}), "accepted");
   CalibrationSetup negative = setup;
   negative.measured_hz[0] = -5.0;
   EXPECT_NE(message(negative, {}).find("> 0"), std::string::npos);

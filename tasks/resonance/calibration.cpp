@@ -316,7 +316,10 @@ bool CalibrationOptions::IsValid(const CalibrationSetup& setup, std::string* err
       return fail(setup.measured_origin + ": frequency " + std::to_string(i + 1) + " = " + std::to_string(f) +
                   " Hz is outside the allowed range > 0");
     }
-    if (i > 0 && f < setup.measured_hz[i - 1]) {
+    // Numbered modes may lie in another order: pairing by shape can give a measured mode a
+    // model mode below that of a lower measured one (materials that moved modes past each
+    // other); the tables users write are checked for order as they are read.
+    if (i > 0 && f < setup.measured_hz[i - 1] && setup.measured_modes.empty()) {
       return fail(setup.measured_origin + ": frequencies must be ascending (modes 1, 2, ...), but frequency " + std::to_string(i + 1) +
                   " is below frequency " + std::to_string(i));
     }

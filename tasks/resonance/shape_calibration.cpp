@@ -45,6 +45,19 @@ ShapeCalibration calibrate_with_shapes(CalibrationSetup setup, const MeasuredSha
     throw InputError("--model-modes " + std::to_string(model_modes) + ": allowed " + std::to_string(shapes.modes.size()) +
                      " (the measured modes of " + shapes.origin + ") to 1000");
   }
+  {
+    // The options checked with every measured mode as if paired: what is wrong with them
+    // whatever the pairs (a field named twice, a scale no frequencies fix) is invalid input;
+    // only fewer pairs than parameters, later, is the correlation's status.
+    CalibrationSetup all = setup;
+    all.measured_hz.clear();
+    all.measured_modes.clear();
+    for (std::size_t i = 0; i < shapes.modes.size(); ++i) {
+      all.measured_hz.push_back(shapes.modes[i].frequency_hz);
+      all.measured_modes.push_back(static_cast<int>(i) + 1);
+    }
+    if (!options.IsValid(all, &error)) throw InputError(error);
+  }
   ShapeCalibration out;
   std::unique_ptr<fem::ModalModel> model;
   const auto correlate_with = [&](const MaterialLibrary& library, ModeCorrelation& into) {

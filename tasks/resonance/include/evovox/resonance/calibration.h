@@ -42,7 +42,7 @@ struct CalibrationSetup {
   MaterialLibrary library;  // nominal values: the starting point
   fem::MeshOptions mesh;
   fem::BoundaryConditions conditions;  // how the part was held when measured
-  std::vector<double> measured_hz;     // ascending, > 0
+  std::vector<double> measured_hz;     // > 0; ascending unless measured_modes numbers them
   // The model's mode number (1 = lowest; elastic modes of a free part) of each measured
   // frequency, ascending; empty: modes 1..n. Gaps are modes the test did not show.
   std::vector<int> measured_modes;
