@@ -465,6 +465,32 @@ TEST(ModalFit, GlobalFitWithNoiseIsWithinItsStandardErrors) {
   }
 }
 
+// A fit of several responses is the same to the last digit whatever the heap's layout: Ceres
+// orders the blocks it eliminates by their addresses, and blocks allocated one by one once made
+// the last digits depend on where the allocator put them (the length of an output path changed
+// them). Here the heap is churned differently before each of three fits.
+TEST(ModalFit, GlobalFitDoesNotDependOnTheHeapsLayout) {
+  const std::vector<MeasuredFrf> frfs = responses_of(four_modes_at_three_points(0.02), FrfQuantity::kAccelerance, 0.01, 5);
+  std::vector<resonance::ModalFitSummary> fits;
+  std::vector<std::vector<double>> kept;
+  for (int churn = 0; churn < 3; ++churn) {
+    // Blocks of a response's parameter size freed in an order that differs each time.
+    std::vector<std::vector<double>> freed;
+    for (int k = 0; k < 40 + 17 * churn; ++k) freed.emplace_back(24 + (k * 7 + churn) % 13, 1.0);
+    for (std::size_t k = 0; k < freed.size(); k += 2) kept.push_back(std::move(freed[k]));
+    freed.clear();
+    fits.push_back(resonance::fit_modes(frfs, {}));
+  }
+  for (const resonance::ModalFitSummary& r : fits) {
+    ASSERT_EQ(r.modes.size(), fits[0].modes.size());
+    for (std::size_t i = 0; i < r.modes.size(); ++i) {
+      EXPECT_EQ(r.modes[i].frequency_hz, fits[0].modes[i].frequency_hz);
+      EXPECT_EQ(r.modes[i].damping_ratio, fits[0].modes[i].damping_ratio);
+      for (std::size_t j = 0; j < 3; ++j) EXPECT_EQ(r.modes[i].responses[j].modal_constant, fits[0].modes[i].responses[j].modal_constant);
+    }
+  }
+}
+
 // A list of one response is the fit of that response, to the last digit.
 TEST(ModalFit, OneResponseInAListIsTheSingleFit) {
   const MeasuredFrf frf = synthetic(four_modes(0.02), {1e-9, 0.0}, {}, FrfQuantity::kMobility, 20.0, 2000.0, 0.5, 0.01, 3);

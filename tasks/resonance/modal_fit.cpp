@@ -416,11 +416,17 @@ PeakFit fit_peaks(const Band& band, const std::vector<Peak>& peaks, const ModalF
   Scales scales;
   scales.constant.assign(response_count, {});
   scales.height.assign(response_count, {});
-  std::vector<std::array<double, 2>> x(modes);
-  std::vector<std::vector<double>> y(response_count, std::vector<double>(block, 0.0));
+  // Every parameter in one buffer, the modes' blocks first, then the responses': Ceres orders
+  // the blocks of an elimination group by their addresses, so these follow the blocks' order
+  // whatever the heap's layout (blocks allocated one by one made the last three or four digits
+  // of a fit of several responses depend on it, e.g. on the length of an output path).
+  std::vector<double> parameters(2 * modes + response_count * block, 0.0);
+  const auto x = [&](std::size_t r) { return parameters.data() + 2 * r; };
+  const auto y = [&](std::size_t j) { return parameters.data() + 2 * modes + j * block; };
   for (std::size_t r = 0; r < modes; ++r) {
     scales.hz.push_back(start[r].frequency_hz);
-    x[r] = {1.0, start[r].damping_ratio};
+    x(r)[0] = 1.0;
+    x(r)[1] = start[r].damping_ratio;
     // A point at a node of a mode starts with a constant near zero; its scale is kept to a
     // thousandth of the mode's largest so that the parameters stay of order one.
     double largest = 0.0;
@@ -430,8 +436,8 @@ PeakFit fit_peaks(const Band& band, const std::vector<Peak>& peaks, const ModalF
       const double scale = std::max(std::abs(a), 1e-3 * largest);
       scales.constant[j].push_back(scale);
       scales.height[j].push_back(scale / (2.0 * start[r].damping_ratio * std::pow(kTwoPi * start[r].frequency_hz, 2)));
-      y[j][2 * r] = a.real() / scale;
-      y[j][2 * r + 1] = a.imag() / scale;
+      y(j)[2 * r] = a.real() / scale;
+      y(j)[2 * r + 1] = a.imag() / scale;
     }
   }
   detail::quiet_ceres_logging();
@@ -439,17 +445,17 @@ PeakFit fit_peaks(const Band& band, const std::vector<Peak>& peaks, const ModalF
   problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
   ceres::Problem problem(problem_options);
   std::vector<double*> blocks;
-  for (auto& b : x) blocks.push_back(b.data());
+  for (std::size_t r = 0; r < modes; ++r) blocks.push_back(x(r));
   blocks.push_back(nullptr);
   for (std::size_t j = 0; j < response_count; ++j) {
-    blocks.back() = y[j].data();
+    blocks.back() = y(j);
     problem.AddResidualBlock(new FrfCost(points[j], j, scales, start, options.background_terms), nullptr, blocks);
   }
   for (std::size_t r = 0; r < modes; ++r) {
-    problem.SetParameterLowerBound(x[r].data(), 0, summary.low_hz / scales.hz[r]);
-    problem.SetParameterUpperBound(x[r].data(), 0, summary.high_hz / scales.hz[r]);
-    problem.SetParameterLowerBound(x[r].data(), 1, kMinDampingRatio);
-    problem.SetParameterUpperBound(x[r].data(), 1, kMaxDampingRatio);
+    problem.SetParameterLowerBound(x(r), 0, summary.low_hz / scales.hz[r]);
+    problem.SetParameterUpperBound(x(r), 0, summary.high_hz / scales.hz[r]);
+    problem.SetParameterLowerBound(x(r), 1, kMinDampingRatio);
+    problem.SetParameterUpperBound(x(r), 1, kMaxDampingRatio);
   }
   ceres::Solver::Options solver;
   if (response_count == 1) {
@@ -457,8 +463,8 @@ PeakFit fit_peaks(const Band& band, const std::vector<Peak>& peaks, const ModalF
   } else {
     solver.linear_solver_type = ceres::DENSE_SCHUR;
     auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-    for (auto& b : y) ordering->AddElementToGroup(b.data(), 0);
-    for (auto& b : x) ordering->AddElementToGroup(b.data(), 1);
+    for (std::size_t j = 0; j < response_count; ++j) ordering->AddElementToGroup(y(j), 0);
+    for (std::size_t r = 0; r < modes; ++r) ordering->AddElementToGroup(x(r), 1);
     solver.linear_solver_ordering = ordering;
   }
   solver.max_num_iterations = options.max_iterations;
@@ -478,13 +484,13 @@ PeakFit fit_peaks(const Band& band, const std::vector<Peak>& peaks, const ModalF
   // variance) only for a fit that is kept, not for one that is done again without its weak modes.
   for (std::size_t r = 0; r < modes; ++r) {
     IdentifiedMode m = start[r];
-    m.frequency_hz = scales.hz[r] * x[r][0];
-    m.damping_ratio = x[r][1];
+    m.frequency_hz = scales.hz[r] * x(r)[0];
+    m.damping_ratio = x(r)[1];
     for (std::size_t j = 0; j < response_count; ++j) {
       ModalResidue& a = m.responses[j];
-      a.modal_constant = scales.constant[j][r] * std::complex<double>(y[j][2 * r], y[j][2 * r + 1]);
+      a.modal_constant = scales.constant[j][r] * std::complex<double>(y(j)[2 * r], y(j)[2 * r + 1]);
       if (options.background_terms) {
-        const double* b = y[j].data() + 2 * modes + 4 * r;
+        const double* b = y(j) + 2 * modes + 4 * r;
         a.background_m_per_n = scales.height[j][r] * std::complex<double>(b[0], b[1]);
         a.background_slope_m_per_n = scales.height[j][r] * std::complex<double>(b[2], b[3]);
       }
@@ -519,7 +525,7 @@ PeakFit fit_peaks(const Band& band, const std::vector<Peak>& peaks, const ModalF
     covariance_options.null_space_rank = -1;  // refuse, rather than pseudo-invert, a rank-deficient fit
     ceres::Covariance covariance(covariance_options);
     std::vector<std::pair<const double*, const double*>> pairs;
-    for (auto& b : x) pairs.emplace_back(b.data(), b.data());
+    for (std::size_t r = 0; r < modes; ++r) pairs.emplace_back(x(r), x(r));
     const bool have_covariance = status != ModalFitStatus::kFailed && covariance.Compute(pairs, &problem);
     summary.covariance_note = have_covariance
                                   ? std::string("Ceres covariance (") + (dense ? "dense SVD" : "sparse QR") +
@@ -529,7 +535,7 @@ PeakFit fit_peaks(const Band& band, const std::vector<Peak>& peaks, const ModalF
                                     "not determine): no standard errors";
     for (std::size_t r = 0; r < modes && have_covariance; ++r) {
       double block_covariance[4];
-      if (!covariance.GetCovarianceBlock(x[r].data(), x[r].data(), block_covariance)) continue;
+      if (!covariance.GetCovarianceBlock(x(r), x(r), block_covariance)) continue;
       summary.modes[r].frequency_se_hz = scales.hz[r] * std::sqrt(std::max(0.0, variance * block_covariance[0]));
       summary.modes[r].damping_ratio_se = std::sqrt(std::max(0.0, variance * block_covariance[3]));
     }
