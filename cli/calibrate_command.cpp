@@ -154,8 +154,10 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
     std::fprintf(stderr, "evovox: calibration failed: %s\n", r.message.c_str());
     return kExitComputationFailed;
   }
-  // An estimate at the edge of its range is not a fit: no library to be used by mistake.
-  const bool write_library = r.status != resonance::CalibrationStatus::kAtBound;
+  // An estimate at the edge of its range is not a fit, nor is one whose pairs the calibrated
+  // model no longer makes: no library to be used by mistake.
+  const bool pairs_settled = !paired || paired->status == resonance::ShapeCalibrationStatus::kCalibrated;
+  const bool write_library = r.status != resonance::CalibrationStatus::kAtBound && pairs_settled;
   if (write_library) write_file_atomically(s.out, r.calibrated.to_json_text());
   nlohmann::json parameters = nlohmann::json::array();
   for (const auto& p : r.parameters) {
@@ -226,10 +228,10 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
     if (write_library) {
       std::printf("calibrated library: %s (use it with --materials)\n", s.out.c_str());
     } else {
-      std::printf("no calibrated library written: an estimate at its bound is not a fit\n");
+      std::printf("no calibrated library written: %s\n", pairs_settled ? "an estimate at its bound is not a fit"
+                                                                        : "the calibrated model pairs the modes otherwise");
     }
   }
-  const bool pairs_settled = !paired || paired->status == resonance::ShapeCalibrationStatus::kCalibrated;
   return r.status == resonance::CalibrationStatus::kConverged && pairs_settled ? kExitSuccess : kExitComputationFailed;
 }
 
