@@ -141,7 +141,10 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
     const resonance::ShapeCalibrationStatus st = paired->status;
     if (st == resonance::ShapeCalibrationStatus::kTooFewPairs || st == resonance::ShapeCalibrationStatus::kSolveFailed ||
         st == resonance::ShapeCalibrationStatus::kFitFailed) {
-      if (!s.json) print_correlation("with the nominal materials", *shapes, paired->nominal);
+      // Too few pairs: the correlation says which modes found none, and how alike the points leave the model's.
+      if (!s.json && st == resonance::ShapeCalibrationStatus::kTooFewPairs) {
+        print_correlation("with the nominal materials", *shapes, paired->nominal);
+      }
       std::fprintf(stderr, "evovox: calibration %s: %s: %s\n", std::string(core::name_of(st)).c_str(), s.shapes.c_str(),
                    paired->message.c_str());
       return kExitComputationFailed;
