@@ -196,6 +196,45 @@ TEST(ShapeCalibration, PairsByShapeWhereFrequencyPairingFailsAndCalibrates) {
   }
 }
 
+// A pair the nominal model cannot make is made with the calibrated one: the printed skins beam's
+// own shapes at ten points of the top edge; at a strict threshold its mode 8 looks too little
+// like the nominal mode 8 (MAC 0.998: the materials changed the shape), so the first fit uses
+// the four other modes, the calibrated model then pairs mode 8 too, and the second fit uses all
+// five.
+TEST(ShapeCalibration, PairsAgainWithTheCalibratedModel) {
+  const MaterialLibrary nominal = MaterialLibrary::builtin("paper-two");
+  std::vector<Material> as_printed = nominal.materials();
+  as_printed[0].youngs_modulus_pa *= 1.12;
+  as_printed[1].youngs_modulus_pa *= 0.93;
+  const MaterialLibrary printed("as printed", "", as_printed);
+  VoxelLayout skins({40, 10, 1}, 1e-3, MaterialIndex{1});
+  for (int x = 0; x < 40; ++x)
+    for (int y : {0, 1, 8, 9}) skins.set(x, y, 0, MaterialIndex{2});
+  fem::ModalModel part(skins, printed, {}, {}, fem::ModalOptions{.mode_count = 12});
+  const fem::ModalResult truth = part.solve(skins);
+  ASSERT_TRUE(truth.ok());
+  std::vector<MeasurementPoint> points;
+  for (int k = 1; k <= 10; ++k) points.push_back({{0.004 * k, 0.010, 0.0}, 1});
+  const MeasuredShapes shapes = shapes_of(part.mesh(), truth, points, {1, 2, 4, 5, 8});
+  resonance::CalibrationSetup setup;
+  setup.layout = skins;
+  setup.library = nominal;
+  resonance::ModeCorrelationOptions strict;
+  strict.min_mac = 0.999;  // the nominal mode 8 has 0.998, the others above 0.9999
+  const resonance::ShapeCalibration r = resonance::calibrate_with_shapes(setup, shapes, {}, strict, 12);
+  ASSERT_EQ(r.status, resonance::ShapeCalibrationStatus::kCalibrated) << r.message;
+  ASSERT_EQ(r.nominal.pairs.size(), 4u) << "mode 8 below the threshold with the nominal materials: MAC "
+                                        << r.nominal.mac.row(4).maxCoeff();
+  EXPECT_EQ(r.nominal.unpaired, std::vector<std::size_t>{4});
+  EXPECT_EQ(r.rounds, 2);
+  ASSERT_EQ(r.fitted.size(), 5u);
+  EXPECT_EQ(r.fitted[4].model_mode, 8);
+  EXPECT_GT(r.calibrated.pairs[4].mac, 0.9999);
+  for (const auto& p : r.result.parameters) {
+    EXPECT_NEAR(p.estimate / as_printed[p.material - 1].youngs_modulus_pa, 1.0, 1e-6) << p.material_name;
+  }
+}
+
 // --- the shapes reader -------------------------------------------------------------------------
 
 constexpr const char* kHeader = "peak,frequency_hz,damping_ratio,response,x_m,y_m,z_m,direction,modal_constant_real_per_kg,"
