@@ -123,20 +123,36 @@ TEST(ModeCorrelation, PointsOffThePartOrOutOfItsPlaneAreRefused) {
             std::string::npos);
 }
 
-// The seed's 40x10 beam with stiff skins, printed with a soft material 12 % stiffer and a stiff
-// one 7 % softer than paper-two (examples/ex10_hammer_test.cpp): struck at the top corner of the
-// free end along y, its receptance measured along y at six points of the top edge, fitted
+// The seed's 40x10 beam with stiff skins (rows 0, 1, 8, 9) and paper-two as nominal, printed
+// with a soft material 12 % stiffer and a stiff one 7 % softer (examples/ex10_hammer_test.cpp).
+struct PrintedSkins {
+  MaterialLibrary nominal = MaterialLibrary::builtin("paper-two");
+  std::vector<Material> as_printed = scaled(nominal.materials());
+  MaterialLibrary printed{"as printed", "", as_printed};
+  VoxelLayout skins = skins_layout();
+
+  static std::vector<Material> scaled(std::vector<Material> m) {
+    m[0].youngs_modulus_pa *= 1.12;  // soft
+    m[1].youngs_modulus_pa *= 0.93;  // stiff
+    return m;
+  }
+  static VoxelLayout skins_layout() {
+    VoxelLayout layout({40, 10, 1}, 1e-3, MaterialIndex{1});
+    for (int x = 0; x < 40; ++x)
+      for (int y : {0, 1, 8, 9}) layout.set(x, y, 0, MaterialIndex{2});
+    return layout;
+  }
+};
+
+// The printed skins beam struck at the top corner of the free end along y, its receptance measured along y at six points of the top edge, fitted
 // together. The peak of the printed mode 8 lies nearest the nominal mode 9 in frequency; by
 // shape it pairs with mode 8, and both moduli come back.
 TEST(ShapeCalibration, PairsByShapeWhereFrequencyPairingFailsAndCalibrates) {
-  const MaterialLibrary nominal = MaterialLibrary::builtin("paper-two");
-  std::vector<Material> as_printed = nominal.materials();
-  as_printed[0].youngs_modulus_pa *= 1.12;
-  as_printed[1].youngs_modulus_pa *= 0.93;
-  const MaterialLibrary printed("as printed", "", as_printed);
-  VoxelLayout skins({40, 10, 1}, 1e-3, MaterialIndex{1});
-  for (int x = 0; x < 40; ++x)
-    for (int y : {0, 1, 8, 9}) skins.set(x, y, 0, MaterialIndex{2});
+  const PrintedSkins part_of;
+  const MaterialLibrary& nominal = part_of.nominal;
+  const std::vector<Material>& as_printed = part_of.as_printed;
+  const MaterialLibrary& printed = part_of.printed;
+  const VoxelLayout& skins = part_of.skins;
   fem::ModalOptions options;
   options.mode_count = 12;
   fem::ModalModel part(skins, printed, {}, {}, options);
@@ -202,14 +218,11 @@ TEST(ShapeCalibration, PairsByShapeWhereFrequencyPairingFailsAndCalibrates) {
 // the four other modes, the calibrated model then pairs mode 8 too, and the second fit uses all
 // five.
 TEST(ShapeCalibration, PairsAgainWithTheCalibratedModel) {
-  const MaterialLibrary nominal = MaterialLibrary::builtin("paper-two");
-  std::vector<Material> as_printed = nominal.materials();
-  as_printed[0].youngs_modulus_pa *= 1.12;
-  as_printed[1].youngs_modulus_pa *= 0.93;
-  const MaterialLibrary printed("as printed", "", as_printed);
-  VoxelLayout skins({40, 10, 1}, 1e-3, MaterialIndex{1});
-  for (int x = 0; x < 40; ++x)
-    for (int y : {0, 1, 8, 9}) skins.set(x, y, 0, MaterialIndex{2});
+  const PrintedSkins part_of;
+  const MaterialLibrary& nominal = part_of.nominal;
+  const std::vector<Material>& as_printed = part_of.as_printed;
+  const MaterialLibrary& printed = part_of.printed;
+  const VoxelLayout& skins = part_of.skins;
   fem::ModalModel part(skins, printed, {}, {}, fem::ModalOptions{.mode_count = 12});
   const fem::ModalResult truth = part.solve(skins);
   ASSERT_TRUE(truth.ok());
