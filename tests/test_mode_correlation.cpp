@@ -125,7 +125,8 @@ TEST(ModeCorrelation, PointsOffThePartOrOutOfItsPlaneAreRefused) {
 
 // The seed's 40x10 beam with stiff skins (rows 0, 1, 8, 9) and paper-two as nominal, printed
 // with a soft material 12 % stiffer and a stiff one 7 % softer (examples/ex10_hammer_test.cpp).
-struct PrintedSkins {
+class ShapeCalibration : public ::testing::Test {
+ protected:
   MaterialLibrary nominal = MaterialLibrary::builtin("paper-two");
   std::vector<Material> as_printed = scaled(nominal.materials());
   MaterialLibrary printed{"as printed", "", as_printed};
@@ -144,15 +145,11 @@ struct PrintedSkins {
   }
 };
 
-// The printed skins beam struck at the top corner of the free end along y, its receptance measured along y at six points of the top edge, fitted
-// together. The peak of the printed mode 8 lies nearest the nominal mode 9 in frequency; by
-// shape it pairs with mode 8, and both moduli come back.
-TEST(ShapeCalibration, PairsByShapeWhereFrequencyPairingFailsAndCalibrates) {
-  const PrintedSkins part_of;
-  const MaterialLibrary& nominal = part_of.nominal;
-  const std::vector<Material>& as_printed = part_of.as_printed;
-  const MaterialLibrary& printed = part_of.printed;
-  const VoxelLayout& skins = part_of.skins;
+// The printed skins beam struck at the top corner of the free end along y, its receptance
+// measured along y at six points of the top edge, fitted together. The peak of the printed
+// mode 8 lies nearest the nominal mode 9 in frequency; by shape it pairs with mode 8, and both
+// moduli come back.
+TEST_F(ShapeCalibration, PairsByShapeWhereFrequencyPairingFailsAndCalibrates) {
   fem::ModalOptions options;
   options.mode_count = 12;
   fem::ModalModel part(skins, printed, {}, {}, options);
@@ -217,12 +214,7 @@ TEST(ShapeCalibration, PairsByShapeWhereFrequencyPairingFailsAndCalibrates) {
 // like the nominal mode 8 (MAC 0.998: the materials changed the shape), so the first fit uses
 // the four other modes, the calibrated model then pairs mode 8 too, and the second fit uses all
 // five.
-TEST(ShapeCalibration, PairsAgainWithTheCalibratedModel) {
-  const PrintedSkins part_of;
-  const MaterialLibrary& nominal = part_of.nominal;
-  const std::vector<Material>& as_printed = part_of.as_printed;
-  const MaterialLibrary& printed = part_of.printed;
-  const VoxelLayout& skins = part_of.skins;
+TEST_F(ShapeCalibration, PairsAgainWithTheCalibratedModel) {
   fem::ModalModel part(skins, printed, {}, {}, fem::ModalOptions{.mode_count = 12});
   const fem::ModalResult truth = part.solve(skins);
   ASSERT_TRUE(truth.ok());
