@@ -31,7 +31,8 @@ struct CalibrateSettings {
   std::string measured;
   std::string shapes;
   double min_mac = 0.9;
-  int model_modes = 0;  // 0: twice the measured modes
+  std::optional<int> model_modes;  // unset: twice the measured modes
+  int max_fits = 3;
   std::vector<std::string> fit{"E"};
   std::vector<std::string> fit_materials;
   std::optional<double> mass_kg;
@@ -104,7 +105,7 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
     throw InputError("calibrate: give the measured modes either as frequencies (--measured FILE) or as shapes "
                      "(--shapes FILE, from modal-fit --shapes), not both and not neither");
   }
-  refuse_if_given(command, {"--min-mac", "--model-modes"}, s.shapes.empty(),
+  refuse_if_given(command, {"--min-mac", "--model-modes", "--max-fits"}, s.shapes.empty(),
                   "pairs measured mode shapes with the model's, and --measured gives frequencies with mode numbers "
                   "(give --shapes FILE from modal-fit --shapes)");
   std::optional<resonance::MeasuredShapes> shapes;
@@ -134,10 +135,11 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
   prepare_output_file(s.out, "--out");
   std::optional<resonance::ShapeCalibration> paired;
   if (shapes) {
-    resonance::ModeCorrelationOptions correlation;
-    correlation.min_mac = s.min_mac;
-    const int model_modes = s.model_modes > 0 ? s.model_modes : 2 * static_cast<int>(shapes->modes.size());
-    paired = resonance::calibrate_with_shapes(setup, *shapes, options, correlation, model_modes);
+    resonance::ShapeCalibrationOptions pairing;
+    pairing.correlation.min_mac = s.min_mac;
+    pairing.model_modes = s.model_modes;
+    pairing.max_fits = s.max_fits;
+    paired = resonance::calibrate_with_shapes(setup, *shapes, options, pairing);
     const resonance::ShapeCalibrationStatus st = paired->status;
     if (st == resonance::ShapeCalibrationStatus::kTooFewPairs || st == resonance::ShapeCalibrationStatus::kSolveFailed ||
         st == resonance::ShapeCalibrationStatus::kFitFailed) {
@@ -197,6 +199,7 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
     doc["pairing"] = {{"status", std::string(core::name_of(paired->status))},
                       {"message", paired->message},
                       {"fits", paired->rounds},
+                      {"max_fits", s.max_fits},
                       {"min_mac", s.min_mac},
                       {"nominal", correlation_json(*shapes, paired->nominal)},
                       {"calibrated", correlation_json(*shapes, paired->calibrated)}};
@@ -235,6 +238,14 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
                                                                         : "the calibrated model pairs the modes otherwise");
     }
   }
+  if (!pairs_settled) {
+    // As for the other pairing statuses: which file's modes, and why no library; after the
+    // report, not inside it, where both streams go to one place.
+    std::cout.flush();
+    std::fflush(stdout);
+    std::fprintf(stderr, "evovox: calibration %s: %s: %s; no library written\n",
+                 std::string(core::name_of(paired->status)).c_str(), s.shapes.c_str(), paired->message.c_str());
+  }
   return r.status == resonance::CalibrationStatus::kConverged && pairs_settled ? kExitSuccess : kExitComputationFailed;
 }
 
@@ -254,6 +265,10 @@ Action register_calibrate_command(CLI::App& app) {
   cmd->add_option("--min-mac", s->min_mac, "With --shapes: the MAC a pair needs (0.9: the same mode)")->capture_default_str();
   cmd->add_option("--model-modes", s->model_modes,
                   "With --shapes: how many of the model's modes to pair with (default: twice the measured modes)");
+  cmd->add_option("--max-fits", s->max_fits,
+                  "With --shapes: fits at most, each from the pairs of the model the last one calibrated; while the "
+                  "pairs still move after them, no library is written (status pairs_moving)")
+      ->capture_default_str();
   cmd->add_option("--fit", s->fit, "Fields to fit, comma separated: E, density, poisson")->delimiter(',')->capture_default_str();
   cmd->add_option("--fit-materials", s->fit_materials, "Materials to fit, by name (default: every material the part uses)")
       ->delimiter(',');

@@ -55,7 +55,7 @@ std::size_t node_at(const std::vector<double>& given_m, const std::array<double,
 }  // namespace
 
 FrfRequest prepare_frf(const FrfSettings& s, const fem::Mesh& mesh, const std::vector<char>& clamped_nodes,
-                       int mode_count) {
+                       int mode_count, std::size_t files) {
   FrfRequest request;
   request.force = !s.force_at_m.empty();
   request.free_part = std::find(clamped_nodes.begin(), clamped_nodes.end(), char{1}) == clamped_nodes.end();
@@ -85,15 +85,25 @@ FrfRequest prepare_frf(const FrfSettings& s, const fem::Mesh& mesh, const std::v
   const std::array<double, 3> free_end{g.nx * h, 0.5 * g.ny * h, mesh.dimension == 3 ? 0.5 * g.nz * h : 0.0};
   const auto dimension = static_cast<std::size_t>(mesh.dimension);
   const auto component = static_cast<std::size_t>(request.direction);
-  const std::size_t response = node_at(s.response_at_m, free_end, mesh, "--response-at");
-  request.response_node_m = mesh.node_positions_m[response];
-  request.response_dof = response * dimension + component;
+  // One point per file, in the order given; a single file may take the default point.
+  if (s.response_at_m.size() != files && !(files == 1 && s.response_at_m.empty())) {
+    throw InputError("--response-at is given " + std::to_string(s.response_at_m.size()) + " times for " +
+                     std::to_string(files) + " --frf files (allowed: one point per file, in the same order)");
+  }
+  std::vector<std::pair<std::size_t, std::string>> nodes;  // to check against the supports
+  for (std::size_t i = 0; i < std::max<std::size_t>(s.response_at_m.size(), 1); ++i) {
+    const std::vector<double> none;
+    const std::size_t node = node_at(s.response_at_m.empty() ? none : s.response_at_m[i], free_end, mesh, "--response-at");
+    request.responses.push_back({node * dimension + component, mesh.node_positions_m[node]});
+    nodes.emplace_back(node, "--response-at");
+  }
   if (request.force) {
     const std::size_t force = node_at(s.force_at_m, free_end, mesh, "--force-at");
     request.force_node_m = mesh.node_positions_m[force];
     request.force_dof = force * dimension + component;
+    nodes.emplace(nodes.begin(), force, "--force-at");
     // A support neither takes a force nor moves: the response would be zero by construction.
-    for (const auto& [node, option] : {std::pair{force, "--force-at"}, std::pair{response, "--response-at"}}) {
+    for (const auto& [node, option] : nodes) {
       if (clamped_nodes[node] != 0) {
         const auto& p = mesh.node_positions_m[node];
         std::ostringstream why;
@@ -151,18 +161,19 @@ std::vector<double> FrfRequest::frequencies(const std::vector<double>& natural_h
   return f;
 }
 
-std::vector<std::complex<double>> frf_response(const FrfRequest& request, const fem::Mesh& mesh,
+std::vector<std::complex<double>> frf_response(const FrfRequest& request, std::size_t index, const fem::Mesh& mesh,
                                                const fem::ModalResult& modes,
                                                const std::optional<fem::ModalParticipation>& participation,
                                                const std::vector<double>& frequencies_hz) {
+  const std::size_t response_dof = request.responses.at(index).dof;
   if (request.force) {
-    return fem::receptance(mesh, modes, request.response_dof, request.force_dof, frequencies_hz,
+    return fem::receptance(mesh, modes, response_dof, request.force_dof, frequencies_hz,
                            fem::ForcedResponseOptions{.damping = request.damping});
   }
   fem::BaseExcitationOptions options;
   options.direction = request.direction;
   options.damping = request.damping;
-  return fem::base_transmissibility(mesh, modes, participation.value(), request.response_dof, frequencies_hz, options);
+  return fem::base_transmissibility(mesh, modes, participation.value(), response_dof, frequencies_hz, options);
 }
 
 std::string frf_csv(const FrfRequest& request, const std::vector<double>& frequencies_hz,

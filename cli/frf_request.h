@@ -24,9 +24,17 @@ struct FrfSettings {
   std::string base_motion = "y";
   std::vector<double> force_at_m;     // empty: base excitation
   std::string force_direction = "y";
-  std::vector<double> response_at_m;  // default the centre of the grid's x-max face
+  // X,Y(,Z) of each response, one per --frf file in order; none: one response at the centre of
+  // the grid's x-max face.
+  std::vector<std::vector<double>> response_at_m;
   std::vector<double> damping{0.02};   // one ratio for every mode, or one per mode
   std::vector<double> rayleigh;        // ALPHA,BETA (1/s, s) instead of --damping
+};
+
+// Where one response is read: a node's motion along the request's direction.
+struct FrfResponsePoint {
+  std::size_t dof = 0;
+  std::array<double, 3> node_m{};
 };
 
 struct FrfRequest {
@@ -34,8 +42,9 @@ struct FrfRequest {
   fem::RigidMotion direction = fem::RigidMotion::kY;  // of the base motion or the force (and the response)
   fem::ModalDamping damping;
   bool free_part = false;  // no supports: rigid-body modes, so 0 Hz is left out
-  std::size_t response_dof = 0, force_dof = 0;
-  std::array<double, 3> response_node_m{}, force_node_m{};
+  std::vector<FrfResponsePoint> responses;  // one per --frf file, in order
+  std::size_t force_dof = 0;
+  std::array<double, 3> force_node_m{};
   std::optional<std::array<double, 2>> range_hz;  // --frf-range; else from the solve
 
   // The frequencies to evaluate: `points` evenly spaced over the range (--frf-range, else 0 to
@@ -48,16 +57,17 @@ struct FrfRequest {
 
 // Throws InputError naming the option when the settings do not fit the mesh or the `mode_count`
 // modes asked for (a direction it cannot move in, a point off the part or on a support, base
-// excitation of a free part, a damping ratio per mode for another number of modes, ...).
+// excitation of a free part, a damping ratio per mode for another number of modes, another
+// number of --response-at points than the `files` to write, ...).
 FrfRequest prepare_frf(const FrfSettings& s, const fem::Mesh& mesh, const std::vector<char>& clamped_nodes,
-                       int mode_count);
+                       int mode_count, std::size_t files);
 
 // How the damping reads in a report: "damping ratio 0.02", "damping ratios 0.01, ... per mode",
 // "Rayleigh damping alpha A 1/s, beta B s".
 std::string damping_description(const fem::ModalDamping& damping);
 
-// The response at `frequencies_hz`: the transmissibility (base) or the receptance in m/N (force).
-std::vector<std::complex<double>> frf_response(const FrfRequest& request, const fem::Mesh& mesh,
+// Response `index` at `frequencies_hz`: the transmissibility (base) or the receptance in m/N (force).
+std::vector<std::complex<double>> frf_response(const FrfRequest& request, std::size_t index, const fem::Mesh& mesh,
                                                const fem::ModalResult& modes,
                                                const std::optional<fem::ModalParticipation>& participation,
                                                const std::vector<double>& frequencies_hz);

@@ -53,9 +53,10 @@ struct ModesSettings {
   double tolerance = 1e-8;
   bool json = false;
   bool effective_mass = false;
-  // A frequency response (--frf): the transmissibility of one point under base excitation, or
-  // its receptance to a point force (--force-at), by modal superposition.
-  std::string frf_file;
+  // Frequency responses (--frf, one file per --response-at point): the transmissibility of a
+  // point under base excitation, or its receptance to a point force (--force-at), by modal
+  // superposition.
+  std::vector<std::string> frf_files;
   FrfSettings frf;
   // Pre-test analysis (--mac-at): the modes compared with each other at these points.
   std::vector<std::string> mac_at;
@@ -157,10 +158,16 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
   if (!s.calculix_deck.empty()) prepare_output_file(s.calculix_deck, "--write-ccx");
   if (!s.vtu_file.empty()) prepare_output_file(s.vtu_file, "--vtu");
   if (!s.pictures_dir.empty()) create_output_directory(s.pictures_dir);
-  if (!s.frf_file.empty()) prepare_output_file(s.frf_file, "--frf");
+  for (std::size_t i = 0; i < s.frf_files.size(); ++i) {
+    if (std::find(s.frf_files.begin(), s.frf_files.begin() + static_cast<std::ptrdiff_t>(i), s.frf_files[i]) !=
+        s.frf_files.begin() + static_cast<std::ptrdiff_t>(i)) {
+      throw InputError("--frf " + s.frf_files[i] + " is given twice (allowed: one file per response)");
+    }
+    prepare_output_file(s.frf_files[i], "--frf");
+  }
   refuse_if_given(command, {"--frf-range", "--frf-points", "--base-motion", "--response-at", "--damping", "--rayleigh",
                             "--force-at", "--force-direction"},
-                  s.frf_file.empty(), "describes the frequency response that --frf FILE writes; add --frf FILE");
+                  s.frf_files.empty(), "describes the frequency response that --frf FILE writes; add --frf FILE");
   refuse_if_given(command, {"--base-motion"}, !s.frf.force_at_m.empty(),
                   "moves the supports, and --force-at drives the part with a force instead (its supports stay still)");
   refuse_if_given(command, {"--force-direction"}, s.frf.force_at_m.empty(),
@@ -171,7 +178,7 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
   fem::ModalModel model(layout, library, mesh_options, conditions, options);
   const auto built = std::chrono::steady_clock::now();
   std::optional<FrfRequest> frf;
-  if (!s.frf_file.empty()) frf = prepare_frf(s.frf, model.mesh(), model.clamped_node_flags(), s.modes);
+  if (!s.frf_files.empty()) frf = prepare_frf(s.frf, model.mesh(), model.clamped_node_flags(), s.modes, s.frf_files.size());
   std::vector<resonance::MeasurementPoint> mac_points;
   for (const std::string& text : s.mac_at) mac_points.push_back(parse_measurement_point(text, "--mac-at"));
   if (mac_points.size() == 1) {
@@ -186,6 +193,10 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
                                   "than ccx's own static step on the same deck); the point-force deck needs a 3-D layout"
                                 : "--write-ccx with --frf: ccx's plane elements (expanded to bricks) do not move with "
                                   "*BASE MOTION (they answer with zero); the base-excitation deck needs a 3-D layout");
+  }
+  if (frf && frf->responses.size() > 1 && !s.calculix_deck.empty()) {
+    throw InputError("--write-ccx with --frf: the deck computes the response of one point, and " +
+                     std::to_string(frf->responses.size()) + " are asked for; write it with one --frf and --response-at");
   }
   if (frf && frf->free_part && !s.calculix_deck.empty()) {
     throw InputError("--write-ccx with --frf: ccx's steady-state dynamics answers a free part (rigid-body modes) with "
@@ -213,7 +224,7 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
     force.sweep = {.modes = s.modes, .low_hz = (*frf_range)[0], .high_hz = (*frf_range)[1], .damping = frf->damping};
     force.direction = static_cast<int>(frf->direction);
     force.force_node = frf->force_dof / dimension;
-    force.response_node = frf->response_dof / dimension;
+    force.response_node = frf->responses.front().dof / dimension;
     write_file_atomically(s.calculix_deck, fem::write_calculix_point_force_deck(mesh, model.clamped_node_flags(), library,
                                                                                layout.materials(), force));
   } else if (!s.calculix_deck.empty() && frf_range) {
@@ -222,7 +233,7 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
     fem::CalculixBaseMotion motion;
     motion.sweep = {.modes = s.modes, .low_hz = (*frf_range)[0], .high_hz = (*frf_range)[1], .damping = frf->damping};
     motion.direction = static_cast<int>(frf->direction);
-    motion.node = frf->response_dof / dimension;
+    motion.node = frf->responses.front().dof / dimension;
     write_file_atomically(s.calculix_deck, fem::write_calculix_base_motion_deck(mesh, model.clamped_node_flags(), library,
                                                                                layout.materials(), motion));
   } else if (!s.calculix_deck.empty()) {
@@ -250,14 +261,17 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
   }
   std::optional<resonance::AutoMac> auto_mac;
   if (!mac_dofs.empty() && result.ok()) auto_mac = resonance::auto_mac(resonance::mode_shapes_at(mac_dofs, result));
-  std::vector<std::complex<double>> response;
+  // Each response on the same frequencies, from the one solve; `peaks` index them.
+  std::vector<std::vector<std::complex<double>>> responses;
   std::vector<double> frf_frequencies_hz;
-  std::size_t peak = 0;
+  std::vector<std::size_t> peaks;
   if (frf && result.ok()) {
     frf_frequencies_hz = frf->frequencies(result.frequencies_hz, s.frf.points);
-    response = frf_response(*frf, model.mesh(), result, participation, frf_frequencies_hz);
-    peak = frf_peak(*frf, frf_frequencies_hz, response);
-    write_file_atomically(s.frf_file, frf_csv(*frf, frf_frequencies_hz, response));
+    for (std::size_t i = 0; i < frf->responses.size(); ++i) {
+      responses.push_back(frf_response(*frf, i, model.mesh(), result, participation, frf_frequencies_hz));
+      peaks.push_back(frf_peak(*frf, frf_frequencies_hz, responses.back()));
+      write_file_atomically(s.frf_files[i], frf_csv(*frf, frf_frequencies_hz, responses.back()));
+    }
   }
 
   if (s.json) {
@@ -312,7 +326,7 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
           {"fraction_sums", std::vector<double>(sums.data(), sums.data() + sums.size())},
           {"ms", participation_ms}};
     }
-    if (!response.empty()) {
+    if (!responses.empty()) {
       // Each mode's damping ratio as used (null: a rigid-body mode under mass-proportional damping).
       nlohmann::json ratios = nlohmann::json::array();
       for (std::size_t i = 0; i < result.eigenvalues.size(); ++i) {
@@ -327,26 +341,38 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
         damping["alpha_per_s"] = d.alpha_per_s;
         damping["beta_s"] = d.beta_s;
       }
+      // The figure a user looks for first in response i (frf_peak).
+      const auto peak_json = [&](std::size_t i) {
+        const std::size_t k = peaks[i];
+        const double magnitude = std::abs(responses[i][k]);
+        if (!frf->force) return nlohmann::json{{"frequency_hz", frf_frequencies_hz[k]}, {"magnitude", magnitude}};
+        const double omega = 2.0 * std::numbers::pi * frf_frequencies_hz[k];
+        return nlohmann::json{{"frequency_hz", frf_frequencies_hz[k]},
+                              {"accelerance_m_per_s2_per_n", omega * omega * magnitude},
+                              {"receptance_m_per_n", magnitude}};
+      };
+      nlohmann::json each = nlohmann::json::array();
+      for (std::size_t i = 0; i < responses.size(); ++i) {
+        each.push_back({{"file", s.frf_files[i]}, {"node_m", frf->responses[i].node_m}, {"peak", peak_json(i)}});
+      }
       const bool uniform = !d.rayleigh && d.per_mode.empty();
       nlohmann::json& f = out["frf"];
-      f = {{"file", s.frf_file},
+      // file, node_m and peak: the first response's (as when there is one); responses: all.
+      f = {{"file", s.frf_files.front()},
            {"excitation", frf->force ? "force" : "base"},
            {"damping_ratio", uniform ? nlohmann::json(d.ratio) : nlohmann::json(nullptr)},
            {"damping", damping},
-           {"node_m", frf->response_node_m},
-           {"points", response.size()},
-           {"range_hz", {frf_frequencies_hz.front(), frf_frequencies_hz.back()}}};
+           {"node_m", frf->responses.front().node_m},
+           {"points", frf_frequencies_hz.size()},
+           {"range_hz", {frf_frequencies_hz.front(), frf_frequencies_hz.back()}},
+           {"peak", peak_json(0)},
+           {"responses", each}};
       if (!frf->force) {
         f["base_motion"] = s.frf.base_motion;
-        f["peak"] = {{"frequency_hz", frf_frequencies_hz[peak]}, {"magnitude", std::abs(response[peak])}};
         f["quantity"] = "absolute motion of the node along the base motion over the base's (|T|)";
       } else {
-        const double omega = 2.0 * std::numbers::pi * frf_frequencies_hz[peak];
         f["force_direction"] = s.frf.force_direction;
         f["force_node_m"] = frf->force_node_m;
-        f["peak"] = {{"frequency_hz", frf_frequencies_hz[peak]},
-                     {"accelerance_m_per_s2_per_n", omega * omega * std::abs(response[peak])},
-                     {"receptance_m_per_n", std::abs(response[peak])}};
         f["quantity"] = "receptance: displacement of the node along the force per newton (m/N)";
       }
     }
@@ -385,25 +411,28 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
     std::printf("status: %s (%s); setup %.2f ms, solve %.2f ms\n", std::string(fem::to_string(result.status)).c_str(),
                 result.message.c_str(), setup_ms, solve_ms);
     if (participation && s.effective_mass) print_effective_masses(*participation, participation_ms);
-    const auto& at = frf ? frf->response_node_m : std::array<double, 3>{};
-    if (!response.empty() && !frf->force) {
-      std::printf("transmissibility along %s at the node (%g, %g, %g) m, %s, %zu points over %g-%g Hz: "
-                  "peak %.4g at %.6g Hz; written to %s (modal superposition of the %zu modes above: accurate up to "
-                  "about the highest)\n",
-                  s.frf.base_motion.c_str(), at[0], at[1], at[2], damping_description(frf->damping).c_str(),
-                  response.size(), frf_frequencies_hz.front(), frf_frequencies_hz.back(), std::abs(response[peak]),
-                  frf_frequencies_hz[peak], s.frf_file.c_str(), result.frequencies_hz.size());
-    } else if (!response.empty()) {
-      const auto& by = frf->force_node_m;
-      const double omega = 2.0 * std::numbers::pi * frf_frequencies_hz[peak];
-      std::printf("receptance along %s at the node (%g, %g, %g) m to a force on the node (%g, %g, %g) m, %s, %zu "
-                  "points over %g-%g Hz: peak accelerance %.4g m/s^2/N (receptance %.4g m/N) at %.6g Hz; written to "
-                  "%s (modal superposition of the %zu modes above: accurate up to about the highest)\n",
-                  s.frf.force_direction.c_str(), at[0], at[1], at[2], by[0], by[1], by[2],
-                  damping_description(frf->damping).c_str(), response.size(), frf_frequencies_hz.front(),
-                  frf_frequencies_hz.back(),
-                  omega * omega * std::abs(response[peak]), std::abs(response[peak]), frf_frequencies_hz[peak],
-                  s.frf_file.c_str(), result.frequencies_hz.size());
+    for (std::size_t i = 0; i < responses.size(); ++i) {
+      const auto& at = frf->responses[i].node_m;
+      const std::size_t k = peaks[i];
+      const double magnitude = std::abs(responses[i][k]);
+      if (!frf->force) {
+        std::printf("transmissibility along %s at the node (%g, %g, %g) m, %s, %zu points over %g-%g Hz: "
+                    "peak %.4g at %.6g Hz; written to %s (modal superposition of the %zu modes above: accurate up "
+                    "to about the highest)\n",
+                    s.frf.base_motion.c_str(), at[0], at[1], at[2], damping_description(frf->damping).c_str(),
+                    frf_frequencies_hz.size(), frf_frequencies_hz.front(), frf_frequencies_hz.back(), magnitude,
+                    frf_frequencies_hz[k], s.frf_files[i].c_str(), result.frequencies_hz.size());
+      } else {
+        const auto& by = frf->force_node_m;
+        const double omega = 2.0 * std::numbers::pi * frf_frequencies_hz[k];
+        std::printf("receptance along %s at the node (%g, %g, %g) m to a force on the node (%g, %g, %g) m, %s, %zu "
+                    "points over %g-%g Hz: peak accelerance %.4g m/s^2/N (receptance %.4g m/N) at %.6g Hz; written "
+                    "to %s (modal superposition of the %zu modes above: accurate up to about the highest)\n",
+                    s.frf.force_direction.c_str(), at[0], at[1], at[2], by[0], by[1], by[2],
+                    damping_description(frf->damping).c_str(), frf_frequencies_hz.size(), frf_frequencies_hz.front(),
+                    frf_frequencies_hz.back(), omega * omega * magnitude, magnitude, frf_frequencies_hz[k],
+                    s.frf_files[i].c_str(), result.frequencies_hz.size());
+      }
     }
     if (auto_mac) print_auto_mac(*auto_mac, mac_points.size());
     if (result.sturm_count) std::printf("Sturm count below the check shift: %d\n", *result.sturm_count);
@@ -446,10 +475,15 @@ Action register_modes_command(CLI::App& app) {
   cmd->add_flag("--effective-mass", settings->effective_mass,
                 "Also give each mode's participation factors and effective modal mass per rigid motion (x, y, z, "
                 "rotations about the grid origin's axes), as shares of the free part's mass, as CalculiX prints them");
-  cmd->add_option("--frf", settings->frf_file,
+  cmd->add_option("--frf", settings->frf_files,
                   "Also write a frequency response as CSV, by modal superposition of the modes computed: the "
-                  "transmissibility of one point (--response-at) when the clamped supports move harmonically along "
-                  "--base-motion, or with --force-at its receptance (m/N) to a harmonic force, as a hammer test measures");
+                  "transmissibility of a point (--response-at) when the clamped supports move harmonically along "
+                  "--base-motion, or with --force-at its receptance (m/N) to a harmonic force, as a hammer test "
+                  "measures. Once per point, each file with the --response-at of the same place in the order (a "
+                  "roving test from one solve)")
+      ->take_all()
+      ->expected(1)
+      ->allow_extra_args(false);
   cmd->add_option("--frf-range", settings->frf.range_hz, "--frf: LOW:HIGH in Hz (default 0 to the highest mode computed)")
       ->delimiter(':')
       ->expected(2);
@@ -469,7 +503,7 @@ Action register_modes_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--response-at", settings->frf.response_at_m,
                   "--frf: X,Y(,Z) in metres, the point whose motion is given (its nearest node; default the centre of "
-                  "the grid's x-max face)")
+                  "the grid's x-max face); once per --frf file, in the same order")
       ->delimiter(',')
       ->expected(2, 3);
   cmd->add_option("--damping", settings->frf.damping,

@@ -216,6 +216,40 @@ TEST(Cli, ModesWriteTheReceptanceToAPointForce) {
                  "answers a free part (rigid-body modes) with NaN");
 }
 
+// A roving test from one solve: one --frf file per --response-at point, each the file a run for
+// that point alone writes, to the byte; the JSON lists every response.
+TEST(Cli, ModesFrfWritesARovingTestFromOneSolve) {
+  const auto dir = evovox::test::fresh_directory("cli-frf-roving");
+  const std::string a = (dir / "a.csv").string(), b = (dir / "b.csv").string(), alone = (dir / "alone.csv").string();
+  const std::string common = "modes --shape 40x4 --modes 5 --force-at 0.04,0.002 --frf-points 300";
+  const CliRun both = run(common + " --frf " + a + " --response-at 0.02,0.004 --frf " + b + " --response-at 0.03,0 --json");
+  ASSERT_EQ(both.exit_code, 0) << both.output;
+  const auto doc = nlohmann::json::parse(both.output);
+  ASSERT_EQ(doc["frf"]["responses"].size(), 2u) << doc["frf"].dump(1);
+  EXPECT_EQ(doc["frf"]["responses"][0]["file"], a);
+  EXPECT_EQ(doc["frf"]["responses"][1]["node_m"], nlohmann::json({0.03, 0.0, 0.0}));
+  EXPECT_EQ(doc["frf"]["node_m"], doc["frf"]["responses"][0]["node_m"]);
+  EXPECT_EQ(doc["frf"]["peak"], doc["frf"]["responses"][0]["peak"]);
+  for (const auto& [file, at] : {std::pair{a, "0.02,0.004"}, std::pair{b, "0.03,0"}}) {
+    ASSERT_EQ(run(common + " --frf " + alone + " --response-at " + at).exit_code, 0);
+    EXPECT_EQ(evovox::test::read_file(file), evovox::test::read_file(alone)) << at;
+  }
+  EXPECT_NE(evovox::test::read_file(a), evovox::test::read_file(b));
+
+  using evovox::test::expect_refused;
+  expect_refused(common + " --frf " + a + " --frf " + b + " --response-at 0.02,0.004",
+                 "--response-at is given 1 times for 2 --frf files (allowed: one point per file");
+  expect_refused(common + " --frf " + a + " --frf " + b, "--response-at is given 0 times for 2 --frf files");
+  expect_refused(common + " --frf " + a + " --response-at 0.02,0.004 --frf " + a + " --response-at 0.03,0",
+                 "--frf " + a + " is given twice");
+  expect_refused(common + " --frf " + a + " --response-at 0.02,0.004 --frf " + b + " --response-at 0,0",
+                 "--response-at: the nearest node (0, 0, 0) m is clamped");
+  expect_refused("modes --shape 10x3x2 --modes 6 --force-at 0.01,0.0015,0.001 --frf " + a + " --response-at 0.01,0,0 --frf " +
+                     b + " --response-at 0.005,0,0 --write-ccx " + (dir / "deck.inp").string(),
+                 "--write-ccx with --frf: the deck computes the response of one point, and 2 are asked for");
+  std::filesystem::remove_all(dir);
+}
+
 // modal-fit: a hammer test of a "printed" part (stiff material 5 % stiffer than paper-two), its
 // receptance fitted for the modes it shows, written as calibrate's table once each peak has its
 // mode number, and calibrate gives the printed modulus back; what does not fit refused, with no
@@ -369,9 +403,69 @@ TEST(Cli, ModalFitOfSeveralPointsPairsByShapeForCalibrate) {
   expect_refused(calibrate + " --measured " + shapes + " --min-mac 0.8", "--min-mac: pairs measured mode shapes");
   expect_refused(calibrate + " --shapes " + shapes + " --min-mac 0", "--min-mac 0: allowed a MAC in (0, 1]");
   expect_refused(calibrate + " --shapes " + shapes + " --model-modes 2", "--model-modes 2: allowed 4");
+  expect_refused(calibrate + " --shapes " + shapes + " --max-fits 0", "--max-fits 0: allowed 1 to 20");
+  expect_refused(calibrate + " --measured " + shapes + " --max-fits 2", "--max-fits: pairs measured mode shapes");
   // Options wrong whatever the pairs are bad input, not a pairing status.
   expect_refused("calibrate --layout " + layout + " --materials paper-two --fit E,density --shapes " + shapes,
                  "give the part's measured mass with --mass");
+  std::filesystem::remove_all(dir);
+}
+
+// The printed skins beam of docs/tuning.md ("Pairing by shape"), its ten-point roving test fitted
+// with --window 1.5: the measured mode 8 looks like the nominal model's mode 8 at MAC 0.9937 and
+// like the calibrated model's at 0.9953. At a threshold between the two the first fit pairs
+// four modes and the calibrated model five: with one fit allowed the pairs are still moving,
+// so no library is written and the command fails; with the default three it pairs again.
+TEST(Cli, CalibrateWritesNoLibraryWhileThePairsStillMove) {
+  const auto dir = evovox::test::fresh_directory("cli-pairs-moving");
+  std::ofstream(dir / "printed.json") << R"({"name": "printed", "materials": [
+      {"name": "soft", "youngs_modulus_pa": 1.12e9, "poisson_ratio": 0.3, "density_kg_per_m3": 1000.0},
+      {"name": "stiff", "youngs_modulus_pa": 9.3e9, "poisson_ratio": 0.3, "density_kg_per_m3": 1000.0}]})";
+  nlohmann::json rows = nlohmann::json::array();  // stiff skins in rows 0, 1, 8 and 9, soft between
+  for (int y = 0; y < 10; ++y) rows.push_back(std::string(40, y < 2 || y > 7 ? '2' : '1'));
+  const nlohmann::json skins = {{"size", {40, 10, 1}}, {"voxel_size_m", 0.001}, {"materials", "paper-two"},
+                                {"layers", nlohmann::json::array({rows})}};
+  std::ofstream(dir / "skins.json") << skins.dump();
+  const std::string layout = (dir / "skins.json").string();
+  std::string files, points, simulated;
+  for (int k = 1; k <= 10; ++k) {
+    char at[32], name[16];
+    std::snprintf(at, sizeof at, "%g,0.01", 0.004 * k);
+    std::snprintf(name, sizeof name, "p%d.csv", k);
+    const std::string file = (dir / name).string();
+    simulated += " --frf " + file + " --response-at " + at;
+    files += " " + file;
+    points += std::string(" --response-at ") + at + ":y";
+  }
+  const CliRun measured = run("modes --layout " + layout + " --materials " + (dir / "printed.json").string() +
+                              " --modes 12 --force-at 0.04,0.01 --frf-range 0:50000 --frf-points 8001" + simulated);
+  ASSERT_EQ(measured.exit_code, 0) << measured.output;
+  const std::string shapes = (dir / "shapes.csv").string();
+  const CliRun fit = run("modal-fit" + files + points + " --shapes " + shapes + " --window 1.5");
+  ASSERT_EQ(fit.exit_code, 0) << fit.output;
+  const std::string library = (dir / "calibrated.json").string();
+  const std::string calibrate = "calibrate --layout " + layout + " --materials paper-two --fit E --min-mac 0.9945 --json --shapes " +
+                                shapes + " --out " + library;
+  const CliRun once = run(calibrate + " --max-fits 1");
+  EXPECT_EQ(once.exit_code, 1) << once.output;
+  // The report on stdout, and on stderr which file's modes did not settle (no braces in it).
+  const std::string said = "evovox: calibration pairs_moving: " + shapes + ": after 1 fit";
+  EXPECT_NE(once.output.find(said), std::string::npos) << once.output;
+  const std::size_t open = once.output.find('{'), close = once.output.rfind('}');
+  ASSERT_NE(close, std::string::npos) << once.output;
+  const auto moving = nlohmann::json::parse(once.output.substr(open, close - open + 1));
+  EXPECT_EQ(moving["pairing"]["status"], "pairs_moving") << moving["pairing"].dump(1);
+  EXPECT_EQ(moving["pairing"]["nominal"]["pairs"].size(), 4u);
+  EXPECT_EQ(moving["pairing"]["calibrated"]["pairs"].size(), 5u);
+  EXPECT_TRUE(moving["calibrated_library"].is_null());
+  EXPECT_FALSE(std::filesystem::exists(library));
+  const CliRun again = run(calibrate);
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  const auto settled = nlohmann::json::parse(again.output);
+  EXPECT_EQ(settled["pairing"]["status"], "calibrated");
+  EXPECT_EQ(settled["pairing"]["fits"], 2);
+  EXPECT_EQ(settled["pairing"]["max_fits"], 3);
+  EXPECT_TRUE(std::filesystem::exists(library));
   std::filesystem::remove_all(dir);
 }
 

@@ -444,6 +444,19 @@ TEST(FuzzFindings, ARunWithoutAValidIndividualNamesItsSettings) {
   EXPECT_NE(r.output.find((dir / "robot.json").string() + ": no valid robot was found"), std::string::npos) << r.output;
 }
 
+TEST(FuzzFindings, ShapesWhosePairsNeverSettleNameTheirFile) {
+  // Three points and a corrupted modal constant: measured mode 4 pairs with model mode 7 (38 %
+  // apart), the fit moves the materials, the calibrated model pairs four modes, the next fit five
+  // again. A status (exit 1) that said which file only inside the report once; no library.
+  const fs::path dir = evovox::test::fresh_directory("hardening-pairs-moving");
+  const std::string shapes = (kCases / "r19_shapes_pairs_moving.csv").string();
+  const auto r = run_cli("calibrate --layout " + std::string(EVOVOX_SOURCE_DIR) + "/tests/fuzz-corpus/layout/beam.json --shapes " +
+                         shapes + " --fit E --out " + (dir / "out.json").string());
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("evovox: calibration pairs_moving: " + shapes + ": after 3 fits"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out.json"));
+}
+
 TEST(FuzzFindings, TinyModelsAreSolvedExactly) {
   // A few elements: every mode the model has converges (they did not, refined from Lanczos).
   for (const std::string args : {"--shape 1x1 --modes 9", "--shape 2x1 --modes 25 --clamp none", "--shape 1x4 --modes 3"}) {

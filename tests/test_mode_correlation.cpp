@@ -8,6 +8,7 @@
 #include <cmath>
 #include <complex>
 #include <numbers>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -190,7 +191,7 @@ TEST_F(ShapeCalibration, PairsByShapeWhereFrequencyPairingFailsAndCalibrates) {
   resonance::CalibrationSetup setup;
   setup.layout = skins;
   setup.library = nominal;
-  const resonance::ShapeCalibration r = resonance::calibrate_with_shapes(setup, shapes, {}, {}, 12);
+  const resonance::ShapeCalibration r = resonance::calibrate_with_shapes(setup, shapes, {}, {.model_modes = 12});
   ASSERT_EQ(r.status, resonance::ShapeCalibrationStatus::kCalibrated) << r.message;
   ASSERT_EQ(r.result.status, resonance::CalibrationStatus::kConverged) << r.result.message;
   bool paired_8 = false;
@@ -214,19 +215,26 @@ TEST_F(ShapeCalibration, PairsByShapeWhereFrequencyPairingFailsAndCalibrates) {
 // like the nominal mode 8 (MAC 0.998: the materials changed the shape), so the first fit uses
 // the four other modes, the calibrated model then pairs mode 8 too, and the second fit uses all
 // five.
-TEST_F(ShapeCalibration, PairsAgainWithTheCalibratedModel) {
-  fem::ModalModel part(skins, printed, {}, {}, fem::ModalOptions{.mode_count = 12});
-  const fem::ModalResult truth = part.solve(skins);
-  ASSERT_TRUE(truth.ok());
-  std::vector<MeasurementPoint> points;
-  for (int k = 1; k <= 10; ++k) points.push_back({{0.004 * k, 0.010, 0.0}, 1});
-  const MeasuredShapes shapes = shapes_of(part.mesh(), truth, points, {1, 2, 4, 5, 8});
-  resonance::CalibrationSetup setup;
-  setup.layout = skins;
-  setup.library = nominal;
-  resonance::ModeCorrelationOptions strict;
-  strict.min_mac = 0.999;  // the nominal mode 8 has 0.998, the others above 0.9999
-  const resonance::ShapeCalibration r = resonance::calibrate_with_shapes(setup, shapes, {}, strict, 12);
+class StrictShapeCalibration : public ShapeCalibration {
+ protected:
+  resonance::ShapeCalibration calibrate_edge(int max_fits) const {
+    fem::ModalModel part(skins, printed, {}, {}, fem::ModalOptions{.mode_count = 12});
+    const fem::ModalResult truth = part.solve(skins);
+    EXPECT_TRUE(truth.ok());
+    std::vector<MeasurementPoint> points;
+    for (int k = 1; k <= 10; ++k) points.push_back({{0.004 * k, 0.010, 0.0}, 1});
+    const MeasuredShapes shapes = shapes_of(part.mesh(), truth, points, {1, 2, 4, 5, 8});
+    resonance::CalibrationSetup setup;
+    setup.layout = skins;
+    setup.library = nominal;
+    resonance::ShapeCalibrationOptions pairing{.model_modes = 12, .max_fits = max_fits};
+    pairing.correlation.min_mac = 0.999;  // the nominal mode 8 has 0.998, the others above 0.9999
+    return resonance::calibrate_with_shapes(setup, shapes, {}, pairing);
+  }
+};
+
+TEST_F(StrictShapeCalibration, PairsAgainWithTheCalibratedModel) {
+  const resonance::ShapeCalibration r = calibrate_edge(3);
   ASSERT_EQ(r.status, resonance::ShapeCalibrationStatus::kCalibrated) << r.message;
   ASSERT_EQ(r.nominal.pairs.size(), 4u) << "mode 8 below the threshold with the nominal materials: MAC "
                                         << r.nominal.mac.row(4).maxCoeff();
@@ -237,6 +245,25 @@ TEST_F(ShapeCalibration, PairsAgainWithTheCalibratedModel) {
   EXPECT_GT(r.calibrated.pairs[4].mac, 0.9999);
   for (const auto& p : r.result.parameters) {
     EXPECT_NEAR(p.estimate / as_printed[p.material - 1].youngs_modulus_pa, 1.0, 1e-6) << p.material_name;
+  }
+}
+
+// With one fit allowed, the same case stops where the calibrated model pairs one mode more than
+// was fitted: pairs still moving, the fit of the four nominal pairs kept for the report.
+TEST_F(StrictShapeCalibration, SaysThePairsAreStillMovingWhenTheFitsRunOut) {
+  const resonance::ShapeCalibration r = calibrate_edge(1);
+  ASSERT_EQ(r.status, resonance::ShapeCalibrationStatus::kPairsMoving) << r.message;
+  EXPECT_EQ(r.rounds, 1);
+  EXPECT_NE(r.message.find("after 1 fit the calibrated model still pairs"), std::string::npos) << r.message;
+  EXPECT_EQ(r.fitted.size(), 4u);
+  EXPECT_EQ(r.calibrated.pairs.size(), 5u);
+  EXPECT_EQ(r.result.status, resonance::CalibrationStatus::kConverged) << r.result.message;
+}
+
+TEST_F(StrictShapeCalibration, RefusesAFitCountOutsideItsRange) {
+  for (const int fits : {0, 21}) {
+    EXPECT_NE(test::input_error_of([&] { calibrate_edge(fits); }).find("--max-fits " + std::to_string(fits) + ": allowed 1 to 20"),
+              std::string::npos);
   }
 }
 
@@ -269,6 +296,9 @@ struct BadShapes {
   const char* text;
   const char* message;
 };
+
+// A failing case reads by the message it expected, not by two pointers' bytes.
+void PrintTo(const BadShapes& c, std::ostream* out) { *out << "expects \"" << c.message << "\""; }
 
 class BadShapesFile : public ::testing::TestWithParam<BadShapes> {};
 

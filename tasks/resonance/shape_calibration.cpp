@@ -36,15 +36,33 @@ bool same_pairs(const ModeCorrelation& a, const ModeCorrelation& b) {
 
 }  // namespace
 
-ShapeCalibration calibrate_with_shapes(CalibrationSetup setup, const MeasuredShapes& shapes,
-                                       const CalibrationOptions& options, const ModeCorrelationOptions& correlation,
-                                       int model_modes) {
-  std::string error;
-  if (!correlation.IsValid(&error)) throw InputError(error);
-  if (model_modes < static_cast<int>(shapes.modes.size()) || model_modes > 1000) {
-    throw InputError("--model-modes " + std::to_string(model_modes) + ": allowed " + std::to_string(shapes.modes.size()) +
-                     " (the measured modes of " + shapes.origin + ") to 1000");
+int ShapeCalibrationOptions::model_mode_count(std::size_t measured_modes) const {
+  return model_modes.value_or(2 * static_cast<int>(measured_modes));
+}
+
+bool ShapeCalibrationOptions::IsValid(std::size_t measured_modes, const std::string& origin, std::string* error) const {
+  if (!correlation.IsValid(error)) return false;
+  const int count = model_mode_count(measured_modes);
+  if (count < static_cast<int>(measured_modes) || count > 1000) {
+    if (error) {
+      *error = "--model-modes " + std::to_string(count) + ": allowed " + std::to_string(measured_modes) +
+               " (the measured modes of " + origin + ") to 1000";
+    }
+    return false;
   }
+  if (max_fits < 1 || max_fits > 20) {
+    if (error) *error = "--max-fits " + std::to_string(max_fits) + ": allowed 1 to 20 (fits, each after a pairing)";
+    return false;
+  }
+  return true;
+}
+
+ShapeCalibration calibrate_with_shapes(CalibrationSetup setup, const MeasuredShapes& shapes,
+                                       const CalibrationOptions& options, const ShapeCalibrationOptions& pairing) {
+  std::string error;
+  if (!pairing.IsValid(shapes.modes.size(), shapes.origin, &error)) throw InputError(error);
+  const ModeCorrelationOptions& correlation = pairing.correlation;
+  const int model_modes = pairing.model_mode_count(shapes.modes.size());
   {
     // The options checked with every measured mode as if paired: what is wrong with them
     // whatever the pairs (a field named twice, a scale no frequencies fix) is invalid input;
@@ -72,7 +90,7 @@ ShapeCalibration calibrate_with_shapes(CalibrationSetup setup, const MeasuredSha
   };
   if (!correlate_with(setup.library, out.nominal)) return out;
   out.calibrated = out.nominal;
-  for (out.rounds = 1; out.rounds <= kMaxPairingRounds; ++out.rounds) {
+  for (out.rounds = 1; out.rounds <= pairing.max_fits; ++out.rounds) {
     const ModeCorrelation pairs = out.calibrated;
     setup.measured_hz.clear();
     setup.measured_modes.clear();
@@ -103,10 +121,10 @@ ShapeCalibration calibrate_with_shapes(CalibrationSetup setup, const MeasuredSha
       return out;
     }
   }
-  out.rounds = kMaxPairingRounds;
+  out.rounds = pairing.max_fits;
   out.status = ShapeCalibrationStatus::kPairsMoving;
-  out.message = "after " + std::to_string(kMaxPairingRounds) + " fits the calibrated model still pairs the measured modes "
-                "differently from the last fit";
+  out.message = "after " + std::to_string(pairing.max_fits) + (pairing.max_fits == 1 ? " fit" : " fits") +
+                " the calibrated model still pairs the measured modes differently from the last fit (--max-fits)";
   return out;
 }
 

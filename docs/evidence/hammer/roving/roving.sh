@@ -13,12 +13,15 @@ layout=$1
 shift
 files=""
 points=""
+simulated=""
 for i in 1 2 3 4 5 6 7 8 9 10; do
   x=$(awk "BEGIN { print 0.004 * $i }")
-  "$evovox" modes --layout "$layout" --materials "$here/../printed-materials.json" --modes 12 --frf "p$i.csv" \
-    --frf-range 0:50000 --frf-points 50001 --force-at 0.04,0.01 --response-at "$x,0.01" > /dev/null
+  simulated="$simulated --frf p$i.csv --response-at $x,0.01"
   files="$files p$i.csv"
   points="$points --response-at $x,0.01:y"
 done
+# One solve, ten responses (each file as a run for its point alone would write it).
+"$evovox" modes --layout "$layout" --materials "$here/../printed-materials.json" --modes 12 --frf-range 0:50000 \
+  --frf-points 50001 --force-at 0.04,0.01 $simulated > /dev/null
 "$evovox" modal-fit $files $points --shapes shapes.csv "$@"
 "$evovox" calibrate --layout "$layout" --materials paper-two --shapes shapes.csv --fit E --json > report.json

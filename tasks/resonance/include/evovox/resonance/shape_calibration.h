@@ -7,6 +7,7 @@
 // another, so the pairs are made again with the calibrated model and, while they change, the
 // fit is made again from them.
 
+#include <optional>
 #include <string>
 
 #include "evovox/resonance/calibration.h"
@@ -14,12 +15,25 @@
 
 namespace evovox::resonance {
 
-// Rounds of pairing and fitting (the first with the nominal model).
-inline constexpr int kMaxPairingRounds = 3;
+struct ShapeCalibrationOptions {
+  ModeCorrelationOptions correlation;  // when a measured and a model mode are the same mode
+  // How many of the model's modes to pair with: at least as many as the measured modes (more
+  // lets a measured mode pair with a model mode above the others), at most 1000. Unset: twice
+  // the measured modes.
+  std::optional<int> model_modes;
+  // Fits at most, each from the pairs of the model the last one calibrated (the first from the
+  // nominal model's). 1 fits the nominal pairs and only reports whether the calibrated model
+  // pairs the same way. Allowed 1..20.
+  int max_fits = 3;
+
+  // The messages name the options: --min-mac, --model-modes, --max-fits.
+  bool IsValid(std::size_t measured_modes, const std::string& origin, std::string* error) const;
+  int model_mode_count(std::size_t measured_modes) const;
+};
 
 enum class ShapeCalibrationStatus {
   kCalibrated,    // the calibrated model's pairs are those fitted; see result.status for the fit
-  kPairsMoving,   // after kMaxPairingRounds the calibrated model still pairs differently
+  kPairsMoving,   // after max_fits fits the calibrated model still pairs differently
   kTooFewPairs,   // fewer pairs than parameters to fit: no fit (the correlation says why)
   kFitFailed,     // the fit itself failed (result.message says why)
   kSolveFailed,   // a modal solve for the correlation failed
@@ -35,13 +49,10 @@ struct ShapeCalibration {
   int rounds = 0;                 // fits made
 };
 
-// `setup`'s measured frequencies and modes are ignored: they are the pairs'. `model_modes`: how
-// many of the model's modes to pair with (at least as many as the measured modes; more lets a
-// measured mode pair with a model mode above the others). Throws InputError for invalid
-// options or setup, or points that do not lie on the part.
+// `setup`'s measured frequencies and modes are ignored: they are the pairs'. Throws InputError
+// for invalid options or setup, or points that do not lie on the part.
 ShapeCalibration calibrate_with_shapes(CalibrationSetup setup, const MeasuredShapes& shapes,
-                                       const CalibrationOptions& options, const ModeCorrelationOptions& correlation,
-                                       int model_modes);
+                                       const CalibrationOptions& options, const ShapeCalibrationOptions& pairing);
 
 }  // namespace evovox::resonance
 
