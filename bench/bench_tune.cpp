@@ -135,11 +135,12 @@ std::vector<resonance::MeasuredFrf> stiff_beam_hammer_test(const std::vector<std
   return frfs;
 }
 
-void fit_every_iteration(benchmark::State& state, const std::vector<resonance::MeasuredFrf>& frfs) {
+void fit_every_iteration(benchmark::State& state, const std::vector<resonance::MeasuredFrf>& frfs,
+                         const resonance::ModalFitOptions& options = {}) {
   if (frfs.empty()) state.SkipWithError("the beam's modal solve failed");
   std::size_t fitted = 0;
   for (auto _ : state) {
-    const resonance::ModalFitSummary r = resonance::fit_modes(frfs, {});
+    const resonance::ModalFitSummary r = resonance::fit_modes(frfs, options);
     if (r.status != resonance::ModalFitStatus::kConverged) state.SkipWithError(r.message.c_str());
     fitted = r.modes.size();
   }
@@ -155,13 +156,24 @@ BENCHMARK(BM_ModalFitHammer50k)->Unit(benchmark::kMillisecond);
 
 // The same hammer test with the accelerometer roved over the top edge: ten points, fitted
 // together (modal-fit with ten files: one frequency and damping per mode, a modal constant per
-// point); the standard errors' sparse QR included.
-void BM_ModalFitTenResponses50k(benchmark::State& state) {
+// point); the standard errors from the Jacobian's response blocks included.
+std::vector<resonance::MeasuredFrf> ten_point_roving_test() {
   std::vector<std::array<double, 3>> points;
   for (int p = 1; p <= 10; ++p) points.push_back({0.004 * p, 0.01, 0.0});
-  fit_every_iteration(state, stiff_beam_hammer_test(points));
+  return stiff_beam_hammer_test(points);
 }
+
+void BM_ModalFitTenResponses50k(benchmark::State& state) { fit_every_iteration(state, ten_point_roving_test()); }
 BENCHMARK(BM_ModalFitTenResponses50k)->Unit(benchmark::kMillisecond);
+
+// The same with Ceres' covariance (sparse QR of the whole Jacobian), which the response blocks
+// replace: the difference of the two is the covariance's own cost.
+void BM_ModalFitTenResponses50kCeresCovariance(benchmark::State& state) {
+  resonance::ModalFitOptions options;
+  options.covariance = resonance::FitCovariance::kCeres;
+  fit_every_iteration(state, ten_point_roving_test(), options);
+}
+BENCHMARK(BM_ModalFitTenResponses50kCeresCovariance)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

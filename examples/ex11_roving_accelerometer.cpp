@@ -95,7 +95,7 @@ int main() {
   resonance::CalibrationSetup setup;
   setup.layout = skins;
   setup.library = nominal;
-  const resonance::ShapeCalibration shape_fit = resonance::calibrate_with_shapes(setup, shapes, {}, {.model_modes = 12});
+  const resonance::ShapeCalibration shape_fit = resonance::calibrate_with_shapes(setup, shapes, {}, {.correlation = {}, .model_modes = 12});
   if (shape_fit.status != resonance::ShapeCalibrationStatus::kCalibrated ||
       shape_fit.result.status != resonance::CalibrationStatus::kConverged) {
     return 1;

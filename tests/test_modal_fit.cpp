@@ -465,6 +465,35 @@ TEST(ModalFit, GlobalFitWithNoiseIsWithinItsStandardErrors) {
   }
 }
 
+// The standard errors from the Jacobian's response blocks are Ceres' (sparse QR of the whole
+// Jacobian), on noisy responses of every quantity, with and without backgrounds.
+TEST(ModalFit, ResponseBlockCovarianceIsCeres) {
+  const std::vector<IdentifiedMode> truth = four_modes_at_three_points(0.02);
+  int compared = 0;
+  for (const FrfQuantity quantity : {FrfQuantity::kReceptance, FrfQuantity::kMobility, FrfQuantity::kAccelerance}) {
+    for (const bool background : {true, false}) {
+      const std::vector<MeasuredFrf> frfs = responses_of(truth, quantity, 0.01, 7);
+      resonance::ModalFitOptions blocks;
+      blocks.background_terms = background;
+      resonance::ModalFitOptions ceres_options = blocks;
+      ceres_options.covariance = resonance::FitCovariance::kCeres;
+      const resonance::ModalFitSummary a = resonance::fit_modes(frfs, blocks);
+      const resonance::ModalFitSummary b = resonance::fit_modes(frfs, ceres_options);
+      ASSERT_EQ(a.modes.size(), b.modes.size());
+      EXPECT_NE(a.covariance_note.find("response blocks"), std::string::npos) << a.covariance_note;
+      EXPECT_NE(b.covariance_note.find("Ceres covariance (sparse QR)"), std::string::npos) << b.covariance_note;
+      for (std::size_t i = 0; i < a.modes.size(); ++i) {
+        EXPECT_EQ(a.modes[i].frequency_hz, b.modes[i].frequency_hz);  // the fit itself is the same
+        ASSERT_TRUE(a.modes[i].frequency_se_hz && b.modes[i].frequency_se_hz) << b.covariance_note;
+        EXPECT_NEAR(*a.modes[i].frequency_se_hz / *b.modes[i].frequency_se_hz, 1.0, 1e-9) << "mode " << i + 1;
+        EXPECT_NEAR(*a.modes[i].damping_ratio_se / *b.modes[i].damping_ratio_se, 1.0, 1e-9) << "mode " << i + 1;
+        ++compared;
+      }
+    }
+  }
+  EXPECT_EQ(compared, 24);
+}
+
 // A fit of several responses is the same to the last digit whatever the heap's layout: Ceres
 // orders the blocks it eliminates by their addresses, and blocks allocated one by one once made
 // the last digits depend on where the allocator put them (the length of an output path changed

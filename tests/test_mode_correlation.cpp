@@ -191,7 +191,7 @@ TEST_F(ShapeCalibration, PairsByShapeWhereFrequencyPairingFailsAndCalibrates) {
   resonance::CalibrationSetup setup;
   setup.layout = skins;
   setup.library = nominal;
-  const resonance::ShapeCalibration r = resonance::calibrate_with_shapes(setup, shapes, {}, {.model_modes = 12});
+  const resonance::ShapeCalibration r = resonance::calibrate_with_shapes(setup, shapes, {}, {.correlation = {}, .model_modes = 12});
   ASSERT_EQ(r.status, resonance::ShapeCalibrationStatus::kCalibrated) << r.message;
   ASSERT_EQ(r.result.status, resonance::CalibrationStatus::kConverged) << r.result.message;
   bool paired_8 = false;
@@ -227,7 +227,7 @@ class StrictShapeCalibration : public ShapeCalibration {
     resonance::CalibrationSetup setup;
     setup.layout = skins;
     setup.library = nominal;
-    resonance::ShapeCalibrationOptions pairing{.model_modes = 12, .max_fits = max_fits};
+    resonance::ShapeCalibrationOptions pairing{.correlation = {}, .model_modes = 12, .max_fits = max_fits};
     pairing.correlation.min_mac = 0.999;  // the nominal mode 8 has 0.998, the others above 0.9999
     return resonance::calibrate_with_shapes(setup, shapes, {}, pairing);
   }

@@ -9,6 +9,7 @@
 #include <optional>
 #include <stdexcept>
 
+#include <Eigen/Dense>
 #include <ceres/ceres.h>
 
 #include "ceres_logging.h"
@@ -332,6 +333,89 @@ struct PeakFit {
   std::vector<bool> weak;
 };
 
+// A Jacobian whose singular values fall below this fraction of its largest is rank deficient:
+// Ceres' default for its dense SVD (1e-14 on the eigenvalues of J'J), the one-response rule.
+constexpr double kMinSingularValueRatio = 1e-7;
+
+bool full_rank(const Eigen::MatrixXd& r) {
+  if (r.rows() < r.cols() || r.cols() == 0) return r.cols() == 0;
+  const Eigen::VectorXd sigma = Eigen::JacobiSVD<Eigen::MatrixXd>(r).singularValues();
+  return sigma.size() > 0 && sigma(0) > 0.0 && sigma(sigma.size() - 1) >= kMinSingularValueRatio * sigma(0);
+}
+
+// The modes' blocks of Ceres' covariance (dense SVD of the Jacobian for one response; sparse QR
+// for several, which uses the responses' block structure in its ordering).
+std::optional<std::vector<Eigen::Matrix2d>> ceres_mode_covariance(ceres::Problem& problem,
+                                                                  const std::vector<double*>& mode_blocks, bool dense) {
+  ceres::Covariance::Options covariance_options;
+  covariance_options.algorithm_type = dense ? ceres::DENSE_SVD : ceres::SPARSE_QR;
+  covariance_options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
+  covariance_options.null_space_rank = -1;  // refuse, rather than pseudo-invert, a rank-deficient fit
+  ceres::Covariance covariance(covariance_options);
+  std::vector<std::pair<const double*, const double*>> pairs;
+  for (const double* x : mode_blocks) pairs.emplace_back(x, x);
+  if (!covariance.Compute(pairs, &problem)) return std::nullopt;
+  std::vector<Eigen::Matrix2d> out;
+  for (const double* x : mode_blocks) {
+    Eigen::Matrix<double, 2, 2, Eigen::RowMajor> c;
+    if (!covariance.GetCovarianceBlock(x, x, c.data())) return std::nullopt;
+    out.emplace_back(c);
+  }
+  return out;
+}
+
+// The same blocks from the structure of a fit of several responses: response j's residuals
+// depend on the modes' parameters (columns J_m) and its own (J_j) alone, so the modes' block of
+// (J'J)^-1 is the inverse of sum_j J_m,j' (I - P_j) J_m,j, P_j the projection on J_j's columns.
+// Each J_j is reduced by a Householder QR (its Q' applied to J_m,j; the rows beyond J_j's rank
+// are what the projection leaves), the reduced rows of all responses by a running QR, and the
+// inverse taken by an SVD of the small triangle. QR, not normal equations: the conditioning is
+// J's, not its square. With Ceres' sparse QR of the whole Jacobian a ten-response fit took four
+// times as long and eight times the memory (docs/performance.md).
+std::optional<std::vector<Eigen::Matrix2d>> response_block_covariance(const std::vector<const FrfCost*>& costs,
+                                                                      const std::vector<double*>& mode_blocks,
+                                                                      const std::vector<double*>& response_blocks) {
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  const std::size_t modes = mode_blocks.size();
+  const auto mode_columns = static_cast<Eigen::Index>(2 * modes);
+  Eigen::MatrixXd reduced(0, mode_columns);  // the upper triangle of the modes' reduced rows so far
+  for (std::size_t j = 0; j < costs.size(); ++j) {
+    const FrfCost& cost = *costs[j];
+    const auto rows = static_cast<Eigen::Index>(cost.num_residuals());
+    const auto own = static_cast<Eigen::Index>(cost.response_block_size());
+    if (rows <= own) return std::nullopt;
+    std::vector<const double*> parameters(mode_blocks.begin(), mode_blocks.end());
+    parameters.push_back(response_blocks[j]);
+    std::vector<RowMajor> jacobians(modes + 1);
+    std::vector<double*> jacobian_rows;
+    for (std::size_t r = 0; r <= modes; ++r) {
+      jacobians[r].resize(rows, r < modes ? 2 : own);
+      jacobian_rows.push_back(jacobians[r].data());
+    }
+    Eigen::VectorXd residuals(rows);
+    if (!cost.Evaluate(parameters.data(), residuals.data(), jacobian_rows.data())) return std::nullopt;
+    Eigen::MatrixXd jm(rows, mode_columns);
+    for (std::size_t r = 0; r < modes; ++r) jm.middleCols(static_cast<Eigen::Index>(2 * r), 2) = jacobians[r];
+    const Eigen::HouseholderQR<Eigen::MatrixXd> qr{Eigen::MatrixXd(jacobians[modes])};
+    if (!full_rank(qr.matrixQR().topRows(own).triangularView<Eigen::Upper>())) return std::nullopt;
+    const Eigen::MatrixXd rotated = qr.householderQ().adjoint() * jm;
+    Eigen::MatrixXd stacked(reduced.rows() + rows - own, mode_columns);
+    stacked << reduced, rotated.bottomRows(rows - own);
+    const Eigen::HouseholderQR<Eigen::MatrixXd> step(stacked);
+    const Eigen::Index kept = std::min(stacked.rows(), mode_columns);
+    reduced = step.matrixQR().topRows(kept).triangularView<Eigen::Upper>();
+  }
+  if (!full_rank(reduced)) return std::nullopt;
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(reduced, Eigen::ComputeFullV);
+  const Eigen::MatrixXd& v = svd.matrixV();
+  const Eigen::MatrixXd inverse = v * svd.singularValues().cwiseAbs2().cwiseInverse().asDiagonal() * v.transpose();
+  std::vector<Eigen::Matrix2d> out;
+  for (std::size_t r = 0; r < modes; ++r) {
+    out.emplace_back(inverse.block<2, 2>(static_cast<Eigen::Index>(2 * r), static_cast<Eigen::Index>(2 * r)));
+  }
+  return out;
+}
+
 constexpr double kMinOwnShare = 0.1;
 constexpr std::size_t kMinWindowSide = 4;
 
@@ -447,9 +531,11 @@ PeakFit fit_peaks(const Band& band, const std::vector<Peak>& peaks, const ModalF
   std::vector<double*> blocks;
   for (std::size_t r = 0; r < modes; ++r) blocks.push_back(x(r));
   blocks.push_back(nullptr);
+  std::vector<const FrfCost*> costs;  // owned by the problem
   for (std::size_t j = 0; j < response_count; ++j) {
     blocks.back() = y(j);
-    problem.AddResidualBlock(new FrfCost(points[j], j, scales, start, options.background_terms), nullptr, blocks);
+    costs.push_back(new FrfCost(points[j], j, scales, start, options.background_terms));
+    problem.AddResidualBlock(const_cast<FrfCost*>(costs.back()), nullptr, blocks);
   }
   for (std::size_t r = 0; r < modes; ++r) {
     problem.SetParameterLowerBound(x(r), 0, summary.low_hz / scales.hz[r]);
@@ -514,30 +600,30 @@ PeakFit fit_peaks(const Band& band, const std::vector<Peak>& peaks, const ModalF
   if (!refit) {
     const std::size_t residual_count = 2 * summary.points;
     const double variance = 2.0 * ceres_summary.final_cost / static_cast<double>(residual_count - parameter_count);
-    ceres::Covariance::Options covariance_options;
-    // Ceres' dense SVD takes the SVD of the whole Jacobian: well under a second for one
-    // response of the hammer test (25 000 points, 40 parameters), 30 s for ten (250 000 and
-    // 310). Sparse QR uses the responses' block structure (3.7 s for the ten with Eigen's, 4.5 s
-    // with SuiteSparse's), and refuses a rank-deficient fit as well.
-    const bool dense = response_count == 1;
-    covariance_options.algorithm_type = dense ? ceres::DENSE_SVD : ceres::SPARSE_QR;
-    covariance_options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
-    covariance_options.null_space_rank = -1;  // refuse, rather than pseudo-invert, a rank-deficient fit
-    ceres::Covariance covariance(covariance_options);
-    std::vector<std::pair<const double*, const double*>> pairs;
-    for (std::size_t r = 0; r < modes; ++r) pairs.emplace_back(x(r), x(r));
-    const bool have_covariance = status != ModalFitStatus::kFailed && covariance.Compute(pairs, &problem);
-    summary.covariance_note = have_covariance
-                                  ? std::string("Ceres covariance (") + (dense ? "dense SVD" : "sparse QR") +
-                                        ") times the residual variance " + format_number(variance) + " (" +
+    // Each mode's 2 x 2 covariance block (scaled frequency, damping ratio), or none for a
+    // rank-deficient Jacobian.
+    std::optional<std::vector<Eigen::Matrix2d>> mode_covariance;
+    const bool by_blocks = response_count > 1 && options.covariance == FitCovariance::kResponseBlocks;
+    const std::string method = by_blocks ? "covariance from the Jacobian's response blocks (a QR of each, an SVD of the "
+                                           "modes' remainder)"
+                               : response_count == 1 ? "Ceres covariance (dense SVD)"
+                                                     : "Ceres covariance (sparse QR)";
+    if (status != ModalFitStatus::kFailed) {
+      std::vector<double*> mode_blocks, response_blocks;
+      for (std::size_t r = 0; r < modes; ++r) mode_blocks.push_back(x(r));
+      for (std::size_t j = 0; j < response_count; ++j) response_blocks.push_back(y(j));
+      mode_covariance = by_blocks ? response_block_covariance(costs, mode_blocks, response_blocks)
+                                  : ceres_mode_covariance(problem, mode_blocks, response_count == 1);
+    }
+    summary.covariance_note = mode_covariance
+                                  ? method + " times the residual variance " + format_number(variance) + " (" +
                                         std::to_string(residual_count - parameter_count) + " degrees of freedom)"
                                   : "the fit's Jacobian is rank deficient (two modes on one peak, or a mode the data do "
                                     "not determine): no standard errors";
-    for (std::size_t r = 0; r < modes && have_covariance; ++r) {
-      double block_covariance[4];
-      if (!covariance.GetCovarianceBlock(x(r), x(r), block_covariance)) continue;
-      summary.modes[r].frequency_se_hz = scales.hz[r] * std::sqrt(std::max(0.0, variance * block_covariance[0]));
-      summary.modes[r].damping_ratio_se = std::sqrt(std::max(0.0, variance * block_covariance[3]));
+    for (std::size_t r = 0; r < modes && mode_covariance; ++r) {
+      const Eigen::Matrix2d& c = (*mode_covariance)[r];
+      summary.modes[r].frequency_se_hz = scales.hz[r] * std::sqrt(std::max(0.0, variance * c(0, 0)));
+      summary.modes[r].damping_ratio_se = std::sqrt(std::max(0.0, variance * c(1, 1)));
     }
   }
   summary.rms_relative_residual = rms_weighted(points, summary.modes, quantity);

@@ -43,6 +43,17 @@
 
 namespace evovox::resonance {
 
+// How the standard errors of a fit of several responses are computed (one response: always
+// Ceres' dense SVD of the Jacobian).
+enum class FitCovariance {
+  // From the Jacobian's block structure: each response's own parameters (its modal constants
+  // and backgrounds) eliminated by a QR of their columns, then the modes' frequencies and
+  // damping ratios by an SVD of what remains of theirs. The same covariance as Ceres' (the
+  // Schur complement of the responses' blocks), without its QR of the whole Jacobian.
+  kResponseBlocks,
+  kCeres,  // Ceres' covariance, sparse QR of the whole Jacobian: the reference the other is tested against
+};
+
 struct ModalFitOptions {
   // The band fitted (Hz), inclusive; points outside it, at 0 Hz or with a zero value are not used.
   double low_hz = 0.0;
@@ -64,6 +75,7 @@ struct ModalFitOptions {
   // Fit a background B_g in each window (false: the modes fitted are the whole response).
   bool background_terms = true;
   int max_iterations = 100;  // from the peaks' starting values a fit takes 5-15
+  FitCovariance covariance = FitCovariance::kResponseBlocks;
 
   // The band ordered and non-negative, a count in 0..kMaxFittedModes, a prominence above 1 and
   // finite, a window in range, iterations in 1..10 000; the message names the command's option
@@ -89,8 +101,9 @@ struct ModalResidue {
 struct IdentifiedMode {
   double frequency_hz = 0.0;   // the undamped natural frequency omega_r / (2 pi)
   double damping_ratio = 0.0;  // zeta_r
-  // One standard error each, from Ceres' covariance times the residual variance; absent when the
-  // covariance could not be computed (a rank-deficient fit: two modes on one peak, say).
+  // One standard error each, from the covariance (ModalFitOptions::covariance) times the
+  // residual variance; absent when it could not be computed (a rank-deficient fit: two modes on
+  // one peak, say).
   std::optional<double> frequency_se_hz;
   std::optional<double> damping_ratio_se;
   // The starting values: the top of the peak and its prominence.
