@@ -185,6 +185,7 @@ int run_modal_fit(ModalFitSettings& s) {
                         {"peak_hz", m.peak_hz},
                         {"prominence", m.prominence},
                         {"window_hz", {m.window_low_hz, m.window_high_hz}},
+                        {"window_rms_relative_residual", m.window_rms_relative_residual},
                         {"responses", responses}};
     if (!several) {  // the one response's terms beside the mode, as a single fit reads
       for (const char* key : {"modal_constant_per_kg", "background_m_per_n", "background_slope_m_per_n"}) mode[key] = responses[0][key];
@@ -221,22 +222,23 @@ int run_modal_fit(ModalFitSettings& s) {
                 std::string(core::name_of(quantity)).c_str(), std::string(resonance::unit_of(quantity)).c_str(), r.points,
                 r.low_hz, r.high_hz, r.peaks_found, s.options.min_prominence);
     if (several) std::printf("%zu responses fitted together: one frequency and damping per mode, a modal constant in each\n", frfs.size());
-    std::printf("%4s %5s  %14s %11s  %10s %10s  %14s\n", "peak", "mode", "frequency (Hz)", "std. error", "damping",
-                "std. error", "peak at (Hz)");
+    std::printf("%4s %5s  %14s %11s  %10s %10s  %14s  %10s\n", "peak", "mode", "frequency (Hz)", "std. error", "damping",
+                "std. error", "peak at (Hz)", "window res");
     for (std::size_t i = 0; i < r.modes.size(); ++i) {
       const resonance::IdentifiedMode& m = r.modes[i];
       char fse[32] = "-", zse[32] = "-", mode[16] = "-";
       if (m.frequency_se_hz) std::snprintf(fse, sizeof fse, "%.3g", *m.frequency_se_hz);
       if (m.damping_ratio_se) std::snprintf(zse, sizeof zse, "%.3g", *m.damping_ratio_se);
       if (!s.mode_numbers.empty()) std::snprintf(mode, sizeof mode, "%d", s.mode_numbers[i]);
-      std::printf("%4zu %5s  %14.4f %11s  %10.6f %10s  %14.4f\n", i + 1, mode, m.frequency_hz, fse, m.damping_ratio, zse,
-                  m.peak_hz);
+      std::printf("%4zu %5s  %14.4f %11s  %10.6f %10s  %14.4f  %10.3g\n", i + 1, mode, m.frequency_hz, fse, m.damping_ratio,
+                  zse, m.peak_hz, m.window_rms_relative_residual);
     }
     for (const double hz : r.rejected_peaks_hz) {
       std::printf("peak at %.4f Hz dropped: its mode explained less than a tenth of the response there (a hump between "
                   "anti-resonances, not a resonance)\n", hz);
     }
-    std::printf("relative residual (rms over the points): %.3g (at the starting values %.3g)\n", r.rms_relative_residual,
+    std::printf("relative residual (rms over the points): %.3g (at the starting values %.3g); window res: the same over "
+                "each mode's window\n", r.rms_relative_residual,
                 r.initial_rms_relative_residual);
     std::printf("standard errors: %s\n", r.covariance_note.c_str());
     if (!s.out.empty()) {

@@ -382,6 +382,32 @@ TEST(ModalFit, OversizedFitsAreRefusedUpFront) {
   EXPECT_NE(r.message.find("raise --min-prominence"), std::string::npos) << r.message;
 }
 
+// Each window's residual says how well the modes fitted describe it: near zero for the exact
+// response of the modes fitted; with a mode left out (a weak one 6 % above the 1 300 Hz mode,
+// kept out by fitting the four most prominent peaks), that window's residual stands far above
+// the others', which is how a mode without a peak of its own shows in a fit.
+TEST(ModalFit, WindowResidualsShowAModeTheFitLeftOut) {
+  std::vector<IdentifiedMode> modes = four_modes(0.02);
+  const resonance::ModalFitSummary exact =
+      resonance::fit_modes(synthetic(modes, {}, {}, FrfQuantity::kReceptance, 20.0, 2000.0, 0.5), {});
+  ASSERT_EQ(exact.modes.size(), 4u);
+  for (const IdentifiedMode& m : exact.modes) EXPECT_LT(m.window_rms_relative_residual, 1e-8) << m.frequency_hz;
+
+  modes.push_back(mode(1300.0 * 1.06, 0.02, {1.5e3, 0.0}));
+  ModalFitOptions four;
+  four.mode_count = 4;
+  const resonance::ModalFitSummary r =
+      resonance::fit_modes(synthetic(modes, {}, {}, FrfQuantity::kReceptance, 20.0, 2000.0, 0.5), four);
+  ASSERT_EQ(r.status, ModalFitStatus::kConverged) << r.message;
+  ASSERT_EQ(r.modes.size(), 4u);
+  const IdentifiedMode& last = r.modes.back();
+  ASSERT_NEAR(last.frequency_hz / 1300.0, 1.0, 0.02);
+  for (std::size_t i = 0; i + 1 < r.modes.size(); ++i) {
+    EXPECT_GT(last.window_rms_relative_residual, 10.0 * r.modes[i].window_rms_relative_residual) << "mode " << i + 1;
+  }
+  EXPECT_GT(last.window_rms_relative_residual, 1e-3);
+}
+
 // --- the reader ---------------------------------------------------------------------------------
 
 // --- several responses at once (a roving accelerometer) ---------------------------------------

@@ -277,6 +277,22 @@ double rms_weighted(const std::vector<std::vector<Point>>& responses, const std:
   return std::sqrt(sum / static_cast<double>(count));
 }
 
+// The same over each window's points alone (indexed as `modes`, whose windows the points' are).
+std::vector<double> window_rms_weighted(const std::vector<std::vector<Point>>& responses,
+                                        const std::vector<IdentifiedMode>& modes, FrfQuantity quantity) {
+  std::vector<double> sum(modes.size(), 0.0);
+  std::vector<std::size_t> count(modes.size(), 0);
+  for (std::size_t j = 0; j < responses.size(); ++j) {
+    for (const Point& p : responses[j]) {
+      const auto g = static_cast<std::size_t>(p.window);
+      sum[g] += std::norm((modal_model_value(modes, quantity, p.hz, j) - p.measured) * p.weight);
+      count[g] += 1;
+    }
+  }
+  for (std::size_t g = 0; g < modes.size(); ++g) sum[g] = count[g] > 0 ? std::sqrt(sum[g] / static_cast<double>(count[g])) : 0.0;
+  return sum;
+}
+
 }  // namespace
 
 bool ModalFitOptions::IsValid(std::string* error) const {
@@ -627,6 +643,8 @@ PeakFit fit_peaks(const Band& band, const std::vector<Peak>& peaks, const ModalF
     }
   }
   summary.rms_relative_residual = rms_weighted(points, summary.modes, quantity);
+  const std::vector<double> by_window = window_rms_weighted(points, summary.modes, quantity);
+  for (std::size_t r = 0; r < modes; ++r) summary.modes[r].window_rms_relative_residual = by_window[r];
   return finish(status, ceres_summary.message);
 }
 

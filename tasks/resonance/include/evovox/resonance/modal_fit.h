@@ -111,6 +111,9 @@ struct IdentifiedMode {
   double prominence = 0.0;
   // The window of points that fitted it (Hz), the same in every response.
   double window_low_hz = 0.0, window_high_hz = 0.0;
+  // The relative residual over the window's points (rms, every response; as
+  // ModalFitSummary::rms_relative_residual over all windows).
+  double window_rms_relative_residual = 0.0;
   std::vector<ModalResidue> responses;  // one per response fitted, in their order
 };
 
