@@ -192,7 +192,18 @@ int run_modal_fit(ModalFitSettings& s) {
     }
     modes.push_back(mode);
   }
-  const nlohmann::json doc{
+  // Several responses: how alike the fitted modes' shapes are over the points (a check of the
+  // test itself: near 1, the points cannot tell two modes apart, and pairing by shape will not).
+  std::optional<resonance::AutoMac> measured_mac;
+  if (several && r.modes.size() > 1) {
+    Eigen::MatrixXcd shapes(static_cast<Eigen::Index>(frfs.size()), static_cast<Eigen::Index>(r.modes.size()));
+    for (std::size_t i = 0; i < r.modes.size(); ++i)
+      for (std::size_t j = 0; j < frfs.size(); ++j) {
+        shapes(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(i)) = r.modes[i].responses[j].modal_constant;
+      }
+    measured_mac = resonance::auto_mac(shapes);
+  }
+  nlohmann::json doc{
       {"status", std::string(core::name_of(r.status))},
       {"message", r.message},
       {"file", s.frfs.front()},
@@ -213,6 +224,15 @@ int run_modal_fit(ModalFitSettings& s) {
       {"covariance", r.covariance_note},
       {"table", s.out.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.out)},
       {"shapes", s.shapes_out.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.shapes_out)}};
+  if (measured_mac) {
+    nlohmann::json rows = nlohmann::json::array();
+    for (Eigen::Index i = 0; i < measured_mac->mac.rows(); ++i) {
+      nlohmann::json row = nlohmann::json::array();
+      for (Eigen::Index k = 0; k < measured_mac->mac.cols(); ++k) row.push_back(measured_mac->mac(i, k));
+      rows.push_back(row);
+    }
+    doc["auto_mac"] = {{"mac", rows}, {"largest", measured_mac->largest}, {"most_alike_modes", measured_mac->most_alike_modes}};
+  }
   if (s.json) {
     std::cout << doc.dump(2) << "\n";
   } else {
@@ -241,6 +261,11 @@ int run_modal_fit(ModalFitSettings& s) {
                 "each mode's window\n", r.rms_relative_residual,
                 r.initial_rms_relative_residual);
     std::printf("standard errors: %s\n", r.covariance_note.c_str());
+    if (measured_mac) {
+      std::printf("auto-MAC of the fitted modes over the %zu responses: modes %d and %d most alike (MAC %.3f; near 1 "
+                  "the points cannot tell them apart)\n",
+                  frfs.size(), measured_mac->most_alike_modes[0], measured_mac->most_alike_modes[1], measured_mac->largest);
+    }
     if (!s.out.empty()) {
       std::printf("table: %s%s\n", s.out.c_str(),
                   s.mode_numbers.empty() ? " (give --mode-numbers, or add a mode column, before calibrate reads it)"

@@ -372,6 +372,10 @@ TEST(Cli, ModalFitOfSeveralPointsPairsByShapeForCalibrate) {
   ASSERT_EQ(doc["modes"].size(), 4u);
   EXPECT_EQ(doc["files"].size(), 4u);
   EXPECT_EQ(doc["modes"][0]["responses"].size(), 4u);
+  // Four points along the top edge tell the four bending modes apart.
+  ASSERT_TRUE(doc.contains("auto_mac")) << doc.dump(1);
+  EXPECT_EQ(doc["auto_mac"]["mac"].size(), 4u);
+  EXPECT_LT(doc["auto_mac"]["largest"].get<double>(), 0.5);
   EXPECT_EQ(evovox::test::read_file(shapes).rfind("peak,frequency_hz,damping_ratio,response,x_m,y_m,z_m,direction,", 0), 0u);
   const CliRun calibrated = run("calibrate --layout " + layout + " --materials paper-two --fit E --fit-materials stiff --json " +
                                 "--out " + (dir / "calibrated.json").string() + " --shapes " + shapes);

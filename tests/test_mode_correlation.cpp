@@ -124,6 +124,23 @@ TEST(ModeCorrelation, PointsOffThePartOrOutOfItsPlaneAreRefused) {
             std::string::npos);
 }
 
+// The auto-MAC of measured (complex) shapes: a shape against itself times any complex factor
+// is 1 whatever its size (1e300: no overflow in the squares), two orthogonal shapes 0, and the
+// most alike pair is named.
+TEST(ModeCorrelation, MeasuredAutoMacSeesShapesNotScales) {
+  Eigen::MatrixXcd shapes(4, 3);
+  shapes.col(0) << 1.0, 2.0, -1.0, 0.5;
+  shapes.col(1) = std::complex<double>(-3e300, 1e300) * shapes.col(0);
+  shapes.col(2) << 2.0, -1.0, 0.0, 0.0;  // orthogonal to the first
+  const resonance::AutoMac a = resonance::auto_mac(shapes);
+  EXPECT_NEAR(a.mac(0, 1), 1.0, 1e-12);
+  EXPECT_NEAR(a.mac(0, 2), 0.0, 1e-12);
+  EXPECT_NEAR(a.mac(1, 2), 0.0, 1e-12);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(a.mac(i, i), 1.0, 1e-12);
+  EXPECT_NEAR(a.largest, 1.0, 1e-12);
+  EXPECT_EQ(a.most_alike_modes, (std::array<int, 2>{1, 2}));
+}
+
 // The seed's 40x10 beam with stiff skins (rows 0, 1, 8, 9) and paper-two as nominal, printed
 // with a soft material 12 % stiffer and a stiff one 7 % softer (examples/ex10_hammer_test.cpp).
 class ShapeCalibration : public ::testing::Test {

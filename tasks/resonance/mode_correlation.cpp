@@ -183,9 +183,12 @@ Eigen::MatrixXd mode_shapes_at(const std::vector<std::size_t>& dofs, const fem::
   return at;
 }
 
-AutoMac auto_mac(const Eigen::MatrixXd& shapes_at_points) {
+namespace {
+
+// The largest off-diagonal entry of a's MAC matrix, and its modes.
+AutoMac with_most_alike(Eigen::MatrixXd mac) {
   AutoMac a;
-  a.mac = fem::modal_assurance_criterion(shapes_at_points, shapes_at_points);
+  a.mac = std::move(mac);
   for (Eigen::Index i = 0; i < a.mac.rows(); ++i)
     for (Eigen::Index j = i + 1; j < a.mac.cols(); ++j) {
       if (a.most_alike_modes[0] == 0 || a.mac(i, j) > a.largest) {
@@ -196,6 +199,31 @@ AutoMac auto_mac(const Eigen::MatrixXd& shapes_at_points) {
   return a;
 }
 
+// Each column relative to its largest part: the MAC does not see the scale, and squares of
+// values near the largest double would overflow.
+Eigen::MatrixXcd relative_to_largest(const Eigen::MatrixXcd& shapes) {
+  Eigen::MatrixXcd out = shapes;
+  for (Eigen::Index c = 0; c < out.cols(); ++c) {
+    double largest = 0.0;
+    for (Eigen::Index k = 0; k < out.rows(); ++k) largest = std::max({largest, std::abs(out(k, c).real()), std::abs(out(k, c).imag())});
+    // Part by part (std::complex / double): Eigen's /= would divide as complex numbers, whose
+    // |largest|^2 overflows for values above 1e154.
+    for (Eigen::Index k = 0; k < out.rows() && largest > 0.0; ++k) out(k, c) = out(k, c) / largest;
+  }
+  return out;
+}
+
+}  // namespace
+
+AutoMac auto_mac(const Eigen::MatrixXd& shapes_at_points) {
+  return with_most_alike(fem::modal_assurance_criterion(shapes_at_points, shapes_at_points));
+}
+
+AutoMac auto_mac(const Eigen::MatrixXcd& shapes_at_points) {
+  const Eigen::MatrixXcd relative = relative_to_largest(shapes_at_points);
+  return with_most_alike(fem::complex_modal_assurance_criterion(relative, relative));
+}
+
 ModeCorrelation correlate_modes(const MeasuredShapes& shapes, const fem::Mesh& mesh, const fem::ModalResult& modes,
                                 const ModeCorrelationOptions& options) {
   std::string error;
@@ -203,16 +231,12 @@ ModeCorrelation correlate_modes(const MeasuredShapes& shapes, const fem::Mesh& m
   ModeCorrelation c;
   const Eigen::MatrixXd model = mode_shapes_at(measurement_dofs(shapes.points, mesh, shapes.origin), modes);
   const auto model_count = model.cols();
-  // Each measured shape relative to its largest value: the MAC does not see the scale, and
-  // squares of modal constants near the largest double would overflow.
   Eigen::MatrixXcd measured(model.rows(), static_cast<Eigen::Index>(shapes.modes.size()));
   for (Eigen::Index i = 0; i < measured.cols(); ++i) {
     const std::vector<std::complex<double>>& shape = shapes.modes[static_cast<std::size_t>(i)].shape;
-    double largest = 0.0;
-    for (const std::complex<double>& v : shape) largest = std::max({largest, std::abs(v.real()), std::abs(v.imag())});
-    for (Eigen::Index k = 0; k < measured.rows(); ++k) measured(k, i) = largest > 0.0 ? shape[k] / largest : shape[k];
+    for (Eigen::Index k = 0; k < measured.rows(); ++k) measured(k, i) = shape[static_cast<std::size_t>(k)];
   }
-  c.mac = fem::complex_modal_assurance_criterion(measured, model.cast<std::complex<double>>());
+  c.mac = fem::complex_modal_assurance_criterion(relative_to_largest(measured), model.cast<std::complex<double>>());
   c.model = auto_mac(model);
 
   // Pairs from the largest MAC down: each measured and each model mode once.

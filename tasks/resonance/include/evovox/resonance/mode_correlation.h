@@ -85,6 +85,10 @@ std::vector<std::size_t> measurement_dofs(const std::vector<MeasurementPoint>& p
 // The model's `modes` at those dofs: one row per point, one column per mode.
 Eigen::MatrixXd mode_shapes_at(const std::vector<std::size_t>& dofs, const fem::ModalResult& modes);
 AutoMac auto_mac(const Eigen::MatrixXd& shapes_at_points);
+// The same for measured shapes (complex modal constants; one row per point, one column per
+// mode): off-diagonal entries near 1 say the points measured cannot tell two of the test's
+// modes apart (too few points, or in the wrong places), whatever the model.
+AutoMac auto_mac(const Eigen::MatrixXcd& shapes_at_points);
 
 struct ModeCorrelation {
   Eigen::MatrixXd mac;  // measured modes x model modes
