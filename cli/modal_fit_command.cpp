@@ -64,15 +64,7 @@ int run_modal_fit(ModalFitSettings& s) {
     throw InputError("--mode-numbers names " + std::to_string(s.mode_numbers.size()) + " modes and --modes asks for " +
                      std::to_string(s.options.mode_count) + " (allowed: one number per fitted mode)");
   }
-  std::vector<resonance::MeasurementPoint> points;
-  for (const std::string& text : s.response_at) {
-    points.push_back(parse_measurement_point(text, "--response-at"));
-    for (std::size_t k = 0; k + 1 < points.size(); ++k) {
-      if (points[k].position_m == points.back().position_m && points[k].direction == points.back().direction) {
-        throw InputError("--response-at '" + text + "' is given twice (allowed: one response per point and direction)");
-      }
-    }
-  }
+  const std::vector<resonance::MeasurementPoint> points = parse_measurement_points(s.response_at, "--response-at");
   if (!points.empty() && points.size() != s.frfs.size()) {
     throw InputError("--response-at is given " + std::to_string(points.size()) + " times for " + std::to_string(s.frfs.size()) +
                      " responses (allowed: one point per response file, in their order)");

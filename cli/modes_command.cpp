@@ -179,8 +179,7 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
   const auto built = std::chrono::steady_clock::now();
   std::optional<FrfRequest> frf;
   if (!s.frf_files.empty()) frf = prepare_frf(s.frf, model.mesh(), model.clamped_node_flags(), s.modes, s.frf_files.size());
-  std::vector<resonance::MeasurementPoint> mac_points;
-  for (const std::string& text : s.mac_at) mac_points.push_back(parse_measurement_point(text, "--mac-at"));
+  const std::vector<resonance::MeasurementPoint> mac_points = parse_measurement_points(s.mac_at, "--mac-at");
   if (mac_points.size() == 1) {
     throw InputError("--mac-at: one point has no shape; give the points a test would measure, two or more");
   }

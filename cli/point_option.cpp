@@ -34,4 +34,18 @@ resonance::MeasurementPoint parse_measurement_point(const std::string& text, con
   return p;
 }
 
+std::vector<resonance::MeasurementPoint> parse_measurement_points(const std::vector<std::string>& texts,
+                                                                  const std::string& option) {
+  std::vector<resonance::MeasurementPoint> points;
+  for (const std::string& text : texts) {
+    points.push_back(parse_measurement_point(text, option));
+    for (std::size_t k = 0; k + 1 < points.size(); ++k) {
+      if (points[k].position_m == points.back().position_m && points[k].direction == points.back().direction) {
+        throw InputError(option + " '" + text + "' is given twice (allowed: one response per point and direction)");
+      }
+    }
+  }
+  return points;
+}
+
 }  // namespace evovox::cli

@@ -345,6 +345,8 @@ TEST(Cli, ModesMacAtSaysWhichModesAPlannedTestCanTellApart) {
   expect_refused("modes --mac-at 0.02,0.01:z --mac-at 0.04,0.01:y", "measured along z, and a 2-D part moves in x and y");
   expect_refused("modes --mac-at 0.02,0.01:y", "--mac-at: one point has no shape");
   expect_refused("modes --mac-at 0.02:y --mac-at 0.04,0.01:y", "--mac-at '0.02:y': allowed X,Y[,Z]:DIR");
+  expect_refused("modes --mac-at 0.02,0.01:y --mac-at 0.04,0.01:y --mac-at 0.02,0.01:y",
+                 "--mac-at '0.02,0.01:y' is given twice");
 }
 
 // modal-fit of several points (a roving accelerometer) writes the modes' shapes; calibrate
