@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "point_option.h"
 #include "number_checks.h"
 #include "option_use.h"
 #include "evovox/materials/atomic_file.h"
@@ -33,6 +34,7 @@ struct CalibrateSettings {
   double min_mac = 0.9;
   std::optional<int> model_modes;  // unset: twice the measured modes
   int max_fits = 3;
+  std::string reference_at;  // X,Y[,Z]:DIR; empty: the constants' scale is not used
   std::vector<std::string> fit{"E"};
   std::vector<std::string> fit_materials;
   std::optional<double> mass_kg;
@@ -105,7 +107,7 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
     throw InputError("calibrate: give the measured modes either as frequencies (--measured FILE) or as shapes "
                      "(--shapes FILE, from modal-fit --shapes), not both and not neither");
   }
-  refuse_if_given(command, {"--min-mac", "--model-modes", "--max-fits"}, s.shapes.empty(),
+  refuse_if_given(command, {"--min-mac", "--model-modes", "--max-fits", "--reference-at"}, s.shapes.empty(),
                   "pairs measured mode shapes with the model's, and --measured gives frequencies with mode numbers "
                   "(give --shapes FILE from modal-fit --shapes)");
   std::optional<resonance::MeasuredShapes> shapes;
@@ -139,6 +141,7 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
     pairing.correlation.min_mac = s.min_mac;
     pairing.model_modes = s.model_modes;
     pairing.max_fits = s.max_fits;
+    if (!s.reference_at.empty()) pairing.reference = parse_measurement_point(s.reference_at, "--reference-at");
     paired = resonance::calibrate_with_shapes(setup, *shapes, options, pairing);
     const resonance::ShapeCalibrationStatus st = paired->status;
     if (st == resonance::ShapeCalibrationStatus::kTooFewPairs || st == resonance::ShapeCalibrationStatus::kSolveFailed ||
@@ -181,7 +184,8 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
     modes.push_back({{"mode", r.modes[i]},
                      {"measured_hz", setup.measured_hz[i]},
                      {"model_hz", r.model_hz[i]},
-                     {"relative_residual", r.relative_residuals[i]}});
+                     {"relative_residual", r.relative_residuals[i]},
+                     {"constant_ratio", i < r.constant_ratios.size() ? nlohmann::json(r.constant_ratios[i]) : nlohmann::json(nullptr)}});
   }
   nlohmann::json doc{{"status", std::string(core::name_of(r.status))},
                            {"message", r.message},
@@ -225,10 +229,14 @@ int run_calibrate(const CalibrateSettings& s, const CLI::App& command) {
                   : p.bound == resonance::BoundReached::kLower ? "  (at its lower bound)"
                                                                 : "  (at its upper bound)");
     }
-    std::printf("%4s  %14s  %14s  %10s\n", "mode", "measured (Hz)", "model (Hz)", "residual");
+    const bool ratios = !r.constant_ratios.empty();
+    std::printf("%4s  %14s  %14s  %10s%s\n", "mode", "measured (Hz)", "model (Hz)", "residual",
+                ratios ? "  constants measured / model" : "");
     for (std::size_t i = 0; i < r.model_hz.size(); ++i) {
-      std::printf("%4d  %14.3f  %14.3f  %9.4f%%\n", r.modes[i], setup.measured_hz[i], r.model_hz[i],
+      std::printf("%4d  %14.3f  %14.3f  %9.4f%%", r.modes[i], setup.measured_hz[i], r.model_hz[i],
                   100.0 * r.relative_residuals[i]);
+      if (ratios) std::printf("  %26.5f", r.constant_ratios[i]);
+      std::printf("\n");
     }
     std::printf("standard errors: %s\n", r.covariance_note.c_str());
     if (write_library) {
@@ -269,6 +277,10 @@ Action register_calibrate_command(CLI::App& app) {
                   "With --shapes: fits at most, each from the pairs of the model the last one calibrated; while the "
                   "pairs still move after them, no library is written (status pairs_moving)")
       ->capture_default_str();
+  cmd->add_option("--reference-at", s->reference_at,
+                  "With --shapes from receptances in m/N (a calibrated hammer and accelerometer): X,Y[,Z]:DIR where "
+                  "the force acted (roving accelerometer) or the response was read (roving hammer); the modal "
+                  "constants then weigh the part, and E and density may be fitted together without --mass");
   cmd->add_option("--fit", s->fit, "Fields to fit, comma separated: E, density, poisson")->delimiter(',')->capture_default_str();
   cmd->add_option("--fit-materials", s->fit_materials, "Materials to fit, by name (default: every material the part uses)")
       ->delimiter(',');

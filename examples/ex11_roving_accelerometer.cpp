@@ -95,7 +95,9 @@ int main() {
   resonance::CalibrationSetup setup;
   setup.layout = skins;
   setup.library = nominal;
-  const resonance::ShapeCalibration shape_fit = resonance::calibrate_with_shapes(setup, shapes, {}, {.correlation = {}, .model_modes = 12});
+  resonance::ShapeCalibrationOptions pairing;
+  pairing.model_modes = 12;  // the model's first twelve modes to pair with
+  const resonance::ShapeCalibration shape_fit = resonance::calibrate_with_shapes(setup, shapes, {}, pairing);
   if (shape_fit.status != resonance::ShapeCalibrationStatus::kCalibrated ||
       shape_fit.result.status != resonance::CalibrationStatus::kConverged) {
     return 1;

@@ -417,38 +417,52 @@ TEST(Cli, ModalFitOfSeveralPointsPairsByShapeForCalibrate) {
   std::filesystem::remove_all(dir);
 }
 
-// The printed skins beam of docs/tuning.md ("Pairing by shape"), its ten-point roving test fitted
-// with --window 1.5: the measured mode 8 looks like the nominal model's mode 8 at MAC 0.9937 and
-// like the calibrated model's at 0.9953. At a threshold between the two the first fit pairs
-// four modes and the calibrated model five: with one fit allowed the pairs are still moving,
-// so no library is written and the command fails; with the default three it pairs again.
-TEST(Cli, CalibrateWritesNoLibraryWhileThePairsStillMove) {
-  const auto dir = evovox::test::fresh_directory("cli-pairs-moving");
-  std::ofstream(dir / "printed.json") << R"({"name": "printed", "materials": [
+// The printed skins beam of docs/tuning.md ("Pairing by shape": soft E 12 % above paper-two's,
+// stiff 7 % below, densities as nominal), struck at the free corner along y; its ten-point
+// roving test (one modes run, 8 001 frequencies) fitted with --window 1.5 into shapes.csv.
+class SkinsRovingTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    // One directory per test: ctest runs the tests of this fixture side by side.
+    dir = evovox::test::fresh_directory(std::string("cli-skins-roving-") +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::ofstream(dir / "printed.json") << R"({"name": "printed", "materials": [
       {"name": "soft", "youngs_modulus_pa": 1.12e9, "poisson_ratio": 0.3, "density_kg_per_m3": 1000.0},
       {"name": "stiff", "youngs_modulus_pa": 9.3e9, "poisson_ratio": 0.3, "density_kg_per_m3": 1000.0}]})";
-  nlohmann::json rows = nlohmann::json::array();  // stiff skins in rows 0, 1, 8 and 9, soft between
-  for (int y = 0; y < 10; ++y) rows.push_back(std::string(40, y < 2 || y > 7 ? '2' : '1'));
-  const nlohmann::json skins = {{"size", {40, 10, 1}}, {"voxel_size_m", 0.001}, {"materials", "paper-two"},
-                                {"layers", nlohmann::json::array({rows})}};
-  std::ofstream(dir / "skins.json") << skins.dump();
-  const std::string layout = (dir / "skins.json").string();
-  std::string files, points, simulated;
-  for (int k = 1; k <= 10; ++k) {
-    char at[32], name[16];
-    std::snprintf(at, sizeof at, "%g,0.01", 0.004 * k);
-    std::snprintf(name, sizeof name, "p%d.csv", k);
-    const std::string file = (dir / name).string();
-    simulated += " --frf " + file + " --response-at " + at;
-    files += " " + file;
-    points += std::string(" --response-at ") + at + ":y";
+    nlohmann::json rows = nlohmann::json::array();  // stiff skins in rows 0, 1, 8 and 9, soft between
+    for (int y = 0; y < 10; ++y) rows.push_back(std::string(40, y < 2 || y > 7 ? '2' : '1'));
+    const nlohmann::json skins = {{"size", {40, 10, 1}}, {"voxel_size_m", 0.001}, {"materials", "paper-two"},
+                                  {"layers", nlohmann::json::array({rows})}};
+    std::ofstream(dir / "skins.json") << skins.dump();
+    layout = (dir / "skins.json").string();
+    std::string files, points, simulated;
+    for (int k = 1; k <= 10; ++k) {
+      char at[32], name[16];
+      std::snprintf(at, sizeof at, "%g,0.01", 0.004 * k);
+      std::snprintf(name, sizeof name, "p%d.csv", k);
+      const std::string file = (dir / name).string();
+      simulated += " --frf " + file + " --response-at " + at;
+      files += " " + file;
+      points += std::string(" --response-at ") + at + ":y";
+    }
+    const CliRun measured = run("modes --layout " + layout + " --materials " + (dir / "printed.json").string() +
+                                " --modes 12 --force-at 0.04,0.01 --frf-range 0:50000 --frf-points 8001" + simulated);
+    ASSERT_EQ(measured.exit_code, 0) << measured.output;
+    shapes = (dir / "shapes.csv").string();
+    const CliRun fit = run("modal-fit" + files + points + " --shapes " + shapes + " --window 1.5");
+    ASSERT_EQ(fit.exit_code, 0) << fit.output;
   }
-  const CliRun measured = run("modes --layout " + layout + " --materials " + (dir / "printed.json").string() +
-                              " --modes 12 --force-at 0.04,0.01 --frf-range 0:50000 --frf-points 8001" + simulated);
-  ASSERT_EQ(measured.exit_code, 0) << measured.output;
-  const std::string shapes = (dir / "shapes.csv").string();
-  const CliRun fit = run("modal-fit" + files + points + " --shapes " + shapes + " --window 1.5");
-  ASSERT_EQ(fit.exit_code, 0) << fit.output;
+  void TearDown() override { std::filesystem::remove_all(dir); }
+
+  std::filesystem::path dir;
+  std::string layout, shapes;
+};
+
+// The measured mode 8 looks like the nominal model's mode 8 at MAC 0.9937 and like the
+// calibrated model's at 0.9953. At a threshold between the two the first fit pairs four modes
+// and the calibrated model five: with one fit allowed the pairs are still moving, so no library
+// is written and the command fails; with the default three it pairs again.
+TEST_F(SkinsRovingTest, CalibrateWritesNoLibraryWhileThePairsStillMove) {
   const std::string library = (dir / "calibrated.json").string();
   const std::string calibrate = "calibrate --layout " + layout + " --materials paper-two --fit E --min-mac 0.9945 --json --shapes " +
                                 shapes + " --out " + library;
@@ -472,7 +486,38 @@ TEST(Cli, CalibrateWritesNoLibraryWhileThePairsStillMove) {
   EXPECT_EQ(settled["pairing"]["fits"], 2);
   EXPECT_EQ(settled["pairing"]["max_fits"], 3);
   EXPECT_TRUE(std::filesystem::exists(library));
-  std::filesystem::remove_all(dir);
+}
+
+// The receptances are in m/N, so the shapes' modal constants are absolute: with the hammer's
+// point as the reference they weigh the part, and E and density of both materials come back
+// without --mass (densities within 0.5 % of the printed 1000 kg/m^3, moduli within 0.3 %).
+TEST_F(SkinsRovingTest, CalibrateWeighsThePartFromAbsoluteConstants) {
+  const std::string calibrate = "calibrate --layout " + layout + " --materials paper-two --shapes " + shapes +
+                                " --out " + (dir / "weighed.json").string();
+  const CliRun weighed = run(calibrate + " --fit E,density --reference-at 0.04,0.01:y --json");
+  ASSERT_EQ(weighed.exit_code, 0) << weighed.output;
+  const auto report = nlohmann::json::parse(weighed.output);
+  const std::map<std::string, double> printed{{"soft E", 1.12e9}, {"soft density", 1000.0}, {"stiff E", 9.3e9},
+                                              {"stiff density", 1000.0}};
+  ASSERT_EQ(report["parameters"].size(), 4u);
+  for (const auto& p : report["parameters"]) {
+    const std::string name = p["material"].get<std::string>() + " " + p["field"].get<std::string>();
+    const double tolerance = p["field"] == "density" ? 5e-3 : 3e-3;
+    EXPECT_NEAR(p["estimate"].get<double>() / printed.at(name), 1.0, tolerance) << name;
+    EXPECT_TRUE(p["standard_error"].is_number()) << name;
+  }
+  for (const auto& m : report["modes"]) EXPECT_NEAR(m["constant_ratio"].get<double>(), 1.0, 0.01) << m.dump();
+  EXPECT_NE(report["covariance"].get<std::string>().find("scatter of the 5 modes' log ratios"), std::string::npos);
+
+  using evovox::test::expect_refused;
+  expect_refused(calibrate + " --fit E,density", "give the part's measured mass with --mass (or, with --shapes");
+  expect_refused(calibrate + " --fit E --reference-at 0.04,0.01:y", "--reference-at: the modal constants weigh the part");
+  expect_refused(calibrate + " --fit E,density --mass 0.0004 --reference-at 0.04,0.01:y", "both weigh the part; give one");
+  expect_refused(calibrate + " --fit E,density --reference-at 0.04,0.01", "--reference-at '0.04,0.01': allowed X,Y[,Z]:DIR");
+  expect_refused(calibrate + " --fit E,density --reference-at 0.9,0.01:y", "--reference-at: the point (0.9, 0.01, 0) m");
+  expect_refused("calibrate --layout " + layout + " --materials paper-two --measured " + shapes +
+                     " --reference-at 0.04,0.01:y",
+                 "--reference-at: pairs measured mode shapes");
 }
 
 // A graded layout's masses follow the density rule: half-way between two densities, the totals

@@ -141,6 +141,13 @@ TEST(ModeCorrelation, MeasuredAutoMacSeesShapesNotScales) {
   EXPECT_EQ(a.most_alike_modes, (std::array<int, 2>{1, 2}));
 }
 
+// Pairing with the model's first twelve modes, the rest as by default.
+resonance::ShapeCalibrationOptions twelve_model_modes() {
+  resonance::ShapeCalibrationOptions pairing;
+  pairing.model_modes = 12;
+  return pairing;
+}
+
 // The seed's 40x10 beam with stiff skins (rows 0, 1, 8, 9) and paper-two as nominal, printed
 // with a soft material 12 % stiffer and a stiff one 7 % softer (examples/ex10_hammer_test.cpp).
 class ShapeCalibration : public ::testing::Test {
@@ -208,7 +215,7 @@ TEST_F(ShapeCalibration, PairsByShapeWhereFrequencyPairingFailsAndCalibrates) {
   resonance::CalibrationSetup setup;
   setup.layout = skins;
   setup.library = nominal;
-  const resonance::ShapeCalibration r = resonance::calibrate_with_shapes(setup, shapes, {}, {.correlation = {}, .model_modes = 12});
+  const resonance::ShapeCalibration r = resonance::calibrate_with_shapes(setup, shapes, {}, twelve_model_modes());
   ASSERT_EQ(r.status, resonance::ShapeCalibrationStatus::kCalibrated) << r.message;
   ASSERT_EQ(r.result.status, resonance::CalibrationStatus::kConverged) << r.result.message;
   bool paired_8 = false;
@@ -244,7 +251,8 @@ class StrictShapeCalibration : public ShapeCalibration {
     resonance::CalibrationSetup setup;
     setup.layout = skins;
     setup.library = nominal;
-    resonance::ShapeCalibrationOptions pairing{.correlation = {}, .model_modes = 12, .max_fits = max_fits};
+    resonance::ShapeCalibrationOptions pairing = twelve_model_modes();
+    pairing.max_fits = max_fits;
     pairing.correlation.min_mac = 0.999;  // the nominal mode 8 has 0.998, the others above 0.9999
     return resonance::calibrate_with_shapes(setup, shapes, {}, pairing);
   }
@@ -282,6 +290,55 @@ TEST_F(StrictShapeCalibration, RefusesAFitCountOutsideItsRange) {
     EXPECT_NE(test::input_error_of([&] { calibrate_edge(fits); }).find("--max-fits " + std::to_string(fits) + ": allowed 1 to 20"),
               std::string::npos);
   }
+}
+
+// Absolute constants (a calibrated hammer at the free corner, receptances in m/N): the skins
+// beam printed with both densities 8 % above nominal as well as its moduli off; its own modes'
+// constants phi(point) phi(corner) at ten top-edge points. Frequencies alone cannot fit all four
+// parameters (refused, naming --mass); with the reference the constants weigh the part and all
+// four come back.
+TEST_F(ShapeCalibration, AbsoluteConstantsWeighThePart) {
+  std::vector<Material> heavier = as_printed;
+  for (Material& m : heavier) m.density_kg_per_m3 *= 1.08;
+  const MaterialLibrary heavy{"as printed, heavier", "", heavier};
+  fem::ModalModel part(skins, heavy, {}, {}, fem::ModalOptions{.mode_count = 12});
+  const fem::ModalResult truth = part.solve(skins);
+  ASSERT_TRUE(truth.ok());
+  const MeasurementPoint corner{{0.040, 0.010, 0.0}, 1};
+  const std::size_t corner_dof = fem::nearest_node(part.mesh(), corner.position_m) * 2 + 1;
+  MeasuredShapes shapes;
+  shapes.origin = "shapes.csv";
+  for (int k = 1; k <= 10; ++k) shapes.points.push_back({{0.004 * k, 0.010, 0.0}, 1});
+  for (const int mode : {1, 2, 4, 5, 8}) {
+    resonance::MeasuredMode m;
+    m.frequency_hz = truth.frequencies_hz[static_cast<std::size_t>(mode - 1)];
+    const double at_corner = truth.mode_shapes(static_cast<Eigen::Index>(corner_dof), mode - 1);
+    for (const MeasurementPoint& p : shapes.points) {
+      const std::size_t dof = fem::nearest_node(part.mesh(), p.position_m) * 2 + 1;
+      m.shape.push_back(truth.mode_shapes(static_cast<Eigen::Index>(dof), mode - 1) * at_corner);
+    }
+    shapes.modes.push_back(m);
+  }
+  resonance::CalibrationSetup setup;
+  setup.layout = skins;
+  setup.library = nominal;
+  resonance::CalibrationOptions both;
+  both.fields = {resonance::MaterialField::kYoungsModulus, resonance::MaterialField::kDensity};
+  resonance::ShapeCalibrationOptions pairing = twelve_model_modes();
+  EXPECT_NE(test::input_error_of([&] { resonance::calibrate_with_shapes(setup, shapes, both, pairing); }).find("--mass"),
+            std::string::npos);
+  pairing.reference = corner;
+  const resonance::ShapeCalibration r = resonance::calibrate_with_shapes(setup, shapes, both, pairing);
+  ASSERT_EQ(r.status, resonance::ShapeCalibrationStatus::kCalibrated) << r.message;
+  ASSERT_EQ(r.result.status, resonance::CalibrationStatus::kConverged) << r.result.message;
+  ASSERT_EQ(r.result.parameters.size(), 4u);
+  for (const auto& p : r.result.parameters) {
+    const Material& exact = heavier[p.material - 1];
+    const double value = p.field == resonance::MaterialField::kDensity ? exact.density_kg_per_m3 : exact.youngs_modulus_pa;
+    EXPECT_NEAR(p.estimate / value, 1.0, 1e-4) << p.material_name << " " << resonance::to_string(p.field);
+  }
+  ASSERT_EQ(r.result.constant_ratios.size(), r.fitted.size());
+  for (const double ratio : r.result.constant_ratios) EXPECT_NEAR(ratio, 1.0, 1e-4);
 }
 
 // --- the shapes reader -------------------------------------------------------------------------

@@ -430,6 +430,44 @@ TEST(Calibration, AnalyticJacobianMatchesFiniteDifferences) {
   }
 }
 
+// The constants' residual (MeasuredModalConstants) obeys the scaling laws exactly, which its
+// finite-difference Jacobian must reproduce: every E and density times c divides the model's
+// constants by c (the mean log ratio rises by log c: the E and density columns sum to 1), and
+// every E alone leaves the M-normalised shapes as they are (the E columns sum to 0).
+TEST(Calibration, ModalConstantResidualFollowsTheScalingLaws) {
+  const std::vector<Material> truth = perturbed(1.05, 0.97, 0.3, 1080.0);
+  CalibrationSetup setup = synthetic_part(truth, 0.0, 9, 6);
+  fem::ModalOptions modal;
+  modal.mode_count = 6;
+  fem::ModalModel model(setup.layout, MaterialLibrary("truth", "", truth), setup.mesh, setup.conditions, modal);
+  const fem::ModalResult exact = model.solve(setup.layout);
+  ASSERT_TRUE(exact.ok());
+  resonance::MeasuredModalConstants constants;
+  const std::size_t tip = fem::nearest_node(model.mesh(), {0.016, 0.004, 0.0}) * 2 + 1;
+  constants.reference_dof = tip;
+  for (int k = 4; k <= 16; k += 4) constants.point_dofs.push_back(fem::nearest_node(model.mesh(), {0.001 * k, 0.004, 0.0}) * 2 + 1);
+  for (Eigen::Index r = 0; r < 6; ++r) {
+    std::vector<std::complex<double>> row;
+    for (const std::size_t dof : constants.point_dofs) row.emplace_back(exact.mode_shapes(static_cast<Eigen::Index>(dof), r) * exact.mode_shapes(static_cast<Eigen::Index>(tip), r));
+    constants.constants.push_back(row);
+  }
+  setup.measured_constants = constants;
+  CalibrationOptions options;
+  options.fields = {MaterialField::kYoungsModulus, MaterialField::kDensity};
+  const std::vector<double> p{std::log(1.1e9), std::log(950.0), std::log(9e9), std::log(1020.0)};
+  const CalibrationResiduals at = calibration_residuals(setup, options, p);
+  ASSERT_TRUE(at.ok);
+  ASSERT_EQ(at.residuals.size(), 7u);  // six frequencies and the constants' scale
+  const double* row = &at.jacobian[6 * p.size()];
+  EXPECT_NEAR(row[0] + row[1] + row[2] + row[3], 1.0, 1e-6);
+  EXPECT_NEAR(row[0] + row[2], 0.0, 1e-6);
+  EXPECT_GT(std::abs(row[1] - row[3]), 1e-3);  // the two densities weigh differently
+  // At the truth the measured constants are the model's: the residual is zero.
+  const std::vector<double> true_p{std::log(truth[0].youngs_modulus_pa), std::log(truth[0].density_kg_per_m3),
+                                   std::log(truth[1].youngs_modulus_pa), std::log(truth[1].density_kg_per_m3)};
+  EXPECT_NEAR(calibration_residuals(setup, options, true_p).residuals[6], 0.0, 1e-9);
+}
+
 // A hammer or shaker test shows some modes only: measurements of modes 1, 2, 4, 6 and 9 (the
 // others left out) name them, and the fit recovers the moduli from those alone, its residuals
 // and model frequencies those of the named modes; its rows are those of the full problem's.

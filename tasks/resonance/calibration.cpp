@@ -1,6 +1,7 @@
 #include "evovox/resonance/calibration.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -102,6 +103,9 @@ class CalibrationModel {
     modal_.mode_count = modes_.empty() ? 0 : modes_.back();
     // A free part (suspended on soft cords, as parts often are measured) has rigid-body modes.
     modal_.skip_rigid_body_modes = setup.conditions.clamped_faces.empty() && !setup.conditions.clamp_node_if;
+    // The constants' derivatives are central differences of mode shapes: shapes converged far
+    // below the step keep them exact to about 1e-6.
+    if (setup.measured_constants) modal_.residual_tolerance = 1e-11;
   }
 
   // The nominal library with the parameters p applied (E and rho as logarithms).
@@ -125,6 +129,8 @@ class CalibrationModel {
     double mass_kg = 0.0;
     Eigen::MatrixXd dlambda;  // modes x parameters
     Eigen::VectorXd dmass;    // parameters
+    std::vector<double> constant_ratios;  // per measured mode, with measured constants
+    bool at_node = false;  // a measured mode has no constant at the points and reference
   };
 
   Values evaluate(const double* p, bool derivatives) {
@@ -164,6 +170,32 @@ class CalibrationModel {
       return v;
     }
     for (const int mode : modes_) v.frequencies_hz.push_back(modes.frequencies_hz[static_cast<std::size_t>(mode - 1)]);
+    if (const auto& measured = setup_.measured_constants) {
+      for (std::size_t i = 0; i < modes_.size(); ++i) {
+        const auto column = static_cast<Eigen::Index>(modes_[i] - 1);
+        const double at_reference = modes.mode_shapes(static_cast<Eigen::Index>(measured->reference_dof), column);
+        double cross = 0.0, square = 0.0;
+        for (std::size_t k = 0; k < measured->point_dofs.size(); ++k) {
+          const double b = modes.mode_shapes(static_cast<Eigen::Index>(measured->point_dofs[k]), column) * at_reference;
+          cross += measured->constants[i][k].real() * b;
+          square += b * b;
+        }
+        if (!(square > 0.0)) {
+          v.status = "model mode " + std::to_string(modes_[i]) + " does not move the reference or the points (a node)";
+          v.at_node = true;
+          return v;
+        }
+        if (!(cross > 0.0)) {
+          // Measured constants of the opposite sign to phi(point) phi(reference): another
+          // reference, or its direction, than the test's.
+          v.status = "the measured modal constants of model mode " + std::to_string(modes_[i]) +
+                     " have the opposite sign to the model's at the points and the reference";
+          v.at_node = true;
+          return v;
+        }
+        v.constant_ratios.push_back(cross / square);
+      }
+    }
     const double volume = std::pow(setup_.layout.voxel_size_m(), 3);
     std::map<MaterialIndex, double> count;
     for (MaterialIndex m : setup_.layout.materials()) {
@@ -250,7 +282,8 @@ class CalibrationModel {
 class FrequencyCost : public ceres::CostFunction {
  public:
   FrequencyCost(CalibrationModel& model, const CalibrationSetup& setup) : model_(model), setup_(setup) {
-    set_num_residuals(static_cast<int>(setup.measured_hz.size()) + (setup.measured_mass_kg ? 1 : 0));
+    set_num_residuals(static_cast<int>(setup.measured_hz.size()) + (setup.measured_mass_kg ? 1 : 0) +
+                      (setup.measured_constants ? 1 : 0));
     mutable_parameter_block_sizes()->push_back(static_cast<int>(model.parameters().size()));
   }
 
@@ -279,8 +312,49 @@ class FrequencyCost : public ceres::CostFunction {
         for (std::size_t k = 0; k < count; ++k) jacobians[0][n * count + k] = v.dmass[static_cast<Eigen::Index>(k)] / *setup_.measured_mass_kg;
       }
     }
+    if (setup_.measured_constants) {
+      // After the frequencies (the mass is not given with them): the mean log ratio of the
+      // constants, and its derivatives by central differences (two solves a parameter).
+      const std::size_t row = n;
+      residuals[row] = constant_weight * mean_log(v.constant_ratios);
+      if (derivatives) {
+        std::vector<double> at(parameters[0], parameters[0] + count);
+        for (std::size_t k = 0; k < count; ++k) {
+          const double original = at[k];
+          std::array<std::vector<double>, 2> ratios;
+          for (int side = 0; side < 2; ++side) {
+            at[k] = original + (side == 0 ? kConstantStep : -kConstantStep);
+            CalibrationModel::Values shifted;
+            try {
+              shifted = model_.evaluate(at.data(), false);
+            } catch (const InputError&) {
+              return false;
+            }
+            if (!shifted.ok) return false;
+            ratios[static_cast<std::size_t>(side)] = shifted.constant_ratios;
+          }
+          at[k] = original;
+          jacobians[0][row * count + k] =
+              constant_weight * (mean_log(ratios[0]) - mean_log(ratios[1])) / (2.0 * kConstantStep);
+        }
+      }
+    }
     return true;
   }
+
+  static double mean_log(const std::vector<double>& ratios) {
+    double sum = 0.0;
+    for (const double r : ratios) sum += std::log(r);
+    return sum / static_cast<double>(ratios.size());
+  }
+
+  // The constants' residual's weight: 1 in the fit (where it only sets the scale), set for the
+  // covariance so that the scale's variance is the modes' scatter (calibrate).
+  double constant_weight = 1.0;
+
+  // Of log E, log rho and nu: large against the shapes' convergence (1e-11), small against
+  // their curvature.
+  static constexpr double kConstantStep = 1e-5;
 
  private:
   CalibrationModel& model_;
@@ -349,16 +423,39 @@ bool CalibrationOptions::IsValid(const CalibrationSetup& setup, std::string* err
     }
   }
   const std::size_t parameters = fitted.size() * fields.size();
-  const std::size_t residuals = setup.measured_hz.size() + (setup.measured_mass_kg ? 1 : 0);
+  if (const auto& c = setup.measured_constants) {
+    if (c->constants.size() != setup.measured_hz.size()) {
+      return fail(setup.measured_origin + ": modal constants of " + std::to_string(c->constants.size()) + " modes for " +
+                  std::to_string(setup.measured_hz.size()) + " frequencies (allowed: one row per frequency)");
+    }
+    for (const auto& row : c->constants) {
+      if (row.size() != c->point_dofs.size() || row.empty()) {
+        return fail(setup.measured_origin + ": a mode's modal constants at " + std::to_string(row.size()) + " points, and " +
+                    std::to_string(c->point_dofs.size()) + " points are measured (allowed: one per point)");
+      }
+      for (const std::complex<double>& a : row) {
+        if (!std::isfinite(a.real()) || !std::isfinite(a.imag())) return fail(setup.measured_origin + ": a modal constant is not finite");
+      }
+    }
+  }
+  if (setup.measured_constants && !distinct.count(MaterialField::kDensity)) {
+    return fail("--reference-at: the modal constants weigh the part, so they tell densities; add density to --fit");
+  }
+  if (setup.measured_constants && setup.measured_mass_kg) {
+    return fail("--reference-at with --mass: both weigh the part; give one");
+  }
+  const std::size_t residuals =
+      setup.measured_hz.size() + (setup.measured_mass_kg ? 1 : 0) + (setup.measured_constants ? 1 : 0);
   if (residuals < parameters) {
     return fail(setup.measured_origin + ": " + std::to_string(residuals) + " measurement(s) for " + std::to_string(parameters) +
                 " parameters; a fit needs at least as many measurements as parameters");
   }
   const bool all_materials = fitted.size() == used.size();
   if (all_materials && distinct.count(MaterialField::kYoungsModulus) && distinct.count(MaterialField::kDensity) &&
-      !setup.measured_mass_kg) {
+      !setup.measured_mass_kg && !setup.measured_constants) {
     return fail("--fit E,density of every material of the part: frequencies depend on E / density only, so scaling "
-                "both by the same factor changes nothing; give the part's measured mass with --mass, or fit fewer");
+                "both by the same factor changes nothing; give the part's measured mass with --mass (or, with --shapes "
+                "from calibrated receptances, the reference point with --reference-at), or fit fewer");
   }
   if (max_iterations < 1 || max_iterations > 10000) return fail("max_iterations must be in 1..10000");
   return true;
@@ -424,6 +521,11 @@ CalibrationResult calibrate(const CalibrationSetup& setup, const CalibrationOpti
       }
     };
     const CalibrationModel::Values first = nominal();
+    if (!first.ok && first.at_node) {
+      throw InputError(setup.measured_origin + ": " + first.status +
+                       ", so its modal constants say nothing of the part's mass; choose a reference (--reference-at) off "
+                       "its nodes");
+    }
     if (!first.ok) {
       throw InputError("--layout: the nominal model cannot be solved for " + std::to_string(model.modes().back()) +
                        " modes: " + first.status);
@@ -450,7 +552,8 @@ CalibrationResult calibrate(const CalibrationSetup& setup, const CalibrationOpti
   }
   detail::quiet_ceres_logging();
   ceres::Problem problem;
-  problem.AddResidualBlock(new FrequencyCost(model, setup), nullptr, p.data());
+  auto* cost = new FrequencyCost(model, setup);  // owned by the problem
+  problem.AddResidualBlock(cost, nullptr, p.data());
   std::vector<double> lower(p.size()), upper(p.size());  // internal form
   for (std::size_t k = 0; k < parameters.size(); ++k) {
     const int i = static_cast<int>(k);
@@ -494,26 +597,50 @@ CalibrationResult calibrate(const CalibrationSetup& setup, const CalibrationOpti
     sum += result.relative_residuals.back() * result.relative_residuals.back();
   }
   result.rms_relative_residual = std::sqrt(sum / static_cast<double>(setup.measured_hz.size()));
+  result.constant_ratios = at.constant_ratios;
   result.calibrated = model.library_at(p.data());
 
   // Standard errors: Ceres' covariance (J^T J)^-1 scaled by the residual variance.
-  const std::size_t residuals = setup.measured_hz.size() + (setup.measured_mass_kg ? 1 : 0);
+  const std::size_t residuals =
+      setup.measured_hz.size() + (setup.measured_mass_kg ? 1 : 0) + (setup.measured_constants ? 1 : 0);
   std::vector<double> covariance(parameters.size() * parameters.size(), 0.0);
   bool have_covariance = false;
-  if (residuals > parameters.size()) {
+  double variance = 2.0 * summary.final_cost / static_cast<double>(std::max<std::size_t>(1, residuals - parameters.size()));
+  std::string scale_note;
+  if (setup.measured_constants) {
+    // The frequencies' variance for the parameters they fix, and the constants' residual
+    // weighted so that the scale it fixes has the variance of the modes' mean log ratio.
+    const std::size_t n = setup.measured_hz.size();
+    double squares = 0.0, mean = 0.0, spread = 0.0;
+    for (const double r : result.relative_residuals) squares += r * r;
+    for (const double q : at.constant_ratios) mean += std::log(q) / static_cast<double>(n);
+    for (const double q : at.constant_ratios) spread += (std::log(q) - mean) * (std::log(q) - mean);
+    const std::size_t frequency_dof = n + 1 > parameters.size() ? n + 1 - parameters.size() : 0;
+    const double mean_se = n > 1 ? std::sqrt(spread / static_cast<double>(n - 1) / static_cast<double>(n)) : 0.0;
+    variance = frequency_dof > 0 ? squares / static_cast<double>(frequency_dof) : 0.0;
+    if (frequency_dof > 0 && n > 1 && mean_se > 0.0 && variance > 0.0) {
+      cost->constant_weight = std::sqrt(variance) / mean_se;
+      scale_note = "; the constants' scale from the scatter of the " + std::to_string(n) +
+                   " modes' log ratios (standard error of their mean " + format_number(mean_se) + ")";
+    } else {
+      variance = 0.0;  // no scatter to say how well the constants fix the scale
+    }
+  }
+  if (residuals > parameters.size() && (!setup.measured_constants || variance > 0.0)) {
     ceres::Covariance::Options covariance_options;
     covariance_options.algorithm_type = ceres::DENSE_SVD;
     ceres::Covariance c(covariance_options);
     std::vector<std::pair<const double*, const double*>> blocks{{p.data(), p.data()}};
     if (c.Compute(blocks, &problem)) have_covariance = c.GetCovarianceBlock(p.data(), p.data(), covariance.data());
   }
-  const double variance = 2.0 * summary.final_cost / static_cast<double>(std::max<std::size_t>(1, residuals - parameters.size()));
   result.covariance_note = residuals <= parameters.size()
                                ? "as many measurements as parameters: the fit is exact, no standard error"
                            : have_covariance ? "Ceres covariance (dense SVD) times the residual variance " +
                                                    std::to_string(variance) + " (" + std::to_string(residuals - parameters.size()) +
-                                                   " degrees of freedom)"
-                                             : "the Jacobian is rank deficient: the parameters are not all determined";
+                                                   " degrees of freedom)" + scale_note
+                           : setup.measured_constants && variance == 0.0
+                               ? "no scatter of the frequencies or of the modes' constant ratios to estimate errors from"
+                               : "the Jacobian is rank deficient: the parameters are not all determined";
   for (std::size_t k = 0; k < parameters.size(); ++k) {
     FittedParameter f;
     f.material = parameters[k].material;

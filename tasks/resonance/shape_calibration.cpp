@@ -2,6 +2,7 @@
 
 #include <memory>
 
+#include "evovox/fem/mesh.h"
 #include "evovox/materials/input_error.h"
 #include "text_fields.h"
 
@@ -63,6 +64,24 @@ ShapeCalibration calibrate_with_shapes(CalibrationSetup setup, const MeasuredSha
   if (!pairing.IsValid(shapes.modes.size(), shapes.origin, &error)) throw InputError(error);
   const ModeCorrelationOptions& correlation = pairing.correlation;
   const int model_modes = pairing.model_mode_count(shapes.modes.size());
+  // With a reference, each pair's constants at the points (dofs found on the nominal mesh, the
+  // same whatever the materials).
+  std::optional<MeasuredModalConstants> constants_of_every_mode;
+  if (pairing.reference) {
+    const fem::Mesh mesh = fem::build_mesh(setup.layout, setup.mesh);
+    MeasuredModalConstants c;
+    c.point_dofs = measurement_dofs(shapes.points, mesh, shapes.origin);
+    c.reference_dof = measurement_dofs({*pairing.reference}, mesh, "--reference-at").front();
+    for (const MeasuredMode& m : shapes.modes) c.constants.push_back(m.shape);
+    constants_of_every_mode = std::move(c);
+  }
+  const auto constants_of = [&](const std::vector<std::size_t>& measured) -> std::optional<MeasuredModalConstants> {
+    if (!constants_of_every_mode) return std::nullopt;
+    MeasuredModalConstants c = *constants_of_every_mode;
+    c.constants.clear();
+    for (const std::size_t i : measured) c.constants.push_back(constants_of_every_mode->constants[i]);
+    return c;
+  };
   {
     // The options checked with every measured mode as if paired: what is wrong with them
     // whatever the pairs (a field named twice, a scale no frequencies fix) is invalid input;
@@ -70,10 +89,13 @@ ShapeCalibration calibrate_with_shapes(CalibrationSetup setup, const MeasuredSha
     CalibrationSetup all = setup;
     all.measured_hz.clear();
     all.measured_modes.clear();
+    std::vector<std::size_t> every;
     for (std::size_t i = 0; i < shapes.modes.size(); ++i) {
       all.measured_hz.push_back(shapes.modes[i].frequency_hz);
       all.measured_modes.push_back(static_cast<int>(i) + 1);
+      every.push_back(i);
     }
+    all.measured_constants = constants_of(every);
     if (!options.IsValid(all, &error)) throw InputError(error);
   }
   ShapeCalibration out;
@@ -94,10 +116,13 @@ ShapeCalibration calibrate_with_shapes(CalibrationSetup setup, const MeasuredSha
     const ModeCorrelation pairs = out.calibrated;
     setup.measured_hz.clear();
     setup.measured_modes.clear();
+    std::vector<std::size_t> measured;
     for (const ModePair& p : pairs.pairs) {
       setup.measured_hz.push_back(p.measured_hz);
       setup.measured_modes.push_back(p.model_mode);
+      measured.push_back(p.measured);
     }
+    setup.measured_constants = constants_of(measured);
     std::string why;
     if (!options.IsValid(setup, &why)) {
       // Too few pairs for the parameters: a status, with what the correlation found.

@@ -16,8 +16,10 @@
 //
 // Frequencies alone cannot separate an overall scale of stiffness and mass: multiplying every
 // E and every rho by c leaves them unchanged. A fit that frees E and rho of every material of
-// the layout is refused with that reason unless the measured mass is given.
+// the layout is refused with that reason unless the measured mass, or absolute modal constants
+// (MeasuredModalConstants), are given.
 
+#include <complex>
 #include <optional>
 #include <span>
 #include <string>
@@ -37,6 +39,19 @@ std::string_view to_string(MaterialField field);  // "E", "density", "poisson"
 // "E", "density", "poisson" (also "rho", "nu"); throws InputError naming `option`.
 MaterialField parse_material_field(const std::string& text, const std::string& option);
 
+// Modal constants measured with a calibrated force and response (a hammer with a load cell and
+// an accelerometer; modal-fit of receptances in m/N): for each measured mode, at each point,
+// phi_r(point) phi_r(reference) of the M-normalised mode r (1/kg), the reference being where
+// the force acted (a roving accelerometer) or where the response was read (a roving hammer).
+// They weigh the part: multiplying every E and every density by c leaves the frequencies as
+// they are but divides these constants by c.
+struct MeasuredModalConstants {
+  std::vector<std::size_t> point_dofs;  // mesh dofs of the points (measurement_dofs)
+  std::size_t reference_dof = 0;
+  // One row per measured frequency (in their order), one value per point.
+  std::vector<std::vector<std::complex<double>>> constants;
+};
+
 struct CalibrationSetup {
   VoxelLayout layout;  // the printed part, with the nominal library's indices
   MaterialLibrary library;  // nominal values: the starting point
@@ -47,6 +62,15 @@ struct CalibrationSetup {
   // frequency, ascending; empty: modes 1..n. Gaps are modes the test did not show.
   std::vector<int> measured_modes;
   std::optional<double> measured_mass_kg;
+  // With them, one more residual: the mean over the measured modes of log of each mode's
+  // least-squares ratio of measured to model constants, sum_p Re(A_p) B_p / sum_p B_p^2 (B_p =
+  // phi(point p) phi(reference)); its derivatives by central differences of modal solves. Like
+  // a measured mass, it fixes the overall scale of E and density that frequencies cannot, and
+  // only that when E and density of every material are fitted (frequencies do not see the
+  // scale, so the fit makes it zero); its standard error is the scatter of the modes' log ratios
+  // (their mean's standard error), not the frequencies'. Needs density among the fitted fields
+  // and no measured mass (both weigh the part: give one).
+  std::optional<MeasuredModalConstants> measured_constants;
   // How messages about the measured frequencies name them (the command: "--measured FILE").
   std::string measured_origin = "--measured";
 };
@@ -103,6 +127,8 @@ struct CalibrationResult {
   std::vector<double> relative_residuals;  // (f_i - m_i) / m_i
   double model_mass_kg = 0.0;
   double rms_relative_residual = 0.0;      // of the frequency residuals
+  // With measured constants: each mode's ratio of measured to model constants at the estimate.
+  std::vector<double> constant_ratios;
   MaterialLibrary calibrated;  // the nominal library with the estimates
   int iterations = 0;
   int solves = 0;

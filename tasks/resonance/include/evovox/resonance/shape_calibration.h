@@ -25,6 +25,12 @@ struct ShapeCalibrationOptions {
   // nominal model's). 1 fits the nominal pairs and only reports whether the calibrated model
   // pairs the same way. Allowed 1..20.
   int max_fits = 3;
+  // Where the force acted (a roving accelerometer) or the response was read (a roving hammer),
+  // when the shapes' modal constants are absolute (receptances in m/N from a calibrated hammer
+  // and accelerometer): each pair's constants are then fitted too (CalibrationSetup::
+  // measured_constants), which weighs the part, so E and density of every material may be
+  // fitted without a measured mass. Unset: the constants' scale is not used.
+  std::optional<MeasurementPoint> reference;
 
   // The messages name the options: --min-mac, --model-modes, --max-fits.
   bool IsValid(std::size_t measured_modes, const std::string& origin, std::string* error) const;
