@@ -515,6 +515,10 @@ TEST_F(SkinsRovingTest, CalibrateWeighsThePartFromAbsoluteConstants) {
   expect_refused(calibrate + " --fit E,density --mass 0.0004 --reference-at 0.04,0.01:y", "both weigh the part; give one");
   expect_refused(calibrate + " --fit E,density --reference-at 0.04,0.01", "--reference-at '0.04,0.01': allowed X,Y[,Z]:DIR");
   expect_refused(calibrate + " --fit E,density --reference-at 0.9,0.01:y", "--reference-at: the point (0.9, 0.01, 0) m");
+  expect_refused(calibrate + " --fit E,density --reference-at 0,0.01:y",
+                 "model mode 1 does not move the reference or the points (a node)");
+  expect_refused(calibrate + " --fit E,density --reference-at 0.04,0.01:x",
+                 "have the opposite sign to the model's phi(point) phi(reference)");
   expect_refused("calibrate --layout " + layout + " --materials paper-two --measured " + shapes +
                      " --reference-at 0.04,0.01:y",
                  "--reference-at: pairs measured mode shapes");

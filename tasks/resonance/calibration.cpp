@@ -181,7 +181,9 @@ class CalibrationModel {
           square += b * b;
         }
         if (!(square > 0.0)) {
-          v.status = "model mode " + std::to_string(modes_[i]) + " does not move the reference or the points (a node)";
+          v.status = "model mode " + std::to_string(modes_[i]) +
+                     " does not move the reference or the points (a node), so its modal constants say nothing of the "
+                     "part's mass; choose a reference (--reference-at) off its nodes";
           v.at_node = true;
           return v;
         }
@@ -189,7 +191,8 @@ class CalibrationModel {
           // Measured constants of the opposite sign to phi(point) phi(reference): another
           // reference, or its direction, than the test's.
           v.status = "the measured modal constants of model mode " + std::to_string(modes_[i]) +
-                     " have the opposite sign to the model's at the points and the reference";
+                     " have the opposite sign to the model's phi(point) phi(reference): the test's reference, or its "
+                     "direction, is another than --reference-at";
           v.at_node = true;
           return v;
         }
@@ -522,9 +525,7 @@ CalibrationResult calibrate(const CalibrationSetup& setup, const CalibrationOpti
     };
     const CalibrationModel::Values first = nominal();
     if (!first.ok && first.at_node) {
-      throw InputError(setup.measured_origin + ": " + first.status +
-                       ", so its modal constants say nothing of the part's mass; choose a reference (--reference-at) off "
-                       "its nodes");
+      throw InputError(setup.measured_origin + ": " + first.status);
     }
     if (!first.ok) {
       throw InputError("--layout: the nominal model cannot be solved for " + std::to_string(model.modes().back()) +
