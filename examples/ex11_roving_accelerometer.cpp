@@ -4,13 +4,16 @@
 // and the accelerometer is moved along the top edge: eight responses, fitted together, give each
 // mode's frequency, damping and shape. Paired with the nominal model's modes by frequency, the
 // peak of the printed mode 8 goes to mode 9 and the calibration is several per cent off; paired
-// by shape (the modal assurance criterion), it goes to mode 8, and both moduli come back.
+// by shape (the modal assurance criterion), it goes to mode 8, and both moduli come back. The
+// receptances are in m/N, so the modal constants weigh the part too: with the hammer's point as
+// reference, E and density of both materials are fitted without the part's mass.
 //
 // Run: build/examples/ex11_roving_accelerometer
 // The command line gives the same for a layout file (docs/tuning.md, "Pairing by shape"):
-//   evovox modes --layout LAYOUT.json --frf pK.csv --force-at 0.04,0.01 --response-at XK,0.01   (K = 1..n)
+//   evovox modes --layout LAYOUT.json --force-at 0.04,0.01 --frf p1.csv --response-at X1,0.01 ... --frf pn.csv --response-at Xn,0.01
 //   evovox modal-fit p1.csv ... pn.csv --response-at X1,0.01:y ... --shapes shapes.csv
 //   evovox calibrate --layout LAYOUT.json --shapes shapes.csv --fit E
+//   evovox calibrate --layout LAYOUT.json --shapes shapes.csv --fit E,density --reference-at 0.04,0.01:y
 // Exit code 0 when every solve and fit converged and the checks below hold.
 
 #include <cmath>
@@ -137,6 +140,26 @@ int main() {
     if (k < frequency_fit.parameters.size()) {
       frequency_off = frequency_off || std::abs(frequency_fit.parameters[k].estimate / exact - 1.0) > 0.01;
     }
+  }
+
+  // 8. Weighed by the constants: the hammer's point and direction as the reference, E and
+  //    density of both materials fitted together, no mass given.
+  resonance::CalibrationOptions both;
+  both.fields = {resonance::MaterialField::kYoungsModulus, resonance::MaterialField::kDensity};
+  pairing.reference = resonance::MeasurementPoint{{0.040, 0.010, 0.0}, 1};
+  const resonance::ShapeCalibration weighed = resonance::calibrate_with_shapes(setup, shapes, both, pairing);
+  if (weighed.status != resonance::ShapeCalibrationStatus::kCalibrated ||
+      weighed.result.status != resonance::CalibrationStatus::kConverged) {
+    return 1;
+  }
+  for (const auto& p : weighed.result.parameters) {
+    const bool density = p.field == resonance::MaterialField::kDensity;
+    const Material& exact = as_printed[p.material - 1];
+    const double value = density ? exact.density_kg_per_m3 : exact.youngs_modulus_pa;
+    std::printf("weighed:      %-5s %-7s calibrated %.5g, as printed %.5g %s (%+.3f %%)\n", p.material_name.c_str(),
+                density ? "density" : "E", p.estimate, value, p.unit.c_str(), 100.0 * (p.estimate / value - 1.0));
+    // 9. Check: every estimate within 1 % of the printed part's.
+    ok = ok && std::abs(p.estimate / value - 1.0) < 0.01;
   }
   return ok && frequency_off ? 0 : 1;
 }

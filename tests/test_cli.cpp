@@ -490,7 +490,8 @@ TEST_F(SkinsRovingTest, CalibrateWritesNoLibraryWhileThePairsStillMove) {
 
 // The receptances are in m/N, so the shapes' modal constants are absolute: with the hammer's
 // point as the reference they weigh the part, and E and density of both materials come back
-// without --mass (densities within 0.5 % of the printed 1000 kg/m^3, moduli within 0.3 %).
+// without --mass (densities within 0.5 % of the printed 1000 kg/m^3 and within two standard
+// errors, moduli within 0.1 %; measured 0.21-0.25 % and 0.01-0.04 %).
 TEST_F(SkinsRovingTest, CalibrateWeighsThePartFromAbsoluteConstants) {
   const std::string calibrate = "calibrate --layout " + layout + " --materials paper-two --shapes " + shapes +
                                 " --out " + (dir / "weighed.json").string();
@@ -502,12 +503,14 @@ TEST_F(SkinsRovingTest, CalibrateWeighsThePartFromAbsoluteConstants) {
   ASSERT_EQ(report["parameters"].size(), 4u);
   for (const auto& p : report["parameters"]) {
     const std::string name = p["material"].get<std::string>() + " " + p["field"].get<std::string>();
-    const double tolerance = p["field"] == "density" ? 5e-3 : 3e-3;
+    const double tolerance = p["field"] == "density" ? 5e-3 : 1e-3;
     EXPECT_NEAR(p["estimate"].get<double>() / printed.at(name), 1.0, tolerance) << name;
-    EXPECT_TRUE(p["standard_error"].is_number()) << name;
+    ASSERT_TRUE(p["standard_error"].is_number()) << name;
+    EXPECT_LT(std::abs(p["estimate"].get<double>() - printed.at(name)), 2.0 * p["standard_error"].get<double>()) << name;
   }
   for (const auto& m : report["modes"]) EXPECT_NEAR(m["constant_ratio"].get<double>(), 1.0, 0.01) << m.dump();
-  EXPECT_NE(report["covariance"].get<std::string>().find("scatter of the 5 modes' log ratios"), std::string::npos);
+  EXPECT_NE(report["covariance"].get<std::string>().find("scatter of the 5 modes' log ratios (standard error of their median"),
+            std::string::npos);
 
   using evovox::test::expect_refused;
   expect_refused(calibrate + " --fit E,density", "give the part's measured mass with --mass (or, with --shapes");

@@ -36,6 +36,19 @@ namespace {
 
 using detail::format_number;
 
+// The median (of the middle two, their mean).
+double median(std::vector<double> values) {
+  std::sort(values.begin(), values.end());
+  const std::size_t n = values.size();
+  return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+}
+
+// The median of the logs of positive values.
+double median_of_logs(std::vector<double> values) {
+  for (double& v : values) v = std::log(v);
+  return median(std::move(values));
+}
+
 // The materials a layout uses, ascending.
 std::vector<MaterialIndex> used_materials(const VoxelLayout& layout) {
   std::set<MaterialIndex> used;
@@ -316,10 +329,10 @@ class FrequencyCost : public ceres::CostFunction {
       }
     }
     if (setup_.measured_constants) {
-      // After the frequencies (the mass is not given with them): the mean log ratio of the
+      // After the frequencies (the mass is not given with them): the median log ratio of the
       // constants, and its derivatives by central differences (two solves a parameter).
       const std::size_t row = n;
-      residuals[row] = constant_weight * mean_log(v.constant_ratios);
+      residuals[row] = constant_weight * median_log(v.constant_ratios);
       if (derivatives) {
         std::vector<double> at(parameters[0], parameters[0] + count);
         for (std::size_t k = 0; k < count; ++k) {
@@ -338,18 +351,17 @@ class FrequencyCost : public ceres::CostFunction {
           }
           at[k] = original;
           jacobians[0][row * count + k] =
-              constant_weight * (mean_log(ratios[0]) - mean_log(ratios[1])) / (2.0 * kConstantStep);
+              constant_weight * (median_log(ratios[0]) - median_log(ratios[1])) / (2.0 * kConstantStep);
         }
       }
     }
     return true;
   }
 
-  static double mean_log(const std::vector<double>& ratios) {
-    double sum = 0.0;
-    for (const double r : ratios) sum += std::log(r);
-    return sum / static_cast<double>(ratios.size());
-  }
+  // The median, not the mean: one mode whose constants a neighbour biases (a mode too weak to be
+  // fitted, in its window) moves the mean of five modes' log ratios by a fifth of its error
+  // (1.4 % in examples/ex11_roving_accelerometer.cpp, its mode 8 5.4 % low); the median not at all.
+  static double median_log(const std::vector<double>& ratios) { return median_of_logs(ratios); }
 
   // The constants' residual's weight: 1 in the fit (where it only sets the scale), set for the
   // covariance so that the scale's variance is the modes' scatter (calibrate).
@@ -610,19 +622,23 @@ CalibrationResult calibrate(const CalibrationSetup& setup, const CalibrationOpti
   std::string scale_note;
   if (setup.measured_constants) {
     // The frequencies' variance for the parameters they fix, and the constants' residual
-    // weighted so that the scale it fixes has the variance of the modes' mean log ratio.
+    // weighted so that the scale it fixes has the variance of the modes' median log ratio:
+    // 1.253 sigma / sqrt(n), sigma from the median absolute deviation (1.4826 MAD), so that the
+    // mode the median leaves out does not widen it either.
     const std::size_t n = setup.measured_hz.size();
-    double squares = 0.0, mean = 0.0, spread = 0.0;
+    double squares = 0.0;
     for (const double r : result.relative_residuals) squares += r * r;
-    for (const double q : at.constant_ratios) mean += std::log(q) / static_cast<double>(n);
-    for (const double q : at.constant_ratios) spread += (std::log(q) - mean) * (std::log(q) - mean);
+    const double centre = median_of_logs(at.constant_ratios);
+    std::vector<double> deviations;
+    for (const double q : at.constant_ratios) deviations.push_back(std::abs(std::log(q) - centre));
+    const double sigma = 1.4826 * median(deviations);
     const std::size_t frequency_dof = n + 1 > parameters.size() ? n + 1 - parameters.size() : 0;
-    const double mean_se = n > 1 ? std::sqrt(spread / static_cast<double>(n - 1) / static_cast<double>(n)) : 0.0;
+    const double median_se = n > 1 ? 1.2533 * sigma / std::sqrt(static_cast<double>(n)) : 0.0;
     variance = frequency_dof > 0 ? squares / static_cast<double>(frequency_dof) : 0.0;
-    if (frequency_dof > 0 && n > 1 && mean_se > 0.0 && variance > 0.0) {
-      cost->constant_weight = std::sqrt(variance) / mean_se;
+    if (frequency_dof > 0 && n > 1 && median_se > 0.0 && variance > 0.0) {
+      cost->constant_weight = std::sqrt(variance) / median_se;
       scale_note = "; the constants' scale from the scatter of the " + std::to_string(n) +
-                   " modes' log ratios (standard error of their mean " + format_number(mean_se) + ")";
+                   " modes' log ratios (standard error of their median " + format_number(median_se) + ")";
     } else {
       variance = 0.0;  // no scatter to say how well the constants fix the scale
     }

@@ -62,13 +62,15 @@ struct CalibrationSetup {
   // frequency, ascending; empty: modes 1..n. Gaps are modes the test did not show.
   std::vector<int> measured_modes;
   std::optional<double> measured_mass_kg;
-  // With them, one more residual: the mean over the measured modes of log of each mode's
+  // With them, one more residual: the median over the measured modes of log of each mode's
   // least-squares ratio of measured to model constants, sum_p Re(A_p) B_p / sum_p B_p^2 (B_p =
   // phi(point p) phi(reference)); its derivatives by central differences of modal solves. Like
   // a measured mass, it fixes the overall scale of E and density that frequencies cannot, and
   // only that when E and density of every material are fitted (frequencies do not see the
   // scale, so the fit makes it zero); its standard error is the scatter of the modes' log ratios
-  // (their mean's standard error), not the frequencies'. Needs density among the fitted fields
+  // (their median's standard error, from their median absolute deviation), not the
+  // frequencies'. The median, so that one mode whose constants are off (a neighbour too weak to
+  // be fitted biases them) does not move the scale. Needs density among the fitted fields
   // and no measured mass (both weigh the part: give one).
   std::optional<MeasuredModalConstants> measured_constants;
   // How messages about the measured frequencies name them (the command: "--measured FILE").
