@@ -143,7 +143,7 @@ class CalibrationModel {
     Eigen::MatrixXd dlambda;  // modes x parameters
     Eigen::VectorXd dmass;    // parameters
     std::vector<double> constant_ratios;  // per measured mode, with measured constants
-    bool at_node = false;  // a measured mode has no constant at the points and reference
+    bool constants_undefined = false;  // a measured mode at a node of the points and reference, or of the opposite sign
   };
 
   Values evaluate(const double* p, bool derivatives) {
@@ -197,7 +197,7 @@ class CalibrationModel {
           v.status = "model mode " + std::to_string(modes_[i]) +
                      " does not move the reference or the points (a node), so its modal constants say nothing of the "
                      "part's mass; choose a reference (--reference-at) off its nodes";
-          v.at_node = true;
+          v.constants_undefined = true;
           return v;
         }
         if (!(cross > 0.0)) {
@@ -206,7 +206,7 @@ class CalibrationModel {
           v.status = "the measured modal constants of model mode " + std::to_string(modes_[i]) +
                      " have the opposite sign to the model's phi(point) phi(reference): the test's reference, or its "
                      "direction, is another than --reference-at";
-          v.at_node = true;
+          v.constants_undefined = true;
           return v;
         }
         v.constant_ratios.push_back(cross / square);
@@ -536,7 +536,7 @@ CalibrationResult calibrate(const CalibrationSetup& setup, const CalibrationOpti
       }
     };
     const CalibrationModel::Values first = nominal();
-    if (!first.ok && first.at_node) {
+    if (!first.ok && first.constants_undefined) {
       throw InputError(setup.measured_origin + ": " + first.status);
     }
     if (!first.ok) {
