@@ -76,6 +76,10 @@ KINDS = {
                     " --response-at 0.008,0.004:y --response-at 0.004,0.004:y --shapes {tmp}.csv --out {tmp}-modes.csv"),
     "shapes": (["shapes/beam-shapes.csv"], None,
                "calibrate --layout " + os.path.join(CORPUS, "layout/beam.json") + " --shapes {in} --fit E --out {tmp}.json"),
+    # The same shapes' constants weighing the part (the hammer at the free end's top corner).
+    "shapes-weighed": (["shapes/beam-shapes.csv"], None,
+                       "calibrate --layout " + os.path.join(CORPUS, "layout/beam.json") +
+                       " --shapes {in} --fit E,density --reference-at 0.008,0.004:y --out {tmp}.json"),
     # Another tool's file, and one evovox wrote (its Evovox block: settling, model, revision).
     "vxa": (["vxa/robot.vxa", "vxa/evovox-revision.vxa"], None, "simulate {in} --cycles 1"),
     # Without --cycles: the file's stop time (0.5 s, two cycles) sets what is measured.
