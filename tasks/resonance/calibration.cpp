@@ -43,7 +43,10 @@ double median(std::vector<double> values) {
   return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
 }
 
-// The median of the logs of positive values.
+// The median of the logs of positive values. The constants' scale is the median of the modes'
+// log ratios, not their mean: one mode whose constants a neighbour biases (a mode too weak to be
+// fitted, in its window) moves the mean of five modes' log ratios by a fifth of its error (1.4 %
+// in examples/ex11_roving_accelerometer.cpp, its mode 8 5.4 % low), the median not at all.
 double median_of_logs(std::vector<double> values) {
   for (double& v : values) v = std::log(v);
   return median(std::move(values));
@@ -332,7 +335,7 @@ class FrequencyCost : public ceres::CostFunction {
       // After the frequencies (the mass is not given with them): the median log ratio of the
       // constants, and its derivatives by central differences (two solves a parameter).
       const std::size_t row = n;
-      residuals[row] = constant_weight * median_log(v.constant_ratios);
+      residuals[row] = constant_weight * median_of_logs(v.constant_ratios);
       if (derivatives) {
         std::vector<double> at(parameters[0], parameters[0] + count);
         for (std::size_t k = 0; k < count; ++k) {
@@ -351,17 +354,12 @@ class FrequencyCost : public ceres::CostFunction {
           }
           at[k] = original;
           jacobians[0][row * count + k] =
-              constant_weight * (median_log(ratios[0]) - median_log(ratios[1])) / (2.0 * kConstantStep);
+              constant_weight * (median_of_logs(ratios[0]) - median_of_logs(ratios[1])) / (2.0 * kConstantStep);
         }
       }
     }
     return true;
   }
-
-  // The median, not the mean: one mode whose constants a neighbour biases (a mode too weak to be
-  // fitted, in its window) moves the mean of five modes' log ratios by a fifth of its error
-  // (1.4 % in examples/ex11_roving_accelerometer.cpp, its mode 8 5.4 % low); the median not at all.
-  static double median_log(const std::vector<double>& ratios) { return median_of_logs(ratios); }
 
   // The constants' residual's weight: 1 in the fit (where it only sets the scale), set for the
   // covariance so that the scale's variance is the modes' scatter (calibrate).
