@@ -196,19 +196,17 @@ class CalibrationModel {
           cross += measured->constants[i][k].real() * b;
           square += b * b;
         }
-        if (!(square > 0.0)) {
-          v.status = "model mode " + std::to_string(modes_[i]) +
-                     " does not move the reference or the points (a node), so its modal constants say nothing of the "
-                     "part's mass; choose a reference (--reference-at) off its nodes";
-          v.constants_undefined = true;
-          return v;
-        }
-        if (!(cross > 0.0)) {
-          // Measured constants of the opposite sign to phi(point) phi(reference): another
-          // reference, or its direction, than the test's.
-          v.status = "the measured modal constants of model mode " + std::to_string(modes_[i]) +
-                     " have the opposite sign to the model's phi(point) phi(reference): the test's reference, or its "
-                     "direction, is another than --reference-at";
+        // No ratio at a node, nor for constants of the opposite sign to phi(point)
+        // phi(reference) (another reference, or direction, than the test's).
+        const std::string mode = std::to_string(modes_[i]);
+        if (!(square > 0.0) || !(cross > 0.0)) {
+          v.status = !(square > 0.0)
+                         ? "model mode " + mode + " does not move the reference or the points (a node), so its modal "
+                                                  "constants say nothing of the part's mass; choose a reference "
+                                                  "(--reference-at) off its nodes"
+                         : "the measured modal constants of model mode " + mode +
+                               " have the opposite sign to the model's phi(point) phi(reference): the test's "
+                               "reference, or its direction, is another than --reference-at";
           v.constants_undefined = true;
           return v;
         }

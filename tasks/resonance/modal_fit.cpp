@@ -265,32 +265,33 @@ class FrfCost : public ceres::CostFunction {
   bool background_;
 };
 
-// Over the points of every response.
-double rms_weighted(const std::vector<std::vector<Point>>& responses, const std::vector<IdentifiedMode>& modes,
-                    FrfQuantity quantity) {
+// The relative residual (rms of the weighted errors) over the points of every response, and
+// over each window's points alone (indexed as `modes`, whose windows the points' are): one pass.
+struct WeightedResidual {
+  double rms = 0.0;
+  std::vector<double> by_window;
+};
+WeightedResidual rms_weighted(const std::vector<std::vector<Point>>& responses, const std::vector<IdentifiedMode>& modes,
+                              FrfQuantity quantity) {
   double sum = 0.0;
   std::size_t count = 0;
-  for (std::size_t j = 0; j < responses.size(); ++j) {
-    for (const Point& p : responses[j]) sum += std::norm((modal_model_value(modes, quantity, p.hz, j) - p.measured) * p.weight);
-    count += responses[j].size();
-  }
-  return std::sqrt(sum / static_cast<double>(count));
-}
-
-// The same over each window's points alone (indexed as `modes`, whose windows the points' are).
-std::vector<double> window_rms_weighted(const std::vector<std::vector<Point>>& responses,
-                                        const std::vector<IdentifiedMode>& modes, FrfQuantity quantity) {
-  std::vector<double> sum(modes.size(), 0.0);
-  std::vector<std::size_t> count(modes.size(), 0);
+  std::vector<double> window_sum(modes.size(), 0.0);
+  std::vector<std::size_t> window_count(modes.size(), 0);
   for (std::size_t j = 0; j < responses.size(); ++j) {
     for (const Point& p : responses[j]) {
-      const auto g = static_cast<std::size_t>(p.window);
-      sum[g] += std::norm((modal_model_value(modes, quantity, p.hz, j) - p.measured) * p.weight);
-      count[g] += 1;
+      const double e = std::norm((modal_model_value(modes, quantity, p.hz, j) - p.measured) * p.weight);
+      sum += e;
+      window_sum[static_cast<std::size_t>(p.window)] += e;
+      window_count[static_cast<std::size_t>(p.window)] += 1;
     }
+    count += responses[j].size();
   }
-  for (std::size_t g = 0; g < modes.size(); ++g) sum[g] = count[g] > 0 ? std::sqrt(sum[g] / static_cast<double>(count[g])) : 0.0;
-  return sum;
+  WeightedResidual r;
+  r.rms = std::sqrt(sum / static_cast<double>(count));
+  for (std::size_t g = 0; g < modes.size(); ++g) {
+    r.by_window.push_back(window_count[g] > 0 ? std::sqrt(window_sum[g] / static_cast<double>(window_count[g])) : 0.0);
+  }
+  return r;
 }
 
 }  // namespace
@@ -510,7 +511,7 @@ PeakFit fit_peaks(const Band& band, const std::vector<Peak>& peaks, const ModalF
                      format_number(kMaxOperationsPerIteration) +
                      "; narrow --band or --window, or fit fewer modes with --modes)");
   }
-  summary.initial_rms_relative_residual = rms_weighted(points, start, quantity);
+  summary.initial_rms_relative_residual = rms_weighted(points, start, quantity).rms;
 
   // 4. The fit.
   Scales scales;
@@ -642,9 +643,9 @@ PeakFit fit_peaks(const Band& band, const std::vector<Peak>& peaks, const ModalF
       summary.modes[r].damping_ratio_se = std::sqrt(std::max(0.0, variance * c(1, 1)));
     }
   }
-  summary.rms_relative_residual = rms_weighted(points, summary.modes, quantity);
-  const std::vector<double> by_window = window_rms_weighted(points, summary.modes, quantity);
-  for (std::size_t r = 0; r < modes; ++r) summary.modes[r].window_rms_relative_residual = by_window[r];
+  const WeightedResidual residual = rms_weighted(points, summary.modes, quantity);
+  summary.rms_relative_residual = residual.rms;
+  for (std::size_t r = 0; r < modes; ++r) summary.modes[r].window_rms_relative_residual = residual.by_window[r];
   return finish(status, ceres_summary.message);
 }
 
