@@ -49,6 +49,13 @@ void reevaluate(benchmark::State& state, GridSize size, fem::FactorizationOption
   state.counters["solves_per_eval"] = static_cast<double>(applications) / static_cast<double>(state.iterations());
   state.counters["dofs"] = static_cast<double>(model.free_dof_count());
   state.counters["factor_nnz"] = static_cast<double>(model.factor_nonzeros());
+  state.counters["metis"] = model.fill_ordering() == fem::FactorizationOptions::Ordering::kMetis ? 1.0 : 0.0;
+}
+
+fem::ModalOptions ordered_by(fem::FactorizationOptions::Ordering ordering) {
+  fem::ModalOptions options;
+  options.ordering = ordering;
+  return options;
 }
 
 void BM_Beam40x10_Q8(benchmark::State& state) {
@@ -201,6 +208,29 @@ void BM_Beam40x10x4_H20(benchmark::State& state) {
   reevaluate(state, {40, 10, 4}, fem::FactorizationOptions::Method::kAuto);
 }
 BENCHMARK(BM_Beam40x10x4_H20)->Unit(benchmark::kMillisecond);
+
+// Fill-reducing orderings (ModalOptions::ordering): the default (AMD in 2-D; in 3-D the better of
+// AMD and METIS, METIS on these meshes) against the other one, on a slender and a compact 3-D
+// part and on the 2-D beam.
+void BM_Beam40x10x4_H20_Amd(benchmark::State& state) {
+  reevaluate(state, {40, 10, 4}, fem::FactorizationOptions::Method::kAuto, ordered_by(fem::FactorizationOptions::Ordering::kAmd));
+}
+BENCHMARK(BM_Beam40x10x4_H20_Amd)->Unit(benchmark::kMillisecond);
+
+void BM_Block12x12x6_H20(benchmark::State& state) {
+  reevaluate(state, {12, 12, 6}, fem::FactorizationOptions::Method::kAuto);
+}
+BENCHMARK(BM_Block12x12x6_H20)->Unit(benchmark::kMillisecond);
+
+void BM_Block12x12x6_H20_Amd(benchmark::State& state) {
+  reevaluate(state, {12, 12, 6}, fem::FactorizationOptions::Method::kAuto, ordered_by(fem::FactorizationOptions::Ordering::kAmd));
+}
+BENCHMARK(BM_Block12x12x6_H20_Amd)->Unit(benchmark::kMillisecond);
+
+void BM_Beam40x10_Q8_Metis(benchmark::State& state) {
+  reevaluate(state, {40, 10, 1}, fem::FactorizationOptions::Method::kAuto, ordered_by(fem::FactorizationOptions::Ordering::kMetis));
+}
+BENCHMARK(BM_Beam40x10_Q8_Metis)->Unit(benchmark::kMillisecond);
 
 // The plain wrapper the re-evaluation is measured against: assemble K and M from triplets,
 // factorize K with Eigen's SimplicialLDLT (ordering included) and run Spectra's generalized

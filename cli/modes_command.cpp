@@ -387,6 +387,8 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
                          {"largest", auto_mac->largest},
                          {"most_alike_modes", auto_mac->most_alike_modes}};
     }
+    out["factorization"] = {{"ordering", std::string(fem::to_string(model.fill_ordering()))},
+                            {"factor_nonzeros", model.factor_nonzeros()}};
     out["setup_ms"] = setup_ms;
     out["solve_ms"] = solve_ms;
     std::cout << out.dump(2) << "\n";
@@ -407,8 +409,9 @@ int run_modes(const ModesSettings& s, const CLI::App& command) {
                   result.backward_errors[i],
                   result.rigid_body[i] ? "  (rigid-body mode)" : "");
     }
-    std::printf("status: %s (%s); setup %.2f ms, solve %.2f ms\n", std::string(fem::to_string(result.status)).c_str(),
-                result.message.c_str(), setup_ms, solve_ms);
+    std::printf("status: %s (%s); setup %.2f ms (%s ordering, %ld nonzeros in L), solve %.2f ms\n",
+                std::string(fem::to_string(result.status)).c_str(), result.message.c_str(), setup_ms,
+                std::string(fem::to_string(model.fill_ordering())).c_str(), model.factor_nonzeros(), solve_ms);
     if (participation && s.effective_mass) print_effective_masses(*participation, participation_ms);
     for (std::size_t i = 0; i < responses.size(); ++i) {
       const auto& at = frf->responses[i].node_m;

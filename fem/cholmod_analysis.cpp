@@ -28,10 +28,22 @@ CholmodAnalysis::CholmodAnalysis(const CscPattern& pattern_in, const Factorizati
   } else {
     c.final_ll = 1;
   }
-  // Only a plain AMD ordering: it is what CHOLMOD picks for these meshes anyway, and trying
-  // METIS as well would double the one-off analysis time for no gain here.
+  // The orderings asked for, not CHOLMOD's default strategy: that tries METIS only when AMD's
+  // factor has over 500 flops per nonzero and 5 times A's nonzeros, which missed a 10 % faster
+  // METIS ordering of the 20x6x3 H20 beam (docs/performance.md).
+  using Ordering = FactorizationOptions::Ordering;
   c.nmethods = 1;
-  c.method[0].ordering = options.ordering == FactorizationOptions::Ordering::kNatural ? CHOLMOD_NATURAL : CHOLMOD_AMD;
+  switch (options.ordering) {
+    case Ordering::kAmd: c.method[0].ordering = CHOLMOD_AMD; break;
+    case Ordering::kMetis: c.method[0].ordering = CHOLMOD_METIS; break;
+    case Ordering::kAmdOrMetis:
+      // CHOLMOD analyses both and keeps the ordering with fewer nonzeros in L.
+      c.nmethods = 2;
+      c.method[0].ordering = CHOLMOD_AMD;
+      c.method[1].ordering = CHOLMOD_METIS;
+      break;
+    case Ordering::kNatural: c.method[0].ordering = CHOLMOD_NATURAL; break;
+  }
   c.postorder = 1;
 
   cholmod_sparse& A = matrix;
@@ -102,10 +114,35 @@ std::unique_ptr<Factorization> make_factorization(const CscPattern& pattern, con
   return make_cholmod_factorization(pattern, options);
 }
 
-std::vector<int> fill_reducing_permutation(const CscPattern& pattern) {
-  const CholmodAnalysis analysis(pattern, FactorizationOptions{});
+std::string_view to_string(FactorizationOptions::Ordering ordering) {
+  switch (ordering) {
+    case FactorizationOptions::Ordering::kAmd: return "amd";
+    case FactorizationOptions::Ordering::kMetis: return "metis";
+    case FactorizationOptions::Ordering::kAmdOrMetis: return "amd-or-metis";
+    case FactorizationOptions::Ordering::kNatural: return "natural";
+  }
+  return "unknown";
+}
+
+FillReducingPermutation fill_reducing_permutation(const CscPattern& pattern, FactorizationOptions::Ordering ordering) {
+  if (ordering == FactorizationOptions::Ordering::kNatural) {
+    throw std::invalid_argument("fill_reducing_permutation: the natural ordering reduces no fill");
+  }
+  FactorizationOptions options;
+  options.ordering = ordering;
+  const CholmodAnalysis analysis(pattern, options);
   const int* perm = static_cast<const int*>(analysis.factor->Perm);
-  return std::vector<int>(perm, perm + analysis.factor->n);
+  FillReducingPermutation out;
+  out.permutation.assign(perm, perm + analysis.factor->n);
+  // CHOLMOD's record of the method it kept.
+  if (analysis.factor->ordering == CHOLMOD_METIS) {
+    out.used = FactorizationOptions::Ordering::kMetis;
+  } else if (analysis.factor->ordering == CHOLMOD_AMD) {
+    out.used = FactorizationOptions::Ordering::kAmd;
+  } else {
+    throw std::logic_error("CHOLMOD kept an ordering that was not asked for");
+  }
+  return out;
 }
 
 }  // namespace evovox::fem

@@ -37,6 +37,7 @@ bool ModalOptions::IsValid(std::string* error) const {
   if (max_refinement_steps < 0) return fail("max_refinement_steps must be >= 0");
   if (!(rigid_body_fraction > 0.0 && rigid_body_fraction < 1e-3)) return fail("rigid_body_fraction must lie in (0, 1e-3)");
   if (verify_with_sturm_count && guard_modes < 1) return fail("verify_with_sturm_count needs guard_modes >= 1");
+  if (ordering == FactorizationOptions::Ordering::kNatural) return fail("ordering = natural reduces no fill (amd, metis or amd-or-metis)");
   return true;
 }
 
@@ -112,6 +113,7 @@ struct ModalModel::Impl {
   std::vector<double> shifted_values;    // K - sigma M
   std::unique_ptr<Factorization> factor;
   std::unique_ptr<Factorization> sturm_factor;
+  FactorizationOptions::Ordering fill_ordering = FactorizationOptions::Ordering::kAmd;
 
   SparseMap stiffness_map() const {
     return SparseMap(free_dofs, free_dofs, nonzeros, column_starts.data(), row_indices.data(), stiffness_values.data());
@@ -406,7 +408,12 @@ ModalModel::ModalModel(const VoxelLayout& envelope, const MaterialLibrary& libra
   m.build_pattern();
   {
     const CscPattern natural{m.free_dofs, m.column_starts.data(), m.row_indices.data()};
-    const std::vector<int> perm = fill_reducing_permutation(natural);
+    const FactorizationOptions::Ordering asked =
+        options.ordering.value_or(m.mesh.dimension == 2 ? FactorizationOptions::Ordering::kAmd
+                                                        : FactorizationOptions::Ordering::kAmdOrMetis);
+    const FillReducingPermutation order = fill_reducing_permutation(natural, asked);
+    m.fill_ordering = order.used;
+    const std::vector<int>& perm = order.permutation;
     std::vector<int> new_of_old(perm.size());
     for (std::size_t k = 0; k < perm.size(); ++k) new_of_old[static_cast<std::size_t>(perm[k])] = static_cast<int>(k);
     for (int& f : m.free_dof_of) {
@@ -439,6 +446,7 @@ const MaterialLibrary& ModalModel::library() const { return impl_->library; }
 const std::vector<char>& ModalModel::clamped_node_flags() const { return impl_->clamped; }
 std::size_t ModalModel::free_dof_count() const { return static_cast<std::size_t>(impl_->free_dofs); }
 long ModalModel::factor_nonzeros() const { return impl_->factor->factor_nonzeros(); }
+FactorizationOptions::Ordering ModalModel::fill_ordering() const { return impl_->fill_ordering; }
 
 ModalModel::Matrices ModalModel::assemble(std::span<const MaterialIndex> voxel_materials) const {
   const Impl& m = *impl_;

@@ -3,7 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <optional>
 #include <random>
+#include <string>
 
 #include "evovox/fem/modal_model.h"
 #include "evovox/fem/factorization.h"
@@ -122,6 +124,70 @@ TEST(ModalModel, EveryFactorizationMethodGivesTheSameModes) {
     if (reference.empty()) reference = result.frequencies_hz;
     for (int i = 0; i < 10; ++i) EXPECT_NEAR(result.frequencies_hz[i] / reference[i], 1.0, 1e-11);
   }
+}
+
+using Ordering = FactorizationOptions::Ordering;
+
+// The fill-reducing orderings of the free dofs: each gives the same modes; kAmdOrMetis keeps the
+// one with the smaller factor; the default is AMD in 2-D and kAmdOrMetis in 3-D; and METIS's
+// ordering, like AMD's, is the same every time (a run's result may not depend on the model
+// instance that solved it: one per thread or rank).
+class FillOrderings : public ::testing::TestWithParam<GridSize> {};
+
+TEST_P(FillOrderings, GiveTheSameModesAndKeepTheSmallerFactor) {
+  const GridSize size = GetParam();
+  const MaterialLibrary library = MaterialLibrary::builtin("paper-two");
+  VoxelLayout layout(size, 1e-3, MaterialIndex{1});
+  std::mt19937 rng(5);
+  for (auto& m : layout.materials()) m = static_cast<MaterialIndex>(1 + rng() % 2);
+  const auto solve_with = [&](std::optional<Ordering> ordering, long* nonzeros, Ordering* used) {
+    ModalOptions options;
+    options.ordering = ordering;
+    ModalModel model(layout, library, {}, {}, options);
+    const ModalResult result = model.solve(layout);
+    EXPECT_TRUE(result.ok()) << result.message;
+    *nonzeros = model.factor_nonzeros();
+    *used = model.fill_ordering();
+    return result.frequencies_hz;
+  };
+  long amd = 0, metis = 0, either = 0, default_nonzeros = 0;
+  Ordering used{}, default_used{};
+  const std::vector<double> reference = solve_with(Ordering::kAmd, &amd, &used);
+  EXPECT_EQ(used, Ordering::kAmd);
+  const std::vector<double> by_metis = solve_with(Ordering::kMetis, &metis, &used);
+  EXPECT_EQ(used, Ordering::kMetis);
+  const std::vector<double> by_either = solve_with(Ordering::kAmdOrMetis, &either, &used);
+  EXPECT_EQ(either, std::min(amd, metis));
+  EXPECT_EQ(used, amd <= metis ? Ordering::kAmd : Ordering::kMetis);
+  const std::vector<double> by_default = solve_with(std::nullopt, &default_nonzeros, &default_used);
+  EXPECT_EQ(default_used, size.nz == 1 ? Ordering::kAmd : used);
+  EXPECT_EQ(default_nonzeros, size.nz == 1 ? amd : either);
+  ASSERT_EQ(reference.size(), 10u);
+  for (const std::vector<double>* other : {&by_metis, &by_either, &by_default}) {
+    ASSERT_EQ(other->size(), reference.size());
+    for (std::size_t i = 0; i < reference.size(); ++i) EXPECT_NEAR((*other)[i] / reference[i], 1.0, 1e-10) << i;
+  }
+  long again_nonzeros = 0;
+  EXPECT_EQ(solve_with(Ordering::kMetis, &again_nonzeros, &used), by_metis);
+  EXPECT_EQ(again_nonzeros, metis);
+}
+
+INSTANTIATE_TEST_SUITE_P(TwoAndThreeD, FillOrderings,
+                         ::testing::Values(GridSize{40, 10, 1}, GridSize{12, 3, 1}, GridSize{6, 4, 3}, GridSize{8, 8, 4}),
+                         [](const ::testing::TestParamInfo<GridSize>& info) {
+                           return std::to_string(info.param.nx) + "x" + std::to_string(info.param.ny) + "x" +
+                                  std::to_string(info.param.nz);
+                         });
+
+TEST(FillOrderings, NaturalIsRefused) {
+  ModalOptions options;
+  options.ordering = Ordering::kNatural;
+  std::string error;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_NE(error.find("ordering"), std::string::npos) << error;
+  Eigen::SparseMatrix<double> K = stiffness_of({6, 2, 1}, 1);
+  const CscPattern pattern{static_cast<int>(K.rows()), K.outerIndexPtr(), K.innerIndexPtr()};
+  EXPECT_THROW(fill_reducing_permutation(pattern, Ordering::kNatural), std::invalid_argument);
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 // views the caller's pattern arrays, which must outlive it.
 
 #include <memory>
+#include <string_view>
 #include <vector>
 
 namespace evovox::fem {
@@ -40,12 +41,18 @@ struct FactorizationOptions {
   // LDL^T (CHOLMOD simplicial only) instead of LL^T: works on indefinite matrices and exposes
   // the pivots, whose signs count eigenvalues below a shift (Sylvester's law of inertia).
   bool ldlt = false;
-  // Fill-reducing ordering. kNatural is for a pattern that was already permuted with
+  // Fill-reducing ordering, found once by the analysis. kAmd: approximate minimum degree.
+  // kMetis: METIS's nested dissection. kAmdOrMetis: both, CHOLMOD keeping the one whose factor
+  // has fewer nonzeros (the analysis pays for both; on 3-D voxel meshes METIS's, on 2-D ones
+  // AMD's, docs/performance.md). kNatural is for a pattern that was already permuted with
   // fill_reducing_permutation(): the factor is then L L^T = A itself, and triangular solves
   // with L and L^T need no permutation.
-  enum class Ordering { kAmd, kNatural };
+  enum class Ordering { kAmd, kMetis, kAmdOrMetis, kNatural };
   Ordering ordering = Ordering::kAmd;
 };
+
+// The ordering an analysis used: kAmd or kMetis for kAmdOrMetis, else the one asked for.
+std::string_view to_string(FactorizationOptions::Ordering ordering);
 
 class Factorization {
  public:
@@ -70,7 +77,14 @@ class Factorization {
 // with AMD ordering or LDL^T), std::runtime_error when CHOLMOD cannot analyse the pattern.
 std::unique_ptr<Factorization> make_factorization(const CscPattern& pattern, const FactorizationOptions& options);
 
-// The AMD ordering CHOLMOD chooses for the pattern: row k of the permuted matrix is row perm[k].
-std::vector<int> fill_reducing_permutation(const CscPattern& pattern);
+// A fill-reducing ordering of the pattern found by CHOLMOD: row k of the permuted matrix is row
+// permutation[k]; `used` is the ordering kept (kAmd or kMetis).
+struct FillReducingPermutation {
+  std::vector<int> permutation;
+  FactorizationOptions::Ordering used = FactorizationOptions::Ordering::kAmd;
+};
+// `ordering` kAmd, kMetis or kAmdOrMetis (kNatural: std::invalid_argument).
+FillReducingPermutation fill_reducing_permutation(const CscPattern& pattern,
+                                                  FactorizationOptions::Ordering ordering = FactorizationOptions::Ordering::kAmd);
 
 }  // namespace evovox::fem

@@ -71,6 +71,11 @@ struct ModalOptions {
   // Factorization method. kAuto: evovox's supernodal kernel for 2-D models, CHOLMOD's
   // supernodal (BLAS) factorization for 3-D ones: each measured fastest (docs/performance.md).
   FactorizationOptions::Method factorization = FactorizationOptions::Method::kAuto;
+  // Fill-reducing ordering of the free dofs, found once per model (kAmd, kMetis or
+  // kAmdOrMetis; not kNatural). Unset: AMD for 2-D models, kAmdOrMetis for 3-D ones, where METIS
+  // made the factor 8-30 % smaller and a solve 10-45 % faster; on 2-D meshes AMD's factor was
+  // the smaller and METIS only added analysis time (docs/performance.md).
+  std::optional<FactorizationOptions::Ordering> ordering = std::nullopt;
   // The most memory one model may take, in bytes (estimated_modal_model_bytes, checked before
   // anything is allocated); 0: the machine's physical memory.
   std::size_t max_memory_bytes = 0;
@@ -168,6 +173,8 @@ class ModalModel {
   Matrices assemble(const MaterialBlend& blend) const;
   // Non-zeros of the Cholesky factor (fill), for reports.
   long factor_nonzeros() const;
+  // The fill-reducing ordering the model uses (kAmd or kMetis), for reports.
+  FactorizationOptions::Ordering fill_ordering() const;
 
  private:
   struct Impl;
