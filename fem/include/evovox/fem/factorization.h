@@ -51,7 +51,7 @@ struct FactorizationOptions {
   Ordering ordering = Ordering::kAmd;
 };
 
-// The ordering an analysis used: kAmd or kMetis for kAmdOrMetis, else the one asked for.
+// The ordering's name: amd, metis, amd-or-metis or natural.
 std::string_view to_string(FactorizationOptions::Ordering ordering);
 
 class Factorization {

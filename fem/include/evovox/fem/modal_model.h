@@ -73,8 +73,8 @@ struct ModalOptions {
   FactorizationOptions::Method factorization = FactorizationOptions::Method::kAuto;
   // Fill-reducing ordering of the free dofs, found once per model (kAmd, kMetis or
   // kAmdOrMetis; not kNatural). Unset: AMD for 2-D models, kAmdOrMetis for 3-D ones, where METIS
-  // made the factor 8-30 % smaller and a solve 10-45 % faster; on 2-D meshes AMD's factor was
-  // the smaller and METIS only added analysis time (docs/performance.md).
+  // made the factor 7-24 % smaller and a solve 1.1-2.2 times faster; on 2-D meshes AMD's factor
+  // was the smaller and METIS only added analysis time (docs/performance.md).
   std::optional<FactorizationOptions::Ordering> ordering = std::nullopt;
   // The most memory one model may take, in bytes (estimated_modal_model_bytes, checked before
   // anything is allocated); 0: the machine's physical memory.
