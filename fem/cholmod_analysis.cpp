@@ -1,5 +1,6 @@
 #include "cholmod_analysis.h"
 
+#include <mutex>
 #include <stdexcept>
 
 // OpenBLAS's own thread pool would compete with evovox's one-model-per-thread parallelism and
@@ -60,7 +61,16 @@ CholmodAnalysis::CholmodAnalysis(const CscPattern& pattern_in, const Factorizati
   A.dtype = CHOLMOD_DOUBLE;
   A.sorted = 1;
   A.packed = 1;
-  factor = cholmod_analyze(&A, &c);
+  {
+    // METIS draws on one random-number state per process, reseeded at each call: two orderings
+    // found at once on two threads interleave their draws and come out different from either
+    // alone (FillOrderings.MetisOnSeveralThreadsAtOnceOrdersAsAlone). One at a time, each is the
+    // same on every thread, run and rank; AMD has no such state and is not held up.
+    static std::mutex metis;
+    std::unique_lock<std::mutex> one_at_a_time(metis, std::defer_lock);
+    if (options.ordering == Ordering::kMetis || options.ordering == Ordering::kAmdOrMetis) one_at_a_time.lock();
+    factor = cholmod_analyze(&A, &c);
+  }
   // A constructor that throws runs no destructor: free what CHOLMOD holds before throwing.
   if (factor == nullptr) {
     release();

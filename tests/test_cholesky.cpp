@@ -6,6 +6,7 @@
 #include <optional>
 #include <random>
 #include <string>
+#include <thread>
 
 #include "evovox/fem/modal_model.h"
 #include "evovox/fem/factorization.h"
@@ -178,6 +179,27 @@ INSTANTIATE_TEST_SUITE_P(TwoAndThreeD, FillOrderings,
                            return std::to_string(info.param.nx) + "x" + std::to_string(info.param.ny) + "x" +
                                   std::to_string(info.param.nz);
                          });
+
+// METIS draws on one random-number state per process: orderings found at the same time on
+// several threads (one model per thread, as `tune --threads` builds them) must still be the
+// ordering found alone, or a run's result would depend on its thread count and timing.
+TEST(FillOrderings, MetisOnSeveralThreadsAtOnceOrdersAsAlone) {
+  const Eigen::SparseMatrix<double> K = stiffness_of({8, 6, 4}, 2);
+  const CscPattern pattern{static_cast<int>(K.rows()), K.outerIndexPtr(), K.innerIndexPtr()};
+  const std::vector<int> alone = fill_reducing_permutation(pattern, Ordering::kMetis).permutation;
+  constexpr int kThreads = 4, kRepeats = 6;
+  std::vector<std::vector<std::vector<int>>> found(kThreads);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < kThreads; ++t) {
+    threads.emplace_back([&, t] {
+      for (int r = 0; r < kRepeats; ++r) found[t].push_back(fill_reducing_permutation(pattern, Ordering::kMetis).permutation);
+    });
+  }
+  for (std::thread& thread : threads) thread.join();
+  for (int t = 0; t < kThreads; ++t) {
+    for (int r = 0; r < kRepeats; ++r) EXPECT_EQ(found[t][r], alone) << "thread " << t << ", repeat " << r;
+  }
+}
 
 TEST(FillOrderings, NaturalIsRefused) {
   ModalOptions options;

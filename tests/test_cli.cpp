@@ -1537,6 +1537,27 @@ TEST(CliVoxelize, BladeBecomesAnEnvelopeAndOpenMeshesAreRefused) {
   fs::remove_all(dir);
 }
 
+// A 3-D part's models are ordered by METIS (8x4x3: METIS's factor is the smaller), one model per
+// thread: a run on two threads must be the run on one, for NEAT and for the gradient method's
+// starts (and orderings found at the same time are those found alone: FillOrderings in
+// test_cholesky).
+TEST(Cli, SolidPartRunsAreTheSameOnOneThreadAndTwo) {
+  const fs::path dir = fresh_dir("evovox_cli_solid_threads");
+  const std::string neat = "tune --shape 8x4x3 --modes 4 --generations 3 --population 8 --quiet --out ";
+  const std::string gradient = "tune --method gradient --shape 8x4x3 --modes 4 --starts 2 --budget 120 --quiet --out ";
+  for (const std::string& job : {neat, gradient}) {
+    const fs::path one = dir / "one", two = dir / "two";
+    ASSERT_EQ(run(job + one.string() + " --threads 1").exit_code, 0) << job;
+    ASSERT_EQ(run(job + two.string() + " --threads 2").exit_code, 0) << job;
+    EXPECT_EQ(file_text(one / "best_layout.json"), file_text(two / "best_layout.json")) << job;
+    EXPECT_EQ(file_text(one / "best.json"), file_text(two / "best.json")) << job;
+    fs::remove_all(one);
+    fs::remove_all(two);
+  }
+  EXPECT_EQ(nlohmann::json::parse(run("modes --shape 8x4x3 --json").output)["factorization"]["ordering"], "metis");
+  fs::remove_all(dir);
+}
+
 TEST(CliVoxelize, TuneInsideAVoxelisedPartWithABoxClamp) {
   const fs::path dir = fresh_dir("evovox_cli_envelope");
   const std::string blade = std::string(EVOVOX_SOURCE_DIR) + "/data/parts/blade.stl";
