@@ -677,7 +677,11 @@ std::optional<int> ModalModel::Impl::sturm_count(const RitzPairs& pairs, int wan
   const double check_shift = 0.5 * (pairs.lambda[wanted - 1] + pairs.lambda[wanted]);
   if (!sturm_factor) {
     const CscPattern pattern{free_dofs, column_starts.data(), row_indices.data()};
-    sturm_factor = make_factorization(pattern, FactorizationOptions{FactorizationOptions::Method::kSimplicial, true});
+    // The pattern is already in the model's fill-reducing order (METIS's for most 3-D models):
+    // kept, not ordered again by AMD.
+    FactorizationOptions sturm_options{FactorizationOptions::Method::kSimplicial, true};
+    sturm_options.ordering = FactorizationOptions::Ordering::kNatural;
+    sturm_factor = make_factorization(pattern, sturm_options);
   }
   std::vector<double> values(static_cast<std::size_t>(nonzeros));
   shifted_stiffness(check_shift, values.data());
