@@ -181,8 +181,8 @@ INSTANTIATE_TEST_SUITE_P(TwoAndThreeD, FillOrderings,
                          });
 
 // METIS draws on one random-number state per process: orderings found at the same time on
-// several threads (one model per thread, as `tune --threads` builds them) must still be the
-// ordering found alone, or a run's result would depend on its thread count and timing.
+// several threads (models built at once: serve's request threads, or any caller's) must still be
+// the ordering found alone, or a result would depend on thread timing.
 TEST(FillOrderings, MetisOnSeveralThreadsAtOnceOrdersAsAlone) {
   const Eigen::SparseMatrix<double> K = stiffness_of({8, 6, 4}, 2);
   const CscPattern pattern{static_cast<int>(K.rows()), K.outerIndexPtr(), K.innerIndexPtr()};

@@ -48,7 +48,7 @@ TEST(Cli, ModesOnTheDefaultBeam) {
   ASSERT_EQ(doc["frequencies_hz"].size(), 10u);
   // All-stiff 40x10 beam of 1 mm voxels (checked against ccx in test_calculix at nu = 0).
   EXPECT_NEAR(doc["frequencies_hz"][0].get<double>(), 3056.6, 1.0);
-  // What the solve used: AMD in 2-D; in 3-D the better of AMD and METIS (METIS on this beam).
+  // What the solve used: AMD in 2-D; in 3-D the better of AMD and METIS (METIS on 20x6x3).
   EXPECT_EQ(doc["factorization"]["ordering"], "amd");
   EXPECT_GT(doc["factorization"]["factor_nonzeros"].get<long>(), doc["free_dofs"].get<long>());
   const auto solid = nlohmann::json::parse(run("modes --shape 20x6x3 --json").output);
