@@ -232,6 +232,39 @@ void BM_Beam40x10_Q8_Metis(benchmark::State& state) {
 }
 BENCHMARK(BM_Beam40x10_Q8_Metis)->Unit(benchmark::kMillisecond);
 
+// Where a 3-D evaluation's time goes: the numeric factorization of the 40x10x4 beam's K in its
+// model's (METIS) order, CHOLMOD supernodal as in every 3-D solve (state.range(0) = 0), and
+// one solve with state.range(0) right-hand sides at once (the Lanczos iteration's solves are
+// single vectors; a block method would solve several).
+void BM_FactorizeOrSolve40x10x4_H20(benchmark::State& state) {
+  const MaterialLibrary library = MaterialLibrary::builtin("paper-two");
+  const VoxelLayout layout = random_two_material_layout({40, 10, 4}, 3);
+  const fem::ModalModel model(layout, library);
+  Eigen::SparseMatrix<double> K = model.assemble(layout.materials()).stiffness;
+  K.makeCompressed();
+  const int n = static_cast<int>(K.rows());
+  const fem::CscPattern pattern{n, K.outerIndexPtr(), K.innerIndexPtr()};
+  fem::FactorizationOptions options;
+  options.method = fem::FactorizationOptions::Method::kSupernodal;
+  options.ordering = fem::FactorizationOptions::Ordering::kNatural;  // assembled in the model's order
+  const std::unique_ptr<fem::Factorization> factor = fem::make_factorization(pattern, options);
+  if (factor->factorize(K.valuePtr()) != fem::FactorizationStatus::kSuccess) state.SkipWithError("factorization failed");
+  const auto columns = static_cast<int>(state.range(0));
+  const Eigen::MatrixXd b = Eigen::MatrixXd::Random(n, std::max(columns, 1));
+  Eigen::MatrixXd x(n, std::max(columns, 1));
+  for (auto _ : state) {
+    if (columns == 0) {
+      benchmark::DoNotOptimize(factor->factorize(K.valuePtr()));
+    } else {
+      factor->solve(b.data(), x.data(), columns);
+      benchmark::DoNotOptimize(x.data());
+    }
+  }
+  state.counters["columns"] = columns;
+  state.counters["factor_nnz"] = static_cast<double>(factor->factor_nonzeros());
+}
+BENCHMARK(BM_FactorizeOrSolve40x10x4_H20)->Arg(0)->Arg(1)->Arg(11)->Unit(benchmark::kMillisecond);
+
 // The plain wrapper the re-evaluation is measured against: assemble K and M from triplets,
 // factorize K with Eigen's SimplicialLDLT (ordering included) and run Spectra's generalized
 // shift-invert solver, all from scratch for every layout.

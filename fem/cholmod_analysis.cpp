@@ -6,12 +6,24 @@
 // OpenBLAS's own thread pool would compete with evovox's one-model-per-thread parallelism and
 // make timings depend on the machine's load; the symbol exists only when OpenBLAS backs BLAS.
 extern "C" void openblas_set_num_threads(int) __attribute__((weak));
+// So would the OpenMP loops of CHOLMOD's supernodal factorization, built with num_threads(4)
+// whatever OMP_NUM_THREADS says: on one core their threads switched 68 000 times a second and a
+// 40x10x4 factorization took 320 ms instead of 212 (docs/performance.md). With no active
+// parallel level every region runs on the calling thread alone; the setting is the calling
+// thread's (OpenMP 5), hence set by every thread that factorizes. The symbol exists when a
+// library (CHOLMOD here) brings libgomp.
+extern "C" void omp_set_max_active_levels(int) __attribute__((weak));
 
 namespace evovox::fem {
 
+void keep_libraries_single_threaded() {
+  if (openblas_set_num_threads != nullptr) openblas_set_num_threads(1);
+  if (omp_set_max_active_levels != nullptr) omp_set_max_active_levels(0);
+}
+
 CholmodAnalysis::CholmodAnalysis(const CscPattern& pattern_in, const FactorizationOptions& options)
     : pattern(pattern_in) {
-  if (openblas_set_num_threads != nullptr) openblas_set_num_threads(1);
+  keep_libraries_single_threaded();
 
   cholmod_common& c = common;
   cholmod_start(&c);

@@ -27,6 +27,10 @@ struct CholmodAnalysis {
   void release();  // frees the factor and CHOLMOD's workspace
 };
 
+// OpenBLAS and OpenMP (CHOLMOD's supernodal loops) on the calling thread alone: evovox runs one
+// model per thread. Called by every analysis and numeric factorization.
+void keep_libraries_single_threaded();
+
 // The two implementations behind make_factorization().
 std::unique_ptr<Factorization> make_cholmod_factorization(const CscPattern& pattern, const FactorizationOptions& options);
 std::unique_ptr<Factorization> make_supernodal_eigen_blocks(const CscPattern& pattern);

@@ -48,6 +48,7 @@ class CholmodFactorization final : public Factorization {
 };
 
 FactorizationStatus CholmodFactorization::factorize(const double* values) {
+  keep_libraries_single_threaded();
   cholmod_sparse& A = analysis_.matrix;
   A.x = const_cast<double*>(values);
   A.xtype = CHOLMOD_REAL;
