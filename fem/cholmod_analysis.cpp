@@ -9,9 +9,9 @@ extern "C" void openblas_set_num_threads(int) __attribute__((weak));
 // So would the OpenMP loops of CHOLMOD's supernodal factorization, built with num_threads(4)
 // whatever OMP_NUM_THREADS says: on one core their threads switched 68 000 times a second and a
 // 40x10x4 factorization took 320 ms instead of 212 (docs/performance.md). With no active
-// parallel level every region runs on the calling thread alone; the setting is the calling
-// thread's (OpenMP 5), hence set by every thread that factorizes. The symbol exists when a
-// library (CHOLMOD here) brings libgomp.
+// parallel level every region runs on the calling thread alone. Whether the setting is the
+// process's or the calling thread's differs between OpenMP versions, so every thread that
+// factorizes sets it. The symbol exists when a library (CHOLMOD here) brings libgomp.
 extern "C" void omp_set_max_active_levels(int) __attribute__((weak));
 
 namespace evovox::fem {
