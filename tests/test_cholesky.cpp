@@ -11,6 +11,9 @@
 #include "evovox/fem/modal_model.h"
 #include "evovox/fem/factorization.h"
 
+// The OpenMP runtime, when a library (CHOLMOD) brought it into the process.
+extern "C" int omp_get_max_active_levels() __attribute__((weak));
+
 namespace evovox::fem {
 namespace {
 
@@ -199,6 +202,25 @@ TEST(FillOrderings, MetisOnSeveralThreadsAtOnceOrdersAsAlone) {
   for (int t = 0; t < kThreads; ++t) {
     for (int r = 0; r < kRepeats; ++r) EXPECT_EQ(found[t][r], alone) << "thread " << t << ", repeat " << r;
   }
+}
+
+// CHOLMOD's supernodal factorization runs OpenMP regions of four threads, compiled in; evovox
+// holds them to the thread that factorizes (docs/performance.md, "CHOLMOD's own threads"): after
+// a factorization on a fresh thread, that thread allows no active parallel level.
+TEST(Factorization, HoldsCholmodsOpenMpLoopsToTheFactorizingThread) {
+  if (omp_get_max_active_levels == nullptr) GTEST_SKIP() << "no OpenMP runtime in this process";
+  const Eigen::SparseMatrix<double> K = stiffness_of({6, 4, 3}, 4);
+  const CscPattern pattern{static_cast<int>(K.rows()), K.outerIndexPtr(), K.innerIndexPtr()};
+  FactorizationOptions options;
+  options.method = Method::kSupernodal;
+  const std::unique_ptr<Factorization> factor = make_factorization(pattern, options);
+  int levels = -1;
+  std::thread worker([&] {
+    EXPECT_EQ(factor->factorize(K.valuePtr()), FactorizationStatus::kSuccess);
+    levels = omp_get_max_active_levels();
+  });
+  worker.join();
+  EXPECT_EQ(levels, 0);
 }
 
 TEST(FillOrderings, NaturalIsRefused) {
