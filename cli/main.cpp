@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "commands.h"
+#include "unknown_options.h"
 #include "evovox/cluster/job.h"
 #include "evovox/materials/input_error.h"
 
@@ -31,6 +32,10 @@ int main(int argc, char** argv) {
   const evovox::cli::Action modal_fit = evovox::cli::register_modal_fit_command(app);
   const evovox::cli::Action serve = evovox::cli::register_serve_command(app);
   const evovox::cli::Action report = evovox::cli::register_report_command(app);
+  if (const auto unknown = evovox::cli::unknown_long_option(app, argc, argv)) {
+    std::cerr << "evovox: error: " << *unknown << "\n";
+    return evovox::cli::kExitBadUsage;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

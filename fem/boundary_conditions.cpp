@@ -32,7 +32,12 @@ GridFace parse_grid_face(const std::string& text, const std::string& field) {
   for (const auto& [name, face] : names) {
     if (key == name) return face;
   }
-  throw InputError(field + " = '" + text + "' is not a grid face (allowed: x-min, x-max, y-min, y-max, z-min, z-max)");
+  // "x-min,x-max" reads naturally but commas separate a box's corners: say how to give several.
+  const bool listed = text.find(',') != std::string::npos && text.rfind("box:", 0) != 0;
+  throw InputError(field + " = '" + text + "' is not a grid face (allowed: x-min, x-max, y-min, y-max, z-min, z-max" +
+                   (listed ? "; one face per " + field + ", repeated for several: " + field + " x-min " + field + " x-max"
+                           : std::string()) +
+                   ")");
 }
 
 std::vector<char> clamped_nodes(const Mesh& mesh, const BoundaryConditions& conditions) {

@@ -44,8 +44,13 @@ json read_toml_object(const std::filesystem::path& path, const json& defaults) {
     const std::string key = item.fullname();
     if (!defaults.contains(key)) {
       std::string known;
-      for (const auto& [k, v] : defaults.items()) known += (known.empty() ? "" : ", ") + k;
-      throw InputError(path.string() + ": unknown setting '" + key + "' (known: " + known + ")");
+      std::vector<std::string> names;
+      for (const auto& [k, v] : defaults.items()) {
+        known += (known.empty() ? "" : ", ") + k;
+        names.push_back(k);
+      }
+      throw InputError(path.string() + ": unknown setting '" + key + "'" + did_you_mean(key, names) + " (known: " +
+                       known + ")");
     }
     const json& kind = defaults.at(key);
     try {

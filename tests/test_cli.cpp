@@ -38,6 +38,24 @@ void write_printed_library(const std::filesystem::path& file) {
       {"name": "stiff", "youngs_modulus_pa": 1.05e10, "poisson_ratio": 0.3, "density_kg_per_m3": 1000.0}]})";
 }
 
+// A misspelt option is named as such, whatever else the command line holds: before the check,
+// the value after an unknown option was read as a run directory ("Directory does not exist:
+// bar") and a missing required option was reported instead of the misspelt one.
+TEST(Cli, UnknownOptionsAreNamedWithTheNearestOnes) {
+  using evovox::test::expect_refused;
+  expect_refused("stats a b --foo bar", "--foo is not an option of `evovox stats` (all of its options: evovox stats --help)");
+  expect_refused("report run --out page.html", "--out is not an option of `evovox report`");
+  expect_refused("simulate robot.vxa --cycle=3", "--cycle is not an option of `evovox simulate`; did you mean --cycles?");
+  expect_refused("tune --generation 3", "did you mean --generations?");
+  expect_refused("tune --seeds 3", "did you mean --seed?");
+  // Known options in either form pass; after a lone "--" nothing is read as an option.
+  const auto known = evovox::test::run_cli("modes --shape=4x2 --modes 2");
+  EXPECT_EQ(known.exit_code, 0) << known.output;
+  const auto after = evovox::test::run_cli("modes --shape 4x2 -- --x");
+  EXPECT_EQ(after.exit_code, 2) << after.output;
+  EXPECT_EQ(after.output.find("is not an option of"), std::string::npos) << after.output;
+}
+
 TEST(Cli, ModesOnTheDefaultBeam) {
   const CliRun r = run("modes --json");
   ASSERT_EQ(r.exit_code, 0) << r.output;
@@ -767,7 +785,11 @@ TEST(CliTune, ConfigFileWithCommandLineOverride) {
   std::ofstream(dir / "bad.json") << R"({"generation": 5})";
   const CliRun bad = run("tune --quiet --config " + (dir / "bad.json").string() + " --out " + (dir / "run2").string());
   EXPECT_EQ(bad.exit_code, 2);
-  EXPECT_NE(bad.output.find("unknown setting 'generation'"), std::string::npos) << bad.output;
+  EXPECT_NE(bad.output.find("unknown setting 'generation'; did you mean generations?"), std::string::npos) << bad.output;
+  std::ofstream(dir / "typo.toml") << "generatoins = 5\n";
+  const CliRun typo = run("tune --quiet --config " + (dir / "typo.toml").string() + " --out " + (dir / "run5").string());
+  EXPECT_EQ(typo.exit_code, 2);
+  EXPECT_NE(typo.output.find("unknown setting 'generatoins'; did you mean generations?"), std::string::npos) << typo.output;
   fs::remove_all(dir);
 }
 

@@ -134,6 +134,13 @@ TEST(BoundaryConditions, ClampsFacesAndRejectsImpossibleOnes) {
   EXPECT_THROW(clamped_nodes(mesh, BoundaryConditions{{GridFace::kZMin}, {}}), InputError);
   EXPECT_EQ(parse_grid_face("X-Max", "--clamp"), GridFace::kXMax);
   EXPECT_THROW(parse_grid_face("left", "--clamp"), InputError);
+  // A comma list is not a face; the message says how to clamp several.
+  try {
+    parse_grid_face("x-min,x-max", "--clamp");
+    ADD_FAILURE() << "a list of faces was taken for one";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("--clamp x-min --clamp x-max"), std::string::npos) << e.what();
+  }
 
   VoxelLayout notch({4, 2, 1}, 1e-3, MaterialIndex{1});
   notch.set(3, 0, 0, kEmptyVoxel);

@@ -147,6 +147,17 @@ TEST(Resonance, TargetFilesAndTheirErrors) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("2 target frequencies given, 3 modes requested"), std::string::npos);
   }
+  // Named values read as English in both messages ("frequencys" once did not).
+  for (const auto& [values, expected] :
+       {std::pair{std::vector<double>{100}, "1 measured frequencies given, 2 modes requested"},
+        std::pair{std::vector<double>{200, 100}, "measured frequencies must be ascending"}}) {
+    try {
+      validate_targets(values, 2, "measured.csv", "measured frequency");
+      ADD_FAILURE() << "bad measurements accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
+    }
+  }
   std::filesystem::remove_all(dir);
 }
 

@@ -8,6 +8,7 @@
 
 #include "evovox/materials/input_error.h"
 #include "evovox/runs/distributed_evaluation.h"
+#include "evovox/runs/nearest_names.h"
 #include "evovox/runs/robot_settings.h"
 #include "evovox/runs/task_from_config.h"
 #include "evovox/runs/tune_settings.h"
@@ -40,11 +41,26 @@ TEST(RunSettings, TuneConfigRoundTripsByName) {
   EXPECT_EQ(tune_settings_table().to_json(back), doc);
 }
 
+// The suggestions of "did you mean": the nearest names only, none when every name is far.
+TEST(RunSettings, NearestNamesAreTheClosestMisspellings) {
+  const std::vector<std::string> known{"generations", "population", "seed", "selection", "cycles", "shape", "starts"};
+  EXPECT_EQ(nearest_names("generatoins", known), std::vector<std::string>{"generations"});  // a swap counts one
+  EXPECT_EQ(nearest_names("generation", known), std::vector<std::string>{"generations"});
+  EXPECT_EQ(nearest_names("seeds", known), std::vector<std::string>{"seed"});
+  EXPECT_EQ(nearest_names("shapes", known), std::vector<std::string>{"shape"});  // not starts, three away
+  EXPECT_EQ(nearest_names("popsize", known), std::vector<std::string>{});  // too far from population
+  EXPECT_EQ(nearest_names("", known), std::vector<std::string>{});
+  EXPECT_EQ(did_you_mean("cycle", known), "; did you mean cycles?");
+  EXPECT_EQ(did_you_mean("start", {"starts", "stars"}), "; did you mean starts or stars?");
+  EXPECT_EQ(did_you_mean("xyz", known), "");
+}
+
 TEST(RunSettings, UnknownNamesAndKeysNameTheFileFieldAndChoices) {
   TuneSettings s;
   EXPECT_EQ(input_error_of([&] { tune_settings_table().apply(s, {{"weights", "cubic"}}, "f.json"); }),
             "f.json: field 'weights' = 'cubic' (allowed: linear, quadratic, uniform, first)");
-  EXPECT_NE(input_error_of([&] { tune_settings_table().apply(s, {{"modez", 3}}, "f.json"); }).find("unknown setting 'modez'"),
+  EXPECT_NE(input_error_of([&] { tune_settings_table().apply(s, {{"modez", 3}}, "f.json"); })
+                .find("unknown setting 'modez'; did you mean modes? (known: "),
             std::string::npos);
   EXPECT_NE(input_error_of([&] { tune_settings_table().apply(s, {{"modes", "three"}}, "f.json"); })
                 .find("f.json: field 'modes' has the wrong type"),

@@ -37,8 +37,12 @@ std::vector<double> mode_weights(ErrorWeighting weighting, int modes) {
 }
 
 void validate_targets(const std::vector<double>& targets, int modes, const std::string& origin, const std::string& what) {
+  // `what` names one value ("target", "measured frequency"); its plural for the messages.
+  const bool ends_in_y = !what.empty() && what.back() == 'y';
+  const std::string values = ends_in_y ? what.substr(0, what.size() - 1) + "ies" : what + "s";
   if (static_cast<int>(targets.size()) < modes) {
-    throw InputError(origin + ": " + std::to_string(targets.size()) + " " + what + " frequencies given, " +
+    const std::string counted = what.find("frequency") != std::string::npos ? values : what + " frequencies";
+    throw InputError(origin + ": " + std::to_string(targets.size()) + " " + counted + " given, " +
                      std::to_string(modes) + " modes requested");
   }
   for (std::size_t i = 0; i < targets.size(); ++i) {
@@ -47,7 +51,7 @@ void validate_targets(const std::vector<double>& targets, int modes, const std::
                        " Hz is outside the allowed range > 0");
     }
     if (i > 0 && targets[i] < targets[i - 1]) {
-      throw InputError(origin + ": " + what + "s must be ascending (natural frequencies are sorted), but " + what + " " +
+      throw InputError(origin + ": " + values + " must be ascending (natural frequencies are sorted), but " + what + " " +
                        std::to_string(i + 1) + " is below " + what + " " + std::to_string(i));
     }
   }

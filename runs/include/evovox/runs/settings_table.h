@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "evovox/materials/input_error.h"
+#include "evovox/runs/nearest_names.h"
 
 namespace evovox::runs {
 
@@ -126,8 +127,12 @@ class SettingsTable {
       if (f.key == key) return f;
     }
     std::string known;
-    for (const auto& f : fields_) known += (known.empty() ? "" : ", ") + f.key;
-    throw InputError(origin + ": unknown setting '" + key + "' (known: " + known + ")");
+    std::vector<std::string> names;
+    for (const auto& f : fields_) {
+      known += (known.empty() ? "" : ", ") + f.key;
+      names.push_back(f.key);
+    }
+    throw InputError(origin + ": unknown setting '" + key + "'" + did_you_mean(key, names) + " (known: " + known + ")");
   }
 
   std::vector<SettingField<Settings>> fields_;
