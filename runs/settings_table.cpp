@@ -6,6 +6,7 @@
 
 #include "evovox/materials/atomic_file.h"
 #include "evovox/materials/json_input.h"
+#include "evovox/runs/nearest_names.h"
 
 namespace evovox::runs {
 namespace {
@@ -43,14 +44,9 @@ json read_toml_object(const std::filesystem::path& path, const json& defaults) {
     if (item.name == "++" || item.name == "--") continue;  // section markers
     const std::string key = item.fullname();
     if (!defaults.contains(key)) {
-      std::string known;
       std::vector<std::string> names;
-      for (const auto& [k, v] : defaults.items()) {
-        known += (known.empty() ? "" : ", ") + k;
-        names.push_back(k);
-      }
-      throw InputError(path.string() + ": unknown setting '" + key + "'" + did_you_mean(key, names) + " (known: " +
-                       known + ")");
+      for (const auto& [k, v] : defaults.items()) names.push_back(k);
+      throw_unknown_setting(path.string(), key, names);
     }
     const json& kind = defaults.at(key);
     try {
@@ -92,6 +88,12 @@ json read_settings_object(const std::filesystem::path& path, const json& default
   const json doc = read_json_file(path);
   if (!doc.is_object()) throw InputError(path.string() + ": the top level must be a JSON object of settings");
   return doc;
+}
+
+void throw_unknown_setting(const std::string& origin, const std::string& key, const std::vector<std::string>& known) {
+  std::string list;
+  for (const std::string& name : known) list += (list.empty() ? "" : ", ") + name;
+  throw InputError(origin + ": unknown setting '" + key + "'" + did_you_mean(key, known) + " (known: " + list + ")");
 }
 
 }  // namespace evovox::runs

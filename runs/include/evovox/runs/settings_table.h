@@ -15,9 +15,13 @@
 #include <nlohmann/json.hpp>
 
 #include "evovox/materials/input_error.h"
-#include "evovox/runs/nearest_names.h"
 
 namespace evovox::runs {
+
+// Throws InputError: `key` of `origin` is not one of the settings `known`; names the nearest
+// ones (a misspelling) and lists them all.
+[[noreturn]] void throw_unknown_setting(const std::string& origin, const std::string& key,
+                                        const std::vector<std::string>& known);
 
 template <typename Settings>
 struct SettingField {
@@ -126,13 +130,9 @@ class SettingsTable {
     for (const auto& f : fields_) {
       if (f.key == key) return f;
     }
-    std::string known;
     std::vector<std::string> names;
-    for (const auto& f : fields_) {
-      known += (known.empty() ? "" : ", ") + f.key;
-      names.push_back(f.key);
-    }
-    throw InputError(origin + ": unknown setting '" + key + "'" + did_you_mean(key, names) + " (known: " + known + ")");
+    for (const auto& f : fields_) names.push_back(f.key);
+    throw_unknown_setting(origin, key, names);
   }
 
   std::vector<SettingField<Settings>> fields_;
