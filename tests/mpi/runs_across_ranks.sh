@@ -10,7 +10,11 @@ mpi=(mpirun --oversubscribe --allow-run-as-root)
 # Under AddressSanitizer (scripts/sanitize.sh) Open MPI's ranks report the allocations its
 # plugins keep (ompi_op_base_op_select and frames in plugins unloaded at exit, which no
 # suppression can name): leak checks are off here; every other test checks evovox's own.
-if ldd "$evovox" 2>/dev/null | grep -q libasan; then
+# (ldd's output read whole first: under pipefail, `ldd | grep -q` fails whenever grep exits at the
+# match before ldd has written the rest and ldd dies of SIGPIPE, and the check then missed the
+# sanitizer build now and then.)
+libraries=$(ldd "$evovox" 2>/dev/null || true)
+if [[ "$libraries" == *libasan* ]]; then
   export ASAN_OPTIONS="${ASAN_OPTIONS:-}:detect_leaks=0"
   mpi+=(-x ASAN_OPTIONS)
 fi
@@ -136,7 +140,7 @@ kill_rank_1() {
   launcher=$!
   for _ in $(seq 1 100); do
     for p in $(pgrep -f "evovox $1 "); do
-      if tr '\0' '\n' < /proc/$p/environ 2>/dev/null | grep -qx 'OMPI_COMM_WORLD_RANK=1'; then victim=$p; fi
+      if tr '\0' '\n' < /proc/$p/environ 2>/dev/null | grep -x 'OMPI_COMM_WORLD_RANK=1' >/dev/null; then victim=$p; fi
     done
     [ -n "$victim" ] && break
     sleep 0.1
