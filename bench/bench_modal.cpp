@@ -38,7 +38,7 @@ void reevaluate(benchmark::State& state, GridSize size, fem::FactorizationOption
   fem::ModalModel model(VoxelLayout(size, 1e-3, MaterialIndex{1}), library, {}, {}, options);
   std::vector<VoxelLayout> layouts;
   for (std::uint32_t i = 0; i < 16; ++i) layouts.push_back(random_two_material_layout(size, i));
-  // A model's first solve also allocates its numeric factor and the Lanczos workspace (about 200
+  // A model's first solve also allocates its numeric factor and the Lanczos workspace (about 250
   // ms of a 3-D model's first 850): solved once untimed, so that a 3-D benchmark's few
   // iterations measure re-evaluation, as a design run repeats it.
   if (!model.solve(layouts.back()).ok()) state.SkipWithError("the warm-up solve failed");
