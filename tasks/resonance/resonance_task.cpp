@@ -8,6 +8,7 @@
 #include <limits>
 #include <random>
 #include <stdexcept>
+#include <string_view>
 
 #include <nlohmann/json.hpp>
 
@@ -37,12 +38,12 @@ std::vector<double> mode_weights(ErrorWeighting weighting, int modes) {
 }
 
 void validate_targets(const std::vector<double>& targets, int modes, const std::string& origin, const std::string& what) {
-  // `what` names one value ("target", "measured frequency"); its plural for the messages.
-  const bool ends_in_y = !what.empty() && what.back() == 'y';
-  const std::string values = ends_in_y ? what.substr(0, what.size() - 1) + "ies" : what + "s";
+  // `what` names one value ("target", "measured frequency"); the messages count frequencies.
+  const std::string_view suffix = " frequency";
+  const bool named = what.size() >= suffix.size() && what.compare(what.size() - suffix.size(), suffix.size(), suffix) == 0;
+  const std::string values = (named ? what.substr(0, what.size() - suffix.size()) : what) + " frequencies";
   if (static_cast<int>(targets.size()) < modes) {
-    const std::string counted = what.find("frequency") != std::string::npos ? values : what + " frequencies";
-    throw InputError(origin + ": " + std::to_string(targets.size()) + " " + counted + " given, " +
+    throw InputError(origin + ": " + std::to_string(targets.size()) + " " + values + " given, " +
                      std::to_string(modes) + " modes requested");
   }
   for (std::size_t i = 0; i < targets.size(); ++i) {
