@@ -39,9 +39,9 @@ std::vector<double> mode_weights(ErrorWeighting weighting, int modes) {
 
 void validate_targets(const std::vector<double>& targets, int modes, const std::string& origin, const std::string& what) {
   // `what` names one value ("target", "measured frequency"); the messages count frequencies.
-  const std::string_view suffix = " frequency";
-  const bool named = what.size() >= suffix.size() && what.compare(what.size() - suffix.size(), suffix.size(), suffix) == 0;
-  const std::string values = (named ? what.substr(0, what.size() - suffix.size()) : what) + " frequencies";
+  constexpr std::string_view kFrequency = " frequency";
+  const std::string values =
+      (what.ends_with(kFrequency) ? what.substr(0, what.size() - kFrequency.size()) : what) + " frequencies";
   if (static_cast<int>(targets.size()) < modes) {
     throw InputError(origin + ": " + std::to_string(targets.size()) + " " + values + " given, " +
                      std::to_string(modes) + " modes requested");
