@@ -415,6 +415,30 @@ TEST(GradientDesign, KeepsTheStiffFractionLimit) {
   EXPECT_NE(e.status.find("stiff fraction"), std::string::npos);
 }
 
+// A target far beyond reach (1e10 Hz) makes the loss (f / t - 1)^2 nearly flat, so
+// NLopt's relative loss tolerance stopped MMA after one step, still outside the limit, and
+// every start failed ("no start produced a design"). The steps now go on until a design is
+// within it; the run then raises the frequency as far as the limit allows.
+TEST(GradientDesign, AFlatLossOutsideTheLimitsStillEndsWithinThem) {
+  ResonanceSetup s = beam_setup({12, 3, 1}, MaterialLibrary::builtin("paper-two"), 1);
+  s.targets_hz = {1e10};
+  s.max_stiff_fraction = 0.3;
+  const ResonanceTask task(s);
+  core::EvaluationPool pool(task, 2);
+  const GradientSummary run = GradientDesign(task, pool, quick_options()).run();
+  ASSERT_NE(run.termination, Termination::kFailed) << run.message;
+  for (const StartRecord& start : run.starts) EXPECT_FALSE(start.discrete_design.empty()) << start.status;
+  const VoxelLayout layout = task.phenotype(run.final_design);
+  EXPECT_LE(task.stiff_fraction(layout), 0.3 + 1e-12);
+  ASSERT_TRUE(run.final_evaluation.valid);
+  // Stiff voxels placed, not only the limit met: above the all-soft beam's frequency.
+  VoxelLayout soft = s.envelope;
+  for (auto& m : soft.materials()) m = 1;
+  const core::Evaluation all_soft = task.make_evaluator()->evaluate(soft);
+  ASSERT_TRUE(all_soft.valid);
+  EXPECT_GT(run.final_evaluation.measurements[0], 1.3 * all_soft.measurements[0]);
+}
+
 TEST(GradientDesign, MovesModesOutOfAnAvoidedBand) {
   ResonanceSetup s = reachable_setup(5);
   // A band around the second target: matching it exactly is now penalised, so the result

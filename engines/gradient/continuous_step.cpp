@@ -38,6 +38,7 @@ class Chain {
   // Evaluates at x; false when the evaluation failed (status recorded).
   bool evaluate(std::span<const double> x, bool derivatives, core::ContinuousEvaluation& e, std::vector<double>& filtered) {
     const std::vector<double> phys = physical(x, &filtered);
+    last_design.assign(x.begin(), x.end());
     e = p_.evaluator.evaluate(phys, derivatives);
     result.solves += e.solves;
     if (!e.ok) {
@@ -59,6 +60,7 @@ class Chain {
 
   const StepProblem& problem() const { return p_; }
   StepResult result;
+  std::vector<double> last_design;  // x of the latest evaluation
   bool failed = false;
   std::string failure;
 
@@ -115,7 +117,9 @@ std::string nlopt_result_text(nlopt::result r) {
   }
 }
 
-StepResult run_nlopt(Algorithm algorithm, Chain& chain, std::vector<double> x, long max_solves, double tolerance) {
+// One NLopt run from x with at most `max_evaluations` of its evaluations; the result code.
+nlopt::result optimize_with_nlopt(Algorithm algorithm, Chain& chain, std::vector<double> x, long max_evaluations,
+                                  double tolerance) {
   const nlopt::algorithm which = algorithm == Algorithm::kCcsaq   ? nlopt::LD_CCSAQ
                                  : algorithm == Algorithm::kSlsqp ? nlopt::LD_SLSQP
                                                                   : nlopt::LD_MMA;
@@ -130,24 +134,43 @@ StepResult run_nlopt(Algorithm algorithm, Chain& chain, std::vector<double> x, l
     constraint_data.push_back({&chain, &opt, c});
     opt.add_inequality_constraint(nlopt_constraint, &constraint_data.back(), 1e-8);
   }
-  opt.set_maxeval(static_cast<int>(std::min<long>(max_solves, std::numeric_limits<int>::max())));
+  opt.set_maxeval(static_cast<int>(std::min<long>(max_evaluations, std::numeric_limits<int>::max())));
   opt.set_ftol_rel(tolerance);
   opt.set_xtol_rel(1e-8);
   double value = 0.0;
+  nlopt::result r = nlopt::FAILURE;
   try {
-    const nlopt::result r = opt.optimize(x, value);
+    r = opt.optimize(x, value);
     chain.result.status = nlopt_result_text(r);
   } catch (const nlopt::forced_stop&) {
-    chain.result.status = nlopt_result_text(nlopt::FORCED_STOP);
+    r = nlopt::FORCED_STOP;
+    chain.result.status = nlopt_result_text(r);
   } catch (const nlopt::roundoff_limited&) {
-    chain.result.status = nlopt_result_text(nlopt::ROUNDOFF_LIMITED);
+    r = nlopt::ROUNDOFF_LIMITED;
+    chain.result.status = nlopt_result_text(r);
   } catch (const std::exception& e) {
     chain.result.status = std::string("nlopt: ") + e.what();
+  }
+  return r;
+}
+
+StepResult run_nlopt(Algorithm algorithm, Chain& chain, std::vector<double> x, long max_solves, double tolerance) {
+  const nlopt::result r = optimize_with_nlopt(algorithm, chain, x, max_solves, tolerance);
+  // NLopt's loss tolerance also ends a run whose iterates are all still outside the limits (a
+  // loss nearly flat there, as for a target far beyond reach: one MMA step changed it by 8e-7
+  // while the stiff fraction stood at 0.50 of 0.30 allowed). Such a stop found nothing to
+  // return, so the step goes on from where it stopped, to its budget or a design change below
+  // tolerance.
+  const bool stopped_outside = r == nlopt::FTOL_REACHED && chain.result.best_design.empty() && !chain.failed;
+  if (stopped_outside && !chain.out_of_solves()) {
+    const std::string first = chain.result.status;
+    optimize_with_nlopt(algorithm, chain, chain.last_design, max_solves - chain.result.solves, 0.0);
+    chain.result.status += " (continued without the loss tolerance: " + first + " before any design within the limits)";
   }
   if (chain.failed) chain.result.status = chain.failure;
   if (chain.failed && chain.result.best_design.empty()) return chain.result;
   chain.result.ok = !chain.result.best_design.empty();
-  if (!chain.result.ok && chain.result.status.empty()) chain.result.status = "no point within the limits was found";
+  if (!chain.result.ok) chain.result.status = "no point within the limits was found (" + chain.result.status + ")";
   return chain.result;
 }
 

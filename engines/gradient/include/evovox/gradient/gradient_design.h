@@ -78,7 +78,8 @@ struct GradientOptions {
   std::vector<double> betas{1.0, 2.0, 4.0, 8.0, 16.0};
   double eta = 0.5;
   // A step ends when the loss changes by less than this, relatively, or after its share of
-  // solves.
+  // solves. Not before a design within the limits has been seen: a loss nearly flat outside
+  // them would otherwise end a step with nothing to return.
   double relative_tolerance = 1e-6;
   // The polish evaluates this many single-voxel candidates at a time (best predicted first) and
   // stops after `polish_rounds_without_gain` batches without improvement.
