@@ -44,6 +44,13 @@ int main(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
+  } catch (const CLI::ExtrasError& e) {
+    if (const auto hint = evovox::cli::value_after_flag(app, argc, argv, app.remaining(true))) {
+      std::cerr << "evovox: error: " << *hint << "\n";
+    } else {
+      app.exit(e);
+    }
+    return evovox::cli::kExitBadUsage;
   } catch (const CLI::ParseError& e) {
     app.exit(e);
     return evovox::cli::kExitBadUsage;

@@ -7,6 +7,7 @@
 
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -17,5 +18,12 @@ namespace evovox::cli {
 // with the nearest option names as a suggestion; nothing when every one is known (or no
 // subcommand is named: CLI11's own message applies).
 std::optional<std::string> unknown_long_option(const CLI::App& app, int argc, const char* const* argv);
+
+// After CLI11 refused arguments it did not expect (`app` parsed, `remaining` its leftovers):
+// when the first of them directly follows a flag of the subcommand, as in `evovox simulate
+// robot.vxa --json out.json`, the message says that the flag takes no value, with the flag's
+// help text; nothing otherwise (CLI11's own message applies).
+std::optional<std::string> value_after_flag(const CLI::App& app, int argc, const char* const* argv,
+                                            const std::vector<std::string>& remaining);
 
 }  // namespace evovox::cli

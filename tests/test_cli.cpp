@@ -56,6 +56,19 @@ TEST(Cli, UnknownOptionsAreNamedWithTheNearestOnes) {
   EXPECT_EQ(after.output.find("is not an option of"), std::string::npos) << after.output;
 }
 
+// A value given to a flag is left over; CLI11 said only that it "was not expected".
+TEST(Cli, AValueAfterAFlagIsSaidToBeOne) {
+  using evovox::test::expect_refused;
+  expect_refused("modes --shape 4x2 --json out.json",
+                 "--json takes no value, so 'out.json' was not expected (--json: Machine-readable output; evovox modes --help)");
+  expect_refused("tune --quiet run1", "--quiet takes no value, so 'run1' was not expected");
+  // Other leftovers keep CLI11's message.
+  const auto stray = evovox::test::run_cli("modes --shape 4x2 stray");
+  EXPECT_EQ(stray.exit_code, 2) << stray.output;
+  EXPECT_NE(stray.output.find("The following argument was not expected: stray"), std::string::npos) << stray.output;
+  EXPECT_EQ(stray.output.find("takes no value"), std::string::npos) << stray.output;
+}
+
 TEST(Cli, ModesOnTheDefaultBeam) {
   const CliRun r = run("modes --json");
   ASSERT_EQ(r.exit_code, 0) << r.output;
