@@ -8,6 +8,12 @@ target_include_directories(evovox_test_support PUBLIC "${CMAKE_CURRENT_SOURCE_DI
 target_link_libraries(evovox_test_support PUBLIC evovox::materials GTest::gtest PRIVATE evovox_warnings)
 target_compile_definitions(evovox_test_support PRIVATE EVOVOX_CLI_PATH="$<TARGET_FILE:evovox>")
 
+# The tests' scratch directories have fixed names under the temporary directory; each build
+# gets one of its own, so that two builds' suites (a sanitizer build's beside the normal one)
+# running at once do not remove or overwrite each other's files.
+set(EVOVOX_TEST_TMPDIR "${CMAKE_CURRENT_BINARY_DIR}/tmp")
+file(MAKE_DIRECTORY "${EVOVOX_TEST_TMPDIR}")
+
 # evovox_test(NAME TARGET...): a GoogleTest program that links the fixtures and exactly the
 # libraries it tests, so the build refuses a test that reaches past its layer.
 function(evovox_test name)
@@ -16,7 +22,7 @@ function(evovox_test name)
   target_compile_definitions(${name} PRIVATE
     EVOVOX_CLI_PATH="$<TARGET_FILE:evovox>"
     EVOVOX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 ENVIRONMENT "TMPDIR=${EVOVOX_TEST_TMPDIR}")
 endfunction()
 
 evovox_test(test_materials evovox::materials nlohmann_json::nlohmann_json)
