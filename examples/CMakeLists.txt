@@ -48,3 +48,8 @@ add_test(NAME example.ex10_hammer_test COMMAND ex10_hammer_test)
 add_executable(ex11_roving_accelerometer ex11_roving_accelerometer.cpp)
 target_link_libraries(ex11_roving_accelerometer PRIVATE evovox::resonance evovox_warnings)
 add_test(NAME example.ex11_roving_accelerometer COMMAND ex11_roving_accelerometer)
+
+# Example 12: the highest first frequency within a stiff-material budget, against hand-drawn layouts.
+add_executable(ex12_highest_first_frequency ex12_highest_first_frequency.cpp)
+target_link_libraries(ex12_highest_first_frequency PRIVATE evovox::resonance evovox::gradient evovox_warnings)
+add_test(NAME example.ex12_highest_first_frequency COMMAND ex12_highest_first_frequency)
