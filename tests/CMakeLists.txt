@@ -10,7 +10,8 @@ target_compile_definitions(evovox_test_support PRIVATE EVOVOX_CLI_PATH="$<TARGET
 
 # The tests' scratch directories have fixed names under the temporary directory; each build
 # gets one of its own, so that two builds' suites (a sanitizer build's beside the normal one)
-# running at once do not remove or overwrite each other's files.
+# running at once do not remove or overwrite each other's files. EVOVOX_TEST_TMPDIR tells
+# TestScratch.IsTheBuildsOwnUnderCtest what to expect.
 set(EVOVOX_TEST_TMPDIR "${CMAKE_CURRENT_BINARY_DIR}/tmp")
 file(MAKE_DIRECTORY "${EVOVOX_TEST_TMPDIR}")
 
@@ -22,7 +23,8 @@ function(evovox_test name)
   target_compile_definitions(${name} PRIVATE
     EVOVOX_CLI_PATH="$<TARGET_FILE:evovox>"
     EVOVOX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 ENVIRONMENT "TMPDIR=${EVOVOX_TEST_TMPDIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 ENVIRONMENT "TMPDIR=${EVOVOX_TEST_TMPDIR}"
+                       ENVIRONMENT_MODIFICATION "EVOVOX_TEST_TMPDIR=set:${EVOVOX_TEST_TMPDIR}")
 endfunction()
 
 evovox_test(test_materials evovox::materials nlohmann_json::nlohmann_json)

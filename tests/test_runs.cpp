@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+#include <filesystem>
 #include <fstream>
 
 #include "evovox/materials/input_error.h"
@@ -18,6 +20,18 @@
 
 namespace evovox::runs {
 namespace {
+
+// Under ctest every test's scratch directory lies in its build's tests/tmp, so that two builds'
+// suites running at once never share one (tests/CMakeLists.txt). Run by hand, outside ctest,
+// the programs use the system's temporary directory and this check is skipped.
+TEST(TestScratch, IsTheBuildsOwnUnderCtest) {
+  const char* expected = std::getenv("EVOVOX_TEST_TMPDIR");
+  if (expected == nullptr) GTEST_SKIP() << "not run by ctest";
+  EXPECT_EQ(std::filesystem::temp_directory_path(), std::filesystem::path(expected));
+  const std::filesystem::path dir = test::fresh_directory("scratch-check");
+  EXPECT_EQ(dir.parent_path(), std::filesystem::path(expected));
+  std::filesystem::remove_all(dir);
+}
 
 using test::input_error_of;
 
